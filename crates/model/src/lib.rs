@@ -32,5 +32,5 @@ pub use actuation::{
     generalized_forces, generalized_forces_from_wrench, BodyWrench, Inputs, Mixer,
 };
 pub use dynamics::{idx, solve_mass_matrix, BodyStates, DynamicsTerms, Matrix8, Model, Vector8};
-pub use params::{slender_rod_inertia, ParamError, Params};
+pub use params::{slender_rod_inertia, FieldError, Params};
 pub use real::{Dual, Real};

@@ -85,9 +85,10 @@ pub struct JointParams {
     pub torque_limit: [f64; 2],
 }
 
-/// A value that breaks a rule, found by [`Params::validate`].
+/// A value that breaks a rule: found by `validate()` of the parameters, the controller
+/// settings and the scenarios. `field` is the dotted path within its file.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ParamError {
+pub struct FieldError {
     /// Dotted path of the field, e.g. `arm.link1.mass` or `base.inertia[1][2]`.
     pub field: String,
     /// The offending value, printed.
@@ -96,7 +97,7 @@ pub struct ParamError {
     pub rule: String,
 }
 
-impl std::fmt::Display for ParamError {
+impl std::fmt::Display for FieldError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{} = {}: {}", self.field, self.value, self.rule)
     }
@@ -152,8 +153,8 @@ fn fmt_mat(m: &Mat3Rows) -> String {
 
 /// Checks an inertia matrix: finite, symmetric, positive definite, triangle inequality of
 /// the principal moments. `allow_zero` admits the all-zero matrix (a massless test body).
-fn check_inertia(field: &str, m: &Mat3Rows, allow_zero: bool, out: &mut Vec<ParamError>) {
-    let err = |rule: &str| ParamError {
+fn check_inertia(field: &str, m: &Mat3Rows, allow_zero: bool, out: &mut Vec<FieldError>) {
+    let err = |rule: &str| FieldError {
         field: field.to_string(),
         value: fmt_mat(m),
         rule: rule.to_string(),
@@ -189,9 +190,9 @@ fn check_inertia(field: &str, m: &Mat3Rows, allow_zero: bool, out: &mut Vec<Para
     }
 }
 
-fn positive(field: &str, v: f64, out: &mut Vec<ParamError>) {
+fn positive(field: &str, v: f64, out: &mut Vec<FieldError>) {
     if !(v.is_finite() && v > 0.0) {
-        out.push(ParamError {
+        out.push(FieldError {
             field: field.into(),
             value: format!("{v}"),
             rule: "must be a finite number > 0".into(),
@@ -201,10 +202,10 @@ fn positive(field: &str, v: f64, out: &mut Vec<ParamError>) {
 
 impl Params {
     /// Every rule the values must obey, all errors at once (empty when valid).
-    pub fn validate(&self) -> Vec<ParamError> {
+    pub fn validate(&self) -> Vec<FieldError> {
         let mut out = Vec::new();
         if !(self.gravity.is_finite() && self.gravity >= 0.0) {
-            out.push(ParamError {
+            out.push(FieldError {
                 field: "gravity".into(),
                 value: format!("{}", self.gravity),
                 rule: "must be a finite number >= 0".into(),
@@ -214,7 +215,7 @@ impl Params {
         check_inertia("base.inertia", &self.base.inertia, false, &mut out);
         for (i, v) in self.arm.joint_offset.iter().enumerate() {
             if !v.is_finite() {
-                out.push(ParamError {
+                out.push(FieldError {
                     field: format!("arm.joint_offset[{i}]"),
                     value: format!("{v}"),
                     rule: "must be a finite number".into(),
@@ -225,7 +226,7 @@ impl Params {
             positive(&format!("arm.{name}.mass"), link.mass, &mut out);
             positive(&format!("arm.{name}.length"), link.length, &mut out);
             if !(link.com.is_finite() && link.com >= 0.0 && link.com <= link.length) {
-                out.push(ParamError {
+                out.push(FieldError {
                     field: format!("arm.{name}.com"),
                     value: format!("{}", link.com),
                     rule: format!("must lie on the link, in [0, length = {}]", link.length),
@@ -245,7 +246,7 @@ impl Params {
             &mut out,
         );
         if !(self.rotors.thrust_min.is_finite() && self.rotors.thrust_min >= 0.0) {
-            out.push(ParamError {
+            out.push(FieldError {
                 field: "rotors.thrust_min".into(),
                 value: format!("{}", self.rotors.thrust_min),
                 rule: "must be a finite number >= 0".into(),
@@ -253,7 +254,7 @@ impl Params {
         }
         if !(self.rotors.thrust_max.is_finite() && self.rotors.thrust_max > self.rotors.thrust_min)
         {
-            out.push(ParamError {
+            out.push(FieldError {
                 field: "rotors.thrust_max".into(),
                 value: format!("{}", self.rotors.thrust_max),
                 rule: format!(
