@@ -125,13 +125,19 @@ impl Default for Params {
                     mass: 0.05,
                     length: 0.15,
                     com: 0.075,
-                    inertia: slender_rod_inertia(0.05, 0.15),
+                    // slender_rod_inertia(0.05, 0.15), written as in params/default.toml
+                    inertia: [[9.375e-5, 0.0, 0.0], [0.0, 9.375e-5, 0.0], [0.0, 0.0, 1e-6]],
                 },
                 link2: LinkParams {
                     mass: 0.05,
                     length: 0.05,
                     com: 0.025,
-                    inertia: slender_rod_inertia(0.05, 0.05),
+                    // slender_rod_inertia(0.05, 0.05), written as in params/default.toml
+                    inertia: [
+                        [1.0416666666666667e-5, 0.0, 0.0],
+                        [0.0, 1.0416666666666667e-5, 0.0],
+                        [0.0, 0.0, 1e-6],
+                    ],
                 },
             },
             rotors: RotorParams {
@@ -278,6 +284,19 @@ impl Params {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn default_links_are_slender_rods() {
+        let p = Params::default();
+        for l in [&p.arm.link1, &p.arm.link2] {
+            let rod = slender_rod_inertia(l.mass, l.length);
+            for i in 0..3 {
+                for j in 0..3 {
+                    assert!((l.inertia[i][j] - rod[i][j]).abs() <= 1e-15 * rod[0][0]);
+                }
+            }
+        }
+    }
 
     #[test]
     fn default_is_valid() {

@@ -10,5 +10,7 @@
 pub mod integrate;
 pub mod plant;
 
+pub use config::{load_params, parse_toml, read_text, ConfigError, Problem, SourceMap};
 pub use integrate::{rk4_step, IntegrationError, Integrator, IntegratorKind, OdeSystem};
 pub use plant::{Plant, PlantInput, PlantState};
+pub mod config;
