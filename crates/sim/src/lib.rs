@@ -14,3 +14,4 @@ pub use config::{load_params, parse_toml, read_text, ConfigError, Problem, Sourc
 pub use integrate::{rk4_step, IntegrationError, Integrator, IntegratorKind, OdeSystem};
 pub use plant::{Plant, PlantInput, PlantState};
 pub mod config;
+pub mod replay;

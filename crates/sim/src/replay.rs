@@ -1,0 +1,384 @@
+//! Open-loop replay of given inputs (`model.md`, "Open-loop replay format"): from rest at
+//! the origin, each input row held from its time to the next row's (zero-order hold),
+//! integrator steps split at those times and at the payload's attachment.
+
+use crate::integrate::{IntegrationError, Integrator, IntegratorKind};
+use crate::plant::{Plant, PlantInput, PlantState};
+use std::fmt;
+use std::path::{Path, PathBuf};
+use uam_model::{Inputs, Mixer, Model};
+
+/// One row of an inputs file: from time `t` (s) on, the inputs `f` (N, N m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputRow {
+    /// Time from which the row holds (s).
+    pub t: f64,
+    /// `[u1, u2, u3, u4, tau1, tau2]` (N, N m).
+    pub f: Inputs,
+}
+
+/// How to replay.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReplaySettings {
+    /// RK4 step (s).
+    pub dt: f64,
+    /// End time (s); the last row's time when `None`.
+    pub t_end: Option<f64>,
+    /// Write every N-th integrator step (N >= 1).
+    pub every: usize,
+    /// Payload `(mass (kg), time (s))` fixed to the end effector from that time on.
+    pub payload: Option<(f64, f64)>,
+}
+
+impl Default for ReplaySettings {
+    fn default() -> Self {
+        ReplaySettings {
+            dt: 1e-3,
+            t_end: None,
+            every: 1,
+            payload: None,
+        }
+    }
+}
+
+/// Settings that cannot be used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct SettingsError(pub String);
+
+/// Replays `rows` on `model`, calling `out(t, state)` at `t = 0` and after every `every`-th
+/// step. Returns the final time and state, or the integration error (the samples written so
+/// far are the trace up to it).
+pub fn replay<F: FnMut(f64, &PlantState)>(
+    model: &Model,
+    rows: &[InputRow],
+    settings: &ReplaySettings,
+    mut out: F,
+) -> Result<Result<(f64, PlantState), IntegrationError>, SettingsError> {
+    let first = rows
+        .first()
+        .ok_or_else(|| SettingsError("no input rows".into()))?;
+    if first.t != 0.0 {
+        return Err(SettingsError(format!(
+            "the first row must have t = 0, not {}",
+            first.t
+        )));
+    }
+    if !(settings.dt.is_finite() && settings.dt > 0.0) {
+        return Err(SettingsError(format!(
+            "--dt must be > 0, not {}",
+            settings.dt
+        )));
+    }
+    if settings.every == 0 {
+        return Err(SettingsError("--every must be at least 1".into()));
+    }
+    let t_end = settings.t_end.unwrap_or(rows[rows.len() - 1].t);
+    if !(t_end.is_finite() && t_end >= 0.0) {
+        return Err(SettingsError(format!("--t-end must be >= 0, not {t_end}")));
+    }
+    let with_payload;
+    let mut payload_at = f64::INFINITY;
+    if let Some((m, tp)) = settings.payload {
+        if !(m.is_finite() && m >= 0.0) {
+            return Err(SettingsError(format!(
+                "--payload-mass must be >= 0, not {m}"
+            )));
+        }
+        if !(tp.is_finite() && tp >= 0.0) {
+            return Err(SettingsError(format!(
+                "--payload-time must be >= 0, not {tp}"
+            )));
+        }
+        payload_at = tp;
+        with_payload = model.with_payload(m);
+    } else {
+        with_payload = model.clone();
+    }
+    // Breakpoints: row times, the payload time, the end.
+    let mut cuts: Vec<f64> = rows
+        .iter()
+        .map(|r| r.t)
+        .filter(|t| *t > 0.0 && *t < t_end)
+        .collect();
+    if payload_at > 0.0 && payload_at < t_end {
+        cuts.push(payload_at);
+    }
+    cuts.push(t_end);
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+
+    let mixer = Mixer::new(model.params());
+    let mut integ = Integrator::new(IntegratorKind::Rk4 { step: settings.dt });
+    let mut x = PlantState::zeros();
+    let mut t = 0.0;
+    let mut row = 0;
+    let mut step = 0usize;
+    out(0.0, &x);
+    for &t1 in &cuts {
+        if t1 <= t {
+            continue;
+        }
+        while row + 1 < rows.len() && rows[row + 1].t <= t {
+            row += 1;
+        }
+        let m = if t >= payload_at {
+            &with_payload
+        } else {
+            model
+        };
+        let plant = Plant {
+            model: m,
+            mixer,
+            input: PlantInput::Actuators(rows[row].f),
+            external: Default::default(),
+        };
+        let r = integ.advance(&plant, t, &x, t1, |ts, xs| {
+            step += 1;
+            if step % settings.every == 0 {
+                out(ts, xs);
+            }
+        });
+        match r {
+            Ok(xn) => {
+                x = xn;
+                t = t1;
+            }
+            Err(e) => return Ok(Err(e)),
+        }
+    }
+    Ok(Ok((t, x)))
+}
+
+/// A problem in an inputs CSV file, with its position.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CsvError {
+    /// The file.
+    pub file: PathBuf,
+    /// Line, 1-based (0 for the file as a whole).
+    pub line: u64,
+    /// Column name (empty when the problem is not in one column).
+    pub column: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl fmt::Display for CsvError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}", self.file.display(), self.line)?;
+        if !self.column.is_empty() {
+            write!(f, ": column `{}`", self.column)?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+impl std::error::Error for CsvError {}
+
+/// The columns of an inputs file, in the order of `f`, after `t`.
+pub const INPUT_COLUMNS: [&str; 7] = ["t", "u1", "u2", "u3", "u4", "tau1", "tau2"];
+
+/// Parses the text of an inputs CSV (header `t,u1,u2,u3,u4,tau1,tau2`, columns in any
+/// order): every value finite, the first `t = 0`, times strictly increasing.
+pub fn parse_inputs(file: &Path, text: &str) -> Result<Vec<InputRow>, CsvError> {
+    let err = |line: u64, column: &str, message: String| CsvError {
+        file: file.to_path_buf(),
+        line,
+        column: column.to_string(),
+        message,
+    };
+    if text.trim().is_empty() {
+        return Err(err(
+            0,
+            "",
+            "the file is empty (expected a header `t,u1,u2,u3,u4,tau1,tau2` and rows)".into(),
+        ));
+    }
+    let mut rdr = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .flexible(false)
+        .from_reader(text.as_bytes());
+    let headers = rdr
+        .headers()
+        .map_err(|e| err(1, "", format!("cannot read the header: {e}")))?
+        .clone();
+    let mut pos = [usize::MAX; 7];
+    for (i, h) in headers.iter().enumerate() {
+        match INPUT_COLUMNS.iter().position(|c| *c == h) {
+            Some(k) if pos[k] != usize::MAX => {
+                return Err(err(1, h, "column appears twice in the header".into()))
+            }
+            Some(k) => pos[k] = i,
+            None => {
+                return Err(err(
+                    1,
+                    h,
+                    format!(
+                        "unknown column (expected exactly {})",
+                        INPUT_COLUMNS.join(",")
+                    ),
+                ))
+            }
+        }
+    }
+    if let Some(k) = pos.iter().position(|p| *p == usize::MAX) {
+        return Err(err(
+            1,
+            INPUT_COLUMNS[k],
+            "missing column in the header".into(),
+        ));
+    }
+    let mut rows: Vec<InputRow> = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| {
+            let line = e.position().map_or(0, |p| p.line());
+            let msg = match e.kind() {
+                csv::ErrorKind::UnequalLengths {
+                    expected_len, len, ..
+                } => {
+                    format!("row has {len} fields, the header has {expected_len}")
+                }
+                _ => e.to_string(),
+            };
+            err(line, "", msg)
+        })?;
+        let line = rec.position().map_or(0, |p| p.line());
+        let mut v = [0.0; 7];
+        for k in 0..7 {
+            let s = &rec[pos[k]];
+            let x: f64 = s
+                .parse()
+                .map_err(|_| err(line, INPUT_COLUMNS[k], format!("`{s}` is not a number")))?;
+            if !x.is_finite() {
+                return Err(err(
+                    line,
+                    INPUT_COLUMNS[k],
+                    format!("`{s}` is not a finite number"),
+                ));
+            }
+            v[k] = x;
+        }
+        let t = v[0];
+        match rows.last() {
+            None if t != 0.0 => {
+                return Err(err(
+                    line,
+                    "t",
+                    format!("the first row must have t = 0, not {t}"),
+                ))
+            }
+            Some(prev) if t <= prev.t => {
+                return Err(err(
+                    line,
+                    "t",
+                    format!("times must increase strictly: {t} after {}", prev.t),
+                ))
+            }
+            _ => {}
+        }
+        rows.push(InputRow {
+            t,
+            f: Inputs::from_column_slice(&v[1..]),
+        });
+    }
+    if rows.is_empty() {
+        return Err(err(0, "", "the file has a header but no rows".into()));
+    }
+    Ok(rows)
+}
+
+/// Reads an inputs CSV file; see [`parse_inputs`].
+pub fn read_inputs(file: &Path) -> Result<Vec<InputRow>, CsvError> {
+    let bytes = std::fs::read(file).map_err(|e| CsvError {
+        file: file.to_path_buf(),
+        line: 0,
+        column: String::new(),
+        message: if e.kind() == std::io::ErrorKind::NotFound {
+            "file does not exist".into()
+        } else {
+            format!("cannot read file: {e}")
+        },
+    })?;
+    let text = String::from_utf8(bytes).map_err(|e| CsvError {
+        file: file.to_path_buf(),
+        line: 0,
+        column: String::new(),
+        message: format!("file is not UTF-8 text: {e}"),
+    })?;
+    parse_inputs(file, &text)
+}
+
+/// Header of a states CSV.
+pub const STATE_COLUMNS: [&str; 17] = [
+    "t", "x", "y", "z", "phi", "theta", "psi", "eta1", "eta2", "vx", "vy", "vz", "dphi", "dtheta",
+    "dpsi", "deta1", "deta2",
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use uam_model::Params;
+
+    fn p(text: &str) -> Result<Vec<InputRow>, CsvError> {
+        parse_inputs(Path::new("in.csv"), text)
+    }
+
+    #[test]
+    fn parses_columns_in_any_order() {
+        let rows = p("u1,t,u2,u3,u4,tau1,tau2\n1,0,2,3,4,5,6\n1,0.5,2,3,4,5,6\n").unwrap();
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[1].t, 0.5);
+        assert_eq!(rows[0].f[0], 1.0);
+        assert_eq!(rows[0].f[5], 6.0);
+    }
+
+    #[test]
+    fn bad_inputs_name_line_and_column() {
+        let h = "t,u1,u2,u3,u4,tau1,tau2\n";
+        let cases = [
+            ("", 0, ""),
+            (h, 0, ""),
+            ("t,u1,u2,u3,u4,tau1\n0,1,1,1,1,0\n", 1, "tau2"),
+            ("t,u1,u2,u3,u4,tau1,tau2,wind\n", 1, "wind"),
+            (&format!("{h}0,1,1,1,1,0,0\n0,1,1,1,1,0,0\n"), 3, "t"),
+            (&format!("{h}0,1,1,1,1,0,0\n0.1,1,x,1,1,0,0\n"), 3, "u2"),
+            (&format!("{h}0,1,1,1,1,0,inf\n"), 2, "tau2"),
+            (&format!("{h}0,1,1,1,1,0,NaN\n"), 2, "tau2"),
+            (&format!("{h}0.5,1,1,1,1,0,0\n"), 2, "t"),
+            (&format!("{h}0,1,1,1,1,0\n"), 2, ""),
+        ];
+        for (text, line, col) in cases {
+            let e = p(text).expect_err(text);
+            assert_eq!((e.line, e.column.as_str()), (line, col), "{text:?}: {e}");
+            assert!(e.to_string().starts_with("in.csv:"), "{e}");
+        }
+    }
+
+    #[test]
+    fn hover_replay_stays_put_and_splits_steps_at_rows() {
+        let model = Model::new(&Params::default());
+        let u = model.total_mass() * model.gravity() / 4.0;
+        let f = Inputs::from_column_slice(&[u, u, u, u, 0.0, 0.0]);
+        let rows = [InputRow { t: 0.0, f }, InputRow { t: 0.0105, f }];
+        let mut times = Vec::new();
+        let r = replay(
+            &model,
+            &rows,
+            &ReplaySettings {
+                t_end: Some(0.02),
+                ..Default::default()
+            },
+            |t, x| {
+                times.push(t);
+                assert!(x.norm() < 1e-12);
+            },
+        )
+        .unwrap()
+        .unwrap();
+        assert_eq!(r.0, 0.02);
+        // 0, 10 steps of 1 ms, a 0.5 ms step to 10.5 ms, then to 20 ms: 0.5 ms + 9 ms.
+        assert!(times.iter().any(|t| (t - 0.0105).abs() < 1e-15));
+        assert_eq!(*times.last().unwrap(), 0.02);
+        assert_eq!(times.len(), 1 + 10 + 1 + 10);
+    }
+}
