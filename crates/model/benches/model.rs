@@ -1,1 +1,48 @@
-fn main() {}
+//! Benchmarks of the model's hot path (issue 2 targets: one `forward_dynamics` evaluation,
+//! i.e. `B`, `C xi_dot`, `G` and the solve, with a median <= 1 microsecond).
+//!
+//! Also timed for reference: `terms` alone (B, C xi_dot, G from one kinematics pass) and the
+//! slow, exact Christoffel `coriolis_matrix` (automatic differentiation; not on the hot path).
+//!
+//! Run: `cargo bench -p uam-model --bench model -- --warm-up-time 1 --measurement-time 3`.
+#![allow(missing_docs)]
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+use uam_model::{generalized_forces, Inputs, Mixer, Model, Params, Vector8};
+
+/// A generic state: every angle away from zero, every rate nonzero, payload attached.
+fn generic_state() -> (Vector8, Vector8) {
+    (
+        Vector8::from_column_slice(&[0.3, -1.2, 2.5, 0.21, -0.34, 0.77, 0.62, -0.48]),
+        Vector8::from_column_slice(&[0.4, -0.3, 0.2, 0.8, -0.6, 0.5, 1.2, -0.9]),
+    )
+}
+
+fn bench_model(c: &mut Criterion) {
+    let p = Params::default();
+    let model = Model::new(&p).with_payload(0.025);
+    let mixer = Mixer::new(&p);
+    let (xi, xd) = generic_state();
+    let f = Inputs::from_column_slice(&[5.0, 5.3, 5.2, 5.1, 0.01, -0.005]);
+    let u = generalized_forces(&mixer, &xi, &f);
+
+    c.bench_function("forward_dynamics", |b| {
+        b.iter(|| black_box(model.forward_dynamics(black_box(&xi), black_box(&xd), black_box(&u))))
+    });
+    c.bench_function("terms", |b| {
+        b.iter(|| black_box(model.terms(black_box(&xi), black_box(&xd))))
+    });
+    c.bench_function("generalized_forces", |b| {
+        b.iter(|| black_box(generalized_forces(&mixer, black_box(&xi), black_box(&f))))
+    });
+    c.bench_function("mass_matrix", |b| {
+        b.iter(|| black_box(model.mass_matrix(black_box(&xi))))
+    });
+    c.bench_function("coriolis_matrix_christoffel", |b| {
+        b.iter(|| black_box(model.coriolis_matrix(black_box(&xi), black_box(&xd))))
+    });
+}
+
+criterion_group!(benches, bench_model);
+criterion_main!(benches);
