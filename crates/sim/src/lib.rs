@@ -1,17 +1,31 @@
 //! # uam-sim
 //!
-//! Integrators, references, events, the closed loop, traces and metrics.
+//! Everything between the model and the outputs: integrators ([`integrate`]), the plant as
+//! an ODE ([`plant`]), reference trajectories ([`reference`]), effects of real flights
+//! ([`effects`]), the closed loop ([`run`]) and its [`trace`], metrics ([`metrics`]),
+//! open-loop [`replay`], and reading files ([`config`], [`scenario`]).
 //!
 //! # References
-//! - [P] Riache, Kidouche, Rezoug, TELKOMNIKA 17(3):1501-1512, 2019.
+//! - [P] Riache, Kidouche, Rezoug, "Adaptive robust nonsingular terminal sliding mode design
+//!   controller for quadrotor aerial manipulator", TELKOMNIKA 17(3):1501-1512, 2019.
 //! - Dormand, Prince, "A family of embedded Runge-Kutta formulae", J. Comp. Appl. Math. 6
 //!   (1980) 19-26.
+//! - Hairer, Norsett, Wanner, "Solving Ordinary Differential Equations I", Springer 1993.
 
+pub mod config;
+pub mod effects;
 pub mod integrate;
+pub mod metrics;
 pub mod plant;
+pub mod reference;
+pub mod replay;
+pub mod run;
+pub mod scenario;
+pub mod trace;
 
 pub use config::{load_params, parse_toml, read_text, ConfigError, Problem, SourceMap};
 pub use integrate::{rk4_step, IntegrationError, Integrator, IntegratorKind, OdeSystem};
 pub use plant::{Plant, PlantInput, PlantState};
-pub mod config;
-pub mod replay;
+pub use reference::{ReferenceConfig, Trajectory};
+pub use run::{simulate, Divergence, DivergenceLimits, Payload, RunResult, RunSpec, RunStatus};
+pub use trace::Trace;

@@ -1,6 +1,7 @@
 //! The simulated plant: the model of `uam-model` as a first-order system, with the inputs
 //! held over an interval.
 
+use crate::effects::Disturbances;
 use crate::integrate::OdeSystem;
 use nalgebra::SVector;
 use uam_model::{generalized_forces, Inputs, Mixer, Model, Vector8};
@@ -33,6 +34,43 @@ pub enum PlantInput {
     Actuators(Inputs),
     /// A generalized force `U` applied as it is (the idealized `generalized` mode).
     Generalized(Vector8),
+    /// Actuators whose rotor thrusts follow a first-order lag of time constant `tau` (s)
+    /// from `start` (at time `t0`) towards the commanded `target`; solved exactly:
+    /// `u(t) = target + (start - target) e^(-(t - t0) / tau)`. Joint torques act at once.
+    Lagged {
+        /// Rotor thrusts at `t0` (N) (torques unused).
+        start: Inputs,
+        /// Commanded inputs (N, N m).
+        target: Inputs,
+        /// Start of the interval (s).
+        t0: f64,
+        /// Time constant (s).
+        tau: f64,
+    },
+}
+
+impl PlantInput {
+    /// The actuator inputs in force at time `t` (s), if the input is made of actuators.
+    #[inline]
+    pub fn actuators_at(&self, t: f64) -> Option<Inputs> {
+        match self {
+            PlantInput::Actuators(f) => Some(*f),
+            PlantInput::Generalized(_) => None,
+            PlantInput::Lagged {
+                start,
+                target,
+                t0,
+                tau,
+            } => {
+                let a = (-(t - t0) / tau).exp();
+                let mut f = *target;
+                for i in 0..4 {
+                    f[i] = target[i] + (start[i] - target[i]) * a;
+                }
+                Some(f)
+            }
+        }
+    }
 }
 
 /// The model with the input of the current interval and an external generalized force
@@ -45,21 +83,30 @@ pub struct Plant<'a> {
     pub mixer: Mixer,
     /// The held input.
     pub input: PlantInput,
-    /// External generalized forces `U_ext`.
+    /// External generalized forces `U_ext` constant over the interval (N, N m).
     pub external: Vector8,
+    /// External forces that vary within the interval (sinusoidal wind), if any.
+    pub varying: Option<&'a Disturbances>,
 }
 
 impl OdeSystem<16> for Plant<'_> {
     #[inline]
-    fn derivative(&self, _t: f64, x: &PlantState) -> PlantState {
+    fn derivative(&self, t: f64, x: &PlantState) -> PlantState {
         let (xi, xi_dot) = split(x);
-        let u = match &self.input {
-            PlantInput::Actuators(f) => generalized_forces(&self.mixer, &xi, f),
+        let mut u = match &self.input {
             PlantInput::Generalized(u) => *u,
+            other => match other.actuators_at(t) {
+                Some(f) => generalized_forces(&self.mixer, &xi, &f),
+                None => Vector8::zeros(),
+            },
         };
+        u += self.external;
+        if let Some(d) = self.varying {
+            u += d.varying(t);
+        }
         let acc = self
             .model
-            .forward_dynamics(&xi, &xi_dot, &(u + self.external))
+            .forward_dynamics(&xi, &xi_dot, &u)
             .unwrap_or_else(|| Vector8::from_element(f64::NAN));
         join(&xi_dot, &acc)
     }

@@ -132,6 +132,7 @@ pub fn replay<F: FnMut(f64, &PlantState)>(
             mixer,
             input: PlantInput::Actuators(rows[row].f),
             external: Default::default(),
+            varying: None,
         };
         let r = integ.advance(&plant, t, &x, t1, |ts, xs| {
             step += 1;

@@ -1,0 +1,376 @@
+//! What real flights bring, beyond [P]'s ideal simulation: rotor dynamics, wind and gusts
+//! through `U_ext`, measurement noise and bias, controller delay and jitter, and parameter
+//! mismatch between the plant and the controllers' nominal model. Every effect is optional
+//! (the `[effects]` table of a scenario) and every random one draws from the run's seeded
+//! generator, never a global one.
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use serde::{Deserialize, Serialize};
+use uam_model::{FieldError, Params, Vector8};
+
+/// One external force on the base, in W (`U_ext = [F; 0]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum WindConfig {
+    /// A constant force (N).
+    Constant {
+        /// Force in W (N).
+        force: [f64; 3],
+    },
+    /// `F = A sin(2 pi f t + phase)`.
+    Sinusoid {
+        /// Amplitude per axis (N).
+        amplitude: [f64; 3],
+        /// Frequency (Hz).
+        frequency: f64,
+        /// Phase (rad).
+        #[serde(default)]
+        phase: f64,
+    },
+    /// Dryden-like gusts: per axis a first-order Gauss-Markov force of standard deviation
+    /// `sigma` and correlation time `correlation_time`, sampled each control period and held.
+    /// **Choice:** the Dryden longitudinal spectrum is first order, `sigma sqrt(2 L / (pi V)) /
+    /// (1 + (L/V) s)`; here `L/V` is the correlation time and the force is scaled directly.
+    Gust {
+        /// Standard deviation per axis (N).
+        sigma: [f64; 3],
+        /// Correlation time `L/V` (s).
+        correlation_time: f64,
+    },
+    /// An impulse `impulse` (N s) spread as a constant force over `duration` from `time`.
+    Impulse {
+        /// Start (s).
+        time: f64,
+        /// Impulse in W (N s).
+        impulse: [f64; 3],
+        /// Duration (s); default 10 ms.
+        #[serde(default = "default_impulse_duration")]
+        duration: f64,
+    },
+}
+
+fn default_impulse_duration() -> f64 {
+    0.01
+}
+
+/// Noise and bias added to the state the controller sees (not to the plant).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NoiseConfig {
+    /// Standard deviation of the white noise on `xi` per channel (m, rad).
+    #[serde(default)]
+    pub xi_std: [f64; 8],
+    /// Standard deviation of the white noise on `xi_dot` per channel (m/s, rad/s).
+    #[serde(default)]
+    pub xi_dot_std: [f64; 8],
+    /// Constant bias on `xi` (m, rad).
+    #[serde(default)]
+    pub xi_bias: [f64; 8],
+}
+
+/// Scale factors from the nominal parameters to the plant's (1 = no mismatch).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mismatch {
+    /// Factor on the base's mass.
+    #[serde(default = "one")]
+    pub base_mass: f64,
+    /// Factor on the links' masses.
+    #[serde(default = "one")]
+    pub link_mass: f64,
+    /// Factor on every inertia.
+    #[serde(default = "one")]
+    pub inertia: f64,
+    /// Factor on the links' lengths (and centre-of-mass distances).
+    #[serde(default = "one")]
+    pub link_length: f64,
+    /// Factor on the arm's offset `p_0^B`.
+    #[serde(default = "one")]
+    pub arm_offset: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl Default for Mismatch {
+    fn default() -> Self {
+        Mismatch {
+            base_mass: 1.0,
+            link_mass: 1.0,
+            inertia: 1.0,
+            link_length: 1.0,
+            arm_offset: 1.0,
+        }
+    }
+}
+
+impl Mismatch {
+    /// The plant's parameters: `nominal` scaled by the factors.
+    pub fn apply(&self, nominal: &Params) -> Params {
+        let mut p = nominal.clone();
+        p.base.mass *= self.base_mass;
+        let scale = |m: &mut [[f64; 3]; 3], f: f64| m.iter_mut().flatten().for_each(|v| *v *= f);
+        scale(&mut p.base.inertia, self.inertia);
+        for l in [&mut p.arm.link1, &mut p.arm.link2] {
+            l.mass *= self.link_mass;
+            l.length *= self.link_length;
+            l.com *= self.link_length;
+            scale(&mut l.inertia, self.inertia);
+        }
+        p.arm.joint_offset.iter_mut().for_each(|v| *v *= self.arm_offset);
+        p
+    }
+}
+
+/// The `[effects]` table of a scenario. All off by default.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EffectsConfig {
+    /// First-order lag of the rotor thrusts, time constant (s). Off when absent.
+    #[serde(default)]
+    pub rotor_lag: Option<f64>,
+    /// External forces on the base.
+    #[serde(default)]
+    pub wind: Vec<WindConfig>,
+    /// Measurement noise and bias.
+    #[serde(default)]
+    pub noise: Option<NoiseConfig>,
+    /// Apply each command one control period late.
+    #[serde(default)]
+    pub delay: bool,
+    /// Largest random lateness of each command within its period (s), uniform in `[0, jitter]`.
+    #[serde(default)]
+    pub jitter: f64,
+    /// Parameter mismatch of the plant against the nominal parameters.
+    #[serde(default)]
+    pub mismatch: Option<Mismatch>,
+    /// Seed of the run's random generator (gusts, noise, jitter).
+    #[serde(default)]
+    pub seed: u64,
+}
+
+impl EffectsConfig {
+    /// Every broken rule, paths relative to `[effects]`. `period` and `duration` are the
+    /// scenario's (s).
+    pub fn validate(&self, period: f64, duration: f64) -> Vec<FieldError> {
+        let mut out = Vec::new();
+        let mut bad = |field: String, value: String, rule: &str| {
+            out.push(FieldError {
+                field,
+                value,
+                rule: rule.into(),
+            })
+        };
+        if let Some(tau) = self.rotor_lag {
+            if !(tau.is_finite() && tau > 0.0) {
+                bad("rotor_lag".into(), format!("{tau}"), "must be a finite time constant > 0 (s)");
+            }
+        }
+        for (i, w) in self.wind.iter().enumerate() {
+            let fin = |v: &[f64]| v.iter().all(|x| x.is_finite());
+            match w {
+                WindConfig::Constant { force } if !fin(force) => {
+                    bad(format!("wind[{i}].force"), format!("{force:?}"), "must be finite numbers (N)")
+                }
+                WindConfig::Sinusoid { amplitude, frequency, phase } => {
+                    if !fin(amplitude) || !phase.is_finite() {
+                        bad(format!("wind[{i}].amplitude"), format!("{amplitude:?}"), "must be finite numbers (N)");
+                    }
+                    if !(frequency.is_finite() && *frequency >= 0.0) {
+                        bad(format!("wind[{i}].frequency"), format!("{frequency}"), "must be a finite number >= 0 (Hz)");
+                    }
+                }
+                WindConfig::Gust { sigma, correlation_time } => {
+                    if !(fin(sigma) && sigma.iter().all(|s| *s >= 0.0)) {
+                        bad(format!("wind[{i}].sigma"), format!("{sigma:?}"), "must be finite numbers >= 0 (N)");
+                    }
+                    if !(correlation_time.is_finite() && *correlation_time > 0.0) {
+                        bad(
+                            format!("wind[{i}].correlation_time"),
+                            format!("{correlation_time}"),
+                            "must be a finite number > 0 (s)",
+                        );
+                    }
+                }
+                WindConfig::Impulse { time, impulse, duration: d } => {
+                    if !(time.is_finite() && *time >= 0.0 && *time < duration) {
+                        bad(
+                            format!("wind[{i}].time"),
+                            format!("{time}"),
+                            &format!("must lie inside the run, in [0, {duration}) s"),
+                        );
+                    }
+                    if !fin(impulse) {
+                        bad(format!("wind[{i}].impulse"), format!("{impulse:?}"), "must be finite numbers (N s)");
+                    }
+                    if !(d.is_finite() && *d > 0.0) {
+                        bad(format!("wind[{i}].duration"), format!("{d}"), "must be a finite number > 0 (s)");
+                    }
+                }
+                _ => {}
+            }
+        }
+        if let Some(n) = &self.noise {
+            for (name, v) in [("xi_std", &n.xi_std), ("xi_dot_std", &n.xi_dot_std)] {
+                if !v.iter().all(|x| x.is_finite() && *x >= 0.0) {
+                    bad(format!("noise.{name}"), format!("{v:?}"), "must be finite numbers >= 0");
+                }
+            }
+            if !n.xi_bias.iter().all(|x| x.is_finite()) {
+                bad("noise.xi_bias".into(), format!("{:?}", n.xi_bias), "must be finite numbers");
+            }
+        }
+        if !(self.jitter.is_finite() && self.jitter >= 0.0 && self.jitter < period) {
+            bad(
+                "jitter".into(),
+                format!("{}", self.jitter),
+                &format!("must be in [0, control_period = {period}) s"),
+            );
+        }
+        if let Some(m) = &self.mismatch {
+            for (name, v) in [
+                ("base_mass", m.base_mass),
+                ("link_mass", m.link_mass),
+                ("inertia", m.inertia),
+                ("link_length", m.link_length),
+                ("arm_offset", m.arm_offset),
+            ] {
+                if !(v.is_finite() && v > 0.0) {
+                    bad(format!("mismatch.{name}"), format!("{v}"), "must be a finite factor > 0");
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The external forces of a run, ready to evaluate: gusts drawn in advance, one sample per
+/// control period.
+#[derive(Debug, Clone, Default)]
+pub struct Disturbances {
+    constant: [f64; 3],
+    sinusoids: Vec<([f64; 3], f64, f64)>,
+    impulses: Vec<(f64, f64, [f64; 3])>,
+    gust: Vec<[f64; 3]>,
+    period: f64,
+}
+
+impl Disturbances {
+    /// Builds the disturbances of `cfg` for a run of `n` periods of `period` (s), drawing the
+    /// gusts from `rng`.
+    pub fn new(cfg: &[WindConfig], period: f64, n: usize, rng: &mut ChaCha8Rng) -> Disturbances {
+        let mut d = Disturbances {
+            period,
+            ..Default::default()
+        };
+        let mut gusts: Vec<([f64; 3], f64)> = Vec::new();
+        for w in cfg {
+            match w {
+                WindConfig::Constant { force } => (0..3).for_each(|i| d.constant[i] += force[i]),
+                WindConfig::Sinusoid { amplitude, frequency, phase } => {
+                    d.sinusoids.push((*amplitude, *frequency, *phase))
+                }
+                WindConfig::Impulse { time, impulse, duration } => d.impulses.push((
+                    *time,
+                    *time + *duration,
+                    [impulse[0] / duration, impulse[1] / duration, impulse[2] / duration],
+                )),
+                WindConfig::Gust { sigma, correlation_time } => gusts.push((*sigma, *correlation_time)),
+            }
+        }
+        if !gusts.is_empty() {
+            // Exact discretization of the Gauss-Markov process: x+ = a x + sigma sqrt(1 - a^2) w.
+            let mut state = vec![[0.0; 3]; gusts.len()];
+            for (g, (sigma, _)) in gusts.iter().enumerate() {
+                for i in 0..3 {
+                    let w: f64 = rng.sample(StandardNormal);
+                    state[g][i] = sigma[i] * w; // stationary start
+                }
+            }
+            d.gust.reserve(n + 1);
+            for _ in 0..=n {
+                let mut sum = [0.0; 3];
+                for (g, (sigma, tc)) in gusts.iter().enumerate() {
+                    let a = (-period / tc).exp();
+                    let b = (1.0 - a * a).sqrt();
+                    for i in 0..3 {
+                        sum[i] += state[g][i];
+                        let w: f64 = rng.sample(StandardNormal);
+                        state[g][i] = a * state[g][i] + sigma[i] * b * w;
+                    }
+                }
+                d.gust.push(sum);
+            }
+        }
+        d
+    }
+
+    /// Whether there is any external force at all.
+    pub fn is_empty(&self) -> bool {
+        self.constant == [0.0; 3] && self.sinusoids.is_empty() && self.impulses.is_empty() && self.gust.is_empty()
+    }
+
+    /// Times at which the force jumps (impulse edges), for splitting integration steps.
+    pub fn breakpoints(&self) -> impl Iterator<Item = f64> + '_ {
+        self.impulses.iter().flat_map(|(a, b, _)| [*a, *b])
+    }
+
+    /// The part of `U_ext` that is constant over an integration segment: constant wind, the
+    /// gust sample of control period `k`, and the impulses active at the segment's midpoint
+    /// `t_mid` (s) (segments are split at impulse edges, see [`Disturbances::breakpoints`]).
+    pub fn held(&self, k: usize, t_mid: f64) -> Vector8 {
+        let mut f = self.constant;
+        for (t0, t1, fi) in &self.impulses {
+            if t_mid >= *t0 && t_mid < *t1 {
+                (0..3).for_each(|i| f[i] += fi[i]);
+            }
+        }
+        if let Some(g) = self.gust.get(k.min(self.gust.len().saturating_sub(1))) {
+            (0..3).for_each(|i| f[i] += g[i]);
+        }
+        force(f)
+    }
+
+    /// Whether part of `U_ext` varies within a segment (sinusoids).
+    pub fn has_varying(&self) -> bool {
+        !self.sinusoids.is_empty()
+    }
+
+    /// The part of `U_ext` that varies continuously in time: the sinusoids at `t` (s).
+    #[inline]
+    pub fn varying(&self, t: f64) -> Vector8 {
+        let mut f = [0.0; 3];
+        for (a, fr, ph) in &self.sinusoids {
+            let s = (2.0 * std::f64::consts::PI * fr * t + ph).sin();
+            (0..3).for_each(|i| f[i] += a[i] * s);
+        }
+        force(f)
+    }
+
+    /// Control period used for the gust samples (s).
+    pub fn period(&self) -> f64 {
+        self.period
+    }
+}
+
+/// `U_ext` of a force on the base in W: `[F; 0]`.
+fn force(f: [f64; 3]) -> Vector8 {
+    let mut u = Vector8::zeros();
+    u[0] = f[0];
+    u[1] = f[1];
+    u[2] = f[2];
+    u
+}
+
+/// Adds the configured noise and bias to a measured state.
+pub fn corrupt(noise: &NoiseConfig, xi: &mut Vector8, xi_dot: &mut Vector8, rng: &mut ChaCha8Rng) {
+    for i in 0..8 {
+        let w: f64 = rng.sample(StandardNormal);
+        let v: f64 = rng.sample(StandardNormal);
+        xi[i] += noise.xi_bias[i] + noise.xi_std[i] * w;
+        xi_dot[i] += noise.xi_dot_std[i] * v;
+    }
+}

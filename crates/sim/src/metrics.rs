@@ -1,0 +1,369 @@
+//! The metrics of `scenarios.md`, computed from a [`Trace`] sampled at the control period.
+//!
+//! Integrals use the rectangle rule at the control period `T_s` (the inputs are held over
+//! each period, so for the effort and the inputs this is exact). Errors are the controller's
+//! `e = xi - xi_d` (in the `rotors` mode, roll and pitch against the filtered tilt
+//! set-points); "position" is the norm of the x, y, z errors.
+
+use crate::run::RunStatus;
+use crate::trace::Trace;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use uam_model::{idx, FieldError};
+
+/// A time window over which metrics are taken again.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Window {
+    /// Name, used as the key in `metrics.json`.
+    pub name: String,
+    /// Start (s).
+    pub start: f64,
+    /// End (s).
+    pub end: f64,
+}
+
+/// The `[metrics]` table of a scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MetricsConfig {
+    /// Windows beside the whole run (default: `transition` [40, 45] s, `payload` [50, 60] s).
+    #[serde(default = "default_windows")]
+    pub windows: Vec<Window>,
+    /// Settling band for positions (m).
+    #[serde(default = "default_band_position")]
+    pub settling_band_position: f64,
+    /// Settling band for angles (deg).
+    #[serde(default = "default_band_angle")]
+    pub settling_band_angle_deg: f64,
+    /// Cutoff of the chattering power share (Hz).
+    #[serde(default = "default_cutoff")]
+    pub chatter_cutoff_hz: f64,
+}
+
+fn default_windows() -> Vec<Window> {
+    vec![
+        Window {
+            name: "transition".into(),
+            start: 40.0,
+            end: 45.0,
+        },
+        Window {
+            name: "payload".into(),
+            start: 50.0,
+            end: 60.0,
+        },
+    ]
+}
+fn default_band_position() -> f64 {
+    0.02
+}
+fn default_band_angle() -> f64 {
+    1.0
+}
+fn default_cutoff() -> f64 {
+    5.0
+}
+
+impl Default for MetricsConfig {
+    fn default() -> Self {
+        MetricsConfig {
+            windows: default_windows(),
+            settling_band_position: default_band_position(),
+            settling_band_angle_deg: default_band_angle(),
+            chatter_cutoff_hz: default_cutoff(),
+        }
+    }
+}
+
+impl MetricsConfig {
+    /// Every broken rule, paths relative to `[metrics]`; `duration` of the run (s).
+    pub fn validate(&self, duration: f64) -> Vec<FieldError> {
+        let mut out = Vec::new();
+        for (i, w) in self.windows.iter().enumerate() {
+            if !(w.start.is_finite() && w.end.is_finite() && w.start >= 0.0 && w.end > w.start && w.end <= duration) {
+                out.push(FieldError {
+                    field: format!("windows[{i}]"),
+                    value: format!("[{}, {}]", w.start, w.end),
+                    rule: format!("must satisfy 0 <= start < end <= duration = {duration} s"),
+                });
+            }
+            if w.name.is_empty() || w.name == "full" || self.windows[..i].iter().any(|o| o.name == w.name) {
+                out.push(FieldError {
+                    field: format!("windows[{i}].name"),
+                    value: format!("{:?}", w.name),
+                    rule: "must be a non-empty name other than \"full\", unique".into(),
+                });
+            }
+        }
+        for (name, v) in [
+            ("settling_band_position", self.settling_band_position),
+            ("settling_band_angle_deg", self.settling_band_angle_deg),
+            ("chatter_cutoff_hz", self.chatter_cutoff_hz),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                out.push(FieldError {
+                    field: name.into(),
+                    value: format!("{v}"),
+                    rule: "must be a finite number > 0".into(),
+                });
+            }
+        }
+        out
+    }
+}
+
+/// Error metrics of one channel over one window.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct ErrorMetrics {
+    /// Root mean square error (m or rad).
+    pub rmse: f64,
+    /// Integral of `|e|` (m s or rad s).
+    pub iae: f64,
+    /// Integral of `t |e|` (m s^2 or rad s^2).
+    pub itae: f64,
+    /// Largest `|e|` (m or rad).
+    pub max_abs: f64,
+}
+
+/// Chattering of one input.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Chattering {
+    /// Total variation per second, `sum |f(k) - f(k-1)| / T` (N/s or N m/s).
+    pub total_variation_per_s: f64,
+    /// Share of the signal's power (mean removed) above the cutoff frequency.
+    pub hf_power_share: f64,
+}
+
+/// Metrics over one window: per channel (`x` .. `eta2`) and `position`.
+pub type WindowMetrics = BTreeMap<String, ErrorMetrics>;
+
+/// Every metric of `scenarios.md` for one run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Metrics {
+    /// How the run ended.
+    pub status: RunStatus,
+    /// Time covered by the trace (s).
+    pub duration: f64,
+    /// Over the whole run, then each window, by name (`full`, `transition`, ...).
+    pub windows: BTreeMap<String, WindowMetrics>,
+    /// Settling time per channel and `position` (s): after it `|e|` stays in the band;
+    /// `None` if it never settles.
+    pub settling_time: BTreeMap<String, Option<f64>>,
+    /// Control effort `integral |f_j|^2 dt` per input (N^2 s, N^2 m^2 s).
+    pub effort: BTreeMap<String, f64>,
+    /// Chattering per input.
+    pub chattering: BTreeMap<String, Chattering>,
+    /// Time with any actuator at its limit (s).
+    pub time_at_limit: f64,
+    /// Final gains `beta`, `alpha` per channel (the adapted ones for ANTSTW).
+    pub final_beta: Vec<f64>,
+    /// Final `alpha`.
+    pub final_alpha: Vec<f64>,
+}
+
+/// Names of the six inputs.
+pub const INPUT_NAMES: [&str; 6] = ["u1", "u2", "u3", "u4", "tau1", "tau2"];
+
+fn error_metrics(t: &[f64], e: &[f64], dt: f64) -> ErrorMetrics {
+    if e.is_empty() {
+        return ErrorMetrics::default();
+    }
+    let mut m = ErrorMetrics::default();
+    let mut sq = 0.0;
+    for (ti, ei) in t.iter().zip(e) {
+        let a = ei.abs();
+        sq += a * a;
+        m.iae += a * dt;
+        m.itae += ti * a * dt;
+        m.max_abs = m.max_abs.max(a);
+    }
+    m.rmse = (sq / e.len() as f64).sqrt();
+    m
+}
+
+/// Position error norm per row.
+fn position_error(trace: &Trace) -> Vec<f64> {
+    trace
+        .error
+        .iter()
+        .map(|e| (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt())
+        .collect()
+}
+
+/// Settling time: the first time after which `|e| <= band` for good.
+fn settling(t: &[f64], e: &[f64], band: f64) -> Option<f64> {
+    let last_out = e.iter().rposition(|v| !(v.abs() <= band));
+    match last_out {
+        None => t.first().copied(),
+        Some(i) if i + 1 < t.len() => Some(t[i + 1]),
+        Some(_) => None,
+    }
+}
+
+/// In-place iterative radix-2 FFT of `(re, im)`, length a power of two.
+fn fft(re: &mut [f64], im: &mut [f64]) {
+    let n = re.len();
+    let mut j = 0;
+    for i in 1..n {
+        let mut bit = n >> 1;
+        while j & bit != 0 {
+            j ^= bit;
+            bit >>= 1;
+        }
+        j |= bit;
+        if i < j {
+            re.swap(i, j);
+            im.swap(i, j);
+        }
+    }
+    let mut len = 2;
+    while len <= n {
+        let ang = -2.0 * std::f64::consts::PI / len as f64;
+        let (ws, wc) = ang.sin_cos();
+        for start in (0..n).step_by(len) {
+            let (mut cr, mut ci) = (1.0, 0.0);
+            for k in 0..len / 2 {
+                let (a, b) = (start + k, start + k + len / 2);
+                let (xr, xi) = (re[b] * cr - im[b] * ci, re[b] * ci + im[b] * cr);
+                re[b] = re[a] - xr;
+                im[b] = im[a] - xi;
+                re[a] += xr;
+                im[a] += xi;
+                let ncr = cr * wc - ci * ws;
+                ci = cr * ws + ci * wc;
+                cr = ncr;
+            }
+        }
+        len <<= 1;
+    }
+}
+
+/// Share of the power of `x` (sampled every `dt`, mean removed, zero-padded to a power of
+/// two) above `cutoff` (Hz).
+pub fn high_frequency_share(x: &[f64], dt: f64, cutoff: f64) -> f64 {
+    if x.len() < 4 {
+        return 0.0;
+    }
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    let n = x.len().next_power_of_two();
+    let mut re = vec![0.0; n];
+    let mut im = vec![0.0; n];
+    for (r, v) in re.iter_mut().zip(x) {
+        *r = v - mean;
+    }
+    fft(&mut re, &mut im);
+    let (mut total, mut high) = (0.0, 0.0);
+    for k in 1..=n / 2 {
+        let p = re[k] * re[k] + im[k] * im[k];
+        let f = k as f64 / (n as f64 * dt);
+        total += p;
+        if f > cutoff {
+            high += p;
+        }
+    }
+    if total > 0.0 {
+        high / total
+    } else {
+        0.0
+    }
+}
+
+/// Computes every metric of a run. `period` is the control period `T_s` (s).
+pub fn compute(trace: &Trace, status: RunStatus, period: f64, cfg: &MetricsConfig) -> Metrics {
+    let dt = period;
+    let pos = position_error(trace);
+    let chan: Vec<Vec<f64>> = (0..8).map(|i| Trace::channel(&trace.error, i)).collect();
+    let mut windows = BTreeMap::new();
+    let mut all = vec![Window {
+        name: "full".into(),
+        start: f64::NEG_INFINITY,
+        end: f64::INFINITY,
+    }];
+    all.extend(cfg.windows.iter().cloned());
+    for w in &all {
+        let a = trace.t.partition_point(|t| *t < w.start - 1e-9);
+        let b = trace.t.partition_point(|t| *t <= w.end + 1e-9);
+        let ts = &trace.t[a..b];
+        let mut wm = WindowMetrics::new();
+        for i in 0..8 {
+            wm.insert(idx::NAMES[i].to_string(), error_metrics(ts, &chan[i][a..b], dt));
+        }
+        wm.insert("position".into(), error_metrics(ts, &pos[a..b], dt));
+        windows.insert(w.name.clone(), wm);
+    }
+    let mut settling_time = BTreeMap::new();
+    let angle_band = cfg.settling_band_angle_deg.to_radians();
+    for i in 0..8 {
+        let band = if i < 3 { cfg.settling_band_position } else { angle_band };
+        settling_time.insert(idx::NAMES[i].to_string(), settling(&trace.t, &chan[i], band));
+    }
+    settling_time.insert("position".into(), settling(&trace.t, &pos, cfg.settling_band_position));
+    let mut effort = BTreeMap::new();
+    let mut chattering = BTreeMap::new();
+    let span = (trace.t.last().copied().unwrap_or(0.0) - trace.t.first().copied().unwrap_or(0.0)).max(dt);
+    for j in 0..6 {
+        let f: Vec<f64> = trace.actuators.iter().map(|a| a[j]).collect();
+        // The last row is recorded but never applied.
+        let applied = &f[..f.len().saturating_sub(1)];
+        effort.insert(INPUT_NAMES[j].to_string(), applied.iter().map(|v| v * v * dt).sum());
+        let tv: f64 = f.windows(2).map(|w| (w[1] - w[0]).abs()).sum();
+        chattering.insert(
+            INPUT_NAMES[j].to_string(),
+            Chattering {
+                total_variation_per_s: tv / span,
+                hf_power_share: high_frequency_share(&f, dt, cfg.chatter_cutoff_hz),
+            },
+        );
+    }
+    let n_applied = trace.saturated.len().saturating_sub(1);
+    let time_at_limit = trace.saturated[..n_applied].iter().filter(|s| **s).count() as f64 * dt;
+    Metrics {
+        status,
+        duration: trace.t.last().copied().unwrap_or(0.0),
+        windows,
+        settling_time,
+        effort,
+        chattering,
+        time_at_limit,
+        final_beta: trace.beta.last().map(|b| b.to_vec()).unwrap_or_default(),
+        final_alpha: trace.alpha.last().map(|b| b.to_vec()).unwrap_or_default(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn error_metrics_of_a_known_signal() {
+        // e = 0.1 constant over 10 s at dt = 0.01
+        let t: Vec<f64> = (0..1000).map(|k| k as f64 * 0.01).collect();
+        let e = vec![-0.1; 1000];
+        let m = error_metrics(&t, &e, 0.01);
+        assert!((m.rmse - 0.1).abs() < 1e-12);
+        assert!((m.iae - 1.0).abs() < 1e-9);
+        assert!((m.itae - 0.1 * 0.01 * t.iter().sum::<f64>()).abs() < 1e-9);
+        assert_eq!(m.max_abs, 0.1);
+    }
+
+    #[test]
+    fn settling_time_is_the_last_exit() {
+        let t = [0.0, 1.0, 2.0, 3.0, 4.0];
+        assert_eq!(settling(&t, &[1.0, 0.0, 1.0, 0.0, 0.0], 0.5), Some(3.0));
+        assert_eq!(settling(&t, &[0.0; 5], 0.5), Some(0.0));
+        assert_eq!(settling(&t, &[0.0, 0.0, 0.0, 0.0, 1.0], 0.5), None);
+    }
+
+    #[test]
+    fn hf_share_separates_tones() {
+        let dt = 0.01;
+        let low: Vec<f64> = (0..6000).map(|k| (2.0 * std::f64::consts::PI * 1.0 * k as f64 * dt).sin()).collect();
+        let high: Vec<f64> = (0..6000).map(|k| (2.0 * std::f64::consts::PI * 20.0 * k as f64 * dt).sin()).collect();
+        assert!(high_frequency_share(&low, dt, 5.0) < 0.01);
+        assert!(high_frequency_share(&high, dt, 5.0) > 0.99);
+        let mix: Vec<f64> = low.iter().zip(&high).map(|(a, b)| a + b).collect();
+        let s = high_frequency_share(&mix, dt, 5.0);
+        assert!((s - 0.5).abs() < 0.02, "{s}");
+    }
+}
