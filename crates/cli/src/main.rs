@@ -1,1 +1,59 @@
-fn main() {}
+//! `uam`: simulate and control an unmanned aerial manipulator (a quadrotor with a two-joint
+//! arm), reproducing Riache, Kidouche & Rezoug (2019) and going beyond it.
+//!
+//! Exit codes: 0 success, 1 a run failed (diverged), 2 bad input (files, values, arguments).
+
+mod replay_cmd;
+mod run_cmd;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Simulate and control an unmanned aerial manipulator (quadrotor + 2-joint arm).
+#[derive(Parser)]
+#[command(name = "uam", version, about, long_about = None)]
+struct Cli {
+    /// What to do; with none, `run` on the paper's scenarios.
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run scenarios (default: the paper's three) and write figures, tables and traces.
+    Run(run_cmd::RunArgs),
+    /// Replay inputs open loop from rest at the origin and write the states (model.md).
+    Replay(replay_cmd::ReplayArgs),
+}
+
+/// How a command ended, mapped to the process's exit code.
+pub enum Outcome {
+    /// Everything ran (exit 0).
+    Success,
+    /// A run failed, e.g. diverged (exit 1).
+    RunFailed,
+}
+
+/// An error the user can act on (exit 2), or an unexpected one (exit 2 as well, with its
+/// chain).
+pub type CliResult = anyhow::Result<Outcome>;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        None => run_cmd::run(&run_cmd::RunArgs {
+            out: "out".into(),
+            ..Default::default()
+        }),
+        Some(Command::Run(a)) => run_cmd::run(&a),
+        Some(Command::Replay(a)) => replay_cmd::run(&a),
+    };
+    match result {
+        Ok(Outcome::Success) => ExitCode::from(0),
+        Ok(Outcome::RunFailed) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -120,7 +120,10 @@ impl Mismatch {
             l.com *= self.link_length;
             scale(&mut l.inertia, self.inertia);
         }
-        p.arm.joint_offset.iter_mut().for_each(|v| *v *= self.arm_offset);
+        p.arm
+            .joint_offset
+            .iter_mut()
+            .for_each(|v| *v *= self.arm_offset);
         p
     }
 }
@@ -166,26 +169,51 @@ impl EffectsConfig {
         };
         if let Some(tau) = self.rotor_lag {
             if !(tau.is_finite() && tau > 0.0) {
-                bad("rotor_lag".into(), format!("{tau}"), "must be a finite time constant > 0 (s)");
+                bad(
+                    "rotor_lag".into(),
+                    format!("{tau}"),
+                    "must be a finite time constant > 0 (s)",
+                );
             }
         }
         for (i, w) in self.wind.iter().enumerate() {
             let fin = |v: &[f64]| v.iter().all(|x| x.is_finite());
             match w {
-                WindConfig::Constant { force } if !fin(force) => {
-                    bad(format!("wind[{i}].force"), format!("{force:?}"), "must be finite numbers (N)")
-                }
-                WindConfig::Sinusoid { amplitude, frequency, phase } => {
+                WindConfig::Constant { force } if !fin(force) => bad(
+                    format!("wind[{i}].force"),
+                    format!("{force:?}"),
+                    "must be finite numbers (N)",
+                ),
+                WindConfig::Sinusoid {
+                    amplitude,
+                    frequency,
+                    phase,
+                } => {
                     if !fin(amplitude) || !phase.is_finite() {
-                        bad(format!("wind[{i}].amplitude"), format!("{amplitude:?}"), "must be finite numbers (N)");
+                        bad(
+                            format!("wind[{i}].amplitude"),
+                            format!("{amplitude:?}"),
+                            "must be finite numbers (N)",
+                        );
                     }
                     if !(frequency.is_finite() && *frequency >= 0.0) {
-                        bad(format!("wind[{i}].frequency"), format!("{frequency}"), "must be a finite number >= 0 (Hz)");
+                        bad(
+                            format!("wind[{i}].frequency"),
+                            format!("{frequency}"),
+                            "must be a finite number >= 0 (Hz)",
+                        );
                     }
                 }
-                WindConfig::Gust { sigma, correlation_time } => {
+                WindConfig::Gust {
+                    sigma,
+                    correlation_time,
+                } => {
                     if !(fin(sigma) && sigma.iter().all(|s| *s >= 0.0)) {
-                        bad(format!("wind[{i}].sigma"), format!("{sigma:?}"), "must be finite numbers >= 0 (N)");
+                        bad(
+                            format!("wind[{i}].sigma"),
+                            format!("{sigma:?}"),
+                            "must be finite numbers >= 0 (N)",
+                        );
                     }
                     if !(correlation_time.is_finite() && *correlation_time > 0.0) {
                         bad(
@@ -195,7 +223,11 @@ impl EffectsConfig {
                         );
                     }
                 }
-                WindConfig::Impulse { time, impulse, duration: d } => {
+                WindConfig::Impulse {
+                    time,
+                    impulse,
+                    duration: d,
+                } => {
                     if !(time.is_finite() && *time >= 0.0 && *time < duration) {
                         bad(
                             format!("wind[{i}].time"),
@@ -204,10 +236,18 @@ impl EffectsConfig {
                         );
                     }
                     if !fin(impulse) {
-                        bad(format!("wind[{i}].impulse"), format!("{impulse:?}"), "must be finite numbers (N s)");
+                        bad(
+                            format!("wind[{i}].impulse"),
+                            format!("{impulse:?}"),
+                            "must be finite numbers (N s)",
+                        );
                     }
                     if !(d.is_finite() && *d > 0.0) {
-                        bad(format!("wind[{i}].duration"), format!("{d}"), "must be a finite number > 0 (s)");
+                        bad(
+                            format!("wind[{i}].duration"),
+                            format!("{d}"),
+                            "must be a finite number > 0 (s)",
+                        );
                     }
                 }
                 _ => {}
@@ -216,11 +256,19 @@ impl EffectsConfig {
         if let Some(n) = &self.noise {
             for (name, v) in [("xi_std", &n.xi_std), ("xi_dot_std", &n.xi_dot_std)] {
                 if !v.iter().all(|x| x.is_finite() && *x >= 0.0) {
-                    bad(format!("noise.{name}"), format!("{v:?}"), "must be finite numbers >= 0");
+                    bad(
+                        format!("noise.{name}"),
+                        format!("{v:?}"),
+                        "must be finite numbers >= 0",
+                    );
                 }
             }
             if !n.xi_bias.iter().all(|x| x.is_finite()) {
-                bad("noise.xi_bias".into(), format!("{:?}", n.xi_bias), "must be finite numbers");
+                bad(
+                    "noise.xi_bias".into(),
+                    format!("{:?}", n.xi_bias),
+                    "must be finite numbers",
+                );
             }
         }
         if !(self.jitter.is_finite() && self.jitter >= 0.0 && self.jitter < period) {
@@ -239,7 +287,11 @@ impl EffectsConfig {
                 ("arm_offset", m.arm_offset),
             ] {
                 if !(v.is_finite() && v > 0.0) {
-                    bad(format!("mismatch.{name}"), format!("{v}"), "must be a finite factor > 0");
+                    bad(
+                        format!("mismatch.{name}"),
+                        format!("{v}"),
+                        "must be a finite factor > 0",
+                    );
                 }
             }
         }
@@ -270,15 +322,28 @@ impl Disturbances {
         for w in cfg {
             match w {
                 WindConfig::Constant { force } => (0..3).for_each(|i| d.constant[i] += force[i]),
-                WindConfig::Sinusoid { amplitude, frequency, phase } => {
-                    d.sinusoids.push((*amplitude, *frequency, *phase))
-                }
-                WindConfig::Impulse { time, impulse, duration } => d.impulses.push((
+                WindConfig::Sinusoid {
+                    amplitude,
+                    frequency,
+                    phase,
+                } => d.sinusoids.push((*amplitude, *frequency, *phase)),
+                WindConfig::Impulse {
+                    time,
+                    impulse,
+                    duration,
+                } => d.impulses.push((
                     *time,
                     *time + *duration,
-                    [impulse[0] / duration, impulse[1] / duration, impulse[2] / duration],
+                    [
+                        impulse[0] / duration,
+                        impulse[1] / duration,
+                        impulse[2] / duration,
+                    ],
                 )),
-                WindConfig::Gust { sigma, correlation_time } => gusts.push((*sigma, *correlation_time)),
+                WindConfig::Gust {
+                    sigma,
+                    correlation_time,
+                } => gusts.push((*sigma, *correlation_time)),
             }
         }
         if !gusts.is_empty() {
@@ -310,7 +375,10 @@ impl Disturbances {
 
     /// Whether there is any external force at all.
     pub fn is_empty(&self) -> bool {
-        self.constant == [0.0; 3] && self.sinusoids.is_empty() && self.impulses.is_empty() && self.gust.is_empty()
+        self.constant == [0.0; 3]
+            && self.sinusoids.is_empty()
+            && self.impulses.is_empty()
+            && self.gust.is_empty()
     }
 
     /// Times at which the force jumps (impulse edges), for splitting integration steps.

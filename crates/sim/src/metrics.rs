@@ -81,14 +81,22 @@ impl MetricsConfig {
     pub fn validate(&self, duration: f64) -> Vec<FieldError> {
         let mut out = Vec::new();
         for (i, w) in self.windows.iter().enumerate() {
-            if !(w.start.is_finite() && w.end.is_finite() && w.start >= 0.0 && w.end > w.start && w.end <= duration) {
+            if !(w.start.is_finite()
+                && w.end.is_finite()
+                && w.start >= 0.0
+                && w.end > w.start
+                && w.end <= duration)
+            {
                 out.push(FieldError {
                     field: format!("windows[{i}]"),
                     value: format!("[{}, {}]", w.start, w.end),
                     rule: format!("must satisfy 0 <= start < end <= duration = {duration} s"),
                 });
             }
-            if w.name.is_empty() || w.name == "full" || self.windows[..i].iter().any(|o| o.name == w.name) {
+            if w.name.is_empty()
+                || w.name == "full"
+                || self.windows[..i].iter().any(|o| o.name == w.name)
+            {
                 out.push(FieldError {
                     field: format!("windows[{i}].name"),
                     value: format!("{:?}", w.name),
@@ -285,9 +293,15 @@ pub fn compute(trace: &Trace, status: RunStatus, period: f64, cfg: &MetricsConfi
         let a = trace.t.partition_point(|t| *t < w.start - 1e-9);
         let b = trace.t.partition_point(|t| *t <= w.end + 1e-9);
         let ts = &trace.t[a..b];
+        if ts.is_empty() {
+            continue; // a window the run never reached (it diverged before)
+        }
         let mut wm = WindowMetrics::new();
         for i in 0..8 {
-            wm.insert(idx::NAMES[i].to_string(), error_metrics(ts, &chan[i][a..b], dt));
+            wm.insert(
+                idx::NAMES[i].to_string(),
+                error_metrics(ts, &chan[i][a..b], dt),
+            );
         }
         wm.insert("position".into(), error_metrics(ts, &pos[a..b], dt));
         windows.insert(w.name.clone(), wm);
@@ -295,18 +309,32 @@ pub fn compute(trace: &Trace, status: RunStatus, period: f64, cfg: &MetricsConfi
     let mut settling_time = BTreeMap::new();
     let angle_band = cfg.settling_band_angle_deg.to_radians();
     for i in 0..8 {
-        let band = if i < 3 { cfg.settling_band_position } else { angle_band };
-        settling_time.insert(idx::NAMES[i].to_string(), settling(&trace.t, &chan[i], band));
+        let band = if i < 3 {
+            cfg.settling_band_position
+        } else {
+            angle_band
+        };
+        settling_time.insert(
+            idx::NAMES[i].to_string(),
+            settling(&trace.t, &chan[i], band),
+        );
     }
-    settling_time.insert("position".into(), settling(&trace.t, &pos, cfg.settling_band_position));
+    settling_time.insert(
+        "position".into(),
+        settling(&trace.t, &pos, cfg.settling_band_position),
+    );
     let mut effort = BTreeMap::new();
     let mut chattering = BTreeMap::new();
-    let span = (trace.t.last().copied().unwrap_or(0.0) - trace.t.first().copied().unwrap_or(0.0)).max(dt);
+    let span =
+        (trace.t.last().copied().unwrap_or(0.0) - trace.t.first().copied().unwrap_or(0.0)).max(dt);
     for j in 0..6 {
         let f: Vec<f64> = trace.actuators.iter().map(|a| a[j]).collect();
         // The last row is recorded but never applied.
         let applied = &f[..f.len().saturating_sub(1)];
-        effort.insert(INPUT_NAMES[j].to_string(), applied.iter().map(|v| v * v * dt).sum());
+        effort.insert(
+            INPUT_NAMES[j].to_string(),
+            applied.iter().map(|v| v * v * dt).sum(),
+        );
         let tv: f64 = f.windows(2).map(|w| (w[1] - w[0]).abs()).sum();
         chattering.insert(
             INPUT_NAMES[j].to_string(),
@@ -358,8 +386,12 @@ mod tests {
     #[test]
     fn hf_share_separates_tones() {
         let dt = 0.01;
-        let low: Vec<f64> = (0..6000).map(|k| (2.0 * std::f64::consts::PI * 1.0 * k as f64 * dt).sin()).collect();
-        let high: Vec<f64> = (0..6000).map(|k| (2.0 * std::f64::consts::PI * 20.0 * k as f64 * dt).sin()).collect();
+        let low: Vec<f64> = (0..6000)
+            .map(|k| (2.0 * std::f64::consts::PI * 1.0 * k as f64 * dt).sin())
+            .collect();
+        let high: Vec<f64> = (0..6000)
+            .map(|k| (2.0 * std::f64::consts::PI * 20.0 * k as f64 * dt).sin())
+            .collect();
         assert!(high_frequency_share(&low, dt, 5.0) < 0.01);
         assert!(high_frequency_share(&high, dt, 5.0) > 0.99);
         let mix: Vec<f64> = low.iter().zip(&high).map(|(a, b)| a + b).collect();

@@ -105,7 +105,11 @@ impl ReferenceConfig {
                 joints,
             } => {
                 if !finite(position) || !yaw.is_finite() || !finite(joints) {
-                    bad("position".into(), format!("{position:?}"), "must be finite numbers");
+                    bad(
+                        "position".into(),
+                        format!("{position:?}"),
+                        "must be finite numbers",
+                    );
                 }
             }
             ReferenceConfig::Waypoints { points } => {
@@ -114,10 +118,18 @@ impl ReferenceConfig {
                 }
                 for (i, p) in points.iter().enumerate() {
                     if !finite(&p.position) || !p.yaw.is_finite() || !finite(&p.joints) {
-                        bad(format!("points[{i}].position"), format!("{:?}", p.position), "must be finite numbers");
+                        bad(
+                            format!("points[{i}].position"),
+                            format!("{:?}", p.position),
+                            "must be finite numbers",
+                        );
                     }
                     if i == 0 && p.t != 0.0 {
-                        bad(format!("points[{i}].t"), format!("{}", p.t), "the first waypoint must be at t = 0");
+                        bad(
+                            format!("points[{i}].t"),
+                            format!("{}", p.t),
+                            "the first waypoint must be at t = 0",
+                        );
                     }
                     if i > 0 && !(p.t > points[i - 1].t) {
                         bad(
@@ -136,16 +148,32 @@ impl ReferenceConfig {
                 ramp,
             } => {
                 if !finite(center) || !z.is_finite() {
-                    bad("center".into(), format!("{center:?}"), "must be finite numbers");
+                    bad(
+                        "center".into(),
+                        format!("{center:?}"),
+                        "must be finite numbers",
+                    );
                 }
                 if !(radius.is_finite() && *radius > 0.0) {
-                    bad("radius".into(), format!("{radius}"), "must be a finite number > 0");
+                    bad(
+                        "radius".into(),
+                        format!("{radius}"),
+                        "must be a finite number > 0",
+                    );
                 }
                 if !omega.is_finite() {
-                    bad("omega".into(), format!("{omega}"), "must be a finite number");
+                    bad(
+                        "omega".into(),
+                        format!("{omega}"),
+                        "must be a finite number",
+                    );
                 }
                 if !(ramp.is_finite() && *ramp >= 0.0) {
-                    bad("ramp".into(), format!("{ramp}"), "must be a finite number >= 0");
+                    bad(
+                        "ramp".into(),
+                        format!("{ramp}"),
+                        "must be a finite number >= 0",
+                    );
                 }
             }
         }
@@ -163,7 +191,10 @@ impl ReferenceConfig {
             } => Box::new(Setpoint(pose(position, *yaw, joints))),
             ReferenceConfig::Waypoints { points } => Box::new(Waypoints {
                 times: points.iter().map(|p| p.t).collect(),
-                poses: points.iter().map(|p| pose(&p.position, p.yaw, &p.joints)).collect(),
+                poses: points
+                    .iter()
+                    .map(|p| pose(&p.position, p.yaw, &p.joints))
+                    .collect(),
             }),
             ReferenceConfig::Circle {
                 center,
@@ -316,10 +347,22 @@ impl Trajectory for Circle {
             let (s, sd, _) = quintic(u);
             // Integral of s(u) du = 2.5u^4 - 3u^5 + u^6.
             let int = 2.5 * u.powi(4) - 3.0 * u.powi(5) + u.powi(6);
-            (self.omega * self.ramp * int, self.omega * s, self.omega * sd / self.ramp)
+            (
+                self.omega * self.ramp * int,
+                self.omega * s,
+                self.omega * sd / self.ramp,
+            )
         } else {
-            let offset = if self.ramp > 0.0 { self.omega * self.ramp * 0.5 } else { 0.0 };
-            (offset + self.omega * (t - self.ramp.max(0.0)), self.omega, 0.0)
+            let offset = if self.ramp > 0.0 {
+                self.omega * self.ramp * 0.5
+            } else {
+                0.0
+            };
+            (
+                offset + self.omega * (t - self.ramp.max(0.0)),
+                self.omega,
+                0.0,
+            )
         };
         let (s, c) = ph.sin_cos();
         let r = self.radius;
@@ -350,8 +393,16 @@ mod tests {
             let (a, b, c) = (tr.sample(t - h), tr.sample(t), tr.sample(t + h));
             let v = (c.xi - a.xi) / (2.0 * h);
             let acc = (c.xi_dot - a.xi_dot) / (2.0 * h);
-            assert!((v - b.xi_dot).amax() < 1e-6, "t={t}: velocity {v} vs {}", b.xi_dot);
-            assert!((acc - b.xi_ddot).amax() < 1e-5, "t={t}: accel {acc} vs {}", b.xi_ddot);
+            assert!(
+                (v - b.xi_dot).amax() < 1e-6,
+                "t={t}: velocity {v} vs {}",
+                b.xi_dot
+            );
+            assert!(
+                (acc - b.xi_ddot).amax() < 1e-5,
+                "t={t}: accel {acc} vs {}",
+                b.xi_ddot
+            );
         }
     }
 
@@ -373,9 +424,24 @@ mod tests {
     fn waypoints_pass_through_points_smoothly() {
         let cfg = ReferenceConfig::Waypoints {
             points: vec![
-                Waypoint { t: 0.0, position: [0.0, 0.0, 0.0], yaw: 0.0, joints: [0.0, 0.0] },
-                Waypoint { t: 2.0, position: [1.0, 0.0, 2.0], yaw: 0.5, joints: [0.3, 0.0] },
-                Waypoint { t: 5.0, position: [1.0, 1.0, 2.0], yaw: 0.0, joints: [0.0, 0.2] },
+                Waypoint {
+                    t: 0.0,
+                    position: [0.0, 0.0, 0.0],
+                    yaw: 0.0,
+                    joints: [0.0, 0.0],
+                },
+                Waypoint {
+                    t: 2.0,
+                    position: [1.0, 0.0, 2.0],
+                    yaw: 0.5,
+                    joints: [0.3, 0.0],
+                },
+                Waypoint {
+                    t: 5.0,
+                    position: [1.0, 1.0, 2.0],
+                    yaw: 0.0,
+                    joints: [0.0, 0.2],
+                },
             ],
         };
         assert!(cfg.validate().is_empty());
@@ -388,7 +454,13 @@ mod tests {
 
     #[test]
     fn circle_starts_from_rest_and_reaches_speed() {
-        let cfg = ReferenceConfig::Circle { center: [0.0, 0.0], z: 2.0, radius: 1.0, omega: 0.5, ramp: 2.0 };
+        let cfg = ReferenceConfig::Circle {
+            center: [0.0, 0.0],
+            z: 2.0,
+            radius: 1.0,
+            omega: 0.5,
+            ramp: 2.0,
+        };
         let tr = cfg.build();
         assert!(tr.sample(0.0).xi_dot.amax() < 1e-15);
         let v = tr.sample(10.0).xi_dot;
@@ -400,8 +472,18 @@ mod tests {
     fn invalid_waypoints_are_reported() {
         let cfg = ReferenceConfig::Waypoints {
             points: vec![
-                Waypoint { t: 1.0, position: [0.0; 3], yaw: 0.0, joints: [0.0; 2] },
-                Waypoint { t: 0.5, position: [0.0; 3], yaw: 0.0, joints: [0.0; 2] },
+                Waypoint {
+                    t: 1.0,
+                    position: [0.0; 3],
+                    yaw: 0.0,
+                    joints: [0.0; 2],
+                },
+                Waypoint {
+                    t: 0.5,
+                    position: [0.0; 3],
+                    yaw: 0.0,
+                    joints: [0.0; 2],
+                },
             ],
         };
         let fields: Vec<_> = cfg.validate().into_iter().map(|e| e.field).collect();

@@ -75,7 +75,9 @@ impl std::fmt::Display for Divergence {
         match self {
             Divergence::NonFinite => write!(f, "non-finite state"),
             Divergence::Attitude { angle } => write!(f, "attitude {angle:.3} rad beyond the limit"),
-            Divergence::PositionError { error } => write!(f, "position error {error:.3} m beyond the bound"),
+            Divergence::PositionError { error } => {
+                write!(f, "position error {error:.3} m beyond the bound")
+            }
             Divergence::StepUnderflow => write!(f, "integrator step underflow"),
         }
     }
@@ -162,7 +164,9 @@ pub fn simulate(spec: &RunSpec<'_>, controller: &mut dyn Controller) -> RunResul
     let eff = spec.effects;
     let mut rng = ChaCha8Rng::seed_from_u64(eff.seed);
     let disturbances = Disturbances::new(&eff.wind, spec.period, n, &mut rng);
-    let with_payload = spec.payload.map(|p| (p.time, spec.plant.with_payload(p.mass)));
+    let with_payload = spec
+        .payload
+        .map(|p| (p.time, spec.plant.with_payload(p.mass)));
     let mixer = Mixer::new(spec.plant.params());
     let mut integ = Integrator::new(spec.integrator);
     let mut trace = Trace::with_capacity(n + 1);
@@ -243,7 +247,11 @@ pub fn simulate(spec: &RunSpec<'_>, controller: &mut dyn Controller) -> RunResul
                 mixer,
                 input,
                 external: disturbances.held(k, 0.5 * (ta + tb)),
-                varying: if disturbances.has_varying() { Some(&disturbances) } else { None },
+                varying: if disturbances.has_varying() {
+                    Some(&disturbances)
+                } else {
+                    None
+                },
             };
             match integ.advance(&plant, ta, &x, tb, |_, _| {}) {
                 Ok(xn) => x = xn,
@@ -276,7 +284,9 @@ pub fn simulate(spec: &RunSpec<'_>, controller: &mut dyn Controller) -> RunResul
         }
         let (xi, _) = split(&x);
         let r = spec.reference.sample(t1);
-        let pos_err = ((xi[0] - r.xi[0]).powi(2) + (xi[1] - r.xi[1]).powi(2) + (xi[2] - r.xi[2]).powi(2)).sqrt();
+        let pos_err =
+            ((xi[0] - r.xi[0]).powi(2) + (xi[1] - r.xi[1]).powi(2) + (xi[2] - r.xi[2]).powi(2))
+                .sqrt();
         let tilt = xi[3].abs().max(xi[4].abs());
         let why = if !x.iter().all(|v| v.is_finite()) {
             Some(Divergence::NonFinite)

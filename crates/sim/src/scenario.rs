@@ -9,9 +9,9 @@ use crate::config::{parse_toml, read_text, ConfigError, Problem};
 use crate::effects::EffectsConfig;
 use crate::integrate::IntegratorKind;
 use crate::metrics::{self, Metrics, MetricsConfig};
+use crate::plant::join;
 use crate::reference::ReferenceConfig;
 use crate::run::{simulate, DivergenceLimits, Payload, RunResult, RunSpec};
-use crate::plant::join;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -142,6 +142,11 @@ pub struct ScenarioFile {
     /// Which outputs to write.
     #[serde(default)]
     pub outputs: Outputs,
+    /// Names of controllers whose runs are expected to diverge (a finding the scenario
+    /// shows, such as the `printed` gains): their divergence does not count as a failed
+    /// run, and their completing does.
+    #[serde(default)]
+    pub expect_diverged: Vec<String>,
 }
 
 fn default_duration() -> f64 {
@@ -150,7 +155,11 @@ fn default_duration() -> f64 {
 
 fn prefix(p: &str, errs: Vec<FieldError>) -> impl Iterator<Item = FieldError> + '_ {
     errs.into_iter().map(move |mut e| {
-        e.field = if e.field.is_empty() { p.to_string() } else { format!("{p}.{}", e.field) };
+        e.field = if e.field.is_empty() {
+            p.to_string()
+        } else {
+            format!("{p}.{}", e.field)
+        };
         e
     })
 }
@@ -168,35 +177,61 @@ impl ScenarioFile {
             })
         };
         if self.name.trim().is_empty() || self.name.contains(['/', '\\']) {
-            bad("name", format!("{:?}", self.name), "must be a non-empty name without path separators".into());
+            bad(
+                "name",
+                format!("{:?}", self.name),
+                "must be a non-empty name without path separators".into(),
+            );
         }
         let d = self.duration;
         if !(d.is_finite() && d > 0.0) {
-            bad("duration", format!("{d}"), "must be a finite number > 0 (s)".into());
+            bad(
+                "duration",
+                format!("{d}"),
+                "must be a finite number > 0 (s)".into(),
+            );
         }
         let ts = self.timing.control_period;
         if !(ts.is_finite() && ts > 0.0) {
-            bad("timing.control_period", format!("{ts}"), "must be a finite number > 0 (s)".into());
+            bad(
+                "timing.control_period",
+                format!("{ts}"),
+                "must be a finite number > 0 (s)".into(),
+            );
         }
         match self.timing.integrator {
             IntegratorKind::Rk4 { step } => {
                 if !(step.is_finite() && step > 0.0) {
-                    bad("timing.integrator.step", format!("{step}"), "must be a finite number > 0 (s)".into());
+                    bad(
+                        "timing.integrator.step",
+                        format!("{step}"),
+                        "must be a finite number > 0 (s)".into(),
+                    );
                 } else if ts.is_finite() && ts > 0.0 {
                     let r = ts / step;
                     if r < 1.0 - 1e-9 || (r - r.round()).abs() > 1e-6 * r {
                         bad(
                             "timing.control_period",
                             format!("{ts}"),
-                            format!("must be a positive whole multiple of the integrator step {step} s"),
+                            format!(
+                                "must be a positive whole multiple of the integrator step {step} s"
+                            ),
                         );
                     }
                 }
             }
-            IntegratorKind::DormandPrince45 { rtol, atol, max_step } => {
+            IntegratorKind::DormandPrince45 {
+                rtol,
+                atol,
+                max_step,
+            } => {
                 for (n, v) in [("rtol", rtol), ("atol", atol), ("max_step", max_step)] {
                     if !(v.is_finite() && v > 0.0) {
-                        bad(&format!("timing.integrator.{n}"), format!("{v}"), "must be a finite number > 0".into());
+                        bad(
+                            &format!("timing.integrator.{n}"),
+                            format!("{v}"),
+                            "must be a finite number > 0".into(),
+                        );
                     }
                 }
             }
@@ -204,7 +239,11 @@ impl ScenarioFile {
         if d.is_finite() && ts.is_finite() && ts > 0.0 && d > 0.0 {
             let r = d / ts;
             if (r - r.round()).abs() > 1e-6 * r.max(1.0) {
-                bad("duration", format!("{d}"), format!("must be a whole number of control periods ({ts} s)"));
+                bad(
+                    "duration",
+                    format!("{d}"),
+                    format!("must be a whole number of control periods ({ts} s)"),
+                );
             }
         }
         let mut payloads = 0;
@@ -213,7 +252,11 @@ impl ScenarioFile {
                 Event::Payload { time, mass } => {
                     payloads += 1;
                     if payloads > 1 {
-                        bad(&format!("events[{i}]"), "payload".into(), "at most one payload event".into());
+                        bad(
+                            &format!("events[{i}]"),
+                            "payload".into(),
+                            "at most one payload event".into(),
+                        );
                     }
                     if !(time.is_finite() && *time >= 0.0 && *time <= d) {
                         bad(
@@ -223,17 +266,26 @@ impl ScenarioFile {
                         );
                     }
                     if !(mass.is_finite() && *mass > 0.0) {
-                        bad(&format!("events[{i}].mass"), format!("{mass}"), "must be a finite number > 0 (kg)".into());
+                        bad(
+                            &format!("events[{i}].mass"),
+                            format!("{mass}"),
+                            "must be a finite number > 0 (kg)".into(),
+                        );
                     }
                 }
             }
         }
-        for (n, v) in [("initial.xi", &self.initial.xi), ("initial.xi_dot", &self.initial.xi_dot)] {
+        for (n, v) in [
+            ("initial.xi", &self.initial.xi),
+            ("initial.xi_dot", &self.initial.xi_dot),
+        ] {
             if !v.iter().all(|x| x.is_finite()) {
                 bad(n, format!("{v:?}"), "must be finite numbers".into());
             }
         }
-        if !(self.limits.max_attitude > 0.0 && self.limits.max_attitude < std::f64::consts::FRAC_PI_2) {
+        if !(self.limits.max_attitude > 0.0
+            && self.limits.max_attitude < std::f64::consts::FRAC_PI_2)
+        {
             bad(
                 "limits.max_attitude",
                 format!("{}", self.limits.max_attitude),
@@ -248,7 +300,11 @@ impl ScenarioFile {
             );
         }
         if self.controllers.is_empty() {
-            bad("controllers", "[]".into(), "needs at least one [[controllers]] table".into());
+            bad(
+                "controllers",
+                "[]".into(),
+                "needs at least one [[controllers]] table".into(),
+            );
         }
         let mut names: Vec<&str> = Vec::new();
         for (i, c) in self.controllers.iter().enumerate() {
@@ -262,6 +318,15 @@ impl ScenarioFile {
                 });
             }
             names.push(&c.name);
+        }
+        for (i, n) in self.expect_diverged.iter().enumerate() {
+            if !self.controllers.iter().any(|c| &c.name == n) {
+                out.push(FieldError {
+                    field: format!("expect_diverged[{i}]"),
+                    value: format!("{n:?}"),
+                    rule: "must name a controller of this scenario".into(),
+                });
+            }
         }
         out.extend(prefix("reference", self.reference.validate()));
         out.extend(prefix("effects", self.effects.validate(ts, d)));
@@ -281,6 +346,15 @@ pub struct Scenario {
     pub plant_params: Params,
     /// Nominal parameters per controller.
     pub nominal_params: Vec<Params>,
+}
+
+impl ControllerRun {
+    /// Whether the run ended as the scenario expects (completed, or diverged when listed in
+    /// `expect_diverged`).
+    pub fn as_expected(&self, scenario: &ScenarioFile) -> bool {
+        let expect_div = scenario.expect_diverged.contains(&self.name);
+        self.result.status.is_completed() != expect_div
+    }
 }
 
 /// The result of one controller in a scenario.
@@ -313,7 +387,8 @@ impl Scenario {
 
     /// As [`Scenario::load`], from text (`path` names it and anchors relative paths).
     pub fn from_text(path: &Path, text: &str) -> Result<Scenario, Vec<ConfigError>> {
-        let file: ScenarioFile = parse_toml(path, text, ScenarioFile::validate).map_err(|e| vec![e])?;
+        let file: ScenarioFile =
+            parse_toml(path, text, ScenarioFile::validate).map_err(|e| vec![e])?;
         let base = path.parent().unwrap_or(Path::new("."));
         let mut errors = Vec::new();
         let mut load = |p: &Option<PathBuf>, field: &str, fallback: &Params| -> Params {
@@ -326,14 +401,19 @@ impl Scenario {
                         Err(mut e) => {
                             if e.problems.iter().all(|p| p.line == 0) {
                                 // The file itself is missing: say where it was named.
-                                let (line, column) = crate::config::SourceMap::new(text).locate(field);
+                                let (line, column) =
+                                    crate::config::SourceMap::new(text).locate(field);
                                 e = ConfigError {
                                     file: path.to_path_buf(),
                                     problems: vec![Problem {
                                         line,
                                         column,
                                         field: field.into(),
-                                        message: format!("{}: {}", full.display(), e.problems[0].message),
+                                        message: format!(
+                                            "{}: {}",
+                                            full.display(),
+                                            e.problems[0].message
+                                        ),
                                     }],
                                 };
                             }
@@ -381,7 +461,10 @@ impl Scenario {
         let plant = self.plant_model();
         let reference = f.reference.build();
         let payload = f.events.iter().find_map(|e| match e {
-            Event::Payload { time, mass } => Some(Payload { time: *time, mass: *mass }),
+            Event::Payload { time, mass } => Some(Payload {
+                time: *time,
+                mass: *mass,
+            }),
         });
         let spec = RunSpec {
             plant: &plant,
@@ -392,12 +475,21 @@ impl Scenario {
             payload,
             effects: &f.effects,
             limits: f.limits,
-            initial: join(&Vector8::from(f.initial.xi), &Vector8::from(f.initial.xi_dot)),
+            initial: join(
+                &Vector8::from(f.initial.xi),
+                &Vector8::from(f.initial.xi_dot),
+            ),
         };
         let cfg = &f.controllers[i];
-        let mut controller = build_controller(cfg, &self.nominal_params[i], f.timing.control_period);
+        let mut controller =
+            build_controller(cfg, &self.nominal_params[i], f.timing.control_period);
         let result = simulate(&spec, controller.as_mut());
-        let metrics = metrics::compute(&result.trace, result.status, f.timing.control_period, &f.metrics);
+        let metrics = metrics::compute(
+            &result.trace,
+            result.status,
+            f.timing.control_period,
+            &f.metrics,
+        );
         ControllerRun {
             name: cfg.name.clone(),
             config: cfg.clone(),

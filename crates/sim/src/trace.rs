@@ -76,7 +76,14 @@ impl Trace {
     }
 
     /// Appends one control instant.
-    pub fn push(&mut self, t: f64, xi: &Vector8, xi_dot: &Vector8, out: &ControlOutput, payload: f64) {
+    pub fn push(
+        &mut self,
+        t: f64,
+        xi: &Vector8,
+        xi_dot: &Vector8,
+        out: &ControlOutput,
+        payload: f64,
+    ) {
         self.t.push(t);
         self.xi.push(arr8(xi));
         self.xi_dot.push(arr8(xi_dot));

@@ -1,0 +1,130 @@
+//! `uam run`: run scenarios and write their results (figures, tables, traces, page).
+
+use crate::{CliResult, Outcome};
+use anyhow::bail;
+use clap::Args;
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use uam_report::scenario::write_scenario;
+use uam_sim::scenario::{ControllerRun, Scenario};
+
+/// The scenarios `uam run` runs when given none: [P]'s section 4.
+pub const PAPER_SCENARIOS: [&str; 3] = [
+    "paper-free.toml",
+    "paper-payload.toml",
+    "paper-printed.toml",
+];
+
+/// Arguments of `uam run`.
+#[derive(Args, Debug, Default)]
+pub struct RunArgs {
+    /// Scenario files (default: the shipped scenarios/paper-free.toml, paper-payload.toml and
+    /// paper-printed.toml).
+    pub scenarios: Vec<PathBuf>,
+    /// Folder for the results, one folder per scenario.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Override the duration of every scenario (s), e.g. for a quick look.
+    #[arg(long)]
+    pub duration: Option<f64>,
+}
+
+/// Where the shipped scenarios are: `./scenarios` if it holds them, else the folder of the
+/// source tree the binary was built from.
+pub fn shipped_scenario_dir() -> PathBuf {
+    let local = PathBuf::from("scenarios");
+    if local.join(PAPER_SCENARIOS[0]).is_file() {
+        return local;
+    }
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
+}
+
+/// Runs `uam run`.
+pub fn run(a: &RunArgs) -> CliResult {
+    let files: Vec<PathBuf> = if a.scenarios.is_empty() {
+        let dir = shipped_scenario_dir();
+        PAPER_SCENARIOS.iter().map(|f| dir.join(f)).collect()
+    } else {
+        a.scenarios.clone()
+    };
+    // Check every file before running anything.
+    let mut scenarios = Vec::new();
+    let mut problems = Vec::new();
+    for f in &files {
+        match Scenario::load(f) {
+            Ok(s) => scenarios.push(s),
+            Err(es) => problems.extend(es),
+        }
+    }
+    if !problems.is_empty() {
+        let text: Vec<String> = problems.iter().map(|p| p.to_string()).collect();
+        bail!("bad input\n{}", text.join(""));
+    }
+    if let Some(d) = a.duration {
+        if !(d.is_finite() && d > 0.0) {
+            bail!("--duration must be a finite number > 0, not {d}");
+        }
+        for s in &mut scenarios {
+            let ts = s.file.timing.control_period;
+            s.file.duration = (d / ts).round().max(1.0) * ts;
+            let dur = s.file.duration;
+            s.file.events.retain(|e| match e {
+                uam_sim::scenario::Event::Payload { time, .. } => *time <= dur,
+            });
+            s.file.metrics.windows.retain(|w| w.end <= dur);
+        }
+    }
+    let start = Instant::now();
+    // Every (scenario, controller) pair in one parallel batch.
+    let jobs: Vec<(usize, usize)> = scenarios
+        .iter()
+        .enumerate()
+        .flat_map(|(i, s)| (0..s.file.controllers.len()).map(move |c| (i, c)))
+        .collect();
+    let mut results: Vec<((usize, usize), ControllerRun)> = jobs
+        .par_iter()
+        .map(|&(i, c)| ((i, c), scenarios[i].run_controller(c)))
+        .collect();
+    results.sort_by_key(|(k, _)| *k);
+    let mut per: Vec<Vec<ControllerRun>> = scenarios.iter().map(|_| Vec::new()).collect();
+    for ((i, _), r) in results {
+        per[i].push(r);
+    }
+    let sim_time = start.elapsed();
+    let written: Vec<_> = scenarios
+        .par_iter()
+        .zip(per.par_iter())
+        .map(|(s, runs)| write_scenario(s, runs, &a.out))
+        .collect::<Result<_, _>>()?;
+    let mut failed = Vec::new();
+    for ((s, runs), w) in scenarios.iter().zip(&per).zip(&written) {
+        println!("\n== {} ({})", s.file.name, w.dir.display());
+        print!("{}", w.table);
+        for r in runs {
+            if !r.as_expected(&s.file) {
+                failed.push(format!("{}: {}: {}", s.file.name, r.name, r.result.status));
+            } else if !r.result.status.is_completed() {
+                println!(
+                    "  {}: {} (expected by the scenario)",
+                    r.name, r.result.status
+                );
+            }
+        }
+    }
+    println!(
+        "\n{} runs simulated in {:.2} s, results written in {:.2} s in total. Open {}/<scenario>/index.html.",
+        jobs.len(),
+        sim_time.as_secs_f64(),
+        start.elapsed().as_secs_f64(),
+        a.out.display()
+    );
+    if failed.is_empty() {
+        Ok(Outcome::Success)
+    } else {
+        for f in &failed {
+            eprintln!("run failed: {f}");
+        }
+        Ok(Outcome::RunFailed)
+    }
+}
