@@ -1,6 +1,8 @@
 //! Runs a scenario file and prints its headline metrics (a development aid).
 fn main() {
-    let path = std::env::args().nth(1).unwrap_or("scenarios/paper-payload.toml".into());
+    let path = std::env::args()
+        .nth(1)
+        .unwrap_or("scenarios/paper-payload.toml".into());
     let sc = match uam_sim::scenario::Scenario::load(std::path::Path::new(&path)) {
         Ok(s) => s,
         Err(es) => {

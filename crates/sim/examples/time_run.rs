@@ -1,0 +1,16 @@
+//! Times one 60 s run of a scenario's first controller (a development aid; the benchmark is
+//! `cargo bench -p uam-sim --bench scenario`).
+fn main() {
+    let path = std::env::args()
+        .nth(1)
+        .unwrap_or("scenarios/paper-free.toml".into());
+    let sc = uam_sim::scenario::Scenario::load(std::path::Path::new(&path)).expect("scenario");
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let t0 = std::time::Instant::now();
+        let r = sc.run_controller(0);
+        best = best.min(t0.elapsed().as_secs_f64());
+        assert!(r.result.status.is_completed());
+    }
+    println!("best of 5: {:.1} ms", best * 1e3);
+}
