@@ -9,11 +9,12 @@
 //!   used by the simulation and the controllers (a few hundred flops, no allocation).
 
 use crate::kinematics::{
-    euler_rate_matrix, euler_rate_matrix_dot, rotation_zyx, ArmGeometry, ArmPoint, ArmPoints, Jac35,
+    euler_rate_matrix, euler_rate_matrix_dot, rotation_zyx, skew, ArmGeometry, ArmPoint, ArmPoints,
+    Jac35,
 };
 use crate::params::{Mat3Rows, Params};
 use crate::real::{Dual, Real};
-use nalgebra::{Matrix3, Matrix5, SMatrix, SVector, Vector3};
+use nalgebra::{Matrix2, Matrix3, Matrix3x2, Matrix5, SMatrix, SVector, Vector2, Vector3};
 
 /// A vector of the 8 generalized coordinates (or velocities, forces), in the order
 /// `[x, y, z, phi, theta, psi, eta1, eta2]` ([P] eq. (1)).
@@ -275,19 +276,24 @@ impl Model {
         let e_z_b = r_wb.transpose().column(2).into_owned(); // R^T e_z: world up in B
         let g = self.gravity;
 
-        let mut k = Jac35::<f64>::zeros();
-        let mut d = Matrix5::<f64>::zeros();
-        let mut h_p = Vector3::zeros(); // translational bias force, in B
-        let mut h_r = SVector::<f64, 5>::zeros();
-        let mut g_r = SVector::<f64, 5>::zeros();
-
-        // Base body: rotational inertia only.
+        // Everything is accumulated in the base frame, in terms of the body rate `w_B`, and
+        // mapped through `Q` once at the end. With `S = [p]x` and `Jb = [-S Q | jr]`,
+        // `Jo = [Q | e_y sel]` for each body:
+        //   D = [[Q^T W Q, Q^T X], [X^T Q, Y]],   K = [-[s]x Q | kr],
+        //   W = I_b + sum (m S^T S + I_k),  X = sum (m S jr + I_k e_y sel^T),
+        //   Y = sum (m jr^T jr + I_k,yy sel sel^T),  s = sum m p,  kr = sum m jr;
+        // forces `f` at the points and torques `tau` on the links enter as
+        //   Jb^T f = [Q^T (p x f); jr^T f],  Jo^T tau = [Q^T tau; sel tau_y].
         let ib = self.base_inertia;
-        d.fixed_view_mut::<3, 3>(0, 0)
-            .copy_from(&(q.transpose() * ib * q));
-        let tau_b = ib * qdot_rates + w.cross(&(ib * w));
-        h_r.fixed_rows_mut::<3>(0)
-            .copy_from(&(q.transpose() * tau_b));
+        let mut w_in = ib;
+        let mut x_in = Matrix3x2::<f64>::zeros();
+        let mut y_in = Matrix2::<f64>::zeros();
+        let mut s = Vector3::zeros();
+        let mut kr = Matrix3x2::<f64>::zeros();
+        let mut h_p = Vector3::zeros(); // translational bias force, in B
+        let mut h_w = ib * qdot_rates + w.cross(&(ib * w)); // bias torques, in B
+        let mut h_eta = Vector2::zeros();
+        let mut g_eta = Vector2::zeros();
 
         let [d1, d2] = pts.d;
         let (l1, l2) = (self.geometry.lengths[0], self.geometry.lengths[1]);
@@ -304,46 +310,74 @@ impl Model {
             if mass == 0.0 && inertia.is_none() {
                 continue;
             }
-            let jb = pt.translational_jacobian(&q);
-            k += jb * mass;
-            d += jb.transpose() * jb * mass;
+            let p = pt.p_b;
+            let jr = pt.jr;
+            s += p * mass;
+            kr += jr * mass;
+            // m S^T S = m (|p|^2 1 - p p^T); m S jr = m [p x jr_1, p x jr_2].
+            w_in += (Matrix3::from_diagonal_element(p.norm_squared()) - p * p.transpose()) * mass;
+            x_in += Matrix3x2::from_columns(&[
+                p.cross(&jr.column(0).into_owned()),
+                p.cross(&jr.column(1).into_owned()),
+            ]) * mass;
+            y_in += jr.transpose() * jr * mass;
             // Bias acceleration of the point, in B:
             // w x (w x p) + 2 w x p_dot + (Q_dot rates) x p + p_ddot|_{eta_ddot = 0}.
-            let p_dot = pt.jr * eta_dot;
-            let a = w.cross(&(w.cross(&pt.p_b)))
-                + w.cross(&p_dot) * 2.0
-                + qdot_rates.cross(&pt.p_b)
-                + rdd[n];
+            let p_dot = jr * eta_dot;
+            let a = w.cross(&(w.cross(&p))) + w.cross(&p_dot) * 2.0 + qdot_rates.cross(&p) + rdd[n];
             let f = a * mass;
             h_p += f;
-            h_r += jb.transpose() * f;
-            g_r += jb.transpose() * (e_z_b * (mass * g));
+            h_w += p.cross(&f);
+            h_eta += jr.transpose() * f;
+            g_eta += jr.transpose() * (e_z_b * (mass * g));
             if let Some(i) = inertia {
                 let i_b = pt.r_bk * i * pt.r_bk.transpose();
-                let jo = pt.rotational_jacobian(&q);
-                d += jo.transpose() * i_b * jo;
-                let spin = Vector3::new(0.0, pt.sel[0] * eta_dot.x + pt.sel[1] * eta_dot.y, 0.0);
+                let sel = Vector2::new(pt.sel[0], pt.sel[1]);
+                w_in += i_b;
+                x_in += i_b.column(1) * sel.transpose();
+                y_in += sel * sel.transpose() * i_b[(1, 1)];
+                let spin = Vector3::new(0.0, sel.x * eta_dot.x + sel.y * eta_dot.y, 0.0);
                 let wk = w + spin;
                 let alpha = w.cross(&spin) + qdot_rates;
                 let tau = i_b * alpha + wk.cross(&(i_b * wk));
-                h_r += jo.transpose() * tau;
+                h_w += tau;
+                h_eta += sel * tau.y;
             }
         }
 
-        let rk = r_wb * k;
+        let qt = q.transpose();
+        let d_ww = qt * w_in * q;
+        let d_we = qt * x_in;
         let mut b = Matrix8::zeros();
         let mut bias = Vector8::zeros();
         let mut grav = Vector8::zeros();
         for i in 0..3 {
             b[(i, i)] = self.total_mass;
         }
-        b.fixed_view_mut::<3, 5>(0, 3).copy_from(&rk);
-        b.fixed_view_mut::<5, 3>(3, 0).copy_from(&rk.transpose());
-        b.fixed_view_mut::<5, 5>(3, 3).copy_from(&d);
+        // Attitude block, symmetrized (W is symmetric only up to rounding).
+        for i in 0..3 {
+            for j in 0..3 {
+                b[(3 + i, 3 + j)] = 0.5 * (d_ww[(i, j)] + d_ww[(j, i)]);
+            }
+        }
+        b.fixed_view_mut::<3, 2>(3, 6).copy_from(&d_we);
+        b.fixed_view_mut::<2, 3>(6, 3).copy_from(&d_we.transpose());
+        b.fixed_view_mut::<2, 2>(6, 6).copy_from(&y_in);
+        let rk_ang = -(r_wb * skew(&s) * q);
+        let rk_eta = r_wb * kr;
+        b.fixed_view_mut::<3, 3>(0, 3).copy_from(&rk_ang);
+        b.fixed_view_mut::<3, 2>(0, 6).copy_from(&rk_eta);
+        b.fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&rk_ang.transpose());
+        b.fixed_view_mut::<2, 3>(6, 0)
+            .copy_from(&rk_eta.transpose());
         bias.fixed_rows_mut::<3>(0).copy_from(&(r_wb * h_p));
-        bias.fixed_rows_mut::<5>(3).copy_from(&h_r);
+        bias.fixed_rows_mut::<3>(3).copy_from(&(qt * h_w));
+        bias.fixed_rows_mut::<2>(6).copy_from(&h_eta);
         grav[2] = self.total_mass * g;
-        grav.fixed_rows_mut::<5>(3).copy_from(&g_r);
+        grav.fixed_rows_mut::<3>(3)
+            .copy_from(&(qt * s.cross(&e_z_b) * g));
+        grav.fixed_rows_mut::<2>(6).copy_from(&g_eta);
         DynamicsTerms {
             mass_matrix: b,
             bias,
@@ -472,23 +506,70 @@ impl Model {
 }
 
 /// Solves `B a = r` for the structured inertia matrix `B = [[M I, K], [K^T, D]]` through the
-/// 5x5 Schur complement `D - K^T K / M` (Cholesky). `None` if it is not positive definite.
+/// 5x5 Schur complement `S = D - K^T K / M` (Cholesky, written out for the fixed size; only
+/// the lower triangles of `B` and `S` are read). `None` if `M` or a pivot of `S` is not
+/// positive (or is NaN), i.e. if `B` is not positive definite.
 #[inline]
 pub fn solve_mass_matrix(b: &Matrix8, r: &Vector8) -> Option<Vector8> {
     let m = b[(0, 0)];
-    if !(m > 0.0) {
+    if m <= 0.0 || m.is_nan() {
         return None;
     }
-    let k = b.fixed_view::<3, 5>(0, 3);
-    let d = b.fixed_view::<5, 5>(3, 3);
-    let rp = r.fixed_rows::<3>(0);
-    let rq = r.fixed_rows::<5>(3);
-    let s = d - k.transpose() * k / m;
-    let chol = s.cholesky()?;
-    let aq = chol.solve(&(rq - k.transpose() * rp / m));
-    let ap = (rp - k * aq) / m;
+    let inv_m = 1.0 / m;
+    // K is rows 0..3, columns 3..8 of B: column i of K is kc[i].
+    let kc: [[f64; 3]; 5] = std::array::from_fn(|i| [b[(0, 3 + i)], b[(1, 3 + i)], b[(2, 3 + i)]]);
+    let rp = [r[0], r[1], r[2]];
+    let dot3 = |a: &[f64; 3], c: &[f64; 3]| a[0] * c[0] + a[1] * c[1] + a[2] * c[2];
+    // Lower triangle of S and the reduced right-hand side r_q - K^T r_p / M.
+    let mut l = [[0.0f64; 5]; 5];
+    let mut y = [0.0f64; 5];
+    for i in 0..5 {
+        for j in 0..=i {
+            l[i][j] = b[(3 + i, 3 + j)] - dot3(&kc[i], &kc[j]) * inv_m;
+        }
+        y[i] = r[3 + i] - dot3(&kc[i], &rp) * inv_m;
+    }
+    // S = L L^T in place.
+    for j in 0..5 {
+        let mut dj = l[j][j];
+        for k in 0..j {
+            dj -= l[j][k] * l[j][k];
+        }
+        if dj <= 0.0 || dj.is_nan() {
+            return None;
+        }
+        let ljj = dj.sqrt();
+        l[j][j] = ljj;
+        for i in (j + 1)..5 {
+            let mut v = l[i][j];
+            for k in 0..j {
+                v -= l[i][k] * l[j][k];
+            }
+            l[i][j] = v / ljj;
+        }
+    }
+    // L z = y, then L^T a_q = z.
+    for i in 0..5 {
+        let mut v = y[i];
+        for k in 0..i {
+            v -= l[i][k] * y[k];
+        }
+        y[i] = v / l[i][i];
+    }
+    for i in (0..5).rev() {
+        let mut v = y[i];
+        for k in (i + 1)..5 {
+            v -= l[k][i] * y[k];
+        }
+        y[i] = v / l[i][i];
+    }
     let mut a = Vector8::zeros();
-    a.fixed_rows_mut::<3>(0).copy_from(&ap);
-    a.fixed_rows_mut::<5>(3).copy_from(&aq);
+    for c in 0..3 {
+        let kq: f64 = (0..5).map(|i| kc[i][c] * y[i]).sum();
+        a[c] = (rp[c] - kq) * inv_m;
+    }
+    for i in 0..5 {
+        a[3 + i] = y[i];
+    }
     Some(a)
 }
