@@ -1,1 +1,139 @@
-//! stub
+//! # uam-control
+//!
+//! Control laws and actuator allocation for the aerial manipulator of `uam-model`, as fixed in
+//! `shared/spec/control.md`:
+//!
+//! - [`sliding`]: the nonsingular terminal sliding variable `S = e + W sig(e_dot)^rho`,
+//!   [P] eq. (5), and the signed powers it needs.
+//! - [`ntstw`]: NTSTW, [P] eq. (9), and ANTSTW, [P] eqs. (16)-(18), with the paper's adaptation
+//!   and one that can also lower the gains (after Shtessel, Taleb & Plestan).
+//! - [`baseline`]: PD with gravity compensation, and first-order terminal sliding mode
+//!   ([P] eq. (7) with `U_dis = -k sign(S)`).
+//! - [`gains`]: [P]'s gains in their two readings (`swapped`, `printed`) and the admissible set
+//!   of [P] eq. (17).
+//! - [`allocation`]: the one actuation path of every law, from commanded accelerations `v` to
+//!   `U = C xi_dot + G + B v` and then to rotor thrusts and joint torques (`rotors` mode:
+//!   thrust and tilt set-points, command filter, consistent realization, inverse mixer with
+//!   saturation priority) or to `U` itself (`generalized` mode).
+//! - [`config`]: [`ControllerConfig`], the `[[controllers]]` tables of a scenario, with
+//!   `validate()`, and [`build_controller`].
+//!
+//! The simulation loop calls [`Controller::update`] every period `T_s` with the measured state
+//! and a [`ReferenceSample`], and holds the returned [`Command`] until the next call.
+//!
+//! Units are SI throughout: m, rad, kg, s, N, N m.
+//!
+//! # References
+//! - [P] Riache, Kidouche, Rezoug, "Adaptive robust nonsingular terminal sliding mode design
+//!   controller for quadrotor aerial manipulator", TELKOMNIKA 17(3):1501-1512, 2019.
+//! - [L] Lippiello, Ruggiero, "Cartesian impedance control of a UAV with a robotic arm",
+//!   IFAC SYROCO 2012.
+//! - Feng, Yu, Man, "Non-singular terminal sliding mode control of rigid manipulators",
+//!   Automatica 38 (2002) 2159-2167 ([P]'s ref. [23]).
+//! - Moreno, Osorio, "Strict Lyapunov functions for the super-twisting algorithm", IEEE TAC
+//!   57(4) (2012) 1035-1040 (the Lyapunov function of [P] eqs. (19)-(22)).
+//! - Shtessel, Taleb, Plestan, "A novel adaptive-gain supertwisting sliding mode controller:
+//!   methodology and application", Automatica 48 (2012) 759-769.
+//! - Farrell, Polycarpou, Sharma, Dong, "Command filtered backstepping", IEEE TAC 54(6) (2009)
+//!   1391-1395 (the command filter of the `rotors` mode).
+
+// `[P]`, `[L]` and `[23]` in the docs are citation keys (see "References"), not links.
+#![allow(rustdoc::broken_intra_doc_links)]
+
+pub mod allocation;
+pub mod baseline;
+pub mod config;
+pub mod controller;
+pub mod gains;
+pub mod law;
+pub mod ntstw;
+pub mod sliding;
+
+pub use allocation::{
+    saturating_thrusts, tilt_setpoint, ActuationMode, ActuatorLimits, Allocation, CommandFilter,
+};
+pub use baseline::{Pd, Tsm};
+pub use config::{
+    build_controller, try_build_controller, AdaptationKind, ControllerConfig, LawKind, PerChannel,
+};
+pub use controller::ModelController;
+pub use gains::{admissibility, min_admissible_alpha, Admissibility, GainReading, GainSet};
+pub use law::{ChannelCommand, Law};
+pub use ntstw::{Adaptation, AdaptationRates, Ntstw};
+pub use sliding::{sig, sign, SlidingSurface};
+
+use uam_model::{Inputs, Vector8};
+
+/// Desired trajectory sample at time t (8 channels in the order of xi).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReferenceSample {
+    /// `xi_d` (m, rad).
+    pub xi: Vector8,
+    /// `xi_d_dot` (m/s, rad/s).
+    pub xi_dot: Vector8,
+    /// `xi_d_ddot` (m/s^2, rad/s^2).
+    pub xi_ddot: Vector8,
+}
+
+impl ReferenceSample {
+    /// A constant reference at `xi` (zero rates).
+    pub fn constant(xi: Vector8) -> ReferenceSample {
+        ReferenceSample {
+            xi,
+            xi_dot: Vector8::zeros(),
+            xi_ddot: Vector8::zeros(),
+        }
+    }
+}
+
+/// What the controller commands for the next period (zero-order hold).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Command {
+    /// Rotor thrusts and joint torques `[u1..u4 (N), tau1, tau2 (N m)]`.
+    Actuators(Inputs),
+    /// A generalized force `U` (N, N m) applied as it is.
+    Generalized(Vector8),
+}
+
+/// Everything a trace records about one control step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlOutput {
+    /// The command to hold over the next period.
+    pub command: Command,
+    /// The sliding variable `S` of [P] eq. (5) (zeros for PD).
+    pub sliding: Vector8,
+    /// `e = xi - xi_d` as used (in the `rotors` mode with the filtered `phi_d`, `theta_d`).
+    pub error: Vector8,
+    /// The `xi_d` actually tracked (in the `rotors` mode, with the filtered roll and pitch
+    /// set-points).
+    pub reference: Vector8,
+    /// The generalized force `U` the plant receives (N, N m); in the `rotors` mode
+    /// `Rbar_b N f` of the saturated `f`.
+    pub generalized_force: Vector8,
+    /// Rotor thrusts (N) and joint torques (N m) actually commanded; in the `generalized`
+    /// mode those this `U` would need, unsaturated.
+    pub actuators: Inputs,
+    /// Current square-root gains `beta` (constant for NTSTW; zeros for laws without them).
+    pub beta: Vector8,
+    /// Current integral gains `alpha` (constant for NTSTW; zeros for laws without them).
+    pub alpha: Vector8,
+    /// Whether any actuator is at its limit (in the `generalized` mode: whether the
+    /// actuators this `U` would need lie outside their limits).
+    pub saturated: bool,
+}
+
+/// A controller the simulation loop runs every period `T_s`.
+pub trait Controller: Send {
+    /// Its name (as in the configuration).
+    fn name(&self) -> &str;
+    /// One control step at time t (s) from the measured state; called every T_s.
+    fn update(
+        &mut self,
+        t: f64,
+        xi: &Vector8,
+        xi_dot: &Vector8,
+        reference: &ReferenceSample,
+    ) -> ControlOutput;
+    /// Back to the initial internal state (integrals, adapted gains, filters).
+    fn reset(&mut self);
+}

@@ -1,0 +1,67 @@
+//! Baselines beyond [P] (`control.md`, "Baselines"): a PD law with gravity compensation and
+//! the first-order nonsingular terminal sliding mode law of [P] eq. (7).
+//!
+//! Both yield commanded accelerations and go through the same allocation as NTSTW and ANTSTW
+//! ([`crate::allocation`]), so that every law meets the same actuation.
+
+use crate::law::{ChannelCommand, Law};
+use crate::sliding::{sign, SlidingSurface};
+use uam_model::Vector8;
+
+/// PD law on the commanded acceleration: `v = xi_d_ddot - K_p e - K_d e_dot`.
+///
+/// **Choice:** through the shared allocation it becomes `U = C xi_dot + G + B v`, a
+/// computed-torque PD: gravity is compensated (as `control.md` asks) and so are, with the
+/// nominal model, inertia and Coriolis forces. It differs from NTSTW by the feedback terms
+/// only, which is the comparison a baseline is for. No sliding variable: `s = 0` in traces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pd {
+    /// Proportional gains `K_p` (s^-2).
+    pub kp: Vector8,
+    /// Derivative gains `K_d` (s^-1).
+    pub kd: Vector8,
+}
+
+impl Law for Pd {
+    #[inline]
+    fn channel(&mut self, i: usize, e: f64, e_dot: f64, xi_d_ddot: f64) -> ChannelCommand {
+        ChannelCommand {
+            v: xi_d_ddot - self.kp[i] * e - self.kd[i] * e_dot,
+            s: 0.0,
+        }
+    }
+
+    fn gains(&self) -> (Vector8, Vector8) {
+        (Vector8::zeros(), Vector8::zeros())
+    }
+
+    fn reset(&mut self) {}
+}
+
+/// First-order nonsingular terminal sliding mode, [P] eq. (7) with `U_dis = -k sign(S)`:
+/// `v = xi_d_ddot - Lambda^-1 W^-1 sig(e_dot)^(2 - rho) - k sign(S)`, on the surface of
+/// eq. (5) (the law of Feng, Yu & Man, Automatica 38 (2002) 2159-2167, [P]'s ref. [23]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tsm {
+    /// The surface of eq. (5).
+    pub surface: SlidingSurface,
+    /// Switching gains `k_i` (unit of `e_i` per s^2).
+    pub k: Vector8,
+}
+
+impl Law for Tsm {
+    #[inline]
+    fn channel(&mut self, i: usize, e: f64, e_dot: f64, xi_d_ddot: f64) -> ChannelCommand {
+        let ev = self.surface.eval(i, e, e_dot);
+        ChannelCommand {
+            v: xi_d_ddot - ev.equivalent - self.k[i] * sign(ev.s),
+            s: ev.s,
+        }
+    }
+
+    fn gains(&self) -> (Vector8, Vector8) {
+        (Vector8::zeros(), Vector8::zeros())
+    }
+
+    fn reset(&mut self) {}
+}

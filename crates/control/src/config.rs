@@ -1,0 +1,603 @@
+//! The settings of one controller: a `[[controllers]]` table of a scenario file, its checks and
+//! the controller it builds.
+//!
+//! ```toml
+//! [[controllers]]
+//! name = "ANTSTW"
+//! law = "antstw"          # "ntstw" | "antstw" | "pd" | "tsm"
+//! gains = "swapped"       # [P]'s gains: "swapped" (default) | "printed"
+//! actuation = "rotors"    # "rotors" (default) | "generalized"
+//! # optional overrides, one number for all channels or 8 (order of xi):
+//! mu = 1e-3
+//! q = [9, 9, 7, 9, 9, 9, 9, 9]
+//! ```
+
+use crate::allocation::{ActuationMode, Allocation};
+use crate::baseline::{Pd, Tsm};
+use crate::controller::ModelController;
+use crate::gains::{GainReading, GainSet, DEFAULT_MU};
+use crate::ntstw::{Adaptation, Ntstw};
+use crate::Controller;
+use serde::{Deserialize, Serialize};
+use uam_model::{idx, FieldError, Model, Params, Vector8};
+
+/// Which control law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LawKind {
+    /// Nonsingular terminal super-twisting, [P] eq. (9).
+    Ntstw,
+    /// Adaptive NTSTW, [P] eqs. (16)-(18).
+    Antstw,
+    /// PD with gravity compensation (baseline).
+    Pd,
+    /// First-order nonsingular terminal sliding mode, [P] eq. (7) with `U_dis = -k sign(S)`.
+    Tsm,
+}
+
+impl LawKind {
+    /// The name used in configuration files.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            LawKind::Ntstw => "ntstw",
+            LawKind::Antstw => "antstw",
+            LawKind::Pd => "pd",
+            LawKind::Tsm => "tsm",
+        }
+    }
+}
+
+/// Which adaptation law ANTSTW uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AdaptationKind {
+    /// [P] eq. (18): the gains only ever rise (default).
+    #[default]
+    Paper,
+    /// Rise outside the band, fall inside it down to a floor (after Shtessel, Taleb & Plestan
+    /// 2012); see [`Adaptation::Shtessel`].
+    Shtessel,
+}
+
+/// A per-channel setting: one value for all eight channels, or a list of eight in the order
+/// of `xi`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum PerChannel<T> {
+    /// The same value for every channel.
+    All(T),
+    /// One value per channel (must have 8 entries).
+    Each(Vec<T>),
+}
+
+impl<T: Copy> PerChannel<T> {
+    /// The eight values, or `None` if the list does not have 8 entries.
+    pub fn values(&self) -> Option<[T; 8]> {
+        match self {
+            PerChannel::All(v) => Some([*v; 8]),
+            PerChannel::Each(v) if v.len() == 8 => Some(std::array::from_fn(|i| v[i])),
+            PerChannel::Each(_) => None,
+        }
+    }
+
+    /// The path of entry `i` below `field`: `field[i]` for a list, `field` for one value.
+    fn path(&self, field: &str, i: usize) -> String {
+        match self {
+            PerChannel::All(_) => field.to_string(),
+            PerChannel::Each(_) => format!("{field}[{i}]"),
+        }
+    }
+}
+
+fn v8(a: [f64; 8]) -> Vector8 {
+    Vector8::from_column_slice(&a)
+}
+
+/// Default tilt limit of the thrust axis (rad), about 34 deg.
+///
+/// **Choice:** [P] gives none. 0.6 rad leaves `cos(0.6) 4 u_max = 33 N` of vertical thrust
+/// for a weight of 20.6 N and is far above the tilts [P]'s trajectory needs (below 0.02 rad).
+pub const DEFAULT_TILT_LIMIT: f64 = 0.6;
+/// Default natural frequency of the roll/pitch command filter (rad/s), `control.md`.
+pub const DEFAULT_FILTER_OMEGA_N: f64 = 20.0;
+/// Default PD proportional gains `K_p` (s^-2).
+///
+/// **Choice:** critically damped pairs (`K_d = 2 sqrt(K_p)`), natural frequencies 1.5 rad/s
+/// for position, 8 rad/s for roll and pitch (well inside the 20 rad/s command filter), 4 rad/s
+/// for yaw and the joints.
+pub const DEFAULT_PD_KP: [f64; 8] = [2.25, 2.25, 2.25, 64.0, 64.0, 16.0, 16.0, 16.0];
+/// Default PD derivative gains `K_d` (s^-1); see [`DEFAULT_PD_KP`].
+pub const DEFAULT_PD_KD: [f64; 8] = [3.0, 3.0, 3.0, 16.0, 16.0, 8.0, 8.0, 8.0];
+/// Default switching gains `k` of the first-order terminal sliding mode (m/s^2, rad/s^2).
+///
+/// **Choice:** [P] gives none; about the size of the swapped square-root gains, enough to
+/// dominate the payload disturbance of [P] section 4.2.
+pub const DEFAULT_TSM_K: [f64; 8] = [0.5, 0.5, 1.0, 2.0, 2.0, 2.0, 5.0, 5.0];
+
+/// The settings of one controller (a `[[controllers]]` table). Everything but `name` and `law`
+/// is optional; the per-channel arrays override the named gain set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerConfig {
+    /// Name shown in traces and figures.
+    pub name: String,
+    /// Parameter file of this controller's nominal model, relative to the scenario file
+    /// (default: the scenario's `nominal_params`, else the plant's). Read by `uam-sim`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nominal_params: Option<std::path::PathBuf>,
+    /// The control law.
+    pub law: LawKind,
+    /// Reading of [P]'s printed `alpha`, `beta` (default `swapped`).
+    #[serde(default)]
+    pub gains: GainReading,
+    /// Surface weights `w_i` of eq. (5) (> 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub w: Option<PerChannel<f64>>,
+    /// Numerators `p_i` of `rho_i = p_i / q_i` (odd, positive).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub p: Option<PerChannel<i64>>,
+    /// Denominators `q_i` (odd, positive; `1 < p_i / q_i < 2`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub q: Option<PerChannel<i64>>,
+    /// Integral gains `alpha_i` (> 0; ANTSTW: initial values).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alpha: Option<PerChannel<f64>>,
+    /// Square-root gains `beta_i` (> 0; ANTSTW: initial values).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub beta: Option<PerChannel<f64>>,
+    /// `delta_1i` of eq. (18) (> 0; ANTSTW only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub delta1: Option<PerChannel<f64>>,
+    /// `delta_2i` of eq. (18) (> 0; ANTSTW only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub delta2: Option<PerChannel<f64>>,
+    /// `omega_1i` of eq. (18) (> 0; ANTSTW only; default 0.01).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub omega1: Option<PerChannel<f64>>,
+    /// `omega_2i` of eq. (18) (> 0; ANTSTW only; default 0.01).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub omega2: Option<PerChannel<f64>>,
+    /// Band `mu_i` read as "`s_i = 0`" (>= 0; ANTSTW only; default 1e-3).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mu: Option<PerChannel<f64>>,
+    /// Adaptation law (ANTSTW only; default `paper`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adaptation: Option<AdaptationKind>,
+    /// Lowest `beta_i` of the `shtessel` adaptation (> 0, at most the initial `beta_i`;
+    /// default: the initial `beta_i`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub beta_floor: Option<PerChannel<f64>>,
+    /// Lowest `alpha_i` of the `shtessel` adaptation (> 0, at most the initial `alpha_i`;
+    /// default: the initial `alpha_i`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alpha_floor: Option<PerChannel<f64>>,
+    /// Actuation mode (default `rotors`).
+    #[serde(default)]
+    pub actuation: ActuationMode,
+    /// Natural frequency of the roll/pitch command filter, rad/s (> 0; default 20).
+    #[serde(default = "default_filter_omega_n")]
+    pub filter_omega_n: f64,
+    /// Largest tilt of the thrust axis from vertical, rad (in (0, pi/2); default 0.6).
+    #[serde(default = "default_tilt_limit")]
+    pub tilt_limit: f64,
+    /// PD proportional gains, s^-2 (> 0; PD only; default [`DEFAULT_PD_KP`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kp: Option<PerChannel<f64>>,
+    /// PD derivative gains, s^-1 (> 0; PD only; default [`DEFAULT_PD_KD`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kd: Option<PerChannel<f64>>,
+    /// Switching gains of the first-order terminal sliding mode (> 0; TSM only; default
+    /// [`DEFAULT_TSM_K`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k: Option<PerChannel<f64>>,
+}
+
+fn default_filter_omega_n() -> f64 {
+    DEFAULT_FILTER_OMEGA_N
+}
+
+fn default_tilt_limit() -> f64 {
+    DEFAULT_TILT_LIMIT
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Bound {
+    Positive,
+    NonNegative,
+}
+
+fn err(
+    field: impl Into<String>,
+    value: impl std::fmt::Display,
+    rule: impl Into<String>,
+) -> FieldError {
+    FieldError {
+        field: field.into(),
+        value: value.to_string(),
+        rule: rule.into(),
+    }
+}
+
+const LENGTH_RULE: &str = "must be one number or a list of 8 (one per channel, in the order of xi)";
+
+/// Checks a real per-channel field; returns its values when present and of the right length.
+fn check_reals(
+    field: &str,
+    value: &Option<PerChannel<f64>>,
+    bound: Bound,
+    out: &mut Vec<FieldError>,
+) -> Option<[f64; 8]> {
+    let pc = value.as_ref()?;
+    let Some(vals) = pc.values() else {
+        if let PerChannel::Each(v) = pc {
+            out.push(err(field, format!("{} entries", v.len()), LENGTH_RULE));
+        }
+        return None;
+    };
+    let n = if matches!(pc, PerChannel::All(_)) {
+        1
+    } else {
+        8
+    };
+    for (i, v) in vals.iter().enumerate().take(n) {
+        let ok = v.is_finite()
+            && match bound {
+                Bound::Positive => *v > 0.0,
+                Bound::NonNegative => *v >= 0.0,
+            };
+        if !ok {
+            let rule = match bound {
+                Bound::Positive => "must be a finite number > 0",
+                Bound::NonNegative => "must be a finite number >= 0",
+            };
+            out.push(err(pc.path(field, i), v, rule));
+        }
+    }
+    Some(vals)
+}
+
+/// Checks an odd positive integer per-channel field.
+fn check_odd(
+    field: &str,
+    value: &Option<PerChannel<i64>>,
+    out: &mut Vec<FieldError>,
+) -> Option<[i64; 8]> {
+    let pc = value.as_ref()?;
+    let Some(vals) = pc.values() else {
+        if let PerChannel::Each(v) = pc {
+            out.push(err(field, format!("{} entries", v.len()), LENGTH_RULE));
+        }
+        return None;
+    };
+    let n = if matches!(pc, PerChannel::All(_)) {
+        1
+    } else {
+        8
+    };
+    for (i, v) in vals.iter().enumerate().take(n) {
+        if !(*v > 0 && v % 2 == 1) {
+            out.push(err(pc.path(field, i), v, "must be an odd positive integer"));
+        }
+    }
+    Some(vals)
+}
+
+impl ControllerConfig {
+    /// A configuration with every optional setting at its default.
+    pub fn new(name: &str, law: LawKind) -> ControllerConfig {
+        ControllerConfig {
+            name: name.to_string(),
+            nominal_params: None,
+            law,
+            gains: GainReading::default(),
+            w: None,
+            p: None,
+            q: None,
+            alpha: None,
+            beta: None,
+            delta1: None,
+            delta2: None,
+            omega1: None,
+            omega2: None,
+            mu: None,
+            adaptation: None,
+            beta_floor: None,
+            alpha_floor: None,
+            actuation: ActuationMode::default(),
+            filter_omega_n: DEFAULT_FILTER_OMEGA_N,
+            tilt_limit: DEFAULT_TILT_LIMIT,
+            kp: None,
+            kd: None,
+            k: None,
+        }
+    }
+
+    /// The gain set in force: [P]'s gains in the named reading, with the explicit arrays laid
+    /// over it (an override of the wrong length is ignored here; [`Self::validate`] reports it).
+    pub fn gain_set(&self) -> GainSet {
+        let mut g = GainSet::paper(self.gains);
+        let real = |o: &Option<PerChannel<f64>>, d: &mut Vector8| {
+            if let Some(v) = o.as_ref().and_then(|p| p.values()) {
+                *d = v8(v);
+            }
+        };
+        real(&self.w, &mut g.w);
+        real(&self.alpha, &mut g.alpha);
+        real(&self.beta, &mut g.beta);
+        real(&self.delta1, &mut g.delta1);
+        real(&self.delta2, &mut g.delta2);
+        real(&self.omega1, &mut g.omega1);
+        real(&self.omega2, &mut g.omega2);
+        let int = |o: &Option<PerChannel<i64>>, d: &mut [u32; 8]| {
+            if let Some(v) = o.as_ref().and_then(|p| p.values()) {
+                *d = v.map(|x| x.clamp(1, u32::MAX as i64) as u32);
+            }
+        };
+        int(&self.p, &mut g.p);
+        int(&self.q, &mut g.q);
+        g
+    }
+
+    /// The band `mu` in force (default 1e-3 on every channel).
+    pub fn band(&self) -> Vector8 {
+        self.mu
+            .as_ref()
+            .and_then(|p| p.values())
+            .map(v8)
+            .unwrap_or(Vector8::from_element(DEFAULT_MU))
+    }
+
+    /// The adaptation law in force (ANTSTW; `Constant` for the other laws).
+    pub fn adaptation_law(&self) -> Adaptation {
+        if self.law != LawKind::Antstw {
+            return Adaptation::Constant;
+        }
+        let g = self.gain_set();
+        let rates = g.rates(self.band());
+        match self.adaptation.unwrap_or_default() {
+            AdaptationKind::Paper => Adaptation::Paper(rates),
+            AdaptationKind::Shtessel => {
+                let floor = |o: &Option<PerChannel<f64>>, d: Vector8| {
+                    o.as_ref().and_then(|p| p.values()).map(v8).unwrap_or(d)
+                };
+                Adaptation::Shtessel {
+                    rates,
+                    beta_floor: floor(&self.beta_floor, g.beta),
+                    alpha_floor: floor(&self.alpha_floor, g.alpha),
+                }
+            }
+        }
+    }
+
+    /// Every rule the settings must obey, all errors at once (empty when valid). Paths are
+    /// relative to the table (the caller prefixes `controllers[i].`).
+    pub fn validate(&self) -> Vec<FieldError> {
+        let mut out = Vec::new();
+        let law = self.law;
+        if self.name.trim().is_empty() {
+            out.push(err("name", format!("{:?}", self.name), "must not be empty"));
+        }
+        let not_for = |field: &str, used_by: &str, out: &mut Vec<FieldError>| {
+            out.push(err(
+                field,
+                "(set)",
+                format!(
+                    "is not used by law = \"{}\" (only by {used_by})",
+                    law.as_str()
+                ),
+            ));
+        };
+        let surface_law = matches!(law, LawKind::Ntstw | LawKind::Antstw | LawKind::Tsm);
+        let twisting_law = matches!(law, LawKind::Ntstw | LawKind::Antstw);
+        let adaptive = law == LawKind::Antstw;
+
+        // Surface.
+        check_reals("w", &self.w, Bound::Positive, &mut out);
+        let p = check_odd("p", &self.p, &mut out);
+        let q = check_odd("q", &self.q, &mut out);
+        for (f, set) in [
+            ("w", self.w.is_some()),
+            ("p", self.p.is_some()),
+            ("q", self.q.is_some()),
+        ] {
+            if set && !surface_law {
+                not_for(f, "ntstw, antstw, tsm", &mut out);
+            }
+        }
+        let lists_ok = (self.p.is_none() || p.is_some()) && (self.q.is_none() || q.is_some());
+        if (self.p.is_some() || self.q.is_some()) && lists_ok {
+            let g = GainSet::paper(self.gains);
+            let p = p.unwrap_or(g.p.map(i64::from));
+            let q = q.unwrap_or(g.q.map(i64::from));
+            let mut reported = false;
+            for i in 0..8 {
+                if p[i] <= 0 || q[i] <= 0 || p[i] % 2 == 0 || q[i] % 2 == 0 {
+                    continue; // already reported
+                }
+                let rho = p[i] as f64 / q[i] as f64;
+                if !(rho > 1.0 && rho < 2.0) {
+                    let (field, pc) = match (&self.q, &self.p) {
+                        (Some(pc), _) => ("q", pc),
+                        (None, Some(pc)) => ("p", pc),
+                        (None, None) => unreachable!(),
+                    };
+                    if reported && matches!(pc, PerChannel::All(_)) {
+                        continue;
+                    }
+                    reported = true;
+                    out.push(err(
+                        pc.path(field, i),
+                        format!("p/q = {}/{}", p[i], q[i]),
+                        "rho = p/q must lie in (1, 2)",
+                    ));
+                }
+            }
+        }
+
+        // Super-twisting gains.
+        check_reals("alpha", &self.alpha, Bound::Positive, &mut out);
+        check_reals("beta", &self.beta, Bound::Positive, &mut out);
+        for (f, set) in [
+            ("alpha", self.alpha.is_some()),
+            ("beta", self.beta.is_some()),
+        ] {
+            if set && !twisting_law {
+                not_for(f, "ntstw, antstw", &mut out);
+            }
+        }
+
+        // Adaptation.
+        for (f, v, bound) in [
+            ("delta1", &self.delta1, Bound::Positive),
+            ("delta2", &self.delta2, Bound::Positive),
+            ("omega1", &self.omega1, Bound::Positive),
+            ("omega2", &self.omega2, Bound::Positive),
+            ("mu", &self.mu, Bound::NonNegative),
+        ] {
+            check_reals(f, v, bound, &mut out);
+            if v.is_some() && !adaptive {
+                not_for(f, "antstw", &mut out);
+            }
+        }
+        if let Some(a) = self.adaptation {
+            if !adaptive {
+                out.push(err(
+                    "adaptation",
+                    format!("{a:?}").to_lowercase(),
+                    format!("is not used by law = \"{}\" (only by antstw)", law.as_str()),
+                ));
+            }
+        }
+        let shtessel = adaptive && self.adaptation == Some(AdaptationKind::Shtessel);
+        let g = self.gain_set();
+        for (f, v, init) in [
+            ("beta_floor", &self.beta_floor, g.beta),
+            ("alpha_floor", &self.alpha_floor, g.alpha),
+        ] {
+            let before = out.len();
+            let vals = check_reals(f, v, Bound::Positive, &mut out);
+            if v.is_some() && !shtessel {
+                out.push(err(
+                    f,
+                    "(set)",
+                    "is only used by law = \"antstw\" with adaptation = \"shtessel\"",
+                ));
+            }
+            if let (Some(vals), Some(pc), true) = (vals, v, out.len() == before) {
+                for i in 0..8 {
+                    if vals[i] > init[i] {
+                        out.push(err(
+                            pc.path(f, i),
+                            vals[i],
+                            format!(
+                                "must not exceed the initial gain of channel {} ({})",
+                                idx::NAMES[i],
+                                init[i]
+                            ),
+                        ));
+                        if matches!(pc, PerChannel::All(_)) {
+                            break;
+                        }
+                    }
+                }
+            }
+        }
+
+        // Actuation.
+        if !(self.filter_omega_n.is_finite() && self.filter_omega_n > 0.0) {
+            out.push(err(
+                "filter_omega_n",
+                self.filter_omega_n,
+                "must be a finite number > 0 (rad/s)",
+            ));
+        }
+        if !(self.tilt_limit > 0.0 && self.tilt_limit < std::f64::consts::FRAC_PI_2) {
+            out.push(err(
+                "tilt_limit",
+                self.tilt_limit,
+                "must lie in (0, pi/2) rad",
+            ));
+        }
+
+        // Baselines.
+        for (f, v, used, by) in [
+            ("kp", &self.kp, law == LawKind::Pd, "pd"),
+            ("kd", &self.kd, law == LawKind::Pd, "pd"),
+            ("k", &self.k, law == LawKind::Tsm, "tsm"),
+        ] {
+            check_reals(f, v, Bound::Positive, &mut out);
+            if v.is_some() && !used {
+                not_for(f, by, &mut out);
+            }
+        }
+        out
+    }
+}
+
+/// Builds the controller of `cfg` with its own nominal model of `nominal` (no payload), run
+/// every `period` (s); the settings are checked first and all errors returned.
+pub fn try_build_controller(
+    cfg: &ControllerConfig,
+    nominal: &Params,
+    period: f64,
+) -> Result<Box<dyn Controller>, Vec<FieldError>> {
+    let mut errors = cfg.validate();
+    if !(period.is_finite() && period > 0.0) {
+        errors.push(err("period", period, "must be a finite number > 0 (s)"));
+    }
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    let model = Model::new(nominal);
+    let alloc = Allocation::new(
+        cfg.actuation,
+        nominal,
+        cfg.filter_omega_n,
+        cfg.tilt_limit,
+        period,
+    );
+    let g = cfg.gain_set();
+    let name = cfg.name.as_str();
+    let per = |o: &Option<PerChannel<f64>>, d: [f64; 8]| {
+        v8(o.as_ref().and_then(|p| p.values()).unwrap_or(d))
+    };
+    Ok(match cfg.law {
+        LawKind::Ntstw | LawKind::Antstw => {
+            let law = Ntstw::new(g.surface(), g.beta, g.alpha, cfg.adaptation_law(), period);
+            Box::new(ModelController::new(name, model, law, alloc))
+        }
+        LawKind::Pd => {
+            let law = Pd {
+                kp: per(&cfg.kp, DEFAULT_PD_KP),
+                kd: per(&cfg.kd, DEFAULT_PD_KD),
+            };
+            Box::new(ModelController::new(name, model, law, alloc))
+        }
+        LawKind::Tsm => {
+            let law = Tsm {
+                surface: g.surface(),
+                k: per(&cfg.k, DEFAULT_TSM_K),
+            };
+            Box::new(ModelController::new(name, model, law, alloc))
+        }
+    })
+}
+
+/// Builds the controller of `cfg` (see [`try_build_controller`]).
+///
+/// # Panics
+/// If `cfg` does not pass [`ControllerConfig::validate`] or `period` is not positive: the
+/// caller validates configurations when it reads them.
+pub fn build_controller(
+    cfg: &ControllerConfig,
+    nominal: &Params,
+    period: f64,
+) -> Box<dyn Controller> {
+    match try_build_controller(cfg, nominal, period) {
+        Ok(c) => c,
+        Err(errors) => {
+            let list: Vec<String> = errors.iter().map(|e| e.to_string()).collect();
+            panic!("invalid controller settings: {}", list.join("; "))
+        }
+    }
+}

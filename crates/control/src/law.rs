@@ -1,0 +1,32 @@
+//! What every control law provides to the shared allocation ([`crate::allocation`]).
+//!
+//! A law is diagonal: each of the eight channels gets a commanded acceleration `v_i` from its
+//! own error `e_i = xi_i - xi_d_i`, error rate and reference acceleration. The allocation
+//! turns `v` into a generalized force `U = C xi_dot + G + B v` and then into actuator
+//! commands; it calls the law channel by channel because in the `rotors` mode the roll and
+//! pitch references are only known after the translational channels have been computed.
+
+use uam_model::Vector8;
+
+/// The output of one channel of a law for one control step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChannelCommand {
+    /// Commanded acceleration `v_i` (m/s^2 or rad/s^2).
+    pub v: f64,
+    /// The sliding variable `s_i` the law used (unit of `e_i`; `0` for laws without one).
+    pub s: f64,
+}
+
+/// A diagonal control law that yields commanded accelerations.
+pub trait Law: Send {
+    /// Channel `i` (order of `xi`) at error `e`, error rate `e_dot` and reference
+    /// acceleration `xi_d_ddot`; advances the law's internal state of that channel (integral
+    /// terms, adapted gains) by one control period. Called exactly once per channel and step.
+    fn channel(&mut self, i: usize, e: f64, e_dot: f64, xi_d_ddot: f64) -> ChannelCommand;
+
+    /// The current `(beta, alpha)` gains (zeros for laws without them).
+    fn gains(&self) -> (Vector8, Vector8);
+
+    /// Back to the initial internal state.
+    fn reset(&mut self);
+}
