@@ -3,6 +3,7 @@
 //!
 //! Exit codes: 0 success, 1 a run failed (diverged), 2 bad input (files, values, arguments).
 
+mod campaign_cmd;
 mod gains_cmd;
 mod replay_cmd;
 mod run_cmd;
@@ -23,6 +24,8 @@ struct Cli {
 enum Command {
     /// Run scenarios (default: the paper's three) and write figures, tables and traces.
     Run(run_cmd::RunArgs),
+    /// Monte Carlo campaign over a base scenario (`campaign merge` joins shards).
+    Campaign(campaign_cmd::CampaignArgs),
     /// Gain-set checks ([P] eq. (17)).
     Gains(gains_cmd::GainsArgs),
     /// Replay inputs open loop from rest at the origin and write the states (model.md).
@@ -51,6 +54,7 @@ fn main() -> ExitCode {
         Some(Command::Run(a)) => run_cmd::run(&a),
         Some(Command::Replay(a)) => replay_cmd::run(&a),
         Some(Command::Gains(a)) => gains_cmd::run(&a),
+        Some(Command::Campaign(a)) => campaign_cmd::run(&a),
     };
     match result {
         Ok(Outcome::Success) => ExitCode::from(0),

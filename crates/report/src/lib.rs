@@ -1,1 +1,52 @@
-//! stub
+//! Output of results: CSV, JSON, figures (PNG and SVG) and self-contained HTML pages.
+//!
+//! This crate is the generic output layer: it knows nothing of simulations. Another layer
+//! maps traces and metrics onto its building blocks:
+//!
+//! | module | what it writes |
+//! |---|---|
+//! | [`fsio`] | any file atomically ([`write_atomic`]), JSON ([`write_json_atomic`]), CSV ([`CsvFile`], [`write_csv_atomic`]) |
+//! | [`plot`] | figures: grids of line plots ([`render`] a [`Figure`]), 3-D paths ([`render_paths_3d`]), distributions over runs ([`render_histograms`], [`render_envelope`]) |
+//! | [`html`] | one self-contained page ([`HtmlPage`]) and Markdown tables ([`markdown_table`]) |
+//!
+//! # Files are never half-written
+//! Every file goes to a hidden temporary file in the same directory, is synced, then renamed
+//! into place: an interrupted run never leaves a truncated file that looks whole.
+//!
+//! # Fonts
+//! Figures use DejaVu Sans, compiled into the crate and registered with plotters' `ab_glyph`
+//! renderer on first use ([`ensure_font`]); no system font is looked up, so figures look
+//! the same on every machine.
+//!
+//! # Example
+//! ```
+//! use uam_report::{render, Figure, Panel, Series, SeriesStyle};
+//! # fn main() -> Result<(), uam_report::ReportError> {
+//! # let dir = tempfile::tempdir().unwrap();
+//! let t: Vec<f64> = (0..600).map(|k| k as f64 * 0.1).collect();
+//! let z: Vec<f64> = t.iter().map(|t| 4.0 * (1.0 - (-0.5 * t).exp())).collect();
+//! let panel = Panel::new("Altitude", "t (s)", "z (m)")
+//!     .with_series(Series::new("z", t, z, SeriesStyle::solid(0)));
+//! render(&Figure::new("Demo", vec![panel], 1), &dir.path().join("altitude"))?;
+//! assert!(dir.path().join("altitude.png").exists() && dir.path().join("altitude.svg").exists());
+//! # Ok(()) }
+//! ```
+
+pub mod campaign;
+pub mod error;
+pub mod fsio;
+pub mod html;
+pub mod plot;
+pub mod scenario;
+
+pub use error::ReportError;
+pub use fsio::{
+    ensure_dir, format_f64, write_atomic, write_atomic_with, write_csv_atomic, write_json_atomic,
+    CsvFile,
+};
+pub use html::{base64_encode, escape_html, markdown_table, HtmlPage};
+pub use plot::{
+    decimate_minmax, ensure_font, envelope_panel, palette_color, render, render_envelope,
+    render_histograms, render_paths_3d, Band, Distribution, EnvelopeGroup, Figure, Panel, Series,
+    Series3, SeriesStyle, PALETTE,
+};

@@ -12,6 +12,7 @@
 //!   (1980) 19-26.
 //! - Hairer, Norsett, Wanner, "Solving Ordinary Differential Equations I", Springer 1993.
 
+pub mod campaign;
 pub mod config;
 pub mod effects;
 pub mod integrate;

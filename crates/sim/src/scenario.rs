@@ -153,6 +153,30 @@ fn default_duration() -> f64 {
     60.0
 }
 
+/// Most control periods a run may have: its trace (about 0.6 kB per period) is kept in
+/// memory, reserved up front.
+pub const MAX_CONTROL_PERIODS: u64 = 1_000_000;
+
+/// The folder name of a controller's results: lowercase letters and digits, other runs of
+/// characters as one dash (the same rule as `uam_report::scenario::slug`, which this crate
+/// cannot call: two names with the same folder would overwrite each other's results).
+fn folder_name(name: &str) -> String {
+    let mut s = String::new();
+    for c in name.chars() {
+        if c.is_ascii_alphanumeric() {
+            s.push(c.to_ascii_lowercase());
+        } else if !s.ends_with('-') {
+            s.push('-');
+        }
+    }
+    let s = s.trim_matches('-');
+    if s.is_empty() {
+        "controller".into()
+    } else {
+        s.into()
+    }
+}
+
 fn prefix(p: &str, errs: Vec<FieldError>) -> impl Iterator<Item = FieldError> + '_ {
     errs.into_iter().map(move |mut e| {
         e.field = if e.field.is_empty() {
@@ -176,7 +200,11 @@ impl ScenarioFile {
                 rule,
             })
         };
-        if self.name.trim().is_empty() || self.name.contains(['/', '\\']) {
+        if self.name.trim().is_empty()
+            || self.name.contains(['/', '\\'])
+            || self.name == "."
+            || self.name == ".."
+        {
             bad(
                 "name",
                 format!("{:?}", self.name),
@@ -244,6 +272,15 @@ impl ScenarioFile {
                     format!("{d}"),
                     format!("must be a whole number of control periods ({ts} s)"),
                 );
+            } else if r > MAX_CONTROL_PERIODS as f64 {
+                bad(
+                    "duration",
+                    format!("{d}"),
+                    format!(
+                        "must be at most {MAX_CONTROL_PERIODS} control periods of {ts} s \
+                         (the whole trace is kept in memory)"
+                    ),
+                );
             }
         }
         let mut payloads = 0;
@@ -265,11 +302,11 @@ impl ScenarioFile {
                             format!("must lie inside the run, in [0, {d}] s"),
                         );
                     }
-                    if !(mass.is_finite() && *mass > 0.0) {
+                    if !(mass.is_finite() && *mass >= 0.0) {
                         bad(
                             &format!("events[{i}].mass"),
                             format!("{mass}"),
-                            "must be a finite number > 0 (kg)".into(),
+                            "must be a finite number >= 0 (kg)".into(),
                         );
                     }
                 }
@@ -315,6 +352,19 @@ impl ScenarioFile {
                     field: format!("{p}.name"),
                     value: format!("{:?}", c.name),
                     rule: "controller names must be unique within a scenario".into(),
+                });
+            } else if let Some(other) = names
+                .iter()
+                .find(|n| folder_name(n) == folder_name(&c.name))
+            {
+                out.push(FieldError {
+                    field: format!("{p}.name"),
+                    value: format!("{:?}", c.name),
+                    rule: format!(
+                        "gives the same result folder `{}` as controller {other:?} (names are \
+                         compared by their letters and digits, ignoring case)",
+                        folder_name(&c.name)
+                    ),
                 });
             }
             names.push(&c.name);
@@ -389,40 +439,51 @@ impl Scenario {
     pub fn from_text(path: &Path, text: &str) -> Result<Scenario, Vec<ConfigError>> {
         let file: ScenarioFile =
             parse_toml(path, text, ScenarioFile::validate).map_err(|e| vec![e])?;
+        Self::with_params(path, Some(text), file)
+    }
+
+    /// Loads the parameter files a checked scenario names (relative to `path`'s folder);
+    /// `text`, the scenario's source if any, locates a missing file's key in the messages.
+    pub fn with_params(
+        path: &Path,
+        text: Option<&str>,
+        file: ScenarioFile,
+    ) -> Result<Scenario, Vec<ConfigError>> {
         let base = path.parent().unwrap_or(Path::new("."));
         let mut errors = Vec::new();
+        let map = text.map(crate::config::SourceMap::new);
         let mut load = |p: &Option<PathBuf>, field: &str, fallback: &Params| -> Params {
-            match p {
-                None => fallback.clone(),
-                Some(p) => {
-                    let full = resolve(base, p);
-                    match crate::config::load_params(&full) {
-                        Ok(v) => v,
-                        Err(mut e) => {
-                            if e.problems.iter().all(|p| p.line == 0) {
-                                // The file itself is missing: say where it was named.
-                                let (line, column) =
-                                    crate::config::SourceMap::new(text).locate(field);
-                                e = ConfigError {
-                                    file: path.to_path_buf(),
-                                    problems: vec![Problem {
-                                        line,
-                                        column,
-                                        field: field.into(),
-                                        message: format!(
-                                            "{}: {}",
-                                            full.display(),
-                                            e.problems[0].message
-                                        ),
-                                    }],
-                                };
-                            }
-                            errors.push(e);
-                            fallback.clone()
-                        }
-                    }
+            let Some(p) = p else {
+                return fallback.clone();
+            };
+            let full = resolve(base, p);
+            // A file that cannot be read (missing, not text) is an error of the scenario, at
+            // the line of the key that names it; a file that reads but breaks a rule is an
+            // error of that file, at its own lines.
+            let result = match read_text(&full) {
+                Ok(params_text) => parse_toml(&full, &params_text, Params::validate),
+                Err(e) => {
+                    let (line, column) = map.as_ref().map_or((0, 0), |m| m.locate(field));
+                    Err(ConfigError {
+                        file: path.to_path_buf(),
+                        problems: vec![Problem {
+                            line,
+                            column,
+                            field: field.into(),
+                            message: format!(
+                                "parameter file {:?} ({}): {}",
+                                p.display().to_string(),
+                                full.display(),
+                                e.problems[0].message
+                            ),
+                        }],
+                    })
                 }
-            }
+            };
+            result.unwrap_or_else(|e| {
+                errors.push(e);
+                fallback.clone()
+            })
         };
         let plant_params = load(&file.plant_params, "plant_params", &Params::default());
         let nominal = load(&file.nominal_params, "nominal_params", &plant_params);

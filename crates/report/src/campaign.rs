@@ -1,0 +1,364 @@
+//! The result folder of a campaign, and reading it back to merge shards.
+//!
+//! ```text
+//! out/<campaign>/
+//!   campaign.json   name, fingerprint, total runs, which cases this folder holds
+//!   runs.csv        one row per case and controller: sampled values, status, metrics
+//!   envelope.csv    position error norm per case and controller, every envelope period
+//!   summary.md  summary.json  index.html
+//!   figures/<metric>.{png,svg}   distributions per controller
+//!   figures/envelope.{png,svg}   median and 5-95 % band of the position error over time
+//! ```
+//! A merged folder is written by the same function from the records read back, so merging
+//! shards gives the same files as one whole run (numbers are written so that they read back
+//! exactly).
+
+use crate::error::ReportError;
+use crate::fsio::{ensure_dir, format_f64, write_atomic, write_json_atomic, CsvFile};
+use crate::html::{markdown_table, HtmlPage};
+use crate::plot::{render_envelope, render_histograms, Distribution, EnvelopeGroup};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use uam_sim::campaign::{summarize, ControllerSummary, RunRecord, RUN_METRICS, RUN_METRIC_UNITS};
+
+/// What `campaign.json` records.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// Campaign name.
+    pub name: String,
+    /// Description.
+    pub description: String,
+    /// Fingerprint of the campaign and base scenario texts.
+    pub fingerprint: String,
+    /// Total number of cases of the campaign.
+    pub runs: usize,
+    /// Controllers, in order.
+    pub controllers: Vec<String>,
+    /// Names of the varied values.
+    pub values: Vec<String>,
+    /// Times of the envelope samples (s).
+    pub envelope_times: Vec<f64>,
+    /// The cases this folder holds: `[start, end)`.
+    pub cases: [usize; 2],
+}
+
+fn header(m: &Manifest) -> Vec<String> {
+    let mut h = vec!["run".to_string(), "controller".to_string()];
+    h.extend(m.values.iter().cloned());
+    h.push("status".into());
+    h.push("reason".into());
+    h.extend(RUN_METRICS.iter().map(|s| s.to_string()));
+    h
+}
+
+/// Human labels of the metrics with units.
+pub fn metric_label(k: usize) -> String {
+    format!("{} ({})", RUN_METRICS[k], RUN_METRIC_UNITS[k])
+}
+
+fn summary_table(s: &[ControllerSummary]) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut headers = vec!["controller".to_string(), "runs".into(), "success".into()];
+    for k in [0usize, 1, 2, 3, 5, 6, 9] {
+        headers.push(format!("{} median / p95", metric_label(k)));
+    }
+    let rows = s
+        .iter()
+        .map(|c| {
+            let mut r = vec![
+                c.controller.clone(),
+                c.runs.to_string(),
+                format!("{:.1} %", 100.0 * c.success_rate),
+            ];
+            for k in [0usize, 1, 2, 3, 5, 6, 9] {
+                let st = c.metrics[k].1;
+                r.push(if st.median.is_finite() {
+                    format!("{:.4} / {:.4}", st.median, st.p95)
+                } else {
+                    "-".into()
+                });
+            }
+            r
+        })
+        .collect();
+    (headers, rows)
+}
+
+/// What was written.
+#[derive(Debug, Clone)]
+pub struct WrittenCampaign {
+    /// The folder.
+    pub dir: PathBuf,
+    /// The summary table (markdown).
+    pub table: String,
+    /// The summaries.
+    pub summary: Vec<ControllerSummary>,
+}
+
+/// Writes a campaign's folder under `out/<name>/` from its records (sorted by case, then in
+/// the order of the controllers). With `figures`, the distributions and the envelope too.
+pub fn write_campaign(
+    m: &Manifest,
+    records: &[RunRecord],
+    out: &Path,
+    figures: bool,
+) -> Result<WrittenCampaign, ReportError> {
+    let dir = out.join(&m.name);
+    ensure_dir(&dir)?;
+    write_json_atomic(dir.join("campaign.json"), m)?;
+    let mut csv = CsvFile::new(dir.join("runs.csv"), &header(m))?;
+    for r in records {
+        let mut row = vec![r.run.to_string(), r.controller.clone()];
+        row.extend(r.values.iter().cloned());
+        row.push(r.status.clone());
+        row.push(r.reason.clone());
+        row.extend(r.metrics.iter().map(|v| format_f64(*v)));
+        csv.write_row(row)?;
+    }
+    csv.finish()?;
+    let mut eh = vec!["run".to_string(), "controller".to_string()];
+    eh.extend(
+        m.envelope_times
+            .iter()
+            .map(|t| format!("e_{}", format_f64(*t))),
+    );
+    let mut env = CsvFile::new(dir.join("envelope.csv"), &eh)?;
+    for r in records {
+        let mut row = vec![r.run.to_string(), r.controller.clone()];
+        row.extend(
+            (0..m.envelope_times.len())
+                .map(|k| format_f64(r.envelope.get(k).copied().unwrap_or(f64::NAN))),
+        );
+        env.write_row(row)?;
+    }
+    env.finish()?;
+
+    let summary = summarize(records, &m.controllers);
+    let json = serde_json::json!({
+        "campaign": m.name,
+        "cases": m.cases,
+        "runs_per_controller": m.cases[1] - m.cases[0],
+        "note": "medians and 95th percentiles over the completed runs of each controller",
+        "controllers": summary.iter().map(|c| serde_json::json!({
+            "controller": c.controller,
+            "runs": c.runs,
+            "completed": c.completed,
+            "success_rate": c.success_rate,
+            "metrics": c.metrics.iter().map(|(n, s)| (n.clone(), serde_json::json!({"median": s.median, "p95": s.p95}))).collect::<serde_json::Map<_, _>>(),
+        })).collect::<Vec<_>>(),
+    });
+    write_json_atomic(dir.join("summary.json"), &json)?;
+    let (headers, rows) = summary_table(&summary);
+    let table = markdown_table(&headers, &rows);
+    let md = format!(
+        "# Campaign {}\n\n{}\n\nCases {}..{} of {}, varied: {}.\nMedians and 95th percentiles over the completed runs; success = completed runs.\n\n{}",
+        m.name,
+        m.description,
+        m.cases[0],
+        m.cases[1],
+        m.runs,
+        if m.values.is_empty() { "nothing".to_string() } else { m.values.join(", ") },
+        table
+    );
+    write_atomic(dir.join("summary.md"), md.as_bytes())?;
+
+    if figures {
+        let fdir = dir.join("figures");
+        ensure_dir(&fdir)?;
+        let mut page = HtmlPage::new(format!("uam campaign: {}", m.name));
+        page.heading(format!("Campaign {}", m.name));
+        page.paragraph(m.description.clone());
+        page.paragraph(format!(
+            "Cases {}..{} of {}; every controller on the same cases. Varied: {}.",
+            m.cases[0],
+            m.cases[1],
+            m.runs,
+            m.values.join(", ")
+        ));
+        page.table(&headers, &rows);
+        let groups: Vec<EnvelopeGroup> = m
+            .controllers
+            .iter()
+            .enumerate()
+            .map(|(c, name)| EnvelopeGroup {
+                label: name.clone(),
+                x: m.envelope_times.clone(),
+                runs: records
+                    .iter()
+                    .filter(|r| &r.controller == name)
+                    .map(|r| r.envelope.clone())
+                    .collect(),
+                color: c,
+            })
+            .collect();
+        render_envelope(
+            &format!("{}: position error across runs (median, 5-95 %)", m.name),
+            "t (s)",
+            "|e_p| (m)",
+            &groups,
+            &fdir.join("envelope"),
+        )?;
+        page.figure_png_file(
+            fdir.join("envelope.png"),
+            "Position error norm across runs: median and 5-95 % band per controller.",
+        )?;
+        for k in [0usize, 1, 3, 5, 6, 9] {
+            let d: Vec<Distribution> = m
+                .controllers
+                .iter()
+                .enumerate()
+                .map(|(c, name)| Distribution {
+                    label: name.clone(),
+                    values: records
+                        .iter()
+                        .filter(|r| &r.controller == name && r.status == "completed")
+                        .map(|r| r.metrics[k])
+                        .collect(),
+                    color: c,
+                })
+                .collect();
+            let stem = fdir.join(RUN_METRICS[k]);
+            render_histograms(
+                &format!("{}: {}", m.name, RUN_METRICS[k]),
+                &metric_label(k),
+                &d,
+                &stem,
+            )?;
+            page.figure_png_file(
+                fdir.join(format!("{}.png", RUN_METRICS[k])),
+                format!(
+                    "Distribution of {} over the completed runs.",
+                    metric_label(k)
+                ),
+            )?;
+        }
+        page.write(dir.join("index.html"))?;
+    }
+    Ok(WrittenCampaign {
+        dir,
+        table,
+        summary,
+    })
+}
+
+fn parse_f64(path: &Path, line: usize, s: &str) -> Result<f64, ReportError> {
+    s.parse::<f64>()
+        .map_err(|_| ReportError::invalid(path, format!("line {line}: `{s}` is not a number")))
+}
+
+/// Reads a campaign folder back: its manifest and records.
+pub fn read_campaign(dir: &Path) -> Result<(Manifest, Vec<RunRecord>), ReportError> {
+    let mpath = dir.join("campaign.json");
+    let text = std::fs::read_to_string(&mpath).map_err(|e| ReportError::io(&mpath, e))?;
+    let m: Manifest = serde_json::from_str(&text)
+        .map_err(|e| ReportError::invalid(&mpath, format!("not a campaign manifest: {e}")))?;
+    let nv = m.values.len();
+    let rpath = dir.join("runs.csv");
+    let mut rdr =
+        csv::Reader::from_path(&rpath).map_err(|e| ReportError::invalid(&rpath, e.to_string()))?;
+    let expect = header(&m);
+    let got: Vec<String> = rdr
+        .headers()
+        .map_err(|e| ReportError::invalid(&rpath, e.to_string()))?
+        .iter()
+        .map(String::from)
+        .collect();
+    if got != expect {
+        return Err(ReportError::invalid(
+            &rpath,
+            "header does not match campaign.json",
+        ));
+    }
+    let mut records = Vec::new();
+    for (n, rec) in rdr.records().enumerate() {
+        let rec = rec.map_err(|e| ReportError::invalid(&rpath, e.to_string()))?;
+        let line = n + 2;
+        let run = rec[0]
+            .parse()
+            .map_err(|_| ReportError::invalid(&rpath, format!("line {line}: bad run index")))?;
+        let metrics = (0..RUN_METRICS.len())
+            .map(|k| parse_f64(&rpath, line, &rec[4 + nv + k]))
+            .collect::<Result<Vec<_>, _>>()?;
+        records.push(RunRecord {
+            run,
+            controller: rec[1].to_string(),
+            values: (0..nv).map(|k| rec[2 + k].to_string()).collect(),
+            status: rec[2 + nv].to_string(),
+            reason: rec[3 + nv].to_string(),
+            metrics,
+            envelope: Vec::new(),
+        });
+    }
+    let epath = dir.join("envelope.csv");
+    let mut rdr =
+        csv::Reader::from_path(&epath).map_err(|e| ReportError::invalid(&epath, e.to_string()))?;
+    for (n, rec) in rdr.records().enumerate() {
+        let rec = rec.map_err(|e| ReportError::invalid(&epath, e.to_string()))?;
+        let r = records
+            .get_mut(n)
+            .ok_or_else(|| ReportError::invalid(&epath, "more rows than runs.csv"))?;
+        if rec[0] != *r.run.to_string() || rec[1] != r.controller {
+            return Err(ReportError::invalid(
+                &epath,
+                format!("line {}: does not match runs.csv", n + 2),
+            ));
+        }
+        r.envelope = (2..rec.len())
+            .map(|k| parse_f64(&epath, n + 2, &rec[k]))
+            .collect::<Result<_, _>>()?;
+    }
+    Ok((m, records))
+}
+
+/// Joins shard folders into one: checks they belong to the same campaign and cover every
+/// case exactly once, then returns the manifest of the whole and the sorted records.
+pub fn merge_campaigns(dirs: &[PathBuf]) -> Result<(Manifest, Vec<RunRecord>), ReportError> {
+    let mut parts = Vec::new();
+    for d in dirs {
+        parts.push(read_campaign(d)?);
+    }
+    let Some((first, _)) = parts.first() else {
+        return Err(ReportError::invalid(Path::new("."), "no folders to merge"));
+    };
+    let mut m = first.clone();
+    for (i, (pm, _)) in parts.iter().enumerate() {
+        if pm.fingerprint != m.fingerprint || pm.name != m.name || pm.runs != m.runs {
+            return Err(ReportError::invalid(
+                &dirs[i],
+                format!(
+                    "belongs to another campaign (name {}, fingerprint {}) than {} ({}, {})",
+                    pm.name,
+                    pm.fingerprint,
+                    dirs[0].display(),
+                    m.name,
+                    m.fingerprint
+                ),
+            ));
+        }
+    }
+    parts.sort_by_key(|(pm, _)| pm.cases[0]);
+    let mut next = 0;
+    for (k, (pm, _)) in parts.iter().enumerate() {
+        if pm.cases[0] != next {
+            return Err(ReportError::invalid(
+                Path::new(&m.name),
+                format!(
+                    "shards do not cover the cases exactly once: expected one starting at case {next}, found {}..{} (part {})",
+                    pm.cases[0], pm.cases[1], k + 1
+                ),
+            ));
+        }
+        next = pm.cases[1];
+    }
+    if next != m.runs {
+        return Err(ReportError::invalid(
+            Path::new(&m.name),
+            format!(
+                "shards cover cases 0..{next} of {}: some are missing",
+                m.runs
+            ),
+        ));
+    }
+    m.cases = [0, m.runs];
+    let records = parts.into_iter().flat_map(|(_, r)| r).collect();
+    Ok((m, records))
+}
