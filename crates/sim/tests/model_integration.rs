@@ -198,7 +198,8 @@ fn free_fall_centre_of_mass_follows_parabola() {
 
 /// Hover: thrusts `u_i = M g / 4` (payload included in `M`), zero joint torques, base level,
 /// arm hanging straight down, at rest: no coordinate moves by more than 1e-9 (m, rad) in
-/// 10 s of RK4 at 1 ms, at several positions and headings.
+/// 10 s of RK4 at 1 ms, at several positions and headings. (In floating point the
+/// equilibrium is exact: the measured deviation is 0.)
 #[test]
 fn hover_is_an_equilibrium() {
     let params = Params::default();
@@ -225,8 +226,24 @@ fn hover_is_an_equilibrium() {
             let (xi, _) = split(x);
             dev = dev.max((xi - xi0).amax());
         });
+        eprintln!("hover, payload {payload}: largest deviation {dev:e}");
         assert!(dev < 1e-9, "payload {payload}: moved by {dev:e}");
     }
+    // The check sees motion: the same thrusts with the arm released from eta1 = 0.2 rad
+    // (the arm swings, the base reacts) are no equilibrium.
+    let model = Model::new(&params);
+    let ui = model.total_mass() * params.gravity / 4.0;
+    let p = plant(
+        &model,
+        Inputs::from_column_slice(&[ui, ui, ui, ui, 0.0, 0.0]),
+    );
+    let mut xi0 = Vector8::zeros();
+    xi0[6] = 0.2;
+    let mut dev = 0.0f64;
+    run(&p, &join(&xi0, &Vector8::zeros()), 1e-3, 1000, |x| {
+        dev = dev.max((split(x).0 - xi0).amax());
+    });
+    assert!(dev > 1e-2, "released arm: moved by only {dev:e}");
 }
 
 /// The test case for the order: unequal thrusts (the vehicle tilts and turns by about
