@@ -436,6 +436,11 @@ impl Allocation {
     /// 6. `tau_B = Q^-T U_r[phi, theta, psi]`, joint torques `U_r[eta1, eta2]`, rotor thrusts by
     ///    [`saturating_thrusts`]; joint torques clipped.
     ///
+    /// **Deviation from [P]:** the `U` of eq. (9) has eight entries and the rotors span six
+    /// directions, so it is not applied as it stands; [P] does not say how it was realized.
+    /// Its translational part only sets the thrust and the tilt, and the rotational and joint
+    /// forces are those of the acceleration the real thrust causes (`control.md`).
+    ///
     /// **Choice:** `T` is clipped before step 5, so that `a_t` is the acceleration of the force
     /// the rotors can give. `B_tt = m I` (the block form of [L] eq. (14)), so its inverse is a
     /// division by `B[0][0]`. The filters start, at the first step after construction or

@@ -428,7 +428,7 @@ impl ControllerConfig {
                     out.push(err(
                         pc.path(field, i),
                         format!("p/q = {}/{}", p[i], q[i]),
-                        "rho = p/q must lie in (1, 2)",
+                        format!("gives rho = {rho:.4}, which must lie in (1, 2)"),
                     ));
                 }
             }

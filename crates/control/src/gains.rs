@@ -12,7 +12,8 @@ pub enum GainReading {
     /// `alpha` and `beta` exchanged: `beta = (2, 2, 2, 2, 2, 3, 4, 12)` multiplies
     /// `sig(S)^(1/2)`, `alpha = (0.1, 0.1, 0.1, 0.3, 0.3, 0.3, 4, 4)` the integral. The
     /// adaptive law (18) is Shtessel et al.'s, whose notation is the opposite of eq. (8), so
-    /// the printed numbers may follow it. The default of the paper scenarios.
+    /// the printed numbers may follow it. **Choice** (`control.md`): the default, and the
+    /// reading of the paper scenarios; with the printed reading NTSTW does not track.
     #[default]
     Swapped,
     /// As eq. (8) names them: `beta = (0.1, 0.1, 0.1, 0.3, 0.3, 0.3, 4, 4)` multiplies

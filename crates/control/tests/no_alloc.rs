@@ -5,7 +5,8 @@
 //! forbids `unsafe` code, which a counting `#[global_allocator]` needs, so this test runs its
 //! own binary under Valgrind's memcheck, which counts every `malloc`/`realloc`: once stepping
 //! 0 times and once 1000 times (the helper `child_updates`, which builds the same controllers
-//! in both runs and exits as soon as it has stepped), and asserts that the totals are equal.
+//! in both runs and exits as soon as it has stepped), and asserts that the totals are equal up
+//! to the few allocations by which the rest of the process varies between runs.
 //! A third run that allocates on purpose in every step must show those allocations, so the
 //! method cannot pass by counting nothing. Without Valgrind the test says it is skipped.
 
@@ -103,16 +104,22 @@ fn updates_do_not_allocate() {
     }
     let base = allocations(0, false);
     let stepped = allocations(1000, false);
-    let leaky = allocations(100, true);
-    eprintln!("heap allocations: {base} (0 steps), {stepped} (8 x 1000 updates), {leaky} (100 steps allocating on purpose)");
-    assert_eq!(
-        stepped,
-        base,
+    let leaky = allocations(1000, true);
+    eprintln!(
+        "heap allocations: {base} (0 steps), {stepped} (8 x 1000 updates), \
+         {leaky} (8 x 1000 updates and 1000 deliberate allocations)"
+    );
+    // The process outside the stepping (test harness, Valgrind) varies by a few allocations
+    // from run to run (0 to 4 seen); one allocation per update would add 8000.
+    const JITTER: u64 = 20;
+    assert!(
+        stepped <= base + JITTER,
         "8 x 1000 updates made {} heap allocations",
         stepped as i64 - base as i64
     );
+    // The counter sees allocations: about one per step when the child allocates on purpose.
     assert!(
-        leaky >= base + 100,
-        "counting failed: {leaky} with 100 deliberate allocations, {base} without"
+        leaky + JITTER >= stepped + 1000,
+        "counting failed: {leaky} with 1000 deliberate allocations, {stepped} without"
     );
 }
