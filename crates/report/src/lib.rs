@@ -1,13 +1,15 @@
 //! Output of results: CSV, JSON, figures (PNG and SVG) and self-contained HTML pages.
 //!
-//! This crate is the generic output layer: it knows nothing of simulations. Another layer
-//! maps traces and metrics onto its building blocks:
+//! Two layers. The generic output layer knows nothing of simulations:
 //!
 //! | module | what it writes |
 //! |---|---|
 //! | [`fsio`] | any file atomically ([`write_atomic`]), JSON ([`write_json_atomic`]), CSV ([`CsvFile`], [`write_csv_atomic`]) |
 //! | [`plot`] | figures: grids of line plots ([`render`] a [`Figure`]), 3-D paths ([`render_paths_3d`]), distributions over runs ([`render_histograms`], [`render_envelope`]) |
 //! | [`html`] | one self-contained page ([`HtmlPage`]) and Markdown tables ([`markdown_table`]) |
+//!
+//! On top of it, [`scenario`] and [`campaign`] map simulation traces and metrics onto these
+//! building blocks and write the result folders.
 //!
 //! # Files are never half-written
 //! Every file goes to a hidden temporary file in the same directory, is synced, then renamed

@@ -129,7 +129,7 @@ fn decimals_for(step: f64) -> usize {
     if step.is_nan() || step <= 0.0 || !step.is_finite() {
         return 0;
     }
-    (-(step.log10() - 1e-9).floor()).clamp(0.0, 12.0) as usize
+    (-step.log10() - 1e-9).ceil().clamp(0.0, 12.0) as usize
 }
 
 impl TickFormat {
@@ -272,6 +272,20 @@ mod tests {
         let f = TickFormat::for_ticks(&t);
         let labels: Vec<String> = t.major.iter().map(|&v| f.format(v)).collect();
         assert_eq!(labels, ["\u{2212}0.4", "\u{2212}0.2", "0.0", "0.2", "0.4"]);
+        for (step, decimals) in [
+            (0.1, 1),
+            (0.2, 1),
+            (0.5, 1),
+            (1.0, 0),
+            (2.0, 0),
+            (0.05, 2),
+            (0.01, 2),
+        ] {
+            assert_eq!(decimals_for(step), decimals, "step {step}");
+        }
+        let t = nice_ticks(-0.5, -0.14, 4);
+        let f = TickFormat::for_ticks(&t);
+        assert_eq!(f.format(-0.2), "\u{2212}0.2");
         let t = nice_ticks(0.0, 3e-6, 3);
         let f = TickFormat::for_ticks(&t);
         assert_eq!(f.format(1e-6), "1e-6");
