@@ -40,6 +40,7 @@ impl Mixer {
 
     /// Rotor thrusts to body wrench: `T = u1 + u2 + u3 + u4`, `tau_x = l (u2 - u4)`,
     /// `tau_y = l (u3 - u1)`, `tau_z = c (-u1 + u2 - u3 + u4)`.
+    #[inline]
     pub fn wrench(&self, u: &Vector4<f64>) -> BodyWrench {
         let (l, c) = (self.arm_length, self.yaw_moment_ratio);
         BodyWrench {

@@ -8,9 +8,10 @@
 //!   `sum J_P^T m (J_P_dot xi_dot) + J_O^T (I (J_O_dot xi_dot) + w x I w)`. This is the fast path
 //!   used by the simulation and the controllers (a few hundred flops, no allocation).
 
+use crate::actuation::BodyWrench;
 use crate::kinematics::{
-    euler_rate_matrix, euler_rate_matrix_dot, rotation_zyx, skew, ArmGeometry, ArmPoint, ArmPoints,
-    Jac35,
+    euler_rate_matrix, euler_rate_matrix_dot_sc, euler_rate_matrix_sc, rotation_zyx,
+    rotation_zyx_sc, skew, ArmGeometry, ArmPoint, ArmPoints, Jac35,
 };
 use crate::params::{Mat3Rows, Params};
 use crate::real::{Dual, Real};
@@ -77,6 +78,90 @@ pub struct DynamicsTerms {
     pub bias: Vector8,
     /// Gravity forces `G(xi)` (N, N m).
     pub gravity: Vector8,
+}
+
+/// The sums over the bodies of one evaluation ([`Model::sums`]), in the base frame.
+#[derive(Debug, Clone, Copy)]
+struct Sums {
+    r_wb: Matrix3<f64>,
+    q: Matrix3<f64>,
+    /// `[sin phi, cos phi, sin theta, cos theta]`.
+    trig: [f64; 4],
+    w_in: Matrix3<f64>,
+    x_in: Matrix3x2<f64>,
+    y_in: Matrix2<f64>,
+    s: Vector3<f64>,
+    kr: Matrix3x2<f64>,
+    h_p: Vector3<f64>,
+    h_w: Vector3<f64>,
+    h_eta: Vector2<f64>,
+    g_eta: Vector2<f64>,
+    e_z_b: Vector3<f64>,
+}
+
+/// `Ry(a) I Ry(a)^T` for a symmetric `I`, from `c = cos a`, `s = sin a` (closed form).
+#[inline]
+fn rotate_about_y(i: &Matrix3<f64>, c: f64, s: f64) -> Matrix3<f64> {
+    let (a, b, g) = (i[(0, 0)], i[(1, 1)], i[(2, 2)]);
+    let (d, e, f) = (i[(0, 1)], i[(0, 2)], i[(1, 2)]);
+    let (cc, ss, cs) = (c * c, s * s, c * s);
+    let m00 = cc * a + 2.0 * cs * e + ss * g;
+    let m02 = cs * (g - a) + (cc - ss) * e;
+    let m22 = ss * a - 2.0 * cs * e + cc * g;
+    let m01 = c * d + s * f;
+    let m12 = -s * d + c * f;
+    Matrix3::new(m00, m01, m02, m01, b, m12, m02, m12, m22)
+}
+
+/// `Q^-1` from `[sin phi, cos phi, sin theta, cos theta]`: Euler rates from the body rate,
+/// `[[1, s_phi t_theta, c_phi t_theta], [0, c_phi, -s_phi], [0, s_phi / c_theta, c_phi / c_theta]]`.
+#[inline]
+fn euler_rate_matrix_inverse(t: [f64; 4]) -> Matrix3<f64> {
+    let [sf, cf, st, ct] = t;
+    let (tt, sec) = (st / ct, 1.0 / ct);
+    Matrix3::new(1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf * sec, cf * sec)
+}
+
+/// Solves the 5x5 system `S y = rhs` for a symmetric positive definite `S` given by its
+/// lower triangle `l` (overwritten by the Cholesky factor). `None` if not positive definite.
+#[inline]
+fn cholesky5_solve(l: &mut [[f64; 5]; 5], y: &mut [f64; 5]) -> Option<()> {
+    // Reciprocals of the diagonal of the factor: one division per column.
+    let mut inv = [0.0f64; 5];
+    for j in 0..5 {
+        let mut dj = l[j][j];
+        for k in 0..j {
+            dj -= l[j][k] * l[j][k];
+        }
+        if dj <= 0.0 || dj.is_nan() {
+            return None;
+        }
+        let ljj = dj.sqrt();
+        l[j][j] = ljj;
+        inv[j] = 1.0 / ljj;
+        for i in (j + 1)..5 {
+            let mut v = l[i][j];
+            for k in 0..j {
+                v -= l[i][k] * l[j][k];
+            }
+            l[i][j] = v * inv[j];
+        }
+    }
+    for i in 0..5 {
+        let mut v = y[i];
+        for k in 0..i {
+            v -= l[i][k] * y[k];
+        }
+        y[i] = v * inv[i];
+    }
+    for i in (0..5).rev() {
+        let mut v = y[i];
+        for k in (i + 1)..5 {
+            v -= l[k][i] * y[k];
+        }
+        y[i] = v * inv[i];
+    }
+    Some(())
 }
 
 /// Positions and velocities of the bodies' centres of mass in W, for momentum, plots and
@@ -263,27 +348,31 @@ impl Model {
         c
     }
 
-    /// `B`, `C xi_dot` and `G` at one state, from one kinematics pass (the fast path).
-    pub fn terms(&self, xi: &Vector8, xi_dot: &Vector8) -> DynamicsTerms {
-        let (phi, theta, psi) = (xi[3], xi[4], xi[5]);
-        let r_wb = rotation_zyx(phi, theta, psi);
-        let q = euler_rate_matrix(phi, theta);
-        let pts = self.geometry.points(xi[6], xi[7]);
+    /// The sums over the bodies from which `B`, `C xi_dot` and `G` are assembled, in the base
+    /// frame and in terms of the body rate `w_B` (one kinematics pass, each sine once).
+    ///
+    /// With `S = [p]x` and `Jb = [-S Q | jr]`, `Jo = [Q | e_y sel]` for each body:
+    /// `D = [[Q^T W Q, Q^T X], [X^T Q, Y]]`, `K = [-[s]x Q | kr]`,
+    /// `W = I_b + sum (m S^T S + I_k)`, `X = sum (m S jr + I_k e_y sel^T)`,
+    /// `Y = sum (m jr^T jr + I_k,yy sel sel^T)`, `s = sum m p`, `kr = sum m jr`;
+    /// forces `f` at the points and torques `tau` on the links enter as
+    /// `Jb^T f = [Q^T (p x f); jr^T f]`, `Jo^T tau = [Q^T tau; sel tau_y]`.
+    #[inline]
+    fn sums(&self, xi: &Vector8, xi_dot: &Vector8) -> Sums {
+        let (sf, cf) = xi[3].sin_cos();
+        let (st, ct) = xi[4].sin_cos();
+        let (sp, cp) = xi[5].sin_cos();
+        let (s1, c1) = xi[6].sin_cos();
+        let (s12, c12) = (xi[6] + xi[7]).sin_cos();
+        let r_wb = rotation_zyx_sc(sf, cf, st, ct, sp, cp);
+        let q = euler_rate_matrix_sc(sf, cf, st, ct);
+        let pts = self.geometry.points_sc(s1, c1, s12, c12);
         let rates = Vector3::new(xi_dot[3], xi_dot[4], xi_dot[5]);
         let eta_dot = nalgebra::Vector2::new(xi_dot[6], xi_dot[7]);
         let w = q * rates; // w_B
-        let qdot_rates = euler_rate_matrix_dot(phi, theta, rates.x, rates.y) * rates;
-        let e_z_b = r_wb.transpose().column(2).into_owned(); // R^T e_z: world up in B
+        let qdot_rates = euler_rate_matrix_dot_sc(sf, cf, st, ct, rates.x, rates.y) * rates;
+        let e_z_b = Vector3::new(-st, ct * sf, ct * cf); // R^T e_z: world up in B
         let g = self.gravity;
-
-        // Everything is accumulated in the base frame, in terms of the body rate `w_B`, and
-        // mapped through `Q` once at the end. With `S = [p]x` and `Jb = [-S Q | jr]`,
-        // `Jo = [Q | e_y sel]` for each body:
-        //   D = [[Q^T W Q, Q^T X], [X^T Q, Y]],   K = [-[s]x Q | kr],
-        //   W = I_b + sum (m S^T S + I_k),  X = sum (m S jr + I_k e_y sel^T),
-        //   Y = sum (m jr^T jr + I_k,yy sel sel^T),  s = sum m p,  kr = sum m jr;
-        // forces `f` at the points and torques `tau` on the links enter as
-        //   Jb^T f = [Q^T (p x f); jr^T f],  Jo^T tau = [Q^T tau; sel tau_y].
         let ib = self.base_inertia;
         let mut w_in = ib;
         let mut x_in = Matrix3x2::<f64>::zeros();
@@ -331,7 +420,7 @@ impl Model {
             h_eta += jr.transpose() * f;
             g_eta += jr.transpose() * (e_z_b * (mass * g));
             if let Some(i) = inertia {
-                let i_b = pt.r_bk * i * pt.r_bk.transpose();
+                let i_b = rotate_about_y(&i, pt.r_bk[(0, 0)], pt.r_bk[(0, 2)]);
                 let sel = Vector2::new(pt.sel[0], pt.sel[1]);
                 w_in += i_b;
                 x_in += i_b.column(1) * sel.transpose();
@@ -345,6 +434,41 @@ impl Model {
             }
         }
 
+        Sums {
+            r_wb,
+            q,
+            trig: [sf, cf, st, ct],
+            w_in,
+            x_in,
+            y_in,
+            s,
+            kr,
+            h_p,
+            h_w,
+            h_eta,
+            g_eta,
+            e_z_b,
+        }
+    }
+
+    /// `B`, `C xi_dot` and `G` at one state, from one kinematics pass (the fast path).
+    pub fn terms(&self, xi: &Vector8, xi_dot: &Vector8) -> DynamicsTerms {
+        let Sums {
+            r_wb,
+            q,
+            w_in,
+            x_in,
+            y_in,
+            s,
+            kr,
+            h_p,
+            h_w,
+            h_eta,
+            g_eta,
+            e_z_b,
+            ..
+        } = self.sums(xi, xi_dot);
+        let g = self.gravity;
         let qt = q.transpose();
         let d_ww = qt * w_in * q;
         let d_we = qt * x_in;
@@ -399,16 +523,119 @@ impl Model {
     /// `forces = U + U_ext`. Returns `None` if `B` is not positive definite (it always is for
     /// physical parameters; a test model with massless links is singular).
     ///
-    /// The solve uses the structure `B = [[M I, K], [K^T, D]]`: the Schur complement
-    /// `D - K^T K / M` (5x5) is factored by Cholesky.
+    /// Solved in the base frame without forming `B`: see [`Model::forward_dynamics_wrench`].
     pub fn forward_dynamics(
         &self,
         xi: &Vector8,
         xi_dot: &Vector8,
         forces: &Vector8,
     ) -> Option<Vector8> {
-        let t = self.terms(xi, xi_dot);
-        solve_mass_matrix(&t.mass_matrix, &(forces - t.bias - t.gravity))
+        let sm = self.sums(xi, xi_dot);
+        let f_w = Vector3::new(forces[0], forces[1], forces[2]);
+        let u_ang = Vector3::new(forces[3], forces[4], forces[5]);
+        let f_b = sm.r_wb.transpose() * f_w;
+        let tau_b = euler_rate_matrix_inverse(sm.trig).transpose() * u_ang;
+        self.solve_body(&sm, f_b, tau_b, Vector2::new(forces[6], forces[7]))
+    }
+
+    /// Forward dynamics for the rotors' body wrench, the joint torques `tau` (N m) and
+    /// external generalized forces `external` (N, N m): `U = [R (0, 0, T); Q^T tau_B; tau]`.
+    /// The same as [`Model::forward_dynamics`] with `U + U_ext`, without mapping the wrench
+    /// through `R` and `Q^T` and back.
+    ///
+    /// With `a_b = R^T p_ddot` and `u = Q phi_b_ddot`, the equations divided by `R` and `Q^T`
+    /// read `[[M I, -[s]x, kr], [[s]x, W, X], [kr^T, X^T, Y]] [a_b; u; eta_ddot] = rhs`
+    /// (the sums of [`Model::terms`]); `a_b` is eliminated and the 5x5 Schur complement
+    /// (the inertia about the system's centre of mass in its attitude block) is solved by
+    /// Cholesky.
+    pub fn forward_dynamics_wrench(
+        &self,
+        xi: &Vector8,
+        xi_dot: &Vector8,
+        wrench: &BodyWrench,
+        tau: [f64; 2],
+        external: &Vector8,
+    ) -> Option<Vector8> {
+        let sm = self.sums(xi, xi_dot);
+        let mut f_b = Vector3::new(0.0, 0.0, wrench.thrust);
+        let mut tau_b = wrench.torque;
+        let ext_f = Vector3::new(external[0], external[1], external[2]);
+        let ext_t = Vector3::new(external[3], external[4], external[5]);
+        if ext_f != Vector3::zeros() {
+            f_b += sm.r_wb.transpose() * ext_f;
+        }
+        if ext_t != Vector3::zeros() {
+            tau_b += euler_rate_matrix_inverse(sm.trig).transpose() * ext_t;
+        }
+        self.solve_body(
+            &sm,
+            f_b,
+            tau_b,
+            Vector2::new(tau[0] + external[6], tau[1] + external[7]),
+        )
+    }
+
+    /// Solves the equations of motion in the base frame (see
+    /// [`Model::forward_dynamics_wrench`]) for the force `f_b` (N, in B), the torque `tau_b`
+    /// (N m, in B) and the joint torques `tau_eta` (N m).
+    #[inline]
+    fn solve_body(
+        &self,
+        sm: &Sums,
+        f_b: Vector3<f64>,
+        tau_b: Vector3<f64>,
+        tau_eta: Vector2<f64>,
+    ) -> Option<Vector8> {
+        let m = self.total_mass;
+        if m <= 0.0 || m.is_nan() {
+            return None;
+        }
+        let inv_m = 1.0 / m;
+        let g = self.gravity;
+        let s = sm.s;
+        // Right-hand sides.
+        let rb = f_b - sm.h_p - sm.e_z_b * (m * g);
+        let rw = tau_b - sm.h_w - s.cross(&sm.e_z_b) * g;
+        let re = tau_eta - sm.h_eta - sm.g_eta;
+        // Schur complement S = [[W + (s s^T - |s|^2 I)/M, X - [s]x kr / M], [., Y - kr^T kr / M]].
+        let ss = s.norm_squared();
+        let sxk = [
+            s.cross(&sm.kr.column(0).into_owned()),
+            s.cross(&sm.kr.column(1).into_owned()),
+        ];
+        let mut l = [[0.0f64; 5]; 5];
+        for i in 0..3 {
+            for j in 0..=i {
+                let wij = 0.5 * (sm.w_in[(i, j)] + sm.w_in[(j, i)]);
+                l[i][j] = wij + (s[i] * s[j] - if i == j { ss } else { 0.0 }) * inv_m;
+            }
+        }
+        for a in 0..2 {
+            for j in 0..3 {
+                l[3 + a][j] = sm.x_in[(j, a)] - sxk[a][j] * inv_m;
+            }
+            for b in 0..=a {
+                let kk = sm.kr.column(a).dot(&sm.kr.column(b));
+                l[3 + a][3 + b] = sm.y_in[(a, b)] - kk * inv_m;
+            }
+        }
+        let sxr = s.cross(&rb);
+        let mut y = [
+            rw.x - sxr.x * inv_m,
+            rw.y - sxr.y * inv_m,
+            rw.z - sxr.z * inv_m,
+            re.x - sm.kr.column(0).dot(&rb) * inv_m,
+            re.y - sm.kr.column(1).dot(&rb) * inv_m,
+        ];
+        cholesky5_solve(&mut l, &mut y)?;
+        let u = Vector3::new(y[0], y[1], y[2]);
+        let eta_dd = Vector2::new(y[3], y[4]);
+        let a_b = (rb + s.cross(&u) - sm.kr * eta_dd) * inv_m;
+        let a_p = sm.r_wb * a_b;
+        let phi_dd = euler_rate_matrix_inverse(sm.trig) * u;
+        Some(Vector8::from_column_slice(&[
+            a_p.x, a_p.y, a_p.z, phi_dd.x, phi_dd.y, phi_dd.z, eta_dd.x, eta_dd.y,
+        ]))
     }
 
     /// Kinetic energy `1/2 xi_dot^T B xi_dot` (J).
@@ -529,40 +756,7 @@ pub fn solve_mass_matrix(b: &Matrix8, r: &Vector8) -> Option<Vector8> {
         }
         y[i] = r[3 + i] - dot3(&kc[i], &rp) * inv_m;
     }
-    // S = L L^T in place.
-    for j in 0..5 {
-        let mut dj = l[j][j];
-        for k in 0..j {
-            dj -= l[j][k] * l[j][k];
-        }
-        if dj <= 0.0 || dj.is_nan() {
-            return None;
-        }
-        let ljj = dj.sqrt();
-        l[j][j] = ljj;
-        for i in (j + 1)..5 {
-            let mut v = l[i][j];
-            for k in 0..j {
-                v -= l[i][k] * l[j][k];
-            }
-            l[i][j] = v / ljj;
-        }
-    }
-    // L z = y, then L^T a_q = z.
-    for i in 0..5 {
-        let mut v = y[i];
-        for k in 0..i {
-            v -= l[i][k] * y[k];
-        }
-        y[i] = v / l[i][i];
-    }
-    for i in (0..5).rev() {
-        let mut v = y[i];
-        for k in (i + 1)..5 {
-            v -= l[k][i] * y[k];
-        }
-        y[i] = v / l[i][i];
-    }
+    cholesky5_solve(&mut l, &mut y)?;
     let mut a = Vector8::zeros();
     for c in 0..3 {
         let kq: f64 = (0..5).map(|i| kc[i][c] * y[i]).sum();

@@ -11,9 +11,15 @@ pub type Jac35<T> = SMatrix<T, 3, 5>;
 
 /// `R_WB = Rz(psi) Ry(theta) Rx(phi)` (ZYX Euler angles).
 pub fn rotation_zyx<T: Real>(phi: T, theta: T, psi: T) -> Matrix3<T> {
-    let (sf, cf) = (phi.sin(), phi.cos());
-    let (st, ct) = (theta.sin(), theta.cos());
-    let (sp, cp) = (psi.sin(), psi.cos());
+    let (sf, cf) = phi.sin_cos();
+    let (st, ct) = theta.sin_cos();
+    let (sp, cp) = psi.sin_cos();
+    rotation_zyx_sc(sf, cf, st, ct, sp, cp)
+}
+
+/// [`rotation_zyx`] from the sines and cosines of `phi`, `theta`, `psi`.
+#[inline]
+pub fn rotation_zyx_sc<T: Real>(sf: T, cf: T, st: T, ct: T, sp: T, cp: T) -> Matrix3<T> {
     Matrix3::new(
         cp * ct,
         cp * st * sf - sp * cf,
@@ -29,7 +35,13 @@ pub fn rotation_zyx<T: Real>(phi: T, theta: T, psi: T) -> Matrix3<T> {
 
 /// `Ry(a)`, rotation about +y.
 pub fn rotation_y<T: Real>(a: T) -> Matrix3<T> {
-    let (s, c) = (a.sin(), a.cos());
+    let (s, c) = a.sin_cos();
+    rotation_y_sc(s, c)
+}
+
+/// [`rotation_y`] from the sine and cosine of the angle.
+#[inline]
+pub fn rotation_y_sc<T: Real>(s: T, c: T) -> Matrix3<T> {
     let z = T::zero();
     let o = T::one();
     Matrix3::new(c, z, s, z, o, z, -s, z, c)
@@ -38,8 +50,14 @@ pub fn rotation_y<T: Real>(a: T) -> Matrix3<T> {
 /// `Q` with `w_B = Q * [phi_dot, theta_dot, psi_dot]` (`model.md`):
 /// `[[1, 0, -s_theta], [0, c_phi, s_phi c_theta], [0, -s_phi, c_phi c_theta]]`.
 pub fn euler_rate_matrix<T: Real>(phi: T, theta: T) -> Matrix3<T> {
-    let (sf, cf) = (phi.sin(), phi.cos());
-    let (st, ct) = (theta.sin(), theta.cos());
+    let (sf, cf) = phi.sin_cos();
+    let (st, ct) = theta.sin_cos();
+    euler_rate_matrix_sc(sf, cf, st, ct)
+}
+
+/// [`euler_rate_matrix`] from the sines and cosines of `phi`, `theta`.
+#[inline]
+pub fn euler_rate_matrix_sc<T: Real>(sf: T, cf: T, st: T, ct: T) -> Matrix3<T> {
     let z = T::zero();
     let o = T::one();
     Matrix3::new(o, z, -st, z, cf, sf * ct, z, -sf, cf * ct)
@@ -49,6 +67,19 @@ pub fn euler_rate_matrix<T: Real>(phi: T, theta: T) -> Matrix3<T> {
 pub fn euler_rate_matrix_dot(phi: f64, theta: f64, phi_dot: f64, theta_dot: f64) -> Matrix3<f64> {
     let (sf, cf) = phi.sin_cos();
     let (st, ct) = theta.sin_cos();
+    euler_rate_matrix_dot_sc(sf, cf, st, ct, phi_dot, theta_dot)
+}
+
+/// [`euler_rate_matrix_dot`] from the sines and cosines of `phi`, `theta`.
+#[inline]
+pub fn euler_rate_matrix_dot_sc(
+    sf: f64,
+    cf: f64,
+    st: f64,
+    ct: f64,
+    phi_dot: f64,
+    theta_dot: f64,
+) -> Matrix3<f64> {
     Matrix3::new(
         0.0,
         0.0,
@@ -143,28 +174,37 @@ pub struct ArmPoints<T: Real> {
 impl ArmGeometry {
     /// Positions, Jacobians and frames of the arm's points for joint angles `eta1, eta2`.
     pub fn points<T: Real>(&self, eta1: T, eta2: T) -> ArmPoints<T> {
-        let a2 = eta1 + eta2;
-        let d1 = link_direction(eta1);
-        let d2 = link_direction(a2);
-        let d1p = link_direction_prime(eta1);
-        let d2p = link_direction_prime(a2);
+        let (s1, c1) = eta1.sin_cos();
+        let (s2, c2) = (eta1 + eta2).sin_cos();
+        self.points_sc(s1, c1, s2, c2)
+    }
+
+    /// [`ArmGeometry::points`] from the sines and cosines of `eta1` and `eta1 + eta2`.
+    #[inline]
+    pub fn points_sc<T: Real>(&self, s1: T, c1: T, s12: T, c12: T) -> ArmPoints<T> {
+        let z = T::zero();
+        // link_direction(a) = (-sin a, 0, -cos a), its derivative (-cos a, 0, sin a).
+        let d1 = Vector3::new(-s1, z, -c1);
+        let d2 = Vector3::new(-s12, z, -c12);
+        let d1p = Vector3::new(-c1, z, s1);
+        let d2p = Vector3::new(-c12, z, s12);
         let p0 = self.joint_offset.map(T::c);
         let (l1, l2) = (T::c(self.lengths[0]), T::c(self.lengths[1]));
-        let (c1, c2) = (T::c(self.coms[0]), T::c(self.coms[1]));
-        let r1 = rotation_y(eta1);
-        let r2 = rotation_y(a2);
+        let (m1, m2) = (T::c(self.coms[0]), T::c(self.coms[1]));
+        let r1 = rotation_y_sc(s1, c1);
+        let r2 = rotation_y_sc(s12, c12);
         let joint2 = p0 + d1 * l1;
         let jr = |a: Vector3<T>, b: Vector3<T>| SMatrix::<T, 3, 2>::from_columns(&[a, b]);
         ArmPoints {
             link1: ArmPoint {
-                p_b: p0 + d1 * c1,
-                jr: jr(d1p * c1, Vector3::zeros()),
+                p_b: p0 + d1 * m1,
+                jr: jr(d1p * m1, Vector3::zeros()),
                 r_bk: r1,
                 sel: [1.0, 0.0],
             },
             link2: ArmPoint {
-                p_b: joint2 + d2 * c2,
-                jr: jr(d1p * l1 + d2p * c2, d2p * c2),
+                p_b: joint2 + d2 * m2,
+                jr: jr(d1p * l1 + d2p * m2, d2p * m2),
                 r_bk: r2,
                 sel: [1.0, 1.0],
             },

@@ -6,11 +6,15 @@ fn main() {
         .unwrap_or("scenarios/paper-free.toml".into());
     let sc = uam_sim::scenario::Scenario::load(std::path::Path::new(&path)).expect("scenario");
     let mut best = f64::INFINITY;
-    for _ in 0..5 {
+    let reps: usize = std::env::var("UAM_REPS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(5);
+    for _ in 0..reps {
         let t0 = std::time::Instant::now();
         let r = sc.run_controller(0);
         best = best.min(t0.elapsed().as_secs_f64());
         assert!(r.result.status.is_completed());
     }
-    println!("best of 5: {:.1} ms", best * 1e3);
+    println!("best of {reps}: {:.1} ms", best * 1e3);
 }

@@ -4,7 +4,8 @@
 use crate::effects::Disturbances;
 use crate::integrate::OdeSystem;
 use nalgebra::SVector;
-use uam_model::{generalized_forces, Inputs, Mixer, Model, Vector8};
+use nalgebra::Vector4;
+use uam_model::{Inputs, Mixer, Model, Vector8};
 
 /// The plant state `[xi; xi_dot]` (m, rad; m/s, rad/s).
 pub type PlantState = SVector<f64, 16>;
@@ -93,21 +94,22 @@ impl OdeSystem<16> for Plant<'_> {
     #[inline]
     fn derivative(&self, t: f64, x: &PlantState) -> PlantState {
         let (xi, xi_dot) = split(x);
-        let mut u = match &self.input {
-            PlantInput::Generalized(u) => *u,
-            other => match other.actuators_at(t) {
-                Some(f) => generalized_forces(&self.mixer, &xi, &f),
-                None => Vector8::zeros(),
-            },
-        };
-        u += self.external;
+        let mut external = self.external;
         if let Some(d) = self.varying {
-            u += d.varying(t);
+            external += d.varying(t);
         }
-        let acc = self
-            .model
-            .forward_dynamics(&xi, &xi_dot, &u)
-            .unwrap_or_else(|| Vector8::from_element(f64::NAN));
+        let acc = match &self.input {
+            PlantInput::Generalized(u) => {
+                self.model.forward_dynamics(&xi, &xi_dot, &(u + external))
+            }
+            other => {
+                let f = other.actuators_at(t).unwrap_or_else(Inputs::zeros);
+                let w = self.mixer.wrench(&Vector4::new(f[0], f[1], f[2], f[3]));
+                self.model
+                    .forward_dynamics_wrench(&xi, &xi_dot, &w, [f[4], f[5]], &external)
+            }
+        }
+        .unwrap_or_else(|| Vector8::from_element(f64::NAN));
         join(&xi_dot, &acc)
     }
 }

@@ -124,14 +124,20 @@ impl ReferenceConfig {
                             "must be finite numbers",
                         );
                     }
-                    if i == 0 && p.t != 0.0 {
+                    if i == 0 && p.t.is_finite() && p.t != 0.0 {
                         bad(
                             format!("points[{i}].t"),
                             format!("{}", p.t),
                             "the first waypoint must be at t = 0",
                         );
                     }
-                    if i > 0 && !(p.t > points[i - 1].t) {
+                    if !p.t.is_finite() {
+                        bad(
+                            format!("points[{i}].t"),
+                            format!("{}", p.t),
+                            "must be a finite time (s)",
+                        );
+                    } else if i > 0 && !(p.t > points[i - 1].t) {
                         bad(
                             format!("points[{i}].t"),
                             format!("{}", p.t),
@@ -410,7 +416,7 @@ mod tests {
     fn paper_trajectory_values_and_derivatives() {
         let p = PaperTrajectory;
         let r0 = p.sample(0.0);
-        assert_eq!(r0.xi[2], 0.0); // z starts at 0 ...
+        assert!(r0.xi[2].abs() < 1e-12); // z starts at 0 (4 - 16/3 + 4/3, rounded) ...
         assert!(r0.xi_dot[2].abs() < 1e-15); // ... from rest
         assert_eq!(r0.xi[0], 0.5);
         let r40 = p.sample(40.0);
