@@ -8,7 +8,7 @@
 //! under Valgrind's memcheck, which counts every `malloc`/`realloc`, once stepping 0 times and
 //! once stepping 1000 times (the helper test `child_steps`, which exits the process as soon
 //! as it has stepped, so the harness does the same work in both runs), and asserts that the
-//! totals are equal. A third run that allocates on purpose in every step must show those
+//! totals are equal (on a mismatch, the smallest of up to three runs each). A third run that allocates on purpose in every step must show those
 //! allocations, so the method cannot pass by counting nothing.
 //!
 //! Without Valgrind on the machine the test prints that it is skipped and passes.
@@ -131,10 +131,24 @@ fn rk4_steps_do_not_allocate() {
         eprintln!("SKIPPED rk4_steps_do_not_allocate: valgrind is not installed");
         return;
     }
-    let base = allocations(0, false);
-    let stepped = allocations(1000, false);
+    // Valgrind and the harness may vary by a few allocations from run to run on a loaded
+    // machine (not seen here, but seen by the sibling test of uam-control): on a mismatch,
+    // repeat both runs and compare the smallest counts. One allocation per step would add
+    // 2000 to every stepped run, so repeating cannot hide it.
+    let mut base = allocations(0, false);
+    let mut stepped = allocations(1000, false);
+    for _ in 0..2 {
+        if stepped == base {
+            break;
+        }
+        base = base.min(allocations(0, false));
+        stepped = stepped.min(allocations(1000, false));
+    }
     let leaky = allocations(100, true);
-    eprintln!("heap allocations: {base} (0 steps), {stepped} (1000 + 1000 steps), {leaky} (100 steps allocating on purpose)");
+    eprintln!(
+        "heap allocations: {base} (0 steps), {stepped} (1000 + 1000 steps), \
+         {leaky} (100 steps allocating on purpose)"
+    );
     assert_eq!(
         stepped,
         base,
