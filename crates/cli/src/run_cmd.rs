@@ -7,6 +7,7 @@ use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use uam_report::scenario::write_scenario;
+use uam_sim::config::{ConfigError, Problem, SourceMap};
 use uam_sim::scenario::{ControllerRun, Scenario};
 
 /// The scenarios `uam run` runs when given none: [P]'s section 4.
@@ -40,6 +41,36 @@ pub fn shipped_scenario_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
 }
 
+/// Scenarios that would write into the same result folder (the same `name`): an error at
+/// the `name` of every one after the first.
+fn shared_folders(scenarios: &[Scenario]) -> Vec<ConfigError> {
+    let mut out = Vec::new();
+    for (i, s) in scenarios.iter().enumerate() {
+        let Some(first) = scenarios[..i].iter().find(|o| o.file.name == s.file.name) else {
+            continue;
+        };
+        let path = s.path.clone().unwrap_or_default();
+        let (line, column) = std::fs::read_to_string(&path)
+            .map(|t| SourceMap::new(&t).locate("name"))
+            .unwrap_or((0, 0));
+        out.push(ConfigError {
+            file: path,
+            problems: vec![Problem {
+                line,
+                column,
+                field: "name".into(),
+                message: format!(
+                    "value {:?} is also the name of {}: both would write the result folder {}",
+                    s.file.name,
+                    first.path.as_deref().unwrap_or(Path::new("?")).display(),
+                    s.file.name
+                ),
+            }],
+        });
+    }
+    out
+}
+
 /// Runs `uam run`.
 pub fn run(a: &RunArgs) -> CliResult {
     let files: Vec<PathBuf> = if a.scenarios.is_empty() {
@@ -57,6 +88,7 @@ pub fn run(a: &RunArgs) -> CliResult {
             Err(es) => problems.extend(es),
         }
     }
+    problems.extend(shared_folders(&scenarios));
     if !problems.is_empty() {
         let text: Vec<String> = problems.iter().map(|p| p.to_string()).collect();
         bail!("bad input\n{}", text.join(""));
@@ -65,6 +97,7 @@ pub fn run(a: &RunArgs) -> CliResult {
         if !(d.is_finite() && d > 0.0) {
             bail!("--duration must be a finite number > 0, not {d}");
         }
+        let mut bad = Vec::new();
         for s in &mut scenarios {
             let ts = s.file.timing.control_period;
             s.file.duration = (d / ts).round().max(1.0) * ts;
@@ -73,6 +106,24 @@ pub fn run(a: &RunArgs) -> CliResult {
                 uam_sim::scenario::Event::Payload { time, .. } => *time <= dur,
             });
             s.file.metrics.windows.retain(|w| w.end <= dur);
+            s.file.effects.wind.retain(|w| match w {
+                uam_sim::effects::WindConfig::Impulse { time, .. } => *time < dur,
+                _ => true,
+            });
+            // What the changed scenario breaks (a duration beyond the trace's limit): the
+            // same rules as the file's.
+            for e in s.file.validate() {
+                bad.push(format!(
+                    "  {}: with --duration {d}: field `{}`: value {} {}\n",
+                    s.path.as_deref().unwrap_or(Path::new("?")).display(),
+                    e.field,
+                    e.value,
+                    e.rule
+                ));
+            }
+        }
+        if !bad.is_empty() {
+            bail!("bad input\n{}", bad.join(""));
         }
     }
     let start = Instant::now();

@@ -181,7 +181,14 @@ fn check_inertia(field: &str, m: &Mat3Rows, allow_zero: bool, out: &mut Vec<Fiel
             }
         }
     }
-    let mat = nalgebra::Matrix3::from_fn(|i, j| m[i][j]);
+    if scale == 0.0 {
+        out.push(err("must be positive definite"));
+        return;
+    }
+    // Scaled to entries in [-1, 1]: the eigenvalue iteration then neither overflows nor
+    // underflows, whatever the magnitude written (the signs and ratios checked below do not
+    // depend on the scale).
+    let mat = nalgebra::Matrix3::from_fn(|i, j| m[i][j] / scale);
     let eig = mat.symmetric_eigenvalues();
     if eig.iter().any(|l| *l <= 0.0) {
         out.push(err("must be positive definite"));

@@ -50,15 +50,20 @@ impl fmt::Display for ConfigError {
             } else {
                 format!("field `{}`: ", p.field)
             };
-            writeln!(
-                f,
-                "  {}:{}:{}: {}{}",
-                self.file.display(),
-                p.line,
-                p.column,
-                field,
-                p.message
-            )?;
+            if p.line == 0 {
+                // About the file as a whole (missing, unreadable): no position to give.
+                writeln!(f, "  {}: {}{}", self.file.display(), field, p.message)?;
+            } else {
+                writeln!(
+                    f,
+                    "  {}:{}:{}: {}{}",
+                    self.file.display(),
+                    p.line,
+                    p.column,
+                    field,
+                    p.message
+                )?;
+            }
         }
         Ok(())
     }
@@ -117,6 +122,69 @@ fn segments(path: &str) -> Vec<Seg<'_>> {
     out
 }
 
+fn covers(span: Option<Range<usize>>, offset: usize) -> bool {
+    span.is_some_and(|s| s.start <= offset && offset < s.end.max(s.start + 1))
+}
+
+fn join_key(path: &str, key: &str) -> String {
+    if path.is_empty() {
+        key.to_string()
+    } else {
+        format!("{path}.{key}")
+    }
+}
+
+/// See [`SourceMap::path_at`]: searches a `[table]` (whose span is only its header: its
+/// sub-tables are searched whatever their spans).
+fn path_in_table(t: &toml_edit::Table, offset: usize, path: &str) -> Option<String> {
+    for (k, item) in t.iter() {
+        let p = join_key(path, k);
+        match item {
+            toml_edit::Item::Table(sub) => {
+                if let Some(found) = path_in_table(sub, offset, &p) {
+                    return Some(found);
+                }
+            }
+            toml_edit::Item::ArrayOfTables(a) => {
+                for (i, sub) in a.iter().enumerate() {
+                    if let Some(found) = path_in_table(sub, offset, &format!("{p}[{i}]")) {
+                        return Some(found);
+                    }
+                }
+            }
+            toml_edit::Item::Value(v) => {
+                if covers(v.span(), offset) {
+                    return Some(path_in_value(v, offset, &p).unwrap_or(p));
+                }
+            }
+            toml_edit::Item::None => {}
+        }
+        if covers(t.key(k).and_then(|k| k.span()), offset) {
+            return Some(p);
+        }
+    }
+    covers(t.span(), offset).then(|| path.to_string())
+}
+
+/// See [`SourceMap::path_at`]: searches inside an inline value (array, inline table).
+fn path_in_value(v: &toml_edit::Value, offset: usize, path: &str) -> Option<String> {
+    match v {
+        toml_edit::Value::Array(a) => a.iter().enumerate().find_map(|(i, x)| {
+            let p = format!("{path}[{i}]");
+            covers(x.span(), offset).then(|| path_in_value(x, offset, &p).unwrap_or(p))
+        }),
+        toml_edit::Value::InlineTable(t) => t.iter().find_map(|(k, x)| {
+            let p = join_key(path, k);
+            if covers(x.span(), offset) {
+                Some(path_in_value(x, offset, &p).unwrap_or(p))
+            } else {
+                covers(t.key(k).and_then(|k| k.span()), offset).then_some(p)
+            }
+        }),
+        _ => None,
+    }
+}
+
 impl SourceMap {
     /// Parses `text` for positions (a text that does not parse still gives line 0).
     pub fn new(text: &str) -> SourceMap {
@@ -128,23 +196,51 @@ impl SourceMap {
 
     /// Line and column (1-based) of a byte offset.
     pub fn line_col(&self, offset: usize) -> (usize, usize) {
-        let offset = offset.min(self.text.len());
+        let mut offset = offset.min(self.text.len());
+        while !self.text.is_char_boundary(offset) {
+            offset -= 1;
+        }
         let before = &self.text[..offset];
         let line = before.matches('\n').count() + 1;
-        let col = before.rfind('\n').map_or(offset, |i| offset - i - 1) + 1;
+        let start = before.rfind('\n').map_or(0, |i| i + 1);
+        // Columns count characters, not bytes.
+        let col = before[start..].chars().count() + 1;
         (line, col)
+    }
+
+    /// The dotted path (`controllers[1].q[2]`) of the deepest key or value of the file that
+    /// covers byte `offset`: the inverse of [`SourceMap::locate`], used to name the field of
+    /// a serde error from its span. `None` when no field covers it (or the text does not
+    /// parse).
+    pub fn path_at(&self, offset: usize) -> Option<String> {
+        let doc = self.doc.as_ref()?;
+        path_in_table(doc.as_table(), offset, "").filter(|p| !p.is_empty())
     }
 
     /// The span of the deepest part of `path` present in the file: the value itself, or
     /// the key, or the enclosing table.
     fn span(&self, path: &str) -> Option<Range<usize>> {
-        let doc = self.doc.as_ref()?;
+        self.find(path).0
+    }
+
+    /// Whether the file writes `path` itself (else its value is a default).
+    pub fn contains(&self, path: &str) -> bool {
+        self.find(path).1
+    }
+
+    /// The span of [`SourceMap::span`], and whether every part of `path` was found.
+    fn find(&self, path: &str) -> (Option<Range<usize>>, bool) {
+        let Some(doc) = self.doc.as_ref() else {
+            return (None, false);
+        };
         let mut item: &toml_edit::Item = doc.as_item();
         let mut best: Option<Range<usize>> = None;
         for seg in segments(path) {
             let next = match seg {
                 Seg::Key(k) => {
-                    let tl = item.as_table_like()?;
+                    let Some(tl) = item.as_table_like() else {
+                        return (best, false);
+                    };
                     match tl.get_key_value(k) {
                         Some((key, it)) => {
                             best = it.span().or_else(|| key.span()).or(best);
@@ -163,10 +259,10 @@ impl SourceMap {
             };
             match next {
                 Some(n) => item = n,
-                None => break,
+                None => return (best, false),
             }
         }
-        best
+        (best, true)
     }
 
     /// Line and column of a field path (0, 0 if not found).
@@ -180,11 +276,16 @@ impl SourceMap {
             .iter()
             .map(|e| {
                 let (line, column) = self.locate(&e.field);
+                let default = if self.doc.is_some() && !self.contains(&e.field) {
+                    " (a default value, not written in the file: write the field to change it)"
+                } else {
+                    ""
+                };
                 Problem {
                     line,
                     column,
                     field: e.field.clone(),
-                    message: format!("value {} {}", e.value, e.rule),
+                    message: format!("value {} {}{default}", e.value, e.rule),
                 }
             })
             .collect();
@@ -213,17 +314,9 @@ where
     V: FnOnce(&T) -> Vec<FieldError>,
 {
     let map = SourceMap::new(text);
-    let value: T = toml::from_str(text).map_err(|e| {
-        let (line, column) = e.span().map_or((0, 0), |s| map.line_col(s.start));
-        ConfigError {
-            file: file.to_path_buf(),
-            problems: vec![Problem {
-                line,
-                column,
-                field: String::new(),
-                message: e.message().trim().to_string(),
-            }],
-        }
+    let value: T = toml::from_str(text).map_err(|e| ConfigError {
+        file: file.to_path_buf(),
+        problems: vec![serde_problem(&map, &e)],
     })?;
     let errors = validate(&value);
     if errors.is_empty() {
@@ -233,6 +326,47 @@ where
             file: file.to_path_buf(),
             problems: map.problems(&errors),
         })
+    }
+}
+
+/// A serde error (syntax, type, length, unknown key or variant, missing key) as a problem:
+/// its position from the error's span, its field from the key or value at that span (via
+/// [`SourceMap::path_at`]), and a message reworded where serde's says little.
+///
+/// Serde stops at the first such error, so a file gets one of these at a time (the rules of
+/// `validate()` are all reported together, once the file parses).
+fn serde_problem(map: &SourceMap, e: &toml::de::Error) -> Problem {
+    let (line, column) = e.span().map_or((0, 0), |s| map.line_col(s.start));
+    let mut field = e
+        .span()
+        .and_then(|s| map.path_at(s.start))
+        .unwrap_or_default();
+    let mut message = e.message().trim().to_string();
+    if message.starts_with("data did not match any variant of untagged enum PerChannel") {
+        let ints = field.rsplit('.').next().is_some_and(|k| {
+            let k = k.split('[').next().unwrap_or(k);
+            k == "p" || k == "q"
+        });
+        message = format!(
+            "expected one {} or a list of 8 (one per channel, in the order of xi)",
+            if ints {
+                "odd positive integer (p and q are integers)"
+            } else {
+                "number"
+            }
+        );
+    } else if let Some(rest) = message.strip_prefix("missing field `") {
+        // The span is the enclosing table: name the missing key itself.
+        if let Some(key) = rest.split('`').next() {
+            field = join_key(&field, key);
+            message = format!("missing key `{key}` (required)");
+        }
+    }
+    Problem {
+        line,
+        column,
+        field,
+        message,
     }
 }
 
@@ -256,6 +390,52 @@ mod tests {
         assert_eq!(m.locate("d[1].y[1][0]"), (8, 15));
         // A missing field falls back to the deepest part that exists.
         assert_eq!(m.locate("d[1].z").0, 0.max(m.locate("d[1].z").0));
+    }
+
+    #[test]
+    fn paths_at_offsets_invert_locate() {
+        let text = "a = 1\ne = { f = 1, g = [4, 5] }\n[b]\nc = [1, 2, 3]\n[[d]]\nx = 1\n[[d]]\n\
+                    x = 2\ny = [[0, 1], [2, 3]]\n";
+        let m = SourceMap::new(text);
+        for path in ["a", "b.c[2]", "d[1].x", "d[1].y[1][0]", "e.f", "e.g[1]"] {
+            let (line, col) = m.locate(path);
+            let offset = text
+                .split_inclusive('\n')
+                .take(line - 1)
+                .map(str::len)
+                .sum::<usize>()
+                + col
+                - 1;
+            assert_eq!(m.path_at(offset).as_deref(), Some(path), "{path}");
+        }
+        // A key names its field; a table header its table.
+        assert_eq!(
+            m.path_at(text.find("x = 2").unwrap()).as_deref(),
+            Some("d[1].x")
+        );
+        assert_eq!(m.path_at(text.find("[b]").unwrap()).as_deref(), Some("b"));
+        assert_eq!(SourceMap::new("a = = 1").path_at(2), None);
+    }
+
+    #[test]
+    fn serde_errors_name_their_field() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../params/default.toml");
+        let good = std::fs::read_to_string(&path).unwrap();
+        for (from, to, field) in [
+            ("mass = 2.0", "mass = \"heavy\"", "base.mass"),
+            (
+                "torque_limit = [1.0, 1.0]",
+                "torque_limit = [1.0]",
+                "joints.torque_limit",
+            ),
+            ("[base]\n", "[base]\nmas = 1\n", "base.mas"),
+            ("mass = 2.0 # kg ([L])\n", "", "base.mass"),
+        ] {
+            let text = good.replacen(from, to, 1);
+            let err = parse_toml(Path::new("p.toml"), &text, Params::validate).unwrap_err();
+            assert_eq!(err.problems[0].field, field, "{err}");
+            assert!(err.problems[0].line > 0, "{err}");
+        }
     }
 
     #[test]

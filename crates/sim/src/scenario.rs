@@ -470,12 +470,14 @@ impl Scenario {
                             line,
                             column,
                             field: field.into(),
-                            message: format!(
-                                "parameter file {:?} ({}): {}",
-                                p.display().to_string(),
-                                full.display(),
-                                e.problems[0].message
-                            ),
+                            message: if full == *p {
+                                format!("parameter file {:?}: {}", p, e.problems[0].message)
+                            } else {
+                                format!(
+                                    "parameter file {:?} (read as {:?}): {}",
+                                    p, full, e.problems[0].message
+                                )
+                            },
                         }],
                     })
                 }
