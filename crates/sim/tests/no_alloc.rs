@@ -36,6 +36,10 @@ fn child_steps() {
         Err(e) => panic!("{STEPS_VAR}={n}: {e}"),
     };
     let leak = std::env::var_os(LEAK_VAR).is_some();
+    // The harness runs this test on a thread of its own while its main thread goes to wait
+    // for the result, allocating as it does; let it get there first, so that every run
+    // exits with the harness in the same state (without this pause, counts differ by ~4).
+    std::thread::sleep(std::time::Duration::from_millis(300));
     let p = Params::default();
     let model = Model::new(&p).with_payload(0.025);
     let plant = Plant {
@@ -144,10 +148,10 @@ fn rk4_steps_do_not_allocate() {
         base = base.min(allocations(0, false));
         stepped = stepped.min(allocations(1000, false));
     }
-    let leaky = allocations(100, true);
+    let leaky = allocations(1000, true);
     eprintln!(
         "heap allocations: {base} (0 steps), {stepped} (1000 + 1000 steps), \
-         {leaky} (100 steps allocating on purpose)"
+         {leaky} (1000 + 1000 steps, allocating on purpose in the first 1000)"
     );
     assert_eq!(
         stepped,
@@ -155,9 +159,10 @@ fn rk4_steps_do_not_allocate() {
         "1000 + 1000 RK4 steps made {} heap allocations",
         stepped as i64 - base as i64
     );
-    // The counter sees allocations: one per step when the child allocates on purpose.
+    // The counter sees allocations: one per step when the child allocates on purpose
+    // (give or take the few by which a run may vary).
     assert!(
-        leaky >= base + 100,
-        "counting failed: {leaky} allocations with 100 deliberate ones, {base} without"
+        leaky + 10 >= stepped + 1000,
+        "counting failed: {leaky} allocations with 1000 deliberate ones, {stepped} without"
     );
 }
