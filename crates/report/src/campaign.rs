@@ -288,10 +288,32 @@ pub fn read_campaign(dir: &Path) -> Result<(Manifest, Vec<RunRecord>), ReportErr
             envelope: Vec::new(),
         });
     }
+    // The rows must be the folder's cases, every controller on each, in order: a shard with
+    // rows missing would otherwise merge into a whole that silently lacks them.
+    let mut expected =
+        (m.cases[0]..m.cases[1]).flat_map(|i| m.controllers.iter().map(move |c| (i, c)));
+    if records.len() != m.cases[1].saturating_sub(m.cases[0]) * m.controllers.len()
+        || records
+            .iter()
+            .any(|r| expected.next() != Some((r.run, &r.controller)))
+    {
+        return Err(ReportError::invalid(
+            &rpath,
+            format!(
+                "{} rows, not one per case {}..{} and controller ({}) of campaign.json, in order",
+                records.len(),
+                m.cases[0],
+                m.cases[1],
+                m.controllers.join(", ")
+            ),
+        ));
+    }
     let epath = dir.join("envelope.csv");
     let mut rdr =
         csv::Reader::from_path(&epath).map_err(|e| ReportError::invalid(&epath, e.to_string()))?;
+    let mut env_rows = 0;
     for (n, rec) in rdr.records().enumerate() {
+        env_rows = n + 1;
         let rec = rec.map_err(|e| ReportError::invalid(&epath, e.to_string()))?;
         let r = records
             .get_mut(n)
@@ -305,6 +327,15 @@ pub fn read_campaign(dir: &Path) -> Result<(Manifest, Vec<RunRecord>), ReportErr
         r.envelope = (2..rec.len())
             .map(|k| parse_f64(&epath, n + 2, &rec[k]))
             .collect::<Result<_, _>>()?;
+    }
+    if env_rows != records.len() {
+        return Err(ReportError::invalid(
+            &epath,
+            format!(
+                "{env_rows} rows, fewer than the {} of runs.csv",
+                records.len()
+            ),
+        ));
     }
     Ok((m, records))
 }
@@ -359,6 +390,11 @@ pub fn merge_campaigns(dirs: &[PathBuf]) -> Result<(Manifest, Vec<RunRecord>), R
         ));
     }
     m.cases = [0, m.runs];
+    // A shard's envelope has as many samples as its longest run (none when every case of
+    // the shard is invalid): the whole campaign's is the longest of them.
+    if let Some((pm, _)) = parts.iter().max_by_key(|(pm, _)| pm.envelope_times.len()) {
+        m.envelope_times = pm.envelope_times.clone();
+    }
     let records = parts.into_iter().flat_map(|(_, r)| r).collect();
     Ok((m, records))
 }

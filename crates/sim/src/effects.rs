@@ -141,7 +141,8 @@ pub struct EffectsConfig {
     /// Measurement noise and bias.
     #[serde(default)]
     pub noise: Option<NoiseConfig>,
-    /// Apply each command one control period late.
+    /// Apply each command one control period late. **Choice:** over the first period, which
+    /// has no earlier command, the first command is applied (not zero thrust).
     #[serde(default)]
     pub delay: bool,
     /// Largest random lateness of each command within its period (s), uniform in `[0, jitter]`.
