@@ -153,7 +153,17 @@ pub fn run(a: &RunArgs) -> CliResult {
         println!("\n== {} ({})", s.file.name, w.dir.display());
         print!("{}", w.table);
         for r in runs {
-            if !r.as_expected(&s.file) {
+            // A run shortened by --duration may end before an expected divergence: then
+            // completing is no failure (diverging without being expected still is).
+            let shortened_ok = a.duration.is_some()
+                && r.result.status.is_completed()
+                && s.file.expect_diverged.contains(&r.name);
+            if shortened_ok {
+                println!(
+                    "  {}: completed; the scenario expects a divergence, which --duration may have cut off",
+                    r.name
+                );
+            } else if !r.as_expected(&s.file) {
                 failed.push(format!("{}: {}: {}", s.file.name, r.name, r.result.status));
             } else if !r.result.status.is_completed() {
                 println!(
