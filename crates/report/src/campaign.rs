@@ -182,16 +182,18 @@ pub fn write_campaign(
             .map(|(c, name)| EnvelopeGroup {
                 label: name.clone(),
                 x: m.envelope_times.clone(),
+                // Completed runs only: a diverging run's error grows without bound until it
+                // stops, and would hide the others' band.
                 runs: records
                     .iter()
-                    .filter(|r| &r.controller == name)
+                    .filter(|r| &r.controller == name && r.status == "completed")
                     .map(|r| r.envelope.clone())
                     .collect(),
                 color: c,
             })
             .collect();
         render_envelope(
-            &format!("{}: position error across runs (median, 5-95 %)", m.name),
+            &format!("{}: position error across completed runs (median, 5-95 %)", m.name),
             "t (s)",
             "|e_p| (m)",
             &groups,
@@ -199,7 +201,7 @@ pub fn write_campaign(
         )?;
         page.figure_png_file(
             fdir.join("envelope.png"),
-            "Position error norm across runs: median and 5-95 % band per controller.",
+            "Position error norm across the completed runs: median and 5-95 % band per controller.",
         )?;
         for k in [0usize, 1, 3, 5, 6, 9] {
             let d: Vec<Distribution> = m
