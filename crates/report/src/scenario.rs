@@ -24,22 +24,10 @@ use uam_sim::replay::STATE_COLUMNS;
 use uam_sim::scenario::{ControllerRun, Event, Scenario};
 use uam_sim::trace::Trace;
 
-/// A folder-safe name: lowercase letters, digits and dashes.
+/// A folder-safe name: lowercase letters, digits and dashes (the rule of
+/// [`uam_sim::scenario::folder_name`], which validation uses to refuse collisions).
 pub fn slug(name: &str) -> String {
-    let mut s = String::new();
-    for c in name.chars() {
-        if c.is_ascii_alphanumeric() {
-            s.push(c.to_ascii_lowercase());
-        } else if !s.ends_with('-') {
-            s.push('-');
-        }
-    }
-    let s = s.trim_matches('-').to_string();
-    if s.is_empty() {
-        "controller".into()
-    } else {
-        s
-    }
+    uam_sim::scenario::folder_name(name)
 }
 
 /// Header of `trace.csv`: `t`, `xi` (as in the replay format), `xi_dot` (`vx` .. `deta2`),

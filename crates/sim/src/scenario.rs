@@ -158,9 +158,9 @@ fn default_duration() -> f64 {
 pub const MAX_CONTROL_PERIODS: u64 = 1_000_000;
 
 /// The folder name of a controller's results: lowercase letters and digits, other runs of
-/// characters as one dash (the same rule as `uam_report::scenario::slug`, which this crate
-/// cannot call: two names with the same folder would overwrite each other's results).
-fn folder_name(name: &str) -> String {
+/// characters as one dash (`uam-report` writes the results there; two names with the same
+/// folder would overwrite each other's results, so validation refuses them).
+pub fn folder_name(name: &str) -> String {
     let mut s = String::new();
     for c in name.chars() {
         if c.is_ascii_alphanumeric() {
