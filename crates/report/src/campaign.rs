@@ -193,7 +193,10 @@ pub fn write_campaign(
             })
             .collect();
         render_envelope(
-            &format!("{}: position error across completed runs (median, 5-95 %)", m.name),
+            &format!(
+                "{}: position error across completed runs (median, 5-95 %)",
+                m.name
+            ),
             "t (s)",
             "|e_p| (m)",
             &groups,

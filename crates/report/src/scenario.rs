@@ -31,7 +31,8 @@ pub fn slug(name: &str) -> String {
 }
 
 /// Header of `trace.csv`: `t`, `xi` (as in the replay format), `xi_dot` (`vx` .. `deta2`),
-/// then `ref_`, `e_`, `s_`, `U_`, `beta_`, `alpha_` per coordinate, the six inputs,
+/// then `ref_` (the reference tracked), `e_` (the error the controller saw, through any
+/// measurement noise), `s_`, `U_`, `beta_`, `alpha_` per coordinate, the six inputs,
 /// `saturated` (0/1) and `payload_mass`.
 pub fn trace_header() -> Vec<String> {
     let mut h: Vec<String> = STATE_COLUMNS.iter().map(|c| c.to_string()).collect();
@@ -153,7 +154,7 @@ impl ScenarioFigures<'_> {
                     p.series.push(Series::new(
                         r.name.clone(),
                         r.result.trace.t.clone(),
-                        col8(&r.result.trace.error, i),
+                        col8(&r.result.trace.true_error(), i),
                         SeriesStyle::solid(c),
                     ));
                 }
@@ -197,7 +198,7 @@ impl ScenarioFigures<'_> {
             let y = r
                 .result
                 .trace
-                .error
+                .true_error()
                 .iter()
                 .map(|e| (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt())
                 .collect();

@@ -690,9 +690,11 @@ impl Campaign {
                 let ts = sc.file.timing.control_period;
                 let every = (f.envelope_period / ts).round().max(1.0) as usize;
                 let n_env = (sc.file.duration / (every as f64 * ts)).round() as usize + 1;
+                // True position error (not what the controller saw through noise or bias).
+                let errors = trace.true_error();
                 let envelope = (0..n_env)
                     .map(|k| {
-                        trace.error.get(k * every).map_or(f64::NAN, |e| {
+                        errors.get(k * every).map_or(f64::NAN, |e| {
                             (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
                         })
                     })

@@ -1,9 +1,11 @@
 //! The metrics of `scenarios.md`, computed from a [`Trace`] sampled at the control period.
 //!
 //! Integrals use the rectangle rule at the control period `T_s` (the inputs are held over
-//! each period, so for the effort and the inputs this is exact). Errors are the controller's
-//! `e = xi - xi_d` (in the `rotors` mode, roll and pitch against the filtered tilt
-//! set-points); "position" is the norm of the x, y, z errors.
+//! each period, so for the effort and the inputs this is exact). Errors are the *true*
+//! tracking errors `e = xi - xi_d` of the plant's state against the reference the controller
+//! tracked ([`Trace::true_error`]; in the `rotors` mode, roll and pitch against the filtered
+//! tilt set-points), not the errors the controller saw through measurement noise and bias;
+//! "position" is the norm of the x, y, z errors.
 
 use crate::run::RunStatus;
 use crate::trace::Trace;
@@ -191,9 +193,8 @@ fn error_metrics(t: &[f64], e: &[f64], dt: f64) -> ErrorMetrics {
 }
 
 /// Position error norm per row.
-fn position_error(trace: &Trace) -> Vec<f64> {
-    trace
-        .error
+fn position_error(errors: &[[f64; 8]]) -> Vec<f64> {
+    errors
         .iter()
         .map(|e| (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt())
         .collect()
@@ -280,8 +281,9 @@ pub fn high_frequency_share(x: &[f64], dt: f64, cutoff: f64) -> f64 {
 /// Computes every metric of a run. `period` is the control period `T_s` (s).
 pub fn compute(trace: &Trace, status: RunStatus, period: f64, cfg: &MetricsConfig) -> Metrics {
     let dt = period;
-    let pos = position_error(trace);
-    let chan: Vec<Vec<f64>> = (0..8).map(|i| Trace::channel(&trace.error, i)).collect();
+    let errors = trace.true_error();
+    let pos = position_error(&errors);
+    let chan: Vec<Vec<f64>> = (0..8).map(|i| Trace::channel(&errors, i)).collect();
     let mut windows = BTreeMap::new();
     let mut all = vec![Window {
         name: "full".into(),

@@ -104,6 +104,17 @@ impl Trace {
         n * (8 + 8 * 8 * 8 + 6 * 8 + 1 + 8)
     }
 
+    /// The true tracking errors `xi - xi_d` per row (m, rad): the plant's state against the
+    /// reference the controller tracked. Equal to `error` when the controller sees the true
+    /// state; with measurement noise or bias, `error` is what it saw.
+    pub fn true_error(&self) -> Vec<[f64; 8]> {
+        self.xi
+            .iter()
+            .zip(&self.reference)
+            .map(|(x, r)| std::array::from_fn(|i| x[i] - r[i]))
+            .collect()
+    }
+
     /// One column of an 8-channel field as a vector.
     pub fn channel(rows: &[[f64; 8]], i: usize) -> Vec<f64> {
         rows.iter().map(|r| r[i]).collect()
