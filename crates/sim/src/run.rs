@@ -176,6 +176,9 @@ pub fn simulate(spec: &RunSpec<'_>, controller: &mut dyn Controller) -> RunResul
     let mut delayed: Option<Command> = None;
     let mut rotors = None; // actual rotor thrusts, with a lag
     let mut cuts: Vec<f64> = Vec::with_capacity(8);
+    // The reference at the next control instant, sampled once for the divergence check and
+    // reused by the next step.
+    let mut next_reference = None;
     for k in 0..=n {
         let t = k as f64 * spec.period;
         let (xi, xi_dot) = split(&x);
@@ -183,7 +186,9 @@ pub fn simulate(spec: &RunSpec<'_>, controller: &mut dyn Controller) -> RunResul
         if let Some(noise) = &eff.noise {
             corrupt(noise, &mut mxi, &mut mxi_dot, &mut rng);
         }
-        let reference = spec.reference.sample(t);
+        let reference = next_reference
+            .take()
+            .unwrap_or_else(|| spec.reference.sample(t));
         let out = controller.update(t, &mxi, &mxi_dot, &reference);
         let payload_now = match &with_payload {
             Some((tp, m)) if t >= *tp => m.payload_mass(),
@@ -198,7 +203,7 @@ pub fn simulate(spec: &RunSpec<'_>, controller: &mut dyn Controller) -> RunResul
         } else {
             out.command
         };
-        let t1 = t + spec.period;
+        let t1 = (k + 1) as f64 * spec.period;
         let switch = if eff.jitter > 0.0 && held.is_some() {
             t + rng.random_range(0.0..eff.jitter)
         } else {
@@ -284,6 +289,7 @@ pub fn simulate(spec: &RunSpec<'_>, controller: &mut dyn Controller) -> RunResul
         }
         let (xi, _) = split(&x);
         let r = spec.reference.sample(t1);
+        next_reference = Some(r);
         let pos_err =
             ((xi[0] - r.xi[0]).powi(2) + (xi[1] - r.xi[1]).powi(2) + (xi[2] - r.xi[2]).powi(2))
                 .sqrt();
