@@ -379,10 +379,8 @@ impl Model {
         let mut y_in = Matrix2::<f64>::zeros();
         let mut s = Vector3::zeros();
         let mut kr = Matrix3x2::<f64>::zeros();
-        let mut h_p = Vector3::zeros(); // translational bias force, in B
         let mut h_w = ib * qdot_rates + w.cross(&(ib * w)); // bias torques, in B
         let mut h_eta = Vector2::zeros();
-        let mut g_eta = Vector2::zeros();
 
         let [d1, d2] = pts.d;
         let (l1, l2) = (self.geometry.lengths[0], self.geometry.lengths[1]);
@@ -395,43 +393,70 @@ impl Model {
             -d1 * (l1 * s1 * s1) - d2 * (c2 * s2 * s2),
             -d1 * (l1 * s1 * s1) - d2 * (l2 * s2 * s2),
         ];
-        for (n, (mass, inertia, pt)) in self.arm_bodies(&pts).into_iter().enumerate() {
-            if mass == 0.0 && inertia.is_none() {
+        let [link1, link2] = self.links;
+        // Point masses: link 1, link 2 and the payload at the end effector (skipped when 0).
+        let bodies = [
+            (link1.mass, &pts.link1, rdd[0]),
+            (link2.mass, &pts.link2, rdd[1]),
+            (self.payload_mass, &pts.end_effector, rdd[2]),
+        ];
+        // sum m p_ddot of the points, for the translational bias below.
+        let mut m_rdd = Vector3::zeros();
+        for (mass, pt, rdd_k) in bodies {
+            if mass == 0.0 {
                 continue;
             }
             let p = pt.p_b;
-            let jr = pt.jr;
+            let (j0, j1) = (pt.jr.column(0).into_owned(), pt.jr.column(1).into_owned());
             s += p * mass;
-            kr += jr * mass;
+            kr += pt.jr * mass;
             // m S^T S = m (|p|^2 1 - p p^T); m S jr = m [p x jr_1, p x jr_2].
-            w_in += (Matrix3::from_diagonal_element(p.norm_squared()) - p * p.transpose()) * mass;
-            x_in += Matrix3x2::from_columns(&[
-                p.cross(&jr.column(0).into_owned()),
-                p.cross(&jr.column(1).into_owned()),
-            ]) * mass;
-            y_in += jr.transpose() * jr * mass;
+            let pp = p.norm_squared();
+            for i in 0..3 {
+                w_in[(i, i)] += mass * pp;
+                for j in 0..3 {
+                    w_in[(i, j)] -= mass * p[i] * p[j];
+                }
+            }
+            let (x0, x1) = (p.cross(&j0) * mass, p.cross(&j1) * mass);
+            for i in 0..3 {
+                x_in[(i, 0)] += x0[i];
+                x_in[(i, 1)] += x1[i];
+            }
+            let (y00, y01, y11) = (j0.dot(&j0) * mass, j0.dot(&j1) * mass, j1.dot(&j1) * mass);
+            y_in[(0, 0)] += y00;
+            y_in[(0, 1)] += y01;
+            y_in[(1, 0)] += y01;
+            y_in[(1, 1)] += y11;
             // Bias acceleration of the point, in B:
             // w x (w x p) + 2 w x p_dot + (Q_dot rates) x p + p_ddot|_{eta_ddot = 0}.
-            let p_dot = jr * eta_dot;
-            let a = w.cross(&(w.cross(&p))) + w.cross(&p_dot) * 2.0 + qdot_rates.cross(&p) + rdd[n];
-            let f = a * mass;
-            h_p += f;
+            let p_dot = j0 * eta_dot.x + j1 * eta_dot.y;
+            let f =
+                (w.cross(&(w.cross(&p))) + w.cross(&p_dot) * 2.0 + qdot_rates.cross(&p) + rdd_k)
+                    * mass;
+            m_rdd += rdd_k * mass;
             h_w += p.cross(&f);
-            h_eta += jr.transpose() * f;
-            g_eta += jr.transpose() * (e_z_b * (mass * g));
-            if let Some(i) = inertia {
-                let i_b = rotate_about_y(&i, pt.r_bk[(0, 0)], pt.r_bk[(0, 2)]);
-                let sel = Vector2::new(pt.sel[0], pt.sel[1]);
-                w_in += i_b;
-                x_in += i_b.column(1) * sel.transpose();
-                y_in += sel * sel.transpose() * i_b[(1, 1)];
-                let spin = Vector3::new(0.0, sel.x * eta_dot.x + sel.y * eta_dot.y, 0.0);
-                let wk = w + spin;
-                let alpha = w.cross(&spin) + qdot_rates;
-                let tau = i_b * alpha + wk.cross(&(i_b * wk));
-                h_w += tau;
-                h_eta += sel * tau.y;
-            }
+            h_eta += Vector2::new(j0.dot(&f), j1.dot(&f));
+        }
+        // The translational bias and the joints' gravity are linear in the points: from the
+        // sums, `h_p = w x (w x s) + 2 w x (kr eta_dot) + (Q_dot rates) x s + sum m p_ddot`,
+        // `G_eta = g kr^T e_z^B`.
+        let h_p =
+            w.cross(&(w.cross(&s))) + w.cross(&(kr * eta_dot)) * 2.0 + qdot_rates.cross(&s) + m_rdd;
+        let g_eta = kr.transpose() * e_z_b * g;
+        // Rigid links: rotational inertia, turning with the joints about +y of B.
+        for (link, pt) in [(&link1, &pts.link1), (&link2, &pts.link2)] {
+            let i_b = rotate_about_y(&link.inertia, pt.r_bk[(0, 0)], pt.r_bk[(0, 2)]);
+            let sel = Vector2::new(pt.sel[0], pt.sel[1]);
+            w_in += i_b;
+            x_in += i_b.column(1) * sel.transpose();
+            y_in += sel * sel.transpose() * i_b[(1, 1)];
+            let spin = Vector3::new(0.0, sel.x * eta_dot.x + sel.y * eta_dot.y, 0.0);
+            let wk = w + spin;
+            let alpha = w.cross(&spin) + qdot_rates;
+            let tau = i_b * alpha + wk.cross(&(i_b * wk));
+            h_w += tau;
+            h_eta += sel * tau.y;
         }
 
         Sums {
