@@ -273,11 +273,11 @@ pub fn simulate(spec: &RunSpec<'_>, controller: &mut dyn Controller) -> RunResul
                 rotors = input.actuators_at(tb);
             }
             held = Some(match input {
-                PlantInput::Lagged { target, .. } => PlantInput::Lagged {
+                PlantInput::Lagged { target, tau, .. } => PlantInput::Lagged {
                     start: input.actuators_at(tb).unwrap_or(target),
                     target,
                     t0: tb,
-                    tau: eff.rotor_lag.unwrap_or(1.0),
+                    tau,
                 },
                 other => other,
             });
