@@ -13,7 +13,17 @@ use std::process::ExitCode;
 
 /// Simulate and control an unmanned aerial manipulator (quadrotor + 2-joint arm).
 #[derive(Parser)]
-#[command(name = "uam", version, about, long_about = None)]
+#[command(
+    name = "uam",
+    version,
+    about = "Simulate and control an unmanned aerial manipulator (a quadrotor with a two-joint arm), \
+             after Riache, Kidouche & Rezoug (2019). With no command: `uam run` on the paper's scenarios.",
+    after_help = "Examples:\n  uam                                   the paper's three scenarios -> out/\n  \
+                  uam run scenarios/paper-payload.toml --out results\n  \
+                  uam campaign campaigns/paper-robustness.toml --shard 1/4\n  \
+                  uam gains check --sigma 0.5 --k-m 1\n\n\
+                  Exit codes: 0 success, 1 a run failed, 2 bad input."
+)]
 struct Cli {
     /// What to do; with none, `run` on the paper's scenarios.
     #[command(subcommand)]
