@@ -107,7 +107,7 @@ impl ScenarioFigures<'_> {
         let mut panels = Vec::new();
         for i in 0..8 {
             let mut p = Panel::new(
-                format!("{}", idx::NAMES[i]),
+                idx::NAMES[i].to_string(),
                 "t (s)",
                 format!("{} ({})", idx::NAMES[i], unit(i)),
             );
@@ -175,9 +175,14 @@ impl ScenarioFigures<'_> {
     /// A zoom on the payload response, or on the 40 s transition without payload.
     pub fn zoom(&self) -> Figure {
         let f = &self.scenario.file;
-        let (title, range) = match f.events.iter().find_map(|e| match e {
-            Event::Payload { time, mass } => Some((*time, *mass)),
-        }) {
+        let (title, range) = match f
+            .events
+            .iter()
+            .map(|e| match e {
+                Event::Payload { time, mass } => (*time, *mass),
+            })
+            .next()
+        {
             Some((tp, m)) => (
                 format!(
                     "{}: response to the {m} kg payload at {tp} s",

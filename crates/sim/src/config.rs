@@ -389,7 +389,11 @@ mod tests {
         assert_eq!(m.locate("d[1].x"), (7, 5));
         assert_eq!(m.locate("d[1].y[1][0]"), (8, 15));
         // A missing field falls back to the deepest part that exists.
-        assert_eq!(m.locate("d[1].z").0, 0.max(m.locate("d[1].z").0));
+        let (line, _) = m.locate("d[1].z");
+        assert!(
+            (6..=8).contains(&line),
+            "d[1].z located at line {line}, not in d[1]'s table"
+        );
     }
 
     #[test]

@@ -38,10 +38,11 @@ pub struct Waypoint {
 }
 
 /// The reference of a scenario (`[reference]` table, `kind = ...`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum ReferenceConfig {
-    /// [P] section 4.1 (`scenarios.md`).
+    /// [P] section 4.1 (`scenarios.md`); the default.
+    #[default]
     Paper,
     /// Constant position (m), yaw (rad) and joint angles (rad).
     Setpoint {
@@ -77,12 +78,6 @@ pub enum ReferenceConfig {
 
 fn default_ramp() -> f64 {
     2.0
-}
-
-impl Default for ReferenceConfig {
-    fn default() -> Self {
-        ReferenceConfig::Paper
-    }
 }
 
 impl ReferenceConfig {

@@ -136,7 +136,7 @@ pub fn replay<F: FnMut(f64, &PlantState)>(
         };
         let r = integ.advance(&plant, t, &x, t1, |ts, xs| {
             step += 1;
-            if step % settings.every == 0 {
+            if step.is_multiple_of(settings.every) {
                 out(ts, xs);
             }
         });

@@ -523,12 +523,16 @@ impl Scenario {
         let f = &self.file;
         let plant = self.plant_model();
         let reference = f.reference.build();
-        let payload = f.events.iter().find_map(|e| match e {
-            Event::Payload { time, mass } => Some(Payload {
-                time: *time,
-                mass: *mass,
-            }),
-        });
+        let payload = f
+            .events
+            .iter()
+            .map(|e| match e {
+                Event::Payload { time, mass } => Payload {
+                    time: *time,
+                    mass: *mass,
+                },
+            })
+            .next();
         let spec = RunSpec {
             plant: &plant,
             reference: reference.as_ref(),
