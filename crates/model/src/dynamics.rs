@@ -10,11 +10,12 @@
 
 use crate::actuation::BodyWrench;
 use crate::kinematics::{
-    euler_rate_matrix, euler_rate_matrix_dot_sc, euler_rate_matrix_sc, rotation_zyx,
-    rotation_zyx_sc, skew, ArmGeometry, ArmPoint, ArmPoints, Jac35,
+    euler_rate_matrix, euler_rate_matrix_sc, rotation_zyx, rotation_zyx_sc, skew, ArmGeometry,
+    ArmPoint, ArmPoints, Jac35,
 };
 use crate::params::{Mat3Rows, Params};
 use crate::real::{Dual, Real};
+use crate::trig::sin_cos;
 use nalgebra::{Matrix2, Matrix3, Matrix3x2, Matrix5, SMatrix, SVector, Vector2, Vector3};
 
 /// A vector of the 8 generalized coordinates (or velocities, forces), in the order
@@ -67,6 +68,132 @@ pub struct Model {
     payload_mass: f64,
     total_mass: f64,
     gravity: f64,
+    arm: ArmMoments,
+    /// Lower triangle `[00, 10, 20, 11, 21, 22]` of the base inertia (kg m^2).
+    base_inertia_s: [f64; 6],
+    /// The links' inertias in the form [`LinkInertia::rotated`] turns about `y`.
+    links_rot: [LinkInertia; 2],
+}
+
+/// A link's inertia about its centre of mass, `I` (kg m^2), ready to be turned about `y`:
+/// `Ry(a) I Ry(a)^T` in closed form, from the half sum and half difference of `I_xx`, `I_zz`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct LinkInertia {
+    /// `(I_xx + I_zz) / 2`.
+    h: f64,
+    /// `(I_xx - I_zz) / 2`.
+    k: f64,
+    /// `I_yy`, unchanged by a turn about `y`.
+    yy: f64,
+    /// `I_xy`.
+    xy: f64,
+    /// `I_xz`.
+    xz: f64,
+    /// `I_yz`.
+    yz: f64,
+}
+
+impl LinkInertia {
+    /// From a symmetric inertia (its lower triangle is read).
+    fn new(i: &Matrix3<f64>) -> LinkInertia {
+        LinkInertia {
+            h: 0.5 * (i[(0, 0)] + i[(2, 2)]),
+            k: 0.5 * (i[(0, 0)] - i[(2, 2)]),
+            yy: i[(1, 1)],
+            xy: i[(1, 0)],
+            xz: i[(2, 0)],
+            yz: i[(2, 1)],
+        }
+    }
+
+    /// Lower triangle `[00, 10, 20, 11, 21, 22]` of `Ry(a) I Ry(a)^T` from `c = cos a`,
+    /// `s = sin a`, with `cos 2a = c^2 - s^2`, `sin 2a = 2 c s`.
+    #[inline]
+    fn rotated(&self, c: f64, s: f64) -> [f64; 6] {
+        let (c2a, s2a) = (c * c - s * s, 2.0 * c * s);
+        let t = self.k * c2a + self.xz * s2a;
+        [
+            self.h + t,
+            c * self.xy + s * self.yz,
+            self.xz * c2a - self.k * s2a,
+            self.yy,
+            c * self.yz - s * self.xy,
+            self.h - t,
+        ]
+    }
+}
+
+/// Lower triangle `[00, 10, 20, 11, 21, 22]` of a symmetric 3x3 matrix.
+fn lower(m: &Matrix3<f64>) -> [f64; 6] {
+    [
+        m[(0, 0)],
+        m[(1, 0)],
+        m[(2, 0)],
+        m[(1, 1)],
+        m[(2, 1)],
+        m[(2, 2)],
+    ]
+}
+
+/// The arm's mass moments about joint 1, payload included, for the closed-form sums of
+/// [`Model::sums`]. Every point mass `m` of the arm sits at `p = p_0 + a d_1 + b d_2`
+/// (`d_i` unit vectors along the links): link 1's centre of mass `(a, b) = (c_1, 0)`,
+/// link 2's `(l_1, c_2)`, the end effector (payload) `(l_1, l_2)`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct ArmMoments {
+    /// `p_0`, joint 1 in B (m).
+    p0: Vector3<f64>,
+    /// `M_a p0`, `B p0` (kg m).
+    ma_p0: Vector3<f64>,
+    b_p0: Vector3<f64>,
+    /// `tr(P0) 1 - P0` with `P0 = M_a p0 p0^T`, lower triangle (kg m^2).
+    p0p0_s: [f64; 6],
+    /// `M_a = sum m` (kg).
+    ma: f64,
+    /// `A = sum m a` (kg m).
+    a: f64,
+    /// `B = sum m b` (kg m).
+    b: f64,
+    /// `S_aa = sum m a^2` (kg m^2).
+    saa: f64,
+    /// `S_bb = sum m b^2` (kg m^2).
+    sbb: f64,
+    /// `S_ab = sum m a b` (kg m^2).
+    sab: f64,
+    /// `S_aa + S_bb`, `2 S_ab` (kg m^2).
+    saa_sbb: f64,
+    sab2: f64,
+}
+
+impl ArmMoments {
+    fn new(geometry: &ArmGeometry, link_masses: [f64; 2], payload: f64) -> ArmMoments {
+        let [l1, l2] = geometry.lengths;
+        let [c1, c2] = geometry.coms;
+        let points = [
+            (link_masses[0], c1, 0.0),
+            (link_masses[1], l1, c2),
+            (payload, l1, l2),
+        ];
+        let mut m = ArmMoments {
+            p0: geometry.joint_offset,
+            ..ArmMoments::default()
+        };
+        for (mass, a, b) in points {
+            m.ma += mass;
+            m.a += mass * a;
+            m.b += mass * b;
+            m.saa += mass * a * a;
+            m.sbb += mass * b * b;
+            m.sab += mass * a * b;
+        }
+        let p0p0 = m.p0 * m.p0.transpose() * m.ma;
+        m.p0p0_s = lower(&(Matrix3::identity() * p0p0.trace() - p0p0));
+        m.ma_p0 = m.p0 * m.ma;
+        m.b_p0 = m.p0 * m.b;
+        m.saa_sbb = m.saa + m.sbb;
+        m.sab2 = 2.0 * m.sab;
+        m
+    }
 }
 
 /// `B`, `C xi_dot` and `G` at one state, computed together from one kinematics pass.
@@ -84,7 +211,6 @@ pub struct DynamicsTerms {
 #[derive(Debug, Clone, Copy)]
 struct Sums {
     r_wb: Matrix3<f64>,
-    q: Matrix3<f64>,
     /// `[sin phi, cos phi, sin theta, cos theta]`.
     trig: [f64; 4],
     w_in: Matrix3<f64>,
@@ -97,20 +223,6 @@ struct Sums {
     h_eta: Vector2<f64>,
     g_eta: Vector2<f64>,
     e_z_b: Vector3<f64>,
-}
-
-/// `Ry(a) I Ry(a)^T` for a symmetric `I`, from `c = cos a`, `s = sin a` (closed form).
-#[inline]
-fn rotate_about_y(i: &Matrix3<f64>, c: f64, s: f64) -> Matrix3<f64> {
-    let (a, b, g) = (i[(0, 0)], i[(1, 1)], i[(2, 2)]);
-    let (d, e, f) = (i[(0, 1)], i[(0, 2)], i[(1, 2)]);
-    let (cc, ss, cs) = (c * c, s * s, c * s);
-    let m00 = cc * a + 2.0 * cs * e + ss * g;
-    let m02 = cs * (g - a) + (cc - ss) * e;
-    let m22 = ss * a - 2.0 * cs * e + cc * g;
-    let m01 = c * d + s * f;
-    let m12 = -s * d + c * f;
-    Matrix3::new(m00, m01, m02, m01, b, m12, m02, m12, m22)
 }
 
 /// `Q^-1` from `[sin phi, cos phi, sin theta, cos theta]`: Euler rates from the body rate,
@@ -214,8 +326,15 @@ impl Model {
             payload_mass: 0.0,
             total_mass: 0.0,
             gravity: params.gravity,
+            arm: ArmMoments::default(),
+            base_inertia_s: lower(&mat3(&params.base.inertia)),
+            links_rot: [
+                LinkInertia::new(&links[0].inertia),
+                LinkInertia::new(&links[1].inertia),
+            ],
         };
         m.total_mass = m.base_mass + links[0].mass + links[1].mass;
+        m.arm = ArmMoments::new(&m.geometry, [links[0].mass, links[1].mass], 0.0);
         m
     }
 
@@ -225,6 +344,11 @@ impl Model {
         let mut m = self.clone();
         m.payload_mass = mass;
         m.total_mass = self.base_mass + self.links[0].mass + self.links[1].mass + mass;
+        m.arm = ArmMoments::new(
+            &self.geometry,
+            [self.links[0].mass, self.links[1].mass],
+            mass,
+        );
         m
     }
 
@@ -357,122 +481,210 @@ impl Model {
     /// `Y = sum (m jr^T jr + I_k,yy sel sel^T)`, `s = sum m p`, `kr = sum m jr`;
     /// forces `f` at the points and torques `tau` on the links enter as
     /// `Jb^T f = [Q^T (p x f); jr^T f]`, `Jo^T tau = [Q^T tau; sel tau_y]`.
-    #[inline]
+    ///
+    /// The sums over the three points (link centres of mass and the payload) are taken in
+    /// closed form from the arm's mass moments ([`ArmMoments`]): every point is
+    /// `p = p_0 + a d_1 + b d_2` with unit vectors `d_1`, `d_2` along the links in the x-z plane
+    /// of B, so that `d_i x d_i' = e_y`, `d_1 . d_2' = -sin eta2`, `d_1' . d_2' = cos eta2` and
+    /// `d_1 x d_2 = sin eta2 e_y` reduce each sum to a few products (`d' = e_y x d`).
+    /// [`Model::mass_matrix_generic`] (the sum over bodies, written out) and the Christoffel
+    /// symbols are the independent check of this in the tests.
+    #[inline(always)]
     fn sums(&self, xi: &Vector8, xi_dot: &Vector8) -> Sums {
-        let (sf, cf) = xi[3].sin_cos();
-        let (st, ct) = xi[4].sin_cos();
-        let (sp, cp) = xi[5].sin_cos();
-        let (s1, c1) = xi[6].sin_cos();
-        let (s12, c12) = (xi[6] + xi[7]).sin_cos();
+        // Written out in scalars: vectors in the arm's plane (x-z of B) have no y part, and
+        // the zeros are not multiplied (this is the simulation's hot path).
+        let (sf, cf) = sin_cos(xi[3]);
+        let (st, ct) = sin_cos(xi[4]);
+        let (sp, cp) = sin_cos(xi[5]);
+        let (s1, c1) = sin_cos(xi[6]);
+        let (s12, c12) = sin_cos(xi[6] + xi[7]);
+        let (c1c12, s1s12) = (c1 * c12, s1 * s12);
+        let (s1c12, c1s12) = (s1 * c12, c1 * s12);
+        // cos and sin of eta2 = (eta1 + eta2) - eta1.
+        let c2 = c1c12 + s1s12;
+        let s2 = c1s12 - s1c12;
         let r_wb = rotation_zyx_sc(sf, cf, st, ct, sp, cp);
-        let q = euler_rate_matrix_sc(sf, cf, st, ct);
-        let pts = self.geometry.points_sc(s1, c1, s12, c12);
-        let rates = Vector3::new(xi_dot[3], xi_dot[4], xi_dot[5]);
-        let eta_dot = nalgebra::Vector2::new(xi_dot[6], xi_dot[7]);
-        let w = q * rates; // w_B
-        let qdot_rates = euler_rate_matrix_dot_sc(sf, cf, st, ct, rates.x, rates.y) * rates;
-        let e_z_b = Vector3::new(-st, ct * sf, ct * cf); // R^T e_z: world up in B
+        let (ctsf, ctcf) = (ct * sf, ct * cf);
+        let (fd, td, pd) = (xi_dot[3], xi_dot[4], xi_dot[5]);
+        let (e1, e2) = (xi_dot[6], xi_dot[7]);
+        let om2 = e1 + e2; // rate of link 2 about +y of B
+                           // w_B = Q rates; alpha = Q_dot rates (the velocity-product part of w_B_dot).
+        let (wx, wy, wz) = (fd - st * pd, cf * td + ctsf * pd, ctcf * pd - sf * td);
+        let (sftd, cftd) = (sf * td, cf * td);
+        let (ax, ay, az) = (
+            -ct * td * pd,
+            (ctcf * fd - st * sftd) * pd - sftd * fd,
+            -(ctsf * fd + st * cftd) * pd - cftd * fd,
+        );
         let g = self.gravity;
-        let ib = self.base_inertia;
-        let mut w_in = ib;
-        let mut x_in = Matrix3x2::<f64>::zeros();
-        let mut y_in = Matrix2::<f64>::zeros();
-        let mut s = Vector3::zeros();
-        let mut kr = Matrix3x2::<f64>::zeros();
-        let mut h_w = ib * qdot_rates + w.cross(&(ib * w)); // bias torques, in B
-        let mut h_eta = Vector2::zeros();
+        let am = &self.arm;
+        let (p0x, p0y, p0z) = (am.p0.x, am.p0.y, am.p0.z);
 
-        let [d1, d2] = pts.d;
-        let (l1, l2) = (self.geometry.lengths[0], self.geometry.lengths[1]);
-        let (c1, c2) = (self.geometry.coms[0], self.geometry.coms[1]);
-        let s1 = eta_dot.x;
-        let s2 = eta_dot.x + eta_dot.y;
-        // Second-derivative (velocity-product) terms of p_b(eta): d'' = -d.
-        let rdd = [
-            -d1 * (c1 * s1 * s1),
-            -d1 * (l1 * s1 * s1) - d2 * (c2 * s2 * s2),
-            -d1 * (l1 * s1 * s1) - d2 * (l2 * s2 * s2),
+        // d1 = (-s1, 0, -c1), d2 = (-s12, 0, -c12) along the links; d' = e_y x d.
+        // First moments: s = M_a p0 + u, u = A d1 + B d2; kr = [A d1' + B d2', B d2'] =
+        // [e_y x u, e_y x B d2]. Planar vectors are written (x, z).
+        let (ux, uz) = (-(am.a * s1 + am.b * s12), -(am.a * c1 + am.b * c12));
+        let (sx, sy, sz) = (am.ma_p0.x + ux, am.ma_p0.y, am.ma_p0.z + uz);
+        let (k0x, k0z) = (uz, -ux);
+        let (k1x, k1z) = (-am.b * c12, am.b * s12);
+        // sum m jr^T jr (= tr V), and V = sum m v v^T of v = p - p0.
+        let y00 = am.saa_sbb + am.sab2 * c2;
+        let y01 = am.sbb + am.sab * c2;
+        let vxx = am.saa * s1 * s1 + am.sbb * s12 * s12 + am.sab2 * s1s12;
+        let vzz = y00 - vxx;
+        let vxz = am.saa * s1 * c1 + am.sbb * s12 * c12 + am.sab * (s1c12 + c1s12);
+        // P = sum m p p^T = M_a p0 p0^T + dP; the points' m S^T S = tr(P) 1 - P.
+        let dxx = 2.0 * p0x * ux + vxx;
+        let dzz = 2.0 * p0z * uz + vzz;
+        let dxy = p0y * ux;
+        let dxz = p0x * uz + p0z * ux + vxz;
+        let dyz = p0y * uz;
+        let pc = &am.p0p0_s;
+        let wp = [
+            pc[0] + dzz,
+            pc[1] - dxy,
+            pc[2] - dxz,
+            pc[3] + dxx + dzz,
+            pc[4] - dyz,
+            pc[5] + dxx,
         ];
-        let [link1, link2] = self.links;
-        // Point masses: link 1, link 2 and the payload at the end effector (skipped when 0).
-        let bodies = [
-            (link1.mass, &pts.link1, rdd[0]),
-            (link2.mass, &pts.link2, rdd[1]),
-            (self.payload_mass, &pts.end_effector, rdd[2]),
+        // Link inertias in B, Ry(a) I Ry(a)^T with a = eta1 and eta1 + eta2.
+        let i1 = self.links_rot[0].rotated(c1, s1);
+        let i2 = self.links_rot[1].rotated(c12, s12);
+        let ib = &self.base_inertia;
+        // W = I_b + points + links, lower triangle [00, 10, 20, 11, 21, 22].
+        let w_in = Matrix3::new(
+            ib[(0, 0)] + wp[0] + i1[0] + i2[0],
+            ib[(0, 1)] + wp[1] + i1[1] + i2[1],
+            ib[(0, 2)] + wp[2] + i1[2] + i2[2],
+            ib[(1, 0)] + wp[1] + i1[1] + i2[1],
+            ib[(1, 1)] + wp[3] + i1[3] + i2[3],
+            ib[(1, 2)] + wp[4] + i1[4] + i2[4],
+            ib[(2, 0)] + wp[2] + i1[2] + i2[2],
+            ib[(2, 1)] + wp[4] + i1[4] + i2[4],
+            ib[(2, 2)] + wp[5] + i1[5] + i2[5],
+        );
+        // X = sum m p x jr + I_k e_y sel^T: p0 x kr_j + (y00, y01)_j e_y + link columns.
+        let x_in = Matrix3x2::new(
+            p0y * k0z + i1[1] + i2[1],
+            p0y * k1z + i2[1],
+            p0z * k0x - p0x * k0z + y00 + i1[3] + i2[3],
+            p0z * k1x - p0x * k1z + y01 + i2[3],
+            -p0y * k0x + i1[4] + i2[4],
+            -p0y * k1x + i2[4],
+        );
+        let (i1yy, i2yy) = (i1[3], i2[3]);
+        let y_in = Matrix2::new(y00 + i1yy + i2yy, y01 + i2yy, y01 + i2yy, am.sbb + i2yy);
+
+        // Bias forces of the points, f_k = m (w x (w x p) + 2 w x p_dot + alpha x p + p_ddot)
+        // with p_ddot at eta_ddot = 0: summed, p_dot gives ud = kr eta_dot and p_ddot gives
+        // -(A e1^2 d1 + B om2^2 d2).
+        let (udx, udz) = (k0x * e1 + k1x * e2, k0z * e1 + k1z * e2);
+        let (ae, bo) = (am.a * e1 * e1, am.b * om2 * om2);
+        let (mrx, mrz) = (ae * s1 + bo * s12, ae * c1 + bo * c12);
+        // h_p = sum f_k.
+        let (cx, cy, cz) = (wy * sz - wz * sy, wz * sx - wx * sz, wx * sy - wy * sx);
+        let h_p = Vector3::new(
+            (wy * cz - wz * cy) + 2.0 * (wy * udz) + (ay * sz - az * sy) + mrx,
+            (wz * cx - wx * cz) + 2.0 * (wz * udx - wx * udz) + (az * sx - ax * sz),
+            (wx * cy - wy * cx) - 2.0 * (wy * udx) + (ax * sy - ay * sx) + mrz,
+        );
+        // sum p x f_k = w x (W_pts w) + W_pts alpha + 2 (w sigma - ud (p0.w) - M2 w)
+        //   + p0 x m_rdd - S_ab sin(eta2) (om2^2 - e1^2) e_y,
+        // sigma = sum m p.p_dot, M2 w = sum m p_dot (v.w) with v = p - p0.
+        let sigma = p0x * udx + p0z * udz - am.sab * s2 * e2;
+        let p0w = p0x * wx + p0y * wy + p0z * wz;
+        let (dl1, dl2) = (-(s1 * wx + c1 * wz), -(s12 * wx + c12 * wz));
+        let (m1, m2) = (
+            e1 * (am.saa * dl1 + am.sab * dl2),
+            om2 * (am.sab * dl1 + am.sbb * dl2),
+        );
+        let (m2wx, m2wz) = (-(c1 * m1 + c12 * m2), s1 * m1 + s12 * m2);
+        let wpw = [
+            wp[0] * wx + wp[1] * wy + wp[2] * wz,
+            wp[1] * wx + wp[3] * wy + wp[4] * wz,
+            wp[2] * wx + wp[4] * wy + wp[5] * wz,
         ];
-        // sum m p_ddot of the points, for the translational bias below.
-        let mut m_rdd = Vector3::zeros();
-        for (mass, pt, rdd_k) in bodies {
-            if mass == 0.0 {
-                continue;
-            }
-            let p = pt.p_b;
-            let (j0, j1) = (pt.jr.column(0).into_owned(), pt.jr.column(1).into_owned());
-            s += p * mass;
-            kr += pt.jr * mass;
-            // m S^T S = m (|p|^2 1 - p p^T); m S jr = m [p x jr_1, p x jr_2].
-            let pp = p.norm_squared();
-            for i in 0..3 {
-                w_in[(i, i)] += mass * pp;
-                for j in 0..3 {
-                    w_in[(i, j)] -= mass * p[i] * p[j];
-                }
-            }
-            let (x0, x1) = (p.cross(&j0) * mass, p.cross(&j1) * mass);
-            for i in 0..3 {
-                x_in[(i, 0)] += x0[i];
-                x_in[(i, 1)] += x1[i];
-            }
-            let (y00, y01, y11) = (j0.dot(&j0) * mass, j0.dot(&j1) * mass, j1.dot(&j1) * mass);
-            y_in[(0, 0)] += y00;
-            y_in[(0, 1)] += y01;
-            y_in[(1, 0)] += y01;
-            y_in[(1, 1)] += y11;
-            // Bias acceleration of the point, in B:
-            // w x (w x p) + 2 w x p_dot + (Q_dot rates) x p + p_ddot|_{eta_ddot = 0}.
-            let p_dot = j0 * eta_dot.x + j1 * eta_dot.y;
-            let f =
-                (w.cross(&(w.cross(&p))) + w.cross(&p_dot) * 2.0 + qdot_rates.cross(&p) + rdd_k)
-                    * mass;
-            m_rdd += rdd_k * mass;
-            h_w += p.cross(&f);
-            h_eta += Vector2::new(j0.dot(&f), j1.dot(&f));
-        }
-        // The translational bias and the joints' gravity are linear in the points: from the
-        // sums, `h_p = w x (w x s) + 2 w x (kr eta_dot) + (Q_dot rates) x s + sum m p_ddot`,
-        // `G_eta = g kr^T e_z^B`.
-        let h_p =
-            w.cross(&(w.cross(&s))) + w.cross(&(kr * eta_dot)) * 2.0 + qdot_rates.cross(&s) + m_rdd;
-        let g_eta = kr.transpose() * e_z_b * g;
-        // Rigid links: rotational inertia, turning with the joints about +y of B.
-        for (link, pt) in [(&link1, &pts.link1), (&link2, &pts.link2)] {
-            let i_b = rotate_about_y(&link.inertia, pt.r_bk[(0, 0)], pt.r_bk[(0, 2)]);
-            let sel = Vector2::new(pt.sel[0], pt.sel[1]);
-            w_in += i_b;
-            x_in += i_b.column(1) * sel.transpose();
-            y_in += sel * sel.transpose() * i_b[(1, 1)];
-            let spin = Vector3::new(0.0, sel.x * eta_dot.x + sel.y * eta_dot.y, 0.0);
-            let wk = w + spin;
-            let alpha = w.cross(&spin) + qdot_rates;
-            let tau = i_b * alpha + wk.cross(&(i_b * wk));
-            h_w += tau;
-            h_eta += sel * tau.y;
-        }
+        let wpa = [
+            wp[0] * ax + wp[1] * ay + wp[2] * az,
+            wp[1] * ax + wp[3] * ay + wp[4] * az,
+            wp[2] * ax + wp[4] * ay + wp[5] * az,
+        ];
+        let hx = (wy * wpw[2] - wz * wpw[1])
+            + wpa[0]
+            + 2.0 * (wx * sigma - udx * p0w - m2wx)
+            + p0y * mrz;
+        let hy =
+            (wz * wpw[0] - wx * wpw[2]) + wpa[1] + 2.0 * (wy * sigma) + (p0z * mrx - p0x * mrz)
+                - am.sab * s2 * (om2 * om2 - e1 * e1);
+        let hz = (wx * wpw[1] - wy * wpw[0]) + wpa[2] + 2.0 * (wz * sigma - udz * p0w - m2wz)
+            - p0y * mrx;
+        // Joint 1 sees jr_0 = e_y x v: sum jr_0^T f = (sum v x f)_y = (sum p x f - p0 x h_p)_y.
+        let h_eta0 = hy - (p0z * h_p.x - p0x * h_p.z);
+        // Joint 2 sees jr_1 = B d2' summed: sum jr_1^T f = d2' . F_b, F_b = sum b f_k, from
+        // the b-weighted moments s_b = B p0 + S_ab d1 + S_bb d2, their rate and p_ddot.
+        let (sbx, sby, sbz) = (
+            am.b_p0.x - am.sab * s1 - am.sbb * s12,
+            am.b_p0.y,
+            am.b_p0.z - am.sab * c1 - am.sbb * c12,
+        );
+        let (ua, ub) = (am.sab * e1, am.sbb * om2);
+        let (ubx, ubz) = (-(ua * c1 + ub * c12), ua * s1 + ub * s12);
+        let (ra, rb) = (ua * e1, ub * om2);
+        let (rbx, rbz) = (ra * s1 + rb * s12, ra * c1 + rb * c12);
+        let (bx, by, bz) = (
+            wy * sbz - wz * sby,
+            wz * sbx - wx * sbz,
+            wx * sby - wy * sbx,
+        );
+        let fbx = (wy * bz - wz * by) + 2.0 * (wy * ubz) + (ay * sbz - az * sby) + rbx;
+        let fbz = (wx * by - wy * bx) - 2.0 * (wy * ubx) + (ax * sby - ay * sbx) + rbz;
+        let h_eta1 = -c12 * fbx + s12 * fbz;
+
+        // Base and links as rigid bodies: I alpha_k + w_k x I w_k, w_k = w + spin e_y,
+        // alpha_k = alpha + w x spin e_y.
+        let sym_mul = |i: &[f64; 6], (x, y, z): (f64, f64, f64)| {
+            (
+                i[0] * x + i[1] * y + i[2] * z,
+                i[1] * x + i[3] * y + i[4] * z,
+                i[2] * x + i[4] * y + i[5] * z,
+            )
+        };
+        let rigid_torque = |i: &[f64; 6], spin: f64| {
+            let (kx, ky, kz) = (wx, wy + spin, wz);
+            let (lx, ly, lz) = sym_mul(i, (kx, ky, kz));
+            let (tx, ty, tz) = sym_mul(i, (ax - wz * spin, ay, az + wx * spin));
+            (
+                tx + (ky * lz - kz * ly),
+                ty + (kz * lx - kx * lz),
+                tz + (kx * ly - ky * lx),
+            )
+        };
+        let tb = rigid_torque(&self.base_inertia_s, 0.0);
+        let t1 = rigid_torque(&i1, e1);
+        let t2 = rigid_torque(&i2, om2);
+        let h_w = Vector3::new(
+            hx + tb.0 + t1.0 + t2.0,
+            hy + tb.1 + t1.1 + t2.1,
+            hz + tb.2 + t1.2 + t2.2,
+        );
+        let h_eta = Vector2::new(h_eta0 + t1.1 + t2.1, h_eta1 + t2.1);
+        // G_eta = g kr^T e_z^B, e_z^B = R^T e_z = (-st, ct sf, ct cf).
+        let g_eta = Vector2::new((-k0x * st + k0z * ctcf) * g, (-k1x * st + k1z * ctcf) * g);
 
         Sums {
             r_wb,
-            q,
             trig: [sf, cf, st, ct],
             w_in,
             x_in,
             y_in,
-            s,
-            kr,
+            s: Vector3::new(sx, sy, sz),
+            kr: Matrix3x2::new(k0x, k1x, 0.0, 0.0, k0z, k1z),
             h_p,
             h_w,
             h_eta,
             g_eta,
-            e_z_b,
+            e_z_b: Vector3::new(-st, ctsf, ctcf),
         }
     }
 
@@ -480,7 +692,7 @@ impl Model {
     pub fn terms(&self, xi: &Vector8, xi_dot: &Vector8) -> DynamicsTerms {
         let Sums {
             r_wb,
-            q,
+            trig,
             w_in,
             x_in,
             y_in,
@@ -494,6 +706,8 @@ impl Model {
             ..
         } = self.sums(xi, xi_dot);
         let g = self.gravity;
+        let [sf, cf, st, ct] = trig;
+        let q = euler_rate_matrix_sc(sf, cf, st, ct);
         let qt = q.transpose();
         let d_ww = qt * w_in * q;
         let d_we = qt * x_in;
@@ -572,7 +786,9 @@ impl Model {
     /// read `[[M I, -[s]x, kr], [[s]x, W, X], [kr^T, X^T, Y]] [a_b; u; eta_ddot] = rhs`
     /// (the sums of [`Model::terms`]); `a_b` is eliminated and the 5x5 Schur complement
     /// (the inertia about the system's centre of mass in its attitude block) is solved by
-    /// Cholesky.
+    /// block elimination: its 3x3 attitude block by the adjugate, then the joints' 2x2 Schur
+    /// complement.
+    #[inline]
     pub fn forward_dynamics_wrench(
         &self,
         xi: &Vector8,
@@ -603,7 +819,7 @@ impl Model {
     /// Solves the equations of motion in the base frame (see
     /// [`Model::forward_dynamics_wrench`]) for the force `f_b` (N, in B), the torque `tau_b`
     /// (N m, in B) and the joint torques `tau_eta` (N m).
-    #[inline]
+    #[inline(always)]
     fn solve_body(
         &self,
         sm: &Sums,
@@ -612,54 +828,125 @@ impl Model {
         tau_eta: Vector2<f64>,
     ) -> Option<Vector8> {
         let m = self.total_mass;
-        if m <= 0.0 || m.is_nan() {
+        if !(m > 0.0) {
             return None;
         }
         let inv_m = 1.0 / m;
         let g = self.gravity;
-        let s = sm.s;
-        // Right-hand sides.
-        let rb = f_b - sm.h_p - sm.e_z_b * (m * g);
-        let rw = tau_b - sm.h_w - s.cross(&sm.e_z_b) * g;
-        let re = tau_eta - sm.h_eta - sm.g_eta;
-        // Schur complement S = [[W + (s s^T - |s|^2 I)/M, X - [s]x kr / M], [., Y - kr^T kr / M]].
-        let ss = s.norm_squared();
-        let sxk = [
-            s.cross(&sm.kr.column(0).into_owned()),
-            s.cross(&sm.kr.column(1).into_owned()),
+        // Written out in scalars (the hot path); kr lies in the arm's plane (no y part).
+        let (sx, sy, sz) = (sm.s.x, sm.s.y, sm.s.z);
+        let (k0x, k0z, k1x, k1z) = (sm.kr[(0, 0)], sm.kr[(2, 0)], sm.kr[(0, 1)], sm.kr[(2, 1)]);
+        let (ezx, ezy, ezz) = (sm.e_z_b.x, sm.e_z_b.y, sm.e_z_b.z);
+        // Right-hand sides: rb = f_b - h_p - M g e_z^B, rw = tau_b - h_w - g s x e_z^B,
+        // re = tau_eta - h_eta - G_eta.
+        let mg = m * g;
+        let rbx = f_b.x - sm.h_p.x - ezx * mg;
+        let rby = f_b.y - sm.h_p.y - ezy * mg;
+        let rbz = f_b.z - sm.h_p.z - ezz * mg;
+        let rwx = tau_b.x - sm.h_w.x - (sy * ezz - sz * ezy) * g;
+        let rwy = tau_b.y - sm.h_w.y - (sz * ezx - sx * ezz) * g;
+        let rwz = tau_b.z - sm.h_w.z - (sx * ezy - sy * ezx) * g;
+        let re0 = tau_eta.x - sm.h_eta.x - sm.g_eta.x;
+        let re1 = tau_eta.y - sm.h_eta.y - sm.g_eta.y;
+        // Schur complement about the centre of mass, [[W', X'], [X'^T, Y']]:
+        // W' = W + (s s^T - |s|^2 1) / M, X' = X - [s]x kr / M, Y' = Y - kr^T kr / M.
+        let (qx, qy, qz) = (sx * inv_m, sy * inv_m, sz * inv_m);
+        let w = &sm.w_in;
+        // W is symmetric up to rounding: read its lower triangle.
+        let wa = w[(0, 0)] - (sy * qy + sz * qz);
+        let wb = w[(1, 0)] + sx * qy;
+        let wc = w[(2, 0)] + sx * qz;
+        let wd = w[(1, 1)] - (sx * qx + sz * qz);
+        let we = w[(2, 1)] + sy * qz;
+        let wf = w[(2, 2)] - (sx * qx + sy * qy);
+        // s x kr_j for kr_j = (kx, 0, kz): (sy kz, sz kx - sx kz, -sy kx).
+        let x = &sm.x_in;
+        let x0 = [
+            x[(0, 0)] - qy * k0z,
+            x[(1, 0)] - (qz * k0x - qx * k0z),
+            x[(2, 0)] + qy * k0x,
         ];
-        let mut l = [[0.0f64; 5]; 5];
-        for i in 0..3 {
-            for j in 0..=i {
-                let wij = 0.5 * (sm.w_in[(i, j)] + sm.w_in[(j, i)]);
-                l[i][j] = wij + (s[i] * s[j] - if i == j { ss } else { 0.0 }) * inv_m;
-            }
-        }
-        for a in 0..2 {
-            for j in 0..3 {
-                l[3 + a][j] = sm.x_in[(j, a)] - sxk[a][j] * inv_m;
-            }
-            for b in 0..=a {
-                let kk = sm.kr.column(a).dot(&sm.kr.column(b));
-                l[3 + a][3 + b] = sm.y_in[(a, b)] - kk * inv_m;
-            }
-        }
-        let sxr = s.cross(&rb);
-        let mut y = [
-            rw.x - sxr.x * inv_m,
-            rw.y - sxr.y * inv_m,
-            rw.z - sxr.z * inv_m,
-            re.x - sm.kr.column(0).dot(&rb) * inv_m,
-            re.y - sm.kr.column(1).dot(&rb) * inv_m,
+        let x1 = [
+            x[(0, 1)] - qy * k1z,
+            x[(1, 1)] - (qz * k1x - qx * k1z),
+            x[(2, 1)] + qy * k1x,
         ];
-        cholesky5_solve(&mut l, &mut y)?;
-        let u = Vector3::new(y[0], y[1], y[2]);
-        let eta_dd = Vector2::new(y[3], y[4]);
-        let a_b = (rb + s.cross(&u) - sm.kr * eta_dd) * inv_m;
-        let a_p = sm.r_wb * a_b;
-        let phi_dd = euler_rate_matrix_inverse(sm.trig) * u;
-        Some(Vector8::from_column_slice(&[
-            a_p.x, a_p.y, a_p.z, phi_dd.x, phi_dd.y, phi_dd.z, eta_dd.x, eta_dd.y,
+        let y00 = sm.y_in[(0, 0)] - (k0x * k0x + k0z * k0z) * inv_m;
+        let y01 = sm.y_in[(1, 0)] - (k0x * k1x + k0z * k1z) * inv_m;
+        let y11 = sm.y_in[(1, 1)] - (k1x * k1x + k1z * k1z) * inv_m;
+        let yw = [
+            rwx - (qy * rbz - qz * rby),
+            rwy - (qz * rbx - qx * rbz),
+            rwz - (qx * rby - qy * rbx),
+        ];
+        let ye0 = re0 - (k0x * rbx + k0z * rbz) * inv_m;
+        let ye1 = re1 - (k1x * rbx + k1z * rbz) * inv_m;
+        // Block elimination with W' by its adjugate `A = det(W') W'^-1`, kept unnormalized so
+        // that one division is on the dependency chain: the joints' Schur complement times
+        // det(W'), `S = det(W') Y' - X'^T A X'`, gives eta_ddot = S^-1 (det(W') ye - (A X')^T yw);
+        // then u = A (yw - X' eta_ddot) / det(W'). Positive definiteness by Sylvester's
+        // criterion on both blocks (det(W') > 0, so S is definite exactly when the true
+        // Schur complement is).
+        let a00 = wd * wf - we * we;
+        let a01 = wc * we - wb * wf;
+        let a02 = wb * we - wc * wd;
+        let a11 = wa * wf - wc * wc;
+        let a12 = wb * wc - wa * we;
+        let a22 = wa * wd - wb * wb;
+        let det = wa * a00 + wb * a01 + wc * a02;
+        if !(wa > 0.0 && a22 > 0.0 && det > 0.0) {
+            return None;
+        }
+        let inv_det = 1.0 / det; // off the chain: needed only for u at the end
+        let adj_mul = |v: &[f64; 3]| {
+            [
+                a00 * v[0] + a01 * v[1] + a02 * v[2],
+                a01 * v[0] + a11 * v[1] + a12 * v[2],
+                a02 * v[0] + a12 * v[1] + a22 * v[2],
+            ]
+        };
+        let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let z0 = adj_mul(&x0);
+        let z1 = adj_mul(&x1);
+        let s00 = det * y00 - dot(&x0, &z0);
+        let s01 = det * y01 - dot(&x0, &z1);
+        let s11 = det * y11 - dot(&x1, &z1);
+        let det2 = s00 * s11 - s01 * s01;
+        if !(s00 > 0.0 && det2 > 0.0) {
+            return None;
+        }
+        let inv_det2 = 1.0 / det2;
+        let r0 = det * ye0 - dot(&z0, &yw);
+        let r1 = det * ye1 - dot(&z1, &yw);
+        let e0 = (s11 * r0 - s01 * r1) * inv_det2;
+        let e1 = (s00 * r1 - s01 * r0) * inv_det2;
+        let t = adj_mul(&[
+            yw[0] - x0[0] * e0 - x1[0] * e1,
+            yw[1] - x0[1] * e0 - x1[1] * e1,
+            yw[2] - x0[2] * e0 - x1[2] * e1,
+        ]);
+        let (ux, uy, uz) = (t[0] * inv_det, t[1] * inv_det, t[2] * inv_det);
+        // a_b = (rb + s x u - kr eta_ddot) / M, then p_ddot = R a_b.
+        let abx = (rbx + (sy * uz - sz * uy) - (k0x * e0 + k1x * e1)) * inv_m;
+        let aby = (rby + (sz * ux - sx * uz)) * inv_m;
+        let abz = (rbz + (sx * uy - sy * ux) - (k0z * e0 + k1z * e1)) * inv_m;
+        let r = &sm.r_wb;
+        let apx = r[(0, 0)] * abx + r[(0, 1)] * aby + r[(0, 2)] * abz;
+        let apy = r[(1, 0)] * abx + r[(1, 1)] * aby + r[(1, 2)] * abz;
+        let apz = r[(2, 0)] * abx + r[(2, 1)] * aby + r[(2, 2)] * abz;
+        // Euler accelerations Q^-1 u.
+        let [sf, cf, st, ct] = sm.trig;
+        let sec = 1.0 / ct;
+        let v = (sf * uy + cf * uz) * sec;
+        Some(Vector8::from([
+            apx,
+            apy,
+            apz,
+            ux + st * v,
+            cf * uy - sf * uz,
+            v,
+            e0,
+            e1,
         ]))
     }
 

@@ -27,6 +27,7 @@ pub mod dynamics;
 pub mod kinematics;
 pub mod params;
 pub mod real;
+pub mod trig;
 
 pub use actuation::{
     generalized_forces, generalized_forces_from_wrench, BodyWrench, Inputs, Mixer,

@@ -24,11 +24,23 @@ fn state(seed: u64) -> (Vector8, Vector8) {
     (xi, xd)
 }
 
-/// Default parameters with a fully populated (non-diagonal) inertia for link 1, so that
-/// every term of the rotational dynamics is exercised.
+/// Default parameters with fully populated (non-diagonal) inertias for both links and a
+/// joint offset off the base's z axis, so that every term of the model is exercised (the
+/// closed-form sums of the fast path treat each of them separately).
 fn params_full_inertia() -> Params {
     let mut p = Params::default();
     p.arm.link1.inertia = [[2e-4, 1e-5, -2e-5], [1e-5, 3e-4, 4e-6], [-2e-5, 4e-6, 1e-4]];
+    p.arm.link2.inertia = [
+        [3e-5, -2e-6, 5e-6],
+        [-2e-6, 2e-5, -3e-6],
+        [5e-6, -3e-6, 1e-5],
+    ];
+    p.base.inertia = [
+        [0.0124, 3e-4, -2e-4],
+        [3e-4, 0.0131, 1e-4],
+        [-2e-4, 1e-4, 0.0248],
+    ];
+    p.arm.joint_offset = [0.03, -0.02, -0.1];
     p
 }
 
@@ -91,9 +103,10 @@ proptest! {
     #[test]
     fn forward_dynamics_equals_general_solves(
         (xi, xd) in arb_state(), payload in 0.0..0.1f64,
-        forces in prop::array::uniform8(-20.0..20.0f64),
+        forces in prop::array::uniform8(-20.0..20.0f64), full in any::<bool>(),
     ) {
-        let m = Model::new(&Params::default()).with_payload(payload);
+        let p = if full { params_full_inertia() } else { Params::default() };
+        let m = Model::new(&p).with_payload(payload);
         let u = Vector8::from_column_slice(&forces);
         let a = m.forward_dynamics(&xi, &xd, &u);
         prop_assert!(a.is_some(), "forward_dynamics failed at a physical state");
