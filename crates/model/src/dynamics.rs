@@ -67,6 +67,8 @@ pub struct Model {
     links: [ArmBody; 2],
     payload_mass: f64,
     total_mass: f64,
+    /// `1 / total_mass` (1/kg).
+    inv_total_mass: f64,
     gravity: f64,
     arm: ArmMoments,
     /// Lower triangle `[00, 10, 20, 11, 21, 22]` of the base inertia (kg m^2).
@@ -325,6 +327,7 @@ impl Model {
             links,
             payload_mass: 0.0,
             total_mass: 0.0,
+            inv_total_mass: 0.0,
             gravity: params.gravity,
             arm: ArmMoments::default(),
             base_inertia_s: lower(&mat3(&params.base.inertia)),
@@ -334,6 +337,7 @@ impl Model {
             ],
         };
         m.total_mass = m.base_mass + links[0].mass + links[1].mass;
+        m.inv_total_mass = 1.0 / m.total_mass;
         m.arm = ArmMoments::new(&m.geometry, [links[0].mass, links[1].mass], 0.0);
         m
     }
@@ -344,6 +348,7 @@ impl Model {
         let mut m = self.clone();
         m.payload_mass = mass;
         m.total_mass = self.base_mass + self.links[0].mass + self.links[1].mass + mass;
+        m.inv_total_mass = 1.0 / m.total_mass;
         m.arm = ArmMoments::new(
             &self.geometry,
             [self.links[0].mass, self.links[1].mass],
@@ -831,7 +836,7 @@ impl Model {
         if !(m > 0.0) {
             return None;
         }
-        let inv_m = 1.0 / m;
+        let inv_m = self.inv_total_mass;
         let g = self.gravity;
         // Written out in scalars (the hot path); kr lies in the arm's plane (no y part).
         let (sx, sy, sz) = (sm.s.x, sm.s.y, sm.s.z);

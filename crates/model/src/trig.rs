@@ -84,13 +84,16 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     if !(x.abs() <= REDUCTION_LIMIT) {
         return sin_cos_libm(x);
     }
-    // k = round(x 256/pi), exact since |x 256/pi| < 2^51.
-    let k = (x * STEPS_PER_RAD + ROUNDER) - ROUNDER;
+    // k = round(x 256/pi), exact since |x 256/pi| < 2^51; the low bits of the rounded sum
+    // are k itself in two's complement (the sum's ulp is 1), which gives the table index.
+    let rounded = x * STEPS_PER_RAD + ROUNDER;
+    let k = rounded - ROUNDER;
+    let index = (rounded.to_bits() & 511) as usize;
     let r = ((x - k * PI256_1) - k * PI256_2) - k * PI256_3;
     let z = r * r;
     let sin_r = r + (r * z) * (S3 + z * (S5 + z * S7));
     let cos_r_m1 = z * (-0.5 + z * (C4 + z * C6));
-    let [sj, cj] = TABLE[(k as i64 & 511) as usize];
+    let [sj, cj] = TABLE[index];
     (
         sj + (sj * cos_r_m1 + cj * sin_r),
         cj + (cj * cos_r_m1 - sj * sin_r),
@@ -131,7 +134,11 @@ mod tests {
     fn the_three_parts_sum_to_pi_over_256() {
         // Each part has at most 33 significant bits (so k * part is exact for |k| < 2^20)...
         for p in [PI256_1, PI256_2, PI256_3] {
-            assert_eq!(p.to_bits() & ((1u64 << 20) - 1), 0, "{p:e} has more than 33 bits");
+            assert_eq!(
+                p.to_bits() & ((1u64 << 20) - 1),
+                0,
+                "{p:e} has more than 33 bits"
+            );
         }
         // ...and together they are pi/256 (to far below an ulp of it).
         let sum = PI256_1 + (PI256_2 + PI256_3);

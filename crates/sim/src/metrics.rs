@@ -251,31 +251,47 @@ fn fft(re: &mut [f64], im: &mut [f64]) {
 /// Share of the power of `x` (sampled every `dt`, mean removed, zero-padded to a power of
 /// two) above `cutoff` (Hz).
 pub fn high_frequency_share(x: &[f64], dt: f64, cutoff: f64) -> f64 {
+    high_frequency_shares(x, x, dt, cutoff).0
+}
+
+/// [`high_frequency_share`] of two signals of the same length at once, from one complex FFT
+/// of `x + i y`: `X_k = (Z_k + conj Z_(n-k)) / 2`, `Y_k = (Z_k - conj Z_(n-k)) / 2i`.
+pub fn high_frequency_shares(x: &[f64], y: &[f64], dt: f64, cutoff: f64) -> (f64, f64) {
+    assert_eq!(x.len(), y.len(), "signals of the same length");
     if x.len() < 4 {
-        return 0.0;
+        return (0.0, 0.0);
     }
-    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let (mx, my) = (mean(x), mean(y));
     let n = x.len().next_power_of_two();
     let mut re = vec![0.0; n];
     let mut im = vec![0.0; n];
-    for (r, v) in re.iter_mut().zip(x) {
-        *r = v - mean;
+    for i in 0..x.len() {
+        re[i] = x[i] - mx;
+        im[i] = y[i] - my;
     }
     fft(&mut re, &mut im);
-    let (mut total, mut high) = (0.0, 0.0);
+    let (mut total, mut high) = ([0.0; 2], [0.0; 2]);
     for k in 1..=n / 2 {
-        let p = re[k] * re[k] + im[k] * im[k];
+        let (ar, ai, br, bi) = (re[k], im[k], re[n - k], im[n - k]);
+        let px = 0.25 * ((ar + br).powi(2) + (ai - bi).powi(2));
+        let py = 0.25 * ((ai + bi).powi(2) + (ar - br).powi(2));
         let f = k as f64 / (n as f64 * dt);
-        total += p;
-        if f > cutoff {
-            high += p;
+        for (i, p) in [px, py].into_iter().enumerate() {
+            total[i] += p;
+            if f > cutoff {
+                high[i] += p;
+            }
         }
     }
-    if total > 0.0 {
-        high / total
-    } else {
-        0.0
-    }
+    let share = |i: usize| {
+        if total[i] > 0.0 {
+            high[i] / total[i]
+        } else {
+            0.0
+        }
+    };
+    (share(0), share(1))
 }
 
 /// Computes every metric of a run. `period` is the control period `T_s` (s).
@@ -329,8 +345,16 @@ pub fn compute(trace: &Trace, status: RunStatus, period: f64, cfg: &MetricsConfi
     let mut chattering = BTreeMap::new();
     let span =
         (trace.t.last().copied().unwrap_or(0.0) - trace.t.first().copied().unwrap_or(0.0)).max(dt);
-    for j in 0..6 {
-        let f: Vec<f64> = trace.actuators.iter().map(|a| a[j]).collect();
+    let inputs: Vec<Vec<f64>> = (0..6)
+        .map(|j| trace.actuators.iter().map(|a| a[j]).collect())
+        .collect();
+    // The power spectra two by two (one complex FFT for a pair of real signals).
+    let mut hf = [0.0; 6];
+    for j in (0..6).step_by(2) {
+        (hf[j], hf[j + 1]) =
+            high_frequency_shares(&inputs[j], &inputs[j + 1], dt, cfg.chatter_cutoff_hz);
+    }
+    for (j, f) in inputs.iter().enumerate() {
         // The last row is recorded but never applied.
         let applied = &f[..f.len().saturating_sub(1)];
         effort.insert(
@@ -342,7 +366,7 @@ pub fn compute(trace: &Trace, status: RunStatus, period: f64, cfg: &MetricsConfi
             INPUT_NAMES[j].to_string(),
             Chattering {
                 total_variation_per_s: tv / span,
-                hf_power_share: high_frequency_share(&f, dt, cfg.chatter_cutoff_hz),
+                hf_power_share: hf[j],
             },
         );
     }
@@ -399,5 +423,10 @@ mod tests {
         let mix: Vec<f64> = low.iter().zip(&high).map(|(a, b)| a + b).collect();
         let s = high_frequency_share(&mix, dt, 5.0);
         assert!((s - 0.5).abs() < 0.02, "{s}");
+        // Two at once: each as if alone, in either order.
+        let (a, b) = high_frequency_shares(&low, &high, dt, 5.0);
+        assert!(a < 0.01 && b > 0.99, "{a} {b}");
+        let (c, d) = high_frequency_shares(&mix, &low, dt, 5.0);
+        assert!((c - s).abs() < 1e-12 && d < 0.01, "{c} {d}");
     }
 }
