@@ -193,7 +193,12 @@ fn clip_segment(p: (f64, f64), q: (f64, f64), r: &Rect) -> Option<((f64, f64), (
         } else if t == 1.0 {
             q
         } else {
-            (p.0 + t * dx, p.1 + t * dy)
+            // On the rectangle's edge in exact arithmetic: clamp away the rounding (which
+            // differs with and without fused multiply-add).
+            (
+                (p.0 + t * dx).clamp(r.x0, r.x1),
+                (p.1 + t * dy).clamp(r.y0, r.y1),
+            )
         }
     };
     Some((at(t0), at(t1)))
