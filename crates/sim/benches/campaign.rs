@@ -4,8 +4,13 @@
 //! included), with one controller (NTSTW), on the global rayon pool (all cores) and on one
 //! thread. Criterion's throughput is in runs per second; time per run = time / 8.
 //!
+//! A second group runs the shipped `paper-free` scenario as it is (no effects), NTSTW,
+//! 16 runs at once on the global pool: the "1000 runs of the 60 s paper scenario" of the
+//! issue, 16 at a time (a campaign adds per case only the building of its scenario, well
+//! under a millisecond).
+//!
 //! Issue target: 1000 runs in at most 30 s on a 2-core machine, i.e. at most 60 ms of one
-//! core per run with both cores busy.
+//! core per run with both cores busy (30 ms of wall time per run).
 //!
 //! Run: `cargo bench -p uam-sim --bench campaign`.
 #![allow(missing_docs)]
@@ -67,5 +72,33 @@ fn bench_campaign(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_campaign);
+fn bench_paper_free_batch(c: &mut Criterion) {
+    use rayon::prelude::*;
+    use uam_sim::scenario::Scenario;
+    const RUNS: usize = 16;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-free.toml");
+    let sc = Scenario::load(&path).unwrap_or_else(|es| {
+        let m: Vec<String> = es.iter().map(|e| e.to_string()).collect();
+        panic!("{}", m.join(""))
+    });
+    assert_eq!(sc.file.duration, 60.0);
+    assert!(sc.run_controller(0).result.status.is_completed());
+    let mut g = c.benchmark_group("paper_free_16_runs_ntstw");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(10))
+        .throughput(Throughput::Elements(RUNS as u64));
+    let threads = rayon::current_num_threads();
+    g.bench_function(format!("{threads}_threads"), |b| {
+        b.iter(|| {
+            (0..RUNS)
+                .into_par_iter()
+                .map(|_| black_box(sc.run_controller(0)).result.steps)
+                .sum::<u64>()
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_campaign, bench_paper_free_batch);
 criterion_main!(benches);
