@@ -5,8 +5,9 @@
 //! - `forward_dynamics` (structured Schur-complement solve) equals a general 8x8 LU and a
 //!   full Cholesky solve of the same equations, and its result satisfies
 //!   `B xi_ddot + C xi_dot + G = U` to rounding.
+use nalgebra::Vector3;
 use proptest::prelude::*;
-use uam_model::{solve_mass_matrix, Model, Params, Vector8};
+use uam_model::{solve_mass_matrix, BodyWrench, Model, Params, Vector8};
 
 fn state(seed: u64) -> (Vector8, Vector8) {
     // Small deterministic pseudo-random generator (no dependency needed here).
@@ -146,4 +147,22 @@ fn structured_solve_rejects_singular_mass_matrix() {
     let b = m.mass_matrix(&xi);
     let r = Vector8::from_element(1.0);
     assert!(solve_mass_matrix(&b, &r).is_none());
+    // The fast path refuses it too: the joints' block of the Schur complement is singular...
+    let (_, xd) = state(4);
+    assert!(m.forward_dynamics(&xi, &xd, &r).is_none());
+    let w = BodyWrench {
+        thrust: 20.0,
+        torque: Vector3::new(0.01, 0.0, 0.0),
+    };
+    let ext = Vector8::zeros();
+    assert!(m
+        .forward_dynamics_wrench(&xi, &xd, &w, [0.0, 0.0], &ext)
+        .is_none());
+    // ...and so is its attitude block when the base has no inertia either.
+    p.base.inertia = [[0.0; 3]; 3];
+    let m = Model::new(&p);
+    assert!(m.forward_dynamics(&xi, &xd, &r).is_none());
+    // While the physical model solves at the same state.
+    let m = Model::new(&Params::default());
+    assert!(m.forward_dynamics(&xi, &xd, &r).is_some());
 }
