@@ -512,8 +512,9 @@ impl Model {
         let (ctsf, ctcf) = (ct * sf, ct * cf);
         let (fd, td, pd) = (xi_dot[3], xi_dot[4], xi_dot[5]);
         let (e1, e2) = (xi_dot[6], xi_dot[7]);
-        let om2 = e1 + e2; // rate of link 2 about +y of B
-                           // w_B = Q rates; alpha = Q_dot rates (the velocity-product part of w_B_dot).
+        // Rate of link 2 about +y of B.
+        let om2 = e1 + e2;
+        // w_B = Q rates; alpha = Q_dot rates (the velocity-product part of w_B_dot).
         let (wx, wy, wz) = (fd - st * pd, cf * td + ctsf * pd, ctcf * pd - sf * td);
         let (sftd, cftd) = (sf * td, cf * td);
         let (ax, ay, az) = (
@@ -557,7 +558,7 @@ impl Model {
         let i1 = self.links_rot[0].rotated(c1, s1);
         let i2 = self.links_rot[1].rotated(c12, s12);
         let ib = &self.base_inertia;
-        // W = I_b + points + links, lower triangle [00, 10, 20, 11, 21, 22].
+        // W = I_b + points + links (the inertias' lower triangles [00, 10, 20, 11, 21, 22]).
         let w_in = Matrix3::new(
             ib[(0, 0)] + wp[0] + i1[0] + i2[0],
             ib[(0, 1)] + wp[1] + i1[1] + i2[1],
