@@ -63,36 +63,6 @@ pub fn euler_rate_matrix_sc<T: Real>(sf: T, cf: T, st: T, ct: T) -> Matrix3<T> {
     Matrix3::new(o, z, -st, z, cf, sf * ct, z, -sf, cf * ct)
 }
 
-/// Time derivative of [`euler_rate_matrix`], `Q_dot(phi, theta, phi_dot, theta_dot)`.
-pub fn euler_rate_matrix_dot(phi: f64, theta: f64, phi_dot: f64, theta_dot: f64) -> Matrix3<f64> {
-    let (sf, cf) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    euler_rate_matrix_dot_sc(sf, cf, st, ct, phi_dot, theta_dot)
-}
-
-/// [`euler_rate_matrix_dot`] from the sines and cosines of `phi`, `theta`.
-#[inline]
-pub fn euler_rate_matrix_dot_sc(
-    sf: f64,
-    cf: f64,
-    st: f64,
-    ct: f64,
-    phi_dot: f64,
-    theta_dot: f64,
-) -> Matrix3<f64> {
-    Matrix3::new(
-        0.0,
-        0.0,
-        -ct * theta_dot,
-        0.0,
-        -sf * phi_dot,
-        cf * ct * phi_dot - sf * st * theta_dot,
-        0.0,
-        -cf * phi_dot,
-        -sf * ct * phi_dot - cf * st * theta_dot,
-    )
-}
-
 /// `[v]x`, the matrix of the cross product `v x .`.
 pub fn skew<T: Real>(v: &Vector3<T>) -> Matrix3<T> {
     let z = T::zero();
@@ -167,21 +137,13 @@ pub struct ArmPoints<T: Real> {
     pub link2: ArmPoint<T>,
     /// End effector, the far end of link 2.
     pub end_effector: ArmPoint<T>,
-    /// Unit vectors along the links, in B.
-    pub d: [Vector3<T>; 2],
 }
 
 impl ArmGeometry {
     /// Positions, Jacobians and frames of the arm's points for joint angles `eta1, eta2`.
     pub fn points<T: Real>(&self, eta1: T, eta2: T) -> ArmPoints<T> {
         let (s1, c1) = eta1.sin_cos();
-        let (s2, c2) = (eta1 + eta2).sin_cos();
-        self.points_sc(s1, c1, s2, c2)
-    }
-
-    /// [`ArmGeometry::points`] from the sines and cosines of `eta1` and `eta1 + eta2`.
-    #[inline]
-    pub fn points_sc<T: Real>(&self, s1: T, c1: T, s12: T, c12: T) -> ArmPoints<T> {
+        let (s12, c12) = (eta1 + eta2).sin_cos();
         let z = T::zero();
         // link_direction(a) = (-sin a, 0, -cos a), its derivative (-cos a, 0, sin a).
         let d1 = Vector3::new(-s1, z, -c1);
@@ -214,7 +176,6 @@ impl ArmGeometry {
                 r_bk: r2,
                 sel: [1.0, 1.0],
             },
-            d: [d1, d2],
         }
     }
 }
