@@ -79,10 +79,10 @@ pub fn run(a: &GainsArgs) -> CliResult {
         bail!("--k-m must be > 0");
     }
     if let Some(b) = &c.beta {
-        set.beta = per_channel("beta", b, false)?;
+        set.twisting.beta = per_channel("beta", b, false)?;
     }
     if let Some(al) = &c.alpha {
-        set.alpha = per_channel("alpha", al, false)?;
+        set.twisting.alpha = per_channel("alpha", al, false)?;
     }
     let checks = set.admissibility(&sigma, &k_m);
     let label = if c.beta.is_some() || c.alpha.is_some() {
@@ -100,8 +100,8 @@ pub fn run(a: &GainsArgs) -> CliResult {
         println!(
             "{:8} {:>10} {:>10} {:>10} {:>10} {:>14.6} {:>11}",
             idx::NAMES[i],
-            set.beta[i],
-            set.alpha[i],
+            set.twisting.beta[i],
+            set.twisting.alpha[i],
             sigma[i],
             k_m[i],
             checks[i].alpha_min,

@@ -135,8 +135,8 @@ pub fn run(a: &RunArgs) -> CliResult {
         .collect();
     let mut results: Vec<((usize, usize), ControllerRun)> = jobs
         .par_iter()
-        .map(|&(i, c)| ((i, c), scenarios[i].run_controller(c)))
-        .collect();
+        .map(|&(i, c)| Ok(((i, c), scenarios[i].run_controller(c)?)))
+        .collect::<Result<_, uam_sim::RunError>>()?;
     results.sort_by_key(|(k, _)| *k);
     let mut per: Vec<Vec<ControllerRun>> = scenarios.iter().map(|_| Vec::new()).collect();
     for ((i, _), r) in results {

@@ -27,7 +27,8 @@ fn step(c: &mut Criterion) {
         ("ntstw_rotors_step", LawKind::Ntstw),
         ("antstw_rotors_step", LawKind::Antstw),
     ] {
-        let mut ctrl = build_controller(&ControllerConfig::new(name, law), &params, 0.01);
+        let mut ctrl = build_controller(&ControllerConfig::new(name, law), &params, 0.01)
+            .expect("valid controller settings");
         let mut t = 0.0;
         c.bench_function(name, |b| {
             b.iter(|| {

@@ -8,6 +8,7 @@
 //!   references coming from the translational law through the thrust direction;
 //! - [`ActuationMode::Generalized`]: the 8-vector `U` as it is.
 
+use crate::gains::SuperTwistingGains;
 use crate::law::Law;
 use crate::{Command, ControlOutput, ReferenceSample};
 use nalgebra::{SVector, Vector3, Vector4};
@@ -409,7 +410,7 @@ impl Allocation {
             u[idx::ETA1],
             u[idx::ETA2],
         ]);
-        let (beta, alpha) = law.gains();
+        let SuperTwistingGains { beta, alpha } = law.gains();
         ControlOutput {
             command: Command::Generalized(u),
             sliding: s,
@@ -534,7 +535,7 @@ impl Allocation {
             force_w.x, force_w.y, force_w.z, torque_q.x, torque_q.y, torque_q.z, joints[0],
             joints[1],
         ]);
-        let (beta, alpha) = law.gains();
+        let SuperTwistingGains { beta, alpha } = law.gains();
         ControlOutput {
             command: Command::Actuators(f),
             sliding: s,

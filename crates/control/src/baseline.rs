@@ -4,6 +4,7 @@
 //! Both yield commanded accelerations and go through the same allocation as NTSTW and ANTSTW
 //! ([`crate::allocation`]), so that every law meets the same actuation.
 
+use crate::gains::SuperTwistingGains;
 use crate::law::{ChannelCommand, Law};
 use crate::sliding::{sign, SlidingSurface};
 use uam_model::Vector8;
@@ -31,8 +32,11 @@ impl Law for Pd {
         }
     }
 
-    fn gains(&self) -> (Vector8, Vector8) {
-        (Vector8::zeros(), Vector8::zeros())
+    fn gains(&self) -> SuperTwistingGains {
+        SuperTwistingGains {
+            beta: Vector8::zeros(),
+            alpha: Vector8::zeros(),
+        }
     }
 
     fn reset(&mut self) {}
@@ -59,8 +63,11 @@ impl Law for Tsm {
         }
     }
 
-    fn gains(&self) -> (Vector8, Vector8) {
-        (Vector8::zeros(), Vector8::zeros())
+    fn gains(&self) -> SuperTwistingGains {
+        SuperTwistingGains {
+            beta: Vector8::zeros(),
+            alpha: Vector8::zeros(),
+        }
     }
 
     fn reset(&mut self) {}

@@ -322,8 +322,8 @@ impl ControllerConfig {
             }
         };
         real(&self.w, &mut g.w);
-        real(&self.alpha, &mut g.alpha);
-        real(&self.beta, &mut g.beta);
+        real(&self.alpha, &mut g.twisting.alpha);
+        real(&self.beta, &mut g.twisting.beta);
         real(&self.delta1, &mut g.delta1);
         real(&self.delta2, &mut g.delta2);
         real(&self.omega1, &mut g.omega1);
@@ -362,8 +362,8 @@ impl ControllerConfig {
                 };
                 Adaptation::Shtessel {
                     rates,
-                    beta_floor: floor(&self.beta_floor, g.beta),
-                    alpha_floor: floor(&self.alpha_floor, g.alpha),
+                    beta_floor: floor(&self.beta_floor, g.twisting.beta),
+                    alpha_floor: floor(&self.alpha_floor, g.twisting.alpha),
                 }
             }
         }
@@ -471,8 +471,8 @@ impl ControllerConfig {
         let shtessel = adaptive && self.adaptation == Some(AdaptationKind::Shtessel);
         let g = self.gain_set();
         for (f, v, init) in [
-            ("beta_floor", &self.beta_floor, g.beta),
-            ("alpha_floor", &self.alpha_floor, g.alpha),
+            ("beta_floor", &self.beta_floor, g.twisting.beta),
+            ("alpha_floor", &self.alpha_floor, g.twisting.alpha),
         ] {
             let before = out.len();
             let vals = check_reals(f, v, Bound::Positive, &mut out);
@@ -534,19 +534,42 @@ impl ControllerConfig {
     }
 }
 
+/// A controller configuration that cannot be built: every rule it breaks.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InvalidController {
+    /// The broken rules, with paths relative to the controller's table.
+    pub errors: Vec<FieldError>,
+}
+
+impl std::fmt::Display for InvalidController {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "invalid controller settings: ")?;
+        for (i, e) in self.errors.iter().enumerate() {
+            if i > 0 {
+                write!(f, "; ")?;
+            }
+            write!(f, "{e}")?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for InvalidController {}
+
 /// Builds the controller of `cfg` with its own nominal model of `nominal` (no payload), run
-/// every `period` (s); the settings are checked first and all errors returned.
-pub fn try_build_controller(
+/// every `period` (s); the settings are checked first ([`ControllerConfig::validate`]) and
+/// every broken rule returned.
+pub fn build_controller(
     cfg: &ControllerConfig,
     nominal: &Params,
     period: f64,
-) -> Result<Box<dyn Controller>, Vec<FieldError>> {
+) -> Result<Box<dyn Controller>, InvalidController> {
     let mut errors = cfg.validate();
     if !(period.is_finite() && period > 0.0) {
         errors.push(err("period", period, "must be a finite number > 0 (s)"));
     }
     if !errors.is_empty() {
-        return Err(errors);
+        return Err(InvalidController { errors });
     }
     let model = Model::new(nominal);
     let alloc = Allocation::new(
@@ -563,7 +586,7 @@ pub fn try_build_controller(
     };
     Ok(match cfg.law {
         LawKind::Ntstw | LawKind::Antstw => {
-            let law = Ntstw::new(g.surface(), g.beta, g.alpha, cfg.adaptation_law(), period);
+            let law = Ntstw::new(g.surface(), g.twisting, cfg.adaptation_law(), period);
             Box::new(ModelController::new(name, model, law, alloc))
         }
         LawKind::Pd => {
@@ -581,23 +604,4 @@ pub fn try_build_controller(
             Box::new(ModelController::new(name, model, law, alloc))
         }
     })
-}
-
-/// Builds the controller of `cfg` (see [`try_build_controller`]).
-///
-/// # Panics
-/// If `cfg` does not pass [`ControllerConfig::validate`] or `period` is not positive: the
-/// caller validates configurations when it reads them.
-pub fn build_controller(
-    cfg: &ControllerConfig,
-    nominal: &Params,
-    period: f64,
-) -> Box<dyn Controller> {
-    match try_build_controller(cfg, nominal, period) {
-        Ok(c) => c,
-        Err(errors) => {
-            let list: Vec<String> = errors.iter().map(|e| e.to_string()).collect();
-            panic!("invalid controller settings: {}", list.join("; "))
-        }
-    }
 }

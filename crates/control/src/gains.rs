@@ -32,6 +32,24 @@ impl GainReading {
     }
 }
 
+/// The two gains of the super-twisting term of [P] eq. (9), per channel:
+/// `-beta sig(S)^(1/2) - alpha z` with `z_dot = sign(S)`. Named, so that the two same-typed
+/// vectors cannot be swapped by position (the very swap behind [P]'s two readings).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SuperTwistingGains {
+    /// Gain of `sig(S)^(1/2)` (unit of `e`^(1/2) per s^2; the initial value for ANTSTW).
+    pub beta: Vector8,
+    /// Gain of the integral term `z` (unit of `e` per s^3; the initial value for ANTSTW).
+    pub alpha: Vector8,
+}
+
+impl SuperTwistingGains {
+    /// Eq. (17) for every channel, for perturbation bounds `sigma` and gain bounds `k_m`.
+    pub fn admissibility(&self, sigma: &Vector8, k_m: &Vector8) -> [Admissibility; 8] {
+        admissibility(self, sigma, k_m)
+    }
+}
+
 /// A complete set of surface, super-twisting and adaptation gains, per channel.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GainSet {
@@ -41,10 +59,8 @@ pub struct GainSet {
     pub p: [u32; 8],
     /// `q_i` (odd, positive), `rho_i = p_i / q_i in (1, 2)`.
     pub q: [u32; 8],
-    /// Gain of `sig(S)^(1/2)` (initial value for ANTSTW).
-    pub beta: Vector8,
-    /// Gain of the integral term (initial value for ANTSTW).
-    pub alpha: Vector8,
+    /// The super-twisting gains `beta`, `alpha` of eq. (9).
+    pub twisting: SuperTwistingGains,
     /// `delta_1i` of eq. (18).
     pub delta1: Vector8,
     /// `delta_2i` of eq. (18).
@@ -92,8 +108,10 @@ impl GainSet {
             w: v8(PAPER_W),
             p: PAPER_P,
             q: PAPER_Q,
-            beta: v8(beta),
-            alpha: v8(alpha),
+            twisting: SuperTwistingGains {
+                beta: v8(beta),
+                alpha: v8(alpha),
+            },
             delta1: v8(PAPER_DELTA1),
             delta2: v8(PAPER_DELTA2),
             omega1: Vector8::from_element(PAPER_OMEGA),
@@ -119,7 +137,7 @@ impl GainSet {
 
     /// Eq. (17) for every channel, for perturbation bounds `sigma` and gain bounds `k_m`.
     pub fn admissibility(&self, sigma: &Vector8, k_m: &Vector8) -> [Admissibility; 8] {
-        admissibility(&self.beta, &self.alpha, sigma, k_m)
+        admissibility(&self.twisting, sigma, k_m)
     }
 }
 
@@ -147,13 +165,13 @@ pub struct Admissibility {
     pub admissible: bool,
 }
 
-/// Eq. (17) for each channel of `(beta, alpha)`.
+/// Eq. (17) for each channel of the super-twisting `gains`.
 pub fn admissibility(
-    beta: &Vector8,
-    alpha: &Vector8,
+    gains: &SuperTwistingGains,
     sigma: &Vector8,
     k_m: &Vector8,
 ) -> [Admissibility; 8] {
+    let (beta, alpha) = (&gains.beta, &gains.alpha);
     std::array::from_fn(|i| {
         let alpha_min = min_admissible_alpha(sigma[i], k_m[i], beta[i]);
         Admissibility {
@@ -172,10 +190,10 @@ mod tests {
     fn readings_swap_alpha_and_beta() {
         let p = GainSet::paper(GainReading::Printed);
         let s = GainSet::paper(GainReading::Swapped);
-        assert_eq!(p.alpha, s.beta);
-        assert_eq!(p.beta, s.alpha);
-        assert_eq!(p.beta[0], 0.1);
-        assert_eq!(s.beta[7], 12.0);
+        assert_eq!(p.twisting.alpha, s.twisting.beta);
+        assert_eq!(p.twisting.beta, s.twisting.alpha);
+        assert_eq!(p.twisting.beta[0], 0.1);
+        assert_eq!(s.twisting.beta[7], 12.0);
         assert_eq!(s.delta1[4], 1.1);
         assert_eq!(s.q[2], 7);
     }

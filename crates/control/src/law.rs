@@ -6,7 +6,7 @@
 //! commands; it calls the law channel by channel because in the `rotors` mode the roll and
 //! pitch references are only known after the translational channels have been computed.
 
-use uam_model::Vector8;
+use crate::gains::SuperTwistingGains;
 
 /// The output of one channel of a law for one control step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -24,8 +24,8 @@ pub trait Law: Send {
     /// terms, adapted gains) by one control period. Called exactly once per channel and step.
     fn channel(&mut self, i: usize, e: f64, e_dot: f64, xi_d_ddot: f64) -> ChannelCommand;
 
-    /// The current `(beta, alpha)` gains (zeros for laws without them).
-    fn gains(&self) -> (Vector8, Vector8);
+    /// The current super-twisting gains (zeros for laws without them).
+    fn gains(&self) -> SuperTwistingGains;
 
     /// Back to the initial internal state.
     fn reset(&mut self);

@@ -54,10 +54,12 @@ pub use allocation::{
 };
 pub use baseline::{Pd, Tsm};
 pub use config::{
-    build_controller, try_build_controller, AdaptationKind, ControllerConfig, LawKind, PerChannel,
+    build_controller, AdaptationKind, ControllerConfig, InvalidController, LawKind, PerChannel,
 };
 pub use controller::ModelController;
-pub use gains::{admissibility, min_admissible_alpha, Admissibility, GainReading, GainSet};
+pub use gains::{
+    admissibility, min_admissible_alpha, Admissibility, GainReading, GainSet, SuperTwistingGains,
+};
 pub use law::{ChannelCommand, Law};
 pub use ntstw::{Adaptation, AdaptationRates, Ntstw};
 pub use sliding::{sig, sign, SlidingSurface};

@@ -1,6 +1,7 @@
 //! The nonsingular terminal super-twisting laws: NTSTW, [P] eq. (9), and its adaptive form
 //! ANTSTW, [P] eqs. (16)-(18), with a second adaptation law that can also lower the gains.
 
+use crate::gains::SuperTwistingGains;
 use crate::law::{ChannelCommand, Law};
 use crate::sliding::{sig_half, sign, SlidingSurface};
 use uam_model::Vector8;
@@ -85,18 +86,18 @@ pub struct Ntstw {
 }
 
 impl Ntstw {
-    /// A law on `surface` with initial gains `beta` (of `sig(S)^(1/2)`; unit of `e`^(1/2)
-    /// per s^2) and `alpha` (of the integral `z`; unit of `e` per s^3), run every `period` (s).
+    /// A law on `surface` with the initial super-twisting `gains` (`beta` of `sig(S)^(1/2)`,
+    /// `alpha` of the integral `z`), run every `period` (s).
     ///
     /// **Choice** (`control.md`): [P] does not give ANTSTW's initial gains; the caller passes
     /// the NTSTW gains, so that the two controllers differ only by the adaptation.
     pub fn new(
         surface: SlidingSurface,
-        beta: Vector8,
-        alpha: Vector8,
+        gains: SuperTwistingGains,
         adaptation: Adaptation,
         period: f64,
     ) -> Ntstw {
+        let SuperTwistingGains { beta, alpha } = gains;
         let (step_beta, step_alpha) = match &adaptation {
             Adaptation::Constant => (Vector8::zeros(), Vector8::zeros()),
             Adaptation::Paper(r) | Adaptation::Shtessel { rates: r, .. } => {
@@ -167,8 +168,11 @@ impl Law for Ntstw {
         ChannelCommand { v, s }
     }
 
-    fn gains(&self) -> (Vector8, Vector8) {
-        (self.beta, self.alpha)
+    fn gains(&self) -> SuperTwistingGains {
+        SuperTwistingGains {
+            beta: self.beta,
+            alpha: self.alpha,
+        }
     }
 
     fn reset(&mut self) {

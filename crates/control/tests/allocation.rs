@@ -139,7 +139,7 @@ fn command_filter_matches_continuous_step_response() {
 fn hover_controller(law: LawKind, mode: ActuationMode) -> Box<dyn uam_control::Controller> {
     let mut cfg = ControllerConfig::new("c", law);
     cfg.actuation = mode;
-    build_controller(&cfg, &Params::default(), 0.01)
+    build_controller(&cfg, &Params::default(), 0.01).expect("valid controller settings")
 }
 
 /// At rest on a constant reference, every law in both modes asks for exactly the weight.
@@ -210,7 +210,7 @@ fn rotors_mode_realizes_the_commanded_accelerations() {
     let model = Model::new(&p);
     let mut cfg = ControllerConfig::new("pd", LawKind::Pd);
     cfg.actuation = ActuationMode::Rotors;
-    let mut c = build_controller(&cfg, &p, 0.01);
+    let mut c = build_controller(&cfg, &p, 0.01).expect("valid controller settings");
     let xi = Vector8::from_column_slice(&[0.1, -0.2, 1.0, 0.03, -0.02, 0.1, 0.4, -0.3]);
     let xi_dot = Vector8::from_column_slice(&[0.1, 0.05, -0.1, 0.02, 0.01, -0.03, 0.1, 0.2]);
     let mut r = ReferenceSample::constant(Vector8::zeros());

@@ -4,7 +4,7 @@
 use serde::de::value::{Error as DeError, MapDeserializer};
 use serde::Deserialize;
 use uam_control::{
-    try_build_controller, ActuationMode, AdaptationKind, ControllerConfig, GainReading, LawKind,
+    build_controller, ActuationMode, AdaptationKind, ControllerConfig, GainReading, LawKind,
     PerChannel,
 };
 use uam_model::Params;
@@ -160,12 +160,12 @@ fn actuation_and_baseline_rules() {
 fn build_reports_all_errors() {
     let mut cfg = ControllerConfig::new("c", LawKind::Ntstw);
     cfg.w = Some(PerChannel::All(-1.0));
-    let errs = try_build_controller(&cfg, &Params::default(), 0.0)
+    let errs = build_controller(&cfg, &Params::default(), 0.0)
         .err()
         .unwrap();
-    let f: Vec<_> = errs.iter().map(|e| e.field.as_str()).collect();
+    let f: Vec<_> = errs.errors.iter().map(|e| e.field.as_str()).collect();
     assert_eq!(f, ["w", "period"]);
-    let ok = try_build_controller(
+    let ok = build_controller(
         &ControllerConfig::new("N", LawKind::Ntstw),
         &Params::default(),
         0.01,

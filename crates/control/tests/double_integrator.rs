@@ -19,7 +19,7 @@ struct Run {
 /// Runs 60 s and returns max |e| and max |s| over consecutive 10 s windows.
 fn run(reading: GainReading) -> Run {
     let g = GainSet::paper(reading);
-    let mut law = Ntstw::new(g.surface(), g.beta, g.alpha, Adaptation::Constant, TS);
+    let mut law = Ntstw::new(g.surface(), g.twisting, Adaptation::Constant, TS);
     let (mut x, mut v) = (0.0_f64, 0.0_f64);
     let mut out = Run {
         max_e: vec![0.0; 6],

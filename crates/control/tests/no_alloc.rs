@@ -33,7 +33,8 @@ fn child_updates() {
         for mode in [ActuationMode::Rotors, ActuationMode::Generalized] {
             let mut cfg = ControllerConfig::new("c", law);
             cfg.actuation = mode;
-            controllers.push(build_controller(&cfg, &params, 0.01));
+            controllers
+                .push(build_controller(&cfg, &params, 0.01).expect("valid controller settings"));
         }
     }
     let xi = Vector8::from_column_slice(&[0.45, 0.12, 2.9, 0.02, -0.015, 0.01, 0.2, -0.1]);

@@ -59,7 +59,8 @@ proptest! {
             for mode in [ActuationMode::Rotors, ActuationMode::Generalized] {
                 let mut cfg = ControllerConfig::new("c", law);
                 cfg.actuation = mode;
-                let mut c = build_controller(&cfg, &params, 0.01);
+                let mut c = build_controller(&cfg, &params, 0.01)
+        .expect("valid controller settings");
                 for k in 0..3 {
                     let out = c.update(k as f64 * 0.01, &xi, &xi_dot, &r);
                     prop_assert!(finite(&out), "{law:?} {mode:?} step {k}: {out:?}");

@@ -19,7 +19,9 @@ use crate::html::{markdown_table, HtmlPage};
 use crate::plot::{render_envelope, render_histograms, Distribution, EnvelopeGroup};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use uam_sim::campaign::{summarize, ControllerSummary, RunRecord, RUN_METRICS, RUN_METRIC_UNITS};
+use uam_sim::campaign::{
+    summarize, CaseStatus, ControllerSummary, RunRecord, RUN_METRICS, RUN_METRIC_UNITS,
+};
 
 /// What `campaign.json` records.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -109,7 +111,7 @@ pub fn write_campaign(
     for r in records {
         let mut row = vec![r.run.to_string(), r.controller.clone()];
         row.extend(r.values.iter().cloned());
-        row.push(r.status.clone());
+        row.push(r.status.to_string());
         row.push(r.reason.clone());
         row.extend(r.metrics.iter().map(|v| format_f64(*v)));
         csv.write_row(row)?;
@@ -186,7 +188,7 @@ pub fn write_campaign(
                 // stops, and would hide the others' band.
                 runs: records
                     .iter()
-                    .filter(|r| &r.controller == name && r.status == "completed")
+                    .filter(|r| &r.controller == name && r.status == CaseStatus::Completed)
                     .map(|r| r.envelope.clone())
                     .collect(),
                 color: c,
@@ -215,7 +217,7 @@ pub fn write_campaign(
                     label: name.clone(),
                     values: records
                         .iter()
-                        .filter(|r| &r.controller == name && r.status == "completed")
+                        .filter(|r| &r.controller == name && r.status == CaseStatus::Completed)
                         .map(|r| r.metrics[k])
                         .collect(),
                     color: c,
@@ -287,7 +289,9 @@ pub fn read_campaign(dir: &Path) -> Result<(Manifest, Vec<RunRecord>), ReportErr
             run,
             controller: rec[1].to_string(),
             values: (0..nv).map(|k| rec[2 + k].to_string()).collect(),
-            status: rec[2 + nv].to_string(),
+            status: rec[2 + nv]
+                .parse()
+                .map_err(|e: String| ReportError::invalid(&rpath, format!("line {line}: {e}")))?,
             reason: rec[3 + nv].to_string(),
             metrics,
             envelope: Vec::new(),

@@ -366,23 +366,22 @@ pub const SUMMARY_HEADERS: [&str; 12] = [
     "at limit (s)",
 ];
 
-/// A short label of a controller's configuration.
+/// A short label of a controller's configuration (`law / gains / actuation`), or `custom`
+/// for a controller built in code.
 pub fn config_label(r: &ControllerRun) -> String {
-    let c = &r.config;
+    let Some(c) = &r.config else {
+        return "custom".to_string();
+    };
+    let text = |v: serde_json::Result<serde_json::Value>| {
+        v.ok()
+            .and_then(|v| v.as_str().map(String::from))
+            .unwrap_or_default()
+    };
     format!(
         "{} / {} / {}",
-        serde_json::to_value(c.law)
-            .ok()
-            .and_then(|v| v.as_str().map(String::from))
-            .unwrap_or_default(),
-        serde_json::to_value(c.gains)
-            .ok()
-            .and_then(|v| v.as_str().map(String::from))
-            .unwrap_or_default(),
-        serde_json::to_value(c.actuation)
-            .ok()
-            .and_then(|v| v.as_str().map(String::from))
-            .unwrap_or_default(),
+        text(serde_json::to_value(c.law)),
+        text(serde_json::to_value(c.gains)),
+        text(serde_json::to_value(c.actuation)),
     )
 }
 

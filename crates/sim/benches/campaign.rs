@@ -46,7 +46,13 @@ fn paper_robustness_one_controller() -> Campaign {
     let records = c.run_cases(0..CASES, &|| {});
     assert_eq!(records.len(), CASES);
     for r in &records {
-        assert_eq!(r.status, "completed", "case {}: {}", r.run, r.reason);
+        assert_eq!(
+            r.status,
+            uam_sim::campaign::CaseStatus::Completed,
+            "case {}: {}",
+            r.run,
+            r.reason
+        );
     }
     c
 }
@@ -82,7 +88,12 @@ fn bench_paper_free_batch(c: &mut Criterion) {
         panic!("{}", m.join(""))
     });
     assert_eq!(sc.file.duration, 60.0);
-    assert!(sc.run_controller(0).result.status.is_completed());
+    assert!(sc
+        .run_controller(0)
+        .expect("the scenario runs")
+        .result
+        .status
+        .is_completed());
     let mut g = c.benchmark_group("paper_free_16_runs_ntstw");
     g.sample_size(10)
         .warm_up_time(Duration::from_secs(1))
@@ -93,7 +104,11 @@ fn bench_paper_free_batch(c: &mut Criterion) {
         b.iter(|| {
             (0..RUNS)
                 .into_par_iter()
-                .map(|_| black_box(sc.run_controller(0)).result.steps)
+                .map(|_| {
+                    black_box(sc.run_controller(0).expect("the scenario runs"))
+                        .result
+                        .steps
+                })
                 .sum::<u64>()
         })
     });

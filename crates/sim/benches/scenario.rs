@@ -43,7 +43,7 @@ fn bench_scenario(c: &mut Criterion) {
     for (i, name) in [(0, "ntstw_rotors"), (1, "antstw_rotors")] {
         g.bench_function(name, |b| {
             b.iter(|| {
-                let run = sc.run_controller(black_box(i));
+                let run = sc.run_controller(black_box(i)).expect("the scenario runs");
                 assert!(run.result.status.is_completed());
                 black_box(run.metrics.time_at_limit)
             })

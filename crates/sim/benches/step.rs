@@ -13,15 +13,15 @@ use uam_sim::{rk4_step, Plant, PlantInput};
 fn bench_step(c: &mut Criterion) {
     let p = Params::default();
     let model = Model::new(&p).with_payload(0.025);
-    let plant = Plant {
-        model: &model,
-        mixer: Mixer::new(&p),
-        input: PlantInput::Actuators(Inputs::from_column_slice(&[
+    let plant = Plant::new(
+        &model,
+        Mixer::new(&p),
+        PlantInput::Actuators(Inputs::from_column_slice(&[
             5.0, 5.3, 5.2, 5.1, 0.01, -0.005,
         ])),
-        external: Vector8::zeros(),
-        varying: None,
-    };
+        Vector8::zeros(),
+        None,
+    );
     let x = join(
         &Vector8::from_column_slice(&[0.3, -1.2, 2.5, 0.21, -0.34, 0.77, 0.62, -0.48]),
         &Vector8::from_column_slice(&[0.4, -0.3, 0.2, 0.8, -0.6, 0.5, 1.2, -0.9]),

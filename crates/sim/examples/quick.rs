@@ -13,7 +13,7 @@ fn main() {
         }
     };
     let t0 = std::time::Instant::now();
-    let runs = sc.run_all();
+    let runs = sc.run_all().expect("the scenario runs");
     println!("{} controllers in {:?}", runs.len(), t0.elapsed());
     for r in &runs {
         let w = &r.metrics.windows;

@@ -12,7 +12,7 @@ fn main() {
         .unwrap_or(5);
     for _ in 0..reps {
         let t0 = std::time::Instant::now();
-        let r = sc.run_controller(0);
+        let r = sc.run_controller(0).expect("the scenario runs");
         best = best.min(t0.elapsed().as_secs_f64());
         assert!(r.result.status.is_completed());
     }

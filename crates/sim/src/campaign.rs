@@ -12,6 +12,7 @@
 
 use crate::config::{parse_toml, read_text, ConfigError, Problem};
 use crate::metrics::Window;
+use crate::run::RunStatus;
 use crate::scenario::{Event, Scenario, ScenarioFile};
 use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -338,6 +339,59 @@ pub const RUN_METRICS: [&str; 10] = [
 pub const RUN_METRIC_UNITS: [&str; 10] =
     ["m", "m", "m", "m", "rad", "rad", "N/s", "-", "N^2 s", "s"];
 
+/// How one run of a campaign ended. The details (the time and cause of a divergence, the
+/// rule an invalid case breaks) are in [`RunRecord::reason`], as text: records are also read
+/// back from `runs.csv` (shards, merges), where only the text is kept.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CaseStatus {
+    /// Ran to the end.
+    Completed,
+    /// Stopped early (see the reason).
+    Diverged,
+    /// The sampled case breaks a rule and was not run.
+    Invalid,
+}
+
+impl CaseStatus {
+    /// `completed`, `diverged` or `invalid`, as in `runs.csv`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            CaseStatus::Completed => "completed",
+            CaseStatus::Diverged => "diverged",
+            CaseStatus::Invalid => "invalid",
+        }
+    }
+
+    /// The status of a run.
+    pub fn of(status: &RunStatus) -> CaseStatus {
+        match status {
+            RunStatus::Completed => CaseStatus::Completed,
+            RunStatus::Diverged { .. } => CaseStatus::Diverged,
+        }
+    }
+}
+
+impl std::str::FromStr for CaseStatus {
+    type Err = String;
+    fn from_str(s: &str) -> Result<CaseStatus, String> {
+        match s {
+            "completed" => Ok(CaseStatus::Completed),
+            "diverged" => Ok(CaseStatus::Diverged),
+            "invalid" => Ok(CaseStatus::Invalid),
+            other => Err(format!(
+                "unknown status {other:?} (completed, diverged or invalid)"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for CaseStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// One run of a campaign: one case, one controller.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunRecord {
@@ -347,8 +401,8 @@ pub struct RunRecord {
     pub controller: String,
     /// The sampled values, in the order of the variations, as TOML text.
     pub values: Vec<String>,
-    /// `completed`, `diverged` or `invalid` (a sampled case that breaks a rule).
-    pub status: String,
+    /// How the run ended.
+    pub status: CaseStatus,
     /// Why it did not complete (empty when it did).
     pub reason: String,
     /// The values of [`RUN_METRICS`] (NaN where undefined, e.g. no payload).
@@ -647,74 +701,83 @@ impl Campaign {
                 run: i,
                 controller: self.controllers[c].clone(),
                 values: shown,
-                status: "invalid".into(),
+                status: CaseStatus::Invalid,
                 reason: why,
                 metrics: vec![f64::NAN; RUN_METRICS.len()],
                 envelope: Vec::new(),
             },
-            Ok(sc) => {
-                let r = sc.run_controller(c);
-                let m = &r.metrics;
-                let win = |w: &str, ch: &str, max: bool| {
-                    m.windows
-                        .get(w)
-                        .and_then(|x| x.get(ch))
-                        .map_or(f64::NAN, |e| if max { e.max_abs } else { e.rmse })
-                };
-                let joint = |w: &str| {
-                    let a = win(w, "eta1", false);
-                    let b = win(w, "eta2", false);
-                    ((a * a + b * b) / 2.0).sqrt()
-                };
-                let rotors = ["u1", "u2", "u3", "u4"];
-                let metrics = vec![
-                    win("full", "position", false),
-                    win("steady", "position", true),
-                    win("payload", "position", false),
-                    win("payload", "position", true),
-                    joint("full"),
-                    joint("payload"),
-                    rotors
-                        .iter()
-                        .map(|u| m.chattering[*u].total_variation_per_s)
-                        .sum(),
-                    rotors
-                        .iter()
-                        .map(|u| m.chattering[*u].hf_power_share)
-                        .sum::<f64>()
-                        / 4.0,
-                    rotors.iter().map(|u| m.effort[*u]).sum(),
-                    m.time_at_limit,
-                ];
-                let trace = &r.result.trace;
-                let ts = sc.file.timing.control_period;
-                let every = (f.envelope_period / ts).round().max(1.0) as usize;
-                let n_env = (sc.file.duration / (every as f64 * ts)).round() as usize + 1;
-                // True position error (not what the controller saw through noise or bias).
-                let errors = trace.true_error();
-                let envelope = (0..n_env)
-                    .map(|k| {
-                        errors.get(k * every).map_or(f64::NAN, |e| {
-                            (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
-                        })
-                    })
-                    .collect();
-                let (status, reason) = match r.result.status {
-                    crate::run::RunStatus::Completed => ("completed".to_string(), String::new()),
-                    s @ crate::run::RunStatus::Diverged { .. } => {
-                        ("diverged".to_string(), s.to_string())
-                    }
-                };
-                RunRecord {
+            Ok(sc) => match sc.run_controller(c) {
+                Err(e) => RunRecord {
                     run: i,
                     controller: self.controllers[c].clone(),
                     values: shown,
-                    status,
-                    reason,
-                    metrics,
-                    envelope,
+                    status: CaseStatus::Invalid,
+                    reason: e.to_string(),
+                    metrics: vec![f64::NAN; RUN_METRICS.len()],
+                    envelope: Vec::new(),
+                },
+                Ok(r) => {
+                    let m = &r.metrics;
+                    let win = |w: &str, ch: &str, max: bool| {
+                        m.windows
+                            .get(w)
+                            .and_then(|x| x.get(ch))
+                            .map_or(f64::NAN, |e| if max { e.max_abs } else { e.rmse })
+                    };
+                    let joint = |w: &str| {
+                        let a = win(w, "eta1", false);
+                        let b = win(w, "eta2", false);
+                        ((a * a + b * b) / 2.0).sqrt()
+                    };
+                    let rotors = ["u1", "u2", "u3", "u4"];
+                    let metrics = vec![
+                        win("full", "position", false),
+                        win("steady", "position", true),
+                        win("payload", "position", false),
+                        win("payload", "position", true),
+                        joint("full"),
+                        joint("payload"),
+                        rotors
+                            .iter()
+                            .map(|u| m.chattering[*u].total_variation_per_s)
+                            .sum(),
+                        rotors
+                            .iter()
+                            .map(|u| m.chattering[*u].hf_power_share)
+                            .sum::<f64>()
+                            / 4.0,
+                        rotors.iter().map(|u| m.effort[*u]).sum(),
+                        m.time_at_limit,
+                    ];
+                    let trace = &r.result.trace;
+                    let ts = sc.file.timing.control_period;
+                    let every = (f.envelope_period / ts).round().max(1.0) as usize;
+                    let n_env = (sc.file.duration / (every as f64 * ts)).round() as usize + 1;
+                    // True position error (not what the controller saw through noise or bias).
+                    let errors = trace.true_error();
+                    let envelope = (0..n_env)
+                        .map(|k| {
+                            errors.get(k * every).map_or(f64::NAN, |e| {
+                                (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
+                            })
+                        })
+                        .collect();
+                    let status = CaseStatus::of(&r.result.status);
+                    let reason = match r.result.status {
+                        RunStatus::Completed => String::new(),
+                        s @ RunStatus::Diverged { .. } => s.to_string(),
+                    };
+                    RunRecord {
+                        run: i,
+                        controller: self.controllers[c].clone(),
+                        values: shown,
+                        status,
+                        reason,
+                        metrics,
+                        envelope,
+                    }
                 }
-            }
+            },
         }
     }
 
@@ -786,7 +849,10 @@ pub fn summarize(records: &[RunRecord], controllers: &[String]) -> Vec<Controlle
         .iter()
         .map(|c| {
             let mine: Vec<&RunRecord> = records.iter().filter(|r| &r.controller == c).collect();
-            let done: Vec<&&RunRecord> = mine.iter().filter(|r| r.status == "completed").collect();
+            let done: Vec<&&RunRecord> = mine
+                .iter()
+                .filter(|r| r.status == CaseStatus::Completed)
+                .collect();
             let metrics = RUN_METRICS
                 .iter()
                 .enumerate()

@@ -75,6 +75,15 @@ pub enum IntegrationError {
     },
 }
 
+impl IntegrationError {
+    /// When integration stopped (s).
+    pub fn time(&self) -> f64 {
+        match *self {
+            IntegrationError::NonFinite { t } | IntegrationError::StepUnderflow { t, .. } => t,
+        }
+    }
+}
+
 /// An integrator with the state it keeps between calls (the adaptive step size).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Integrator {

@@ -27,6 +27,10 @@ pub mod trace;
 pub use config::{load_params, parse_toml, read_text, ConfigError, Problem, SourceMap};
 pub use integrate::{rk4_step, IntegrationError, Integrator, IntegratorKind, OdeSystem};
 pub use plant::{Plant, PlantInput, PlantState};
-pub use reference::{ReferenceConfig, Trajectory};
-pub use run::{simulate, Divergence, DivergenceLimits, Payload, RunResult, RunSpec, RunStatus};
+pub use reference::{Paper, ReferenceConfig, Trajectory};
+pub use run::{
+    Divergence, DivergenceLimits, InvalidRun, Observation, Payload, Run, RunResult, RunStatus,
+    Simulation,
+};
+pub use scenario::{ControllerRun, RunError, Scenario};
 pub use trace::Trace;

@@ -5,6 +5,7 @@ use crate::effects::Disturbances;
 use crate::integrate::OdeSystem;
 use nalgebra::SVector;
 use nalgebra::Vector4;
+use std::cell::Cell;
 use uam_model::{Inputs, Mixer, Model, Vector8};
 
 /// The plant state `[xi; xi_dot]` (m, rad; m/s, rad/s).
@@ -78,16 +79,41 @@ impl PlantInput {
 /// `U_ext` (N, N m).
 #[derive(Debug, Clone)]
 pub struct Plant<'a> {
-    /// The model in force (with the payload once it is attached).
-    pub model: &'a Model,
-    /// Mixer of the rotors.
-    pub mixer: Mixer,
-    /// The held input.
-    pub input: PlantInput,
-    /// External generalized forces `U_ext` constant over the interval (N, N m).
-    pub external: Vector8,
-    /// External forces that vary within the interval (sinusoidal wind), if any.
-    pub varying: Option<&'a Disturbances>,
+    model: &'a Model,
+    mixer: Mixer,
+    input: PlantInput,
+    external: Vector8,
+    varying: Option<&'a Disturbances>,
+    /// Set when an evaluation met a mass matrix that is not positive definite (the
+    /// derivative is then NaN, which ends the integration).
+    singular: Cell<bool>,
+}
+
+impl<'a> Plant<'a> {
+    /// The plant of `model` (with the payload once it is attached) driven by `input` through
+    /// the rotors' `mixer`, with the constant external force `external` (N, N m) and the
+    /// forces of `varying` that change within the interval (sinusoidal wind), if any.
+    pub fn new(
+        model: &'a Model,
+        mixer: Mixer,
+        input: PlantInput,
+        external: Vector8,
+        varying: Option<&'a Disturbances>,
+    ) -> Plant<'a> {
+        Plant {
+            model,
+            mixer,
+            input,
+            external,
+            varying,
+            singular: Cell::new(false),
+        }
+    }
+
+    /// Whether an evaluation met a singular mass matrix.
+    pub fn met_singular_mass_matrix(&self) -> bool {
+        self.singular.get()
+    }
 }
 
 impl OdeSystem<16> for Plant<'_> {
@@ -108,8 +134,11 @@ impl OdeSystem<16> for Plant<'_> {
                 self.model
                     .forward_dynamics_wrench(&xi, &xi_dot, &w, [f[4], f[5]], &external)
             }
-        }
-        .unwrap_or_else(|| Vector8::from_element(f64::NAN));
+        };
+        let acc = acc.unwrap_or_else(|| {
+            self.singular.set(true);
+            Vector8::from_element(f64::NAN)
+        });
         join(&xi_dot, &acc)
     }
 }

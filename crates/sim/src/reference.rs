@@ -184,7 +184,7 @@ impl ReferenceConfig {
     /// The trajectory this configuration describes.
     pub fn build(&self) -> Box<dyn Trajectory> {
         match self {
-            ReferenceConfig::Paper => Box::new(PaperTrajectory),
+            ReferenceConfig::Paper => Box::new(Paper),
             ReferenceConfig::Setpoint {
                 position,
                 yaw,
@@ -227,12 +227,12 @@ fn pose(p: &[f64; 3], yaw: f64, joints: &[f64; 2]) -> Vector8 {
 /// `eta1_d = eta2_d = 1.05 - (7/5) e^(-(t - 40)) + (7/20) e^(-4 (t - 40))`.
 /// Derivatives exact; x and y jump in velocity at 40 s, as in [P].
 #[derive(Debug, Clone, Copy, Default)]
-pub struct PaperTrajectory;
+pub struct Paper;
 
-/// Time of the phase change of [`PaperTrajectory`] (s).
+/// Time of the phase change of [`Paper`] (s).
 pub const PAPER_PHASE_TIME: f64 = 40.0;
 
-impl Trajectory for PaperTrajectory {
+impl Trajectory for Paper {
     fn sample(&self, t: f64) -> ReferenceSample {
         let mut r = ReferenceSample {
             xi: Vector8::zeros(),
@@ -409,7 +409,7 @@ mod tests {
 
     #[test]
     fn paper_trajectory_values_and_derivatives() {
-        let p = PaperTrajectory;
+        let p = Paper;
         let r0 = p.sample(0.0);
         assert!(r0.xi[2].abs() < 1e-12); // z starts at 0 (4 - 16/3 + 4/3, rounded) ...
         assert!(r0.xi_dot[2].abs() < 1e-15); // ... from rest

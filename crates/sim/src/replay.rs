@@ -127,13 +127,13 @@ pub fn replay<F: FnMut(f64, &PlantState)>(
         } else {
             model
         };
-        let plant = Plant {
-            model: m,
+        let plant = Plant::new(
+            m,
             mixer,
-            input: PlantInput::Actuators(rows[row].f),
-            external: Default::default(),
-            varying: None,
-        };
+            PlantInput::Actuators(rows[row].f),
+            Default::default(),
+            None,
+        );
         let r = integ.advance(&plant, t, &x, t1, |ts, xs| {
             step += 1;
             if step.is_multiple_of(settings.every) {

@@ -14,13 +14,14 @@
 use crate::effects::{corrupt, Disturbances, EffectsConfig};
 use crate::integrate::{IntegrationError, Integrator, IntegratorKind};
 use crate::plant::{join, split, Plant, PlantInput, PlantState};
-use crate::reference::Trajectory;
+use crate::reference::{Paper, Trajectory};
 use crate::trace::Trace;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use uam_control::{Command, Controller};
-use uam_model::{Mixer, Model, Vector8};
+use std::sync::Arc;
+use uam_control::{Command, ControlOutput, Controller, ReferenceSample};
+use uam_model::{Inputs, Mixer, Model, Vector8};
 
 /// When a run counts as diverged.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -68,6 +69,8 @@ pub enum Divergence {
     },
     /// The adaptive integrator's step fell below its floor.
     StepUnderflow,
+    /// The plant's mass matrix stopped being positive definite (a singular model).
+    SingularMassMatrix,
 }
 
 impl std::fmt::Display for Divergence {
@@ -79,6 +82,7 @@ impl std::fmt::Display for Divergence {
                 write!(f, "position error {error:.3} m beyond the bound")
             }
             Divergence::StepUnderflow => write!(f, "integrator step underflow"),
+            Divergence::SingularMassMatrix => write!(f, "singular mass matrix"),
         }
     }
 }
@@ -125,26 +129,604 @@ pub struct Payload {
     pub mass: f64,
 }
 
-/// Everything a closed-loop run needs besides its controller.
-pub struct RunSpec<'a> {
-    /// The plant (its parameters may differ from the controller's nominal ones).
-    pub plant: &'a Model,
-    /// The reference.
-    pub reference: &'a dyn Trajectory,
-    /// Controller period `T_s` (s).
-    pub period: f64,
+/// A closed-loop run, owned and built step by step: the plant, the reference, the timing,
+/// the payload event, the effects, the divergence checks and the initial state. Everything
+/// but the plant has a default: [P]'s reference ([`Paper`]), `T_s = 10 ms`, RK4 at 1 ms,
+/// 60 s, no payload, no effects, the default limits, at rest at the origin.
+///
+/// ```
+/// use uam_model::{Model, Params};
+/// use uam_sim::{Paper, Run};
+/// use uam_control::{ControllerConfig, LawKind, build_controller};
+///
+/// let params = Params::default();
+/// let mut controller = build_controller(&ControllerConfig::new("NTSTW", LawKind::Ntstw), &params, 0.01)?;
+/// let result = Run::new(Model::new(&params))
+///     .reference(Paper)
+///     .duration(2.0)
+///     .payload(1.0, 0.025)
+///     .simulate(controller.as_mut())?;
+/// assert!(result.status.is_completed());
+/// assert_eq!(result.trace.len(), 201);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Clone)]
+pub struct Run {
+    plant: Model,
+    reference: Arc<dyn Trajectory>,
+    period: f64,
+    integrator: IntegratorKind,
+    duration: f64,
+    payload: Option<Payload>,
+    effects: EffectsConfig,
+    limits: DivergenceLimits,
+    initial: PlantState,
+}
+
+impl std::fmt::Debug for Run {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Run")
+            .field("period", &self.period)
+            .field("integrator", &self.integrator)
+            .field("duration", &self.duration)
+            .field("payload", &self.payload)
+            .field("effects", &self.effects)
+            .field("limits", &self.limits)
+            .field("initial", &self.initial)
+            .finish_non_exhaustive()
+    }
+}
+
+/// A run that cannot start: a value of its description breaks a rule.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("invalid run: {field} = {value}: {rule}")]
+pub struct InvalidRun {
+    /// The setting, as the builder method names it (`period`, `integrator.step`, ...).
+    pub field: &'static str,
+    /// Its value, as text.
+    pub value: String,
+    /// The rule it breaks.
+    pub rule: String,
+}
+
+/// Most control periods a run may have: its trace (about 0.6 kB per period) is kept in
+/// memory, reserved up front.
+pub const MAX_CONTROL_PERIODS: u64 = 1_000_000;
+
+impl Run {
+    /// A run of `plant` with every other setting at its default (see [`Run`]).
+    pub fn new(plant: Model) -> Run {
+        Run {
+            plant,
+            reference: Arc::new(Paper),
+            period: 0.01,
+            integrator: IntegratorKind::default(),
+            duration: 60.0,
+            payload: None,
+            effects: EffectsConfig::default(),
+            limits: DivergenceLimits::default(),
+            initial: PlantState::zeros(),
+        }
+    }
+
+    /// The reference trajectory.
+    pub fn reference(mut self, reference: impl Trajectory + 'static) -> Run {
+        self.reference = Arc::new(reference);
+        self
+    }
+
+    /// The reference trajectory, shared.
+    pub fn shared_reference(mut self, reference: Arc<dyn Trajectory>) -> Run {
+        self.reference = reference;
+        self
+    }
+
+    /// Controller period `T_s` (s); commands are held over it (zero-order hold).
+    pub fn period(mut self, period: f64) -> Run {
+        self.period = period;
+        self
+    }
+
     /// Integrator of the plant.
-    pub integrator: IntegratorKind,
+    pub fn integrator(mut self, integrator: IntegratorKind) -> Run {
+        self.integrator = integrator;
+        self
+    }
+
     /// Duration (s).
-    pub duration: f64,
-    /// Payload event, if any.
-    pub payload: Option<Payload>,
-    /// Effects beyond [P].
-    pub effects: &'a EffectsConfig,
-    /// Divergence checks.
-    pub limits: DivergenceLimits,
-    /// Initial state `[xi; xi_dot]`.
-    pub initial: PlantState,
+    pub fn duration(mut self, duration: f64) -> Run {
+        self.duration = duration;
+        self
+    }
+
+    /// A payload of `mass` (kg) fixed to the end effector from `time` (s) on.
+    pub fn payload(mut self, time: f64, mass: f64) -> Run {
+        self.payload = Some(Payload { time, mass });
+        self
+    }
+
+    /// The payload event, or none.
+    pub fn payload_event(mut self, payload: Option<Payload>) -> Run {
+        self.payload = payload;
+        self
+    }
+
+    /// Effects beyond [P] (rotor lag, wind, noise, delay, jitter; the mismatch is applied
+    /// by whoever builds the plant's model).
+    pub fn effects(mut self, effects: EffectsConfig) -> Run {
+        self.effects = effects;
+        self
+    }
+
+    /// When the run counts as diverged.
+    pub fn limits(mut self, limits: DivergenceLimits) -> Run {
+        self.limits = limits;
+        self
+    }
+
+    /// Initial coordinates `xi` (m, rad) and rates `xi_dot` (m/s, rad/s).
+    pub fn initial(mut self, xi: Vector8, xi_dot: Vector8) -> Run {
+        self.initial = join(&xi, &xi_dot);
+        self
+    }
+
+    /// The plant's model (without the payload).
+    pub fn plant(&self) -> &Model {
+        &self.plant
+    }
+
+    /// The reference trajectory.
+    pub fn trajectory(&self) -> &dyn Trajectory {
+        self.reference.as_ref()
+    }
+
+    /// Controller period `T_s` (s).
+    pub fn control_period(&self) -> f64 {
+        self.period
+    }
+
+    /// The integrator's settings.
+    pub fn integrator_kind(&self) -> IntegratorKind {
+        self.integrator
+    }
+
+    /// Duration (s).
+    pub fn run_duration(&self) -> f64 {
+        self.duration
+    }
+
+    /// The payload event, if any.
+    pub fn payload_at(&self) -> Option<Payload> {
+        self.payload
+    }
+
+    /// The effects.
+    pub fn effects_config(&self) -> &EffectsConfig {
+        &self.effects
+    }
+
+    /// The divergence checks.
+    pub fn divergence_limits(&self) -> DivergenceLimits {
+        self.limits
+    }
+
+    /// The initial state `[xi; xi_dot]`.
+    pub fn initial_state(&self) -> PlantState {
+        self.initial
+    }
+
+    /// The number of control periods, `duration / T_s` rounded.
+    pub fn periods(&self) -> usize {
+        (self.duration / self.period).round() as usize
+    }
+
+    /// Checks what the loop relies on: a positive period that is a whole multiple of the RK4
+    /// step, positive tolerances, a finite duration of at most [`MAX_CONTROL_PERIODS`]
+    /// periods, a finite payload of non-negative mass, a finite initial state.
+    pub fn check(&self) -> Result<(), InvalidRun> {
+        let bad = |field: &'static str, value: f64, rule: &str| {
+            Err(InvalidRun {
+                field,
+                value: format!("{value}"),
+                rule: rule.to_string(),
+            })
+        };
+        let ts = self.period;
+        if !(ts.is_finite() && ts > 0.0) {
+            return bad("period", ts, "must be a finite number > 0 (s)");
+        }
+        match self.integrator {
+            IntegratorKind::Rk4 { step } => {
+                if !(step.is_finite() && step > 0.0) {
+                    return bad("integrator.step", step, "must be a finite number > 0 (s)");
+                }
+                let r = ts / step;
+                if r < 1.0 - 1e-9 || (r - r.round()).abs() > 1e-6 * r {
+                    return bad(
+                        "period",
+                        ts,
+                        &format!(
+                            "must be a positive whole multiple of the integrator step {step} s"
+                        ),
+                    );
+                }
+            }
+            IntegratorKind::DormandPrince45 {
+                rtol,
+                atol,
+                max_step,
+            } => {
+                for (n, v) in [
+                    ("integrator.rtol", rtol),
+                    ("integrator.atol", atol),
+                    ("integrator.max_step", max_step),
+                ] {
+                    if !(v.is_finite() && v > 0.0) {
+                        return bad(n, v, "must be a finite number > 0");
+                    }
+                }
+            }
+        }
+        let d = self.duration;
+        if !(d.is_finite() && d >= 0.0) {
+            return bad("duration", d, "must be a finite number >= 0 (s)");
+        }
+        if (d / ts).round() > MAX_CONTROL_PERIODS as f64 {
+            return bad(
+                "duration",
+                d,
+                &format!("must be at most {MAX_CONTROL_PERIODS} control periods"),
+            );
+        }
+        if let Some(p) = self.payload {
+            if !p.time.is_finite() {
+                return bad("payload.time", p.time, "must be a finite number (s)");
+            }
+            if !(p.mass.is_finite() && p.mass >= 0.0) {
+                return bad("payload.mass", p.mass, "must be a finite number >= 0 (kg)");
+            }
+        }
+        if !self.initial.iter().all(|v| v.is_finite()) {
+            return bad("initial", f64::NAN, "must be finite numbers");
+        }
+        let e = &self.effects;
+        if let Some(tau) = e.rotor_lag {
+            if !(tau.is_finite() && tau > 0.0) {
+                return bad("effects.rotor_lag", tau, "must be a finite number > 0 (s)");
+            }
+        }
+        if !(e.jitter.is_finite() && e.jitter >= 0.0 && e.jitter < ts) {
+            return bad(
+                "effects.jitter",
+                e.jitter,
+                "must be a finite number in [0, control period) (s)",
+            );
+        }
+        Ok(())
+    }
+
+    /// Runs `controller` from the initial state (after [`Run::check`]).
+    pub fn simulate(&self, controller: &mut dyn Controller) -> Result<RunResult, InvalidRun> {
+        let mut sim = self.start()?;
+        while sim.step(controller) {}
+        Ok(sim.finish())
+    }
+
+    /// A stepper at `t = 0` (after [`Run::check`]), for loops that drive the controller
+    /// themselves (an environment, a controller in another language).
+    pub fn start(&self) -> Result<Simulation, InvalidRun> {
+        self.check()?;
+        Ok(Simulation::new(self))
+    }
+}
+
+/// What a controller sees at a control instant `t_k = k T_s`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation {
+    /// The control instant (s).
+    pub t: f64,
+    /// The measured coordinates (through noise and bias if configured) (m, rad).
+    pub xi: Vector8,
+    /// The measured rates (m/s, rad/s).
+    pub xi_dot: Vector8,
+    /// The reference at `t`.
+    pub reference: ReferenceSample,
+}
+
+/// A closed-loop run in progress, advanced one control period at a time: read
+/// [`Simulation::observation`], compute a [`ControlOutput`], [`Simulation::apply`] it.
+/// [`Run::simulate`] is this loop with a [`Controller`].
+pub struct Simulation {
+    plant: Model,
+    with_payload: Option<(f64, Model)>,
+    mixer: Mixer,
+    reference: Arc<dyn Trajectory>,
+    period: f64,
+    n: usize,
+    k: usize,
+    limits: DivergenceLimits,
+    effects: EffectsConfig,
+    rng: ChaCha8Rng,
+    disturbances: Disturbances,
+    integ: Integrator,
+    trace: Trace,
+    x: PlantState,
+    status: RunStatus,
+    finished: bool,
+    /// The input in force before the new command.
+    held: Option<PlantInput>,
+    delayed: Option<Command>,
+    /// Actual rotor thrusts, with a lag.
+    rotors: Option<Inputs>,
+    cuts: Vec<f64>,
+    observation: Observation,
+}
+
+impl Simulation {
+    fn new(run: &Run) -> Simulation {
+        let n = run.periods();
+        let mut rng = ChaCha8Rng::seed_from_u64(run.effects.seed);
+        let disturbances = Disturbances::new(&run.effects.wind, run.period, n, &mut rng);
+        let with_payload = run
+            .payload
+            .map(|p| (p.time, run.plant.with_payload(p.mass)));
+        let mut sim = Simulation {
+            mixer: Mixer::new(run.plant.params()),
+            plant: run.plant.clone(),
+            with_payload,
+            reference: Arc::clone(&run.reference),
+            period: run.period,
+            n,
+            k: 0,
+            limits: run.limits,
+            effects: run.effects.clone(),
+            rng,
+            disturbances,
+            integ: Integrator::new(run.integrator),
+            trace: Trace::with_capacity(n + 1),
+            x: run.initial,
+            status: RunStatus::Completed,
+            finished: false,
+            held: None,
+            delayed: None,
+            rotors: None,
+            cuts: Vec::with_capacity(8),
+            observation: Observation {
+                t: 0.0,
+                xi: Vector8::zeros(),
+                xi_dot: Vector8::zeros(),
+                reference: run.reference.sample(0.0),
+            },
+        };
+        let r = sim.observation.reference;
+        sim.observe(r);
+        sim
+    }
+
+    /// Measures the state at the current instant against the reference `r` sampled there.
+    fn observe(&mut self, reference: ReferenceSample) {
+        let (mut xi, mut xi_dot) = split(&self.x);
+        if let Some(noise) = &self.effects.noise {
+            corrupt(noise, &mut xi, &mut xi_dot, &mut self.rng);
+        }
+        self.observation = Observation {
+            t: self.time(),
+            xi,
+            xi_dot,
+            reference,
+        };
+    }
+
+    /// The current control instant `t_k` (s).
+    pub fn time(&self) -> f64 {
+        self.k as f64 * self.period
+    }
+
+    /// The control period `T_s` (s).
+    pub fn period(&self) -> f64 {
+        self.period
+    }
+
+    /// What the controller sees now.
+    pub fn observation(&self) -> &Observation {
+        &self.observation
+    }
+
+    /// The true plant state `[xi; xi_dot]` now.
+    pub fn state(&self) -> PlantState {
+        self.x
+    }
+
+    /// The plant's model in force now (with the payload once attached).
+    pub fn model(&self) -> &Model {
+        match &self.with_payload {
+            Some((tp, m)) if self.time() >= *tp => m,
+            _ => &self.plant,
+        }
+    }
+
+    /// Whether the run has ended (completed or diverged).
+    pub fn is_finished(&self) -> bool {
+        self.finished
+    }
+
+    /// How the run stands: `Completed` until a check fails.
+    pub fn status(&self) -> RunStatus {
+        self.status
+    }
+
+    /// The trace so far.
+    pub fn trace(&self) -> &Trace {
+        &self.trace
+    }
+
+    /// Asks `controller` for its output at the current instant and applies it; returns
+    /// whether the run goes on.
+    pub fn step(&mut self, controller: &mut dyn Controller) -> bool {
+        if self.finished {
+            return false;
+        }
+        let o = self.observation;
+        let out = controller.update(o.t, &o.xi, &o.xi_dot, &o.reference);
+        self.apply(&out)
+    }
+
+    /// Records `out` at the current instant and, unless this was the last instant, holds its
+    /// command while the plant is integrated to the next one, then checks the new state.
+    /// Returns whether the run goes on (false once it has completed or diverged; further
+    /// calls then do nothing).
+    pub fn apply(&mut self, out: &ControlOutput) -> bool {
+        if self.finished {
+            return false;
+        }
+        let (xi, xi_dot) = split(&self.x);
+        let payload_now = self.model().payload_mass();
+        self.trace
+            .push(self.observation.t, &xi, &xi_dot, out, payload_now);
+        if self.k == self.n {
+            self.finished = true;
+            return false;
+        }
+        match self.advance(out.command) {
+            Ok(()) => {
+                self.k += 1;
+                let r = self.reference.sample(self.time());
+                if let Some(why) = self.check_state(&r) {
+                    self.status = RunStatus::Diverged {
+                        t: self.time(),
+                        why,
+                    };
+                    self.finished = true;
+                    return false;
+                }
+                self.observe(r);
+                true
+            }
+            Err((t, why)) => {
+                self.status = RunStatus::Diverged { t, why };
+                self.finished = true;
+                false
+            }
+        }
+    }
+
+    /// Holds `command` over `[t_k, t_k+1]`, integrating segment by segment.
+    fn advance(&mut self, command: Command) -> Result<(), (f64, Divergence)> {
+        let eff = &self.effects;
+        let k = self.k;
+        let t = self.time();
+        let t1 = (k + 1) as f64 * self.period;
+        let command = if eff.delay {
+            self.delayed.replace(command).unwrap_or(command)
+        } else {
+            command
+        };
+        let switch = if eff.jitter > 0.0 && self.held.is_some() {
+            t + self.rng.random_range(0.0..eff.jitter)
+        } else {
+            t
+        };
+        // Segment boundaries inside [t, t1].
+        let cuts = &mut self.cuts;
+        cuts.clear();
+        cuts.push(switch);
+        if let Some((tp, _)) = &self.with_payload {
+            cuts.push(*tp);
+        }
+        cuts.extend(self.disturbances.breakpoints());
+        cuts.retain(|c| *c > t && *c < t1);
+        cuts.push(t1);
+        cuts.sort_by(f64::total_cmp);
+        let mut ta = t;
+        for i in 0..self.cuts.len() {
+            let tb = self.cuts[i];
+            if tb <= ta {
+                continue;
+            }
+            let model = match &self.with_payload {
+                Some((tp, m)) if ta >= *tp => m,
+                _ => &self.plant,
+            };
+            let input = match self.held {
+                Some(h) if ta < switch => h,
+                _ => match (command, self.effects.rotor_lag) {
+                    (Command::Actuators(f), Some(tau)) => PlantInput::Lagged {
+                        start: self.rotors.unwrap_or(f),
+                        target: f,
+                        t0: ta,
+                        tau,
+                    },
+                    (Command::Actuators(f), None) => PlantInput::Actuators(f),
+                    (Command::Generalized(u), _) => PlantInput::Generalized(u),
+                },
+            };
+            let plant = Plant::new(
+                model,
+                self.mixer,
+                input,
+                self.disturbances.held(k, 0.5 * (ta + tb)),
+                if self.disturbances.has_varying() {
+                    Some(&self.disturbances)
+                } else {
+                    None
+                },
+            );
+            match self.integ.advance(&plant, ta, &self.x, tb, |_, _| {}) {
+                Ok(xn) => self.x = xn,
+                Err(e) => {
+                    return Err(match e {
+                        _ if plant.met_singular_mass_matrix() => {
+                            (e.time(), Divergence::SingularMassMatrix)
+                        }
+                        IntegrationError::NonFinite { t } => (t, Divergence::NonFinite),
+                        IntegrationError::StepUnderflow { t, .. } => (t, Divergence::StepUnderflow),
+                    })
+                }
+            }
+            // The lagged thrusts reached at tb become the start of the next segment.
+            if let PlantInput::Lagged { .. } = input {
+                self.rotors = input.actuators_at(tb);
+            }
+            self.held = Some(match input {
+                PlantInput::Lagged { target, tau, .. } => PlantInput::Lagged {
+                    start: input.actuators_at(tb).unwrap_or(target),
+                    target,
+                    t0: tb,
+                    tau,
+                },
+                other => other,
+            });
+            ta = tb;
+        }
+        Ok(())
+    }
+
+    /// The divergence checks at the new instant, against the reference `r` there.
+    fn check_state(&self, r: &ReferenceSample) -> Option<Divergence> {
+        let (xi, _) = split(&self.x);
+        let pos_err =
+            ((xi[0] - r.xi[0]).powi(2) + (xi[1] - r.xi[1]).powi(2) + (xi[2] - r.xi[2]).powi(2))
+                .sqrt();
+        let tilt = xi[3].abs().max(xi[4].abs());
+        if !self.x.iter().all(|v| v.is_finite()) {
+            Some(Divergence::NonFinite)
+        } else if tilt > self.limits.max_attitude {
+            Some(Divergence::Attitude { angle: tilt })
+        } else if pos_err > self.limits.max_position_error {
+            Some(Divergence::PositionError { error: pos_err })
+        } else {
+            None
+        }
+    }
+
+    /// The run's outcome: its status, the trace so far and the integrator's step count.
+    pub fn finish(self) -> RunResult {
+        RunResult {
+            status: self.status,
+            trace: self.trace,
+            steps: self.integ.steps(),
+        }
+    }
 }
 
 /// The outcome of a run.
@@ -156,163 +738,6 @@ pub struct RunResult {
     pub trace: Trace,
     /// Integrator steps taken.
     pub steps: u64,
-}
-
-/// Runs `controller` on `spec` from its initial state.
-pub fn simulate(spec: &RunSpec<'_>, controller: &mut dyn Controller) -> RunResult {
-    let n = (spec.duration / spec.period).round() as usize;
-    let eff = spec.effects;
-    let mut rng = ChaCha8Rng::seed_from_u64(eff.seed);
-    let disturbances = Disturbances::new(&eff.wind, spec.period, n, &mut rng);
-    let with_payload = spec
-        .payload
-        .map(|p| (p.time, spec.plant.with_payload(p.mass)));
-    let mixer = Mixer::new(spec.plant.params());
-    let mut integ = Integrator::new(spec.integrator);
-    let mut trace = Trace::with_capacity(n + 1);
-    let mut x = spec.initial;
-    let mut status = RunStatus::Completed;
-    let mut held: Option<PlantInput> = None; // the input in force before the new command
-    let mut delayed: Option<Command> = None;
-    let mut rotors = None; // actual rotor thrusts, with a lag
-    let mut cuts: Vec<f64> = Vec::with_capacity(8);
-    // The reference at the next control instant, sampled once for the divergence check and
-    // reused by the next step.
-    let mut next_reference = None;
-    for k in 0..=n {
-        let t = k as f64 * spec.period;
-        let (xi, xi_dot) = split(&x);
-        let (mut mxi, mut mxi_dot) = (xi, xi_dot);
-        if let Some(noise) = &eff.noise {
-            corrupt(noise, &mut mxi, &mut mxi_dot, &mut rng);
-        }
-        let reference = next_reference
-            .take()
-            .unwrap_or_else(|| spec.reference.sample(t));
-        let out = controller.update(t, &mxi, &mxi_dot, &reference);
-        let payload_now = match &with_payload {
-            Some((tp, m)) if t >= *tp => m.payload_mass(),
-            _ => 0.0,
-        };
-        trace.push(t, &xi, &xi_dot, &out, payload_now);
-        if k == n {
-            break;
-        }
-        let command = if eff.delay {
-            delayed.replace(out.command).unwrap_or(out.command)
-        } else {
-            out.command
-        };
-        let t1 = (k + 1) as f64 * spec.period;
-        let switch = if eff.jitter > 0.0 && held.is_some() {
-            t + rng.random_range(0.0..eff.jitter)
-        } else {
-            t
-        };
-        // Segment boundaries inside [t, t1].
-        cuts.clear();
-        cuts.push(switch);
-        if let Some((tp, _)) = &with_payload {
-            cuts.push(*tp);
-        }
-        cuts.extend(disturbances.breakpoints());
-        cuts.retain(|c| *c > t && *c < t1);
-        cuts.push(t1);
-        cuts.sort_by(f64::total_cmp);
-        let mut ta = t;
-        let mut failed = None;
-        for &tb in cuts.iter() {
-            if tb <= ta {
-                continue;
-            }
-            let model = match &with_payload {
-                Some((tp, m)) if ta >= *tp => m,
-                _ => spec.plant,
-            };
-            let input = if ta < switch {
-                held.expect("a held input exists when the switch is late")
-            } else {
-                let target = command;
-                match (target, eff.rotor_lag) {
-                    (Command::Actuators(f), Some(tau)) => {
-                        let start = rotors.unwrap_or(f);
-                        PlantInput::Lagged {
-                            start,
-                            target: f,
-                            t0: ta,
-                            tau,
-                        }
-                    }
-                    (Command::Actuators(f), None) => PlantInput::Actuators(f),
-                    (Command::Generalized(u), _) => PlantInput::Generalized(u),
-                }
-            };
-            let plant = Plant {
-                model,
-                mixer,
-                input,
-                external: disturbances.held(k, 0.5 * (ta + tb)),
-                varying: if disturbances.has_varying() {
-                    Some(&disturbances)
-                } else {
-                    None
-                },
-            };
-            match integ.advance(&plant, ta, &x, tb, |_, _| {}) {
-                Ok(xn) => x = xn,
-                Err(e) => {
-                    failed = Some(match e {
-                        IntegrationError::NonFinite { t } => (t, Divergence::NonFinite),
-                        IntegrationError::StepUnderflow { t, .. } => (t, Divergence::StepUnderflow),
-                    });
-                    break;
-                }
-            }
-            // The lagged thrusts reached at tb become the start of the next segment.
-            if let PlantInput::Lagged { .. } = input {
-                rotors = input.actuators_at(tb);
-            }
-            held = Some(match input {
-                PlantInput::Lagged { target, tau, .. } => PlantInput::Lagged {
-                    start: input.actuators_at(tb).unwrap_or(target),
-                    target,
-                    t0: tb,
-                    tau,
-                },
-                other => other,
-            });
-            ta = tb;
-        }
-        if let Some((tf, why)) = failed {
-            status = RunStatus::Diverged { t: tf, why };
-            break;
-        }
-        let (xi, _) = split(&x);
-        let r = spec.reference.sample(t1);
-        next_reference = Some(r);
-        let pos_err =
-            ((xi[0] - r.xi[0]).powi(2) + (xi[1] - r.xi[1]).powi(2) + (xi[2] - r.xi[2]).powi(2))
-                .sqrt();
-        let tilt = xi[3].abs().max(xi[4].abs());
-        let why = if !x.iter().all(|v| v.is_finite()) {
-            Some(Divergence::NonFinite)
-        } else if tilt > spec.limits.max_attitude {
-            Some(Divergence::Attitude { angle: tilt })
-        } else if pos_err > spec.limits.max_position_error {
-            Some(Divergence::PositionError { error: pos_err })
-        } else {
-            None
-        };
-        if let Some(why) = why {
-            status = RunStatus::Diverged { t: t1, why };
-            break;
-        }
-    }
-    RunResult {
-        status,
-        trace,
-        steps: integ.steps(),
-    }
 }
 
 /// The state at rest at `xi` (m, rad).

@@ -9,13 +9,13 @@ use crate::config::{parse_toml, read_text, ConfigError, Problem};
 use crate::effects::EffectsConfig;
 use crate::integrate::IntegratorKind;
 use crate::metrics::{self, Metrics, MetricsConfig};
-use crate::plant::join;
 use crate::reference::ReferenceConfig;
-use crate::run::{simulate, DivergenceLimits, Payload, RunResult, RunSpec};
+use crate::run::{DivergenceLimits, InvalidRun, Payload, Run, RunResult};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use uam_control::{build_controller, ControllerConfig};
+use std::sync::Arc;
+use uam_control::{build_controller, Controller, ControllerConfig, InvalidController};
 use uam_model::{FieldError, Model, Params, Vector8};
 
 /// `[timing]`.
@@ -153,9 +153,7 @@ fn default_duration() -> f64 {
     60.0
 }
 
-/// Most control periods a run may have: its trace (about 0.6 kB per period) is kept in
-/// memory, reserved up front.
-pub const MAX_CONTROL_PERIODS: u64 = 1_000_000;
+pub use crate::run::MAX_CONTROL_PERIODS;
 
 /// The folder name of a controller's results: lowercase letters and digits, other runs of
 /// characters as one dash (`uam-report` writes the results there; two names with the same
@@ -407,13 +405,27 @@ impl ControllerRun {
     }
 }
 
+/// Why a scenario's run could not start.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RunError {
+    /// The scenario has no controller of that index.
+    #[error("the scenario has no controller number {0}")]
+    NoSuchController(usize),
+    /// A controller's settings break a rule.
+    #[error(transparent)]
+    Controller(#[from] InvalidController),
+    /// The run's description breaks a rule.
+    #[error(transparent)]
+    Run(#[from] InvalidRun),
+}
+
 /// The result of one controller in a scenario.
 #[derive(Debug, Clone)]
 pub struct ControllerRun {
     /// The controller's name.
     pub name: String,
-    /// Its configuration.
-    pub config: ControllerConfig,
+    /// Its configuration, for a controller of the file (`None` for one built in code).
+    pub config: Option<ControllerConfig>,
     /// The run.
     pub result: RunResult,
     /// Its metrics.
@@ -518,11 +530,10 @@ impl Scenario {
         Model::new(&p)
     }
 
-    /// Runs controller `i` and computes its metrics.
-    pub fn run_controller(&self, i: usize) -> ControllerRun {
+    /// The closed-loop run this scenario describes: its plant (with the mismatch), reference,
+    /// timing, duration, payload event, effects, limits and initial state.
+    pub fn run_spec(&self) -> Run {
         let f = &self.file;
-        let plant = self.plant_model();
-        let reference = f.reference.build();
         let payload = f
             .events
             .iter()
@@ -533,40 +544,65 @@ impl Scenario {
                 },
             })
             .next();
-        let spec = RunSpec {
-            plant: &plant,
-            reference: reference.as_ref(),
-            period: f.timing.control_period,
-            integrator: f.timing.integrator,
-            duration: f.duration,
-            payload,
-            effects: &f.effects,
-            limits: f.limits,
-            initial: join(
-                &Vector8::from(f.initial.xi),
-                &Vector8::from(f.initial.xi_dot),
-            ),
-        };
-        let cfg = &f.controllers[i];
-        let mut controller =
-            build_controller(cfg, &self.nominal_params[i], f.timing.control_period);
-        let result = simulate(&spec, controller.as_mut());
+        Run::new(self.plant_model())
+            .shared_reference(Arc::from(f.reference.build()))
+            .period(f.timing.control_period)
+            .integrator(f.timing.integrator)
+            .duration(f.duration)
+            .payload_event(payload)
+            .effects(f.effects.clone())
+            .limits(f.limits)
+            .initial(Vector8::from(f.initial.xi), Vector8::from(f.initial.xi_dot))
+    }
+
+    /// Builds controller `i` of the file with its nominal model.
+    pub fn controller(&self, i: usize) -> Result<Box<dyn Controller>, RunError> {
+        let cfg = self
+            .file
+            .controllers
+            .get(i)
+            .ok_or(RunError::NoSuchController(i))?;
+        let nominal = self
+            .nominal_params
+            .get(i)
+            .ok_or(RunError::NoSuchController(i))?;
+        Ok(build_controller(
+            cfg,
+            nominal,
+            self.file.timing.control_period,
+        )?)
+    }
+
+    /// Runs controller `i` of the file and computes its metrics.
+    pub fn run_controller(&self, i: usize) -> Result<ControllerRun, RunError> {
+        let mut controller = self.controller(i)?;
+        let mut run = self.run_with(controller.as_mut())?;
+        run.config = Some(self.file.controllers[i].clone());
+        Ok(run)
+    }
+
+    /// Runs any controller, a user's own included, in this scenario (the same plant,
+    /// reference, effects, payload and timing as the file's controllers) and computes its
+    /// metrics. The run is named after [`Controller::name`].
+    pub fn run_with(&self, controller: &mut dyn Controller) -> Result<ControllerRun, RunError> {
+        controller.reset();
+        let result = self.run_spec().simulate(controller)?;
         let metrics = metrics::compute(
             &result.trace,
             result.status,
-            f.timing.control_period,
-            &f.metrics,
+            self.file.timing.control_period,
+            &self.file.metrics,
         );
-        ControllerRun {
-            name: cfg.name.clone(),
-            config: cfg.clone(),
+        Ok(ControllerRun {
+            name: controller.name().to_string(),
+            config: None,
             result,
             metrics,
-        }
+        })
     }
 
     /// Runs every controller (in parallel), in the order of the file.
-    pub fn run_all(&self) -> Vec<ControllerRun> {
+    pub fn run_all(&self) -> Result<Vec<ControllerRun>, RunError> {
         (0..self.file.controllers.len())
             .into_par_iter()
             .map(|i| self.run_controller(i))

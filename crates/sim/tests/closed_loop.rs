@@ -24,7 +24,7 @@
 use std::path::Path;
 use uam_control::{build_controller, Controller, ReferenceSample};
 use uam_model::Vector8;
-use uam_sim::reference::{PaperTrajectory, Trajectory};
+use uam_sim::reference::{Paper, Trajectory};
 use uam_sim::scenario::{ControllerRun, Scenario};
 use uam_sim::trace::Trace;
 
@@ -95,7 +95,7 @@ gains = "swapped"
 
 /// Plant error `xi - xi_d` of row `k` against [P]'s reference (not the controller's view).
 fn plant_error(tr: &Trace, k: usize) -> [f64; 8] {
-    let r = PaperTrajectory.sample(tr.t[k]);
+    let r = Paper.sample(tr.t[k]);
     std::array::from_fn(|i| tr.xi[k][i] - r.xi[i])
 }
 
@@ -120,7 +120,7 @@ const CHANNELS: [&str; 8] = ["x", "y", "z", "phi", "theta", "psi", "eta1", "eta2
 #[test]
 fn rotors_mode_tracks_paper_trajectory_within_5_cm_after_10_s() {
     let sc = perfect_model("rotors");
-    for run in sc.run_all() {
+    for run in sc.run_all().expect("the scenario runs") {
         completed(&run);
         let tr = &run.result.trace;
         let (mut worst, mut at) = (0.0_f64, 0.0);
@@ -158,7 +158,7 @@ const TRANSITION_BOUND: f64 = 3e-2;
 #[test]
 fn generalized_mode_tracks_every_channel_within_1e_2_after_10_s() {
     let sc = perfect_model("generalized");
-    for run in sc.run_all() {
+    for run in sc.run_all().expect("the scenario runs") {
         completed(&run);
         let tr = &run.result.trace;
         // Worst |e_i| and its time, outside and inside the transition window.
@@ -249,8 +249,12 @@ fn assert_identical(a: &Trace, b: &Trace, what: &str) {
 fn check_payload_changes_plant_from_its_time(tp: f64) {
     let m = 0.025;
     let duration = 8.0;
-    let without = paper_with_payload(duration, None).run_all();
-    let with = paper_with_payload(duration, Some((tp, m))).run_all();
+    let without = paper_with_payload(duration, None)
+        .run_all()
+        .expect("the scenario runs");
+    let with = paper_with_payload(duration, Some((tp, m)))
+        .run_all()
+        .expect("the scenario runs");
     for (a, b) in without.iter().zip(&with) {
         let (ta, tb) = (&a.result.trace, &b.result.trace);
         assert!(a.result.status.is_completed() && b.result.status.is_completed());
@@ -321,7 +325,8 @@ fn replay_outputs(
     run: &ControllerRun,
 ) -> Option<(usize, &'static str)> {
     let cfg = &sc.file.controllers[i];
-    let mut c: Box<dyn Controller> = build_controller(cfg, nominal, sc.file.timing.control_period);
+    let mut c: Box<dyn Controller> = build_controller(cfg, nominal, sc.file.timing.control_period)
+        .expect("valid controller settings");
     let reference = sc.file.reference.build();
     let tr = &run.result.trace;
     for k in 0..tr.len() {
@@ -360,7 +365,7 @@ fn controllers_never_see_the_payload() {
     let duration = 6.0;
     for payload in [None, Some((tp, 0.025))] {
         let sc = paper_with_payload(duration, payload);
-        let runs = sc.run_all();
+        let runs = sc.run_all().expect("the scenario runs");
         for (i, run) in runs.iter().enumerate() {
             assert!(run.result.status.is_completed());
             // A controller built afresh from the nominal parameters, stepped on the recorded
@@ -420,10 +425,10 @@ name = "ANTSTW"
 law = "antstw"
 "#,
     );
-    let first = sc.run_all();
-    let second = sc.run_all();
+    let first = sc.run_all().expect("the scenario runs");
+    let second = sc.run_all().expect("the scenario runs");
     for i in 0..first.len() {
-        let one_by_one = sc.run_controller(i);
+        let one_by_one = sc.run_controller(i).expect("the scenario runs");
         let what = &first[i].name;
         assert!(first[i].result.status.is_completed(), "{what}");
         assert_identical(
@@ -442,7 +447,7 @@ law = "antstw"
     // The seed matters (so the effects were really drawn from it).
     let mut other = sc.clone();
     other.file.effects.seed = 8;
-    let third = other.run_controller(0);
+    let third = other.run_controller(0).expect("the scenario runs");
     assert!(
         third.result.trace.xi != first[0].result.trace.xi,
         "another seed gives the same trace"
@@ -452,7 +457,7 @@ law = "antstw"
 #[test]
 fn trace_of_60_s_holds_at_most_10_mb() {
     let sc = paper_with_payload(60.0, Some((50.0, 0.025)));
-    let run = sc.run_controller(1);
+    let run = sc.run_controller(1).expect("the scenario runs");
     completed(&run);
     let tr = &run.result.trace;
     let f = std::mem::size_of::<f64>();

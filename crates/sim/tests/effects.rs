@@ -39,9 +39,10 @@ use uam_control::{
 use uam_model::kinematics::rotation_zyx;
 use uam_model::{Inputs, Model, Params, Vector8};
 use uam_sim::effects::{Disturbances, EffectsConfig, Mismatch, NoiseConfig, WindConfig};
-use uam_sim::run::{at_rest, simulate, DivergenceLimits, RunResult, RunSpec};
+use uam_sim::reference::Setpoint;
+use uam_sim::run::{DivergenceLimits, Run, RunResult};
 use uam_sim::scenario::Scenario;
-use uam_sim::{IntegratorKind, PlantInput, ReferenceConfig};
+use uam_sim::{IntegratorKind, PlantInput};
 
 const TS: f64 = 0.01;
 
@@ -113,24 +114,16 @@ fn run(
     duration: f64,
     ctl: &mut dyn Controller,
 ) -> RunResult {
-    let reference = ReferenceConfig::Setpoint {
-        position: [0.0; 3],
-        yaw: 0.0,
-        joints: [0.0; 2],
-    }
-    .build();
-    let spec = RunSpec {
-        plant,
-        reference: reference.as_ref(),
-        period: TS,
-        integrator: IntegratorKind::Rk4 { step: 1e-3 },
-        duration,
-        payload: None,
-        effects,
-        limits: DivergenceLimits::default(),
-        initial: at_rest(&Vector8::zeros()),
-    };
-    let r = simulate(&spec, ctl);
+    let r = Run::new(plant.clone())
+        .reference(Setpoint(Vector8::zeros()))
+        .period(TS)
+        .integrator(IntegratorKind::Rk4 { step: 1e-3 })
+        .duration(duration)
+        .effects(effects.clone())
+        .limits(DivergenceLimits::default())
+        .initial(Vector8::zeros(), Vector8::zeros())
+        .simulate(ctl)
+        .expect("a valid run");
     assert!(
         r.status.is_completed(),
         "run did not complete: {}",
@@ -320,7 +313,7 @@ fn constant_wind_tilts_the_thrust_by_atan_f_over_mg() {
     let m = sc.plant_model();
     let mg = m.total_mass() * m.gravity();
     for (i, name) in [(0, "PD"), (1, "NTSTW")] {
-        let r = sc.run_controller(i);
+        let r = sc.run_controller(i).expect("the scenario runs");
         assert!(
             r.result.status.is_completed(),
             "{name}: {}",
@@ -447,7 +440,7 @@ fn sinusoidal_wind_moves_the_vehicle_at_the_forcing_frequency() {
             "wind = [{{ kind = \"sinusoid\", amplitude = [{amp}, 0.0, 0.0], frequency = {fr} }}]"
         ),
     );
-    let r = sc.run_controller(0); // PD
+    let r = sc.run_controller(0).expect("the scenario runs"); // PD
     assert!(r.result.status.is_completed());
     // The last 20 s: 8 whole periods of the forcing.
     let x: Vec<f64> = r.result.trace.xi[1000..3000].iter().map(|s| s[0]).collect();
@@ -664,7 +657,8 @@ fn impulse_changes_the_momentum_of_the_free_vehicle_by_j() {
 
 fn recording(name: &str, law: LawKind) -> Recording {
     Recording {
-        inner: build_controller(&ControllerConfig::new(name, law), &Params::default(), TS),
+        inner: build_controller(&ControllerConfig::new(name, law), &Params::default(), TS)
+            .expect("valid controller settings"),
         seen: Vec::new(),
     }
 }
@@ -732,7 +726,7 @@ fn position_bias_offsets_the_true_position_by_minus_b() {
         ),
     );
     for (i, name) in [(0, "PD"), (1, "NTSTW")] {
-        let r = sc.run_controller(i);
+        let r = sc.run_controller(i).expect("the scenario runs");
         assert!(r.result.status.is_completed());
         let tr = &r.result.trace;
         let p: Vec<f64> = (0..3)
@@ -925,7 +919,7 @@ fn mismatched_plant_needs_its_own_weight_in_thrust() {
     );
     assert!((plant.total_mass() - (2.0 * 1.2 + 0.1 * 1.5)).abs() < 1e-12);
     assert!((nominal.total_mass() - 2.1).abs() < 1e-12);
-    let r = sc.run_controller(1); // NTSTW
+    let r = sc.run_controller(1).expect("the scenario runs"); // NTSTW
     assert!(r.result.status.is_completed());
     let tr = &r.result.trace;
     let thrust = tail_mean(tr, 3.0, |k| tr.actuators[k][..4].iter().sum());

@@ -21,13 +21,13 @@ use uam_sim::{rk4_step, Plant, PlantInput, PlantState};
 
 /// The plant of `model` with actuator inputs `f` held.
 fn plant(model: &Model, f: Inputs) -> Plant<'_> {
-    Plant {
+    Plant::new(
         model,
-        mixer: Mixer::new(model.params()),
-        input: PlantInput::Actuators(f),
-        external: Vector8::zeros(),
-        varying: None,
-    }
+        Mixer::new(model.params()),
+        PlantInput::Actuators(f),
+        Vector8::zeros(),
+        None,
+    )
 }
 
 /// Fixed-step RK4 from `x0` over `n` steps of `h`, calling `each(x)` after every step.

@@ -42,15 +42,15 @@ fn child_steps() {
     std::thread::sleep(std::time::Duration::from_millis(300));
     let p = Params::default();
     let model = Model::new(&p).with_payload(0.025);
-    let plant = Plant {
-        model: &model,
-        mixer: Mixer::new(&p),
-        input: PlantInput::Actuators(Inputs::from_column_slice(&[
+    let plant = Plant::new(
+        &model,
+        Mixer::new(&p),
+        PlantInput::Actuators(Inputs::from_column_slice(&[
             5.15, 5.25, 5.2, 5.2, 0.01, -0.002,
         ])),
-        external: Vector8::from_column_slice(&[0.1, -0.2, 0.0, 0.0, 0.0, 0.01, 0.0, 0.0]),
-        varying: None,
-    };
+        Vector8::from_column_slice(&[0.1, -0.2, 0.0, 0.0, 0.0, 0.01, 0.0, 0.0]),
+        None,
+    );
     let mut x = join(
         &Vector8::from_column_slice(&[0.0, 0.0, 1.0, 0.1, -0.15, 0.3, 0.2, -0.1]),
         &Vector8::from_column_slice(&[0.06, -0.03, 0.09, 0.12, -0.09, 0.06, 0.3, -0.24]),

@@ -10,7 +10,7 @@
 
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
-use uam_control::try_build_controller;
+use uam_control::build_controller;
 use uam_model::Params;
 use uam_sim::config::parse_toml;
 use uam_sim::replay::parse_inputs;
@@ -55,7 +55,7 @@ fn parse_all(text: &str) -> [bool; 3] {
             // reference.
             let s: ScenarioFile = s;
             for c in &s.controllers {
-                let built = try_build_controller(c, &Params::default(), s.timing.control_period);
+                let built = build_controller(c, &Params::default(), s.timing.control_period);
                 assert!(built.is_ok(), "a validated controller must build");
             }
             let r = s.reference.build();

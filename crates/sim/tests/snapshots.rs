@@ -158,7 +158,11 @@ fn snapshot_of(run: &ControllerRun) -> ControllerSnapshot {
     }
     num("time_at_limit", Some(m.time_at_limit));
     // Final adapted gains (ANTSTW only: NTSTW's are its constant gains).
-    if run.config.law == LawKind::Antstw {
+    if run
+        .config
+        .as_ref()
+        .is_some_and(|c| c.law == LawKind::Antstw)
+    {
         for (i, ch) in CHANNELS.iter().enumerate() {
             num(&format!("final_beta.{ch}"), m.final_beta.get(i).copied());
         }
@@ -181,6 +185,7 @@ fn reason_word(why: &uam_sim::run::Divergence) -> String {
         Attitude { .. } => "attitude",
         PositionError { .. } => "position-error",
         StepUnderflow => "step-underflow",
+        SingularMassMatrix => "singular-mass-matrix",
     }
     .to_string()
 }
@@ -251,6 +256,7 @@ fn check_scenario(scenario: &str) {
     );
     let runs: Vec<(String, ControllerSnapshot)> = sc
         .run_all()
+        .expect("the scenario runs")
         .iter()
         .map(|r| (r.name.clone(), snapshot_of(r)))
         .collect();
