@@ -7,8 +7,8 @@
 use libfuzzer_sys::fuzz_target;
 use std::path::Path;
 use uam_model::Params;
-use uam_sim::config::parse_toml;
-use uam_sim::scenario::ScenarioFile;
+use uam_config::parse_toml;
+use uam_config::ScenarioFile;
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {

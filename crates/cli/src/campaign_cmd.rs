@@ -6,8 +6,8 @@ use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::time::Instant;
+use uam_config::CampaignPlan;
 use uam_report::campaign::{merge_campaigns, write_campaign, Manifest};
-use uam_sim::campaign::Campaign;
 
 /// Arguments of `uam campaign`.
 #[derive(Args, Debug)]
@@ -85,7 +85,7 @@ pub fn run(a: &CampaignArgs) -> CliResult {
     let Some(file) = &a.file else {
         bail!("give a campaign file (uam campaign FILE) or `uam campaign merge DIR...`");
     };
-    let campaign = Campaign::load(file).map_err(|es| {
+    let campaign = CampaignPlan::load(file).map_err(|es| {
         anyhow!(
             "bad input\n{}",
             es.iter().map(|e| e.to_string()).collect::<String>()

@@ -4,9 +4,10 @@ use crate::{CliResult, Outcome};
 use anyhow::{anyhow, Context};
 use clap::Args;
 use std::path::PathBuf;
+use uam_config::inputs::read_inputs;
 use uam_model::{Model, Params};
 use uam_report::CsvFile;
-use uam_sim::replay::{read_inputs, replay, ReplaySettings, STATE_COLUMNS};
+use uam_sim::replay::{replay, ReplaySettings, STATE_COLUMNS};
 
 /// Arguments of `uam replay`.
 #[derive(Args, Debug)]
@@ -40,7 +41,7 @@ pub struct ReplayArgs {
 /// Runs `uam replay`.
 pub fn run(a: &ReplayArgs) -> CliResult {
     let params = match &a.params {
-        Some(p) => uam_sim::load_params(p).map_err(|e| anyhow!("{e}"))?,
+        Some(p) => uam_config::load_params(p).map_err(|e| anyhow!("{e}"))?,
         None => Params::default(),
     };
     let rows = read_inputs(&a.inputs).map_err(|e| anyhow!("{e}"))?;

@@ -6,8 +6,8 @@ use clap::Args;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use uam_config::{ConfigError, Problem, ScenarioFile, SourceMap};
 use uam_report::scenario::write_scenario;
-use uam_sim::config::{ConfigError, Problem, SourceMap};
 use uam_sim::scenario::{ControllerRun, Scenario};
 
 /// The scenarios `uam run` runs when given none: [P]'s section 4.
@@ -43,13 +43,13 @@ pub fn shipped_scenario_dir() -> PathBuf {
 
 /// Scenarios that would write into the same result folder (the same `name`): an error at
 /// the `name` of every one after the first.
-fn shared_folders(scenarios: &[Scenario]) -> Vec<ConfigError> {
+fn shared_folders(scenarios: &[(PathBuf, Scenario)]) -> Vec<ConfigError> {
     let mut out = Vec::new();
-    for (i, s) in scenarios.iter().enumerate() {
-        let Some(first) = scenarios[..i].iter().find(|o| o.file.name == s.file.name) else {
+    for (i, (path, s)) in scenarios.iter().enumerate() {
+        let Some((first, _)) = scenarios[..i].iter().find(|(_, o)| o.name == s.name) else {
             continue;
         };
-        let path = s.path.clone().unwrap_or_default();
+        let path = path.clone();
         let (line, column) = std::fs::read_to_string(&path)
             .map(|t| SourceMap::new(&t).locate("name"))
             .unwrap_or((0, 0));
@@ -61,9 +61,9 @@ fn shared_folders(scenarios: &[Scenario]) -> Vec<ConfigError> {
                 field: "name".into(),
                 message: format!(
                     "value {:?} is also the name of {}: both would write the result folder {}",
-                    s.file.name,
-                    first.path.as_deref().unwrap_or(Path::new("?")).display(),
-                    s.file.name
+                    s.name,
+                    first.display(),
+                    s.name
                 ),
             }],
         });
@@ -83,8 +83,8 @@ pub fn run(a: &RunArgs) -> CliResult {
     let mut scenarios = Vec::new();
     let mut problems = Vec::new();
     for f in &files {
-        match Scenario::load(f) {
-            Ok(s) => scenarios.push(s),
+        match ScenarioFile::load(f) {
+            Ok(s) => scenarios.push((f.clone(), s)),
             Err(es) => problems.extend(es),
         }
     }
@@ -98,24 +98,12 @@ pub fn run(a: &RunArgs) -> CliResult {
             bail!("--duration must be a finite number > 0, not {d}");
         }
         let mut bad = Vec::new();
-        for s in &mut scenarios {
-            let ts = s.file.timing.control_period;
-            s.file.duration = (d / ts).round().max(1.0) * ts;
-            let dur = s.file.duration;
-            s.file.events.retain(|e| match e {
-                uam_sim::scenario::Event::Payload { time, .. } => *time <= dur,
-            });
-            s.file.metrics.windows.retain(|w| w.end <= dur);
-            s.file.effects.wind.retain(|w| match w {
-                uam_sim::effects::WindConfig::Impulse { time, .. } => *time < dur,
-                _ => true,
-            });
-            // What the changed scenario breaks (a duration beyond the trace's limit): the
-            // same rules as the file's.
-            for e in s.file.validate() {
+        for (path, s) in &mut scenarios {
+            // What the shortened scenario breaks (a duration beyond the trace's limit).
+            if let Err(e) = s.truncate(d) {
                 bad.push(format!(
                     "  {}: with --duration {d}: field `{}`: value {} {}\n",
-                    s.path.as_deref().unwrap_or(Path::new("?")).display(),
+                    path.display(),
                     e.field,
                     e.value,
                     e.rule
@@ -126,12 +114,13 @@ pub fn run(a: &RunArgs) -> CliResult {
             bail!("bad input\n{}", bad.join(""));
         }
     }
+    let scenarios: Vec<Scenario> = scenarios.into_iter().map(|(_, s)| s).collect();
     let start = Instant::now();
     // Every (scenario, controller) pair in one parallel batch.
     let jobs: Vec<(usize, usize)> = scenarios
         .iter()
         .enumerate()
-        .flat_map(|(i, s)| (0..s.file.controllers.len()).map(move |c| (i, c)))
+        .flat_map(|(i, s)| (0..s.controllers.len()).map(move |c| (i, c)))
         .collect();
     let mut results: Vec<((usize, usize), ControllerRun)> = jobs
         .par_iter()
@@ -150,21 +139,21 @@ pub fn run(a: &RunArgs) -> CliResult {
         .collect::<Result<_, _>>()?;
     let mut failed = Vec::new();
     for ((s, runs), w) in scenarios.iter().zip(&per).zip(&written) {
-        println!("\n== {} ({})", s.file.name, w.dir.display());
-        print!("{}", w.table);
+        println!("\n== {} ({})", s.name, w.dir.display());
+        print!("{}", w.terminal);
         for r in runs {
             // A run shortened by --duration may end before an expected divergence: then
             // completing is no failure (diverging without being expected still is).
             let shortened_ok = a.duration.is_some()
                 && r.result.status.is_completed()
-                && s.file.expect_diverged.contains(&r.name);
+                && s.expect_diverged.contains(&r.name);
             if shortened_ok {
                 println!(
                     "  {}: completed; the scenario expects a divergence, which --duration may have cut off",
                     r.name
                 );
-            } else if !r.as_expected(&s.file) {
-                failed.push(format!("{}: {}: {}", s.file.name, r.name, r.result.status));
+            } else if !r.as_expected(s) {
+                failed.push(format!("{}: {}: {}", s.name, r.name, r.result.status));
             } else if !r.result.status.is_completed() {
                 println!(
                     "  {}: {} (expected by the scenario)",
@@ -174,7 +163,8 @@ pub fn run(a: &RunArgs) -> CliResult {
         }
     }
     println!(
-        "\n{} runs simulated in {:.2} s, results written in {:.2} s in total. Open {}/<scenario>/index.html.",
+        "\n{} runs simulated in {:.2} s, results written in {:.2} s in total.\n\
+         Full tables in <scenario>/summary.md. Open {}/<scenario>/index.html.",
         jobs.len(),
         sim_time.as_secs_f64(),
         start.elapsed().as_secs_f64(),

@@ -24,7 +24,8 @@ use serde_json::Value;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use uam_report::scenario::{slug, trace_header, SUMMARY_HEADERS};
+use uam_config::ScenarioFile;
+use uam_report::scenario::{slug, trace_header, SUMMARY_HEADERS, TERMINAL_HEADERS};
 use uam_sim::scenario::Scenario;
 
 /// Duration of a shortened run (s).
@@ -58,7 +59,7 @@ fn shipped() -> Vec<PathBuf> {
 }
 
 fn load(p: &Path) -> Scenario {
-    Scenario::load(p).unwrap_or_else(|es| {
+    ScenarioFile::load(p).unwrap_or_else(|es| {
         let m: Vec<String> = es.iter().map(|e| e.to_string()).collect();
         panic!("shipped scenario does not load:\n{}", m.join(""))
     })
@@ -302,10 +303,14 @@ fn check_html(p: &Path, figures: usize) {
 /// Checks a scenario's result folder under `out` and the terminal's account of it (which
 /// names the folder as `shown`, the `--out` given).
 fn check_scenario_outputs(sc: &Scenario, duration: f64, out: &Path, shown: &Path, stdout: &str) {
-    let name = &sc.file.name;
+    let name = &sc.name;
     let dir = out.join(name);
-    let controllers: Vec<String> = sc.file.controllers.iter().map(|c| c.name.clone()).collect();
-    let ts = sc.file.timing.control_period;
+    let controllers: Vec<String> = sc
+        .controllers
+        .iter()
+        .map(|c| c.config.name.clone())
+        .collect();
+    let ts = sc.control_period();
     let rows_full = (duration / ts).round() as usize + 1;
     // Terminal: the folder, the table's header and a row per controller.
     let banner = format!("== {name} ({})", shown.join(name).display());
@@ -314,11 +319,16 @@ fn check_scenario_outputs(sc: &Scenario, duration: f64, out: &Path, shown: &Path
         .unwrap_or_else(|| panic!("stdout does not show {banner:?}:\n{stdout}"));
     let section = &stdout[at..];
     let section = &section[..section[1..].find("\n== ").map_or(section.len(), |i| i + 1)];
-    for h in SUMMARY_HEADERS {
-        let h = h.replace('|', "\\|");
+    for h in TERMINAL_HEADERS {
         assert!(
-            section.contains(&h),
+            section.contains(h),
             "{name}: table header {h:?}:\n{section}"
+        );
+    }
+    for l in section.lines().filter(|l| l.starts_with('|')) {
+        assert!(
+            l.chars().count() <= 100,
+            "{name}: a terminal line wider than 100 columns:\n{l}"
         );
     }
     for c in &controllers {
@@ -333,7 +343,7 @@ fn check_scenario_outputs(sc: &Scenario, duration: f64, out: &Path, shown: &Path
         let (header, rows) = check_trace(&cdir.join("trace.csv"));
         let m = check_metrics(&cdir.join("metrics.json"), name, c);
         let status = field(&m, &["metrics", "status", "status"], &cdir);
-        let expected_diverged = sc.file.expect_diverged.contains(c);
+        let expected_diverged = sc.expect_diverged.contains(c);
         if expected_diverged {
             assert_eq!(status, "diverged", "{name}: {c} was expected to diverge");
             assert!(rows.len() < rows_full, "{name}: {c}: {} rows", rows.len());
@@ -370,6 +380,13 @@ fn check_scenario_outputs(sc: &Scenario, duration: f64, out: &Path, shown: &Path
     for c in &controllers {
         assert!(summary.contains(c.as_str()), "{name}: summary.md lacks {c}");
     }
+    for h in SUMMARY_HEADERS {
+        let h = h.replace('|', "\\|");
+        assert!(
+            summary.contains(&h),
+            "{name}: summary.md lacks the header {h:?}"
+        );
+    }
     check_html(&dir.join("index.html"), FIGURES.len());
     for f in FIGURES {
         check_png(&dir.join("figures").join(format!("{f}.png")));
@@ -385,7 +402,7 @@ fn every_shipped_scenario_runs_shortened_and_writes_every_output() {
     for (duration, diverging) in [(SHORT, false), (PAST_DIVERGENCE, true)] {
         let group: Vec<&(PathBuf, Scenario)> = scenarios
             .iter()
-            .filter(|(_, s)| s.file.expect_diverged.is_empty() != diverging)
+            .filter(|(_, s)| s.expect_diverged.is_empty() != diverging)
             .collect();
         if group.is_empty() {
             continue;
@@ -470,7 +487,7 @@ fn no_arguments_runs_the_paper_scenarios_like_uam_run() {
             );
         }
         let sc = load(&tmp.path().join("scenarios").join(format!("{name}.toml")));
-        check_scenario_outputs(&sc, sc.file.duration, &out, Path::new("out"), &stdout);
+        check_scenario_outputs(&sc, sc.duration(), &out, Path::new("out"), &stdout);
     }
 }
 

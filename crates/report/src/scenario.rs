@@ -18,11 +18,12 @@ use crate::fsio::{ensure_dir, write_atomic, write_json_atomic, CsvFile};
 use crate::html::{markdown_table, HtmlPage};
 use crate::plot::{render, render_paths_3d, Figure, Panel, Series, Series3, SeriesStyle};
 use std::path::{Path, PathBuf};
-use uam_model::{idx, Model, Vector8};
+use uam_model::{idx, Vector8};
 use uam_sim::metrics::{Metrics, INPUT_NAMES};
 use uam_sim::replay::STATE_COLUMNS;
-use uam_sim::scenario::{ControllerRun, Event, Scenario};
+use uam_sim::scenario::{ControllerRun, Scenario};
 use uam_sim::trace::Trace;
+use uam_sim::RunStatus;
 
 /// A folder-safe name: lowercase letters, digits and dashes (the rule of
 /// [`uam_sim::scenario::folder_name`], which validation uses to refuse collisions).
@@ -99,7 +100,7 @@ pub struct ScenarioFigures<'a> {
 
 impl ScenarioFigures<'_> {
     fn labelled(&self) -> String {
-        self.scenario.file.name.clone()
+        self.scenario.name.clone()
     }
 
     /// Tracking of all eight coordinates against the reference.
@@ -174,25 +175,18 @@ impl ScenarioFigures<'_> {
 
     /// A zoom on the payload response, or on the 40 s transition without payload.
     pub fn zoom(&self) -> Figure {
-        let f = &self.scenario.file;
-        let (title, range) = match f
-            .events
-            .iter()
-            .map(|e| match e {
-                Event::Payload { time, mass } => (*time, *mass),
-            })
-            .next()
-        {
+        let duration = self.scenario.duration();
+        let (title, range) = match self.scenario.run.payload_at().map(|p| (p.time, p.mass)) {
             Some((tp, m)) => (
                 format!(
                     "{}: response to the {m} kg payload at {tp} s",
                     self.labelled()
                 ),
-                ((tp - 2.0).max(0.0), (tp + 10.0).min(f.duration)),
+                ((tp - 2.0).max(0.0), (tp + 10.0).min(duration)),
             ),
             None => (
                 format!("{}: the transition at 40 s", self.labelled()),
-                (38.0_f64.min(f.duration * 0.6), (48.0_f64).min(f.duration)),
+                (38.0_f64.min(duration * 0.6), (48.0_f64).min(duration)),
             ),
         };
         let mut panels = self.error_panels(Some(range), &[0, 1, 2, 6, 7]);
@@ -286,7 +280,7 @@ impl ScenarioFigures<'_> {
                 SeriesStyle::dashed(6),
             ));
         }
-        let model = Model::new(&self.scenario.plant_params);
+        let model = self.scenario.run.plant();
         for (c, r) in self.runs.iter().enumerate() {
             let t = &r.result.trace;
             out.push(Series3::new(
@@ -392,13 +386,60 @@ pub fn summary_rows(runs: &[ControllerRun]) -> Vec<Vec<String>> {
         .collect()
 }
 
+/// Headers of [`terminal_row`].
+pub const TERMINAL_HEADERS: [&str; 5] = [
+    "controller",
+    "status",
+    "pos RMSE (m)",
+    "joint RMSE (rad)",
+    "rotor TV (N/s)",
+];
+
+/// The row of the short table a terminal shows (under 100 columns): the controller, how its
+/// run ended and three headline metrics over the whole run (the full table, with the reason
+/// of a divergence, is in `summary.md` and `index.html`).
+pub fn terminal_row(name: &str, m: &Metrics) -> Vec<String> {
+    let full = |ch: &str| {
+        m.windows
+            .get("full")
+            .and_then(|w| w.get(ch))
+            .map(|v| v.rmse)
+    };
+    let fmt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4}"));
+    let joints = full("eta1")
+        .zip(full("eta2"))
+        .map(|(a, b)| ((a * a + b * b) / 2.0).sqrt());
+    let tv: f64 = ["u1", "u2", "u3", "u4"]
+        .iter()
+        .filter_map(|u| m.chattering.get(*u))
+        .map(|c| c.total_variation_per_s)
+        .sum();
+    let status = match m.status {
+        RunStatus::Completed => "completed".to_string(),
+        RunStatus::Diverged { t, .. } => format!("diverged at {t:.2} s"),
+    };
+    let mut name = name.to_string();
+    if name.chars().count() > 24 {
+        name = name.chars().take(23).collect::<String>() + "~";
+    }
+    vec![
+        name,
+        status,
+        fmt(full("position")),
+        fmt(joints),
+        format!("{tv:.2}"),
+    ]
+}
+
 /// What was written for a scenario.
 #[derive(Debug, Clone)]
 pub struct WrittenScenario {
     /// The scenario's folder.
     pub dir: PathBuf,
-    /// The comparison table (markdown).
+    /// The comparison table (markdown), as in `summary.md`.
     pub table: String,
+    /// The short table for a terminal ([`terminal_row`]), under 100 columns.
+    pub terminal: String,
 }
 
 /// Writes the whole result folder of a scenario under `out/<name>/`.
@@ -407,7 +448,7 @@ pub fn write_scenario(
     runs: &[ControllerRun],
     out: &Path,
 ) -> Result<WrittenScenario, ReportError> {
-    let f = &scenario.file;
+    let f = scenario;
     let dir = out.join(&f.name);
     ensure_dir(&dir)?;
     for r in runs {
@@ -420,7 +461,7 @@ pub fn write_scenario(
             "scenario": f.name,
             "controller": r.name,
             "config": r.config,
-            "control_period": f.timing.control_period,
+            "control_period": f.control_period(),
             "metrics": r.metrics,
         });
         write_json_atomic(cdir.join("metrics.json"), &json)?;
@@ -428,9 +469,14 @@ pub fn write_scenario(
     let rows = summary_rows(runs);
     let table = markdown_table(&SUMMARY_HEADERS, &rows);
     let mut md = format!("# {}\n\n{}\n\n", f.name, f.description);
+    for note in &f.notes {
+        md.push_str(&format!("Note: {note}.\n\n"));
+    }
     md.push_str(&format!(
         "Duration {} s, control period {} s, integrator {:?}.\n\n",
-        f.duration, f.timing.control_period, f.timing.integrator
+        f.duration(),
+        f.control_period(),
+        f.run.integrator_kind()
     ));
     md.push_str(&table);
     md.push_str(
@@ -493,5 +539,14 @@ pub fn write_scenario(
         }
         page.write(dir.join("index.html"))?;
     }
-    Ok(WrittenScenario { dir, table })
+    let short: Vec<Vec<String>> = runs
+        .iter()
+        .map(|r| terminal_row(&r.name, &r.metrics))
+        .collect();
+    let terminal = markdown_table(&TERMINAL_HEADERS, &short);
+    Ok(WrittenScenario {
+        dir,
+        table,
+        terminal,
+    })
 }

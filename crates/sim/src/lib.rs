@@ -3,7 +3,8 @@
 //! Everything between the model and the outputs: integrators ([`integrate`]), the plant as
 //! an ODE ([`plant`]), reference trajectories ([`reference`]), effects of real flights
 //! ([`effects`]), the closed loop ([`run`]) and its [`trace`], metrics ([`metrics`]),
-//! open-loop [`replay`], and reading files ([`config`], [`scenario`]).
+//! open-loop [`replay`], typed scenarios ([`scenario`]) and Monte Carlo campaigns
+//! ([`campaign`]). No file formats: `uam-config` reads files into these types.
 //!
 //! # References
 //! - [P] Riache, Kidouche, Rezoug, "Adaptive robust nonsingular terminal sliding mode design
@@ -13,7 +14,6 @@
 //! - Hairer, Norsett, Wanner, "Solving Ordinary Differential Equations I", Springer 1993.
 
 pub mod campaign;
-pub mod config;
 pub mod effects;
 pub mod integrate;
 pub mod metrics;
@@ -24,13 +24,12 @@ pub mod run;
 pub mod scenario;
 pub mod trace;
 
-pub use config::{load_params, parse_toml, read_text, ConfigError, Problem, SourceMap};
 pub use integrate::{rk4_step, IntegrationError, Integrator, IntegratorKind, OdeSystem};
 pub use plant::{Plant, PlantInput, PlantState};
 pub use reference::{Paper, ReferenceConfig, Trajectory};
 pub use run::{
     Divergence, DivergenceLimits, InvalidRun, Observation, Payload, Run, RunResult, RunStatus,
-    Simulation,
+    Simulation, MAX_CONTROL_PERIODS,
 };
 pub use scenario::{ControllerRun, RunError, Scenario};
 pub use trace::Trace;

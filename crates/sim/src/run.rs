@@ -11,7 +11,7 @@
 //! 4. the new state is checked: non-finite, attitude beyond the limit near the Euler
 //!    singularity, or position error beyond a bound end the run as diverged.
 
-use crate::effects::{corrupt, Disturbances, EffectsConfig};
+use crate::effects::{corrupt, Disturbances, EffectsConfig, WindConfig};
 use crate::integrate::{IntegrationError, Integrator, IntegratorKind};
 use crate::plant::{join, split, Plant, PlantInput, PlantState};
 use crate::reference::{Paper, Trajectory};
@@ -313,6 +313,20 @@ impl Run {
     /// The initial state `[xi; xi_dot]`.
     pub fn initial_state(&self) -> PlantState {
         self.initial
+    }
+
+    /// The same run cut at `duration` (s): a payload event after the new end and wind
+    /// impulses at or after it are dropped.
+    pub fn truncated(mut self, duration: f64) -> Run {
+        self.duration = duration;
+        if self.payload.is_some_and(|p| p.time > duration) {
+            self.payload = None;
+        }
+        self.effects.wind.retain(|w| match w {
+            WindConfig::Impulse { time, .. } => *time < duration,
+            _ => true,
+        });
+        self
     }
 
     /// The number of control periods, `duration / T_s` rounded.

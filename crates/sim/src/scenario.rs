@@ -1,72 +1,27 @@
-//! Scenario files: what to simulate, with which controllers, and what to measure.
+//! Scenarios as typed values: one closed-loop run (plant, reference, timing, payload,
+//! effects, limits, initial state) flown by several controllers, each with its own nominal
+//! model, and what to measure and write. `uam-config` reads them from TOML files; code builds
+//! them directly:
 //!
-//! A scenario is a TOML file (see `scenarios/*.toml` and the README). Everything but
-//! `name` and `[[controllers]]` has a default; unknown keys are errors; every value is
-//! checked before anything runs, and all problems are reported together with their line.
-//! Paths inside a scenario are relative to the scenario file.
+//! ```
+//! use uam_control::{ControllerConfig, LawKind};
+//! use uam_model::{Model, Params};
+//! use uam_sim::{Run, Scenario};
+//!
+//! let params = Params::default();
+//! let scenario = Scenario::new("hover-pd", Run::new(Model::new(&params)).duration(1.0))
+//!     .controller_config(ControllerConfig::new("PD", LawKind::Pd), params.clone());
+//! let runs = scenario.run_all()?;
+//! assert!(runs[0].result.status.is_completed());
+//! # Ok::<(), uam_sim::RunError>(())
+//! ```
 
-use crate::config::{parse_toml, read_text, ConfigError, Problem};
-use crate::effects::EffectsConfig;
-use crate::integrate::IntegratorKind;
 use crate::metrics::{self, Metrics, MetricsConfig};
-use crate::reference::ReferenceConfig;
-use crate::run::{DivergenceLimits, InvalidRun, Payload, Run, RunResult};
+use crate::run::{InvalidRun, Run, RunResult};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use uam_control::{build_controller, Controller, ControllerConfig, InvalidController};
-use uam_model::{FieldError, Model, Params, Vector8};
-
-/// `[timing]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Timing {
-    /// Controller period `T_s` (s), default 10 ms.
-    #[serde(default = "default_period")]
-    pub control_period: f64,
-    /// Integrator of the plant, default RK4 at 1 ms.
-    #[serde(default)]
-    pub integrator: IntegratorKind,
-}
-
-fn default_period() -> f64 {
-    0.01
-}
-
-impl Default for Timing {
-    fn default() -> Self {
-        Timing {
-            control_period: default_period(),
-            integrator: IntegratorKind::default(),
-        }
-    }
-}
-
-/// An event of a scenario (`[[events]]`, `kind = ...`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum Event {
-    /// A point mass fixed to the end effector from `time` on, unknown to the controllers.
-    Payload {
-        /// Time (s).
-        time: f64,
-        /// Mass (kg).
-        mass: f64,
-    },
-}
-
-/// `[initial]`: the initial state (default: rest at the origin).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Initial {
-    /// `xi(0)` (m, rad).
-    #[serde(default)]
-    pub xi: [f64; 8],
-    /// `xi_dot(0)` (m/s, rad/s).
-    #[serde(default)]
-    pub xi_dot: [f64; 8],
-}
+use uam_model::Params;
 
 /// `[outputs]`: which files to write.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -97,63 +52,39 @@ impl Default for Outputs {
     }
 }
 
-/// A scenario file as written.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ScenarioFile {
+/// A controller of a scenario: its settings and the parameters of its own (nominal) model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioController {
+    /// Its settings (law, gains, actuation).
+    pub config: ControllerConfig,
+    /// The parameters of its nominal model (the plant's unless a mismatch study says
+    /// otherwise).
+    pub nominal: Params,
+}
+
+/// A scenario ready to run.
+#[derive(Debug, Clone)]
+pub struct Scenario {
     /// Short name (the output folder).
     pub name: String,
     /// One or two sentences on what the scenario shows.
-    #[serde(default)]
     pub description: String,
-    /// Parameter file of the plant (default: the built-in default set, `params/default.toml`).
-    #[serde(default)]
-    pub plant_params: Option<PathBuf>,
-    /// Parameter file of the controllers' nominal model (default: the plant's). A controller
-    /// may name its own with `nominal_params`.
-    #[serde(default)]
-    pub nominal_params: Option<PathBuf>,
-    /// Duration (s), default 60.
-    #[serde(default = "default_duration")]
-    pub duration: f64,
-    /// Controller period and integrator.
-    #[serde(default)]
-    pub timing: Timing,
-    /// The reference trajectory (default: [P]'s).
-    #[serde(default)]
-    pub reference: ReferenceConfig,
-    /// Events (payload).
-    #[serde(default)]
-    pub events: Vec<Event>,
-    /// Initial state.
-    #[serde(default)]
-    pub initial: Initial,
-    /// Effects beyond [P] (all off by default).
-    #[serde(default)]
-    pub effects: EffectsConfig,
-    /// When a run counts as diverged.
-    #[serde(default)]
-    pub limits: DivergenceLimits,
-    /// The controllers to compare, each on the same plant and reference.
-    pub controllers: Vec<ControllerConfig>,
+    /// The closed-loop run every controller flies.
+    pub run: Run,
+    /// The controllers to compare, each on the same run.
+    pub controllers: Vec<ScenarioController>,
     /// Metric windows and bands.
-    #[serde(default)]
     pub metrics: MetricsConfig,
     /// Which outputs to write.
-    #[serde(default)]
     pub outputs: Outputs,
     /// Names of controllers whose runs are expected to diverge (a finding the scenario
     /// shows, such as the `printed` gains): their divergence does not count as a failed
     /// run, and their completing does.
-    #[serde(default)]
     pub expect_diverged: Vec<String>,
+    /// Remarks on how the scenario was read, for the summary (e.g. default metric windows
+    /// dropped because they do not fit the duration).
+    pub notes: Vec<String>,
 }
-
-fn default_duration() -> f64 {
-    60.0
-}
-
-pub use crate::run::MAX_CONTROL_PERIODS;
 
 /// The folder name of a controller's results: lowercase letters and digits, other runs of
 /// characters as one dash (`uam-report` writes the results there; two names with the same
@@ -172,236 +103,6 @@ pub fn folder_name(name: &str) -> String {
         "controller".into()
     } else {
         s.into()
-    }
-}
-
-fn prefix(p: &str, errs: Vec<FieldError>) -> impl Iterator<Item = FieldError> + '_ {
-    errs.into_iter().map(move |mut e| {
-        e.field = if e.field.is_empty() {
-            p.to_string()
-        } else {
-            format!("{p}.{}", e.field)
-        };
-        e
-    })
-}
-
-impl ScenarioFile {
-    /// Every broken rule of the scenario's own values (referenced files are checked when
-    /// loaded).
-    pub fn validate(&self) -> Vec<FieldError> {
-        let mut out = Vec::new();
-        let mut bad = |field: &str, value: String, rule: String| {
-            out.push(FieldError {
-                field: field.into(),
-                value,
-                rule,
-            })
-        };
-        if self.name.trim().is_empty()
-            || self.name.contains(['/', '\\'])
-            || self.name == "."
-            || self.name == ".."
-        {
-            bad(
-                "name",
-                format!("{:?}", self.name),
-                "must be a non-empty name without path separators".into(),
-            );
-        }
-        let d = self.duration;
-        if !(d.is_finite() && d > 0.0) {
-            bad(
-                "duration",
-                format!("{d}"),
-                "must be a finite number > 0 (s)".into(),
-            );
-        }
-        let ts = self.timing.control_period;
-        if !(ts.is_finite() && ts > 0.0) {
-            bad(
-                "timing.control_period",
-                format!("{ts}"),
-                "must be a finite number > 0 (s)".into(),
-            );
-        }
-        match self.timing.integrator {
-            IntegratorKind::Rk4 { step } => {
-                if !(step.is_finite() && step > 0.0) {
-                    bad(
-                        "timing.integrator.step",
-                        format!("{step}"),
-                        "must be a finite number > 0 (s)".into(),
-                    );
-                } else if ts.is_finite() && ts > 0.0 {
-                    let r = ts / step;
-                    if r < 1.0 - 1e-9 || (r - r.round()).abs() > 1e-6 * r {
-                        bad(
-                            "timing.control_period",
-                            format!("{ts}"),
-                            format!(
-                                "must be a positive whole multiple of the integrator step {step} s"
-                            ),
-                        );
-                    }
-                }
-            }
-            IntegratorKind::DormandPrince45 {
-                rtol,
-                atol,
-                max_step,
-            } => {
-                for (n, v) in [("rtol", rtol), ("atol", atol), ("max_step", max_step)] {
-                    if !(v.is_finite() && v > 0.0) {
-                        bad(
-                            &format!("timing.integrator.{n}"),
-                            format!("{v}"),
-                            "must be a finite number > 0".into(),
-                        );
-                    }
-                }
-            }
-        }
-        if d.is_finite() && ts.is_finite() && ts > 0.0 && d > 0.0 {
-            let r = d / ts;
-            if (r - r.round()).abs() > 1e-6 * r.max(1.0) {
-                bad(
-                    "duration",
-                    format!("{d}"),
-                    format!("must be a whole number of control periods ({ts} s)"),
-                );
-            } else if r > MAX_CONTROL_PERIODS as f64 {
-                bad(
-                    "duration",
-                    format!("{d}"),
-                    format!(
-                        "must be at most {MAX_CONTROL_PERIODS} control periods of {ts} s \
-                         (the whole trace is kept in memory)"
-                    ),
-                );
-            }
-        }
-        let mut payloads = 0;
-        for (i, e) in self.events.iter().enumerate() {
-            match e {
-                Event::Payload { time, mass } => {
-                    payloads += 1;
-                    if payloads > 1 {
-                        bad(
-                            &format!("events[{i}]"),
-                            "payload".into(),
-                            "at most one payload event".into(),
-                        );
-                    }
-                    if !(time.is_finite() && *time >= 0.0 && *time <= d) {
-                        bad(
-                            &format!("events[{i}].time"),
-                            format!("{time}"),
-                            format!("must lie inside the run, in [0, {d}] s"),
-                        );
-                    }
-                    if !(mass.is_finite() && *mass >= 0.0) {
-                        bad(
-                            &format!("events[{i}].mass"),
-                            format!("{mass}"),
-                            "must be a finite number >= 0 (kg)".into(),
-                        );
-                    }
-                }
-            }
-        }
-        for (n, v) in [
-            ("initial.xi", &self.initial.xi),
-            ("initial.xi_dot", &self.initial.xi_dot),
-        ] {
-            if !v.iter().all(|x| x.is_finite()) {
-                bad(n, format!("{v:?}"), "must be finite numbers".into());
-            }
-        }
-        if !(self.limits.max_attitude > 0.0
-            && self.limits.max_attitude < std::f64::consts::FRAC_PI_2)
-        {
-            bad(
-                "limits.max_attitude",
-                format!("{}", self.limits.max_attitude),
-                "must be in (0, pi/2) rad".into(),
-            );
-        }
-        if !(self.limits.max_position_error.is_finite() && self.limits.max_position_error > 0.0) {
-            bad(
-                "limits.max_position_error",
-                format!("{}", self.limits.max_position_error),
-                "must be a finite number > 0 (m)".into(),
-            );
-        }
-        if self.controllers.is_empty() {
-            bad(
-                "controllers",
-                "[]".into(),
-                "needs at least one [[controllers]] table".into(),
-            );
-        }
-        let mut names: Vec<&str> = Vec::new();
-        for (i, c) in self.controllers.iter().enumerate() {
-            let p = format!("controllers[{i}]");
-            out.extend(prefix(&p, c.validate()));
-            if names.contains(&c.name.as_str()) {
-                out.push(FieldError {
-                    field: format!("{p}.name"),
-                    value: format!("{:?}", c.name),
-                    rule: "controller names must be unique within a scenario".into(),
-                });
-            } else if let Some(other) = names
-                .iter()
-                .find(|n| folder_name(n) == folder_name(&c.name))
-            {
-                out.push(FieldError {
-                    field: format!("{p}.name"),
-                    value: format!("{:?}", c.name),
-                    rule: format!(
-                        "gives the same result folder `{}` as controller {other:?} (names are \
-                         compared by their letters and digits, ignoring case)",
-                        folder_name(&c.name)
-                    ),
-                });
-            }
-            names.push(&c.name);
-        }
-        for (i, n) in self.expect_diverged.iter().enumerate() {
-            if !self.controllers.iter().any(|c| &c.name == n) {
-                out.push(FieldError {
-                    field: format!("expect_diverged[{i}]"),
-                    value: format!("{n:?}"),
-                    rule: "must name a controller of this scenario".into(),
-                });
-            }
-        }
-        out.extend(prefix("reference", self.reference.validate()));
-        out.extend(prefix("effects", self.effects.validate(ts, d)));
-        out.extend(prefix("metrics", self.metrics.validate(d)));
-        out
-    }
-}
-
-/// A scenario ready to run: the file's values with its parameter files loaded.
-#[derive(Debug, Clone)]
-pub struct Scenario {
-    /// The file's values.
-    pub file: ScenarioFile,
-    /// Where it was read from (for messages), if from a file.
-    pub path: Option<PathBuf>,
-    /// The plant's parameters (before the mismatch of `[effects]`).
-    pub plant_params: Params,
-    /// Nominal parameters per controller.
-    pub nominal_params: Vec<Params>,
-}
-
-impl ControllerRun {
-    /// Whether the run ended as the scenario expects (completed, or diverged when listed in
-    /// `expect_diverged`).
-    pub fn as_expected(&self, scenario: &ScenarioFile) -> bool {
-        let expect_div = scenario.expect_diverged.contains(&self.name);
-        self.result.status.is_completed() != expect_div
     }
 }
 
@@ -432,144 +133,82 @@ pub struct ControllerRun {
     pub metrics: Metrics,
 }
 
-fn resolve(base: &Path, p: &Path) -> PathBuf {
-    if p.is_absolute() {
-        p.to_path_buf()
-    } else {
-        base.join(p)
+impl ControllerRun {
+    /// Whether the run ended as the scenario expects (completed, or diverged when listed in
+    /// `expect_diverged`).
+    pub fn as_expected(&self, scenario: &Scenario) -> bool {
+        let expect_div = scenario.expect_diverged.contains(&self.name);
+        self.result.status.is_completed() != expect_div
     }
 }
 
 impl Scenario {
-    /// Reads, checks and loads a scenario file and the parameter files it names.
-    pub fn load(path: &Path) -> Result<Scenario, Vec<ConfigError>> {
-        let text = read_text(path).map_err(|e| vec![e])?;
-        Self::from_text(path, &text)
-    }
-
-    /// As [`Scenario::load`], from text (`path` names it and anchors relative paths).
-    pub fn from_text(path: &Path, text: &str) -> Result<Scenario, Vec<ConfigError>> {
-        let file: ScenarioFile =
-            parse_toml(path, text, ScenarioFile::validate).map_err(|e| vec![e])?;
-        Self::with_params(path, Some(text), file)
-    }
-
-    /// Loads the parameter files a checked scenario names (relative to `path`'s folder);
-    /// `text`, the scenario's source if any, locates a missing file's key in the messages.
-    pub fn with_params(
-        path: &Path,
-        text: Option<&str>,
-        file: ScenarioFile,
-    ) -> Result<Scenario, Vec<ConfigError>> {
-        let base = path.parent().unwrap_or(Path::new("."));
-        let mut errors = Vec::new();
-        let map = text.map(crate::config::SourceMap::new);
-        let mut load = |p: &Option<PathBuf>, field: &str, fallback: &Params| -> Params {
-            let Some(p) = p else {
-                return fallback.clone();
-            };
-            let full = resolve(base, p);
-            // A file that cannot be read (missing, not text) is an error of the scenario, at
-            // the line of the key that names it; a file that reads but breaks a rule is an
-            // error of that file, at its own lines.
-            let result = match read_text(&full) {
-                Ok(params_text) => parse_toml(&full, &params_text, Params::validate),
-                Err(e) => {
-                    let (line, column) = map.as_ref().map_or((0, 0), |m| m.locate(field));
-                    Err(ConfigError {
-                        file: path.to_path_buf(),
-                        problems: vec![Problem {
-                            line,
-                            column,
-                            field: field.into(),
-                            message: if full == *p {
-                                format!("parameter file {:?}: {}", p, e.problems[0].message)
-                            } else {
-                                format!(
-                                    "parameter file {:?} (read as {:?}): {}",
-                                    p, full, e.problems[0].message
-                                )
-                            },
-                        }],
-                    })
-                }
-            };
-            result.unwrap_or_else(|e| {
-                errors.push(e);
-                fallback.clone()
-            })
-        };
-        let plant_params = load(&file.plant_params, "plant_params", &Params::default());
-        let nominal = load(&file.nominal_params, "nominal_params", &plant_params);
-        let nominal_params = file
-            .controllers
-            .iter()
-            .enumerate()
-            .map(|(i, c)| {
-                let p = c.nominal_params.clone();
-                load(&p, &format!("controllers[{i}].nominal_params"), &nominal)
-            })
-            .collect();
-        if !errors.is_empty() {
-            return Err(errors);
+    /// A scenario named `name` flying `run`, with no controller yet, the default metrics and
+    /// every output.
+    pub fn new(name: &str, run: Run) -> Scenario {
+        Scenario {
+            name: name.to_string(),
+            description: String::new(),
+            run,
+            controllers: Vec::new(),
+            metrics: MetricsConfig::default(),
+            outputs: Outputs::default(),
+            expect_diverged: Vec::new(),
+            notes: Vec::new(),
         }
-        Ok(Scenario {
-            file,
-            path: Some(path.to_path_buf()),
-            plant_params,
-            nominal_params,
-        })
     }
 
-    /// The plant's model (with the mismatch of `[effects]`, without payload).
-    pub fn plant_model(&self) -> Model {
-        let p = match &self.file.effects.mismatch {
-            Some(m) => m.apply(&self.plant_params),
-            None => self.plant_params.clone(),
-        };
-        Model::new(&p)
+    /// Adds a controller of settings `config` with its nominal model of `nominal`.
+    pub fn controller_config(mut self, config: ControllerConfig, nominal: Params) -> Scenario {
+        self.controllers
+            .push(ScenarioController { config, nominal });
+        self
     }
 
-    /// The closed-loop run this scenario describes: its plant (with the mismatch), reference,
-    /// timing, duration, payload event, effects, limits and initial state.
-    pub fn run_spec(&self) -> Run {
-        let f = &self.file;
-        let payload = f
-            .events
-            .iter()
-            .map(|e| match e {
-                Event::Payload { time, mass } => Payload {
-                    time: *time,
-                    mass: *mass,
-                },
-            })
-            .next();
-        Run::new(self.plant_model())
-            .shared_reference(Arc::from(f.reference.build()))
-            .period(f.timing.control_period)
-            .integrator(f.timing.integrator)
-            .duration(f.duration)
-            .payload_event(payload)
-            .effects(f.effects.clone())
-            .limits(f.limits)
-            .initial(Vector8::from(f.initial.xi), Vector8::from(f.initial.xi_dot))
+    /// The metric windows and bands.
+    pub fn metrics(mut self, metrics: MetricsConfig) -> Scenario {
+        self.metrics = metrics;
+        self
     }
 
-    /// Builds controller `i` of the file with its nominal model.
+    /// Controller period `T_s` (s).
+    pub fn control_period(&self) -> f64 {
+        self.run.control_period()
+    }
+
+    /// Duration (s).
+    pub fn duration(&self) -> f64 {
+        self.run.run_duration()
+    }
+
+    /// Shortens the scenario to about `duration` (s), a whole number of control periods (at
+    /// least one): events, impulses and metric windows beyond the new end are dropped (each
+    /// said in [`Scenario::notes`]), then the run is checked again.
+    pub fn truncate(&mut self, duration: f64) -> Result<(), InvalidRun> {
+        let ts = self.control_period();
+        let d = (duration / ts).round().max(1.0) * ts;
+        self.run = self.run.clone().truncated(d);
+        let before = self.metrics.windows.len();
+        self.metrics.windows.retain(|w| w.end <= d);
+        if self.metrics.windows.len() < before {
+            self.notes.push(format!(
+                "{} metric window(s) ending after the shortened duration {d} s dropped",
+                before - self.metrics.windows.len()
+            ));
+        }
+        self.run.check()
+    }
+
+    /// Builds controller `i` with its nominal model.
     pub fn controller(&self, i: usize) -> Result<Box<dyn Controller>, RunError> {
-        let cfg = self
-            .file
+        let c = self
             .controllers
-            .get(i)
-            .ok_or(RunError::NoSuchController(i))?;
-        let nominal = self
-            .nominal_params
             .get(i)
             .ok_or(RunError::NoSuchController(i))?;
         Ok(build_controller(
-            cfg,
-            nominal,
-            self.file.timing.control_period,
+            &c.config,
+            &c.nominal,
+            self.control_period(),
         )?)
     }
 
@@ -577,7 +216,7 @@ impl Scenario {
     pub fn run_controller(&self, i: usize) -> Result<ControllerRun, RunError> {
         let mut controller = self.controller(i)?;
         let mut run = self.run_with(controller.as_mut())?;
-        run.config = Some(self.file.controllers[i].clone());
+        run.config = Some(self.controllers[i].config.clone());
         Ok(run)
     }
 
@@ -586,12 +225,12 @@ impl Scenario {
     /// metrics. The run is named after [`Controller::name`].
     pub fn run_with(&self, controller: &mut dyn Controller) -> Result<ControllerRun, RunError> {
         controller.reset();
-        let result = self.run_spec().simulate(controller)?;
+        let result = self.run.simulate(controller)?;
         let metrics = metrics::compute(
             &result.trace,
             result.status,
-            self.file.timing.control_period,
-            &self.file.metrics,
+            self.control_period(),
+            &self.metrics,
         );
         Ok(ControllerRun {
             name: controller.name().to_string(),
@@ -603,7 +242,7 @@ impl Scenario {
 
     /// Runs every controller (in parallel), in the order of the file.
     pub fn run_all(&self) -> Result<Vec<ControllerRun>, RunError> {
-        (0..self.file.controllers.len())
+        (0..self.controllers.len())
             .into_par_iter()
             .map(|i| self.run_controller(i))
             .collect()

@@ -230,3 +230,79 @@ fn a_singular_plant_ends_the_run_with_the_typed_reason() {
         .expect("valid");
     assert!(ok.status.is_completed());
 }
+
+#[test]
+fn a_campaign_in_code_with_a_user_controller_is_reproducible_and_ordered() {
+    use rand::Rng;
+    use uam_sim::campaign::{Campaign, Case, CaseStatus, InvalidCase, RUN_METRICS};
+    use uam_sim::Scenario;
+    let params = Params::default();
+    let build = |i: usize, rng: &mut rand_chacha::ChaCha8Rng| -> Result<Case, InvalidCase> {
+        let mass: f64 = rng.random_range(0.0..0.03);
+        let values = vec![format!("{mass}")];
+        if i == 2 {
+            // A case that breaks a rule is recorded, not run.
+            return Err(InvalidCase {
+                values,
+                reason: "case 2 is refused by the test".into(),
+            });
+        }
+        let run = Run::new(Model::new(&params))
+            .duration(1.0)
+            .payload(0.5, mass);
+        let scenario = Scenario::new("sweep", run).controller_config(
+            ControllerConfig::new("NTSTW", LawKind::Ntstw),
+            params.clone(),
+        );
+        let hover = params.total_mass() * params.gravity / 4.0;
+        Ok(Case::new(scenario, values).with_controller(Box::new(Hover { thrust: hover })))
+    };
+    let campaign = Campaign::new(4, 3, vec!["NTSTW".into(), "hover".into()]);
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| campaign.run_with(build));
+    let two = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap()
+        .install(|| campaign.run_with(build));
+    assert_eq!(one.len(), 8);
+    // (Debug text: NaN metrics of the invalid case compare equal as text, not as f64.)
+    assert_eq!(
+        format!("{one:?}"),
+        format!("{two:?}"),
+        "records depend on the thread count"
+    );
+    for (k, r) in one.iter().enumerate() {
+        assert_eq!(r.run, k / 2);
+        assert_eq!(r.controller, ["NTSTW", "hover"][k % 2]);
+        assert_eq!(r.metrics.len(), RUN_METRICS.len());
+        if r.run == 2 {
+            assert_eq!(r.status, CaseStatus::Invalid);
+            assert!(r.reason.contains("refused"));
+        } else {
+            assert_eq!(
+                r.status,
+                CaseStatus::Completed,
+                "{}: {}",
+                r.controller,
+                r.reason
+            );
+            assert!(r.metrics[0].is_finite());
+        }
+    }
+    // The sampled values come from each case's own generator: the same for both controllers
+    // of a case, different between cases.
+    assert_eq!(one[0].values, one[1].values);
+    assert_ne!(one[0].values, one[2].values);
+    // Open-loop hover thrust drifts; NTSTW holds the reference better.
+    assert!(one[0].metrics[0] < one[1].metrics[0]);
+    // Shards cover the cases once.
+    let parts: Vec<_> = (1..=3).map(|k| campaign.shard_range(k, 3)).collect();
+    assert_eq!(parts.first().unwrap().start, 0);
+    assert_eq!(parts.last().unwrap().end, 4);
+    assert!(parts.windows(2).all(|w| w[0].end == w[1].start));
+    assert_eq!(campaign.shard_range(0, 3), 0..0);
+}

@@ -2,7 +2,8 @@
 //! controller with the recorded fields filled in (the full 1000-case campaign is run by
 //! `uam campaign`, not by the test suite).
 use std::path::Path;
-use uam_sim::campaign::{Campaign, RUN_METRICS};
+use uam_config::CampaignPlan;
+use uam_sim::campaign::RUN_METRICS;
 
 #[test]
 fn shipped_campaigns_load_and_run_one_case() {
@@ -16,7 +17,7 @@ fn shipped_campaigns_load_and_run_one_case() {
         if path.extension().is_none_or(|e| e != "toml") || !is_campaign {
             continue; // base scenarios live beside the campaigns
         }
-        let c = Campaign::load(&path).unwrap_or_else(|e| panic!("{}: {e:?}", path.display()));
+        let c = CampaignPlan::load(&path).unwrap_or_else(|e| panic!("{}: {e:?}", path.display()));
         assert!(c.file.runs >= 1);
         let records = c.run_cases(0..1, &|| {});
         assert_eq!(records.len(), c.controllers.len(), "{}", path.display());
@@ -51,7 +52,7 @@ fn shipped_campaigns_load_and_run_one_case() {
 #[test]
 fn paper_robustness_is_the_issue_s_campaign() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../campaigns/paper-robustness.toml");
-    let c = Campaign::load(&path).expect("loads");
+    let c = CampaignPlan::load(&path).expect("loads");
     assert!(c.file.runs >= 1000);
     for name in ["NTSTW", "ANTSTW", "PD", "TSM"] {
         assert!(c.controllers.iter().any(|n| n == name), "{name} missing");

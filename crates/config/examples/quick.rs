@@ -3,7 +3,7 @@ fn main() {
     let path = std::env::args()
         .nth(1)
         .unwrap_or("scenarios/paper-payload.toml".into());
-    let sc = match uam_sim::scenario::Scenario::load(std::path::Path::new(&path)) {
+    let sc = match uam_config::ScenarioFile::load(std::path::Path::new(&path)) {
         Ok(s) => s,
         Err(es) => {
             for e in es {

@@ -32,6 +32,7 @@ use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
+use uam_config::ScenarioFile;
 use uam_control::{
     build_controller, Command, ControlOutput, Controller, ControllerConfig, LawKind,
     ReferenceSample,
@@ -152,7 +153,7 @@ fn thrust_step(m: &Model, extra: f64, t_step: f64) -> impl Fn(f64) -> Command + 
 }
 
 fn scenario(text: &str) -> Scenario {
-    Scenario::from_text(Path::new("effects_test.toml"), text).unwrap_or_else(|es| {
+    ScenarioFile::from_text(Path::new("effects_test.toml"), text).unwrap_or_else(|es| {
         let m: Vec<String> = es.iter().map(|e| e.to_string()).collect();
         panic!("test scenario does not load:\n{}", m.join(""))
     })
@@ -310,7 +311,7 @@ fn constant_wind_tilts_the_thrust_by_atan_f_over_mg() {
             f[0], f[1]
         ),
     );
-    let m = sc.plant_model();
+    let m = sc.run.plant().clone();
     let mg = m.total_mass() * m.gravity();
     for (i, name) in [(0, "PD"), (1, "NTSTW")] {
         let r = sc.run_controller(i).expect("the scenario runs");
@@ -447,7 +448,7 @@ fn sinusoidal_wind_moves_the_vehicle_at_the_forcing_frequency() {
     let at = |f: f64| amplitude_at(&x, f);
     let (a1, a_half, a2, a3) = (at(fr), at(0.5 * fr), at(2.0 * fr), at(3.0 * fr));
     // PD loop x/F = 1 / (m (K_p - w^2 + j K_d w)) (attitude loop taken as instantaneous).
-    let m = sc.plant_model().total_mass();
+    let m = sc.run.plant().clone().total_mass();
     let w = 2.0 * std::f64::consts::PI * fr;
     let (kp, kd) = (
         uam_control::config::DEFAULT_PD_KP[0],
@@ -911,8 +912,8 @@ fn mismatch_scales_exactly_the_named_fields() {
 #[test]
 fn mismatched_plant_needs_its_own_weight_in_thrust() {
     let sc = hold(15.0, "mismatch = { base_mass = 1.2, link_mass = 1.5 }");
-    let plant = sc.plant_model();
-    let nominal = Model::new(&sc.nominal_params[1]);
+    let plant = sc.run.plant().clone();
+    let nominal = Model::new(&sc.controllers[1].nominal);
     let (wp, wn) = (
         plant.total_mass() * plant.gravity(),
         nominal.total_mass() * nominal.gravity(),

@@ -4,7 +4,7 @@ fn main() {
     let path = std::env::args()
         .nth(1)
         .unwrap_or("scenarios/paper-free.toml".into());
-    let sc = uam_sim::scenario::Scenario::load(std::path::Path::new(&path)).expect("scenario");
+    let sc = uam_config::ScenarioFile::load(std::path::Path::new(&path)).expect("scenario");
     let mut best = f64::INFINITY;
     let reps: usize = std::env::var("UAM_REPS")
         .ok()

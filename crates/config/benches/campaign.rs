@@ -19,14 +19,14 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Duration;
-use uam_sim::campaign::Campaign;
+use uam_config::CampaignPlan;
 
 const CASES: usize = 8;
 
 /// The shipped campaign restricted to its first controller.
-fn paper_robustness_one_controller() -> Campaign {
+fn paper_robustness_one_controller() -> CampaignPlan {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../campaigns/paper-robustness.toml");
-    let mut c = Campaign::load(&path).unwrap_or_else(|es| {
+    let mut c = CampaignPlan::load(&path).unwrap_or_else(|es| {
         let m: Vec<String> = es.iter().map(|e| e.to_string()).collect();
         panic!("{}", m.join(""))
     });
@@ -80,14 +80,14 @@ fn bench_campaign(c: &mut Criterion) {
 
 fn bench_paper_free_batch(c: &mut Criterion) {
     use rayon::prelude::*;
-    use uam_sim::scenario::Scenario;
+    use uam_config::ScenarioFile;
     const RUNS: usize = 16;
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-free.toml");
-    let sc = Scenario::load(&path).unwrap_or_else(|es| {
+    let sc = ScenarioFile::load(&path).unwrap_or_else(|es| {
         let m: Vec<String> = es.iter().map(|e| e.to_string()).collect();
         panic!("{}", m.join(""))
     });
-    assert_eq!(sc.file.duration, 60.0);
+    assert_eq!(sc.duration(), 60.0);
     assert!(sc
         .run_controller(0)
         .expect("the scenario runs")

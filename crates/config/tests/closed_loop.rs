@@ -22,6 +22,7 @@
 //! tilt set-points).
 
 use std::path::Path;
+use uam_config::ScenarioFile;
 use uam_control::{build_controller, Controller, ReferenceSample};
 use uam_model::Vector8;
 use uam_sim::reference::{Paper, Trajectory};
@@ -30,7 +31,7 @@ use uam_sim::trace::Trace;
 
 /// A scenario from TOML text (anchored at a made-up path: no file is read).
 fn scenario(text: &str) -> Scenario {
-    match Scenario::from_text(Path::new("closed_loop_test.toml"), text) {
+    match ScenarioFile::from_text(Path::new("closed_loop_test.toml"), text) {
         Ok(s) => s,
         Err(es) => {
             let msgs: Vec<String> = es.iter().map(|e| e.to_string()).collect();
@@ -324,10 +325,10 @@ fn replay_outputs(
     nominal: &uam_model::Params,
     run: &ControllerRun,
 ) -> Option<(usize, &'static str)> {
-    let cfg = &sc.file.controllers[i];
-    let mut c: Box<dyn Controller> = build_controller(cfg, nominal, sc.file.timing.control_period)
-        .expect("valid controller settings");
-    let reference = sc.file.reference.build();
+    let cfg = &sc.controllers[i].config;
+    let mut c: Box<dyn Controller> =
+        build_controller(cfg, nominal, sc.control_period()).expect("valid controller settings");
+    let reference = sc.run.trajectory();
     let tr = &run.result.trace;
     for k in 0..tr.len() {
         let xi = Vector8::from(tr.xi[k]);
@@ -371,9 +372,10 @@ fn controllers_never_see_the_payload() {
             // A controller built afresh from the nominal parameters, stepped on the recorded
             // states and references, gives the recorded outputs bit for bit: before and
             // after the payload, so nothing in the loop told the controller about it.
-            let nominal = &sc.nominal_params[i];
+            let nominal = &sc.controllers[i].nominal;
             assert_eq!(
-                nominal, &sc.plant_params,
+                nominal,
+                sc.run.plant().params(),
                 "nominal = plant's parameters (the payload is not a parameter)"
             );
             if let Some((k, field)) = replay_outputs(&sc, i, nominal, run) {
@@ -446,7 +448,9 @@ law = "antstw"
     }
     // The seed matters (so the effects were really drawn from it).
     let mut other = sc.clone();
-    other.file.effects.seed = 8;
+    let mut effects = other.run.effects_config().clone();
+    effects.seed = 8;
+    other.run = other.run.clone().effects(effects);
     let third = other.run_controller(0).expect("the scenario runs");
     assert!(
         third.result.trace.xi != first[0].result.trace.xi,

@@ -313,11 +313,28 @@ where
     T: DeserializeOwned,
     V: FnOnce(&T) -> Vec<FieldError>,
 {
+    parse_toml_prepared(file, text, |_, _| {}, validate)
+}
+
+/// As [`parse_toml`], with a step between parsing and checking: `prepare` may adjust the
+/// value knowing which keys the text sets (e.g. drop defaults that do not apply).
+pub fn parse_toml_prepared<T, P, V>(
+    file: &Path,
+    text: &str,
+    prepare: P,
+    validate: V,
+) -> Result<T, ConfigError>
+where
+    T: DeserializeOwned,
+    P: FnOnce(&mut T, &SourceMap),
+    V: FnOnce(&T) -> Vec<FieldError>,
+{
     let map = SourceMap::new(text);
-    let value: T = toml::from_str(text).map_err(|e| ConfigError {
+    let mut value: T = toml::from_str(text).map_err(|e| ConfigError {
         file: file.to_path_buf(),
         problems: vec![serde_problem(&map, &e)],
     })?;
+    prepare(&mut value, &map);
     let errors = validate(&value);
     if errors.is_empty() {
         Ok(value)

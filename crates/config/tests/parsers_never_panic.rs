@@ -10,11 +10,11 @@
 
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
+use uam_config::inputs::parse_inputs;
+use uam_config::parse_toml;
+use uam_config::ScenarioFile;
 use uam_control::build_controller;
 use uam_model::Params;
-use uam_sim::config::parse_toml;
-use uam_sim::replay::parse_inputs;
-use uam_sim::scenario::ScenarioFile;
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")

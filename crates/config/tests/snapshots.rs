@@ -23,10 +23,11 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use uam_config::ScenarioFile;
 use uam_control::LawKind;
 use uam_sim::metrics::Metrics;
 use uam_sim::run::RunStatus;
-use uam_sim::scenario::{ControllerRun, Scenario};
+use uam_sim::scenario::ControllerRun;
 
 /// Environment variable that makes the tests rewrite the snapshot files.
 const UPDATE_VAR: &str = "UAM_UPDATE_SNAPSHOTS";
@@ -246,12 +247,13 @@ fn check_scenario(scenario: &str) {
     let path = repo_root()
         .join("scenarios")
         .join(format!("{scenario}.toml"));
-    let sc = Scenario::load(&path).unwrap_or_else(|es| {
+    let sc = ScenarioFile::load(&path).unwrap_or_else(|es| {
         let m: Vec<String> = es.iter().map(|e| e.to_string()).collect();
         panic!("{}", m.join(""))
     });
     assert_eq!(
-        sc.file.duration, 60.0,
+        sc.duration(),
+        60.0,
         "{scenario}: snapshots are of full runs"
     );
     let runs: Vec<(String, ControllerSnapshot)> = sc

@@ -9,25 +9,28 @@ use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Duration;
+use uam_config::ScenarioFile;
 use uam_control::{ActuationMode, LawKind};
 use uam_sim::scenario::Scenario;
 use uam_sim::IntegratorKind;
 
 fn paper_free() -> Scenario {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-free.toml");
-    let sc = Scenario::load(&path).unwrap_or_else(|es| {
+    let sc = ScenarioFile::load(&path).unwrap_or_else(|es| {
         let m: Vec<String> = es.iter().map(|e| e.to_string()).collect();
         panic!("{}", m.join(""))
     });
     // What is measured: the settings the target is stated for.
-    let f = &sc.file;
-    assert_eq!(f.duration, 60.0);
-    assert_eq!(f.timing.control_period, 0.01);
-    assert_eq!(f.timing.integrator, IntegratorKind::Rk4 { step: 0.001 });
-    assert!(f.events.is_empty());
+    assert_eq!(sc.duration(), 60.0);
+    assert_eq!(sc.control_period(), 0.01);
+    assert_eq!(
+        sc.run.integrator_kind(),
+        IntegratorKind::Rk4 { step: 0.001 }
+    );
+    assert!(sc.run.payload_at().is_none());
     for (i, law) in [(0, LawKind::Ntstw), (1, LawKind::Antstw)] {
-        assert_eq!(f.controllers[i].law, law);
-        assert_eq!(f.controllers[i].actuation, ActuationMode::Rotors);
+        assert_eq!(sc.controllers[i].config.law, law);
+        assert_eq!(sc.controllers[i].config.actuation, ActuationMode::Rotors);
     }
     sc
 }

@@ -1,0 +1,621 @@
+//! Monte Carlo campaigns: a base scenario, distributions over any of its values, N cases,
+//! every controller on the same N cases.
+//!
+//! One mechanism for every varied quantity: a variation names a dotted path into the base
+//! scenario's TOML (`events[0].mass`, `effects.mismatch.base_mass`, `effects.wind[1].sigma[0]`,
+//! `initial.xi[2]`, `effects.rotor_lag`, ...), and each case is the base document with the
+//! sampled values written at those paths, then read and checked like any scenario file.
+//!
+//! Reproducibility: case `i` draws from `ChaCha8Rng::seed_from_u64(run_seed(seed, i))`,
+//! whatever the number of threads or the shard that runs it; its `effects.seed` (gusts,
+//! noise, jitter) is drawn from the same generator unless a variation sets it.
+
+use crate::scenario::{Event, ScenarioFile};
+use crate::source::{parse_toml, read_text, ConfigError, Problem, SourceMap};
+use rand::{Rng, RngCore};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use uam_control::ControllerConfig;
+use uam_model::FieldError;
+use uam_sim::campaign::{fmt_f64, Campaign, Case, InvalidCase, RunRecord};
+use uam_sim::metrics::Window;
+use uam_sim::Scenario;
+
+/// A distribution of one varied value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Distribution {
+    /// Uniform on `[low, high]`.
+    Uniform {
+        /// Lower end.
+        low: f64,
+        /// Upper end.
+        high: f64,
+    },
+    /// Normal `N(mean, std^2)`, clipped to `[min, max]` when given.
+    Normal {
+        /// Mean.
+        mean: f64,
+        /// Standard deviation.
+        std: f64,
+        /// Lower clip.
+        #[serde(default)]
+        min: Option<f64>,
+        /// Upper clip.
+        #[serde(default)]
+        max: Option<f64>,
+    },
+    /// One of the given values (numbers, strings, booleans, tables...), equally likely.
+    Choice {
+        /// The values.
+        values: Vec<toml::Value>,
+    },
+}
+
+impl Distribution {
+    fn sample(&self, rng: &mut ChaCha8Rng) -> toml::Value {
+        match self {
+            Distribution::Uniform { low, high } => {
+                let u: f64 = rng.random();
+                toml::Value::Float(low + (high - low) * u)
+            }
+            Distribution::Normal {
+                mean,
+                std,
+                min,
+                max,
+            } => {
+                let w: f64 = rng.sample(StandardNormal);
+                let mut v = mean + std * w;
+                if let Some(a) = min {
+                    v = v.max(*a);
+                }
+                if let Some(b) = max {
+                    v = v.min(*b);
+                }
+                toml::Value::Float(v)
+            }
+            Distribution::Choice { values } => {
+                let k = rng.random_range(0..values.len());
+                values[k].clone()
+            }
+        }
+    }
+
+    /// A representative value (for checking the target at load time).
+    fn typical(&self) -> toml::Value {
+        match self {
+            Distribution::Uniform { low, high } => toml::Value::Float(0.5 * (low + high)),
+            Distribution::Normal { mean, .. } => toml::Value::Float(*mean),
+            Distribution::Choice { values } => {
+                values.first().cloned().unwrap_or(toml::Value::Float(0.0))
+            }
+        }
+    }
+
+    fn validate(&self) -> Vec<FieldError> {
+        let mut out = Vec::new();
+        let mut bad = |f: &str, v: String, r: &str| {
+            out.push(FieldError {
+                field: f.into(),
+                value: v,
+                rule: r.into(),
+            })
+        };
+        match self {
+            Distribution::Uniform { low, high } => {
+                if !(low.is_finite() && high.is_finite() && low <= high) {
+                    bad(
+                        "dist",
+                        format!("[{low}, {high}]"),
+                        "uniform needs finite low <= high",
+                    );
+                }
+            }
+            Distribution::Normal {
+                mean,
+                std,
+                min,
+                max,
+            } => {
+                if !(mean.is_finite() && std.is_finite() && *std >= 0.0) {
+                    bad(
+                        "dist.std",
+                        format!("{std}"),
+                        "normal needs a finite mean and std >= 0",
+                    );
+                }
+                if let (Some(a), Some(b)) = (min, max) {
+                    if !(a <= b) {
+                        bad("dist.min", format!("{a}"), "must be <= max");
+                    }
+                }
+            }
+            Distribution::Choice { values } => {
+                if values.is_empty() {
+                    bad(
+                        "dist.values",
+                        "[]".into(),
+                        "choice needs at least one value",
+                    );
+                }
+            }
+        }
+        out
+    }
+}
+
+/// One varied value: where, and how it is distributed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Variation {
+    /// Dotted path into the base scenario, e.g. `events[0].mass`.
+    pub target: String,
+    /// Its distribution.
+    pub dist: Distribution,
+}
+
+/// A campaign file as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CampaignFile {
+    /// Short name (the output folder).
+    pub name: String,
+    /// What the campaign asks.
+    #[serde(default)]
+    pub description: String,
+    /// The base scenario, relative to the campaign file.
+    pub base: PathBuf,
+    /// Number of cases; every controller runs every case.
+    pub runs: usize,
+    /// Campaign seed.
+    #[serde(default)]
+    pub seed: u64,
+    /// Controllers to compare (default: the base scenario's).
+    #[serde(default)]
+    pub controllers: Option<Vec<ControllerConfig>>,
+    /// The varied values.
+    #[serde(default)]
+    pub vary: Vec<Variation>,
+    /// Sampling period of the tracking-error envelope (s).
+    #[serde(default = "default_envelope_period")]
+    pub envelope_period: f64,
+    /// Length of the window after the payload's attachment (s) for the `*_payload` metrics.
+    #[serde(default = "default_payload_window")]
+    pub payload_window: f64,
+    /// Start of the `steady` window (s), after the take-off transient.
+    #[serde(default = "default_steady_from")]
+    pub steady_from: f64,
+}
+
+fn default_envelope_period() -> f64 {
+    0.25
+}
+fn default_payload_window() -> f64 {
+    10.0
+}
+fn default_steady_from() -> f64 {
+    10.0
+}
+
+/// A path segment of a variation's target.
+enum Seg {
+    Key(String),
+    Index(usize),
+}
+
+fn parse_target(t: &str) -> Option<Vec<Seg>> {
+    let mut out = Vec::new();
+    for part in t.split('.') {
+        let (key, mut rest) = match part.find('[') {
+            Some(b) => (&part[..b], &part[b..]),
+            None => (part, ""),
+        };
+        if key.is_empty()
+            || !key
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
+            return None;
+        }
+        out.push(Seg::Key(key.to_string()));
+        while !rest.is_empty() {
+            let inner = rest.strip_prefix('[')?;
+            let end = inner.find(']')?;
+            out.push(Seg::Index(inner[..end].parse().ok()?));
+            rest = &inner[end + 1..];
+        }
+    }
+    Some(out)
+}
+
+/// Writes `value` at `target` in `doc`, creating missing tables on the way (not array
+/// elements). Errors say what is missing.
+pub fn set_path(doc: &mut toml::Table, target: &str, value: toml::Value) -> Result<(), String> {
+    let segs = parse_target(target)
+        .ok_or_else(|| format!("`{target}` is not a dotted path like `a.b[0].c`"))?;
+    let mut table: Option<&mut toml::Table> = Some(doc);
+    let mut cur: Option<&mut toml::Value> = None;
+    for (n, seg) in segs.iter().enumerate() {
+        let last = n + 1 == segs.len();
+        match seg {
+            Seg::Key(k) => {
+                let t = match (table.take(), cur.take()) {
+                    (Some(t), _) => t,
+                    (None, Some(v)) => v.as_table_mut().ok_or_else(|| {
+                        format!("`{target}`: the part before `{k}` is not a table")
+                    })?,
+                    (None, None) => unreachable!("one of them is always set"),
+                };
+                if last {
+                    t.insert(k.clone(), value);
+                    return Ok(());
+                }
+                if !t.contains_key(k) {
+                    if matches!(segs[n + 1], Seg::Index(_)) {
+                        return Err(format!("`{target}`: the base scenario has no array `{k}`"));
+                    }
+                    t.insert(k.clone(), toml::Value::Table(toml::Table::new()));
+                }
+                cur = t.get_mut(k);
+            }
+            Seg::Index(i) => {
+                let v = cur.take().expect("an index always follows a key");
+                let a = v.as_array_mut().ok_or_else(|| {
+                    format!("`{target}`: [{i}] applied to something that is not an array")
+                })?;
+                let len = a.len();
+                let el = a.get_mut(*i).ok_or_else(|| {
+                    format!("`{target}`: index {i} is beyond the array's {len} elements")
+                })?;
+                if last {
+                    *el = value;
+                    return Ok(());
+                }
+                cur = Some(el);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A campaign file read and checked, with its base scenario: ready to run.
+#[derive(Debug, Clone)]
+pub struct CampaignPlan {
+    /// The file's values.
+    pub file: CampaignFile,
+    /// Where the campaign file is.
+    pub path: PathBuf,
+    /// Path of the base scenario.
+    pub base_path: PathBuf,
+    /// The base scenario as a TOML table (with the campaign's controllers, if any).
+    pub base: toml::Table,
+    /// Names of the controllers, in order.
+    pub controllers: Vec<String>,
+    /// Hash of the campaign's and the base scenario's text: shards must agree on it.
+    pub fingerprint: String,
+}
+
+/// FNV-1a, 64 bits: a stable fingerprint of texts (not for security).
+pub(crate) fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf29ce484222325;
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    h
+}
+
+/// A problem in a campaign file, located like any config error.
+fn campaign_error(path: &Path, text: &str, errs: Vec<FieldError>) -> ConfigError {
+    let map = SourceMap::new(text);
+    ConfigError {
+        file: path.to_path_buf(),
+        problems: map.problems(&errs),
+    }
+}
+
+fn value_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        toml::Value::Float(f) => fmt_f64(*f),
+        other => other.to_string(),
+    }
+}
+
+impl CampaignFile {
+    /// Rules of the campaign's own values.
+    pub fn validate(&self) -> Vec<FieldError> {
+        let mut out = Vec::new();
+        if self.name.trim().is_empty() || self.name.contains(['/', '\\']) {
+            out.push(FieldError {
+                field: "name".into(),
+                value: format!("{:?}", self.name),
+                rule: "must be a non-empty name without path separators".into(),
+            });
+        }
+        if self.runs == 0 {
+            out.push(FieldError {
+                field: "runs".into(),
+                value: "0".into(),
+                rule: "must be at least 1".into(),
+            });
+        }
+        for (name, v) in [
+            ("envelope_period", self.envelope_period),
+            ("payload_window", self.payload_window),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                out.push(FieldError {
+                    field: name.into(),
+                    value: format!("{v}"),
+                    rule: "must be a finite number > 0 (s)".into(),
+                });
+            }
+        }
+        if !(self.steady_from.is_finite() && self.steady_from >= 0.0) {
+            out.push(FieldError {
+                field: "steady_from".into(),
+                value: format!("{}", self.steady_from),
+                rule: "must be a finite number >= 0 (s)".into(),
+            });
+        }
+        if let Some(cs) = &self.controllers {
+            if cs.is_empty() {
+                out.push(FieldError {
+                    field: "controllers".into(),
+                    value: "[]".into(),
+                    rule: "needs at least one controller".into(),
+                });
+            }
+            for (i, c) in cs.iter().enumerate() {
+                for mut e in c.validate() {
+                    e.field = format!("controllers[{i}].{}", e.field);
+                    out.push(e);
+                }
+            }
+        }
+        for (i, v) in self.vary.iter().enumerate() {
+            if parse_target(&v.target).is_none() {
+                out.push(FieldError {
+                    field: format!("vary[{i}].target"),
+                    value: format!("{:?}", v.target),
+                    rule: "must be a dotted path into the base scenario, like `events[0].mass`"
+                        .into(),
+                });
+            }
+            for mut e in v.dist.validate() {
+                e.field = format!("vary[{i}].{}", e.field);
+                out.push(e);
+            }
+            if self.vary[..i].iter().any(|o| o.target == v.target) {
+                out.push(FieldError {
+                    field: format!("vary[{i}].target"),
+                    value: format!("{:?}", v.target),
+                    rule: "each target may be varied once".into(),
+                });
+            }
+        }
+        out
+    }
+}
+
+/// Builds the scenario of one case from the base document and sampled values.
+fn case_scenario(
+    base: &toml::Table,
+    base_path: &Path,
+    values: &[(String, toml::Value)],
+    payload_window: f64,
+    steady_from: f64,
+) -> Result<Scenario, String> {
+    let mut doc = base.clone();
+    for (t, v) in values {
+        set_path(&mut doc, t, v.clone())?;
+    }
+    let file: ScenarioFile = toml::Value::Table(doc)
+        .try_into()
+        .map_err(|e: toml::de::Error| e.message().trim().to_string())?;
+    let errs = file.validate();
+    if !errs.is_empty() {
+        let list: Vec<String> = errs.iter().map(|e| e.to_string()).collect();
+        return Err(list.join("; "));
+    }
+    let events = file.events.clone();
+    let mut sc = file.with_params(base_path, None).map_err(|es| {
+        es.iter()
+            .map(|e| e.to_string().trim().to_string())
+            .collect::<Vec<_>>()
+            .join("; ")
+    })?;
+    // The campaign's windows: after the take-off, and after the payload of this case.
+    let d = sc.duration();
+    let mut windows = vec![Window {
+        name: "steady".into(),
+        start: steady_from.min(d * 0.5),
+        end: d,
+    }];
+    if let Some(tp) = events
+        .iter()
+        .map(|e| match e {
+            Event::Payload { time, .. } => *time,
+        })
+        .next()
+    {
+        if tp < d {
+            windows.push(Window {
+                name: "payload".into(),
+                start: tp,
+                end: (tp + payload_window).min(d),
+            });
+        }
+    }
+    sc.metrics.windows = windows;
+    Ok(sc)
+}
+
+impl CampaignPlan {
+    /// Reads and checks a campaign file and its base scenario; also checks every variation
+    /// once with a typical value, so that a bad target is reported before anything runs.
+    pub fn load(path: &Path) -> Result<CampaignPlan, Vec<ConfigError>> {
+        let text = read_text(path).map_err(|e| vec![e])?;
+        let file: CampaignFile =
+            parse_toml(path, &text, CampaignFile::validate).map_err(|e| vec![e])?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let base_path = if file.base.is_absolute() {
+            file.base.clone()
+        } else {
+            dir.join(&file.base)
+        };
+        let base_text = read_text(&base_path).map_err(|e| {
+            let (line, column) = SourceMap::new(&text).locate("base");
+            vec![ConfigError {
+                file: path.to_path_buf(),
+                problems: vec![Problem {
+                    line,
+                    column,
+                    field: "base".into(),
+                    message: format!("{}: {}", base_path.display(), e.problems[0].message),
+                }],
+            }]
+        })?;
+        // The base must be a valid scenario on its own.
+        let base_sc = ScenarioFile::from_text(&base_path, &base_text)?;
+        let mut base: toml::Table = toml::from_str(&base_text)
+            .map_err(|e| vec![ConfigError::whole_file(&base_path, e.message().to_string())])?;
+        let controllers: Vec<String> = match &file.controllers {
+            Some(cs) => {
+                let v = toml::Value::try_from(cs)
+                    .map_err(|e| vec![ConfigError::whole_file(path, e.to_string())])?;
+                base.insert("controllers".into(), v);
+                cs.iter().map(|c| c.name.clone()).collect()
+            }
+            None => base_sc
+                .controllers
+                .iter()
+                .map(|c| c.config.name.clone())
+                .collect(),
+        };
+        let mut errs = Vec::new();
+        for (i, v) in file.vary.iter().enumerate() {
+            let vals = vec![(v.target.clone(), v.dist.typical())];
+            if let Err(why) = case_scenario(
+                &base,
+                &base_path,
+                &vals,
+                file.payload_window,
+                file.steady_from,
+            ) {
+                errs.push(FieldError {
+                    field: format!("vary[{i}].target"),
+                    value: format!("{:?} = {}", v.target, value_text(&v.dist.typical())),
+                    rule: format!("does not give a valid scenario: {why}"),
+                });
+            }
+        }
+        if !errs.is_empty() {
+            return Err(vec![campaign_error(path, &text, errs)]);
+        }
+        let fingerprint = format!(
+            "{:016x}",
+            fnv1a(format!("{text}\u{0}{base_text}").as_bytes())
+        );
+        Ok(CampaignPlan {
+            file,
+            path: path.to_path_buf(),
+            base_path,
+            base,
+            controllers,
+            fingerprint,
+        })
+    }
+
+    /// The sampled values of case `i`, and the seed of its effects.
+    pub fn sample(&self, i: usize) -> Vec<(String, toml::Value)> {
+        self.sample_with(&mut self.runner().case_rng(i))
+    }
+
+    /// The sampled values drawn from a case's generator, and the seed of its effects.
+    fn sample_with(&self, rng: &mut ChaCha8Rng) -> Vec<(String, toml::Value)> {
+        let rng = &mut *rng;
+        let mut values: Vec<(String, toml::Value)> = self
+            .file
+            .vary
+            .iter()
+            .map(|v| (v.target.clone(), v.dist.sample(rng)))
+            .collect();
+        if !self.file.vary.iter().any(|v| v.target == "effects.seed") {
+            // A TOML integer is an i64: keep the seed in its range.
+            let s = (rng.next_u64() >> 1) as i64;
+            values.push(("effects.seed".into(), toml::Value::Integer(s)));
+        }
+        values
+    }
+
+    /// The typed campaign this file describes (cases, seed, controllers, envelope).
+    pub fn runner(&self) -> Campaign {
+        Campaign::new(self.file.runs, self.file.seed, self.controllers.clone())
+            .envelope_period(self.file.envelope_period)
+    }
+
+    /// Case `i` drawn from its generator `rng`: the base scenario with the sampled values
+    /// written at their paths, read and checked like any scenario file.
+    pub fn case(&self, i: usize, rng: &mut ChaCha8Rng) -> Result<Case, InvalidCase> {
+        let _ = i;
+        let values = self.sample_with(rng);
+        let shown: Vec<String> = values
+            .iter()
+            .take(self.file.vary.len())
+            .map(|(_, v)| value_text(v))
+            .collect();
+        let f = &self.file;
+        match case_scenario(
+            &self.base,
+            &self.base_path,
+            &values,
+            f.payload_window,
+            f.steady_from,
+        ) {
+            Ok(sc) => Ok(Case::new(sc, shown)),
+            Err(reason) => Err(InvalidCase {
+                values: shown,
+                reason,
+            }),
+        }
+    }
+
+    /// The runs of the cases `range`, every controller on each, in parallel on the current
+    /// rayon pool ([`Campaign::run_range_with`]). `progress` is called once per finished
+    /// run. Records come in order of (case, controller), whatever the number of threads.
+    pub fn run_cases(
+        &self,
+        range: std::ops::Range<usize>,
+        progress: &(dyn Fn() + Sync),
+    ) -> Vec<RunRecord> {
+        self.runner()
+            .run_range_with(range, |i, rng| self.case(i, rng), progress)
+    }
+
+    /// Cases of shard `k` of `n` (1-based `k`): a contiguous slice of `0..runs`.
+    pub fn shard_range(&self, k: usize, n: usize) -> std::ops::Range<usize> {
+        self.runner().shard_range(k, n)
+    }
+
+    /// Names of the varied values (the columns of `runs.csv` after `run, controller`).
+    pub fn value_names(&self) -> Vec<String> {
+        self.file.vary.iter().map(|v| v.target.clone()).collect()
+    }
+
+    /// Times of the envelope samples (s).
+    pub fn envelope_times(&self, n: usize) -> Vec<f64> {
+        let ts = self
+            .base
+            .get("timing")
+            .and_then(|t| t.get("control_period"))
+            .and_then(|v| v.as_float())
+            .unwrap_or(0.01);
+        let every = (self.file.envelope_period / ts).round().max(1.0);
+        (0..n).map(|k| k as f64 * every * ts).collect()
+    }
+}

@@ -1,0 +1,41 @@
+//! # uam-config
+//!
+//! Every file format of `uam`, and loading files into the typed objects of `uam-sim`:
+//!
+//! - [`source`]: reading TOML with errors located by file, line, column and field
+//!   ([`ConfigError`], [`Problem`], [`SourceMap`]), and parameter files ([`load_params`]);
+//! - [`scenario`]: scenario files ([`ScenarioFile`]), their rules, and
+//!   [`ScenarioFile::load`] into a [`uam_sim::Scenario`];
+//! - [`campaign`]: campaign files ([`CampaignFile`]), variations at dotted paths of the base
+//!   scenario, and [`CampaignPlan`], whose cases run on [`uam_sim::campaign::Campaign`];
+//! - [`inputs`]: the inputs CSV of an open-loop replay.
+//!
+//! ```
+//! use std::path::Path;
+//! use uam_config::ScenarioFile;
+//!
+//! let text = r#"
+//! name = "short-hover"
+//! duration = 2.0
+//! reference = { kind = "paper" }
+//! [[controllers]]
+//! name = "NTSTW"
+//! law = "ntstw"
+//! "#;
+//! let scenario = ScenarioFile::from_text(Path::new("short.toml"), text).expect("a valid file");
+//! // [P]'s windows (40-45 s, 50-60 s) do not fit 2 s: they are dropped, and said so.
+//! assert!(scenario.metrics.windows.is_empty());
+//! assert_eq!(scenario.notes.len(), 2);
+//! let runs = scenario.run_all()?;
+//! assert!(runs[0].result.status.is_completed());
+//! # Ok::<(), uam_sim::RunError>(())
+//! ```
+
+pub mod campaign;
+pub mod inputs;
+pub mod scenario;
+pub mod source;
+
+pub use campaign::{CampaignFile, CampaignPlan};
+pub use scenario::ScenarioFile;
+pub use source::{load_params, parse_toml, read_text, ConfigError, Problem, SourceMap};
