@@ -1,19 +1,17 @@
 //! Distributions over many runs (Monte Carlo campaigns): histograms and box plots of a metric
 //! per group, and envelopes (median and 5-95 % band) of a quantity over time.
 
-use std::path::Path;
-
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::frame::{
-    draw_title, render_scene, title_height, with_suffix, Frame, LegendEntry, LegendLayout, OrMsg,
-    Scene, Swatch, YAxis, BAND_ALPHA, FIG_TITLE_PX, PAD, TEXT,
+    draw_title, render_scene, title_height, Frame, LegendEntry, LegendLayout, OrMsg, Scene, Swatch,
+    YAxis, BAND_ALPHA, FIG_TITLE_PX, PAD, TEXT,
 };
 use super::stats::{bin_edges, box_summary, histogram, quantile_sorted, sorted_finite};
 use super::stroke::draw_stroke;
-use super::{palette_color, render, Band, Figure, Panel, Series, SeriesStyle};
-use crate::error::ReportError;
+use super::{palette_color, render, Band, Figure, Panel, Rendered, Series, SeriesStyle};
+use crate::error::PlotError;
 
 /// The values of one metric over the runs of one group (for example the position RMSE of
 /// every run with one controller).
@@ -30,32 +28,25 @@ pub struct Distribution {
 /// Size of one of the two panels of [`render_histograms`] (px).
 const HIST_PANEL: (u32, u32) = (620, 420);
 
-/// Draws the distribution of one metric per group into `stem.png` and `stem.svg`: on the
+/// Draws the distribution of one metric per group (PNG and SVG): on the
 /// left, overlaid histograms on shared bins (Freedman-Diaconis width, 5 to 40 bins); on the
 /// right, one box plot per group (quartiles, median, whiskers at the most extreme values
 /// within 1.5 IQR) over the individual runs (a deterministic jitter spreads them
 /// vertically). `value_label` names the metric with its unit, e.g. `"position RMSE (m)"`.
-/// Both panels share the value axis.
+/// Both panels share the value axis. No groups at all is a [`PlotError::InvalidInput`].
 pub fn render_histograms(
     title: &str,
     value_label: &str,
     groups: &[Distribution],
-    stem: &Path,
-) -> Result<(), ReportError> {
+) -> Result<Rendered, PlotError> {
     if groups.is_empty() {
-        return Err(ReportError::invalid(
-            with_suffix(stem, ".png"),
-            "no groups to draw",
-        ));
+        return Err(PlotError::invalid("no groups to draw"));
     }
-    render_scene(
-        &HistogramScene {
-            title,
-            value_label,
-            groups,
-        },
-        stem,
-    )
+    render_scene(&HistogramScene {
+        title,
+        value_label,
+        groups,
+    })
 }
 
 struct HistogramScene<'a> {
@@ -289,16 +280,15 @@ pub fn envelope_panel(
     panel
 }
 
-/// Draws the envelopes of `groups` ([`envelope_panel`]) into `stem.png` and `stem.svg`.
+/// Draws the envelopes of `groups` ([`envelope_panel`]) in one panel (PNG and SVG).
 pub fn render_envelope(
     title: &str,
     x_label: &str,
     y_label: &str,
     groups: &[EnvelopeGroup],
-    stem: &Path,
-) -> Result<(), ReportError> {
+) -> Result<Rendered, PlotError> {
     let panel = envelope_panel("", x_label, y_label, groups);
     let mut fig = Figure::new(title, vec![panel], 1);
     fig.panel_size = (900, 480);
-    render(&fig, stem)
+    render(&fig)
 }

@@ -1,8 +1,9 @@
 //! Drawing machinery shared by all figure kinds: fonts and colours, rendering one scene to
-//! PNG and SVG, legends, and the frame (title, legend strip, axes) of a 2-D panel.
+//! PNG and SVG (in memory), legends, and the frame (title, legend strip, axes) of a 2-D panel.
 
-use std::path::{Path, PathBuf};
-
+use image::codecs::png::PngEncoder;
+use image::{ColorType, ImageEncoder};
+use plotters::backend::RGBPixel;
 use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
@@ -10,9 +11,8 @@ use plotters::style::text_anchor::{HPos, VPos};
 use super::axis::{nice_ticks, TickAxis, TickFormat, Ticks};
 use super::font::{ensure_font, FONT_FAMILY};
 use super::text::{draw_text, text_width};
-use super::{palette_color, SeriesStyle};
-use crate::error::ReportError;
-use crate::fsio::{write_atomic, write_atomic_with};
+use super::{palette_color, Rendered, SeriesStyle};
+use crate::error::{Format, PlotError};
 
 /// Font sizes (px).
 pub(crate) const FIG_TITLE_PX: u32 = 21;
@@ -59,13 +59,6 @@ pub(crate) fn title_height(title: &str) -> u32 {
     }
 }
 
-/// `stem` with `suffix` appended (not replacing anything that looks like an extension).
-pub(crate) fn with_suffix(stem: &Path, suffix: &str) -> PathBuf {
-    let mut s = stem.as_os_str().to_owned();
-    s.push(suffix);
-    PathBuf::from(s)
-}
-
 /// Turns any displayable error into a message.
 pub(crate) trait OrMsg<T> {
     fn msg(self) -> Result<T, String>;
@@ -90,40 +83,60 @@ pub(crate) trait Scene: Sync {
     ) -> Result<(), String>;
 }
 
-/// Draws `scene` to `stem.png` and `stem.svg`, each written atomically, the two at once on
-/// two threads.
-pub(crate) fn render_scene<S: Scene>(scene: &S, stem: &Path) -> Result<(), ReportError> {
+/// Draws `scene` into a PNG and an SVG, the two at once on two threads.
+pub(crate) fn render_scene<S: Scene>(scene: &S) -> Result<Rendered, PlotError> {
     ensure_font()?;
-    let png = with_suffix(stem, ".png");
-    let svg = with_suffix(stem, ".svg");
     let size = scene.size();
     std::thread::scope(|s| {
-        let svg_job = s.spawn(|| -> Result<(), ReportError> {
-            let mut buf = String::new();
-            {
-                let root = SVGBackend::with_string(&mut buf, size).into_drawing_area();
-                let drawn = root
-                    .fill(&WHITE)
-                    .msg()
-                    .and_then(|_| scene.draw(&root, false))
-                    .and_then(|_| root.present().msg());
-                drawn.map_err(|m| ReportError::plot(&svg, m))?;
-            }
-            write_atomic(&svg, buf.as_bytes())
+        let svg_job = s.spawn(|| draw_svg(scene, size));
+        let png = draw_png(scene, size);
+        let svg = svg_job.join().unwrap_or_else(|_| {
+            Err(PlotError::draw(
+                Format::Svg,
+                "the SVG drawing thread panicked",
+            ))
         });
-        let png_result = write_atomic_with(&png, |tmp| {
-            let root = BitMapBackend::new(tmp, size).into_drawing_area();
-            root.fill(&WHITE)
-                .msg()
-                .and_then(|_| scene.draw(&root, true))
-                .and_then(|_| root.present().msg())
-                .map_err(|m| ReportError::plot(&png, m))
-        });
-        let svg_result = svg_job
-            .join()
-            .unwrap_or_else(|_| Err(ReportError::plot(&svg, "the SVG drawing thread panicked")));
-        png_result.and(svg_result)
+        Ok(Rendered {
+            png: png?,
+            svg: svg?,
+            size,
+        })
     })
+}
+
+fn draw_svg<S: Scene>(scene: &S, size: (u32, u32)) -> Result<String, PlotError> {
+    let mut buf = String::new();
+    {
+        let root = SVGBackend::with_string(&mut buf, size).into_drawing_area();
+        root.fill(&WHITE)
+            .msg()
+            .and_then(|_| scene.draw(&root, false))
+            .and_then(|_| root.present().msg())
+            .map_err(|m| PlotError::draw(Format::Svg, m))?;
+    }
+    Ok(buf)
+}
+
+/// Draws `scene` on an RGB buffer and encodes it as PNG (the encoder and settings plotters
+/// uses when it writes a PNG file itself).
+fn draw_png<S: Scene>(scene: &S, (w, h): (u32, u32)) -> Result<Vec<u8>, PlotError> {
+    let err = |m: String| PlotError::draw(Format::Png, m);
+    let mut rgb = vec![0u8; 3 * w as usize * h as usize];
+    {
+        let backend = BitMapBackend::<RGBPixel>::with_buffer_and_format(&mut rgb, (w, h))
+            .map_err(|e| err(e.to_string()))?;
+        let root = backend.into_drawing_area();
+        root.fill(&WHITE)
+            .msg()
+            .and_then(|_| scene.draw(&root, true))
+            .and_then(|_| root.present().msg())
+            .map_err(err)?;
+    }
+    let mut png = Vec::new();
+    PngEncoder::new(&mut png)
+        .write_image(&rgb, w, h, ColorType::Rgb8)
+        .map_err(|e| err(e.to_string()))?;
+    Ok(png)
 }
 
 /// Draws a centred title at the top of `area`; returns the height it takes (0 for none).

@@ -1,8 +1,10 @@
-//! A small declarative figure model and its renderer (PNG and SVG).
+//! Declarative figures drawn to PNG and SVG with a bundled font.
 //!
-//! A [`Figure`] is a grid of [`Panel`]s; a panel holds line [`Series`] (and shaded
-//! [`Band`]s) with axis labels that carry their units. [`render`] writes `stem.png` and
-//! `stem.svg`, both atomically. The renderer
+//! This crate knows nothing of simulations: it draws what it is given. A [`Figure`] is a
+//! grid of [`Panel`]s; a panel holds line [`Series`] (and shaded [`Band`]s) with axis labels
+//! that carry their units. [`render`] draws a figure twice, as a PNG and as an SVG, and
+//! returns both in memory ([`Rendered`]); writing them to files (atomically, next to the
+//! data they show) is the caller's business. The renderer
 //! - picks ranges itself (a 5 % margin on y, tight on x) unless the panel fixes them, and
 //!   ignores non-finite points (they break the line), empty and constant series;
 //! - thins long series to at most about four points per pixel column, keeping each column's
@@ -11,16 +13,39 @@
 //! - clips lines to the plotting rectangle, so a fixed range never draws over the axes;
 //! - puts each panel's legend in a strip above its plot, so it never hides data.
 //!
-//! Colours come from a fixed colour-blind-safe palette ([`PALETTE`], Okabe and Ito).
-//! Text is drawn with the bundled DejaVu Sans ([`ensure_font`]); no system font is needed.
-//!
 //! Besides the grid of line plots: [`render_paths_3d`] (paths in space),
-//! [`render_histograms`] (distributions of a metric per group) and [`render_envelope`]
-//! (median and 5-95 % band over time across many runs).
+//! [`render_histograms`] (histograms and box plots of a metric per group) and
+//! [`render_envelope`] (median and 5-95 % band over time across many runs, built from
+//! [`quantile_sorted`], the workspace's one quantile).
+//!
+//! # Colours and text
+//! Colours come from a fixed colour-blind-safe palette ([`PALETTE`], Okabe and Ito). Text
+//! is drawn with DejaVu Sans, compiled into the crate from the workspace's `assets/fonts/`
+//! and registered with plotters' `ab_glyph` renderer on first use ([`ensure_font`]); no
+//! system font is looked up, so figures look the same on every machine. On the PNG, the
+//! titles, legends and axis titles are laid out with the font's advances and kerning and
+//! drawn glyph by glyph (plotters alone would drop each glyph's side bearing).
+//!
+//! # Example
+//! ```
+//! use uam_plot::{render, Figure, Panel, Series, SeriesStyle};
+//!
+//! let t: Vec<f64> = (0..600).map(|k| k as f64 * 0.1).collect();
+//! let z: Vec<f64> = t.iter().map(|t| 4.0 * (1.0 - (-0.5 * t).exp())).collect();
+//! let panel = Panel::new("Altitude", "t (s)", "z (m)")
+//!     .with_series(Series::new("z", t, z, SeriesStyle::solid(0)));
+//! let fig = Figure::new("Demo", vec![panel], 1);
+//! let drawn = render(&fig)?;
+//! assert_eq!(drawn.size, fig.pixel_size());
+//! assert!(drawn.png.starts_with(b"\x89PNG\r\n\x1a\n"));
+//! assert!(drawn.svg.contains("Altitude") && drawn.svg.contains("z (m)"));
+//! # Ok::<(), uam_plot::PlotError>(())
+//! ```
 
 mod axis;
 mod decimate;
 mod distributions;
+mod error;
 mod font;
 mod frame;
 mod stats;
@@ -28,26 +53,25 @@ mod stroke;
 mod text;
 mod three_d;
 
-use std::path::Path;
-
 use plotters::coord::Shift;
 use plotters::prelude::*;
-
-use crate::error::ReportError;
 
 pub use decimate::decimate_minmax;
 pub use distributions::{
     envelope_panel, render_envelope, render_histograms, Distribution, EnvelopeGroup,
 };
+pub use error::{Format, PlotError};
 pub use font::{ensure_font, FONT_FAMILY};
-pub use stats::quantile_sorted;
+/// The colour type of [`PALETTE`] (plotters' own).
+pub use plotters::style::RGBColor;
+pub use stats::{quantile_sorted, sorted_finite};
 pub use three_d::{render_paths_3d, Series3};
 
 use axis::{axis_range, finite_bounds, snap_to_ticks, union};
 use decimate::{clip_polygon, clip_polyline, decimate_band, Rect};
 use frame::{
-    draw_title, line_style, render_scene, title_height, with_suffix, Frame, LegendEntry, OrMsg,
-    Scene, Swatch, YAxis, BAND_ALPHA, FIG_TITLE_PX,
+    draw_title, line_style, render_scene, title_height, Frame, LegendEntry, OrMsg, Scene, Swatch,
+    YAxis, BAND_ALPHA, FIG_TITLE_PX,
 };
 use stroke::draw_stroke;
 
@@ -296,13 +320,22 @@ fn validate_panel(p: &Panel) -> Result<(), String> {
     Ok(())
 }
 
-/// Draws `fig` into `stem.png` and `stem.svg` (the extensions are appended to `stem`), each
-/// written atomically. The directory must exist. An inconsistent figure
-/// ([`Figure::validate`]) is an [`ReportError::InvalidInput`].
-pub fn render(fig: &Figure, stem: &Path) -> Result<(), ReportError> {
-    fig.validate()
-        .map_err(|m| ReportError::invalid(with_suffix(stem, ".png"), m))?;
-    render_scene(&FigureScene(fig), stem)
+/// One figure drawn twice: a PNG (the bytes of the file) and an SVG (its text).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Rendered {
+    /// The PNG file (8-bit RGB).
+    pub png: Vec<u8>,
+    /// The SVG document.
+    pub svg: String,
+    /// Width and height of both pictures (px).
+    pub size: (u32, u32),
+}
+
+/// Draws `fig` as a PNG and an SVG (the two at once, on two threads). An inconsistent
+/// figure ([`Figure::validate`]) is a [`PlotError::InvalidInput`].
+pub fn render(fig: &Figure) -> Result<Rendered, PlotError> {
+    fig.validate().map_err(PlotError::invalid)?;
+    render_scene(&FigureScene(fig))
 }
 
 struct FigureScene<'a>(&'a Figure);

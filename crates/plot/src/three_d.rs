@@ -1,7 +1,5 @@
 //! Paths in space: the vehicle's and the end effector's trajectories in one 3-D view.
 
-use std::path::Path;
-
 use plotters::coord::cartesian::Cartesian3d;
 use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
@@ -9,13 +7,13 @@ use plotters::style::text_anchor::{HPos, VPos};
 
 use super::axis::{axis_range, finite_bounds, nice_ticks, TickAxis, TickFormat};
 use super::frame::{
-    draw_title, render_scene, title_height, with_suffix, LegendEntry, LegendLayout, OrMsg, Scene,
-    Swatch, DESC_PX, FIG_TITLE_PX, GRID_MAJOR, GRID_MINOR, PAD, TEXT, TICK_PX,
+    draw_title, render_scene, title_height, LegendEntry, LegendLayout, OrMsg, Scene, Swatch,
+    DESC_PX, FIG_TITLE_PX, GRID_MAJOR, GRID_MINOR, PAD, TEXT, TICK_PX,
 };
 use super::stroke::draw_stroke;
 use super::text::draw_text;
-use super::{palette_color, SeriesStyle};
-use crate::error::ReportError;
+use super::{palette_color, Rendered, SeriesStyle};
+use crate::error::PlotError;
 
 /// A path in space (world frame, z up), such as `p_WB` of the vehicle over a run.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,28 +52,26 @@ impl Series3 {
 /// Size of the 3-D picture (px).
 const SIZE: (u32, u32) = (900, 780);
 
-/// Draws `paths` in one 3-D view into `stem.png` and `stem.svg` (both atomically).
+/// Draws `paths` in one 3-D view (PNG and SVG). Paths whose `x`, `y` and `z` differ in
+/// length are a [`PlotError::InvalidInput`].
 ///
 /// **Choice:** a fixed oblique projection (yaw 0.6 rad, pitch 0.45 rad), so that figures of
 /// different runs compare at a glance; x and y share one scale (a circle looks round), z has
 /// its own. Each path is drawn with a faint shadow on the floor of the box, a dot where it
 /// starts and a square where it ends. Non-finite points are skipped (they break the path).
-pub fn render_paths_3d(title: &str, paths: &[Series3], stem: &Path) -> Result<(), ReportError> {
+pub fn render_paths_3d(title: &str, paths: &[Series3]) -> Result<Rendered, PlotError> {
     for p in paths {
         if p.x.len() != p.y.len() || p.x.len() != p.z.len() {
-            return Err(ReportError::invalid(
-                with_suffix(stem, ".png"),
-                format!(
-                    "path {:?} has {} x, {} y and {} z values",
-                    p.label,
-                    p.x.len(),
-                    p.y.len(),
-                    p.z.len()
-                ),
-            ));
+            return Err(PlotError::invalid(format!(
+                "path {:?} has {} x, {} y and {} z values",
+                p.label,
+                p.x.len(),
+                p.y.len(),
+                p.z.len()
+            )));
         }
     }
-    render_scene(&PathsScene { title, paths }, stem)
+    render_scene(&PathsScene { title, paths })
 }
 
 struct PathsScene<'a> {

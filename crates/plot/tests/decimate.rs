@@ -1,6 +1,6 @@
 //! Thinning keeps what the eye must see.
 
-use uam_report::decimate_minmax;
+use uam_plot::decimate_minmax;
 
 #[test]
 fn spikes_survive_decimation() {

@@ -1,13 +1,14 @@
-//! Figures: files written, labels present, awkward data survived, bad input refused, speed.
+//! Figures: both pictures drawn, labels present, awkward data survived, bad input refused,
+//! speed.
 
 mod common;
 
 use std::time::Instant;
 
-use common::{assert_png, assert_svg, temp_files};
-use uam_report::{
+use common::{assert_png, assert_svg};
+use uam_plot::{
     render, render_envelope, render_histograms, render_paths_3d, Distribution, EnvelopeGroup,
-    Figure, Panel, ReportError, Series, Series3, SeriesStyle,
+    Figure, Panel, PlotError, Series, Series3, SeriesStyle,
 };
 
 fn time_axis(n: usize) -> Vec<f64> {
@@ -15,8 +16,7 @@ fn time_axis(n: usize) -> Vec<f64> {
 }
 
 #[test]
-fn render_writes_png_and_svg_with_labels() {
-    let dir = tempfile::tempdir().unwrap();
+fn render_draws_png_and_svg_with_labels() {
     let t = time_axis(6000);
     let x: Vec<f64> = t.iter().map(|t| 0.5 * (0.5 * t).cos()).collect();
     let xd: Vec<f64> = t.iter().map(|t| 0.5 * (0.5 * t - 0.05).cos()).collect();
@@ -46,11 +46,15 @@ fn render_writes_png_and_svg_with_labels() {
         ],
         2,
     );
-    let stem = dir.path().join("tracking");
-    render(&fig, &stem).unwrap();
-
-    assert_png(&dir.path().join("tracking.png"), 10_000);
-    let svg = assert_svg(&dir.path().join("tracking.svg"));
+    let drawn = render(&fig).unwrap();
+    assert_eq!(drawn.size, fig.pixel_size());
+    assert_png(&drawn.png, 10_000, drawn.size);
+    assert_svg(&drawn.svg);
+    let svg = &drawn.svg;
+    assert!(svg.contains(&format!(
+        "width=\"{}\" height=\"{}\"",
+        drawn.size.0, drawn.size.1
+    )));
     for label in [
         "measured x",
         "reference x_d",
@@ -64,14 +68,12 @@ fn render_writes_png_and_svg_with_labels() {
     ] {
         assert!(svg.contains(label), "the SVG lacks {label:?}");
     }
-    assert!(temp_files(dir.path()).is_empty());
-    // Exactly the two figure files, nothing else.
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+    // Drawing is deterministic: the same figure gives the same bytes.
+    assert_eq!(render(&fig).unwrap(), drawn);
 }
 
 #[test]
 fn awkward_series_do_not_panic() {
-    let dir = tempfile::tempdir().unwrap();
     let t = time_axis(500);
     let nan = vec![f64::NAN; 500];
     let constant = vec![3.0; 500];
@@ -150,9 +152,9 @@ fn awkward_series_do_not_panic() {
         )),
     ];
     let fig = Figure::new("awkward", panels, 3);
-    render(&fig, &dir.path().join("awkward")).unwrap();
-    assert_png(&dir.path().join("awkward.png"), 5_000);
-    assert_svg(&dir.path().join("awkward.svg"));
+    let drawn = render(&fig).unwrap();
+    assert_png(&drawn.png, 5_000, fig.pixel_size());
+    assert_svg(&drawn.svg);
 
     // Distribution figures with empty, NaN-only and constant groups.
     let groups = [
@@ -172,8 +174,9 @@ fn awkward_series_do_not_panic() {
             color: 2,
         },
     ];
-    render_histograms("degenerate", "RMSE (m)", &groups, &dir.path().join("hist")).unwrap();
-    assert_png(&dir.path().join("hist.png"), 5_000);
+    let drawn = render_histograms("degenerate", "RMSE (m)", &groups).unwrap();
+    assert_png(&drawn.png, 5_000, drawn.size);
+    assert_svg(&drawn.svg);
     let env = [EnvelopeGroup {
         label: "short runs".into(),
         x: time_axis(100),
@@ -184,9 +187,9 @@ fn awkward_series_do_not_panic() {
         ],
         color: 0,
     }];
-    render_envelope("envelope", "t (s)", "e (m)", &env, &dir.path().join("env")).unwrap();
-    assert_png(&dir.path().join("env.png"), 5_000);
-    render_paths_3d(
+    let drawn = render_envelope("envelope", "t (s)", "e (m)", &env).unwrap();
+    assert_png(&drawn.png, 5_000, drawn.size);
+    let drawn = render_paths_3d(
         "nothing finite",
         &[Series3::new(
             "nan",
@@ -195,18 +198,15 @@ fn awkward_series_do_not_panic() {
             vec![0.0],
             SeriesStyle::solid(0),
         )],
-        &dir.path().join("p3"),
     )
     .unwrap();
-    render_paths_3d("no paths", &[], &dir.path().join("p3b")).unwrap();
-    assert_png(&dir.path().join("p3.png"), 5_000);
-    assert!(temp_files(dir.path()).is_empty());
+    assert_png(&drawn.png, 5_000, drawn.size);
+    let drawn = render_paths_3d("no paths", &[]).unwrap();
+    assert_svg(&drawn.svg);
 }
 
 #[test]
 fn inconsistent_figures_are_errors() {
-    let dir = tempfile::tempdir().unwrap();
-    let stem = dir.path().join("bad");
     let bad_len = Figure::new(
         "",
         vec![Panel::new("p", "t (s)", "y").with_series(Series::new(
@@ -217,13 +217,16 @@ fn inconsistent_figures_are_errors() {
         ))],
         1,
     );
-    let err = render(&bad_len, &stem).unwrap_err();
-    assert!(matches!(err, ReportError::InvalidInput { .. }), "{err}");
+    let err = render(&bad_len).unwrap_err();
+    assert!(matches!(err, PlotError::InvalidInput { .. }), "{err}");
     assert!(err.to_string().contains("short"), "{err}");
+    assert!(err.to_string().contains("panel 1"), "{err}");
+    let invalid =
+        |r: Result<uam_plot::Rendered, PlotError>| matches!(r, Err(PlotError::InvalidInput { .. }));
 
     let mut zero_cols = Figure::new("", vec![Panel::new("p", "", "")], 1);
     zero_cols.columns = 0;
-    assert!(render(&zero_cols, &stem).is_err());
+    assert!(invalid(render(&zero_cols)));
 
     let bad_range = Figure::new(
         "",
@@ -233,26 +236,19 @@ fn inconsistent_figures_are_errors() {
         }],
         1,
     );
-    assert!(render(&bad_range, &stem).is_err());
-    assert!(render(&Figure::new("", vec![], 1), &stem).is_err());
-    assert!(render_histograms("", "", &[], &stem).is_err());
+    assert!(invalid(render(&bad_range)));
+    assert!(invalid(render(&Figure::new("", vec![], 1))));
+    let mut tiny = Figure::new("", vec![Panel::new("p", "", "")], 1);
+    tiny.panel_size = (10, 10);
+    assert!(invalid(render(&tiny)));
+    assert!(invalid(render_histograms("", "", &[])));
     let bad3 = Series3::new("p", vec![0.0], vec![], vec![0.0], SeriesStyle::solid(0));
-    assert!(render_paths_3d("", &[bad3], &stem).is_err());
-    // Nothing was written.
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
-
-    // A missing directory is an I/O error naming the file.
-    let err = render(
-        &Figure::new("", vec![Panel::new("p", "", "")], 1),
-        &dir.path().join("no/such/dir/fig"),
-    )
-    .unwrap_err();
-    assert!(err.to_string().contains("fig"), "{err}");
+    let err = render_paths_3d("", &[bad3]).unwrap_err();
+    assert!(err.to_string().contains("0 y"), "{err}");
 }
 
 #[test]
 fn distributions_and_paths_carry_their_labels() {
-    let dir = tempfile::tempdir().unwrap();
     let values = |m: f64| {
         (0..100)
             .map(|k| m + 0.001 * ((k * 37 % 100) as f64))
@@ -270,8 +266,10 @@ fn distributions_and_paths_carry_their_labels() {
             color: 1,
         },
     ];
-    render_histograms("RMSE", "position RMSE (m)", &groups, &dir.path().join("h")).unwrap();
-    let svg = assert_svg(&dir.path().join("h.svg"));
+    let svg = render_histograms("RMSE", "position RMSE (m)", &groups)
+        .unwrap()
+        .svg;
+    assert_svg(&svg);
     for s in [
         "NTSTW (n = 100)",
         "ANTSTW (n = 100)",
@@ -289,9 +287,10 @@ fn distributions_and_paths_carry_their_labels() {
         t.iter().map(|t| 0.1 * t).collect(),
         SeriesStyle::solid(0),
     );
-    render_paths_3d("paths", &[p], &dir.path().join("p")).unwrap();
-    assert_png(&dir.path().join("p.png"), 10_000);
-    let svg = assert_svg(&dir.path().join("p.svg"));
+    let drawn = render_paths_3d("paths", &[p]).unwrap();
+    assert_png(&drawn.png, 10_000, drawn.size);
+    let svg = drawn.svg;
+    assert_svg(&svg);
     for s in ["vehicle p_WB", "x (m)", "y (m)", "z (m)", "start", "end"] {
         assert!(svg.contains(s), "3-D SVG lacks {s:?}");
     }
@@ -304,8 +303,10 @@ fn distributions_and_paths_carry_their_labels() {
             .collect(),
         color: 1,
     }];
-    render_envelope("env", "t (s)", "e_x (m)", &env, &dir.path().join("e")).unwrap();
-    let svg = assert_svg(&dir.path().join("e.svg"));
+    let svg = render_envelope("env", "t (s)", "e_x (m)", &env)
+        .unwrap()
+        .svg;
+    assert_svg(&svg);
     for s in [
         "ANTSTW: median (20 runs)",
         "ANTSTW: 5\u{2013}95 %",
@@ -346,18 +347,17 @@ fn big_figure() -> Figure {
 
 #[test]
 fn big_figure_renders_fast() {
-    let dir = tempfile::tempdir().unwrap();
     let fig = big_figure();
-    let stem = dir.path().join("big");
     let mut best = f64::INFINITY;
+    let mut drawn = None;
     for _ in 0..3 {
         let start = Instant::now();
-        render(&fig, &stem).unwrap();
+        drawn = Some(render(&fig).unwrap());
         best = best.min(start.elapsed().as_secs_f64());
     }
-    assert_png(&dir.path().join("big.png"), 50_000);
+    assert_png(&drawn.unwrap().png, 50_000, fig.pixel_size());
     eprintln!(
-        "8 x 3 x 6000 points to PNG + SVG: best of 3 {:.1} ms",
+        "8 x 3 x 6000 points to PNG + SVG in memory: best of 3 {:.1} ms",
         best * 1e3
     );
     if !cfg!(debug_assertions) {

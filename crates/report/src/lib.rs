@@ -5,7 +5,7 @@
 //! | module | what it writes |
 //! |---|---|
 //! | [`fsio`] | any file atomically ([`write_atomic`]), JSON ([`write_json_atomic`]), CSV ([`CsvFile`], [`write_csv_atomic`]) |
-//! | [`plot`] | figures: grids of line plots ([`render`] a [`Figure`]), 3-D paths ([`render_paths_3d`]), distributions over runs ([`render_histograms`], [`render_envelope`]) |
+//! | [`plot`] | figures drawn by [`uam_plot`] written as PNG + SVG files: grids of line plots ([`render`] a [`Figure`]), 3-D paths ([`render_paths_3d`]), distributions over runs ([`render_histograms`], [`render_envelope`]) |
 //! | [`html`] | one self-contained page ([`HtmlPage`]) and Markdown tables ([`markdown_table`]) |
 //!
 //! On top of it, [`scenario`] and [`campaign`] map simulation traces and metrics onto these
@@ -15,10 +15,10 @@
 //! Every file goes to a hidden temporary file in the same directory, is synced, then renamed
 //! into place: an interrupted run never leaves a truncated file that looks whole.
 //!
-//! # Fonts
-//! Figures use DejaVu Sans, compiled into the crate and registered with plotters' `ab_glyph`
-//! renderer on first use ([`ensure_font`]); no system font is looked up, so figures look
-//! the same on every machine.
+//! # Figures
+//! The figure model and its renderer (bundled DejaVu font, colour-blind-safe palette,
+//! decimation of long series) are the crate `uam-plot`, which draws into memory; its types
+//! are re-exported here.
 //!
 //! # Example
 //! ```
@@ -48,7 +48,8 @@ pub use fsio::{
 };
 pub use html::{base64_encode, escape_html, markdown_table, HtmlPage};
 pub use plot::{
-    decimate_minmax, ensure_font, envelope_panel, palette_color, render, render_envelope,
-    render_histograms, render_paths_3d, Band, Distribution, EnvelopeGroup, Figure, Panel, Series,
-    Series3, SeriesStyle, PALETTE,
+    decimate_minmax, ensure_font, envelope_panel, palette_color, quantile_sorted, render,
+    render_envelope, render_histograms, render_paths_3d, sorted_finite, write_rendered, Band,
+    Distribution, EnvelopeGroup, Figure, Panel, PlotError, Rendered, Series, Series3, SeriesStyle,
+    PALETTE,
 };
