@@ -1,4 +1,4 @@
-//! Bad input through the real binary (issue 6): one bad file per rule, each must end with
+//! Bad input through the real binary: one bad file per rule, each must end with
 //! exit code 2, a message naming the file, the line and column (`file:LINE:COL`) and the
 //! field, and no output written.
 //!

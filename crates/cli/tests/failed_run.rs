@@ -1,4 +1,4 @@
-//! A run that fails is a result (issue 6): it ends with a status and its trace up to that
+//! A run that fails is a result: it ends with a status and its trace up to that
 //! point, the CLI writes everything it has, says what happened and exits 1.
 
 use std::path::{Path, PathBuf};

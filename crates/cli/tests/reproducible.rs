@@ -1,4 +1,4 @@
-//! The same scenario run twice gives byte-identical result folders (issue 6): traces,
+//! The same scenario run twice gives byte-identical result folders: traces,
 //! metrics, summary, page, SVG and PNG figures, whatever the number of threads.
 
 use std::collections::BTreeMap;

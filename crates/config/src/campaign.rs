@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use uam_control::ControllerConfig;
 use uam_model::FieldError;
-use uam_sim::campaign::{fmt_f64, Campaign, Case, InvalidCase, RunRecord};
+use uam_sim::campaign::{Campaign, Case, InvalidCase, RunRecord};
 use uam_sim::metrics::Window;
 use uam_sim::Scenario;
 
@@ -320,7 +320,7 @@ fn campaign_error(path: &Path, text: &str, errs: Vec<FieldError>) -> ConfigError
 fn value_text(v: &toml::Value) -> String {
     match v {
         toml::Value::String(s) => s.clone(),
-        toml::Value::Float(f) => fmt_f64(*f),
+        toml::Value::Float(f) => crate::format_f64(*f),
         other => other.to_string(),
     }
 }

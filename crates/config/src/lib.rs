@@ -38,4 +38,4 @@ pub mod source;
 
 pub use campaign::{CampaignFile, CampaignPlan};
 pub use scenario::ScenarioFile;
-pub use source::{load_params, parse_toml, read_text, ConfigError, Problem, SourceMap};
+pub use source::{format_f64, load_params, parse_toml, read_text, ConfigError, Problem, SourceMap};

@@ -294,6 +294,18 @@ impl SourceMap {
     }
 }
 
+/// Formats a number for CSV so that it reads back exactly: the shortest decimal that
+/// round-trips, in exponent form only for very large or very small magnitudes.
+/// Non-finite values are written `NaN`, `inf` and `-inf` (as Rust, NumPy and pandas read them).
+pub fn format_f64(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || !v.is_finite() || (1e-5..1e16).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// Reads a file to a string, with a clear error if it is missing.
 pub fn read_text(path: &Path) -> Result<String, ConfigError> {
     std::fs::read_to_string(path).map_err(|e| {

@@ -1,4 +1,4 @@
-//! The file parsers return `Ok` or `Err` on any text, never panic (issue 6).
+//! The file parsers return `Ok` or `Err` on any text, never panic.
 //!
 //! Random bytes, and random mutations of valid files (the shipped `scenarios/*.toml`,
 //! `params/default.toml`, a small inputs CSV): characters deleted, duplicated or replaced,

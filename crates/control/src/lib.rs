@@ -1,7 +1,7 @@
 //! # uam-control
 //!
 //! Control laws and actuator allocation for the aerial manipulator of `uam-model`, as fixed in
-//! `shared/spec/control.md`:
+//! `docs/control.md`:
 //!
 //! - [`sliding`]: the nonsingular terminal sliding variable `S = e + W sig(e_dot)^rho`,
 //!   [P] eq. (5), and the signed powers it needs.

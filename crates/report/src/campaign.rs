@@ -19,9 +19,8 @@ use crate::html::{markdown_table, HtmlPage};
 use crate::plot::{render_envelope, render_histograms, Distribution, EnvelopeGroup};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use uam_sim::campaign::{
-    summarize, CaseStatus, ControllerSummary, RunRecord, RUN_METRICS, RUN_METRIC_UNITS,
-};
+use uam_plot::{quantile_sorted, sorted_finite};
+use uam_sim::campaign::{CaseStatus, RunRecord, RUN_METRICS, RUN_METRIC_UNITS};
 
 /// What `campaign.json` records.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -406,4 +405,69 @@ pub fn merge_campaigns(dirs: &[PathBuf]) -> Result<(Manifest, Vec<RunRecord>), R
     }
     let records = parts.into_iter().flat_map(|(_, r)| r).collect();
     Ok((m, records))
+}
+
+/// Summary statistics of one metric over the completed runs of one controller.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Stat {
+    /// Median (NaN when there is no value).
+    pub median: f64,
+    /// 95th percentile.
+    pub p95: f64,
+}
+
+/// Per controller: success rate and the statistics of each metric.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ControllerSummary {
+    /// Controller name.
+    pub controller: String,
+    /// Runs.
+    pub runs: usize,
+    /// Completed runs.
+    pub completed: usize,
+    /// `completed / runs`.
+    pub success_rate: f64,
+    /// Statistics per metric over the completed runs (name, stat).
+    pub metrics: Vec<(String, Stat)>,
+}
+
+/// Summaries per controller, in the order of `controllers`.
+pub fn summarize(records: &[RunRecord], controllers: &[String]) -> Vec<ControllerSummary> {
+    controllers
+        .iter()
+        .map(|c| {
+            let mine: Vec<&RunRecord> = records.iter().filter(|r| &r.controller == c).collect();
+            let done: Vec<&&RunRecord> = mine
+                .iter()
+                .filter(|r| r.status == CaseStatus::Completed)
+                .collect();
+            let metrics = RUN_METRICS
+                .iter()
+                .enumerate()
+                .map(|(k, name)| {
+                    let values: Vec<f64> = done.iter().map(|r| r.metrics[k]).collect();
+                    let v = sorted_finite(&values);
+                    let q = |p: f64| quantile_sorted(&v, p).unwrap_or(f64::NAN);
+                    (
+                        name.to_string(),
+                        Stat {
+                            median: q(0.5),
+                            p95: q(0.95),
+                        },
+                    )
+                })
+                .collect();
+            ControllerSummary {
+                controller: c.clone(),
+                runs: mine.len(),
+                completed: done.len(),
+                success_rate: if mine.is_empty() {
+                    0.0
+                } else {
+                    done.len() as f64 / mine.len() as f64
+                },
+                metrics,
+            }
+        })
+        .collect()
 }

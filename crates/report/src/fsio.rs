@@ -135,17 +135,7 @@ pub fn write_csv_atomic<T: Serialize>(
     write_atomic(path, &bytes)
 }
 
-/// Formats a number for CSV so that it reads back exactly: the shortest decimal that
-/// round-trips, in exponent form only for very large or very small magnitudes.
-/// Non-finite values are written `NaN`, `inf` and `-inf` (as Rust, NumPy and pandas read them).
-pub fn format_f64(v: f64) -> String {
-    let a = v.abs();
-    if v == 0.0 || !v.is_finite() || (1e-5..1e16).contains(&a) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
-    }
-}
+pub use uam_config::format_f64;
 
 /// A CSV table built in memory and written atomically by [`CsvFile::finish`].
 ///

@@ -1,4 +1,4 @@
-//! Benchmark of one RK4 step of 1 ms of the plant (issue 2 target: median <= 4
+//! Benchmark of one RK4 step of 1 ms of the plant (targets: median <= 4
 //! microseconds; four evaluations of the input map and the forward dynamics).
 //!
 //! Run: `cargo bench -p uam-sim --bench step -- --warm-up-time 1 --measurement-time 3`.
