@@ -1,7 +1,7 @@
 //! Your own controller, written as a user of the library would: a PID on the generalized
 //! coordinates with gravity and Coriolis compensation (through the shared `rotors`
 //! allocation, which forms `U = C xi_dot + G + B v` with the nominal model and turns it into
-//! four rotor thrusts and two joint torques), flown on [P]'s paper scenario beside NTSTW,
+//! four rotor thrusts and two joint torques), flown on \[P\]'s paper scenario beside NTSTW,
 //! with the usual result folder: `trace.csv` and `metrics.json` per controller, figures,
 //! `summary.md` and `index.html`.
 //!

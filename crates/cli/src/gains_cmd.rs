@@ -1,4 +1,4 @@
-//! `uam gains check`: the admissibility condition of [P] eq. (17) for a gain set.
+//! `uam gains check`: the admissibility condition of \[P\] eq. (17) for a gain set.
 
 use crate::{CliResult, Outcome};
 use anyhow::bail;
@@ -29,7 +29,7 @@ enum Reading {
 
 #[derive(Args, Debug)]
 struct CheckArgs {
-    /// Which reading of [P]'s printed gains (control.md).
+    /// Which reading of \[P\]'s printed gains (control.md).
     #[arg(long, value_enum, default_value_t = Reading::Swapped)]
     gains: Reading,
     /// Perturbation bound sigma_i of eq. (15): one value for every channel or eight,

@@ -36,7 +36,7 @@ enum Command {
     Run(run_cmd::RunArgs),
     /// Monte Carlo campaign over a base scenario (`campaign merge` joins shards).
     Campaign(campaign_cmd::CampaignArgs),
-    /// Gain-set checks ([P] eq. (17)).
+    /// Gain-set checks (\[P\] eq. (17)).
     Gains(gains_cmd::GainsArgs),
     /// Replay inputs open loop from rest at the origin and write the states (model.md).
     Replay(replay_cmd::ReplayArgs),

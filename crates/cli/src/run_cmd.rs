@@ -10,7 +10,7 @@ use uam_config::{ConfigError, Problem, ScenarioFile, SourceMap};
 use uam_report::scenario::write_scenario;
 use uam_sim::scenario::{ControllerRun, Scenario};
 
-/// The scenarios `uam run` runs when given none: [P]'s section 4.
+/// The scenarios `uam run` runs when given none: \[P\]'s section 4.
 pub const PAPER_SCENARIOS: [&str; 3] = [
     "paper-free.toml",
     "paper-payload.toml",

@@ -1,5 +1,5 @@
 //! `uam campaign` end to end, through the real binary, on a small campaign written here: a
-//! 3 s base scenario ([P]'s trajectory, a payload, gusts, sensor noise, NTSTW and PD) and 8
+//! 3 s base scenario (\[P\]'s trajectory, a payload, gusts, sensor noise, NTSTW and PD) and 8
 //! cases varying the payload's mass and time and the base mass mismatch.
 //!
 //! - the result folder does not depend on `--threads`: every file byte-identical;
@@ -16,7 +16,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-/// The base scenario: [P]'s trajectory shortened to 3 s, with what the shipped robustness
+/// The base scenario: \[P\]'s trajectory shortened to 3 s, with what the shipped robustness
 /// campaign adds (gusts, noise, a mismatch to vary).
 const BASE: &str = r#"
 name = "small-base"

@@ -1,4 +1,4 @@
-//! `uam gains check` on the paper's gains with stated sigma and K_M ([P] eq. (17)).
+//! `uam gains check` on the paper's gains with stated sigma and K_M (\[P\] eq. (17)).
 use std::process::Command;
 
 fn uam(args: &[&str]) -> (i32, String, String) {

@@ -1,5 +1,5 @@
 //! Throughput of Monte Carlo campaigns: [`Campaign::run_cases`] on the first 8 cases of the
-//! shipped `campaigns/paper-robustness.toml` (full 60 s of [P]'s trajectory, payload, +-20 %
+//! shipped `campaigns/paper-robustness.toml` (full 60 s of \[P\]'s trajectory, payload, +-20 %
 //! mismatch, gusts, sensor noise, RK4 at 1 ms, `T_s = 10 ms`, metrics and envelope
 //! included), with one controller (NTSTW), on the global rayon pool (all cores) and on one
 //! thread. Criterion's throughput is in runs per second; time per run = time / 8.

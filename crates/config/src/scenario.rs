@@ -89,7 +89,7 @@ pub struct ScenarioFile {
     /// Controller period and integrator.
     #[serde(default)]
     pub timing: Timing,
-    /// The reference trajectory (default: [P]'s).
+    /// The reference trajectory (default: \[P\]'s).
     #[serde(default)]
     pub reference: ReferenceConfig,
     /// Events (payload).
@@ -98,7 +98,7 @@ pub struct ScenarioFile {
     /// Initial state.
     #[serde(default)]
     pub initial: Initial,
-    /// Effects beyond [P] (all off by default).
+    /// Effects beyond \[P\] (all off by default).
     #[serde(default)]
     pub effects: EffectsConfig,
     /// When a run counts as diverged.
@@ -346,7 +346,7 @@ impl ScenarioFile {
         ScenarioFile::from_text(path, &text)
     }
 
-    /// As [`Scenario::load`], from text (`path` names it and anchors relative paths).
+    /// As [`ScenarioFile::load`], from text (`path` names it and anchors relative paths).
     pub fn from_text(path: &Path, text: &str) -> Result<Scenario, Vec<ConfigError>> {
         let mut notes = Vec::new();
         let file: ScenarioFile = parse_toml_prepared(

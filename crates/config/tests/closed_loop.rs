@@ -1,8 +1,8 @@
 //! Closed-loop tests built on the simulation loop (`uam_sim::run::simulate` through
 //! [`Scenario`]):
 //!
-//! - with the `swapped` reading of [P]'s gains and a perfect model (nominal = plant, no
-//!   payload, no effects) [P]'s trajectory is tracked: from 10 s on, the position error norm
+//! - with the `swapped` reading of \[P\]'s gains and a perfect model (nominal = plant, no
+//!   payload, no effects) \[P\]'s trajectory is tracked: from 10 s on, the position error norm
 //!   stays below 5 cm in the `rotors` mode, and every channel's error below 1e-2 (m or rad)
 //!   in the `generalized` mode, for NTSTW and ANTSTW (except during [`TRANSITION`], the 2 s
 //!   after the reference's velocity jump at 40 s, where x reaches 2.3 cm: bound 3 cm there);
@@ -17,7 +17,7 @@
 //!   running controllers in parallel gives the same traces as running them one by one;
 //! - a 60 s trace holds at most 10 MB.
 //!
-//! Errors are recomputed here from the plant's `xi` and [P]'s reference, not taken from the
+//! Errors are recomputed here from the plant's `xi` and \[P\]'s reference, not taken from the
 //! controller's own `error` column (in the `rotors` mode that one is against the filtered
 //! tilt set-points).
 
@@ -40,8 +40,8 @@ fn scenario(text: &str) -> Scenario {
     }
 }
 
-/// NTSTW and ANTSTW at [P]'s swapped gains in the given actuation mode, on a perfect model,
-/// [P]'s trajectory for 60 s.
+/// NTSTW and ANTSTW at \[P\]'s swapped gains in the given actuation mode, on a perfect model,
+/// \[P\]'s trajectory for 60 s.
 fn perfect_model(actuation: &str) -> Scenario {
     scenario(&format!(
         r#"
@@ -66,7 +66,7 @@ actuation = "{actuation}"
     ))
 }
 
-/// [P]'s trajectory for `duration` s, NTSTW and ANTSTW (swapped, rotors), with an optional
+/// \[P\]'s trajectory for `duration` s, NTSTW and ANTSTW (swapped, rotors), with an optional
 /// payload `(time, mass)`.
 fn paper_with_payload(duration: f64, payload: Option<(f64, f64)>) -> Scenario {
     let events = match payload {
@@ -94,7 +94,7 @@ gains = "swapped"
     ))
 }
 
-/// Plant error `xi - xi_d` of row `k` against [P]'s reference (not the controller's view).
+/// Plant error `xi - xi_d` of row `k` against \[P\]'s reference (not the controller's view).
 fn plant_error(tr: &Trace, k: usize) -> [f64; 8] {
     let r = Paper.sample(tr.t[k]);
     std::array::from_fn(|i| tr.xi[k][i] - r.xi[i])
@@ -147,8 +147,8 @@ fn rotors_mode_tracks_paper_trajectory_within_5_cm_after_10_s() {
     }
 }
 
-/// [P]'s x and y references jump in velocity at 40 s (by 0.23 and 0.10 m/s, `scenarios.md`):
-/// no law tracks a velocity step without a position transient. With [P]'s gains the x error
+/// \[P\]'s x and y references jump in velocity at 40 s (by 0.23 and 0.10 m/s, `scenarios.md`):
+/// no law tracks a velocity step without a position transient. With \[P\]'s gains the x error
 /// peaks at 2.3 cm in the `generalized` mode (2.3 cm is what NTSTW's deceleration of about
 /// 1.3 m/s^2 at that velocity error gives) and is back below 1e-2 m by 41.1 s. The 1e-2 bound
 /// is therefore checked on `[10, 40)` and `[42, 60]`, and this window has a bound of its own.

@@ -2,7 +2,7 @@
 //! coordinates"): the one actuation path that every law goes through.
 //!
 //! A law gives a commanded acceleration `v_i` per channel ([`Law`]); [`Allocation::step`]
-//! turns it into the generalized force `U = C xi_dot + G + B v` of [P] eq. (9) with the
+//! turns it into the generalized force `U = C xi_dot + G + B v` of \[P\] eq. (9) with the
 //! controller's nominal model, and then, by the actuation mode:
 //! - [`ActuationMode::Rotors`]: rotor thrusts and joint torques, the roll and pitch
 //!   references coming from the translational law through the thrust direction;
@@ -12,18 +12,18 @@ use crate::gains::SuperTwistingGains;
 use crate::law::Law;
 use crate::{Command, ControlOutput, ReferenceSample};
 use nalgebra::{SVector, Vector3, Vector4};
-use serde::{Deserialize, Serialize};
 use uam_model::{idx, BodyWrench, DynamicsTerms, Inputs, Mixer, Model, Params, Vector8};
 
 /// How the generalized force of the law reaches the plant (`control.md`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum ActuationMode {
     /// The physical mode: the controller outputs rotor thrusts and joint torques only; x and
     /// y are steered by tilting.
     #[default]
     Rotors,
-    /// The idealized mode of [P]'s equations: the 8-vector `U` of eq. (9)/(16) is applied
+    /// The idealized mode of \[P\]'s equations: the 8-vector `U` of eq. (9)/(16) is applied
     /// as it is, with the references `phi_d = theta_d = 0`.
     Generalized,
 }
@@ -365,7 +365,7 @@ impl Allocation {
         }
     }
 
-    /// The `generalized` mode: `U = C xi_dot + G + B v` applied as it is, [P] eq. (9).
+    /// The `generalized` mode: `U = C xi_dot + G + B v` applied as it is, \[P\] eq. (9).
     ///
     /// Roll and pitch track `phi_d = theta_d = 0` (with zero rates and accelerations), as
     /// `control.md` fixes, whatever the reference sample holds in those channels; the other
@@ -437,13 +437,13 @@ impl Allocation {
     /// 6. `tau_B = Q^-T U_r[phi, theta, psi]`, joint torques `U_r[eta1, eta2]`, rotor thrusts by
     ///    [`saturating_thrusts`]; joint torques clipped.
     ///
-    /// **Deviation from [P]:** the `U` of eq. (9) has eight entries and the rotors span six
-    /// directions, so it is not applied as it stands; [P] does not say how it was realized.
+    /// **Deviation from \[P\]:** the `U` of eq. (9) has eight entries and the rotors span six
+    /// directions, so it is not applied as it stands; \[P\] does not say how it was realized.
     /// Its translational part only sets the thrust and the tilt, and the rotational and joint
     /// forces are those of the acceleration the real thrust causes (`control.md`).
     ///
     /// **Choice:** `T` is clipped before step 5, so that `a_t` is the acceleration of the force
-    /// the rotors can give. `B_tt = m I` (the block form of [L] eq. (14)), so its inverse is a
+    /// the rotors can give. `B_tt = m I` (the block form of \[L\] eq. (14)), so its inverse is a
     /// division by `B[0][0]`. The filters start, at the first step after construction or
     /// [`Allocation::reset`], at the measured roll and pitch with zero rate.
     fn rotors<L: Law + ?Sized>(

@@ -1,5 +1,5 @@
-//! Baselines beyond [P] (`control.md`, "Baselines"): a PD law with gravity compensation and
-//! the first-order nonsingular terminal sliding mode law of [P] eq. (7).
+//! Baselines beyond \[P\] (`control.md`, "Baselines"): a PD law with gravity compensation and
+//! the first-order nonsingular terminal sliding mode law of \[P\] eq. (7).
 //!
 //! Both yield commanded accelerations and go through the same allocation as NTSTW and ANTSTW
 //! ([`crate::allocation`]), so that every law meets the same actuation.
@@ -42,9 +42,9 @@ impl Law for Pd {
     fn reset(&mut self) {}
 }
 
-/// First-order nonsingular terminal sliding mode, [P] eq. (7) with `U_dis = -k sign(S)`:
+/// First-order nonsingular terminal sliding mode, \[P\] eq. (7) with `U_dis = -k sign(S)`:
 /// `v = xi_d_ddot - Lambda^-1 W^-1 sig(e_dot)^(2 - rho) - k sign(S)`, on the surface of
-/// eq. (5) (the law of Feng, Yu & Man, Automatica 38 (2002) 2159-2167, [P]'s ref. [23]).
+/// eq. (5) (the law of Feng, Yu & Man, Automatica 38 (2002) 2159-2167, \[P\]'s ref. \[23\]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tsm {
     /// The surface of eq. (5).

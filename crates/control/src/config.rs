@@ -18,20 +18,20 @@ use crate::controller::ModelController;
 use crate::gains::{GainReading, GainSet, DEFAULT_MU};
 use crate::ntstw::{Adaptation, Ntstw};
 use crate::Controller;
-use serde::{Deserialize, Serialize};
 use uam_model::{idx, FieldError, Model, Params, Vector8};
 
 /// Which control law.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum LawKind {
-    /// Nonsingular terminal super-twisting, [P] eq. (9).
+    /// Nonsingular terminal super-twisting, \[P\] eq. (9).
     Ntstw,
-    /// Adaptive NTSTW, [P] eqs. (16)-(18).
+    /// Adaptive NTSTW, \[P\] eqs. (16)-(18).
     Antstw,
     /// PD with gravity compensation (baseline).
     Pd,
-    /// First-order nonsingular terminal sliding mode, [P] eq. (7) with `U_dis = -k sign(S)`.
+    /// First-order nonsingular terminal sliding mode, \[P\] eq. (7) with `U_dis = -k sign(S)`.
     Tsm,
 }
 
@@ -48,10 +48,11 @@ impl LawKind {
 }
 
 /// Which adaptation law ANTSTW uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum AdaptationKind {
-    /// [P] eq. (18): the gains only ever rise (default).
+    /// \[P\] eq. (18): the gains only ever rise (default).
     #[default]
     Paper,
     /// Rise outside the band, fall inside it down to a floor (after Shtessel, Taleb & Plestan
@@ -61,8 +62,9 @@ pub enum AdaptationKind {
 
 /// A per-channel setting: one value for all eight channels, or a list of eight in the order
 /// of `xi`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(untagged))]
 pub enum PerChannel<T> {
     /// The same value for every channel.
     All(T),
@@ -95,8 +97,8 @@ fn v8(a: [f64; 8]) -> Vector8 {
 
 /// Default tilt limit of the thrust axis (rad), about 34 deg.
 ///
-/// **Choice:** [P] gives none. 0.6 rad leaves `cos(0.6) 4 u_max = 33 N` of vertical thrust
-/// for a weight of 20.6 N and is far above the tilts [P]'s trajectory needs (below 0.02 rad).
+/// **Choice:** \[P\] gives none. 0.6 rad leaves `cos(0.6) 4 u_max = 33 N` of vertical thrust
+/// for a weight of 20.6 N and is far above the tilts \[P\]'s trajectory needs (below 0.02 rad).
 pub const DEFAULT_TILT_LIMIT: f64 = 0.6;
 /// Default natural frequency of the roll/pitch command filter (rad/s), `control.md`.
 pub const DEFAULT_FILTER_OMEGA_N: f64 = 20.0;
@@ -110,92 +112,146 @@ pub const DEFAULT_PD_KP: [f64; 8] = [2.25, 2.25, 2.25, 64.0, 64.0, 16.0, 16.0, 1
 pub const DEFAULT_PD_KD: [f64; 8] = [3.0, 3.0, 3.0, 16.0, 16.0, 8.0, 8.0, 8.0];
 /// Default switching gains `k` of the first-order terminal sliding mode (m/s^2, rad/s^2).
 ///
-/// **Choice:** [P] gives none; about the size of the swapped square-root gains, enough to
-/// dominate the payload disturbance of [P] section 4.2.
+/// **Choice:** \[P\] gives none; about the size of the swapped square-root gains, enough to
+/// dominate the payload disturbance of \[P\] section 4.2.
 pub const DEFAULT_TSM_K: [f64; 8] = [0.5, 0.5, 1.0, 2.0, 2.0, 2.0, 5.0, 5.0];
 
 /// The settings of one controller (a `[[controllers]]` table). Everything but `name` and `law`
 /// is optional; the per-channel arrays override the named gain set.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct ControllerConfig {
     /// Name shown in traces and figures.
     pub name: String,
     /// Parameter file of this controller's nominal model, relative to the scenario file
     /// (default: the scenario's `nominal_params`, else the plant's). Read by `uam-sim`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
     pub nominal_params: Option<std::path::PathBuf>,
     /// The control law.
     pub law: LawKind,
-    /// Reading of [P]'s printed `alpha`, `beta` (default `swapped`).
-    #[serde(default)]
+    /// Reading of \[P\]'s printed `alpha`, `beta` (default `swapped`).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub gains: GainReading,
     /// Surface weights `w_i` of eq. (5) (> 0).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
     pub w: Option<PerChannel<f64>>,
     /// Numerators `p_i` of `rho_i = p_i / q_i` (odd, positive).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
     pub p: Option<PerChannel<i64>>,
     /// Denominators `q_i` (odd, positive; `1 < p_i / q_i < 2`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
     pub q: Option<PerChannel<i64>>,
     /// Integral gains `alpha_i` (> 0; ANTSTW: initial values).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
     pub alpha: Option<PerChannel<f64>>,
     /// Square-root gains `beta_i` (> 0; ANTSTW: initial values).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
     pub beta: Option<PerChannel<f64>>,
     /// `delta_1i` of eq. (18) (> 0; ANTSTW only).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
     pub delta1: Option<PerChannel<f64>>,
     /// `delta_2i` of eq. (18) (> 0; ANTSTW only).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
     pub delta2: Option<PerChannel<f64>>,
     /// `omega_1i` of eq. (18) (> 0; ANTSTW only; default 0.01).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
     pub omega1: Option<PerChannel<f64>>,
     /// `omega_2i` of eq. (18) (> 0; ANTSTW only; default 0.01).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
     pub omega2: Option<PerChannel<f64>>,
     /// Band `mu_i` read as "`s_i = 0`" (>= 0; ANTSTW only; default 1e-3).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
     pub mu: Option<PerChannel<f64>>,
     /// Adaptation law (ANTSTW only; default `paper`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
     pub adaptation: Option<AdaptationKind>,
     /// Lowest `beta_i` of the `shtessel` adaptation (> 0, at most the initial `beta_i`;
     /// default: the initial `beta_i`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
     pub beta_floor: Option<PerChannel<f64>>,
     /// Lowest `alpha_i` of the `shtessel` adaptation (> 0, at most the initial `alpha_i`;
     /// default: the initial `alpha_i`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
     pub alpha_floor: Option<PerChannel<f64>>,
     /// Actuation mode (default `rotors`).
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub actuation: ActuationMode,
     /// Natural frequency of the roll/pitch command filter, rad/s (> 0; default 20).
-    #[serde(default = "default_filter_omega_n")]
+    #[cfg_attr(feature = "serde", serde(default = "default_filter_omega_n"))]
     pub filter_omega_n: f64,
     /// Largest tilt of the thrust axis from vertical, rad (in (0, pi/2); default 0.6).
-    #[serde(default = "default_tilt_limit")]
+    #[cfg_attr(feature = "serde", serde(default = "default_tilt_limit"))]
     pub tilt_limit: f64,
     /// PD proportional gains, s^-2 (> 0; PD only; default [`DEFAULT_PD_KP`]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
     pub kp: Option<PerChannel<f64>>,
     /// PD derivative gains, s^-1 (> 0; PD only; default [`DEFAULT_PD_KD`]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
     pub kd: Option<PerChannel<f64>>,
     /// Switching gains of the first-order terminal sliding mode (> 0; TSM only; default
     /// [`DEFAULT_TSM_K`]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
     pub k: Option<PerChannel<f64>>,
 }
 
+#[cfg(feature = "serde")]
 fn default_filter_omega_n() -> f64 {
     DEFAULT_FILTER_OMEGA_N
 }
 
+#[cfg(feature = "serde")]
 fn default_tilt_limit() -> f64 {
     DEFAULT_TILT_LIMIT
 }
@@ -312,7 +368,7 @@ impl ControllerConfig {
         }
     }
 
-    /// The gain set in force: [P]'s gains in the named reading, with the explicit arrays laid
+    /// The gain set in force: \[P\]'s gains in the named reading, with the explicit arrays laid
     /// over it (an override of the wrong length is ignored here; [`Self::validate`] reports it).
     pub fn gain_set(&self) -> GainSet {
         let mut g = GainSet::paper(self.gains);

@@ -9,7 +9,7 @@ use uam_model::{Model, Vector8};
 /// A law with its nominal model and actuation: what [`crate::build_controller`] returns.
 ///
 /// The nominal model is built from the nominal parameters without payload: the controller
-/// does not know the payload of [P] section 4.2, so the mismatch is real.
+/// does not know the payload of \[P\] section 4.2, so the mismatch is real.
 #[derive(Debug, Clone)]
 pub struct ModelController<L: Law> {
     name: String,

@@ -1,13 +1,13 @@
-//! The gains of [P] section 4, their two readings, and the admissible set of [P] eq. (17).
+//! The gains of \[P\] section 4, their two readings, and the admissible set of \[P\] eq. (17).
 
 use crate::ntstw::AdaptationRates;
 use crate::sliding::SlidingSurface;
-use serde::{Deserialize, Serialize};
 use uam_model::Vector8;
 
-/// How to read the `alpha`, `beta` printed in [P] section 4 (`control.md`, "Gains").
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+/// How to read the `alpha`, `beta` printed in \[P\] section 4 (`control.md`, "Gains").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum GainReading {
     /// `alpha` and `beta` exchanged: `beta = (2, 2, 2, 2, 2, 3, 4, 12)` multiplies
     /// `sig(S)^(1/2)`, `alpha = (0.1, 0.1, 0.1, 0.3, 0.3, 0.3, 4, 4)` the integral. The
@@ -32,9 +32,9 @@ impl GainReading {
     }
 }
 
-/// The two gains of the super-twisting term of [P] eq. (9), per channel:
+/// The two gains of the super-twisting term of \[P\] eq. (9), per channel:
 /// `-beta sig(S)^(1/2) - alpha z` with `z_dot = sign(S)`. Named, so that the two same-typed
-/// vectors cannot be swapped by position (the very swap behind [P]'s two readings).
+/// vectors cannot be swapped by position (the very swap behind \[P\]'s two readings).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SuperTwistingGains {
     /// Gain of `sig(S)^(1/2)` (unit of `e`^(1/2) per s^2; the initial value for ANTSTW).
@@ -75,30 +75,30 @@ fn v8(a: [f64; 8]) -> Vector8 {
     Vector8::from_column_slice(&a)
 }
 
-/// `alpha` as [P] section 4 prints it (NTSTW).
+/// `alpha` as \[P\] section 4 prints it (NTSTW).
 pub const PRINTED_ALPHA: [f64; 8] = [2.0, 2.0, 2.0, 2.0, 2.0, 3.0, 4.0, 12.0];
-/// `beta` as [P] section 4 prints it (NTSTW).
+/// `beta` as \[P\] section 4 prints it (NTSTW).
 pub const PRINTED_BETA: [f64; 8] = [0.1, 0.1, 0.1, 0.3, 0.3, 0.3, 4.0, 4.0];
-/// `w` of [P] section 4.
+/// `w` of \[P\] section 4.
 pub const PAPER_W: [f64; 8] = [2.0, 2.0, 6.0, 0.9, 0.9, 3.0, 3.0, 4.0];
-/// `p` of [P] section 4.
+/// `p` of \[P\] section 4.
 pub const PAPER_P: [u32; 8] = [11; 8];
-/// `q` of [P] section 4.
+/// `q` of \[P\] section 4.
 pub const PAPER_Q: [u32; 8] = [9, 9, 7, 9, 9, 9, 9, 9];
-/// `delta_1` of [P] section 4, completed to eight channels.
+/// `delta_1` of \[P\] section 4, completed to eight channels.
 ///
-/// **Choice** (`control.md`): [P] prints seven values, `(0.1, 0.1, 1.5, 1.1, 1, 70, 15)`;
+/// **Choice** (`control.md`): \[P\] prints seven values, `(0.1, 0.1, 1.5, 1.1, 1, 70, 15)`;
 /// the missing one is read as pitch, equal to roll (1.1).
 pub const PAPER_DELTA1: [f64; 8] = [0.1, 0.1, 1.5, 1.1, 1.1, 1.0, 70.0, 15.0];
-/// `delta_2` of [P] section 4.
+/// `delta_2` of \[P\] section 4.
 pub const PAPER_DELTA2: [f64; 8] = [0.1, 0.1, 1.0, 0.1, 0.1, 1.0, 10.0, 2.0];
-/// `omega_1i = omega_2i` of [P] section 4.
+/// `omega_1i = omega_2i` of \[P\] section 4.
 pub const PAPER_OMEGA: f64 = 0.01;
 /// Default band `mu_i` read as "`s_i = 0`" (`control.md`).
 pub const DEFAULT_MU: f64 = 1e-3;
 
 impl GainSet {
-    /// The gains of [P] section 4 in the given reading.
+    /// The gains of \[P\] section 4 in the given reading.
     pub fn paper(reading: GainReading) -> GainSet {
         let (beta, alpha) = match reading {
             GainReading::Printed => (PRINTED_BETA, PRINTED_ALPHA),

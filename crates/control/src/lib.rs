@@ -4,13 +4,13 @@
 //! `docs/control.md`:
 //!
 //! - [`sliding`]: the nonsingular terminal sliding variable `S = e + W sig(e_dot)^rho`,
-//!   [P] eq. (5), and the signed powers it needs.
-//! - [`ntstw`]: NTSTW, [P] eq. (9), and ANTSTW, [P] eqs. (16)-(18), with the paper's adaptation
+//!   \[P\] eq. (5), and the signed powers it needs.
+//! - [`ntstw`]: NTSTW, \[P\] eq. (9), and ANTSTW, \[P\] eqs. (16)-(18), with the paper's adaptation
 //!   and one that can also lower the gains (after Shtessel, Taleb & Plestan).
 //! - [`baseline`]: PD with gravity compensation, and first-order terminal sliding mode
-//!   ([P] eq. (7) with `U_dis = -k sign(S)`).
-//! - [`gains`]: [P]'s gains in their two readings (`swapped`, `printed`) and the admissible set
-//!   of [P] eq. (17).
+//!   (\[P\] eq. (7) with `U_dis = -k sign(S)`).
+//! - [`gains`]: \[P\]'s gains in their two readings (`swapped`, `printed`) and the admissible set
+//!   of \[P\] eq. (17).
 //! - [`allocation`]: the one actuation path of every law, from commanded accelerations `v` to
 //!   `U = C xi_dot + G + B v` and then to rotor thrusts and joint torques (`rotors` mode:
 //!   thrust and tilt set-points, command filter, consistent realization, inverse mixer with
@@ -24,21 +24,18 @@
 //! Units are SI throughout: m, rad, kg, s, N, N m.
 //!
 //! # References
-//! - [P] Riache, Kidouche, Rezoug, "Adaptive robust nonsingular terminal sliding mode design
+//! - \[P\] Riache, Kidouche, Rezoug, "Adaptive robust nonsingular terminal sliding mode design
 //!   controller for quadrotor aerial manipulator", TELKOMNIKA 17(3):1501-1512, 2019.
-//! - [L] Lippiello, Ruggiero, "Cartesian impedance control of a UAV with a robotic arm",
+//! - \[L\] Lippiello, Ruggiero, "Cartesian impedance control of a UAV with a robotic arm",
 //!   IFAC SYROCO 2012.
 //! - Feng, Yu, Man, "Non-singular terminal sliding mode control of rigid manipulators",
-//!   Automatica 38 (2002) 2159-2167 ([P]'s ref. [23]).
+//!   Automatica 38 (2002) 2159-2167 (\[P\]'s ref. \[23\]).
 //! - Moreno, Osorio, "Strict Lyapunov functions for the super-twisting algorithm", IEEE TAC
-//!   57(4) (2012) 1035-1040 (the Lyapunov function of [P] eqs. (19)-(22)).
+//!   57(4) (2012) 1035-1040 (the Lyapunov function of \[P\] eqs. (19)-(22)).
 //! - Shtessel, Taleb, Plestan, "A novel adaptive-gain supertwisting sliding mode controller:
 //!   methodology and application", Automatica 48 (2012) 759-769.
 //! - Farrell, Polycarpou, Sharma, Dong, "Command filtered backstepping", IEEE TAC 54(6) (2009)
 //!   1391-1395 (the command filter of the `rotors` mode).
-
-// `[P]`, `[L]` and `[23]` in the docs are citation keys (see "References"), not links.
-#![allow(rustdoc::broken_intra_doc_links)]
 
 pub mod allocation;
 pub mod baseline;
@@ -102,7 +99,7 @@ pub enum Command {
 pub struct ControlOutput {
     /// The command to hold over the next period.
     pub command: Command,
-    /// The sliding variable `S` of [P] eq. (5) (zeros for PD).
+    /// The sliding variable `S` of \[P\] eq. (5) (zeros for PD).
     pub sliding: Vector8,
     /// `e = xi - xi_d` as used (in the `rotors` mode with the filtered `phi_d`, `theta_d`).
     pub error: Vector8,

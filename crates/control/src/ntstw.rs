@@ -1,5 +1,5 @@
-//! The nonsingular terminal super-twisting laws: NTSTW, [P] eq. (9), and its adaptive form
-//! ANTSTW, [P] eqs. (16)-(18), with a second adaptation law that can also lower the gains.
+//! The nonsingular terminal super-twisting laws: NTSTW, \[P\] eq. (9), and its adaptive form
+//! ANTSTW, \[P\] eqs. (16)-(18), with a second adaptation law that can also lower the gains.
 
 use crate::gains::SuperTwistingGains;
 use crate::law::{ChannelCommand, Law};
@@ -9,20 +9,20 @@ use uam_model::Vector8;
 /// How the super-twisting gains change with time.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Adaptation {
-    /// Constant gains: NTSTW, [P] eq. (9).
+    /// Constant gains: NTSTW, \[P\] eq. (9).
     Constant,
-    /// [P] eq. (18): `beta_i_dot = omega_1i sqrt(delta_1i / 2)`,
+    /// \[P\] eq. (18): `beta_i_dot = omega_1i sqrt(delta_1i / 2)`,
     /// `alpha_i_dot = omega_2i sqrt(delta_2i / 2)` while `s_i != 0`, else `0`.
     ///
     /// **Choice** (`control.md`): "`s_i = 0`" is read as `|s_i| <= mu_i`, since a sampled
     /// `s_i` is never exactly zero; the gains are integrated by forward Euler over `T_s`.
     Paper(AdaptationRates),
-    /// **Beyond [P]:** the rise-and-fall structure of Shtessel, Taleb & Plestan (Automatica 48
+    /// **Beyond \[P\]:** the rise-and-fall structure of Shtessel, Taleb & Plestan (Automatica 48
     /// (2012) 759-769, eq. (26)): each gain rises at the rate of eq. (18) while
     /// `|s_i| > mu_i` and falls at the same rate inside the band, never below its floor.
     ///
-    /// **Choice:** both gains adapt independently with [P]'s rates, rather than with
-    /// Shtessel's coupling `beta = 2 eps alpha`, so that this law differs from [P]'s only by
+    /// **Choice:** both gains adapt independently with \[P\]'s rates, rather than with
+    /// Shtessel's coupling `beta = 2 eps alpha`, so that this law differs from \[P\]'s only by
     /// the decrease inside the band.
     Shtessel {
         /// Rates and band.
@@ -34,7 +34,7 @@ pub enum Adaptation {
     },
 }
 
-/// Constants of the adaptation law [P] eq. (18).
+/// Constants of the adaptation law \[P\] eq. (18).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AdaptationRates {
     /// `delta_1i` (> 0).
@@ -60,8 +60,8 @@ impl AdaptationRates {
     }
 }
 
-/// The NTSTW law of [P] eq. (9) and, with an [`Adaptation`] other than
-/// [`Adaptation::Constant`], the ANTSTW law of [P] eqs. (16)-(18).
+/// The NTSTW law of \[P\] eq. (9) and, with an [`Adaptation`] other than
+/// [`Adaptation::Constant`], the ANTSTW law of \[P\] eqs. (16)-(18).
 ///
 /// Commanded acceleration (so that `U = C xi_dot + G + B v` is eq. (9)):
 /// `v = xi_d_ddot - Lambda^-1 W^-1 sig(e_dot)^(2 - rho) - beta sig(S)^(1/2) - alpha z`,
@@ -89,7 +89,7 @@ impl Ntstw {
     /// A law on `surface` with the initial super-twisting `gains` (`beta` of `sig(S)^(1/2)`,
     /// `alpha` of the integral `z`), run every `period` (s).
     ///
-    /// **Choice** (`control.md`): [P] does not give ANTSTW's initial gains; the caller passes
+    /// **Choice** (`control.md`): \[P\] does not give ANTSTW's initial gains; the caller passes
     /// the NTSTW gains, so that the two controllers differ only by the adaptation.
     pub fn new(
         surface: SlidingSurface,

@@ -1,4 +1,4 @@
-//! The nonsingular terminal sliding variable, [P] eq. (5), and the signed powers it is made of.
+//! The nonsingular terminal sliding variable, \[P\] eq. (5), and the signed powers it is made of.
 //!
 //! All functions are per channel and safe for every finite argument: `sig(0)^r = 0`, and the
 //! equivalent-control term `|e_dot|^(2 - rho)` is computed without dividing by zero.
@@ -17,7 +17,7 @@ pub fn sign(x: f64) -> f64 {
     }
 }
 
-/// The signed power `sig(x)^r = |x|^r sign(x)` of [P] eqs. (5)-(9); `0` at `x = 0` for any
+/// The signed power `sig(x)^r = |x|^r sign(x)` of \[P\] eqs. (5)-(9); `0` at `x = 0` for any
 /// `r > 0`.
 #[inline]
 pub fn sig(x: f64, r: f64) -> f64 {
@@ -48,7 +48,7 @@ pub fn sig_pair(x: f64, rho: f64) -> (f64, f64) {
     ((m * a).copysign(x), low.copysign(x))
 }
 
-/// The surface `S = e + W sig(e_dot)^rho` of [P] eq. (5), with `W = diag(w_i) > 0` and
+/// The surface `S = e + W sig(e_dot)^rho` of \[P\] eq. (5), with `W = diag(w_i) > 0` and
 /// `rho_i = p_i / q_i in (1, 2)` (`p_i`, `q_i` odd).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SlidingSurface {
@@ -61,10 +61,10 @@ pub struct SlidingSurface {
 /// One channel of the surface: its value and the equivalent-control term.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SurfaceEval {
-    /// `s_i = e_i + w_i sig(e_dot_i)^rho_i`, [P] eq. (5) (unit of `e_i`).
+    /// `s_i = e_i + w_i sig(e_dot_i)^rho_i`, \[P\] eq. (5) (unit of `e_i`).
     pub s: f64,
     /// `sig(e_dot_i)^(2 - rho_i) / (rho_i w_i)`, the `Lambda^-1 W^-1 |e_dot|^(2-rho) sign(e_dot)`
-    /// term of [P] eq. (6) (unit of `e_i` per s^2).
+    /// term of \[P\] eq. (6) (unit of `e_i` per s^2).
     pub equivalent: f64,
 }
 
@@ -94,7 +94,7 @@ impl SlidingSurface {
         &self.rho
     }
 
-    /// Channel `i` at error `e` and error rate `e_dot`: [P] eqs. (5) and (6).
+    /// Channel `i` at error `e` and error rate `e_dot`: \[P\] eqs. (5) and (6).
     ///
     /// Setting `S_dot = 0` with (11) gives the equivalent control of (6): the `e_dot` term of
     /// `S_dot` is cancelled by `e_ddot = -sig(e_dot)^(2-rho) / (rho w)`.
@@ -107,12 +107,12 @@ impl SlidingSurface {
         }
     }
 
-    /// `S` for all eight channels, [P] eq. (5).
+    /// `S` for all eight channels, \[P\] eq. (5).
     pub fn value(&self, e: &Vector8, e_dot: &Vector8) -> Vector8 {
         Vector8::from_fn(|i, _| self.eval(i, e[i], e_dot[i]).s)
     }
 
-    /// The super-twisting gain of [P] eq. (13), `w_i rho_i |e_dot_i|^(rho_i - 1)`: the factor
+    /// The super-twisting gain of \[P\] eq. (13), `w_i rho_i |e_dot_i|^(rho_i - 1)`: the factor
     /// between the commanded acceleration and `s_dot_i`. It vanishes at `e_dot_i = 0`, where
     /// Assumption 2 (`0 < K_m <= Gamma`) fails (`control.md`).
     pub fn twisting_gain(&self, i: usize, e_dot: f64) -> f64 {

@@ -1,4 +1,4 @@
-//! The adaptation laws of ANTSTW: [P] eq. (18) raises the gains only while `|s_i| > mu_i`
+//! The adaptation laws of ANTSTW: \[P\] eq. (18) raises the gains only while `|s_i| > mu_i`
 //! and holds them inside the band; the Shtessel-style law also lowers them inside the band,
 //! never below its floor.
 

@@ -3,7 +3,7 @@
 //! The plant is `x_ddot = u`, `u` held over `T_s = 10 ms` and integrated exactly
 //! (`x += v T + u T^2 / 2`, `v += u T`). It is the x channel of the `generalized` mode with a
 //! perfect model (`U = B v` with `B_xx = m` gives `x_ddot = v`), without the coupling. The law
-//! tracks [P]'s `x_d = 0.5 cos(0.5 t)` from `x = 0` with the x-channel gains of [P]:
+//! tracks \[P\]'s `x_d = 0.5 cos(0.5 t)` from `x = 0` with the x-channel gains of \[P\]:
 //! `w = 2`, `rho = 11/9`.
 
 use uam_control::{Adaptation, GainReading, GainSet, Law, Ntstw};

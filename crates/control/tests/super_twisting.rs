@@ -1,6 +1,6 @@
-//! The super-twisting algorithm alone, [P] eq. (15) with `K_M = 1`:
+//! The super-twisting algorithm alone, \[P\] eq. (15) with `K_M = 1`:
 //! `s_dot = -k1 sig(s)^(1/2) + z`, `z_dot = -k2 sign(s) + d`, `|d| <= sigma`, reaches
-//! `(s, z) = (0, 0)` within the bound `2 V(0)^(1/2) / r` of [P] eqs. (19)-(22)
+//! `(s, z) = (0, 0)` within the bound `2 V(0)^(1/2) / r` of \[P\] eqs. (19)-(22)
 //! (Moreno & Osorio's Lyapunov function), for gains in the admissible set (17), under
 //! several perturbations (none, a sine, and `+-sigma sign(s)`, `+-sigma sign(z)`).
 

@@ -90,7 +90,7 @@ fn col8(rows: &[[f64; 8]], i: usize) -> Vec<f64> {
     rows.iter().map(|r| r[i]).collect()
 }
 
-/// The figures of [P]'s section 4 for the runs of one scenario.
+/// The figures of \[P\]'s section 4 for the runs of one scenario.
 pub struct ScenarioFigures<'a> {
     /// The scenario.
     pub scenario: &'a Scenario,

@@ -32,7 +32,6 @@ use crate::scenario::{ControllerRun, RunError, Scenario};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 use std::ops::Range;
 use uam_control::Controller;
 
@@ -70,8 +69,9 @@ pub const RUN_METRIC_UNITS: [&str; 10] =
 /// How one run of a campaign ended. The details (the time and cause of a divergence, the
 /// rule an invalid case breaks) are in [`RunRecord::reason`], as text: records are also read
 /// back from `runs.csv` (shards, merges), where only the text is kept.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum CaseStatus {
     /// Ran to the end.
     Completed,

@@ -1,4 +1,4 @@
-//! What real flights bring, beyond [P]'s ideal simulation: rotor dynamics, wind and gusts
+//! What real flights bring, beyond \[P\]'s ideal simulation: rotor dynamics, wind and gusts
 //! through `U_ext`, measurement noise and bias, controller delay and jitter, and parameter
 //! mismatch between the plant and the controllers' nominal model. Every effect is optional
 //! (the `[effects]` table of a scenario) and every random one draws from the run's seeded
@@ -7,12 +7,15 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
-use serde::{Deserialize, Serialize};
 use uam_model::{FieldError, Params, Vector8};
 
 /// One external force on the base, in W (`U_ext = [F; 0]`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)
+)]
 pub enum WindConfig {
     /// A constant force (N).
     Constant {
@@ -26,7 +29,7 @@ pub enum WindConfig {
         /// Frequency (Hz).
         frequency: f64,
         /// Phase (rad).
-        #[serde(default)]
+        #[cfg_attr(feature = "serde", serde(default))]
         phase: f64,
     },
     /// Dryden-like gusts: per axis a first-order Gauss-Markov force of standard deviation
@@ -46,51 +49,55 @@ pub enum WindConfig {
         /// Impulse in W (N s).
         impulse: [f64; 3],
         /// Duration (s); default 10 ms.
-        #[serde(default = "default_impulse_duration")]
+        #[cfg_attr(feature = "serde", serde(default = "default_impulse_duration"))]
         duration: f64,
     },
 }
 
+#[cfg(feature = "serde")]
 fn default_impulse_duration() -> f64 {
     0.01
 }
 
 /// Noise and bias added to the state the controller sees (not to the plant).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct NoiseConfig {
     /// Standard deviation of the white noise on `xi` per channel (m, rad).
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub xi_std: [f64; 8],
     /// Standard deviation of the white noise on `xi_dot` per channel (m/s, rad/s).
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub xi_dot_std: [f64; 8],
     /// Constant bias on `xi` (m, rad).
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub xi_bias: [f64; 8],
 }
 
 /// Scale factors from the nominal parameters to the plant's (1 = no mismatch).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Mismatch {
     /// Factor on the base's mass.
-    #[serde(default = "one")]
+    #[cfg_attr(feature = "serde", serde(default = "one"))]
     pub base_mass: f64,
     /// Factor on the links' masses.
-    #[serde(default = "one")]
+    #[cfg_attr(feature = "serde", serde(default = "one"))]
     pub link_mass: f64,
     /// Factor on every inertia.
-    #[serde(default = "one")]
+    #[cfg_attr(feature = "serde", serde(default = "one"))]
     pub inertia: f64,
     /// Factor on the links' lengths (and centre-of-mass distances).
-    #[serde(default = "one")]
+    #[cfg_attr(feature = "serde", serde(default = "one"))]
     pub link_length: f64,
     /// Factor on the arm's offset `p_0^B`.
-    #[serde(default = "one")]
+    #[cfg_attr(feature = "serde", serde(default = "one"))]
     pub arm_offset: f64,
 }
 
+#[cfg(feature = "serde")]
 fn one() -> f64 {
     1.0
 }
@@ -129,30 +136,31 @@ impl Mismatch {
 }
 
 /// The `[effects]` table of a scenario. All off by default.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct EffectsConfig {
     /// First-order lag of the rotor thrusts, time constant (s). Off when absent.
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub rotor_lag: Option<f64>,
     /// External forces on the base.
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub wind: Vec<WindConfig>,
     /// Measurement noise and bias.
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub noise: Option<NoiseConfig>,
     /// Apply each command one control period late. **Choice:** over the first period, which
     /// has no earlier command, the first command is applied (not zero thrust).
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub delay: bool,
     /// Largest random lateness of each command within its period (s), uniform in `[0, jitter]`.
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub jitter: f64,
     /// Parameter mismatch of the plant against the nominal parameters.
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub mismatch: Option<Mismatch>,
     /// Seed of the run's random generator (gusts, noise, jitter).
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub seed: u64,
 }
 

@@ -7,7 +7,6 @@
 //! at the times of the input rows.
 
 use nalgebra::SVector;
-use serde::{Deserialize, Serialize};
 
 /// A first-order system `x_dot = f(t, x)` of fixed size `N`.
 pub trait OdeSystem<const N: usize> {
@@ -31,8 +30,12 @@ pub fn rk4_step<S: OdeSystem<N> + ?Sized, const N: usize>(
 }
 
 /// Which integrator to use, and its settings (a scenario's `[timing]`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)
+)]
 pub enum IntegratorKind {
     /// Fixed-step RK4.
     Rk4 {

@@ -1,13 +1,13 @@
 //! # uam-sim
 //!
 //! Everything between the model and the outputs: integrators ([`integrate`]), the plant as
-//! an ODE ([`plant`]), reference trajectories ([`reference`]), effects of real flights
+//! an ODE ([`plant`]), reference trajectories ([`reference`](mod@reference)), effects of real flights
 //! ([`effects`]), the closed loop ([`run`]) and its [`trace`], metrics ([`metrics`]),
 //! open-loop [`replay`], typed scenarios ([`scenario`]) and Monte Carlo campaigns
 //! ([`campaign`]). No file formats: `uam-config` reads files into these types.
 //!
 //! # References
-//! - [P] Riache, Kidouche, Rezoug, "Adaptive robust nonsingular terminal sliding mode design
+//! - \[P\] Riache, Kidouche, Rezoug, "Adaptive robust nonsingular terminal sliding mode design
 //!   controller for quadrotor aerial manipulator", TELKOMNIKA 17(3):1501-1512, 2019.
 //! - Dormand, Prince, "A family of embedded Runge-Kutta formulae", J. Comp. Appl. Math. 6
 //!   (1980) 19-26.

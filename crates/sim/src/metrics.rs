@@ -9,13 +9,13 @@
 
 use crate::run::RunStatus;
 use crate::trace::Trace;
-use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use uam_model::{idx, FieldError};
 
 /// A time window over which metrics are taken again.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Window {
     /// Name, used as the key in `metrics.json`.
     pub name: String,
@@ -26,20 +26,21 @@ pub struct Window {
 }
 
 /// The `[metrics]` table of a scenario.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct MetricsConfig {
     /// Windows beside the whole run (default: `transition` [40, 45] s, `payload` [50, 60] s).
-    #[serde(default = "default_windows")]
+    #[cfg_attr(feature = "serde", serde(default = "default_windows"))]
     pub windows: Vec<Window>,
     /// Settling band for positions (m).
-    #[serde(default = "default_band_position")]
+    #[cfg_attr(feature = "serde", serde(default = "default_band_position"))]
     pub settling_band_position: f64,
     /// Settling band for angles (deg).
-    #[serde(default = "default_band_angle")]
+    #[cfg_attr(feature = "serde", serde(default = "default_band_angle"))]
     pub settling_band_angle_deg: f64,
     /// Cutoff of the chattering power share (Hz).
-    #[serde(default = "default_cutoff")]
+    #[cfg_attr(feature = "serde", serde(default = "default_cutoff"))]
     pub chatter_cutoff_hz: f64,
 }
 
@@ -124,7 +125,8 @@ impl MetricsConfig {
 }
 
 /// Error metrics of one channel over one window.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ErrorMetrics {
     /// Root mean square error (m or rad).
     pub rmse: f64,
@@ -137,7 +139,8 @@ pub struct ErrorMetrics {
 }
 
 /// Chattering of one input.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Chattering {
     /// Total variation per second, `sum |f(k) - f(k-1)| / T` (N/s or N m/s).
     pub total_variation_per_s: f64,
@@ -149,7 +152,8 @@ pub struct Chattering {
 pub type WindowMetrics = BTreeMap<String, ErrorMetrics>;
 
 /// Every metric of `scenarios.md` for one run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct Metrics {
     /// How the run ended.
     pub status: RunStatus,

@@ -1,6 +1,6 @@
 //! Reference trajectories `xi_d(t)` with their exact first and second derivatives.
 //!
-//! - [`ReferenceConfig::Paper`]: the piecewise trajectory of [P] section 4.1 as fixed in
+//! - [`ReferenceConfig::Paper`]: the piecewise trajectory of \[P\] section 4.1 as fixed in
 //!   `scenarios.md`;
 //! - [`ReferenceConfig::Setpoint`]: constant coordinates;
 //! - [`ReferenceConfig::Waypoints`]: rest-to-rest quintic (minimum-jerk) segments between
@@ -11,7 +11,6 @@
 //! Channels not named by a reference stay at zero (roll and pitch always do: in the `rotors`
 //! mode they follow the tilt set-points of the controller).
 
-use serde::{Deserialize, Serialize};
 use uam_control::ReferenceSample;
 use uam_model::{FieldError, Vector8};
 
@@ -22,26 +21,31 @@ pub trait Trajectory: Send + Sync {
 }
 
 /// One timed waypoint.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Waypoint {
     /// Time at which the waypoint is reached (s).
     pub t: f64,
     /// Position of the base `(x, y, z)` (m).
     pub position: [f64; 3],
     /// Yaw (rad).
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub yaw: f64,
     /// Joint angles (rad).
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub joints: [f64; 2],
 }
 
 /// The reference of a scenario (`[reference]` table, `kind = ...`).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+#[derive(Debug, Clone, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)
+)]
 pub enum ReferenceConfig {
-    /// [P] section 4.1 (`scenarios.md`); the default.
+    /// \[P\] section 4.1 (`scenarios.md`); the default.
     #[default]
     Paper,
     /// Constant position (m), yaw (rad) and joint angles (rad).
@@ -49,10 +53,10 @@ pub enum ReferenceConfig {
         /// `(x, y, z)` (m).
         position: [f64; 3],
         /// Yaw (rad).
-        #[serde(default)]
+        #[cfg_attr(feature = "serde", serde(default))]
         yaw: f64,
         /// Joint angles (rad).
-        #[serde(default)]
+        #[cfg_attr(feature = "serde", serde(default))]
         joints: [f64; 2],
     },
     /// Quintic segments between waypoints (first at `t = 0`), held after the last.
@@ -71,11 +75,12 @@ pub enum ReferenceConfig {
         /// Angular speed once ramped up (rad/s).
         omega: f64,
         /// Duration of the ramp of the speed from 0 (s).
-        #[serde(default = "default_ramp")]
+        #[cfg_attr(feature = "serde", serde(default = "default_ramp"))]
         ramp: f64,
     },
 }
 
+#[cfg(feature = "serde")]
 fn default_ramp() -> f64 {
     2.0
 }
@@ -218,14 +223,14 @@ fn pose(p: &[f64; 3], yaw: f64, joints: &[f64; 2]) -> Vector8 {
     Vector8::from_column_slice(&[p[0], p[1], p[2], 0.0, 0.0, yaw, joints[0], joints[1]])
 }
 
-/// The trajectory of [P] section 4.1 (`scenarios.md`).
+/// The trajectory of \[P\] section 4.1 (`scenarios.md`).
 ///
 /// Phase 1 (`t < 40 s`): `x_d = 0.5 cos(0.5 t)`, `y_d = 0.5 sin(0.5 t)`,
-/// `z_d = 4 - (16/3) e^(-0.5 t) + (4/3) e^(-2 t)` (**Choice** of `scenarios.md`: [P] only says
+/// `z_d = 4 - (16/3) e^(-0.5 t) + (4/3) e^(-2 t)` (**Choice** of `scenarios.md`: \[P\] only says
 /// "from 0 to 4 m"; this rises from rest), `psi_d = 0`, joints 0.
 /// Phase 2 (`t >= 40 s`): `(0.2, 0.4576, 4)`, `psi_d = 0`,
 /// `eta1_d = eta2_d = 1.05 - (7/5) e^(-(t - 40)) + (7/20) e^(-4 (t - 40))`.
-/// Derivatives exact; x and y jump in velocity at 40 s, as in [P].
+/// Derivatives exact; x and y jump in velocity at 40 s, as in \[P\].
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Paper;
 

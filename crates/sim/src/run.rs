@@ -18,20 +18,20 @@ use crate::reference::{Paper, Trajectory};
 use crate::trace::Trace;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use uam_control::{Command, ControlOutput, Controller, ReferenceSample};
 use uam_model::{Inputs, Mixer, Model, Vector8};
 
 /// When a run counts as diverged.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct DivergenceLimits {
     /// Largest `|phi|`, `|theta|` (rad); ZYX Euler angles are singular at pi/2.
-    #[serde(default = "default_attitude")]
+    #[cfg_attr(feature = "serde", serde(default = "default_attitude"))]
     pub max_attitude: f64,
     /// Largest distance of the base from its reference (m).
-    #[serde(default = "default_position_error")]
+    #[cfg_attr(feature = "serde", serde(default = "default_position_error"))]
     pub max_position_error: f64,
 }
 
@@ -52,8 +52,9 @@ impl Default for DivergenceLimits {
 }
 
 /// Why a run diverged.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-#[serde(tag = "reason", rename_all = "kebab-case")]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(tag = "reason", rename_all = "kebab-case"))]
 pub enum Divergence {
     /// The state stopped being finite.
     NonFinite,
@@ -88,8 +89,9 @@ impl std::fmt::Display for Divergence {
 }
 
 /// How a run ended.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-#[serde(tag = "status", rename_all = "kebab-case")]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(tag = "status", rename_all = "kebab-case"))]
 pub enum RunStatus {
     /// Ran to the end.
     Completed,
@@ -98,7 +100,7 @@ pub enum RunStatus {
         /// Time of the check that failed (s).
         t: f64,
         /// Why.
-        #[serde(flatten)]
+        #[cfg_attr(feature = "serde", serde(flatten))]
         why: Divergence,
     },
 }
@@ -120,8 +122,9 @@ impl std::fmt::Display for RunStatus {
 }
 
 /// A payload fixed to the end effector from `time` on (`model.md`, "Payload").
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Payload {
     /// Time of attachment (s).
     pub time: f64,
@@ -131,7 +134,7 @@ pub struct Payload {
 
 /// A closed-loop run, owned and built step by step: the plant, the reference, the timing,
 /// the payload event, the effects, the divergence checks and the initial state. Everything
-/// but the plant has a default: [P]'s reference ([`Paper`]), `T_s = 10 ms`, RK4 at 1 ms,
+/// but the plant has a default: \[P\]'s reference ([`Paper`]), `T_s = 10 ms`, RK4 at 1 ms,
 /// 60 s, no payload, no effects, the default limits, at rest at the origin.
 ///
 /// ```
@@ -251,7 +254,7 @@ impl Run {
         self
     }
 
-    /// Effects beyond [P] (rotor lag, wind, noise, delay, jitter; the mismatch is applied
+    /// Effects beyond \[P\] (rotor lag, wind, noise, delay, jitter; the mismatch is applied
     /// by whoever builds the plant's model).
     pub fn effects(mut self, effects: EffectsConfig) -> Run {
         self.effects = effects;

@@ -19,25 +19,26 @@
 use crate::metrics::{self, Metrics, MetricsConfig};
 use crate::run::{InvalidRun, Run, RunResult};
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 use uam_control::{build_controller, Controller, ControllerConfig, InvalidController};
 use uam_model::Params;
 
 /// `[outputs]`: which files to write.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Outputs {
     /// `trace.csv` per controller.
-    #[serde(default = "yes")]
+    #[cfg_attr(feature = "serde", serde(default = "yes"))]
     pub trace: bool,
     /// Figures (PNG and SVG).
-    #[serde(default = "yes")]
+    #[cfg_attr(feature = "serde", serde(default = "yes"))]
     pub figures: bool,
     /// `index.html`.
-    #[serde(default = "yes")]
+    #[cfg_attr(feature = "serde", serde(default = "yes"))]
     pub html: bool,
 }
 
+#[cfg(feature = "serde")]
 fn yes() -> bool {
     true
 }

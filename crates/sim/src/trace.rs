@@ -18,7 +18,7 @@ pub struct Trace {
     pub reference: Vec<[f64; 8]>,
     /// Tracking errors `e = xi - xi_d` as the controller saw them (m, rad).
     pub error: Vec<[f64; 8]>,
-    /// Sliding variables `S`, [P] eq. (5).
+    /// Sliding variables `S`, \[P\] eq. (5).
     pub sliding: Vec<[f64; 8]>,
     /// Commanded rotor thrusts (N) and joint torques (N m).
     pub actuators: Vec<[f64; 6]>,
