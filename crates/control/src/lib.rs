@@ -21,6 +21,27 @@
 //! The simulation loop calls [`Controller::update`] every period `T_s` with the measured state
 //! and a [`ReferenceSample`], and holds the returned [`Command`] until the next call.
 //!
+//! ```
+//! use uam_control::{build_controller, Command, ControllerConfig, LawKind, ReferenceSample};
+//! use uam_model::{Params, Vector8};
+//!
+//! // NTSTW with [P]'s gains (the `swapped` reading), rotors actuation, every 10 ms.
+//! let params = Params::default();
+//! let mut ntstw = build_controller(&ControllerConfig::new("NTSTW", LawKind::Ntstw), &params, 0.01)?;
+//! // At rest at the origin, asked to hold 1 m above it: the rotors push up.
+//! let mut target = Vector8::zeros();
+//! target[2] = 1.0;
+//! let out = ntstw.update(0.0, &Vector8::zeros(), &Vector8::zeros(), &ReferenceSample::constant(target));
+//! let Command::Actuators(f) = out.command else { unreachable!("rotors mode") };
+//! let weight = params.total_mass() * params.gravity;
+//! assert!(f.rows(0, 4).sum() > weight);
+//! // Settings that break a rule are an error naming the field, not a panic.
+//! let mut bad = ControllerConfig::new("bad", LawKind::Pd);
+//! bad.tilt_limit = -1.0;
+//! assert!(build_controller(&bad, &params, 0.01).is_err());
+//! # Ok::<(), uam_control::InvalidController>(())
+//! ```
+//!
 //! Units are SI throughout: m, rad, kg, s, N, N m.
 //!
 //! # References

@@ -6,6 +6,33 @@
 //! open-loop [`replay`], typed scenarios ([`scenario`]) and Monte Carlo campaigns
 //! ([`campaign`]). No file formats: `uam-config` reads files into these types.
 //!
+//! ```
+//! use uam_control::{build_controller, ControllerConfig, LawKind};
+//! use uam_model::{Model, Params};
+//! use uam_sim::{Paper, Run};
+//!
+//! // [P]'s reference flown by NTSTW for 5 s, with a 25 g payload at 2 s.
+//! let params = Params::default();
+//! let mut c = build_controller(&ControllerConfig::new("NTSTW", LawKind::Ntstw), &params, 0.01)?;
+//! let run = Run::new(Model::new(&params)).reference(Paper).duration(5.0).payload(2.0, 0.025);
+//! let result = run.simulate(c.as_mut())?;
+//! assert!(result.status.is_completed());
+//! assert_eq!(result.trace.len(), 501); // one row per control period, both ends
+//!
+//! // The same run stepped by hand, as an environment or a foreign controller would.
+//! let mut c = build_controller(&ControllerConfig::new("NTSTW", LawKind::Ntstw), &params, 0.01)?;
+//! let mut sim = run.start()?;
+//! loop {
+//!     let o = *sim.observation();
+//!     let out = c.update(o.t, &o.xi, &o.xi_dot, &o.reference);
+//!     if !sim.apply(&out) {
+//!         break;
+//!     }
+//! }
+//! assert_eq!(sim.finish().trace, result.trace);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
 //! # References
 //! - \[P\] Riache, Kidouche, Rezoug, "Adaptive robust nonsingular terminal sliding mode design
 //!   controller for quadrotor aerial manipulator", TELKOMNIKA 17(3):1501-1512, 2019.
