@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use uam_control::ControllerConfig;
-use uam_model::{FieldError, Model, Params, Vector8};
+use uam_model::{FieldError, FieldErrors, Model, Params, Vector8};
 use uam_sim::effects::EffectsConfig;
 use uam_sim::metrics::MetricsConfig;
 use uam_sim::reference::ReferenceConfig;
@@ -123,70 +123,51 @@ fn default_duration() -> f64 {
     60.0
 }
 
-fn prefix(p: &str, errs: Vec<FieldError>) -> impl Iterator<Item = FieldError> + '_ {
-    errs.into_iter().map(move |mut e| {
-        e.field = if e.field.is_empty() {
-            p.to_string()
-        } else {
-            format!("{p}.{}", e.field)
-        };
-        e
-    })
-}
-
 impl ScenarioFile {
     /// Every broken rule of the scenario's own values (referenced files are checked when
     /// loaded).
     pub fn validate(&self) -> Vec<FieldError> {
-        let mut out = Vec::new();
-        let mut bad = |field: &str, value: String, rule: String| {
-            out.push(FieldError {
-                field: field.into(),
-                value,
-                rule,
-            })
-        };
-        if self.name.trim().is_empty()
-            || self.name.contains(['/', '\\'])
-            || self.name == "."
-            || self.name == ".."
-        {
-            bad(
+        let mut e = FieldErrors::new();
+        self.check_name(&mut e);
+        self.check_timing(&mut e);
+        self.check_events(&mut e);
+        self.check_initial_and_limits(&mut e);
+        self.check_controllers(&mut e);
+        let (ts, d) = (self.timing.control_period, self.duration);
+        e.nested("reference", self.reference.validate());
+        e.nested("effects", self.effects.validate(ts, d));
+        e.nested("metrics", self.metrics.validate(d));
+        e.into_vec()
+    }
+
+    /// The name names a folder: no separators, not `.` or `..`.
+    fn check_name(&self, e: &mut FieldErrors) {
+        let n = &self.name;
+        if n.trim().is_empty() || n.contains(['/', '\\']) || n == "." || n == ".." {
+            e.push(
                 "name",
-                format!("{:?}", self.name),
-                "must be a non-empty name without path separators".into(),
+                format!("{n:?}"),
+                "must be a non-empty name without path separators",
             );
         }
+    }
+
+    /// Duration, control period and integrator: positive, the period a whole multiple of
+    /// the RK4 step, the duration a whole number of periods and at most
+    /// [`MAX_CONTROL_PERIODS`] of them.
+    fn check_timing(&self, e: &mut FieldErrors) {
         let d = self.duration;
-        if !(d.is_finite() && d > 0.0) {
-            bad(
-                "duration",
-                format!("{d}"),
-                "must be a finite number > 0 (s)".into(),
-            );
-        }
         let ts = self.timing.control_period;
-        if !(ts.is_finite() && ts > 0.0) {
-            bad(
-                "timing.control_period",
-                format!("{ts}"),
-                "must be a finite number > 0 (s)".into(),
-            );
-        }
+        let d_ok = e.positive("duration", d, "s");
+        let ts_ok = e.positive("timing.control_period", ts, "s");
         match self.timing.integrator {
             IntegratorKind::Rk4 { step } => {
-                if !(step.is_finite() && step > 0.0) {
-                    bad(
-                        "timing.integrator.step",
-                        format!("{step}"),
-                        "must be a finite number > 0 (s)".into(),
-                    );
-                } else if ts.is_finite() && ts > 0.0 {
+                if e.positive("timing.integrator.step", step, "s") && ts_ok {
                     let r = ts / step;
                     if r < 1.0 - 1e-9 || (r - r.round()).abs() > 1e-6 * r {
-                        bad(
+                        e.push(
                             "timing.control_period",
-                            format!("{ts}"),
+                            ts,
                             format!(
                                 "must be a positive whole multiple of the integrator step {step} s"
                             ),
@@ -199,29 +180,23 @@ impl ScenarioFile {
                 atol,
                 max_step,
             } => {
-                for (n, v) in [("rtol", rtol), ("atol", atol), ("max_step", max_step)] {
-                    if !(v.is_finite() && v > 0.0) {
-                        bad(
-                            &format!("timing.integrator.{n}"),
-                            format!("{v}"),
-                            "must be a finite number > 0".into(),
-                        );
-                    }
-                }
+                e.positive("timing.integrator.rtol", rtol, "");
+                e.positive("timing.integrator.atol", atol, "");
+                e.positive("timing.integrator.max_step", max_step, "");
             }
         }
-        if d.is_finite() && ts.is_finite() && ts > 0.0 && d > 0.0 {
+        if d_ok && ts_ok {
             let r = d / ts;
             if (r - r.round()).abs() > 1e-6 * r.max(1.0) {
-                bad(
+                e.push(
                     "duration",
-                    format!("{d}"),
+                    d,
                     format!("must be a whole number of control periods ({ts} s)"),
                 );
             } else if r > MAX_CONTROL_PERIODS as f64 {
-                bad(
+                e.push(
                     "duration",
-                    format!("{d}"),
+                    d,
                     format!(
                         "must be at most {MAX_CONTROL_PERIODS} control periods of {ts} s \
                          (the whole trace is kept in memory)"
@@ -229,105 +204,96 @@ impl ScenarioFile {
                 );
             }
         }
+    }
+
+    /// At most one payload, inside the run, of non-negative mass.
+    fn check_events(&self, e: &mut FieldErrors) {
+        let d = self.duration;
         let mut payloads = 0;
-        for (i, e) in self.events.iter().enumerate() {
-            match e {
+        for (i, ev) in self.events.iter().enumerate() {
+            match ev {
                 Event::Payload { time, mass } => {
                     payloads += 1;
                     if payloads > 1 {
-                        bad(
-                            &format!("events[{i}]"),
-                            "payload".into(),
-                            "at most one payload event".into(),
+                        e.push(
+                            format!("events[{i}]"),
+                            "payload",
+                            "at most one payload event",
                         );
                     }
                     if !(time.is_finite() && *time >= 0.0 && *time <= d) {
-                        bad(
-                            &format!("events[{i}].time"),
-                            format!("{time}"),
+                        e.push(
+                            format!("events[{i}].time"),
+                            time,
                             format!("must lie inside the run, in [0, {d}] s"),
                         );
                     }
-                    if !(mass.is_finite() && *mass >= 0.0) {
-                        bad(
-                            &format!("events[{i}].mass"),
-                            format!("{mass}"),
-                            "must be a finite number >= 0 (kg)".into(),
-                        );
-                    }
+                    e.non_negative(format!("events[{i}].mass"), *mass, "kg");
                 }
             }
         }
-        for (n, v) in [
-            ("initial.xi", &self.initial.xi),
-            ("initial.xi_dot", &self.initial.xi_dot),
-        ] {
-            if !v.iter().all(|x| x.is_finite()) {
-                bad(n, format!("{v:?}"), "must be finite numbers".into());
-            }
+    }
+
+    /// A finite initial state; divergence limits inside their ranges.
+    fn check_initial_and_limits(&self, e: &mut FieldErrors) {
+        e.finite("initial.xi", &self.initial.xi);
+        e.finite("initial.xi_dot", &self.initial.xi_dot);
+        let a = self.limits.max_attitude;
+        if !(a > 0.0 && a < std::f64::consts::FRAC_PI_2) {
+            e.push("limits.max_attitude", a, "must be in (0, pi/2) rad");
         }
-        if !(self.limits.max_attitude > 0.0
-            && self.limits.max_attitude < std::f64::consts::FRAC_PI_2)
-        {
-            bad(
-                "limits.max_attitude",
-                format!("{}", self.limits.max_attitude),
-                "must be in (0, pi/2) rad".into(),
-            );
-        }
-        if !(self.limits.max_position_error.is_finite() && self.limits.max_position_error > 0.0) {
-            bad(
-                "limits.max_position_error",
-                format!("{}", self.limits.max_position_error),
-                "must be a finite number > 0 (m)".into(),
-            );
-        }
+        e.positive(
+            "limits.max_position_error",
+            self.limits.max_position_error,
+            "m",
+        );
+    }
+
+    /// At least one controller, each valid, with a name (and result folder) of its own;
+    /// `expect_diverged` names controllers of the scenario.
+    fn check_controllers(&self, e: &mut FieldErrors) {
         if self.controllers.is_empty() {
-            bad(
+            e.push(
                 "controllers",
-                "[]".into(),
-                "needs at least one [[controllers]] table".into(),
+                "[]",
+                "needs at least one [[controllers]] table",
             );
         }
         let mut names: Vec<&str> = Vec::new();
         for (i, c) in self.controllers.iter().enumerate() {
             let p = format!("controllers[{i}]");
-            out.extend(prefix(&p, c.validate()));
+            e.nested(&p, c.validate());
             if names.contains(&c.name.as_str()) {
-                out.push(FieldError {
-                    field: format!("{p}.name"),
-                    value: format!("{:?}", c.name),
-                    rule: "controller names must be unique within a scenario".into(),
-                });
+                e.push(
+                    format!("{p}.name"),
+                    format!("{:?}", c.name),
+                    "controller names must be unique within a scenario",
+                );
             } else if let Some(other) = names
                 .iter()
                 .find(|n| folder_name(n) == folder_name(&c.name))
             {
-                out.push(FieldError {
-                    field: format!("{p}.name"),
-                    value: format!("{:?}", c.name),
-                    rule: format!(
+                e.push(
+                    format!("{p}.name"),
+                    format!("{:?}", c.name),
+                    format!(
                         "gives the same result folder `{}` as controller {other:?} (names are \
                          compared by their letters and digits, ignoring case)",
                         folder_name(&c.name)
                     ),
-                });
+                );
             }
             names.push(&c.name);
         }
         for (i, n) in self.expect_diverged.iter().enumerate() {
             if !self.controllers.iter().any(|c| &c.name == n) {
-                out.push(FieldError {
-                    field: format!("expect_diverged[{i}]"),
-                    value: format!("{n:?}"),
-                    rule: "must name a controller of this scenario".into(),
-                });
+                e.push(
+                    format!("expect_diverged[{i}]"),
+                    format!("{n:?}"),
+                    "must name a controller of this scenario",
+                );
             }
         }
-        out.extend(prefix("reference", self.reference.validate()));
-        out.extend(prefix("effects", self.effects.validate(ts, d)));
-        out.extend(prefix("metrics", self.metrics.validate(d)));
-        out
     }
 }
 

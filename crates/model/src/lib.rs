@@ -24,6 +24,7 @@
 
 pub mod actuation;
 pub mod dynamics;
+pub mod field;
 pub mod kinematics;
 pub mod params;
 pub mod real;
@@ -33,5 +34,6 @@ pub use actuation::{
     generalized_forces, generalized_forces_from_wrench, BodyWrench, Inputs, Mixer,
 };
 pub use dynamics::{idx, solve_mass_matrix, BodyStates, DynamicsTerms, Matrix8, Model, Vector8};
+pub use field::FieldErrors;
 pub use params::{slender_rod_inertia, FieldError, Params};
 pub use real::{Dual, Real};
