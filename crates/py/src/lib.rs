@@ -1,0 +1,41 @@
+//! # uam-py
+//!
+//! The native part of the Python package `uam` (module `uam._uam`, built by maturin from
+//! `python/`): the model, parameter sets, scenarios, campaigns, controllers written in
+//! Python and the stepping behind the Gymnasium environments, on numpy arrays.
+//!
+//! - [`params`]: `uam.Params` (default, load, attributes, `replace`).
+//! - [`model`]: `uam.Model` (`B`, `C`, `G`, forward dynamics, end effector, energy), on one
+//!   state or a batch computed in parallel without the GIL.
+//! - [`errors`]: `uam.InputError` (a `ValueError` with the CLI's `file:line:col` text).
+//!
+//! Long calls release the GIL ([`pyo3::Python::detach`]). The workspace's
+//! `unsafe_code = "forbid"` holds for this crate as for the others: PyO3's macros and the
+//! safe APIs of PyO3 and rust-numpy need no unsafe code here, so the lint is not relaxed.
+//!
+//! # References
+//! - [P] Riache, Kidouche, Rezoug, "Adaptive robust nonsingular terminal sliding mode design
+//!   controller for quadrotor aerial manipulator", TELKOMNIKA 17(3):1501-1512, 2019.
+
+// `[P]` in the docs is a citation key, not a link.
+#![allow(rustdoc::broken_intra_doc_links)]
+
+pub mod arrays;
+pub mod errors;
+pub mod model;
+pub mod params;
+
+use pyo3::prelude::*;
+
+/// The module `uam._uam`.
+#[pymodule]
+fn _uam(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("InputError", py.get_type::<errors::InputError>())?;
+    m.add_class::<params::PyParams>()?;
+    m.add_class::<params::PyParamsTable>()?;
+    m.add_class::<model::PyModel>()?;
+    m.add_function(wrap_pyfunction!(params::_params_from_json, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
