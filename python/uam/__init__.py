@@ -7,6 +7,10 @@ The fast, tested Rust core of `uam` on numpy arrays:
 - :class:`Model` -- the 8-DOF Euler-Lagrange model of Riache, Kidouche & Rezoug (2019), [P]
   eqs. (1)-(3): mass matrix, Coriolis matrix, gravity, forward dynamics, end effector and
   energy, on one state ``(8,)`` or a batch ``(N, 8)``;
+- :class:`Scenario` -- scenario files (``Scenario.load(path)``, ``Scenario.from_toml(text)``)
+  run with the shipped laws and with controllers written in Python (any object with
+  ``update(t, xi, xi_dot, reference)`` returning 6 actuator values or an 8-vector ``U``),
+  giving :class:`RunResult` objects (trace, metrics, result folder);
 - :class:`InputError` -- bad files and values (a ``ValueError`` with the ``file:line:col``
   text of the ``uam`` command).
 
@@ -19,8 +23,12 @@ from ._uam import (
     Model,
     Params,
     ParamsTable,
+    Reference,
+    RunResult,
+    Scenario,
     __version__,
     _params_from_json,
+    write_results,
 )
 
 __all__ = [
@@ -28,5 +36,9 @@ __all__ = [
     "Model",
     "Params",
     "ParamsTable",
+    "Reference",
+    "RunResult",
+    "Scenario",
     "__version__",
+    "write_results",
 ]

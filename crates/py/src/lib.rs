@@ -7,6 +7,10 @@
 //! - [`params`]: `uam.Params` (default, load, attributes, `replace`).
 //! - [`model`]: `uam.Model` (`B`, `C`, `G`, forward dynamics, end effector, energy), on one
 //!   state or a batch computed in parallel without the GIL.
+//! - [`scenario`]: `uam.Scenario` (load, run with the shipped laws and Python controllers)
+//!   and `uam.RunResult` (trace, metrics, result folder).
+//! - [`controller`]: a Python object with `update(t, xi, xi_dot, reference)` as a
+//!   `uam_control::Controller`.
 //! - [`errors`]: `uam.InputError` (a `ValueError` with the CLI's `file:line:col` text).
 //!
 //! Long calls release the GIL ([`pyo3::Python::detach`]). The workspace's
@@ -21,9 +25,11 @@
 #![allow(rustdoc::broken_intra_doc_links)]
 
 pub mod arrays;
+pub mod controller;
 pub mod errors;
 pub mod model;
 pub mod params;
+pub mod scenario;
 
 use pyo3::prelude::*;
 
@@ -35,6 +41,10 @@ fn _uam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<params::PyParams>()?;
     m.add_class::<params::PyParamsTable>()?;
     m.add_class::<model::PyModel>()?;
+    m.add_class::<scenario::PyScenario>()?;
+    m.add_class::<scenario::PyRunResult>()?;
+    m.add_class::<controller::PyReference>()?;
+    m.add_function(wrap_pyfunction!(scenario::write_results, m)?)?;
     m.add_function(wrap_pyfunction!(params::_params_from_json, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

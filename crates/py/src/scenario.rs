@@ -1,0 +1,510 @@
+//! `uam.Scenario` and `uam.RunResult`: scenario files run from Python, with the shipped laws
+//! and controllers written in Python in the same loop.
+
+use crate::controller::{Failure, PyController};
+use crate::errors::{config_errors, value_error};
+use numpy::ndarray::Array1;
+use numpy::IntoPyArray;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, OnceLock};
+use uam_control::Controller;
+use uam_model::Vector8;
+use uam_sim::metrics::{self, Metrics};
+use uam_sim::plant::join;
+use uam_sim::scenario::{ControllerRun, Event, Scenario};
+use uam_sim::{simulate, Payload, RunResult, RunSpec, RunStatus, Trace};
+
+/// A scenario: plant, reference, timing, effects, events, limits, controllers and metrics, as
+/// read from a TOML file (see the README, "Writing a scenario").
+#[pyclass(frozen, name = "Scenario", module = "uam")]
+pub struct PyScenario {
+    /// The loaded scenario.
+    pub inner: Arc<Scenario>,
+}
+
+/// Runs `controller` on `scenario` as [`Scenario::run_controller`] runs a shipped law: the
+/// same plant (with the mismatch), reference, payload, effects, limits and initial state.
+pub fn run_with(scenario: &Scenario, controller: &mut dyn Controller) -> (RunResult, Metrics) {
+    let f = &scenario.file;
+    let plant = scenario.plant_model();
+    let reference = f.reference.build();
+    let payload = f
+        .events
+        .iter()
+        .map(|e| match e {
+            Event::Payload { time, mass } => Payload {
+                time: *time,
+                mass: *mass,
+            },
+        })
+        .next();
+    let spec = RunSpec {
+        plant: &plant,
+        reference: reference.as_ref(),
+        period: f.timing.control_period,
+        integrator: f.timing.integrator,
+        duration: f.duration,
+        payload,
+        effects: &f.effects,
+        limits: f.limits,
+        initial: join(
+            &Vector8::from(f.initial.xi),
+            &Vector8::from(f.initial.xi_dot),
+        ),
+    };
+    let result = simulate(&spec, controller);
+    let m = metrics::compute(
+        &result.trace,
+        result.status,
+        f.timing.control_period,
+        &f.metrics,
+    );
+    (result, m)
+}
+
+/// The run of one controller of a scenario.
+///
+/// `trace` is a dict of numpy arrays named as the columns of `trace.csv`; `metrics` the
+/// `metrics` object of `metrics.json` (as a dict); `status` is `"completed"` or `"diverged"`,
+/// with `reason` and `diverged_at` (s) for a divergence.
+#[pyclass(frozen, name = "RunResult", module = "uam")]
+pub struct PyRunResult {
+    scenario: Arc<Scenario>,
+    run: ControllerRun,
+    /// Whether the controller was written in Python (it has no settings of a shipped law).
+    python: bool,
+    /// The reason of a divergence, when it is more precise than the status's (a non-finite
+    /// command of a Python controller).
+    reason: Option<String>,
+    diverged_at: Option<f64>,
+    trace: OnceLock<Py<PyDict>>,
+    metrics: OnceLock<Py<PyAny>>,
+}
+
+/// The columns of a trace, in the order and with the names of `trace.csv`.
+pub fn trace_dict<'py>(py: Python<'py>, t: &Trace) -> PyResult<Bound<'py, PyDict>> {
+    let header = uam_report::scenario::trace_header();
+    let d = PyDict::new(py);
+    let mut names = header.iter();
+    let mut put = |values: Vec<f64>| -> PyResult<()> {
+        let name = names
+            .next()
+            .ok_or_else(|| value_error("internal: more trace columns than names"))?;
+        d.set_item(name, Array1::from(values).into_pyarray(py))
+    };
+    put(t.t.clone())?;
+    for rows in [
+        &t.xi,
+        &t.xi_dot,
+        &t.reference,
+        &t.error,
+        &t.sliding,
+        &t.generalized_force,
+        &t.beta,
+        &t.alpha,
+    ] {
+        for i in 0..8 {
+            put(rows.iter().map(|r| r[i]).collect())?;
+        }
+    }
+    for j in 0..6 {
+        put(t.actuators.iter().map(|a| a[j]).collect())?;
+    }
+    put(t
+        .saturated
+        .iter()
+        .map(|s| f64::from(u8::from(*s)))
+        .collect())?;
+    put(t.payload.clone())?;
+    Ok(d)
+}
+
+/// A JSON value as Python objects (through the `json` module: the same dict as the file).
+pub fn json_to_python<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(v).map_err(|e| value_error(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+impl PyRunResult {
+    fn new(
+        scenario: Arc<Scenario>,
+        run: ControllerRun,
+        python: bool,
+        reason: Option<String>,
+    ) -> Self {
+        let diverged_at = match run.result.status {
+            RunStatus::Completed => None,
+            RunStatus::Diverged { t, .. } => Some(t),
+        };
+        PyRunResult {
+            scenario,
+            run,
+            python,
+            reason,
+            diverged_at,
+            trace: OnceLock::new(),
+            metrics: OnceLock::new(),
+        }
+    }
+}
+
+#[pymethods]
+impl PyRunResult {
+    /// The controller's name.
+    #[getter]
+    fn name(&self) -> &str {
+        &self.run.name
+    }
+
+    /// `"completed"` or `"diverged"`.
+    #[getter]
+    fn status(&self) -> &'static str {
+        if self.run.result.status.is_completed() {
+            "completed"
+        } else {
+            "diverged"
+        }
+    }
+
+    /// Why the run diverged (`None` when it completed).
+    #[getter]
+    fn reason(&self) -> Option<String> {
+        match (&self.reason, self.run.result.status) {
+            (Some(r), _) => Some(r.clone()),
+            (None, RunStatus::Completed) => None,
+            (None, RunStatus::Diverged { why, .. }) => Some(why.to_string()),
+        }
+    }
+
+    /// Time of the divergence (s), `None` when the run completed.
+    #[getter]
+    fn diverged_at(&self) -> Option<f64> {
+        self.diverged_at
+    }
+
+    /// Whether the run ended as the scenario expects (completed, or diverged when the
+    /// scenario lists it in `expect_diverged`).
+    #[getter]
+    fn as_expected(&self) -> bool {
+        self.run.as_expected(&self.scenario.file)
+    }
+
+    /// The trace: a dict of numpy arrays, one per column of `trace.csv` (`t`, `x` .. `eta2`,
+    /// `vx` .. `deta2`, `ref_*`, `e_*`, `s_*`, `U_*`, `beta_*`, `alpha_*`, `u1` .. `u4`,
+    /// `tau1`, `tau2`, `saturated`, `payload_mass`), one row per control period.
+    #[getter]
+    fn trace(&self, py: Python<'_>) -> PyResult<Py<PyDict>> {
+        if let Some(d) = self.trace.get() {
+            return Ok(d.clone_ref(py));
+        }
+        let d = trace_dict(py, &self.run.result.trace)?.unbind();
+        Ok(self.trace.get_or_init(|| d).clone_ref(py))
+    }
+
+    /// The metrics (the `metrics` object of `metrics.json`): windows, settling times,
+    /// effort, chattering, time at the limits, final gains, status.
+    #[getter]
+    fn metrics(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        if let Some(m) = self.metrics.get() {
+            return Ok(m.clone_ref(py));
+        }
+        let v = serde_json::to_value(&self.run.metrics).map_err(|e| value_error(e.to_string()))?;
+        let m = json_to_python(py, &v)?.unbind();
+        Ok(self.metrics.get_or_init(|| m).clone_ref(py))
+    }
+
+    /// The trace as a `pandas.DataFrame` (needs pandas).
+    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pd = py.import("pandas").map_err(|e| {
+            pyo3::exceptions::PyImportError::new_err(format!(
+                "to_pandas() needs pandas (pip install pandas): {e}"
+            ))
+        })?;
+        pd.call_method1("DataFrame", (self.trace(py)?,))
+    }
+
+    /// Writes the result folder of this run, `out_dir/<scenario>/` (trace, metrics, figures,
+    /// page), as `uam run` does; returns the folder. `uam.write_results` writes several
+    /// runs of one scenario side by side.
+    fn write(&self, py: Python<'_>, out_dir: PathBuf) -> PyResult<PathBuf> {
+        write_runs(py, &self.scenario, &[&self.run], self.python, &out_dir)
+    }
+
+    fn __repr__(&self) -> String {
+        match self.reason() {
+            None => format!("RunResult({:?}, completed)", self.run.name),
+            Some(r) => format!("RunResult({:?}, diverged: {r})", self.run.name),
+        }
+    }
+}
+
+fn write_runs(
+    py: Python<'_>,
+    scenario: &Scenario,
+    runs: &[&ControllerRun],
+    any_python: bool,
+    out: &Path,
+) -> PyResult<PathBuf> {
+    let _ = any_python;
+    let runs: Vec<ControllerRun> = runs.iter().map(|r| (*r).clone()).collect();
+    py.detach(|| uam_report::scenario::write_scenario(scenario, &runs, out))
+        .map(|w| w.dir)
+        .map_err(|e| pyo3::exceptions::PyOSError::new_err(e.to_string()))
+}
+
+/// Writes the result folder of several runs of one scenario side by side (the comparison
+/// table and figures of `uam run`): `out_dir/<scenario>/`. Returns the folder.
+#[pyfunction]
+pub fn write_results(
+    py: Python<'_>,
+    results: Vec<PyRef<'_, PyRunResult>>,
+    out_dir: PathBuf,
+) -> PyResult<PathBuf> {
+    let Some(first) = results.first() else {
+        return Err(value_error("write_results: no results to write"));
+    };
+    let scenario = first.scenario.clone();
+    if results.iter().any(|r| !Arc::ptr_eq(&r.scenario, &scenario)) {
+        return Err(value_error(
+            "write_results: the results must come from the same run of one scenario",
+        ));
+    }
+    let runs: Vec<&ControllerRun> = results.iter().map(|r| &r.run).collect();
+    let any_python = results.iter().any(|r| r.python);
+    write_runs(py, &scenario, &runs, any_python, &out_dir)
+}
+
+/// The controllers passed to `run`: `(name, object)` pairs.
+fn python_controllers(
+    py: Python<'_>,
+    controllers: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Vec<(String, Py<PyAny>)>> {
+    let Some(c) = controllers else {
+        return Ok(Vec::new());
+    };
+    let d = c.cast::<PyDict>().map_err(|_| {
+        pyo3::exceptions::PyTypeError::new_err(
+            "controllers must be a dict of name -> controller object (with update(t, xi, \
+             xi_dot, reference))",
+        )
+    })?;
+    let mut out = Vec::new();
+    for (k, v) in d.iter() {
+        let name: String = k.extract().map_err(|_| {
+            pyo3::exceptions::PyTypeError::new_err("controller names must be strings")
+        })?;
+        out.push((name, v.unbind()));
+    }
+    let _ = py;
+    Ok(out)
+}
+
+#[pymethods]
+impl PyScenario {
+    /// Reads and checks a scenario file and the parameter files it names. Raises
+    /// `InputError` with the `file:line:col: field ...` text of every problem.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<PyScenario> {
+        Scenario::load(&path)
+            .map(|s| PyScenario { inner: Arc::new(s) })
+            .map_err(|e| config_errors(py, &e))
+    }
+
+    /// Reads and checks a scenario from TOML text. `path` names it in messages and anchors
+    /// its relative paths (default: `<scenario>` in the current folder).
+    #[staticmethod]
+    #[pyo3(signature = (text, path = None))]
+    fn from_toml(py: Python<'_>, text: &str, path: Option<PathBuf>) -> PyResult<PyScenario> {
+        let path = path.unwrap_or_else(|| PathBuf::from("<scenario>"));
+        Scenario::from_text(&path, text)
+            .map(|s| PyScenario { inner: Arc::new(s) })
+            .map_err(|e| config_errors(py, &e))
+    }
+
+    /// The scenario's name (its result folder).
+    #[getter]
+    fn name(&self) -> &str {
+        &self.inner.file.name
+    }
+
+    /// Its description.
+    #[getter]
+    fn description(&self) -> &str {
+        &self.inner.file.description
+    }
+
+    /// Duration (s).
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.file.duration
+    }
+
+    /// Controller period `T_s` (s).
+    #[getter]
+    fn control_period(&self) -> f64 {
+        self.inner.file.timing.control_period
+    }
+
+    /// The names of the scenario's own controllers.
+    #[getter]
+    fn controllers(&self) -> Vec<String> {
+        self.inner
+            .file
+            .controllers
+            .iter()
+            .map(|c| c.name.clone())
+            .collect()
+    }
+
+    /// The plant's parameters (before the mismatch of `[effects]`).
+    #[getter]
+    fn plant_params(&self) -> crate::params::PyParams {
+        crate::params::PyParams::new(self.inner.plant_params.clone())
+    }
+
+    /// The nominal parameters of the scenario's first controller (the model a controller of
+    /// yours would know: without the payload and the mismatch).
+    #[getter]
+    fn nominal_params(&self) -> crate::params::PyParams {
+        crate::params::PyParams::new(
+            self.inner
+                .nominal_params
+                .first()
+                .cloned()
+                .unwrap_or_else(|| self.inner.plant_params.clone()),
+        )
+    }
+
+    /// Runs the scenario's controllers (unless `builtin=False`) and `controllers`, a dict of
+    /// name -> object with `update(t, xi, xi_dot, reference)` returning 6 values (rotor
+    /// thrusts, N; joint torques, N m) or 8 (a generalized force U), and optionally
+    /// `reset()` (called before the run). Returns one `RunResult` per controller, the
+    /// scenario's first, in order.
+    ///
+    /// The shipped laws run in parallel on `threads` threads (default: all cores) without
+    /// the GIL; the Python controllers run on the calling thread, one after the other. An
+    /// exception raised by a controller comes out of `run` as that exception, with the time
+    /// added to its message; a result that is not 6 or 8 numbers raises `ValueError`; a
+    /// non-finite command ends that run as diverged, with the reason.
+    #[pyo3(signature = (controllers = None, threads = None, builtin = true))]
+    fn run(
+        &self,
+        py: Python<'_>,
+        controllers: Option<&Bound<'_, PyAny>>,
+        threads: Option<usize>,
+        builtin: bool,
+    ) -> PyResult<Vec<PyRunResult>> {
+        let sc = self.inner.clone();
+        let mine = python_controllers(py, controllers)?;
+        let mut taken: Vec<String> = if builtin {
+            self.controllers()
+        } else {
+            Vec::new()
+        };
+        let mut adapters = Vec::new();
+        for (name, obj) in mine {
+            let folder = uam_sim::scenario::folder_name(&name);
+            if let Some(other) = taken
+                .iter()
+                .find(|n| uam_sim::scenario::folder_name(n) == folder)
+            {
+                return Err(value_error(format!(
+                    "controller name {name:?} gives the same result folder `{folder}` as \
+                     controller {other:?}"
+                )));
+            }
+            taken.push(name.clone());
+            adapters.push(PyController::new(py, &name, obj, &sc.plant_params)?);
+        }
+        if threads == Some(0) {
+            return Err(value_error("threads must be at least 1"));
+        }
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads.unwrap_or(0))
+            .build()
+            .map_err(|e| value_error(format!("cannot start {threads:?} threads: {e}")))?;
+        let n_builtin = if builtin {
+            sc.file.controllers.len()
+        } else {
+            0
+        };
+        let (shipped, python) = py.detach(|| {
+            std::thread::scope(|s| {
+                let sc2 = &sc;
+                let handle = s.spawn(|| {
+                    pool.install(|| {
+                        (0..n_builtin)
+                            .into_par_iter()
+                            .map(|i| sc2.run_controller(i))
+                            .collect::<Vec<_>>()
+                    })
+                });
+                // The Python controllers on this thread, which takes the GIL for each call
+                // (and sees Ctrl-C).
+                let python: Vec<(ControllerRun, Option<Failure>)> = adapters
+                    .into_iter()
+                    .map(|mut a| {
+                        a.reset();
+                        let (result, metrics) = run_with(sc2, &mut a);
+                        let failure = a.take_failure();
+                        let name = a.name().to_string();
+                        (
+                            ControllerRun {
+                                config: uam_control::ControllerConfig::new(
+                                    &name,
+                                    uam_control::LawKind::Pd,
+                                ),
+                                name,
+                                result,
+                                metrics,
+                            },
+                            failure,
+                        )
+                    })
+                    .collect();
+                (handle.join(), python)
+            })
+        });
+        let shipped = shipped.map_err(|_| {
+            pyo3::exceptions::PyRuntimeError::new_err("a run of a shipped law panicked")
+        })?;
+        let mut out: Vec<PyRunResult> = shipped
+            .into_iter()
+            .map(|r| PyRunResult::new(sc.clone(), r, false, None))
+            .collect();
+        for (run, failure) in python {
+            let reason = match failure {
+                None => None,
+                Some(Failure::Raised(e)) => return Err(e),
+                Some(Failure::NonFinite { t, what }) => Some(format!(
+                    "controller '{}' returned a non-finite command at t = {t} s ({what})",
+                    run.name
+                )),
+            };
+            let mut r = PyRunResult::new(sc.clone(), run, true, reason);
+            if r.reason.is_some() {
+                // The command's time, not the integrator's.
+                r.diverged_at = r.reason.as_ref().and(failure_time(&r.run));
+            }
+            out.push(r);
+        }
+        Ok(out)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Scenario({:?}, {} s, controllers {:?})",
+            self.inner.file.name,
+            self.inner.file.duration,
+            self.controllers()
+        )
+    }
+}
+
+/// The time of the last trace row: the command that was not finite.
+fn failure_time(run: &ControllerRun) -> Option<f64> {
+    run.result.trace.t.last().copied()
+}
