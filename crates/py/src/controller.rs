@@ -251,7 +251,7 @@ impl PyController {
     ) -> Result<ControlOutput, Failure> {
         let at = |what: &str| format!("at t = {t} s in {what} of controller '{}'", self.name);
         self.calls += 1;
-        if self.calls % SIGNAL_EVERY == 0 {
+        if self.calls.is_multiple_of(SIGNAL_EVERY) {
             py.check_signals()
                 .map_err(|e| Failure::Raised(with_time(py, e, &at("the run"))))?;
         }

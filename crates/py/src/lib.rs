@@ -4,14 +4,14 @@
 //! `python/`): the model, parameter sets, scenarios, campaigns, controllers written in
 //! Python and the stepping behind the Gymnasium environments, on numpy arrays.
 //!
-//! - [`params`]: `uam.Params` (default, load, attributes, `replace`).
-//! - [`model`]: `uam.Model` (`B`, `C`, `G`, forward dynamics, end effector, energy), on one
-//!   state or a batch computed in parallel without the GIL.
-//! - [`scenario`]: `uam.Scenario` (load, run with the shipped laws and Python controllers)
-//!   and `uam.RunResult` (trace, metrics, result folder).
-//! - [`controller`]: a Python object with `update(t, xi, xi_dot, reference)` as a
-//!   `uam_control::Controller`.
-//! - [`errors`]: `uam.InputError` (a `ValueError` with the CLI's `file:line:col` text).
+//! - `uam.Params` (default, load, attributes, `replace`): [`params`];
+//! - `uam.Model` (`B`, `C`, `G`, forward dynamics, end effector, energy) on one state or a
+//!   batch computed in parallel without the GIL: [`model`];
+//! - `uam.Scenario` (load, run with the shipped laws and Python controllers) and
+//!   `uam.RunResult` (trace, metrics, result folder): [`scenario`];
+//! - a Python object with `update(t, xi, xi_dot, reference)` as a
+//!   `uam_control::Controller`: [`controller`];
+//! - `uam.InputError` (a `ValueError` with the CLI's `file:line:col` text): [`errors`].
 //!
 //! Long calls release the GIL ([`pyo3::Python::detach`]). The workspace's
 //! `unsafe_code = "forbid"` holds for this crate as for the others: PyO3's macros and the
