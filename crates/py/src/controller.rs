@@ -76,12 +76,18 @@ pub enum Failure {
     },
 }
 
+/// How returned values become a command: the plant's rotor mixer and actuator limits.
+#[derive(Debug, Clone, Copy)]
+pub struct Actuation {
+    mixer: Mixer,
+    limits: ActuatorLimits,
+}
+
 /// A Python object driven as a [`Controller`].
 pub struct PyController {
     name: String,
     obj: Py<PyAny>,
-    mixer: Mixer,
-    limits: ActuatorLimits,
+    actuation: Actuation,
     calls: u64,
     failure: Option<Failure>,
 }
@@ -130,55 +136,29 @@ fn nan_output() -> ControlOutput {
     }
 }
 
-impl PyController {
-    /// Drives `obj` (checked to have a callable `update`), with the plant's parameters
-    /// `plant` for the rotor mixer and the actuator limits.
-    pub fn new(py: Python<'_>, name: &str, obj: Py<PyAny>, plant: &Params) -> PyResult<Self> {
-        let update = obj.bind(py).getattr("update").ok();
-        if !update.is_some_and(|u| u.is_callable()) {
-            return Err(pyo3::exceptions::PyTypeError::new_err(format!(
-                "controller '{name}' has no method update(t, xi, xi_dot, reference)"
-            )));
-        }
-        Ok(PyController {
-            name: name.to_string(),
-            obj,
+impl Actuation {
+    /// The actuation of the plant `plant`.
+    pub fn new(plant: &Params) -> Actuation {
+        Actuation {
             mixer: Mixer::new(plant),
             limits: ActuatorLimits::new(plant),
-            calls: 0,
-            failure: None,
-        })
-    }
-
-    /// Calls the object's `reset()` if it has one.
-    pub fn reset_object(&mut self, py: Python<'_>) -> PyResult<()> {
-        let o = self.obj.bind(py);
-        if o.hasattr("reset")? {
-            o.call_method0("reset").map_err(|e| {
-                with_time(py, e, &format!("in reset() of controller '{}'", self.name))
-            })?;
         }
-        Ok(())
     }
 
-    /// What ended the run early, if anything (taken: asked once).
-    pub fn take_failure(&mut self) -> Option<Failure> {
-        self.failure.take()
+    /// The actuator limits.
+    pub fn limits(&self) -> &ActuatorLimits {
+        &self.limits
     }
 
-    /// Whether the run was ended early.
-    pub fn failed(&self) -> bool {
-        self.failure.is_some()
-    }
-
-    /// The command of the returned values at the measured state, with the trace's
-    /// columns; `Err` with the reason for a result that is not 6 or 8 finite numbers.
+    /// The command of the returned values at the measured state `xi`, with the trace's
+    /// columns (reference and error against `reference`; no sliding variables or gains);
+    /// `Err(n)` for a number `n` of values that is not 6 or 8.
     pub fn output(
         &self,
         values: &[f64],
         xi: &Vector8,
         reference: &ReferenceSample,
-    ) -> Result<ControlOutput, String> {
+    ) -> Result<ControlOutput, usize> {
         let error = xi - reference.xi;
         let mut out = ControlOutput {
             command: Command::Generalized(Vector8::zeros()),
@@ -229,15 +209,51 @@ impl PyController {
                 out.generalized_force = u;
                 out.command = Command::Generalized(u);
             }
-            n => {
-                return Err(format!(
-                    "update() of controller '{}' returned {n} values; it must return 6 (four \
-                     rotor thrusts in N, two joint torques in N m) or 8 (a generalized force U)",
-                    self.name
-                ))
-            }
+            n => return Err(n),
         }
         Ok(out)
+    }
+
+}
+
+impl PyController {
+    /// Drives `obj` (checked to have a callable `update`), with the plant's parameters
+    /// `plant` for the rotor mixer and the actuator limits.
+    pub fn new(py: Python<'_>, name: &str, obj: Py<PyAny>, plant: &Params) -> PyResult<Self> {
+        let update = obj.bind(py).getattr("update").ok();
+        if !update.is_some_and(|u| u.is_callable()) {
+            return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+                "controller '{name}' has no method update(t, xi, xi_dot, reference)"
+            )));
+        }
+        Ok(PyController {
+            name: name.to_string(),
+            obj,
+            actuation: Actuation::new(plant),
+            calls: 0,
+            failure: None,
+        })
+    }
+
+    /// Calls the object's `reset()` if it has one.
+    pub fn reset_object(&mut self, py: Python<'_>) -> PyResult<()> {
+        let o = self.obj.bind(py);
+        if o.hasattr("reset")? {
+            o.call_method0("reset").map_err(|e| {
+                with_time(py, e, &format!("in reset() of controller '{}'", self.name))
+            })?;
+        }
+        Ok(())
+    }
+
+    /// What ended the run early, if anything (taken: asked once).
+    pub fn take_failure(&mut self) -> Option<Failure> {
+        self.failure.take()
+    }
+
+    /// Whether the run was ended early.
+    pub fn failed(&self) -> bool {
+        self.failure.is_some()
     }
 
     /// One call of `update` under the GIL.
@@ -294,8 +310,14 @@ impl PyController {
                 what: format!("entry {bad} is {}", values[bad]),
             });
         }
-        self.output(&values, xi, reference)
-            .map_err(|m| Failure::Raised(value_error(format!("{m} (at t = {t} s)"))))
+        self.actuation.output(&values, xi, reference).map_err(|n| {
+            Failure::Raised(value_error(format!(
+                "update() of controller '{}' returned {n} values; it must return 6 (four rotor \
+                 thrusts in N, two joint torques in N m) or 8 (a generalized force U) (at t = \
+                 {t} s)",
+                self.name
+            )))
+        })
     }
 }
 

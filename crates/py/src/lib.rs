@@ -11,6 +11,8 @@
 //!   `uam.RunResult` (trace, metrics, result folder): [`scenario`];
 //! - a Python object with `update(t, xi, xi_dot, reference)` as a
 //!   `uam_control::Controller`: [`controller`];
+//! - the stepping of `uam.gym`'s environments, `N` runs advanced by actions in parallel:
+//!   [`env`];
 //! - `uam.InputError` (a `ValueError` with the CLI's `file:line:col` text): [`errors`].
 //!
 //! Long calls release the GIL ([`pyo3::Python::detach`]). The workspace's
@@ -26,6 +28,7 @@
 
 pub mod arrays;
 pub mod controller;
+pub mod env;
 pub mod errors;
 pub mod model;
 pub mod params;
@@ -44,6 +47,7 @@ fn _uam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scenario::PyScenario>()?;
     m.add_class::<scenario::PyRunResult>()?;
     m.add_class::<controller::PyReference>()?;
+    m.add_class::<env::PyEnvCore>()?;
     m.add_function(wrap_pyfunction!(scenario::write_results, m)?)?;
     m.add_function(wrap_pyfunction!(params::_params_from_json, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -10,12 +10,8 @@ use pyo3::types::PyDict;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, OnceLock};
-use uam_control::Controller;
-use uam_model::Vector8;
-use uam_sim::metrics::{self, Metrics};
-use uam_sim::plant::join;
-use uam_sim::scenario::{ControllerRun, Event, Scenario};
-use uam_sim::{simulate, Payload, RunResult, RunSpec, RunStatus, Trace};
+use uam_sim::scenario::{ControllerRun, RunError, Scenario};
+use uam_sim::{RunStatus, Trace};
 
 /// A scenario: plant, reference, timing, effects, events, limits, controllers and metrics, as
 /// read from a TOML file (see the README, "Writing a scenario").
@@ -23,46 +19,6 @@ use uam_sim::{simulate, Payload, RunResult, RunSpec, RunStatus, Trace};
 pub struct PyScenario {
     /// The loaded scenario.
     pub inner: Arc<Scenario>,
-}
-
-/// Runs `controller` on `scenario` as [`Scenario::run_controller`] runs a shipped law: the
-/// same plant (with the mismatch), reference, payload, effects, limits and initial state.
-pub fn run_with(scenario: &Scenario, controller: &mut dyn Controller) -> (RunResult, Metrics) {
-    let f = &scenario.file;
-    let plant = scenario.plant_model();
-    let reference = f.reference.build();
-    let payload = f
-        .events
-        .iter()
-        .map(|e| match e {
-            Event::Payload { time, mass } => Payload {
-                time: *time,
-                mass: *mass,
-            },
-        })
-        .next();
-    let spec = RunSpec {
-        plant: &plant,
-        reference: reference.as_ref(),
-        period: f.timing.control_period,
-        integrator: f.timing.integrator,
-        duration: f.duration,
-        payload,
-        effects: &f.effects,
-        limits: f.limits,
-        initial: join(
-            &Vector8::from(f.initial.xi),
-            &Vector8::from(f.initial.xi_dot),
-        ),
-    };
-    let result = simulate(&spec, controller);
-    let m = metrics::compute(
-        &result.trace,
-        result.status,
-        f.timing.control_period,
-        &f.metrics,
-    );
-    (result, m)
 }
 
 /// The run of one controller of a scenario.
@@ -74,8 +30,6 @@ pub fn run_with(scenario: &Scenario, controller: &mut dyn Controller) -> (RunRes
 pub struct PyRunResult {
     scenario: Arc<Scenario>,
     run: ControllerRun,
-    /// Whether the controller was written in Python (it has no settings of a shipped law).
-    python: bool,
     /// The reason of a divergence, when it is more precise than the status's (a non-finite
     /// command of a Python controller).
     reason: Option<String>,
@@ -129,12 +83,7 @@ pub fn json_to_python<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<B
 }
 
 impl PyRunResult {
-    fn new(
-        scenario: Arc<Scenario>,
-        run: ControllerRun,
-        python: bool,
-        reason: Option<String>,
-    ) -> Self {
+    fn new(scenario: Arc<Scenario>, run: ControllerRun, reason: Option<String>) -> Self {
         let diverged_at = match run.result.status {
             RunStatus::Completed => None,
             RunStatus::Diverged { t, .. } => Some(t),
@@ -142,7 +91,6 @@ impl PyRunResult {
         PyRunResult {
             scenario,
             run,
-            python,
             reason,
             diverged_at,
             trace: OnceLock::new(),
@@ -230,7 +178,7 @@ impl PyRunResult {
     /// page), as `uam run` does; returns the folder. `uam.write_results` writes several
     /// runs of one scenario side by side.
     fn write(&self, py: Python<'_>, out_dir: PathBuf) -> PyResult<PathBuf> {
-        write_runs(py, &self.scenario, &[&self.run], self.python, &out_dir)
+        write_runs(py, &self.scenario, &[&self.run], &out_dir)
     }
 
     fn __repr__(&self) -> String {
@@ -245,10 +193,8 @@ fn write_runs(
     py: Python<'_>,
     scenario: &Scenario,
     runs: &[&ControllerRun],
-    any_python: bool,
     out: &Path,
 ) -> PyResult<PathBuf> {
-    let _ = any_python;
     let runs: Vec<ControllerRun> = runs.iter().map(|r| (*r).clone()).collect();
     py.detach(|| uam_report::scenario::write_scenario(scenario, &runs, out))
         .map(|w| w.dir)
@@ -273,8 +219,7 @@ pub fn write_results(
         ));
     }
     let runs: Vec<&ControllerRun> = results.iter().map(|r| &r.run).collect();
-    let any_python = results.iter().any(|r| r.python);
-    write_runs(py, &scenario, &runs, any_python, &out_dir)
+    write_runs(py, &scenario, &runs, &out_dir)
 }
 
 /// The controllers passed to `run`: `(name, object)` pairs.
@@ -444,25 +389,12 @@ impl PyScenario {
                 });
                 // The Python controllers on this thread, which takes the GIL for each call
                 // (and sees Ctrl-C).
-                let python: Vec<(ControllerRun, Option<Failure>)> = adapters
+                let python: Vec<(Result<ControllerRun, RunError>, Option<Failure>)> = adapters
                     .into_iter()
                     .map(|mut a| {
-                        a.reset();
-                        let (result, metrics) = run_with(sc2, &mut a);
-                        let failure = a.take_failure();
-                        let name = a.name().to_string();
-                        (
-                            ControllerRun {
-                                config: uam_control::ControllerConfig::new(
-                                    &name,
-                                    uam_control::LawKind::Pd,
-                                ),
-                                name,
-                                result,
-                                metrics,
-                            },
-                            failure,
-                        )
+                        // `run_with` calls the controller's reset() first.
+                        let run = sc2.run_with(&mut a);
+                        (run, a.take_failure())
                     })
                     .collect();
                 (handle.join(), python)
@@ -471,11 +403,12 @@ impl PyScenario {
         let shipped = shipped.map_err(|_| {
             pyo3::exceptions::PyRuntimeError::new_err("a run of a shipped law panicked")
         })?;
-        let mut out: Vec<PyRunResult> = shipped
-            .into_iter()
-            .map(|r| PyRunResult::new(sc.clone(), r, false, None))
-            .collect();
+        let mut out = Vec::new();
+        for r in shipped {
+            out.push(PyRunResult::new(sc.clone(), r.map_err(run_error)?, None));
+        }
         for (run, failure) in python {
+            let run = run.map_err(run_error)?;
             let reason = match failure {
                 None => None,
                 Some(Failure::Raised(e)) => return Err(e),
@@ -484,7 +417,7 @@ impl PyScenario {
                     run.name
                 )),
             };
-            let mut r = PyRunResult::new(sc.clone(), run, true, reason);
+            let mut r = PyRunResult::new(sc.clone(), run, reason);
             if r.reason.is_some() {
                 // The command's time, not the integrator's.
                 r.diverged_at = r.reason.as_ref().and(failure_time(&r.run));
@@ -502,6 +435,12 @@ impl PyScenario {
             self.controllers()
         )
     }
+}
+
+/// A scenario's run that could not start (a file's values are checked when it is read, so
+/// this is a value changed since).
+fn run_error(e: RunError) -> PyErr {
+    value_error(e.to_string())
 }
 
 /// The time of the last trace row: the command that was not finite.
