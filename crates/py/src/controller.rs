@@ -213,7 +213,6 @@ impl Actuation {
         }
         Ok(out)
     }
-
 }
 
 impl PyController {

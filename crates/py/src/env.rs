@@ -62,7 +62,9 @@ pub fn generalized_scale(p: &Params) -> [f64; 8] {
 /// position term a run that goes on can have.
 pub fn tracking_reward(xi: &Vector8, xi_d: &Vector8) -> f64 {
     let e = xi - xi_d;
-    -(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) - 0.1 * e[5] * e[5] - 0.1 * (e[6] * e[6] + e[7] * e[7])
+    -(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+        - 0.1 * e[5] * e[5]
+        - 0.1 * (e[6] * e[6] + e[7] * e[7])
 }
 
 /// One environment's run.
@@ -251,10 +253,7 @@ impl PyEnvCore {
         let f = &self.scenario.file;
         let mismatch: Option<Mismatch> = match mismatch {
             Some(d) => {
-                let text: String = py
-                    .import("json")?
-                    .call_method1("dumps", (d,))?
-                    .extract()?;
+                let text: String = py.import("json")?.call_method1("dumps", (d,))?.extract()?;
                 Some(serde_json::from_str(&text).map_err(|e| {
                     value_error(format!("mismatch: {e} (factors: base_mass, link_mass, inertia, link_length, arm_offset)"))
                 })?)
@@ -357,8 +356,8 @@ impl PyEnvCore {
         for r in &results {
             obs.extend_from_slice(&r.obs);
         }
-        let obs = Array2::from_shape_vec((n, OBS_DIM), obs)
-            .map_err(|e| value_error(e.to_string()))?;
+        let obs =
+            Array2::from_shape_vec((n, OBS_DIM), obs).map_err(|e| value_error(e.to_string()))?;
         Ok((
             obs.into_pyarray(py).into_any(),
             Array1::from_iter(results.iter().map(|r| r.reward))
@@ -407,7 +406,8 @@ impl PyEnvCore {
     /// The scenario's file values as a dict (the environment's defaults: payload events,
     /// initial state, limits).
     fn scenario_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let v = serde_json::to_value(&self.scenario.file).map_err(|e| value_error(e.to_string()))?;
+        let v =
+            serde_json::to_value(&self.scenario.file).map_err(|e| value_error(e.to_string()))?;
         json_to_python(py, &v)
     }
 }

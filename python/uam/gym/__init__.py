@@ -31,7 +31,7 @@ scenario's ``[limits]``); **truncation**: the scenario's duration is reached.
 override it for that episode), drawn from the environment's seeded generator:
 
 - ``payload_mass``: kg, a number or ``(low, high)`` (uniform); ``payload_time``: s, likewise
-  (default: the scenario's payload time, else 0); ``payload=None`` removes the scenario's;
+  (default: the scenario's payload time, else 0); ``payload=None`` removes the payload (the scenario's or a drawn one);
 - ``mismatch``: a fraction ``f`` (every factor of the plant uniform in ``[1 - f, 1 + f]``), or
   a dict of factors (``base_mass``, ``link_mass``, ``inertia``, ``link_length``,
   ``arm_offset``), each a number or ``(low, high)``; it replaces the scenario's mismatch;
@@ -140,7 +140,7 @@ class _Episodes:
         payload = self.payload
         if "payload" in r and r["payload"] is None:
             payload = None
-        if "payload_mass" in r:
+        elif "payload_mass" in r:
             mass = _value(rng, r["payload_mass"])
             default_time = payload[0] if payload else 0.0
             time = _value(rng, r.get("payload_time", default_time))
