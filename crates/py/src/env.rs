@@ -99,6 +99,14 @@ fn observe(sim: &Simulation, duration: f64) -> [f64; OBS_DIM] {
     out
 }
 
+/// What `EnvCore.step` returns: observations, rewards, terminations, truncations.
+type Step<'py> = (
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+);
+
 /// `N` environments on one scenario: reset one by one with the episode's randomized values,
 /// stepped all at once (in parallel, without the GIL).
 #[pyclass(name = "EnvCore", module = "uam")]
@@ -303,12 +311,7 @@ impl PyEnvCore {
         py: Python<'py>,
         actions: &Bound<'py, PyAny>,
         mask: Option<Vec<bool>>,
-    ) -> PyResult<(
-        Bound<'py, PyAny>,
-        Bound<'py, PyAny>,
-        Bound<'py, PyAny>,
-        Bound<'py, PyAny>,
-    )> {
+    ) -> PyResult<Step<'py>> {
         let n = self.envs.len();
         let w = self.action_dim();
         let a = crate::arrays::Rows::read("actions", actions, w)?;
