@@ -11,6 +11,8 @@ The fast, tested Rust core of `uam` on numpy arrays:
   run with the shipped laws and with controllers written in Python (any object with
   ``update(t, xi, xi_dot, reference)`` returning 6 actuator values or an 8-vector ``U``),
   giving :class:`RunResult` objects (trace, metrics, result folder);
+- :class:`Campaign` -- Monte Carlo campaigns (``Campaign.load(path).run()``: the runs table,
+  the summary, ``write(out_dir)``);
 - :class:`InputError` -- bad files and values (a ``ValueError`` with the ``file:line:col``
   text of the ``uam`` command).
 
@@ -19,6 +21,8 @@ throughout.
 """
 
 from ._uam import (
+    Campaign,
+    CampaignResult,
     InputError,
     Model,
     Params,
@@ -32,6 +36,8 @@ from ._uam import (
 )
 
 __all__ = [
+    "Campaign",
+    "CampaignResult",
     "InputError",
     "Model",
     "Params",

@@ -9,6 +9,8 @@
 //!   batch computed in parallel without the GIL: [`model`];
 //! - `uam.Scenario` (load, run with the shipped laws and Python controllers) and
 //!   `uam.RunResult` (trace, metrics, result folder): [`scenario`];
+//! - `uam.Campaign` (load, run in parallel with progress, runs table, summary, result
+//!   folder): [`campaign`];
 //! - a Python object with `update(t, xi, xi_dot, reference)` as a
 //!   `uam_control::Controller`: [`controller`];
 //! - the stepping of `uam.gym`'s environments, `N` runs advanced by actions in parallel:
@@ -27,6 +29,7 @@
 #![allow(rustdoc::broken_intra_doc_links)]
 
 pub mod arrays;
+pub mod campaign;
 pub mod controller;
 pub mod env;
 pub mod errors;
@@ -48,6 +51,8 @@ fn _uam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scenario::PyRunResult>()?;
     m.add_class::<controller::PyReference>()?;
     m.add_class::<env::PyEnvCore>()?;
+    m.add_class::<campaign::PyCampaign>()?;
+    m.add_class::<campaign::PyCampaignResult>()?;
     m.add_function(wrap_pyfunction!(scenario::write_results, m)?)?;
     m.add_function(wrap_pyfunction!(params::_params_from_json, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -1,0 +1,50 @@
+"""`uam.Campaign`: runs, summary and result folder, independent of the threads and of which
+cases run together."""
+
+import csv
+
+import numpy as np
+import pytest
+
+import uam
+
+
+def test_campaign_runs_summary_and_folder(repo, tmp_path, capsys):
+    c = uam.Campaign.load(repo / "campaigns" / "smoke.toml")
+    assert c.name == "smoke" and c.cases == 10 and c.controllers == ["NTSTW", "ANTSTW", "PD", "TSM"]
+    one = c.run(threads=1, progress=False, cases=(0, 2))
+    assert capsys.readouterr().err == ""
+    two = c.run(threads=2, progress=True, cases=(0, 2))
+    assert "8/8 runs" in capsys.readouterr().err
+    runs = one.runs
+    assert len(runs) == 8 and [r["controller"] for r in runs[:4]] == c.controllers
+    for a, b in zip(runs, two.runs):
+        assert a.keys() == b.keys()
+        for k in a:
+            assert a[k] == b[k] or (np.isnan(a[k]) and np.isnan(b[k])), k
+    assert {"run", "status", "reason", "pos_rmse", "events[0].mass"} <= set(runs[0])
+    assert all(r["status"] in ("completed", "diverged") for r in runs)
+    # A case's runs do not depend on the other cases run with it.
+    (last,) = [r for r in c.run(progress=False, cases=(1, 2)).runs if r["controller"] == "PD"]
+    assert last == [r for r in runs if r["run"] == 1 and r["controller"] == "PD"][0]
+    summary = one.summary
+    assert [s["controller"] for s in summary] == c.controllers
+    assert all(0 <= s["success_rate"] <= 1 and s["runs"] == 2 for s in summary)
+    assert "pos_rmse_median" in summary[0] and "pos_rmse_p95" in summary[0]
+    folder = one.write(tmp_path, figures=False)
+    assert folder == tmp_path / "smoke"
+    with open(folder / "runs.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 8
+    assert float(rows[0]["pos_rmse"]) == pytest.approx(runs[0]["pos_rmse"], rel=1e-12)
+    with pytest.raises(ValueError, match="cases"):
+        c.run(cases=(3, 2))
+
+
+def test_bad_campaign_is_an_input_error(repo, tmp_path):
+    text = (repo / "campaigns" / "smoke.toml").read_text().replace("runs = 10", "runs = 0")
+    path = tmp_path / "bad.toml"
+    path.write_text(text.replace('base = "robustness-base.toml"', f'base = "{repo / "campaigns" / "robustness-base.toml"}"'))
+    line = 1 + text.splitlines().index("runs = 0")
+    with pytest.raises(uam.InputError, match=rf"bad.toml:{line}:\d+: field `runs`"):
+        uam.Campaign.load(path)
