@@ -38,7 +38,11 @@ impl Rows {
                 )))
             }
         };
-        let data: Vec<f64> = arr.as_array().iter().copied().collect();
+        let data: Vec<f64> = match arr.as_slice() {
+            Ok(s) => s.to_vec(),
+            // Not contiguous: element by element, in logical (row-major) order.
+            Err(_) => arr.as_array().iter().copied().collect(),
+        };
         Ok(Rows { data, width, batch })
     }
 
