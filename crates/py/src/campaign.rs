@@ -8,8 +8,9 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use uam_config::CampaignPlan as Campaign;
 use uam_report::campaign::{write_campaign, Manifest};
-use uam_sim::campaign::{summarize, Campaign, RunRecord, RUN_METRICS};
+use uam_sim::campaign::{summarize, RunRecord, RUN_METRICS};
 
 /// A campaign file, checked (its base scenario and every variation).
 #[pyclass(frozen, name = "Campaign", module = "uam")]

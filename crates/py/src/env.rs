@@ -16,7 +16,7 @@
 
 use crate::controller::Actuation;
 use crate::errors::value_error;
-use crate::scenario::{json_to_python, trace_dict, PyScenario};
+use crate::scenario::{trace_dict, PyScenario};
 use numpy::ndarray::{Array1, Array2};
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
@@ -65,6 +65,15 @@ pub fn tracking_reward(xi: &Vector8, xi_d: &Vector8) -> f64 {
     -(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
         - 0.1 * e[5] * e[5]
         - 0.1 * (e[6] * e[6] + e[7] * e[7])
+}
+
+/// The scenario's reference, shared by every episode.
+struct ScenarioReference(Arc<Scenario>);
+
+impl Trajectory for ScenarioReference {
+    fn sample(&self, t: f64) -> ReferenceSample {
+        self.0.run.trajectory().sample(t)
+    }
 }
 
 /// One environment's run.
@@ -160,7 +169,7 @@ impl PyEnvCore {
         let k = (ep.sim.time() / ep.sim.period()).round() as usize;
         let truncated = !terminated && (k >= ep.periods || !goes_on);
         let reward = if terminated {
-            let b = self.scenario.file.limits.max_position_error;
+            let b = self.scenario.run.divergence_limits().max_position_error;
             -b * b
         } else {
             // The observation holds the reference sampled at the new instant.
@@ -204,10 +213,11 @@ impl PyEnvCore {
             return Err(value_error("num_envs must be at least 1"));
         }
         let sc = scenario.inner.clone();
-        let reference: Arc<dyn Trajectory> = Arc::from(sc.file.reference.build());
+        let reference: Arc<dyn Trajectory> = Arc::new(ScenarioReference(Arc::clone(&sc)));
+        let plant = sc.run.plant().params().clone();
         Ok(PyEnvCore {
-            actuation: Actuation::new(&sc.plant_params),
-            scale: generalized_scale(&sc.plant_params),
+            actuation: Actuation::new(&plant),
+            scale: generalized_scale(&plant),
             scenario: sc,
             reference,
             generalized,
@@ -236,13 +246,13 @@ impl PyEnvCore {
     /// Control period `T_s` (s): one step.
     #[getter]
     fn period(&self) -> f64 {
-        self.scenario.file.timing.control_period
+        self.scenario.control_period()
     }
 
     /// Starts environment `i` anew from `xi`, `xi_dot` (8 each), with the payload
     /// `(time, mass)` (s, kg) or none, the plant's `mismatch` factors (a dict of
     /// `base_mass`, `link_mass`, `inertia`, `link_length`, `arm_offset`; replaces the
-    /// scenario's) or the scenario's, and `seed` for the effects' random numbers (noise,
+    /// scenario's plant, which has the scenario's own mismatch if any), and `seed` for the effects' random numbers (noise,
     /// gusts, jitter). Returns the first observation.
     #[pyo3(signature = (i, xi, xi_dot, payload = None, mismatch = None, seed = 0))]
     fn reset<'py>(
@@ -258,7 +268,7 @@ impl PyEnvCore {
         if i >= self.envs.len() {
             return Err(value_error(format!("no environment {i}")));
         }
-        let f = &self.scenario.file;
+        let base = &self.scenario.run;
         let mismatch: Option<Mismatch> = match mismatch {
             Some(d) => {
                 let text: String = py.import("json")?.call_method1("dumps", (d,))?.extract()?;
@@ -266,27 +276,31 @@ impl PyEnvCore {
                     value_error(format!("mismatch: {e} (factors: base_mass, link_mass, inertia, link_length, arm_offset)"))
                 })?)
             }
-            None => f.effects.mismatch.clone(),
+            None => None,
         };
+        // The scenario's plant already has the scenario's own mismatch.
+        let plant = base.plant().params();
         let params = match &mismatch {
-            Some(m) => m.apply(&self.scenario.plant_params),
-            None => self.scenario.plant_params.clone(),
+            Some(m) => m.apply(plant),
+            None => plant.clone(),
         };
         let errors = params.validate();
         if !errors.is_empty() {
             return Err(crate::errors::field_errors(py, "mismatch", &errors));
         }
-        let mut effects = f.effects.clone();
-        effects.mismatch = mismatch;
+        let mut effects = base.effects_config().clone();
+        if mismatch.is_some() {
+            effects.mismatch = mismatch;
+        }
         effects.seed = seed;
         let run = Run::new(Model::new(&params))
             .shared_reference(Arc::clone(&self.reference))
-            .period(f.timing.control_period)
-            .integrator(f.timing.integrator)
-            .duration(f.duration)
+            .period(base.control_period())
+            .integrator(base.integrator_kind())
+            .duration(base.run_duration())
             .payload_event(payload.map(|(time, mass)| Payload { time, mass }))
             .effects(effects)
-            .limits(f.limits)
+            .limits(base.divergence_limits())
             .initial(Vector8::from(xi), Vector8::from(xi_dot));
         let sim = run
             .start()
@@ -294,7 +308,7 @@ impl PyEnvCore {
         let ep = Episode {
             sim,
             periods: run.periods(),
-            duration: f.duration,
+            duration: base.run_duration(),
         };
         let obs = observe(&ep.sim, ep.duration);
         self.envs[i] = Some(ep);
@@ -406,11 +420,15 @@ impl PyEnvCore {
         trace_dict(py, self.episode(i)?.sim.trace())
     }
 
-    /// The scenario's file values as a dict (the environment's defaults: payload events,
-    /// initial state, limits).
-    fn scenario_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let v =
-            serde_json::to_value(&self.scenario.file).map_err(|e| value_error(e.to_string()))?;
-        json_to_python(py, &v)
+    /// The scenario's defaults of an episode: `{"xi": [8], "xi_dot": [8], "payload":
+    /// (time, mass) or None}`.
+    fn defaults<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let run = &self.scenario.run;
+        let (xi, xi_dot) = split(&run.initial_state());
+        let d = PyDict::new(py);
+        d.set_item("xi", xi.as_slice().to_vec())?;
+        d.set_item("xi_dot", xi_dot.as_slice().to_vec())?;
+        d.set_item("payload", run.payload_at().map(|p| (p.time, p.mass)))?;
+        Ok(d)
     }
 }

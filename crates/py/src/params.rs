@@ -293,7 +293,7 @@ impl PyParams {
     /// column and field of every problem.
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<PyParams> {
-        uam_sim::load_params(&path)
+        uam_config::load_params(&path)
             .map(PyParams::new)
             .map_err(|e| config_errors(py, &[e]))
     }
@@ -303,7 +303,7 @@ impl PyParams {
     #[pyo3(signature = (text, path = None))]
     fn from_toml(py: Python<'_>, text: &str, path: Option<PathBuf>) -> PyResult<PyParams> {
         let path = path.unwrap_or_else(|| PathBuf::from("<params>"));
-        uam_sim::parse_toml(&path, text, Params::validate)
+        uam_config::parse_toml(&path, text, Params::validate)
             .map(PyParams::new)
             .map_err(|e| config_errors(py, &[e]))
     }

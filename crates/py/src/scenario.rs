@@ -137,7 +137,7 @@ impl PyRunResult {
     /// scenario lists it in `expect_diverged`).
     #[getter]
     fn as_expected(&self) -> bool {
-        self.run.as_expected(&self.scenario.file)
+        self.run.as_expected(&self.scenario)
     }
 
     /// The trace: a dict of numpy arrays, one per column of `trace.csv` (`t`, `x` .. `eta2`,
@@ -253,7 +253,7 @@ impl PyScenario {
     /// `InputError` with the `file:line:col: field ...` text of every problem.
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<PyScenario> {
-        Scenario::load(&path)
+        uam_config::ScenarioFile::load(&path)
             .map(|s| PyScenario { inner: Arc::new(s) })
             .map_err(|e| config_errors(py, &e))
     }
@@ -264,7 +264,7 @@ impl PyScenario {
     #[pyo3(signature = (text, path = None))]
     fn from_toml(py: Python<'_>, text: &str, path: Option<PathBuf>) -> PyResult<PyScenario> {
         let path = path.unwrap_or_else(|| PathBuf::from("<scenario>"));
-        Scenario::from_text(&path, text)
+        uam_config::ScenarioFile::from_text(&path, text)
             .map(|s| PyScenario { inner: Arc::new(s) })
             .map_err(|e| config_errors(py, &e))
     }
@@ -272,42 +272,41 @@ impl PyScenario {
     /// The scenario's name (its result folder).
     #[getter]
     fn name(&self) -> &str {
-        &self.inner.file.name
+        &self.inner.name
     }
 
     /// Its description.
     #[getter]
     fn description(&self) -> &str {
-        &self.inner.file.description
+        &self.inner.description
     }
 
     /// Duration (s).
     #[getter]
     fn duration(&self) -> f64 {
-        self.inner.file.duration
+        self.inner.duration()
     }
 
     /// Controller period `T_s` (s).
     #[getter]
     fn control_period(&self) -> f64 {
-        self.inner.file.timing.control_period
+        self.inner.control_period()
     }
 
     /// The names of the scenario's own controllers.
     #[getter]
     fn controllers(&self) -> Vec<String> {
         self.inner
-            .file
             .controllers
             .iter()
-            .map(|c| c.name.clone())
+            .map(|c| c.config.name.clone())
             .collect()
     }
 
-    /// The plant's parameters (before the mismatch of `[effects]`).
+    /// The plant's parameters (with the mismatch of `[effects]`, if any).
     #[getter]
     fn plant_params(&self) -> crate::params::PyParams {
-        crate::params::PyParams::new(self.inner.plant_params.clone())
+        crate::params::PyParams::new(self.inner.run.plant().params().clone())
     }
 
     /// The nominal parameters of the scenario's first controller (the model a controller of
@@ -316,10 +315,10 @@ impl PyScenario {
     fn nominal_params(&self) -> crate::params::PyParams {
         crate::params::PyParams::new(
             self.inner
-                .nominal_params
+                .controllers
                 .first()
-                .cloned()
-                .unwrap_or_else(|| self.inner.plant_params.clone()),
+                .map(|c| c.nominal.clone())
+                .unwrap_or_else(|| self.inner.run.plant().params().clone()),
         )
     }
 
@@ -362,7 +361,7 @@ impl PyScenario {
                 )));
             }
             taken.push(name.clone());
-            adapters.push(PyController::new(py, &name, obj, &sc.plant_params)?);
+            adapters.push(PyController::new(py, &name, obj, sc.run.plant().params())?);
         }
         if threads == Some(0) {
             return Err(value_error("threads must be at least 1"));
@@ -371,11 +370,7 @@ impl PyScenario {
             .num_threads(threads.unwrap_or(0))
             .build()
             .map_err(|e| value_error(format!("cannot start {threads:?} threads: {e}")))?;
-        let n_builtin = if builtin {
-            sc.file.controllers.len()
-        } else {
-            0
-        };
+        let n_builtin = if builtin { sc.controllers.len() } else { 0 };
         let (shipped, python) = py.detach(|| {
             std::thread::scope(|s| {
                 let sc2 = &sc;
@@ -430,8 +425,8 @@ impl PyScenario {
     fn __repr__(&self) -> String {
         format!(
             "Scenario({:?}, {} s, controllers {:?})",
-            self.inner.file.name,
-            self.inner.file.duration,
+            self.inner.name,
+            self.inner.duration(),
             self.controllers()
         )
     }

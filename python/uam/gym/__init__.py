@@ -34,7 +34,8 @@ override it for that episode), drawn from the environment's seeded generator:
   (default: the scenario's payload time, else 0); ``payload=None`` removes the payload (the scenario's or a drawn one);
 - ``mismatch``: a fraction ``f`` (every factor of the plant uniform in ``[1 - f, 1 + f]``), or
   a dict of factors (``base_mass``, ``link_mass``, ``inertia``, ``link_length``,
-  ``arm_offset``), each a number or ``(low, high)``; it replaces the scenario's mismatch;
+  ``arm_offset``), each a number or ``(low, high)``; it applies to the scenario's plant (with
+  the scenario's own mismatch, if any);
 - ``initial_xi_std``, ``initial_xi_dot_std``: standard deviations (one number or 8) of a
   normal perturbation of the scenario's initial state; ``initial_xi``, ``initial_xi_dot``:
   the initial state itself.
@@ -108,11 +109,10 @@ class _Episodes:
     """Draws the values of an episode: the same code for the single and the vector env."""
 
     def __init__(self, core: EnvCore, randomize: Optional[dict]):
-        d = core.scenario_dict()
-        self.xi = np.asarray(d["initial"]["xi"], dtype=np.float64)
-        self.xi_dot = np.asarray(d["initial"]["xi_dot"], dtype=np.float64)
-        payloads = [e for e in d["events"] if e["kind"] == "payload"]
-        self.payload = (payloads[0]["time"], payloads[0]["mass"]) if payloads else None
+        d = core.defaults()
+        self.xi = np.asarray(d["xi"], dtype=np.float64)
+        self.xi_dot = np.asarray(d["xi_dot"], dtype=np.float64)
+        self.payload = d["payload"]
         self.randomize = dict(randomize or {})
         self.check(self.randomize)
 
