@@ -9,8 +9,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use uam_config::CampaignPlan as Campaign;
-use uam_report::campaign::{write_campaign, Manifest};
-use uam_sim::campaign::{summarize, RunRecord, RUN_METRICS};
+use uam_report::campaign::{summarize, write_campaign, Manifest};
+use uam_sim::campaign::{RunRecord, RUN_METRICS};
 
 /// A campaign file, checked (its base scenario and every variation).
 #[pyclass(frozen, name = "Campaign", module = "uam")]
