@@ -1,0 +1,60 @@
+//! # uam-py
+//!
+//! The native part of the Python package `uam` (module `uam._uam`, built by maturin from
+//! `python/`): the model, parameter sets, scenarios, campaigns, controllers written in
+//! Python and the stepping behind the Gymnasium environments, on numpy arrays.
+//!
+//! - `uam.Params` (default, load, attributes, `replace`): [`params`];
+//! - `uam.Model` (`B`, `C`, `G`, forward dynamics, end effector, energy) on one state or a
+//!   batch computed in parallel without the GIL: [`model`];
+//! - `uam.Scenario` (load, run with the shipped laws and Python controllers) and
+//!   `uam.RunResult` (trace, metrics, result folder): [`scenario`];
+//! - `uam.Campaign` (load, run in parallel with progress, runs table, summary, result
+//!   folder): [`campaign`];
+//! - a Python object with `update(t, xi, xi_dot, reference)` as a
+//!   `uam_control::Controller`: [`controller`];
+//! - the stepping of `uam.gym`'s environments, `N` runs advanced by actions in parallel:
+//!   [`env`];
+//! - `uam.InputError` (a `ValueError` with the CLI's `file:line:col` text): [`errors`].
+//!
+//! Long calls release the GIL ([`pyo3::Python::detach`]). The workspace's
+//! `unsafe_code = "forbid"` holds for this crate as for the others: PyO3's macros and the
+//! safe APIs of PyO3 and rust-numpy need no unsafe code here, so the lint is not relaxed.
+//!
+//! # References
+//! - [P] Riache, Kidouche, Rezoug, "Adaptive robust nonsingular terminal sliding mode design
+//!   controller for quadrotor aerial manipulator", TELKOMNIKA 17(3):1501-1512, 2019.
+
+// `[P]` in the docs is a citation key, not a link.
+#![allow(rustdoc::broken_intra_doc_links)]
+
+pub mod arrays;
+pub mod campaign;
+pub mod controller;
+pub mod env;
+pub mod errors;
+pub mod model;
+pub mod params;
+pub mod scenario;
+
+use pyo3::prelude::*;
+
+/// The module `uam._uam`.
+#[pymodule]
+fn _uam(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("InputError", py.get_type::<errors::InputError>())?;
+    m.add_class::<params::PyParams>()?;
+    m.add_class::<params::PyParamsTable>()?;
+    m.add_class::<model::PyModel>()?;
+    m.add_class::<scenario::PyScenario>()?;
+    m.add_class::<scenario::PyRunResult>()?;
+    m.add_class::<controller::PyReference>()?;
+    m.add_class::<env::PyEnvCore>()?;
+    m.add_class::<campaign::PyCampaign>()?;
+    m.add_class::<campaign::PyCampaignResult>()?;
+    m.add_function(wrap_pyfunction!(scenario::write_results, m)?)?;
+    m.add_function(wrap_pyfunction!(params::_params_from_json, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

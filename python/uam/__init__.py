@@ -1,0 +1,50 @@
+"""uam: a quadrotor carrying a two-joint arm, from Python.
+
+The fast, tested Rust core of `uam` on numpy arrays:
+
+- :class:`Params` -- the vehicle's parameter set (``Params.default()``, ``Params.load(path)``,
+  attributes, ``replace(**changes)``);
+- :class:`Model` -- the 8-DOF Euler-Lagrange model of Riache, Kidouche & Rezoug (2019), [P]
+  eqs. (1)-(3): mass matrix, Coriolis matrix, gravity, forward dynamics, end effector and
+  energy, on one state ``(8,)`` or a batch ``(N, 8)``;
+- :class:`Scenario` -- scenario files (``Scenario.load(path)``, ``Scenario.from_toml(text)``)
+  run with the shipped laws and with controllers written in Python (any object with
+  ``update(t, xi, xi_dot, reference)`` returning 6 actuator values or an 8-vector ``U``),
+  giving :class:`RunResult` objects (trace, metrics, result folder);
+- :class:`Campaign` -- Monte Carlo campaigns (``Campaign.load(path).run()``: the runs table,
+  the summary, ``write(out_dir)``);
+- :class:`InputError` -- bad files and values (a ``ValueError`` with the ``file:line:col``
+  text of the ``uam`` command).
+
+Coordinates are ``xi = [x, y, z, phi, theta, psi, eta1, eta2]`` (m, rad). SI units
+throughout.
+"""
+
+from ._uam import (
+    Campaign,
+    CampaignResult,
+    InputError,
+    Model,
+    Params,
+    ParamsTable,
+    Reference,
+    RunResult,
+    Scenario,
+    __version__,
+    _params_from_json,
+    write_results,
+)
+
+__all__ = [
+    "Campaign",
+    "CampaignResult",
+    "InputError",
+    "Model",
+    "Params",
+    "ParamsTable",
+    "Reference",
+    "RunResult",
+    "Scenario",
+    "__version__",
+    "write_results",
+]
