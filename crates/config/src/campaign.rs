@@ -18,7 +18,7 @@ use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use uam_control::ControllerConfig;
-use uam_model::FieldError;
+use uam_model::{FieldError, FieldErrors};
 use uam_sim::campaign::{Campaign, Case, InvalidCase, RunRecord};
 use uam_sim::metrics::Window;
 use uam_sim::Scenario;
@@ -96,18 +96,11 @@ impl Distribution {
     }
 
     fn validate(&self) -> Vec<FieldError> {
-        let mut out = Vec::new();
-        let mut bad = |f: &str, v: String, r: &str| {
-            out.push(FieldError {
-                field: f.into(),
-                value: v,
-                rule: r.into(),
-            })
-        };
+        let mut e = FieldErrors::new();
         match self {
             Distribution::Uniform { low, high } => {
                 if !(low.is_finite() && high.is_finite() && low <= high) {
-                    bad(
+                    e.push(
                         "dist",
                         format!("[{low}, {high}]"),
                         "uniform needs finite low <= high",
@@ -121,7 +114,7 @@ impl Distribution {
                 max,
             } => {
                 if !(mean.is_finite() && std.is_finite() && *std >= 0.0) {
-                    bad(
+                    e.push(
                         "dist.std",
                         format!("{std}"),
                         "normal needs a finite mean and std >= 0",
@@ -129,21 +122,17 @@ impl Distribution {
                 }
                 if let (Some(a), Some(b)) = (min, max) {
                     if !(a <= b) {
-                        bad("dist.min", format!("{a}"), "must be <= max");
+                        e.push("dist.min", format!("{a}"), "must be <= max");
                     }
                 }
             }
             Distribution::Choice { values } => {
                 if values.is_empty() {
-                    bad(
-                        "dist.values",
-                        "[]".into(),
-                        "choice needs at least one value",
-                    );
+                    e.push("dist.values", "[]", "choice needs at least one value");
                 }
             }
         }
-        out
+        e.into_vec()
     }
 }
 
@@ -328,77 +317,58 @@ fn value_text(v: &toml::Value) -> String {
 impl CampaignFile {
     /// Rules of the campaign's own values.
     pub fn validate(&self) -> Vec<FieldError> {
-        let mut out = Vec::new();
+        let mut e = FieldErrors::new();
         if self.name.trim().is_empty() || self.name.contains(['/', '\\']) {
-            out.push(FieldError {
-                field: "name".into(),
-                value: format!("{:?}", self.name),
-                rule: "must be a non-empty name without path separators".into(),
-            });
+            e.push(
+                "name",
+                format!("{:?}", self.name),
+                "must be a non-empty name without path separators",
+            );
         }
         if self.runs == 0 {
-            out.push(FieldError {
-                field: "runs".into(),
-                value: "0".into(),
-                rule: "must be at least 1".into(),
-            });
+            e.push("runs", "0", "must be at least 1");
         }
         for (name, v) in [
             ("envelope_period", self.envelope_period),
             ("payload_window", self.payload_window),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                out.push(FieldError {
-                    field: name.into(),
-                    value: format!("{v}"),
-                    rule: "must be a finite number > 0 (s)".into(),
-                });
+                e.push(name, format!("{v}"), "must be a finite number > 0 (s)");
             }
         }
         if !(self.steady_from.is_finite() && self.steady_from >= 0.0) {
-            out.push(FieldError {
-                field: "steady_from".into(),
-                value: format!("{}", self.steady_from),
-                rule: "must be a finite number >= 0 (s)".into(),
-            });
+            e.push(
+                "steady_from",
+                format!("{}", self.steady_from),
+                "must be a finite number >= 0 (s)",
+            );
         }
         if let Some(cs) = &self.controllers {
             if cs.is_empty() {
-                out.push(FieldError {
-                    field: "controllers".into(),
-                    value: "[]".into(),
-                    rule: "needs at least one controller".into(),
-                });
+                e.push("controllers", "[]", "needs at least one controller");
             }
             for (i, c) in cs.iter().enumerate() {
-                for mut e in c.validate() {
-                    e.field = format!("controllers[{i}].{}", e.field);
-                    out.push(e);
-                }
+                e.nested(&format!("controllers[{i}]"), c.validate());
             }
         }
         for (i, v) in self.vary.iter().enumerate() {
             if parse_target(&v.target).is_none() {
-                out.push(FieldError {
-                    field: format!("vary[{i}].target"),
-                    value: format!("{:?}", v.target),
-                    rule: "must be a dotted path into the base scenario, like `events[0].mass`"
-                        .into(),
-                });
+                e.push(
+                    format!("vary[{i}].target"),
+                    format!("{:?}", v.target),
+                    "must be a dotted path into the base scenario, like `events[0].mass`",
+                );
             }
-            for mut e in v.dist.validate() {
-                e.field = format!("vary[{i}].{}", e.field);
-                out.push(e);
-            }
+            e.nested(&format!("vary[{i}]"), v.dist.validate());
             if self.vary[..i].iter().any(|o| o.target == v.target) {
-                out.push(FieldError {
-                    field: format!("vary[{i}].target"),
-                    value: format!("{:?}", v.target),
-                    rule: "each target may be varied once".into(),
-                });
+                e.push(
+                    format!("vary[{i}].target"),
+                    format!("{:?}", v.target),
+                    "each target may be varied once",
+                );
             }
         }
-        out
+        e.into_vec()
     }
 }
 

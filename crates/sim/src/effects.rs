@@ -7,7 +7,7 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
-use uam_model::{FieldError, Params, Vector8};
+use uam_model::{FieldError, FieldErrors, Params, Vector8};
 
 /// One external force on the base, in W (`U_ext = [F; 0]`).
 #[derive(Debug, Clone, PartialEq)]
@@ -168,18 +168,11 @@ impl EffectsConfig {
     /// Every broken rule, paths relative to `[effects]`. `period` and `duration` are the
     /// scenario's (s).
     pub fn validate(&self, period: f64, duration: f64) -> Vec<FieldError> {
-        let mut out = Vec::new();
-        let mut bad = |field: String, value: String, rule: &str| {
-            out.push(FieldError {
-                field,
-                value,
-                rule: rule.into(),
-            })
-        };
+        let mut e = FieldErrors::new();
         if let Some(tau) = self.rotor_lag {
             if !(tau.is_finite() && tau > 0.0) {
-                bad(
-                    "rotor_lag".into(),
+                e.push(
+                    "rotor_lag",
                     format!("{tau}"),
                     "must be a finite time constant > 0 (s)",
                 );
@@ -188,7 +181,7 @@ impl EffectsConfig {
         for (i, w) in self.wind.iter().enumerate() {
             let fin = |v: &[f64]| v.iter().all(|x| x.is_finite());
             match w {
-                WindConfig::Constant { force } if !fin(force) => bad(
+                WindConfig::Constant { force } if !fin(force) => e.push(
                     format!("wind[{i}].force"),
                     format!("{force:?}"),
                     "must be finite numbers (N)",
@@ -199,14 +192,14 @@ impl EffectsConfig {
                     phase,
                 } => {
                     if !fin(amplitude) || !phase.is_finite() {
-                        bad(
+                        e.push(
                             format!("wind[{i}].amplitude"),
                             format!("{amplitude:?}"),
                             "must be finite numbers (N)",
                         );
                     }
                     if !(frequency.is_finite() && *frequency >= 0.0) {
-                        bad(
+                        e.push(
                             format!("wind[{i}].frequency"),
                             format!("{frequency}"),
                             "must be a finite number >= 0 (Hz)",
@@ -218,14 +211,14 @@ impl EffectsConfig {
                     correlation_time,
                 } => {
                     if !(fin(sigma) && sigma.iter().all(|s| *s >= 0.0)) {
-                        bad(
+                        e.push(
                             format!("wind[{i}].sigma"),
                             format!("{sigma:?}"),
                             "must be finite numbers >= 0 (N)",
                         );
                     }
                     if !(correlation_time.is_finite() && *correlation_time > 0.0) {
-                        bad(
+                        e.push(
                             format!("wind[{i}].correlation_time"),
                             format!("{correlation_time}"),
                             "must be a finite number > 0 (s)",
@@ -238,21 +231,21 @@ impl EffectsConfig {
                     duration: d,
                 } => {
                     if !(time.is_finite() && *time >= 0.0 && *time < duration) {
-                        bad(
+                        e.push(
                             format!("wind[{i}].time"),
                             format!("{time}"),
                             &format!("must lie inside the run, in [0, {duration}) s"),
                         );
                     }
                     if !fin(impulse) {
-                        bad(
+                        e.push(
                             format!("wind[{i}].impulse"),
                             format!("{impulse:?}"),
                             "must be finite numbers (N s)",
                         );
                     }
                     if !(d.is_finite() && *d > 0.0) {
-                        bad(
+                        e.push(
                             format!("wind[{i}].duration"),
                             format!("{d}"),
                             "must be a finite number > 0 (s)",
@@ -265,7 +258,7 @@ impl EffectsConfig {
         if let Some(n) = &self.noise {
             for (name, v) in [("xi_std", &n.xi_std), ("xi_dot_std", &n.xi_dot_std)] {
                 if !v.iter().all(|x| x.is_finite() && *x >= 0.0) {
-                    bad(
+                    e.push(
                         format!("noise.{name}"),
                         format!("{v:?}"),
                         "must be finite numbers >= 0",
@@ -273,16 +266,16 @@ impl EffectsConfig {
                 }
             }
             if !n.xi_bias.iter().all(|x| x.is_finite()) {
-                bad(
-                    "noise.xi_bias".into(),
+                e.push(
+                    "noise.xi_bias",
                     format!("{:?}", n.xi_bias),
                     "must be finite numbers",
                 );
             }
         }
         if !(self.jitter.is_finite() && self.jitter >= 0.0 && self.jitter < period) {
-            bad(
-                "jitter".into(),
+            e.push(
+                "jitter",
                 format!("{}", self.jitter),
                 &format!("must be in [0, control_period = {period}) s"),
             );
@@ -296,7 +289,7 @@ impl EffectsConfig {
                 ("arm_offset", m.arm_offset),
             ] {
                 if !(v.is_finite() && v > 0.0) {
-                    bad(
+                    e.push(
                         format!("mismatch.{name}"),
                         format!("{v}"),
                         "must be a finite factor > 0",
@@ -304,7 +297,7 @@ impl EffectsConfig {
                 }
             }
         }
-        out
+        e.into_vec()
     }
 }
 

@@ -10,7 +10,7 @@
 use crate::run::RunStatus;
 use crate::trace::Trace;
 use std::collections::BTreeMap;
-use uam_model::{idx, FieldError};
+use uam_model::{idx, FieldError, FieldErrors};
 
 /// A time window over which metrics are taken again.
 #[derive(Debug, Clone, PartialEq)]
@@ -82,7 +82,7 @@ impl Default for MetricsConfig {
 impl MetricsConfig {
     /// Every broken rule, paths relative to `[metrics]`; `duration` of the run (s).
     pub fn validate(&self, duration: f64) -> Vec<FieldError> {
-        let mut out = Vec::new();
+        let mut e = FieldErrors::new();
         for (i, w) in self.windows.iter().enumerate() {
             if !(w.start.is_finite()
                 && w.end.is_finite()
@@ -90,21 +90,21 @@ impl MetricsConfig {
                 && w.end > w.start
                 && w.end <= duration)
             {
-                out.push(FieldError {
-                    field: format!("windows[{i}]"),
-                    value: format!("[{}, {}]", w.start, w.end),
-                    rule: format!("must satisfy 0 <= start < end <= duration = {duration} s"),
-                });
+                e.push(
+                    format!("windows[{i}]"),
+                    format!("[{}, {}]", w.start, w.end),
+                    format!("must satisfy 0 <= start < end <= duration = {duration} s"),
+                );
             }
             if w.name.is_empty()
                 || w.name == "full"
                 || self.windows[..i].iter().any(|o| o.name == w.name)
             {
-                out.push(FieldError {
-                    field: format!("windows[{i}].name"),
-                    value: format!("{:?}", w.name),
-                    rule: "must be a non-empty name other than \"full\", unique".into(),
-                });
+                e.push(
+                    format!("windows[{i}].name"),
+                    format!("{:?}", w.name),
+                    "must be a non-empty name other than \"full\", unique",
+                );
             }
         }
         for (name, v) in [
@@ -113,14 +113,10 @@ impl MetricsConfig {
             ("chatter_cutoff_hz", self.chatter_cutoff_hz),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                out.push(FieldError {
-                    field: name.into(),
-                    value: format!("{v}"),
-                    rule: "must be a finite number > 0".into(),
-                });
+                e.push(name, format!("{v}"), "must be a finite number > 0");
             }
         }
-        out
+        e.into_vec()
     }
 }
 

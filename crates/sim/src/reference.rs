@@ -12,7 +12,7 @@
 //! mode they follow the tilt set-points of the controller).
 
 use uam_control::ReferenceSample;
-use uam_model::{FieldError, Vector8};
+use uam_model::{FieldError, FieldErrors, Vector8};
 
 /// A reference trajectory.
 pub trait Trajectory: Send + Sync {
@@ -88,14 +88,7 @@ fn default_ramp() -> f64 {
 impl ReferenceConfig {
     /// Every broken rule, with paths relative to the `[reference]` table.
     pub fn validate(&self) -> Vec<FieldError> {
-        let mut out = Vec::new();
-        let mut bad = |field: String, value: String, rule: &str| {
-            out.push(FieldError {
-                field,
-                value,
-                rule: rule.to_string(),
-            })
-        };
+        let mut e = FieldErrors::new();
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         match self {
             ReferenceConfig::Paper => {}
@@ -105,8 +98,8 @@ impl ReferenceConfig {
                 joints,
             } => {
                 if !finite(position) || !yaw.is_finite() || !finite(joints) {
-                    bad(
-                        "position".into(),
+                    e.push(
+                        "position",
                         format!("{position:?}"),
                         "must be finite numbers",
                     );
@@ -114,31 +107,31 @@ impl ReferenceConfig {
             }
             ReferenceConfig::Waypoints { points } => {
                 if points.is_empty() {
-                    bad("points".into(), "[]".into(), "needs at least one waypoint");
+                    e.push("points", "[]", "needs at least one waypoint");
                 }
                 for (i, p) in points.iter().enumerate() {
                     if !finite(&p.position) || !p.yaw.is_finite() || !finite(&p.joints) {
-                        bad(
+                        e.push(
                             format!("points[{i}].position"),
                             format!("{:?}", p.position),
                             "must be finite numbers",
                         );
                     }
                     if i == 0 && p.t.is_finite() && p.t != 0.0 {
-                        bad(
+                        e.push(
                             format!("points[{i}].t"),
                             format!("{}", p.t),
                             "the first waypoint must be at t = 0",
                         );
                     }
                     if !p.t.is_finite() {
-                        bad(
+                        e.push(
                             format!("points[{i}].t"),
                             format!("{}", p.t),
                             "must be a finite time (s)",
                         );
                     } else if i > 0 && !(p.t > points[i - 1].t) {
-                        bad(
+                        e.push(
                             format!("points[{i}].t"),
                             format!("{}", p.t),
                             "waypoint times must increase strictly",
@@ -154,36 +147,20 @@ impl ReferenceConfig {
                 ramp,
             } => {
                 if !finite(center) || !z.is_finite() {
-                    bad(
-                        "center".into(),
-                        format!("{center:?}"),
-                        "must be finite numbers",
-                    );
+                    e.push("center", format!("{center:?}"), "must be finite numbers");
                 }
                 if !(radius.is_finite() && *radius > 0.0) {
-                    bad(
-                        "radius".into(),
-                        format!("{radius}"),
-                        "must be a finite number > 0",
-                    );
+                    e.push("radius", format!("{radius}"), "must be a finite number > 0");
                 }
                 if !omega.is_finite() {
-                    bad(
-                        "omega".into(),
-                        format!("{omega}"),
-                        "must be a finite number",
-                    );
+                    e.push("omega", format!("{omega}"), "must be a finite number");
                 }
                 if !(ramp.is_finite() && *ramp >= 0.0) {
-                    bad(
-                        "ramp".into(),
-                        format!("{ramp}"),
-                        "must be a finite number >= 0",
-                    );
+                    e.push("ramp", format!("{ramp}"), "must be a finite number >= 0");
                 }
             }
         }
-        out
+        e.into_vec()
     }
 
     /// The trajectory this configuration describes.
