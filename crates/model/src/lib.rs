@@ -23,12 +23,14 @@
 //!   `B_dot - 2C`).
 
 pub mod actuation;
+mod arith;
 pub mod dynamics;
 pub mod field;
 pub mod kinematics;
 pub mod params;
 pub mod real;
-pub mod trig;
+mod trig;
+mod trig_table;
 
 pub use actuation::{
     generalized_forces, generalized_forces_from_wrench, BodyWrench, Inputs, Mixer,

@@ -6,16 +6,22 @@
 //! - reduction `x = k pi/256 + r`, `|r| <= pi/512`, with `pi/256` split in three parts of
 //!   33 significant bits each (Cody-Waite), so that `k * PI256_1` and `k * PI256_2` are exact
 //!   for `|k| < 2^20`;
-//! - a table of `sin` and `cos` at the 512 points `j pi/256` of the circle (built once, to
-//!   within an ulp, from the C library with the rounding of `j pi/256` corrected);
+//! - a table of `sin` and `cos` at the 512 points `j pi/256` of the circle, correctly rounded
+//!   and committed as constants (`trig_table.rs`, written by
+//!   `cargo run -p uam-model --example gen_trig_table` in integer arithmetic), so that the
+//!   results do not depend on the platform's C library;
 //! - short Taylor polynomials for `sin r` and `cos r - 1` (truncation below `1e-22`), and the
 //!   addition formulas written as the table value plus a small correction.
 //!
-//! Accuracy for `|x| <= 8192`: the results agree with the C library's within 2 ulp (the
-//! tests check this on a dense grid and at random arguments). Outside that range, and for
+//! The polynomials and the correction are written in the hot path's arithmetic
+//! ([`Arith`]): plain, or fused multiply-adds in the FMA path.
+//!
+//! Accuracy for `|x| <= 8192`: the results agree with the C library's within 2 ulp in both
+//! arithmetics (the tests check this on a dense grid and at random arguments). Outside that range, and for
 //! infinite or NaN arguments, it defers to [`f64::sin_cos`].
 
-use std::sync::LazyLock;
+use crate::arith::{Arith, Plain};
+use crate::trig_table::TABLE;
 
 /// Largest `|x|` handled by the inline reduction (`|k| < 2^20` keeps `k * PI256_1` exact).
 const REDUCTION_LIMIT: f64 = 8192.0;
@@ -41,36 +47,6 @@ const S7: f64 = -1.0 / 5040.0;
 const C4: f64 = 1.0 / 24.0;
 const C6: f64 = -1.0 / 720.0;
 
-/// `[sin, cos]` of `j pi/256` for `j = 0..512`.
-static TABLE: LazyLock<[[f64; 2]; 512]> = LazyLock::new(build_table);
-
-fn build_table() -> [[f64; 2]; 512] {
-    // First quadrant from the C library at theta = fl(j pi/256), corrected by the rounding
-    // delta = j pi/256 - theta (|delta| < 1e-16, so first order is exact to 1e-33).
-    let mut quarter = [[0.0f64; 2]; 128];
-    for (i, e) in quarter.iter_mut().enumerate() {
-        let j = i as f64;
-        let hi = j * PI256_1; // exact
-        let lo = j * PI256_2 + j * PI256_3;
-        let theta = hi + lo;
-        let delta = (hi - theta) + lo;
-        let (s, c) = theta.sin_cos();
-        *e = [s + delta * c, c - delta * s];
-    }
-    // The other quadrants by the exact symmetries sin(q pi/2 + t), cos(q pi/2 + t).
-    let mut t = [[0.0f64; 2]; 512];
-    for (j, e) in t.iter_mut().enumerate() {
-        let [s, c] = quarter[j % 128];
-        *e = match j / 128 {
-            0 => [s, c],
-            1 => [c, -s],
-            2 => [-s, -c],
-            _ => [-c, s],
-        };
-    }
-    t
-}
-
 /// Arguments outside the table's range: the C library (rare, kept out of the hot code).
 #[cold]
 #[inline(never)]
@@ -78,9 +54,16 @@ fn sin_cos_libm(x: f64) -> (f64, f64) {
     x.sin_cos()
 }
 
-/// `(sin x, cos x)` for an angle `x` (rad). See the module documentation for accuracy.
-#[inline]
-pub fn sin_cos(x: f64) -> (f64, f64) {
+/// `(sin x, cos x)` for an angle `x` (rad), plain arithmetic. See the module documentation
+/// for accuracy.
+#[inline(always)]
+pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
+    sin_cos_with::<Plain>(x)
+}
+
+/// [`sin_cos`] in the arithmetic `K` of the hot path (fused in the FMA path).
+#[inline(always)]
+pub(crate) fn sin_cos_with<K: Arith>(x: f64) -> (f64, f64) {
     if !(x.abs() <= REDUCTION_LIMIT) {
         return sin_cos_libm(x);
     }
@@ -89,20 +72,22 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let rounded = x * STEPS_PER_RAD + ROUNDER;
     let k = rounded - ROUNDER;
     let index = (rounded.to_bits() & 511) as usize;
+    // Each k * PI256_i is exact, so fusing the products changes nothing here.
     let r = ((x - k * PI256_1) - k * PI256_2) - k * PI256_3;
     let z = r * r;
-    let sin_r = r + (r * z) * (S3 + z * (S5 + z * S7));
-    let cos_r_m1 = z * (-0.5 + z * (C4 + z * C6));
+    let sin_r = K::mul_add(r * z, K::mul_add(z, K::mul_add(z, S7, S5), S3), r);
+    let cos_r_m1 = z * K::mul_add(z, K::mul_add(z, C6, C4), -0.5);
     let [sj, cj] = TABLE[index];
     (
-        sj + (sj * cos_r_m1 + cj * sin_r),
-        cj + (cj * cos_r_m1 - sj * sin_r),
+        sj + K::dot2(sj, cos_r_m1, cj, sin_r),
+        cj + K::diff(cj, cos_r_m1, sj, sin_r),
     )
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::arith::Fused;
     use proptest::prelude::*;
 
     /// Distance in units in the last place of the reference (measured against the ulp of
@@ -113,9 +98,13 @@ mod tests {
         (got - reference).abs() / ulp
     }
 
+    /// The larger of the distances (ulps) of the plain and the fused evaluation from the C
+    /// library, for `sin` and `cos`.
     fn check(x: f64) -> (f64, f64) {
         let (s, c) = sin_cos(x);
-        (ulps(s, x.sin()), ulps(c, x.cos()))
+        let (sf, cf) = sin_cos_with::<Fused>(x);
+        let (rs, rc) = (x.sin(), x.cos());
+        (ulps(s, rs).max(ulps(sf, rs)), ulps(c, rc).max(ulps(cf, rc)))
     }
 
     #[test]
@@ -185,6 +174,154 @@ mod tests {
         assert!(s.is_nan() && c.is_nan());
         let (s, c) = sin_cos(f64::INFINITY);
         assert!(s.is_nan() && c.is_nan());
+    }
+
+    /// Double-double numbers `hi + lo` (`|lo| <= ulp(hi) / 2`), about 106 bits: enough to
+    /// decide the rounding of the table's entries. Exact products by `f64::mul_add`.
+    #[derive(Debug, Clone, Copy)]
+    struct Dd(f64, f64);
+
+    impl Dd {
+        fn from(v: f64) -> Dd {
+            Dd(v, 0.0)
+        }
+        /// Knuth's two-sum, then renormalized.
+        fn add(self, o: Dd) -> Dd {
+            let s = self.0 + o.0;
+            let bb = s - self.0;
+            let e = (self.0 - (s - bb)) + (o.0 - bb);
+            let e = e + self.1 + o.1;
+            let hi = s + e;
+            Dd(hi, e - (hi - s))
+        }
+        fn neg(self) -> Dd {
+            Dd(-self.0, -self.1)
+        }
+        fn mul(self, o: Dd) -> Dd {
+            let p = self.0 * o.0;
+            let e = self.0.mul_add(o.0, -p) + (self.0 * o.1 + self.1 * o.0);
+            let hi = p + e;
+            Dd(hi, e - (hi - p))
+        }
+        /// Division by a small integer `n` (exact in f64): long division in two steps.
+        fn div(self, n: f64) -> Dd {
+            let q1 = self.0 / n;
+            let r = self.add(Dd(q1, 0.0).mul(Dd::from(n)).neg());
+            let q2 = (r.0 + r.1) / n;
+            Dd::from(q1).add(Dd::from(q2))
+        }
+    }
+
+    /// `pi` in three parts: the f64 nearest to it, then the nearest to the remainders
+    /// (the constants of the QD library).
+    const PI_PARTS: [f64; 3] = [
+        std::f64::consts::PI,
+        1.224_646_799_147_353_2e-16,
+        -2.994_769_809_718_339_7e-33,
+    ];
+
+    /// `i pi/256` in double-double (`i pi_k` is exact or rounded once, below 1e-32).
+    fn angle(i: u32) -> Dd {
+        let i = f64::from(i);
+        let p = |k: usize| {
+            Dd(
+                i * PI_PARTS[k],
+                (i).mul_add(PI_PARTS[k], -(i * PI_PARTS[k])),
+            )
+        };
+        p(0).add(p(1)).add(p(2)).div(256.0)
+    }
+
+    /// `(sin x, cos x)` of a double-double `0 <= x <= pi/4` by Taylor series, the terms
+    /// summed from the smallest up.
+    fn dd_sin_cos(x: Dd) -> (Dd, Dd) {
+        let x2 = x.mul(x);
+        let series = |first: Dd, start: u32| {
+            let mut terms = vec![first];
+            let mut n = start;
+            while terms.last().is_some_and(|t| t.0.abs() > 1e-40) {
+                let next = terms[terms.len() - 1]
+                    .mul(x2)
+                    .div(f64::from((n + 1) * (n + 2)))
+                    .neg();
+                terms.push(next);
+                n += 2;
+            }
+            terms.iter().rev().fold(Dd::from(0.0), |acc, t| acc.add(*t))
+        };
+        (series(x, 1), series(Dd::from(1.0), 0))
+    }
+
+    /// Checks that `got` is the f64 nearest to `v`: within half the spacing of the floats
+    /// around it, widened by `1e-30 |v|` for a value that close to a tie (the
+    /// double-double's own error). Returns the distance in units of that spacing.
+    fn rounding_error(got: f64, v: Dd) -> f64 {
+        if v.0 == 0.0 {
+            assert_eq!(got, 0.0);
+            return 0.0;
+        }
+        let d = Dd::from(got).add(v.neg());
+        let d = d.0 + d.1;
+        // Spacing on the side of v: below a power of two it halves.
+        let mut spacing = f64::EPSILON * 2f64.powi(got.abs().log2().floor() as i32);
+        if got.abs().log2().fract() == 0.0 && v.0.abs() < got.abs() {
+            spacing *= 0.5;
+        }
+        assert!(
+            d.abs() <= 0.5 * spacing + 1e-30 * v.0.abs(),
+            "{got:e} is not the nearest f64 to {:e} + {:e}",
+            v.0,
+            v.1
+        );
+        d.abs() / spacing
+    }
+
+    #[test]
+    fn the_parts_of_pi_are_its_expansion() {
+        // sin(fl(pi)) = sin(pi - fl(pi)) to 1e-48: the first remainder, correctly rounded.
+        assert_eq!(PI_PARTS[0].sin(), PI_PARTS[1]);
+        // The double-double pi agrees with the reduction constants of sin_cos (pi/256 in
+        // three parts of 33 bits) to their own precision.
+        let pi = Dd::from(PI_PARTS[0])
+            .add(Dd::from(PI_PARTS[1]))
+            .add(Dd::from(PI_PARTS[2]));
+        let mine = Dd::from(PI256_1)
+            .add(Dd::from(PI256_2))
+            .add(Dd::from(PI256_3))
+            .mul(Dd::from(256.0));
+        let d = pi.add(mine.neg());
+        assert!((d.0 + d.1).abs() < 1e-30, "{d:?}");
+        // And sin^2 + cos^2 = 1 in double-double at a few angles.
+        for i in [1, 17, 64] {
+            let (s, c) = dd_sin_cos(angle(i));
+            let one = s.mul(s).add(c.mul(c)).add(Dd::from(-1.0));
+            assert!((one.0 + one.1).abs() < 1e-30, "i = {i}: {one:?}");
+        }
+    }
+
+    #[test]
+    fn table_is_correctly_rounded() {
+        let mut worst = 0.0f64;
+        for (j, [s, c]) in TABLE.iter().enumerate() {
+            // j pi/256 = q pi/2 + i pi/256 with i < 128; then the octant symmetry.
+            let (q, i) = (j / 128, (j % 128) as u32);
+            let (si, ci) = if i <= 64 {
+                dd_sin_cos(angle(i))
+            } else {
+                let (s, c) = dd_sin_cos(angle(128 - i));
+                (c, s)
+            };
+            let (rs, rc) = match q {
+                0 => (si, ci),
+                1 => (ci, si.neg()),
+                2 => (si.neg(), ci.neg()),
+                _ => (ci.neg(), si),
+            };
+            worst = worst
+                .max(rounding_error(*s, rs))
+                .max(rounding_error(*c, rc));
+        }
+        assert!(worst <= 0.5 + 1e-9, "worst {worst}");
     }
 
     proptest! {
