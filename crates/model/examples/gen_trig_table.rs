@@ -177,7 +177,7 @@ fn atan_inv(n: u64) -> Fixed {
     let mut k = 0u64;
     while !power.is_zero() {
         let term = power.div_small(2 * k + 1);
-        if k % 2 == 0 {
+        if k.is_multiple_of(2) {
             pos = pos.add(&term);
         } else {
             neg = neg.add(&term);
@@ -195,9 +195,9 @@ fn sin_cos(x: &Fixed) -> (Fixed, Fixed) {
         let (mut pos, mut neg) = (Fixed::ZERO, Fixed::ZERO);
         let mut term = first; // x^n / n!
         let mut n = start;
-        let mut k = 0;
+        let mut k = 0u64;
         while !term.is_zero() {
-            if k % 2 == 0 {
+            if k.is_multiple_of(2) {
                 pos = pos.add(&term);
             } else {
                 neg = neg.add(&term);

@@ -9,13 +9,14 @@
 //!   used by the simulation and the controllers (a few hundred flops, no allocation).
 
 use crate::actuation::BodyWrench;
+use crate::arith::{Arith, Plain};
 use crate::kinematics::{
-    euler_rate_matrix, euler_rate_matrix_sc, rotation_zyx, rotation_zyx_sc, skew, ArmGeometry,
-    ArmPoint, ArmPoints, Jac35,
+    euler_rate_matrix, euler_rate_matrix_sc, rotation_zyx, skew, ArmGeometry, ArmPoint, ArmPoints,
+    Jac35,
 };
 use crate::params::{Mat3Rows, Params};
 use crate::real::{Dual, Real};
-use crate::trig::sin_cos;
+use crate::trig::sin_cos_with;
 use nalgebra::{Matrix2, Matrix3, Matrix3x2, Matrix5, SMatrix, SVector, Vector2, Vector3};
 
 /// A vector of the 8 generalized coordinates (or velocities, forces), in the order
@@ -110,17 +111,17 @@ impl LinkInertia {
     }
 
     /// Lower triangle `[00, 10, 20, 11, 21, 22]` of `Ry(a) I Ry(a)^T` from `c = cos a`,
-    /// `s = sin a`, with `cos 2a = c^2 - s^2`, `sin 2a = 2 c s`.
-    #[inline]
-    fn rotated(&self, c: f64, s: f64) -> [f64; 6] {
-        let (c2a, s2a) = (c * c - s * s, 2.0 * c * s);
-        let t = self.k * c2a + self.xz * s2a;
+    /// `s = sin a`, with `cos 2a = c^2 - s^2`, `sin 2a = 2 c s`, in the arithmetic `K`.
+    #[inline(always)]
+    fn rotated<K: Arith>(&self, c: f64, s: f64) -> [f64; 6] {
+        let (c2a, s2a) = (K::diff(c, c, s, s), 2.0 * c * s);
+        let t = K::dot2(self.k, c2a, self.xz, s2a);
         [
             self.h + t,
-            c * self.xy + s * self.yz,
-            self.xz * c2a - self.k * s2a,
+            K::dot2(c, self.xy, s, self.yz),
+            K::diff(self.xz, c2a, self.k, s2a),
             self.yy,
-            c * self.yz - s * self.xy,
+            K::diff(c, self.yz, s, self.xy),
             self.h - t,
         ]
     }
@@ -210,6 +211,16 @@ pub struct DynamicsTerms {
     pub gravity: Vector8,
 }
 
+/// The mass matrix `B` is singular, or not positive definite, at the state where it was
+/// evaluated: the forward dynamics has no solution.
+///
+/// `B` of physical parameters (positive masses, positive definite inertias) is positive
+/// definite at every state; this error comes from parameters that are not (a massless arm,
+/// a zero inertia, a payload of negative mass) or from a state that is not finite.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("singular mass matrix (not positive definite)")]
+pub struct SingularMassMatrix;
+
 /// The sums over the bodies of one evaluation ([`Model::sums`]), in the base frame.
 #[derive(Debug, Clone, Copy)]
 struct Sums {
@@ -235,6 +246,291 @@ fn euler_rate_matrix_inverse(t: [f64; 4]) -> Matrix3<f64> {
     let [sf, cf, st, ct] = t;
     let (tt, sec) = (st / ct, 1.0 / ct);
     Matrix3::new(1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf * sec, cf * sec)
+}
+
+/// The vehicle's attitude at one state: sines and cosines of the Euler angles, `R_WB`, the
+/// body rate `w_B = Q [phi_dot, theta_dot, psi_dot]` (rad/s) and the velocity-product part of
+/// its derivative, `alpha = Q_dot [phi_dot, theta_dot, psi_dot]` (rad/s^2).
+#[derive(Debug, Clone, Copy)]
+struct Attitude {
+    sf: f64,
+    cf: f64,
+    st: f64,
+    ct: f64,
+    /// `cos theta sin phi`, `cos theta cos phi`.
+    ctsf: f64,
+    ctcf: f64,
+    r_wb: Matrix3<f64>,
+    w: [f64; 3],
+    alpha: [f64; 3],
+}
+
+/// `(sin, cos)` of the five angles of an evaluation: `phi`, `theta`, `psi`, `eta1` and
+/// `eta1 + eta2`.
+///
+/// All five come first: each has a (cold) branch to the C library for huge arguments, and
+/// values computed before them would be kept alive across it (more register spills).
+#[inline(always)]
+fn angle_sin_cos<K: Arith>(xi: &Vector8) -> [(f64, f64); 5] {
+    [
+        sin_cos_with::<K>(xi[3]),
+        sin_cos_with::<K>(xi[4]),
+        sin_cos_with::<K>(xi[5]),
+        sin_cos_with::<K>(xi[6]),
+        sin_cos_with::<K>(xi[6] + xi[7]),
+    ]
+}
+
+/// Attitude kinematics ([`Attitude`]) from the sines and cosines of [`angle_sin_cos`]:
+/// `R_WB = Rz(psi) Ry(theta) Rx(phi)`, `w_B` and `alpha`.
+#[inline(always)]
+fn attitude_kinematics<K: Arith>(sc: &[(f64, f64); 5], xi_dot: &Vector8) -> Attitude {
+    let [(sf, cf), (st, ct), (sp, cp), _, _] = *sc;
+    // R_WB as `kinematics::rotation_zyx_sc` writes it.
+    let (cpst, spst) = (cp * st, sp * st);
+    let r_wb = Matrix3::new(
+        cp * ct,
+        K::diff(cpst, sf, sp, cf),
+        K::dot2(cpst, cf, sp, sf),
+        sp * ct,
+        K::dot2(spst, sf, cp, cf),
+        K::diff(spst, cf, cp, sf),
+        -st,
+        ct * sf,
+        ct * cf,
+    );
+    let (ctsf, ctcf) = (ct * sf, ct * cf);
+    let (fd, td, pd) = (xi_dot[3], xi_dot[4], xi_dot[5]);
+    let w = [
+        K::mul_add(-st, pd, fd),
+        K::dot2(cf, td, ctsf, pd),
+        K::diff(ctcf, pd, sf, td),
+    ];
+    let (sftd, cftd) = (sf * td, cf * td);
+    let alpha = [
+        -ct * td * pd,
+        K::diff(K::diff(ctcf, fd, st, sftd), pd, sftd, fd),
+        K::diff(-K::dot2(ctsf, fd, st, cftd), pd, cftd, fd),
+    ];
+    Attitude {
+        sf,
+        cf,
+        st,
+        ct,
+        ctsf,
+        ctcf,
+        r_wb,
+        w,
+        alpha,
+    }
+}
+
+/// The joints' angles and rates at one state: sines and cosines of `eta1`, `eta1 + eta2` and
+/// `eta2`, their cross products, and the rates.
+#[derive(Debug, Clone, Copy)]
+struct ArmKinematics {
+    s1: f64,
+    c1: f64,
+    s12: f64,
+    c12: f64,
+    s2: f64,
+    c2: f64,
+    /// `sin eta1 sin(eta1 + eta2)`, `sin eta1 cos(eta1 + eta2)`, `cos eta1 sin(eta1 + eta2)`.
+    s1s12: f64,
+    s1c12: f64,
+    c1s12: f64,
+    /// `eta1_dot`, `eta2_dot` (rad/s).
+    e1: f64,
+    e2: f64,
+    /// Rate of link 2 about +y of B, `eta1_dot + eta2_dot` (rad/s).
+    om2: f64,
+}
+
+/// Arm kinematics ([`ArmKinematics`]) from the sines and cosines of [`angle_sin_cos`], with
+/// `eta2`'s from the difference `(eta1 + eta2) - eta1`.
+#[inline(always)]
+fn arm_kinematics(sc: &[(f64, f64); 5], xi_dot: &Vector8) -> ArmKinematics {
+    let [_, _, _, (s1, c1), (s12, c12)] = *sc;
+    let (c1c12, s1s12) = (c1 * c12, s1 * s12);
+    let (s1c12, c1s12) = (s1 * c12, c1 * s12);
+    let (e1, e2) = (xi_dot[6], xi_dot[7]);
+    ArmKinematics {
+        s1,
+        c1,
+        s12,
+        c12,
+        s2: c1s12 - s1c12,
+        c2: c1c12 + s1s12,
+        s1s12,
+        s1c12,
+        c1s12,
+        e1,
+        e2,
+        om2: e1 + e2,
+    }
+}
+
+/// The arm's inertia terms of [`Model::arm_inertia`], in the base frame.
+#[derive(Debug, Clone, Copy)]
+struct ArmInertia {
+    /// First moment `s = sum m p` (kg m).
+    s: [f64; 3],
+    /// `kr = sum m jr` in the arm's plane: `[k0x, k0z, k1x, k1z]` (kg m).
+    kr: [f64; 4],
+    /// The points' `sum m S^T S`, lower triangle (kg m^2).
+    wp: [f64; 6],
+    /// The links' inertias in B, lower triangles (kg m^2).
+    i1: [f64; 6],
+    i2: [f64; 6],
+    w_in: Matrix3<f64>,
+    x_in: Matrix3x2<f64>,
+    y_in: Matrix2<f64>,
+}
+
+/// What the arm's points contribute to the bias forces ([`Model::point_bias_forces`]).
+#[derive(Debug, Clone, Copy)]
+struct PointBias {
+    /// `sum f_k`, in B (N).
+    h_p: [f64; 3],
+    /// `sum p x f_k`, in B (N m).
+    h_w: [f64; 3],
+    /// `sum jr^T f_k` for the two joints (N m).
+    h_eta: [f64; 2],
+}
+
+/// Bias torque of a rigid body of inertia `i` (lower triangle, in B) that turns with the
+/// base and spins at `spin` (rad/s) about +y of B: `I alpha_k + w_k x I w_k` with
+/// `w_k = w + spin e_y`, `alpha_k = alpha + w x spin e_y` (N m).
+#[inline(always)]
+fn rigid_body_torque<K: Arith>(i: &[f64; 6], att: &Attitude, spin: f64) -> [f64; 3] {
+    let [wx, wy, wz] = att.w;
+    let [ax, ay, az] = att.alpha;
+    let k = [wx, wy + spin, wz];
+    let l = K::sym_mul(i, k);
+    let t = K::sym_mul(i, [K::mul_add(-wz, spin, ax), ay, K::mul_add(wx, spin, az)]);
+    let kxl = K::cross(k, l);
+    [t[0] + kxl[0], t[1] + kxl[1], t[2] + kxl[2]]
+}
+
+/// Right-hand sides of the equations divided by `R` and `Q^T` ([`Model::solve_body`]):
+/// `rb = f_b - h_p - M g e_z^B` (N), `rw = tau_b - h_w - g s x e_z^B` (N m),
+/// `re = tau_eta - h_eta - G_eta` (N m).
+#[derive(Debug, Clone, Copy)]
+struct RightHandSides {
+    rb: [f64; 3],
+    rw: [f64; 3],
+    re: [f64; 2],
+}
+
+/// The 5x5 Schur complement about the centre of mass, `[[W', X'], [X'^T, Y']]`, and the
+/// reduced right-hand sides `yw`, `ye` ([`schur_complement`]).
+#[derive(Debug, Clone, Copy)]
+struct Schur {
+    /// `W'`, lower triangle `[a, b, c, d, e, f]` = `[00, 10, 20, 11, 21, 22]` (kg m^2).
+    w: [f64; 6],
+    /// Columns of `X'` (kg m^2).
+    x0: [f64; 3],
+    x1: [f64; 3],
+    /// `Y'`: `[00, 01, 11]` (kg m^2).
+    y: [f64; 3],
+    /// Reduced right-hand sides (N m).
+    yw: [f64; 3],
+    ye: [f64; 2],
+}
+
+/// Eliminates the base's linear acceleration `a_b` from the equations: the Schur complement
+/// about the centre of mass, `W' = W + (s s^T - |s|^2 1) / M`, `X' = X - [s]x kr / M`,
+/// `Y' = Y - kr^T kr / M`, and `yw = rw - s x rb / M`, `ye = re - kr^T rb / M`.
+#[inline(always)]
+fn schur_complement<K: Arith>(sm: &Sums, inv_m: f64, r: &RightHandSides) -> Schur {
+    let (sx, sy, sz) = (sm.s.x, sm.s.y, sm.s.z);
+    let (k0x, k0z, k1x, k1z) = (sm.kr[(0, 0)], sm.kr[(2, 0)], sm.kr[(0, 1)], sm.kr[(2, 1)]);
+    let [rbx, _, rbz] = r.rb;
+    let q = [sx * inv_m, sy * inv_m, sz * inv_m];
+    let [qx, qy, qz] = q;
+    let w = &sm.w_in;
+    // W is symmetric up to rounding: read its lower triangle.
+    let wl = [
+        w[(0, 0)] - K::dot2(sy, qy, sz, qz),
+        K::mul_add(sx, qy, w[(1, 0)]),
+        K::mul_add(sx, qz, w[(2, 0)]),
+        w[(1, 1)] - K::dot2(sx, qx, sz, qz),
+        K::mul_add(sy, qz, w[(2, 1)]),
+        w[(2, 2)] - K::dot2(sx, qx, sy, qy),
+    ];
+    // s x kr_j for kr_j = (kx, 0, kz): (sy kz, sz kx - sx kz, -sy kx).
+    let x = &sm.x_in;
+    let x0 = [
+        K::mul_add(-qy, k0z, x[(0, 0)]),
+        x[(1, 0)] - K::diff(qz, k0x, qx, k0z),
+        K::mul_add(qy, k0x, x[(2, 0)]),
+    ];
+    let x1 = [
+        K::mul_add(-qy, k1z, x[(0, 1)]),
+        x[(1, 1)] - K::diff(qz, k1x, qx, k1z),
+        K::mul_add(qy, k1x, x[(2, 1)]),
+    ];
+    let y = [
+        K::mul_add(-K::dot2(k0x, k0x, k0z, k0z), inv_m, sm.y_in[(0, 0)]),
+        K::mul_add(-K::dot2(k0x, k1x, k0z, k1z), inv_m, sm.y_in[(1, 0)]),
+        K::mul_add(-K::dot2(k1x, k1x, k1z, k1z), inv_m, sm.y_in[(1, 1)]),
+    ];
+    let qxrb = K::cross(q, r.rb);
+    let yw = [r.rw[0] - qxrb[0], r.rw[1] - qxrb[1], r.rw[2] - qxrb[2]];
+    let ye = [
+        K::mul_add(-K::dot2(k0x, rbx, k0z, rbz), inv_m, r.re[0]),
+        K::mul_add(-K::dot2(k1x, rbx, k1z, rbz), inv_m, r.re[1]),
+    ];
+    Schur {
+        w: wl,
+        x0,
+        x1,
+        y,
+        yw,
+        ye,
+    }
+}
+
+/// The adjugate `A = det(W') W'^-1` of the Schur complement's attitude block, by its lower
+/// triangle `[00, 10, 20, 11, 21, 22]`, and `det(W')`; `None` unless `W'` is positive
+/// definite (Sylvester's criterion: `W'_00`, the leading 2x2 minor and `det(W')` positive).
+#[inline(always)]
+fn attitude_adjugate<K: Arith>(w: &[f64; 6]) -> Option<([f64; 6], f64)> {
+    let [wa, wb, wc, wd, we, wf] = *w;
+    let a00 = K::diff(wd, wf, we, we);
+    let a01 = K::diff(wc, we, wb, wf);
+    let a02 = K::diff(wb, we, wc, wd);
+    let a11 = K::diff(wa, wf, wc, wc);
+    let a12 = K::diff(wb, wc, wa, we);
+    let a22 = K::diff(wa, wd, wb, wb);
+    let det = K::dot3([wa, wb, wc], [a00, a01, a02]);
+    if !(wa > 0.0 && a22 > 0.0 && det > 0.0) {
+        return None;
+    }
+    Some(([a00, a01, a02, a11, a12, a22], det))
+}
+
+/// The joints' accelerations from their 2x2 Schur complement times `det(W')`,
+/// `S = det(W') Y' - X'^T A X'`: `eta_ddot = S^-1 (det(W') ye - (A X')^T yw)`, with the columns
+/// `z_j = A x_j`. `None` unless `S` is positive definite (`S_00` and `det S` positive; with
+/// `det(W') > 0` this is the definiteness of the true Schur complement).
+#[inline(always)]
+fn joint_complement<K: Arith>(sc: &Schur, adj: &[f64; 6], det: f64) -> Option<[f64; 2]> {
+    let z0 = K::sym_mul(adj, sc.x0);
+    let z1 = K::sym_mul(adj, sc.x1);
+    let s00 = K::mul_add(det, sc.y[0], -K::dot3(sc.x0, z0));
+    let s01 = K::mul_add(det, sc.y[1], -K::dot3(sc.x0, z1));
+    let s11 = K::mul_add(det, sc.y[2], -K::dot3(sc.x1, z1));
+    let det2 = K::diff(s00, s11, s01, s01);
+    if !(s00 > 0.0 && det2 > 0.0) {
+        return None;
+    }
+    let inv_det2 = 1.0 / det2;
+    let r0 = K::mul_add(det, sc.ye[0], -K::dot3(z0, sc.yw));
+    let r1 = K::mul_add(det, sc.ye[1], -K::dot3(z1, sc.yw));
+    let e0 = K::diff(s11, r0, s01, r1) * inv_det2;
+    let e1 = K::diff(s00, r1, s01, r0) * inv_det2;
+    Some([e0, e1])
 }
 
 /// Solves the 5x5 system `S y = rhs` for a symmetric positive definite `S` given by its
@@ -479,7 +775,8 @@ impl Model {
     }
 
     /// The sums over the bodies from which `B`, `C xi_dot` and `G` are assembled, in the base
-    /// frame and in terms of the body rate `w_B` (one kinematics pass, each sine once).
+    /// frame and in terms of the body rate `w_B` (one kinematics pass, each sine once), in the
+    /// arithmetic `K` (plain or fused, see `crate::arith`).
     ///
     /// With `S = [p]x` and `Jb = [-S Q | jr]`, `Jo = [Q | e_y sel]` for each body:
     /// `D = [[Q^T W Q, Q^T X], [X^T Q, Y]]`, `K = [-[s]x Q | kr]`,
@@ -495,56 +792,93 @@ impl Model {
     /// `d_1 x d_2 = sin eta2 e_y` reduce each sum to a few products (`d' = e_y x d`).
     /// [`Model::mass_matrix_generic`] (the sum over bodies, written out) and the Christoffel
     /// symbols are the independent check of this in the tests.
+    ///
+    /// The steps, each written out in scalars (vectors in the arm's plane, x-z of B, have no
+    /// y part, and the zeros are not multiplied; this is the simulation's hot path):
+    /// [`angle_sin_cos`], [`attitude_kinematics`], [`arm_kinematics`], [`Model::arm_inertia`],
+    /// [`Model::point_bias_forces`], [`rigid_body_torque`] for the base and the links, and
+    /// the joints' gravity.
     #[inline(always)]
-    fn sums(&self, xi: &Vector8, xi_dot: &Vector8) -> Sums {
-        // Written out in scalars: vectors in the arm's plane (x-z of B) have no y part, and
-        // the zeros are not multiplied (this is the simulation's hot path).
-        let (sf, cf) = sin_cos(xi[3]);
-        let (st, ct) = sin_cos(xi[4]);
-        let (sp, cp) = sin_cos(xi[5]);
-        let (s1, c1) = sin_cos(xi[6]);
-        let (s12, c12) = sin_cos(xi[6] + xi[7]);
-        let (c1c12, s1s12) = (c1 * c12, s1 * s12);
-        let (s1c12, c1s12) = (s1 * c12, c1 * s12);
-        // cos and sin of eta2 = (eta1 + eta2) - eta1.
-        let c2 = c1c12 + s1s12;
-        let s2 = c1s12 - s1c12;
-        let r_wb = rotation_zyx_sc(sf, cf, st, ct, sp, cp);
-        let (ctsf, ctcf) = (ct * sf, ct * cf);
-        let (fd, td, pd) = (xi_dot[3], xi_dot[4], xi_dot[5]);
-        let (e1, e2) = (xi_dot[6], xi_dot[7]);
-        // Rate of link 2 about +y of B.
-        let om2 = e1 + e2;
-        // w_B = Q rates; alpha = Q_dot rates (the velocity-product part of w_B_dot).
-        let (wx, wy, wz) = (fd - st * pd, cf * td + ctsf * pd, ctcf * pd - sf * td);
-        let (sftd, cftd) = (sf * td, cf * td);
-        let (ax, ay, az) = (
-            -ct * td * pd,
-            (ctcf * fd - st * sftd) * pd - sftd * fd,
-            -(ctsf * fd + st * cftd) * pd - cftd * fd,
+    fn sums<K: Arith>(&self, xi: &Vector8, xi_dot: &Vector8) -> Sums {
+        let sc = angle_sin_cos::<K>(xi);
+        let arm = arm_kinematics(&sc, xi_dot);
+        let att = attitude_kinematics::<K>(&sc, xi_dot);
+        let inertia = self.arm_inertia::<K>(&arm);
+        let bias = self.point_bias_forces::<K>(&att, &arm, &inertia);
+        // Base and links as rigid bodies, spinning about +y of B with the joints.
+        let tb = rigid_body_torque::<K>(&self.base_inertia_s, &att, 0.0);
+        let t1 = rigid_body_torque::<K>(&inertia.i1, &att, arm.e1);
+        let t2 = rigid_body_torque::<K>(&inertia.i2, &att, arm.om2);
+        let h_w = Vector3::new(
+            bias.h_w[0] + tb[0] + t1[0] + t2[0],
+            bias.h_w[1] + tb[1] + t1[1] + t2[1],
+            bias.h_w[2] + tb[2] + t1[2] + t2[2],
         );
+        let h_eta = Vector2::new(bias.h_eta[0] + t1[1] + t2[1], bias.h_eta[1] + t2[1]);
+        // G_eta = g kr^T e_z^B, e_z^B = R^T e_z = (-st, ct sf, ct cf).
+        let [k0x, k0z, k1x, k1z] = inertia.kr;
         let g = self.gravity;
+        let g_eta = Vector2::new(
+            K::dot2(-k0x, att.st, k0z, att.ctcf) * g,
+            K::dot2(-k1x, att.st, k1z, att.ctcf) * g,
+        );
+        let [sx, sy, sz] = inertia.s;
+        Sums {
+            r_wb: att.r_wb,
+            trig: [att.sf, att.cf, att.st, att.ct],
+            w_in: inertia.w_in,
+            x_in: inertia.x_in,
+            y_in: inertia.y_in,
+            s: Vector3::new(sx, sy, sz),
+            kr: Matrix3x2::new(k0x, k1x, 0.0, 0.0, k0z, k1z),
+            h_p: Vector3::from(bias.h_p),
+            h_w,
+            h_eta,
+            g_eta,
+            e_z_b: Vector3::new(-att.st, att.ctsf, att.ctcf),
+        }
+    }
+
+    /// The arm's inertia terms from its mass moments ([`ArmMoments`]): the first moments `s`
+    /// and `kr`, the points' second moments (`m S^T S` summed, `V`), the links' inertias in B,
+    /// and the blocks `W`, `X`, `Y` of [`Model::sums`].
+    #[inline(always)]
+    fn arm_inertia<K: Arith>(&self, arm: &ArmKinematics) -> ArmInertia {
         let am = &self.arm;
         let (p0x, p0y, p0z) = (am.p0.x, am.p0.y, am.p0.z);
-
+        let ArmKinematics {
+            s1,
+            c1,
+            s12,
+            c12,
+            c2,
+            s1s12,
+            s1c12,
+            c1s12,
+            ..
+        } = *arm;
         // d1 = (-s1, 0, -c1), d2 = (-s12, 0, -c12) along the links; d' = e_y x d.
         // First moments: s = M_a p0 + u, u = A d1 + B d2; kr = [A d1' + B d2', B d2'] =
         // [e_y x u, e_y x B d2]. Planar vectors are written (x, z).
-        let (ux, uz) = (-(am.a * s1 + am.b * s12), -(am.a * c1 + am.b * c12));
-        let (sx, sy, sz) = (am.ma_p0.x + ux, am.ma_p0.y, am.ma_p0.z + uz);
+        let (ux, uz) = (-K::dot2(am.a, s1, am.b, s12), -K::dot2(am.a, c1, am.b, c12));
+        let s = [am.ma_p0.x + ux, am.ma_p0.y, am.ma_p0.z + uz];
         let (k0x, k0z) = (uz, -ux);
         let (k1x, k1z) = (-am.b * c12, am.b * s12);
         // sum m jr^T jr (= tr V), and V = sum m v v^T of v = p - p0.
-        let y00 = am.saa_sbb + am.sab2 * c2;
-        let y01 = am.sbb + am.sab * c2;
-        let vxx = am.saa * s1 * s1 + am.sbb * s12 * s12 + am.sab2 * s1s12;
+        let y00 = K::mul_add(am.sab2, c2, am.saa_sbb);
+        let y01 = K::mul_add(am.sab, c2, am.sbb);
+        let vxx = K::mul_add(am.sab2, s1s12, K::dot2(am.saa * s1, s1, am.sbb * s12, s12));
         let vzz = y00 - vxx;
-        let vxz = am.saa * s1 * c1 + am.sbb * s12 * c12 + am.sab * (s1c12 + c1s12);
+        let vxz = K::mul_add(
+            am.sab,
+            s1c12 + c1s12,
+            K::dot2(am.saa * s1, c1, am.sbb * s12, c12),
+        );
         // P = sum m p p^T = M_a p0 p0^T + dP; the points' m S^T S = tr(P) 1 - P.
-        let dxx = 2.0 * p0x * ux + vxx;
-        let dzz = 2.0 * p0z * uz + vzz;
+        let dxx = K::mul_add(2.0 * p0x, ux, vxx);
+        let dzz = K::mul_add(2.0 * p0z, uz, vzz);
         let dxy = p0y * ux;
-        let dxz = p0x * uz + p0z * ux + vxz;
+        let dxz = K::dot2(p0x, uz, p0z, ux) + vxz;
         let dyz = p0y * uz;
         let pc = &am.p0p0_s;
         let wp = [
@@ -556,133 +890,128 @@ impl Model {
             pc[5] + dxx,
         ];
         // Link inertias in B, Ry(a) I Ry(a)^T with a = eta1 and eta1 + eta2.
-        let i1 = self.links_rot[0].rotated(c1, s1);
-        let i2 = self.links_rot[1].rotated(c12, s12);
+        let i1 = self.links_rot[0].rotated::<K>(c1, s1);
+        let i2 = self.links_rot[1].rotated::<K>(c12, s12);
         let ib = &self.base_inertia_s;
         // W = I_b + points + links (the inertias' lower triangles [00, 10, 20, 11, 21, 22]).
         let w = |k: usize| ib[k] + wp[k] + i1[k] + i2[k];
         let w_in = Matrix3::new(w(0), w(1), w(2), w(1), w(3), w(4), w(2), w(4), w(5));
         // X = sum m p x jr + I_k e_y sel^T: p0 x kr_j + (y00, y01)_j e_y + link columns.
         let x_in = Matrix3x2::new(
-            p0y * k0z + i1[1] + i2[1],
-            p0y * k1z + i2[1],
-            p0z * k0x - p0x * k0z + y00 + i1[3] + i2[3],
-            p0z * k1x - p0x * k1z + y01 + i2[3],
-            -p0y * k0x + i1[4] + i2[4],
-            -p0y * k1x + i2[4],
+            K::mul_add(p0y, k0z, i1[1]) + i2[1],
+            K::mul_add(p0y, k1z, i2[1]),
+            K::diff(p0z, k0x, p0x, k0z) + y00 + i1[3] + i2[3],
+            K::diff(p0z, k1x, p0x, k1z) + y01 + i2[3],
+            K::mul_add(-p0y, k0x, i1[4]) + i2[4],
+            K::mul_add(-p0y, k1x, i2[4]),
         );
         let (i1yy, i2yy) = (i1[3], i2[3]);
         let y_in = Matrix2::new(y00 + i1yy + i2yy, y01 + i2yy, y01 + i2yy, am.sbb + i2yy);
-
-        // Bias forces of the points, f_k = m (w x (w x p) + 2 w x p_dot + alpha x p + p_ddot)
-        // with p_ddot at eta_ddot = 0: summed, p_dot gives ud = kr eta_dot and p_ddot gives
-        // -(A e1^2 d1 + B om2^2 d2).
-        let (udx, udz) = (k0x * e1 + k1x * e2, k0z * e1 + k1z * e2);
-        let (ae, bo) = (am.a * e1 * e1, am.b * om2 * om2);
-        let (mrx, mrz) = (ae * s1 + bo * s12, ae * c1 + bo * c12);
-        // h_p = sum f_k.
-        let (cx, cy, cz) = (wy * sz - wz * sy, wz * sx - wx * sz, wx * sy - wy * sx);
-        let h_p = Vector3::new(
-            (wy * cz - wz * cy) + 2.0 * (wy * udz) + (ay * sz - az * sy) + mrx,
-            (wz * cx - wx * cz) + 2.0 * (wz * udx - wx * udz) + (az * sx - ax * sz),
-            (wx * cy - wy * cx) - 2.0 * (wy * udx) + (ax * sy - ay * sx) + mrz,
-        );
-        // sum p x f_k = w x (W_pts w) + W_pts alpha + 2 (w sigma - ud (p0.w) - M2 w)
-        //   + p0 x m_rdd - S_ab sin(eta2) (om2^2 - e1^2) e_y,
-        // sigma = sum m p.p_dot, M2 w = sum m p_dot (v.w) with v = p - p0.
-        let sigma = p0x * udx + p0z * udz - am.sab * s2 * e2;
-        let p0w = p0x * wx + p0y * wy + p0z * wz;
-        let (dl1, dl2) = (-(s1 * wx + c1 * wz), -(s12 * wx + c12 * wz));
-        let (m1, m2) = (
-            e1 * (am.saa * dl1 + am.sab * dl2),
-            om2 * (am.sab * dl1 + am.sbb * dl2),
-        );
-        let (m2wx, m2wz) = (-(c1 * m1 + c12 * m2), s1 * m1 + s12 * m2);
-        let wpw = [
-            wp[0] * wx + wp[1] * wy + wp[2] * wz,
-            wp[1] * wx + wp[3] * wy + wp[4] * wz,
-            wp[2] * wx + wp[4] * wy + wp[5] * wz,
-        ];
-        let wpa = [
-            wp[0] * ax + wp[1] * ay + wp[2] * az,
-            wp[1] * ax + wp[3] * ay + wp[4] * az,
-            wp[2] * ax + wp[4] * ay + wp[5] * az,
-        ];
-        let hx = (wy * wpw[2] - wz * wpw[1])
-            + wpa[0]
-            + 2.0 * (wx * sigma - udx * p0w - m2wx)
-            + p0y * mrz;
-        let hy =
-            (wz * wpw[0] - wx * wpw[2]) + wpa[1] + 2.0 * (wy * sigma) + (p0z * mrx - p0x * mrz)
-                - am.sab * s2 * (om2 * om2 - e1 * e1);
-        let hz = (wx * wpw[1] - wy * wpw[0]) + wpa[2] + 2.0 * (wz * sigma - udz * p0w - m2wz)
-            - p0y * mrx;
-        // Joint 1 sees jr_0 = e_y x v: sum jr_0^T f = (sum v x f)_y = (sum p x f - p0 x h_p)_y.
-        let h_eta0 = hy - (p0z * h_p.x - p0x * h_p.z);
-        // Joint 2 sees jr_1 = B d2' summed: sum jr_1^T f = d2' . F_b, F_b = sum b f_k, from
-        // the b-weighted moments s_b = B p0 + S_ab d1 + S_bb d2, their rate and p_ddot.
-        let (sbx, sby, sbz) = (
-            am.b_p0.x - am.sab * s1 - am.sbb * s12,
-            am.b_p0.y,
-            am.b_p0.z - am.sab * c1 - am.sbb * c12,
-        );
-        let (ua, ub) = (am.sab * e1, am.sbb * om2);
-        let (ubx, ubz) = (-(ua * c1 + ub * c12), ua * s1 + ub * s12);
-        let (ra, rb) = (ua * e1, ub * om2);
-        let (rbx, rbz) = (ra * s1 + rb * s12, ra * c1 + rb * c12);
-        let (bx, by, bz) = (
-            wy * sbz - wz * sby,
-            wz * sbx - wx * sbz,
-            wx * sby - wy * sbx,
-        );
-        let fbx = (wy * bz - wz * by) + 2.0 * (wy * ubz) + (ay * sbz - az * sby) + rbx;
-        let fbz = (wx * by - wy * bx) - 2.0 * (wy * ubx) + (ax * sby - ay * sbx) + rbz;
-        let h_eta1 = -c12 * fbx + s12 * fbz;
-
-        // Base and links as rigid bodies: I alpha_k + w_k x I w_k, w_k = w + spin e_y,
-        // alpha_k = alpha + w x spin e_y.
-        let sym_mul = |i: &[f64; 6], (x, y, z): (f64, f64, f64)| {
-            (
-                i[0] * x + i[1] * y + i[2] * z,
-                i[1] * x + i[3] * y + i[4] * z,
-                i[2] * x + i[4] * y + i[5] * z,
-            )
-        };
-        let rigid_torque = |i: &[f64; 6], spin: f64| {
-            let (kx, ky, kz) = (wx, wy + spin, wz);
-            let (lx, ly, lz) = sym_mul(i, (kx, ky, kz));
-            let (tx, ty, tz) = sym_mul(i, (ax - wz * spin, ay, az + wx * spin));
-            (
-                tx + (ky * lz - kz * ly),
-                ty + (kz * lx - kx * lz),
-                tz + (kx * ly - ky * lx),
-            )
-        };
-        let tb = rigid_torque(ib, 0.0);
-        let t1 = rigid_torque(&i1, e1);
-        let t2 = rigid_torque(&i2, om2);
-        let h_w = Vector3::new(
-            hx + tb.0 + t1.0 + t2.0,
-            hy + tb.1 + t1.1 + t2.1,
-            hz + tb.2 + t1.2 + t2.2,
-        );
-        let h_eta = Vector2::new(h_eta0 + t1.1 + t2.1, h_eta1 + t2.1);
-        // G_eta = g kr^T e_z^B, e_z^B = R^T e_z = (-st, ct sf, ct cf).
-        let g_eta = Vector2::new((-k0x * st + k0z * ctcf) * g, (-k1x * st + k1z * ctcf) * g);
-
-        Sums {
-            r_wb,
-            trig: [sf, cf, st, ct],
+        ArmInertia {
+            s,
+            kr: [k0x, k0z, k1x, k1z],
+            wp,
+            i1,
+            i2,
             w_in,
             x_in,
             y_in,
-            s: Vector3::new(sx, sy, sz),
-            kr: Matrix3x2::new(k0x, k1x, 0.0, 0.0, k0z, k1z),
+        }
+    }
+
+    /// Bias forces of the arm's points, `f_k = m (w x (w x p) + 2 w x p_dot + alpha x p +
+    /// p_ddot)` with `p_ddot` at `eta_ddot = 0`, and what they give in each equation: their
+    /// sum `h_p`, their moment `sum p x f_k` about the base's origin, and the joints' shares
+    /// `jr^T f`.
+    #[inline(always)]
+    fn point_bias_forces<K: Arith>(
+        &self,
+        att: &Attitude,
+        arm: &ArmKinematics,
+        inertia: &ArmInertia,
+    ) -> PointBias {
+        let am = &self.arm;
+        let (p0x, p0y, p0z) = (am.p0.x, am.p0.y, am.p0.z);
+        let ArmKinematics {
+            s1,
+            c1,
+            s12,
+            c12,
+            s2,
+            e1,
+            e2,
+            om2,
+            ..
+        } = *arm;
+        let w = att.w;
+        let (wx, wy, wz) = (w[0], w[1], w[2]);
+        let alpha = att.alpha;
+        let s = inertia.s;
+        let [k0x, k0z, k1x, k1z] = inertia.kr;
+        let wp = &inertia.wp;
+        // Summed, p_dot gives ud = kr eta_dot and p_ddot gives -(A e1^2 d1 + B om2^2 d2).
+        let (udx, udz) = (K::dot2(k0x, e1, k1x, e2), K::dot2(k0z, e1, k1z, e2));
+        let (ae, bo) = (am.a * e1 * e1, am.b * om2 * om2);
+        let (mrx, mrz) = (K::dot2(ae, s1, bo, s12), K::dot2(ae, c1, bo, c12));
+        // h_p = sum f_k.
+        let wxs = K::cross(w, s);
+        let wxwxs = K::cross(w, wxs);
+        let axs = K::cross(alpha, s);
+        let h_p = [
+            K::mul_add(2.0 * wy, udz, wxwxs[0]) + axs[0] + mrx,
+            wxwxs[1] + 2.0 * K::diff(wz, udx, wx, udz) + axs[1],
+            K::mul_add(-2.0 * wy, udx, wxwxs[2]) + axs[2] + mrz,
+        ];
+        // sum p x f_k = w x (W_pts w) + W_pts alpha + 2 (w sigma - ud (p0.w) - M2 w)
+        //   + p0 x m_rdd - S_ab sin(eta2) (om2^2 - e1^2) e_y,
+        // sigma = sum m p.p_dot, M2 w = sum m p_dot (v.w) with v = p - p0.
+        let sigma = K::mul_add(-(am.sab * s2), e2, K::dot2(p0x, udx, p0z, udz));
+        let p0w = K::dot3([p0x, p0y, p0z], w);
+        let (dl1, dl2) = (-K::dot2(s1, wx, c1, wz), -K::dot2(s12, wx, c12, wz));
+        let (m1, m2) = (
+            e1 * K::dot2(am.saa, dl1, am.sab, dl2),
+            om2 * K::dot2(am.sab, dl1, am.sbb, dl2),
+        );
+        let (m2wx, m2wz) = (-K::dot2(c1, m1, c12, m2), K::dot2(s1, m1, s12, m2));
+        let wxwpw = K::cross(w, K::sym_mul(wp, w));
+        let wpa = K::sym_mul(wp, alpha);
+        let hx = K::mul_add(
+            p0y,
+            mrz,
+            wxwpw[0] + wpa[0] + 2.0 * (K::diff(wx, sigma, udx, p0w) - m2wx),
+        );
+        let hy = K::mul_add(
+            -(am.sab * s2),
+            K::diff(om2, om2, e1, e1),
+            K::mul_add(2.0 * wy, sigma, wxwpw[1] + wpa[1]) + K::diff(p0z, mrx, p0x, mrz),
+        );
+        let hz = K::mul_add(
+            -p0y,
+            mrx,
+            wxwpw[2] + wpa[2] + 2.0 * (K::diff(wz, sigma, udz, p0w) - m2wz),
+        );
+        // Joint 1 sees jr_0 = e_y x v: sum jr_0^T f = (sum v x f)_y = (sum p x f - p0 x h_p)_y.
+        let h_eta0 = hy - K::diff(p0z, h_p[0], p0x, h_p[2]);
+        // Joint 2 sees jr_1 = B d2' summed: sum jr_1^T f = d2' . F_b, F_b = sum b f_k, from
+        // the b-weighted moments s_b = B p0 + S_ab d1 + S_bb d2, their rate and p_ddot.
+        let sb = [
+            K::mul_add(-am.sbb, s12, K::mul_add(-am.sab, s1, am.b_p0.x)),
+            am.b_p0.y,
+            K::mul_add(-am.sbb, c12, K::mul_add(-am.sab, c1, am.b_p0.z)),
+        ];
+        let (ua, ub) = (am.sab * e1, am.sbb * om2);
+        let (ubx, ubz) = (-K::dot2(ua, c1, ub, c12), K::dot2(ua, s1, ub, s12));
+        let (ra, rb) = (ua * e1, ub * om2);
+        let (rbx, rbz) = (K::dot2(ra, s1, rb, s12), K::dot2(ra, c1, rb, c12));
+        let wxwxsb = K::cross(w, K::cross(w, sb));
+        let axsb = K::cross(alpha, sb);
+        let fbx = K::mul_add(2.0 * wy, ubz, wxwxsb[0]) + axsb[0] + rbx;
+        let fbz = K::mul_add(-2.0 * wy, ubx, wxwxsb[2]) + axsb[2] + rbz;
+        let h_eta1 = K::dot2(-c12, fbx, s12, fbz);
+        PointBias {
             h_p,
-            h_w,
-            h_eta,
-            g_eta,
-            e_z_b: Vector3::new(-st, ctsf, ctcf),
+            h_w: [hx, hy, hz],
+            h_eta: [h_eta0, h_eta1],
         }
     }
 
@@ -702,7 +1031,7 @@ impl Model {
             g_eta,
             e_z_b,
             ..
-        } = self.sums(xi, xi_dot);
+        } = self.sums::<Plain>(xi, xi_dot);
         let g = self.gravity;
         let [sf, cf, st, ct] = trig;
         let q = euler_rate_matrix_sc(sf, cf, st, ct);
@@ -756,36 +1085,49 @@ impl Model {
         self.terms(xi, &Vector8::zeros()).gravity
     }
 
-    /// Forward dynamics, [P] eq. (3): `xi_ddot = B^-1 (U + U_ext - C xi_dot - G)`, with
-    /// `forces = U + U_ext`. Returns `None` if `B` is not positive definite (it always is for
-    /// physical parameters; a test model with massless links is singular).
+    /// Forward dynamics, \[P\] eq. (3): `xi_ddot = B^-1 (U + U_ext - C xi_dot - G)`, with
+    /// `forces = U + U_ext`. Fails with [`SingularMassMatrix`] if `B` is not positive definite
+    /// (it always is for physical parameters; a test model with massless links is singular).
     ///
     /// Solved in the base frame without forming `B`: see [`Model::forward_dynamics_wrench`].
+    /// Runs the hot path's fused copy where the CPU has FMA ([`hot_path`](crate::hot_path)).
     pub fn forward_dynamics(
         &self,
         xi: &Vector8,
         xi_dot: &Vector8,
         forces: &Vector8,
-    ) -> Option<Vector8> {
-        let sm = self.sums(xi, xi_dot);
+    ) -> Result<Vector8, SingularMassMatrix> {
+        crate::dispatch::forward_dynamics(self, xi, xi_dot, forces)
+    }
+
+    /// [`Model::forward_dynamics`] in the arithmetic `K`.
+    #[inline(always)]
+    pub(crate) fn forward_dynamics_with<K: Arith>(
+        &self,
+        xi: &Vector8,
+        xi_dot: &Vector8,
+        forces: &Vector8,
+    ) -> Result<Vector8, SingularMassMatrix> {
+        let sm = self.sums::<K>(xi, xi_dot);
         let f_w = Vector3::new(forces[0], forces[1], forces[2]);
         let u_ang = Vector3::new(forces[3], forces[4], forces[5]);
         let f_b = sm.r_wb.transpose() * f_w;
         let tau_b = euler_rate_matrix_inverse(sm.trig).transpose() * u_ang;
-        self.solve_body(&sm, f_b, tau_b, Vector2::new(forces[6], forces[7]))
+        self.solve_body::<K>(&sm, f_b, tau_b, Vector2::new(forces[6], forces[7]))
     }
 
     /// Forward dynamics for the rotors' body wrench, the joint torques `tau` (N m) and
     /// external generalized forces `external` (N, N m): `U = [R (0, 0, T); Q^T tau_B; tau]`.
     /// The same as [`Model::forward_dynamics`] with `U + U_ext`, without mapping the wrench
-    /// through `R` and `Q^T` and back.
+    /// through `R` and `Q^T` and back; the simulation's hot path. Fails with
+    /// [`SingularMassMatrix`] if `B` is not positive definite.
     ///
     /// With `a_b = R^T p_ddot` and `u = Q phi_b_ddot`, the equations divided by `R` and `Q^T`
     /// read `[[M I, -[s]x, kr], [[s]x, W, X], [kr^T, X^T, Y]] [a_b; u; eta_ddot] = rhs`
-    /// (the sums of [`Model::terms`]); `a_b` is eliminated and the 5x5 Schur complement
+    /// (the sums of `Model::sums`); `a_b` is eliminated and the 5x5 Schur complement
     /// (the inertia about the system's centre of mass in its attitude block) is solved by
     /// block elimination: its 3x3 attitude block by the adjugate, then the joints' 2x2 Schur
-    /// complement.
+    /// complement. Runs the fused copy where the CPU has FMA ([`hot_path`](crate::hot_path)).
     #[inline]
     pub fn forward_dynamics_wrench(
         &self,
@@ -794,8 +1136,21 @@ impl Model {
         wrench: &BodyWrench,
         tau: [f64; 2],
         external: &Vector8,
-    ) -> Option<Vector8> {
-        let sm = self.sums(xi, xi_dot);
+    ) -> Result<Vector8, SingularMassMatrix> {
+        crate::dispatch::forward_dynamics_wrench(self, xi, xi_dot, wrench, tau, external)
+    }
+
+    /// [`Model::forward_dynamics_wrench`] in the arithmetic `K`.
+    #[inline(always)]
+    pub(crate) fn forward_dynamics_wrench_with<K: Arith>(
+        &self,
+        xi: &Vector8,
+        xi_dot: &Vector8,
+        wrench: &BodyWrench,
+        tau: [f64; 2],
+        external: &Vector8,
+    ) -> Result<Vector8, SingularMassMatrix> {
+        let sm = self.sums::<K>(xi, xi_dot);
         let mut f_b = Vector3::new(0.0, 0.0, wrench.thrust);
         let mut tau_b = wrench.torque;
         let ext_f = Vector3::new(external[0], external[1], external[2]);
@@ -806,7 +1161,7 @@ impl Model {
         if ext_t != Vector3::zeros() {
             tau_b += euler_rate_matrix_inverse(sm.trig).transpose() * ext_t;
         }
-        self.solve_body(
+        self.solve_body::<K>(
             &sm,
             f_b,
             tau_b,
@@ -816,136 +1171,118 @@ impl Model {
 
     /// Solves the equations of motion in the base frame (see
     /// [`Model::forward_dynamics_wrench`]) for the force `f_b` (N, in B), the torque `tau_b`
-    /// (N m, in B) and the joint torques `tau_eta` (N m).
+    /// (N m, in B) and the joint torques `tau_eta` (N m), in the arithmetic `K`.
+    ///
+    /// The steps: the right-hand sides, [`schur_complement`] (eliminates `a_b`),
+    /// [`attitude_adjugate`] and [`joint_complement`] (the block elimination, with one
+    /// division on the dependency chain), then [`Model::back_substitution`]. Positive
+    /// definiteness is checked on both blocks by Sylvester's criterion.
     #[inline(always)]
-    fn solve_body(
+    fn solve_body<K: Arith>(
         &self,
         sm: &Sums,
         f_b: Vector3<f64>,
         tau_b: Vector3<f64>,
         tau_eta: Vector2<f64>,
-    ) -> Option<Vector8> {
+    ) -> Result<Vector8, SingularMassMatrix> {
         let m = self.total_mass;
         if !(m > 0.0) {
-            return None;
+            return Err(SingularMassMatrix);
         }
         let inv_m = self.inv_total_mass;
+        let rhs = self.right_hand_sides::<K>(sm, f_b, tau_b, tau_eta);
+        let sc = schur_complement::<K>(sm, inv_m, &rhs);
+        let (adj, det) = attitude_adjugate::<K>(&sc.w).ok_or(SingularMassMatrix)?;
+        let eta_ddot = joint_complement::<K>(&sc, &adj, det).ok_or(SingularMassMatrix)?;
+        Ok(self.back_substitution::<K>(sm, &rhs, &sc, &adj, det, eta_ddot))
+    }
+
+    /// The right-hand sides of [`Model::solve_body`] ([`RightHandSides`]).
+    #[inline(always)]
+    fn right_hand_sides<K: Arith>(
+        &self,
+        sm: &Sums,
+        f_b: Vector3<f64>,
+        tau_b: Vector3<f64>,
+        tau_eta: Vector2<f64>,
+    ) -> RightHandSides {
         let g = self.gravity;
-        // Written out in scalars (the hot path); kr lies in the arm's plane (no y part).
-        let (sx, sy, sz) = (sm.s.x, sm.s.y, sm.s.z);
-        let (k0x, k0z, k1x, k1z) = (sm.kr[(0, 0)], sm.kr[(2, 0)], sm.kr[(0, 1)], sm.kr[(2, 1)]);
-        let (ezx, ezy, ezz) = (sm.e_z_b.x, sm.e_z_b.y, sm.e_z_b.z);
-        // Right-hand sides: rb = f_b - h_p - M g e_z^B, rw = tau_b - h_w - g s x e_z^B,
-        // re = tau_eta - h_eta - G_eta.
-        let mg = m * g;
-        let rbx = f_b.x - sm.h_p.x - ezx * mg;
-        let rby = f_b.y - sm.h_p.y - ezy * mg;
-        let rbz = f_b.z - sm.h_p.z - ezz * mg;
-        let rwx = tau_b.x - sm.h_w.x - (sy * ezz - sz * ezy) * g;
-        let rwy = tau_b.y - sm.h_w.y - (sz * ezx - sx * ezz) * g;
-        let rwz = tau_b.z - sm.h_w.z - (sx * ezy - sy * ezx) * g;
-        let re0 = tau_eta.x - sm.h_eta.x - sm.g_eta.x;
-        let re1 = tau_eta.y - sm.h_eta.y - sm.g_eta.y;
-        // Schur complement about the centre of mass, [[W', X'], [X'^T, Y']]:
-        // W' = W + (s s^T - |s|^2 1) / M, X' = X - [s]x kr / M, Y' = Y - kr^T kr / M.
-        let (qx, qy, qz) = (sx * inv_m, sy * inv_m, sz * inv_m);
-        let w = &sm.w_in;
-        // W is symmetric up to rounding: read its lower triangle.
-        let wa = w[(0, 0)] - (sy * qy + sz * qz);
-        let wb = w[(1, 0)] + sx * qy;
-        let wc = w[(2, 0)] + sx * qz;
-        let wd = w[(1, 1)] - (sx * qx + sz * qz);
-        let we = w[(2, 1)] + sy * qz;
-        let wf = w[(2, 2)] - (sx * qx + sy * qy);
-        // s x kr_j for kr_j = (kx, 0, kz): (sy kz, sz kx - sx kz, -sy kx).
-        let x = &sm.x_in;
-        let x0 = [
-            x[(0, 0)] - qy * k0z,
-            x[(1, 0)] - (qz * k0x - qx * k0z),
-            x[(2, 0)] + qy * k0x,
-        ];
-        let x1 = [
-            x[(0, 1)] - qy * k1z,
-            x[(1, 1)] - (qz * k1x - qx * k1z),
-            x[(2, 1)] + qy * k1x,
-        ];
-        let y00 = sm.y_in[(0, 0)] - (k0x * k0x + k0z * k0z) * inv_m;
-        let y01 = sm.y_in[(1, 0)] - (k0x * k1x + k0z * k1z) * inv_m;
-        let y11 = sm.y_in[(1, 1)] - (k1x * k1x + k1z * k1z) * inv_m;
-        let yw = [
-            rwx - (qy * rbz - qz * rby),
-            rwy - (qz * rbx - qx * rbz),
-            rwz - (qx * rby - qy * rbx),
-        ];
-        let ye0 = re0 - (k0x * rbx + k0z * rbz) * inv_m;
-        let ye1 = re1 - (k1x * rbx + k1z * rbz) * inv_m;
-        // Block elimination with W' by its adjugate `A = det(W') W'^-1`, kept unnormalized so
-        // that one division is on the dependency chain: the joints' Schur complement times
-        // det(W'), `S = det(W') Y' - X'^T A X'`, gives eta_ddot = S^-1 (det(W') ye - (A X')^T yw);
-        // then u = A (yw - X' eta_ddot) / det(W'). Positive definiteness by Sylvester's
-        // criterion on both blocks (det(W') > 0, so S is definite exactly when the true
-        // Schur complement is).
-        let a00 = wd * wf - we * we;
-        let a01 = wc * we - wb * wf;
-        let a02 = wb * we - wc * wd;
-        let a11 = wa * wf - wc * wc;
-        let a12 = wb * wc - wa * we;
-        let a22 = wa * wd - wb * wb;
-        let det = wa * a00 + wb * a01 + wc * a02;
-        if !(wa > 0.0 && a22 > 0.0 && det > 0.0) {
-            return None;
+        let mg = self.total_mass * g;
+        let ez = [sm.e_z_b.x, sm.e_z_b.y, sm.e_z_b.z];
+        let sxe = K::cross([sm.s.x, sm.s.y, sm.s.z], ez);
+        RightHandSides {
+            rb: [
+                K::mul_add(-ez[0], mg, f_b.x - sm.h_p.x),
+                K::mul_add(-ez[1], mg, f_b.y - sm.h_p.y),
+                K::mul_add(-ez[2], mg, f_b.z - sm.h_p.z),
+            ],
+            rw: [
+                K::mul_add(-sxe[0], g, tau_b.x - sm.h_w.x),
+                K::mul_add(-sxe[1], g, tau_b.y - sm.h_w.y),
+                K::mul_add(-sxe[2], g, tau_b.z - sm.h_w.z),
+            ],
+            re: [
+                tau_eta.x - sm.h_eta.x - sm.g_eta.x,
+                tau_eta.y - sm.h_eta.y - sm.g_eta.y,
+            ],
         }
-        let inv_det = 1.0 / det; // off the chain: needed only for u at the end
-        let adj_mul = |v: &[f64; 3]| {
+    }
+
+    /// Back substitution of [`Model::solve_body`]: the base's angular acceleration
+    /// `u = A (yw - X' eta_ddot) / det(W')`, its linear one `a_b = (rb + s x u - kr eta_ddot)
+    /// / M`, then `p_ddot = R a_b` and the Euler accelerations `Q^-1 u`.
+    #[inline(always)]
+    fn back_substitution<K: Arith>(
+        &self,
+        sm: &Sums,
+        rhs: &RightHandSides,
+        sc: &Schur,
+        adj: &[f64; 6],
+        det: f64,
+        [e0, e1]: [f64; 2],
+    ) -> Vector8 {
+        let inv_m = self.inv_total_mass;
+        let inv_det = 1.0 / det; // off the chain: needed only here
+        let (x0, x1, yw) = (&sc.x0, &sc.x1, &sc.yw);
+        let t = K::sym_mul(
+            adj,
             [
-                a00 * v[0] + a01 * v[1] + a02 * v[2],
-                a01 * v[0] + a11 * v[1] + a12 * v[2],
-                a02 * v[0] + a12 * v[1] + a22 * v[2],
-            ]
-        };
-        let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-        let z0 = adj_mul(&x0);
-        let z1 = adj_mul(&x1);
-        let s00 = det * y00 - dot(&x0, &z0);
-        let s01 = det * y01 - dot(&x0, &z1);
-        let s11 = det * y11 - dot(&x1, &z1);
-        let det2 = s00 * s11 - s01 * s01;
-        if !(s00 > 0.0 && det2 > 0.0) {
-            return None;
-        }
-        let inv_det2 = 1.0 / det2;
-        let r0 = det * ye0 - dot(&z0, &yw);
-        let r1 = det * ye1 - dot(&z1, &yw);
-        let e0 = (s11 * r0 - s01 * r1) * inv_det2;
-        let e1 = (s00 * r1 - s01 * r0) * inv_det2;
-        let t = adj_mul(&[
-            yw[0] - x0[0] * e0 - x1[0] * e1,
-            yw[1] - x0[1] * e0 - x1[1] * e1,
-            yw[2] - x0[2] * e0 - x1[2] * e1,
-        ]);
-        let (ux, uy, uz) = (t[0] * inv_det, t[1] * inv_det, t[2] * inv_det);
-        // a_b = (rb + s x u - kr eta_ddot) / M, then p_ddot = R a_b.
-        let abx = (rbx + (sy * uz - sz * uy) - (k0x * e0 + k1x * e1)) * inv_m;
-        let aby = (rby + (sz * ux - sx * uz)) * inv_m;
-        let abz = (rbz + (sx * uy - sy * ux) - (k0z * e0 + k1z * e1)) * inv_m;
+                K::mul_add(-x1[0], e1, K::mul_add(-x0[0], e0, yw[0])),
+                K::mul_add(-x1[1], e1, K::mul_add(-x0[1], e0, yw[1])),
+                K::mul_add(-x1[2], e1, K::mul_add(-x0[2], e0, yw[2])),
+            ],
+        );
+        let u = [t[0] * inv_det, t[1] * inv_det, t[2] * inv_det];
+        let [ux, uy, uz] = u;
+        let (k0x, k0z, k1x, k1z) = (sm.kr[(0, 0)], sm.kr[(2, 0)], sm.kr[(0, 1)], sm.kr[(2, 1)]);
+        let sxu = K::cross([sm.s.x, sm.s.y, sm.s.z], u);
+        let [rbx, rby, rbz] = rhs.rb;
+        let ab = [
+            (rbx + sxu[0] - K::dot2(k0x, e0, k1x, e1)) * inv_m,
+            (rby + sxu[1]) * inv_m,
+            (rbz + sxu[2] - K::dot2(k0z, e0, k1z, e1)) * inv_m,
+        ];
         let r = &sm.r_wb;
-        let apx = r[(0, 0)] * abx + r[(0, 1)] * aby + r[(0, 2)] * abz;
-        let apy = r[(1, 0)] * abx + r[(1, 1)] * aby + r[(1, 2)] * abz;
-        let apz = r[(2, 0)] * abx + r[(2, 1)] * aby + r[(2, 2)] * abz;
+        let row = |i: usize| [r[(i, 0)], r[(i, 1)], r[(i, 2)]];
+        let ap = [
+            K::dot3(row(0), ab),
+            K::dot3(row(1), ab),
+            K::dot3(row(2), ab),
+        ];
         // Euler accelerations Q^-1 u.
         let [sf, cf, st, ct] = sm.trig;
         let sec = 1.0 / ct;
-        let v = (sf * uy + cf * uz) * sec;
-        Some(Vector8::from([
-            apx,
-            apy,
-            apz,
-            ux + st * v,
-            cf * uy - sf * uz,
+        let v = K::dot2(sf, uy, cf, uz) * sec;
+        Vector8::from([
+            ap[0],
+            ap[1],
+            ap[2],
+            K::mul_add(st, v, ux),
+            K::diff(cf, uy, sf, uz),
             v,
             e0,
             e1,
-        ]))
+        ])
     }
 
     /// Kinetic energy `1/2 xi_dot^T B xi_dot` (J).
@@ -1044,13 +1381,13 @@ impl Model {
 
 /// Solves `B a = r` for the structured inertia matrix `B = [[M I, K], [K^T, D]]` through the
 /// 5x5 Schur complement `S = D - K^T K / M` (Cholesky, written out for the fixed size; only
-/// the lower triangles of `B` and `S` are read). `None` if `M` or a pivot of `S` is not
-/// positive (or is NaN), i.e. if `B` is not positive definite.
+/// the lower triangles of `B` and `S` are read). Fails with [`SingularMassMatrix`] if `M` or
+/// a pivot of `S` is not positive (or is NaN), i.e. if `B` is not positive definite.
 #[inline]
-pub fn solve_mass_matrix(b: &Matrix8, r: &Vector8) -> Option<Vector8> {
+pub fn solve_mass_matrix(b: &Matrix8, r: &Vector8) -> Result<Vector8, SingularMassMatrix> {
     let m = b[(0, 0)];
     if m <= 0.0 || m.is_nan() {
-        return None;
+        return Err(SingularMassMatrix);
     }
     let inv_m = 1.0 / m;
     // K is rows 0..3, columns 3..8 of B: column i of K is kc[i].
@@ -1066,7 +1403,7 @@ pub fn solve_mass_matrix(b: &Matrix8, r: &Vector8) -> Option<Vector8> {
         }
         y[i] = r[3 + i] - dot3(&kc[i], &rp) * inv_m;
     }
-    cholesky5_solve(&mut l, &mut y)?;
+    cholesky5_solve(&mut l, &mut y).ok_or(SingularMassMatrix)?;
     let mut a = Vector8::zeros();
     for c in 0..3 {
         let kq: f64 = (0..5).map(|i| kc[i][c] * y[i]).sum();
@@ -1075,5 +1412,5 @@ pub fn solve_mass_matrix(b: &Matrix8, r: &Vector8) -> Option<Vector8> {
     for i in 0..5 {
         a[3 + i] = y[i];
     }
-    Some(a)
+    Ok(a)
 }

@@ -24,6 +24,9 @@
 
 pub mod actuation;
 mod arith;
+// The only `unsafe` of the crate: calling the hot path's copy compiled for AVX2 and FMA.
+#[allow(unsafe_code)]
+mod dispatch;
 pub mod dynamics;
 pub mod field;
 pub mod kinematics;
@@ -35,7 +38,10 @@ mod trig_table;
 pub use actuation::{
     generalized_forces, generalized_forces_from_wrench, BodyWrench, Inputs, Mixer,
 };
-pub use dynamics::{idx, solve_mass_matrix, BodyStates, DynamicsTerms, Matrix8, Model, Vector8};
+pub use dispatch::{hot_path, HotPath, NO_SIMD_VAR};
+pub use dynamics::{
+    idx, solve_mass_matrix, BodyStates, DynamicsTerms, Matrix8, Model, SingularMassMatrix, Vector8,
+};
 pub use field::FieldErrors;
 pub use params::{slender_rod_inertia, FieldError, Params};
 pub use real::{Dual, Real};

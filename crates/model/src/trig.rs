@@ -20,7 +20,7 @@
 //! arithmetics (the tests check this on a dense grid and at random arguments). Outside that range, and for
 //! infinite or NaN arguments, it defers to [`f64::sin_cos`].
 
-use crate::arith::{Arith, Plain};
+use crate::arith::Arith;
 use crate::trig_table::TABLE;
 
 /// Largest `|x|` handled by the inline reduction (`|k| < 2^20` keeps `k * PI256_1` exact).
@@ -54,14 +54,8 @@ fn sin_cos_libm(x: f64) -> (f64, f64) {
     x.sin_cos()
 }
 
-/// `(sin x, cos x)` for an angle `x` (rad), plain arithmetic. See the module documentation
-/// for accuracy.
-#[inline(always)]
-pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    sin_cos_with::<Plain>(x)
-}
-
-/// [`sin_cos`] in the arithmetic `K` of the hot path (fused in the FMA path).
+/// `(sin x, cos x)` for an angle `x` (rad), in the arithmetic `K` of the hot path (plain, or
+/// fused in the FMA path). See the module documentation for accuracy.
 #[inline(always)]
 pub(crate) fn sin_cos_with<K: Arith>(x: f64) -> (f64, f64) {
     if !(x.abs() <= REDUCTION_LIMIT) {
@@ -87,8 +81,13 @@ pub(crate) fn sin_cos_with<K: Arith>(x: f64) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::arith::Fused;
+    use crate::arith::{Fused, Plain};
     use proptest::prelude::*;
+
+    /// The plain evaluation.
+    fn sin_cos(x: f64) -> (f64, f64) {
+        sin_cos_with::<Plain>(x)
+    }
 
     /// Distance in units in the last place of the reference (measured against the ulp of
     /// 2^-30 below |ref| = 2^-30, where the value is the angle itself to that precision).

@@ -7,7 +7,7 @@
 //!   `B xi_ddot + C xi_dot + G = U` to rounding.
 use nalgebra::Vector3;
 use proptest::prelude::*;
-use uam_model::{solve_mass_matrix, BodyWrench, Model, Params, Vector8};
+use uam_model::{solve_mass_matrix, BodyWrench, Model, Params, SingularMassMatrix, Vector8};
 
 fn state(seed: u64) -> (Vector8, Vector8) {
     // Small deterministic pseudo-random generator (no dependency needed here).
@@ -110,8 +110,8 @@ proptest! {
         let m = Model::new(&p).with_payload(payload);
         let u = Vector8::from_column_slice(&forces);
         let a = m.forward_dynamics(&xi, &xd, &u);
-        prop_assert!(a.is_some(), "forward_dynamics failed at a physical state");
-        let a = a.unwrap_or_else(Vector8::zeros);
+        prop_assert!(a.is_ok(), "forward_dynamics failed at a physical state");
+        let a = a.unwrap_or_else(|_| Vector8::zeros());
 
         // Same equations through the slow path (Christoffel C) and general solvers.
         let b = m.mass_matrix(&xi);
@@ -146,23 +146,24 @@ fn structured_solve_rejects_singular_mass_matrix() {
     let (xi, _) = state(3);
     let b = m.mass_matrix(&xi);
     let r = Vector8::from_element(1.0);
-    assert!(solve_mass_matrix(&b, &r).is_none());
+    assert_eq!(solve_mass_matrix(&b, &r), Err(SingularMassMatrix));
     // The fast path refuses it too: the joints' block of the Schur complement is singular...
     let (_, xd) = state(4);
-    assert!(m.forward_dynamics(&xi, &xd, &r).is_none());
+    assert_eq!(m.forward_dynamics(&xi, &xd, &r), Err(SingularMassMatrix));
     let w = BodyWrench {
         thrust: 20.0,
         torque: Vector3::new(0.01, 0.0, 0.0),
     };
     let ext = Vector8::zeros();
-    assert!(m
-        .forward_dynamics_wrench(&xi, &xd, &w, [0.0, 0.0], &ext)
-        .is_none());
+    assert_eq!(
+        m.forward_dynamics_wrench(&xi, &xd, &w, [0.0, 0.0], &ext),
+        Err(SingularMassMatrix)
+    );
     // ...and so is its attitude block when the base has no inertia either.
     p.base.inertia = [[0.0; 3]; 3];
     let m = Model::new(&p);
-    assert!(m.forward_dynamics(&xi, &xd, &r).is_none());
+    assert_eq!(m.forward_dynamics(&xi, &xd, &r), Err(SingularMassMatrix));
     // While the physical model solves at the same state.
     let m = Model::new(&Params::default());
-    assert!(m.forward_dynamics(&xi, &xd, &r).is_some());
+    assert!(m.forward_dynamics(&xi, &xd, &r).is_ok());
 }

@@ -84,8 +84,8 @@ pub struct Plant<'a> {
     input: PlantInput,
     external: Vector8,
     varying: Option<&'a Disturbances>,
-    /// Set when an evaluation met a mass matrix that is not positive definite (the
-    /// derivative is then NaN, which ends the integration).
+    /// Set when an evaluation met a mass matrix that is not positive definite at a finite
+    /// state (the derivative is then NaN, which ends the integration).
     singular: Cell<bool>,
 }
 
@@ -135,8 +135,11 @@ impl OdeSystem<16> for Plant<'_> {
                     .forward_dynamics_wrench(&xi, &xi_dot, &w, [f[4], f[5]], &external)
             }
         };
-        let acc = acc.unwrap_or_else(|| {
-            self.singular.set(true);
+        let acc = acc.unwrap_or_else(|_| {
+            // A state that is not finite is reported as such, not as a singular matrix.
+            if x.iter().all(|v| v.is_finite()) {
+                self.singular.set(true);
+            }
             Vector8::from_element(f64::NAN)
         });
         join(&xi_dot, &acc)

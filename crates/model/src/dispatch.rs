@@ -1,0 +1,273 @@
+//! Run-time choice of the hot path's code: the portable build, or a copy compiled for AVX2
+//! and FMA with fused multiply-adds ([`crate::arith`]), where the CPU has them.
+//!
+//! The default build targets every x86-64 CPU (SSE2). The model's forward dynamics, about
+//! 85 % of a simulation's time, is bound by the floating-point ports; on a CPU with FMA
+//! (Intel Haswell, AMD Zen and later) its fused copy runs a 60 s simulation about 1.3x
+//! faster. Both copies come from the same generic source (`Model::forward_dynamics_with`
+//! and `Model::forward_dynamics_wrench_with`, everything below them `#[inline(always)]`);
+//! only the arithmetic differs, by rounding.
+//!
+//! The CPU is asked once (`is_x86_feature_detected!`), and the answer kept in an atomic:
+//! a call costs one relaxed load and a predictable branch. Setting the environment
+//! variable `UAM_NO_SIMD` (to anything but empty or `0`) before the first evaluation forces
+//! the portable path, for comparisons and tests.
+//!
+//! This is the crate's only module with `unsafe` code: calling a function compiled with
+//! `#[target_feature]` is `unsafe`, and sound only on a CPU that has the features.
+
+use crate::actuation::BodyWrench;
+use crate::arith::Plain;
+use crate::dynamics::{Model, SingularMassMatrix, Vector8};
+use std::sync::atomic::{AtomicU8, Ordering};
+
+/// Which copy of the hot path runs (see [`hot_path`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HotPath {
+    /// Plain IEEE arithmetic, for every CPU (on x86-64, SSE2 only).
+    Portable,
+    /// AVX2 and fused multiply-adds (x86-64 CPUs that have them).
+    Fma,
+}
+
+/// The environment variable that forces [`HotPath::Portable`] when set (not empty, not `0`).
+pub const NO_SIMD_VAR: &str = "UAM_NO_SIMD";
+
+/// Not asked yet, or the answer.
+const UNKNOWN: u8 = 0;
+const PORTABLE: u8 = 1;
+const FMA: u8 = 2;
+
+/// The cached answer of [`detect`].
+static PATH: AtomicU8 = AtomicU8::new(UNKNOWN);
+
+/// The copy of the hot path that this process runs: [`HotPath::Fma`] on an x86-64 CPU with
+/// AVX2 and FMA unless [`NO_SIMD_VAR`] is set, [`HotPath::Portable`] otherwise. Decided at
+/// the first call (of this or of a forward dynamics) and fixed for the process.
+#[inline]
+pub fn hot_path() -> HotPath {
+    match PATH.load(Ordering::Relaxed) {
+        FMA => HotPath::Fma,
+        PORTABLE => HotPath::Portable,
+        _ => detect(),
+    }
+}
+
+/// Asks the CPU and the environment, once (a race between threads gives the same answer).
+#[cold]
+#[inline(never)]
+fn detect() -> HotPath {
+    let forced_off = std::env::var_os(NO_SIMD_VAR).is_some_and(|v| !v.is_empty() && v != "0");
+    let path = if !forced_off && cpu_has_fma() {
+        HotPath::Fma
+    } else {
+        HotPath::Portable
+    };
+    let code = match path {
+        HotPath::Fma => FMA,
+        HotPath::Portable => PORTABLE,
+    };
+    PATH.store(code, Ordering::Relaxed);
+    path
+}
+
+/// Whether the CPU has what the fused copy is compiled for.
+fn cpu_has_fma() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// [`Model::forward_dynamics`] on the copy [`hot_path`] chose.
+#[inline]
+pub(crate) fn forward_dynamics(
+    model: &Model,
+    xi: &Vector8,
+    xi_dot: &Vector8,
+    forces: &Vector8,
+) -> Result<Vector8, SingularMassMatrix> {
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: `hot_path` is `Fma` only when `is_x86_feature_detected!` found AVX2 and
+        // FMA on this CPU, the features the function is compiled with.
+        return unsafe { fma::forward_dynamics(model, xi, xi_dot, forces) };
+    }
+    model.forward_dynamics_with::<Plain>(xi, xi_dot, forces)
+}
+
+/// [`Model::forward_dynamics_wrench`] on the copy [`hot_path`] chose.
+#[inline]
+pub(crate) fn forward_dynamics_wrench(
+    model: &Model,
+    xi: &Vector8,
+    xi_dot: &Vector8,
+    wrench: &BodyWrench,
+    tau: [f64; 2],
+    external: &Vector8,
+) -> Result<Vector8, SingularMassMatrix> {
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 and FMA.
+        return unsafe { fma::forward_dynamics_wrench(model, xi, xi_dot, wrench, tau, external) };
+    }
+    model.forward_dynamics_wrench_with::<Plain>(xi, xi_dot, wrench, tau, external)
+}
+
+/// The fused copies, compiled for AVX2 and FMA: the generic code inlined into them is
+/// generated with those features, and `f64::mul_add` becomes one instruction.
+#[cfg(target_arch = "x86_64")]
+mod fma {
+    use super::*;
+    use crate::arith::Fused;
+
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn forward_dynamics(
+        model: &Model,
+        xi: &Vector8,
+        xi_dot: &Vector8,
+        forces: &Vector8,
+    ) -> Result<Vector8, SingularMassMatrix> {
+        model.forward_dynamics_with::<Fused>(xi, xi_dot, forces)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn forward_dynamics_wrench(
+        model: &Model,
+        xi: &Vector8,
+        xi_dot: &Vector8,
+        wrench: &BodyWrench,
+        tau: [f64; 2],
+        external: &Vector8,
+    ) -> Result<Vector8, SingularMassMatrix> {
+        model.forward_dynamics_wrench_with::<Fused>(xi, xi_dot, wrench, tau, external)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::arith::Fused;
+    use crate::params::Params;
+    use nalgebra::Vector3;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Default parameters, and a set with full inertias and an off-axis joint so that every
+    /// term of the hot path is nonzero.
+    fn param_sets() -> [Params; 2] {
+        let mut p = Params::default();
+        p.arm.link1.inertia = [[2e-4, 1e-5, -2e-5], [1e-5, 3e-4, 4e-6], [-2e-5, 4e-6, 1e-4]];
+        p.arm.link2.inertia = [
+            [3e-5, -2e-6, 5e-6],
+            [-2e-6, 2e-5, -3e-6],
+            [5e-6, -3e-6, 1e-5],
+        ];
+        p.base.inertia = [
+            [0.0124, 3e-4, -2e-4],
+            [3e-4, 0.0131, 1e-4],
+            [-2e-4, 1e-4, 0.0248],
+        ];
+        p.arm.joint_offset = [0.03, -0.02, -0.1];
+        [Params::default(), p]
+    }
+
+    /// A random state (|theta| < 1.4, away from the Euler singularity), random inputs.
+    fn random_case(rng: &mut ChaCha8Rng) -> (Vector8, Vector8, BodyWrench, [f64; 2], Vector8) {
+        let pi = std::f64::consts::PI;
+        let scale = [10.0, 10.0, 10.0, pi, 1.4, pi, pi, pi];
+        let xi = Vector8::from_fn(|i, _| scale[i] * rng.random_range(-1.0..1.0));
+        let xd = Vector8::from_fn(|_, _| rng.random_range(-3.0..3.0));
+        let w = BodyWrench {
+            thrust: rng.random_range(0.0..40.0),
+            torque: Vector3::from_fn(|_, _| rng.random_range(-0.5..0.5)),
+        };
+        let tau = [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)];
+        let ext = Vector8::from_fn(|_, _| rng.random_range(-2.0..2.0));
+        (xi, xd, w, tau, ext)
+    }
+
+    /// `|a - b|_inf <= tol |b|_inf`.
+    fn close(a: &Vector8, b: &Vector8, tol: f64) -> bool {
+        (a - b).amax() <= tol * b.amax()
+    }
+
+    /// The fused copy and the portable one agree to 1e-12 (relative to the largest
+    /// acceleration) at random states, through both entry points; and they do differ (the
+    /// fused arithmetic is really in use).
+    #[test]
+    fn fused_and_portable_paths_agree_to_rounding() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut worst = 0.0f64;
+        let mut differ = 0;
+        for p in param_sets() {
+            for payload in [0.0, 0.025, 0.1] {
+                let m = Model::new(&p).with_payload(payload);
+                for _ in 0..500 {
+                    let (xi, xd, w, tau, ext) = random_case(&mut rng);
+                    let plain = m
+                        .forward_dynamics_wrench_with::<Plain>(&xi, &xd, &w, tau, &ext)
+                        .expect("physical model");
+                    let fused = m
+                        .forward_dynamics_wrench_with::<Fused>(&xi, &xd, &w, tau, &ext)
+                        .expect("physical model");
+                    worst = worst.max((fused - plain).amax() / plain.amax());
+                    differ += usize::from(fused != plain);
+                    assert!(close(&fused, &plain, 1e-12), "{xi} {xd}\n{plain}\n{fused}");
+                    let plain = m.forward_dynamics_with::<Plain>(&xi, &xd, &ext).unwrap();
+                    let fused = m.forward_dynamics_with::<Fused>(&xi, &xd, &ext).unwrap();
+                    assert!(close(&fused, &plain, 1e-12), "{xi} {xd}\n{plain}\n{fused}");
+                }
+            }
+        }
+        assert!(
+            differ > 2000,
+            "fused equals plain in {} of 3000 cases",
+            3000 - differ
+        );
+        eprintln!("largest relative difference fused - plain: {worst:e}");
+    }
+
+    /// Whatever this CPU runs: the dispatched entry points give exactly the copy
+    /// [`hot_path`] names, and that copy solves `B xi_ddot = U - C xi_dot - G` of the
+    /// independent formulations (`mass_matrix_generic`, Christoffel symbols, a general LU).
+    #[test]
+    fn the_dispatched_path_is_the_chosen_copy_and_solves_the_equations() {
+        let path = hot_path();
+        let forced_off = std::env::var_os(NO_SIMD_VAR).is_some_and(|v| !v.is_empty() && v != "0");
+        assert_eq!(path == HotPath::Fma, cpu_has_fma() && !forced_off);
+        eprintln!("hot path on this CPU: {path:?}");
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for p in param_sets() {
+            let m = Model::new(&p).with_payload(0.025);
+            for _ in 0..200 {
+                let (xi, xd, w, tau, ext) = random_case(&mut rng);
+                let got = m.forward_dynamics_wrench(&xi, &xd, &w, tau, &ext).unwrap();
+                let copy = match path {
+                    HotPath::Fma => {
+                        m.forward_dynamics_wrench_with::<Fused>(&xi, &xd, &w, tau, &ext)
+                    }
+                    HotPath::Portable => {
+                        m.forward_dynamics_wrench_with::<Plain>(&xi, &xd, &w, tau, &ext)
+                    }
+                };
+                assert_eq!(Ok(got), copy);
+                let u = crate::generalized_forces_from_wrench(&xi, &w, tau[0], tau[1]) + ext;
+                let got_u = m.forward_dynamics(&xi, &xd, &u).unwrap();
+                let rhs = u - m.coriolis_matrix(&xi, &xd) * xd - m.gravity_vector(&xi);
+                let lu = m.mass_matrix(&xi).lu().solve(&rhs).expect("B is regular");
+                // cond(B) < 1e6 at these states: the solutions agree to 1e-9.
+                assert!(close(&got, &lu, 1e-9), "{got}\n{lu}");
+                assert!(close(&got_u, &lu, 1e-9), "{got_u}\n{lu}");
+            }
+        }
+    }
+}
