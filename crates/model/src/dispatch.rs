@@ -4,9 +4,9 @@
 //! The default build targets every x86-64 CPU (SSE2). The model's forward dynamics, about
 //! 85 % of a simulation's time, is bound by the floating-point ports; on a CPU with FMA
 //! (Intel Haswell, AMD Zen and later) its fused copy runs a 60 s simulation about 1.3x
-//! faster. Both copies come from the same generic source (`Model::forward_dynamics_with`
-//! and `Model::forward_dynamics_wrench_with`, everything below them `#[inline(always)]`);
-//! only the arithmetic differs, by rounding.
+//! faster. Both copies come from the same generic source (`Model::forward_dynamics_with`,
+//! `Model::forward_dynamics_wrench_with` and `Model::terms_with`, everything below them
+//! `#[inline(always)]`); only the arithmetic differs, by rounding.
 //!
 //! The CPU is asked once (`is_x86_feature_detected!`), and the answer kept in an atomic:
 //! a call costs one relaxed load and a predictable branch. Setting the environment
@@ -18,7 +18,7 @@
 
 use crate::actuation::BodyWrench;
 use crate::arith::Plain;
-use crate::dynamics::{Model, SingularMassMatrix, Vector8};
+use crate::dynamics::{DynamicsTerms, Model, SingularMassMatrix, Vector8};
 use std::sync::atomic::{AtomicU8, Ordering};
 
 /// Which copy of the hot path runs (see [`hot_path`]).
@@ -118,6 +118,17 @@ pub(crate) fn forward_dynamics_wrench(
     model.forward_dynamics_wrench_with::<Plain>(xi, xi_dot, wrench, tau, external)
 }
 
+/// [`Model::terms`] on the copy [`hot_path`] chose.
+#[inline]
+pub(crate) fn terms(model: &Model, xi: &Vector8, xi_dot: &Vector8) -> DynamicsTerms {
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 and FMA.
+        return unsafe { fma::terms(model, xi, xi_dot) };
+    }
+    model.terms_with::<Plain>(xi, xi_dot)
+}
+
 /// The fused copies, compiled for AVX2 and FMA: the generic code inlined into them is
 /// generated with those features, and `f64::mul_add` becomes one instruction.
 #[cfg(target_arch = "x86_64")]
@@ -149,6 +160,13 @@ mod fma {
         external: &Vector8,
     ) -> Result<Vector8, SingularMassMatrix> {
         model.forward_dynamics_wrench_with::<Fused>(xi, xi_dot, wrench, tau, external)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn terms(model: &Model, xi: &Vector8, xi_dot: &Vector8) -> DynamicsTerms {
+        model.terms_with::<Fused>(xi, xi_dot)
     }
 }
 
@@ -201,8 +219,8 @@ mod tests {
     }
 
     /// The fused copy and the portable one agree to 1e-12 (relative to the largest
-    /// acceleration) at random states, through both entry points; and they do differ (the
-    /// fused arithmetic is really in use).
+    /// acceleration, or entry of `B`, `C xi_dot`, `G`) at random states, through every entry
+    /// point; and they do differ (the fused arithmetic is really in use).
     #[test]
     fn fused_and_portable_paths_agree_to_rounding() {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
@@ -225,6 +243,12 @@ mod tests {
                     let plain = m.forward_dynamics_with::<Plain>(&xi, &xd, &ext).unwrap();
                     let fused = m.forward_dynamics_with::<Fused>(&xi, &xd, &ext).unwrap();
                     assert!(close(&fused, &plain, 1e-12), "{xi} {xd}\n{plain}\n{fused}");
+                    let plain = m.terms_with::<Plain>(&xi, &xd);
+                    let fused = m.terms_with::<Fused>(&xi, &xd);
+                    let b = plain.mass_matrix;
+                    assert!((fused.mass_matrix - b).amax() <= 1e-12 * b.amax());
+                    assert!(close(&fused.bias, &plain.bias, 1e-12));
+                    assert!(close(&fused.gravity, &plain.gravity, 1e-12));
                 }
             }
         }
@@ -236,7 +260,8 @@ mod tests {
         eprintln!("largest relative difference fused - plain: {worst:e}");
     }
 
-    /// Whatever this CPU runs: the dispatched entry points give exactly the copy
+    /// Whatever this CPU runs: the dispatched entry points (forward dynamics, `terms`) give
+    /// exactly the copy
     /// [`hot_path`] names, and that copy solves `B xi_ddot = U - C xi_dot - G` of the
     /// independent formulations (`mass_matrix_generic`, Christoffel symbols, a general LU).
     #[test]
@@ -260,6 +285,11 @@ mod tests {
                     }
                 };
                 assert_eq!(Ok(got), copy);
+                let terms = match path {
+                    HotPath::Fma => m.terms_with::<Fused>(&xi, &xd),
+                    HotPath::Portable => m.terms_with::<Plain>(&xi, &xd),
+                };
+                assert_eq!(m.terms(&xi, &xd), terms);
                 let u = crate::generalized_forces_from_wrench(&xi, &w, tau[0], tau[1]) + ext;
                 let got_u = m.forward_dynamics(&xi, &xd, &u).unwrap();
                 let rhs = u - m.coriolis_matrix(&xi, &xd) * xd - m.gravity_vector(&xi);

@@ -9,7 +9,7 @@
 //!   used by the simulation and the controllers (a few hundred flops, no allocation).
 
 use crate::actuation::BodyWrench;
-use crate::arith::{Arith, Plain};
+use crate::arith::Arith;
 use crate::kinematics::{
     euler_rate_matrix, euler_rate_matrix_sc, rotation_zyx, skew, ArmGeometry, ArmPoint, ArmPoints,
     Jac35,
@@ -1015,8 +1015,17 @@ impl Model {
         }
     }
 
-    /// `B`, `C xi_dot` and `G` at one state, from one kinematics pass (the fast path).
+    /// `B`, `C xi_dot` and `G` at one state, from one kinematics pass (the fast path; the
+    /// controllers' model). Runs the fused copy where the CPU has FMA
+    /// ([`hot_path`](crate::hot_path)).
     pub fn terms(&self, xi: &Vector8, xi_dot: &Vector8) -> DynamicsTerms {
+        crate::dispatch::terms(self, xi, xi_dot)
+    }
+
+    /// [`Model::terms`] in the arithmetic `K` (the products of the assembly by `Q` are
+    /// nalgebra's, unfused).
+    #[inline(always)]
+    pub(crate) fn terms_with<K: Arith>(&self, xi: &Vector8, xi_dot: &Vector8) -> DynamicsTerms {
         let Sums {
             r_wb,
             trig,
@@ -1031,7 +1040,7 @@ impl Model {
             g_eta,
             e_z_b,
             ..
-        } = self.sums::<Plain>(xi, xi_dot);
+        } = self.sums::<K>(xi, xi_dot);
         let g = self.gravity;
         let [sf, cf, st, ct] = trig;
         let q = euler_rate_matrix_sc(sf, cf, st, ct);
