@@ -1,5 +1,6 @@
-//! Benchmarks of the model's hot path (issue 2 targets: one `forward_dynamics` evaluation,
-//! i.e. `B`, `C xi_dot`, `G` and the solve, with a median <= 1 microsecond).
+//! Benchmarks of the model's hot path (target: one `forward_dynamics` evaluation, i.e. `B`,
+//! `C xi_dot`, `G` and the solve, with a median <= 1 microsecond). It runs the copy the CPU
+//! dispatches to (printed first); `UAM_NO_SIMD=1` measures the portable one.
 //!
 //! Also timed for reference: `terms` alone (B, C xi_dot, G from one kinematics pass) and the
 //! slow, exact Christoffel `coriolis_matrix` (automatic differentiation; not on the hot path).
@@ -20,6 +21,7 @@ fn generic_state() -> (Vector8, Vector8) {
 }
 
 fn bench_model(c: &mut Criterion) {
+    eprintln!("hot path: {:?}", uam_model::hot_path());
     let p = Params::default();
     let model = Model::new(&p).with_payload(0.025);
     let mixer = Mixer::new(&p);

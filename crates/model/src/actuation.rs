@@ -1,4 +1,4 @@
-//! Inputs: the rotor mixer and the input map `U = Rbar_b N f` ([P] eq. (2), `model.md` "Inputs").
+//! Inputs: the rotor mixer and the input map `U = Rbar_b N f` (\[P\] eq. (2), `model.md` "Inputs").
 
 use crate::dynamics::Vector8;
 use crate::kinematics::{euler_rate_matrix, rotation_zyx};
@@ -67,7 +67,7 @@ impl Mixer {
     }
 }
 
-/// The input map `U = Rbar_b N f`, [P] eq. (2) with `Rbar_b = blockdiag(R_WB, Q^T, I_2)`:
+/// The input map `U = Rbar_b N f`, \[P\] eq. (2) with `Rbar_b = blockdiag(R_WB, Q^T, I_2)`:
 /// `U = [R_WB (0, 0, T); Q^T tau_B; tau1; tau2]` (N, N m).
 pub fn generalized_forces(mixer: &Mixer, xi: &Vector8, f: &Inputs) -> Vector8 {
     let w = mixer.wrench(&Vector4::new(f[0], f[1], f[2], f[3]));

@@ -1,4 +1,4 @@
-//! The Euler-Lagrange model, [P] eq. (2): `B(xi) xi_ddot + C(xi, xi_dot) xi_dot + G(xi) = U + U_ext`.
+//! The Euler-Lagrange model, \[P\] eq. (2): `B(xi) xi_ddot + C(xi, xi_dot) xi_dot + G(xi) = U + U_ext`.
 //!
 //! Two independent formulations live here and are cross-checked by the tests:
 //! - [`Model::mass_matrix`] and [`Model::coriolis_matrix`]: `B` as the sum over the bodies of
@@ -20,7 +20,7 @@ use crate::trig::sin_cos_with;
 use nalgebra::{Matrix2, Matrix3, Matrix3x2, Matrix5, SMatrix, SVector, Vector2, Vector3};
 
 /// A vector of the 8 generalized coordinates (or velocities, forces), in the order
-/// `[x, y, z, phi, theta, psi, eta1, eta2]` ([P] eq. (1)).
+/// `[x, y, z, phi, theta, psi, eta1, eta2]` (\[P\] eq. (1)).
 pub type Vector8 = SVector<f64, 8>;
 /// An 8x8 matrix over the generalized coordinates.
 pub type Matrix8 = SMatrix<f64, 8, 8>;
@@ -694,7 +694,7 @@ impl Model {
     }
 
     /// `B(xi)` over any scalar: the sum over the bodies of `m J_P^T J_P + J_O^T I J_O`
-    /// (model.md; equal to the block form of [L] eq. (14)). Only the five angles enter.
+    /// (model.md; equal to the block form of \[L\] eq. (14)). Only the five angles enter.
     ///
     /// With `J_P^B = [R^T | -[p]x Q | jr]` and `J_O^B = [0 | Q | e_y sel]` in B:
     /// `B = [[M I, R K], [(R K)^T, D]]`, `K = sum m_k Jb_k`,
@@ -736,7 +736,7 @@ impl Model {
         b
     }
 
-    /// Inertia matrix `B(xi)`, [P] eq. (2): symmetric positive definite.
+    /// Inertia matrix `B(xi)`, \[P\] eq. (2): symmetric positive definite.
     pub fn mass_matrix(&self, xi: &Vector8) -> Matrix8 {
         self.mass_matrix_generic(angles(xi))
     }
@@ -757,7 +757,7 @@ impl Model {
     /// Coriolis and centrifugal matrix `C(xi, xi_dot)` from the Christoffel symbols of `B`:
     /// `c_ij = sum_k 1/2 (d b_ij/d xi_k + d b_ik/d xi_j - d b_jk/d xi_i) xi_dot_k`.
     ///
-    /// **Deviation from [P]:** [P] eq. (2) prints the last sign as `+`; that is a misprint
+    /// **Deviation from \[P\]:** \[P\] eq. (2) prints the last sign as `+`; that is a misprint
     /// (`model.md`). With `-`, `B_dot - 2C` is skew-symmetric.
     pub fn coriolis_matrix(&self, xi: &Vector8, xi_dot: &Vector8) -> Matrix8 {
         let db = self.mass_matrix_derivatives(xi);
@@ -1089,7 +1089,7 @@ impl Model {
         self.terms(xi, xi_dot).bias
     }
 
-    /// Gravity forces `G(xi) = (d u / d xi)^T` (N, N m), [P] eq. (2).
+    /// Gravity forces `G(xi) = (d u / d xi)^T` (N, N m), \[P\] eq. (2).
     pub fn gravity_vector(&self, xi: &Vector8) -> Vector8 {
         self.terms(xi, &Vector8::zeros()).gravity
     }

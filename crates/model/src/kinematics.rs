@@ -19,7 +19,7 @@ pub fn rotation_zyx<T: Real>(phi: T, theta: T, psi: T) -> Matrix3<T> {
 
 /// [`rotation_zyx`] from the sines and cosines of `phi`, `theta`, `psi`.
 #[inline]
-pub fn rotation_zyx_sc<T: Real>(sf: T, cf: T, st: T, ct: T, sp: T, cp: T) -> Matrix3<T> {
+pub(crate) fn rotation_zyx_sc<T: Real>(sf: T, cf: T, st: T, ct: T, sp: T, cp: T) -> Matrix3<T> {
     Matrix3::new(
         cp * ct,
         cp * st * sf - sp * cf,
@@ -41,7 +41,7 @@ pub fn rotation_y<T: Real>(a: T) -> Matrix3<T> {
 
 /// [`rotation_y`] from the sine and cosine of the angle.
 #[inline]
-pub fn rotation_y_sc<T: Real>(s: T, c: T) -> Matrix3<T> {
+pub(crate) fn rotation_y_sc<T: Real>(s: T, c: T) -> Matrix3<T> {
     let z = T::zero();
     let o = T::one();
     Matrix3::new(c, z, s, z, o, z, -s, z, c)
@@ -57,7 +57,7 @@ pub fn euler_rate_matrix<T: Real>(phi: T, theta: T) -> Matrix3<T> {
 
 /// [`euler_rate_matrix`] from the sines and cosines of `phi`, `theta`.
 #[inline]
-pub fn euler_rate_matrix_sc<T: Real>(sf: T, cf: T, st: T, ct: T) -> Matrix3<T> {
+pub(crate) fn euler_rate_matrix_sc<T: Real>(sf: T, cf: T, st: T, ct: T) -> Matrix3<T> {
     let z = T::zero();
     let o = T::one();
     Matrix3::new(o, z, -st, z, cf, sf * ct, z, -sf, cf * ct)

@@ -5,14 +5,13 @@
 //! available in code as [`Params::default`]. Reading files and locating errors in them is the
 //! job of `uam-sim::config`; this module only checks values ([`Params::validate`]).
 
-use serde::{Deserialize, Serialize};
-
 /// A 3x3 matrix written row by row, as in the TOML files.
 pub type Mat3Rows = [[f64; 3]; 3];
 
 /// The whole parameter set of the plant (or of a controller's nominal model).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Params {
     /// Gravitational acceleration, along -z of W (m/s^2).
     pub gravity: f64,
@@ -27,8 +26,9 @@ pub struct Params {
 }
 
 /// The quadrotor's rigid body.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct BaseParams {
     /// Mass (kg).
     pub mass: f64,
@@ -37,8 +37,9 @@ pub struct BaseParams {
 }
 
 /// One link of the arm.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct LinkParams {
     /// Mass (kg).
     pub mass: f64,
@@ -52,8 +53,9 @@ pub struct LinkParams {
 }
 
 /// The pitch-pitch arm hanging under the vehicle.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct ArmParams {
     /// Position of joint 1 in B, `p_0^B` (m).
     pub joint_offset: [f64; 3],
@@ -64,8 +66,9 @@ pub struct ArmParams {
 }
 
 /// The "+" rotor layout of `model.md`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct RotorParams {
     /// Distance of each rotor from the centre of B, `l` (m).
     pub arm_length: f64,
@@ -78,8 +81,9 @@ pub struct RotorParams {
 }
 
 /// Joint actuators.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct JointParams {
     /// Largest magnitude of each joint torque (N m).
     pub torque_limit: [f64; 2],

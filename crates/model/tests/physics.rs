@@ -1,4 +1,4 @@
-//! Physics tests of the model (`shared/spec/model.md`), without an integrator.
+//! Physics tests of the model (the project's `model.md`), without an integrator.
 //!
 //! What they prove:
 //! - `B(xi)` is symmetric positive definite at random states (with and without payload),
