@@ -272,7 +272,7 @@ impl PyModel {
                     )
                 };
                 match acc {
-                    Some(a) if finite => o.copy_from_slice(a.as_slice()),
+                    Ok(a) if finite => o.copy_from_slice(a.as_slice()),
                     _ => {
                         o.fill(f64::NAN);
                         if finite {
