@@ -1,45 +1,51 @@
-//! Proves that stepping the plant does not touch the heap: 1000 RK4 steps of 1 ms of the
-//! [`Plant`] (full model, actuator inputs, payload), taken both with `rk4_step` and with
-//! `Integrator::advance`, make zero heap allocations.
+//! Stepping does not touch the heap, after a warm-up:
 //!
-//! How allocations are counted (choice): the workspace forbids `unsafe` code
-//! (`unsafe_code = "forbid"`, which no `#[allow]` can lift), and a counting
-//! `#[global_allocator]` needs an `unsafe impl GlobalAlloc`. So this test runs its own binary
-//! under Valgrind's memcheck, which counts every `malloc`/`realloc`, once stepping 0 times and
-//! once stepping 1000 times (the helper test `child_steps`, which exits the process as soon
-//! as it has stepped, so the harness does the same work in both runs), and asserts that the
-//! totals are equal (on a mismatch, the smallest of up to three runs each). A third run that allocates on purpose in every step must show those
-//! allocations, so the method cannot pass by counting nothing.
+//! - the plant (full model, actuator inputs, payload): 1000 RK4 steps of 1 ms taken with
+//!   `rk4_step`, and 1000 more with `Integrator::advance`;
+//! - the closed loop: 1000 control periods of a [`Simulation`] (NTSTW on \[P\]'s
+//!   trajectory, a payload attached meanwhile), driven through `observation` / `apply`, with
+//!   RK4, with Dormand-Prince 5(4), and with every effect on (rotor lag, constant,
+//!   sinusoidal, gust and impulse wind, noise, delay, jitter).
 //!
-//! Without Valgrind on the machine the test prints that it is skipped and passes.
+//! Counted by `uam-test-support`'s counting allocator, registered below: it counts the
+//! allocations and reallocations of the thread that steps, exactly. The same loops with one
+//! deliberate allocation per step must count at least one per step, so the test cannot pass
+//! by counting nothing; without the allocator, counting panics (the test fails, it is never
+//! skipped).
 
 use std::hint::black_box;
-use std::process::Command;
+use uam_control::{build_controller, Controller, ControllerConfig, LawKind};
 use uam_model::{Inputs, Mixer, Model, Params, Vector8};
+use uam_sim::effects::{EffectsConfig, NoiseConfig, WindConfig};
 use uam_sim::plant::join;
-use uam_sim::{rk4_step, Integrator, IntegratorKind, Plant, PlantInput};
+use uam_sim::{
+    rk4_step, Integrator, IntegratorKind, Paper, Plant, PlantInput, PlantState, Run, Simulation,
+};
+use uam_test_support::alloc::count;
 
-const STEPS_VAR: &str = "UAM_NO_ALLOC_STEPS";
-const LEAK_VAR: &str = "UAM_NO_ALLOC_LEAK";
+uam_test_support::count_allocations!();
 
-/// Helper run by [`rk4_steps_do_not_allocate`] in a child process: takes
-/// `$UAM_NO_ALLOC_STEPS` RK4 steps with `rk4_step` and as many with `Integrator::advance`,
-/// then exits the process. Does nothing when the variable is not set.
+/// Steps counted.
+const STEPS: usize = 1000;
+/// Control periods run before counting.
+const WARM_UP: usize = 50;
+/// RK4 step of the plant (s).
+const H: f64 = 1e-3;
+
+/// `n` RK4 steps from `x` with `rk4_step`, allocating a vector at each step when `leak`.
+fn rk4_steps(plant: &Plant, x: PlantState, n: usize, leak: bool) -> PlantState {
+    let mut x = x;
+    for k in 0..n {
+        x = rk4_step(plant, k as f64 * H, black_box(&x), H);
+        if leak {
+            black_box(vec![k as u8; 16]);
+        }
+    }
+    x
+}
+
 #[test]
-#[ignore = "helper, run under Valgrind by rk4_steps_do_not_allocate"]
-fn child_steps() {
-    let Ok(n) = std::env::var(STEPS_VAR) else {
-        return;
-    };
-    let n: usize = match n.parse() {
-        Ok(n) => n,
-        Err(e) => panic!("{STEPS_VAR}={n}: {e}"),
-    };
-    let leak = std::env::var_os(LEAK_VAR).is_some();
-    // The harness runs this test on a thread of its own while its main thread goes to wait
-    // for the result, allocating as it does; let it get there first, so that every run
-    // exits with the harness in the same state (without this pause, counts differ by ~4).
-    std::thread::sleep(std::time::Duration::from_millis(300));
+fn plant_steps_do_not_allocate() {
     let p = Params::default();
     let model = Model::new(&p).with_payload(0.025);
     let plant = Plant::new(
@@ -51,118 +57,152 @@ fn child_steps() {
         Vector8::from_column_slice(&[0.1, -0.2, 0.0, 0.0, 0.0, 0.01, 0.0, 0.0]),
         None,
     );
-    let mut x = join(
+    let x0 = join(
         &Vector8::from_column_slice(&[0.0, 0.0, 1.0, 0.1, -0.15, 0.3, 0.2, -0.1]),
         &Vector8::from_column_slice(&[0.06, -0.03, 0.09, 0.12, -0.09, 0.06, 0.3, -0.24]),
     );
-    let h = 1e-3;
+    let x = rk4_steps(&plant, x0, 10, false);
+    let mut after = x;
+    let by_step = count(|| after = rk4_steps(&plant, x, STEPS, false));
+    assert!(after.iter().all(|v| v.is_finite()));
+
+    let mut integ = Integrator::new(IntegratorKind::Rk4 { step: H });
+    let warm = integ.advance(&plant, 0.0, &x, 10.0 * H, |_, _| {});
+    assert!(warm.is_ok());
+    let (mut steps, mut out) = (0usize, None);
+    let by_advance = count(|| {
+        out = Some(integ.advance(&plant, 0.0, &after, STEPS as f64 * H, |_, _| steps += 1));
+    });
+    let out = out.expect("advanced").expect("finite");
+    assert_eq!(steps, STEPS);
+    assert!(out.iter().all(|v| v.is_finite()));
+
+    eprintln!(
+        "heap allocations: {by_step} in {STEPS} rk4_step, {by_advance} in {STEPS} steps of \
+         Integrator::advance"
+    );
+    assert_eq!(by_step, 0, "{STEPS} rk4_step calls made heap allocations");
+    assert_eq!(
+        by_advance, 0,
+        "Integrator::advance over {STEPS} steps made heap allocations"
+    );
+
+    let leaky = count(|| {
+        rk4_steps(&plant, x, STEPS, true);
+    });
+    assert!(
+        leaky >= STEPS,
+        "counting failed: {leaky} allocations counted in {STEPS} steps that allocate"
+    );
+}
+
+/// The closed-loop runs stepped: \[P\]'s trajectory, a payload at 5 s, 11 s long (the
+/// counted periods end before the run does).
+fn runs() -> Vec<(&'static str, Run)> {
+    let p = Params::default();
+    let base = || {
+        Run::new(Model::new(&p))
+            .reference(Paper)
+            .duration(11.0)
+            .payload(5.0, 0.025)
+    };
+    let effects = EffectsConfig {
+        rotor_lag: Some(0.02),
+        wind: vec![
+            WindConfig::Constant {
+                force: [0.1, -0.05, 0.0],
+            },
+            WindConfig::Sinusoid {
+                amplitude: [0.2, 0.1, 0.05],
+                frequency: 0.5,
+                phase: 0.3,
+            },
+            WindConfig::Gust {
+                sigma: [0.3, 0.3, 0.15],
+                correlation_time: 1.0,
+            },
+            WindConfig::Impulse {
+                time: 3.0,
+                impulse: [0.05, 0.0, 0.0],
+                duration: 0.015,
+            },
+        ],
+        noise: Some(NoiseConfig {
+            xi_std: [0.001; 8],
+            xi_dot_std: [0.005; 8],
+            xi_bias: [0.0005; 8],
+        }),
+        delay: true,
+        jitter: 0.002,
+        mismatch: None,
+        seed: 3,
+    };
+    vec![
+        ("RK4", base()),
+        (
+            "Dormand-Prince 5(4)",
+            base().integrator(IntegratorKind::DormandPrince45 {
+                rtol: 1e-8,
+                atol: 1e-10,
+                max_step: 5e-3,
+            }),
+        ),
+        ("RK4, every effect", base().effects(effects)),
+    ]
+}
+
+/// `n` control periods of `sim` driven by `c` through `observation` / `apply`, allocating a
+/// vector at each when `leak`; asserts the run goes on.
+fn periods(sim: &mut Simulation, c: &mut dyn Controller, n: usize, leak: bool) {
     for k in 0..n {
-        x = rk4_step(&plant, k as f64 * h, black_box(&x), h);
+        let o = *sim.observation();
+        let out = c.update(o.t, &o.xi, &o.xi_dot, &o.reference);
+        assert!(
+            sim.apply(black_box(&out)),
+            "the run ended: {}",
+            sim.status()
+        );
         if leak {
             black_box(vec![k as u8; 16]);
         }
     }
-    let mut integ = Integrator::new(IntegratorKind::Rk4 { step: h });
-    let mut count = 0usize;
-    let out = integ.advance(&plant, 0.0, &x, n as f64 * h, |_, _| count += 1);
-    let ok = out.is_ok()
-        && count == n
-        && out
-            .map(|x| x.iter().all(|v| v.is_finite()))
-            .unwrap_or(false);
-    black_box(&x);
-    // Exit here, before the harness reports, so that runs with different `n` do identical
-    // work outside the stepping; the exit code tells the parent the steps went well.
-    std::process::exit(if ok { 0 } else { 3 });
-}
-
-/// Runs `child_steps` under memcheck with `steps` steps; returns the total number of heap
-/// allocations of the process.
-fn allocations(steps: usize, leak: bool) -> u64 {
-    let exe = match std::env::current_exe() {
-        Ok(e) => e,
-        Err(e) => panic!("cannot find the test binary: {e}"),
-    };
-    let mut cmd = Command::new("valgrind");
-    cmd.args(["--tool=memcheck", "--leak-check=no", "--error-exitcode=0"])
-        .arg(&exe)
-        .args([
-            "child_steps",
-            "--exact",
-            "--ignored",
-            "--test-threads=1",
-            "--nocapture",
-        ])
-        .env(STEPS_VAR, steps.to_string())
-        .env_remove(LEAK_VAR);
-    if leak {
-        cmd.env(LEAK_VAR, "1");
-    }
-    let out = match cmd.output() {
-        Ok(o) => o,
-        Err(e) => panic!("running valgrind: {e}"),
-    };
-    let log = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        out.status.code() == Some(0),
-        "child ({steps} steps) failed: {:?}\n{log}",
-        out.status
-    );
-    let line = log
-        .lines()
-        .find(|l| l.contains("total heap usage:"))
-        .unwrap_or_else(|| panic!("no heap summary in valgrind's output:\n{log}"));
-    let count = line
-        .split("total heap usage:")
-        .nth(1)
-        .and_then(|s| s.split_whitespace().next())
-        .map(|s| s.replace(',', ""))
-        .and_then(|s| s.parse::<u64>().ok());
-    match count {
-        Some(c) => c,
-        None => panic!("cannot read the allocation count in {line:?}"),
-    }
 }
 
 #[test]
-fn rk4_steps_do_not_allocate() {
-    let have_valgrind = Command::new("valgrind")
-        .arg("--version")
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false);
-    if !have_valgrind {
-        eprintln!("SKIPPED rk4_steps_do_not_allocate: valgrind is not installed");
-        return;
-    }
-    // Valgrind and the harness may vary by a few allocations from run to run on a loaded
-    // machine (not seen here, but seen by the sibling test of uam-control): on a mismatch,
-    // repeat both runs and compare the smallest counts. One allocation per step would add
-    // 2000 to every stepped run, so repeating cannot hide it.
-    let mut base = allocations(0, false);
-    let mut stepped = allocations(1000, false);
-    for _ in 0..2 {
-        if stepped == base {
-            break;
+fn closed_loop_periods_do_not_allocate() {
+    let params = Params::default();
+    let ntstw = || {
+        build_controller(
+            &ControllerConfig::new("NTSTW", LawKind::Ntstw),
+            &params,
+            0.01,
+        )
+        .expect("valid settings")
+    };
+    let mut made = Vec::new();
+    for (label, run) in runs() {
+        for leak in [false, true] {
+            let mut c = ntstw();
+            let mut sim = run.start().expect("valid run");
+            periods(&mut sim, c.as_mut(), WARM_UP, false);
+            let n = count(|| periods(&mut sim, c.as_mut(), STEPS, leak));
+            assert!(sim.time() > 5.0, "the payload is attached while counting");
+            assert!(sim.status().is_completed(), "{label}: {}", sim.status());
+            if leak {
+                assert!(
+                    n >= STEPS,
+                    "{label}: counting failed: {n} allocations counted in {STEPS} periods \
+                     that allocate"
+                );
+            } else {
+                made.push((label, n));
+            }
         }
-        base = base.min(allocations(0, false));
-        stepped = stepped.min(allocations(1000, false));
     }
-    let leaky = allocations(1000, true);
-    eprintln!(
-        "heap allocations: {base} (0 steps), {stepped} (1000 + 1000 steps), \
-         {leaky} (1000 + 1000 steps, allocating on purpose in the first 1000)"
-    );
-    assert_eq!(
-        stepped,
-        base,
-        "1000 + 1000 RK4 steps made {} heap allocations",
-        stepped as i64 - base as i64
-    );
-    // The counter sees allocations: one per step when the child allocates on purpose
-    // (give or take the few by which a run may vary).
+    eprintln!("heap allocations in {STEPS} control periods: {made:?}");
+    let allocating: Vec<_> = made.iter().filter(|(_, n)| *n != 0).collect();
     assert!(
-        leaky + 10 >= stepped + 1000,
-        "counting failed: {leaky} allocations with 1000 deliberate ones, {stepped} without"
+        allocating.is_empty(),
+        "{STEPS} control periods made heap allocations: {allocating:?}"
     );
 }
