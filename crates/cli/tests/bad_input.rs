@@ -6,20 +6,11 @@
 //! (its `plant_params` made absolute), `params/default.toml` (named by an otherwise valid
 //! scenario) or a small valid inputs CSV (`uam replay`).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod support;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn uam(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_uam"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("the uam binary runs")
-}
+use std::path::Path;
+use support::{line_of, stderr, uam_fails, uam_in, uam_ok};
+use uam_test_support::repo;
 
 /// `text` with `from` replaced (once) by `to`; `from` must be there.
 fn rep(text: &str, from: &str, to: &str) -> String {
@@ -515,15 +506,6 @@ fn cases() -> Vec<Case> {
     ]
 }
 
-/// Line (1-based) of the first line of `text` containing `marker` (which may span lines:
-/// the line where it starts).
-fn line_of(text: &str, marker: &str) -> usize {
-    let at = text
-        .find(marker)
-        .unwrap_or_else(|| panic!("marker {marker:?} not in the bad file:\n{text}"));
-    text[..at].matches('\n').count() + 1
-}
-
 /// Whether `msg` holds `name:line:COL:` for some column number COL >= 1.
 fn has_position(msg: &str, name: &str, line: usize) -> bool {
     let key = format!("{name}:{line}:");
@@ -536,26 +518,9 @@ fn has_position(msg: &str, name: &str, line: usize) -> bool {
     })
 }
 
-/// Every file in `dir` (recursively), for the "nothing written" check.
-fn files_in(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    if let Ok(rd) = std::fs::read_dir(dir) {
-        for e in rd.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                out.extend(files_in(&p));
-            } else {
-                out.push(p);
-            }
-        }
-    }
-    out.sort();
-    out
-}
-
 /// The scenario text with `plant_params` pointing at `params` (absolute).
 fn scenario_text(params: &Path) -> String {
-    let text = std::fs::read_to_string(root().join("scenarios/paper-free.toml")).unwrap();
+    let text = support::read_text(&repo::path("scenarios/paper-free.toml"));
     rep(
         &text,
         "plant_params = \"../params/default.toml\"",
@@ -563,32 +528,24 @@ fn scenario_text(params: &Path) -> String {
     )
 }
 
+/// The scenario text with `plant_params` pointing at the shipped `params/default.toml`.
+fn good_scenario() -> String {
+    scenario_text(&repo::path("params/default.toml"))
+}
+
 #[test]
 fn the_unedited_files_are_good() {
     // The harness itself: the base files pass, so each case fails by its own edit only.
     let dir = tempfile::tempdir().unwrap();
-    let params = root().join("params/default.toml").canonicalize().unwrap();
-    std::fs::write(dir.path().join("good.toml"), scenario_text(&params)).unwrap();
+    std::fs::write(dir.path().join("good.toml"), good_scenario()).unwrap();
     std::fs::write(dir.path().join("in.csv"), INPUTS).unwrap();
-    let out = uam(
+    uam_ok(
+        dir.path(),
         &["run", "good.toml", "--out", "out", "--duration", "0.05"],
+    );
+    uam_ok(
         dir.path(),
-    );
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let out = uam(
         &["replay", "--inputs", "in.csv", "--out", "states.csv"],
-        dir.path(),
-    );
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
     );
 }
 
@@ -596,8 +553,7 @@ fn the_unedited_files_are_good() {
 fn every_bad_file_is_refused_with_file_line_column_and_field() {
     let cases = cases();
     assert!(cases.len() >= 25);
-    let default_params = std::fs::read_to_string(root().join("params/default.toml")).unwrap();
-    let abs_params = root().join("params/default.toml").canonicalize().unwrap();
+    let default_params = support::read_text(&repo::path("params/default.toml"));
     let mut failures = Vec::new();
     for case in &cases {
         let dir = tempfile::tempdir().unwrap();
@@ -605,7 +561,7 @@ fn every_bad_file_is_refused_with_file_line_column_and_field() {
         let (bad_name, bad_text, args): (&str, String, Vec<&str>) = match case.target {
             Target::Scenario => (
                 "bad.toml",
-                (case.edit)(&scenario_text(&abs_params)),
+                (case.edit)(&good_scenario()),
                 vec!["run", "bad.toml", "--out", "out"],
             ),
             Target::Params => {
@@ -631,8 +587,8 @@ fn every_bad_file_is_refused_with_file_line_column_and_field() {
             // The replay's output folder exists: only the file must not appear.
             std::fs::create_dir(d.join("out")).unwrap();
         }
-        let out = uam(&args, d);
-        let msg = String::from_utf8_lossy(&out.stderr).to_string();
+        let out = uam_in(d, &args);
+        let msg = stderr(&out);
         if std::env::var_os("UAM_SHOW_MESSAGES").is_some() {
             // `UAM_SHOW_MESSAGES=1 cargo test --test bad_input -- --nocapture` to read them.
             eprintln!("[{}]\n{msg}", case.rule);
@@ -653,7 +609,7 @@ fn every_bad_file_is_refused_with_file_line_column_and_field() {
                 why.push(format!("no `{bad_name}:{line}:COL:` in the message"));
             }
         }
-        let written = files_in(&d.join("out"));
+        let written = support::files_under(&d.join("out"));
         if !written.is_empty() {
             why.push(format!("output written for bad input: {written:?}"));
         }
@@ -684,8 +640,7 @@ fn every_bad_file_is_refused_with_file_line_column_and_field() {
 #[test]
 fn several_problems_of_one_file_are_reported_together() {
     let dir = tempfile::tempdir().unwrap();
-    let params = root().join("params/default.toml").canonicalize().unwrap();
-    let mut text = scenario_text(&params);
+    let mut text = good_scenario();
     text = rep(&text, "duration = 60.0", "duration = -1.0");
     text = rep(&text, "law = \"ntstw\"", "law = \"ntstw\"\np = 4");
     text = rep(&text, "law = \"antstw\"", "law = \"antstw\"\nw = -2.0");
@@ -695,9 +650,7 @@ fn several_problems_of_one_file_are_reported_together() {
         "settling_band_position = 0.0",
     );
     std::fs::write(dir.path().join("bad.toml"), &text).unwrap();
-    let out = uam(&["run", "bad.toml", "--out", "out"], dir.path());
-    assert_eq!(out.status.code(), Some(2));
-    let msg = String::from_utf8_lossy(&out.stderr);
+    let msg = uam_fails(dir.path(), &["run", "bad.toml", "--out", "out"], 2);
     for (field, marker) in [
         ("`duration`", "duration = -1.0"),
         ("`controllers[0].p`", "p = 4"),
@@ -725,18 +678,16 @@ fn several_problems_of_one_file_are_reported_together() {
 fn every_file_is_checked_before_anything_runs() {
     // A good scenario beside a bad one: nothing runs, nothing is written.
     let dir = tempfile::tempdir().unwrap();
-    let params = root().join("params/default.toml").canonicalize().unwrap();
-    let good = scenario_text(&params);
+    let good = good_scenario();
     std::fs::write(dir.path().join("good.toml"), &good).unwrap();
     let bad = rep(&good, "name = \"paper-free\"", "name = \"other\"");
     let bad = rep(&bad, "step = 0.001", "step = -1.0");
     std::fs::write(dir.path().join("bad.toml"), &bad).unwrap();
-    let out = uam(
-        &["run", "good.toml", "bad.toml", "--out", "out"],
+    let msg = uam_fails(
         dir.path(),
+        &["run", "good.toml", "bad.toml", "--out", "out"],
+        2,
     );
-    assert_eq!(out.status.code(), Some(2));
-    let msg = String::from_utf8_lossy(&out.stderr);
     assert!(msg.contains("`timing.integrator.step`"), "{msg}");
     assert!(!dir.path().join("out").exists());
 }
@@ -744,13 +695,10 @@ fn every_file_is_checked_before_anything_runs() {
 #[test]
 fn two_scenarios_with_one_name_are_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let params = root().join("params/default.toml").canonicalize().unwrap();
-    let good = scenario_text(&params);
+    let good = good_scenario();
     std::fs::write(dir.path().join("a.toml"), &good).unwrap();
     std::fs::write(dir.path().join("b.toml"), &good).unwrap();
-    let out = uam(&["run", "a.toml", "b.toml", "--out", "out"], dir.path());
-    assert_eq!(out.status.code(), Some(2));
-    let msg = String::from_utf8_lossy(&out.stderr);
+    let msg = uam_fails(dir.path(), &["run", "a.toml", "b.toml", "--out", "out"], 2);
     let line = line_of(&good, "name = \"paper-free\"");
     assert!(has_position(&msg, "b.toml", line), "{msg}");
     assert!(msg.contains("`name`") && msg.contains("a.toml"), "{msg}");
@@ -760,19 +708,16 @@ fn two_scenarios_with_one_name_are_refused() {
 #[test]
 fn missing_files_are_named() {
     let dir = tempfile::tempdir().unwrap();
-    let out = uam(&["run", "nope.toml", "--out", "out"], dir.path());
-    assert_eq!(out.status.code(), Some(2));
-    let msg = String::from_utf8_lossy(&out.stderr);
+    let msg = uam_fails(dir.path(), &["run", "nope.toml", "--out", "out"], 2);
     assert!(
         msg.contains("nope.toml") && msg.contains("does not exist"),
         "{msg}"
     );
-    let out = uam(
-        &["replay", "--inputs", "nope.csv", "--out", "states.csv"],
+    let msg = uam_fails(
         dir.path(),
+        &["replay", "--inputs", "nope.csv", "--out", "states.csv"],
+        2,
     );
-    assert_eq!(out.status.code(), Some(2));
-    let msg = String::from_utf8_lossy(&out.stderr);
     assert!(
         msg.contains("nope.csv") && msg.contains("does not exist"),
         "{msg}"
@@ -783,13 +728,10 @@ fn missing_files_are_named() {
 #[test]
 fn a_bad_duration_override_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let params = root().join("params/default.toml").canonicalize().unwrap();
-    std::fs::write(dir.path().join("s.toml"), scenario_text(&params)).unwrap();
+    std::fs::write(dir.path().join("s.toml"), good_scenario()).unwrap();
     for d in ["-1", "nan", "1e12"] {
         let arg = format!("--duration={d}");
-        let out = uam(&["run", "s.toml", "--out", "out", &arg], dir.path());
-        assert_eq!(out.status.code(), Some(2), "--duration {d}");
-        let msg = String::from_utf8_lossy(&out.stderr);
+        let msg = uam_fails(dir.path(), &["run", "s.toml", "--out", "out", &arg], 2);
         assert!(msg.contains("duration"), "{msg}");
         assert!(!dir.path().join("out").exists(), "--duration {d}");
     }

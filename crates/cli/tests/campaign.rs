@@ -12,9 +12,11 @@
 //! - a bad campaign file exits 2 before running anything, naming the file, line, column and
 //!   field.
 
+mod support;
+
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use support::{assert_same_files, line_of, read_json, uam_fails, uam_ok};
 
 /// The base scenario: \[P\]'s trajectory shortened to 3 s, with what the shipped robustness
 /// campaign adds (gusts, noise, a mismatch to vary).
@@ -79,71 +81,19 @@ fn setup(campaign: &str) -> tempfile::TempDir {
     dir
 }
 
-fn uam(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_uam"))
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-/// Runs the command and expects exit 0.
-fn ok(dir: &Path, args: &[&str]) {
-    let o = uam(dir, args);
-    assert_eq!(o.status.code(), Some(0), "uam {args:?}: {}", text(&o));
-}
-
-/// Every file under `dir` by its path relative to `dir`, with its bytes.
-fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    fn walk(base: &Path, dir: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
-        for e in std::fs::read_dir(dir).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                walk(base, &p, out);
-            } else {
-                out.insert(
-                    p.strip_prefix(base).unwrap().to_path_buf(),
-                    std::fs::read(&p).unwrap(),
-                );
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, dir, &mut out);
-    out
+/// Runs `uam campaign FILE --out OUT --quiet EXTRA...` in `dir`, which must exit 0.
+fn campaign(dir: &Path, file: &str, out: &str, extra: &[&str]) {
+    let mut args = vec!["campaign", file, "--out", out, "--quiet"];
+    args.extend(extra);
+    uam_ok(dir, &args);
 }
 
 /// The two folders hold the same files with the same bytes; `must` lists files that have
 /// to be there.
 fn assert_same_tree(a: &Path, b: &Path, must: &[&str]) {
-    let (ta, tb) = (tree(a), tree(b));
+    let ta = assert_same_files(a, b);
     for f in must {
         assert!(ta.contains_key(Path::new(f)), "{} has no {f}", a.display());
-    }
-    assert_eq!(
-        ta.keys().collect::<Vec<_>>(),
-        tb.keys().collect::<Vec<_>>(),
-        "{} and {} hold different files",
-        a.display(),
-        b.display()
-    );
-    for (k, va) in &ta {
-        assert!(
-            *va == tb[k],
-            "{} differs between {} and {}",
-            k.display(),
-            a.display(),
-            b.display()
-        );
     }
 }
 
@@ -178,30 +128,8 @@ fn rows(path: &Path) -> Vec<BTreeMap<String, String>> {
 fn results_do_not_depend_on_the_number_of_threads() {
     let d = setup(CAMPAIGN);
     let p = d.path();
-    ok(
-        p,
-        &[
-            "campaign",
-            "campaign.toml",
-            "--out",
-            "t1",
-            "--threads",
-            "1",
-            "--quiet",
-        ],
-    );
-    ok(
-        p,
-        &[
-            "campaign",
-            "campaign.toml",
-            "--out",
-            "t2",
-            "--threads",
-            "2",
-            "--quiet",
-        ],
-    );
+    campaign(p, "campaign.toml", "t1", &["--threads", "1"]);
+    campaign(p, "campaign.toml", "t2", &["--threads", "2"]);
     assert_same_tree(&p.join("t1/small"), &p.join("t2/small"), &RESULTS);
     // Sanity: 8 cases x 2 controllers, in order of (case, controller), all completed.
     let r = rows(&p.join("t1/small/runs.csv"));
@@ -221,31 +149,20 @@ fn results_do_not_depend_on_the_number_of_threads() {
 fn merged_shards_equal_the_whole_run() {
     let d = setup(CAMPAIGN);
     let p = d.path();
-    ok(
-        p,
-        &["campaign", "campaign.toml", "--out", "whole", "--quiet"],
-    );
+    campaign(p, "campaign.toml", "whole", &[]);
     for i in 1..=3 {
-        let shard = format!("{i}/3");
-        let out = format!("s{i}");
-        ok(
+        campaign(
             p,
-            &[
-                "campaign",
-                "campaign.toml",
-                "--out",
-                &out,
-                "--shard",
-                &shard,
-                "--quiet",
-            ],
+            "campaign.toml",
+            &format!("s{i}"),
+            &["--shard", &format!("{i}/3")],
         );
     }
     // The shards are slices: 0..2, 2..5, 5..8.
     for (i, n) in [(1, 2), (2, 3), (3, 3)] {
         assert_eq!(rows(&p.join(format!("s{i}/small/runs.csv"))).len(), 2 * n);
     }
-    ok(
+    uam_ok(
         p,
         &[
             "campaign", "merge", "s3/small", "s1/small", "s2/small", "--out", "merged",
@@ -267,24 +184,14 @@ dist = { kind = "choice", values = [1.0, 5.0] }
 "#;
     let d = setup(c);
     let p = d.path();
-    ok(
-        p,
-        &["campaign", "campaign.toml", "--out", "whole", "--quiet"],
-    );
+    campaign(p, "campaign.toml", "whole", &[]);
     let mut dirs = Vec::new();
     for i in 1..=6 {
-        let (shard, out) = (format!("{i}/6"), format!("s{i}"));
-        ok(
+        campaign(
             p,
-            &[
-                "campaign",
-                "campaign.toml",
-                "--out",
-                &out,
-                "--shard",
-                &shard,
-                "--quiet",
-            ],
+            "campaign.toml",
+            &format!("s{i}"),
+            &["--shard", &format!("{i}/6")],
         );
         dirs.push(format!("s{i}/some-invalid"));
     }
@@ -307,7 +214,7 @@ dist = { kind = "choice", values = [1.0, 5.0] }
     let mut args = vec!["campaign", "merge"];
     args.extend(dirs.iter().map(|s| s.as_str()));
     args.extend(["--out", "merged"]);
-    ok(p, &args);
+    uam_ok(p, &args);
     assert_same_tree(
         &p.join("whole/some-invalid"),
         &p.join("merged/some-invalid"),
@@ -321,9 +228,7 @@ fn refused(p: &Path, dirs: &[&str], needle: &str) {
     let mut args = vec!["campaign", "merge"];
     args.extend(dirs);
     args.extend(["--out", "bad"]);
-    let o = uam(p, &args);
-    assert_eq!(o.status.code(), Some(2), "merge {dirs:?}: {}", text(&o));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = uam_fails(p, &args, 2);
     assert!(
         err.contains(needle),
         "merge {dirs:?}: no `{needle}` in\n{err}"
@@ -336,19 +241,7 @@ fn merge_refuses_missing_overlapping_and_foreign_shards() {
     let d = setup(CAMPAIGN);
     let p = d.path();
     let run = |file: &str, out: &str, shard: &str| {
-        ok(
-            p,
-            &[
-                "campaign",
-                file,
-                "--out",
-                out,
-                "--shard",
-                shard,
-                "--quiet",
-                "--no-figures",
-            ],
-        )
+        campaign(p, file, out, &["--shard", shard, "--no-figures"])
     };
     for i in 1..=3 {
         run("campaign.toml", &format!("s{i}"), &format!("{i}/3"));
@@ -409,7 +302,7 @@ fn merge_refuses_missing_overlapping_and_foreign_shards() {
         refused(p, &["s1/small", "cut", "s3/small"], needle);
     }
     // The complete set merges.
-    ok(
+    uam_ok(
         p,
         &[
             "campaign",
@@ -440,18 +333,7 @@ dist = { kind = "uniform", low = 0.2, high = 0.8 }
 "#;
     let d = setup(c);
     let p = d.path();
-    let o = uam(
-        p,
-        &[
-            "campaign",
-            "campaign.toml",
-            "--out",
-            "out",
-            "--quiet",
-            "--no-figures",
-        ],
-    );
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    campaign(p, "campaign.toml", "out", &["--no-figures"]);
     let r = rows(&p.join("out/diverging/runs.csv"));
     assert_eq!(r.len(), 12);
     let mut diverged = 0;
@@ -476,10 +358,7 @@ dist = { kind = "uniform", low = 0.2, high = 0.8 }
         "the seed no longer gives both kinds"
     );
     // The summary counts completed runs only.
-    let s: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(p.join("out/diverging/summary.json")).unwrap(),
-    )
-    .unwrap();
+    let s = read_json(&p.join("out/diverging/summary.json"));
     for c in s["controllers"].as_array().unwrap() {
         let name = c["controller"].as_str().unwrap();
         let done = r
@@ -504,19 +383,12 @@ dist = { kind = "uniform", low = 0.2, high = 0.8 }
     }
 }
 
-/// 1-based line of the first line of `text` containing `needle`.
-fn line_of(text: &str, needle: &str) -> usize {
-    text.lines().position(|l| l.contains(needle)).unwrap() + 1
-}
-
 /// `uam campaign bad.toml` with `file` as its text exits 2 and names `bad.toml:<line>:` and `field`.
 fn rejected(file: &str, line: usize, field: &str, what: &str) {
     let d = setup(CAMPAIGN);
     let p = d.path();
     std::fs::write(p.join("bad.toml"), file).unwrap();
-    let o = uam(p, &["campaign", "bad.toml", "--out", "out", "--quiet"]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let err = uam_fails(p, &["campaign", "bad.toml", "--out", "out", "--quiet"], 2);
     let at = format!("bad.toml:{line}:");
     assert!(err.contains(&at), "no `{at}` in\n{err}");
     assert!(
@@ -529,40 +401,43 @@ fn rejected(file: &str, line: usize, field: &str, what: &str) {
 
 #[test]
 fn bad_campaign_files_exit_2_naming_line_and_field() {
-    let unknown = CAMPAIGN.replace("seed = 5\n", "seed = 5\ncolour = \"red\"\n");
-    rejected(
-        &unknown,
-        line_of(&unknown, "colour"),
-        "colour",
-        "unknown field `colour`",
-    );
-
-    let beyond = CAMPAIGN.replace("events[0].time", "events[5].mass");
-    rejected(
-        &beyond,
-        line_of(&beyond, "events[5].mass"),
-        "vary[1].target",
-        "index 5 is beyond the array's 1 elements",
-    );
-
-    let nowhere = CAMPAIGN.replace("effects.mismatch.base_mass", "effects.mismatch.base_mas");
-    rejected(
-        &nowhere,
-        line_of(&nowhere, "base_mas\""),
-        "vary[2].target",
-        "unknown field `base_mas`",
-    );
-
-    let reversed = CAMPAIGN.replace("low = 0.5, high = 2.5", "low = 2.5, high = 0.5");
-    rejected(
-        &reversed,
-        line_of(&reversed, "low = 2.5"),
-        "vary[1].dist",
-        "low <= high",
-    );
+    // (edit from, to; text on the offending line; field named; what the message says)
+    for (from, to, marker, field, what) in [
+        (
+            "seed = 5\n",
+            "seed = 5\ncolour = \"red\"\n",
+            "colour",
+            "colour",
+            "unknown field `colour`",
+        ),
+        (
+            "events[0].time",
+            "events[5].mass",
+            "events[5].mass",
+            "vary[1].target",
+            "index 5 is beyond the array's 1 elements",
+        ),
+        (
+            "effects.mismatch.base_mass",
+            "effects.mismatch.base_mas",
+            "base_mas\"",
+            "vary[2].target",
+            "unknown field `base_mas`",
+        ),
+        (
+            "low = 0.5, high = 2.5",
+            "low = 2.5, high = 0.5",
+            "low = 2.5",
+            "vary[1].dist",
+            "low <= high",
+        ),
+    ] {
+        let file = CAMPAIGN.replace(from, to);
+        rejected(&file, line_of(&file, marker), field, what);
+    }
 
     let bad_shard = setup(CAMPAIGN);
-    let o = uam(
+    let err = uam_fails(
         bad_shard.path(),
         &[
             "campaign",
@@ -573,7 +448,7 @@ fn bad_campaign_files_exit_2_naming_line_and_field() {
             "out",
             "--quiet",
         ],
+        2,
     );
-    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("1 <= I <= N"));
+    assert!(err.contains("1 <= I <= N"));
 }

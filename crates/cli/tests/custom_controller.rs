@@ -5,11 +5,14 @@
 #[allow(dead_code)]
 mod example;
 
-use std::path::Path;
+mod support;
+
+use support::read_json;
+use uam_test_support::repo;
 
 #[test]
 fn a_user_pid_flies_the_paper_scenario_and_gets_the_usual_result_folder() {
-    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-free.toml");
+    let file = repo::path("scenarios/paper-free.toml");
     let out = tempfile::tempdir().expect("temp dir");
     let (runs, written) =
         example::run_example(&file, Some(20.0), out.path()).expect("the example runs");
@@ -48,9 +51,7 @@ fn a_user_pid_flies_the_paper_scenario_and_gets_the_usual_result_folder() {
     for f in ["index.html", "summary.md", "figures/tracking.png"] {
         assert!(dir.join(f).is_file(), "missing {f}");
     }
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("pid/metrics.json")).unwrap())
-            .unwrap();
+    let json = read_json(&dir.join("pid/metrics.json"));
     assert_eq!(json["controller"], "PID");
     assert!(json["config"].is_null());
     assert!(written.table.contains("PID"));

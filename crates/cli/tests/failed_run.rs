@@ -1,24 +1,15 @@
 //! A run that fails is a result: it ends with a status and its trace up to that
 //! point, the CLI writes everything it has, says what happened and exits 1.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod support;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn uam(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_uam"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap()
-}
+use std::path::Path;
+use support::{read_json, read_text, uam_fails};
+use uam_test_support::repo;
 
 /// The `t` column of a CSV (the first one).
 fn times(path: &Path) -> Vec<f64> {
-    let text = std::fs::read_to_string(path).unwrap();
+    let text = read_text(path);
     let mut lines = text.lines();
     assert!(lines.next().unwrap().starts_with("t,"));
     lines
@@ -31,7 +22,7 @@ fn a_diverging_run_writes_its_trace_and_exits_1() {
     // PD gains far too stiff for a 10 ms loop: the attitude leaves its limit within a
     // second. Beside it, a controller that holds the vehicle.
     let dir = tempfile::tempdir().unwrap();
-    let params = root().join("params/default.toml").canonicalize().unwrap();
+    let params = repo::path("params/default.toml");
     let text = format!(
         r#"name = "diverging"
 plant_params = {params:?}
@@ -52,9 +43,7 @@ windows = []
 "#
     );
     std::fs::write(dir.path().join("div.toml"), text).unwrap();
-    let out = uam(&["run", "div.toml", "--out", "out"], dir.path());
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    let stderr = uam_fails(dir.path(), &["run", "div.toml", "--out", "out"], 1);
     assert!(
         stderr.contains("run failed") && stderr.contains("PD stiff") && stderr.contains("diverged"),
         "the message says what happened: {stderr}"
@@ -62,9 +51,7 @@ windows = []
     assert!(!stderr.contains("`PD`:"), "{stderr}");
 
     let res = dir.path().join("out/diverging");
-    let metrics: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(res.join("pd-stiff/metrics.json")).unwrap())
-            .unwrap();
+    let metrics = read_json(&res.join("pd-stiff/metrics.json"));
     let status = &metrics["metrics"]["status"];
     assert_eq!(status["status"], "diverged", "{status}");
     assert!(status["reason"].is_string(), "{status}");
@@ -85,9 +72,7 @@ windows = []
     assert!((metrics["metrics"]["duration"].as_f64().unwrap() - last).abs() < 1e-9);
 
     // The other run, the summary, the figures and the page are written as usual.
-    let pd: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(res.join("pd/metrics.json")).unwrap())
-            .unwrap();
+    let pd = read_json(&res.join("pd/metrics.json"));
     assert_eq!(pd["metrics"]["status"]["status"], "completed");
     assert_eq!(times(&res.join("pd/trace.csv")).len(), 501);
     for f in [
@@ -98,7 +83,7 @@ windows = []
     ] {
         assert!(res.join(f).is_file(), "{f} written");
     }
-    let summary = std::fs::read_to_string(res.join("summary.md")).unwrap();
+    let summary = read_text(&res.join("summary.md"));
     assert!(summary.contains("diverged"), "{summary}");
 }
 
@@ -111,12 +96,11 @@ fn a_replay_that_stops_writes_the_states_so_far_and_exits_1() {
         "t,u1,u2,u3,u4,tau1,tau2\n0,1e308,1e308,1e308,1e308,0,0\n1,1e308,1e308,1e308,1e308,0,0\n",
     )
     .unwrap();
-    let out = uam(
-        &["replay", "--inputs", "in.csv", "--out", "states.csv"],
+    let stderr = uam_fails(
         dir.path(),
+        &["replay", "--inputs", "in.csv", "--out", "states.csv"],
+        1,
     );
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("replay stopped"), "{stderr}");
     let t = times(&dir.path().join("states.csv"));
     assert!(!t.is_empty() && *t.last().unwrap() < 1.0, "{t:?}");

@@ -1,50 +1,23 @@
 //! The same scenario run twice gives byte-identical result folders: traces,
 //! metrics, summary, page, SVG and PNG figures, whatever the number of threads.
 
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod support;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// Every file under `dir` by its path relative to `dir`, with its bytes.
-fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    fn walk(base: &Path, dir: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
-        for e in std::fs::read_dir(dir).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                walk(base, &p, out);
-            } else {
-                out.insert(
-                    p.strip_prefix(base).unwrap().to_path_buf(),
-                    std::fs::read(&p).unwrap(),
-                );
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, dir, &mut out);
-    out
-}
+use std::path::Path;
+use support::{assert_same_files, run_ok, uam};
+use uam_test_support::repo;
 
 /// Runs `uam run <scenario> --out <out> --duration 2` with `threads` worker threads.
 fn run(scenario: &Path, out: &Path, threads: usize) {
-    let o = Command::new(env!("CARGO_BIN_EXE_uam"))
-        .arg("run")
-        .arg(scenario)
-        .arg("--out")
-        .arg(out)
-        .args(["--duration", "2"])
-        .env("RAYON_NUM_THREADS", threads.to_string())
-        .output()
-        .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
+    run_ok(
+        uam()
+            .arg("run")
+            .arg(scenario)
+            .arg("--out")
+            .arg(out)
+            .args(["--duration", "2"])
+            .env("RAYON_NUM_THREADS", threads.to_string()),
+        &format!("uam run {} with {threads} threads", scenario.display()),
     );
 }
 
@@ -53,12 +26,7 @@ fn assert_identical(scenario: &Path) {
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
     run(scenario, &a, 1);
     run(scenario, &b, 4);
-    let (ta, tb) = (tree(&a), tree(&b));
-    assert_eq!(
-        ta.keys().collect::<Vec<_>>(),
-        tb.keys().collect::<Vec<_>>(),
-        "the same files"
-    );
+    let ta = assert_same_files(&a, &b);
     for ext in ["csv", "json", "md", "html", "svg", "png"] {
         assert!(
             ta.keys().any(|p| p.extension().is_some_and(|e| e == ext)),
@@ -66,13 +34,7 @@ fn assert_identical(scenario: &Path) {
             ta.keys().collect::<Vec<_>>()
         );
     }
-    for (p, bytes) in &ta {
-        assert!(
-            bytes == &tb[p],
-            "{} differs between two runs of {}",
-            p.display(),
-            scenario.display()
-        );
+    for p in ta.keys() {
         assert!(
             !p.to_string_lossy().contains(".tmp-"),
             "temporary file left: {}",
@@ -83,7 +45,7 @@ fn assert_identical(scenario: &Path) {
 
 #[test]
 fn paper_scenario_twice_gives_identical_files() {
-    assert_identical(&root().join("scenarios/paper-free.toml"));
+    assert_identical(&repo::path("scenarios/paper-free.toml"));
 }
 
 #[test]
@@ -91,7 +53,7 @@ fn random_effects_are_reproducible_from_the_seed() {
     // Gusts, measurement noise and jitter draw from the scenario's seeded generator: the same
     // seed, the same bytes.
     let dir = tempfile::tempdir().unwrap();
-    let params = root().join("params/default.toml").canonicalize().unwrap();
+    let params = repo::path("params/default.toml");
     let text = format!(
         r#"name = "seeded"
 plant_params = {params:?}

@@ -20,13 +20,16 @@
 //! run (exit 1), so such a scenario runs for [`PAST_DIVERGENCE`] s, past the divergence of
 //! the `printed` gains (about 18.5 s).
 
+mod support;
+
 use serde_json::Value;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use support::{files_under, read, read_json, read_text, run_ok, uam};
 use uam_config::ScenarioFile;
 use uam_report::scenario::{slug, trace_header, SUMMARY_HEADERS, TERMINAL_HEADERS};
 use uam_sim::scenario::Scenario;
+use uam_test_support::repo;
 
 /// Duration of a shortened run (s).
 const SHORT: f64 = 3.0;
@@ -37,62 +40,11 @@ const FIGURES: [&str; 6] = ["tracking", "errors", "zoom", "controls", "gains", "
 /// The scenarios `uam` runs with no arguments.
 const PAPER: [&str; 3] = ["paper-free", "paper-payload", "paper-printed"];
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn uam() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_uam"))
-}
-
-/// `scenarios/*.toml`, sorted.
-fn shipped() -> Vec<PathBuf> {
-    let dir = repo().join("scenarios");
-    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
-        .map(|e| e.expect("dir entry").path())
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    v.sort();
-    assert!(!v.is_empty(), "no scenario in {}", dir.display());
-    v
-}
-
 fn load(p: &Path) -> Scenario {
     ScenarioFile::load(p).unwrap_or_else(|es| {
         let m: Vec<String> = es.iter().map(|e| e.to_string()).collect();
         panic!("shipped scenario does not load:\n{}", m.join(""))
     })
-}
-
-fn text(o: &Output) -> (String, String) {
-    (
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
-}
-
-/// Runs `cmd`, asserts exit code 0 and returns its stdout.
-fn run_ok(mut cmd: Command, what: &str) -> String {
-    let o = cmd
-        .output()
-        .unwrap_or_else(|e| panic!("{what}: cannot start: {e}"));
-    let (out, err) = text(&o);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{what}: exit status {:?}\n--- stdout\n{out}\n--- stderr\n{err}",
-        o.status
-    );
-    out
-}
-
-fn read(p: &Path) -> Vec<u8> {
-    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
-
-fn read_text(p: &Path) -> String {
-    String::from_utf8(read(p)).unwrap_or_else(|e| panic!("{}: not UTF-8: {e}", p.display()))
 }
 
 /// Checks `trace.csv`; returns its rows.
@@ -178,8 +130,7 @@ const INPUTS: [&str; 6] = ["u1", "u2", "u3", "u4", "tau1", "tau2"];
 
 /// Checks `metrics.json`; returns it.
 fn check_metrics(p: &Path, scenario: &str, controller: &str) -> Value {
-    let v: Value = serde_json::from_slice(&read(p))
-        .unwrap_or_else(|e| panic!("{}: not JSON: {e}", p.display()));
+    let v = read_json(p);
     assert_eq!(field(&v, &["scenario"], p), scenario, "{}", p.display());
     assert_eq!(field(&v, &["controller"], p), controller, "{}", p.display());
     assert_eq!(
@@ -397,7 +348,7 @@ fn check_scenario_outputs(sc: &Scenario, duration: f64, out: &Path, shown: &Path
 #[test]
 fn every_shipped_scenario_runs_shortened_and_writes_every_output() {
     let tmp = tempfile::tempdir().expect("tempdir");
-    let files = shipped();
+    let files = repo::files("scenarios", "toml");
     let scenarios: Vec<(PathBuf, Scenario)> = files.iter().map(|p| (p.clone(), load(p))).collect();
     for (duration, diverging) in [(SHORT, false), (PAST_DIVERGENCE, true)] {
         let group: Vec<&(PathBuf, Scenario)> = scenarios
@@ -416,7 +367,7 @@ fn every_shipped_scenario_runs_shortened_and_writes_every_output() {
             .arg("--duration")
             .arg(duration.to_string());
         let what = format!("uam run --duration {duration} ({} scenarios)", group.len());
-        let stdout = run_ok(cmd, &what);
+        let stdout = run_ok(&mut cmd, &what);
         assert!(
             stdout.contains(&format!("Open {}/<scenario>/index.html", out.display())),
             "{what}: stdout does not say where the results are:\n{stdout}"
@@ -427,23 +378,6 @@ fn every_shipped_scenario_runs_shortened_and_writes_every_output() {
     }
 }
 
-/// Relative paths of every file under `dir`.
-fn files_under(dir: &Path) -> BTreeSet<PathBuf> {
-    let mut out = BTreeSet::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap_or_else(|e| panic!("{}: {e}", d.display())) {
-            let p = e.expect("entry").path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                out.insert(p.strip_prefix(dir).expect("under dir").to_path_buf());
-            }
-        }
-    }
-    out
-}
-
 #[test]
 fn no_arguments_runs_the_paper_scenarios_like_uam_run() {
     // A working folder with its own copy of scenarios/ and params/ (the binary prefers
@@ -452,7 +386,7 @@ fn no_arguments_runs_the_paper_scenarios_like_uam_run() {
     for sub in ["scenarios", "params"] {
         let to = tmp.path().join(sub);
         std::fs::create_dir_all(&to).expect("mkdir");
-        for e in std::fs::read_dir(repo().join(sub)).expect("read_dir") {
+        for e in std::fs::read_dir(repo::path(sub)).expect("read_dir") {
             let p = e.expect("entry").path();
             if p.is_file() {
                 std::fs::copy(&p, to.join(p.file_name().expect("name"))).expect("copy");
@@ -461,11 +395,11 @@ fn no_arguments_runs_the_paper_scenarios_like_uam_run() {
     }
     let mut bare = uam();
     bare.current_dir(tmp.path());
-    let stdout = run_ok(bare, "uam (no arguments)");
+    let stdout = run_ok(&mut bare, "uam (no arguments)");
     let mut run = uam();
     run.current_dir(tmp.path())
         .args(["run", "--out", "out-run"]);
-    let stdout_run = run_ok(run, "uam run --out out-run");
+    let stdout_run = run_ok(&mut run, "uam run --out out-run");
     let (out, out_run) = (tmp.path().join("out"), tmp.path().join("out-run"));
     let names: BTreeSet<String> = std::fs::read_dir(&out)
         .expect("uam wrote ./out")
@@ -495,13 +429,13 @@ fn no_arguments_runs_the_paper_scenarios_like_uam_run() {
 fn help_describes_the_commands() {
     let mut h = uam();
     h.arg("--help");
-    let top = run_ok(h, "uam --help");
+    let top = run_ok(&mut h, "uam --help");
     for w in ["run", "replay", "Usage"] {
         assert!(top.contains(w), "uam --help lacks {w:?}:\n{top}");
     }
     let mut h = uam();
     h.args(["run", "--help"]);
-    let run = run_ok(h, "uam run --help");
+    let run = run_ok(&mut h, "uam run --help");
     for w in ["--out", "--duration", "SCENARIOS"] {
         assert!(run.contains(w), "uam run --help lacks {w:?}:\n{run}");
     }

@@ -9,16 +9,13 @@
 //! without a time limit.
 
 use proptest::prelude::*;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use uam_config::inputs::parse_inputs;
 use uam_config::parse_toml;
 use uam_config::ScenarioFile;
 use uam_control::build_controller;
 use uam_model::Params;
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use uam_test_support::repo;
 
 const INPUTS: &str = "t,u1,u2,u3,u4,tau1,tau2\n\
                       0,5.1,5.1,5.1,5.1,0,0\n\
@@ -28,18 +25,10 @@ const INPUTS: &str = "t,u1,u2,u3,u4,tau1,tau2\n\
 /// The valid files the mutations start from.
 fn corpus() -> Vec<String> {
     let mut out = Vec::new();
-    let mut scenarios: Vec<PathBuf> = std::fs::read_dir(root().join("scenarios"))
-        .expect("scenarios/ exists")
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    scenarios.sort();
-    assert!(!scenarios.is_empty());
-    for p in scenarios {
+    for p in repo::files("scenarios", "toml") {
         out.push(std::fs::read_to_string(p).unwrap());
     }
-    out.push(std::fs::read_to_string(root().join("params/default.toml")).unwrap());
+    out.push(std::fs::read_to_string(repo::path("params/default.toml")).unwrap());
     out.push(INPUTS.to_string());
     out
 }

@@ -1,13 +1,13 @@
 //! Every shipped campaign (`campaigns/*.toml`) loads, and its first case runs for every
 //! controller with the recorded fields filled in (the full 1000-case campaign is run by
 //! `uam campaign`, not by the test suite).
-use std::path::Path;
 use uam_config::CampaignPlan;
 use uam_sim::campaign::RUN_METRICS;
+use uam_test_support::repo;
 
 #[test]
 fn shipped_campaigns_load_and_run_one_case() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../campaigns");
+    let dir = repo::path("campaigns");
     let mut seen = 0;
     for entry in std::fs::read_dir(&dir).expect("campaigns folder") {
         let path = entry.expect("entry").path();
@@ -51,7 +51,7 @@ fn shipped_campaigns_load_and_run_one_case() {
 
 #[test]
 fn paper_robustness_is_the_issue_s_campaign() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../campaigns/paper-robustness.toml");
+    let path = repo::path("campaigns/paper-robustness.toml");
     let c = CampaignPlan::load(&path).expect("loads");
     assert!(c.file.runs >= 1000);
     for name in ["NTSTW", "ANTSTW", "PD", "TSM"] {

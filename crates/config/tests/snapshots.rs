@@ -191,10 +191,6 @@ fn reason_word(why: &uam_sim::run::Divergence) -> String {
     .to_string()
 }
 
-fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
 fn snapshot_path(scenario: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/snapshots")
@@ -244,9 +240,7 @@ fn parse(text: &str) -> Result<Entries, String> {
 }
 
 fn check_scenario(scenario: &str) {
-    let path = repo_root()
-        .join("scenarios")
-        .join(format!("{scenario}.toml"));
+    let path = uam_test_support::repo::path(format!("scenarios/{scenario}.toml"));
     let sc = ScenarioFile::load(&path).unwrap_or_else(|es| {
         let m: Vec<String> = es.iter().map(|e| e.to_string()).collect();
         panic!("{}", m.join(""))
