@@ -234,7 +234,7 @@ impl EffectsConfig {
                         e.push(
                             format!("wind[{i}].time"),
                             format!("{time}"),
-                            &format!("must lie inside the run, in [0, {duration}) s"),
+                            format!("must lie inside the run, in [0, {duration}) s"),
                         );
                     }
                     if !fin(impulse) {
@@ -277,7 +277,7 @@ impl EffectsConfig {
             e.push(
                 "jitter",
                 format!("{}", self.jitter),
-                &format!("must be in [0, control_period = {period}) s"),
+                format!("must be in [0, control_period = {period}) s"),
             );
         }
         if let Some(m) = &self.mismatch {
