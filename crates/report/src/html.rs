@@ -84,6 +84,8 @@ enum Block {
         png_base64: String,
         caption: String,
     },
+    /// Markup made by this crate (the 3-D view), written as it is.
+    Trusted(String),
 }
 
 /// Builder of a self-contained HTML page.
@@ -201,6 +203,13 @@ impl HtmlPage {
         self
     }
 
+    /// Markup made by this crate itself (such as the 3-D view of [`crate::viewer`]), written
+    /// as it is; not public, so that no caller can inject raw HTML.
+    pub(crate) fn trusted_html(&mut self, html: String) -> &mut Self {
+        self.blocks.push(Block::Trusted(html));
+        self
+    }
+
     /// A figure read from a PNG file (such as one written by [`crate::render`]).
     pub fn figure_png_file(
         &mut self,
@@ -276,6 +285,7 @@ impl HtmlPage {
                          <figcaption>{cap}</figcaption>\n</figure>"
                     );
                 }
+                Block::Trusted(html) => h.push_str(html),
             }
         }
         h.push_str("</body>\n</html>\n");

@@ -7,6 +7,7 @@
 //! | [`fsio`] | any file atomically ([`write_atomic`]), JSON ([`write_json_atomic`]), CSV ([`CsvFile`], [`write_csv_atomic`]) |
 //! | [`plot`] | figures drawn by [`uam_plot`] written as PNG + SVG files: grids of line plots ([`render`] a [`Figure`]), 3-D paths ([`render_paths_3d`]), distributions over runs ([`render_histograms`], [`render_envelope`]) |
 //! | [`html`] | one self-contained page ([`HtmlPage`]) and Markdown tables ([`markdown_table`]) |
+//! | [`viewer`] | the animated 3-D view of a flight: in a page ([`viewer::ViewData::html_block`]) and as a GIF ([`viewer::gif::render_gif`]) |
 //!
 //! On top of it, [`scenario`] and [`campaign`] map simulation traces and metrics onto these
 //! building blocks and write the result folders.
@@ -40,6 +41,7 @@ pub mod fsio;
 pub mod html;
 pub mod plot;
 pub mod scenario;
+pub mod viewer;
 
 pub use error::ReportError;
 pub use fsio::{

@@ -10,8 +10,11 @@
 //!   figures/controls.{png,svg}   rotor thrusts and joint torques ([P] fig. 6)
 //!   figures/gains.{png,svg}      the (adapted) gains over time
 //!   figures/paths3d.{png,svg}    the vehicle's and the end effector's paths
+//!   view.json                    geometry and controllers for `uam animate` (crate::viewer)
 //!   <controller>/trace.csv  <controller>/metrics.json
 //! ```
+//!
+//! `index.html` holds the animated 3-D view of every controller's flight ([`crate::viewer`]).
 
 use crate::error::ReportError;
 use crate::fsio::{ensure_dir, write_atomic, write_json_atomic, CsvFile};
@@ -466,6 +469,7 @@ pub fn write_scenario(
         });
         write_json_atomic(cdir.join("metrics.json"), &json)?;
     }
+    crate::viewer::scenario_manifest(scenario, runs).write(&dir)?;
     let rows = summary_rows(runs);
     let table = markdown_table(&SUMMARY_HEADERS, &rows);
     let mut md = format!("# {}\n\n{}\n\n", f.name, f.description);
@@ -534,6 +538,7 @@ pub fn write_scenario(
         page.heading(format!("Scenario {}", f.name));
         page.paragraph(f.description.clone());
         page.table(&SUMMARY_HEADERS, &rows);
+        crate::viewer::add_to_page(&mut page, &crate::viewer::scenario_view(scenario, runs));
         for (stem, cap) in &figs {
             page.figure_png_file(dir.join("figures").join(format!("{stem}.png")), *cap)?;
         }

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Browser tests of the result pages: installs what is missing (Debian's chromium, the npm
+# packages of package-lock.json; never a browser download), builds `uam`, writes the result
+# folders of the paper scenarios into target/, opens the pages in
+# headless Chromium and keeps screenshots under target/browser-screenshots/.
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+root="$(cd "$here/../.." && pwd)"
+cd "$root"
+
+if [ ! -x /usr/bin/chromium ]; then
+  echo "installing Debian's chromium"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update
+  apt-get install -y chromium
+fi
+/usr/bin/chromium --version || true
+command -v node >/dev/null || { echo "error: node (Node.js 20) is needed" >&2; exit 2; }
+node --version
+
+(cd "$here" && npm ci --no-audit --no-fund)
+
+cargo build --release --locked -p uam-cli
+out="$root/target/browser-out"
+rm -rf "$out"
+"$root/target/release/uam" run --out "$out" >/dev/null
+mkdir -p "$root/target/browser-screenshots"
+
+cd "$here"
+UAM_RESULTS="$out" UAM_SCREENSHOTS="$root/target/browser-screenshots" node --test
