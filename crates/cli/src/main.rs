@@ -3,6 +3,7 @@
 //!
 //! Exit codes: 0 success, 1 a run failed (diverged), 2 bad input (files, values, arguments).
 
+mod animate_cmd;
 mod campaign_cmd;
 mod gains_cmd;
 mod replay_cmd;
@@ -21,7 +22,8 @@ use std::process::ExitCode;
     after_help = "Examples:\n  uam                                   the paper's three scenarios -> out/\n  \
                   uam run scenarios/paper-payload.toml --out results\n  \
                   uam campaign campaigns/paper-robustness.toml --shard 1/4\n  \
-                  uam gains check --sigma 0.5 --k-m 1\n\n\
+                  uam gains check --sigma 0.5 --k-m 1\n  \
+                  uam animate out/paper-payload --controller ANTSTW --from 48 --to 56 --speed 1\n\n\
                   Exit codes: 0 success, 1 a run failed, 2 bad input."
 )]
 struct Cli {
@@ -40,6 +42,8 @@ enum Command {
     Gains(gains_cmd::GainsArgs),
     /// Replay inputs open loop from rest at the origin and write the states (model.md).
     Replay(replay_cmd::ReplayArgs),
+    /// A GIF of a result folder's flight: the 3-D view of its page, frame by frame.
+    Animate(animate_cmd::AnimateArgs),
 }
 
 /// How a command ended, mapped to the process's exit code.
@@ -65,6 +69,7 @@ fn main() -> ExitCode {
         Some(Command::Replay(a)) => replay_cmd::run(&a),
         Some(Command::Gains(a)) => gains_cmd::run(&a),
         Some(Command::Campaign(a)) => campaign_cmd::run(&a),
+        Some(Command::Animate(a)) => animate_cmd::run(&a),
     };
     match result {
         Ok(Outcome::Success) => ExitCode::from(0),

@@ -643,7 +643,7 @@ pub fn draw_frame(view: &ViewData, t: f64, speed: f64, w: u32, h: u32) -> Result
             .map(|(_, f)| point(f, ch::BASE))
             .collect();
         pts.push(point(f, ch::BASE));
-        dashed(&mut flat, &cam, &pts, s.color, 1.5, None);
+        dashed(&mut flat, &cam, &pts, s.color, 1.0, None);
     }
     let mut prims: Vec<(f64, Prim)> = Vec::new();
     for (s, f) in view.series.iter().zip(&frames) {

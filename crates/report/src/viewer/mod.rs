@@ -307,6 +307,9 @@ pub struct ViewRun<'a> {
     pub status: &'a str,
     /// Its trace.
     pub trace: &'a Trace,
+    /// Its place among the scenario's controllers, which picks its colour (as in the
+    /// figures), also when only some controllers are shown.
+    pub index: usize,
 }
 
 /// Rows `0, every, 2 every, ...` of `n`, and the last row.
@@ -488,9 +491,8 @@ impl ViewData {
         let series = runs
             .iter()
             .zip(every)
-            .enumerate()
-            .map(|(c, (r, &e))| {
-                let rgb = crate::palette_color(c);
+            .map(|(r, &e)| {
+                let rgb = crate::palette_color(r.index);
                 ViewSeries::from_run(&geometry, r, [rgb.0, rgb.1, rgb.2], e)
             })
             .collect();
@@ -580,10 +582,12 @@ pub fn scenario_view(scenario: &Scenario, runs: &[ControllerRun]) -> ViewData {
     let view_runs: Vec<ViewRun<'_>> = runs
         .iter()
         .zip(&status)
-        .map(|(r, s)| ViewRun {
+        .enumerate()
+        .map(|(index, (r, s))| ViewRun {
             name: &r.name,
             status: s,
             trace: &r.result.trace,
+            index,
         })
         .collect();
     ViewData::for_page(
