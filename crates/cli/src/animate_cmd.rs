@@ -27,10 +27,10 @@ pub struct AnimateArgs {
     #[arg(long, default_value_t = 2.0)]
     pub speed: f64,
     /// First time shown (s; default: the start of the run).
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", allow_negative_numbers = true)]
     pub from: Option<f64>,
     /// Last time shown (s; default: the end of the longest run).
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", allow_negative_numbers = true)]
     pub to: Option<f64>,
     /// Picture size in pixels, WIDTHxHEIGHT.
     #[arg(long, default_value = "640x480", value_name = "WxH")]
