@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Browser tests of the result pages: installs what is missing (Debian's chromium, the npm
 # packages of package-lock.json; never a browser download), builds `uam`, writes the result
-# folders of the paper scenarios into target/, opens the pages in
+# folders of the paper scenarios and of the smoke campaign into target/, opens the pages in
 # headless Chromium and keeps screenshots under target/browser-screenshots/.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
@@ -24,6 +24,7 @@ cargo build --release --locked -p uam-cli
 out="$root/target/browser-out"
 rm -rf "$out"
 "$root/target/release/uam" run --out "$out" >/dev/null
+"$root/target/release/uam" campaign campaigns/smoke.toml --out "$out" --quiet >/dev/null
 mkdir -p "$root/target/browser-screenshots"
 
 cd "$here"

@@ -220,3 +220,33 @@ test('paper-printed: diverged runs end where they stopped', async () => {
   noNetwork(o);
   await page.close();
 });
+
+test('campaign smoke: the worst case of each controller', async () => {
+  const o = await open('smoke/index.html');
+  const { page } = o;
+  const s0 = await state(page);
+  assert.deepEqual(s0.controllers.map((c) => c.name.replace(/ \(case [0-9]+\)$/, '')), ['NTSTW', 'ANTSTW', 'PD', 'TSM']);
+  const items = await page.locator('ul li').allTextContents();
+  assert.equal(items.filter((t) => /case [0-9]+, /.test(t)).length, 4, items.join('\n'));
+  // Each case has its own payload time: its payload is drawn from then on, not before.
+  // (A run that diverged before its payload time has none.)
+  let checked = 0;
+  for (const [i, c] of s0.controllers.entries()) {
+    if (!c.payload) {
+      assert.match(c.status, /diverged/, `${c.name} completed without its payload`);
+      continue;
+    }
+    checked += 1;
+    await setSlider(page, c.payload.time - 0.5);
+    assert.equal((await state(page)).controllers[i].payloadDrawn, false, c.name);
+    await setSlider(page, c.payload.time + 0.5);
+    assert.equal((await state(page)).controllers[i].payloadDrawn, true, c.name);
+  }
+  assert.ok(checked >= 2, `only ${checked} worst cases reach their payload`);
+  const p = await pixels(page);
+  assert.ok(p.drawn > 0.01 * p.total);
+  await page.locator('.uam-camera').selectOption('whole');
+  await page.locator('.uam-view').screenshot({ path: path.join(shots, 'smoke-worst-cases.png') });
+  noNetwork(o);
+  await page.close();
+});

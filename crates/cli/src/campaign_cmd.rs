@@ -7,7 +7,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::time::Instant;
 use uam_config::CampaignPlan;
-use uam_report::campaign::{merge_campaigns, write_campaign, Manifest};
+use uam_report::campaign::{merge_campaigns, write_campaign_with_view, Manifest};
 
 /// Arguments of `uam campaign`.
 #[derive(Args, Debug)]
@@ -76,7 +76,8 @@ fn parse_shard(s: &str) -> anyhow::Result<(usize, usize)> {
 pub fn run(a: &CampaignArgs) -> CliResult {
     if let Some(CampaignCommand::Merge(m)) = &a.command {
         let (manifest, records) = merge_campaigns(&m.dirs)?;
-        let w = write_campaign(&manifest, &records, &m.out, !m.no_figures)?;
+        let worst = uam_report::viewer::merge_worst(&m.dirs, &records, &manifest.controllers)?;
+        let w = write_campaign_with_view(&manifest, &records, &m.out, !m.no_figures, Some(&worst))?;
         println!("merged {} folders: {} runs\n", m.dirs.len(), records.len());
         print!("{}", w.table);
         println!("\nresults in {}", w.dir.display());
@@ -127,7 +128,12 @@ pub fn run(a: &CampaignArgs) -> CliResult {
         envelope_times: campaign.envelope_times(n_env),
         cases: [range.start, range.end],
     };
-    let w = write_campaign(&manifest, &records, &a.out, !a.no_figures)?;
+    let worst = if a.no_figures {
+        None
+    } else {
+        Some(uam_report::viewer::campaign_view(&campaign, &records)?)
+    };
+    let w = write_campaign_with_view(&manifest, &records, &a.out, !a.no_figures, worst.as_ref())?;
     println!(
         "{} runs ({} cases x {} controllers) in {:.1} s on {} threads\n",
         records.len(),

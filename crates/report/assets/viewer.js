@@ -331,7 +331,7 @@
       payloadDrawn: this.visibleSeries().some(function (s) { return s.payloadDrawn(t); }),
       controllers: this.series.map(function (s) {
         var f = s.sample(t);
-        return { name: s.name, visible: s.visible, payloadDrawn: s.payloadDrawn(t), base: self.point(f, 'base'), ee: self.point(f, 'ee') };
+        return { name: s.name, status: s.status, tEnd: s.tLast, payload: s.payload, visible: s.visible, payloadDrawn: s.payloadDrawn(t), base: self.point(f, 'base'), ee: self.point(f, 'ee') };
       })
     };
   };
@@ -521,7 +521,7 @@
       g.fillRect(10 * px, y + 2 * px, 12 * px, 12 * px);
       g.fillStyle = '#1b1b1b';
       var note = t > s.tLast ? '  (run ended at ' + s.tLast.toFixed(2) + ' s: ' + s.status + ')' : '';
-      if (s.payloadDrawn(t)) note += '  payload ' + s.payload.mass + ' kg';
+      if (s.payloadDrawn(t)) note += '  payload ' + s.payload.mass.toFixed(3) + ' kg';
       g.fillText(s.name + note, 28 * px, y);
       y += 20 * px;
     });
@@ -553,7 +553,7 @@
       var state = t < s.t0 ? 'not started' : t > s.tLast ? 'ended at ' + s.tLast.toFixed(2) + ' s (' + s.status + ')' : 'flying';
       var cells = [s.name, state, mm(Math.sqrt(ex * ex + ey * ey + ez * ez)), [mm(ex), mm(ey), mm(ez)].join(', '), deg(f[c.e_psi]),
         deg(f[c.e_eta1]) + ', ' + deg(f[c.e_eta2]), [1, 2, 3, 4].map(function (k) { return fixed(f[c['thrust' + k]], 2); }).join(', '),
-        s.payloadDrawn(t) ? s.payload.mass + ' kg since ' + s.payload.time.toFixed(2) + ' s' : (s.payload ? 'at ' + s.payload.time.toFixed(2) + ' s' : 'none')];
+        s.payloadDrawn(t) ? s.payload.mass.toFixed(3) + ' kg since ' + s.payload.time.toFixed(2) + ' s' : (s.payload ? 'at ' + s.payload.time.toFixed(2) + ' s' : 'none')];
       var row = self.rows[i];
       while (row.firstChild) row.removeChild(row.firstChild);
       cells.forEach(function (v, j) {

@@ -5,7 +5,8 @@
 //!   campaign.json   name, fingerprint, total runs, which cases this folder holds
 //!   runs.csv        one row per case and controller: sampled values, status, metrics
 //!   envelope.csv    position error norm per case and controller, every envelope period
-//!   summary.md  summary.json  index.html
+//!   summary.md  summary.json  index.html   (the page: with the worst cases in 3-D)
+//!   worst/<controller>.json      the worst case of each controller, for the page's 3-D view
 //!   figures/<metric>.{png,svg}   distributions per controller
 //!   figures/envelope.{png,svg}   median and 5-95 % band of the position error over time
 //! ```
@@ -103,6 +104,19 @@ pub fn write_campaign(
     out: &Path,
     figures: bool,
 ) -> Result<WrittenCampaign, ReportError> {
+    write_campaign_with_view(m, records, out, figures, None)
+}
+
+/// As [`write_campaign`]; with `figures`, also the worst case of each controller in 3-D
+/// on the page and in `worst/` ([`crate::viewer::campaign_view`] runs them again,
+/// [`crate::viewer::merge_worst`] takes them from the shards).
+pub fn write_campaign_with_view(
+    m: &Manifest,
+    records: &[RunRecord],
+    out: &Path,
+    figures: bool,
+    worst: Option<&crate::viewer::WorstCases>,
+) -> Result<WrittenCampaign, ReportError> {
     let dir = out.join(&m.name);
     ensure_dir(&dir)?;
     write_json_atomic(dir.join("campaign.json"), m)?;
@@ -176,6 +190,10 @@ pub fn write_campaign(
             m.values.join(", ")
         ));
         page.table(&headers, &rows);
+        if let Some(w) = worst {
+            w.write(&dir)?;
+            w.add_to_page(&mut page, &m.name);
+        }
         let groups: Vec<EnvelopeGroup> = m
             .controllers
             .iter()

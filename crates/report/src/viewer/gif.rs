@@ -696,7 +696,7 @@ fn overlay(
         }
         if s.payload_drawn(t) {
             if let Some(p) = s.payload {
-                note.push_str(&format!("  payload {} kg", p.mass));
+                note.push_str(&format!("  payload {:.3} kg", p.mass));
             }
         }
         area.draw(&Text::new(format!("{}{note}", s.name), (28, y), font(TEXT)))

@@ -25,8 +25,8 @@
 //! The view keeps a read-only state for tests and scripts: the element `.uam-view` carries
 //! `data-ready` (`true` once drawn), `data-time` (s), `data-payload-drawn`
 //! (`true`/`false`), `data-playing` and `data-draws`; `window.uamViews[i].state()` returns the
-//! time, speed, camera and, per controller, the base and end-effector positions and whether
-//! its payload is drawn.
+//! time, speed, camera and, per controller, its status, end time, payload (time and mass),
+//! the base and end-effector positions and whether its payload is drawn.
 //!
 //! # Data format (`uam-view-1`)
 //! The page holds one `<script type="application/json" class="uam-view-data">` per view,
@@ -64,8 +64,11 @@
 //! the controllers with their folders, so that `uam animate` can draw the same view from the
 //! folder's `trace.csv` files at their full rate.
 
+mod campaign;
 pub mod gif;
 mod trace_csv;
+
+pub use campaign::{campaign_view, merge_worst, worst_cases, WorstCase, WorstCases, WORST_DIR};
 
 pub use trace_csv::read_trace_csv;
 
@@ -384,6 +387,34 @@ impl ViewSeries {
         self.payload.is_some_and(|p| p.mass > 0.0 && t >= p.time)
     }
 
+    /// The series as one element of the page's `controllers` (see the module documentation).
+    pub fn to_json_value(&self) -> serde_json::Value {
+        let (offset, scale, q) = self.quantize();
+        let mut bytes = Vec::with_capacity(q.len() * 2);
+        for v in q {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        let n = self.times.len();
+        let dt = if n >= 2 {
+            self.times[1] - self.times[0]
+        } else {
+            0.0
+        };
+        serde_json::json!({
+            "name": self.name,
+            "color": hex(self.color),
+            "status": self.status,
+            "t0": self.start(),
+            "dt": dt,
+            "t_last": self.end(),
+            "frames": n,
+            "payload": self.payload,
+            "offset": offset,
+            "scale": scale,
+            "data": crate::base64_encode(&bytes),
+        })
+    }
+
     /// Per channel `(offset, scale)` and the quantized values, frame-major (see the module
     /// documentation).
     pub fn quantize(&self) -> (Vec<f64>, Vec<f64>, Vec<i16>) {
@@ -434,6 +465,39 @@ pub struct ViewData {
     pub series: Vec<ViewSeries>,
 }
 
+/// The rows kept of each run for a page: every `k`-th for about [`TARGET_FPS`] frames per
+/// second of flight, `k` raised for all runs alike (by a quarter at a time) until the whole
+/// view fits in [`PAGE_BUDGET_BYTES`].
+fn page_strides(runs: &[ViewRun<'_>]) -> Vec<usize> {
+    let period = |r: &ViewRun<'_>| {
+        let t = &r.trace.t;
+        if t.len() >= 2 && t[1] > t[0] {
+            t[1] - t[0]
+        } else {
+            1.0 / TARGET_FPS
+        }
+    };
+    let budget = PAGE_BUDGET_BYTES
+        .saturating_sub(VIEWER_JS.len() + OVERHEAD_BYTES + SERIES_OVERHEAD_BYTES * runs.len());
+    let mut frame_period = 1.0 / TARGET_FPS;
+    loop {
+        let every: Vec<usize> = runs
+            .iter()
+            .map(|r| ((frame_period / period(r)).round() as usize).max(1))
+            .collect();
+        let bytes: usize = runs
+            .iter()
+            .zip(&every)
+            .map(|(r, &e)| rows(r.trace.len(), e).len() * FRAME_BYTES)
+            .sum();
+        // Each pass lengthens the period by a quarter, so a run of any length ends.
+        if bytes <= budget || every.iter().zip(runs).all(|(&e, r)| e >= r.trace.len()) {
+            return every;
+        }
+        frame_period *= 1.25;
+    }
+}
+
 /// Bytes of one frame's data in the page (base64 of 2 bytes per channel).
 const FRAME_BYTES: usize = N_CHANNELS * 2 * 4 / 3;
 
@@ -446,40 +510,26 @@ const SERIES_OVERHEAD_BYTES: usize = 4_000;
 impl ViewData {
     /// The view of `runs` with every row of their traces (for GIFs).
     pub fn full_rate(title: &str, geometry: ViewGeometry, runs: &[ViewRun<'_>]) -> Self {
-        Self::with_every(title, geometry, runs, &vec![1; runs.len()])
+        Self::with_every(title, geometry, runs, &vec![1; runs.len()], None)
     }
 
     /// The view of `runs` for a page: about [`TARGET_FPS`] frames per second of flight,
     /// fewer if needed so that the whole view (script included) stays within
     /// [`PAGE_BUDGET_BYTES`].
     pub fn for_page(title: &str, geometry: ViewGeometry, runs: &[ViewRun<'_>]) -> Self {
-        let period = |r: &ViewRun<'_>| {
-            let t = &r.trace.t;
-            if t.len() >= 2 && t[1] > t[0] {
-                t[1] - t[0]
-            } else {
-                1.0 / TARGET_FPS
-            }
-        };
-        let budget = PAGE_BUDGET_BYTES
-            .saturating_sub(VIEWER_JS.len() + OVERHEAD_BYTES + SERIES_OVERHEAD_BYTES * runs.len());
-        let mut frame_period = 1.0 / TARGET_FPS;
-        loop {
-            let every: Vec<usize> = runs
-                .iter()
-                .map(|r| ((frame_period / period(r)).round() as usize).max(1))
-                .collect();
-            let bytes: usize = runs
-                .iter()
-                .zip(&every)
-                .map(|(r, &e)| rows(r.trace.len(), e).len() * FRAME_BYTES)
-                .sum();
-            // Each pass lengthens the period by a quarter, so a run of any length ends.
-            if bytes <= budget || every.iter().zip(runs).all(|(&e, r)| e >= r.trace.len()) {
-                return Self::with_every(title, geometry, runs, &every);
-            }
-            frame_period *= 1.25;
-        }
+        Self::with_every(title, geometry, runs, &page_strides(runs), None)
+    }
+
+    /// As [`ViewData::for_page`], each run drawn with its own vehicle's geometry (the cases
+    /// of a campaign vary the links); `geometry` gives the look of the whole view (rotor
+    /// discs, thrust colours, payload ball).
+    pub fn for_page_each(
+        title: &str,
+        geometry: ViewGeometry,
+        runs: &[ViewRun<'_>],
+        geometries: &[ViewGeometry],
+    ) -> Self {
+        Self::with_every(title, geometry, runs, &page_strides(runs), Some(geometries))
     }
 
     fn with_every(
@@ -487,13 +537,16 @@ impl ViewData {
         geometry: ViewGeometry,
         runs: &[ViewRun<'_>],
         every: &[usize],
+        geometries: Option<&[ViewGeometry]>,
     ) -> Self {
         let series = runs
             .iter()
             .zip(every)
-            .map(|(r, &e)| {
+            .enumerate()
+            .map(|(i, (r, &e))| {
                 let rgb = crate::palette_color(r.index);
-                ViewSeries::from_run(&geometry, r, [rgb.0, rgb.1, rgb.2], e)
+                let g = geometries.and_then(|g| g.get(i)).unwrap_or(&geometry);
+                ViewSeries::from_run(g, r, [rgb.0, rgb.1, rgb.2], e)
             })
             .collect();
         Self {
@@ -521,58 +574,49 @@ impl ViewData {
 
     /// The data as the page's JSON (format `uam-view-1`), safe inside a `<script>` element.
     pub fn to_json(&self) -> String {
-        let controllers: Vec<serde_json::Value> = self
-            .series
-            .iter()
-            .map(|s| {
-                let (offset, scale, q) = s.quantize();
-                let mut bytes = Vec::with_capacity(q.len() * 2);
-                for v in q {
-                    bytes.extend_from_slice(&v.to_le_bytes());
-                }
-                let n = s.times.len();
-                let dt = if n >= 2 { s.times[1] - s.times[0] } else { 0.0 };
-                serde_json::json!({
-                    "name": s.name,
-                    "color": hex(s.color),
-                    "status": s.status,
-                    "t0": s.start(),
-                    "dt": dt,
-                    "t_last": s.end(),
-                    "frames": n,
-                    "payload": s.payload,
-                    "offset": offset,
-                    "scale": scale,
-                    "data": crate::base64_encode(&bytes),
-                })
-            })
-            .collect();
-        let v = serde_json::json!({
-            "format": FORMAT,
-            "title": self.title,
-            "channels": CHANNELS.to_vec(),
-            "geometry": self.geometry,
-            "style": self.style,
-            "controllers": controllers,
-        });
-        // Serialising a tree of JSON values cannot fail.
-        let text = serde_json::to_string(&v).unwrap_or_default();
-        text.replace('<', "\\u003c")
+        let controllers: Vec<serde_json::Value> =
+            self.series.iter().map(ViewSeries::to_json_value).collect();
+        page_json(&self.title, &self.geometry, &self.style, controllers)
     }
 
     /// The view's HTML: the element the script fills, its data and the script.
     pub fn html_block(&self) -> String {
-        let mut h = String::with_capacity(64 * 1024);
-        let _ = write!(
-            h,
-            "<style>{VIEWER_CSS}</style>\n<div class=\"uam-view\" data-ready=\"false\">\n\
-             <script type=\"application/json\" class=\"uam-view-data\">{}</script>\n\
-             <noscript><p>The 3-D view needs JavaScript.</p></noscript>\n</div>\n\
-             <script>\n{VIEWER_JS}</script>\n",
-            self.to_json()
-        );
-        h
+        html_block_of(&self.to_json())
     }
+}
+
+/// The page's JSON of a view from its parts (see the module documentation).
+pub fn page_json(
+    title: &str,
+    geometry: &ViewGeometry,
+    style: &ViewStyle,
+    controllers: Vec<serde_json::Value>,
+) -> String {
+    let v = serde_json::json!({
+        "format": FORMAT,
+        "title": title,
+        "channels": CHANNELS.to_vec(),
+        "geometry": geometry,
+        "style": style,
+        "controllers": controllers,
+    });
+    // Serialising a tree of JSON values cannot fail.
+    let text = serde_json::to_string(&v).unwrap_or_default();
+    text.replace('<', "\\u003c")
+}
+
+/// The view's HTML around its JSON (from [`page_json`]): the element the script fills, the
+/// data and the script.
+pub fn html_block_of(json: &str) -> String {
+    let mut h = String::with_capacity(json.len() + VIEWER_JS.len() + 1024);
+    let _ = write!(
+        h,
+        "<style>{VIEWER_CSS}</style>\n<div class=\"uam-view\" data-ready=\"false\">\n\
+         <script type=\"application/json\" class=\"uam-view-data\">{json}</script>\n\
+         <noscript><p>The 3-D view needs JavaScript.</p></noscript>\n</div>\n\
+         <script>\n{VIEWER_JS}</script>\n"
+    );
+    h
 }
 
 /// The view of a scenario's runs for its page (the plant's geometry, mismatch applied).
