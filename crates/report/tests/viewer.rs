@@ -4,13 +4,13 @@
 
 use std::path::Path;
 
+use uam_config::ScenarioFile;
 use uam_model::{Model, Params, Vector8};
 use uam_report::scenario::{trace_header, write_trace_csv};
 use uam_report::viewer::{
     ch, point, read_trace_csv, scenario_view, ViewData, ViewGeometry, ViewRun, CHANNELS,
     N_CHANNELS, PAGE_BUDGET_BYTES, TARGET_FPS, VIEWER_JS,
 };
-use uam_sim::scenario::Scenario;
 use uam_sim::trace::Trace;
 
 fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -298,7 +298,7 @@ fn long_runs_are_thinned_to_stay_within_the_page_budget() {
 fn paper_scenarios_add_at_most_1_mb_to_their_pages_at_about_30_fps() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
     for name in ["paper-free", "paper-payload", "paper-printed"] {
-        let sc = Scenario::load(&dir.join(format!("{name}.toml"))).expect("scenario loads");
+        let sc = ScenarioFile::load(&dir.join(format!("{name}.toml"))).expect("scenario loads");
         let runs = sc.run_all().expect("runs");
         let view = scenario_view(&sc, &runs);
         let bytes = view.html_block().len();

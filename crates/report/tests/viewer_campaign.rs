@@ -2,9 +2,10 @@
 
 use std::path::Path;
 
+use uam_config::CampaignPlan;
 use uam_report::viewer::{campaign_view, worst_cases, PAGE_BUDGET_BYTES};
 use uam_report::HtmlPage;
-use uam_sim::campaign::{Campaign, CaseStatus, RunRecord};
+use uam_sim::campaign::{CaseStatus, RunRecord};
 
 fn record(run: usize, controller: &str, status: CaseStatus, rmse: f64) -> RunRecord {
     RunRecord {
@@ -45,7 +46,7 @@ fn worst_is_diverged_first_then_the_largest_position_rmse() {
 #[test]
 fn smoke_campaign_shows_each_controllers_worst_case_as_run_again() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../campaigns/smoke.toml");
-    let c = Campaign::load(&path).expect("loads");
+    let c = CampaignPlan::load(&path).expect("loads");
     let records = c.run_cases(0..c.file.runs, &|| {});
     let w = campaign_view(&c, &records).expect("runs again to its records");
     let worst = worst_cases(&records, &c.controllers);

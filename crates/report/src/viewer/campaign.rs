@@ -1,7 +1,7 @@
 //! The campaign page's view: the worst case of each controller, run again from its case.
 //!
 //! Campaigns keep no traces. The worst case of each controller ([`worst_cases`]) is run
-//! again from its index ([`Campaign::case`]: the same sampled values and seed, so the same
+//! again from its index ([`CampaignPlan::case`] from the case's own generator: the same sampled values and seed, so the same
 //! run bit for bit; it is checked against its record before it is shown), and its view
 //! series is kept in `worst/<controller>.json` of the campaign's folder:
 //!
@@ -22,7 +22,8 @@
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
-use uam_sim::campaign::{Campaign, CaseStatus, RunRecord};
+use uam_config::CampaignPlan;
+use uam_sim::campaign::{CaseStatus, RunRecord};
 
 use super::{
     html_block_of, page_json, ViewGeometry, ViewRun, ViewSeries, ViewStyle, FORMAT, FRAME_BYTES,
@@ -112,7 +113,7 @@ fn worst_file(dir: &Path, controller: &str) -> PathBuf {
 /// view. An error if a case does not run again to its record (the records are not this
 /// campaign's).
 pub fn campaign_view(
-    campaign: &Campaign,
+    campaign: &CampaignPlan,
     records: &[RunRecord],
 ) -> Result<WorstCases, ReportError> {
     let bad = |message: String| ReportError::InvalidInput {
@@ -130,9 +131,16 @@ pub fn campaign_view(
         .enumerate()
     {
         let Some(r) = worst else { continue };
+        let mut rng = campaign.runner().case_rng(r.run);
         let sc = campaign
-            .case(r.run)
-            .map_err(|e| bad(format!("case {} does not give a scenario: {e}", r.run)))?;
+            .case(r.run, &mut rng)
+            .map_err(|e| {
+                bad(format!(
+                    "case {} does not give a scenario: {}",
+                    r.run, e.reason
+                ))
+            })?
+            .scenario;
         let run = sc
             .run_controller(k)
             .map_err(|e| bad(format!("case {} of {}: {e}", r.run, r.controller)))?;
@@ -149,12 +157,12 @@ pub fn campaign_view(
                 r.run, r.controller, run.result.status, r.status
             )));
         }
-        let geometry = ViewGeometry::from_params(sc.plant_model().params());
+        let geometry = ViewGeometry::from_params(sc.run.plant().params());
         let trace = &run.result.trace;
         let ts = if trace.t.len() >= 2 {
             trace.t[1] - trace.t[0]
         } else {
-            sc.file.timing.control_period
+            sc.control_period()
         };
         let mut every = ((1.0 / (TARGET_FPS * ts)).round() as usize).max(1);
         while every < trace.len() && (trace.len() / every + 2) * FRAME_BYTES > share {

@@ -621,7 +621,7 @@ pub fn html_block_of(json: &str) -> String {
 
 /// The view of a scenario's runs for its page (the plant's geometry, mismatch applied).
 pub fn scenario_view(scenario: &Scenario, runs: &[ControllerRun]) -> ViewData {
-    let plant = scenario.plant_model();
+    let plant = scenario.run.plant();
     let status: Vec<String> = runs.iter().map(|r| r.result.status.to_string()).collect();
     let view_runs: Vec<ViewRun<'_>> = runs
         .iter()
@@ -635,7 +635,7 @@ pub fn scenario_view(scenario: &Scenario, runs: &[ControllerRun]) -> ViewData {
         })
         .collect();
     ViewData::for_page(
-        &scenario.file.name,
+        &scenario.name,
         ViewGeometry::from_params(plant.params()),
         &view_runs,
     )
@@ -645,8 +645,8 @@ pub fn scenario_view(scenario: &Scenario, runs: &[ControllerRun]) -> ViewData {
 pub fn scenario_manifest(scenario: &Scenario, runs: &[ControllerRun]) -> ViewManifest {
     ViewManifest {
         format: FORMAT.to_string(),
-        scenario: scenario.file.name.clone(),
-        geometry: ViewGeometry::from_params(scenario.plant_model().params()),
+        scenario: scenario.name.clone(),
+        geometry: ViewGeometry::from_params(scenario.run.plant().params()),
         controllers: runs
             .iter()
             .map(|r| ManifestController {
