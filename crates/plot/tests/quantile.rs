@@ -41,7 +41,13 @@ fn edge_cases() {
     // Neighbours whose difference overflows.
     let v = [-f64::MAX, f64::MAX];
     assert_eq!(quantile_sorted(&v, 0.5), Some(0.0));
-    assert_eq!(quantile_sorted(&v, 0.75), Some(0.5 * f64::MAX));
+    // 0.25 (-MAX) + 0.75 MAX: exact with a fused multiply-add, one ulp off without (the
+    // default build is portable, without fusing).
+    let q = quantile_sorted(&v, 0.75).expect("a value");
+    assert!(
+        (q - 0.5 * f64::MAX).abs() <= f64::EPSILON * 0.5 * f64::MAX,
+        "{q:e}"
+    );
     // Infinite order statistics give infinite quantiles next to them.
     let v = [f64::NEG_INFINITY, 0.0, 1.0, f64::INFINITY];
     assert_eq!(quantile_sorted(&v, 0.1), Some(f64::NEG_INFINITY));
