@@ -3,8 +3,9 @@
 //!
 //! The default build targets every x86-64 CPU (SSE2). The model's forward dynamics, about
 //! 85 % of a simulation's time, is bound by the floating-point ports; on a CPU with FMA
-//! (Intel Haswell, AMD Zen and later) its fused copy runs a 60 s simulation about 1.3x
-//! faster. Both copies come from the same generic source (`Model::forward_dynamics_with`,
+//! (Intel Haswell, AMD Zen and later) its fused copy evaluates it about 1.3x faster (1.5x
+//! fewer instructions), and a 60 s simulation runs about 1.15x faster (1.4x fewer
+//! instructions; as measured on the development machine). Both copies come from the same generic source (`Model::forward_dynamics_with`,
 //! `Model::forward_dynamics_wrench_with` and `Model::terms_with`, everything below them
 //! `#[inline(always)]`); only the arithmetic differs, by rounding.
 //!
