@@ -3,8 +3,6 @@
 
 mod common;
 
-use std::time::Instant;
-
 use common::{assert_png, assert_svg};
 use uam_plot::{
     render, render_envelope, render_histograms, render_paths_3d, Distribution, EnvelopeGroup,
@@ -345,25 +343,18 @@ fn big_figure() -> Figure {
     Figure::new("8 x 3 x 6000", panels, 2)
 }
 
+/// 8 panels x 3 series x 6000 points draw as a valid PNG, and the SVG holds the decimated
+/// series, not every point (speed itself is measured by benchmarks, not here).
 #[test]
-fn big_figure_renders_fast() {
+fn big_figure_is_decimated_for_drawing() {
     let fig = big_figure();
-    let mut best = f64::INFINITY;
-    let mut drawn = None;
-    for _ in 0..3 {
-        let start = Instant::now();
-        drawn = Some(render(&fig).unwrap());
-        best = best.min(start.elapsed().as_secs_f64());
-    }
-    assert_png(&drawn.unwrap().png, 50_000, fig.pixel_size());
-    eprintln!(
-        "8 x 3 x 6000 points to PNG + SVG in memory: best of 3 {:.1} ms",
-        best * 1e3
+    let drawn = render(&fig).unwrap();
+    assert_png(&drawn.png, 50_000, fig.pixel_size());
+    let raw_points = 8 * 3 * 6000;
+    // An undecimated polyline needs at least two numbers of a few characters per point.
+    assert!(
+        drawn.svg.len() < raw_points * 8,
+        "SVG of {} bytes for {raw_points} points: not decimated",
+        drawn.svg.len()
     );
-    if !cfg!(debug_assertions) {
-        assert!(
-            best < 0.3,
-            "took {best:.3} s, the target is well under 0.3 s"
-        );
-    }
 }
