@@ -1,0 +1,11 @@
+//! Gain design for `uam`: a bounded CMA-ES ([`cmaes`], [`space`], [`minimize`]) and the tuning
+//! of one controller's gains against a scenario or a campaign's cases.
+
+pub mod cmaes;
+pub mod exact;
+pub mod minimize;
+pub mod space;
+
+pub use cmaes::{Cmaes, CmaesState, Settings, Stop};
+pub use minimize::{minimize, Budget, Ended, GenerationStats};
+pub use space::{Bounded, Scale};
