@@ -8,6 +8,7 @@ mod campaign_cmd;
 mod gains_cmd;
 mod replay_cmd;
 mod run_cmd;
+mod tune_cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -23,7 +24,8 @@ use std::process::ExitCode;
                   uam run scenarios/paper-payload.toml --out results\n  \
                   uam campaign campaigns/paper-robustness.toml --shard 1/4\n  \
                   uam gains check --sigma 0.5 --k-m 1\n  \
-                  uam animate out/paper-payload --controller ANTSTW --from 48 --to 56 --speed 1\n\n\
+                  uam animate out/paper-payload --controller ANTSTW --from 48 --to 56 --speed 1\n  \
+                  uam tune tuning/paper-payload-antstw.toml --threads 2\n\n\
                   Exit codes: 0 success, 1 a run failed, 2 bad input."
 )]
 struct Cli {
@@ -44,6 +46,8 @@ enum Command {
     Replay(replay_cmd::ReplayArgs),
     /// A GIF of a result folder's flight: the 3-D view of its page, frame by frame.
     Animate(animate_cmd::AnimateArgs),
+    /// Tune a controller's gains by CMA-ES against a scenario or a campaign's cases.
+    Tune(tune_cmd::TuneArgs),
 }
 
 /// How a command ended, mapped to the process's exit code.
@@ -70,6 +74,7 @@ fn main() -> ExitCode {
         Some(Command::Gains(a)) => gains_cmd::run(&a),
         Some(Command::Campaign(a)) => campaign_cmd::run(&a),
         Some(Command::Animate(a)) => animate_cmd::run(&a),
+        Some(Command::Tune(a)) => tune_cmd::run(&a),
     };
     match result {
         Ok(Outcome::Success) => ExitCode::from(0),

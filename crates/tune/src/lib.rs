@@ -9,3 +9,9 @@ pub mod space;
 pub use cmaes::{Cmaes, CmaesState, Settings, Stop};
 pub use minimize::{minimize, Budget, Ended, GenerationStats};
 pub use space::{Bounded, Scale};
+pub mod file;
+pub mod metric;
+pub mod score;
+pub mod tuning;
+
+pub use tuning::{Checkpoint, Comparison, Outcome, Tuning};

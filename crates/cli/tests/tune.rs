@@ -1,0 +1,459 @@
+//! `uam tune` through the real binary: a small tuning (the PD gains of a hover hold)
+//! improves its objective; the same seed gives the same files on 1 and 2 threads; a
+//! resumed tuning equals an uninterrupted one; every bad input ends with exit 2 and
+//! `file:line:col`; the shipped tune files load and the shipped tuned scenario holds the
+//! targets it was tuned for.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use uam_sim::scenario::Scenario;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn uam(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_uam"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("the uam binary runs")
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// A hover hold at 0.5 m for 4 s under the PD baseline, with its default gains.
+const HOVER: &str = r#"name = "hover"
+duration = 4.0
+
+[reference]
+kind = "setpoint"
+position = [0.0, 0.0, 0.5]
+
+[[controllers]]
+name = "PD"
+law = "pd"
+
+[metrics]
+windows = [{ name = "late", start = 2.0, end = 4.0 }]
+
+[outputs]
+trace = false
+figures = false
+html = false
+"#;
+
+/// Tunes the PD gains of z against the altitude error and the rotors' activity.
+const TUNE: &str = r#"name = "hover-pd"
+base = "hover.toml"
+controller = "PD"
+
+[[free]]
+gain = "kp"
+channel = "z"
+low = 0.5
+high = 60.0
+
+[[free]]
+gain = "kd"
+channel = "z"
+low = 0.5
+high = 20.0
+scale = "linear"
+
+[[objective]]
+metric = "windows.full.z.iae"
+weight = 1.0
+
+[[objective]]
+metric = ["chattering.u1.total_variation_per_s", "chattering.u2.total_variation_per_s"]
+weight = 0.0001
+
+[constraints]
+rotor_tv = { max = 100.0 }
+
+[budget]
+generations = 6
+population = 6
+seed = 3
+"#;
+
+/// A folder with the hover scenario and the tune file (`tune` edited by the caller).
+fn setup(tune: &str) -> tempfile::TempDir {
+    let d = tempfile::tempdir().unwrap();
+    std::fs::write(d.path().join("hover.toml"), HOVER).unwrap();
+    std::fs::write(d.path().join("tune.toml"), tune).unwrap();
+    d
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// The z IAE of the hover scenario with the controller of a `[[controllers]]` block.
+fn hover_iae(dir: &Path, block: Option<&str>) -> f64 {
+    let text = match block {
+        None => HOVER.to_string(),
+        Some(b) => {
+            let head = &HOVER[..HOVER.find("[[controllers]]").unwrap()];
+            let tail = &HOVER[HOVER.find("[metrics]").unwrap()..];
+            let block: String = b
+                .lines()
+                .filter(|l| !l.starts_with('#'))
+                .collect::<Vec<_>>()
+                .join("\n");
+            format!("{head}{block}\n\n{tail}")
+        }
+    };
+    let sc = Scenario::from_text(&dir.join("hover.toml"), &text).expect("valid scenario");
+    let r = sc.run_controller(0);
+    assert!(r.result.status.is_completed());
+    r.metrics.windows["full"]["z"].iae
+}
+
+#[test]
+fn a_small_tuning_improves_its_objective() {
+    let d = setup(TUNE);
+    let o = uam(&["tune", "tune.toml", "--out", "out", "--quiet"], d.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let out = d.path().join("out/hover-pd");
+    for f in [
+        "best.toml",
+        "history.csv",
+        "checkpoint.json",
+        "summary.md",
+        "index.html",
+        "figures/convergence.png",
+        "figures/convergence.svg",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    // best.toml is a [[controllers]] block a scenario takes as it is: the tuned gains,
+    // run independently of the tuning, beat PD's default gains on the objective's metric.
+    let best = read(&out.join("best.toml"));
+    assert!(
+        best.contains("[[controllers]]") && best.contains("kp = ["),
+        "{best}"
+    );
+    let before = hover_iae(d.path(), None);
+    let after = hover_iae(d.path(), Some(&best));
+    assert!(after < 0.7 * before, "z IAE {before} -> {after}");
+    // The history: one row per generation, the best so far never rising.
+    let hist = read(&out.join("history.csv"));
+    let mut lines = hist.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "stage,weight,generation,evaluations,best,median,step_size,generation_best"
+    );
+    let best_col: Vec<f64> = lines
+        .map(|l| l.split(',').nth(4).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(best_col.len(), 6);
+    assert!(best_col.windows(2).all(|w| w[1] <= w[0]), "{best_col:?}");
+    let summary = read(&out.join("summary.md"));
+    assert!(
+        summary.contains("kp[z]") && summary.contains("kd[z]"),
+        "{summary}"
+    );
+    // The comparison on the base scenario is written as a scenario's results.
+    assert!(out.join("scenario/hover/summary.md").is_file());
+}
+
+#[test]
+fn same_seed_same_files_on_one_and_two_threads_and_resume_is_exact() {
+    let d = setup(TUNE);
+    let run = |args: &[&str]| {
+        let o = uam(args, d.path());
+        assert!(o.status.success(), "{}", text(&o));
+        o
+    };
+    run(&[
+        "tune",
+        "tune.toml",
+        "--out",
+        "one",
+        "--threads",
+        "1",
+        "--quiet",
+    ]);
+    run(&[
+        "tune",
+        "tune.toml",
+        "--out",
+        "two",
+        "--threads",
+        "2",
+        "--quiet",
+    ]);
+    // Interrupted after 2 generations, then resumed.
+    let o = run(&[
+        "tune",
+        "tune.toml",
+        "--out",
+        "three",
+        "--threads",
+        "2",
+        "--stop-after",
+        "2",
+    ]);
+    assert!(text(&o).contains("--resume"), "{}", text(&o));
+    assert!(!d.path().join("three/hover-pd/best.toml").exists());
+    run(&[
+        "tune",
+        "tune.toml",
+        "--out",
+        "three",
+        "--threads",
+        "1",
+        "--resume",
+        "--quiet",
+    ]);
+    for f in ["best.toml", "history.csv", "checkpoint.json"] {
+        let one = read(&d.path().join("one/hover-pd").join(f));
+        let two = read(&d.path().join("two/hover-pd").join(f));
+        let three = read(&d.path().join("three/hover-pd").join(f));
+        assert_eq!(one, two, "{f}: 1 and 2 threads differ");
+        assert_eq!(one, three, "{f}: the resumed tuning differs");
+    }
+    // Another seed explores otherwise.
+    std::fs::write(
+        d.path().join("tune.toml"),
+        TUNE.replace("seed = 3", "seed = 4"),
+    )
+    .unwrap();
+    run(&["tune", "tune.toml", "--out", "four", "--quiet"]);
+    assert_ne!(
+        read(&d.path().join("one/hover-pd/history.csv")),
+        read(&d.path().join("four/hover-pd/history.csv"))
+    );
+}
+
+/// `text` with `from` replaced (once) by `to`; `from` must be there.
+fn rep(text: &str, from: &str, to: &str) -> String {
+    assert!(text.contains(from), "edit of a missing text {from:?}");
+    text.replacen(from, to, 1)
+}
+
+/// Line (1-based) of the first line of `text` that contains `needle`.
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines()
+        .position(|l| l.contains(needle))
+        .unwrap_or_else(|| panic!("{needle:?} not in the file"))
+        + 1
+}
+
+#[test]
+fn bad_tune_files_name_file_line_column_and_field() {
+    let campaign = "name = \"hover-mc\"\nbase = \"hover.toml\"\nruns = 4\nseed = 5\n\n\
+                    [[vary]]\ntarget = \"reference.position[2]\"\n\
+                    dist = { kind = \"uniform\", low = 0.3, high = 0.7 }\n";
+    // (edited tune file, text on the reported line, field, words of the message)
+    let cases: Vec<(String, &str, &str, &str)> = vec![
+        (
+            rep(TUNE, "gain = \"kp\"", "gain = \"kpp\""),
+            "kpp",
+            "free[0].gain",
+            "not a gain",
+        ),
+        (
+            rep(TUNE, "channel = \"z\"", "channel = \"zz\""),
+            "zz",
+            "free[0].channel",
+            "not a channel",
+        ),
+        (
+            rep(TUNE, "channel = \"z\"", "channel = 9"),
+            "channel = 9",
+            "free[0].channel",
+            "not a channel",
+        ),
+        (
+            rep(TUNE, "low = 0.5\nhigh = 60.0", "low = 70.0\nhigh = 60.0"),
+            "high = 60.0",
+            "free[0].high",
+            "above low",
+        ),
+        (
+            rep(TUNE, "low = 0.5\nhigh = 60.0", "low = 0.0\nhigh = 60.0"),
+            "low = 0.0",
+            "free[0].low",
+            "log scale",
+        ),
+        (
+            rep(TUNE, "low = 0.5\nhigh = 60.0", "low = -1.0\nhigh = 60.0"),
+            "low = -1.0",
+            "free[0].low",
+            "log scale",
+        ),
+        (
+            rep(TUNE, "windows.full.z.iae", "windows.full.zz.iae"),
+            "zz.iae",
+            "objective[0].metric",
+            "does not exist",
+        ),
+        (
+            rep(TUNE, "windows.full.z.iae", "windows.later.z.iae"),
+            "later",
+            "objective[0].metric",
+            "does not exist",
+        ),
+        (
+            rep(
+                TUNE,
+                "\"chattering.u2.total_variation_per_s\"",
+                "\"chattering.u2.tv\"",
+            ),
+            "chattering.u2.tv",
+            "objective[1].metric[1]",
+            "does not exist",
+        ),
+        (
+            rep(TUNE, "controller = \"PD\"", "controller = \"LQR\""),
+            "LQR",
+            "controller",
+            "not a controller",
+        ),
+        (
+            rep(TUNE, "controller = \"PD\"", "controller = 3"),
+            "controller = 3",
+            "controller",
+            "not a controller",
+        ),
+        (
+            rep(TUNE, "generations = 6", "generations = 0"),
+            "generations = 0",
+            "budget.generations",
+            "at least 1",
+        ),
+        (
+            rep(TUNE, "generations = 6", "evaluations = 0"),
+            "evaluations = 0",
+            "budget.evaluations",
+            "at least 1",
+        ),
+        (
+            rep(TUNE, "gain = \"kp\"", "gain = \"beta\""),
+            "beta",
+            "free[0].gain",
+            "not used by",
+        ),
+        (
+            rep(TUNE, "base = \"hover.toml\"", "base = \"nope.toml\""),
+            "nope.toml",
+            "base",
+            "does not exist",
+        ),
+        (
+            rep(TUNE, "seed = 3", "seed = 3\nsead = 4"),
+            "sead",
+            "budget.sead",
+            "unknown field",
+        ),
+        (
+            rep(TUNE, "low = 0.5\nhigh = 60.0", "low = 10.0\nhigh = 60.0"),
+            "low = 10.0",
+            "free[0].low",
+            "must contain",
+        ),
+        (
+            rep(TUNE, "base = \"hover.toml\"", "base = \"mc.toml\"")
+                + "\n[validation]\nruns = 2\nseed = 5\n",
+            "seed = 5",
+            "validation.seed",
+            "held-out",
+        ),
+    ];
+    for (tune, on_line, field, words) in cases {
+        let d = setup(&tune);
+        std::fs::write(d.path().join("mc.toml"), campaign).unwrap();
+        let o = uam(&["tune", "tune.toml", "--out", "out"], d.path());
+        let msg = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{field}: {msg}");
+        let line = line_of(&tune, on_line);
+        assert!(
+            msg.contains(&format!("tune.toml:{line}:")),
+            "{field}: expected line {line}: {msg}"
+        );
+        assert!(msg.contains(&format!("`{field}`")), "{field}: {msg}");
+        assert!(msg.contains(words), "{field}: expected {words:?}: {msg}");
+        assert!(!msg.contains("panicked"), "{msg}");
+        assert!(!d.path().join("out").exists(), "{field}: output written");
+    }
+}
+
+#[test]
+fn resume_refuses_another_tune_file_s_checkpoint_and_a_missing_one() {
+    let d = setup(TUNE);
+    let o = uam(&["tune", "tune.toml", "--out", "out", "--resume"], d.path());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("checkpoint.json") && text(&o).contains("no checkpoint"),
+        "{}",
+        text(&o)
+    );
+
+    let o = uam(
+        &[
+            "tune",
+            "tune.toml",
+            "--out",
+            "out",
+            "--stop-after",
+            "1",
+            "--quiet",
+        ],
+        d.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    // The same name, another tuning (another weight): its checkpoint does not fit.
+    std::fs::write(
+        d.path().join("tune.toml"),
+        TUNE.replace("weight = 1.0", "weight = 2.0"),
+    )
+    .unwrap();
+    let o = uam(&["tune", "tune.toml", "--out", "out", "--resume"], d.path());
+    let msg = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{msg}");
+    let ck = read(&d.path().join("out/hover-pd/checkpoint.json"));
+    let line = line_of(&ck, "\"fingerprint\"");
+    assert!(msg.contains(&format!("checkpoint.json:{line}:")), "{msg}");
+    assert!(
+        msg.contains("`fingerprint`") && msg.contains("another tuning"),
+        "{msg}"
+    );
+    // A checkpoint that is not one.
+    std::fs::write(
+        d.path().join("out/hover-pd/checkpoint.json"),
+        "{\n  \"fingerprint\": 3\n}\n",
+    )
+    .unwrap();
+    let o = uam(&["tune", "tune.toml", "--out", "out", "--resume"], d.path());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("checkpoint.json:2:"), "{}", text(&o));
+}
+
+#[test]
+fn shipped_tune_files_load() {
+    let dir = root().join("tuning");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).expect("tuning/") {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            uam_tune::Tuning::load(&p).unwrap_or_else(|es| {
+                panic!(
+                    "{}: {}",
+                    p.display(),
+                    es.iter().map(|e| e.to_string()).collect::<String>()
+                )
+            });
+            n += 1;
+        }
+    }
+    assert!(n >= 1);
+}

@@ -1,0 +1,1254 @@
+//! A loaded tuning: the cases, the free values, the scoring, and the run of the optimizer
+//! over them with checkpoints.
+
+use crate::cmaes::{Cmaes, CmaesState, Settings};
+use crate::file::{
+    gain_info, Aggregate, Cap, Combine, ControllerRef, GainShape, MetricRef, OneOrMany, TuneFile,
+};
+use crate::metric;
+use crate::minimize::{minimize, Budget, Ended, GenerationStats};
+use crate::score::{aggregate, cap_penalty, combine, divergence_penalty, CaseOutcome, Measurement};
+use crate::space::Bounded;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use uam_control::config::{DEFAULT_PD_KD, DEFAULT_PD_KP, DEFAULT_TSM_K};
+use uam_control::{ControllerConfig, PerChannel};
+use uam_model::{idx, FieldError, Vector8};
+use uam_sim::campaign::{fnv1a, Campaign, RunRecord};
+use uam_sim::config::{parse_toml, read_text, ConfigError, Problem, SourceMap};
+use uam_sim::scenario::{ControllerRun, Scenario};
+
+/// One free value, resolved against the base controller.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FreeValue {
+    /// The setting's name (`beta`, ...).
+    pub gain: String,
+    /// The channels it sets (empty for a controller-wide setting).
+    pub channels: Vec<usize>,
+    /// Bounds and scale.
+    pub bounds: Bounded,
+    /// Starting value.
+    pub start: f64,
+    /// An odd integer (`p`, `q`): values are rounded to the nearest odd integer.
+    pub integer: bool,
+}
+
+impl FreeValue {
+    /// `beta[eta2]`, `alpha[x,y]`, `filter_omega_n`.
+    pub fn label(&self) -> String {
+        if self.channels.is_empty() {
+            self.gain.clone()
+        } else {
+            let ch: Vec<&str> = self.channels.iter().map(|c| idx::NAMES[*c]).collect();
+            format!("{}[{}]", self.gain, ch.join(","))
+        }
+    }
+
+    /// The value at optimizer coordinate `u` (rounded to an odd integer for `p`, `q`).
+    pub fn value(&self, u: f64) -> f64 {
+        let v = self.bounds.value(u);
+        if self.integer {
+            odd(v)
+        } else {
+            v
+        }
+    }
+}
+
+/// The nearest odd integer at least 1.
+fn odd(v: f64) -> f64 {
+    (2.0 * ((v - 1.0) / 2.0).round() + 1.0).max(1.0)
+}
+
+/// `v` to 4 significant digits (what `best.toml` writes).
+pub fn round4(v: f64) -> f64 {
+    if v == 0.0 || !v.is_finite() {
+        return v;
+    }
+    let e = v.abs().log10().floor() as i32;
+    let scale = 10f64.powi(3 - e);
+    let r = (v * scale).round() / scale;
+    // Print-and-parse gives the shortest decimal that is this number.
+    format!("{r:.*}", (3 - e).max(0) as usize)
+        .parse()
+        .unwrap_or(r)
+}
+
+/// Names of a base's controllers.
+fn controllers_names(b: &Base) -> Vec<String> {
+    match b {
+        Base::Scenario(s) => s.file.controllers.iter().map(|c| c.name.clone()).collect(),
+        Base::Campaign(c) => c.controllers.clone(),
+    }
+}
+
+/// What the tuning runs against.
+#[derive(Debug, Clone)]
+pub enum Base {
+    /// A scenario: its one run is the case.
+    Scenario(Box<Scenario>),
+    /// A campaign: its first cases.
+    Campaign(Box<Campaign>),
+}
+
+/// A tune file loaded and checked, with its cases.
+#[derive(Debug, Clone)]
+pub struct Tuning {
+    /// The file's values.
+    pub file: TuneFile,
+    /// Where it was read from.
+    pub path: PathBuf,
+    /// Hash of the tune file's, the base's and the validation campaign's texts: a
+    /// checkpoint must carry the same.
+    pub fingerprint: String,
+    /// The bases, as written.
+    pub bases: Vec<Base>,
+    /// The cases the candidates are scored on (with the tuning's integrator).
+    pub cases: Vec<Scenario>,
+    /// The base of each case.
+    pub case_base: Vec<usize>,
+    /// Index of the tuned controller in each base's `[[controllers]]` (the first base's
+    /// is tuned; in the others the controller of the same name is replaced by it).
+    pub controllers: Vec<usize>,
+    /// The tuned controller as the base has it (the starting gains).
+    pub start_config: ControllerConfig,
+    /// The free values, in the file's order.
+    pub free: Vec<FreeValue>,
+    /// Every metric path the scoring reads, without repeats.
+    pub metric_paths: Vec<String>,
+    /// The validation campaign (seed and runs of `[validation]`), if any.
+    pub validation: Option<Campaign>,
+}
+
+/// The score of one candidate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Score {
+    /// Objective plus penalties (what the optimizer minimizes).
+    pub total: f64,
+    /// Each objective term's aggregated value (unweighted).
+    pub terms: Vec<f64>,
+    /// Each `[[constraints.limit]]`'s aggregated value.
+    pub limits: Vec<f64>,
+    /// Rotor total variation (sum over the rotors, N/s), aggregated as its cap says (`max`
+    /// when there is no cap).
+    pub rotor_tv: f64,
+    /// Time at the actuator limits (s), aggregated likewise.
+    pub time_at_limit: f64,
+    /// The penalties that apply, by name, and their values.
+    pub penalties: Vec<(String, f64)>,
+    /// Cases that diverged.
+    pub diverged: usize,
+    /// Cases.
+    pub cases: usize,
+    /// Why the candidate did not run, if it did not.
+    pub invalid: Option<String>,
+}
+
+/// How a stage scores: the objective's weights and the constraints left out.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scoring {
+    /// Weight of each objective term.
+    pub weights: Vec<f64>,
+    /// Constraints left out (`rotor_tv`, `time_at_limit`, `admissibility`).
+    pub without: Vec<String>,
+}
+
+/// One row of the optimizer's history.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HistoryRow {
+    /// Stage (0: the tuning; 1.. the trade-off's weights).
+    pub stage: usize,
+    /// Generation (1-based).
+    pub generation: u64,
+    /// Evaluations so far in the stage.
+    pub evaluations: u64,
+    /// Best value of the generation.
+    #[serde(with = "crate::exact::real")]
+    pub best: f64,
+    /// Median value of the generation.
+    #[serde(with = "crate::exact::real")]
+    pub median: f64,
+    /// Best value so far in the stage.
+    #[serde(with = "crate::exact::real")]
+    pub best_so_far: f64,
+    /// Step size after the generation.
+    #[serde(with = "crate::exact::real")]
+    pub sigma: f64,
+}
+
+/// The result of one stage.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StageResult {
+    /// Stage (0: the tuning).
+    pub stage: usize,
+    /// The weight of the trade-off's term (none for stage 0).
+    pub weight: Option<f64>,
+    /// The best values of the free values, in order.
+    #[serde(with = "crate::exact::reals")]
+    pub best: Vec<f64>,
+    /// Their score.
+    #[serde(with = "crate::exact::real")]
+    pub best_f: f64,
+    /// Generations run.
+    pub generations: u64,
+    /// Evaluations run.
+    pub evaluations: u64,
+    /// Why it ended: `budget`, `converged`, `degenerate`.
+    pub ended: String,
+}
+
+/// Everything needed to continue a tuning where it stopped (written after every
+/// generation).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Checkpoint {
+    /// The tuning's fingerprint ([`Tuning::fingerprint`]).
+    pub fingerprint: String,
+    /// The stage running.
+    pub stage: usize,
+    /// The optimizer of that stage.
+    pub optimizer: CmaesState,
+    /// Finished stages.
+    pub finished: Vec<StageResult>,
+    /// Every generation so far, all stages.
+    pub history: Vec<HistoryRow>,
+}
+
+/// What the callback of [`Tuning::run`] sees after each generation.
+#[derive(Debug, Clone)]
+pub struct Progress<'a> {
+    /// The stage running (0: the tuning).
+    pub stage: usize,
+    /// Number of stages.
+    pub stages: usize,
+    /// The generation's figures.
+    pub stats: &'a GenerationStats,
+    /// The stage's budget.
+    pub budget: Budget,
+    /// Population size.
+    pub lambda: usize,
+}
+
+/// The result of a whole tuning.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The stages' results (0: the tuning, then the trade-off's weights).
+    pub stages: Vec<StageResult>,
+    /// Every generation.
+    pub history: Vec<HistoryRow>,
+}
+
+/// The before/after comparison of the starting and the tuned gains.
+#[derive(Debug, Clone)]
+pub struct Comparison {
+    /// On each scenario base at its own integrator: the base's gains' run, then the tuned
+    /// gains'.
+    pub scenarios: Vec<(Scenario, Vec<ControllerRun>)>,
+    /// On the validation cases (or, for a campaign base without `[validation]`, its tuning
+    /// cases): the campaign run with the two controllers, and its records.
+    pub campaign: Option<(Campaign, Vec<RunRecord>)>,
+    /// Whether the campaign's cases are held out (another seed than the tuning's).
+    pub held_out: bool,
+}
+
+fn fe(field: impl Into<String>, value: impl Into<String>, rule: impl Into<String>) -> FieldError {
+    FieldError {
+        field: field.into(),
+        value: value.into(),
+        rule: rule.into(),
+    }
+}
+
+fn resolve_path(dir: &Path, p: &Path) -> PathBuf {
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        dir.join(p)
+    }
+}
+
+/// The current 8 values of a per-channel setting, or the one value of a scalar one.
+fn current(cfg: &ControllerConfig, gain: &str) -> Vec<f64> {
+    let g = cfg.gain_set();
+    let v8 = |v: Vector8| v.as_slice().to_vec();
+    let or = |o: &Option<PerChannel<f64>>, d: Vec<f64>| {
+        o.as_ref()
+            .and_then(|p| p.values())
+            .map(|a| a.to_vec())
+            .unwrap_or(d)
+    };
+    match gain {
+        "w" => v8(g.w),
+        "p" => g.p.iter().map(|x| *x as f64).collect(),
+        "q" => g.q.iter().map(|x| *x as f64).collect(),
+        "alpha" => v8(g.alpha),
+        "beta" => v8(g.beta),
+        "delta1" => v8(g.delta1),
+        "delta2" => v8(g.delta2),
+        "omega1" => v8(g.omega1),
+        "omega2" => v8(g.omega2),
+        "mu" => v8(cfg.band()),
+        "beta_floor" => or(&cfg.beta_floor, v8(g.beta)),
+        "alpha_floor" => or(&cfg.alpha_floor, v8(g.alpha)),
+        "kp" => or(&cfg.kp, DEFAULT_PD_KP.to_vec()),
+        "kd" => or(&cfg.kd, DEFAULT_PD_KD.to_vec()),
+        "k" => or(&cfg.k, DEFAULT_TSM_K.to_vec()),
+        "filter_omega_n" => vec![cfg.filter_omega_n],
+        "tilt_limit" => vec![cfg.tilt_limit],
+        _ => Vec::new(),
+    }
+}
+
+/// Writes a setting's values into the configuration.
+fn set(cfg: &mut ControllerConfig, gain: &str, v: Vec<f64>) {
+    let each = |v: Vec<f64>| Some(PerChannel::Each(v));
+    let ints = |v: &[f64]| Some(PerChannel::Each(v.iter().map(|x| *x as i64).collect()));
+    match gain {
+        "w" => cfg.w = each(v),
+        "p" => cfg.p = ints(&v),
+        "q" => cfg.q = ints(&v),
+        "alpha" => cfg.alpha = each(v),
+        "beta" => cfg.beta = each(v),
+        "delta1" => cfg.delta1 = each(v),
+        "delta2" => cfg.delta2 = each(v),
+        "omega1" => cfg.omega1 = each(v),
+        "omega2" => cfg.omega2 = each(v),
+        "mu" => cfg.mu = each(v),
+        "beta_floor" => cfg.beta_floor = each(v),
+        "alpha_floor" => cfg.alpha_floor = each(v),
+        "kp" => cfg.kp = each(v),
+        "kd" => cfg.kd = each(v),
+        "k" => cfg.k = each(v),
+        "filter_omega_n" => cfg.filter_omega_n = v[0],
+        "tilt_limit" => cfg.tilt_limit = v[0],
+        _ => {}
+    }
+}
+
+const ROTOR_TV_PATHS: [&str; 4] = [
+    "chattering.u1.total_variation_per_s",
+    "chattering.u2.total_variation_per_s",
+    "chattering.u3.total_variation_per_s",
+    "chattering.u4.total_variation_per_s",
+];
+const TIME_AT_LIMIT_PATH: &str = "time_at_limit";
+
+fn base_error(path: &Path, text: &str, field: &str, message: String) -> Vec<ConfigError> {
+    let (line, column) = SourceMap::new(text).locate(field);
+    vec![ConfigError {
+        file: path.to_path_buf(),
+        problems: vec![Problem {
+            line,
+            column,
+            field: field.into(),
+            message,
+        }],
+    }]
+}
+
+impl Tuning {
+    /// Reads and checks a tune file, its base and its validation campaign: every problem
+    /// with its file, line, column, field, value and rule.
+    pub fn load(path: &Path) -> Result<Tuning, Vec<ConfigError>> {
+        let text = read_text(path).map_err(|e| vec![e])?;
+        let file: TuneFile = parse_toml(path, &text, TuneFile::validate).map_err(|e| vec![e])?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let map = SourceMap::new(&text);
+        let located = |errs: Vec<FieldError>| ConfigError {
+            file: path.to_path_buf(),
+            problems: map.problems(&errs),
+        };
+
+        // The bases: a campaign has `runs`, a scenario does not.
+        let mut bases = Vec::new();
+        let mut fingerprint_text = String::new();
+        let base_list = file.base.list();
+        for (bi, bp) in base_list.iter().enumerate() {
+            let field = file.base.path("base", bi);
+            let base_path = resolve_path(dir, bp);
+            let base_text = read_text(&base_path).map_err(|e| {
+                base_error(
+                    path,
+                    &text,
+                    &field,
+                    format!("{}: {}", base_path.display(), e.problems[0].message),
+                )
+            })?;
+            let is_campaign = toml::from_str::<toml::Table>(&base_text)
+                .map(|t| t.contains_key("runs"))
+                .unwrap_or(false);
+            if is_campaign {
+                let c = Campaign::load(&base_path)?;
+                fingerprint_text.push_str(&c.fingerprint);
+                bases.push(Base::Campaign(Box::new(c)));
+            } else {
+                let s = Scenario::from_text(&base_path, &base_text)?;
+                fingerprint_text.push_str(&base_text);
+                bases.push(Base::Scenario(Box::new(s)));
+            }
+            fingerprint_text.push('\u{0}');
+        }
+
+        let mut errs = Vec::new();
+        // The controller, in every base.
+        let mut controllers = Vec::new();
+        for (bi, base) in bases.iter().enumerate() {
+            let names: Vec<String> = match base {
+                Base::Scenario(s) => s.file.controllers.iter().map(|c| c.name.clone()).collect(),
+                Base::Campaign(c) => c.controllers.clone(),
+            };
+            let found = match &file.controller {
+                ControllerRef::Index(i) if bi == 0 => (*i < names.len()).then_some(*i),
+                ControllerRef::Index(i) => {
+                    // Another base: the controller of the first base's name.
+                    let first = &controllers_names(&bases[0])[*i];
+                    names.iter().position(|m| m == first)
+                }
+                ControllerRef::Name(n) => names.iter().position(|m| m == n),
+            };
+            match found {
+                Some(k) => controllers.push(k),
+                None => {
+                    let shown = match &file.controller {
+                        ControllerRef::Index(i) => i.to_string(),
+                        ControllerRef::Name(n) => format!("{n:?}"),
+                    };
+                    errs.push(fe(
+                        "controller",
+                        shown,
+                        format!(
+                            "is not a controller of {}; it has {} (by name, or index 0 to {})",
+                            file.base.list()[bi].display(),
+                            names
+                                .iter()
+                                .map(|n| format!("{n:?}"))
+                                .collect::<Vec<_>>()
+                                .join(", "),
+                            names.len().saturating_sub(1)
+                        ),
+                    ));
+                    return Err(vec![located(errs)]);
+                }
+            }
+        }
+
+        // The cases.
+        let mut cases = Vec::new();
+        let mut case_base = Vec::new();
+        let mut any_campaign = false;
+        for (bi, base) in bases.iter().enumerate() {
+            match base {
+                Base::Scenario(s) => {
+                    cases.push((**s).clone());
+                    case_base.push(bi);
+                }
+                Base::Campaign(c) => {
+                    any_campaign = true;
+                    let n = file.cases.unwrap_or(c.file.runs);
+                    if n > c.file.runs {
+                        errs.push(fe(
+                            "cases",
+                            n.to_string(),
+                            format!(
+                                "{} has only {} cases",
+                                file.base.list()[bi].display(),
+                                c.file.runs
+                            ),
+                        ));
+                        continue;
+                    }
+                    let mut why = None;
+                    let before = cases.len();
+                    for i in 0..n {
+                        match c.case(i) {
+                            Ok(s) => {
+                                cases.push(s);
+                                case_base.push(bi);
+                            }
+                            Err(e) => why = Some(e),
+                        }
+                    }
+                    if cases.len() == before {
+                        errs.push(fe(
+                            file.base.path("base", bi),
+                            format!("{:?}", file.base.list()[bi]),
+                            format!(
+                                "no case of the campaign is a valid scenario ({})",
+                                why.unwrap_or_default()
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        if file.cases.is_some() && !any_campaign {
+            errs.push(fe(
+                "cases",
+                file.cases.unwrap_or(0).to_string(),
+                "is for a campaign base; a scenario base has one case",
+            ));
+        }
+        if cases.is_empty() {
+            return Err(vec![located(errs)]);
+        }
+        let start_config = cases[0].file.controllers[controllers[case_base[0]]].clone();
+        let law = start_config.law.as_str();
+
+        // The free values.
+        let mut free = Vec::new();
+        for (i, f) in file.free.iter().enumerate() {
+            let Some((shape, laws, integer)) = gain_info(&f.gain) else {
+                continue; // reported by validate
+            };
+            if !laws.contains(&law) {
+                errs.push(fe(
+                    format!("free[{i}].gain"),
+                    format!("{:?}", f.gain),
+                    format!(
+                        "is not used by the controller {:?} (law = \"{law}\"); it is a gain of {}",
+                        start_config.name,
+                        laws.join(", ")
+                    ),
+                ));
+                continue;
+            }
+            if f.gain.ends_with("_floor")
+                && start_config.adaptation != Some(uam_control::AdaptationKind::Shtessel)
+            {
+                errs.push(fe(
+                    format!("free[{i}].gain"),
+                    format!("{:?}", f.gain),
+                    "is only used with adaptation = \"shtessel\"",
+                ));
+                continue;
+            }
+            let channels: Vec<usize> = match shape {
+                GainShape::Scalar => Vec::new(),
+                GainShape::PerChannel => f
+                    .channel
+                    .as_ref()
+                    .map(|c| c.list().iter().filter_map(|c| c.resolve()).collect())
+                    .unwrap_or_default(),
+            };
+            let cur = current(&start_config, &f.gain);
+            let start = f
+                .start
+                .unwrap_or_else(|| cur[channels.first().copied().unwrap_or(0)]);
+            let bounds = Bounded {
+                low: f.low,
+                high: f.high,
+                scale: f.scale,
+            };
+            if f.start.is_none() && !bounds.contains(start) {
+                errs.push(fe(
+                    format!("free[{i}].low"),
+                    format!("[{}, {}]", f.low, f.high),
+                    format!("must contain the base controller's value {start} (or give `start`)"),
+                ));
+            }
+            free.push(FreeValue {
+                gain: f.gain.clone(),
+                channels,
+                bounds,
+                start,
+                integer,
+            });
+        }
+
+        // The integrator of the tuning's runs.
+        if let Some(kind) = file.integrator {
+            for s in &mut cases {
+                s.file.timing.integrator = kind;
+            }
+            if let Some(e) = cases[0]
+                .file
+                .validate()
+                .into_iter()
+                .find(|e| e.field.starts_with("timing"))
+            {
+                errs.push(fe(
+                    "integrator",
+                    format!("{kind:?}"),
+                    format!("does not fit the base: {} {}", e.value, e.rule),
+                ));
+            }
+        }
+
+        // The metric paths, against the metrics of a run of the first case.
+        let schema = metric::schema(&cases[0]);
+        let mut metric_paths: Vec<String> = Vec::new();
+        let mut add = |p: &str| {
+            if !metric_paths.iter().any(|q| q == p) {
+                metric_paths.push(p.to_string());
+            }
+        };
+        let mut check = |field: String, m: &MetricRef, errs: &mut Vec<FieldError>| {
+            for (k, p) in m.paths().iter().enumerate() {
+                let f = match m {
+                    MetricRef::One(_) => field.clone(),
+                    MetricRef::Many(_) => format!("{field}[{k}]"),
+                };
+                match metric::check(&schema, p) {
+                    Ok(()) => add(p),
+                    Err(why) => {
+                        errs.push(fe(f, format!("{p:?}"), format!("is not a metric: {why}")))
+                    }
+                }
+            }
+        };
+        for (i, t) in file.objective.iter().enumerate() {
+            check(format!("objective[{i}].metric"), &t.metric, &mut errs);
+        }
+        for (i, l) in file.constraints.limit.iter().enumerate() {
+            check(
+                format!("constraints.limit[{i}].metric"),
+                &l.metric,
+                &mut errs,
+            );
+        }
+        for p in ROTOR_TV_PATHS.iter().chain([&TIME_AT_LIMIT_PATH]) {
+            check(
+                "constraints".into(),
+                &MetricRef::One(p.to_string()),
+                &mut errs,
+            );
+        }
+
+        // The validation campaign.
+        let mut validation = None;
+        if let Some(v) = &file.validation {
+            let vc = match &v.campaign {
+                Some(p) => {
+                    let full = resolve_path(dir, p);
+                    if let Err(e) = read_text(&full) {
+                        errs.push(fe(
+                            "validation.campaign",
+                            format!("{p:?}"),
+                            format!("{}: {}", full.display(), e.problems[0].message),
+                        ));
+                        None
+                    } else {
+                        match Campaign::load(&full) {
+                            Ok(c) => Some(c),
+                            Err(es) => return Err(es),
+                        }
+                    }
+                }
+                None => match bases.iter().find(|b| matches!(b, Base::Campaign(_))) {
+                    Some(Base::Campaign(c)) => Some((**c).clone()),
+                    _ => {
+                        errs.push(fe(
+                            "validation",
+                            "(no campaign)",
+                            "needs `campaign`: no base is a campaign, whose distributions would give the cases",
+                        ));
+                        None
+                    }
+                },
+            };
+            if let Some(mut c) = vc {
+                for b in &bases {
+                    let Base::Campaign(b) = b else { continue };
+                    if b.fingerprint == c.fingerprint && v.seed == b.file.seed {
+                        errs.push(fe(
+                            "validation.seed",
+                            v.seed.to_string(),
+                            "is the seed of the tuning's cases: held-out cases need another seed",
+                        ));
+                    }
+                }
+                fingerprint_text.push('\u{0}');
+                fingerprint_text.push_str(&c.fingerprint);
+                c.file.seed = v.seed;
+                c.file.runs = v.runs;
+                validation = Some(c);
+            }
+        }
+
+        if !errs.is_empty() {
+            return Err(vec![located(errs)]);
+        }
+        let fingerprint = format!(
+            "{:016x}",
+            fnv1a(format!("{text}\u{0}{fingerprint_text}").as_bytes())
+        );
+        let t = Tuning {
+            file,
+            path: path.to_path_buf(),
+            fingerprint,
+            bases,
+            cases,
+            case_base,
+            controllers,
+            start_config,
+            free,
+            metric_paths,
+            validation,
+        };
+        // The starting gains must make a valid controller.
+        let cfg = t.config(&t.start_values());
+        let bad = cfg.validate();
+        if !bad.is_empty() {
+            let list: Vec<String> = bad.iter().map(|e| e.to_string()).collect();
+            let errs = vec![fe(
+                "free",
+                "(the start values)",
+                format!("give an invalid controller: {}", list.join("; ")),
+            )];
+            return Err(vec![located(errs)]);
+        }
+        Ok(t)
+    }
+
+    /// The starting values of the free values.
+    pub fn start_values(&self) -> Vec<f64> {
+        self.free.iter().map(|f| f.start).collect()
+    }
+
+    /// The optimizer's starting coordinates.
+    pub fn start_coordinates(&self) -> Vec<f64> {
+        self.free
+            .iter()
+            .map(|f| f.bounds.coordinate(f.start))
+            .collect()
+    }
+
+    /// The free values at optimizer coordinates `u`.
+    pub fn values(&self, u: &[f64]) -> Vec<f64> {
+        self.free.iter().zip(u).map(|(f, u)| f.value(*u)).collect()
+    }
+
+    /// `values` rounded as `best.toml` writes them (4 significant digits; odd integers for
+    /// `p`, `q`), kept within the bounds.
+    pub fn rounded(&self, values: &[f64]) -> Vec<f64> {
+        self.free
+            .iter()
+            .zip(values)
+            .map(|(f, v)| {
+                if f.integer {
+                    odd(*v)
+                } else {
+                    round4(*v).clamp(f.bounds.low, f.bounds.high)
+                }
+            })
+            .collect()
+    }
+
+    /// The tuned controller's configuration with the free values `values` (in order) laid
+    /// over the base controller's.
+    pub fn config(&self, values: &[f64]) -> ControllerConfig {
+        let mut cfg = self.start_config.clone();
+        for (f, v) in self.free.iter().zip(values) {
+            let mut cur = current(&cfg, &f.gain);
+            if f.channels.is_empty() {
+                cur[0] = *v;
+            } else {
+                for c in &f.channels {
+                    cur[*c] = *v;
+                }
+            }
+            set(&mut cfg, &f.gain, cur);
+        }
+        cfg
+    }
+
+    /// Runs the controller `cfg` on case `k` (at the tuning's integrator).
+    fn run_case(&self, cfg: &ControllerConfig, k: usize) -> CaseOutcome {
+        let mut sc = self.cases[k].clone();
+        let ci = self.controllers[self.case_base[k]];
+        sc.file.controllers[ci] = cfg.clone();
+        let r = sc.run_controller(ci);
+        let v = metric::to_value(&r.metrics);
+        let completed = r.result.status.is_completed();
+        CaseOutcome {
+            completed,
+            reached: r.metrics.duration,
+            duration: sc.file.duration,
+            values: self
+                .metric_paths
+                .iter()
+                .map(|p| {
+                    if completed {
+                        metric::number(&v, p)
+                    } else {
+                        f64::NAN
+                    }
+                })
+                .collect(),
+        }
+    }
+
+    /// Runs every candidate (free values) on every case, in parallel over the pairs on the
+    /// current rayon pool; the measurements come in the candidates' order.
+    pub fn measure_all(&self, candidates: &[Vec<f64>]) -> Vec<Measurement> {
+        let configs: Vec<ControllerConfig> = candidates.iter().map(|v| self.config(v)).collect();
+        self.measure_configs(&configs)
+    }
+
+    /// Runs every configuration on every case (see [`Tuning::measure_all`]); a
+    /// configuration that breaks a rule of the controller is [`Measurement::Invalid`].
+    pub fn measure_configs(&self, configs: &[ControllerConfig]) -> Vec<Measurement> {
+        let checked: Vec<Result<&ControllerConfig, String>> = configs
+            .iter()
+            .map(|cfg| {
+                let bad = cfg.validate();
+                if bad.is_empty() {
+                    Ok(cfg)
+                } else {
+                    Err(bad
+                        .iter()
+                        .map(|e| e.to_string())
+                        .collect::<Vec<_>>()
+                        .join("; "))
+                }
+            })
+            .collect();
+        let n = self.cases.len();
+        let jobs: Vec<(&ControllerConfig, usize)> = checked
+            .iter()
+            .filter_map(|c| c.as_ref().ok())
+            .flat_map(|cfg| (0..n).map(move |k| (*cfg, k)))
+            .collect();
+        let outcomes: Vec<CaseOutcome> = jobs
+            .par_iter()
+            .map(|&(cfg, k)| self.run_case(cfg, k))
+            .collect();
+        let mut it = outcomes.into_iter();
+        checked
+            .into_iter()
+            .map(|c| match c {
+                Err(why) => Measurement::Invalid(why),
+                Ok(_) => Measurement::Ran(it.by_ref().take(n).collect()),
+            })
+            .collect()
+    }
+
+    /// The base controller's gains on every case: the reference of the caps given as
+    /// `max_factor`.
+    pub fn measure_base(&self) -> Measurement {
+        self.measure_configs(std::slice::from_ref(&self.start_config))
+            .remove(0)
+    }
+
+    /// Runs one candidate on every case.
+    pub fn measure(&self, values: &[f64]) -> Measurement {
+        self.measure_all(&[values.to_vec()]).remove(0)
+    }
+
+    /// The scoring of stage `stage` (0: the file's; then the trade-off's weights).
+    pub fn scoring(&self, stage: usize) -> Scoring {
+        let mut weights: Vec<f64> = self.file.objective.iter().map(|t| t.weight).collect();
+        let mut without = Vec::new();
+        if stage > 0 {
+            if let Some(t) = &self.file.tradeoff {
+                weights[t.term] = t.weights[stage - 1];
+                without = t.without.clone();
+            }
+        }
+        Scoring { weights, without }
+    }
+
+    /// Number of stages: 1, plus the trade-off's weights.
+    pub fn stages(&self) -> usize {
+        1 + self.file.tradeoff.as_ref().map_or(0, |t| t.weights.len())
+    }
+
+    fn path_index(&self, p: &str) -> usize {
+        self.metric_paths
+            .iter()
+            .position(|q| q == p)
+            .expect("every path was registered at load")
+    }
+
+    /// Per case, the combined value of a metric.
+    fn per_case(
+        &self,
+        cases: &[CaseOutcome],
+        m: &MetricRef,
+        how: Combine,
+        on: &Option<OneOrMany<usize>>,
+    ) -> Vec<f64> {
+        let ix: Vec<usize> = m.paths().iter().map(|p| self.path_index(p)).collect();
+        let sel = |k: usize| {
+            on.as_ref()
+                .is_none_or(|o| o.list().contains(&&self.case_base[k]))
+        };
+        cases
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| sel(*k))
+            .map(|(_, c)| {
+                let v: Vec<f64> = ix.iter().map(|i| c.values[*i]).collect();
+                combine(how, &v)
+            })
+            .collect()
+    }
+
+    fn rotor_tv(&self, cases: &[CaseOutcome], cap: Option<&Cap>) -> f64 {
+        let m = MetricRef::Many(ROTOR_TV_PATHS.iter().map(|s| s.to_string()).collect());
+        let (how, on) = cap.map_or((Aggregate::Max, None), |c| (c.aggregate, c.on.clone()));
+        aggregate(how, &self.per_case(cases, &m, Combine::Sum, &on))
+    }
+
+    fn time_at_limit(&self, cases: &[CaseOutcome], cap: Option<&Cap>) -> f64 {
+        let m = MetricRef::One(TIME_AT_LIMIT_PATH.into());
+        let (how, on) = cap.map_or((Aggregate::Max, None), |c| (c.aggregate, c.on.clone()));
+        aggregate(how, &self.per_case(cases, &m, Combine::Sum, &on))
+    }
+
+    /// Scores the measurement `m` of the controller `cfg`. `reference` is the starting gains' measurement (for the caps
+    /// given as `max_factor`).
+    pub fn score(
+        &self,
+        cfg: &ControllerConfig,
+        m: &Measurement,
+        reference: &Measurement,
+        scoring: &Scoring,
+    ) -> Score {
+        let c = &self.file.constraints;
+        let n_cases = self.cases.len();
+        let cases = match m {
+            Measurement::Invalid(why) => {
+                // Worse than any candidate that runs: every case diverging at once.
+                return Score {
+                    total: 2.0 * c.diverged.max(1.0) * 10.0,
+                    terms: vec![f64::NAN; self.file.objective.len()],
+                    limits: vec![f64::NAN; c.limit.len()],
+                    rotor_tv: f64::NAN,
+                    time_at_limit: f64::NAN,
+                    penalties: vec![("invalid".into(), 2.0 * c.diverged.max(1.0) * 10.0)],
+                    diverged: 0,
+                    cases: n_cases,
+                    invalid: Some(why.clone()),
+                };
+            }
+            Measurement::Ran(cases) => cases,
+        };
+        let ref_cases: &[CaseOutcome] = match reference {
+            Measurement::Ran(r) => r,
+            Measurement::Invalid(_) => &[],
+        };
+        let mut total = 0.0;
+        let terms: Vec<f64> = self
+            .file
+            .objective
+            .iter()
+            .map(|t| {
+                aggregate(
+                    t.aggregate,
+                    &self.per_case(cases, &t.metric, t.combine, &t.on),
+                )
+            })
+            .collect();
+        for (v, w) in terms.iter().zip(&scoring.weights) {
+            // No completed case: the divergence penalty speaks alone.
+            if v.is_finite() && *w != 0.0 {
+                total += w * v;
+            }
+        }
+        let mut penalties = Vec::new();
+        let diverged = cases.iter().filter(|c| !c.completed).count();
+        let pd = divergence_penalty(cases, c.diverged);
+        if diverged > 0 {
+            penalties.push(("diverged".to_string(), pd));
+        }
+        let cap = |value_ref: f64, max: Option<f64>, factor: Option<f64>| {
+            max.unwrap_or_else(|| factor.unwrap_or(1.0) * value_ref)
+        };
+        let used = |name: &str| !scoring.without.iter().any(|w| w == name);
+        let rotor_tv = self.rotor_tv(cases, c.rotor_tv.as_ref());
+        if let (Some(k), true) = (&c.rotor_tv, used("rotor_tv")) {
+            let capv = cap(self.rotor_tv(ref_cases, Some(k)), k.max, k.max_factor);
+            let p = cap_penalty(rotor_tv, capv, k.penalty);
+            if p > 0.0 {
+                penalties.push(("rotor_tv".into(), p));
+            }
+        }
+        let time_at_limit = self.time_at_limit(cases, c.time_at_limit.as_ref());
+        if let (Some(k), true) = (&c.time_at_limit, used("time_at_limit")) {
+            let capv = cap(self.time_at_limit(ref_cases, Some(k)), k.max, k.max_factor);
+            let p = cap_penalty(time_at_limit, capv, k.penalty);
+            if p > 0.0 {
+                penalties.push(("time_at_limit".into(), p));
+            }
+        }
+        let mut limits = Vec::new();
+        for (i, l) in c.limit.iter().enumerate() {
+            let v = aggregate(
+                l.aggregate,
+                &self.per_case(cases, &l.metric, l.combine, &l.on),
+            );
+            let r = aggregate(
+                l.aggregate,
+                &self.per_case(ref_cases, &l.metric, l.combine, &l.on),
+            );
+            let p = cap_penalty(v, cap(r, l.max, l.max_factor), l.penalty);
+            if p > 0.0 {
+                penalties.push((format!("limit[{i}]"), p));
+            }
+            limits.push(v);
+        }
+        if let (Some(a), true) = (&c.admissibility, used("admissibility")) {
+            let p = a.penalty * admissibility_shortfall(cfg, a);
+            if p > 0.0 {
+                penalties.push(("admissibility".into(), p));
+            }
+        }
+        total += penalties.iter().map(|(_, p)| p).sum::<f64>();
+        Score {
+            total,
+            terms,
+            limits,
+            rotor_tv,
+            time_at_limit,
+            penalties,
+            diverged,
+            cases: n_cases,
+            invalid: None,
+        }
+    }
+}
+
+/// Sum over the channels of the relative shortfall of `alpha_i` below the smallest value
+/// [P] eq. (17) admits, `max(0, 1 - alpha_i / alpha_min_i)` (1 when no `alpha` is admitted),
+/// for the configuration's initial gains: the check of `uam gains check`.
+pub fn admissibility_shortfall(
+    cfg: &ControllerConfig,
+    a: &crate::file::AdmissibilityPenalty,
+) -> f64 {
+    let (Some(sigma), Some(k_m)) = (a.sigma.values(), a.k_m.values()) else {
+        return 0.0; // refused by validate
+    };
+    let g = cfg.gain_set();
+    g.admissibility(&Vector8::from(sigma), &Vector8::from(k_m))
+        .iter()
+        .zip(g.alpha.iter())
+        .map(|(adm, alpha)| {
+            if adm.admissible {
+                0.0
+            } else if adm.alpha_min.is_finite() && adm.alpha_min > 0.0 {
+                (1.0 - alpha / adm.alpha_min).clamp(0.0, 1.0)
+            } else {
+                1.0
+            }
+        })
+        .sum()
+}
+
+/// Tolerance of the optimizer's convergence in scaled coordinates: below it, candidates
+/// differ by less than a millionth of each free value's range.
+pub const TOL_X: f64 = 1e-6;
+
+impl Tuning {
+    /// The optimizer's budget per stage.
+    pub fn budget(&self) -> Budget {
+        Budget {
+            generations: self.file.budget.generations,
+            evaluations: self.file.budget.evaluations,
+        }
+    }
+
+    /// The optimizer's settings.
+    pub fn settings(&self) -> Settings {
+        Settings {
+            population: self.file.budget.population,
+            sigma0: self.file.budget.sigma0,
+            seed: self.file.budget.seed,
+        }
+    }
+
+    /// Checks that a checkpoint belongs to this tuning.
+    pub fn check_checkpoint(&self, c: &Checkpoint) -> Result<(), String> {
+        if c.fingerprint != self.fingerprint {
+            return Err(format!(
+                "the checkpoint was written by another tuning (fingerprint {}, this tune file and \
+                 its base give {}): run without --resume to start again",
+                c.fingerprint, self.fingerprint
+            ));
+        }
+        if c.stage >= self.stages() || c.optimizer.dim != self.free.len() {
+            return Err(format!(
+                "the checkpoint does not fit this tuning (stage {}, {} free values)",
+                c.stage, c.optimizer.dim
+            ));
+        }
+        Ok(())
+    }
+
+    /// Runs the tuning, every stage, from the start or from `resume`. After every
+    /// generation `after` gets the checkpoint to save and the progress; it returns `false`
+    /// to stop (the result is then `None`). `tick` is called after each evaluation.
+    /// Evaluations run on the current rayon pool; the result does not depend on its size.
+    pub fn run<A>(
+        &self,
+        resume: Option<Checkpoint>,
+        tick: &(dyn Fn() + Sync),
+        mut after: A,
+    ) -> Result<Option<Outcome>, String>
+    where
+        A: FnMut(&Checkpoint, &Progress) -> bool,
+    {
+        if let Some(c) = &resume {
+            self.check_checkpoint(c)?;
+        }
+        let reference = self.measure_base();
+        let (mut stage, mut finished, mut history, mut state) = match resume {
+            Some(c) => (c.stage, c.finished, c.history, Some(c.optimizer)),
+            None => (0, Vec::new(), Vec::new(), None),
+        };
+        let stages = self.stages();
+        let budget = self.budget();
+        while stage < stages {
+            let mut cma = match state.take() {
+                Some(s) => Cmaes::from_state(s)?,
+                None => Cmaes::new(&self.start_coordinates(), &self.settings())?,
+            }
+            .with_tol_x(TOL_X);
+            let scoring = self.scoring(stage);
+            let f = |u: &[f64]| {
+                let cfg = self.config(&self.values(u));
+                let m = self.measure_configs(std::slice::from_ref(&cfg)).remove(0);
+                tick();
+                self.score(&cfg, &m, &reference, &scoring).total
+            };
+            let lambda = cma.lambda();
+            let ended = minimize(&mut cma, budget, f, |c, stats| {
+                history.push(HistoryRow {
+                    stage,
+                    generation: stats.generation,
+                    evaluations: stats.evaluations,
+                    best: stats.best,
+                    median: stats.median,
+                    best_so_far: stats.best_so_far,
+                    sigma: stats.sigma,
+                });
+                let ck = Checkpoint {
+                    fingerprint: self.fingerprint.clone(),
+                    stage,
+                    optimizer: c.state().clone(),
+                    finished: finished.clone(),
+                    history: history.clone(),
+                };
+                after(
+                    &ck,
+                    &Progress {
+                        stage,
+                        stages,
+                        stats,
+                        budget,
+                        lambda,
+                    },
+                )
+            })?;
+            let ended = match ended {
+                Ended::Interrupted => return Ok(None),
+                Ended::Budget => "budget",
+                Ended::Optimizer(crate::cmaes::Stop::Converged) => "converged",
+                Ended::Optimizer(crate::cmaes::Stop::Degenerate) => "degenerate",
+            };
+            let (best, best_f) = match cma.best() {
+                Some((x, f)) => (self.values(x), f),
+                None => (self.start_values(), f64::NAN),
+            };
+            finished.push(StageResult {
+                stage,
+                weight: (stage > 0)
+                    .then(|| self.file.tradeoff.as_ref().map(|t| t.weights[stage - 1]))
+                    .flatten(),
+                best,
+                best_f,
+                generations: cma.state().generation,
+                evaluations: cma.state().evaluations,
+                ended: ended.into(),
+            });
+            stage += 1;
+        }
+        Ok(Some(Outcome {
+            stages: finished,
+            history,
+        }))
+    }
+
+    /// The tuned controller of free values `values` (rounded as `best.toml` writes them),
+    /// named after the base controller with ` tuned`.
+    pub fn tuned_config(&self, values: &[f64]) -> ControllerConfig {
+        let mut cfg = self.config(&self.rounded(values));
+        cfg.name = format!("{} tuned", self.start_config.name);
+        cfg
+    }
+
+    /// Runs the base's gains and `tuned` side by side: on each scenario base at its own
+    /// integrator, and on the validation cases (or, without `[validation]`, on the tuning
+    /// cases of the first campaign base). `tick` is called after each run.
+    pub fn compare(&self, tuned: &ControllerConfig, tick: &(dyn Fn() + Sync)) -> Comparison {
+        let pair = vec![self.start_config.clone(), tuned.clone()];
+        let scenarios = self
+            .bases
+            .iter()
+            .enumerate()
+            .filter_map(|(bi, b)| match b {
+                Base::Scenario(s) => Some((bi, s)),
+                Base::Campaign(_) => None,
+            })
+            .map(|(bi, s)| {
+                let mut sc = (**s).clone();
+                sc.file.controllers = pair.clone();
+                sc.file.expect_diverged.clear();
+                let nominal = sc.nominal_params[self.controllers[bi]].clone();
+                sc.nominal_params = vec![nominal.clone(), nominal];
+                let runs: Vec<ControllerRun> = (0..2)
+                    .into_par_iter()
+                    .map(|i| {
+                        let r = sc.run_controller(i);
+                        tick();
+                        r
+                    })
+                    .collect();
+                (sc, runs)
+            })
+            .collect();
+        let (campaign, held_out) = self.comparison_campaign();
+        let campaign = campaign.and_then(|mut c| {
+            let v = toml::Value::try_from(&pair).ok()?;
+            c.base.insert("controllers".into(), v);
+            c.controllers = pair.iter().map(|p| p.name.clone()).collect();
+            let records = c.run_cases(0..c.file.runs, tick);
+            Some((c, records))
+        });
+        Comparison {
+            scenarios,
+            campaign,
+            held_out,
+        }
+    }
+
+    /// The campaign of the comparison and whether its cases are held out.
+    fn comparison_campaign(&self) -> (Option<Campaign>, bool) {
+        if let Some(v) = &self.validation {
+            return (Some(v.clone()), true);
+        }
+        let first = self.bases.iter().find_map(|b| match b {
+            Base::Campaign(c) => Some(c),
+            Base::Scenario(_) => None,
+        });
+        match first {
+            Some(c) => {
+                let mut c = (**c).clone();
+                c.file.runs = self.file.cases.unwrap_or(c.file.runs).min(c.file.runs);
+                (Some(c), false)
+            }
+            None => (None, false),
+        }
+    }
+
+    /// Number of runs [`Tuning::compare`] makes.
+    pub fn comparison_runs(&self) -> usize {
+        let s = self
+            .bases
+            .iter()
+            .filter(|b| matches!(b, Base::Scenario(_)))
+            .count()
+            * 2;
+        s + self.comparison_campaign().0.map_or(0, |c| c.file.runs * 2)
+    }
+}
