@@ -666,7 +666,7 @@ pub fn run(a: &TuneArgs) -> CliResult {
         main.generations,
         main.evaluations,
         main.evaluations * n_cases,
-        tuning.cases[0].file.duration,
+        tuning.cases[0].duration(),
         main.ended,
         tuning_time,
         speed,
@@ -693,7 +693,7 @@ pub fn run(a: &TuneArgs) -> CliResult {
     for (w, (sc, _)) in written_sc.iter().zip(&cmp.scenarios) {
         md.push_str(&format!(
             "\n## The base's and the tuned gains on {} (its own integrator, {:?})\n\n{}\nFigures in `scenario/{}/`.\n",
-            sc.file.name, sc.file.timing.integrator, w.table, sc.file.name
+            sc.name, sc.run.integrator_kind(), w.table, sc.name
         ));
     }
     let mut p95_line = String::new();
@@ -773,10 +773,7 @@ pub fn run(a: &TuneArgs) -> CliResult {
         )?;
     }
     for (w, (sc, _)) in written_sc.iter().zip(&cmp.scenarios) {
-        page.heading(format!(
-            "The base's and the tuned gains on {}",
-            sc.file.name
-        ));
+        page.heading(format!("The base's and the tuned gains on {}", sc.name));
         page.preformatted(w.table.clone());
         for (stem, cap) in [
             (

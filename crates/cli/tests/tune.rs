@@ -6,7 +6,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use uam_sim::scenario::Scenario;
+use uam_config::ScenarioFile;
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -111,8 +111,8 @@ fn hover_iae(dir: &Path, block: Option<&str>) -> f64 {
             format!("{head}{block}\n\n{tail}")
         }
     };
-    let sc = Scenario::from_text(&dir.join("hover.toml"), &text).expect("valid scenario");
-    let r = sc.run_controller(0);
+    let sc = ScenarioFile::from_text(&dir.join("hover.toml"), &text).expect("valid scenario");
+    let r = sc.run_controller(0).expect("runs");
     assert!(r.result.status.is_completed());
     r.metrics.windows["full"]["z"].iae
 }

@@ -104,9 +104,8 @@ pub fn number(v: &Value, path: &str) -> f64 {
 /// Every metric a run of `scenario` has: the metrics of a run that stayed at rest on its
 /// reference for the whole duration (all windows reached), serialized as `metrics.json`.
 pub fn schema(scenario: &Scenario) -> Value {
-    let f = &scenario.file;
-    let ts = f.timing.control_period;
-    let n = (f.duration / ts).round() as usize + 1;
+    let ts = scenario.control_period();
+    let n = (scenario.duration() / ts).round() as usize + 1;
     let trace = Trace {
         t: (0..n).map(|k| k as f64 * ts).collect(),
         xi: vec![[0.0; 8]; n],
@@ -121,7 +120,7 @@ pub fn schema(scenario: &Scenario) -> Value {
         saturated: vec![false; n],
         payload: vec![0.0; n],
     };
-    let m = metrics::compute(&trace, RunStatus::Completed, ts, &f.metrics);
+    let m = metrics::compute(&trace, RunStatus::Completed, ts, &scenario.metrics);
     to_value(&m)
 }
 

@@ -12,12 +12,14 @@ use crate::space::Bounded;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use uam_config::{
+    parse_toml, read_text, CampaignPlan, ConfigError, Problem, ScenarioFile, SourceMap,
+};
 use uam_control::config::{DEFAULT_PD_KD, DEFAULT_PD_KP, DEFAULT_TSM_K};
 use uam_control::{ControllerConfig, PerChannel};
 use uam_model::{idx, FieldError, Vector8};
-use uam_sim::campaign::{fnv1a, Campaign, RunRecord};
-use uam_sim::config::{parse_toml, read_text, ConfigError, Problem, SourceMap};
-use uam_sim::scenario::{ControllerRun, Scenario};
+use uam_sim::campaign::RunRecord;
+use uam_sim::scenario::{ControllerRun, Scenario, ScenarioController};
 
 /// One free value, resolved against the base controller.
 #[derive(Debug, Clone, PartialEq)]
@@ -78,7 +80,11 @@ pub fn round4(v: f64) -> f64 {
 /// Names of a base's controllers.
 fn controllers_names(b: &Base) -> Vec<String> {
     match b {
-        Base::Scenario(s) => s.file.controllers.iter().map(|c| c.name.clone()).collect(),
+        Base::Scenario(s) => s
+            .controllers
+            .iter()
+            .map(|c| c.config.name.clone())
+            .collect(),
         Base::Campaign(c) => c.controllers.clone(),
     }
 }
@@ -89,7 +95,7 @@ pub enum Base {
     /// A scenario: its one run is the case.
     Scenario(Box<Scenario>),
     /// A campaign: its first cases.
-    Campaign(Box<Campaign>),
+    Campaign(Box<CampaignPlan>),
 }
 
 /// A tune file loaded and checked, with its cases.
@@ -118,7 +124,7 @@ pub struct Tuning {
     /// Every metric path the scoring reads, without repeats.
     pub metric_paths: Vec<String>,
     /// The validation campaign (seed and runs of `[validation]`), if any.
-    pub validation: Option<Campaign>,
+    pub validation: Option<CampaignPlan>,
 }
 
 /// The score of one candidate.
@@ -246,7 +252,7 @@ pub struct Comparison {
     pub scenarios: Vec<(Scenario, Vec<ControllerRun>)>,
     /// On the validation cases (or, for a campaign base without `[validation]`, its tuning
     /// cases): the campaign run with the two controllers, and its records.
-    pub campaign: Option<(Campaign, Vec<RunRecord>)>,
+    pub campaign: Option<(CampaignPlan, Vec<RunRecord>)>,
     /// Whether the campaign's cases are held out (another seed than the tuning's).
     pub held_out: bool,
 }
@@ -257,6 +263,16 @@ fn fe(field: impl Into<String>, value: impl Into<String>, rule: impl Into<String
         value: value.into(),
         rule: rule.into(),
     }
+}
+
+/// FNV-1a, 64 bits: a stable fingerprint of texts (not for security), as the campaigns'.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf29ce484222325;
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    h
 }
 
 fn resolve_path(dir: &Path, p: &Path) -> PathBuf {
@@ -281,15 +297,15 @@ fn current(cfg: &ControllerConfig, gain: &str) -> Vec<f64> {
         "w" => v8(g.w),
         "p" => g.p.iter().map(|x| *x as f64).collect(),
         "q" => g.q.iter().map(|x| *x as f64).collect(),
-        "alpha" => v8(g.alpha),
-        "beta" => v8(g.beta),
+        "alpha" => v8(g.twisting.alpha),
+        "beta" => v8(g.twisting.beta),
         "delta1" => v8(g.delta1),
         "delta2" => v8(g.delta2),
         "omega1" => v8(g.omega1),
         "omega2" => v8(g.omega2),
         "mu" => v8(cfg.band()),
-        "beta_floor" => or(&cfg.beta_floor, v8(g.beta)),
-        "alpha_floor" => or(&cfg.alpha_floor, v8(g.alpha)),
+        "beta_floor" => or(&cfg.beta_floor, v8(g.twisting.beta)),
+        "alpha_floor" => or(&cfg.alpha_floor, v8(g.twisting.alpha)),
         "kp" => or(&cfg.kp, DEFAULT_PD_KP.to_vec()),
         "kd" => or(&cfg.kd, DEFAULT_PD_KD.to_vec()),
         "k" => or(&cfg.k, DEFAULT_TSM_K.to_vec()),
@@ -378,11 +394,11 @@ impl Tuning {
                 .map(|t| t.contains_key("runs"))
                 .unwrap_or(false);
             if is_campaign {
-                let c = Campaign::load(&base_path)?;
+                let c = CampaignPlan::load(&base_path)?;
                 fingerprint_text.push_str(&c.fingerprint);
                 bases.push(Base::Campaign(Box::new(c)));
             } else {
-                let s = Scenario::from_text(&base_path, &base_text)?;
+                let s = ScenarioFile::from_text(&base_path, &base_text)?;
                 fingerprint_text.push_str(&base_text);
                 bases.push(Base::Scenario(Box::new(s)));
             }
@@ -394,7 +410,11 @@ impl Tuning {
         let mut controllers = Vec::new();
         for (bi, base) in bases.iter().enumerate() {
             let names: Vec<String> = match base {
-                Base::Scenario(s) => s.file.controllers.iter().map(|c| c.name.clone()).collect(),
+                Base::Scenario(s) => s
+                    .controllers
+                    .iter()
+                    .map(|c| c.config.name.clone())
+                    .collect(),
                 Base::Campaign(c) => c.controllers.clone(),
             };
             let found = match &file.controller {
@@ -460,12 +480,12 @@ impl Tuning {
                     let mut why = None;
                     let before = cases.len();
                     for i in 0..n {
-                        match c.case(i) {
-                            Ok(s) => {
-                                cases.push(s);
+                        match c.case(i, &mut c.runner().case_rng(i)) {
+                            Ok(case) => {
+                                cases.push(case.scenario);
                                 case_base.push(bi);
                             }
-                            Err(e) => why = Some(e),
+                            Err(e) => why = Some(e.reason),
                         }
                     }
                     if cases.len() == before {
@@ -491,7 +511,9 @@ impl Tuning {
         if cases.is_empty() {
             return Err(vec![located(errs)]);
         }
-        let start_config = cases[0].file.controllers[controllers[case_base[0]]].clone();
+        let start_config = cases[0].controllers[controllers[case_base[0]]]
+            .config
+            .clone();
         let law = start_config.law.as_str();
 
         // The free values.
@@ -558,18 +580,16 @@ impl Tuning {
         // The integrator of the tuning's runs.
         if let Some(kind) = file.integrator {
             for s in &mut cases {
-                s.file.timing.integrator = kind;
+                s.run = s.run.clone().integrator(kind);
             }
-            if let Some(e) = cases[0]
-                .file
-                .validate()
-                .into_iter()
-                .find(|e| e.field.starts_with("timing"))
-            {
+            if let Err(e) = cases[0].run.check() {
                 errs.push(fe(
                     "integrator",
                     format!("{kind:?}"),
-                    format!("does not fit the base: {} {}", e.value, e.rule),
+                    format!(
+                        "does not fit the base: {} = {} {}",
+                        e.field, e.value, e.rule
+                    ),
                 ));
             }
         }
@@ -628,7 +648,7 @@ impl Tuning {
                         ));
                         None
                     } else {
-                        match Campaign::load(&full) {
+                        match CampaignPlan::load(&full) {
                             Ok(c) => Some(c),
                             Err(es) => return Err(es),
                         }
@@ -756,14 +776,23 @@ impl Tuning {
     fn run_case(&self, cfg: &ControllerConfig, k: usize) -> CaseOutcome {
         let mut sc = self.cases[k].clone();
         let ci = self.controllers[self.case_base[k]];
-        sc.file.controllers[ci] = cfg.clone();
-        let r = sc.run_controller(ci);
+        sc.controllers[ci].config = cfg.clone();
+        let duration = sc.duration();
+        let Ok(r) = sc.run_controller(ci) else {
+            // Settings the controller refuses were caught before; count it as a failure.
+            return CaseOutcome {
+                completed: false,
+                reached: 0.0,
+                duration,
+                values: vec![f64::NAN; self.metric_paths.len()],
+            };
+        };
         let v = metric::to_value(&r.metrics);
         let completed = r.result.status.is_completed();
         CaseOutcome {
             completed,
             reached: r.metrics.duration,
-            duration: sc.file.duration,
+            duration,
             values: self
                 .metric_paths
                 .iter()
@@ -1022,7 +1051,7 @@ pub fn admissibility_shortfall(
     let g = cfg.gain_set();
     g.admissibility(&Vector8::from(sigma), &Vector8::from(k_m))
         .iter()
-        .zip(g.alpha.iter())
+        .zip(g.twisting.alpha.iter())
         .map(|(adm, alpha)| {
             if adm.admissible {
                 0.0
@@ -1192,14 +1221,19 @@ impl Tuning {
             })
             .map(|(bi, s)| {
                 let mut sc = (**s).clone();
-                sc.file.controllers = pair.clone();
-                sc.file.expect_diverged.clear();
-                let nominal = sc.nominal_params[self.controllers[bi]].clone();
-                sc.nominal_params = vec![nominal.clone(), nominal];
+                let nominal = sc.controllers[self.controllers[bi]].nominal.clone();
+                sc.controllers = pair
+                    .iter()
+                    .map(|config| ScenarioController {
+                        config: config.clone(),
+                        nominal: nominal.clone(),
+                    })
+                    .collect();
+                sc.expect_diverged.clear();
                 let runs: Vec<ControllerRun> = (0..2)
                     .into_par_iter()
-                    .map(|i| {
-                        let r = sc.run_controller(i);
+                    .filter_map(|i| {
+                        let r = sc.run_controller(i).ok();
                         tick();
                         r
                     })
@@ -1223,7 +1257,7 @@ impl Tuning {
     }
 
     /// The campaign of the comparison and whether its cases are held out.
-    fn comparison_campaign(&self) -> (Option<Campaign>, bool) {
+    fn comparison_campaign(&self) -> (Option<CampaignPlan>, bool) {
         if let Some(v) = &self.validation {
             return (Some(v.clone()), true);
         }
