@@ -18,6 +18,7 @@ use anyhow::{anyhow, bail, Context};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 use uam_report::campaign::{write_campaign, Manifest, WrittenCampaign};
 use uam_report::scenario::{write_scenario, WrittenScenario};
@@ -263,56 +264,54 @@ fn tradeoff_figure(
             .clone()
             .unwrap_or_else(|| term.metric.paths().join(" + "))
     };
-    let all: Vec<&TradeoffPoint> = points.iter().chain([start]).collect();
+    // Both axes in decades: the weights move the values over orders of magnitude.
+    let lg = |v: f64| if v > 0.0 { v.log10() } else { f64::NAN };
+    let shown = |p: &TradeoffPoint| (lg(p.x), lg(p.y));
+    let all: Vec<(f64, f64)> = points
+        .iter()
+        .chain([start])
+        .map(shown)
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .collect();
     let span = |v: Vec<f64>| {
         let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         if hi > lo {
             hi - lo
         } else {
-            hi.abs().max(1e-9)
+            1.0
         }
     };
-    let dx = 0.015 * span(all.iter().map(|p| p.x).filter(|v| v.is_finite()).collect());
-    let dy = 0.03 * span(all.iter().map(|p| p.y).filter(|v| v.is_finite()).collect());
-    let mut front: Vec<&TradeoffPoint> = points
+    let dx = 0.012 * span(all.iter().map(|p| p.0).collect());
+    let dy = 0.02 * span(all.iter().map(|p| p.1).collect());
+    let mut front: Vec<(f64, f64)> = points
         .iter()
-        .filter(|p| p.x.is_finite() && p.y.is_finite())
+        .map(shown)
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
         .collect();
-    front.sort_by(|a, b| a.x.total_cmp(&b.x));
+    front.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut panel = Panel::new(
-        format!(
-            "{}: trade-off for weights of the {} term",
-            t.file.name,
-            label(tr.term)
-        ),
-        label(tr.term),
-        label(tr.versus),
+        "One whole tuning per weight of the x term",
+        format!("log10 {}", label(tr.term)),
+        format!("log10 {}", label(tr.versus)),
     )
     .with_series(Series::new(
-        "best tuning per weight",
-        front.iter().map(|p| p.x).collect(),
-        front.iter().map(|p| p.y).collect(),
-        SeriesStyle::solid(0),
+        "",
+        front.iter().map(|p| p.0).collect(),
+        front.iter().map(|p| p.1).collect(),
+        SeriesStyle::dashed(7).with_width(1),
     ));
-    for p in &front {
-        for s in marker("", p.x, p.y, dx, dy, 0) {
-            panel = panel.with_series(s);
+    for (i, p) in std::iter::once(start).chain(points).enumerate() {
+        let (x, y) = shown(p);
+        if x.is_finite() && y.is_finite() {
+            for s in marker(&p.label, x, y, dx, dy, i) {
+                panel = panel.with_series(s);
+            }
         }
     }
-    if start.x.is_finite() && start.y.is_finite() {
-        for s in marker(&start.label, start.x, start.y, dx, dy, 1) {
-            panel = panel.with_series(s);
-        }
-    }
-    render(
-        &Figure::new(
-            "Each point: the best of a whole tuning with that weight",
-            vec![panel],
-            1,
-        ),
-        &dir.join("tradeoff"),
-    )?;
+    let mut fig = Figure::new(format!("{}: trade-off", t.file.name), vec![panel], 1);
+    fig.panel_size = (800, 520);
+    render(&fig, &dir.join("tradeoff"))?;
     Ok(())
 }
 
@@ -436,27 +435,36 @@ pub fn run(a: &TuneArgs) -> CliResult {
         }
     }
     let start = Instant::now();
+    let done = AtomicU64::new(0);
     let mut this_run = 0u64;
     let mut write_error: Option<anyhow::Error> = None;
     let outcome = pool.install(|| {
-        tuning.run(resume, &|| bar.inc(1), |ck, p| {
-            if let Err(e) = write_json_atomic(&ck_path, ck) {
-                write_error = Some(e.into());
-                return false;
-            }
-            bar.set_message(format!(
-                "stage {}/{}, generation {}, best {:.5}, sigma {:.3}",
-                p.stage + 1,
-                p.stages,
-                p.stats.generation,
-                p.stats.best_so_far,
-                p.stats.sigma
-            ));
-            this_run += 1;
-            a.stop_after.is_none_or(|n| this_run < n)
-        })
+        tuning.run(
+            resume,
+            &|| {
+                bar.inc(1);
+                done.fetch_add(1, Ordering::Relaxed);
+            },
+            |ck, p| {
+                if let Err(e) = write_json_atomic(&ck_path, ck) {
+                    write_error = Some(e.into());
+                    return false;
+                }
+                bar.set_message(format!(
+                    "stage {}/{}, generation {}, best {:.5}, sigma {:.3}",
+                    p.stage + 1,
+                    p.stages,
+                    p.stats.generation,
+                    p.stats.best_so_far,
+                    p.stats.sigma
+                ));
+                this_run += 1;
+                a.stop_after.is_none_or(|n| this_run < n)
+            },
+        )
     });
     let tuning_time = start.elapsed().as_secs_f64();
+    let done = done.load(Ordering::Relaxed);
     if let Some(e) = write_error {
         return Err(e.context(format!("writing {}", ck_path.display())));
     }
@@ -517,8 +525,14 @@ pub fn run(a: &TuneArgs) -> CliResult {
     let mut tradeoff_rows = Vec::new();
     let mut tradeoff_md = String::new();
     if let Some(tr) = &tuning.file.tradeoff {
-        let point = |label: String, weight: Option<f64>, k: usize| {
-            let score = tuning.score(&configs[k], &measured[k], &reference, &tuning.scoring(0));
+        // Each point scored as its own run scored it (its weight, its constraints).
+        let point = |label: String, weight: Option<f64>, k: usize, stage: usize| {
+            let score = tuning.score(
+                &configs[k],
+                &measured[k],
+                &reference,
+                &tuning.scoring(stage),
+            );
             TradeoffPoint {
                 label,
                 weight,
@@ -531,11 +545,13 @@ pub fn run(a: &TuneArgs) -> CliResult {
             format!("{} as in the base", tuning.start_config.name),
             None,
             0,
+            0,
         );
         let main_pt = point(
             format!("tuned (weight {})", tuning.file.objective[tr.term].weight),
             Some(tuning.file.objective[tr.term].weight),
             1,
+            0,
         );
         let mut pts = vec![main_pt];
         for (k, s) in outcome.stages[1..].iter().enumerate() {
@@ -543,6 +559,7 @@ pub fn run(a: &TuneArgs) -> CliResult {
                 format!("weight {}", s.weight.unwrap_or(f64::NAN)),
                 s.weight,
                 2 + k,
+                s.stage,
             ));
         }
         tradeoff_figure(&tuning, &pts, &start_pt, &fdir)?;
@@ -657,10 +674,11 @@ pub fn run(a: &TuneArgs) -> CliResult {
         .file
         .integrator
         .map_or("each case's own".to_string(), |k| format!("{k:?}"));
-    let speed = evaluations as f64 * n_cases as f64 / tuning_time.max(1e-9);
+    let speed = done as f64 * n_cases as f64 / tuning_time.max(1e-9);
     let opt_line = format!(
         "CMA-ES, population {lambda}, seed {}, sigma0 {}: {} generations, {} evaluations \
-         ({} runs of {} s each), ended by {}; {:.1} s on {threads} threads ({:.1} runs/s{}).",
+         ({} runs of {} s each), ended by {}{}; {done} evaluations run by this invocation in {:.1} s \
+         on {threads} threads ({:.1} runs/s).",
         tuning.file.budget.seed,
         tuning.file.budget.sigma0,
         main.generations,
@@ -668,13 +686,13 @@ pub fn run(a: &TuneArgs) -> CliResult {
         main.evaluations * n_cases,
         tuning.cases[0].duration(),
         main.ended,
-        tuning_time,
-        speed,
         if stages > 1 {
-            format!(", all {stages} stages: {evaluations} evaluations")
+            format!("; all {stages} stages: {evaluations} evaluations")
         } else {
             String::new()
-        }
+        },
+        tuning_time,
+        speed,
     );
     let mut md = format!(
         "# Tuning {}\n\n{}\n\nTuned: {} of `{}` on {} case{}; runs of the tuning with integrator {}.\n\n{}\n\n\
@@ -808,9 +826,8 @@ pub fn run(a: &TuneArgs) -> CliResult {
     page.write(dir.join("index.html"))?;
 
     println!(
-        "{} evaluations ({} runs) in {:.1} s on {threads} threads: {:.1} runs/s",
-        evaluations,
-        evaluations * n_cases,
+        "{done} evaluations ({} runs) in {:.1} s on {threads} threads: {:.1} runs/s ({evaluations} in all)",
+        done * n_cases,
         tuning_time,
         speed
     );

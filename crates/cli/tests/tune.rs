@@ -167,7 +167,12 @@ fn a_small_tuning_improves_its_objective() {
 
 #[test]
 fn same_seed_same_files_on_one_and_two_threads_and_resume_is_exact() {
-    let d = setup(TUNE);
+    // With a trade-off of two more weights (stages), so that the interruption falls in the
+    // middle of the second stage.
+    let tune = format!(
+        "{TUNE}\n[tradeoff]\nterm = 1\nversus = 0\nweights = [0.0, 0.01]\nwithout = [\"rotor_tv\"]\n"
+    );
+    let d = setup(&tune);
     let run = |args: &[&str]| {
         let o = uam(args, d.path());
         assert!(o.status.success(), "{}", text(&o));
@@ -214,7 +219,17 @@ fn same_seed_same_files_on_one_and_two_threads_and_resume_is_exact() {
         "--resume",
         "--quiet",
     ]);
-    for f in ["best.toml", "history.csv", "checkpoint.json"] {
+    let ck = read(&d.path().join("three/hover-pd/checkpoint.json"));
+    assert!(
+        ck.contains("\"stage\": 1"),
+        "interrupted in the second stage: {ck}"
+    );
+    for f in [
+        "best.toml",
+        "history.csv",
+        "checkpoint.json",
+        "tradeoff.csv",
+    ] {
         let one = read(&d.path().join("one/hover-pd").join(f));
         let two = read(&d.path().join("two/hover-pd").join(f));
         let three = read(&d.path().join("three/hover-pd").join(f));

@@ -44,11 +44,13 @@
 //! runs = 100
 //! seed = 7                               # another seed than the tuning's cases
 //!
-//! [tradeoff]                             # the tuning again for other weights of one term
+//! [tradeoff]                             # the tuning again for other weights of one term,
+//!                                        # each from the tuning's best
 //! term = 1                               # index of the [[objective]] term whose weight varies
 //! versus = 0                             # the term plotted against it
 //! weights = [0.0, 0.01, 0.1]
 //! without = ["rotor_tv"]                 # constraints left out of these runs
+//! sigma0 = 0.05                          # their initial step (default budget.sigma0 / 4)
 //! ```
 
 use crate::space::Scale;
@@ -391,7 +393,8 @@ pub struct ValidationConfig {
     pub seed: u64,
 }
 
-/// `[tradeoff]`: the tuning again with other weights of one term.
+/// `[tradeoff]`: the tuning again with other weights of one term, each run starting from the
+/// tuning's best (same budget, population and seed).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TradeoffConfig {
@@ -404,6 +407,10 @@ pub struct TradeoffConfig {
     /// Constraints left out of these runs: `rotor_tv`, `time_at_limit`, `admissibility`.
     #[serde(default)]
     pub without: Vec<String>,
+    /// Initial step size of these runs (default: a quarter of `budget.sigma0`: each run
+    /// searches near the tuning's best).
+    #[serde(default)]
+    pub sigma0: Option<f64>,
 }
 
 /// A tune file as written.
@@ -933,6 +940,15 @@ impl TuneFile {
                         format!("tradeoff.weights[{k}]"),
                         w.to_string(),
                         "must be a finite number >= 0",
+                    ));
+                }
+            }
+            if let Some(s) = t.sigma0 {
+                if !(s.is_finite() && s > 0.0 && s <= 1.0) {
+                    out.push(fe(
+                        "tradeoff.sigma0",
+                        s.to_string(),
+                        "must lie in (0, 1] (a fraction of each scaled range)",
                     ));
                 }
             }

@@ -1130,7 +1130,27 @@ impl Tuning {
         while stage < stages {
             let mut cma = match state.take() {
                 Some(s) => Cmaes::from_state(s)?,
-                None => Cmaes::new(&self.start_coordinates(), &self.settings())?,
+                // The trade-off's weights start from the tuning's best: each moves along
+                // the front from there.
+                None => match finished.first() {
+                    Some(main) if stage > 0 => {
+                        let u: Vec<f64> = self
+                            .free
+                            .iter()
+                            .zip(&main.best)
+                            .map(|(f, v)| f.bounds.coordinate(*v))
+                            .collect();
+                        let mut settings = self.settings();
+                        settings.sigma0 = self
+                            .file
+                            .tradeoff
+                            .as_ref()
+                            .and_then(|t| t.sigma0)
+                            .unwrap_or(settings.sigma0 / 4.0);
+                        Cmaes::new(&u, &settings)?
+                    }
+                    _ => Cmaes::new(&self.start_coordinates(), &self.settings())?,
+                },
             }
             .with_tol_x(TOL_X);
             let scoring = self.scoring(stage);
@@ -1284,5 +1304,47 @@ impl Tuning {
             .count()
             * 2;
         s + self.comparison_campaign().0.map_or(0, |c| c.file.runs * 2)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use uam_control::LawKind;
+
+    #[test]
+    fn rounding_keeps_four_digits_and_odd_integers() {
+        assert_eq!(round4(1234.5678), 1235.0);
+        assert_eq!(round4(0.000123456), 0.0001235);
+        assert_eq!(round4(-2.71828), -2.718);
+        assert_eq!(round4(0.0), 0.0);
+        assert_eq!(odd(8.2), 9.0);
+        assert_eq!(odd(7.9), 7.0);
+        assert_eq!(odd(-3.0), 1.0);
+    }
+
+    #[test]
+    fn admissibility_shortfall_is_eq_17_per_channel() {
+        let cfg = ControllerConfig::new("N", LawKind::Ntstw);
+        let a = crate::file::AdmissibilityPenalty {
+            sigma: PerChannel::All(0.1),
+            k_m: PerChannel::All(1.0),
+            penalty: 1.0,
+        };
+        // [P]'s swapped gains: alpha_x = 0.1 against (0.6 + 4 (0.1 / 2)^2) / 2 = 0.305, as
+        // `uam gains check` reports; the shortfalls summed over the failing channels.
+        let g = cfg.gain_set();
+        let adm = g.admissibility(&Vector8::from_element(0.1), &Vector8::from_element(1.0));
+        let expected: f64 = (0..8)
+            .filter(|i| !adm[*i].admissible)
+            .map(|i| 1.0 - g.twisting.alpha[i] / adm[i].alpha_min)
+            .sum();
+        let s = admissibility_shortfall(&cfg, &a);
+        assert!(s > 0.0 && (s - expected).abs() < 1e-12, "{s} vs {expected}");
+        assert!((1.0 - 0.1 / 0.305) < s);
+        // Large enough alphas: admissible, no shortfall.
+        let mut ok = cfg.clone();
+        ok.alpha = Some(PerChannel::All(10.0));
+        assert_eq!(admissibility_shortfall(&ok, &a), 0.0);
     }
 }
