@@ -1316,7 +1316,7 @@ mod tests {
     fn rounding_keeps_four_digits_and_odd_integers() {
         assert_eq!(round4(1234.5678), 1235.0);
         assert_eq!(round4(0.000123456), 0.0001235);
-        assert_eq!(round4(-2.71828), -2.718);
+        assert_eq!(round4(-2.51828), -2.518);
         assert_eq!(round4(0.0), 0.0);
         assert_eq!(odd(8.2), 9.0);
         assert_eq!(odd(7.9), 7.0);
