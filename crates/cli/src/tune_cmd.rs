@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 use uam_report::campaign::{write_campaign, Manifest, WrittenCampaign};
-use uam_report::scenario::{write_scenario, WrittenScenario};
+use uam_report::scenario::{summary_rows, write_scenario, WrittenScenario, SUMMARY_HEADERS};
 use uam_report::{
     ensure_dir, format_f64, markdown_table, render, write_atomic, write_json_atomic, CsvFile,
     Figure, HtmlPage, Panel, Series, SeriesStyle,
@@ -790,9 +790,9 @@ pub fn run(a: &TuneArgs) -> CliResult {
             "Each point is the best of a whole tuning with that weight; the other cross, the starting gains.",
         )?;
     }
-    for (w, (sc, _)) in written_sc.iter().zip(&cmp.scenarios) {
+    for (w, (sc, runs)) in written_sc.iter().zip(&cmp.scenarios) {
         page.heading(format!("The base's and the tuned gains on {}", sc.name));
-        page.preformatted(w.table.clone());
+        page.table(&SUMMARY_HEADERS, &summary_rows(runs));
         for (stem, cap) in [
             (
                 "zoom",

@@ -472,3 +472,54 @@ fn shipped_tune_files_load() {
     }
     assert!(n >= 1);
 }
+
+/// RMS of the two joints' RMSE over a window (rad), as the tables report it.
+fn joints(m: &uam_sim::metrics::Metrics, w: &str) -> f64 {
+    let a = m.windows[w]["eta1"].rmse;
+    let b = m.windows[w]["eta2"].rmse;
+    ((a * a + b * b) / 2.0).sqrt()
+}
+
+fn rotor_tv(m: &uam_sim::metrics::Metrics) -> f64 {
+    ["u1", "u2", "u3", "u4"]
+        .iter()
+        .map(|u| m.chattering[*u].total_variation_per_s)
+        .sum()
+}
+
+#[test]
+fn the_shipped_tuned_gains_make_the_payload_claim_hold() {
+    // scenarios/paper-payload-tuned.toml: [P]'s gains beside the gains of the shipped
+    // tunings, at RK4 1 ms. For each law, the tuned gains hold the arm after the 25 g payload
+    // (joint RMSE 50-60 s <= 0.05 rad, from about 1.08), keep the base within 5 mm (RMSE
+    // 50-60 s), the 40-45 s position error within 1.1 times and the rotor total variation
+    // within 1.5 times [P]'s gains'.
+    let sc = ScenarioFile::load(&root().join("scenarios/paper-payload-tuned.toml"))
+        .expect("the shipped tuned scenario loads");
+    let runs = sc.run_all().expect("runs");
+    let by = |n: &str| {
+        runs.iter()
+            .find(|r| r.name == n)
+            .unwrap_or_else(|| panic!("no controller {n}"))
+    };
+    for law in ["NTSTW", "ANTSTW"] {
+        let base = &by(law).metrics;
+        let tuned = &by(&format!("{law} tuned")).metrics;
+        assert!(by(&format!("{law} tuned")).result.status.is_completed());
+        assert!(
+            joints(base, "payload") > 1.0,
+            "{law}: [P]'s gains lose the arm"
+        );
+        let j = joints(tuned, "payload");
+        assert!(j <= 0.05, "{law} tuned: joint RMSE 50-60 s {j}");
+        let p = tuned.windows["payload"]["position"].rmse;
+        assert!(p <= 0.005, "{law} tuned: position RMSE 50-60 s {p}");
+        let (t, t0) = (
+            tuned.windows["transition"]["position"].max_abs,
+            base.windows["transition"]["position"].max_abs,
+        );
+        assert!(t <= 1.1 * t0, "{law} tuned: 40-45 s max error {t} vs {t0}");
+        let (v, v0) = (rotor_tv(tuned), rotor_tv(base));
+        assert!(v <= 1.5 * v0, "{law} tuned: rotor TV {v} vs {v0}");
+    }
+}
