@@ -523,3 +523,46 @@ fn the_shipped_tuned_gains_make_the_payload_claim_hold() {
         assert!(v <= 1.5 * v0, "{law} tuned: rotor TV {v} vs {v0}");
     }
 }
+
+#[test]
+fn the_shipped_tuned_gains_halve_the_held_out_p95_of_the_joint_error() {
+    // The validation of each shipped tune file (100 cases of the robustness campaign's
+    // distributions, seed 2025: not the tuning's cases) with the gains of
+    // scenarios/paper-payload-tuned.toml: every case completes, and the 95th percentile of
+    // the joint RMSE after the payload is at most half of [P]'s gains'.
+    use uam_sim::campaign::{CaseStatus, RUN_METRICS};
+    use uam_tune::file::Aggregate;
+    let sc = ScenarioFile::load(&root().join("scenarios/paper-payload-tuned.toml")).unwrap();
+    let k = RUN_METRICS
+        .iter()
+        .position(|m| *m == "joint_rmse_payload")
+        .unwrap();
+    for law in ["ntstw", "antstw"] {
+        let t = uam_tune::Tuning::load(&root().join(format!("tuning/paper-payload-{law}.toml")))
+            .unwrap_or_else(|_| panic!("{law}: the tune file loads"));
+        let name = format!("{} tuned", t.start_config.name);
+        let tuned = sc
+            .controllers
+            .iter()
+            .find(|c| c.config.name == name)
+            .unwrap_or_else(|| panic!("no {name}"))
+            .config
+            .clone();
+        let cmp = t.compare(&tuned, &|| {});
+        assert!(cmp.held_out);
+        let (c, records) = cmp.campaign.expect("a validation campaign");
+        assert_eq!(c.file.seed, 2025);
+        let p95 = |who: &str| {
+            let mine: Vec<_> = records.iter().filter(|r| r.controller == who).collect();
+            assert_eq!(mine.len(), 100, "{who}");
+            assert!(
+                mine.iter().all(|r| r.status == CaseStatus::Completed),
+                "{who}: a held-out case did not complete"
+            );
+            let v: Vec<f64> = mine.iter().map(|r| r.metrics[k]).collect();
+            uam_tune::score::aggregate(Aggregate::P95, &v)
+        };
+        let (base, after) = (p95(&t.start_config.name), p95(&name));
+        assert!(after <= 0.5 * base, "{law}: p95 {base} -> {after}");
+    }
+}
