@@ -4,28 +4,15 @@
 //! `file:line:col`; the shipped tune files load and the shipped tuned scenario holds the
 //! targets it was tuned for.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod support;
+
+use std::path::Path;
+use support::{describe as text, line_of, read_text as read, uam_in};
 use uam_config::ScenarioFile;
+use uam_test_support::repo;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn uam(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_uam"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("the uam binary runs")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
+fn uam(args: &[&str], cwd: &Path) -> std::process::Output {
+    uam_in(cwd, args)
 }
 
 /// A hover hold at 0.5 m for 4 s under the PD baseline, with its default gains.
@@ -90,10 +77,6 @@ fn setup(tune: &str) -> tempfile::TempDir {
     std::fs::write(d.path().join("hover.toml"), HOVER).unwrap();
     std::fs::write(d.path().join("tune.toml"), tune).unwrap();
     d
-}
-
-fn read(p: &Path) -> String {
-    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
 /// The z IAE of the hover scenario with the controller of a `[[controllers]]` block.
@@ -253,14 +236,6 @@ fn same_seed_same_files_on_one_and_two_threads_and_resume_is_exact() {
 fn rep(text: &str, from: &str, to: &str) -> String {
     assert!(text.contains(from), "edit of a missing text {from:?}");
     text.replacen(from, to, 1)
-}
-
-/// Line (1-based) of the first line of `text` that contains `needle`.
-fn line_of(text: &str, needle: &str) -> usize {
-    text.lines()
-        .position(|l| l.contains(needle))
-        .unwrap_or_else(|| panic!("{needle:?} not in the file"))
-        + 1
 }
 
 #[test]
@@ -455,20 +430,16 @@ fn resume_refuses_another_tune_file_s_checkpoint_and_a_missing_one() {
 
 #[test]
 fn shipped_tune_files_load() {
-    let dir = root().join("tuning");
     let mut n = 0;
-    for e in std::fs::read_dir(&dir).expect("tuning/") {
-        let p = e.unwrap().path();
-        if p.extension().is_some_and(|x| x == "toml") {
-            uam_tune::Tuning::load(&p).unwrap_or_else(|es| {
-                panic!(
-                    "{}: {}",
-                    p.display(),
-                    es.iter().map(|e| e.to_string()).collect::<String>()
-                )
-            });
-            n += 1;
-        }
+    for p in repo::files("tuning", "toml") {
+        uam_tune::Tuning::load(&p).unwrap_or_else(|es| {
+            panic!(
+                "{}: {}",
+                p.display(),
+                es.iter().map(|e| e.to_string()).collect::<String>()
+            )
+        });
+        n += 1;
     }
     assert!(n >= 1);
 }
@@ -494,7 +465,7 @@ fn the_shipped_tuned_gains_make_the_payload_claim_hold() {
     // (joint RMSE 50-60 s <= 0.05 rad, from about 1.08), keep the base within 5 mm (RMSE
     // 50-60 s), the 40-45 s position error within 1.1 times and the rotor total variation
     // within 1.5 times [P]'s gains'.
-    let sc = ScenarioFile::load(&root().join("scenarios/paper-payload-tuned.toml"))
+    let sc = ScenarioFile::load(&repo::path("scenarios/paper-payload-tuned.toml"))
         .expect("the shipped tuned scenario loads");
     let runs = sc.run_all().expect("runs");
     let by = |n: &str| {
@@ -532,13 +503,13 @@ fn the_shipped_tuned_gains_halve_the_held_out_p95_of_the_joint_error() {
     // the joint RMSE after the payload is at most half of [P]'s gains'.
     use uam_sim::campaign::{CaseStatus, RUN_METRICS};
     use uam_tune::file::Aggregate;
-    let sc = ScenarioFile::load(&root().join("scenarios/paper-payload-tuned.toml")).unwrap();
+    let sc = ScenarioFile::load(&repo::path("scenarios/paper-payload-tuned.toml")).unwrap();
     let k = RUN_METRICS
         .iter()
         .position(|m| *m == "joint_rmse_payload")
         .unwrap();
     for law in ["ntstw", "antstw"] {
-        let t = uam_tune::Tuning::load(&root().join(format!("tuning/paper-payload-{law}.toml")))
+        let t = uam_tune::Tuning::load(&repo::path(format!("tuning/paper-payload-{law}.toml")))
             .unwrap_or_else(|_| panic!("{law}: the tune file loads"));
         let name = format!("{} tuned", t.start_config.name);
         let tuned = sc
