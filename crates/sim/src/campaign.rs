@@ -251,15 +251,87 @@ impl Campaign {
     where
         B: Fn(usize, &mut ChaCha8Rng) -> Result<Case, InvalidCase> + Sync,
     {
+        self.run_jobs_with(&self.jobs(range), build, &|_| progress(), &|| false)
+    }
+
+    /// The jobs of the cases `range`: `(case, controller index)` for every controller of
+    /// every case, in order of (case, controller).
+    pub fn jobs(&self, range: Range<usize>) -> Vec<(usize, usize)> {
         let nc = self.controllers.len();
-        let jobs: Vec<(usize, usize)> = range.flat_map(|i| (0..nc).map(move |c| (i, c))).collect();
-        jobs.par_iter()
+        range.flat_map(|i| (0..nc).map(move |c| (i, c))).collect()
+    }
+
+    /// The given jobs (`(case, controller index)` with the index below the number of
+    /// controllers, see [`Campaign::jobs`]) in parallel on
+    /// the current rayon pool, with a way to stop early: `should_stop()` is asked before each
+    /// job starts, and once it says `true` no further job starts; the jobs already running
+    /// finish. `on_record` is called with each finished run's record, on the worker thread
+    /// that ran it, as soon as it is done (to journal it, or to count progress). Returns the
+    /// records of the jobs that ran, in the order of `jobs`; a job that was not started
+    /// because of `should_stop` has no record. A record does not depend on the other jobs,
+    /// the number of threads or the order in which jobs run, so a campaign run in parts
+    /// (jobs skipped here and run later) gives the same records as one run whole.
+    ///
+    /// A run in progress is not interrupted: a caller that must react faster than one run
+    /// lasts (an interactive session) keeps its own flag and gives up on the result.
+    ///
+    /// ```
+    /// use std::sync::atomic::{AtomicBool, Ordering};
+    /// use uam_control::{ControllerConfig, LawKind};
+    /// use uam_model::{Model, Params};
+    /// use uam_sim::campaign::{Campaign, Case};
+    /// use uam_sim::{Run, Scenario};
+    ///
+    /// let campaign = Campaign::new(6, 1, vec!["PD".into()]);
+    /// let stop = AtomicBool::new(false); // set by a signal handler, say
+    /// let build = |_i: usize, _rng: &mut _| {
+    ///     let params = Params::default();
+    ///     let run = Run::new(Model::new(&params)).duration(0.2);
+    ///     let sc = Scenario::new("hover", run)
+    ///         .controller_config(ControllerConfig::new("PD", LawKind::Pd), params);
+    ///     Ok(Case::new(sc, vec![]))
+    /// };
+    /// // Stop after the first record: with one thread, exactly one job runs.
+    /// let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    /// let first = pool.install(|| {
+    ///     campaign.run_jobs_with(
+    ///         &campaign.jobs(0..6),
+    ///         build,
+    ///         &|_| stop.store(true, Ordering::SeqCst),
+    ///         &|| stop.load(Ordering::SeqCst),
+    ///     )
+    /// });
+    /// assert_eq!(first.len(), 1);
+    /// // The rest later: the same records as a whole run.
+    /// let rest: Vec<_> = campaign.jobs(0..6).into_iter().filter(|&(i, _)| i != first[0].run).collect();
+    /// let mut all = first;
+    /// all.extend(campaign.run_jobs_with(&rest, build, &|_| {}, &|| false));
+    /// all.sort_by_key(|r| r.run);
+    /// // (compared as text: the metrics without a payload are NaN, which is not == NaN)
+    /// assert_eq!(format!("{all:?}"), format!("{:?}", campaign.run_with(build)));
+    /// ```
+    pub fn run_jobs_with<B>(
+        &self,
+        jobs: &[(usize, usize)],
+        build: B,
+        on_record: &(dyn Fn(&RunRecord) + Sync),
+        should_stop: &(dyn Fn() -> bool + Sync),
+    ) -> Vec<RunRecord>
+    where
+        B: Fn(usize, &mut ChaCha8Rng) -> Result<Case, InvalidCase> + Sync,
+    {
+        let ran: Vec<Option<RunRecord>> = jobs
+            .par_iter()
             .map(|&(i, c)| {
+                if should_stop() {
+                    return None;
+                }
                 let r = self.run_one(i, c, &build);
-                progress();
-                r
+                on_record(&r);
+                Some(r)
             })
-            .collect()
+            .collect();
+        ran.into_iter().flatten().collect()
     }
 
     fn run_one<B>(&self, i: usize, c: usize, build: &B) -> RunRecord
