@@ -283,7 +283,8 @@ pub struct CampaignPlan {
     pub base: toml::Table,
     /// Names of the controllers, in order.
     pub controllers: Vec<String>,
-    /// Hash of the campaign's and the base scenario's text: shards must agree on it.
+    /// Hash of the campaign's and the base scenario's text and of the parameter files they
+    /// name: shards must agree on it, and a journal is resumed only by the same campaign.
     pub fingerprint: String,
 }
 
@@ -295,6 +296,60 @@ pub(crate) fn fnv1a(bytes: &[u8]) -> u64 {
         h = h.wrapping_mul(0x100000001b3);
     }
     h
+}
+
+/// The parameter files a campaign's cases read, relative to the base scenario's folder:
+/// `plant_params`, `nominal_params` and every controller's `nominal_params` of the base
+/// document (with the campaign's controllers), then the string values of variations whose
+/// target ends in `params` (a choice among parameter files), in that order.
+fn param_files(base: &toml::Table, vary: &[Variation]) -> Vec<PathBuf> {
+    let mut out: Vec<PathBuf> = Vec::new();
+    let mut add = |v: Option<&toml::Value>| {
+        if let Some(s) = v.and_then(|v| v.as_str()) {
+            out.push(PathBuf::from(s));
+        }
+    };
+    add(base.get("plant_params"));
+    add(base.get("nominal_params"));
+    if let Some(cs) = base.get("controllers").and_then(|c| c.as_array()) {
+        for c in cs {
+            add(c.get("nominal_params"));
+        }
+    }
+    for v in vary {
+        if v.target.ends_with("params") {
+            if let Distribution::Choice { values } = &v.dist {
+                for x in values {
+                    add(Some(x));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The campaign's fingerprint: FNV-1a over the campaign's text, the base scenario's and the
+/// text of every parameter file they name ([`param_files`]; a file that cannot be read
+/// counts as its error message). **Choice:** the files' contents count, not where they are,
+/// so that the same checkout in two places (two machines running shards) agrees.
+fn fingerprint(
+    text: &str,
+    base_text: &str,
+    base: &toml::Table,
+    base_path: &Path,
+    vary: &[Variation],
+) -> String {
+    let mut all = format!("{text}\u{0}{base_text}");
+    let dir = base_path.parent().unwrap_or(Path::new("."));
+    for p in param_files(base, vary) {
+        let full = if p.is_absolute() { p } else { dir.join(p) };
+        all.push('\u{0}');
+        match std::fs::read_to_string(&full) {
+            Ok(t) => all.push_str(&t),
+            Err(e) => all.push_str(&format!("unreadable: {}", e.kind())),
+        }
+    }
+    format!("{:016x}", fnv1a(all.as_bytes()))
 }
 
 /// A problem in a campaign file, located like any config error.
@@ -487,10 +542,7 @@ impl CampaignPlan {
         if !errs.is_empty() {
             return Err(vec![campaign_error(path, &text, errs)]);
         }
-        let fingerprint = format!(
-            "{:016x}",
-            fnv1a(format!("{text}\u{0}{base_text}").as_bytes())
-        );
+        let fingerprint = fingerprint(&text, &base_text, &base, &base_path, &file.vary);
         Ok(CampaignPlan {
             file,
             path: path.to_path_buf(),
@@ -565,6 +617,20 @@ impl CampaignPlan {
     ) -> Vec<RunRecord> {
         self.runner()
             .run_range_with(range, |i, rng| self.case(i, rng), progress)
+    }
+
+    /// The given `(case, controller index)` jobs, in parallel on the current rayon pool,
+    /// stopping early once `should_stop()` says so ([`Campaign::run_jobs_with`]: the jobs
+    /// running finish, no other starts). `on_record` gets each finished run's record as it
+    /// is done. Returns the records of the jobs that ran, in the order of `jobs`.
+    pub fn run_jobs(
+        &self,
+        jobs: &[(usize, usize)],
+        on_record: &(dyn Fn(&RunRecord) + Sync),
+        should_stop: &(dyn Fn() -> bool + Sync),
+    ) -> Vec<RunRecord> {
+        self.runner()
+            .run_jobs_with(jobs, |i, rng| self.case(i, rng), on_record, should_stop)
     }
 
     /// Cases of shard `k` of `n` (1-based `k`): a contiguous slice of `0..runs`.
