@@ -74,8 +74,10 @@ pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), ReportEr
         f.sync_all()
     })();
     if let Err(e) = result {
+        // A full disk or a file-size limit: nothing half-written stays behind, and the error
+        // names the file the user asked for, not its temporary sibling.
         let _ = std::fs::remove_file(&tmp);
-        return Err(ReportError::io(&tmp, e));
+        return Err(ReportError::io(path, e));
     }
     commit(&tmp, path)
 }
@@ -96,7 +98,7 @@ where
     }
     if let Err(e) = File::open(&tmp).and_then(|f| f.sync_all()) {
         let _ = std::fs::remove_file(&tmp);
-        return Err(ReportError::io(&tmp, e));
+        return Err(ReportError::io(path, e));
     }
     commit(&tmp, path)
 }

@@ -10,7 +10,8 @@
 //! | [`viewer`] | the animated 3-D view of a flight: in a page ([`viewer::ViewData::html_block`]) and as a GIF ([`viewer::gif::render_gif`]) |
 //!
 //! On top of it, [`scenario`] and [`campaign`] map simulation traces and metrics onto these
-//! building blocks and write the result folders.
+//! building blocks and write the result folders; [`journal`] keeps a campaign's finished
+//! runs while it runs, so that an interrupted campaign resumes.
 //!
 //! # Files are never half-written
 //! Every file goes to a hidden temporary file in the same directory, is synced, then renamed
@@ -39,6 +40,7 @@ pub mod campaign;
 pub mod error;
 pub mod fsio;
 pub mod html;
+pub mod journal;
 pub mod plot;
 pub mod scenario;
 pub mod viewer;
