@@ -51,7 +51,20 @@ pub fn replay<F: FnMut(f64, &PlantState)>(
     model: &Model,
     rows: &[InputRow],
     settings: &ReplaySettings,
+    out: F,
+) -> Result<Result<(f64, PlantState), IntegrationError>, SettingsError> {
+    replay_until(model, rows, settings, out, &|| false)
+}
+
+/// [`replay`] with a way to stop early: `should_stop()` is asked before each interval
+/// between input rows (and the payload's time), and once it says `true` the replay ends
+/// there, returning the time and state reached (before the end time).
+pub fn replay_until<F: FnMut(f64, &PlantState)>(
+    model: &Model,
+    rows: &[InputRow],
+    settings: &ReplaySettings,
     mut out: F,
+    should_stop: &dyn Fn() -> bool,
 ) -> Result<Result<(f64, PlantState), IntegrationError>, SettingsError> {
     let first = rows
         .first()
@@ -116,6 +129,9 @@ pub fn replay<F: FnMut(f64, &PlantState)>(
     for &t1 in &cuts {
         if t1 <= t {
             continue;
+        }
+        if should_stop() {
+            break;
         }
         while row + 1 < rows.len() && rows[row + 1].t <= t {
             row += 1;
@@ -186,5 +202,25 @@ mod tests {
         assert!(times.iter().any(|t| (t - 0.0105).abs() < 1e-15));
         assert_eq!(*times.last().unwrap(), 0.02);
         assert_eq!(times.len(), 1 + 10 + 1 + 10);
+
+        // Stopped after the first interval: it ends at the second row's time.
+        let asked = std::cell::Cell::new(0);
+        let r = replay_until(
+            &model,
+            &rows,
+            &ReplaySettings {
+                t_end: Some(0.02),
+                ..Default::default()
+            },
+            |_, _| {},
+            &|| {
+                asked.set(asked.get() + 1);
+                asked.get() > 1
+            },
+        )
+        .unwrap()
+        .unwrap();
+        assert_eq!(r.0, 0.0105);
+        assert_eq!(asked.get(), 2);
     }
 }
