@@ -1,13 +1,17 @@
 //! `uam`: simulate and control an unmanned aerial manipulator (a quadrotor with a two-joint
 //! arm), reproducing Riache, Kidouche & Rezoug (2019) and going beyond it.
 //!
-//! Exit codes: 0 success, 1 a run failed (diverged), 2 bad input (files, values, arguments).
+//! Exit codes: 0 success, 1 a run failed (diverged) or writing the results failed (a full
+//! disk), 2 bad input (files, values, arguments, an output location that cannot be
+//! written), 130 / 143 stopped by SIGINT / SIGTERM (`docs/exit-codes.md`).
 
 mod animate_cmd;
 mod campaign_cmd;
 mod gains_cmd;
+pub mod outputs;
 mod replay_cmd;
 mod run_cmd;
+pub mod signals;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -24,7 +28,9 @@ use std::process::ExitCode;
                   uam campaign campaigns/paper-robustness.toml --shard 1/4\n  \
                   uam gains check --sigma 0.5 --k-m 1\n  \
                   uam animate out/paper-payload --controller ANTSTW --from 48 --to 56 --speed 1\n\n\
-                  Exit codes: 0 success, 1 a run failed, 2 bad input."
+                  Exit codes: 0 success, 1 a run failed or the results could not be written, \
+                  2 bad input (or an output location that cannot be written), 130 / 143 stopped \
+                  by SIGINT / SIGTERM (a campaign then continues with --resume)."
 )]
 struct Cli {
     /// What to do; with none, `run` on the paper's scenarios.
@@ -52,11 +58,30 @@ pub enum Outcome {
     Success,
     /// A run failed, e.g. diverged (exit 1).
     RunFailed,
+    /// Stopped by a signal before the work was done (exit 130 or 143).
+    Interrupted(signals::Signal),
 }
 
-/// An error the user can act on (exit 2), or an unexpected one (exit 2 as well, with its
-/// chain).
+/// An error the user can act on: exit 1 when it is an [`outputs::WriteFailed`] (results that
+/// could not be written, a full disk), else exit 2 (bad input, an unwritable output
+/// location, or an unexpected error, with its chain).
 pub type CliResult = anyhow::Result<Outcome>;
+
+/// The message of an error and its causes, each said once: a cause whose text the message
+/// already holds (an I/O error that prints its source) is not repeated.
+fn message(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let c = cause.to_string();
+        if !out.contains(&c) {
+            if !out.is_empty() {
+                out.push_str(": ");
+            }
+            out.push_str(&c);
+        }
+    }
+    out
+}
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -74,9 +99,14 @@ fn main() -> ExitCode {
     match result {
         Ok(Outcome::Success) => ExitCode::from(0),
         Ok(Outcome::RunFailed) => ExitCode::from(1),
+        Ok(Outcome::Interrupted(s)) => ExitCode::from(s.exit_code()),
         Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::from(2)
+            eprintln!("error: {}", message(&e));
+            if e.chain().any(|c| c.is::<outputs::WriteFailed>()) {
+                ExitCode::from(1)
+            } else {
+                ExitCode::from(2)
+            }
         }
     }
 }

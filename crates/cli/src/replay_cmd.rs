@@ -1,13 +1,14 @@
 //! `uam replay`: open-loop replay of an inputs CSV (`model.md`, last section).
 
-use crate::{CliResult, Outcome};
-use anyhow::{anyhow, Context};
+use crate::outputs::{check_file_writable, WriteFailed};
+use crate::{signals, CliResult, Outcome};
+use anyhow::anyhow;
 use clap::Args;
 use std::path::PathBuf;
 use uam_config::inputs::read_inputs;
 use uam_model::{Model, Params};
 use uam_report::CsvFile;
-use uam_sim::replay::{replay, ReplaySettings, STATE_COLUMNS};
+use uam_sim::replay::{replay_until, ReplaySettings, STATE_COLUMNS};
 
 /// Arguments of `uam replay`.
 #[derive(Args, Debug)]
@@ -52,23 +53,44 @@ pub fn run(a: &ReplayArgs) -> CliResult {
         payload: a.payload_mass.zip(a.payload_time),
     };
     let model = Model::new(&params);
+    check_file_writable(&a.out)?;
+    signals::install();
     let mut csv = CsvFile::new(&a.out, &STATE_COLUMNS)?;
     let mut write_err = None;
     let mut row = [0.0; 17];
-    let outcome = replay(&model, &rows, &settings, |t, x| {
-        row[0] = t;
-        row[1..].copy_from_slice(x.as_slice());
-        if write_err.is_none() {
-            write_err = csv.write_f64_row(&row).err();
-        }
-    })
+    let outcome = replay_until(
+        &model,
+        &rows,
+        &settings,
+        |t, x| {
+            row[0] = t;
+            row[1..].copy_from_slice(x.as_slice());
+            if write_err.is_none() {
+                write_err = csv.write_f64_row(&row).err();
+            }
+        },
+        &signals::stop_requested,
+    )
     .map_err(|e| anyhow!("{}: {e}", a.inputs.display()))?;
     if let Some(e) = write_err {
         return Err(e.into());
     }
+    if let Some(sig) = signals::received() {
+        let t = outcome.as_ref().map_or(f64::NAN, |(t, _)| *t);
+        eprintln!(
+            "stopped by {} at t = {t} s: {} was not written",
+            sig.name(),
+            a.out.display()
+        );
+        return Ok(Outcome::Interrupted(sig));
+    }
     let n = csv.rows();
-    csv.finish()
-        .with_context(|| format!("writing {}", a.out.display()))?;
+    csv.finish().map_err(|e| {
+        WriteFailed(format!(
+            "writing {} failed: {e}\nnothing is left truncated",
+            a.out.display()
+        ))
+    })?;
     match outcome {
         Ok((t, _)) => {
             eprintln!(

@@ -1,6 +1,7 @@
 //! `uam run`: run scenarios and write their results (figures, tables, traces, page).
 
-use crate::{CliResult, Outcome};
+use crate::outputs::{check_writable, WriteFailed};
+use crate::{signals, CliResult, Outcome};
 use anyhow::bail;
 use clap::Args;
 use rayon::prelude::*;
@@ -115,28 +116,85 @@ pub fn run(a: &RunArgs) -> CliResult {
         }
     }
     let scenarios: Vec<Scenario> = scenarios.into_iter().map(|(_, s)| s).collect();
+    // Every result folder can be written, before anything runs.
+    for s in &scenarios {
+        check_writable(&a.out.join(&s.name))?;
+    }
+    signals::install();
     let start = Instant::now();
-    // Every (scenario, controller) pair in one parallel batch.
+    // Every (scenario, controller) pair in one parallel batch; after a stop signal, no new
+    // run starts.
     let jobs: Vec<(usize, usize)> = scenarios
         .iter()
         .enumerate()
         .flat_map(|(i, s)| (0..s.controllers.len()).map(move |c| (i, c)))
         .collect();
-    let mut results: Vec<((usize, usize), ControllerRun)> = jobs
+    let results: Vec<Option<((usize, usize), ControllerRun)>> = jobs
         .par_iter()
-        .map(|&(i, c)| Ok(((i, c), scenarios[i].run_controller(c)?)))
+        .map(|&(i, c)| {
+            if signals::stop_requested() {
+                return Ok(None);
+            }
+            Ok(Some(((i, c), scenarios[i].run_controller(c)?)))
+        })
         .collect::<Result<_, uam_sim::RunError>>()?;
+    if let Some(sig) = signals::received() {
+        eprintln!(
+            "stopped by {} before the results were written: nothing was written (what {} held \
+             is as it was)",
+            sig.name(),
+            a.out.display()
+        );
+        return Ok(Outcome::Interrupted(sig));
+    }
+    let mut results: Vec<((usize, usize), ControllerRun)> = results.into_iter().flatten().collect();
     results.sort_by_key(|(k, _)| *k);
     let mut per: Vec<Vec<ControllerRun>> = scenarios.iter().map(|_| Vec::new()).collect();
     for ((i, _), r) in results {
         per[i].push(r);
     }
     let sim_time = start.elapsed();
+    // A scenario's folder is written whole once started; after a stop signal no other
+    // folder is started.
     let written: Vec<_> = scenarios
         .par_iter()
         .zip(per.par_iter())
-        .map(|(s, runs)| write_scenario(s, runs, &a.out))
-        .collect::<Result<_, _>>()?;
+        .map(|(s, runs)| {
+            if signals::stop_requested() {
+                return Ok(None);
+            }
+            write_scenario(s, runs, &a.out).map(Some)
+        })
+        .collect::<Result<_, _>>()
+        .map_err(|e| {
+            WriteFailed(format!(
+                "writing the results failed: {e}\nthe files written before are whole, none \
+                 is truncated"
+            ))
+        })?;
+    if let Some(sig) = signals::received() {
+        let done: Vec<String> = written
+            .iter()
+            .flatten()
+            .map(|w| w.dir.display().to_string())
+            .collect();
+        if done.len() < scenarios.len() {
+            eprintln!(
+                "stopped by {} while writing the results: {} of {} result folders written \
+                 whole ({}), the others not started",
+                sig.name(),
+                done.len(),
+                scenarios.len(),
+                if done.is_empty() {
+                    "none".to_string()
+                } else {
+                    done.join(", ")
+                }
+            );
+            return Ok(Outcome::Interrupted(sig));
+        }
+    }
+    let written: Vec<_> = written.into_iter().flatten().collect();
     let mut failed = Vec::new();
     for ((s, runs), w) in scenarios.iter().zip(&per).zip(&written) {
         println!("\n== {} ({})", s.name, w.dir.display());
