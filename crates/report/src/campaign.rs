@@ -9,6 +9,7 @@
 //!   worst/<controller>.json      the worst case of each controller, for the page's 3-D view
 //!   figures/<metric>.{png,svg}   distributions per controller
 //!   figures/envelope.{png,svg}   median and 5-95 % band of the position error over time
+//!   journal.jsonl   only while the campaign runs, or after it was interrupted (`journal`)
 //! ```
 //! A merged folder is written by the same function from the records read back, so merging
 //! shards gives the same files as one whole run (numbers are written so that they read back
