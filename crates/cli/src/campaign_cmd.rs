@@ -288,7 +288,13 @@ pub fn run(a: &CampaignArgs) -> CliResult {
     bar.reset_eta();
     let start = Instant::now();
     // Records go to the journal from one writer thread, so that the workers never wait for
-    // the disk; what the writer finds queued is written at once (one write, one fsync).
+    // the disk. A record is written (one write, one fsync) as soon as it comes, with what
+    // else is queued; records that come within SYNC_GAP of the last sync are gathered and
+    // written together once it has passed. **Choice:** a gap of 10 ms: runs of a few
+    // milliseconds would otherwise wake the writer once each, which on a loaded machine costs
+    // the workers their turn on the CPU (measured: +50 % wall time for 2.5 ms runs on one
+    // thread, +10-20 % with the gap; nothing measurable for runs of 50 ms).
+    const SYNC_GAP: std::time::Duration = std::time::Duration::from_millis(10);
     let journal_failed = AtomicBool::new(false);
     let (new_records, journaled, journal_result) = std::thread::scope(|s| {
         let (tx, rx) = mpsc::channel::<RunRecord>();
@@ -296,9 +302,14 @@ pub fn run(a: &CampaignArgs) -> CliResult {
         let writer = s.spawn(move || {
             let mut journal = journal;
             let mut written = 0usize;
+            let mut last_sync: Option<Instant> = None;
             while let Ok(first) = rx.recv() {
+                if let Some(wait) = last_sync.and_then(|t| SYNC_GAP.checked_sub(t.elapsed())) {
+                    std::thread::sleep(wait);
+                }
                 let mut batch = vec![first];
                 batch.extend(rx.try_iter());
+                last_sync = Some(Instant::now());
                 if let Err(e) = journal.append(&batch) {
                     failed.store(true, Ordering::SeqCst);
                     return (written, Err(e));
