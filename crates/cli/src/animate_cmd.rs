@@ -1,8 +1,9 @@
 //! `uam animate`: a GIF of a scenario's flight, the picture of its page's 3-D view, from the
 //! result folder `uam run` wrote (its `view.json` and the controllers' `trace.csv`).
 
+use crate::outputs::{check_file_writable, WriteFailed};
 use crate::{CliResult, Outcome};
-use anyhow::{bail, Context};
+use anyhow::bail;
 use clap::Args;
 use std::path::PathBuf;
 use uam_report::viewer::gif::{render_gif, GifOptions, SIZE_LIMITS};
@@ -136,8 +137,14 @@ pub fn run(a: &AnimateArgs) -> CliResult {
         bail!("{m}");
     }
     let out = a.out.clone().unwrap_or_else(|| dir.join("animation.gif"));
+    check_file_writable(&out)?;
     let bytes = render_gif(&view, &opts, &out)?;
-    write_atomic(&out, &bytes).with_context(|| format!("writing {}", out.display()))?;
+    write_atomic(&out, &bytes).map_err(|e| {
+        WriteFailed(format!(
+            "writing {} failed: {e}\nnothing is left truncated",
+            out.display()
+        ))
+    })?;
     println!(
         "wrote {} ({} frames of {}x{} px, {} s to {} s of flight at {}x, {} frames per second, {} KB)",
         out.display(),

@@ -18,13 +18,15 @@
 //! The journal is removed once the result folder is written, so the folders compared hold
 //! the same files as an uninterrupted run's, with nothing excluded.
 
+mod support;
+
 use std::collections::hash_map::RandomState;
-use std::collections::BTreeMap;
 use std::hash::{BuildHasher, Hasher};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Output, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
+use support::{assert_same_files, describe as text, stderr, tree, uam_in as uam};
 
 const PARAMS: &str = include_str!("../../../params/default.toml");
 
@@ -100,27 +102,6 @@ fn setup_with(campaign: &str) -> tempfile::TempDir {
 
 fn setup() -> tempfile::TempDir {
     setup_with(CAMPAIGN)
-}
-
-fn uam(dir: &Path, args: &[&str]) -> Output {
-    Command::new(uam_bin())
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// Runs the command and expects exit 0.
@@ -241,51 +222,18 @@ fn exit_of(child: &mut Child) -> ExitStatus {
     child.wait().unwrap()
 }
 
-/// Every file under `dir` by its path relative to `dir`, with its bytes.
-fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    fn walk(base: &Path, dir: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
-        for e in std::fs::read_dir(dir).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                walk(base, &p, out);
-            } else {
-                out.insert(
-                    p.strip_prefix(base).unwrap().to_path_buf(),
-                    std::fs::read(&p).unwrap(),
-                );
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, dir, &mut out);
-    out
-}
-
-/// The two folders hold the same files with the same bytes.
+/// The two result folders hold the same files with the same bytes (the tables and the
+/// figures among them).
 fn assert_same_tree(a: &Path, b: &Path) {
-    let (ta, tb) = (tree(a), tree(b));
-    assert!(ta.contains_key(Path::new("runs.csv")), "{}", a.display());
-    assert!(
-        ta.contains_key(Path::new("figures/envelope.png")),
-        "{}",
-        a.display()
-    );
-    assert_eq!(
-        ta.keys().collect::<Vec<_>>(),
-        tb.keys().collect::<Vec<_>>(),
-        "{} and {} hold different files",
-        a.display(),
-        b.display()
-    );
-    for (k, va) in &ta {
-        assert!(
-            *va == tb[k],
-            "{} differs between {} and {}",
-            k.display(),
-            a.display(),
-            b.display()
-        );
+    for f in [
+        "runs.csv",
+        "envelope.csv",
+        "figures/envelope.png",
+        "index.html",
+    ] {
+        assert!(a.join(f).is_file(), "{} has no {f}", a.display());
     }
+    assert_same_files(a, b);
 }
 
 /// Every file under `partial` is whole: the same bytes as in the complete folder `whole`
