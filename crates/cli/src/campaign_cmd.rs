@@ -2,7 +2,7 @@
 //! resumed.
 //!
 //! While a campaign runs, every finished run goes to `<out>/<name>/journal.jsonl`
-//! ([`uam_report::journal`]). The result folder is written from all the records once every
+//! ([`uam_report::journal`], run by [`uam_report::resume`]). The result folder is written from all the records once every
 //! run is done, in the order of (case, controller), and the journal is then removed, so
 //! that the folder holds exactly what an uninterrupted run writes. A campaign stopped by a
 //! signal, a full disk or a crash continues with `--resume`: the runs in the journal are
@@ -13,15 +13,12 @@ use crate::{signals, CliResult, Outcome};
 use anyhow::{anyhow, bail, Context};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use std::collections::HashSet;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc;
 use std::time::Instant;
 use uam_config::CampaignPlan;
-use uam_report::campaign::{merge_campaigns, read_campaign, write_campaign_with_view, Manifest};
-use uam_report::journal::{read_journal, remove_journal, Journal, JournalHeader, JOURNAL_FILE};
-use uam_sim::campaign::RunRecord;
+use uam_report::campaign::{merge_campaigns, write_campaign_with_view, Manifest};
+use uam_report::journal::{remove_journal, JournalHeader, JOURNAL_FILE};
+use uam_report::resume::{self, End, OpenError, Start};
 
 /// Arguments of `uam campaign`.
 #[derive(Args, Debug)]
@@ -114,90 +111,6 @@ fn resume_command(a: &CampaignArgs, file: &Path) -> String {
     w.join(" ")
 }
 
-/// How the campaign starts: from nothing, from a journal, or not at all (already done).
-enum Start {
-    Fresh(Journal),
-    Resumed(Journal, Vec<RunRecord>),
-    Complete,
-}
-
-/// Opens the journal of the campaign `header` at `path` (in the result folder `dir`),
-/// creating it or, with `resume`, continuing it. Refused with exit 2: a journal there
-/// without `--resume` (it would be lost), a journal of another campaign or shard, a damaged
-/// one. A torn last line is cut off, said so on standard error.
-fn open_journal(
-    path: &Path,
-    header: &JournalHeader,
-    resume: bool,
-    dir: &Path,
-    resume_cmd: &str,
-) -> anyhow::Result<Start> {
-    let unwritable = |e: uam_report::ReportError| Unwritable {
-        path: path.to_path_buf(),
-        reason: match e {
-            uam_report::ReportError::Io { source, .. } => source.to_string(),
-            other => other.to_string(),
-        },
-    };
-    if path.exists() {
-        let contents = match read_journal(path) {
-            Ok(c) => c,
-            Err(e) if resume => bail!("cannot resume: {e}"),
-            Err(e) => bail!(
-                "{} is in the way: {e}; delete it to start the campaign again",
-                path.display()
-            ),
-        };
-        if let Some(why) = contents.header.mismatch(header) {
-            if resume {
-                bail!("cannot resume from {}: {why}", path.display());
-            }
-            bail!(
-                "{} holds the journal of an interrupted run of another campaign: {why}; \
-                 delete it to start this one",
-                path.display()
-            );
-        }
-        if !resume {
-            bail!(
-                "{} holds the {} finished runs of an interrupted run of this campaign: \
-                 continue it with `{resume_cmd}`, or delete the file to start again",
-                path.display(),
-                contents.records.len()
-            );
-        }
-        if let Some(t) = &contents.torn {
-            eprintln!(
-                "{}: line {} is cut short ({} bytes, a write interrupted by a crash): dropped, \
-                 its run is done again",
-                path.display(),
-                t.line,
-                t.bytes
-            );
-        }
-        let journal = Journal::resume(path, &contents).map_err(unwritable)?;
-        return Ok(Start::Resumed(journal, contents.records));
-    }
-    if resume {
-        let complete = read_campaign(dir).is_ok_and(|(m, _)| {
-            m.name == header.name
-                && m.fingerprint == header.fingerprint
-                && m.runs == header.runs
-                && m.cases == header.cases
-                && m.controllers == header.controllers
-        });
-        if complete {
-            return Ok(Start::Complete);
-        }
-        eprintln!(
-            "no journal in {}: starting the campaign from the beginning",
-            dir.display()
-        );
-    }
-    let journal = Journal::create(path, header).map_err(unwritable)?;
-    Ok(Start::Fresh(journal))
-}
-
 /// Runs `uam campaign ...`.
 pub fn run(a: &CampaignArgs) -> CliResult {
     if let Some(CampaignCommand::Merge(m)) = &a.command {
@@ -226,51 +139,63 @@ pub fn run(a: &CampaignArgs) -> CliResult {
     // The output is checked, and the journal opened, before any run starts.
     let dir = a.out.join(&campaign.file.name);
     check_writable(&dir)?;
-    let header = JournalHeader::new(
-        &campaign.file.name,
-        &campaign.fingerprint,
-        campaign.file.runs,
-        [range.start, range.end],
-        &campaign.controllers,
-        &campaign.value_names(),
-    );
+    let header = JournalHeader::of(&campaign, range.clone());
     let journal_path = dir.join(JOURNAL_FILE);
     let resume_cmd = resume_command(a, file);
-    let (journal, done) = match open_journal(&journal_path, &header, a.resume, &dir, &resume_cmd)? {
-        Start::Complete => {
+    let (journal, done) = match resume::open(&dir, &header, a.resume) {
+        Ok(Start::Complete) => {
             println!(
                 "{} holds the complete result of this campaign: nothing to do",
                 dir.display()
             );
             return Ok(Outcome::Success);
         }
-        Start::Fresh(j) => (j, Vec::new()),
-        Start::Resumed(j, done) => (j, done),
+        Ok(Start::Fresh(j)) => {
+            if a.resume {
+                eprintln!(
+                    "no journal in {}: starting the campaign from the beginning",
+                    dir.display()
+                );
+            }
+            (j, Vec::new())
+        }
+        Ok(Start::Resumed {
+            journal,
+            done,
+            torn,
+        }) => {
+            if let Some(t) = torn {
+                eprintln!(
+                    "{}: line {} is cut short ({} bytes, a write interrupted by a crash): \
+                     dropped, its run is done again",
+                    journal_path.display(),
+                    t.line,
+                    t.bytes
+                );
+            }
+            (journal, done)
+        }
+        Err(e @ OpenError::InTheWay { .. }) => {
+            bail!("{e}: continue it with `{resume_cmd}`, or delete the file to start again")
+        }
+        Err(e @ OpenError::OtherCampaign { .. }) => bail!("{e}; delete it to start this one"),
+        Err(OpenError::Damaged(e)) if a.resume => bail!("cannot resume: {e}"),
+        Err(OpenError::Damaged(e)) => bail!(
+            "{} is in the way: {e}; delete it to start the campaign again",
+            journal_path.display()
+        ),
+        Err(OpenError::Unwritable { path, reason }) => {
+            return Err(Unwritable { path, reason }.into())
+        }
+        Err(e @ OpenError::Foreign { .. }) => bail!("{e}"),
     };
-    let controller_index = |name: &str| {
-        campaign
-            .controllers
-            .iter()
-            .position(|c| c == name)
-            .expect("the journal's controllers are the campaign's")
-    };
-    let finished: HashSet<(usize, usize)> = done
-        .iter()
-        .map(|r| (r.run, controller_index(&r.controller)))
-        .collect();
-    let all_jobs = campaign.runner().jobs(range.clone());
-    let jobs: Vec<(usize, usize)> = all_jobs
-        .iter()
-        .copied()
-        .filter(|j| !finished.contains(j))
-        .collect();
-    if a.resume && !done.is_empty() {
+    let total = range.len() * campaign.controllers.len();
+    let n_done = done.len();
+    if a.resume && n_done > 0 {
         eprintln!(
-            "resuming from {}: {} of {} runs done, {} to run",
+            "resuming from {}: {n_done} of {total} runs done, {} to run",
             journal_path.display(),
-            done.len(),
-            all_jobs.len(),
-            jobs.len()
+            total - n_done
         );
     }
     signals::install();
@@ -278,87 +203,49 @@ pub fn run(a: &CampaignArgs) -> CliResult {
     let bar = if a.quiet {
         ProgressBar::hidden()
     } else {
-        ProgressBar::new(all_jobs.len() as u64)
+        ProgressBar::new(total as u64)
     };
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} elapsed, eta {eta}")
             .expect("valid template"),
     );
-    bar.set_position(done.len() as u64);
+    bar.set_position(n_done as u64);
     bar.reset_eta();
     let start = Instant::now();
-    // Records go to the journal from one writer thread, so that the workers never wait for
-    // the disk. A record is written (one write, one fsync) as soon as it comes, with what
-    // else is queued; records that come within SYNC_GAP of the last sync are gathered and
-    // written together once it has passed. **Choice:** a gap of 10 ms: runs of a few
-    // milliseconds would otherwise wake the writer once each, which on a loaded machine costs
-    // the workers their turn on the CPU (measured: +50 % wall time for 2.5 ms runs on one
-    // thread, +10-20 % with the gap; nothing measurable for runs of 50 ms).
-    const SYNC_GAP: std::time::Duration = std::time::Duration::from_millis(10);
-    let journal_failed = AtomicBool::new(false);
-    let (new_records, journaled, journal_result) = std::thread::scope(|s| {
-        let (tx, rx) = mpsc::channel::<RunRecord>();
-        let failed = &journal_failed;
-        let writer = s.spawn(move || {
-            let mut journal = journal;
-            let mut written = 0usize;
-            let mut last_sync: Option<Instant> = None;
-            while let Ok(first) = rx.recv() {
-                if let Some(wait) = last_sync.and_then(|t| SYNC_GAP.checked_sub(t.elapsed())) {
-                    std::thread::sleep(wait);
-                }
-                let mut batch = vec![first];
-                batch.extend(rx.try_iter());
-                last_sync = Some(Instant::now());
-                if let Err(e) = journal.append(&batch) {
-                    failed.store(true, Ordering::SeqCst);
-                    return (written, Err(e));
-                }
-                written += batch.len();
-            }
-            (written, Ok(()))
-        });
-        let records = pool.install(|| {
-            campaign.run_jobs(
-                &jobs,
-                &|r| {
-                    let _ = tx.send(r.clone());
-                    bar.inc(1);
-                },
-                &|| signals::stop_requested() || failed.load(Ordering::Relaxed),
-            )
-        });
-        drop(tx);
-        let (written, result) = writer.join().expect("the journal writer does not panic");
-        (records, written, result)
+    let end = pool.install(|| {
+        resume::run(
+            &campaign,
+            range.clone(),
+            journal,
+            done,
+            &|| bar.inc(1),
+            &signals::stop_requested,
+        )
     });
     bar.finish_and_clear();
     let elapsed = start.elapsed().as_secs_f64();
-    let kept = done.len() + journaled;
-    if let Err(e) = journal_result {
-        return Err(WriteFailed(format!(
-            "writing the journal failed: {e}\nthe {kept} of {} runs journaled before are kept in \
-             {}; free some space, then continue with: {resume_cmd}",
-            all_jobs.len(),
-            journal_path.display()
-        ))
-        .into());
-    }
-    if done.len() + new_records.len() < all_jobs.len() {
-        let sig = signals::received().expect("only a signal stops the runs early");
-        eprintln!(
-            "stopped by {}: {kept} of {} runs done, kept in {} (the runs in flight finished)\n\
-             continue with: {resume_cmd}",
-            sig.name(),
-            all_jobs.len(),
-            journal_path.display()
-        );
-        return Ok(Outcome::Interrupted(sig));
-    }
-    let n_new = new_records.len();
-    let mut records = done;
-    records.extend(new_records);
-    records.sort_by_key(|r| (r.run, controller_index(&r.controller)));
+    let records = match end {
+        End::Complete(records) => records,
+        End::JournalFailed { kept, error } => {
+            return Err(WriteFailed(format!(
+                "writing the journal failed: {error}\nthe {kept} of {total} runs journaled \
+                 before are kept in {}; free some space, then continue with: {resume_cmd}",
+                journal_path.display()
+            ))
+            .into());
+        }
+        End::Stopped { kept } => {
+            let sig = signals::received().unwrap_or(signals::Signal::Interrupt);
+            eprintln!(
+                "stopped by {}: {kept} of {total} runs done, kept in {} (the runs in flight \
+                 finished)\ncontinue with: {resume_cmd}",
+                sig.name(),
+                journal_path.display()
+            );
+            return Ok(Outcome::Interrupted(sig));
+        }
+    };
+    let n_new = records.len() - n_done;
 
     let n_env = records.iter().map(|r| r.envelope.len()).max().unwrap_or(0);
     let manifest = Manifest {

@@ -432,18 +432,6 @@ fn sigterm_and_sigint_stop_cleanly_with_143_and_130_and_the_campaign_resumes() {
     let n2 = assert_whole_journal(&journal);
     assert!(n2 >= n1 + 10 && n2 < TOTAL, "{n1} then {n2}");
 
-    // Two signals: the second stops at once (the journal may end torn).
-    let mut child = spawn(p, &args, &err);
-    assert!(wait_for_records(&mut child, &journal, n2 + 5));
-    signal(&child, "INT");
-    wait_for_text(&err, "SIGINT: stopping once the runs in flight finish");
-    signal(&child, "INT");
-    let st = exit_of(&mut child);
-    let e = std::fs::read_to_string(&err).unwrap();
-    assert_eq!(st.code(), Some(130), "{e}");
-    assert!(e.contains("SIGINT again: stopping at once"), "{e}");
-    assert!(whole_records(&journal) >= n2 + 5);
-
     // And it still ends with the same files as an uninterrupted run.
     ok(p, &args);
     assert_same_tree(&p.join("out/small"), reference);
@@ -877,6 +865,39 @@ fn a_full_disk_exits_1_with_whole_files_and_the_campaign_resumes() {
     assert_eq!(e.matches("File too large").count(), 1, "{e}");
     assert!(e.contains("trace.csv"), "{e}");
     assert_only_whole_files(&p.join("run-out/short"), &p.join("run-whole/short"));
+}
+
+#[test]
+fn a_second_signal_stops_at_once_and_the_campaign_still_resumes() {
+    // Runs of 300 s (a quarter of a second each): the second signal comes while the first
+    // runs are still in flight.
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path();
+    std::fs::write(p.join("long.toml"), LONG).unwrap();
+    std::fs::write(p.join("long-campaign.toml"), LONG_CAMPAIGN).unwrap();
+    let args = ["campaign", "long-campaign.toml", "--out", "out", "--quiet"];
+    let err = p.join("err.txt");
+    let mut child = spawn(p, &args, &err);
+    wait_for_handlers(&mut child);
+    signal(&child, "INT");
+    wait_for_text(&err, "SIGINT: stopping once the runs in flight finish");
+    signal(&child, "INT");
+    let st = exit_of(&mut child);
+    let e = std::fs::read_to_string(&err).unwrap();
+    assert_eq!(st.code(), Some(130), "{e}");
+    assert!(e.contains("SIGINT again: stopping at once"), "{e}");
+    assert!(
+        !e.contains("stopped by SIGINT"),
+        "it did not wait for the runs: {e}"
+    );
+    let journal = p.join("out/long-campaign/journal.jsonl");
+    assert!(journal.is_file());
+    let mut args = args.to_vec();
+    args.push("--resume");
+    ok(p, &args);
+    assert!(!journal.exists());
+    let runs = std::fs::read_to_string(p.join("out/long-campaign/runs.csv")).unwrap();
+    assert_eq!(runs.lines().count(), 1 + 8, "{runs}");
 }
 
 #[test]

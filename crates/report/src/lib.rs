@@ -11,7 +11,8 @@
 //!
 //! On top of it, [`scenario`] and [`campaign`] map simulation traces and metrics onto these
 //! building blocks and write the result folders; [`journal`] keeps a campaign's finished
-//! runs while it runs, so that an interrupted campaign resumes.
+//! runs while it runs, and [`resume`] runs a campaign on it, so that an interrupted
+//! campaign continues where it stopped.
 //!
 //! # Files are never half-written
 //! Every file goes to a hidden temporary file in the same directory, is synced, then renamed
@@ -42,6 +43,7 @@ pub mod fsio;
 pub mod html;
 pub mod journal;
 pub mod plot;
+pub mod resume;
 pub mod scenario;
 pub mod viewer;
 
