@@ -2,11 +2,12 @@
 //! resumed.
 //!
 //! While a campaign runs, every finished run goes to `<out>/<name>/journal.jsonl`
-//! ([`uam_report::journal`], run by [`uam_report::resume`]). The result folder is written from all the records once every
-//! run is done, in the order of (case, controller), and the journal is then removed, so
-//! that the folder holds exactly what an uninterrupted run writes. A campaign stopped by a
-//! signal, a full disk or a crash continues with `--resume`: the runs in the journal are
-//! not run again, and the folder it ends with is byte-identical to an uninterrupted run's.
+//! ([`uam_report::journal`], run by [`uam_report::resume`]). The result folder is written
+//! from all the records once every run is done, in the order of (case, controller), and the
+//! journal is then removed, so that the folder holds exactly what an uninterrupted run
+//! writes. A campaign stopped by a signal, a full disk or a crash continues with
+//! `--resume`: the runs in the journal are not run again, and the folder it ends with is
+//! byte-identical to an uninterrupted run's.
 
 use crate::outputs::{check_writable, shell_word, Unwritable, WriteFailed};
 use crate::{signals, CliResult, Outcome};

@@ -8,7 +8,8 @@
 //!    journaled as soon as its run ends, until done or until `should_stop` says so (the
 //!    runs in flight finish and are journaled);
 //! 3. once [`End::Complete`], write the result folder from the records (sorted by case,
-//!    then controller, as an uninterrupted run's) and [`remove_journal`](crate::journal::remove_journal).
+//!    then controller, as an uninterrupted run's) and
+//!    [`remove_journal`](crate::journal::remove_journal).
 //!
 //! ```no_run
 //! # use std::path::Path;
