@@ -1,13 +1,25 @@
-//! `uam campaign`: Monte Carlo campaigns, in parallel, sharded, and merged.
+//! `uam campaign`: Monte Carlo campaigns, in parallel, sharded, merged, journaled and
+//! resumed.
+//!
+//! While a campaign runs, every finished run goes to `<out>/<name>/journal.jsonl`
+//! ([`uam_report::journal`], run by [`uam_report::resume`]). The result folder is written
+//! from all the records once every run is done, in the order of (case, controller), and the
+//! journal is then removed, so that the folder holds exactly what an uninterrupted run
+//! writes. A campaign stopped by a signal, a full disk or a crash continues with
+//! `--resume`: the runs in the journal are not run again, and the folder it ends with is
+//! byte-identical to an uninterrupted run's.
 
-use crate::{CliResult, Outcome};
+use crate::outputs::{check_writable, shell_word, Unwritable, WriteFailed};
+use crate::{signals, CliResult, Outcome};
 use anyhow::{anyhow, bail, Context};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 use uam_config::CampaignPlan;
 use uam_report::campaign::{merge_campaigns, write_campaign_with_view, Manifest};
+use uam_report::journal::{remove_journal, JournalHeader, JOURNAL_FILE};
+use uam_report::resume::{self, End, OpenError, Start};
 
 /// Arguments of `uam campaign`.
 #[derive(Args, Debug)]
@@ -33,6 +45,13 @@ pub struct CampaignArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Continue an interrupted run of this campaign from the journal in its result folder
+    /// (`<out>/<name>/journal.jsonl`): the runs it holds are not run again, and the result
+    /// is the same, byte for byte, as an uninterrupted run's. Without a journal, the
+    /// campaign starts from the beginning (or, if the folder holds its complete result,
+    /// nothing is done).
+    #[arg(long)]
+    resume: bool,
 }
 
 #[derive(Subcommand, Debug)]
@@ -72,16 +91,31 @@ fn parse_shard(s: &str) -> anyhow::Result<(usize, usize)> {
     Ok((i, n))
 }
 
+/// The command that continues this campaign: the same file, output, shard and figures, with
+/// `--resume`.
+fn resume_command(a: &CampaignArgs, file: &Path) -> String {
+    let mut w = vec![
+        "uam".to_string(),
+        "campaign".into(),
+        shell_word(&file.to_string_lossy()),
+        "--out".into(),
+        shell_word(&a.out.to_string_lossy()),
+    ];
+    if let Some(s) = &a.shard {
+        w.push("--shard".into());
+        w.push(shell_word(s));
+    }
+    if a.no_figures {
+        w.push("--no-figures".into());
+    }
+    w.push("--resume".into());
+    w.join(" ")
+}
+
 /// Runs `uam campaign ...`.
 pub fn run(a: &CampaignArgs) -> CliResult {
     if let Some(CampaignCommand::Merge(m)) = &a.command {
-        let (manifest, records) = merge_campaigns(&m.dirs)?;
-        let worst = uam_report::viewer::merge_worst(&m.dirs, &records, &manifest.controllers)?;
-        let w = write_campaign_with_view(&manifest, &records, &m.out, !m.no_figures, Some(&worst))?;
-        println!("merged {} folders: {} runs\n", m.dirs.len(), records.len());
-        print!("{}", w.table);
-        println!("\nresults in {}", w.dir.display());
-        return Ok(Outcome::Success);
+        return merge(m);
     }
     let Some(file) = &a.file else {
         bail!("give a campaign file (uam campaign FILE) or `uam campaign merge DIR...`");
@@ -99,24 +133,121 @@ pub fn run(a: &CampaignArgs) -> CliResult {
         }
         None => 0..campaign.file.runs,
     };
-    let n_jobs = range.len() * campaign.controllers.len();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads.unwrap_or(0))
         .build()
         .context("starting worker threads")?;
+    // The output is checked, and the journal opened, before any run starts.
+    let dir = a.out.join(&campaign.file.name);
+    check_writable(&dir)?;
+    let header = JournalHeader::of(&campaign, range.clone());
+    let journal_path = dir.join(JOURNAL_FILE);
+    let resume_cmd = resume_command(a, file);
+    let (journal, done) = match resume::open(&dir, &header, a.resume) {
+        Ok(Start::Complete) => {
+            println!(
+                "{} holds the complete result of this campaign: nothing to do",
+                dir.display()
+            );
+            return Ok(Outcome::Success);
+        }
+        Ok(Start::Fresh(j)) => {
+            if a.resume {
+                eprintln!(
+                    "no journal in {}: starting the campaign from the beginning",
+                    dir.display()
+                );
+            }
+            (j, Vec::new())
+        }
+        Ok(Start::Resumed {
+            journal,
+            done,
+            torn,
+        }) => {
+            if let Some(t) = torn {
+                eprintln!(
+                    "{}: line {} is cut short ({} bytes, a write interrupted by a crash): \
+                     dropped, its run is done again",
+                    journal_path.display(),
+                    t.line,
+                    t.bytes
+                );
+            }
+            (journal, done)
+        }
+        Err(e @ OpenError::InTheWay { .. }) => {
+            bail!("{e}: continue it with `{resume_cmd}`, or delete the file to start again")
+        }
+        Err(e @ OpenError::OtherCampaign { .. }) => bail!("{e}; delete it to start this one"),
+        Err(OpenError::Damaged(e)) if a.resume => bail!("cannot resume: {e}"),
+        Err(OpenError::Damaged(e)) => bail!(
+            "{} is in the way: {e}; delete it to start the campaign again",
+            journal_path.display()
+        ),
+        Err(OpenError::Unwritable { path, reason }) => {
+            return Err(Unwritable { path, reason }.into())
+        }
+        Err(e @ OpenError::Foreign { .. }) => bail!("{e}"),
+    };
+    let total = range.len() * campaign.controllers.len();
+    let n_done = done.len();
+    if a.resume && n_done > 0 {
+        eprintln!(
+            "resuming from {}: {n_done} of {total} runs done, {} to run",
+            journal_path.display(),
+            total - n_done
+        );
+    }
+    signals::install();
+
     let bar = if a.quiet {
         ProgressBar::hidden()
     } else {
-        ProgressBar::new(n_jobs as u64)
+        ProgressBar::new(total as u64)
     };
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} elapsed, eta {eta}")
             .expect("valid template"),
     );
+    bar.set_position(n_done as u64);
+    bar.reset_eta();
     let start = Instant::now();
-    let records = pool.install(|| campaign.run_cases(range.clone(), &|| bar.inc(1)));
+    let end = pool.install(|| {
+        resume::run(
+            &campaign,
+            range.clone(),
+            journal,
+            done,
+            &|| bar.inc(1),
+            &signals::stop_requested,
+        )
+    });
     bar.finish_and_clear();
     let elapsed = start.elapsed().as_secs_f64();
+    let records = match end {
+        End::Complete(records) => records,
+        End::JournalFailed { kept, error } => {
+            return Err(WriteFailed(format!(
+                "writing the journal failed: {error}\nthe {kept} of {total} runs journaled \
+                 before are kept in {}; free some space, then continue with: {resume_cmd}",
+                journal_path.display()
+            ))
+            .into());
+        }
+        End::Stopped { kept } => {
+            let sig = signals::received().unwrap_or(signals::Signal::Interrupt);
+            eprintln!(
+                "stopped by {}: {kept} of {total} runs done, kept in {} (the runs in flight \
+                 finished)\ncontinue with: {resume_cmd}",
+                sig.name(),
+                journal_path.display()
+            );
+            return Ok(Outcome::Interrupted(sig));
+        }
+    };
+    let n_new = records.len() - n_done;
+
     let n_env = records.iter().map(|r| r.envelope.len()).max().unwrap_or(0);
     let manifest = Manifest {
         name: campaign.file.name.clone(),
@@ -133,17 +264,56 @@ pub fn run(a: &CampaignArgs) -> CliResult {
     } else {
         Some(uam_report::viewer::campaign_view(&campaign, &records)?)
     };
-    let w = write_campaign_with_view(&manifest, &records, &a.out, !a.no_figures, worst.as_ref())?;
+    let w = write_campaign_with_view(&manifest, &records, &a.out, !a.no_figures, worst.as_ref())
+        .map_err(|e| {
+            WriteFailed(format!(
+                "writing the results failed: {e}\nthe files written before are whole; every run \
+                 is kept in {}: free some space, then finish with: {resume_cmd}",
+                journal_path.display()
+            ))
+        })?;
+    if let Err(e) = remove_journal(&journal_path) {
+        eprintln!("warning: the results are complete, but {e}");
+    }
     println!(
-        "{} runs ({} cases x {} controllers) in {:.1} s on {} threads\n",
+        "{} runs ({} cases x {} controllers) in {:.1} s on {} threads{}\n",
         records.len(),
         range.len(),
         campaign.controllers.len(),
         elapsed,
-        pool.current_num_threads()
+        pool.current_num_threads(),
+        if n_new < records.len() {
+            format!(" ({} of them from the journal)", records.len() - n_new)
+        } else {
+            String::new()
+        }
     );
     print!("{}", w.table);
     println!("\nresults in {}", w.dir.display());
+    if let Some(sig) = signals::received() {
+        println!(
+            "({} came while the results were being written: they are complete)",
+            sig.name()
+        );
+    }
     // A diverged run is a result of the campaign, not a failure of the command.
+    Ok(Outcome::Success)
+}
+
+/// Runs `uam campaign merge ...`.
+fn merge(m: &MergeArgs) -> CliResult {
+    let (manifest, records) = merge_campaigns(&m.dirs)?;
+    check_writable(&m.out.join(&manifest.name))?;
+    let worst = uam_report::viewer::merge_worst(&m.dirs, &records, &manifest.controllers)?;
+    let w = write_campaign_with_view(&manifest, &records, &m.out, !m.no_figures, Some(&worst))
+        .map_err(|e| {
+            WriteFailed(format!(
+                "writing the merged results failed: {e}\nthe files written before are whole; \
+                 the shard folders are untouched"
+            ))
+        })?;
+    println!("merged {} folders: {} runs\n", m.dirs.len(), records.len());
+    print!("{}", w.table);
+    println!("\nresults in {}", w.dir.display());
     Ok(Outcome::Success)
 }

@@ -13,7 +13,8 @@
 //!   validation/<name>/ the validation cases: the same tables and figures as a campaign
 //! ```
 
-use crate::{CliResult, Outcome};
+use crate::outputs::{check_writable, shell_word};
+use crate::{signals, CliResult, Outcome};
 use anyhow::{anyhow, bail, Context};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -369,7 +370,9 @@ pub fn run(a: &TuneArgs) -> CliResult {
     } else {
         None
     };
-    ensure_dir(&dir)?;
+    // The result folder can be written, before any simulation.
+    check_writable(&dir)?;
+    signals::install();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads.unwrap_or(0))
         .build()
@@ -459,7 +462,8 @@ pub fn run(a: &TuneArgs) -> CliResult {
                     p.stats.sigma
                 ));
                 this_run += 1;
-                a.stop_after.is_none_or(|n| this_run < n)
+                // A stop signal ends the tuning at this generation's checkpoint.
+                !signals::stop_requested() && a.stop_after.is_none_or(|n| this_run < n)
             },
         )
     });
@@ -471,6 +475,17 @@ pub fn run(a: &TuneArgs) -> CliResult {
     let outcome = outcome.map_err(|e| anyhow!("the tuning could not go on: {e}"))?;
     let Some(outcome) = outcome else {
         bar.finish_and_clear();
+        if let Some(sig) = signals::received() {
+            eprintln!(
+                "stopped by {} after {this_run} generations of this run; the checkpoint is {}\n\
+                 continue with: uam tune {} --out {} --resume",
+                sig.name(),
+                ck_path.display(),
+                shell_word(&a.file.display().to_string()),
+                shell_word(&a.out.display().to_string()),
+            );
+            return Ok(Outcome::Interrupted(sig));
+        }
         println!(
             "stopped after {this_run} generations; the checkpoint is {} (continue with --resume)",
             ck_path.display()
@@ -616,6 +631,20 @@ pub fn run(a: &TuneArgs) -> CliResult {
     let cmp = pool.install(|| tuning.compare(&tuned, &|| bar.inc(1)));
     let cmp_time = cmp_start.elapsed().as_secs_f64();
     bar.finish_and_clear();
+    if let Some(sig) = signals::received() {
+        // best.toml, history.csv and the figures above are whole (atomic writes); the
+        // comparison pages are not started.
+        eprintln!(
+            "stopped by {} during the before/after comparison: best.toml and history.csv in {} \
+             are whole, the comparison was not written\n\
+             write it with: uam tune {} --out {} --resume (the search itself is done)",
+            sig.name(),
+            dir.display(),
+            shell_word(&a.file.display().to_string()),
+            shell_word(&a.out.display().to_string()),
+        );
+        return Ok(Outcome::Interrupted(sig));
+    }
     let mut written_sc: Vec<WrittenScenario> = Vec::new();
     for (sc, runs) in &cmp.scenarios {
         written_sc.push(write_scenario(sc, runs, &dir.join("scenario"))?);

@@ -429,6 +429,59 @@ fn resume_refuses_another_tune_file_s_checkpoint_and_a_missing_one() {
 }
 
 #[test]
+fn sigterm_stops_a_tuning_at_a_checkpoint_with_143_and_it_resumes_to_the_same_files() {
+    // Enough generations that the signal falls in the middle of the search.
+    let tune = TUNE.replace("generations = 6", "generations = 60");
+    let d = setup(&tune);
+    let p = d.path();
+    let ck = p.join("out/hover-pd/checkpoint.json");
+    let err = p.join("err.txt");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_uam"))
+        .current_dir(p)
+        .args(["tune", "tune.toml", "--out", "out", "--quiet", "--threads", "1"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::fs::File::create(&err).unwrap())
+        .spawn()
+        .unwrap();
+    // The first checkpoint is written after the handlers are installed.
+    let start = std::time::Instant::now();
+    while !ck.exists() {
+        assert!(child.try_wait().unwrap().is_none(), "the tuning ended first");
+        assert!(start.elapsed().as_secs() < 60, "no checkpoint");
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    let st = std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let code = child.wait().unwrap().code();
+    let e = read(&err);
+    assert_eq!(code, Some(143), "{e}");
+    assert!(e.contains("stopped by SIGTERM"), "{e}");
+    assert!(
+        e.contains("continue with: uam tune tune.toml --out out --resume"),
+        "{e}"
+    );
+    assert!(!p.join("out/hover-pd/best.toml").exists(), "no result yet");
+    let hist: serde_json::Value = serde_json::from_str(&read(&ck)).unwrap();
+    let done = hist["history"].as_array().unwrap().len();
+    assert!(done < 60, "stopped midway: {done} generations");
+
+    let o = uam(&["tune", "tune.toml", "--out", "out", "--resume", "--quiet"], p);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = uam(&["tune", "tune.toml", "--out", "whole", "--quiet"], p);
+    assert!(o.status.success(), "{}", text(&o));
+    for f in ["best.toml", "history.csv", "checkpoint.json"] {
+        assert_eq!(
+            read(&p.join("out/hover-pd").join(f)),
+            read(&p.join("whole/hover-pd").join(f)),
+            "{f}: the resumed tuning differs"
+        );
+    }
+}
+
+#[test]
 fn shipped_tune_files_load() {
     let mut n = 0;
     for p in repo::files("tuning", "toml") {
