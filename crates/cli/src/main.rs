@@ -5,6 +5,7 @@
 
 mod animate_cmd;
 mod campaign_cmd;
+mod convergence_cmd;
 mod gains_cmd;
 mod replay_cmd;
 mod run_cmd;
@@ -22,6 +23,7 @@ use std::process::ExitCode;
     after_help = "Examples:\n  uam                                   the paper's three scenarios -> out/\n  \
                   uam run scenarios/paper-payload.toml --out results\n  \
                   uam campaign campaigns/paper-robustness.toml --shard 1/4\n  \
+                  uam convergence scenarios/paper-payload.toml campaigns/smoke.toml\n  \
                   uam gains check --sigma 0.5 --k-m 1\n  \
                   uam animate out/paper-payload --controller ANTSTW --from 48 --to 56 --speed 1\n\n\
                   Exit codes: 0 success, 1 a run failed, 2 bad input."
@@ -38,6 +40,9 @@ enum Command {
     Run(run_cmd::RunArgs),
     /// Monte Carlo campaign over a base scenario (`campaign merge` joins shards).
     Campaign(campaign_cmd::CampaignArgs),
+    /// Convergence study: scenarios and campaigns at RK4 1 ms and at coarser or adaptive
+    /// integrator settings, every metric compared, with the cost of each setting.
+    Convergence(convergence_cmd::ConvergenceArgs),
     /// Gain-set checks (\[P\] eq. (17)).
     Gains(gains_cmd::GainsArgs),
     /// Replay inputs open loop from rest at the origin and write the states (model.md).
@@ -70,6 +75,7 @@ fn main() -> ExitCode {
         Some(Command::Gains(a)) => gains_cmd::run(&a),
         Some(Command::Campaign(a)) => campaign_cmd::run(&a),
         Some(Command::Animate(a)) => animate_cmd::run(&a),
+        Some(Command::Convergence(a)) => convergence_cmd::run(&a),
     };
     match result {
         Ok(Outcome::Success) => ExitCode::from(0),

@@ -297,7 +297,7 @@ impl Campaign {
     }
 
     /// The record of one finished run `r` of case `i` on `sc`.
-    fn record(
+    pub fn record(
         &self,
         i: usize,
         controller: &str,

@@ -95,6 +95,8 @@ pub struct Integrator {
     h_next: f64,
     /// Steps taken so far (accepted).
     steps: u64,
+    /// Evaluations of `f` so far (rejected steps included).
+    evaluations: u64,
 }
 
 // Dormand-Prince 5(4) tableau.
@@ -137,6 +139,7 @@ impl Integrator {
             kind,
             h_next,
             steps: 0,
+            evaluations: 0,
         }
     }
 
@@ -148,6 +151,14 @@ impl Integrator {
     /// Accepted steps so far.
     pub fn steps(&self) -> u64 {
         self.steps
+    }
+
+    /// Evaluations of `f(t, x)` so far: 4 per RK4 step; for Dormand-Prince, 6 per step tried
+    /// (rejected ones included) and 1 at the start of each [`Integrator::advance`] (the
+    /// last stage of a step is the first of the next within one call). The cost measure of
+    /// the convergence study.
+    pub fn evaluations(&self) -> u64 {
+        self.evaluations
     }
 
     /// Advances `x` from `t0` to exactly `t1`, calling `on_step(t, x)` after each accepted
@@ -176,6 +187,7 @@ impl Integrator {
                         step
                     };
                     x = rk4_step(sys, t, &x, h);
+                    self.evaluations += 4;
                     // Land exactly on t1 at the end of the interval.
                     t = if t1 - (t + h) <= 1e-9 * step {
                         t1
@@ -196,6 +208,7 @@ impl Integrator {
                 max_step,
             } => {
                 let mut k1 = sys.derivative(t, &x);
+                self.evaluations += 1;
                 let span = (t1 - t0).abs().max(1e-300);
                 while t1 - t > 1e-12 * span {
                     let mut h = self.h_next.min(max_step).min(t1 - t);
@@ -224,6 +237,7 @@ impl Integrator {
                         );
                         let x_new = x + (k1 * B1 + k3 * B3 + k4 * B4 + k5 * B5 + k6 * B6) * h;
                         let k7 = sys.derivative(t + h, &x_new);
+                        self.evaluations += 6;
                         let err_v = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
                         let mut err2 = 0.0;
                         for i in 0..N {
@@ -311,6 +325,38 @@ mod tests {
             .unwrap();
         assert_eq!(last, 0.01);
         assert_eq!(n, 4); // 3 full steps and one of 1 ms
+    }
+
+    /// The oscillator, counting its evaluations.
+    struct Counted(Oscillator, std::cell::Cell<u64>);
+    impl OdeSystem<2> for Counted {
+        fn derivative(&self, t: f64, x: &Vector2<f64>) -> Vector2<f64> {
+            self.1.set(self.1.get() + 1);
+            self.0.derivative(t, x)
+        }
+    }
+
+    #[test]
+    fn evaluations_are_counted_as_made() {
+        for kind in [
+            IntegratorKind::Rk4 { step: 0.003 },
+            IntegratorKind::DormandPrince45 {
+                rtol: 1e-9,
+                atol: 1e-9,
+                max_step: 0.1,
+            },
+        ] {
+            let sys = Counted(Oscillator(3.0), std::cell::Cell::new(0));
+            let mut integ = Integrator::new(kind);
+            let mut x = Vector2::new(1.0, 0.0);
+            // Several calls, as the closed loop makes them (one per control period).
+            for k in 0..20 {
+                let (t0, t1) = (k as f64 * 0.1, (k + 1) as f64 * 0.1);
+                x = integ.advance(&sys, t0, &x, t1, |_, _| {}).unwrap();
+            }
+            assert_eq!(integ.evaluations(), sys.1.get(), "{kind:?}");
+            assert!(integ.evaluations() >= 4 * integ.steps(), "{kind:?}");
+        }
     }
 
     #[test]

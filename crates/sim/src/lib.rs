@@ -3,8 +3,10 @@
 //! Everything between the model and the outputs: integrators ([`integrate`]), the plant as
 //! an ODE ([`plant`]), reference trajectories ([`reference`](mod@reference)), effects of real flights
 //! ([`effects`]), the closed loop ([`run`]) and its [`trace`], metrics ([`metrics`]),
-//! open-loop [`replay`], typed scenarios ([`scenario`]) and Monte Carlo campaigns
-//! ([`campaign`]). No file formats: `uam-config` reads files into these types.
+//! open-loop [`replay`], typed scenarios ([`scenario`]), Monte Carlo campaigns
+//! ([`campaign`]) and, with the feature `convergence`, convergence studies of the
+//! integrator settings (module `convergence`). No file formats: `uam-config` reads files
+//! into these types.
 //!
 //! ```
 //! use uam_control::{build_controller, ControllerConfig, LawKind};
@@ -41,6 +43,8 @@
 //! - Hairer, Norsett, Wanner, "Solving Ordinary Differential Equations I", Springer 1993.
 
 pub mod campaign;
+#[cfg(feature = "convergence")]
+pub mod convergence;
 pub mod effects;
 pub mod integrate;
 pub mod metrics;

@@ -736,12 +736,14 @@ impl Simulation {
         }
     }
 
-    /// The run's outcome: its status, the trace so far and the integrator's step count.
+    /// The run's outcome: its status, the trace so far and the integrator's step and
+    /// evaluation counts.
     pub fn finish(self) -> RunResult {
         RunResult {
             status: self.status,
             trace: self.trace,
             steps: self.integ.steps(),
+            evaluations: self.integ.evaluations(),
         }
     }
 }
@@ -755,6 +757,8 @@ pub struct RunResult {
     pub trace: Trace,
     /// Integrator steps taken.
     pub steps: u64,
+    /// Evaluations of the plant's forward dynamics by the integrator.
+    pub evaluations: u64,
 }
 
 /// The state at rest at `xi` (m, rad).
