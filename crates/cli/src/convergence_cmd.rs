@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use uam_config::{format_f64, CampaignPlan, ConfigError, ScenarioFile};
 use uam_report::{ensure_dir, markdown_table, write_atomic, CsvFile};
 use uam_sim::convergence::{
-    cheapest, settings, study_campaign, study_scenario, Difference, Setting, Study, Tolerance,
+    settings, study_campaign, study_scenario, Difference, Setting, Study, Tolerance,
     REFERENCE_SETTING,
 };
 
@@ -176,8 +176,7 @@ pub fn run(a: &ConvergenceArgs) -> CliResult {
         print!("{}", undetermined_note(&st, false));
         studies.push(st);
     }
-    let pick = cheapest(&studies);
-    let pick_text = pick_sentence(pick, &studies, tol);
+    let pick_text = pick_sentence(&studies, tol);
     println!("\n{pick_text}");
     write_outputs(&a.out, &studies, tol, &pick_text)?;
     println!(
@@ -188,43 +187,58 @@ pub fn run(a: &ConvergenceArgs) -> CliResult {
     Ok(Outcome::Success)
 }
 
-/// How many metrics the checks find undetermined (left out of every comparison), and in
-/// which runs; `all` lists every such run, else the first few.
+/// What the checks leave out of the comparisons: metrics of a scenario, runs of a
+/// campaign; `all` lists every run concerned, else the first few.
 fn undetermined_note(st: &Study, all: bool) -> String {
     let u = st.undetermined();
-    let total: usize = st.metrics_per_run().iter().map(|(_, n)| n).sum();
+    let per_run = st.metrics_per_run();
+    let total: usize = per_run.iter().map(|(_, n)| n).sum();
     if u.is_empty() {
         return format!("Every one of the {total} metrics is determined (the checks agree).\n");
     }
-    let mut per_run: Vec<(String, usize)> = Vec::new();
-    for (run, _) in &u {
-        match per_run.last_mut() {
-            Some((r, n)) if r == run => *n += 1,
-            _ => per_run.push((run.clone(), 1)),
-        }
-    }
-    let shown = if all { per_run.len() } else { 6 };
-    let mut list: Vec<String> = per_run
+    let runs: Vec<(String, usize)> = per_run
         .iter()
-        .take(shown)
-        .map(|(r, n)| format!("{r} ({n})"))
+        .map(|(r, _)| (r.clone(), u.iter().filter(|(ur, _)| ur == r).count()))
+        .filter(|(_, n)| *n > 0)
         .collect();
-    if per_run.len() > shown {
-        list.push(format!("... ({} runs in all)", per_run.len()));
+    let shown = if all { runs.len() } else { 6 };
+    let list = |with_counts: bool| {
+        let mut l: Vec<String> = runs
+            .iter()
+            .take(shown)
+            .map(|(r, n)| {
+                if with_counts {
+                    format!("{r} ({n})")
+                } else {
+                    r.clone()
+                }
+            })
+            .collect();
+        if runs.len() > shown {
+            l.push(format!("... ({} runs in all)", runs.len()));
+        }
+        l.join(", ")
+    };
+    if st.whole_runs {
+        format!(
+            "{} of the {} runs are not reproducible (a check moves one of their metrics out of \
+             the tolerance) and left out: {}.\n",
+            runs.len(),
+            per_run.len(),
+            list(false)
+        )
+    } else {
+        format!(
+            "{} of the {total} metrics are undetermined (a check moves them out of the \
+             tolerance) and left out: {}.\n",
+            u.len(),
+            list(true)
+        )
     }
-    format!(
-        "{} of the {total} metrics are undetermined (a check moves them out of the tolerance) \
-         and left out: {}.\n",
-        u.len(),
-        list.join(", ")
-    )
 }
 
 /// The sentence naming the cheapest setting within tolerance everywhere.
-fn pick_sentence(pick: Option<Setting>, studies: &[Study], tol: Tolerance) -> String {
-    let Some(k) = pick else {
-        return "No setting is within the tolerance on every file.".into();
-    };
+fn pick_sentence(studies: &[Study], tol: Tolerance) -> String {
     let total = |setting: Setting| -> u64 {
         studies
             .iter()
@@ -233,15 +247,64 @@ fn pick_sentence(pick: Option<Setting>, studies: &[Study], tol: Tolerance) -> St
             .map(|r| r.evaluations)
             .sum()
     };
-    let ratio = total(REFERENCE_SETTING) as f64 / total(k).max(1) as f64;
-    format!(
-        "Cheapest setting within {} % (relative, or {:e} absolute near zero) of {} on the \
-         determined metrics of every file: {} ({:.1}x fewer evaluations).",
+    let reference = total(REFERENCE_SETTING) as f64;
+    // Candidates within tolerance on every file, cheapest first.
+    let mut ok: Vec<(u64, Setting)> = studies
+        .first()
+        .map(|first| {
+            first
+                .settings
+                .iter()
+                .map(|s| s.setting)
+                .filter(|s| !s.check && *s != REFERENCE_SETTING)
+                .filter(|s| {
+                    studies
+                        .iter()
+                        .all(|st| st.summary().iter().any(|r| r.setting == *s && r.within))
+                })
+                .map(|s| (total(s), s))
+                .collect()
+        })
+        .unwrap_or_default();
+    ok.sort_by_key(|(e, _)| *e);
+    // The runs compared (reproducible runs of campaigns, every run of scenarios).
+    let compared: usize = studies
+        .iter()
+        .map(|st| {
+            let n = st.settings[0].runs.len();
+            if st.whole_runs {
+                n - st.runs_left_out().len()
+            } else {
+                n
+            }
+        })
+        .sum();
+    let head = format!(
+        "Within {} % (relative, or {:e} absolute near zero) of {} on every compared metric \
+         of every file",
         tol.rel * 100.0,
         tol.abs,
-        REFERENCE_SETTING.label(),
-        k.label(),
-        ratio
+        REFERENCE_SETTING.label()
+    );
+    if ok.is_empty() {
+        return format!("{head}: no cheaper setting.");
+    }
+    let list: Vec<String> = ok
+        .iter()
+        .map(|(e, s)| {
+            format!(
+                "{} ({:.2}x the evaluations)",
+                s.label(),
+                *e as f64 / reference
+            )
+        })
+        .collect();
+    format!(
+        "{head}: {}. A setting that fails in none of these {compared} runs may still fail in \
+         up to about 3 in {compared} of such runs (95 %): check a choice on more cases before \
+         shipping it. An evaluation of Dormand-Prince costs more than one of RK4 (stages, \
+         error estimate): compare their wall times or instruction counts too.",
+        list.join(", ")
     )
 }
 
@@ -294,10 +357,13 @@ fn write_outputs(out: &Path, studies: &[Study], tol: Tolerance, pick: &str) -> a
         "Every metric of every run compared with {}: every leaf of `metrics.json` for a \
          scenario, what `runs.csv` reports (status, divergence time, per-run metrics) for a \
          campaign. A metric agrees when it is within {} % relative, or {:e} absolute for \
-         values near zero; text must be equal. The three checks of the reference (RK4 at \
-         0.5 ms, and RK4 at 1 ms from initial coordinates moved by +-1e-15) find the \
-         metrics the model does not determine to that tolerance (a check moves them out of \
-         it); those are left out of the comparison of every setting. Cost: evaluations of \
+         values near zero; text must be equal. Six checks of the reference, solutions at \
+         least as accurate (RK4 at 0.5 ms, DP45 at 1e-12, and RK4 at 1 ms from initial \
+         coordinates moved by 1e-15 in four sign patterns), find the metrics the model does \
+         not determine to that tolerance (a check and the reference disagree: round-off or \
+         chaos decides them, not the integrator's accuracy); those are left out of the \
+         comparison of every setting: the metric in a scenario, the whole run in a \
+         campaign. Cost: evaluations of \
          the plant's forward dynamics (and the wall time, which depends on the machine's \
          load), over every run of the setting, with their ratios to the reference (`x ref`). \
          `within`: whether every determined metric agrees (else how many of how many do \

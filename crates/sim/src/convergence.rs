@@ -21,12 +21,16 @@
 //! noise-free scenarios the joints start exactly on their reference (`s = 0`), where the
 //! super-twisting term `|s|^(1/2) sign(s)` turns a rounding error of 1e-16 into 1e-8 within
 //! one period and round-off picks which of several chattering patterns the joints settle
-//! in. The study therefore also runs three *checks* of the reference ([`checks`]): RK4 at
-//! 0.5 ms, and RK4 at 1 ms from initial coordinates moved by +1e-15 and -1e-15 (m, rad), a
-//! change far below the reference's own integration error. A metric of a run that a check
-//! moves out of the tolerance is *undetermined*: it is listed and counted, and left out of
-//! the comparison of every setting. A setting agrees when every determined metric of every
-//! run agrees.
+//! in. The study therefore also runs six *checks* of the reference ([`checks`]), solutions
+//! at least as accurate: RK4 at 0.5 ms, Dormand-Prince 5(4) at a tolerance of 1e-12, and
+//! RK4 at 1 ms from initial coordinates moved by 1e-15 (m, rad) in four sign patterns, a
+//! change far below the reference's own integration error. A metric of a run on which a
+//! check and the reference disagree is *undetermined*: the model does not fix it to the
+//! tolerance (round-off or chaos does, not the integrator's accuracy). It is listed and
+//! counted, and left out of the comparison of every setting: in a scenario that metric, in
+//! a campaign the whole run (one sample of the campaign, whose row of `runs.csv` is one
+//! unit; a run that chatters towards divergence is sensitive in every metric, even where
+//! six checks happen to agree). A setting agrees when every metric compared agrees.
 //!
 //! The cost of a setting is its number of evaluations of the plant's forward dynamics,
 //! counted by the integrator (stable), beside its wall time (which depends on the machine's
@@ -98,13 +102,13 @@ impl Tolerance {
 }
 
 /// One setting of a study: an integrator, and an offset of the run's initial coordinates
-/// (0 but for the perturbed checks).
+/// (zero but for the perturbed checks).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Setting {
     /// The integrator and its settings.
     pub kind: IntegratorKind,
-    /// Added to every initial coordinate `xi(0)` (m, rad).
-    pub offset: f64,
+    /// Added to the initial coordinates `xi(0)` (m, rad).
+    pub offset: [f64; 8],
     /// Whether this is a check of the reference rather than a candidate.
     pub check: bool,
 }
@@ -114,44 +118,67 @@ impl Setting {
     pub fn candidate(kind: IntegratorKind) -> Setting {
         Setting {
             kind,
-            offset: 0.0,
+            offset: [0.0; 8],
             check: false,
         }
     }
 
-    /// `RK4 1 ms`, `DP45 tol 1e-8`, `RK4 1 ms, xi(0) + 1e-15`.
+    /// `RK4 1 ms`, `DP45 tol 1e-8`, `RK4 1 ms, xi(0) + 1e-15 [+-+-+-+-]` (the signs of the
+    /// offset per coordinate).
     pub fn label(&self) -> String {
-        if self.offset == 0.0 {
-            label(&self.kind)
-        } else {
-            let sign = if self.offset > 0.0 { '+' } else { '-' };
-            format!(
-                "{}, xi(0) {sign} {:e}",
-                label(&self.kind),
-                self.offset.abs()
-            )
+        let size = self.offset.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if size == 0.0 {
+            return label(&self.kind);
         }
+        let signs: String = self
+            .offset
+            .iter()
+            .map(|v| match v.partial_cmp(&0.0) {
+                Some(std::cmp::Ordering::Greater) => '+',
+                Some(std::cmp::Ordering::Less) => '-',
+                _ => '0',
+            })
+            .collect();
+        format!("{}, xi(0) + {size:e} [{signs}]", label(&self.kind))
     }
 }
 
 /// The reference setting.
 pub const REFERENCE_SETTING: Setting = Setting {
     kind: REFERENCE,
-    offset: 0.0,
+    offset: [0.0; 8],
     check: false,
 };
 
-/// The checks of the reference: RK4 at 0.5 ms, and RK4 at 1 ms from `xi(0) +- 1e-15`.
-pub fn checks() -> [Setting; 3] {
-    let check = |kind, offset| Setting {
-        kind,
-        offset,
-        check: true,
+/// The accurate solutions that check the reference, for a control period `control_period`
+/// (s): RK4 at 0.5 ms, Dormand-Prince 5(4) at `rtol = atol = 1e-12` (its largest step the
+/// control period), and RK4 at 1 ms from `xi(0)` moved by [`CHECK_OFFSET`] in four sign
+/// patterns (all `+`, all `-`, alternating either way, which give the two joints every
+/// combination of signs).
+pub fn checks(control_period: f64) -> [Setting; 6] {
+    let check = |kind, signs: [f64; 2]| {
+        let mut offset = [0.0; 8];
+        for (i, o) in offset.iter_mut().enumerate() {
+            *o = signs[i % 2] * CHECK_OFFSET;
+        }
+        Setting {
+            kind,
+            offset,
+            check: true,
+        }
+    };
+    let fine_dp = IntegratorKind::DormandPrince45 {
+        rtol: 1e-12,
+        atol: 1e-12,
+        max_step: control_period,
     };
     [
-        check(CHECK_STEP, 0.0),
-        check(REFERENCE, CHECK_OFFSET),
-        check(REFERENCE, -CHECK_OFFSET),
+        check(CHECK_STEP, [0.0, 0.0]),
+        check(fine_dp, [0.0, 0.0]),
+        check(REFERENCE, [1.0, 1.0]),
+        check(REFERENCE, [-1.0, -1.0]),
+        check(REFERENCE, [1.0, -1.0]),
+        check(REFERENCE, [-1.0, 1.0]),
     ]
 }
 
@@ -165,7 +192,7 @@ pub fn checks() -> [Setting; 3] {
 /// every period with a short step, costing a set of evaluations for little accuracy.
 pub fn settings(control_period: f64) -> Vec<Setting> {
     let mut out = vec![REFERENCE_SETTING];
-    out.extend(checks());
+    out.extend(checks(control_period));
     for step in [2e-3, 2.5e-3, 5e-3, 10e-3] {
         let n = control_period / step;
         if n >= 1.0 - 1e-9 && (n - n.round()).abs() < 1e-9 {
@@ -356,6 +383,10 @@ pub struct Study {
     pub source: String,
     /// The tolerance of the comparison.
     pub tolerance: Tolerance,
+    /// Whether a run with an undetermined metric is left out as a whole (a campaign's runs,
+    /// each one sample whose row of results is one unit) or only that metric (a scenario's
+    /// runs, each metric reported on its own).
+    pub whole_runs: bool,
     /// The settings, the reference first.
     pub settings: Vec<SettingRuns>,
 }
@@ -398,7 +429,8 @@ impl Study {
             .collect()
     }
 
-    /// The `(run, metric)` pairs that a check moves out of the tolerance.
+    /// The `(run, metric)` pairs left out of the comparisons: those a check moves out of the
+    /// tolerance, and with [`Study::whole_runs`] every metric of a run that has one.
     pub fn undetermined(&self) -> BTreeSet<(String, String)> {
         let mut out = BTreeSet::new();
         for (s, st) in self.settings.iter().enumerate().skip(1) {
@@ -411,7 +443,20 @@ impl Study {
                 }
             }
         }
+        if self.whole_runs {
+            let runs: BTreeSet<String> = out.iter().map(|(r, _)| r.clone()).collect();
+            for r in &self.settings[0].runs {
+                if runs.contains(&r.run) {
+                    out.extend(r.metrics.keys().map(|m| (r.run.clone(), m.clone())));
+                }
+            }
+        }
         out
+    }
+
+    /// The runs with a metric left out of the comparisons.
+    pub fn runs_left_out(&self) -> BTreeSet<String> {
+        self.undetermined().into_iter().map(|(r, _)| r).collect()
     }
 
     /// The number of metrics of each run (in the order of the runs).
@@ -492,9 +537,9 @@ pub fn cheapest(studies: &[Study]) -> Option<Setting> {
 pub fn at_setting(scenario: &Scenario, setting: Setting) -> Scenario {
     let mut s = scenario.clone();
     let mut run = s.run.clone().integrator(setting.kind);
-    if setting.offset != 0.0 {
+    if setting.offset.iter().any(|v| *v != 0.0) {
         let (xi, xi_dot) = split(&run.initial_state());
-        run = run.initial(xi + Vector8::repeat(setting.offset), xi_dot);
+        run = run.initial(xi + Vector8::from(setting.offset), xi_dot);
     }
     s.run = run;
     s
@@ -509,7 +554,7 @@ fn timed(
 }
 
 /// Every controller of `scenario` at every setting (the first is the reference), in
-/// parallel on the current rayon pool.
+/// parallel on the current rayon pool. Undetermined metrics are left out one by one.
 pub fn study_scenario(
     scenario: &Scenario,
     settings: &[Setting],
@@ -533,7 +578,14 @@ pub fn study_scenario(
             })
         })
         .collect::<Result<_, RunError>>()?;
-    Ok(group(&scenario.name, settings, samples, nc, tolerance))
+    Ok(group(
+        &scenario.name,
+        settings,
+        samples,
+        nc,
+        tolerance,
+        false,
+    ))
 }
 
 fn group(
@@ -542,6 +594,7 @@ fn group(
     samples: Vec<Sample>,
     per_setting: usize,
     tolerance: Tolerance,
+    whole_runs: bool,
 ) -> Study {
     let mut it = samples.into_iter();
     let settings = settings
@@ -554,6 +607,7 @@ fn group(
     Study {
         source: source.to_string(),
         tolerance,
+        whole_runs,
         settings,
     }
 }
@@ -562,7 +616,8 @@ fn group(
 /// is the reference), in parallel on the current rayon pool. `build` makes case `i` from
 /// its generator as for [`Campaign::run_range_with`]; the case's scenario is then run at
 /// each setting. What is compared is what the campaign reports of each run
-/// ([`record_metrics`]). An invalid case is kept as a run whose only metric is its reason.
+/// ([`record_metrics`]); a run with an undetermined metric is left out as a whole. An
+/// invalid case is kept as a run whose only metric is its reason.
 pub fn study_campaign<B>(
     source: &str,
     campaign: &Campaign,
@@ -622,7 +677,14 @@ where
             })
         })
         .collect::<Result<_, RunError>>()?;
-    Ok(group(source, settings, samples, per_setting, tolerance))
+    Ok(group(
+        source,
+        settings,
+        samples,
+        per_setting,
+        tolerance,
+        true,
+    ))
 }
 
 /// What a campaign reports of a run, flattened: `status`, `diverged_at` (s, when it
@@ -702,7 +764,7 @@ mod tests {
     fn settings_step_divides_the_period() {
         let s = settings(0.01);
         assert_eq!(s[0], REFERENCE_SETTING);
-        assert!(s[1..4].iter().all(|c| c.check) && s[4..].iter().all(|c| !c.check));
+        assert!(s[1..7].iter().all(|c| c.check) && s[7..].iter().all(|c| !c.check));
         let steps: Vec<f64> = s
             .iter()
             .filter_map(|k| match k.kind {
@@ -718,10 +780,11 @@ mod tests {
             .count();
         assert_eq!(n_rk4, 2);
         assert_eq!(s[1].label(), "RK4 0.5 ms");
-        assert_eq!(s[2].label(), "RK4 1 ms, xi(0) + 1e-15");
-        assert_eq!(s[3].label(), "RK4 1 ms, xi(0) - 1e-15");
-        assert_eq!(s[6].label(), "RK4 5 ms");
-        assert_eq!(s[8].label(), "DP45 tol 1e-6");
+        assert_eq!(s[2].label(), "DP45 tol 1e-12");
+        assert_eq!(s[3].label(), "RK4 1 ms, xi(0) + 1e-15 [++++++++]");
+        assert_eq!(s[6].label(), "RK4 1 ms, xi(0) + 1e-15 [-+-+-+-+]");
+        assert_eq!(s[9].label(), "RK4 5 ms");
+        assert_eq!(s[11].label(), "DP45 tol 1e-6");
     }
 
     fn sample(run: &str, m: f64, n: f64, evaluations: u64) -> Sample {
@@ -747,10 +810,11 @@ mod tests {
                 runs: vec![sample("A", am, 1.0, n), sample("B", 1.0, bn, n)],
             }
         };
-        let [c1, c2, c3] = checks();
+        let [c1, c2, c3, ..] = checks(0.01);
         Study {
             source: "s".into(),
             tolerance: Tolerance::default(),
+            whole_runs: false,
             settings: vec![
                 setting(REFERENCE_SETTING, 1.0, 1.0),
                 setting(c1, 1.0, 1.0),
@@ -779,8 +843,18 @@ mod tests {
         assert!(sum[4].within, "{:?}", sum[4]);
         assert_eq!((sum[4].compared, sum[4].outside_all), (3, 1));
         assert_eq!(cheapest(std::slice::from_ref(&st)), Some(coarse));
-        // ... but a difference on a determined metric still counts.
+        // ... but a difference on a determined metric still counts,
         let st = study(1.01, 1.002, 1.0);
         assert!(!st.summary()[4].within);
+        // and with whole runs left out, B.m is left out with B.n.
+        let mut st = study(1.01, 1.0, 1.0);
+        st.settings[4].runs[1]
+            .metrics
+            .insert("m".into(), Leaf::Number(2.0));
+        assert!(!st.summary()[4].within);
+        st.whole_runs = true;
+        assert_eq!(st.runs_left_out().len(), 1);
+        assert!(st.summary()[4].within);
+        assert_eq!(st.summary()[4].compared, 2);
     }
 }

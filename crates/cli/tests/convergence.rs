@@ -1,0 +1,174 @@
+//! `uam convergence` end to end, through the real binary, on a 2 s scenario and a 3-case
+//! campaign written here: exit 0, `convergence.csv` with every metric of every run at every
+//! setting (the reference agreeing with itself exactly), `convergence.md` with a table per
+//! file; bad input exits 2 before anything runs, naming the file.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+const SCENARIO: &str = r#"
+name = "short"
+duration = 2.0
+[reference]
+kind = "paper"
+[metrics]
+windows = [{ name = "late", start = 1.0, end = 2.0 }]
+[[controllers]]
+name = "NTSTW"
+law = "ntstw"
+[[controllers]]
+name = "PD"
+law = "pd"
+"#;
+
+const BASE: &str = r#"
+name = "short-base"
+duration = 2.0
+[reference]
+kind = "paper"
+[[events]]
+kind = "payload"
+time = 1.0
+mass = 0.025
+[effects]
+seed = 1
+wind = [{ kind = "gust", sigma = [0.3, 0.3, 0.15], correlation_time = 1.0 }]
+[effects.noise]
+xi_std = [0.005, 0.005, 0.005, 0.00175, 0.00175, 0.00175, 0.00175, 0.00175]
+[metrics]
+windows = []
+[[controllers]]
+name = "NTSTW"
+law = "ntstw"
+"#;
+
+const CAMPAIGN: &str = r#"
+name = "few"
+base = "base.toml"
+runs = 5
+seed = 3
+steady_from = 0.5
+payload_window = 0.5
+[[vary]]
+target = "events[0].mass"
+dist = { kind = "uniform", low = 0.0, high = 0.05 }
+"#;
+
+fn uam(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_uam"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+#[test]
+fn convergence_writes_every_metric_of_every_setting() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("short.toml"), SCENARIO).unwrap();
+    std::fs::write(d.join("base.toml"), BASE).unwrap();
+    std::fs::write(d.join("few.toml"), CAMPAIGN).unwrap();
+    let o = uam(
+        d,
+        &[
+            "convergence",
+            "short.toml",
+            "few.toml",
+            "--cases",
+            "3",
+            "--out",
+            "conv",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("== short: 2 runs per setting"), "{stdout}");
+    assert!(
+        stdout.contains("== few (cases 0-2): 3 runs per setting"),
+        "{stdout}"
+    );
+
+    let mut csv = csv::Reader::from_path(d.join("conv/convergence.csv")).unwrap();
+    let headers = csv.headers().unwrap().clone();
+    let col = |name: &str| headers.iter().position(|h| h == name).unwrap();
+    let (source, integ, run, metric) =
+        (col("source"), col("integrator"), col("run"), col("metric"));
+    let (reference, value, within) = (col("reference"), col("value"), col("within"));
+    let rows: Vec<csv::StringRecord> = csv.records().map(|r| r.unwrap()).collect();
+    let settings: std::collections::BTreeSet<&str> = rows.iter().map(|r| &r[integ]).collect();
+    for s in [
+        "RK4 1 ms",
+        "RK4 0.5 ms",
+        "DP45 tol 1e-12",
+        "RK4 1 ms, xi(0) + 1e-15 [+-+-+-+-]",
+        "RK4 2 ms",
+        "RK4 2.5 ms",
+        "RK4 5 ms",
+        "RK4 10 ms",
+        "DP45 tol 1e-6",
+        "DP45 tol 1e-8",
+        "DP45 tol 1e-10",
+    ] {
+        assert!(settings.contains(s), "{s} missing from {settings:?}");
+    }
+    // Every leaf of the scenario's metrics, for both controllers, at every setting.
+    let scenario_rows = |s: &str| {
+        rows.iter()
+            .filter(|r| &r[source] == "short" && &r[integ] == s)
+            .count()
+    };
+    let n_ref = scenario_rows("RK4 1 ms");
+    assert!(n_ref > 2 * 100, "{n_ref} rows");
+    assert_eq!(scenario_rows("DP45 tol 1e-8"), n_ref);
+    assert!(rows
+        .iter()
+        .any(|r| &r[run] == "PD" && &r[metric] == "windows.late.eta2.rmse"));
+    // The campaign's rows: what runs.csv reports of each run.
+    assert!(rows
+        .iter()
+        .any(|r| &r[run] == "case 2 / NTSTW" && &r[metric] == "run.pos_rmse_payload"));
+    // The reference against itself: equal, within.
+    for r in rows.iter().filter(|r| &r[integ] == "RK4 1 ms") {
+        assert_eq!(&r[reference], &r[value], "{r:?}");
+        assert_eq!(&r[within], "true", "{r:?}");
+    }
+
+    let md = std::fs::read_to_string(d.join("conv/convergence.md")).unwrap();
+    assert!(
+        md.starts_with("# Convergence of the integrator settings"),
+        "{md}"
+    );
+    assert!(
+        md.contains("## short") && md.contains("## few (cases 0-2)"),
+        "{md}"
+    );
+    assert!(md.contains("| RK4 5 ms "), "{md}");
+}
+
+#[test]
+fn convergence_bad_input_exits_2_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("bad.toml"), "name = \"x\"\nduration = -1.0\n").unwrap();
+    let o = uam(d, &["convergence", "bad.toml", "--out", "conv"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("bad.toml"),
+        "{}",
+        text(&o)
+    );
+    assert!(!d.join("conv").exists(), "nothing is written on bad input");
+    std::fs::write(d.join("short.toml"), SCENARIO).unwrap();
+    let o = uam(d, &["convergence", "short.toml", "--cases", "0"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}
