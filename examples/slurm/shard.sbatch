@@ -18,6 +18,7 @@ file=$1
 n=$2
 out=$3
 i=$SLURM_ARRAY_TASK_ID
-# Figures are drawn once, by the merge.
+# With its figures: the merge takes each controller's worst case (in 3-D on the page) from
+# the shard that ran it (worst/<controller>.json); without them the merged page lacks it.
 exec "${UAM:-uam}" campaign "$file" --shard "$i/$n" --out "$out/shards/$i" \
-    --threads "${SLURM_CPUS_PER_TASK:-1}" --quiet --no-figures
+    --threads "${SLURM_CPUS_PER_TASK:-1}" --quiet

@@ -3,8 +3,9 @@
 //! setting (the reference agreeing with itself exactly), `convergence.md` with a table per
 //! file; bad input exits 2 before anything runs, naming the file.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod support;
+
+use support::{read_text, uam_fails, uam_ok};
 
 const SCENARIO: &str = r#"
 name = "short"
@@ -54,23 +55,6 @@ target = "events[0].mass"
 dist = { kind = "uniform", low = 0.0, high = 0.05 }
 "#;
 
-fn uam(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_uam"))
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
 #[test]
 fn convergence_writes_every_metric_of_every_setting() {
     let dir = tempfile::tempdir().unwrap();
@@ -78,7 +62,7 @@ fn convergence_writes_every_metric_of_every_setting() {
     std::fs::write(d.join("short.toml"), SCENARIO).unwrap();
     std::fs::write(d.join("base.toml"), BASE).unwrap();
     std::fs::write(d.join("few.toml"), CAMPAIGN).unwrap();
-    let o = uam(
+    let stdout = uam_ok(
         d,
         &[
             "convergence",
@@ -90,8 +74,6 @@ fn convergence_writes_every_metric_of_every_setting() {
             "conv",
         ],
     );
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("== short: 2 runs per setting"), "{stdout}");
     assert!(
         stdout.contains("== few (cases 0-2): 3 runs per setting"),
@@ -143,7 +125,7 @@ fn convergence_writes_every_metric_of_every_setting() {
         assert_eq!(&r[within], "true", "{r:?}");
     }
 
-    let md = std::fs::read_to_string(d.join("conv/convergence.md")).unwrap();
+    let md = read_text(&d.join("conv/convergence.md"));
     assert!(
         md.starts_with("# Convergence of the integrator settings"),
         "{md}"
@@ -160,15 +142,10 @@ fn convergence_bad_input_exits_2_naming_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     std::fs::write(d.join("bad.toml"), "name = \"x\"\nduration = -1.0\n").unwrap();
-    let o = uam(d, &["convergence", "bad.toml", "--out", "conv"]);
-    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    assert!(
-        String::from_utf8_lossy(&o.stderr).contains("bad.toml"),
-        "{}",
-        text(&o)
-    );
+    let err = uam_fails(d, &["convergence", "bad.toml", "--out", "conv"], 2);
+    assert!(err.contains("bad.toml"), "{err}");
     assert!(!d.join("conv").exists(), "nothing is written on bad input");
     std::fs::write(d.join("short.toml"), SCENARIO).unwrap();
-    let o = uam(d, &["convergence", "short.toml", "--cases", "0"]);
-    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let err = uam_fails(d, &["convergence", "short.toml", "--cases", "0"], 2);
+    assert!(err.contains("--cases"), "{err}");
 }

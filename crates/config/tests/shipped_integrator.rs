@@ -9,19 +9,13 @@
 //! (The cases were found by the study on 32 cases and by whole 1000-case campaigns at each
 //! setting; README, "Choosing the integrator".)
 
-use std::path::{Path, PathBuf};
 use uam_config::{CampaignPlan, ScenarioFile};
 use uam_sim::campaign::Campaign;
 use uam_sim::convergence::{
     checks, study_campaign, Difference, Setting, Tolerance, REFERENCE, REFERENCE_SETTING,
 };
 use uam_sim::IntegratorKind;
-
-fn repo(path: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(path)
-}
+use uam_test_support::repo;
 
 fn dp45(tol: f64) -> IntegratorKind {
     IntegratorKind::DormandPrince45 {
@@ -54,11 +48,11 @@ fn paper_scenarios_and_shipped_campaigns_use_rk4_at_1_ms() {
         "paper-payload.toml",
         "paper-printed.toml",
     ] {
-        let sc = ScenarioFile::load(&repo("scenarios").join(f)).expect("loads");
+        let sc = ScenarioFile::load(&repo::path("scenarios").join(f)).expect("loads");
         assert_eq!(sc.run.integrator_kind(), REFERENCE, "{f}");
     }
     for f in ["smoke.toml", "paper-robustness.toml"] {
-        let plan = CampaignPlan::load(&repo("campaigns").join(f)).expect("loads");
+        let plan = CampaignPlan::load(&repo::path("campaigns").join(f)).expect("loads");
         let case = plan.case(0, &mut plan.runner().case_rng(0)).expect("valid");
         assert_eq!(case.scenario.run.integrator_kind(), REFERENCE, "{f}");
     }
@@ -66,7 +60,7 @@ fn paper_scenarios_and_shipped_campaigns_use_rk4_at_1_ms() {
 
 #[test]
 fn every_cheaper_setting_changes_a_reproducible_robustness_run() {
-    let plan = CampaignPlan::load(&repo("campaigns/paper-robustness.toml")).expect("loads");
+    let plan = CampaignPlan::load(&repo::path("campaigns/paper-robustness.toml")).expect("loads");
     // NTSTW and ANTSTW, the first two controllers of the base scenario, on the same cases.
     assert_eq!(plan.controllers[..2], ["NTSTW", "ANTSTW"]);
     let runner = Campaign::new(

@@ -17,7 +17,7 @@
 //! window a diverged run never reached) disagrees.
 //!
 //! **Choice:** some metrics are not determined by the model to that tolerance: a run that
-//! chatters hard or is on its way to diverging amplifies any difference, and in [P]'s
+//! chatters hard or is on its way to diverging amplifies any difference, and in \[P\]'s
 //! noise-free scenarios the joints start exactly on their reference (`s = 0`), where the
 //! super-twisting term `|s|^(1/2) sign(s)` turns a rounding error of 1e-16 into 1e-8 within
 //! one period and round-off picks which of several chattering patterns the joints settle
@@ -66,7 +66,7 @@ use std::ops::Range;
 use std::time::Instant;
 use uam_model::Vector8;
 
-/// The reference integrator of every study: RK4 at 1 ms (the setting of [P]'s scenarios).
+/// The reference integrator of every study: RK4 at 1 ms (the setting of \[P\]'s scenarios).
 pub const REFERENCE: IntegratorKind = IntegratorKind::Rk4 { step: 1e-3 };
 
 /// The finer step of the checks: RK4 at 0.5 ms.
