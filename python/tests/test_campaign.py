@@ -48,3 +48,72 @@ def test_bad_campaign_is_an_input_error(repo, tmp_path):
     line = 1 + text.splitlines().index("runs = 0")
     with pytest.raises(uam.InputError, match=rf"bad.toml:{line}:\d+: field `runs`"):
         uam.Campaign.load(path)
+
+
+def _interrupt_after(seconds):
+    """Ctrl-C in the main thread after `seconds` (as a terminal would send it)."""
+    import _thread
+    import threading
+
+    t = threading.Timer(seconds, _thread.interrupt_main)
+    t.start()
+    return t
+
+
+def test_ctrl_c_stops_a_campaign_and_its_journal_resumes_from_python_and_the_cli(repo, tmp_path):
+    import subprocess
+    import time
+
+    c = uam.Campaign.load(repo / "campaigns" / "smoke.toml")
+    total = c.cases * len(c.controllers)
+    journal = tmp_path / "out" / "smoke" / "journal.jsonl"
+    timer = _interrupt_after(0.4)
+    t0 = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        c.run(threads=1, progress=False, journal=tmp_path / "out")
+    stopped = time.perf_counter() - t0
+    timer.join()
+    # Stopped midway, the finished runs journaled (a header, then one line per run).
+    lines = journal.read_text().splitlines()
+    kept = len(lines) - 1
+    assert 0 < kept < total, (kept, stopped)
+    # The interpreter goes on; the same call continues from the journal.
+    resumed = c.run(threads=2, progress=False, journal=tmp_path / "out")
+    whole = c.run(threads=2, progress=False)
+    assert len(resumed.runs) == total
+    for a, b in zip(resumed.runs, whole.runs):
+        assert a.keys() == b.keys()
+        for k in a:
+            assert a[k] == b[k] or (np.isnan(a[k]) and np.isnan(b[k])), k
+    # Writing the result folder ends the journal; the folder is the uninterrupted run's.
+    resumed.write(tmp_path / "out", figures=False)
+    assert not journal.exists()
+    whole.write(tmp_path / "whole", figures=False)
+    for f in ("runs.csv", "envelope.csv", "campaign.json", "summary.md"):
+        assert (tmp_path / "out" / "smoke" / f).read_bytes() == (tmp_path / "whole" / "smoke" / f).read_bytes(), f
+    # A journal left by Python is continued by `uam campaign --resume`.
+    binary = repo / "target" / "release" / "uam"
+    if not binary.exists():
+        pytest.skip("no target/release/uam (scripts/test builds it first)")
+    timer = _interrupt_after(0.4)
+    with pytest.raises(KeyboardInterrupt):
+        c.run(threads=1, progress=False, journal=tmp_path / "cli")
+    timer.join()
+    assert (tmp_path / "cli" / "smoke" / "journal.jsonl").exists()
+    done = subprocess.run(
+        [binary, "campaign", repo / "campaigns" / "smoke.toml", "--out", tmp_path / "cli", "--resume", "--quiet", "--no-figures"],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "resuming from" in done.stderr, done.stderr
+    for f in ("runs.csv", "envelope.csv", "campaign.json", "summary.md"):
+        assert (tmp_path / "cli" / "smoke" / f).read_bytes() == (tmp_path / "whole" / "smoke" / f).read_bytes(), f
+
+
+def test_a_journal_of_another_campaign_is_refused(repo, tmp_path):
+    c = uam.Campaign.load(repo / "campaigns" / "smoke.toml")
+    c.run(progress=False, cases=(0, 1), journal=tmp_path)
+    # The journal of cases 0..1 is not one of cases 0..2.
+    with pytest.raises(ValueError, match="journal"):
+        c.run(progress=False, cases=(0, 2), journal=tmp_path)

@@ -267,3 +267,34 @@ def test_to_pandas():
     (r,) = hover(0.5).run()
     df = r.to_pandas()
     assert isinstance(df, pd.DataFrame) and list(df.columns) == list(r.trace) and len(df) == 51
+
+
+def test_ctrl_c_during_the_shipped_laws_raises_keyboard_interrupt_and_python_goes_on():
+    import _thread
+    import threading
+
+    text = """
+name = "long"
+duration = 300.0
+[reference]
+kind = "paper"
+[[controllers]]
+name = "NTSTW"
+law = "ntstw"
+[[controllers]]
+name = "ANTSTW"
+law = "antstw"
+[[controllers]]
+name = "PD"
+law = "pd"
+"""
+    sc = uam.Scenario.from_toml(text)
+    # Each 300 s flight takes a few tenths of a second: the signal lands during the first.
+    timer = threading.Timer(0.05, _thread.interrupt_main)
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        sc.run(threads=1)
+    timer.join()
+    # The interpreter goes on, and the scenario still runs.
+    (r,) = uam.Scenario.from_toml(text.replace("300.0", "1.0").split("[[controllers]]\nname = \"ANTSTW\"")[0]).run()
+    assert r.status == "completed"

@@ -155,7 +155,12 @@ class Campaign:
         threads: Optional[int] = None,
         progress: bool = True,
         cases: Optional[Tuple[int, int]] = None,
-    ) -> CampaignResult: ...
+        journal: Optional[_Path] = None,
+    ) -> CampaignResult:
+        """Runs the cases; with ``journal=out_dir`` each finished run is journaled in
+        ``out_dir/<name>/journal.jsonl`` and a run interrupted by Ctrl-C (``KeyboardInterrupt``)
+        continues from it when called again (or with ``uam campaign --out out_dir --resume``)."""
+        ...
 
 class EnvCore:
     """N closed-loop runs stepped by actions (behind ``uam.gym``)."""

@@ -166,13 +166,7 @@ pub fn run(a: &CampaignArgs) -> CliResult {
             torn,
         }) => {
             if let Some(t) = torn {
-                eprintln!(
-                    "{}: line {} is cut short ({} bytes, a write interrupted by a crash): \
-                     dropped, its run is done again",
-                    journal_path.display(),
-                    t.line,
-                    t.bytes
-                );
+                eprintln!("{}: {t}", journal_path.display());
             }
             (journal, done)
         }

@@ -438,7 +438,15 @@ fn sigterm_stops_a_tuning_at_a_checkpoint_with_143_and_it_resumes_to_the_same_fi
     let err = p.join("err.txt");
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_uam"))
         .current_dir(p)
-        .args(["tune", "tune.toml", "--out", "out", "--quiet", "--threads", "1"])
+        .args([
+            "tune",
+            "tune.toml",
+            "--out",
+            "out",
+            "--quiet",
+            "--threads",
+            "1",
+        ])
         .stdout(std::process::Stdio::null())
         .stderr(std::fs::File::create(&err).unwrap())
         .spawn()
@@ -446,7 +454,10 @@ fn sigterm_stops_a_tuning_at_a_checkpoint_with_143_and_it_resumes_to_the_same_fi
     // The first checkpoint is written after the handlers are installed.
     let start = std::time::Instant::now();
     while !ck.exists() {
-        assert!(child.try_wait().unwrap().is_none(), "the tuning ended first");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the tuning ended first"
+        );
         assert!(start.elapsed().as_secs() < 60, "no checkpoint");
         std::thread::sleep(std::time::Duration::from_millis(1));
     }
@@ -468,7 +479,10 @@ fn sigterm_stops_a_tuning_at_a_checkpoint_with_143_and_it_resumes_to_the_same_fi
     let done = hist["history"].as_array().unwrap().len();
     assert!(done < 60, "stopped midway: {done} generations");
 
-    let o = uam(&["tune", "tune.toml", "--out", "out", "--resume", "--quiet"], p);
+    let o = uam(
+        &["tune", "tune.toml", "--out", "out", "--resume", "--quiet"],
+        p,
+    );
     assert!(o.status.success(), "{}", text(&o));
     let o = uam(&["tune", "tune.toml", "--out", "whole", "--quiet"], p);
     assert!(o.status.success(), "{}", text(&o));

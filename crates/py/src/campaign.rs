@@ -5,11 +5,13 @@ use crate::errors::{config_errors, value_error};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use uam_config::CampaignPlan as Campaign;
-use uam_report::campaign::{summarize, write_campaign, Manifest};
+use uam_report::campaign::{read_campaign, summarize, write_campaign_with_view, Manifest};
+use uam_report::journal::{remove_journal, JournalHeader, JOURNAL_FILE};
+use uam_report::resume::{self, End, OpenError, Start};
 use uam_sim::campaign::{RunRecord, RUN_METRICS};
 
 /// A campaign file, checked (its base scenario and every variation).
@@ -23,6 +25,7 @@ pub struct PyCampaign {
 /// 95th percentile of every metric over the completed runs), `write(out_dir)`.
 #[pyclass(frozen, name = "CampaignResult", module = "uam")]
 pub struct PyCampaignResult {
+    plan: Arc<Campaign>,
     manifest: Manifest,
     records: Vec<RunRecord>,
     /// Wall time of the runs (s).
@@ -62,13 +65,23 @@ impl PyCampaign {
     /// Runs the cases `[start, end)` (default: all) of every controller, in parallel on
     /// `threads` threads (default: all cores) without the GIL; results do not depend on the
     /// number of threads. `progress` prints the count of finished runs to `sys.stderr`.
-    #[pyo3(signature = (threads = None, progress = true, cases = None))]
+    ///
+    /// With `journal = out_dir`, every finished run goes to `out_dir/<campaign>/journal.jsonl`
+    /// as it ends, the journal of `uam campaign --out out_dir`: a run interrupted (Ctrl-C, a
+    /// killed interpreter) continues where it stopped when run again with the same
+    /// `journal`, from Python or with `uam campaign FILE --out out_dir --resume`, and gives
+    /// the same runs as an uninterrupted one; `write(out_dir)` then removes the journal.
+    ///
+    /// Ctrl-C raises `KeyboardInterrupt` within half a second: no new run starts, the runs in
+    /// flight finish (and are journaled), the interpreter goes on.
+    #[pyo3(signature = (threads = None, progress = true, cases = None, journal = None))]
     fn run(
         &self,
         py: Python<'_>,
         threads: Option<usize>,
         progress: bool,
         cases: Option<(usize, usize)>,
+        journal: Option<PathBuf>,
     ) -> PyResult<PyCampaignResult> {
         let c = self.inner.clone();
         let range = match cases {
@@ -89,7 +102,46 @@ impl PyCampaign {
             .build()
             .map_err(|e| value_error(format!("cannot start {threads:?} threads: {e}")))?;
         let total = range.len() * c.controllers.len();
-        let done = AtomicUsize::new(0);
+        // The journal's runs, and the journal to continue.
+        let mut opened = None;
+        let mut n_before = 0;
+        if let Some(out) = &journal {
+            let dir = out.join(&c.file.name);
+            std::fs::create_dir_all(&dir).map_err(|e| {
+                pyo3::exceptions::PyOSError::new_err(format!(
+                    "cannot write to {}: {e}",
+                    dir.display()
+                ))
+            })?;
+            let header = JournalHeader::of(&c, range.clone());
+            match resume::open(&dir, &header, true).map_err(open_error)? {
+                Start::Complete => {
+                    // The folder holds this campaign's complete result: nothing to run.
+                    let (manifest, records) = read_campaign(&dir)
+                        .map_err(|e| pyo3::exceptions::PyOSError::new_err(e.to_string()))?;
+                    return Ok(PyCampaignResult {
+                        plan: c.clone(),
+                        manifest,
+                        records,
+                        elapsed: 0.0,
+                    });
+                }
+                Start::Fresh(j) => opened = Some((j, Vec::new())),
+                Start::Resumed {
+                    journal,
+                    done,
+                    torn,
+                } => {
+                    if let Some(t) = torn {
+                        warn(py, &format!("{}: {t}", dir.join(JOURNAL_FILE).display()));
+                    }
+                    n_before = done.len();
+                    opened = Some((journal, done));
+                }
+            }
+        }
+        let done = AtomicUsize::new(n_before);
+        let stop = AtomicBool::new(false);
         let start = Instant::now();
         let show = |py: Python<'_>, n: usize, end: &str| {
             if progress {
@@ -105,24 +157,94 @@ impl PyCampaign {
                 }
             }
         };
-        let records = py.detach(|| {
+        let mut interrupt: Option<PyErr> = None;
+        let outcome = py.detach(|| {
             std::thread::scope(|s| {
                 let h = s.spawn(|| {
                     pool.install(|| {
-                        c.run_cases(range.clone(), &|| {
+                        let tick = || {
                             done.fetch_add(1, Ordering::Relaxed);
-                        })
+                        };
+                        let should_stop = || stop.load(Ordering::Relaxed);
+                        match opened {
+                            Some((j, d)) => Ran::Journaled(resume::run(
+                                &c,
+                                range.clone(),
+                                j,
+                                d,
+                                &tick,
+                                &should_stop,
+                            )),
+                            None => {
+                                let jobs = c.runner().jobs(range.clone());
+                                let records = c.run_jobs(&jobs, &|_| tick(), &should_stop);
+                                if records.len() < jobs.len() {
+                                    Ran::Stopped
+                                } else {
+                                    Ran::All(records)
+                                }
+                            }
+                        }
                     })
                 });
+                // The GIL is taken every 50 ms: for the progress (every 250 ms) and for
+                // Ctrl-C, which stops the dispatch of new runs.
+                let mut polls = 0u32;
                 while !h.is_finished() {
-                    std::thread::sleep(Duration::from_millis(250));
-                    Python::attach(|py| show(py, done.load(Ordering::Relaxed), ""));
+                    std::thread::sleep(Duration::from_millis(50));
+                    polls += 1;
+                    Python::attach(|py| {
+                        if interrupt.is_none() {
+                            if let Err(e) = py.check_signals() {
+                                interrupt = Some(e);
+                                stop.store(true, Ordering::Relaxed);
+                            }
+                        }
+                        if polls.is_multiple_of(5) {
+                            show(py, done.load(Ordering::Relaxed), "");
+                        }
+                    });
                 }
                 h.join()
             })
         });
-        let records = records
+        let outcome = outcome
             .map_err(|_| pyo3::exceptions::PyRuntimeError::new_err("a campaign run panicked"))?;
+        let journal_file = journal
+            .as_ref()
+            .map(|o| o.join(&c.file.name).join(JOURNAL_FILE));
+        let records =
+            match outcome {
+                Ran::All(records) | Ran::Journaled(End::Complete(records)) => records,
+                Ran::Journaled(End::JournalFailed { kept, error }) => {
+                    return Err(pyo3::exceptions::PyOSError::new_err(format!(
+                    "writing the journal failed: {error}; the {kept} of {total} runs journaled \
+                     before are kept in {}",
+                    journal_file.as_ref().map_or(String::new(), |p| p.display().to_string())
+                )))
+                }
+                Ran::Stopped | Ran::Journaled(End::Stopped { .. }) => {
+                    let n = done.load(Ordering::Relaxed);
+                    let kept = match &journal_file {
+                        Some(p) => format!(
+                            "; the {n} finished runs are kept in {} (run again with the same \
+                         journal to continue)",
+                            p.display()
+                        ),
+                        None => String::new(),
+                    };
+                    warn(
+                        py,
+                        &format!(
+                            "campaign {} stopped: {n} of {total} runs done{kept}",
+                            c.file.name
+                        ),
+                    );
+                    return Err(interrupt.unwrap_or_else(|| {
+                        pyo3::exceptions::PyKeyboardInterrupt::new_err("the campaign was stopped")
+                    }));
+                }
+            };
         show(py, total, "\n");
         let n_env = records.iter().map(|r| r.envelope.len()).max().unwrap_or(0);
         let manifest = Manifest {
@@ -136,6 +258,7 @@ impl PyCampaign {
             cases: [range.start, range.end],
         };
         Ok(PyCampaignResult {
+            plan: c.clone(),
             manifest,
             records,
             elapsed: start.elapsed().as_secs_f64(),
@@ -209,11 +332,41 @@ impl PyCampaignResult {
     /// Writes the result folder of `uam campaign` under `out_dir/<campaign>/` (runs.csv,
     /// envelope.csv, campaign.json, the summary, and with `figures` the figures and page);
     /// returns the folder.
+    /// The files are those `uam campaign` writes for the same runs (with `figures`, the
+    /// pages with the worst cases' 3-D view). A journal of this campaign in that folder
+    /// (from `run(journal=out_dir)`) is removed once the folder is written.
     #[pyo3(signature = (out_dir, figures = true))]
     fn write(&self, py: Python<'_>, out_dir: PathBuf, figures: bool) -> PyResult<PathBuf> {
-        py.detach(|| write_campaign(&self.manifest, &self.records, &out_dir, figures))
-            .map(|w| w.dir)
-            .map_err(|e| pyo3::exceptions::PyOSError::new_err(e.to_string()))
+        let dir = py
+            .detach(|| {
+                let worst = if figures {
+                    Some(uam_report::viewer::campaign_view(
+                        &self.plan,
+                        &self.records,
+                    )?)
+                } else {
+                    None
+                };
+                let w = write_campaign_with_view(
+                    &self.manifest,
+                    &self.records,
+                    &out_dir,
+                    figures,
+                    worst.as_ref(),
+                )?;
+                let journal = w.dir.join(JOURNAL_FILE);
+                let header =
+                    JournalHeader::of(&self.plan, self.manifest.cases[0]..self.manifest.cases[1]);
+                // Only this campaign's journal, of these cases.
+                if let Ok(contents) = uam_report::journal::read_journal(&journal) {
+                    if contents.header.mismatch(&header).is_none() {
+                        remove_journal(&journal)?;
+                    }
+                }
+                Ok::<_, uam_report::ReportError>(w.dir)
+            })
+            .map_err(|e| pyo3::exceptions::PyOSError::new_err(e.to_string()))?;
+        Ok(dir)
     }
 
     fn __repr__(&self) -> String {
@@ -223,5 +376,31 @@ impl PyCampaignResult {
             self.records.len(),
             self.elapsed
         )
+    }
+}
+
+/// How a campaign's runs ended: all run, journaled, or stopped (without a journal).
+enum Ran {
+    All(Vec<RunRecord>),
+    Journaled(End),
+    Stopped,
+}
+
+/// A journal that cannot be used, as the Python error: `ValueError` for a journal of
+/// another campaign (or damaged), `OSError` for one that cannot be written.
+fn open_error(e: OpenError) -> PyErr {
+    match e {
+        OpenError::Unwritable { .. } => pyo3::exceptions::PyOSError::new_err(e.to_string()),
+        OpenError::OtherCampaign { .. } | OpenError::Foreign { .. } => {
+            value_error(format!("{e}; delete it to start this campaign"))
+        }
+        OpenError::Damaged(_) | OpenError::InTheWay { .. } => value_error(e.to_string()),
+    }
+}
+
+/// A line on `sys.stderr` (best effort).
+fn warn(py: Python<'_>, text: &str) {
+    if let Ok(err) = py.import("sys").and_then(|s| s.getattr("stderr")) {
+        let _ = err.call_method1("write", (format!("{text}\n"),));
     }
 }

@@ -9,6 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 use uam_sim::scenario::{ControllerRun, RunError, Scenario};
 use uam_sim::{RunStatus, Trace};
@@ -332,7 +333,8 @@ impl PyScenario {
     /// the GIL; the Python controllers run on the calling thread, one after the other. An
     /// exception raised by a controller comes out of `run` as that exception, with the time
     /// added to its message; a result that is not 6 or 8 numbers raises `ValueError`; a
-    /// non-finite command ends that run as diverged, with the reason.
+    /// non-finite command ends that run as diverged, with the reason. Ctrl-C raises
+    /// `KeyboardInterrupt` once the runs in flight end (no other run starts).
     #[pyo3(signature = (controllers = None, threads = None, builtin = true))]
     fn run(
         &self,
@@ -371,14 +373,19 @@ impl PyScenario {
             .build()
             .map_err(|e| value_error(format!("cannot start {threads:?} threads: {e}")))?;
         let n_builtin = if builtin { sc.controllers.len() } else { 0 };
+        // Ctrl-C while only the shipped laws run: no other run starts, and the runs in
+        // flight (one per thread, a 60 s flight at 1 ms is about 0.05 s) finish.
+        let stop = AtomicBool::new(false);
+        let mut interrupt: Option<PyErr> = None;
         let (shipped, python) = py.detach(|| {
             std::thread::scope(|s| {
                 let sc2 = &sc;
-                let handle = s.spawn(|| {
+                let stop = &stop;
+                let handle = s.spawn(move || {
                     pool.install(|| {
                         (0..n_builtin)
                             .into_par_iter()
-                            .map(|i| sc2.run_controller(i))
+                            .map(|i| (!stop.load(Ordering::Relaxed)).then(|| sc2.run_controller(i)))
                             .collect::<Vec<_>>()
                     })
                 });
@@ -392,14 +399,28 @@ impl PyScenario {
                         (run, a.take_failure())
                     })
                     .collect();
+                while !handle.is_finished() {
+                    std::thread::sleep(std::time::Duration::from_millis(50));
+                    Python::attach(|py| {
+                        if interrupt.is_none() {
+                            if let Err(e) = py.check_signals() {
+                                interrupt = Some(e);
+                                stop.store(true, Ordering::Relaxed);
+                            }
+                        }
+                    });
+                }
                 (handle.join(), python)
             })
         });
         let shipped = shipped.map_err(|_| {
             pyo3::exceptions::PyRuntimeError::new_err("a run of a shipped law panicked")
         })?;
+        if let Some(e) = interrupt {
+            return Err(e);
+        }
         let mut out = Vec::new();
-        for r in shipped {
+        for r in shipped.into_iter().flatten() {
             out.push(PyRunResult::new(sc.clone(), r.map_err(run_error)?, None));
         }
         for (run, failure) in python {

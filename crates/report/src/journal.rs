@@ -176,6 +176,18 @@ pub struct TornLine {
     pub bytes: usize,
 }
 
+impl std::fmt::Display for TornLine {
+    /// What the front ends say of it, after the journal's path.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "line {} is cut short ({} bytes, a write interrupted by a crash): dropped, its run \
+             is done again",
+            self.line, self.bytes
+        )
+    }
+}
+
 /// What a journal holds.
 #[derive(Debug, Clone)]
 pub struct JournalContents {
