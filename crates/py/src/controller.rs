@@ -121,7 +121,7 @@ pub fn with_time(py: Python<'_>, err: PyErr, what: &str) -> PyErr {
     err
 }
 
-fn nan_output() -> ControlOutput {
+pub(crate) fn nan_output() -> ControlOutput {
     let nan8 = Vector8::from_element(f64::NAN);
     ControlOutput {
         command: Command::Generalized(nan8),
@@ -348,5 +348,39 @@ impl Controller for PyController {
         if let Err(e) = Python::attach(|py| self.reset_object(py)) {
             self.failure = Some(Failure::Raised(e));
         }
+    }
+}
+
+/// A shipped law that a stop request (Ctrl-C seen by the thread that holds the GIL) ends
+/// within one control period: from then on it commands NaN, so the run ends at once (as
+/// diverged; `Scenario.run` then raises the `KeyboardInterrupt` and drops the run). Until
+/// then it is the law itself, call for call: the results are those of the law alone.
+pub(crate) struct StopWhen<'a> {
+    /// The law.
+    pub inner: Box<dyn Controller>,
+    /// Set once a stop is requested.
+    pub stop: &'a std::sync::atomic::AtomicBool,
+}
+
+impl Controller for StopWhen<'_> {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+
+    fn update(
+        &mut self,
+        t: f64,
+        xi: &Vector8,
+        xi_dot: &Vector8,
+        reference: &ReferenceSample,
+    ) -> ControlOutput {
+        if self.stop.load(std::sync::atomic::Ordering::Relaxed) {
+            return nan_output();
+        }
+        self.inner.update(t, xi, xi_dot, reference)
+    }
+
+    fn reset(&mut self) {
+        self.inner.reset();
     }
 }

@@ -1,7 +1,7 @@
 //! `uam.Scenario` and `uam.RunResult`: scenario files run from Python, with the shipped laws
 //! and controllers written in Python in the same loop.
 
-use crate::controller::{Failure, PyController};
+use crate::controller::{Failure, PyController, StopWhen};
 use crate::errors::{config_errors, value_error};
 use numpy::ndarray::Array1;
 use numpy::IntoPyArray;
@@ -334,7 +334,8 @@ impl PyScenario {
     /// exception raised by a controller comes out of `run` as that exception, with the time
     /// added to its message; a result that is not 6 or 8 numbers raises `ValueError`; a
     /// non-finite command ends that run as diverged, with the reason. Ctrl-C raises
-    /// `KeyboardInterrupt` once the runs in flight end (no other run starts).
+    /// `KeyboardInterrupt` within about 0.1 s (the loop looks for it every 50 ms; the runs
+    /// in flight stop at their next control period, no other starts).
     #[pyo3(signature = (controllers = None, threads = None, builtin = true))]
     fn run(
         &self,
@@ -373,8 +374,8 @@ impl PyScenario {
             .build()
             .map_err(|e| value_error(format!("cannot start {threads:?} threads: {e}")))?;
         let n_builtin = if builtin { sc.controllers.len() } else { 0 };
-        // Ctrl-C while only the shipped laws run: no other run starts, and the runs in
-        // flight (one per thread, a 60 s flight at 1 ms is about 0.05 s) finish.
+        // Ctrl-C while the shipped laws run: no other run starts, and the runs in flight end
+        // within a control period (their laws command NaN from then on).
         let stop = AtomicBool::new(false);
         let mut interrupt: Option<PyErr> = None;
         let (shipped, python) = py.detach(|| {
@@ -385,7 +386,18 @@ impl PyScenario {
                     pool.install(|| {
                         (0..n_builtin)
                             .into_par_iter()
-                            .map(|i| (!stop.load(Ordering::Relaxed)).then(|| sc2.run_controller(i)))
+                            .map(|i| {
+                                if stop.load(Ordering::Relaxed) {
+                                    return None;
+                                }
+                                // The law, stopped within a control period by Ctrl-C.
+                                Some(sc2.controller(i).and_then(|inner| {
+                                    let mut law = StopWhen { inner, stop };
+                                    let mut run = sc2.run_with(&mut law)?;
+                                    run.config = Some(sc2.controllers[i].config.clone());
+                                    Ok(run)
+                                }))
+                            })
                             .collect::<Vec<_>>()
                     })
                 });
