@@ -7,7 +7,7 @@
 //! - a torn last journal record is cut off, said so, and its run done again;
 //! - `--resume` with the journal of another campaign, after a parameter file changed, or
 //!   of another shard is refused with exit 2, and a journal is never overwritten silently;
-//! - an output location that cannot be written ends `run`, `campaign`, `replay` and
+//! - an output location that cannot be written ends `run`, `campaign`, `tune`, `replay` and
 //!   `campaign merge` with exit 2 and one line naming it, before any run: the CPU time the
 //!   process used is measured;
 //! - a disk that fills up (a file-size limit; a small tmpfs where the machine allows it)
@@ -582,6 +582,24 @@ base = "long.toml"
 runs = 4
 "#;
 
+/// A tuning of PD's z gains on the long scenario.
+const LONG_TUNE: &str = r#"name = "long-tune"
+base = "long.toml"
+controller = "PD"
+[[free]]
+gain = "kp"
+channel = "z"
+low = 0.5
+high = 60.0
+[[objective]]
+metric = "windows.full.z.iae"
+weight = 1.0
+[budget]
+generations = 2
+population = 4
+seed = 1
+"#;
+
 /// An inputs CSV of constant thrusts, a row every second up to `t_end` (s): a replay checks
 /// for a stop signal between rows.
 fn inputs(t_end: usize) -> String {
@@ -598,6 +616,7 @@ fn an_output_that_cannot_be_written_exits_2_before_any_run() {
     let p = d.path();
     std::fs::write(p.join("long.toml"), LONG).unwrap();
     std::fs::write(p.join("long-campaign.toml"), LONG_CAMPAIGN).unwrap();
+    std::fs::write(p.join("long-tune.toml"), LONG_TUNE).unwrap();
     std::fs::write(p.join("inputs.csv"), inputs(300)).unwrap();
     std::fs::write(p.join("afile"), "a file, not a folder\n").unwrap();
     // Two shard folders to merge, from a short campaign.
@@ -672,6 +691,15 @@ fn an_output_that_cannot_be_written_exits_2_before_any_run() {
                 vec![
                     "campaign".into(),
                     "long-campaign.toml".into(),
+                    "--out".into(),
+                    out.clone(),
+                ],
+            ),
+            (
+                p,
+                vec![
+                    "tune".into(),
+                    "long-tune.toml".into(),
                     "--out".into(),
                     out.clone(),
                 ],
