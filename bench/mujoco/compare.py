@@ -426,10 +426,59 @@ def closed_loop_campaign(out: Path, params: Path, runs: int, step: float) -> Pat
 
 
 def run_campaign(uam: Path, camp: Path, out: Path, threads: int) -> None:
-    dst = out / "campaign-out"
+    dst = out / f"out-{camp.stem}"
     if dst.exists():
         shutil.rmtree(dst)
     sh([str(uam), "campaign", str(camp), "--out", str(dst), "--threads", str(threads)], quiet=True)
+
+
+def callgrind_instructions(cmd: list[str], env: dict | None = None) -> int:
+    """Instructions executed by `cmd` under callgrind (machine-independent, load-free)."""
+    r = subprocess.run(
+        ["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", *cmd],
+        capture_output=True, text=True, env={**os.environ, **(env or {})},
+    )  # fmt: skip
+    if r.returncode != 0:
+        raise RuntimeError(f"callgrind of `{' '.join(cmd)}` exited {r.returncode}: {r.stderr[-2000:]}")
+    for line in r.stderr.splitlines():
+        if "Collected :" in line:
+            return int(line.split("Collected :")[1].strip())
+    raise RuntimeError(f"callgrind printed no instruction count for `{' '.join(cmd)}`")
+
+
+def instructions_per_step(a, xml_path: Path, inputs: Path, portable_inputs: Path) -> dict:
+    """Instructions per RK4 step of 1 ms: the difference between two flight lengths (2 s
+    and 10 s), so that start-up, imports and reading the inputs drop out. MuJoCo: one
+    `mujoco.rollout` on the calling thread; uam: `uam replay`, both paths of the model."""
+    short, long_ = 2.0, 10.0
+    steps = int(round((long_ - short) / DT))
+    res = {}
+    mj = [sys.executable, str(Path(__file__).resolve()), "--_rollout", str(xml_path), str(inputs)]
+    res["mujoco_rollout"] = (
+        callgrind_instructions([*mj, repr(long_)]) - callgrind_instructions([*mj, repr(short)])
+    ) / steps
+    for name, env, inp in (("uam_replay", None, inputs),
+                           ("uam_replay_portable", {"UAM_NO_SIMD": "1"}, portable_inputs)):  # fmt: skip
+        cmd = [str(a.uam), "replay", "--params", str(PARAMS[0]), "--inputs", str(inp),
+               "--out", str(a.out / "callgrind-replay.csv"), "--every", "100000", "--t-end"]  # fmt: skip
+        res[name] = (
+            callgrind_instructions([*cmd, repr(long_)], env)
+            - callgrind_instructions([*cmd, repr(short)], env)
+        ) / steps
+    return res
+
+
+def rollout_only(xml_path: str, inputs: str, seconds: str) -> int:
+    """`--_rollout`: one open-loop rollout on the calling thread (for callgrind)."""
+    model = mujoco.MjModel.from_xml_path(xml_path)
+    data = mujoco.MjData(model)
+    _, rows = read_csv(Path(inputs))
+    nstep = int(round(float(seconds) / DT))
+    ctrl = controls_per_step(rows[:, 0], rows[:, 1:7], nstep)[None]
+    init = np.empty((1, mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
+    mujoco.mj_getState(model, data, init[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    rollout.rollout(model, data, init, ctrl, nstep=nstep)
+    return 0
 
 
 def timed(fn):
@@ -449,6 +498,8 @@ def timed(fn):
 
 
 def main(argv: list[str]) -> int:
+    if argv[:1] == ["--_rollout"] and len(argv) == 4:
+        return rollout_only(*argv[1:])
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--params", type=Path, default=REPO / "params" / "default.toml")
     ap.add_argument("--uam", type=Path, default=REPO / "target" / "release" / "uam")
@@ -459,6 +510,10 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--seconds", type=float, default=60.0, help="flight length (s)")
     ap.add_argument("--quick", action="store_true", help="2 flights, 2 repetitions unless given (< 60 s)")
     ap.add_argument("--mjcf", type=Path, help="only write the MJCF to this file")
+    ap.add_argument(
+        "--callgrind", action="store_true",
+        help="also count instructions per RK4 step under callgrind (valgrind; about 2 min)",
+    )  # fmt: skip
     a = ap.parse_args(argv)
     if a.flights is None:
         a.flights = 2 if a.quick else 8
@@ -606,6 +661,7 @@ def main(argv: list[str]) -> int:
     state_buf = np.empty((nfl, nstep, nstate))
     camp1 = closed_loop_campaign(a.out, a.params, nfl, 0.001)
     camp5 = closed_loop_campaign(a.out, a.params, nfl, 0.005)
+    camp10 = closed_loop_campaign(a.out, a.params, nfl, 0.01)
     every = nstep  # uam replay writes the first and the last state only
     work = {
         "mujoco_rollout": lambda: rollout.rollout(
@@ -620,10 +676,12 @@ def main(argv: list[str]) -> int:
         "uam_replay_overhead": lambda: uam_replays(a.uam, inputs, a.out, 0.01, 10, a.threads),
         "uam_campaign_rk4_1ms": lambda: run_campaign(a.uam, camp1, a.out, a.threads),
         "uam_campaign_rk4_5ms": lambda: run_campaign(a.uam, camp5, a.out, a.threads),
+        "uam_campaign_rk4_10ms": lambda: run_campaign(a.uam, camp10, a.out, a.threads),
     }
     if a.seconds != 60.0:
         # The campaign flies the scenario's 60 s; only the open-loop pair is timed.
-        del work["uam_campaign_rk4_1ms"], work["uam_campaign_rk4_5ms"]
+        for k in ("uam_campaign_rk4_1ms", "uam_campaign_rk4_5ms", "uam_campaign_rk4_10ms"):
+            del work[k]
     times = {k: [] for k in work}
     loads = [os.getloadavg()]
     for _ in range(a.reps):
@@ -665,10 +723,43 @@ def main(argv: list[str]) -> int:
     print(f"  {'uam_replay_less_startup':22} {rw:7.1f}x wall   {rc:7.1f}x CPU   "
           "(less the start-up and input reading of uam_replay_overhead)")
     report["ratios"] = ratios
+
+    # The closed loop at RK4 5 and 10 ms against RK4 1 ms: the metrics of `uam campaign`.
+    if "uam_campaign_rk4_5ms" in work:
+        print("\nClosed loop, NTSTW, the metrics of runs.csv (run 0) at RK4 1 ms, and the "
+              "relative differences at 5 and 10 ms:")  # fmt: skip
+        rows = {}
+        for camp in (camp1, camp5, camp10):
+            with open(a.out / f"out-{camp.stem}" / "mujoco-bench" / "runs.csv") as fh:
+                names = fh.readline().strip().split(",")
+                vals = fh.readline().strip().split(",")
+            rows[camp] = dict(zip(names, vals))
+        rel = {"5ms": {}, "10ms": {}}
+        for k, v1 in rows[camp1].items():
+            try:
+                x1 = float(v1)
+                xs = {"5ms": float(rows[camp5][k]), "10ms": float(rows[camp10][k])}
+            except ValueError:
+                continue
+            if k == "run" or math.isnan(x1):
+                continue
+            for key, x in xs.items():
+                rel[key][k] = abs(x - x1) / max(abs(x1), 1e-12) if x != x1 else 0.0
+            print(f"  {k:18} {x1:12.6g}   5 ms: {rel['5ms'][k]:.1e}   10 ms: {rel['10ms'][k]:.1e}")
+        report["closed_loop_vs_rk4_1ms_relative"] = rel
     report.update(
         {"throughput": med, "loadavg": loads, "flights_timed": nfl, "threads": a.threads,
          "reps": a.reps, "nproc": os.cpu_count()}  # fmt: skip
     )
+    if a.callgrind:
+        if shutil.which("valgrind") is None:
+            raise InputError("--callgrind needs valgrind (apt-get install valgrind)")
+        ins = instructions_per_step(a, a.out / "uam.xml", base_inputs[0], base_portable[0])
+        report["instructions_per_step"] = ins
+        print("\nInstructions per RK4 step of 1 ms (callgrind; a 10 s flight less a 2 s one):")
+        for k, v in ins.items():
+            extra = "" if k == "mujoco_rollout" else f"   MuJoCo / this: {ins['mujoco_rollout'] / v:.1f}x"
+            print(f"  {k:22} {v:10.0f}{extra}")
     (a.out / "results.json").write_text(json.dumps(report, indent=1))
     print(f"\nwrote {a.out / 'results.json'}")
     return 0
