@@ -507,7 +507,10 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--flights", type=int, help="flights per timed batch (default 8)")
     ap.add_argument("--reps", type=int, help="alternating repetitions (default 5)")
     ap.add_argument("--threads", type=int, default=2, help="threads / processes at once")
-    ap.add_argument("--seconds", type=float, default=60.0, help="flight length (s)")
+    ap.add_argument(
+        "--seconds", type=float, default=60.0,
+        help="flight length (s, 1-60; the closed loop is timed only at 60)",
+    )  # fmt: skip
     ap.add_argument("--quick", action="store_true", help="2 flights, 2 repetitions unless given (< 60 s)")
     ap.add_argument("--mjcf", type=Path, help="only write the MJCF to this file")
     ap.add_argument(
@@ -522,8 +525,8 @@ def main(argv: list[str]) -> int:
     for name in ("flights", "reps", "threads"):
         if getattr(a, name) < 1:
             raise InputError(f"--{name} must be at least 1, not {getattr(a, name)}")
-    if not (0.0 < a.seconds <= 60.0) or abs(round(a.seconds / DT) * DT - a.seconds) > 1e-9:
-        raise InputError(f"--seconds must be a multiple of 1 ms in (0, 60], not {a.seconds}")
+    if not (1.0 <= a.seconds <= 60.0) or abs(round(a.seconds / DT) * DT - a.seconds) > 1e-9:
+        raise InputError(f"--seconds must be a multiple of 1 ms in [1, 60], not {a.seconds}")
 
     params = read_params(a.params)
     PARAMS[0] = a.params.resolve()
