@@ -20,63 +20,17 @@ use support::{assert_same_files, line_of, read_json, uam_fails, uam_ok};
 
 /// The base scenario: \[P\]'s trajectory shortened to 3 s, with what the shipped robustness
 /// campaign adds (gusts, noise, a mismatch to vary).
-const BASE: &str = r#"
-name = "small-base"
-description = "[P]'s trajectory for 3 s with a payload, gusts and sensor noise."
-duration = 3.0
-[timing]
-control_period = 0.01
-integrator = { kind = "rk4", step = 0.001 }
-[reference]
-kind = "paper"
-[[events]]
-kind = "payload"
-time = 1.5
-mass = 0.025
-[effects]
-seed = 1
-wind = [{ kind = "gust", sigma = [0.3, 0.3, 0.15], correlation_time = 1.0 }]
-[effects.noise]
-xi_std = [0.005, 0.005, 0.005, 0.00175, 0.00175, 0.00175, 0.00175, 0.00175]
-xi_dot_std = [0.02, 0.02, 0.02, 0.0087, 0.0087, 0.0087, 0.0087, 0.0087]
-[effects.mismatch]
-base_mass = 1.0
-[metrics]
-windows = []
-[[controllers]]
-name = "NTSTW"
-law = "ntstw"
-[[controllers]]
-name = "PD"
-law = "pd"
-"#;
+static BASE: std::sync::LazyLock<String> =
+    std::sync::LazyLock::new(|| support::robust_base("small-base", 3.0, 1.5, ""));
 
 /// The campaign: 8 cases, three varied values.
-const CAMPAIGN: &str = r#"name = "small"
-description = "Payload and base mass on a 3 s run."
-base = "base.toml"
-runs = 8
-seed = 5
-steady_from = 1.0
-payload_window = 1.0
-
-[[vary]]
-target = "events[0].mass"
-dist = { kind = "uniform", low = 0.0, high = 0.1 }
-
-[[vary]]
-target = "events[0].time"
-dist = { kind = "uniform", low = 0.5, high = 2.5 }
-
-[[vary]]
-target = "effects.mismatch.base_mass"
-dist = { kind = "normal", mean = 1.0, std = 0.1, min = 0.8, max = 1.2 }
-"#;
+static CAMPAIGN: std::sync::LazyLock<String> =
+    std::sync::LazyLock::new(|| support::small_campaign("small", 8, 3.0));
 
 /// A folder with `base.toml` and `campaign.toml` (the given campaign text).
 fn setup(campaign: &str) -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("base.toml"), BASE).unwrap();
+    std::fs::write(dir.path().join("base.toml"), BASE.as_str()).unwrap();
     std::fs::write(dir.path().join("campaign.toml"), campaign).unwrap();
     dir
 }
@@ -126,7 +80,7 @@ fn rows(path: &Path) -> Vec<BTreeMap<String, String>> {
 
 #[test]
 fn results_do_not_depend_on_the_number_of_threads() {
-    let d = setup(CAMPAIGN);
+    let d = setup(&CAMPAIGN);
     let p = d.path();
     campaign(p, "campaign.toml", "t1", &["--threads", "1"]);
     campaign(p, "campaign.toml", "t2", &["--threads", "2"]);
@@ -147,7 +101,7 @@ fn results_do_not_depend_on_the_number_of_threads() {
 
 #[test]
 fn merged_shards_equal_the_whole_run() {
-    let d = setup(CAMPAIGN);
+    let d = setup(&CAMPAIGN);
     let p = d.path();
     campaign(p, "campaign.toml", "whole", &[]);
     for i in 1..=3 {
@@ -238,7 +192,7 @@ fn refused(p: &Path, dirs: &[&str], needle: &str) {
 
 #[test]
 fn merge_refuses_missing_overlapping_and_foreign_shards() {
-    let d = setup(CAMPAIGN);
+    let d = setup(&CAMPAIGN);
     let p = d.path();
     let run = |file: &str, out: &str, shard: &str| {
         campaign(p, file, out, &["--shard", shard, "--no-figures"])
@@ -385,7 +339,7 @@ dist = { kind = "uniform", low = 0.2, high = 0.8 }
 
 /// `uam campaign bad.toml` with `file` as its text exits 2 and names `bad.toml:<line>:` and `field`.
 fn rejected(file: &str, line: usize, field: &str, what: &str) {
-    let d = setup(CAMPAIGN);
+    let d = setup(&CAMPAIGN);
     let p = d.path();
     std::fs::write(p.join("bad.toml"), file).unwrap();
     let err = uam_fails(p, &["campaign", "bad.toml", "--out", "out", "--quiet"], 2);
@@ -436,7 +390,7 @@ fn bad_campaign_files_exit_2_naming_line_and_field() {
         rejected(&file, line_of(&file, marker), field, what);
     }
 
-    let bad_shard = setup(CAMPAIGN);
+    let bad_shard = setup(&CAMPAIGN);
     let err = uam_fails(
         bad_shard.path(),
         &[

@@ -31,58 +31,13 @@ use support::{assert_same_files, describe as text, stderr, tree, uam_in as uam};
 const PARAMS: &str = include_str!("../../../params/default.toml");
 
 /// A 10 s base scenario with effects, naming a parameter file, flown by two controllers.
-const BASE: &str = r#"
-name = "resume-base"
-description = "[P]'s trajectory for 10 s with a payload, gusts and sensor noise."
-duration = 10.0
-plant_params = "params.toml"
-[timing]
-control_period = 0.01
-integrator = { kind = "rk4", step = 0.001 }
-[reference]
-kind = "paper"
-[[events]]
-kind = "payload"
-time = 1.5
-mass = 0.025
-[effects]
-seed = 1
-wind = [{ kind = "gust", sigma = [0.3, 0.3, 0.15], correlation_time = 1.0 }]
-[effects.noise]
-xi_std = [0.005, 0.005, 0.005, 0.00175, 0.00175, 0.00175, 0.00175, 0.00175]
-[effects.mismatch]
-base_mass = 1.0
-[metrics]
-windows = []
-[[controllers]]
-name = "NTSTW"
-law = "ntstw"
-[[controllers]]
-name = "PD"
-law = "pd"
-"#;
+static BASE: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| {
+    support::robust_base("resume-base", 10.0, 1.5, "plant_params = \"params.toml\"")
+});
 
 /// 40 cases x 2 controllers = 80 runs of about 10 ms each.
-const CAMPAIGN: &str = r#"name = "small"
-description = "Payload and base mass on a 10 s run."
-base = "base.toml"
-runs = 40
-seed = 5
-steady_from = 1.0
-payload_window = 1.0
-
-[[vary]]
-target = "events[0].mass"
-dist = { kind = "uniform", low = 0.0, high = 0.1 }
-
-[[vary]]
-target = "events[0].time"
-dist = { kind = "uniform", low = 0.5, high = 9.5 }
-
-[[vary]]
-target = "effects.mismatch.base_mass"
-dist = { kind = "normal", mean = 1.0, std = 0.1, min = 0.8, max = 1.2 }
-"#;
+static CAMPAIGN: std::sync::LazyLock<String> =
+    std::sync::LazyLock::new(|| support::small_campaign("small", 40, 10.0));
 
 const TOTAL: usize = 80;
 
@@ -94,14 +49,14 @@ fn uam_bin() -> &'static str {
 /// change the campaign's text).
 fn setup_with(campaign: &str) -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("base.toml"), BASE).unwrap();
+    std::fs::write(dir.path().join("base.toml"), BASE.as_str()).unwrap();
     std::fs::write(dir.path().join("params.toml"), PARAMS).unwrap();
     std::fs::write(dir.path().join("campaign.toml"), campaign).unwrap();
     dir
 }
 
 fn setup() -> tempfile::TempDir {
-    setup_with(CAMPAIGN)
+    setup_with(&CAMPAIGN)
 }
 
 /// Runs the command and expects exit 0.
@@ -512,7 +467,7 @@ fn resume_refuses_another_campaign_a_changed_parameter_file_and_another_shard() 
     )
     .unwrap();
     refused("another seed", "another campaign", &[]);
-    std::fs::write(p.join("campaign.toml"), CAMPAIGN).unwrap();
+    std::fs::write(p.join("campaign.toml"), CAMPAIGN.as_str()).unwrap();
 
     // The same campaign, but its parameter file changed since.
     let heavier = PARAMS.replace("mass = 2.0 # kg ([L])", "mass = 2.1 # kg ([L])");

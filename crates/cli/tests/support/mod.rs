@@ -149,3 +149,71 @@ pub fn line_of(text: &str, marker: &str) -> usize {
         .unwrap_or_else(|| panic!("{marker:?} is not in the text:\n{text}"));
     text[..at].matches('\n').count() + 1
 }
+
+/// A short base scenario for campaigns: \[P\]'s trajectory for `duration` s with a 25 g
+/// payload at `payload_time` s and what the shipped robustness campaign adds (gusts, sensor
+/// noise, a base-mass mismatch to vary), flown by NTSTW and PD. `head` goes first (e.g.
+/// `plant_params = "params.toml"`).
+pub fn robust_base(name: &str, duration: f64, payload_time: f64, head: &str) -> String {
+    format!(
+        r#"{head}
+name = "{name}"
+description = "[P]'s trajectory for {duration} s with a payload, gusts and sensor noise."
+duration = {duration:?}
+[timing]
+control_period = 0.01
+integrator = {{ kind = "rk4", step = 0.001 }}
+[reference]
+kind = "paper"
+[[events]]
+kind = "payload"
+time = {payload_time:?}
+mass = 0.025
+[effects]
+seed = 1
+wind = [{{ kind = "gust", sigma = [0.3, 0.3, 0.15], correlation_time = 1.0 }}]
+[effects.noise]
+xi_std = [0.005, 0.005, 0.005, 0.00175, 0.00175, 0.00175, 0.00175, 0.00175]
+xi_dot_std = [0.02, 0.02, 0.02, 0.0087, 0.0087, 0.0087, 0.0087, 0.0087]
+[effects.mismatch]
+base_mass = 1.0
+[metrics]
+windows = []
+[[controllers]]
+name = "NTSTW"
+law = "ntstw"
+[[controllers]]
+name = "PD"
+law = "pd"
+"#
+    )
+}
+
+/// A campaign `name` of `runs` cases over [`robust_base`] in `base.toml` (of `duration` s):
+/// the payload's mass (0-0.1 kg) and time (0.5 s to 0.5 s before the end), and the base
+/// mass (normal, +-20 %).
+pub fn small_campaign(name: &str, runs: usize, duration: f64) -> String {
+    format!(
+        r#"name = "{name}"
+description = "Payload and base mass on a {duration} s run."
+base = "base.toml"
+runs = {runs}
+seed = 5
+steady_from = 1.0
+payload_window = 1.0
+
+[[vary]]
+target = "events[0].mass"
+dist = {{ kind = "uniform", low = 0.0, high = 0.1 }}
+
+[[vary]]
+target = "events[0].time"
+dist = {{ kind = "uniform", low = 0.5, high = {:?} }}
+
+[[vary]]
+target = "effects.mismatch.base_mass"
+dist = {{ kind = "normal", mean = 1.0, std = 0.1, min = 0.8, max = 1.2 }}
+"#,
+        duration - 0.5
+    )
+}
