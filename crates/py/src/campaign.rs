@@ -1,13 +1,13 @@
 //! `uam.Campaign`: Monte Carlo campaigns (a base scenario and distributions over its values)
 //! run from Python, with the runs table, the summary and the result folder of `uam campaign`.
 
-use crate::errors::{config_errors, value_error};
+use crate::errors::{config_errors, value_error, watch_signals};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 use uam_config::CampaignPlan as Campaign;
 use uam_report::campaign::{read_campaign, summarize, write_campaign_with_view, Manifest};
 use uam_report::journal::{remove_journal, JournalHeader, JOURNAL_FILE};
@@ -157,8 +157,7 @@ impl PyCampaign {
                 }
             }
         };
-        let mut interrupt: Option<PyErr> = None;
-        let outcome = py.detach(|| {
+        let (outcome, interrupt) = py.detach(|| {
             std::thread::scope(|s| {
                 let h = s.spawn(|| {
                     pool.install(|| {
@@ -187,25 +186,19 @@ impl PyCampaign {
                         }
                     })
                 });
-                // The GIL is taken every 50 ms: for the progress (every 250 ms) and for
-                // Ctrl-C, which stops the dispatch of new runs.
+                // Progress every 5 polls (250 ms); Ctrl-C stops the dispatch of new runs.
                 let mut polls = 0u32;
-                while !h.is_finished() {
-                    std::thread::sleep(Duration::from_millis(50));
-                    polls += 1;
-                    Python::attach(|py| {
-                        if interrupt.is_none() {
-                            if let Err(e) = py.check_signals() {
-                                interrupt = Some(e);
-                                stop.store(true, Ordering::Relaxed);
-                            }
-                        }
+                let interrupt = watch_signals(
+                    || !h.is_finished(),
+                    &stop,
+                    |py| {
+                        polls += 1;
                         if polls.is_multiple_of(5) {
                             show(py, done.load(Ordering::Relaxed), "");
                         }
-                    });
-                }
-                h.join()
+                    },
+                );
+                (h.join(), interrupt)
             })
         });
         let outcome = outcome

@@ -85,3 +85,31 @@ pub fn field_errors(py: Python<'_>, context: &str, errors: &[FieldError]) -> PyE
 pub fn value_error(message: impl Into<String>) -> PyErr {
     PyValueError::new_err(message.into())
 }
+
+/// How often a long call without the GIL takes it to look for Ctrl-C (and to show progress).
+pub const POLL: std::time::Duration = std::time::Duration::from_millis(50);
+
+/// Waits, without the GIL, until `running()` is false, taking the GIL every [`POLL`] to call
+/// `each` (progress) and to look for a pending signal: the first one (Ctrl-C is
+/// `KeyboardInterrupt`) sets `stop`, which the work asks before each run, and is returned to
+/// be raised once the work has stopped.
+pub fn watch_signals(
+    running: impl Fn() -> bool,
+    stop: &std::sync::atomic::AtomicBool,
+    mut each: impl FnMut(Python<'_>),
+) -> Option<PyErr> {
+    let mut interrupt = None;
+    while running() {
+        std::thread::sleep(POLL);
+        Python::attach(|py| {
+            if interrupt.is_none() {
+                if let Err(e) = py.check_signals() {
+                    interrupt = Some(e);
+                    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+                }
+            }
+            each(py);
+        });
+    }
+    interrupt
+}

@@ -2,7 +2,7 @@
 //! and controllers written in Python in the same loop.
 
 use crate::controller::{Failure, PyController, StopWhen};
-use crate::errors::{config_errors, value_error};
+use crate::errors::{config_errors, value_error, watch_signals};
 use numpy::ndarray::Array1;
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
@@ -377,8 +377,7 @@ impl PyScenario {
         // Ctrl-C while the shipped laws run: no other run starts, and the runs in flight end
         // within a control period (their laws command NaN from then on).
         let stop = AtomicBool::new(false);
-        let mut interrupt: Option<PyErr> = None;
-        let (shipped, python) = py.detach(|| {
+        let (shipped, python, interrupt) = py.detach(|| {
             std::thread::scope(|s| {
                 let sc2 = &sc;
                 let stop = &stop;
@@ -411,18 +410,8 @@ impl PyScenario {
                         (run, a.take_failure())
                     })
                     .collect();
-                while !handle.is_finished() {
-                    std::thread::sleep(std::time::Duration::from_millis(50));
-                    Python::attach(|py| {
-                        if interrupt.is_none() {
-                            if let Err(e) = py.check_signals() {
-                                interrupt = Some(e);
-                                stop.store(true, Ordering::Relaxed);
-                            }
-                        }
-                    });
-                }
-                (handle.join(), python)
+                let interrupt = watch_signals(|| !handle.is_finished(), stop, |_| {});
+                (handle.join(), python, interrupt)
             })
         });
         let shipped = shipped.map_err(|_| {
