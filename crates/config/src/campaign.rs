@@ -10,15 +10,14 @@
 //! whatever the number of threads or the shard that runs it; its `effects.seed` (gusts,
 //! noise, jitter) is drawn from the same generator unless a variation sets it.
 
-use crate::scenario::{Event, ScenarioFile};
+use crate::scenario::{ControllerEntry, Event, ScenarioFile};
 use crate::source::{parse_toml, read_text, ConfigError, Problem, SourceMap};
 use rand::{Rng, RngCore};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use uam_control::ControllerConfig;
-use uam_model::{FieldError, FieldErrors};
+use uam_field::{FieldError, FieldErrors};
 use uam_sim::campaign::{Campaign, Case, InvalidCase, RunRecord};
 use uam_sim::metrics::Window;
 use uam_sim::Scenario;
@@ -164,7 +163,7 @@ pub struct CampaignFile {
     pub seed: u64,
     /// Controllers to compare (default: the base scenario's).
     #[serde(default)]
-    pub controllers: Option<Vec<ControllerConfig>>,
+    pub controllers: Option<Vec<ControllerEntry>>,
     /// The varied values.
     #[serde(default)]
     pub vary: Vec<Variation>,
@@ -403,7 +402,7 @@ impl CampaignFile {
                 e.push("controllers", "[]", "needs at least one controller");
             }
             for (i, c) in cs.iter().enumerate() {
-                e.nested(&format!("controllers[{i}]"), c.validate());
+                e.nested(&format!("controllers[{i}]"), c.config.validate());
             }
         }
         for (i, v) in self.vary.iter().enumerate() {
@@ -514,7 +513,7 @@ impl CampaignPlan {
                 let v = toml::Value::try_from(cs)
                     .map_err(|e| vec![ConfigError::whole_file(path, e.to_string())])?;
                 base.insert("controllers".into(), v);
-                cs.iter().map(|c| c.name.clone()).collect()
+                cs.iter().map(|c| c.config.name.clone()).collect()
             }
             None => base_sc
                 .controllers

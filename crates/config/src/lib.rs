@@ -4,8 +4,10 @@
 //!
 //! - [`source`]: reading TOML with errors located by file, line, column and field
 //!   ([`ConfigError`], [`Problem`], [`SourceMap`]), and parameter files ([`load_params`]);
-//! - [`scenario`]: scenario files ([`ScenarioFile`]), their rules, and
-//!   [`ScenarioFile::load`] into a [`uam_sim::Scenario`];
+//! - [`params`]: the messages of the parameter rules ([`validate_params`]);
+//! - [`scenario`]: scenario files ([`ScenarioFile`], their `[[controllers]]` tables
+//!   [`ControllerEntry`]), their rules, and [`ScenarioFile::load`] into a
+//!   [`uam_sim::Scenario`];
 //! - [`campaign`]: campaign files ([`CampaignFile`]), variations at dotted paths of the base
 //!   scenario, and [`CampaignPlan`], whose cases run on [`uam_sim::campaign::Campaign`];
 //! - [`inputs`]: the inputs CSV of an open-loop replay.
@@ -33,9 +35,11 @@
 
 pub mod campaign;
 pub mod inputs;
+pub mod params;
 pub mod scenario;
 pub mod source;
 
 pub use campaign::{CampaignFile, CampaignPlan};
-pub use scenario::ScenarioFile;
+pub use params::validate_params;
+pub use scenario::{ControllerEntry, ScenarioFile};
 pub use source::{format_f64, load_params, parse_toml, read_text, ConfigError, Problem, SourceMap};

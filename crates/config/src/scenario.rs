@@ -5,17 +5,23 @@
 //! checked before anything runs, and all problems are reported together with their line.
 //! Paths inside a scenario are relative to the scenario file.
 
+use crate::params::validate_params;
 use crate::source::{parse_toml, parse_toml_prepared, read_text, ConfigError, Problem, SourceMap};
-use serde::{Deserialize, Serialize};
+use serde::de::value::MapAccessDeserializer;
+use serde::de::{DeserializeSeed, IntoDeserializer, MapAccess, Visitor};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use uam_control::ControllerConfig;
-use uam_model::{FieldError, FieldErrors, Model, Params, Vector8};
+use uam_field::{FieldError, FieldErrors};
+use uam_model::{Model, Params, Vector8};
 use uam_sim::effects::EffectsConfig;
 use uam_sim::metrics::MetricsConfig;
 use uam_sim::reference::ReferenceConfig;
 use uam_sim::scenario::{folder_name, Outputs, ScenarioController};
-use uam_sim::{DivergenceLimits, IntegratorKind, Payload, Run, Scenario, MAX_CONTROL_PERIODS};
+use uam_sim::{
+    check_timing, DivergenceLimits, IntegratorKind, Payload, Run, Scenario, TimingNames,
+};
 
 /// `[timing]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -105,7 +111,7 @@ pub struct ScenarioFile {
     #[serde(default)]
     pub limits: DivergenceLimits,
     /// The controllers to compare, each on the same plant and reference.
-    pub controllers: Vec<ControllerConfig>,
+    pub controllers: Vec<ControllerEntry>,
     /// Metric windows and bands.
     #[serde(default)]
     pub metrics: MetricsConfig,
@@ -121,6 +127,135 @@ pub struct ScenarioFile {
 
 fn default_duration() -> f64 {
     60.0
+}
+
+/// A `[[controllers]]` table as written: the controller's settings, and under the key
+/// `nominal_params` the parameter file of its nominal model.
+///
+/// **Choice:** the file's name lives here, in the file format, not in `uam-control`'s
+/// [`ControllerConfig`] (the control crate holds no paths): the key is taken out of the table
+/// while serde reads it and the other keys go to `ControllerConfig`'s own `Deserialize`, so
+/// that the table keeps its syntax, and every error its position (`file:line:column`, the
+/// key's or the value's span in the text) and its wording. The file is read when the
+/// scenario loads ([`ScenarioFile::with_params`]; a file that cannot be read is reported at
+/// the key, `controllers[i].nominal_params`); the typed scenario holds the parameters read
+/// ([`ScenarioController::nominal`]). `uam tune`'s `best.toml` (a serialized
+/// `ControllerConfig`) is a `[[controllers]]` table without the key.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerEntry {
+    /// Parameter file of this controller's nominal model, relative to the scenario file
+    /// (default: the scenario's `nominal_params`, else the plant's).
+    pub nominal_params: Option<PathBuf>,
+    /// The controller's settings (every other key of the table).
+    pub config: ControllerConfig,
+}
+
+/// The key of a `[[controllers]]` table that [`ControllerEntry`] keeps for itself.
+const NOMINAL_KEY: &str = "nominal_params";
+
+impl From<ControllerConfig> for ControllerEntry {
+    fn from(config: ControllerConfig) -> ControllerEntry {
+        ControllerEntry {
+            nominal_params: None,
+            config,
+        }
+    }
+}
+
+impl Serialize for ControllerEntry {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        #[derive(Serialize)]
+        struct Table<'a> {
+            #[serde(skip_serializing_if = "Option::is_none")]
+            nominal_params: Option<&'a PathBuf>,
+            #[serde(flatten)]
+            config: &'a ControllerConfig,
+        }
+        Table {
+            nominal_params: self.nominal_params.as_ref(),
+            config: &self.config,
+        }
+        .serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for ControllerEntry {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<ControllerEntry, D::Error> {
+        struct Entry;
+        impl<'de> Visitor<'de> for Entry {
+            type Value = ControllerEntry;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a [[controllers]] table")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<ControllerEntry, A::Error> {
+                let mut nominal_params = None;
+                let config = ControllerConfig::deserialize(MapAccessDeserializer::new(Split {
+                    inner: map,
+                    nominal: &mut nominal_params,
+                }))?;
+                Ok(ControllerEntry {
+                    nominal_params,
+                    config,
+                })
+            }
+        }
+        d.deserialize_map(Entry)
+    }
+}
+
+/// The entries of a `[[controllers]]` table without [`NOMINAL_KEY`], whose value it stores.
+struct Split<'a, A> {
+    inner: A,
+    nominal: &'a mut Option<PathBuf>,
+}
+
+/// Reads a key through the table's own access (so that an unknown key is reported at its
+/// span): [`NOMINAL_KEY`] gives the seed back, any other key goes to the seed.
+struct Peek<K>(K);
+
+impl<'de, K: DeserializeSeed<'de>> DeserializeSeed<'de> for Peek<K> {
+    type Value = Result<K::Value, K>;
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        let key = String::deserialize(d)?;
+        if key == NOMINAL_KEY {
+            return Ok(Err(self.0));
+        }
+        let de: serde::de::value::StringDeserializer<D::Error> = key.into_deserializer();
+        self.0.deserialize(de).map(Ok).map_err(|e| {
+            // `ControllerConfig`'s list of the keys it expects lacks this one: put it back
+            // where the table has always listed it, after `name`.
+            let m = e.to_string();
+            match m.split_once("expected one of `name`, ") {
+                Some((a, b)) if m.starts_with("unknown field") => serde::de::Error::custom(
+                    format!("{a}expected one of `name`, `{NOMINAL_KEY}`, {b}"),
+                ),
+                _ => e,
+            }
+        })
+    }
+}
+
+impl<'de, A: MapAccess<'de>> MapAccess<'de> for Split<'_, A> {
+    type Error = A::Error;
+    fn next_key_seed<K: DeserializeSeed<'de>>(
+        &mut self,
+        seed: K,
+    ) -> Result<Option<K::Value>, A::Error> {
+        let mut seed = seed;
+        loop {
+            match self.inner.next_key_seed(Peek(seed))? {
+                None => return Ok(None),
+                Some(Ok(key)) => return Ok(Some(key)),
+                Some(Err(back)) => {
+                    seed = back;
+                    *self.nominal = Some(self.inner.next_value()?);
+                }
+            }
+        }
+    }
+    fn next_value_seed<V: DeserializeSeed<'de>>(&mut self, seed: V) -> Result<V::Value, A::Error> {
+        self.inner.next_value_seed(seed)
+    }
 }
 
 impl ScenarioFile {
@@ -152,58 +287,16 @@ impl ScenarioFile {
         }
     }
 
-    /// Duration, control period and integrator: positive, the period a whole multiple of
-    /// the RK4 step, the duration a whole number of periods and at most
-    /// [`MAX_CONTROL_PERIODS`] of them.
+    /// Duration, control period and integrator: the timing rules of the loop
+    /// ([`check_timing`]), at the file's keys.
     fn check_timing(&self, e: &mut FieldErrors) {
-        let d = self.duration;
-        let ts = self.timing.control_period;
-        let d_ok = e.positive("duration", d, "s");
-        let ts_ok = e.positive("timing.control_period", ts, "s");
-        match self.timing.integrator {
-            IntegratorKind::Rk4 { step } => {
-                if e.positive("timing.integrator.step", step, "s") && ts_ok {
-                    let r = ts / step;
-                    if r < 1.0 - 1e-9 || (r - r.round()).abs() > 1e-6 * r {
-                        e.push(
-                            "timing.control_period",
-                            ts,
-                            format!(
-                                "must be a positive whole multiple of the integrator step {step} s"
-                            ),
-                        );
-                    }
-                }
-            }
-            IntegratorKind::DormandPrince45 {
-                rtol,
-                atol,
-                max_step,
-            } => {
-                e.positive("timing.integrator.rtol", rtol, "");
-                e.positive("timing.integrator.atol", atol, "");
-                e.positive("timing.integrator.max_step", max_step, "");
-            }
-        }
-        if d_ok && ts_ok {
-            let r = d / ts;
-            if (r - r.round()).abs() > 1e-6 * r.max(1.0) {
-                e.push(
-                    "duration",
-                    d,
-                    format!("must be a whole number of control periods ({ts} s)"),
-                );
-            } else if r > MAX_CONTROL_PERIODS as f64 {
-                e.push(
-                    "duration",
-                    d,
-                    format!(
-                        "must be at most {MAX_CONTROL_PERIODS} control periods of {ts} s \
-                         (the whole trace is kept in memory)"
-                    ),
-                );
-            }
-        }
+        const FILE: TimingNames = TimingNames {
+            period: "timing.control_period",
+            duration: "duration",
+            integrator: "timing.integrator",
+        };
+        let t = &self.timing;
+        check_timing(e, &FILE, t.control_period, t.integrator, self.duration);
     }
 
     /// At most one payload, inside the run, of non-negative mass.
@@ -262,6 +355,7 @@ impl ScenarioFile {
         let mut names: Vec<&str> = Vec::new();
         for (i, c) in self.controllers.iter().enumerate() {
             let p = format!("controllers[{i}]");
+            let c = &c.config;
             e.nested(&p, c.validate());
             if names.contains(&c.name.as_str()) {
                 e.push(
@@ -286,7 +380,7 @@ impl ScenarioFile {
             names.push(&c.name);
         }
         for (i, n) in self.expect_diverged.iter().enumerate() {
-            if !self.controllers.iter().any(|c| &c.name == n) {
+            if !self.controllers.iter().any(|c| &c.config.name == n) {
                 e.push(
                     format!("expect_diverged[{i}]"),
                     format!("{n:?}"),
@@ -349,7 +443,7 @@ impl ScenarioFile {
             // the line of the key that names it; a file that reads but breaks a rule is an
             // error of that file, at its own lines.
             let result = match read_text(&full) {
-                Ok(params_text) => parse_toml(&full, &params_text, Params::validate),
+                Ok(params_text) => parse_toml(&full, &params_text, validate_params),
                 Err(e) => {
                     let (line, column) = map.as_ref().map_or((0, 0), |m| m.locate(field));
                     Err(ConfigError {
@@ -452,7 +546,10 @@ impl ScenarioFile {
                 .controllers
                 .into_iter()
                 .zip(nominal_params)
-                .map(|(config, nominal)| ScenarioController { config, nominal })
+                .map(|(entry, nominal)| ScenarioController {
+                    config: entry.config,
+                    nominal,
+                })
                 .collect(),
             metrics: self.metrics,
             outputs: self.outputs,

@@ -6,11 +6,13 @@
 //! broken rule as a [`FieldError`] with a dotted path (`controllers[1].q[2]`), and
 //! [`SourceMap::locate`] finds that path's line and column in the text.
 
+use crate::params::validate_params;
 use serde::de::DeserializeOwned;
 use std::fmt;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
-use uam_model::{FieldError, Params};
+use uam_field::FieldError;
+use uam_model::Params;
 
 /// One problem found in a file.
 #[derive(Debug, Clone, PartialEq)]
@@ -402,7 +404,7 @@ fn serde_problem(map: &SourceMap, e: &toml::de::Error) -> Problem {
 /// Reads and validates a parameter file (`params/default.toml` is the shipped one).
 pub fn load_params(path: &Path) -> Result<Params, ConfigError> {
     let text = read_text(path)?;
-    parse_toml(path, &text, Params::validate)
+    parse_toml(path, &text, validate_params)
 }
 
 #[cfg(test)]
@@ -465,7 +467,8 @@ mod tests {
             ("mass = 2.0 # kg ([L])\n", "", "base.mass"),
         ] {
             let text = good.replacen(from, to, 1);
-            let err = parse_toml(Path::new("p.toml"), &text, Params::validate).unwrap_err();
+            let err =
+                parse_toml::<Params, _>(Path::new("p.toml"), &text, validate_params).unwrap_err();
             assert_eq!(err.problems[0].field, field, "{err}");
             assert!(err.problems[0].line > 0, "{err}");
         }
@@ -485,7 +488,7 @@ mod tests {
         )
         .unwrap()
         .replace("mass = 2.0", "mass = -2.0");
-        let err = parse_toml(Path::new("p.toml"), &text, Params::validate).unwrap_err();
+        let err = parse_toml::<Params, _>(Path::new("p.toml"), &text, validate_params).unwrap_err();
         assert_eq!(err.problems.len(), 1);
         assert_eq!(err.problems[0].field, "base.mass");
         let line = text
@@ -505,7 +508,7 @@ mod tests {
         )
         .unwrap()
         .replace("[base]\n", "[base]\nmas = 1\n");
-        let err = parse_toml(Path::new("p.toml"), &text, Params::validate).unwrap_err();
+        let err = parse_toml::<Params, _>(Path::new("p.toml"), &text, validate_params).unwrap_err();
         assert!(err.problems[0].message.contains("mas"), "{err}");
         assert!(err.problems[0].line > 0);
     }

@@ -44,7 +44,8 @@ fn parse_all(text: &str) -> [bool; 3] {
             // reference.
             let s: ScenarioFile = s;
             for c in &s.controllers {
-                let built = build_controller(c, &Params::default(), s.timing.control_period);
+                let built =
+                    build_controller(&c.config, &Params::default(), s.timing.control_period);
                 assert!(built.is_ok(), "a validated controller must build");
             }
             let r = s.reference.build();
@@ -57,7 +58,7 @@ fn parse_all(text: &str) -> [bool; 3] {
             let _ = e.to_string();
         }
     }
-    match parse_toml(file, text, Params::validate) {
+    match parse_toml::<Params, _>(file, text, uam_config::validate_params) {
         Ok(p) => {
             let _ = uam_model::Model::new(&p);
             ok[1] = true;

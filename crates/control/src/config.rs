@@ -18,7 +18,8 @@ use crate::controller::ModelController;
 use crate::gains::{GainReading, GainSet, DEFAULT_MU};
 use crate::ntstw::{Adaptation, Ntstw};
 use crate::Controller;
-use uam_model::{idx, FieldError, Model, Params, Vector8};
+use uam_field::{FieldError, FieldErrors};
+use uam_model::{idx, Model, Params, Vector8};
 
 /// Which control law.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -117,20 +118,15 @@ pub const DEFAULT_PD_KD: [f64; 8] = [3.0, 3.0, 3.0, 16.0, 16.0, 8.0, 8.0, 8.0];
 pub const DEFAULT_TSM_K: [f64; 8] = [0.5, 0.5, 1.0, 2.0, 2.0, 2.0, 5.0, 5.0];
 
 /// The settings of one controller (a `[[controllers]]` table). Everything but `name` and `law`
-/// is optional; the per-channel arrays override the named gain set.
+/// is optional; the per-channel arrays override the named gain set. The nominal model is not
+/// part of them: [`build_controller`] takes its parameters (a scenario file may name their
+/// file, which `uam-config` reads).
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct ControllerConfig {
     /// Name shown in traces and figures.
     pub name: String,
-    /// Parameter file of this controller's nominal model, relative to the scenario file
-    /// (default: the scenario's `nominal_params`, else the plant's). Read by `uam-sim`.
-    #[cfg_attr(
-        feature = "serde",
-        serde(default, skip_serializing_if = "Option::is_none")
-    )]
-    pub nominal_params: Option<std::path::PathBuf>,
     /// The control law.
     pub law: LawKind,
     /// Reading of \[P\]'s printed `alpha`, `beta` (default `swapped`).
@@ -262,77 +258,56 @@ enum Bound {
     NonNegative,
 }
 
-fn err(
-    field: impl Into<String>,
-    value: impl std::fmt::Display,
-    rule: impl Into<String>,
-) -> FieldError {
-    FieldError {
-        field: field.into(),
-        value: value.to_string(),
-        rule: rule.into(),
-    }
-}
-
 const LENGTH_RULE: &str = "must be one number or a list of 8 (one per channel, in the order of xi)";
 
-/// Checks a real per-channel field; returns its values when present and of the right length.
-fn check_reals(
-    field: &str,
-    value: &Option<PerChannel<f64>>,
-    bound: Bound,
-    out: &mut Vec<FieldError>,
-) -> Option<[f64; 8]> {
-    let pc = value.as_ref()?;
-    let Some(vals) = pc.values() else {
-        if let PerChannel::Each(v) = pc {
-            out.push(err(field, format!("{} entries", v.len()), LENGTH_RULE));
-        }
-        return None;
-    };
-    let n = if matches!(pc, PerChannel::All(_)) {
+/// The eight values of a per-channel field, or `None` (recorded in `e`) for a list that does
+/// not have 8 entries.
+fn values_of<T: Copy>(e: &mut FieldErrors, field: &str, pc: &PerChannel<T>) -> Option<[T; 8]> {
+    let vals = pc.values();
+    if let (None, PerChannel::Each(v)) = (&vals, pc) {
+        e.push(field, format!("{} entries", v.len()), LENGTH_RULE);
+    }
+    vals
+}
+
+/// The entries written: one for a single value, eight for a list.
+fn written<T>(pc: &PerChannel<T>) -> usize {
+    if matches!(pc, PerChannel::All(_)) {
         1
     } else {
         8
-    };
-    for (i, v) in vals.iter().enumerate().take(n) {
-        let ok = v.is_finite()
-            && match bound {
-                Bound::Positive => *v > 0.0,
-                Bound::NonNegative => *v >= 0.0,
-            };
-        if !ok {
-            let rule = match bound {
-                Bound::Positive => "must be a finite number > 0",
-                Bound::NonNegative => "must be a finite number >= 0",
-            };
-            out.push(err(pc.path(field, i), v, rule));
-        }
+    }
+}
+
+/// Checks a real per-channel field; returns its values when present and of the right length.
+fn check_reals(
+    e: &mut FieldErrors,
+    field: &str,
+    value: &Option<PerChannel<f64>>,
+    bound: Bound,
+) -> Option<[f64; 8]> {
+    let pc = value.as_ref()?;
+    let vals = values_of(e, field, pc)?;
+    for (i, v) in vals.iter().enumerate().take(written(pc)) {
+        match bound {
+            Bound::Positive => e.positive(pc.path(field, i), *v, ""),
+            Bound::NonNegative => e.non_negative(pc.path(field, i), *v, ""),
+        };
     }
     Some(vals)
 }
 
 /// Checks an odd positive integer per-channel field.
 fn check_odd(
+    e: &mut FieldErrors,
     field: &str,
     value: &Option<PerChannel<i64>>,
-    out: &mut Vec<FieldError>,
 ) -> Option<[i64; 8]> {
     let pc = value.as_ref()?;
-    let Some(vals) = pc.values() else {
-        if let PerChannel::Each(v) = pc {
-            out.push(err(field, format!("{} entries", v.len()), LENGTH_RULE));
-        }
-        return None;
-    };
-    let n = if matches!(pc, PerChannel::All(_)) {
-        1
-    } else {
-        8
-    };
-    for (i, v) in vals.iter().enumerate().take(n) {
+    let vals = values_of(e, field, pc)?;
+    for (i, v) in vals.iter().enumerate().take(written(pc)) {
         if !(*v > 0 && v % 2 == 1) {
-            out.push(err(pc.path(field, i), v, "must be an odd positive integer"));
+            e.push(pc.path(field, i), v, "must be an odd positive integer");
         }
     }
     Some(vals)
@@ -343,7 +318,6 @@ impl ControllerConfig {
     pub fn new(name: &str, law: LawKind) -> ControllerConfig {
         ControllerConfig {
             name: name.to_string(),
-            nominal_params: None,
             law,
             gains: GainReading::default(),
             w: None,
@@ -428,36 +402,36 @@ impl ControllerConfig {
     /// Every rule the settings must obey, all errors at once (empty when valid). Paths are
     /// relative to the table (the caller prefixes `controllers[i].`).
     pub fn validate(&self) -> Vec<FieldError> {
-        let mut out = Vec::new();
+        let mut e = FieldErrors::new();
         let law = self.law;
         if self.name.trim().is_empty() {
-            out.push(err("name", format!("{:?}", self.name), "must not be empty"));
+            e.push("name", format!("{:?}", self.name), "must not be empty");
         }
-        let not_for = |field: &str, used_by: &str, out: &mut Vec<FieldError>| {
-            out.push(err(
+        let not_for = |e: &mut FieldErrors, field: &str, used_by: &str| {
+            e.push(
                 field,
                 "(set)",
                 format!(
                     "is not used by law = \"{}\" (only by {used_by})",
                     law.as_str()
                 ),
-            ));
+            );
         };
         let surface_law = matches!(law, LawKind::Ntstw | LawKind::Antstw | LawKind::Tsm);
         let twisting_law = matches!(law, LawKind::Ntstw | LawKind::Antstw);
         let adaptive = law == LawKind::Antstw;
 
         // Surface.
-        check_reals("w", &self.w, Bound::Positive, &mut out);
-        let p = check_odd("p", &self.p, &mut out);
-        let q = check_odd("q", &self.q, &mut out);
+        check_reals(&mut e, "w", &self.w, Bound::Positive);
+        let p = check_odd(&mut e, "p", &self.p);
+        let q = check_odd(&mut e, "q", &self.q);
         for (f, set) in [
             ("w", self.w.is_some()),
             ("p", self.p.is_some()),
             ("q", self.q.is_some()),
         ] {
             if set && !surface_law {
-                not_for(f, "ntstw, antstw, tsm", &mut out);
+                not_for(&mut e, f, "ntstw, antstw, tsm");
             }
         }
         let lists_ok = (self.p.is_none() || p.is_some()) && (self.q.is_none() || q.is_some());
@@ -481,24 +455,24 @@ impl ControllerConfig {
                         continue;
                     }
                     reported = true;
-                    out.push(err(
+                    e.push(
                         pc.path(field, i),
                         format!("p/q = {}/{}", p[i], q[i]),
                         format!("gives rho = {rho:.4}, which must lie in (1, 2)"),
-                    ));
+                    );
                 }
             }
         }
 
         // Super-twisting gains.
-        check_reals("alpha", &self.alpha, Bound::Positive, &mut out);
-        check_reals("beta", &self.beta, Bound::Positive, &mut out);
+        check_reals(&mut e, "alpha", &self.alpha, Bound::Positive);
+        check_reals(&mut e, "beta", &self.beta, Bound::Positive);
         for (f, set) in [
             ("alpha", self.alpha.is_some()),
             ("beta", self.beta.is_some()),
         ] {
             if set && !twisting_law {
-                not_for(f, "ntstw, antstw", &mut out);
+                not_for(&mut e, f, "ntstw, antstw");
             }
         }
 
@@ -510,18 +484,18 @@ impl ControllerConfig {
             ("omega2", &self.omega2, Bound::Positive),
             ("mu", &self.mu, Bound::NonNegative),
         ] {
-            check_reals(f, v, bound, &mut out);
+            check_reals(&mut e, f, v, bound);
             if v.is_some() && !adaptive {
-                not_for(f, "antstw", &mut out);
+                not_for(&mut e, f, "antstw");
             }
         }
         if let Some(a) = self.adaptation {
             if !adaptive {
-                out.push(err(
+                e.push(
                     "adaptation",
                     format!("{a:?}").to_lowercase(),
                     format!("is not used by law = \"{}\" (only by antstw)", law.as_str()),
-                ));
+                );
             }
         }
         let shtessel = adaptive && self.adaptation == Some(AdaptationKind::Shtessel);
@@ -530,19 +504,19 @@ impl ControllerConfig {
             ("beta_floor", &self.beta_floor, g.twisting.beta),
             ("alpha_floor", &self.alpha_floor, g.twisting.alpha),
         ] {
-            let before = out.len();
-            let vals = check_reals(f, v, Bound::Positive, &mut out);
+            let before = e.len();
+            let vals = check_reals(&mut e, f, v, Bound::Positive);
             if v.is_some() && !shtessel {
-                out.push(err(
+                e.push(
                     f,
                     "(set)",
                     "is only used by law = \"antstw\" with adaptation = \"shtessel\"",
-                ));
+                );
             }
-            if let (Some(vals), Some(pc), true) = (vals, v, out.len() == before) {
+            if let (Some(vals), Some(pc), true) = (vals, v, e.len() == before) {
                 for i in 0..8 {
                     if vals[i] > init[i] {
-                        out.push(err(
+                        e.push(
                             pc.path(f, i),
                             vals[i],
                             format!(
@@ -550,7 +524,7 @@ impl ControllerConfig {
                                 idx::NAMES[i],
                                 init[i]
                             ),
-                        ));
+                        );
                         if matches!(pc, PerChannel::All(_)) {
                             break;
                         }
@@ -560,19 +534,9 @@ impl ControllerConfig {
         }
 
         // Actuation.
-        if !(self.filter_omega_n.is_finite() && self.filter_omega_n > 0.0) {
-            out.push(err(
-                "filter_omega_n",
-                self.filter_omega_n,
-                "must be a finite number > 0 (rad/s)",
-            ));
-        }
+        e.positive("filter_omega_n", self.filter_omega_n, "rad/s");
         if !(self.tilt_limit > 0.0 && self.tilt_limit < std::f64::consts::FRAC_PI_2) {
-            out.push(err(
-                "tilt_limit",
-                self.tilt_limit,
-                "must lie in (0, pi/2) rad",
-            ));
+            e.push("tilt_limit", self.tilt_limit, "must lie in (0, pi/2) rad");
         }
 
         // Baselines.
@@ -581,12 +545,12 @@ impl ControllerConfig {
             ("kd", &self.kd, law == LawKind::Pd, "pd"),
             ("k", &self.k, law == LawKind::Tsm, "tsm"),
         ] {
-            check_reals(f, v, Bound::Positive, &mut out);
+            check_reals(&mut e, f, v, Bound::Positive);
             if v.is_some() && !used {
-                not_for(f, by, &mut out);
+                not_for(&mut e, f, by);
             }
         }
-        out
+        e.into_vec()
     }
 }
 
@@ -620,10 +584,10 @@ pub fn build_controller(
     nominal: &Params,
     period: f64,
 ) -> Result<Box<dyn Controller>, InvalidController> {
+    let mut e = FieldErrors::new();
+    e.positive("period", period, "s");
     let mut errors = cfg.validate();
-    if !(period.is_finite() && period > 0.0) {
-        errors.push(err("period", period, "must be a finite number > 0 (s)"));
-    }
+    errors.extend(e.into_vec());
     if !errors.is_empty() {
         return Err(InvalidController { errors });
     }

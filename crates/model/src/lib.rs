@@ -11,7 +11,8 @@
 //!   [`Model::gravity_vector`] `G`, [`Model::forward_dynamics`], energies and momenta.
 //! - [`Mixer`] and [`generalized_forces`]: `U = Rbar_b N f` from rotor thrusts and joint torques.
 //! - [`SingularMassMatrix`]: the error of a forward dynamics whose `B` is not positive
-//!   definite (parameters that are not physical).
+//!   definite (parameters that are not physical); [`InvalidParam`]: a parameter that breaks a
+//!   rule of the physics ([`Params::validate`]; `uam-config` words the messages).
 //! - [`hot_path`]: which copy of the forward dynamics runs, the portable one or the one for
 //!   CPUs with AVX2 and FMA (chosen at run time; [`NO_SIMD_VAR`] forces the portable one).
 //!
@@ -64,7 +65,6 @@ mod arith;
 #[allow(unsafe_code)]
 mod dispatch;
 pub mod dynamics;
-pub mod field;
 pub mod kinematics;
 pub mod params;
 pub mod real;
@@ -78,6 +78,5 @@ pub use dispatch::{hot_path, HotPath, NO_SIMD_VAR};
 pub use dynamics::{
     idx, solve_mass_matrix, BodyStates, DynamicsTerms, Matrix8, Model, SingularMassMatrix, Vector8,
 };
-pub use field::FieldErrors;
-pub use params::{slender_rod_inertia, FieldError, Params};
+pub use params::{slender_rod_inertia, InvalidParam, Param, ParamRule, ParamValue, Params};
 pub use real::{Dual, Real};

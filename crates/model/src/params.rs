@@ -2,8 +2,9 @@
 //!
 //! [`Params`] is the immutable description of one vehicle. It is plain data: the shipped set
 //! lives in `params/default.toml` (every value with its unit and source) and is also
-//! available in code as [`Params::default`]. Reading files and locating errors in them is the
-//! job of `uam-sim::config`; this module only checks values ([`Params::validate`]).
+//! available in code as [`Params::default`]. Reading files, locating errors in them and wording
+//! the errors is the job of `uam-config`; this module only checks values
+//! ([`Params::validate`]), each broken rule a typed [`InvalidParam`].
 
 /// A 3x3 matrix written row by row, as in the TOML files.
 pub type Mat3Rows = [[f64; 3]; 3];
@@ -89,24 +90,6 @@ pub struct JointParams {
     pub torque_limit: [f64; 2],
 }
 
-/// A value that breaks a rule: found by `validate()` of the parameters, the controller
-/// settings and the scenarios. `field` is the dotted path within its file.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FieldError {
-    /// Dotted path of the field, e.g. `arm.link1.mass` or `base.inertia[1][2]`.
-    pub field: String,
-    /// The offending value, printed.
-    pub value: String,
-    /// The rule it breaks.
-    pub rule: String,
-}
-
-impl std::fmt::Display for FieldError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} = {}: {}", self.field, self.value, self.rule)
-    }
-}
-
 /// Inertia of a slender rod about its centre of mass, in a frame whose z axis is the rod's
 /// (kg m^2). **Choice** (`model.md`): `diag(m l^2/12, m l^2/12, 1e-6)`.
 pub fn slender_rod_inertia(mass: f64, length: f64) -> Mat3Rows {
@@ -157,20 +140,147 @@ impl Default for Params {
     }
 }
 
-fn fmt_mat(m: &Mat3Rows) -> String {
-    format!("{m:?}")
+/// One value of [`Params`], named by its place in the set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Param {
+    /// `gravity` (m/s^2).
+    Gravity,
+    /// `base.mass` (kg).
+    BaseMass,
+    /// `base.inertia` (kg m^2).
+    BaseInertia,
+    /// `arm.joint_offset[i]` (m).
+    JointOffset(usize),
+    /// `arm.link{n}.mass` of link `n` (1 or 2) (kg).
+    LinkMass(usize),
+    /// `arm.link{n}.length` (m).
+    LinkLength(usize),
+    /// `arm.link{n}.com` (m).
+    LinkCom(usize),
+    /// `arm.link{n}.inertia` (kg m^2).
+    LinkInertia(usize),
+    /// `rotors.arm_length` (m).
+    RotorArmLength,
+    /// `rotors.yaw_moment_ratio` (m).
+    YawMomentRatio,
+    /// `rotors.thrust_min` (N).
+    ThrustMin,
+    /// `rotors.thrust_max` (N).
+    ThrustMax,
+    /// `joints.torque_limit[i]` (N m).
+    TorqueLimit(usize),
+}
+
+impl Param {
+    /// The dotted path of the value in [`Params`] (as in the parameter files), e.g.
+    /// `arm.link1.mass`.
+    pub fn path(&self) -> String {
+        match self {
+            Param::Gravity => "gravity".into(),
+            Param::BaseMass => "base.mass".into(),
+            Param::BaseInertia => "base.inertia".into(),
+            Param::JointOffset(i) => format!("arm.joint_offset[{i}]"),
+            Param::LinkMass(n) => format!("arm.link{n}.mass"),
+            Param::LinkLength(n) => format!("arm.link{n}.length"),
+            Param::LinkCom(n) => format!("arm.link{n}.com"),
+            Param::LinkInertia(n) => format!("arm.link{n}.inertia"),
+            Param::RotorArmLength => "rotors.arm_length".into(),
+            Param::YawMomentRatio => "rotors.yaw_moment_ratio".into(),
+            Param::ThrustMin => "rotors.thrust_min".into(),
+            Param::ThrustMax => "rotors.thrust_max".into(),
+            Param::TorqueLimit(i) => format!("joints.torque_limit[{i}]"),
+        }
+    }
+
+    /// The SI unit of the value (`kg`, `m`, `kg m^2`, ...).
+    pub fn unit(&self) -> &'static str {
+        match self {
+            Param::Gravity => "m/s^2",
+            Param::BaseMass | Param::LinkMass(_) => "kg",
+            Param::BaseInertia | Param::LinkInertia(_) => "kg m^2",
+            Param::JointOffset(_)
+            | Param::LinkLength(_)
+            | Param::LinkCom(_)
+            | Param::RotorArmLength
+            | Param::YawMomentRatio => "m",
+            Param::ThrustMin | Param::ThrustMax => "N",
+            Param::TorqueLimit(_) => "N m",
+        }
+    }
+}
+
+/// The value of a parameter that breaks a rule.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ParamValue {
+    /// A number.
+    Scalar(f64),
+    /// An inertia matrix, row by row (kg m^2).
+    Matrix(Mat3Rows),
+}
+
+impl std::fmt::Display for ParamValue {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ParamValue::Scalar(v) => write!(f, "{v}"),
+            ParamValue::Matrix(m) => write!(f, "{m:?}"),
+        }
+    }
+}
+
+/// A rule of the physics that a parameter breaks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ParamRule {
+    /// Must be finite and > 0.
+    Positive,
+    /// Must be finite and >= 0.
+    NonNegative,
+    /// Must be finite.
+    Finite,
+    /// A centre of mass must lie on its link, in `[0, length]` (m).
+    OnLink {
+        /// The link's length (m).
+        length: f64,
+    },
+    /// The highest thrust must be finite and above the lowest (N).
+    AboveThrustMin {
+        /// The lowest thrust (N).
+        thrust_min: f64,
+    },
+    /// Every entry of an inertia matrix must be finite.
+    InertiaFinite,
+    /// An inertia matrix must be symmetric.
+    InertiaSymmetric,
+    /// An inertia matrix must be positive definite.
+    InertiaPositiveDefinite,
+    /// The principal moments must satisfy the triangle inequality (each at most the sum of
+    /// the other two), as those of any rigid body do.
+    InertiaTriangle,
+}
+
+/// A parameter that breaks a rule of the physics: which one, its value, which rule. The
+/// messages for it are worded by `uam-config` (files, `file:line:column`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InvalidParam {
+    /// The parameter.
+    pub param: Param,
+    /// Its value.
+    pub value: ParamValue,
+    /// The rule it breaks.
+    pub rule: ParamRule,
 }
 
 /// Checks an inertia matrix: finite, symmetric, positive definite, triangle inequality of
 /// the principal moments. `allow_zero` admits the all-zero matrix (a massless test body).
-fn check_inertia(field: &str, m: &Mat3Rows, allow_zero: bool, out: &mut Vec<FieldError>) {
-    let err = |rule: &str| FieldError {
-        field: field.to_string(),
-        value: fmt_mat(m),
-        rule: rule.to_string(),
+fn check_inertia(param: Param, m: &Mat3Rows, allow_zero: bool, out: &mut Vec<InvalidParam>) {
+    let mut err = |rule: ParamRule| {
+        out.push(InvalidParam {
+            param,
+            value: ParamValue::Matrix(*m),
+            rule,
+        })
     };
     if m.iter().flatten().any(|v| !v.is_finite()) {
-        out.push(err("every entry must be a finite number"));
+        err(ParamRule::InertiaFinite);
         return;
     }
     if allow_zero && m.iter().flatten().all(|v| *v == 0.0) {
@@ -180,13 +290,13 @@ fn check_inertia(field: &str, m: &Mat3Rows, allow_zero: bool, out: &mut Vec<Fiel
     for i in 0..3 {
         for j in (i + 1)..3 {
             if (m[i][j] - m[j][i]).abs() > 1e-12 * scale.max(1e-300) {
-                out.push(err("must be symmetric"));
+                err(ParamRule::InertiaSymmetric);
                 return;
             }
         }
     }
     if scale == 0.0 {
-        out.push(err("must be positive definite"));
+        err(ParamRule::InertiaPositiveDefinite);
         return;
     }
     // Scaled to entries in [-1, 1]: the eigenvalue iteration then neither overflows nor
@@ -195,93 +305,74 @@ fn check_inertia(field: &str, m: &Mat3Rows, allow_zero: bool, out: &mut Vec<Fiel
     let mat = nalgebra::Matrix3::from_fn(|i, j| m[i][j] / scale);
     let eig = mat.symmetric_eigenvalues();
     if eig.iter().any(|l| *l <= 0.0) {
-        out.push(err("must be positive definite"));
+        err(ParamRule::InertiaPositiveDefinite);
         return;
     }
     let (a, b, c) = (eig[0], eig[1], eig[2]);
     let tol = 1e-12 * (a + b + c);
     if a + b < c - tol || a + c < b - tol || b + c < a - tol {
-        out.push(err(
-            "principal moments must satisfy the triangle inequality (each at most the sum of the other two)",
-        ));
+        err(ParamRule::InertiaTriangle);
     }
 }
 
-fn positive(field: &str, v: f64, out: &mut Vec<FieldError>) {
-    if !(v.is_finite() && v > 0.0) {
-        out.push(FieldError {
-            field: field.into(),
-            value: format!("{v}"),
-            rule: "must be a finite number > 0".into(),
+/// Records that `param` of value `v` breaks `rule` unless `ok`.
+fn check(out: &mut Vec<InvalidParam>, param: Param, v: f64, rule: ParamRule, ok: bool) {
+    if !ok {
+        out.push(InvalidParam {
+            param,
+            value: ParamValue::Scalar(v),
+            rule,
         });
     }
 }
 
+fn positive(v: f64) -> bool {
+    v.is_finite() && v > 0.0
+}
+
+fn non_negative(v: f64) -> bool {
+    v.is_finite() && v >= 0.0
+}
+
 impl Params {
-    /// Every rule the values must obey, all errors at once (empty when valid).
-    pub fn validate(&self) -> Vec<FieldError> {
+    /// Every rule of the physics the values must obey, all broken ones at once (empty when
+    /// valid), in the order of the set.
+    pub fn validate(&self) -> Vec<InvalidParam> {
+        use ParamRule::{Finite, NonNegative, Positive};
         let mut out = Vec::new();
-        if !(self.gravity.is_finite() && self.gravity >= 0.0) {
-            out.push(FieldError {
-                field: "gravity".into(),
-                value: format!("{}", self.gravity),
-                rule: "must be a finite number >= 0".into(),
-            });
-        }
-        positive("base.mass", self.base.mass, &mut out);
-        check_inertia("base.inertia", &self.base.inertia, false, &mut out);
+        let o = &mut out;
+        let g = self.gravity;
+        check(o, Param::Gravity, g, NonNegative, non_negative(g));
+        let m = self.base.mass;
+        check(o, Param::BaseMass, m, Positive, positive(m));
+        check_inertia(Param::BaseInertia, &self.base.inertia, false, o);
         for (i, v) in self.arm.joint_offset.iter().enumerate() {
-            if !v.is_finite() {
-                out.push(FieldError {
-                    field: format!("arm.joint_offset[{i}]"),
-                    value: format!("{v}"),
-                    rule: "must be a finite number".into(),
-                });
-            }
+            check(o, Param::JointOffset(i), *v, Finite, v.is_finite());
         }
-        for (name, link) in [("link1", &self.arm.link1), ("link2", &self.arm.link2)] {
-            positive(&format!("arm.{name}.mass"), link.mass, &mut out);
-            positive(&format!("arm.{name}.length"), link.length, &mut out);
-            if !(link.com.is_finite() && link.com >= 0.0 && link.com <= link.length) {
-                out.push(FieldError {
-                    field: format!("arm.{name}.com"),
-                    value: format!("{}", link.com),
-                    rule: format!("must lie on the link, in [0, length = {}]", link.length),
-                });
-            }
-            check_inertia(
-                &format!("arm.{name}.inertia"),
-                &link.inertia,
-                false,
-                &mut out,
+        for (n, link) in [(1, &self.arm.link1), (2, &self.arm.link2)] {
+            let (m, l, c) = (link.mass, link.length, link.com);
+            check(o, Param::LinkMass(n), m, Positive, positive(m));
+            check(o, Param::LinkLength(n), l, Positive, positive(l));
+            let on_link = c.is_finite() && c >= 0.0 && c <= l;
+            check(
+                o,
+                Param::LinkCom(n),
+                c,
+                ParamRule::OnLink { length: l },
+                on_link,
             );
+            check_inertia(Param::LinkInertia(n), &link.inertia, false, o);
         }
-        positive("rotors.arm_length", self.rotors.arm_length, &mut out);
-        positive(
-            "rotors.yaw_moment_ratio",
-            self.rotors.yaw_moment_ratio,
-            &mut out,
-        );
-        if !(self.rotors.thrust_min.is_finite() && self.rotors.thrust_min >= 0.0) {
-            out.push(FieldError {
-                field: "rotors.thrust_min".into(),
-                value: format!("{}", self.rotors.thrust_min),
-                rule: "must be a finite number >= 0".into(),
-            });
-        }
-        if !(self.rotors.thrust_max.is_finite() && self.rotors.thrust_max > self.rotors.thrust_min)
-        {
-            out.push(FieldError {
-                field: "rotors.thrust_max".into(),
-                value: format!("{}", self.rotors.thrust_max),
-                rule: format!(
-                    "must be a finite number > thrust_min = {}",
-                    self.rotors.thrust_min
-                ),
-            });
-        }
+        let r = &self.rotors;
+        let (l, c) = (r.arm_length, r.yaw_moment_ratio);
+        check(o, Param::RotorArmLength, l, Positive, positive(l));
+        check(o, Param::YawMomentRatio, c, Positive, positive(c));
+        let (lo, hi) = (r.thrust_min, r.thrust_max);
+        check(o, Param::ThrustMin, lo, NonNegative, non_negative(lo));
+        let above = ParamRule::AboveThrustMin { thrust_min: lo };
+        check(o, Param::ThrustMax, hi, above, hi.is_finite() && hi > lo);
         for (i, v) in self.joints.torque_limit.iter().enumerate() {
-            positive(&format!("joints.torque_limit[{i}]"), *v, &mut out);
+            check(o, Param::TorqueLimit(i), *v, Positive, positive(*v));
         }
         out
     }
@@ -321,13 +412,15 @@ mod tests {
         p.base.inertia[0][1] = 0.001;
         p.arm.link2.inertia = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 3.0]];
         let errs = p.validate();
-        let fields: Vec<_> = errs.iter().map(|e| e.field.as_str()).collect();
+        let fields: Vec<_> = errs.iter().map(|e| e.param.path()).collect();
         assert_eq!(
             fields,
             ["base.inertia", "arm.link1.mass", "arm.link2.inertia"],
             "{errs:?}"
         );
-        assert!(errs[0].rule.contains("symmetric"));
-        assert!(errs[2].rule.contains("triangle"));
+        assert_eq!(errs[0].rule, ParamRule::InertiaSymmetric);
+        assert_eq!(errs[1].value, ParamValue::Scalar(-1.0));
+        assert_eq!(errs[1].param.unit(), "kg");
+        assert_eq!(errs[2].rule, ParamRule::InertiaTriangle);
     }
 }

@@ -284,7 +284,7 @@ impl PyEnvCore {
             Some(m) => m.apply(plant),
             None => plant.clone(),
         };
-        let errors = params.validate();
+        let errors = uam_config::validate_params(&params);
         if !errors.is_empty() {
             return Err(crate::errors::field_errors(py, "mismatch", &errors));
         }

@@ -4,7 +4,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use uam_config::ConfigError;
-use uam_model::FieldError;
+use uam_field::FieldError;
 
 pyo3::create_exception!(
     uam,

@@ -89,7 +89,7 @@ fn leaf_value<'py>(py: Python<'py>, p: &Params, path: &str) -> Option<Bound<'py,
 }
 
 /// Sets the leaf `path` of `p` to the Python value `v` (type and shape checked; the rules of
-/// the values are checked afterwards by [`Params::validate`]).
+/// the values are checked afterwards by [`uam_config::validate_params`]).
 fn set_leaf(p: &mut Params, path: &str, v: &Bound<'_, PyAny>) -> PyResult<()> {
     let bad = |what: &str| value_error(format!("Params.replace: {path} must be {what}"));
     match leaf_mut(p, path).ok_or_else(|| bad("a leaf"))? {
@@ -303,7 +303,7 @@ impl PyParams {
     #[pyo3(signature = (text, path = None))]
     fn from_toml(py: Python<'_>, text: &str, path: Option<PathBuf>) -> PyResult<PyParams> {
         let path = path.unwrap_or_else(|| PathBuf::from("<params>"));
-        uam_config::parse_toml(&path, text, Params::validate)
+        uam_config::parse_toml(&path, text, uam_config::validate_params)
             .map(PyParams::new)
             .map_err(|e| config_errors(py, &[e]))
     }
@@ -317,7 +317,7 @@ impl PyParams {
         if let Some(c) = changes {
             apply(&mut p, "", c)?;
         }
-        let errors = p.validate();
+        let errors = uam_config::validate_params(&p);
         if errors.is_empty() {
             Ok(PyParams::new(p))
         } else {

@@ -7,7 +7,8 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
-use uam_model::{FieldError, FieldErrors, Params, Vector8};
+use uam_field::{FieldError, FieldErrors};
+use uam_model::{Params, Vector8};
 
 /// One external force on the base, in W (`U_ext = [F; 0]`).
 #[derive(Debug, Clone, PartialEq)]

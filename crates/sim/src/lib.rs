@@ -59,8 +59,8 @@ pub use integrate::{rk4_step, IntegrationError, Integrator, IntegratorKind, OdeS
 pub use plant::{Plant, PlantInput, PlantState};
 pub use reference::{Paper, ReferenceConfig, Trajectory};
 pub use run::{
-    Divergence, DivergenceLimits, InvalidRun, Observation, Payload, Run, RunResult, RunStatus,
-    Simulation, MAX_CONTROL_PERIODS,
+    check_timing, Divergence, DivergenceLimits, InvalidRun, Observation, Payload, Run, RunResult,
+    RunStatus, Simulation, TimingNames, MAX_CONTROL_PERIODS,
 };
 pub use scenario::{ControllerRun, RunError, Scenario};
 pub use trace::Trace;

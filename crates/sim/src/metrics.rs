@@ -10,7 +10,8 @@
 use crate::run::RunStatus;
 use crate::trace::Trace;
 use std::collections::BTreeMap;
-use uam_model::{idx, FieldError, FieldErrors};
+use uam_field::{FieldError, FieldErrors};
+use uam_model::idx;
 
 /// A time window over which metrics are taken again.
 #[derive(Debug, Clone, PartialEq)]

@@ -12,7 +12,8 @@
 //! mode they follow the tilt set-points of the controller).
 
 use uam_control::ReferenceSample;
-use uam_model::{FieldError, FieldErrors, Vector8};
+use uam_field::{FieldError, FieldErrors};
+use uam_model::Vector8;
 
 /// A reference trajectory.
 pub trait Trajectory: Send + Sync {

@@ -20,6 +20,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::sync::Arc;
 use uam_control::{Command, ControlOutput, Controller, ReferenceSample};
+use uam_field::{FieldError, FieldErrors};
 use uam_model::{Inputs, Mixer, Model, Vector8};
 
 /// When a run counts as diverged.
@@ -180,21 +181,126 @@ impl std::fmt::Debug for Run {
     }
 }
 
-/// A run that cannot start: a value of its description breaks a rule.
+/// A run that cannot start: a value of its description breaks a rule (the first one found).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("invalid run: {field} = {value}: {rule}")]
 pub struct InvalidRun {
-    /// The setting, as the builder method names it (`period`, `integrator.step`, ...).
-    pub field: &'static str,
+    /// The setting, as the builder method names it (`period`, `integrator.step`,
+    /// `effects.jitter`, ...).
+    pub field: String,
     /// Its value, as text.
     pub value: String,
     /// The rule it breaks.
     pub rule: String,
 }
 
+impl From<FieldError> for InvalidRun {
+    fn from(e: FieldError) -> InvalidRun {
+        InvalidRun {
+            field: e.field,
+            value: e.value,
+            rule: e.rule,
+        }
+    }
+}
+
 /// Most control periods a run may have: its trace (about 0.6 kB per period) is kept in
 /// memory, reserved up front.
 pub const MAX_CONTROL_PERIODS: u64 = 1_000_000;
+
+/// The names [`check_timing`] gives the three timing settings in its errors.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TimingNames {
+    /// The control period `T_s`.
+    pub period: &'static str,
+    /// The duration.
+    pub duration: &'static str,
+    /// The integrator's table; its settings are `integrator.step`, `integrator.rtol`, ...
+    pub integrator: &'static str,
+}
+
+impl TimingNames {
+    /// As [`Run`]'s builder methods name them: `period`, `duration`, `integrator`.
+    pub const RUN: TimingNames = TimingNames {
+        period: "period",
+        duration: "duration",
+        integrator: "integrator",
+    };
+}
+
+/// The timing rules of a run, the one predicate that [`Run::check`] and the scenario files'
+/// checks share: a positive duration, a positive control period that is a whole multiple of
+/// the RK4 step (or positive Dormand-Prince tolerances and largest step), a duration that is a
+/// whole number of control periods and at most [`MAX_CONTROL_PERIODS`] of them. Every broken
+/// rule is recorded in `e`, the settings named by `names`.
+///
+/// ```
+/// use uam_field::FieldErrors;
+/// use uam_sim::run::{check_timing, TimingNames};
+/// use uam_sim::IntegratorKind;
+///
+/// let mut e = FieldErrors::new();
+/// check_timing(&mut e, &TimingNames::RUN, 0.0125, IntegratorKind::Rk4 { step: 0.001 }, 60.0);
+/// let errors = e.into_vec();
+/// assert_eq!(errors[0].field, "period");
+/// assert!(errors[0].rule.contains("whole multiple of the integrator step"));
+/// ```
+pub fn check_timing(
+    e: &mut FieldErrors,
+    names: &TimingNames,
+    period: f64,
+    integrator: IntegratorKind,
+    duration: f64,
+) {
+    let (ts, d) = (period, duration);
+    let d_ok = e.positive(names.duration, d, "s");
+    let ts_ok = e.positive(names.period, ts, "s");
+    let setting = |s: &str| format!("{}.{s}", names.integrator);
+    match integrator {
+        IntegratorKind::Rk4 { step } => {
+            if e.positive(setting("step"), step, "s") && ts_ok {
+                let r = ts / step;
+                if r < 1.0 - 1e-9 || (r - r.round()).abs() > 1e-6 * r {
+                    e.push(
+                        names.period,
+                        ts,
+                        format!(
+                            "must be a positive whole multiple of the integrator step {step} s"
+                        ),
+                    );
+                }
+            }
+        }
+        IntegratorKind::DormandPrince45 {
+            rtol,
+            atol,
+            max_step,
+        } => {
+            e.positive(setting("rtol"), rtol, "");
+            e.positive(setting("atol"), atol, "");
+            e.positive(setting("max_step"), max_step, "");
+        }
+    }
+    if d_ok && ts_ok {
+        let r = d / ts;
+        if (r - r.round()).abs() > 1e-6 * r.max(1.0) {
+            e.push(
+                names.duration,
+                d,
+                format!("must be a whole number of control periods ({ts} s)"),
+            );
+        } else if r > MAX_CONTROL_PERIODS as f64 {
+            e.push(
+                names.duration,
+                d,
+                format!(
+                    "must be at most {MAX_CONTROL_PERIODS} control periods of {ts} s \
+                     (the whole trace is kept in memory)"
+                ),
+            );
+        }
+    }
+}
 
 impl Run {
     /// A run of `plant` with every other setting at its default (see [`Run`]).
@@ -337,89 +443,23 @@ impl Run {
         (self.duration / self.period).round() as usize
     }
 
-    /// Checks what the loop relies on: a positive period that is a whole multiple of the RK4
-    /// step, positive tolerances, a finite duration of at most [`MAX_CONTROL_PERIODS`]
-    /// periods, a finite payload of non-negative mass, a finite initial state.
+    /// Checks what the loop relies on: the timing rules of [`check_timing`], a finite payload
+    /// of non-negative mass, a finite initial state, the rules of the effects
+    /// ([`EffectsConfig::validate`], at `effects.*`). The first broken rule is the error.
     pub fn check(&self) -> Result<(), InvalidRun> {
-        let bad = |field: &'static str, value: f64, rule: &str| {
-            Err(InvalidRun {
-                field,
-                value: format!("{value}"),
-                rule: rule.to_string(),
-            })
-        };
-        let ts = self.period;
-        if !(ts.is_finite() && ts > 0.0) {
-            return bad("period", ts, "must be a finite number > 0 (s)");
-        }
-        match self.integrator {
-            IntegratorKind::Rk4 { step } => {
-                if !(step.is_finite() && step > 0.0) {
-                    return bad("integrator.step", step, "must be a finite number > 0 (s)");
-                }
-                let r = ts / step;
-                if r < 1.0 - 1e-9 || (r - r.round()).abs() > 1e-6 * r {
-                    return bad(
-                        "period",
-                        ts,
-                        &format!(
-                            "must be a positive whole multiple of the integrator step {step} s"
-                        ),
-                    );
-                }
-            }
-            IntegratorKind::DormandPrince45 {
-                rtol,
-                atol,
-                max_step,
-            } => {
-                for (n, v) in [
-                    ("integrator.rtol", rtol),
-                    ("integrator.atol", atol),
-                    ("integrator.max_step", max_step),
-                ] {
-                    if !(v.is_finite() && v > 0.0) {
-                        return bad(n, v, "must be a finite number > 0");
-                    }
-                }
-            }
-        }
-        let d = self.duration;
-        if !(d.is_finite() && d >= 0.0) {
-            return bad("duration", d, "must be a finite number >= 0 (s)");
-        }
-        if (d / ts).round() > MAX_CONTROL_PERIODS as f64 {
-            return bad(
-                "duration",
-                d,
-                &format!("must be at most {MAX_CONTROL_PERIODS} control periods"),
-            );
-        }
+        let (ts, d) = (self.period, self.duration);
+        let mut e = FieldErrors::new();
+        check_timing(&mut e, &TimingNames::RUN, ts, self.integrator, d);
         if let Some(p) = self.payload {
-            if !p.time.is_finite() {
-                return bad("payload.time", p.time, "must be a finite number (s)");
-            }
-            if !(p.mass.is_finite() && p.mass >= 0.0) {
-                return bad("payload.mass", p.mass, "must be a finite number >= 0 (kg)");
-            }
+            e.finite_number("payload.time", p.time, "s");
+            e.non_negative("payload.mass", p.mass, "kg");
         }
-        if !self.initial.iter().all(|v| v.is_finite()) {
-            return bad("initial", f64::NAN, "must be finite numbers");
+        e.finite("initial", self.initial.as_slice());
+        e.nested("effects", self.effects.validate(ts, d));
+        match e.into_vec().into_iter().next() {
+            Some(first) => Err(first.into()),
+            None => Ok(()),
         }
-        let e = &self.effects;
-        if let Some(tau) = e.rotor_lag {
-            if !(tau.is_finite() && tau > 0.0) {
-                return bad("effects.rotor_lag", tau, "must be a finite number > 0 (s)");
-            }
-        }
-        if !(e.jitter.is_finite() && e.jitter >= 0.0 && e.jitter < ts) {
-            return bad(
-                "effects.jitter",
-                e.jitter,
-                "must be a finite number in [0, control period) (s)",
-            );
-        }
-        Ok(())
     }
 
     /// Runs `controller` from the initial state (after [`Run::check`]).

@@ -57,7 +57,8 @@ use crate::space::Scale;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 use uam_control::PerChannel;
-use uam_model::{idx, FieldError};
+use uam_field::FieldError;
+use uam_model::idx;
 use uam_sim::integrate::IntegratorKind;
 
 /// One value or a list of them.
@@ -515,18 +516,14 @@ pub fn gain_info(name: &str) -> Option<(GainShape, &'static [&'static str], bool
 /// Names of the constraints a trade-off may leave out.
 pub const DROPPABLE: [&str; 3] = ["rotor_tv", "time_at_limit", "admissibility"];
 
-fn fe(field: impl Into<String>, value: impl Into<String>, rule: impl Into<String>) -> FieldError {
-    FieldError {
-        field: field.into(),
-        value: value.into(),
-        rule: rule.into(),
-    }
-}
-
 fn check_metric(field: &str, m: &MetricRef, out: &mut Vec<FieldError>) {
     let paths = m.paths();
     if paths.is_empty() {
-        out.push(fe(field, "[]", "must name at least one metric path"));
+        out.push(FieldError::new(
+            field,
+            "[]",
+            "must name at least one metric path",
+        ));
     }
     for (k, p) in paths.iter().enumerate() {
         if p.trim().is_empty() {
@@ -534,7 +531,7 @@ fn check_metric(field: &str, m: &MetricRef, out: &mut Vec<FieldError>) {
                 MetricRef::One(_) => field.to_string(),
                 MetricRef::Many(_) => format!("{field}[{k}]"),
             };
-            out.push(fe(
+            out.push(FieldError::new(
                 f,
                 format!("{p:?}"),
                 "must be a path into metrics.json, like `windows.payload.eta2.rmse`",
@@ -551,12 +548,12 @@ fn check_cap(
     out: &mut Vec<FieldError>,
 ) {
     match (max, max_factor) {
-        (Some(_), Some(_)) => out.push(fe(
+        (Some(_), Some(_)) => out.push(FieldError::new(
             field,
             "max and max_factor",
             "give one of `max` (in the metric's unit) and `max_factor` (times the starting gains' value), not both",
         )),
-        (None, None) => out.push(fe(
+        (None, None) => out.push(FieldError::new(
             field,
             "(neither)",
             "needs `max` (in the metric's unit) or `max_factor` (times the starting gains' value)",
@@ -565,7 +562,7 @@ fn check_cap(
     }
     if let Some(m) = max {
         if !(m.is_finite() && m >= 0.0) {
-            out.push(fe(
+            out.push(FieldError::new(
                 format!("{field}.max"),
                 m.to_string(),
                 "must be a finite number >= 0",
@@ -574,7 +571,7 @@ fn check_cap(
     }
     if let Some(m) = max_factor {
         if !(m.is_finite() && m > 0.0) {
-            out.push(fe(
+            out.push(FieldError::new(
                 format!("{field}.max_factor"),
                 m.to_string(),
                 "must be a finite number > 0",
@@ -582,7 +579,7 @@ fn check_cap(
         }
     }
     if !(penalty.is_finite() && penalty >= 0.0) {
-        out.push(fe(
+        out.push(FieldError::new(
             format!("{field}.penalty"),
             penalty.to_string(),
             "must be a finite number >= 0",
@@ -593,7 +590,7 @@ fn check_cap(
 fn check_per_channel(field: &str, v: &PerChannel<f64>, positive: bool, out: &mut Vec<FieldError>) {
     let Some(vals) = v.values() else {
         if let PerChannel::Each(l) = v {
-            out.push(fe(
+            out.push(FieldError::new(
                 field,
                 format!("{} entries", l.len()),
                 "must be one number or a list of 8 (one per channel, in the order of xi)",
@@ -608,7 +605,7 @@ fn check_per_channel(field: &str, v: &PerChannel<f64>, positive: bool, out: &mut
                 PerChannel::All(_) => field.to_string(),
                 PerChannel::Each(_) => format!("{field}[{i}]"),
             };
-            out.push(fe(
+            out.push(FieldError::new(
                 f,
                 x.to_string(),
                 if positive {
@@ -630,14 +627,18 @@ impl TuneFile {
     pub fn validate(&self) -> Vec<FieldError> {
         let mut out = Vec::new();
         if self.name.trim().is_empty() {
-            out.push(fe("name", format!("{:?}", self.name), "must not be empty"));
+            out.push(FieldError::new(
+                "name",
+                format!("{:?}", self.name),
+                "must not be empty",
+            ));
         }
         if self.cases == Some(0) {
-            out.push(fe("cases", "0", "must be at least 1"));
+            out.push(FieldError::new("cases", "0", "must be at least 1"));
         }
         if let Some(IntegratorKind::Rk4 { step }) = self.integrator {
             if !(step.is_finite() && step > 0.0) {
-                out.push(fe(
+                out.push(FieldError::new(
                     "integrator.step",
                     step.to_string(),
                     "must be a finite number > 0 (s)",
@@ -645,7 +646,7 @@ impl TuneFile {
             }
         }
         if self.free.is_empty() {
-            out.push(fe(
+            out.push(FieldError::new(
                 "free",
                 "[]",
                 "needs at least one [[free]] value to tune",
@@ -655,7 +656,7 @@ impl TuneFile {
             let at = |k: &str| format!("free[{i}].{k}");
             let Some((shape, _, integer)) = gain_info(&f.gain) else {
                 let names: Vec<&str> = GAINS.iter().map(|g| g.0).collect();
-                out.push(fe(
+                out.push(FieldError::new(
                     at("gain"),
                     format!("{:?}", f.gain),
                     format!(
@@ -666,12 +667,12 @@ impl TuneFile {
                 continue;
             };
             match (shape, &f.channel) {
-                (GainShape::PerChannel, None) => out.push(fe(
+                (GainShape::PerChannel, None) => out.push(FieldError::new(
                     at("gain"),
                     format!("{:?}", f.gain),
                     "is one value per channel: give `channel` (an index 0-7, a name x ... eta2, or a list)",
                 )),
-                (GainShape::Scalar, Some(_)) => out.push(fe(
+                (GainShape::Scalar, Some(_)) => out.push(FieldError::new(
                     at("channel"),
                     "(set)",
                     format!("`{}` is one value for the controller: it has no channel", f.gain),
@@ -679,7 +680,7 @@ impl TuneFile {
                 (GainShape::PerChannel, Some(ch)) => {
                     let list = ch.list();
                     if list.is_empty() {
-                        out.push(fe(at("channel"), "[]", "must name at least one channel"));
+                        out.push(FieldError::new(at("channel"), "[]", "must name at least one channel"));
                     }
                     for (k, c) in list.iter().enumerate() {
                         let field = match ch {
@@ -687,7 +688,7 @@ impl TuneFile {
                             Channels::Many(_) => format!("free[{i}].channel[{k}]"),
                         };
                         if c.resolve().is_none() {
-                            out.push(fe(
+                            out.push(FieldError::new(
                                 field,
                                 c.shown(),
                                 format!(
@@ -696,7 +697,7 @@ impl TuneFile {
                                 ),
                             ));
                         } else if list[..k].iter().any(|o| o.resolve() == c.resolve()) {
-                            out.push(fe(field, c.shown(), "is listed twice"));
+                            out.push(FieldError::new(field, c.shown(), "is listed twice"));
                         }
                     }
                     // The same gain and channel free twice.
@@ -710,7 +711,7 @@ impl TuneFile {
                             .map(|c| c.list().iter().map(|c| c.resolve()).collect())
                             .unwrap_or_default();
                         if list.iter().any(|c| c.resolve().is_some() && theirs.contains(&c.resolve())) {
-                            out.push(fe(
+                            out.push(FieldError::new(
                                 at("channel"),
                                 ch.list().iter().map(|c| c.shown()).collect::<Vec<_>>().join(", "),
                                 format!("is already free in free[{j}] (gain `{}`)", f.gain),
@@ -720,7 +721,7 @@ impl TuneFile {
                 }
                 (GainShape::Scalar, None) => {
                     if let Some(j) = self.free[..i].iter().position(|g| g.gain == f.gain) {
-                        out.push(fe(
+                        out.push(FieldError::new(
                             at("gain"),
                             format!("{:?}", f.gain),
                             format!("is already free in free[{j}]"),
@@ -734,28 +735,32 @@ impl TuneFile {
                 scale: f.scale,
             };
             if !(f.low.is_finite()) {
-                out.push(fe(at("low"), f.low.to_string(), "must be a finite number"));
+                out.push(FieldError::new(
+                    at("low"),
+                    f.low.to_string(),
+                    "must be a finite number",
+                ));
             } else if !(f.high.is_finite()) {
-                out.push(fe(
+                out.push(FieldError::new(
                     at("high"),
                     f.high.to_string(),
                     "must be a finite number",
                 ));
             } else if !(f.low < f.high) {
-                out.push(fe(
+                out.push(FieldError::new(
                     at("high"),
                     f.high.to_string(),
                     format!("must be above low = {} (bounds reversed or equal)", f.low),
                 ));
             } else if b.check().is_err() {
-                out.push(fe(
+                out.push(FieldError::new(
                     at("low"),
                     f.low.to_string(),
                     "must be > 0 on a log scale (use scale = \"linear\" for a range that reaches 0)",
                 ));
             }
             if integer && f.low < 1.0 && f.low.is_finite() && f.low < f.high {
-                out.push(fe(
+                out.push(FieldError::new(
                     at("low"),
                     f.low.to_string(),
                     format!("must be >= 1: `{}` is an odd positive integer", f.gain),
@@ -763,7 +768,7 @@ impl TuneFile {
             }
             if let Some(s) = f.start {
                 if !(s.is_finite() && s >= f.low && s <= f.high) {
-                    out.push(fe(
+                    out.push(FieldError::new(
                         at("start"),
                         s.to_string(),
                         format!("must lie within [low, high] = [{}, {}]", f.low, f.high),
@@ -772,7 +777,7 @@ impl TuneFile {
             }
         }
         if self.objective.is_empty() {
-            out.push(fe(
+            out.push(FieldError::new(
                 "objective",
                 "[]",
                 "needs at least one [[objective]] term",
@@ -783,11 +788,15 @@ impl TuneFile {
             if let Some(on) = on {
                 let l = on.list();
                 if l.is_empty() {
-                    out.push(fe(field.clone(), "[]", "must name at least one base"));
+                    out.push(FieldError::new(
+                        field.clone(),
+                        "[]",
+                        "must name at least one base",
+                    ));
                 }
                 for (k, b) in l.iter().enumerate() {
                     if **b >= n_bases {
-                        out.push(fe(
+                        out.push(FieldError::new(
                             on.path(&field, k),
                             b.to_string(),
                             format!(
@@ -800,7 +809,7 @@ impl TuneFile {
             }
         };
         if n_bases == 0 {
-            out.push(fe(
+            out.push(FieldError::new(
                 "base",
                 "[]",
                 "must name at least one scenario or campaign file",
@@ -823,7 +832,7 @@ impl TuneFile {
         for (i, t) in self.objective.iter().enumerate() {
             check_metric(&format!("objective[{i}].metric"), &t.metric, &mut out);
             if !t.weight.is_finite() {
-                out.push(fe(
+                out.push(FieldError::new(
                     format!("objective[{i}].weight"),
                     t.weight.to_string(),
                     "must be a finite number",
@@ -832,7 +841,7 @@ impl TuneFile {
         }
         let c = &self.constraints;
         if !(c.diverged.is_finite() && c.diverged >= 0.0) {
-            out.push(fe(
+            out.push(FieldError::new(
                 "constraints.diverged",
                 c.diverged.to_string(),
                 "must be a finite number >= 0",
@@ -856,7 +865,7 @@ impl TuneFile {
             check_per_channel("constraints.admissibility.sigma", &a.sigma, false, &mut out);
             check_per_channel("constraints.admissibility.k_m", &a.k_m, true, &mut out);
             if !(a.penalty.is_finite() && a.penalty >= 0.0) {
-                out.push(fe(
+                out.push(FieldError::new(
                     "constraints.admissibility.penalty",
                     a.penalty.to_string(),
                     "must be a finite number >= 0",
@@ -870,23 +879,31 @@ impl TuneFile {
         }
         let b = &self.budget;
         if b.generations.is_none() && b.evaluations.is_none() {
-            out.push(fe(
+            out.push(FieldError::new(
                 "budget",
                 "(no limit)",
                 "needs `generations` or `evaluations` (or both)",
             ));
         }
         if b.generations == Some(0) {
-            out.push(fe("budget.generations", "0", "must be at least 1"));
+            out.push(FieldError::new(
+                "budget.generations",
+                "0",
+                "must be at least 1",
+            ));
         }
         if let Some(e) = b.evaluations {
             let lambda = b
                 .population
                 .unwrap_or_else(|| crate::cmaes::default_population(self.free.len().max(1)));
             if e == 0 {
-                out.push(fe("budget.evaluations", "0", "must be at least 1"));
+                out.push(FieldError::new(
+                    "budget.evaluations",
+                    "0",
+                    "must be at least 1",
+                ));
             } else if e < lambda as u64 {
-                out.push(fe(
+                out.push(FieldError::new(
                     "budget.evaluations",
                     e.to_string(),
                     format!("must allow one generation of {lambda} evaluations (the population)"),
@@ -895,11 +912,15 @@ impl TuneFile {
         }
         if let Some(p) = b.population {
             if p < 2 {
-                out.push(fe("budget.population", p.to_string(), "must be at least 2"));
+                out.push(FieldError::new(
+                    "budget.population",
+                    p.to_string(),
+                    "must be at least 2",
+                ));
             }
         }
         if !(b.sigma0.is_finite() && b.sigma0 > 0.0 && b.sigma0 <= 1.0) {
-            out.push(fe(
+            out.push(FieldError::new(
                 "budget.sigma0",
                 b.sigma0.to_string(),
                 "must lie in (0, 1] (a fraction of each scaled range)",
@@ -907,14 +928,18 @@ impl TuneFile {
         }
         if let Some(v) = &self.validation {
             if v.runs == 0 {
-                out.push(fe("validation.runs", "0", "must be at least 1"));
+                out.push(FieldError::new(
+                    "validation.runs",
+                    "0",
+                    "must be at least 1",
+                ));
             }
         }
         if let Some(t) = &self.tradeoff {
             let n = self.objective.len();
             for (k, v) in [("term", t.term), ("versus", t.versus)] {
                 if v >= n {
-                    out.push(fe(
+                    out.push(FieldError::new(
                         format!("tradeoff.{k}"),
                         v.to_string(),
                         format!(
@@ -925,18 +950,22 @@ impl TuneFile {
                 }
             }
             if t.term == t.versus && t.term < n {
-                out.push(fe(
+                out.push(FieldError::new(
                     "tradeoff.versus",
                     t.versus.to_string(),
                     "must be another term than `term`",
                 ));
             }
             if t.weights.is_empty() {
-                out.push(fe("tradeoff.weights", "[]", "needs at least one weight"));
+                out.push(FieldError::new(
+                    "tradeoff.weights",
+                    "[]",
+                    "needs at least one weight",
+                ));
             }
             for (k, w) in t.weights.iter().enumerate() {
                 if !(w.is_finite() && *w >= 0.0) {
-                    out.push(fe(
+                    out.push(FieldError::new(
                         format!("tradeoff.weights[{k}]"),
                         w.to_string(),
                         "must be a finite number >= 0",
@@ -945,7 +974,7 @@ impl TuneFile {
             }
             if let Some(s) = t.sigma0 {
                 if !(s.is_finite() && s > 0.0 && s <= 1.0) {
-                    out.push(fe(
+                    out.push(FieldError::new(
                         "tradeoff.sigma0",
                         s.to_string(),
                         "must lie in (0, 1] (a fraction of each scaled range)",
@@ -954,7 +983,7 @@ impl TuneFile {
             }
             for (k, w) in t.without.iter().enumerate() {
                 if !DROPPABLE.contains(&w.as_str()) {
-                    out.push(fe(
+                    out.push(FieldError::new(
                         format!("tradeoff.without[{k}]"),
                         format!("{w:?}"),
                         format!("must be one of {}", DROPPABLE.join(", ")),

@@ -17,7 +17,8 @@ use uam_config::{
 };
 use uam_control::config::{DEFAULT_PD_KD, DEFAULT_PD_KP, DEFAULT_TSM_K};
 use uam_control::{ControllerConfig, PerChannel};
-use uam_model::{idx, FieldError, Vector8};
+use uam_field::FieldError;
+use uam_model::{idx, Vector8};
 use uam_sim::campaign::RunRecord;
 use uam_sim::scenario::{ControllerRun, Scenario, ScenarioController};
 
@@ -257,14 +258,6 @@ pub struct Comparison {
     pub held_out: bool,
 }
 
-fn fe(field: impl Into<String>, value: impl Into<String>, rule: impl Into<String>) -> FieldError {
-    FieldError {
-        field: field.into(),
-        value: value.into(),
-        rule: rule.into(),
-    }
-}
-
 /// FNV-1a, 64 bits: a stable fingerprint of texts (not for security), as the campaigns'.
 fn fnv1a(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf29ce484222325;
@@ -433,7 +426,7 @@ impl Tuning {
                         ControllerRef::Index(i) => i.to_string(),
                         ControllerRef::Name(n) => format!("{n:?}"),
                     };
-                    errs.push(fe(
+                    errs.push(FieldError::new(
                         "controller",
                         shown,
                         format!(
@@ -466,7 +459,7 @@ impl Tuning {
                     any_campaign = true;
                     let n = file.cases.unwrap_or(c.file.runs);
                     if n > c.file.runs {
-                        errs.push(fe(
+                        errs.push(FieldError::new(
                             "cases",
                             n.to_string(),
                             format!(
@@ -489,7 +482,7 @@ impl Tuning {
                         }
                     }
                     if cases.len() == before {
-                        errs.push(fe(
+                        errs.push(FieldError::new(
                             file.base.path("base", bi),
                             format!("{:?}", file.base.list()[bi]),
                             format!(
@@ -502,7 +495,7 @@ impl Tuning {
             }
         }
         if file.cases.is_some() && !any_campaign {
-            errs.push(fe(
+            errs.push(FieldError::new(
                 "cases",
                 file.cases.unwrap_or(0).to_string(),
                 "is for a campaign base; a scenario base has one case",
@@ -523,7 +516,7 @@ impl Tuning {
                 continue; // reported by validate
             };
             if !laws.contains(&law) {
-                errs.push(fe(
+                errs.push(FieldError::new(
                     format!("free[{i}].gain"),
                     format!("{:?}", f.gain),
                     format!(
@@ -537,7 +530,7 @@ impl Tuning {
             if f.gain.ends_with("_floor")
                 && start_config.adaptation != Some(uam_control::AdaptationKind::Shtessel)
             {
-                errs.push(fe(
+                errs.push(FieldError::new(
                     format!("free[{i}].gain"),
                     format!("{:?}", f.gain),
                     "is only used with adaptation = \"shtessel\"",
@@ -562,7 +555,7 @@ impl Tuning {
                 scale: f.scale,
             };
             if f.start.is_none() && !bounds.contains(start) {
-                errs.push(fe(
+                errs.push(FieldError::new(
                     format!("free[{i}].low"),
                     format!("[{}, {}]", f.low, f.high),
                     format!("must contain the base controller's value {start} (or give `start`)"),
@@ -583,7 +576,7 @@ impl Tuning {
                 s.run = s.run.clone().integrator(kind);
             }
             if let Err(e) = cases[0].run.check() {
-                errs.push(fe(
+                errs.push(FieldError::new(
                     "integrator",
                     format!("{kind:?}"),
                     format!(
@@ -610,9 +603,11 @@ impl Tuning {
                 };
                 match metric::check(&schema, p) {
                     Ok(()) => add(p),
-                    Err(why) => {
-                        errs.push(fe(f, format!("{p:?}"), format!("is not a metric: {why}")))
-                    }
+                    Err(why) => errs.push(FieldError::new(
+                        f,
+                        format!("{p:?}"),
+                        format!("is not a metric: {why}"),
+                    )),
                 }
             }
         };
@@ -641,7 +636,7 @@ impl Tuning {
                 Some(p) => {
                     let full = resolve_path(dir, p);
                     if let Err(e) = read_text(&full) {
-                        errs.push(fe(
+                        errs.push(FieldError::new(
                             "validation.campaign",
                             format!("{p:?}"),
                             format!("{}: {}", full.display(), e.problems[0].message),
@@ -657,7 +652,7 @@ impl Tuning {
                 None => match bases.iter().find(|b| matches!(b, Base::Campaign(_))) {
                     Some(Base::Campaign(c)) => Some((**c).clone()),
                     _ => {
-                        errs.push(fe(
+                        errs.push(FieldError::new(
                             "validation",
                             "(no campaign)",
                             "needs `campaign`: no base is a campaign, whose distributions would give the cases",
@@ -670,7 +665,7 @@ impl Tuning {
                 for b in &bases {
                     let Base::Campaign(b) = b else { continue };
                     if b.fingerprint == c.fingerprint && v.seed == b.file.seed {
-                        errs.push(fe(
+                        errs.push(FieldError::new(
                             "validation.seed",
                             v.seed.to_string(),
                             "is the seed of the tuning's cases: held-out cases need another seed",
@@ -710,7 +705,7 @@ impl Tuning {
         let bad = cfg.validate();
         if !bad.is_empty() {
             let list: Vec<String> = bad.iter().map(|e| e.to_string()).collect();
-            let errs = vec![fe(
+            let errs = vec![FieldError::new(
                 "free",
                 "(the start values)",
                 format!("give an invalid controller: {}", list.join("; ")),
