@@ -558,3 +558,109 @@ impl ScenarioFile {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HEAD: &str = "name = \"t\"\n# 60 s\n\n[[controllers]]\nname = \"A\"\n";
+
+    fn parse(text: &str) -> Result<ScenarioFile, ConfigError> {
+        parse_toml(Path::new("t.toml"), text, ScenarioFile::validate)
+    }
+
+    #[test]
+    fn nominal_params_is_kept_beside_the_settings() {
+        let text = format!("{HEAD}nominal_params = \"n.toml\"\nlaw = \"pd\"\nkp = 2.0\n");
+        let file = parse(&text).expect("valid");
+        let c = &file.controllers[0];
+        assert_eq!(c.nominal_params.as_deref(), Some(Path::new("n.toml")));
+        let mut want = ControllerConfig::new("A", uam_control::LawKind::Pd);
+        want.kp = Some(uam_control::PerChannel::All(2.0));
+        assert_eq!(c.config, want);
+        // Written back, the table reads the same (a campaign writes its controllers so).
+        let value = toml::Value::try_from(&file.controllers).unwrap();
+        let back: Vec<ControllerEntry> = value.try_into().unwrap();
+        assert_eq!(back, file.controllers);
+        // Without the key: none.
+        let file = parse(&format!("{HEAD}law = \"pd\"\n")).expect("valid");
+        assert_eq!(file.controllers[0].nominal_params, None);
+    }
+
+    #[test]
+    fn a_serialized_controller_config_is_a_controllers_table() {
+        // What `uam tune` writes into best.toml.
+        #[derive(Serialize)]
+        struct Block {
+            controllers: [ControllerConfig; 1],
+        }
+        let mut tuned = ControllerConfig::new("N tuned", uam_control::LawKind::Antstw);
+        tuned.beta = Some(uam_control::PerChannel::Each(vec![0.5; 8]));
+        let body = toml::to_string(&Block {
+            controllers: [tuned.clone()],
+        })
+        .unwrap();
+        let file = parse(&format!("name = \"t\"\n{body}")).expect("valid");
+        assert_eq!(file.controllers[0].config, tuned);
+        assert_eq!(file.controllers[0].nominal_params, None);
+    }
+
+    #[test]
+    fn errors_in_the_table_keep_their_position_and_wording() {
+        // An unknown key: at its line, with the keys the table takes (nominal_params too).
+        let text = format!("{HEAD}law = \"pd\"\nnominal_param = \"n.toml\"\n");
+        let e = parse(&text).unwrap_err();
+        let p = &e.problems[0];
+        assert_eq!((p.line, p.column), (7, 1), "{e}");
+        assert_eq!(p.field, "controllers[0].nominal_param", "{e}");
+        assert!(
+            p.message.starts_with(
+                "unknown field `nominal_param`, expected one of `name`, `nominal_params`, `law`,"
+            ),
+            "{e}"
+        );
+        // A value of the wrong type, for the key kept aside and for one of the settings.
+        let e = parse(&format!("{HEAD}law = \"pd\"\nnominal_params = 3\n")).unwrap_err();
+        let p = &e.problems[0];
+        assert_eq!((p.line, p.column), (7, 18), "{e}");
+        assert_eq!(p.field, "controllers[0].nominal_params", "{e}");
+        let e = parse(&format!("{HEAD}nominal_params = \"n.toml\"\nlaw = 3\n")).unwrap_err();
+        let p = &e.problems[0];
+        assert_eq!((p.line, p.column), (7, 7), "{e}");
+        assert_eq!(p.field, "controllers[0].law", "{e}");
+        // A rule of the settings, after the key kept aside: located as before.
+        let text = format!("{HEAD}nominal_params = \"n.toml\"\nlaw = \"pd\"\ntilt_limit = 2.0\n");
+        let e = parse(&text).unwrap_err();
+        let p = &e.problems[0];
+        assert_eq!(
+            (p.line, p.field.as_str()),
+            (8, "controllers[0].tilt_limit"),
+            "{e}"
+        );
+        // A missing key is still named.
+        let e = parse("name = \"t\"\n[[controllers]]\nnominal_params = \"n.toml\"\nlaw = \"pd\"\n")
+            .unwrap_err();
+        assert_eq!(e.problems[0].field, "controllers[0].name", "{e}");
+    }
+
+    #[test]
+    fn timing_rules_are_the_loops_at_the_files_keys() {
+        let text = "name = \"t\"\nduration = 60.005\n[timing]\ncontrol_period = 0.0125\n\
+                    [[controllers]]\nname = \"A\"\nlaw = \"pd\"\n";
+        let e = parse(text).unwrap_err();
+        let fields: Vec<&str> = e.problems.iter().map(|p| p.field.as_str()).collect();
+        assert_eq!(fields, ["duration", "timing.control_period"], "{e}");
+        assert!(e.problems[1]
+            .message
+            .contains("whole multiple of the integrator step"));
+        // The typed run refuses the same, under the builder's names.
+        let run = Run::new(Model::new(&Params::default()))
+            .period(0.0125)
+            .duration(60.005);
+        assert_eq!(run.check().unwrap_err().field, "period");
+        let run = run.period(0.01);
+        let e = run.check().unwrap_err();
+        assert_eq!(e.field, "duration");
+        assert!(e.rule.contains("whole number of control periods"), "{e}");
+    }
+}

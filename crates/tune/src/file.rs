@@ -303,7 +303,7 @@ pub struct Limit {
     pub on: Option<OneOrMany<usize>>,
 }
 
-/// The admissibility condition of [P] eq. (17) as a penalty.
+/// The admissibility condition of \[P\] eq. (17) as a penalty.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AdmissibilityPenalty {
@@ -335,7 +335,7 @@ pub struct Constraints {
     /// Cap on the time with an actuator at its limit (s).
     #[serde(default)]
     pub time_at_limit: Option<Cap>,
-    /// [P] eq. (17) on the (initial) `beta`, `alpha`.
+    /// \[P\] eq. (17) on the (initial) `beta`, `alpha`.
     #[serde(default)]
     pub admissibility: Option<AdmissibilityPenalty>,
     /// Caps on any metric.

@@ -1,4 +1,4 @@
-//! Gain design for `uam`: a bounded CMA-ES ([`cmaes`], [`space`], [`minimize`]) and the tuning
+//! Gain design for `uam`: a bounded CMA-ES ([`cmaes`], [`space`], [`minimize()`]) and the tuning
 //! of one controller's gains against a scenario or a campaign's cases.
 
 pub mod cmaes;

@@ -1034,7 +1034,7 @@ impl Tuning {
 }
 
 /// Sum over the channels of the relative shortfall of `alpha_i` below the smallest value
-/// [P] eq. (17) admits, `max(0, 1 - alpha_i / alpha_min_i)` (1 when no `alpha` is admitted),
+/// \[P\] eq. (17) admits, `max(0, 1 - alpha_i / alpha_min_i)` (1 when no `alpha` is admitted),
 /// for the configuration's initial gains: the check of `uam gains check`.
 pub fn admissibility_shortfall(
     cfg: &ControllerConfig,
