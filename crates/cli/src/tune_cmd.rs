@@ -510,11 +510,14 @@ pub fn run(a: &TuneArgs) -> CliResult {
     // best.toml.
     let tuned = tuning.tuned_config(&main.best);
     #[derive(serde::Serialize)]
-    struct Block<'a> {
-        controllers: [&'a uam_control::ControllerConfig; 1],
+    struct Block {
+        controllers: [uam_config::ControllerEntry; 1],
     }
     let body = toml::to_string(&Block {
-        controllers: [&tuned],
+        controllers: [uam_config::ControllerEntry {
+            nominal_params: tuning.start_nominal_params.clone(),
+            config: tuned.clone(),
+        }],
     })
     .context("writing best.toml")?;
     let free_list: Vec<String> = tuning.free.iter().map(|f| f.label()).collect();

@@ -78,6 +78,13 @@ pub fn round4(v: f64) -> f64 {
         .unwrap_or(r)
 }
 
+/// The `nominal_params` key of controller `i`'s `[[controllers]]` table in a base document,
+/// as written.
+fn nominal_params_key(doc: &toml::Table, i: usize) -> Option<PathBuf> {
+    let table = doc.get("controllers")?.as_array()?.get(i)?;
+    table.get("nominal_params")?.as_str().map(PathBuf::from)
+}
+
 /// Names of a base's controllers.
 fn controllers_names(b: &Base) -> Vec<String> {
     match b {
@@ -120,6 +127,10 @@ pub struct Tuning {
     pub controllers: Vec<usize>,
     /// The tuned controller as the base has it (the starting gains).
     pub start_config: ControllerConfig,
+    /// The parameter file of the tuned controller's nominal model as its table in the first
+    /// base names it (`nominal_params`, relative to that base), if it names one: `best.toml`
+    /// keeps it.
+    pub start_nominal_params: Option<PathBuf>,
     /// The free values, in the file's order.
     pub free: Vec<FreeValue>,
     /// Every metric path the scoring reads, without repeats.
@@ -370,6 +381,7 @@ impl Tuning {
 
         // The bases: a campaign has `runs`, a scenario does not.
         let mut bases = Vec::new();
+        let mut first_doc: Option<toml::Table> = None;
         let mut fingerprint_text = String::new();
         let base_list = file.base.list();
         for (bi, bp) in base_list.iter().enumerate() {
@@ -389,10 +401,16 @@ impl Tuning {
             if is_campaign {
                 let c = CampaignPlan::load(&base_path)?;
                 fingerprint_text.push_str(&c.fingerprint);
+                if bi == 0 {
+                    first_doc = Some(c.base.clone());
+                }
                 bases.push(Base::Campaign(Box::new(c)));
             } else {
                 let s = ScenarioFile::from_text(&base_path, &base_text)?;
                 fingerprint_text.push_str(&base_text);
+                if bi == 0 {
+                    first_doc = toml::from_str(&base_text).ok();
+                }
                 bases.push(Base::Scenario(Box::new(s)));
             }
             fingerprint_text.push('\u{0}');
@@ -508,6 +526,9 @@ impl Tuning {
             .config
             .clone();
         let law = start_config.law.as_str();
+        let start_nominal_params = first_doc
+            .as_ref()
+            .and_then(|doc| nominal_params_key(doc, controllers[0]));
 
         // The free values.
         let mut free = Vec::new();
@@ -696,6 +717,7 @@ impl Tuning {
             case_base,
             controllers,
             start_config,
+            start_nominal_params,
             free,
             metric_paths,
             validation,
@@ -1341,5 +1363,20 @@ mod tests {
         let mut ok = cfg.clone();
         ok.alpha = Some(PerChannel::All(10.0));
         assert_eq!(admissibility_shortfall(&ok, &a), 0.0);
+    }
+
+    #[test]
+    fn the_tuned_controllers_nominal_file_is_read_as_written() {
+        let doc: toml::Table = toml::from_str(
+            "name = \"s\"\n[[controllers]]\nname = \"A\"\nlaw = \"pd\"\n\
+             [[controllers]]\nname = \"B\"\nnominal_params = \"../params/n.toml\"\nlaw = \"pd\"\n",
+        )
+        .unwrap();
+        assert_eq!(nominal_params_key(&doc, 0), None);
+        assert_eq!(
+            nominal_params_key(&doc, 1),
+            Some(PathBuf::from("../params/n.toml"))
+        );
+        assert_eq!(nominal_params_key(&doc, 2), None);
     }
 }
