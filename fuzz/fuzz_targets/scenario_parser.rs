@@ -18,8 +18,8 @@ fuzz_target!(|data: &[u8]| {
         Ok(s) => {
             let s: ScenarioFile = s;
             for c in &s.controllers {
-                let built = uam_control::try_build_controller(
-                    c,
+                let built = uam_control::build_controller(
+                    &c.config,
                     &Params::default(),
                     s.timing.control_period,
                 );
@@ -33,7 +33,7 @@ fuzz_target!(|data: &[u8]| {
             let _ = e.to_string();
         }
     }
-    match parse_toml(Path::new("fuzz.toml"), text, Params::validate) {
+    match parse_toml::<Params, _>(Path::new("fuzz.toml"), text, uam_config::validate_params) {
         Ok(p) => {
             let _ = uam_model::Model::new(&p);
         }
