@@ -17,7 +17,8 @@ use uam_config::{
 };
 use uam_control::config::{DEFAULT_PD_KD, DEFAULT_PD_KP, DEFAULT_TSM_K};
 use uam_control::{ControllerConfig, PerChannel};
-use uam_model::{idx, FieldError, Vector8};
+use uam_field::FieldError;
+use uam_model::{idx, Vector8};
 use uam_sim::campaign::RunRecord;
 use uam_sim::scenario::{ControllerRun, Scenario, ScenarioController};
 
@@ -77,6 +78,13 @@ pub fn round4(v: f64) -> f64 {
         .unwrap_or(r)
 }
 
+/// The `nominal_params` key of controller `i`'s `[[controllers]]` table in a base document,
+/// as written.
+fn nominal_params_key(doc: &toml::Table, i: usize) -> Option<PathBuf> {
+    let table = doc.get("controllers")?.as_array()?.get(i)?;
+    table.get("nominal_params")?.as_str().map(PathBuf::from)
+}
+
 /// Names of a base's controllers.
 fn controllers_names(b: &Base) -> Vec<String> {
     match b {
@@ -119,6 +127,10 @@ pub struct Tuning {
     pub controllers: Vec<usize>,
     /// The tuned controller as the base has it (the starting gains).
     pub start_config: ControllerConfig,
+    /// The parameter file of the tuned controller's nominal model as its table in the first
+    /// base names it (`nominal_params`, relative to that base), if it names one: `best.toml`
+    /// keeps it.
+    pub start_nominal_params: Option<PathBuf>,
     /// The free values, in the file's order.
     pub free: Vec<FreeValue>,
     /// Every metric path the scoring reads, without repeats.
@@ -257,14 +269,6 @@ pub struct Comparison {
     pub held_out: bool,
 }
 
-fn fe(field: impl Into<String>, value: impl Into<String>, rule: impl Into<String>) -> FieldError {
-    FieldError {
-        field: field.into(),
-        value: value.into(),
-        rule: rule.into(),
-    }
-}
-
 /// FNV-1a, 64 bits: a stable fingerprint of texts (not for security), as the campaigns'.
 fn fnv1a(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf29ce484222325;
@@ -377,6 +381,7 @@ impl Tuning {
 
         // The bases: a campaign has `runs`, a scenario does not.
         let mut bases = Vec::new();
+        let mut first_doc: Option<toml::Table> = None;
         let mut fingerprint_text = String::new();
         let base_list = file.base.list();
         for (bi, bp) in base_list.iter().enumerate() {
@@ -396,10 +401,16 @@ impl Tuning {
             if is_campaign {
                 let c = CampaignPlan::load(&base_path)?;
                 fingerprint_text.push_str(&c.fingerprint);
+                if bi == 0 {
+                    first_doc = Some(c.base.clone());
+                }
                 bases.push(Base::Campaign(Box::new(c)));
             } else {
                 let s = ScenarioFile::from_text(&base_path, &base_text)?;
                 fingerprint_text.push_str(&base_text);
+                if bi == 0 {
+                    first_doc = toml::from_str(&base_text).ok();
+                }
                 bases.push(Base::Scenario(Box::new(s)));
             }
             fingerprint_text.push('\u{0}');
@@ -433,7 +444,7 @@ impl Tuning {
                         ControllerRef::Index(i) => i.to_string(),
                         ControllerRef::Name(n) => format!("{n:?}"),
                     };
-                    errs.push(fe(
+                    errs.push(FieldError::new(
                         "controller",
                         shown,
                         format!(
@@ -466,7 +477,7 @@ impl Tuning {
                     any_campaign = true;
                     let n = file.cases.unwrap_or(c.file.runs);
                     if n > c.file.runs {
-                        errs.push(fe(
+                        errs.push(FieldError::new(
                             "cases",
                             n.to_string(),
                             format!(
@@ -489,7 +500,7 @@ impl Tuning {
                         }
                     }
                     if cases.len() == before {
-                        errs.push(fe(
+                        errs.push(FieldError::new(
                             file.base.path("base", bi),
                             format!("{:?}", file.base.list()[bi]),
                             format!(
@@ -502,7 +513,7 @@ impl Tuning {
             }
         }
         if file.cases.is_some() && !any_campaign {
-            errs.push(fe(
+            errs.push(FieldError::new(
                 "cases",
                 file.cases.unwrap_or(0).to_string(),
                 "is for a campaign base; a scenario base has one case",
@@ -515,6 +526,9 @@ impl Tuning {
             .config
             .clone();
         let law = start_config.law.as_str();
+        let start_nominal_params = first_doc
+            .as_ref()
+            .and_then(|doc| nominal_params_key(doc, controllers[0]));
 
         // The free values.
         let mut free = Vec::new();
@@ -523,7 +537,7 @@ impl Tuning {
                 continue; // reported by validate
             };
             if !laws.contains(&law) {
-                errs.push(fe(
+                errs.push(FieldError::new(
                     format!("free[{i}].gain"),
                     format!("{:?}", f.gain),
                     format!(
@@ -537,7 +551,7 @@ impl Tuning {
             if f.gain.ends_with("_floor")
                 && start_config.adaptation != Some(uam_control::AdaptationKind::Shtessel)
             {
-                errs.push(fe(
+                errs.push(FieldError::new(
                     format!("free[{i}].gain"),
                     format!("{:?}", f.gain),
                     "is only used with adaptation = \"shtessel\"",
@@ -562,7 +576,7 @@ impl Tuning {
                 scale: f.scale,
             };
             if f.start.is_none() && !bounds.contains(start) {
-                errs.push(fe(
+                errs.push(FieldError::new(
                     format!("free[{i}].low"),
                     format!("[{}, {}]", f.low, f.high),
                     format!("must contain the base controller's value {start} (or give `start`)"),
@@ -583,7 +597,7 @@ impl Tuning {
                 s.run = s.run.clone().integrator(kind);
             }
             if let Err(e) = cases[0].run.check() {
-                errs.push(fe(
+                errs.push(FieldError::new(
                     "integrator",
                     format!("{kind:?}"),
                     format!(
@@ -610,9 +624,11 @@ impl Tuning {
                 };
                 match metric::check(&schema, p) {
                     Ok(()) => add(p),
-                    Err(why) => {
-                        errs.push(fe(f, format!("{p:?}"), format!("is not a metric: {why}")))
-                    }
+                    Err(why) => errs.push(FieldError::new(
+                        f,
+                        format!("{p:?}"),
+                        format!("is not a metric: {why}"),
+                    )),
                 }
             }
         };
@@ -641,7 +657,7 @@ impl Tuning {
                 Some(p) => {
                     let full = resolve_path(dir, p);
                     if let Err(e) = read_text(&full) {
-                        errs.push(fe(
+                        errs.push(FieldError::new(
                             "validation.campaign",
                             format!("{p:?}"),
                             format!("{}: {}", full.display(), e.problems[0].message),
@@ -657,7 +673,7 @@ impl Tuning {
                 None => match bases.iter().find(|b| matches!(b, Base::Campaign(_))) {
                     Some(Base::Campaign(c)) => Some((**c).clone()),
                     _ => {
-                        errs.push(fe(
+                        errs.push(FieldError::new(
                             "validation",
                             "(no campaign)",
                             "needs `campaign`: no base is a campaign, whose distributions would give the cases",
@@ -670,7 +686,7 @@ impl Tuning {
                 for b in &bases {
                     let Base::Campaign(b) = b else { continue };
                     if b.fingerprint == c.fingerprint && v.seed == b.file.seed {
-                        errs.push(fe(
+                        errs.push(FieldError::new(
                             "validation.seed",
                             v.seed.to_string(),
                             "is the seed of the tuning's cases: held-out cases need another seed",
@@ -701,6 +717,7 @@ impl Tuning {
             case_base,
             controllers,
             start_config,
+            start_nominal_params,
             free,
             metric_paths,
             validation,
@@ -710,7 +727,7 @@ impl Tuning {
         let bad = cfg.validate();
         if !bad.is_empty() {
             let list: Vec<String> = bad.iter().map(|e| e.to_string()).collect();
-            let errs = vec![fe(
+            let errs = vec![FieldError::new(
                 "free",
                 "(the start values)",
                 format!("give an invalid controller: {}", list.join("; ")),
@@ -1039,7 +1056,7 @@ impl Tuning {
 }
 
 /// Sum over the channels of the relative shortfall of `alpha_i` below the smallest value
-/// [P] eq. (17) admits, `max(0, 1 - alpha_i / alpha_min_i)` (1 when no `alpha` is admitted),
+/// \[P\] eq. (17) admits, `max(0, 1 - alpha_i / alpha_min_i)` (1 when no `alpha` is admitted),
 /// for the configuration's initial gains: the check of `uam gains check`.
 pub fn admissibility_shortfall(
     cfg: &ControllerConfig,
@@ -1346,5 +1363,20 @@ mod tests {
         let mut ok = cfg.clone();
         ok.alpha = Some(PerChannel::All(10.0));
         assert_eq!(admissibility_shortfall(&ok, &a), 0.0);
+    }
+
+    #[test]
+    fn the_tuned_controllers_nominal_file_is_read_as_written() {
+        let doc: toml::Table = toml::from_str(
+            "name = \"s\"\n[[controllers]]\nname = \"A\"\nlaw = \"pd\"\n\
+             [[controllers]]\nname = \"B\"\nnominal_params = \"../params/n.toml\"\nlaw = \"pd\"\n",
+        )
+        .unwrap();
+        assert_eq!(nominal_params_key(&doc, 0), None);
+        assert_eq!(
+            nominal_params_key(&doc, 1),
+            Some(PathBuf::from("../params/n.toml"))
+        );
+        assert_eq!(nominal_params_key(&doc, 2), None);
     }
 }
