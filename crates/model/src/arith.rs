@@ -15,32 +15,36 @@
 //! copy. Outside that copy `f64::mul_add` would be a call into the C library (correct, but
 //! slow): [`Fused`] is for the dispatched path and for tests.
 
+use crate::lanes::Lane;
+
 /// Multiply-add as the hot path does it; the provided helpers build the sums of products.
+/// Every operation is over a [`Lane`]: one `f64`, or four in lanes, each lane computed as the
+/// scalar would be.
 pub(crate) trait Arith: Copy + 'static {
     /// `a * b + c`: two roundings ([`Plain`]) or one ([`Fused`]).
-    fn mul_add(a: f64, b: f64, c: f64) -> f64;
+    fn mul_add<L: Lane>(a: L, b: L, c: L) -> L;
 
     /// `a * b + c * d`.
     #[inline(always)]
-    fn dot2(a: f64, b: f64, c: f64, d: f64) -> f64 {
+    fn dot2<L: Lane>(a: L, b: L, c: L, d: L) -> L {
         Self::mul_add(c, d, a * b)
     }
 
     /// `a * b - c * d` (a component of a cross product, a 2x2 determinant).
     #[inline(always)]
-    fn diff(a: f64, b: f64, c: f64, d: f64) -> f64 {
+    fn diff<L: Lane>(a: L, b: L, c: L, d: L) -> L {
         Self::mul_add(a, b, -(c * d))
     }
 
     /// `a0 * b0 + a1 * b1 + a2 * b2`, summed left to right.
     #[inline(always)]
-    fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
+    fn dot3<L: Lane>(a: [L; 3], b: [L; 3]) -> L {
         Self::mul_add(a[2], b[2], Self::mul_add(a[1], b[1], a[0] * b[0]))
     }
 
     /// `m v` for a symmetric 3x3 `m` given by its lower triangle `[00, 10, 20, 11, 21, 22]`.
     #[inline(always)]
-    fn sym_mul(m: &[f64; 6], v: [f64; 3]) -> [f64; 3] {
+    fn sym_mul<L: Lane>(m: &[L; 6], v: [L; 3]) -> [L; 3] {
         [
             Self::dot3([m[0], m[1], m[2]], v),
             Self::dot3([m[1], m[3], m[4]], v),
@@ -50,7 +54,7 @@ pub(crate) trait Arith: Copy + 'static {
 
     /// The cross product `a x b`.
     #[inline(always)]
-    fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    fn cross<L: Lane>(a: [L; 3], b: [L; 3]) -> [L; 3] {
         [
             Self::diff(a[1], b[2], a[2], b[1]),
             Self::diff(a[2], b[0], a[0], b[2]),
@@ -65,8 +69,8 @@ pub(crate) struct Plain;
 
 impl Arith for Plain {
     #[inline(always)]
-    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
-        a * b + c
+    fn mul_add<L: Lane>(a: L, b: L, c: L) -> L {
+        L::mul_add_plain(a, b, c)
     }
 }
 
@@ -76,8 +80,8 @@ pub(crate) struct Fused;
 
 impl Arith for Fused {
     #[inline(always)]
-    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
-        a.mul_add(b, c)
+    fn mul_add<L: Lane>(a: L, b: L, c: L) -> L {
+        L::mul_add_fused(a, b, c)
     }
 }
 

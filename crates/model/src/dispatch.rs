@@ -19,7 +19,7 @@
 
 use crate::actuation::BodyWrench;
 use crate::arith::Plain;
-use crate::dynamics::{DynamicsTerms, Model, SingularMassMatrix, Vector8};
+use crate::dynamics::{DynamicsTerms, Model, ModelX4, SingularMassMatrix, Vector8};
 use std::sync::atomic::{AtomicU8, Ordering};
 
 /// Which copy of the hot path runs (see [`hot_path`]).
@@ -130,6 +130,27 @@ pub(crate) fn terms(model: &Model, xi: &Vector8, xi_dot: &Vector8) -> DynamicsTe
     model.terms_with::<Plain>(xi, xi_dot)
 }
 
+/// [`ModelX4::forward_dynamics_wrench`] on the copy [`hot_path`] chose: four lanes in `ymm`
+/// registers with fused multiply-adds, or the portable lanes (SSE2 pairs) in plain arithmetic.
+#[inline]
+pub(crate) fn forward_dynamics_wrench_x4(
+    model: &ModelX4,
+    xi: &[Vector8; 4],
+    xi_dot: &[Vector8; 4],
+    wrench: &[BodyWrench; 4],
+    tau: &[[f64; 2]; 4],
+    external: &[Vector8; 4],
+) -> [Result<Vector8, SingularMassMatrix>; 4] {
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 and FMA.
+        return unsafe {
+            fma::forward_dynamics_wrench_x4(model, xi, xi_dot, wrench, tau, external)
+        };
+    }
+    model.forward_dynamics_wrench_with::<Plain>(xi, xi_dot, wrench, tau, external)
+}
+
 /// The fused copies, compiled for AVX2 and FMA: the generic code inlined into them is
 /// generated with those features, and `f64::mul_add` becomes one instruction.
 #[cfg(target_arch = "x86_64")]
@@ -166,6 +187,20 @@ mod fma {
     /// # Safety
     /// The CPU must have AVX2 and FMA.
     #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn forward_dynamics_wrench_x4(
+        model: &ModelX4,
+        xi: &[Vector8; 4],
+        xi_dot: &[Vector8; 4],
+        wrench: &[BodyWrench; 4],
+        tau: &[[f64; 2]; 4],
+        external: &[Vector8; 4],
+    ) -> [Result<Vector8, SingularMassMatrix>; 4] {
+        model.forward_dynamics_wrench_with::<Fused>(xi, xi_dot, wrench, tau, external)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn terms(model: &Model, xi: &Vector8, xi_dot: &Vector8) -> DynamicsTerms {
         model.terms_with::<Fused>(xi, xi_dot)
     }
@@ -175,6 +210,7 @@ mod fma {
 mod tests {
     use super::*;
     use crate::arith::Fused;
+    use crate::dynamics::ModelX4;
     use crate::params::Params;
     use nalgebra::Vector3;
     use rand::{Rng, SeedableRng};
@@ -300,5 +336,125 @@ mod tests {
                 assert!(close(&got_u, &lu, 1e-9), "{got_u}\n{lu}");
             }
         }
+    }
+
+    /// Models for the batch test: the two parameter sets with and without payload, a model
+    /// with a massless arm (singular joints' block) and one without any inertia either
+    /// (singular attitude block).
+    fn batch_models() -> Vec<Model> {
+        let [a, b] = param_sets();
+        let mut massless = Params::default();
+        massless.arm.link1.mass = 0.0;
+        massless.arm.link2.mass = 0.0;
+        massless.arm.link1.inertia = [[0.0; 3]; 3];
+        massless.arm.link2.inertia = [[0.0; 3]; 3];
+        let mut empty = massless.clone();
+        empty.base.inertia = [[0.0; 3]; 3];
+        vec![
+            Model::new(&a),
+            Model::new(&a).with_payload(0.025),
+            Model::new(&b).with_payload(0.1),
+            Model::new(&b),
+            Model::new(&massless),
+            Model::new(&empty),
+        ]
+    }
+
+    /// `Ok` values equal bit for bit (the sign of zero included; NaN equals NaN, whatever its
+    /// payload, which the hardware does not keep across the order of operands), errors equal.
+    fn same_bits(
+        a: &Result<Vector8, SingularMassMatrix>,
+        b: &Result<Vector8, SingularMassMatrix>,
+    ) -> bool {
+        match (a, b) {
+            (Ok(a), Ok(b)) => a
+                .iter()
+                .zip(b.iter())
+                .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan())),
+            (Err(_), Err(_)) => true,
+            _ => false,
+        }
+    }
+
+    /// Four lanes of `ModelX4` give, bit for bit, the scalar evaluation of each lane in the
+    /// same arithmetic (plain lanes against the plain scalar, fused against fused, and the
+    /// dispatched batch against the dispatched scalar): at random states, with four models
+    /// that differ (parameters, payload), external forces that are zero in some lanes and
+    /// not in others, angles outside the sine table's range, a state that is not finite,
+    /// and singular models in some lanes, which must not change the others.
+    #[test]
+    fn batched_lanes_equal_the_scalar_evaluation_bit_for_bit() {
+        let models = batch_models();
+        let mut rng = ChaCha8Rng::seed_from_u64(23);
+        let (mut errors, mut oks, mut mixed) = (0, 0, 0);
+        for round in 0..1500 {
+            let pick: [usize; 4] = std::array::from_fn(|_| {
+                // Mostly physical models; a singular one in about one lane in eight.
+                if rng.random_range(0..8) == 0 {
+                    rng.random_range(4..6)
+                } else {
+                    rng.random_range(0..4)
+                }
+            });
+            let lanes: [&Model; 4] = pick.map(|k| &models[k]);
+            let x4 = ModelX4::new(lanes);
+            let mut cases: [_; 4] = std::array::from_fn(|_| random_case(&mut rng));
+            for (j, c) in cases.iter_mut().enumerate() {
+                // Zero the external force or torque (or both) in some lanes.
+                match (round + j) % 4 {
+                    0 => c.4.fixed_rows_mut::<3>(0).fill(0.0),
+                    1 => c.4.fixed_rows_mut::<3>(3).fill(0.0),
+                    2 => c.4.fill(0.0),
+                    _ => {}
+                }
+            }
+            if round % 50 == 7 {
+                cases[1].0[5] = 1.0e5; // yaw outside the table's range: the C library
+            }
+            if round % 50 == 11 {
+                cases[2].1[3] = f64::NAN; // not finite
+            }
+            if round % 50 == 13 {
+                cases[3].0[6] = -2.0e4; // joint angle outside the range
+            }
+            let xi = cases.map(|c| c.0);
+            let xd = cases.map(|c| c.1);
+            let w = cases.map(|c| c.2);
+            let tau = cases.map(|c| c.3);
+            let ext = cases.map(|c| c.4);
+            let plain = x4.forward_dynamics_wrench_with::<Plain>(&xi, &xd, &w, &tau, &ext);
+            let fused = x4.forward_dynamics_wrench_with::<Fused>(&xi, &xd, &w, &tau, &ext);
+            let dispatched = x4.forward_dynamics_wrench(&xi, &xd, &w, &tau, &ext);
+            let n_err = plain.iter().filter(|r| r.is_err()).count();
+            mixed += usize::from(n_err > 0 && n_err < 4);
+            for j in 0..4 {
+                let m = lanes[j];
+                let sp =
+                    m.forward_dynamics_wrench_with::<Plain>(&xi[j], &xd[j], &w[j], tau[j], &ext[j]);
+                let sf =
+                    m.forward_dynamics_wrench_with::<Fused>(&xi[j], &xd[j], &w[j], tau[j], &ext[j]);
+                let sd = m.forward_dynamics_wrench(&xi[j], &xd[j], &w[j], tau[j], &ext[j]);
+                assert!(
+                    same_bits(&plain[j], &sp),
+                    "round {round} lane {j}: {:?} {:?}",
+                    plain[j],
+                    sp
+                );
+                assert!(
+                    same_bits(&fused[j], &sf),
+                    "round {round} lane {j}: {:?} {:?}",
+                    fused[j],
+                    sf
+                );
+                assert!(same_bits(&dispatched[j], &sd), "round {round} lane {j}");
+                errors += usize::from(sp.is_err());
+                oks += usize::from(sp.is_ok());
+            }
+        }
+        // The cases did cover both outcomes, and batches with both.
+        assert!(
+            errors > 300 && oks > 4000 && mixed > 200,
+            "{errors} {oks} {mixed}"
+        );
     }
 }

@@ -14,6 +14,7 @@ use crate::kinematics::{
     euler_rate_matrix, euler_rate_matrix_sc, rotation_zyx, skew, ArmGeometry, ArmPoint, ArmPoints,
     Jac35,
 };
+use crate::lanes::{F64x4, Lane};
 use crate::params::{Mat3Rows, Params};
 use crate::real::{Dual, Real};
 use crate::trig::sin_cos_with;
@@ -68,33 +69,28 @@ pub struct Model {
     links: [ArmBody; 2],
     payload_mass: f64,
     total_mass: f64,
-    /// `1 / total_mass` (1/kg).
-    inv_total_mass: f64,
     gravity: f64,
-    arm: ArmMoments,
-    /// Lower triangle `[00, 10, 20, 11, 21, 22]` of the base inertia (kg m^2), as the hot path
-    /// reads it (taking it from `base_inertia` there costs 4 % more instructions per run).
-    base_inertia_s: [f64; 6],
-    /// The links' inertias in the form [`LinkInertia::rotated`] turns about `y`.
-    links_rot: [LinkInertia; 2],
+    /// The hot path's constants, as it reads them (taking them from the fields above there
+    /// costs 4 % more instructions per run).
+    hot: HotModel<f64>,
 }
 
 /// A link's inertia about its centre of mass, `I` (kg m^2), ready to be turned about `y`:
 /// `Ry(a) I Ry(a)^T` in closed form, from the half sum and half difference of `I_xx`, `I_zz`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-struct LinkInertia {
+struct LinkInertia<L: Lane = f64> {
     /// `(I_xx + I_zz) / 2`.
-    h: f64,
+    h: L,
     /// `(I_xx - I_zz) / 2`.
-    k: f64,
+    k: L,
     /// `I_yy`, unchanged by a turn about `y`.
-    yy: f64,
+    yy: L,
     /// `I_xy`.
-    xy: f64,
+    xy: L,
     /// `I_xz`.
-    xz: f64,
+    xz: L,
     /// `I_yz`.
-    yz: f64,
+    yz: L,
 }
 
 impl LinkInertia {
@@ -110,11 +106,25 @@ impl LinkInertia {
         }
     }
 
+    /// The inertias of four links in lanes.
+    fn lanes(l: [&LinkInertia; 4]) -> LinkInertia<F64x4> {
+        LinkInertia {
+            h: gather(l, |v| v.h),
+            k: gather(l, |v| v.k),
+            yy: gather(l, |v| v.yy),
+            xy: gather(l, |v| v.xy),
+            xz: gather(l, |v| v.xz),
+            yz: gather(l, |v| v.yz),
+        }
+    }
+}
+
+impl<L: Lane> LinkInertia<L> {
     /// Lower triangle `[00, 10, 20, 11, 21, 22]` of `Ry(a) I Ry(a)^T` from `c = cos a`,
     /// `s = sin a`, with `cos 2a = c^2 - s^2`, `sin 2a = 2 c s`, in the arithmetic `K`.
     #[inline(always)]
-    fn rotated<K: Arith>(&self, c: f64, s: f64) -> [f64; 6] {
-        let (c2a, s2a) = (K::diff(c, c, s, s), 2.0 * c * s);
+    fn rotated<K: Arith>(&self, c: L, s: L) -> [L; 6] {
+        let (c2a, s2a) = (K::diff(c, c, s, s), L::splat(2.0) * c * s);
         let t = K::dot2(self.k, c2a, self.xz, s2a);
         [
             self.h + t,
@@ -125,6 +135,19 @@ impl LinkInertia {
             self.h - t,
         ]
     }
+}
+
+/// Lane `i` from `of(values[i])`.
+#[inline]
+fn gather<T>(values: [&T; 4], of: impl Fn(&T) -> f64) -> F64x4 {
+    F64x4(values.map(of))
+}
+
+/// Lane `i` of each entry from `of(values[i])`.
+#[inline]
+fn gather_n<T, const N: usize>(values: [&T; 4], of: impl Fn(&T) -> [f64; N]) -> [F64x4; N] {
+    let v = values.map(of);
+    std::array::from_fn(|k| F64x4([v[0][k], v[1][k], v[2][k], v[3][k]]))
 }
 
 /// Lower triangle `[00, 10, 20, 11, 21, 22]` of a symmetric 3x3 matrix.
@@ -144,32 +167,54 @@ fn lower(m: &Matrix3<f64>) -> [f64; 6] {
 /// (`d_i` unit vectors along the links): link 1's centre of mass `(a, b) = (c_1, 0)`,
 /// link 2's `(l_1, c_2)`, the end effector (payload) `(l_1, l_2)`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-struct ArmMoments {
+struct ArmMoments<L: Lane = f64> {
     /// `p_0`, joint 1 in B (m).
-    p0: Vector3<f64>,
+    p0: Vector3<L>,
     /// `M_a p0`, `B p0` (kg m).
-    ma_p0: Vector3<f64>,
-    b_p0: Vector3<f64>,
+    ma_p0: Vector3<L>,
+    b_p0: Vector3<L>,
     /// `tr(P0) 1 - P0` with `P0 = M_a p0 p0^T`, lower triangle (kg m^2).
-    p0p0_s: [f64; 6],
+    p0p0_s: [L; 6],
     /// `M_a = sum m` (kg).
-    ma: f64,
+    ma: L,
     /// `A = sum m a` (kg m).
-    a: f64,
+    a: L,
     /// `B = sum m b` (kg m).
-    b: f64,
+    b: L,
     /// `S_aa = sum m a^2` (kg m^2).
-    saa: f64,
+    saa: L,
     /// `S_bb = sum m b^2` (kg m^2).
-    sbb: f64,
+    sbb: L,
     /// `S_ab = sum m a b` (kg m^2).
-    sab: f64,
+    sab: L,
     /// `S_aa + S_bb`, `2 S_ab` (kg m^2).
-    saa_sbb: f64,
-    sab2: f64,
+    saa_sbb: L,
+    sab2: L,
 }
 
 impl ArmMoments {
+    /// The moments of four arms in lanes.
+    fn lanes(m: [&ArmMoments; 4]) -> ArmMoments<F64x4> {
+        let v3 = |f: fn(&ArmMoments) -> Vector3<f64>| {
+            let [x, y, z] = gather_n(m, |v| f(v).into());
+            Vector3::new(x, y, z)
+        };
+        ArmMoments {
+            p0: v3(|v| v.p0),
+            ma_p0: v3(|v| v.ma_p0),
+            b_p0: v3(|v| v.b_p0),
+            p0p0_s: gather_n(m, |v| v.p0p0_s),
+            ma: gather(m, |v| v.ma),
+            a: gather(m, |v| v.a),
+            b: gather(m, |v| v.b),
+            saa: gather(m, |v| v.saa),
+            sbb: gather(m, |v| v.sbb),
+            sab: gather(m, |v| v.sab),
+            saa_sbb: gather(m, |v| v.saa_sbb),
+            sab2: gather(m, |v| v.sab2),
+        }
+    }
+
     fn new(geometry: &ArmGeometry, link_masses: [f64; 2], payload: f64) -> ArmMoments {
         let [l1, l2] = geometry.lengths;
         let [c1, c2] = geometry.coms;
@@ -223,46 +268,57 @@ pub struct SingularMassMatrix;
 
 /// The sums over the bodies of one evaluation ([`Model::sums`]), in the base frame.
 #[derive(Debug, Clone, Copy)]
-struct Sums {
-    r_wb: Matrix3<f64>,
+struct Sums<L: Lane> {
+    r_wb: Matrix3<L>,
     /// `[sin phi, cos phi, sin theta, cos theta]`.
-    trig: [f64; 4],
-    w_in: Matrix3<f64>,
-    x_in: Matrix3x2<f64>,
-    y_in: Matrix2<f64>,
-    s: Vector3<f64>,
-    kr: Matrix3x2<f64>,
-    h_p: Vector3<f64>,
-    h_w: Vector3<f64>,
-    h_eta: Vector2<f64>,
-    g_eta: Vector2<f64>,
-    e_z_b: Vector3<f64>,
+    trig: [L; 4],
+    w_in: Matrix3<L>,
+    x_in: Matrix3x2<L>,
+    y_in: Matrix2<L>,
+    s: Vector3<L>,
+    kr: Matrix3x2<L>,
+    h_p: Vector3<L>,
+    h_w: Vector3<L>,
+    h_eta: Vector2<L>,
+    g_eta: Vector2<L>,
+    e_z_b: Vector3<L>,
 }
 
 /// `Q^-1` from `[sin phi, cos phi, sin theta, cos theta]`: Euler rates from the body rate,
 /// `[[1, s_phi t_theta, c_phi t_theta], [0, c_phi, -s_phi], [0, s_phi / c_theta, c_phi / c_theta]]`.
 #[inline]
-fn euler_rate_matrix_inverse(t: [f64; 4]) -> Matrix3<f64> {
+fn euler_rate_matrix_inverse<L: Lane>(t: [L; 4]) -> Matrix3<L> {
     let [sf, cf, st, ct] = t;
-    let (tt, sec) = (st / ct, 1.0 / ct);
-    Matrix3::new(1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf * sec, cf * sec)
+    let (tt, sec) = (st / ct, L::one() / ct);
+    let (one, zero) = (L::one(), L::zero());
+    Matrix3::new(
+        one,
+        sf * tt,
+        cf * tt,
+        zero,
+        cf,
+        -sf,
+        zero,
+        sf * sec,
+        cf * sec,
+    )
 }
 
 /// The vehicle's attitude at one state: sines and cosines of the Euler angles, `R_WB`, the
 /// body rate `w_B = Q [phi_dot, theta_dot, psi_dot]` (rad/s) and the velocity-product part of
 /// its derivative, `alpha = Q_dot [phi_dot, theta_dot, psi_dot]` (rad/s^2).
 #[derive(Debug, Clone, Copy)]
-struct Attitude {
-    sf: f64,
-    cf: f64,
-    st: f64,
-    ct: f64,
+struct Attitude<L: Lane> {
+    sf: L,
+    cf: L,
+    st: L,
+    ct: L,
     /// `cos theta sin phi`, `cos theta cos phi`.
-    ctsf: f64,
-    ctcf: f64,
-    r_wb: Matrix3<f64>,
-    w: [f64; 3],
-    alpha: [f64; 3],
+    ctsf: L,
+    ctcf: L,
+    r_wb: Matrix3<L>,
+    w: [L; 3],
+    alpha: [L; 3],
 }
 
 /// `(sin, cos)` of the five angles of an evaluation: `phi`, `theta`, `psi`, `eta1` and
@@ -271,20 +327,20 @@ struct Attitude {
 /// All five come first: each has a (cold) branch to the C library for huge arguments, and
 /// values computed before them would be kept alive across it (more register spills).
 #[inline(always)]
-fn angle_sin_cos<K: Arith>(xi: &Vector8) -> [(f64, f64); 5] {
+fn angle_sin_cos<K: Arith, L: Lane>(xi: &SVector<L, 8>) -> [(L, L); 5] {
     [
-        sin_cos_with::<K>(xi[3]),
-        sin_cos_with::<K>(xi[4]),
-        sin_cos_with::<K>(xi[5]),
-        sin_cos_with::<K>(xi[6]),
-        sin_cos_with::<K>(xi[6] + xi[7]),
+        sin_cos_with::<K, L>(xi[3]),
+        sin_cos_with::<K, L>(xi[4]),
+        sin_cos_with::<K, L>(xi[5]),
+        sin_cos_with::<K, L>(xi[6]),
+        sin_cos_with::<K, L>(xi[6] + xi[7]),
     ]
 }
 
 /// Attitude kinematics ([`Attitude`]) from the sines and cosines of [`angle_sin_cos`]:
 /// `R_WB = Rz(psi) Ry(theta) Rx(phi)`, `w_B` and `alpha`.
 #[inline(always)]
-fn attitude_kinematics<K: Arith>(sc: &[(f64, f64); 5], xi_dot: &Vector8) -> Attitude {
+fn attitude_kinematics<K: Arith, L: Lane>(sc: &[(L, L); 5], xi_dot: &SVector<L, 8>) -> Attitude<L> {
     let [(sf, cf), (st, ct), (sp, cp), _, _] = *sc;
     // R_WB as `kinematics::rotation_zyx_sc` writes it.
     let (cpst, spst) = (cp * st, sp * st);
@@ -328,28 +384,28 @@ fn attitude_kinematics<K: Arith>(sc: &[(f64, f64); 5], xi_dot: &Vector8) -> Atti
 /// The joints' angles and rates at one state: sines and cosines of `eta1`, `eta1 + eta2` and
 /// `eta2`, their cross products, and the rates.
 #[derive(Debug, Clone, Copy)]
-struct ArmKinematics {
-    s1: f64,
-    c1: f64,
-    s12: f64,
-    c12: f64,
-    s2: f64,
-    c2: f64,
+struct ArmKinematics<L: Lane> {
+    s1: L,
+    c1: L,
+    s12: L,
+    c12: L,
+    s2: L,
+    c2: L,
     /// `sin eta1 sin(eta1 + eta2)`, `sin eta1 cos(eta1 + eta2)`, `cos eta1 sin(eta1 + eta2)`.
-    s1s12: f64,
-    s1c12: f64,
-    c1s12: f64,
+    s1s12: L,
+    s1c12: L,
+    c1s12: L,
     /// `eta1_dot`, `eta2_dot` (rad/s).
-    e1: f64,
-    e2: f64,
+    e1: L,
+    e2: L,
     /// Rate of link 2 about +y of B, `eta1_dot + eta2_dot` (rad/s).
-    om2: f64,
+    om2: L,
 }
 
 /// Arm kinematics ([`ArmKinematics`]) from the sines and cosines of [`angle_sin_cos`], with
 /// `eta2`'s from the difference `(eta1 + eta2) - eta1`.
 #[inline(always)]
-fn arm_kinematics(sc: &[(f64, f64); 5], xi_dot: &Vector8) -> ArmKinematics {
+fn arm_kinematics<L: Lane>(sc: &[(L, L); 5], xi_dot: &SVector<L, 8>) -> ArmKinematics<L> {
     let [_, _, _, (s1, c1), (s12, c12)] = *sc;
     let (c1c12, s1s12) = (c1 * c12, s1 * s12);
     let (s1c12, c1s12) = (s1 * c12, c1 * s12);
@@ -372,37 +428,37 @@ fn arm_kinematics(sc: &[(f64, f64); 5], xi_dot: &Vector8) -> ArmKinematics {
 
 /// The arm's inertia terms of [`Model::arm_inertia`], in the base frame.
 #[derive(Debug, Clone, Copy)]
-struct ArmInertia {
+struct ArmInertia<L: Lane> {
     /// First moment `s = sum m p` (kg m).
-    s: [f64; 3],
+    s: [L; 3],
     /// `kr = sum m jr` in the arm's plane: `[k0x, k0z, k1x, k1z]` (kg m).
-    kr: [f64; 4],
+    kr: [L; 4],
     /// The points' `sum m S^T S`, lower triangle (kg m^2).
-    wp: [f64; 6],
+    wp: [L; 6],
     /// The links' inertias in B, lower triangles (kg m^2).
-    i1: [f64; 6],
-    i2: [f64; 6],
-    w_in: Matrix3<f64>,
-    x_in: Matrix3x2<f64>,
-    y_in: Matrix2<f64>,
+    i1: [L; 6],
+    i2: [L; 6],
+    w_in: Matrix3<L>,
+    x_in: Matrix3x2<L>,
+    y_in: Matrix2<L>,
 }
 
 /// What the arm's points contribute to the bias forces ([`Model::point_bias_forces`]).
 #[derive(Debug, Clone, Copy)]
-struct PointBias {
+struct PointBias<L: Lane> {
     /// `sum f_k`, in B (N).
-    h_p: [f64; 3],
+    h_p: [L; 3],
     /// `sum p x f_k`, in B (N m).
-    h_w: [f64; 3],
+    h_w: [L; 3],
     /// `sum jr^T f_k` for the two joints (N m).
-    h_eta: [f64; 2],
+    h_eta: [L; 2],
 }
 
 /// Bias torque of a rigid body of inertia `i` (lower triangle, in B) that turns with the
 /// base and spins at `spin` (rad/s) about +y of B: `I alpha_k + w_k x I w_k` with
 /// `w_k = w + spin e_y`, `alpha_k = alpha + w x spin e_y` (N m).
 #[inline(always)]
-fn rigid_body_torque<K: Arith>(i: &[f64; 6], att: &Attitude, spin: f64) -> [f64; 3] {
+fn rigid_body_torque<K: Arith, L: Lane>(i: &[L; 6], att: &Attitude<L>, spin: L) -> [L; 3] {
     let [wx, wy, wz] = att.w;
     let [ax, ay, az] = att.alpha;
     let k = [wx, wy + spin, wz];
@@ -416,33 +472,33 @@ fn rigid_body_torque<K: Arith>(i: &[f64; 6], att: &Attitude, spin: f64) -> [f64;
 /// `rb = f_b - h_p - M g e_z^B` (N), `rw = tau_b - h_w - g s x e_z^B` (N m),
 /// `re = tau_eta - h_eta - G_eta` (N m).
 #[derive(Debug, Clone, Copy)]
-struct RightHandSides {
-    rb: [f64; 3],
-    rw: [f64; 3],
-    re: [f64; 2],
+struct RightHandSides<L: Lane> {
+    rb: [L; 3],
+    rw: [L; 3],
+    re: [L; 2],
 }
 
 /// The 5x5 Schur complement about the centre of mass, `[[W', X'], [X'^T, Y']]`, and the
 /// reduced right-hand sides `yw`, `ye` ([`schur_complement`]).
 #[derive(Debug, Clone, Copy)]
-struct Schur {
+struct Schur<L: Lane> {
     /// `W'`, lower triangle `[a, b, c, d, e, f]` = `[00, 10, 20, 11, 21, 22]` (kg m^2).
-    w: [f64; 6],
+    w: [L; 6],
     /// Columns of `X'` (kg m^2).
-    x0: [f64; 3],
-    x1: [f64; 3],
+    x0: [L; 3],
+    x1: [L; 3],
     /// `Y'`: `[00, 01, 11]` (kg m^2).
-    y: [f64; 3],
+    y: [L; 3],
     /// Reduced right-hand sides (N m).
-    yw: [f64; 3],
-    ye: [f64; 2],
+    yw: [L; 3],
+    ye: [L; 2],
 }
 
 /// Eliminates the base's linear acceleration `a_b` from the equations: the Schur complement
 /// about the centre of mass, `W' = W + (s s^T - |s|^2 1) / M`, `X' = X - [s]x kr / M`,
 /// `Y' = Y - kr^T kr / M`, and `yw = rw - s x rb / M`, `ye = re - kr^T rb / M`.
 #[inline(always)]
-fn schur_complement<K: Arith>(sm: &Sums, inv_m: f64, r: &RightHandSides) -> Schur {
+fn schur_complement<K: Arith, L: Lane>(sm: &Sums<L>, inv_m: L, r: &RightHandSides<L>) -> Schur<L> {
     let (sx, sy, sz) = (sm.s.x, sm.s.y, sm.s.z);
     let (k0x, k0z, k1x, k1z) = (sm.kr[(0, 0)], sm.kr[(2, 0)], sm.kr[(0, 1)], sm.kr[(2, 1)]);
     let [rbx, _, rbz] = r.rb;
@@ -493,9 +549,10 @@ fn schur_complement<K: Arith>(sm: &Sums, inv_m: f64, r: &RightHandSides) -> Schu
 
 /// The adjugate `A = det(W') W'^-1` of the Schur complement's attitude block, by its lower
 /// triangle `[00, 10, 20, 11, 21, 22]`, and `det(W')`; `None` unless `W'` is positive
-/// definite (Sylvester's criterion: `W'_00`, the leading 2x2 minor and `det(W')` positive).
+/// definite (Sylvester's criterion: `W'_00`, the leading 2x2 minor and `det(W')` positive);
+/// per lane, the mask of the lanes where it is.
 #[inline(always)]
-fn attitude_adjugate<K: Arith>(w: &[f64; 6]) -> Option<([f64; 6], f64)> {
+fn attitude_adjugate<K: Arith, L: Lane>(w: &[L; 6]) -> ([L; 6], L, L::Mask) {
     let [wa, wb, wc, wd, we, wf] = *w;
     let a00 = K::diff(wd, wf, we, we);
     let a01 = K::diff(wc, we, wb, wf);
@@ -504,33 +561,33 @@ fn attitude_adjugate<K: Arith>(w: &[f64; 6]) -> Option<([f64; 6], f64)> {
     let a12 = K::diff(wb, wc, wa, we);
     let a22 = K::diff(wa, wd, wb, wb);
     let det = K::dot3([wa, wb, wc], [a00, a01, a02]);
-    if !(wa > 0.0 && a22 > 0.0 && det > 0.0) {
-        return None;
-    }
-    Some(([a00, a01, a02, a11, a12, a22], det))
+    let ok = L::and(L::and(wa.gt_zero(), a22.gt_zero()), det.gt_zero());
+    ([a00, a01, a02, a11, a12, a22], det, ok)
 }
 
 /// The joints' accelerations from their 2x2 Schur complement times `det(W')`,
 /// `S = det(W') Y' - X'^T A X'`: `eta_ddot = S^-1 (det(W') ye - (A X')^T yw)`, with the columns
 /// `z_j = A x_j`. `None` unless `S` is positive definite (`S_00` and `det S` positive; with
-/// `det(W') > 0` this is the definiteness of the true Schur complement).
+/// `det(W') > 0` this is the definiteness of the true Schur complement); per lane, the mask
+/// of the lanes where it is.
 #[inline(always)]
-fn joint_complement<K: Arith>(sc: &Schur, adj: &[f64; 6], det: f64) -> Option<[f64; 2]> {
+fn joint_complement<K: Arith, L: Lane>(sc: &Schur<L>, adj: &[L; 6], det: L) -> ([L; 2], L::Mask) {
     let z0 = K::sym_mul(adj, sc.x0);
     let z1 = K::sym_mul(adj, sc.x1);
     let s00 = K::mul_add(det, sc.y[0], -K::dot3(sc.x0, z0));
     let s01 = K::mul_add(det, sc.y[1], -K::dot3(sc.x0, z1));
     let s11 = K::mul_add(det, sc.y[2], -K::dot3(sc.x1, z1));
     let det2 = K::diff(s00, s11, s01, s01);
-    if !(s00 > 0.0 && det2 > 0.0) {
-        return None;
+    let ok = L::and(s00.gt_zero(), det2.gt_zero());
+    if !L::any(ok) {
+        return ([det2; 2], ok);
     }
-    let inv_det2 = 1.0 / det2;
+    let inv_det2 = L::one() / det2;
     let r0 = K::mul_add(det, sc.ye[0], -K::dot3(z0, sc.yw));
     let r1 = K::mul_add(det, sc.ye[1], -K::dot3(z1, sc.yw));
     let e0 = K::diff(s11, r0, s01, r1) * inv_det2;
     let e1 = K::diff(s00, r1, s01, r0) * inv_det2;
-    Some([e0, e1])
+    ([e0, e1], ok)
 }
 
 /// Solves the 5x5 system `S y = rhs` for a symmetric positive definite `S` given by its
@@ -597,6 +654,439 @@ fn angles(xi: &Vector8) -> [f64; 5] {
     [xi[3], xi[4], xi[5], xi[6], xi[7]]
 }
 
+/// The constants of the hot path, over a [`Lane`]: one model (`f64`), or four models in
+/// lanes ([`ModelX4`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct HotModel<L: Lane> {
+    arm: ArmMoments<L>,
+    /// Lower triangle `[00, 10, 20, 11, 21, 22]` of the base inertia (kg m^2).
+    base_inertia_s: [L; 6],
+    /// The links' inertias in the form [`LinkInertia::rotated`] turns about `y`.
+    links_rot: [LinkInertia<L>; 2],
+    /// Gravitational acceleration (m/s^2).
+    gravity: L,
+    /// Total mass, payload included (kg), and its inverse (1/kg).
+    total_mass: L,
+    inv_total_mass: L,
+}
+
+impl<L: Lane> HotModel<L> {
+    /// The sums over the bodies from which `B`, `C xi_dot` and `G` are assembled, in the base
+    /// frame and in terms of the body rate `w_B` (one kinematics pass, each sine once), in the
+    /// arithmetic `K` (plain or fused, see `crate::arith`).
+    ///
+    /// With `S = [p]x` and `Jb = [-S Q | jr]`, `Jo = [Q | e_y sel]` for each body:
+    /// `D = [[Q^T W Q, Q^T X], [X^T Q, Y]]`, `K = [-[s]x Q | kr]`,
+    /// `W = I_b + sum (m S^T S + I_k)`, `X = sum (m S jr + I_k e_y sel^T)`,
+    /// `Y = sum (m jr^T jr + I_k,yy sel sel^T)`, `s = sum m p`, `kr = sum m jr`;
+    /// forces `f` at the points and torques `tau` on the links enter as
+    /// `Jb^T f = [Q^T (p x f); jr^T f]`, `Jo^T tau = [Q^T tau; sel tau_y]`.
+    ///
+    /// The sums over the three points (link centres of mass and the payload) are taken in
+    /// closed form from the arm's mass moments ([`ArmMoments`]): every point is
+    /// `p = p_0 + a d_1 + b d_2` with unit vectors `d_1`, `d_2` along the links in the x-z plane
+    /// of B, so that `d_i x d_i' = e_y`, `d_1 . d_2' = -sin eta2`, `d_1' . d_2' = cos eta2` and
+    /// `d_1 x d_2 = sin eta2 e_y` reduce each sum to a few products (`d' = e_y x d`).
+    /// [`Model::mass_matrix_generic`] (the sum over bodies, written out) and the Christoffel
+    /// symbols are the independent check of this in the tests.
+    ///
+    /// The steps, each written out in scalars (vectors in the arm's plane, x-z of B, have no
+    /// y part, and the zeros are not multiplied; this is the simulation's hot path):
+    /// [`angle_sin_cos`], [`attitude_kinematics`], [`arm_kinematics`], [`Model::arm_inertia`],
+    /// [`Model::point_bias_forces`], [`rigid_body_torque`] for the base and the links, and
+    /// the joints' gravity.
+    #[inline(always)]
+    fn sums<K: Arith>(&self, xi: &SVector<L, 8>, xi_dot: &SVector<L, 8>) -> Sums<L> {
+        let sc = angle_sin_cos::<K, L>(xi);
+        let arm = arm_kinematics(&sc, xi_dot);
+        let att = attitude_kinematics::<K, L>(&sc, xi_dot);
+        let inertia = self.arm_inertia::<K>(&arm);
+        let bias = self.point_bias_forces::<K>(&att, &arm, &inertia);
+        // Base and links as rigid bodies, spinning about +y of B with the joints.
+        let tb = rigid_body_torque::<K, L>(&self.base_inertia_s, &att, L::zero());
+        let t1 = rigid_body_torque::<K, L>(&inertia.i1, &att, arm.e1);
+        let t2 = rigid_body_torque::<K, L>(&inertia.i2, &att, arm.om2);
+        let h_w = Vector3::new(
+            bias.h_w[0] + tb[0] + t1[0] + t2[0],
+            bias.h_w[1] + tb[1] + t1[1] + t2[1],
+            bias.h_w[2] + tb[2] + t1[2] + t2[2],
+        );
+        let h_eta = Vector2::new(bias.h_eta[0] + t1[1] + t2[1], bias.h_eta[1] + t2[1]);
+        // G_eta = g kr^T e_z^B, e_z^B = R^T e_z = (-st, ct sf, ct cf).
+        let [k0x, k0z, k1x, k1z] = inertia.kr;
+        let g = self.gravity;
+        let g_eta = Vector2::new(
+            K::dot2(-k0x, att.st, k0z, att.ctcf) * g,
+            K::dot2(-k1x, att.st, k1z, att.ctcf) * g,
+        );
+        let [sx, sy, sz] = inertia.s;
+        Sums {
+            r_wb: att.r_wb,
+            trig: [att.sf, att.cf, att.st, att.ct],
+            w_in: inertia.w_in,
+            x_in: inertia.x_in,
+            y_in: inertia.y_in,
+            s: Vector3::new(sx, sy, sz),
+            kr: Matrix3x2::new(k0x, k1x, L::zero(), L::zero(), k0z, k1z),
+            h_p: Vector3::from(bias.h_p),
+            h_w,
+            h_eta,
+            g_eta,
+            e_z_b: Vector3::new(-att.st, att.ctsf, att.ctcf),
+        }
+    }
+
+    /// The arm's inertia terms from its mass moments ([`ArmMoments`]): the first moments `s`
+    /// and `kr`, the points' second moments (`m S^T S` summed, `V`), the links' inertias in B,
+    /// and the blocks `W`, `X`, `Y` of [`Model::sums`].
+    #[inline(always)]
+    fn arm_inertia<K: Arith>(&self, arm: &ArmKinematics<L>) -> ArmInertia<L> {
+        let am = &self.arm;
+        let (p0x, p0y, p0z) = (am.p0.x, am.p0.y, am.p0.z);
+        let ArmKinematics {
+            s1,
+            c1,
+            s12,
+            c12,
+            c2,
+            s1s12,
+            s1c12,
+            c1s12,
+            ..
+        } = *arm;
+        // d1 = (-s1, 0, -c1), d2 = (-s12, 0, -c12) along the links; d' = e_y x d.
+        // First moments: s = M_a p0 + u, u = A d1 + B d2; kr = [A d1' + B d2', B d2'] =
+        // [e_y x u, e_y x B d2]. Planar vectors are written (x, z).
+        let (ux, uz) = (-K::dot2(am.a, s1, am.b, s12), -K::dot2(am.a, c1, am.b, c12));
+        let s = [am.ma_p0.x + ux, am.ma_p0.y, am.ma_p0.z + uz];
+        let (k0x, k0z) = (uz, -ux);
+        let (k1x, k1z) = (-am.b * c12, am.b * s12);
+        // sum m jr^T jr (= tr V), and V = sum m v v^T of v = p - p0.
+        let y00 = K::mul_add(am.sab2, c2, am.saa_sbb);
+        let y01 = K::mul_add(am.sab, c2, am.sbb);
+        let vxx = K::mul_add(am.sab2, s1s12, K::dot2(am.saa * s1, s1, am.sbb * s12, s12));
+        let vzz = y00 - vxx;
+        let vxz = K::mul_add(
+            am.sab,
+            s1c12 + c1s12,
+            K::dot2(am.saa * s1, c1, am.sbb * s12, c12),
+        );
+        // P = sum m p p^T = M_a p0 p0^T + dP; the points' m S^T S = tr(P) 1 - P.
+        let dxx = K::mul_add(L::splat(2.0) * p0x, ux, vxx);
+        let dzz = K::mul_add(L::splat(2.0) * p0z, uz, vzz);
+        let dxy = p0y * ux;
+        let dxz = K::dot2(p0x, uz, p0z, ux) + vxz;
+        let dyz = p0y * uz;
+        let pc = &am.p0p0_s;
+        let wp = [
+            pc[0] + dzz,
+            pc[1] - dxy,
+            pc[2] - dxz,
+            pc[3] + dxx + dzz,
+            pc[4] - dyz,
+            pc[5] + dxx,
+        ];
+        // Link inertias in B, Ry(a) I Ry(a)^T with a = eta1 and eta1 + eta2.
+        let i1 = self.links_rot[0].rotated::<K>(c1, s1);
+        let i2 = self.links_rot[1].rotated::<K>(c12, s12);
+        let ib = &self.base_inertia_s;
+        // W = I_b + points + links (the inertias' lower triangles [00, 10, 20, 11, 21, 22]).
+        let w = |k: usize| ib[k] + wp[k] + i1[k] + i2[k];
+        let w_in = Matrix3::new(w(0), w(1), w(2), w(1), w(3), w(4), w(2), w(4), w(5));
+        // X = sum m p x jr + I_k e_y sel^T: p0 x kr_j + (y00, y01)_j e_y + link columns.
+        let x_in = Matrix3x2::new(
+            K::mul_add(p0y, k0z, i1[1]) + i2[1],
+            K::mul_add(p0y, k1z, i2[1]),
+            K::diff(p0z, k0x, p0x, k0z) + y00 + i1[3] + i2[3],
+            K::diff(p0z, k1x, p0x, k1z) + y01 + i2[3],
+            K::mul_add(-p0y, k0x, i1[4]) + i2[4],
+            K::mul_add(-p0y, k1x, i2[4]),
+        );
+        let (i1yy, i2yy) = (i1[3], i2[3]);
+        let y_in = Matrix2::new(y00 + i1yy + i2yy, y01 + i2yy, y01 + i2yy, am.sbb + i2yy);
+        ArmInertia {
+            s,
+            kr: [k0x, k0z, k1x, k1z],
+            wp,
+            i1,
+            i2,
+            w_in,
+            x_in,
+            y_in,
+        }
+    }
+
+    /// Bias forces of the arm's points, `f_k = m (w x (w x p) + 2 w x p_dot + alpha x p +
+    /// p_ddot)` with `p_ddot` at `eta_ddot = 0`, and what they give in each equation: their
+    /// sum `h_p`, their moment `sum p x f_k` about the base's origin, and the joints' shares
+    /// `jr^T f`.
+    #[inline(always)]
+    fn point_bias_forces<K: Arith>(
+        &self,
+        att: &Attitude<L>,
+        arm: &ArmKinematics<L>,
+        inertia: &ArmInertia<L>,
+    ) -> PointBias<L> {
+        let am = &self.arm;
+        let (p0x, p0y, p0z) = (am.p0.x, am.p0.y, am.p0.z);
+        let ArmKinematics {
+            s1,
+            c1,
+            s12,
+            c12,
+            s2,
+            e1,
+            e2,
+            om2,
+            ..
+        } = *arm;
+        let w = att.w;
+        let (wx, wy, wz) = (w[0], w[1], w[2]);
+        let alpha = att.alpha;
+        let s = inertia.s;
+        let [k0x, k0z, k1x, k1z] = inertia.kr;
+        let wp = &inertia.wp;
+        // Summed, p_dot gives ud = kr eta_dot and p_ddot gives -(A e1^2 d1 + B om2^2 d2).
+        let (udx, udz) = (K::dot2(k0x, e1, k1x, e2), K::dot2(k0z, e1, k1z, e2));
+        let (ae, bo) = (am.a * e1 * e1, am.b * om2 * om2);
+        let (mrx, mrz) = (K::dot2(ae, s1, bo, s12), K::dot2(ae, c1, bo, c12));
+        // h_p = sum f_k.
+        let wxs = K::cross(w, s);
+        let wxwxs = K::cross(w, wxs);
+        let axs = K::cross(alpha, s);
+        let h_p = [
+            K::mul_add(L::splat(2.0) * wy, udz, wxwxs[0]) + axs[0] + mrx,
+            wxwxs[1] + L::splat(2.0) * K::diff(wz, udx, wx, udz) + axs[1],
+            K::mul_add(L::splat(-2.0) * wy, udx, wxwxs[2]) + axs[2] + mrz,
+        ];
+        // sum p x f_k = w x (W_pts w) + W_pts alpha + 2 (w sigma - ud (p0.w) - M2 w)
+        //   + p0 x m_rdd - S_ab sin(eta2) (om2^2 - e1^2) e_y,
+        // sigma = sum m p.p_dot, M2 w = sum m p_dot (v.w) with v = p - p0.
+        let sigma = K::mul_add(-(am.sab * s2), e2, K::dot2(p0x, udx, p0z, udz));
+        let p0w = K::dot3([p0x, p0y, p0z], w);
+        let (dl1, dl2) = (-K::dot2(s1, wx, c1, wz), -K::dot2(s12, wx, c12, wz));
+        let (m1, m2) = (
+            e1 * K::dot2(am.saa, dl1, am.sab, dl2),
+            om2 * K::dot2(am.sab, dl1, am.sbb, dl2),
+        );
+        let (m2wx, m2wz) = (-K::dot2(c1, m1, c12, m2), K::dot2(s1, m1, s12, m2));
+        let wxwpw = K::cross(w, K::sym_mul(wp, w));
+        let wpa = K::sym_mul(wp, alpha);
+        let hx = K::mul_add(
+            p0y,
+            mrz,
+            wxwpw[0] + wpa[0] + L::splat(2.0) * (K::diff(wx, sigma, udx, p0w) - m2wx),
+        );
+        let hy = K::mul_add(
+            -(am.sab * s2),
+            K::diff(om2, om2, e1, e1),
+            K::mul_add(L::splat(2.0) * wy, sigma, wxwpw[1] + wpa[1]) + K::diff(p0z, mrx, p0x, mrz),
+        );
+        let hz = K::mul_add(
+            -p0y,
+            mrx,
+            wxwpw[2] + wpa[2] + L::splat(2.0) * (K::diff(wz, sigma, udz, p0w) - m2wz),
+        );
+        // Joint 1 sees jr_0 = e_y x v: sum jr_0^T f = (sum v x f)_y = (sum p x f - p0 x h_p)_y.
+        let h_eta0 = hy - K::diff(p0z, h_p[0], p0x, h_p[2]);
+        // Joint 2 sees jr_1 = B d2' summed: sum jr_1^T f = d2' . F_b, F_b = sum b f_k, from
+        // the b-weighted moments s_b = B p0 + S_ab d1 + S_bb d2, their rate and p_ddot.
+        let sb = [
+            K::mul_add(-am.sbb, s12, K::mul_add(-am.sab, s1, am.b_p0.x)),
+            am.b_p0.y,
+            K::mul_add(-am.sbb, c12, K::mul_add(-am.sab, c1, am.b_p0.z)),
+        ];
+        let (ua, ub) = (am.sab * e1, am.sbb * om2);
+        let (ubx, ubz) = (-K::dot2(ua, c1, ub, c12), K::dot2(ua, s1, ub, s12));
+        let (ra, rb) = (ua * e1, ub * om2);
+        let (rbx, rbz) = (K::dot2(ra, s1, rb, s12), K::dot2(ra, c1, rb, c12));
+        let wxwxsb = K::cross(w, K::cross(w, sb));
+        let axsb = K::cross(alpha, sb);
+        let fbx = K::mul_add(L::splat(2.0) * wy, ubz, wxwxsb[0]) + axsb[0] + rbx;
+        let fbz = K::mul_add(L::splat(-2.0) * wy, ubx, wxwxsb[2]) + axsb[2] + rbz;
+        let h_eta1 = K::dot2(-c12, fbx, s12, fbz);
+        PointBias {
+            h_p,
+            h_w: [hx, hy, hz],
+            h_eta: [h_eta0, h_eta1],
+        }
+    }
+
+    /// [`Model::forward_dynamics_wrench`] over lanes, for the rotors' thrust (N) and torque
+    /// (N m, in B), the joint torques `tau` (N m) and the external forces (N, N m); the
+    /// mask is true in the lanes where `B` is positive definite. An external force or torque
+    /// that is zero in a lane is not mapped there (as in the scalar evaluation, which skips it).
+    #[inline(always)]
+    pub(crate) fn forward_dynamics_wrench<K: Arith>(
+        &self,
+        xi: &SVector<L, 8>,
+        xi_dot: &SVector<L, 8>,
+        thrust: L,
+        torque: Vector3<L>,
+        tau: [L; 2],
+        external: &SVector<L, 8>,
+    ) -> (SVector<L, 8>, L::Mask) {
+        let sm = self.sums::<K>(xi, xi_dot);
+        let mut f_b = Vector3::new(L::zero(), L::zero(), thrust);
+        let mut tau_b = torque;
+        let ext_f = Vector3::new(external[0], external[1], external[2]);
+        let ext_t = Vector3::new(external[3], external[4], external[5]);
+        let nonzero = |v: &Vector3<L>| L::or(L::or(v.x.ne_zero(), v.y.ne_zero()), v.z.ne_zero());
+        let select = |m, a: Vector3<L>, b: Vector3<L>| {
+            Vector3::new(
+                L::select(m, a.x, b.x),
+                L::select(m, a.y, b.y),
+                L::select(m, a.z, b.z),
+            )
+        };
+        let with_f = nonzero(&ext_f);
+        if L::any(with_f) {
+            f_b = select(with_f, f_b + sm.r_wb.transpose() * ext_f, f_b);
+        }
+        let with_t = nonzero(&ext_t);
+        if L::any(with_t) {
+            let q_inv_t = euler_rate_matrix_inverse(sm.trig).transpose();
+            tau_b = select(with_t, tau_b + q_inv_t * ext_t, tau_b);
+        }
+        self.solve_body::<K>(
+            &sm,
+            f_b,
+            tau_b,
+            Vector2::new(tau[0] + external[6], tau[1] + external[7]),
+        )
+    }
+
+    /// Solves the equations of motion in the base frame (see
+    /// [`Model::forward_dynamics_wrench`]) for the force `f_b` (N, in B), the torque `tau_b`
+    /// (N m, in B) and the joint torques `tau_eta` (N m), in the arithmetic `K`.
+    ///
+    /// The steps: the right-hand sides, [`schur_complement`] (eliminates `a_b`),
+    /// [`attitude_adjugate`] and [`joint_complement`] (the block elimination, with one
+    /// division on the dependency chain), then [`HotModel::back_substitution`]. Positive
+    /// definiteness is checked on both blocks by Sylvester's criterion, lane by lane: the
+    /// mask returned is true in the lanes where `B` is positive definite (the others hold
+    /// anything).
+    #[inline(always)]
+    fn solve_body<K: Arith>(
+        &self,
+        sm: &Sums<L>,
+        f_b: Vector3<L>,
+        tau_b: Vector3<L>,
+        tau_eta: Vector2<L>,
+    ) -> (SVector<L, 8>, L::Mask) {
+        let failed = |ok| (SVector::from_element(L::splat(f64::NAN)), ok);
+        let ok = self.total_mass.gt_zero();
+        if !L::any(ok) {
+            return failed(ok);
+        }
+        let inv_m = self.inv_total_mass;
+        let rhs = self.right_hand_sides::<K>(sm, f_b, tau_b, tau_eta);
+        let sc = schur_complement::<K, L>(sm, inv_m, &rhs);
+        let (adj, det, ok_w) = attitude_adjugate::<K, L>(&sc.w);
+        let ok = L::and(ok, ok_w);
+        if !L::any(ok) {
+            return failed(ok);
+        }
+        let (eta_ddot, ok_s) = joint_complement::<K, L>(&sc, &adj, det);
+        let ok = L::and(ok, ok_s);
+        if !L::any(ok) {
+            return failed(ok);
+        }
+        (
+            self.back_substitution::<K>(sm, &rhs, &sc, &adj, det, eta_ddot),
+            ok,
+        )
+    }
+
+    /// The right-hand sides of [`Model::solve_body`] ([`RightHandSides`]).
+    #[inline(always)]
+    fn right_hand_sides<K: Arith>(
+        &self,
+        sm: &Sums<L>,
+        f_b: Vector3<L>,
+        tau_b: Vector3<L>,
+        tau_eta: Vector2<L>,
+    ) -> RightHandSides<L> {
+        let g = self.gravity;
+        let mg = self.total_mass * g;
+        let ez = [sm.e_z_b.x, sm.e_z_b.y, sm.e_z_b.z];
+        let sxe = K::cross([sm.s.x, sm.s.y, sm.s.z], ez);
+        RightHandSides {
+            rb: [
+                K::mul_add(-ez[0], mg, f_b.x - sm.h_p.x),
+                K::mul_add(-ez[1], mg, f_b.y - sm.h_p.y),
+                K::mul_add(-ez[2], mg, f_b.z - sm.h_p.z),
+            ],
+            rw: [
+                K::mul_add(-sxe[0], g, tau_b.x - sm.h_w.x),
+                K::mul_add(-sxe[1], g, tau_b.y - sm.h_w.y),
+                K::mul_add(-sxe[2], g, tau_b.z - sm.h_w.z),
+            ],
+            re: [
+                tau_eta.x - sm.h_eta.x - sm.g_eta.x,
+                tau_eta.y - sm.h_eta.y - sm.g_eta.y,
+            ],
+        }
+    }
+
+    /// Back substitution of [`Model::solve_body`]: the base's angular acceleration
+    /// `u = A (yw - X' eta_ddot) / det(W')`, its linear one `a_b = (rb + s x u - kr eta_ddot)
+    /// / M`, then `p_ddot = R a_b` and the Euler accelerations `Q^-1 u`.
+    #[inline(always)]
+    fn back_substitution<K: Arith>(
+        &self,
+        sm: &Sums<L>,
+        rhs: &RightHandSides<L>,
+        sc: &Schur<L>,
+        adj: &[L; 6],
+        det: L,
+        [e0, e1]: [L; 2],
+    ) -> SVector<L, 8> {
+        let inv_m = self.inv_total_mass;
+        let inv_det = L::one() / det; // off the chain: needed only here
+        let (x0, x1, yw) = (&sc.x0, &sc.x1, &sc.yw);
+        let t = K::sym_mul(
+            adj,
+            [
+                K::mul_add(-x1[0], e1, K::mul_add(-x0[0], e0, yw[0])),
+                K::mul_add(-x1[1], e1, K::mul_add(-x0[1], e0, yw[1])),
+                K::mul_add(-x1[2], e1, K::mul_add(-x0[2], e0, yw[2])),
+            ],
+        );
+        let u = [t[0] * inv_det, t[1] * inv_det, t[2] * inv_det];
+        let [ux, uy, uz] = u;
+        let (k0x, k0z, k1x, k1z) = (sm.kr[(0, 0)], sm.kr[(2, 0)], sm.kr[(0, 1)], sm.kr[(2, 1)]);
+        let sxu = K::cross([sm.s.x, sm.s.y, sm.s.z], u);
+        let [rbx, rby, rbz] = rhs.rb;
+        let ab = [
+            (rbx + sxu[0] - K::dot2(k0x, e0, k1x, e1)) * inv_m,
+            (rby + sxu[1]) * inv_m,
+            (rbz + sxu[2] - K::dot2(k0z, e0, k1z, e1)) * inv_m,
+        ];
+        let r = &sm.r_wb;
+        let row = |i: usize| [r[(i, 0)], r[(i, 1)], r[(i, 2)]];
+        let ap = [
+            K::dot3(row(0), ab),
+            K::dot3(row(1), ab),
+            K::dot3(row(2), ab),
+        ];
+        // Euler accelerations Q^-1 u.
+        let [sf, cf, st, ct] = sm.trig;
+        let sec = L::one() / ct;
+        let v = K::dot2(sf, uy, cf, uz) * sec;
+        SVector::<L, 8>::from([
+            ap[0],
+            ap[1],
+            ap[2],
+            K::mul_add(st, v, ux),
+            K::diff(cf, uy, sf, uz),
+            v,
+            e0,
+            e1,
+        ])
+    }
+}
+
 impl Model {
     /// Builds the model of `params` with no payload. `params` is not validated here (a test
     /// may want massless links); files are validated when they are read.
@@ -624,33 +1114,41 @@ impl Model {
             links,
             payload_mass: 0.0,
             total_mass: 0.0,
-            inv_total_mass: 0.0,
             gravity: params.gravity,
-            arm: ArmMoments::default(),
-            base_inertia_s: lower(&mat3(&params.base.inertia)),
-            links_rot: [
-                LinkInertia::new(&links[0].inertia),
-                LinkInertia::new(&links[1].inertia),
-            ],
+            hot: HotModel {
+                arm: ArmMoments::default(),
+                base_inertia_s: lower(&mat3(&params.base.inertia)),
+                links_rot: [
+                    LinkInertia::new(&links[0].inertia),
+                    LinkInertia::new(&links[1].inertia),
+                ],
+                gravity: params.gravity,
+                total_mass: 0.0,
+                inv_total_mass: 0.0,
+            },
         };
-        m.total_mass = m.base_mass + links[0].mass + links[1].mass;
-        m.inv_total_mass = 1.0 / m.total_mass;
-        m.arm = ArmMoments::new(&m.geometry, [links[0].mass, links[1].mass], 0.0);
+        m.set_payload(0.0);
         m
+    }
+
+    /// Sets the payload (kg) and what depends on it: the total mass, the arm's moments.
+    fn set_payload(&mut self, mass: f64) {
+        self.payload_mass = mass;
+        self.total_mass = self.base_mass + self.links[0].mass + self.links[1].mass + mass;
+        self.hot.total_mass = self.total_mass;
+        self.hot.inv_total_mass = 1.0 / self.total_mass;
+        self.hot.arm = ArmMoments::new(
+            &self.geometry,
+            [self.links[0].mass, self.links[1].mass],
+            mass,
+        );
     }
 
     /// The same vehicle with a point mass `mass` (kg) fixed at the end effector
     /// (`model.md`, "Payload").
     pub fn with_payload(&self, mass: f64) -> Model {
         let mut m = self.clone();
-        m.payload_mass = mass;
-        m.total_mass = self.base_mass + self.links[0].mass + self.links[1].mass + mass;
-        m.inv_total_mass = 1.0 / m.total_mass;
-        m.arm = ArmMoments::new(
-            &self.geometry,
-            [self.links[0].mass, self.links[1].mass],
-            mass,
-        );
+        m.set_payload(mass);
         m
     }
 
@@ -774,247 +1272,6 @@ impl Model {
         c
     }
 
-    /// The sums over the bodies from which `B`, `C xi_dot` and `G` are assembled, in the base
-    /// frame and in terms of the body rate `w_B` (one kinematics pass, each sine once), in the
-    /// arithmetic `K` (plain or fused, see `crate::arith`).
-    ///
-    /// With `S = [p]x` and `Jb = [-S Q | jr]`, `Jo = [Q | e_y sel]` for each body:
-    /// `D = [[Q^T W Q, Q^T X], [X^T Q, Y]]`, `K = [-[s]x Q | kr]`,
-    /// `W = I_b + sum (m S^T S + I_k)`, `X = sum (m S jr + I_k e_y sel^T)`,
-    /// `Y = sum (m jr^T jr + I_k,yy sel sel^T)`, `s = sum m p`, `kr = sum m jr`;
-    /// forces `f` at the points and torques `tau` on the links enter as
-    /// `Jb^T f = [Q^T (p x f); jr^T f]`, `Jo^T tau = [Q^T tau; sel tau_y]`.
-    ///
-    /// The sums over the three points (link centres of mass and the payload) are taken in
-    /// closed form from the arm's mass moments ([`ArmMoments`]): every point is
-    /// `p = p_0 + a d_1 + b d_2` with unit vectors `d_1`, `d_2` along the links in the x-z plane
-    /// of B, so that `d_i x d_i' = e_y`, `d_1 . d_2' = -sin eta2`, `d_1' . d_2' = cos eta2` and
-    /// `d_1 x d_2 = sin eta2 e_y` reduce each sum to a few products (`d' = e_y x d`).
-    /// [`Model::mass_matrix_generic`] (the sum over bodies, written out) and the Christoffel
-    /// symbols are the independent check of this in the tests.
-    ///
-    /// The steps, each written out in scalars (vectors in the arm's plane, x-z of B, have no
-    /// y part, and the zeros are not multiplied; this is the simulation's hot path):
-    /// [`angle_sin_cos`], [`attitude_kinematics`], [`arm_kinematics`], [`Model::arm_inertia`],
-    /// [`Model::point_bias_forces`], [`rigid_body_torque`] for the base and the links, and
-    /// the joints' gravity.
-    #[inline(always)]
-    fn sums<K: Arith>(&self, xi: &Vector8, xi_dot: &Vector8) -> Sums {
-        let sc = angle_sin_cos::<K>(xi);
-        let arm = arm_kinematics(&sc, xi_dot);
-        let att = attitude_kinematics::<K>(&sc, xi_dot);
-        let inertia = self.arm_inertia::<K>(&arm);
-        let bias = self.point_bias_forces::<K>(&att, &arm, &inertia);
-        // Base and links as rigid bodies, spinning about +y of B with the joints.
-        let tb = rigid_body_torque::<K>(&self.base_inertia_s, &att, 0.0);
-        let t1 = rigid_body_torque::<K>(&inertia.i1, &att, arm.e1);
-        let t2 = rigid_body_torque::<K>(&inertia.i2, &att, arm.om2);
-        let h_w = Vector3::new(
-            bias.h_w[0] + tb[0] + t1[0] + t2[0],
-            bias.h_w[1] + tb[1] + t1[1] + t2[1],
-            bias.h_w[2] + tb[2] + t1[2] + t2[2],
-        );
-        let h_eta = Vector2::new(bias.h_eta[0] + t1[1] + t2[1], bias.h_eta[1] + t2[1]);
-        // G_eta = g kr^T e_z^B, e_z^B = R^T e_z = (-st, ct sf, ct cf).
-        let [k0x, k0z, k1x, k1z] = inertia.kr;
-        let g = self.gravity;
-        let g_eta = Vector2::new(
-            K::dot2(-k0x, att.st, k0z, att.ctcf) * g,
-            K::dot2(-k1x, att.st, k1z, att.ctcf) * g,
-        );
-        let [sx, sy, sz] = inertia.s;
-        Sums {
-            r_wb: att.r_wb,
-            trig: [att.sf, att.cf, att.st, att.ct],
-            w_in: inertia.w_in,
-            x_in: inertia.x_in,
-            y_in: inertia.y_in,
-            s: Vector3::new(sx, sy, sz),
-            kr: Matrix3x2::new(k0x, k1x, 0.0, 0.0, k0z, k1z),
-            h_p: Vector3::from(bias.h_p),
-            h_w,
-            h_eta,
-            g_eta,
-            e_z_b: Vector3::new(-att.st, att.ctsf, att.ctcf),
-        }
-    }
-
-    /// The arm's inertia terms from its mass moments ([`ArmMoments`]): the first moments `s`
-    /// and `kr`, the points' second moments (`m S^T S` summed, `V`), the links' inertias in B,
-    /// and the blocks `W`, `X`, `Y` of [`Model::sums`].
-    #[inline(always)]
-    fn arm_inertia<K: Arith>(&self, arm: &ArmKinematics) -> ArmInertia {
-        let am = &self.arm;
-        let (p0x, p0y, p0z) = (am.p0.x, am.p0.y, am.p0.z);
-        let ArmKinematics {
-            s1,
-            c1,
-            s12,
-            c12,
-            c2,
-            s1s12,
-            s1c12,
-            c1s12,
-            ..
-        } = *arm;
-        // d1 = (-s1, 0, -c1), d2 = (-s12, 0, -c12) along the links; d' = e_y x d.
-        // First moments: s = M_a p0 + u, u = A d1 + B d2; kr = [A d1' + B d2', B d2'] =
-        // [e_y x u, e_y x B d2]. Planar vectors are written (x, z).
-        let (ux, uz) = (-K::dot2(am.a, s1, am.b, s12), -K::dot2(am.a, c1, am.b, c12));
-        let s = [am.ma_p0.x + ux, am.ma_p0.y, am.ma_p0.z + uz];
-        let (k0x, k0z) = (uz, -ux);
-        let (k1x, k1z) = (-am.b * c12, am.b * s12);
-        // sum m jr^T jr (= tr V), and V = sum m v v^T of v = p - p0.
-        let y00 = K::mul_add(am.sab2, c2, am.saa_sbb);
-        let y01 = K::mul_add(am.sab, c2, am.sbb);
-        let vxx = K::mul_add(am.sab2, s1s12, K::dot2(am.saa * s1, s1, am.sbb * s12, s12));
-        let vzz = y00 - vxx;
-        let vxz = K::mul_add(
-            am.sab,
-            s1c12 + c1s12,
-            K::dot2(am.saa * s1, c1, am.sbb * s12, c12),
-        );
-        // P = sum m p p^T = M_a p0 p0^T + dP; the points' m S^T S = tr(P) 1 - P.
-        let dxx = K::mul_add(2.0 * p0x, ux, vxx);
-        let dzz = K::mul_add(2.0 * p0z, uz, vzz);
-        let dxy = p0y * ux;
-        let dxz = K::dot2(p0x, uz, p0z, ux) + vxz;
-        let dyz = p0y * uz;
-        let pc = &am.p0p0_s;
-        let wp = [
-            pc[0] + dzz,
-            pc[1] - dxy,
-            pc[2] - dxz,
-            pc[3] + dxx + dzz,
-            pc[4] - dyz,
-            pc[5] + dxx,
-        ];
-        // Link inertias in B, Ry(a) I Ry(a)^T with a = eta1 and eta1 + eta2.
-        let i1 = self.links_rot[0].rotated::<K>(c1, s1);
-        let i2 = self.links_rot[1].rotated::<K>(c12, s12);
-        let ib = &self.base_inertia_s;
-        // W = I_b + points + links (the inertias' lower triangles [00, 10, 20, 11, 21, 22]).
-        let w = |k: usize| ib[k] + wp[k] + i1[k] + i2[k];
-        let w_in = Matrix3::new(w(0), w(1), w(2), w(1), w(3), w(4), w(2), w(4), w(5));
-        // X = sum m p x jr + I_k e_y sel^T: p0 x kr_j + (y00, y01)_j e_y + link columns.
-        let x_in = Matrix3x2::new(
-            K::mul_add(p0y, k0z, i1[1]) + i2[1],
-            K::mul_add(p0y, k1z, i2[1]),
-            K::diff(p0z, k0x, p0x, k0z) + y00 + i1[3] + i2[3],
-            K::diff(p0z, k1x, p0x, k1z) + y01 + i2[3],
-            K::mul_add(-p0y, k0x, i1[4]) + i2[4],
-            K::mul_add(-p0y, k1x, i2[4]),
-        );
-        let (i1yy, i2yy) = (i1[3], i2[3]);
-        let y_in = Matrix2::new(y00 + i1yy + i2yy, y01 + i2yy, y01 + i2yy, am.sbb + i2yy);
-        ArmInertia {
-            s,
-            kr: [k0x, k0z, k1x, k1z],
-            wp,
-            i1,
-            i2,
-            w_in,
-            x_in,
-            y_in,
-        }
-    }
-
-    /// Bias forces of the arm's points, `f_k = m (w x (w x p) + 2 w x p_dot + alpha x p +
-    /// p_ddot)` with `p_ddot` at `eta_ddot = 0`, and what they give in each equation: their
-    /// sum `h_p`, their moment `sum p x f_k` about the base's origin, and the joints' shares
-    /// `jr^T f`.
-    #[inline(always)]
-    fn point_bias_forces<K: Arith>(
-        &self,
-        att: &Attitude,
-        arm: &ArmKinematics,
-        inertia: &ArmInertia,
-    ) -> PointBias {
-        let am = &self.arm;
-        let (p0x, p0y, p0z) = (am.p0.x, am.p0.y, am.p0.z);
-        let ArmKinematics {
-            s1,
-            c1,
-            s12,
-            c12,
-            s2,
-            e1,
-            e2,
-            om2,
-            ..
-        } = *arm;
-        let w = att.w;
-        let (wx, wy, wz) = (w[0], w[1], w[2]);
-        let alpha = att.alpha;
-        let s = inertia.s;
-        let [k0x, k0z, k1x, k1z] = inertia.kr;
-        let wp = &inertia.wp;
-        // Summed, p_dot gives ud = kr eta_dot and p_ddot gives -(A e1^2 d1 + B om2^2 d2).
-        let (udx, udz) = (K::dot2(k0x, e1, k1x, e2), K::dot2(k0z, e1, k1z, e2));
-        let (ae, bo) = (am.a * e1 * e1, am.b * om2 * om2);
-        let (mrx, mrz) = (K::dot2(ae, s1, bo, s12), K::dot2(ae, c1, bo, c12));
-        // h_p = sum f_k.
-        let wxs = K::cross(w, s);
-        let wxwxs = K::cross(w, wxs);
-        let axs = K::cross(alpha, s);
-        let h_p = [
-            K::mul_add(2.0 * wy, udz, wxwxs[0]) + axs[0] + mrx,
-            wxwxs[1] + 2.0 * K::diff(wz, udx, wx, udz) + axs[1],
-            K::mul_add(-2.0 * wy, udx, wxwxs[2]) + axs[2] + mrz,
-        ];
-        // sum p x f_k = w x (W_pts w) + W_pts alpha + 2 (w sigma - ud (p0.w) - M2 w)
-        //   + p0 x m_rdd - S_ab sin(eta2) (om2^2 - e1^2) e_y,
-        // sigma = sum m p.p_dot, M2 w = sum m p_dot (v.w) with v = p - p0.
-        let sigma = K::mul_add(-(am.sab * s2), e2, K::dot2(p0x, udx, p0z, udz));
-        let p0w = K::dot3([p0x, p0y, p0z], w);
-        let (dl1, dl2) = (-K::dot2(s1, wx, c1, wz), -K::dot2(s12, wx, c12, wz));
-        let (m1, m2) = (
-            e1 * K::dot2(am.saa, dl1, am.sab, dl2),
-            om2 * K::dot2(am.sab, dl1, am.sbb, dl2),
-        );
-        let (m2wx, m2wz) = (-K::dot2(c1, m1, c12, m2), K::dot2(s1, m1, s12, m2));
-        let wxwpw = K::cross(w, K::sym_mul(wp, w));
-        let wpa = K::sym_mul(wp, alpha);
-        let hx = K::mul_add(
-            p0y,
-            mrz,
-            wxwpw[0] + wpa[0] + 2.0 * (K::diff(wx, sigma, udx, p0w) - m2wx),
-        );
-        let hy = K::mul_add(
-            -(am.sab * s2),
-            K::diff(om2, om2, e1, e1),
-            K::mul_add(2.0 * wy, sigma, wxwpw[1] + wpa[1]) + K::diff(p0z, mrx, p0x, mrz),
-        );
-        let hz = K::mul_add(
-            -p0y,
-            mrx,
-            wxwpw[2] + wpa[2] + 2.0 * (K::diff(wz, sigma, udz, p0w) - m2wz),
-        );
-        // Joint 1 sees jr_0 = e_y x v: sum jr_0^T f = (sum v x f)_y = (sum p x f - p0 x h_p)_y.
-        let h_eta0 = hy - K::diff(p0z, h_p[0], p0x, h_p[2]);
-        // Joint 2 sees jr_1 = B d2' summed: sum jr_1^T f = d2' . F_b, F_b = sum b f_k, from
-        // the b-weighted moments s_b = B p0 + S_ab d1 + S_bb d2, their rate and p_ddot.
-        let sb = [
-            K::mul_add(-am.sbb, s12, K::mul_add(-am.sab, s1, am.b_p0.x)),
-            am.b_p0.y,
-            K::mul_add(-am.sbb, c12, K::mul_add(-am.sab, c1, am.b_p0.z)),
-        ];
-        let (ua, ub) = (am.sab * e1, am.sbb * om2);
-        let (ubx, ubz) = (-K::dot2(ua, c1, ub, c12), K::dot2(ua, s1, ub, s12));
-        let (ra, rb) = (ua * e1, ub * om2);
-        let (rbx, rbz) = (K::dot2(ra, s1, rb, s12), K::dot2(ra, c1, rb, c12));
-        let wxwxsb = K::cross(w, K::cross(w, sb));
-        let axsb = K::cross(alpha, sb);
-        let fbx = K::mul_add(2.0 * wy, ubz, wxwxsb[0]) + axsb[0] + rbx;
-        let fbz = K::mul_add(-2.0 * wy, ubx, wxwxsb[2]) + axsb[2] + rbz;
-        let h_eta1 = K::dot2(-c12, fbx, s12, fbz);
-        PointBias {
-            h_p,
-            h_w: [hx, hy, hz],
-            h_eta: [h_eta0, h_eta1],
-        }
-    }
-
     /// `B`, `C xi_dot` and `G` at one state, from one kinematics pass (the fast path; the
     /// controllers' model). Runs the fused copy where the CPU has FMA
     /// ([`hot_path`](crate::hot_path)).
@@ -1040,7 +1297,7 @@ impl Model {
             g_eta,
             e_z_b,
             ..
-        } = self.sums::<K>(xi, xi_dot);
+        } = self.hot.sums::<K>(xi, xi_dot);
         let g = self.gravity;
         let [sf, cf, st, ct] = trig;
         let q = euler_rate_matrix_sc(sf, cf, st, ct);
@@ -1117,12 +1374,16 @@ impl Model {
         xi_dot: &Vector8,
         forces: &Vector8,
     ) -> Result<Vector8, SingularMassMatrix> {
-        let sm = self.sums::<K>(xi, xi_dot);
+        let hot = &self.hot;
+        let sm = hot.sums::<K>(xi, xi_dot);
         let f_w = Vector3::new(forces[0], forces[1], forces[2]);
         let u_ang = Vector3::new(forces[3], forces[4], forces[5]);
         let f_b = sm.r_wb.transpose() * f_w;
         let tau_b = euler_rate_matrix_inverse(sm.trig).transpose() * u_ang;
-        self.solve_body::<K>(&sm, f_b, tau_b, Vector2::new(forces[6], forces[7]))
+        match hot.solve_body::<K>(&sm, f_b, tau_b, Vector2::new(forces[6], forces[7])) {
+            (acc, true) => Ok(acc),
+            (_, false) => Err(SingularMassMatrix),
+        }
     }
 
     /// Forward dynamics for the rotors' body wrench, the joint torques `tau` (N m) and
@@ -1159,139 +1420,19 @@ impl Model {
         tau: [f64; 2],
         external: &Vector8,
     ) -> Result<Vector8, SingularMassMatrix> {
-        let sm = self.sums::<K>(xi, xi_dot);
-        let mut f_b = Vector3::new(0.0, 0.0, wrench.thrust);
-        let mut tau_b = wrench.torque;
-        let ext_f = Vector3::new(external[0], external[1], external[2]);
-        let ext_t = Vector3::new(external[3], external[4], external[5]);
-        if ext_f != Vector3::zeros() {
-            f_b += sm.r_wb.transpose() * ext_f;
-        }
-        if ext_t != Vector3::zeros() {
-            tau_b += euler_rate_matrix_inverse(sm.trig).transpose() * ext_t;
-        }
-        self.solve_body::<K>(
-            &sm,
-            f_b,
-            tau_b,
-            Vector2::new(tau[0] + external[6], tau[1] + external[7]),
-        )
-    }
-
-    /// Solves the equations of motion in the base frame (see
-    /// [`Model::forward_dynamics_wrench`]) for the force `f_b` (N, in B), the torque `tau_b`
-    /// (N m, in B) and the joint torques `tau_eta` (N m), in the arithmetic `K`.
-    ///
-    /// The steps: the right-hand sides, [`schur_complement`] (eliminates `a_b`),
-    /// [`attitude_adjugate`] and [`joint_complement`] (the block elimination, with one
-    /// division on the dependency chain), then [`Model::back_substitution`]. Positive
-    /// definiteness is checked on both blocks by Sylvester's criterion.
-    #[inline(always)]
-    fn solve_body<K: Arith>(
-        &self,
-        sm: &Sums,
-        f_b: Vector3<f64>,
-        tau_b: Vector3<f64>,
-        tau_eta: Vector2<f64>,
-    ) -> Result<Vector8, SingularMassMatrix> {
-        let m = self.total_mass;
-        if !(m > 0.0) {
-            return Err(SingularMassMatrix);
-        }
-        let inv_m = self.inv_total_mass;
-        let rhs = self.right_hand_sides::<K>(sm, f_b, tau_b, tau_eta);
-        let sc = schur_complement::<K>(sm, inv_m, &rhs);
-        let (adj, det) = attitude_adjugate::<K>(&sc.w).ok_or(SingularMassMatrix)?;
-        let eta_ddot = joint_complement::<K>(&sc, &adj, det).ok_or(SingularMassMatrix)?;
-        Ok(self.back_substitution::<K>(sm, &rhs, &sc, &adj, det, eta_ddot))
-    }
-
-    /// The right-hand sides of [`Model::solve_body`] ([`RightHandSides`]).
-    #[inline(always)]
-    fn right_hand_sides<K: Arith>(
-        &self,
-        sm: &Sums,
-        f_b: Vector3<f64>,
-        tau_b: Vector3<f64>,
-        tau_eta: Vector2<f64>,
-    ) -> RightHandSides {
-        let g = self.gravity;
-        let mg = self.total_mass * g;
-        let ez = [sm.e_z_b.x, sm.e_z_b.y, sm.e_z_b.z];
-        let sxe = K::cross([sm.s.x, sm.s.y, sm.s.z], ez);
-        RightHandSides {
-            rb: [
-                K::mul_add(-ez[0], mg, f_b.x - sm.h_p.x),
-                K::mul_add(-ez[1], mg, f_b.y - sm.h_p.y),
-                K::mul_add(-ez[2], mg, f_b.z - sm.h_p.z),
-            ],
-            rw: [
-                K::mul_add(-sxe[0], g, tau_b.x - sm.h_w.x),
-                K::mul_add(-sxe[1], g, tau_b.y - sm.h_w.y),
-                K::mul_add(-sxe[2], g, tau_b.z - sm.h_w.z),
-            ],
-            re: [
-                tau_eta.x - sm.h_eta.x - sm.g_eta.x,
-                tau_eta.y - sm.h_eta.y - sm.g_eta.y,
-            ],
-        }
-    }
-
-    /// Back substitution of [`Model::solve_body`]: the base's angular acceleration
-    /// `u = A (yw - X' eta_ddot) / det(W')`, its linear one `a_b = (rb + s x u - kr eta_ddot)
-    /// / M`, then `p_ddot = R a_b` and the Euler accelerations `Q^-1 u`.
-    #[inline(always)]
-    fn back_substitution<K: Arith>(
-        &self,
-        sm: &Sums,
-        rhs: &RightHandSides,
-        sc: &Schur,
-        adj: &[f64; 6],
-        det: f64,
-        [e0, e1]: [f64; 2],
-    ) -> Vector8 {
-        let inv_m = self.inv_total_mass;
-        let inv_det = 1.0 / det; // off the chain: needed only here
-        let (x0, x1, yw) = (&sc.x0, &sc.x1, &sc.yw);
-        let t = K::sym_mul(
-            adj,
-            [
-                K::mul_add(-x1[0], e1, K::mul_add(-x0[0], e0, yw[0])),
-                K::mul_add(-x1[1], e1, K::mul_add(-x0[1], e0, yw[1])),
-                K::mul_add(-x1[2], e1, K::mul_add(-x0[2], e0, yw[2])),
-            ],
+        let (acc, ok) = self.hot.forward_dynamics_wrench::<K>(
+            xi,
+            xi_dot,
+            wrench.thrust,
+            wrench.torque,
+            tau,
+            external,
         );
-        let u = [t[0] * inv_det, t[1] * inv_det, t[2] * inv_det];
-        let [ux, uy, uz] = u;
-        let (k0x, k0z, k1x, k1z) = (sm.kr[(0, 0)], sm.kr[(2, 0)], sm.kr[(0, 1)], sm.kr[(2, 1)]);
-        let sxu = K::cross([sm.s.x, sm.s.y, sm.s.z], u);
-        let [rbx, rby, rbz] = rhs.rb;
-        let ab = [
-            (rbx + sxu[0] - K::dot2(k0x, e0, k1x, e1)) * inv_m,
-            (rby + sxu[1]) * inv_m,
-            (rbz + sxu[2] - K::dot2(k0z, e0, k1z, e1)) * inv_m,
-        ];
-        let r = &sm.r_wb;
-        let row = |i: usize| [r[(i, 0)], r[(i, 1)], r[(i, 2)]];
-        let ap = [
-            K::dot3(row(0), ab),
-            K::dot3(row(1), ab),
-            K::dot3(row(2), ab),
-        ];
-        // Euler accelerations Q^-1 u.
-        let [sf, cf, st, ct] = sm.trig;
-        let sec = 1.0 / ct;
-        let v = K::dot2(sf, uy, cf, uz) * sec;
-        Vector8::from([
-            ap[0],
-            ap[1],
-            ap[2],
-            K::mul_add(st, v, ux),
-            K::diff(cf, uy, sf, uz),
-            v,
-            e0,
-            e1,
-        ])
+        if ok {
+            Ok(acc)
+        } else {
+            Err(SingularMassMatrix)
+        }
     }
 
     /// Kinetic energy `1/2 xi_dot^T B xi_dot` (J).
@@ -1385,6 +1526,101 @@ impl Model {
             l += inertias_w[i] * s.angular_velocities[i];
         }
         l
+    }
+}
+
+impl HotModel<f64> {
+    /// The constants of four models in lanes.
+    fn lanes(m: [&HotModel<f64>; 4]) -> HotModel<F64x4> {
+        HotModel {
+            arm: ArmMoments::lanes(m.map(|v| &v.arm)),
+            base_inertia_s: gather_n(m, |v| v.base_inertia_s),
+            links_rot: [
+                LinkInertia::lanes(m.map(|v| &v.links_rot[0])),
+                LinkInertia::lanes(m.map(|v| &v.links_rot[1])),
+            ],
+            gravity: gather(m, |v| v.gravity),
+            total_mass: gather(m, |v| v.total_mass),
+            inv_total_mass: gather(m, |v| v.inv_total_mass),
+        }
+    }
+}
+
+/// Four models side by side, to evaluate the forward dynamics of four states at once, one in
+/// each SIMD lane ([`ModelX4::forward_dynamics_wrench`]); the models may differ (payload,
+/// parameters).
+///
+/// **Choice:** the batch is of four, the `f64` lanes of an AVX2 register. Each lane computes
+/// exactly what [`Model::forward_dynamics_wrench`] computes for it, in the same order and the
+/// same arithmetic (the copy [`hot_path`](crate::hot_path) names), so that the results are
+/// equal bit for bit (tested); a lane whose mass matrix is singular gets its error and leaves
+/// the others alone. A caller with fewer than four states repeats one of them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelX4 {
+    hot: HotModel<F64x4>,
+}
+
+/// Lane `j` of entry `i` is `v[j][i]`.
+#[inline(always)]
+fn transpose8(v: &[Vector8; 4]) -> SVector<F64x4, 8> {
+    SVector::<F64x4, 8>::from_fn(|i, _| F64x4([v[0][i], v[1][i], v[2][i], v[3][i]]))
+}
+
+impl ModelX4 {
+    /// The four models' constants in lanes (model `j` in lane `j`).
+    pub fn new(models: [&Model; 4]) -> ModelX4 {
+        ModelX4 {
+            hot: HotModel::lanes(models.map(|m| &m.hot)),
+        }
+    }
+
+    /// [`Model::forward_dynamics_wrench`] of model `j` at state `j`, for the four `j` at once
+    /// (the wrenches `wrench[j]`, joint torques `tau[j]` (N m), external forces
+    /// `external[j]` (N, N m)): the accelerations (m/s^2, rad/s^2), or the error of a lane
+    /// whose `B` is not positive definite. Runs the copy [`hot_path`](crate::hot_path) names.
+    #[inline]
+    pub fn forward_dynamics_wrench(
+        &self,
+        xi: &[Vector8; 4],
+        xi_dot: &[Vector8; 4],
+        wrench: &[BodyWrench; 4],
+        tau: &[[f64; 2]; 4],
+        external: &[Vector8; 4],
+    ) -> [Result<Vector8, SingularMassMatrix>; 4] {
+        crate::dispatch::forward_dynamics_wrench_x4(self, xi, xi_dot, wrench, tau, external)
+    }
+
+    /// [`ModelX4::forward_dynamics_wrench`] in the arithmetic `K`.
+    #[inline(always)]
+    pub(crate) fn forward_dynamics_wrench_with<K: Arith>(
+        &self,
+        xi: &[Vector8; 4],
+        xi_dot: &[Vector8; 4],
+        wrench: &[BodyWrench; 4],
+        tau: &[[f64; 2]; 4],
+        external: &[Vector8; 4],
+    ) -> [Result<Vector8, SingularMassMatrix>; 4] {
+        let lane = |f: &dyn Fn(usize) -> f64| F64x4([f(0), f(1), f(2), f(3)]);
+        let torque = Vector3::new(
+            lane(&|j| wrench[j].torque.x),
+            lane(&|j| wrench[j].torque.y),
+            lane(&|j| wrench[j].torque.z),
+        );
+        let (acc, ok) = self.hot.forward_dynamics_wrench::<K>(
+            &transpose8(xi),
+            &transpose8(xi_dot),
+            lane(&|j| wrench[j].thrust),
+            torque,
+            [lane(&|j| tau[j][0]), lane(&|j| tau[j][1])],
+            &transpose8(external),
+        );
+        std::array::from_fn(|j| {
+            if ok[j] {
+                Ok(Vector8::from_fn(|i, _| acc[i].0[j]))
+            } else {
+                Err(SingularMassMatrix)
+            }
+        })
     }
 }
 

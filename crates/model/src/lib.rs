@@ -10,6 +10,8 @@
 //!   differentiation), [`Model::bias_forces`] `C xi_dot` (Newton-Euler form, the fast path),
 //!   [`Model::gravity_vector`] `G`, [`Model::forward_dynamics`], energies and momenta.
 //! - [`Mixer`] and [`generalized_forces`]: `U = Rbar_b N f` from rotor thrusts and joint torques.
+//! - [`ModelX4`]: four models side by side, whose forward dynamics evaluates four states at
+//!   once in SIMD lanes, each lane bit for bit what [`Model`] gives.
 //! - [`SingularMassMatrix`]: the error of a forward dynamics whose `B` is not positive
 //!   definite (parameters that are not physical); [`InvalidParam`]: a parameter that breaks a
 //!   rule of the physics ([`Params::validate`]; `uam-config` words the messages).
@@ -61,6 +63,7 @@
 
 pub mod actuation;
 mod arith;
+mod lanes;
 // The only `unsafe` of the crate: calling the hot path's copy compiled for AVX2 and FMA.
 #[allow(unsafe_code)]
 mod dispatch;
@@ -76,7 +79,8 @@ pub use actuation::{
 };
 pub use dispatch::{hot_path, HotPath, NO_SIMD_VAR};
 pub use dynamics::{
-    idx, solve_mass_matrix, BodyStates, DynamicsTerms, Matrix8, Model, SingularMassMatrix, Vector8,
+    idx, solve_mass_matrix, BodyStates, DynamicsTerms, Matrix8, Model, ModelX4, SingularMassMatrix,
+    Vector8,
 };
 pub use params::{slender_rod_inertia, InvalidParam, Param, ParamRule, ParamValue, Params};
 pub use real::{Dual, Real};

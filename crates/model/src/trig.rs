@@ -21,7 +21,7 @@
 //! infinite or NaN arguments, it defers to [`f64::sin_cos`].
 
 use crate::arith::Arith;
-use crate::trig_table::TABLE;
+use crate::lanes::Lane;
 
 /// Largest `|x|` handled by the inline reduction (`|k| < 2^20` keeps `k * PI256_1` exact).
 const REDUCTION_LIMIT: f64 = 8192.0;
@@ -50,28 +50,31 @@ const C6: f64 = -1.0 / 720.0;
 /// Arguments outside the table's range: the C library (rare, kept out of the hot code).
 #[cold]
 #[inline(never)]
-fn sin_cos_libm(x: f64) -> (f64, f64) {
+pub(crate) fn sin_cos_libm(x: f64) -> (f64, f64) {
     x.sin_cos()
 }
 
-/// `(sin x, cos x)` for an angle `x` (rad), in the arithmetic `K` of the hot path (plain, or
-/// fused in the FMA path). See the module documentation for accuracy.
+/// `(sin x, cos x)` for an angle `x` (rad) in each lane of `L`, in the arithmetic `K` of the
+/// hot path (plain, or fused in the FMA path). See the module documentation for accuracy.
+/// Lanes outside the inline reduction's range go to the C library one by one
+/// ([`Lane::sin_cos_outside`]); every other lane gets what its scalar evaluation gives.
 #[inline(always)]
-pub(crate) fn sin_cos_with<K: Arith>(x: f64) -> (f64, f64) {
-    if !(x.abs() <= REDUCTION_LIMIT) {
-        return sin_cos_libm(x);
+pub(crate) fn sin_cos_with<K: Arith, L: Lane>(x: L) -> (L, L) {
+    let inside = x.abs_le(REDUCTION_LIMIT);
+    if !L::all(inside) {
+        return L::sin_cos_outside::<K>(x, inside);
     }
     // k = round(x 256/pi), exact since |x 256/pi| < 2^51; the low bits of the rounded sum
     // are k itself in two's complement (the sum's ulp is 1), which gives the table index.
-    let rounded = x * STEPS_PER_RAD + ROUNDER;
-    let k = rounded - ROUNDER;
-    let index = (rounded.to_bits() & 511) as usize;
+    let rounded = x * L::splat(STEPS_PER_RAD) + L::splat(ROUNDER);
+    let k = rounded - L::splat(ROUNDER);
+    let (sj, cj) = L::table(rounded);
     // Each k * PI256_i is exact, so fusing the products changes nothing here.
-    let r = ((x - k * PI256_1) - k * PI256_2) - k * PI256_3;
+    let r = ((x - k * L::splat(PI256_1)) - k * L::splat(PI256_2)) - k * L::splat(PI256_3);
     let z = r * r;
-    let sin_r = K::mul_add(r * z, K::mul_add(z, K::mul_add(z, S7, S5), S3), r);
-    let cos_r_m1 = z * K::mul_add(z, K::mul_add(z, C6, C4), -0.5);
-    let [sj, cj] = TABLE[index];
+    let c = L::splat;
+    let sin_r = K::mul_add(r * z, K::mul_add(z, K::mul_add(z, c(S7), c(S5)), c(S3)), r);
+    let cos_r_m1 = z * K::mul_add(z, K::mul_add(z, c(C6), c(C4)), c(-0.5));
     (
         sj + K::dot2(sj, cos_r_m1, cj, sin_r),
         cj + K::diff(cj, cos_r_m1, sj, sin_r),
@@ -82,11 +85,12 @@ pub(crate) fn sin_cos_with<K: Arith>(x: f64) -> (f64, f64) {
 mod tests {
     use super::*;
     use crate::arith::{Fused, Plain};
+    use crate::trig_table::TABLE;
     use proptest::prelude::*;
 
     /// The plain evaluation.
     fn sin_cos(x: f64) -> (f64, f64) {
-        sin_cos_with::<Plain>(x)
+        sin_cos_with::<Plain, f64>(x)
     }
 
     /// Distance in units in the last place of the reference (measured against the ulp of
@@ -101,7 +105,7 @@ mod tests {
     /// library, for `sin` and `cos`.
     fn check(x: f64) -> (f64, f64) {
         let (s, c) = sin_cos(x);
-        let (sf, cf) = sin_cos_with::<Fused>(x);
+        let (sf, cf) = sin_cos_with::<Fused, f64>(x);
         let (rs, rc) = (x.sin(), x.cos());
         (ulps(s, rs).max(ulps(sf, rs)), ulps(c, rc).max(ulps(cf, rc)))
     }

@@ -1,0 +1,287 @@
+//! The number types the model's hot path is written over: one `f64` (one evaluation), or
+//! [`F64x4`], four `f64` side by side (four independent evaluations in SIMD lanes).
+//!
+//! The hot path (`HotModel::sums`, `HotModel::solve_body` and the table-driven `sin_cos`) is
+//! generic over a [`Lane`] as well as over its arithmetic ([`crate::arith::Arith`]). With
+//! `f64` it is the scalar evaluation; with [`F64x4`] every operation is applied to each of
+//! the four lanes in turn, so that lane `i` of a batched evaluation performs exactly the
+//! operations of the scalar evaluation of lane `i`, in the same order: the results are equal
+//! bit for bit (the tests check it). The branches of the scalar code (the singular mass
+//! matrix, arguments outside the sine table's range, external forces that are zero) become
+//! lane masks: a lane that fails does not change the others.
+//!
+//! **Choice:** [`F64x4`] is a plain `[f64; 4]` with element-wise operations, not
+//! `std::arch` intrinsics (which would need `unsafe` everywhere) nor `std::simd` (not stable).
+//! Inside the copy compiled for AVX2 and FMA (`crate::dispatch`) LLVM turns the element-wise
+//! loops into one `ymm` instruction each; in the portable copy they become SSE2 pairs.
+
+use crate::arith::Arith;
+use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
+
+/// A number of the hot path: `f64`, or four of them in lanes ([`F64x4`]).
+pub(crate) trait Lane:
+    nalgebra::Scalar
+    + Copy
+    + num_traits::Zero
+    + num_traits::One
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+    + MulAssign
+{
+    /// One truth value per lane.
+    type Mask: Copy;
+    /// Every lane `v`.
+    fn splat(v: f64) -> Self;
+    /// `a * b + c`, two roundings, per lane.
+    fn mul_add_plain(a: Self, b: Self, c: Self) -> Self;
+    /// `a * b + c`, one rounding, per lane.
+    fn mul_add_fused(a: Self, b: Self, c: Self) -> Self;
+    /// `self > 0` per lane (false for NaN).
+    fn gt_zero(self) -> Self::Mask;
+    /// `self != 0` per lane (true for NaN).
+    fn ne_zero(self) -> Self::Mask;
+    /// `|self| <= limit` per lane (false for NaN).
+    fn abs_le(self, limit: f64) -> Self::Mask;
+    /// Lane-wise and.
+    fn and(a: Self::Mask, b: Self::Mask) -> Self::Mask;
+    /// Lane-wise or.
+    fn or(a: Self::Mask, b: Self::Mask) -> Self::Mask;
+    /// Whether every lane is true.
+    fn all(m: Self::Mask) -> bool;
+    /// Whether some lane is true.
+    fn any(m: Self::Mask) -> bool;
+    /// Per lane: `a` where `m` is true, `b` elsewhere.
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self;
+    /// The sine table's `[sin, cos]` at the index in the low 9 bits of each lane's
+    /// `rounded` (`crate::trig`).
+    fn table(rounded: Self) -> (Self, Self);
+    /// `(sin x, cos x)` where some lane is outside the inline reduction's range (`inside`
+    /// false): those lanes from the C library, the others as the inline code gives them.
+    fn sin_cos_outside<K: Arith>(x: Self, inside: Self::Mask) -> (Self, Self);
+}
+
+impl Lane for f64 {
+    type Mask = bool;
+    #[inline(always)]
+    fn splat(v: f64) -> f64 {
+        v
+    }
+    #[inline(always)]
+    fn mul_add_plain(a: f64, b: f64, c: f64) -> f64 {
+        a * b + c
+    }
+    #[inline(always)]
+    fn mul_add_fused(a: f64, b: f64, c: f64) -> f64 {
+        a.mul_add(b, c)
+    }
+    #[inline(always)]
+    fn gt_zero(self) -> bool {
+        self > 0.0
+    }
+    #[inline(always)]
+    fn ne_zero(self) -> bool {
+        self != 0.0
+    }
+    #[inline(always)]
+    fn abs_le(self, limit: f64) -> bool {
+        self.abs() <= limit
+    }
+    #[inline(always)]
+    fn and(a: bool, b: bool) -> bool {
+        a & b
+    }
+    #[inline(always)]
+    fn or(a: bool, b: bool) -> bool {
+        a | b
+    }
+    #[inline(always)]
+    fn all(m: bool) -> bool {
+        m
+    }
+    #[inline(always)]
+    fn any(m: bool) -> bool {
+        m
+    }
+    #[inline(always)]
+    fn select(m: bool, a: f64, b: f64) -> f64 {
+        if m {
+            a
+        } else {
+            b
+        }
+    }
+    #[inline(always)]
+    fn table(rounded: f64) -> (f64, f64) {
+        let [s, c] = crate::trig_table::TABLE[(rounded.to_bits() & 511) as usize];
+        (s, c)
+    }
+    #[inline(always)]
+    fn sin_cos_outside<K: Arith>(x: f64, _inside: bool) -> (f64, f64) {
+        crate::trig::sin_cos_libm(x)
+    }
+}
+
+/// Four `f64` in lanes, operated on element-wise (see the module documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C, align(32))]
+pub(crate) struct F64x4(pub(crate) [f64; 4]);
+
+impl F64x4 {
+    /// `f` of each lane.
+    #[inline(always)]
+    fn map(self, f: impl Fn(f64) -> f64) -> F64x4 {
+        let a = self.0;
+        F64x4([f(a[0]), f(a[1]), f(a[2]), f(a[3])])
+    }
+
+    /// `f` of each pair of lanes.
+    #[inline(always)]
+    fn zip(self, o: F64x4, f: impl Fn(f64, f64) -> f64) -> F64x4 {
+        let (a, b) = (self.0, o.0);
+        F64x4([f(a[0], b[0]), f(a[1], b[1]), f(a[2], b[2]), f(a[3], b[3])])
+    }
+
+    /// `f` of each lane, as a mask.
+    #[inline(always)]
+    fn test(self, f: impl Fn(f64) -> bool) -> [bool; 4] {
+        let a = self.0;
+        [f(a[0]), f(a[1]), f(a[2]), f(a[3])]
+    }
+}
+
+macro_rules! lane_op {
+    ($tr:ident, $f:ident, $tra:ident, $fa:ident, $op:tt) => {
+        impl $tr for F64x4 {
+            type Output = F64x4;
+            #[inline(always)]
+            fn $f(self, o: F64x4) -> F64x4 {
+                self.zip(o, |a, b| a $op b)
+            }
+        }
+        impl $tra for F64x4 {
+            #[inline(always)]
+            fn $fa(&mut self, o: F64x4) {
+                *self = self.zip(o, |a, b| a $op b);
+            }
+        }
+    };
+}
+lane_op!(Add, add, AddAssign, add_assign, +);
+lane_op!(Sub, sub, SubAssign, sub_assign, -);
+lane_op!(Mul, mul, MulAssign, mul_assign, *);
+
+impl Div for F64x4 {
+    type Output = F64x4;
+    #[inline(always)]
+    fn div(self, o: F64x4) -> F64x4 {
+        self.zip(o, |a, b| a / b)
+    }
+}
+
+impl Neg for F64x4 {
+    type Output = F64x4;
+    #[inline(always)]
+    fn neg(self) -> F64x4 {
+        self.map(|a| -a)
+    }
+}
+
+impl num_traits::Zero for F64x4 {
+    #[inline(always)]
+    fn zero() -> F64x4 {
+        F64x4([0.0; 4])
+    }
+    fn is_zero(&self) -> bool {
+        self.0 == [0.0; 4]
+    }
+}
+
+impl num_traits::One for F64x4 {
+    #[inline(always)]
+    fn one() -> F64x4 {
+        F64x4([1.0; 4])
+    }
+}
+
+impl Lane for F64x4 {
+    type Mask = [bool; 4];
+    #[inline(always)]
+    fn splat(v: f64) -> F64x4 {
+        F64x4([v; 4])
+    }
+    #[inline(always)]
+    fn mul_add_plain(a: F64x4, b: F64x4, c: F64x4) -> F64x4 {
+        a * b + c
+    }
+    #[inline(always)]
+    fn mul_add_fused(a: F64x4, b: F64x4, c: F64x4) -> F64x4 {
+        let (a, b, c) = (a.0, b.0, c.0);
+        F64x4([
+            a[0].mul_add(b[0], c[0]),
+            a[1].mul_add(b[1], c[1]),
+            a[2].mul_add(b[2], c[2]),
+            a[3].mul_add(b[3], c[3]),
+        ])
+    }
+    #[inline(always)]
+    fn gt_zero(self) -> [bool; 4] {
+        self.test(|a| a > 0.0)
+    }
+    #[inline(always)]
+    fn ne_zero(self) -> [bool; 4] {
+        self.test(|a| a != 0.0)
+    }
+    #[inline(always)]
+    fn abs_le(self, limit: f64) -> [bool; 4] {
+        self.test(|a| a.abs() <= limit)
+    }
+    #[inline(always)]
+    fn and(a: [bool; 4], b: [bool; 4]) -> [bool; 4] {
+        [a[0] & b[0], a[1] & b[1], a[2] & b[2], a[3] & b[3]]
+    }
+    #[inline(always)]
+    fn or(a: [bool; 4], b: [bool; 4]) -> [bool; 4] {
+        [a[0] | b[0], a[1] | b[1], a[2] | b[2], a[3] | b[3]]
+    }
+    #[inline(always)]
+    fn all(m: [bool; 4]) -> bool {
+        m[0] & m[1] & m[2] & m[3]
+    }
+    #[inline(always)]
+    fn any(m: [bool; 4]) -> bool {
+        m[0] | m[1] | m[2] | m[3]
+    }
+    #[inline(always)]
+    fn select(m: [bool; 4], a: F64x4, b: F64x4) -> F64x4 {
+        let (a, b) = (a.0, b.0);
+        F64x4(std::array::from_fn(|i| if m[i] { a[i] } else { b[i] }))
+    }
+    #[inline(always)]
+    fn table(rounded: F64x4) -> (F64x4, F64x4) {
+        let t = rounded
+            .0
+            .map(|r| crate::trig_table::TABLE[(r.to_bits() & 511) as usize]);
+        (
+            F64x4([t[0][0], t[1][0], t[2][0], t[3][0]]),
+            F64x4([t[0][1], t[1][1], t[2][1], t[3][1]]),
+        )
+    }
+    #[cold]
+    #[inline(never)]
+    fn sin_cos_outside<K: Arith>(x: F64x4, inside: [bool; 4]) -> (F64x4, F64x4) {
+        // Each lane as the scalar evaluation does it: the same operations, the same bits.
+        let sc: [(f64, f64); 4] = std::array::from_fn(|i| {
+            if inside[i] {
+                crate::trig::sin_cos_with::<K, f64>(x.0[i])
+            } else {
+                crate::trig::sin_cos_libm(x.0[i])
+            }
+        });
+        (F64x4(sc.map(|v| v.0)), F64x4(sc.map(|v| v.1)))
+    }
+}
