@@ -10,7 +10,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
-use uam_model::{generalized_forces, Inputs, Mixer, Model, Params, Vector8};
+use uam_model::{generalized_forces, BodyWrench, Inputs, Mixer, Model, ModelX4, Params, Vector8};
 
 /// A generic state: every angle away from zero, every rate nonzero, payload attached.
 fn generic_state() -> (Vector8, Vector8) {
@@ -31,6 +31,36 @@ fn bench_model(c: &mut Criterion) {
 
     c.bench_function("forward_dynamics", |b| {
         b.iter(|| black_box(model.forward_dynamics(black_box(&xi), black_box(&xd), black_box(&u))))
+    });
+    // Four states (and four models: payloads differ) one after the other, and in lanes.
+    let models: [Model; 4] = std::array::from_fn(|j| Model::new(&p).with_payload(0.025 * j as f64));
+    let x4 = ModelX4::new([&models[0], &models[1], &models[2], &models[3]]);
+    let xis: [Vector8; 4] = std::array::from_fn(|j| xi.add_scalar(0.05 * j as f64));
+    let xds: [Vector8; 4] = std::array::from_fn(|j| xd.add_scalar(-0.03 * j as f64));
+    let w = mixer.wrench(&nalgebra::Vector4::new(f[0], f[1], f[2], f[3]));
+    let ws: [BodyWrench; 4] = [w; 4];
+    let taus = [[f[4], f[5]]; 4];
+    let ext = [Vector8::zeros(); 4];
+    c.bench_function("forward_dynamics_wrench_4_scalar", |b| {
+        b.iter(|| {
+            let xis = black_box(&xis);
+            std::array::from_fn::<_, 4, _>(|j| {
+                black_box(
+                    models[j].forward_dynamics_wrench(&xis[j], &xds[j], &ws[j], taus[j], &ext[j]),
+                )
+            })
+        })
+    });
+    c.bench_function("forward_dynamics_wrench_x4", |b| {
+        b.iter(|| {
+            black_box(x4.forward_dynamics_wrench(
+                black_box(&xis),
+                black_box(&xds),
+                &ws,
+                &taus,
+                &ext,
+            ))
+        })
     });
     c.bench_function("terms", |b| {
         b.iter(|| black_box(model.terms(black_box(&xi), black_box(&xd))))

@@ -131,7 +131,7 @@ pub(crate) fn terms(model: &Model, xi: &Vector8, xi_dot: &Vector8) -> DynamicsTe
 }
 
 /// [`ModelX4::forward_dynamics_wrench`] on the copy [`hot_path`] chose: four lanes in `ymm`
-/// registers with fused multiply-adds, or the portable lanes (SSE2 pairs) in plain arithmetic.
+/// registers with fused multiply-adds, or, portable, the four scalar evaluations in turn.
 #[inline]
 pub(crate) fn forward_dynamics_wrench_x4(
     model: &ModelX4,
@@ -148,7 +148,7 @@ pub(crate) fn forward_dynamics_wrench_x4(
             fma::forward_dynamics_wrench_x4(model, xi, xi_dot, wrench, tau, external)
         };
     }
-    model.forward_dynamics_wrench_with::<Plain>(xi, xi_dot, wrench, tau, external)
+    model.forward_dynamics_wrench_each::<Plain>(xi, xi_dot, wrench, tau, external)
 }
 
 /// The fused copies, compiled for AVX2 and FMA: the generic code inlined into them is
@@ -381,7 +381,8 @@ mod tests {
     /// dispatched batch against the dispatched scalar): at random states, with four models
     /// that differ (parameters, payload), external forces that are zero in some lanes and
     /// not in others, angles outside the sine table's range, a state that is not finite,
-    /// and singular models in some lanes, which must not change the others.
+    /// and singular models in some lanes, which must not change the others. The portable
+    /// batch (the scalar evaluations in turn) is checked too.
     #[test]
     fn batched_lanes_equal_the_scalar_evaluation_bit_for_bit() {
         let models = batch_models();
@@ -425,6 +426,7 @@ mod tests {
             let plain = x4.forward_dynamics_wrench_with::<Plain>(&xi, &xd, &w, &tau, &ext);
             let fused = x4.forward_dynamics_wrench_with::<Fused>(&xi, &xd, &w, &tau, &ext);
             let dispatched = x4.forward_dynamics_wrench(&xi, &xd, &w, &tau, &ext);
+            let each = x4.forward_dynamics_wrench_each::<Plain>(&xi, &xd, &w, &tau, &ext);
             let n_err = plain.iter().filter(|r| r.is_err()).count();
             mixed += usize::from(n_err > 0 && n_err < 4);
             for j in 0..4 {
@@ -447,6 +449,7 @@ mod tests {
                     sf
                 );
                 assert!(same_bits(&dispatched[j], &sd), "round {round} lane {j}");
+                assert!(same_bits(&each[j], &sp), "round {round} lane {j}");
                 errors += usize::from(sp.is_err());
                 oks += usize::from(sp.is_ok());
             }

@@ -1555,9 +1555,16 @@ impl HotModel<f64> {
 /// same arithmetic (the copy [`hot_path`](crate::hot_path) names), so that the results are
 /// equal bit for bit (tested); a lane whose mass matrix is singular gets its error and leaves
 /// the others alone. A caller with fewer than four states repeats one of them.
+///
+/// **Choice:** on the portable copy (no AVX2 and FMA, or [`NO_SIMD_VAR`](crate::NO_SIMD_VAR)
+/// set) the four states are evaluated one after the other by the scalar code: the lanes in
+/// SSE2 pairs take as many instructions as four scalar evaluations (callgrind, +3 %) and ran
+/// 1.45x slower (criterion, same run); the lanes in AVX2 with FMA take 1.6x fewer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelX4 {
     hot: HotModel<F64x4>,
+    /// The four models' constants, for the portable copy.
+    scalar: [HotModel<f64>; 4],
 }
 
 /// Lane `j` of entry `i` is `v[j][i]`.
@@ -1571,7 +1578,35 @@ impl ModelX4 {
     pub fn new(models: [&Model; 4]) -> ModelX4 {
         ModelX4 {
             hot: HotModel::lanes(models.map(|m| &m.hot)),
+            scalar: models.map(|m| m.hot),
         }
+    }
+
+    /// The four evaluations one after the other, each exactly
+    /// [`Model::forward_dynamics_wrench_with`] in the arithmetic `K`.
+    #[inline(always)]
+    pub(crate) fn forward_dynamics_wrench_each<K: Arith>(
+        &self,
+        xi: &[Vector8; 4],
+        xi_dot: &[Vector8; 4],
+        wrench: &[BodyWrench; 4],
+        tau: &[[f64; 2]; 4],
+        external: &[Vector8; 4],
+    ) -> [Result<Vector8, SingularMassMatrix>; 4] {
+        std::array::from_fn(|j| {
+            let w = &wrench[j];
+            match self.scalar[j].forward_dynamics_wrench::<K>(
+                &xi[j],
+                &xi_dot[j],
+                w.thrust,
+                w.torque,
+                tau[j],
+                &external[j],
+            ) {
+                (acc, true) => Ok(acc),
+                (_, false) => Err(SingularMassMatrix),
+            }
+        })
     }
 
     /// [`Model::forward_dynamics_wrench`] of model `j` at state `j`, for the four `j` at once
@@ -1590,7 +1625,9 @@ impl ModelX4 {
         crate::dispatch::forward_dynamics_wrench_x4(self, xi, xi_dot, wrench, tau, external)
     }
 
-    /// [`ModelX4::forward_dynamics_wrench`] in the arithmetic `K`.
+    /// [`ModelX4::forward_dynamics_wrench`] in the arithmetic `K` (in lanes: the dispatched
+    /// path on x86-64 CPUs with AVX2 and FMA).
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     #[inline(always)]
     pub(crate) fn forward_dynamics_wrench_with<K: Arith>(
         &self,
