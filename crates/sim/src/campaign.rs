@@ -32,6 +32,10 @@ use crate::scenario::{ControllerRun, RunError, Scenario};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+
+/// How many jobs of a campaign run together in lockstep ([`crate::Run::simulate_lockstep`]):
+/// the four `f64` lanes of an AVX2 register.
+pub const LOCKSTEP: usize = 4;
 use std::ops::Range;
 use uam_control::Controller;
 
@@ -263,10 +267,12 @@ impl Campaign {
 
     /// The given jobs (`(case, controller index)` with the index below the number of
     /// controllers, see [`Campaign::jobs`]) in parallel on
-    /// the current rayon pool, with a way to stop early: `should_stop()` is asked before each
-    /// job starts, and once it says `true` no further job starts; the jobs already running
-    /// finish. `on_record` is called with each finished run's record, on the worker thread
-    /// that ran it, as soon as it is done (to journal it, or to count progress). Returns the
+    /// the current rayon pool, with a way to stop early. The jobs run in groups of
+    /// [`LOCKSTEP`] consecutive jobs, advanced together ([`Run::simulate_lockstep`](crate::Run::simulate_lockstep));
+    /// `should_stop()` is asked before each group starts, and once it says `true` no further
+    /// group starts; the groups already running finish. `on_record` is called with each
+    /// finished run's record, on the worker thread that ran it, as soon as its group is done
+    /// (to journal it, or to count progress). Returns the
     /// records of the jobs that ran, in the order of `jobs`; a job that was not started
     /// because of `should_stop` has no record. A record does not depend on the other jobs,
     /// the number of threads or the order in which jobs run, so a campaign run in parts
@@ -291,7 +297,7 @@ impl Campaign {
     ///         .controller_config(ControllerConfig::new("PD", LawKind::Pd), params);
     ///     Ok(Case::new(sc, vec![]))
     /// };
-    /// // Stop after the first record: with one thread, exactly one job runs.
+    /// // Stop after the first record: with one thread, exactly one group of four jobs runs.
     /// let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     /// let first = pool.install(|| {
     ///     campaign.run_jobs_with(
@@ -301,9 +307,9 @@ impl Campaign {
     ///         &|| stop.load(Ordering::SeqCst),
     ///     )
     /// });
-    /// assert_eq!(first.len(), 1);
+    /// assert_eq!(first.len(), 4);
     /// // The rest later: the same records as a whole run.
-    /// let rest: Vec<_> = campaign.jobs(0..6).into_iter().filter(|&(i, _)| i != first[0].run).collect();
+    /// let rest: Vec<_> = campaign.jobs(0..6).into_iter().filter(|&(i, _)| first.iter().all(|r| r.run != i)).collect();
     /// let mut all = first;
     /// all.extend(campaign.run_jobs_with(&rest, build, &|_| {}, &|| false));
     /// all.sort_by_key(|r| r.run);
@@ -320,25 +326,108 @@ impl Campaign {
     where
         B: Fn(usize, &mut ChaCha8Rng) -> Result<Case, InvalidCase> + Sync,
     {
-        let ran: Vec<Option<RunRecord>> = jobs
-            .par_iter()
-            .map(|&(i, c)| {
+        let ran: Vec<Vec<RunRecord>> = jobs
+            .par_chunks(LOCKSTEP)
+            .map(|group| {
                 if should_stop() {
-                    return None;
+                    return Vec::new();
                 }
-                let r = self.run_one(i, c, &build);
-                on_record(&r);
-                Some(r)
+                let records = self.run_group(group, &build);
+                for r in &records {
+                    on_record(r);
+                }
+                records
             })
             .collect();
         ran.into_iter().flatten().collect()
     }
 
-    fn run_one<B>(&self, i: usize, c: usize, build: &B) -> RunRecord
+    /// The records of the jobs `group` (at most [`LOCKSTEP`]), run together by
+    /// [`Run::simulate_lockstep`](crate::Run::simulate_lockstep): the same records as
+    /// the jobs run one by one (`Scenario::run_controller`, then [`Campaign::record`]).
+    fn run_group<B>(&self, group: &[(usize, usize)], build: &B) -> Vec<RunRecord>
     where
         B: Fn(usize, &mut ChaCha8Rng) -> Result<Case, InvalidCase> + Sync,
     {
-        let invalid = |values: Vec<String>, reason: String| RunRecord {
+        // Each job's case and controller, or its record if it cannot run.
+        let mut cases: Vec<Result<Case, RunRecord>> = Vec::with_capacity(group.len());
+        let mut built: Vec<Option<Box<dyn Controller>>> = Vec::with_capacity(group.len());
+        for &(i, c) in group {
+            let mut rng = self.case_rng(i);
+            let case = match build(i, &mut rng) {
+                Ok(case) => case,
+                Err(e) => {
+                    cases.push(Err(self.invalid(i, c, e.values, e.reason)));
+                    built.push(None);
+                    continue;
+                }
+            };
+            let own = case.scenario.controllers.len();
+            if c < own {
+                match case.scenario.controller(c) {
+                    Ok(ctl) => built.push(Some(ctl)),
+                    Err(e) => {
+                        cases.push(Err(self.invalid(i, c, case.values, e.to_string())));
+                        built.push(None);
+                        continue;
+                    }
+                }
+            } else if c - own < case.custom.len() {
+                built.push(None);
+            } else {
+                let e = RunError::NoSuchController(c);
+                cases.push(Err(self.invalid(i, c, case.values, e.to_string())));
+                built.push(None);
+                continue;
+            }
+            cases.push(Ok(case));
+        }
+        // The runnable jobs' runs and controllers, flown together.
+        let mut jobs: Vec<(&crate::Run, &mut dyn Controller)> = Vec::with_capacity(group.len());
+        let mut names: Vec<String> = Vec::with_capacity(group.len());
+        for ((case, ctl), &(_, c)) in cases.iter_mut().zip(built.iter_mut()).zip(group) {
+            let Ok(case) = case else { continue };
+            let own = case.scenario.controllers.len();
+            let controller: &mut dyn Controller = match ctl {
+                Some(ctl) => ctl.as_mut(),
+                None => case.custom[c - own].as_mut(),
+            };
+            controller.reset();
+            names.push(controller.name().to_string());
+            jobs.push((&case.scenario.run, controller));
+        }
+        let mut results = crate::Run::simulate_lockstep(&mut jobs).into_iter();
+        drop(jobs);
+        let mut names = names.into_iter();
+        cases
+            .into_iter()
+            .zip(group)
+            .map(|(case, &(i, c))| match case {
+                Err(record) => record,
+                Ok(case) => {
+                    let name = names.next().unwrap_or_default();
+                    let sc = &case.scenario;
+                    match results.next() {
+                        Some(Ok(result)) => {
+                            let mut r = sc.controller_run(&name, result);
+                            if c < sc.controllers.len() {
+                                r.config = Some(sc.controllers[c].config.clone());
+                            }
+                            self.record(i, &self.controllers[c], sc, &r, case.values)
+                        }
+                        Some(Err(e)) => {
+                            self.invalid(i, c, case.values, RunError::from(e).to_string())
+                        }
+                        None => self.invalid(i, c, case.values, "not run".into()),
+                    }
+                }
+            })
+            .collect()
+    }
+
+    /// The record of job `(i, c)` that could not run, for `reason`.
+    fn invalid(&self, i: usize, c: usize, values: Vec<String>, reason: String) -> RunRecord {
+        RunRecord {
             run: i,
             controller: self.controllers[c].clone(),
             values,
@@ -346,25 +435,6 @@ impl Campaign {
             reason,
             metrics: vec![f64::NAN; RUN_METRICS.len()],
             envelope: Vec::new(),
-        };
-        let mut rng = self.case_rng(i);
-        let mut case = match build(i, &mut rng) {
-            Ok(case) => case,
-            Err(e) => return invalid(e.values, e.reason),
-        };
-        let sc = &case.scenario;
-        let own = sc.controllers.len();
-        let run: Result<ControllerRun, RunError> = if c < own {
-            sc.run_controller(c)
-        } else {
-            match case.custom.get_mut(c - own) {
-                Some(ctl) => sc.run_with(ctl.as_mut()),
-                None => Err(RunError::NoSuchController(c)),
-            }
-        };
-        match run {
-            Err(e) => invalid(case.values, e.to_string()),
-            Ok(r) => self.record(i, &self.controllers[c], sc, &r, case.values),
         }
     }
 

@@ -161,6 +161,13 @@ impl Integrator {
         self.evaluations
     }
 
+    /// Counts `n` RK4 steps taken outside [`Integrator::advance`] (runs advanced in
+    /// lockstep, `crate::run`), as `advance` counts them: one step, four evaluations each.
+    pub(crate) fn count_rk4_steps(&mut self, n: u64) {
+        self.steps += n;
+        self.evaluations += 4 * n;
+    }
+
     /// Advances `x` from `t0` to exactly `t1`, calling `on_step(t, x)` after each accepted
     /// step. RK4 takes steps of `h`, the last one shortened to land on `t1` (a remainder
     /// below `1e-9 h` is absorbed into the previous step).

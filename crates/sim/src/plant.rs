@@ -6,7 +6,7 @@ use crate::integrate::OdeSystem;
 use nalgebra::SVector;
 use nalgebra::Vector4;
 use std::cell::Cell;
-use uam_model::{Inputs, Mixer, Model, Vector8};
+use uam_model::{BodyWrench, Inputs, Mixer, Model, SingularMassMatrix, Vector8};
 
 /// The plant state `[xi; xi_dot]` (m, rad; m/s, rad/s).
 pub type PlantState = SVector<f64, 16>;
@@ -116,25 +116,58 @@ impl<'a> Plant<'a> {
     }
 }
 
-impl OdeSystem<16> for Plant<'_> {
+/// What the forward dynamics of one evaluation of a [`Plant`] in the actuators' modes takes:
+/// the state, the rotors' wrench, the joint torques and the external forces.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct WrenchInput {
+    pub(crate) xi: Vector8,
+    pub(crate) xi_dot: Vector8,
+    pub(crate) wrench: BodyWrench,
+    pub(crate) tau: [f64; 2],
+    pub(crate) external: Vector8,
+}
+
+impl Plant<'_> {
+    /// The model this plant evaluates.
+    pub(crate) fn model(&self) -> &Model {
+        self.model
+    }
+
+    /// The external forces at `t` (N, N m).
     #[inline]
-    fn derivative(&self, t: f64, x: &PlantState) -> PlantState {
-        let (xi, xi_dot) = split(x);
+    fn external_at(&self, t: f64) -> Vector8 {
         let mut external = self.external;
         if let Some(d) = self.varying {
             external += d.varying(t);
         }
-        let acc = match &self.input {
-            PlantInput::Generalized(u) => {
-                self.model.forward_dynamics(&xi, &xi_dot, &(u + external))
-            }
-            other => {
-                let f = other.actuators_at(t).unwrap_or_else(Inputs::zeros);
-                let w = self.mixer.wrench(&Vector4::new(f[0], f[1], f[2], f[3]));
-                self.model
-                    .forward_dynamics_wrench(&xi, &xi_dot, &w, [f[4], f[5]], &external)
-            }
-        };
+        external
+    }
+
+    /// The arguments of the forward dynamics at `(t, x)` in the actuators' modes.
+    #[inline]
+    pub(crate) fn wrench_input(&self, t: f64, x: &PlantState) -> WrenchInput {
+        let (xi, xi_dot) = split(x);
+        let external = self.external_at(t);
+        let f = self.input.actuators_at(t).unwrap_or_else(Inputs::zeros);
+        let wrench = self.mixer.wrench(&Vector4::new(f[0], f[1], f[2], f[3]));
+        WrenchInput {
+            xi,
+            xi_dot,
+            wrench,
+            tau: [f[4], f[5]],
+            external,
+        }
+    }
+
+    /// The derivative at `x` from the accelerations `acc` (NaN, and the flag set, where the
+    /// mass matrix was singular at a finite state).
+    #[inline]
+    pub(crate) fn derivative_from(
+        &self,
+        x: &PlantState,
+        xi_dot: &Vector8,
+        acc: Result<Vector8, SingularMassMatrix>,
+    ) -> PlantState {
         let acc = acc.unwrap_or_else(|_| {
             // A state that is not finite is reported as such, not as a singular matrix.
             if x.iter().all(|v| v.is_finite()) {
@@ -142,6 +175,31 @@ impl OdeSystem<16> for Plant<'_> {
             }
             Vector8::from_element(f64::NAN)
         });
-        join(&xi_dot, &acc)
+        join(xi_dot, &acc)
+    }
+}
+
+impl OdeSystem<16> for Plant<'_> {
+    #[inline]
+    fn derivative(&self, t: f64, x: &PlantState) -> PlantState {
+        match &self.input {
+            PlantInput::Generalized(u) => {
+                let (xi, xi_dot) = split(x);
+                let external = self.external_at(t);
+                let acc = self.model.forward_dynamics(&xi, &xi_dot, &(u + external));
+                self.derivative_from(x, &xi_dot, acc)
+            }
+            _ => {
+                let w = self.wrench_input(t, x);
+                let acc = self.model.forward_dynamics_wrench(
+                    &w.xi,
+                    &w.xi_dot,
+                    &w.wrench,
+                    w.tau,
+                    &w.external,
+                );
+                self.derivative_from(x, &w.xi_dot, acc)
+            }
+        }
     }
 }

@@ -21,7 +21,7 @@ use rand_chacha::ChaCha8Rng;
 use std::sync::Arc;
 use uam_control::{Command, ControlOutput, Controller, ReferenceSample};
 use uam_field::{FieldError, FieldErrors};
-use uam_model::{Inputs, Mixer, Model, Vector8};
+use uam_model::{Inputs, Mixer, Model, ModelX4, Vector8};
 
 /// When a run counts as diverged.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -633,8 +633,20 @@ impl Simulation {
     /// Returns whether the run goes on (false once it has completed or diverged; further
     /// calls then do nothing).
     pub fn apply(&mut self, out: &ControlOutput) -> bool {
+        match self.apply_begin(out) {
+            Some(command) => {
+                let advanced = self.advance(command);
+                self.apply_end(advanced)
+            }
+            None => false,
+        }
+    }
+
+    /// The first part of [`Simulation::apply`]: records `out`; the command to hold over the
+    /// period, or `None` if the run has ended.
+    fn apply_begin(&mut self, out: &ControlOutput) -> Option<Command> {
         if self.finished {
-            return false;
+            return None;
         }
         let (xi, xi_dot) = split(&self.x);
         let payload_now = self.model().payload_mass();
@@ -642,9 +654,15 @@ impl Simulation {
             .push(self.observation.t, &xi, &xi_dot, out, payload_now);
         if self.k == self.n {
             self.finished = true;
-            return false;
+            return None;
         }
-        match self.advance(out.command) {
+        Some(out.command)
+    }
+
+    /// The last part of [`Simulation::apply`], after the period was integrated: the checks
+    /// at the new instant and its observation. Returns whether the run goes on.
+    fn apply_end(&mut self, advanced: Result<(), (f64, Divergence)>) -> bool {
+        match advanced {
             Ok(()) => {
                 self.k += 1;
                 let r = self.reference.sample(self.time());
@@ -669,10 +687,17 @@ impl Simulation {
 
     /// Holds `command` over `[t_k, t_k+1]`, integrating segment by segment.
     fn advance(&mut self, command: Command) -> Result<(), (f64, Divergence)> {
+        let (command, switch) = self.plan_period(command);
+        self.advance_segments(command, switch)
+    }
+
+    /// The command in force over the period that starts now (the one of the previous period
+    /// with `delay`) and the instant it takes over (`t_k`, or later with jitter); leaves the
+    /// segments' ends inside `(t_k, t_k+1]` in `self.cuts`, in order.
+    fn plan_period(&mut self, command: Command) -> (Command, f64) {
         let eff = &self.effects;
-        let k = self.k;
         let t = self.time();
-        let t1 = (k + 1) as f64 * self.period;
+        let t1 = (self.k + 1) as f64 * self.period;
         let command = if eff.delay {
             self.delayed.replace(command).unwrap_or(command)
         } else {
@@ -694,65 +719,88 @@ impl Simulation {
         cuts.retain(|c| *c > t && *c < t1);
         cuts.push(t1);
         cuts.sort_by(f64::total_cmp);
-        let mut ta = t;
+        (command, switch)
+    }
+
+    /// The input over the segment that starts at `ta` (s).
+    fn segment_input(&self, command: Command, switch: f64, ta: f64) -> PlantInput {
+        match self.held {
+            Some(h) if ta < switch => h,
+            _ => match (command, self.effects.rotor_lag) {
+                (Command::Actuators(f), Some(tau)) => PlantInput::Lagged {
+                    start: self.rotors.unwrap_or(f),
+                    target: f,
+                    t0: ta,
+                    tau,
+                },
+                (Command::Actuators(f), None) => PlantInput::Actuators(f),
+                (Command::Generalized(u), _) => PlantInput::Generalized(u),
+            },
+        }
+    }
+
+    /// The plant over the segment `[ta, tb]` with `input`.
+    fn segment_plant(&self, input: PlantInput, ta: f64, tb: f64) -> Plant<'_> {
+        let model = match &self.with_payload {
+            Some((tp, m)) if ta >= *tp => m,
+            _ => &self.plant,
+        };
+        Plant::new(
+            model,
+            self.mixer,
+            input,
+            self.disturbances.held(self.k, 0.5 * (ta + tb)),
+            if self.disturbances.has_varying() {
+                Some(&self.disturbances)
+            } else {
+                None
+            },
+        )
+    }
+
+    /// After a segment that ended at `tb` (s): the lagged thrusts reached there become the
+    /// start of the next segment, and the input is what is held.
+    fn end_segment(&mut self, input: PlantInput, tb: f64) {
+        if let PlantInput::Lagged { .. } = input {
+            self.rotors = input.actuators_at(tb);
+        }
+        self.held = Some(match input {
+            PlantInput::Lagged { target, tau, .. } => PlantInput::Lagged {
+                start: input.actuators_at(tb).unwrap_or(target),
+                target,
+                t0: tb,
+                tau,
+            },
+            other => other,
+        });
+    }
+
+    /// Integrates the segments of [`Simulation::plan_period`] one after the other.
+    fn advance_segments(&mut self, command: Command, switch: f64) -> Result<(), (f64, Divergence)> {
+        let mut ta = self.time();
         for i in 0..self.cuts.len() {
             let tb = self.cuts[i];
             if tb <= ta {
                 continue;
             }
-            let model = match &self.with_payload {
-                Some((tp, m)) if ta >= *tp => m,
-                _ => &self.plant,
-            };
-            let input = match self.held {
-                Some(h) if ta < switch => h,
-                _ => match (command, self.effects.rotor_lag) {
-                    (Command::Actuators(f), Some(tau)) => PlantInput::Lagged {
-                        start: self.rotors.unwrap_or(f),
-                        target: f,
-                        t0: ta,
-                        tau,
-                    },
-                    (Command::Actuators(f), None) => PlantInput::Actuators(f),
-                    (Command::Generalized(u), _) => PlantInput::Generalized(u),
-                },
-            };
-            let plant = Plant::new(
-                model,
-                self.mixer,
-                input,
-                self.disturbances.held(k, 0.5 * (ta + tb)),
-                if self.disturbances.has_varying() {
-                    Some(&self.disturbances)
-                } else {
-                    None
-                },
-            );
-            match self.integ.advance(&plant, ta, &self.x, tb, |_, _| {}) {
+            let input = self.segment_input(command, switch, ta);
+            let plant = self.segment_plant(input, ta, tb);
+            // (A copy of the integrator: the plant borrows `self`.)
+            let mut integ = self.integ;
+            let advanced = integ.advance(&plant, ta, &self.x, tb, |_, _| {});
+            let singular = plant.met_singular_mass_matrix();
+            self.integ = integ;
+            match advanced {
                 Ok(xn) => self.x = xn,
                 Err(e) => {
                     return Err(match e {
-                        _ if plant.met_singular_mass_matrix() => {
-                            (e.time(), Divergence::SingularMassMatrix)
-                        }
+                        _ if singular => (e.time(), Divergence::SingularMassMatrix),
                         IntegrationError::NonFinite { t } => (t, Divergence::NonFinite),
                         IntegrationError::StepUnderflow { t, .. } => (t, Divergence::StepUnderflow),
                     })
                 }
             }
-            // The lagged thrusts reached at tb become the start of the next segment.
-            if let PlantInput::Lagged { .. } = input {
-                self.rotors = input.actuators_at(tb);
-            }
-            self.held = Some(match input {
-                PlantInput::Lagged { target, tau, .. } => PlantInput::Lagged {
-                    start: input.actuators_at(tb).unwrap_or(target),
-                    target,
-                    t0: tb,
-                    tau,
-                },
-                other => other,
-            });
+            self.end_segment(input, tb);
             ta = tb;
         }
         Ok(())
@@ -785,6 +833,242 @@ impl Simulation {
             steps: self.integ.steps(),
             evaluations: self.integ.evaluations(),
         }
+    }
+}
+
+/// The step of the RK4 integrator, if that is the integrator.
+fn rk4_step_size(kind: IntegratorKind) -> Option<f64> {
+    match kind {
+        IntegratorKind::Rk4 { step } => Some(step),
+        _ => None,
+    }
+}
+
+/// Advances the runs `sims` over their current control period, holding `commands[j]` on
+/// run `j`, and leaves in `out[j]` what [`Simulation::advance`] would have returned.
+///
+/// The runs whose period is one segment integrated by RK4 with the actuators' input, and
+/// that share the first such run's instants and step, go in lockstep (at most four): each
+/// RK4 stage evaluates their forward dynamics together in SIMD lanes
+/// ([`uam_model::ModelX4`]), each lane bit for bit the scalar evaluation, and every other
+/// operation is the scalar integrator's, run by run, in its order. The others (a payload or
+/// an impulse inside the period, jitter, the generalized mode, Dormand-Prince) are advanced
+/// one by one as [`Simulation::advance`] does. Either way, each run's result is the same.
+fn advance_group(
+    sims: &mut [&mut Simulation],
+    commands: &[Command],
+    out: &mut [Result<(), (f64, Divergence)>],
+) {
+    let n = sims.len();
+    let mut plans = [(commands[0], 0.0); 4];
+    let mut together = [false; 4];
+    let mut shared: Option<(f64, f64, f64)> = None;
+    let mut count = 0;
+    for j in 0..n {
+        let sim = &mut *sims[j];
+        plans[j] = sim.plan_period(commands[j]);
+        let (command, switch) = plans[j];
+        let (t, t1) = (sim.time(), (sim.k + 1) as f64 * sim.period);
+        let one_segment = sim.cuts.len() == 1 && sim.cuts[0] > t;
+        let eligible = j < 4
+            && one_segment
+            && matches!(
+                sim.segment_input(command, switch, t),
+                PlantInput::Actuators(_) | PlantInput::Lagged { .. }
+            );
+        if let (true, Some(step)) = (eligible, rk4_step_size(sim.integ.kind())) {
+            let key = (t, t1, step);
+            if shared.is_none() || shared == Some(key) {
+                shared = Some(key);
+                together[j] = true;
+                count += 1;
+            }
+        }
+    }
+    if count < 2 {
+        together = [false; 4];
+    }
+    for j in 0..n {
+        if !together.get(j).copied().unwrap_or(false) {
+            let (command, switch) = plans[j];
+            out[j] = sims[j].advance_segments(command, switch);
+        }
+    }
+    if count < 2 {
+        return;
+    }
+    let Some((t0, t1, step)) = shared else { return };
+    let lanes: Vec<usize> = (0..n).filter(|&j| together[j]).collect();
+    let inputs: Vec<PlantInput> = lanes
+        .iter()
+        .map(|&j| {
+            let (command, switch) = plans[j];
+            sims[j].segment_input(command, switch, t0)
+        })
+        .collect();
+    let (xs, results, steps) = {
+        let plants: Vec<Plant<'_>> = lanes
+            .iter()
+            .zip(&inputs)
+            .map(|(&j, &input)| sims[j].segment_plant(input, t0, t1))
+            .collect();
+        let starts: Vec<PlantState> = lanes.iter().map(|&j| sims[j].x).collect();
+        lockstep_rk4(&plants, &starts, t0, t1, step)
+    };
+    for (l, &j) in lanes.iter().enumerate() {
+        let sim = &mut *sims[j];
+        sim.integ.count_rk4_steps(steps[l]);
+        out[j] = match results[l] {
+            Ok(()) => {
+                sim.x = xs[l];
+                sim.end_segment(inputs[l], t1);
+                Ok(())
+            }
+            Err(e) => Err(e),
+        };
+    }
+}
+
+/// Per lane of [`lockstep_rk4`]: the final state, the outcome, the steps taken.
+type Lockstep = (
+    [PlantState; 4],
+    [Result<(), (f64, Divergence)>; 4],
+    [u64; 4],
+);
+
+/// RK4 from `t0` to `t1` (s) with steps of `step` (s), as [`Integrator::advance`] takes them,
+/// of the plants `plants` (two to four, actuators' inputs) from the states `starts`, their
+/// stages evaluated together. Per plant: the final state, the outcome (a non-finite state
+/// ends that plant's integration, as in `advance`: with its instant, and singular if the
+/// mass matrix was), and the steps taken.
+fn lockstep_rk4(
+    plants: &[Plant<'_>],
+    starts: &[PlantState],
+    t0: f64,
+    t1: f64,
+    step: f64,
+) -> Lockstep {
+    let n = plants.len();
+    let pad = |j: usize| j.min(n - 1);
+    let batch = ModelX4::new(std::array::from_fn(|j| plants[pad(j)].model()));
+    let mut xs: [PlantState; 4] = std::array::from_fn(|j| starts[pad(j)]);
+    let mut results = [Ok(()); 4];
+    let mut steps = [0u64; 4];
+    let mut active: [bool; 4] = std::array::from_fn(|j| j < n);
+    // The derivatives of the active plants at `(t, x[j])`; the other lanes are padded with
+    // an active lane's arguments and their results dropped.
+    let eval = |t: f64, x: &[PlantState; 4], active: &[bool; 4]| -> [PlantState; 4] {
+        let first = active.iter().position(|&a| a).unwrap_or(0);
+        let w: [crate::plant::WrenchInput; 4] = std::array::from_fn(|j| {
+            let j = if active[j] { j } else { first };
+            plants[j].wrench_input(t, &x[j])
+        });
+        let acc = batch.forward_dynamics_wrench(
+            &w.map(|w| w.xi),
+            &w.map(|w| w.xi_dot),
+            &w.map(|w| w.wrench),
+            &w.map(|w| w.tau),
+            &w.map(|w| w.external),
+        );
+        std::array::from_fn(|j| {
+            if active[j] {
+                plants[j].derivative_from(&x[j], &w[j].xi_dot, acc[j])
+            } else {
+                PlantState::zeros()
+            }
+        })
+    };
+    let mut t = t0;
+    while t1 - t > 1e-9 * step && active.iter().any(|&a| a) {
+        let h = if t1 - t < step * (1.0 + 1e-9) {
+            t1 - t
+        } else {
+            step
+        };
+        // The stages of `rk4_step`, lane by lane the same operations.
+        let k1 = eval(t, &xs, &active);
+        let x2: [PlantState; 4] = std::array::from_fn(|j| xs[j] + k1[j] * (0.5 * h));
+        let k2 = eval(t + 0.5 * h, &x2, &active);
+        let x3: [PlantState; 4] = std::array::from_fn(|j| xs[j] + k2[j] * (0.5 * h));
+        let k3 = eval(t + 0.5 * h, &x3, &active);
+        let x4: [PlantState; 4] = std::array::from_fn(|j| xs[j] + k3[j] * h);
+        let k4 = eval(t + h, &x4, &active);
+        let tn = if t1 - (t + h) <= 1e-9 * step {
+            t1
+        } else {
+            t + h
+        };
+        for j in 0..n {
+            if !active[j] {
+                continue;
+            }
+            let x = xs[j] + (k1[j] + k2[j] * 2.0 + k3[j] * 2.0 + k4[j]) * (h / 6.0);
+            steps[j] += 1;
+            if !x.iter().all(|v| v.is_finite()) {
+                active[j] = false;
+                results[j] = Err(if plants[j].met_singular_mass_matrix() {
+                    (tn, Divergence::SingularMassMatrix)
+                } else {
+                    (tn, Divergence::NonFinite)
+                });
+                // The run keeps the state it had at the start of the segment.
+                xs[j] = starts[j];
+            } else {
+                xs[j] = x;
+            }
+        }
+        t = tn;
+    }
+    (xs, results, steps)
+}
+
+impl Run {
+    /// Runs each `(run, controller)` of `jobs` as [`Run::simulate`] does, and gives the same
+    /// results, bit for bit; runs are advanced four at a time in lockstep where they can be,
+    /// their plants' forward dynamics evaluated together in SIMD lanes (see
+    /// [`uam_model::ModelX4`]). Each run keeps its own controller, effects, events and trace;
+    /// a run that ends (completes or diverges) leaves its group.
+    ///
+    /// **Choice:** lockstep only pays where the lanes run on the AVX2+FMA copy of the model
+    /// ([`uam_model::hot_path`]); on the portable copy the four evaluations go in turn, and
+    /// this is [`Run::simulate`] run after run, interleaved.
+    pub fn simulate_lockstep(
+        jobs: &mut [(&Run, &mut dyn Controller)],
+    ) -> Vec<Result<RunResult, InvalidRun>> {
+        let mut results = Vec::with_capacity(jobs.len());
+        for group in jobs.chunks_mut(4) {
+            let mut sims: Vec<Result<Simulation, InvalidRun>> =
+                group.iter().map(|(run, _)| run.start()).collect();
+            let mut commands = Vec::with_capacity(4);
+            let mut out = Vec::with_capacity(4);
+            loop {
+                commands.clear();
+                let mut live: Vec<&mut Simulation> = Vec::with_capacity(4);
+                for (sim, (_, controller)) in sims.iter_mut().zip(group.iter_mut()) {
+                    let Ok(sim) = sim else { continue };
+                    if sim.finished {
+                        continue;
+                    }
+                    let o = sim.observation;
+                    let control = controller.update(o.t, &o.xi, &o.xi_dot, &o.reference);
+                    if let Some(command) = sim.apply_begin(&control) {
+                        commands.push(command);
+                        live.push(sim);
+                    }
+                }
+                if live.is_empty() {
+                    break;
+                }
+                out.clear();
+                out.resize(live.len(), Ok(()));
+                advance_group(&mut live, &commands, &mut out);
+                for (sim, advanced) in live.into_iter().zip(out.iter()) {
+                    sim.apply_end(*advanced);
+                }
+            }
+            results.extend(sims.into_iter().map(|s| s.map(Simulation::finish)));
+        }
+        results
     }
 }
 

@@ -227,18 +227,24 @@ impl Scenario {
     pub fn run_with(&self, controller: &mut dyn Controller) -> Result<ControllerRun, RunError> {
         controller.reset();
         let result = self.run.simulate(controller)?;
+        Ok(self.controller_run(controller.name(), result))
+    }
+
+    /// The [`ControllerRun`] of `result`, a run of this scenario by the controller `name`:
+    /// its metrics computed.
+    pub(crate) fn controller_run(&self, name: &str, result: RunResult) -> ControllerRun {
         let metrics = metrics::compute(
             &result.trace,
             result.status,
             self.control_period(),
             &self.metrics,
         );
-        Ok(ControllerRun {
-            name: controller.name().to_string(),
+        ControllerRun {
+            name: name.to_string(),
             config: None,
             result,
             metrics,
-        })
+        }
     }
 
     /// Runs every controller (in parallel), in the order of the file.
