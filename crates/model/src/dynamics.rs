@@ -1637,18 +1637,23 @@ impl ModelX4 {
         tau: &[[f64; 2]; 4],
         external: &[Vector8; 4],
     ) -> [Result<Vector8, SingularMassMatrix>; 4] {
-        let lane = |f: &dyn Fn(usize) -> f64| F64x4([f(0), f(1), f(2), f(3)]);
+        let [w0, w1, w2, w3] = wrench;
         let torque = Vector3::new(
-            lane(&|j| wrench[j].torque.x),
-            lane(&|j| wrench[j].torque.y),
-            lane(&|j| wrench[j].torque.z),
+            F64x4([w0.torque.x, w1.torque.x, w2.torque.x, w3.torque.x]),
+            F64x4([w0.torque.y, w1.torque.y, w2.torque.y, w3.torque.y]),
+            F64x4([w0.torque.z, w1.torque.z, w2.torque.z, w3.torque.z]),
         );
+        let thrust = F64x4([w0.thrust, w1.thrust, w2.thrust, w3.thrust]);
+        let tau = [
+            F64x4([tau[0][0], tau[1][0], tau[2][0], tau[3][0]]),
+            F64x4([tau[0][1], tau[1][1], tau[2][1], tau[3][1]]),
+        ];
         let (acc, ok) = self.hot.forward_dynamics_wrench::<K>(
             &transpose8(xi),
             &transpose8(xi_dot),
-            lane(&|j| wrench[j].thrust),
+            thrust,
             torque,
-            [lane(&|j| tau[j][0]), lane(&|j| tau[j][1])],
+            tau,
             &transpose8(external),
         );
         std::array::from_fn(|j| {

@@ -951,33 +951,22 @@ fn lockstep_rk4(
     let n = plants.len();
     let pad = |j: usize| j.min(n - 1);
     let batch = ModelX4::new(std::array::from_fn(|j| plants[pad(j)].model()));
-    let mut xs: [PlantState; 4] = std::array::from_fn(|j| starts[pad(j)]);
+    let mut xs = [PlantState::zeros(); 4];
+    for j in 0..4 {
+        xs[j] = starts[pad(j)];
+    }
     let mut results = [Ok(()); 4];
     let mut steps = [0u64; 4];
-    let mut active: [bool; 4] = std::array::from_fn(|j| j < n);
-    // The derivatives of the active plants at `(t, x[j])`; the other lanes are padded with
-    // an active lane's arguments and their results dropped.
-    let eval = |t: f64, x: &[PlantState; 4], active: &[bool; 4]| -> [PlantState; 4] {
-        let first = active.iter().position(|&a| a).unwrap_or(0);
-        let w: [crate::plant::WrenchInput; 4] = std::array::from_fn(|j| {
-            let j = if active[j] { j } else { first };
-            plants[j].wrench_input(t, &x[j])
-        });
-        let acc = batch.forward_dynamics_wrench(
-            &w.map(|w| w.xi),
-            &w.map(|w| w.xi_dot),
-            &w.map(|w| w.wrench),
-            &w.map(|w| w.tau),
-            &w.map(|w| w.external),
-        );
-        std::array::from_fn(|j| {
-            if active[j] {
-                plants[j].derivative_from(&x[j], &w[j].xi_dot, acc[j])
-            } else {
-                PlantState::zeros()
-            }
-        })
-    };
+    let mut active = [false; 4];
+    active[..n].fill(true);
+    let mut args = LaneArgs::new();
+    let (mut k1, mut k2, mut k3, mut k4) = (
+        [PlantState::zeros(); 4],
+        [PlantState::zeros(); 4],
+        [PlantState::zeros(); 4],
+        [PlantState::zeros(); 4],
+    );
+    let mut xm = [PlantState::zeros(); 4];
     let mut t = t0;
     while t1 - t > 1e-9 * step && active.iter().any(|&a| a) {
         let h = if t1 - t < step * (1.0 + 1e-9) {
@@ -986,13 +975,19 @@ fn lockstep_rk4(
             step
         };
         // The stages of `rk4_step`, lane by lane the same operations.
-        let k1 = eval(t, &xs, &active);
-        let x2: [PlantState; 4] = std::array::from_fn(|j| xs[j] + k1[j] * (0.5 * h));
-        let k2 = eval(t + 0.5 * h, &x2, &active);
-        let x3: [PlantState; 4] = std::array::from_fn(|j| xs[j] + k2[j] * (0.5 * h));
-        let k3 = eval(t + 0.5 * h, &x3, &active);
-        let x4: [PlantState; 4] = std::array::from_fn(|j| xs[j] + k3[j] * h);
-        let k4 = eval(t + h, &x4, &active);
+        args.eval(plants, &batch, &active, t, &xs, &mut k1);
+        for j in 0..n {
+            xm[j] = xs[j] + k1[j] * (0.5 * h);
+        }
+        args.eval(plants, &batch, &active, t + 0.5 * h, &xm, &mut k2);
+        for j in 0..n {
+            xm[j] = xs[j] + k2[j] * (0.5 * h);
+        }
+        args.eval(plants, &batch, &active, t + 0.5 * h, &xm, &mut k3);
+        for j in 0..n {
+            xm[j] = xs[j] + k3[j] * h;
+        }
+        args.eval(plants, &batch, &active, t + h, &xm, &mut k4);
         let tn = if t1 - (t + h) <= 1e-9 * step {
             t1
         } else {
@@ -1020,6 +1015,68 @@ fn lockstep_rk4(
         t = tn;
     }
     (xs, results, steps)
+}
+
+/// The arguments of the four lanes' forward dynamics in one evaluation of
+/// [`lockstep_rk4`], kept between evaluations (no copies of whole arrays).
+struct LaneArgs {
+    xi: [Vector8; 4],
+    xi_dot: [Vector8; 4],
+    wrench: [uam_model::BodyWrench; 4],
+    tau: [[f64; 2]; 4],
+    external: [Vector8; 4],
+}
+
+impl LaneArgs {
+    fn new() -> LaneArgs {
+        let wrench = uam_model::BodyWrench {
+            thrust: 0.0,
+            torque: nalgebra::Vector3::zeros(),
+        };
+        LaneArgs {
+            xi: [Vector8::zeros(); 4],
+            xi_dot: [Vector8::zeros(); 4],
+            wrench: [wrench; 4],
+            tau: [[0.0; 2]; 4],
+            external: [Vector8::zeros(); 4],
+        }
+    }
+
+    /// The derivatives `k[j]` of the active plants at `(t, x[j])`; an inactive lane is
+    /// padded with an active lane's arguments and its result dropped.
+    #[inline]
+    fn eval(
+        &mut self,
+        plants: &[Plant<'_>],
+        batch: &ModelX4,
+        active: &[bool; 4],
+        t: f64,
+        x: &[PlantState; 4],
+        k: &mut [PlantState; 4],
+    ) {
+        let first = active.iter().position(|&a| a).unwrap_or(0);
+        for j in 0..4 {
+            let src = if active[j] { j } else { first };
+            let w = plants[src].wrench_input(t, &x[src]);
+            self.xi[j] = w.xi;
+            self.xi_dot[j] = w.xi_dot;
+            self.wrench[j] = w.wrench;
+            self.tau[j] = w.tau;
+            self.external[j] = w.external;
+        }
+        let acc = batch.forward_dynamics_wrench(
+            &self.xi,
+            &self.xi_dot,
+            &self.wrench,
+            &self.tau,
+            &self.external,
+        );
+        for j in 0..plants.len() {
+            if active[j] {
+                k[j] = plants[j].derivative_from(&x[j], &self.xi_dot[j], acc[j]);
+            }
+        }
+    }
 }
 
 impl Run {
