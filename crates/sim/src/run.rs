@@ -1087,11 +1087,18 @@ impl Run {
     /// a run that ends (completes or diverges) leaves its group.
     ///
     /// **Choice:** lockstep only pays where the lanes run on the AVX2+FMA copy of the model
-    /// ([`uam_model::hot_path`]); on the portable copy the four evaluations go in turn, and
-    /// this is [`Run::simulate`] run after run, interleaved.
+    /// ([`uam_model::hot_path`]); on the portable copy (where the four evaluations would go
+    /// in turn, and the lockstep's bookkeeping measured slower) the runs are simulated one
+    /// after the other.
     pub fn simulate_lockstep(
         jobs: &mut [(&Run, &mut dyn Controller)],
     ) -> Vec<Result<RunResult, InvalidRun>> {
+        if uam_model::hot_path() != uam_model::HotPath::Fma {
+            return jobs
+                .iter_mut()
+                .map(|(run, controller)| run.simulate(&mut **controller))
+                .collect();
+        }
         let mut results = Vec::with_capacity(jobs.len());
         for group in jobs.chunks_mut(4) {
             let mut sims: Vec<Result<Simulation, InvalidRun>> =
