@@ -787,8 +787,9 @@ fn a_full_disk_exits_1_with_whole_files_and_the_campaign_resumes() {
     );
     assert_same_tree(&p.join("out/tiny"), &whole);
 
-    // The disk fills while the runs are journaled (4 kB: the header and a few records).
-    let o = uam_limited(p, 8, &args("out2", &[]));
+    // The disk fills while the runs are journaled (8 kB: the header and a few records; the
+    // runs finish, and are journaled, four at a time, as they are flown in lockstep).
+    let o = uam_limited(p, 16, &args("out2", &[]));
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(e.contains("writing the journal failed: "), "{e}");
@@ -799,7 +800,7 @@ fn a_full_disk_exits_1_with_whole_files_and_the_campaign_resumes() {
     );
     let journal = p.join("out2/tiny/journal.jsonl");
     let text_j = std::fs::read_to_string(&journal).unwrap();
-    assert!(text_j.ends_with('\n') && text_j.len() <= 4096, "{text_j}");
+    assert!(text_j.ends_with('\n') && text_j.len() <= 8192, "{text_j}");
     let kept = text_j.lines().count() - 1;
     assert!((1..16).contains(&kept), "{kept} records");
     assert!(
