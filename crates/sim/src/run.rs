@@ -898,22 +898,25 @@ fn advance_group(
         return;
     }
     let Some((t0, t1, step)) = shared else { return };
-    let lanes: Vec<usize> = (0..n).filter(|&j| together[j]).collect();
-    let inputs: Vec<PlantInput> = lanes
-        .iter()
-        .map(|&j| {
-            let (command, switch) = plans[j];
-            sims[j].segment_input(command, switch, t0)
-        })
-        .collect();
+    // The runs in lockstep, in order (no allocation: at most four, the rest padding).
+    let mut lanes = [0usize; 4];
+    let mut m = 0;
+    for j in 0..n {
+        if together[j] {
+            lanes[m] = j;
+            m += 1;
+        }
+    }
+    let lanes = &lanes[..m];
+    let inputs: [PlantInput; 4] = std::array::from_fn(|l| {
+        let (command, switch) = plans[lanes[l.min(m - 1)]];
+        sims[lanes[l.min(m - 1)]].segment_input(command, switch, t0)
+    });
     let (xs, results, steps) = {
-        let plants: Vec<Plant<'_>> = lanes
-            .iter()
-            .zip(&inputs)
-            .map(|(&j, &input)| sims[j].segment_plant(input, t0, t1))
-            .collect();
-        let starts: Vec<PlantState> = lanes.iter().map(|&j| sims[j].x).collect();
-        lockstep_rk4(&plants, &starts, t0, t1, step)
+        let plants: [Plant<'_>; 4] =
+            std::array::from_fn(|l| sims[lanes[l.min(m - 1)]].segment_plant(inputs[l], t0, t1));
+        let starts: [PlantState; 4] = std::array::from_fn(|l| sims[lanes[l.min(m - 1)]].x);
+        lockstep_rk4(&plants[..m], &starts[..m], t0, t1, step)
     };
     for (l, &j) in lanes.iter().enumerate() {
         let sim = &mut *sims[j];
@@ -1084,7 +1087,8 @@ impl Run {
     /// results, bit for bit; runs are advanced four at a time in lockstep where they can be,
     /// their plants' forward dynamics evaluated together in SIMD lanes (see
     /// [`uam_model::ModelX4`]). Each run keeps its own controller, effects, events and trace;
-    /// a run that ends (completes or diverges) leaves its group.
+    /// a run that ends (completes or diverges) leaves its group. (Unlike `simulate`'s loop,
+    /// this one allocates: one small vector per control period, of the group's runs.)
     ///
     /// **Choice:** lockstep only pays where the lanes run on the AVX2+FMA copy of the model
     /// ([`uam_model::hot_path`]); on the portable copy (where the four evaluations would go
