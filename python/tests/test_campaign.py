@@ -117,3 +117,16 @@ def test_a_journal_of_another_campaign_is_refused(repo, tmp_path):
     # The journal of cases 0..1 is not one of cases 0..2.
     with pytest.raises(ValueError, match="journal"):
         c.run(progress=False, cases=(0, 2), journal=tmp_path)
+
+
+def test_ctrl_c_while_the_last_runs_end_is_raised_all_the_same(repo, tmp_path):
+    c = uam.Campaign.load(repo / "campaigns" / "smoke.toml")
+    # One case: the four controllers' runs fly together, so a signal during them comes while
+    # the last runs are in flight.
+    timer = _interrupt_after(0.03)
+    with pytest.raises(KeyboardInterrupt):
+        c.run(threads=1, progress=False, cases=(0, 1), journal=tmp_path)
+    timer.join()
+    # The runs are kept: the next call finds them all done.
+    r = c.run(threads=1, progress=False, cases=(0, 1), journal=tmp_path)
+    assert len(r.runs) == 4

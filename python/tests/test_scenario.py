@@ -298,3 +298,26 @@ law = "pd"
     # The interpreter goes on, and the scenario still runs.
     (r,) = uam.Scenario.from_toml(text.replace("300.0", "1.0").split("[[controllers]]\nname = \"ANTSTW\"")[0]).run()
     assert r.status == "completed"
+
+
+def test_ctrl_c_in_a_python_controller_stops_the_other_controllers_too():
+    import _thread
+    import threading
+
+    sc = uam.Scenario.from_toml(PD_PAPER)
+    first, second = PD(uam.Model(sc.nominal_params)), PD(uam.Model(sc.nominal_params))
+    calls = {"second": 0}
+    plain_update = second.update
+
+    def counted(*args):
+        calls["second"] += 1
+        return plain_update(*args)
+
+    second.update = counted
+    # A 60 s flight of a numpy controller takes about 0.1 s: the signal lands in the first.
+    timer = threading.Timer(0.03, _thread.interrupt_main)
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        sc.run(controllers={"first": first, "second": second}, builtin=True)
+    timer.join()
+    assert calls["second"] == 0

@@ -208,6 +208,24 @@ impl PyCampaign {
             .map(|o| o.join(&c.file.name).join(JOURNAL_FILE));
         let records =
             match outcome {
+                // A Ctrl-C that came while the last runs ended is raised all the same (with a
+                // journal the runs are kept: the next call finds them all done).
+                Ran::All(_) | Ran::Journaled(End::Complete(_)) if interrupt.is_some() => {
+                    let kept = match &journal_file {
+                        Some(p) => format!("; its runs are kept in {}", p.display()),
+                        None => String::new(),
+                    };
+                    warn(
+                        py,
+                        &format!(
+                            "campaign {} stopped after its last runs ended{kept}",
+                            c.file.name
+                        ),
+                    );
+                    return Err(interrupt.unwrap_or_else(|| {
+                        pyo3::exceptions::PyKeyboardInterrupt::new_err("the campaign was stopped")
+                    }));
+                }
                 Ran::All(records) | Ran::Journaled(End::Complete(records)) => records,
                 Ran::Journaled(End::JournalFailed { kept, error }) => {
                     return Err(pyo3::exceptions::PyOSError::new_err(format!(

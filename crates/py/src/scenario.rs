@@ -402,14 +402,21 @@ impl PyScenario {
                 });
                 // The Python controllers on this thread, which takes the GIL for each call
                 // (and sees Ctrl-C).
-                let python: Vec<(Result<ControllerRun, RunError>, Option<Failure>)> = adapters
-                    .into_iter()
-                    .map(|mut a| {
-                        // `run_with` calls the controller's reset() first.
-                        let run = sc2.run_with(&mut a);
-                        (run, a.take_failure())
-                    })
-                    .collect();
+                // An exception (Ctrl-C among them) ends the call: the other controllers do not
+                // run, and the shipped laws stop at their next period.
+                let mut python: Vec<(Result<ControllerRun, RunError>, Option<Failure>)> =
+                    Vec::new();
+                for mut a in adapters {
+                    // `run_with` calls the controller's reset() first.
+                    let run = sc2.run_with(&mut a);
+                    let failure = a.take_failure();
+                    let raised = matches!(failure, Some(Failure::Raised(_)));
+                    python.push((run, failure));
+                    if raised {
+                        stop.store(true, Ordering::Relaxed);
+                        break;
+                    }
+                }
                 let interrupt = watch_signals(|| !handle.is_finished(), stop, |_| {});
                 (handle.join(), python, interrupt)
             })
