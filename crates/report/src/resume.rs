@@ -5,8 +5,9 @@
 //! 1. [`open`] the journal of the campaign's result folder: create it, continue it
 //!    (`resume`), or find that the folder already holds the complete result;
 //! 2. [`run`] the runs the journal does not hold, on the current rayon pool, each record
-//!    journaled as soon as its run ends, until done or until `should_stop` says so (the
-//!    runs in flight finish and are journaled);
+//!    journaled as soon as its run's lockstep group (up to four runs flown together, see
+//!    `uam_sim::campaign::lockstep_group`) ends, until done or until `should_stop` says so
+//!    (the groups in flight finish and are journaled);
 //! 3. once [`End::Complete`], write the result folder from the records (sorted by case,
 //!    then controller, as an uninterrupted run's) and
 //!    [`remove_journal`](crate::journal::remove_journal).
@@ -197,17 +198,17 @@ pub enum End {
 
 /// Records that come within this gap of the last sync are gathered and written together.
 ///
-/// **Choice:** 10 ms. A record is written (one write, one fsync) as soon as its run ends;
+/// **Choice:** 10 ms. A record is written (one write, one fsync) as soon as its group ends;
 /// runs of a few milliseconds would otherwise wake the writer once each, which on a loaded
 /// machine costs the workers their turn on the CPU (measured: +50 % wall time for 2.5 ms
 /// runs on one thread without the gap, within the noise with it; nothing measurable for
-/// runs of 50 ms). A crash loses the runs in flight and those of the last 10 ms.
+/// runs of 50 ms). A crash loses the groups in flight and the runs of the last 10 ms.
 pub const SYNC_GAP: Duration = Duration::from_millis(10);
 
 /// Runs the jobs of the cases `range` of `plan` that `done` (the journal's records) does
 /// not hold, in parallel on the current rayon pool, appending each record to `journal` from
 /// one writer thread (so that the workers never wait for the disk). `progress` is called
-/// once per finished run; `should_stop` is asked before each run starts.
+/// once per finished run; `should_stop` is asked before each lockstep group starts.
 pub fn run(
     plan: &CampaignPlan,
     range: Range<usize>,

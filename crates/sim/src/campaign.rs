@@ -36,6 +36,21 @@ use rayon::prelude::*;
 /// How many jobs of a campaign run together in lockstep ([`crate::Run::simulate_lockstep`]):
 /// the four `f64` lanes of an AVX2 register.
 pub const LOCKSTEP: usize = 4;
+
+/// How many consecutive jobs of `jobs` fly together on the current rayon pool: up to
+/// [`LOCKSTEP`] where the forward dynamics has SIMD lanes (the AVX2+FMA copy), as many as
+/// keep every thread busy (`ceil(jobs / threads)`); one on the portable copy, where a group
+/// would only run its jobs one after the other and take parallelism away.
+///
+/// **Choice:** groups never smaller than needed to fill the threads: 8 jobs on 8 threads run
+/// one per thread rather than two groups of four on two threads.
+pub fn lockstep_group(jobs: usize) -> usize {
+    if uam_model::hot_path() != uam_model::HotPath::Fma {
+        return 1;
+    }
+    jobs.div_ceil(rayon::current_num_threads().max(1))
+        .clamp(1, LOCKSTEP)
+}
 use std::ops::Range;
 use uam_control::Controller;
 
@@ -267,9 +282,9 @@ impl Campaign {
 
     /// The given jobs (`(case, controller index)` with the index below the number of
     /// controllers, see [`Campaign::jobs`]) in parallel on
-    /// the current rayon pool, with a way to stop early. The jobs run in groups of
-    /// [`LOCKSTEP`] consecutive jobs, advanced together ([`Run::simulate_lockstep`](crate::Run::simulate_lockstep));
-    /// `should_stop()` is asked before each group starts, and once it says `true` no further
+    /// the current rayon pool, with a way to stop early. The jobs run in groups of up to
+    /// [`LOCKSTEP`] consecutive jobs, advanced together ([`Run::simulate_lockstep`](crate::Run::simulate_lockstep))
+    /// (see [`lockstep_group`] for the size); `should_stop()` is asked before each group starts, and once it says `true` no further
     /// group starts; the groups already running finish. `on_record` is called with each
     /// finished run's record, on the worker thread that ran it, as soon as its group is done
     /// (to journal it, or to count progress). Returns the
@@ -297,7 +312,8 @@ impl Campaign {
     ///         .controller_config(ControllerConfig::new("PD", LawKind::Pd), params);
     ///     Ok(Case::new(sc, vec![]))
     /// };
-    /// // Stop after the first record: with one thread, exactly one group of four jobs runs.
+    /// // Stop after the first record: with one thread, exactly one group runs (of four jobs
+    /// // on the AVX2+FMA path, of one on the portable path).
     /// let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     /// let first = pool.install(|| {
     ///     campaign.run_jobs_with(
@@ -307,7 +323,7 @@ impl Campaign {
     ///         &|| stop.load(Ordering::SeqCst),
     ///     )
     /// });
-    /// assert_eq!(first.len(), 4);
+    /// assert_eq!(first.len(), pool.install(|| uam_sim::campaign::lockstep_group(6)));
     /// // The rest later: the same records as a whole run.
     /// let rest: Vec<_> = campaign.jobs(0..6).into_iter().filter(|&(i, _)| first.iter().all(|r| r.run != i)).collect();
     /// let mut all = first;
@@ -327,7 +343,7 @@ impl Campaign {
         B: Fn(usize, &mut ChaCha8Rng) -> Result<Case, InvalidCase> + Sync,
     {
         let ran: Vec<Vec<RunRecord>> = jobs
-            .par_chunks(LOCKSTEP)
+            .par_chunks(lockstep_group(jobs.len()))
             .map(|group| {
                 if should_stop() {
                     return Vec::new();

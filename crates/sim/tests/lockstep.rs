@@ -229,3 +229,25 @@ fn a_campaign_in_lockstep_gives_the_records_of_runs_one_by_one() {
         );
     }
 }
+
+/// The tests above compare the SIMD lanes with the scalar runs only where the lanes run:
+/// on a CPU with AVX2 and FMA (unless `UAM_NO_SIMD` asks for the portable copy) the
+/// dispatched path must be taken, else they would compare `simulate` with itself.
+#[test]
+fn the_lanes_are_taken_where_the_cpu_has_them() {
+    let forced = std::env::var(uam_model::NO_SIMD_VAR).is_ok_and(|v| !v.is_empty() && v != "0");
+    #[cfg(target_arch = "x86_64")]
+    let capable = is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma");
+    #[cfg(not(target_arch = "x86_64"))]
+    let capable = false;
+    let expected = if capable && !forced {
+        uam_model::HotPath::Fma
+    } else {
+        uam_model::HotPath::Portable
+    };
+    assert_eq!(uam_model::hot_path(), expected);
+    assert_eq!(
+        uam_sim::campaign::lockstep_group(1000) > 1,
+        expected == uam_model::HotPath::Fma
+    );
+}
