@@ -182,7 +182,7 @@ pub fn run(a: &CampaignArgs) -> CliResult {
         Err(OpenError::Unwritable { path, reason }) => {
             return Err(Unwritable { path, reason }.into())
         }
-        Err(e @ OpenError::Foreign { .. }) => bail!("{e}"),
+        Err(e @ (OpenError::Foreign { .. } | OpenError::Busy { .. })) => bail!("{e}"),
     };
     let total = range.len() * campaign.controllers.len();
     let n_done = done.len();

@@ -26,7 +26,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Output, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
-use support::{assert_same_files, describe as text, stderr, tree, uam_in as uam};
+use support::{assert_same_files, describe as text, output, stderr, tree, uam_in as uam};
 
 const PARAMS: &str = include_str!("../../../params/default.toml");
 
@@ -917,4 +917,50 @@ fn sigint_stops_run_and_replay_with_130_and_nothing_written() {
         };
         assert_eq!(files, 0, "uam {args:?}: nothing written");
     }
+}
+
+#[test]
+fn a_second_uam_on_the_same_folder_is_refused_and_so_is_a_journal_of_the_other_arithmetic() {
+    let reference = reference();
+    let d = setup();
+    let p = d.path();
+    let journal = p.join("out/small/journal.jsonl");
+    let err = p.join("err.txt");
+    // While one run journals, another `--resume` on the same folder (a requeued job, a
+    // second terminal) is refused: the two would journal the same runs twice.
+    let mut child = spawn(p, &campaign_args("out", &[]), &err);
+    assert!(wait_for_records(&mut child, &journal, 2));
+    let o = uam(p, &campaign_args("out", &["--resume"]));
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(e.contains("another uam is running a campaign in"), "{e}");
+    signal(&child, "TERM");
+    assert_eq!(exit_of(&mut child).code(), Some(143));
+    let n = assert_whole_journal(&journal);
+
+    // A journal written on one copy of the forward dynamics is not continued on the other
+    // (where the CPU has both: AVX2 and FMA, and the portable copy by UAM_NO_SIMD).
+    #[cfg(target_arch = "x86_64")]
+    if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
+        let o = output(
+            support::uam()
+                .current_dir(p)
+                .env("UAM_NO_SIMD", "1")
+                .args(campaign_args("out", &["--resume"])),
+        );
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+        assert!(
+            stderr(&o).contains("copy of the forward dynamics"),
+            "{}",
+            text(&o)
+        );
+        assert_eq!(
+            assert_whole_journal(&journal),
+            n,
+            "the journal is left as it was"
+        );
+    }
+    // The same process's arithmetic continues it to the uninterrupted run's files.
+    ok(p, &campaign_args("out", &["--resume"]));
+    assert_same_tree(&p.join("out/small"), reference);
 }

@@ -401,7 +401,9 @@ enum Ran {
 /// another campaign (or damaged), `OSError` for one that cannot be written.
 fn open_error(e: OpenError) -> PyErr {
     match e {
-        OpenError::Unwritable { .. } => pyo3::exceptions::PyOSError::new_err(e.to_string()),
+        OpenError::Unwritable { .. } | OpenError::Busy { .. } => {
+            pyo3::exceptions::PyOSError::new_err(e.to_string())
+        }
         OpenError::OtherCampaign { .. } | OpenError::Foreign { .. } => {
             value_error(format!("{e}; delete it to start this campaign"))
         }

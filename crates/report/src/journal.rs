@@ -55,6 +55,19 @@ pub struct JournalHeader {
     pub controllers: Vec<String>,
     /// Names of the varied values.
     pub values: Vec<String>,
+    /// The copy of the forward dynamics that computed the runs (`fma` or `portable`, see
+    /// `uam_model::hot_path`): the two differ by rounding, which a sliding-mode run
+    /// amplifies, so a journal is continued only on the same one.
+    #[serde(default)]
+    pub arithmetic: String,
+}
+
+/// The name of the hot path this process runs, as journals record it.
+pub fn arithmetic() -> &'static str {
+    match uam_model::hot_path() {
+        uam_model::HotPath::Fma => "fma",
+        uam_model::HotPath::Portable => "portable",
+    }
 }
 
 impl JournalHeader {
@@ -75,6 +88,7 @@ impl JournalHeader {
             cases,
             controllers: controllers.to_vec(),
             values: values.to_vec(),
+            arithmetic: arithmetic().into(),
         }
     }
 
@@ -98,6 +112,14 @@ impl JournalHeader {
                 wanted.cases[0],
                 wanted.cases[1],
                 wanted.runs
+            ));
+        }
+        if self.arithmetic != wanted.arithmetic {
+            return Some(format!(
+                "its runs were computed on the {:?} copy of the forward dynamics, this run takes \
+                 the {:?} copy (UAM_NO_SIMD, or a CPU with or without AVX2 and FMA): their results \
+                 differ by rounding, so the two cannot make one result",
+                self.arithmetic, wanted.arithmetic
             ));
         }
         if self.controllers != wanted.controllers || self.values != wanted.values {
@@ -302,6 +324,9 @@ pub struct Journal {
     path: PathBuf,
     file: File,
     len: u64,
+    /// The lock on the result folder held while the journal is written (see
+    /// `resume::open`), released when the journal is dropped.
+    _lock: Option<File>,
 }
 
 impl Journal {
@@ -336,7 +361,14 @@ impl Journal {
             path: path.to_path_buf(),
             file,
             len,
+            _lock: None,
         })
+    }
+
+    /// The journal, holding `lock` (an exclusive lock on its folder) for as long as it lives.
+    pub(crate) fn holding(mut self, lock: Option<File>) -> Journal {
+        self._lock = lock;
+        self
     }
 
     /// Where the journal is.

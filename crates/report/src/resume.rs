@@ -111,6 +111,13 @@ pub enum OpenError {
     /// The journal is damaged before its last line (not merely torn by a crash).
     #[error("{0}")]
     Damaged(ReportError),
+    /// Another process is running a campaign in this folder (its lock is held): two runs
+    /// would journal the same runs twice.
+    #[error("another uam is running a campaign in {} (the folder is locked): wait for it to end or stop it, then --resume", path.display())]
+    Busy {
+        /// The result folder.
+        path: PathBuf,
+    },
     /// The journal cannot be created or opened for appending.
     #[error("cannot write to {}: {reason}", path.display())]
     Unwritable {
@@ -128,6 +135,7 @@ pub enum OpenError {
 /// cases) gives [`Start::Complete`], else a fresh journal.
 pub fn open(dir: &Path, header: &JournalHeader, resume: bool) -> Result<Start, OpenError> {
     let path = dir.join(JOURNAL_FILE);
+    let lock = lock_folder(dir)?;
     let unwritable = |e: ReportError| OpenError::Unwritable {
         path: path.clone(),
         reason: match e {
@@ -150,7 +158,9 @@ pub fn open(dir: &Path, header: &JournalHeader, resume: bool) -> Result<Start, O
                 finished: contents.records.len(),
             });
         }
-        let journal = Journal::resume(&path, &contents).map_err(unwritable)?;
+        let journal = Journal::resume(&path, &contents)
+            .map_err(unwritable)?
+            .holding(lock);
         return Ok(Start::Resumed {
             journal,
             done: contents.records,
@@ -170,8 +180,26 @@ pub fn open(dir: &Path, header: &JournalHeader, resume: bool) -> Result<Start, O
         }
     }
     Journal::create(&path, header)
-        .map(Start::Fresh)
+        .map(|j| Start::Fresh(j.holding(lock)))
         .map_err(unwritable)
+}
+
+/// An exclusive, advisory lock on the result folder `dir` (`flock` on Unix), held by the
+/// journal of the process that runs the campaign there. **Choice:** the folder itself is
+/// locked, not a lock file, so that the result folder holds nothing but the results; where
+/// a folder cannot be opened or locked (a file system without locks), the run goes on
+/// unlocked.
+fn lock_folder(dir: &Path) -> Result<Option<std::fs::File>, OpenError> {
+    let Ok(f) = std::fs::File::open(dir) else {
+        return Ok(None);
+    };
+    match f.try_lock() {
+        Ok(()) => Ok(Some(f)),
+        Err(std::fs::TryLockError::WouldBlock) => Err(OpenError::Busy {
+            path: dir.to_path_buf(),
+        }),
+        Err(std::fs::TryLockError::Error(_)) => Ok(None),
+    }
 }
 
 /// How [`run`] ended.
