@@ -144,6 +144,8 @@ pub fn run(a: &ConvergenceArgs) -> CliResult {
     if !problems.is_empty() {
         return Err(bad_input(problems));
     }
+    // The output folder can be written, before any simulation.
+    crate::outputs::check_writable(&a.out)?;
     let tol = Tolerance::default();
     let mut studies = Vec::new();
     for s in &sources {
@@ -178,7 +180,12 @@ pub fn run(a: &ConvergenceArgs) -> CliResult {
     }
     let pick_text = pick_sentence(&studies, tol);
     println!("\n{pick_text}");
-    write_outputs(&a.out, &studies, tol, &pick_text)?;
+    write_outputs(&a.out, &studies, tol, &pick_text).map_err(|e| {
+        crate::outputs::WriteFailed(format!(
+            "writing the results failed: {}\nthe files written before are whole, none is truncated",
+            crate::message(&e)
+        ))
+    })?;
     println!(
         "Every metric in {}, the tables in {}.",
         a.out.join("convergence.csv").display(),

@@ -13,7 +13,7 @@
 //!   validation/<name>/ the validation cases: the same tables and figures as a campaign
 //! ```
 
-use crate::outputs::{check_writable, shell_word};
+use crate::outputs::{check_writable, shell_word, WriteFailed};
 use crate::{signals, CliResult, Outcome};
 use anyhow::{anyhow, bail, Context};
 use clap::Args;
@@ -355,8 +355,25 @@ fn write_history(
     Ok(())
 }
 
-/// Runs `uam tune`.
+/// Runs `uam tune`. An error once results are being written (the checkpoint, `best.toml`,
+/// the pages) is a [`WriteFailed`] (exit 1: a full disk), one before is bad input (exit 2).
 pub fn run(a: &TuneArgs) -> CliResult {
+    let mut writing = false;
+    tune(a, &mut writing).map_err(|e| {
+        if writing {
+            WriteFailed(format!(
+                "writing the results failed: {}\nthe files written before are whole, none is \
+                 truncated; the checkpoint of the last generation is kept",
+                crate::message(&e)
+            ))
+            .into()
+        } else {
+            e
+        }
+    })
+}
+
+fn tune(a: &TuneArgs, writing: &mut bool) -> CliResult {
     let tuning = Tuning::load(&a.file).map_err(|es| {
         anyhow!(
             "bad input\n{}",
@@ -368,6 +385,16 @@ pub fn run(a: &TuneArgs) -> CliResult {
     let resume = if a.resume {
         Some(read_checkpoint(&ck_path, &tuning)?)
     } else {
+        // An interrupted tuning's checkpoint (no best.toml yet) is not overwritten silently.
+        if ck_path.is_file() && !dir.join("best.toml").exists() {
+            bail!(
+                "bad input\n  {} holds the checkpoint of an interrupted tuning: continue it with \
+                 `uam tune {} --out {} --resume`, or delete it to start again",
+                ck_path.display(),
+                shell_word(&a.file.display().to_string()),
+                shell_word(&a.out.display().to_string()),
+            );
+        }
         None
     };
     // The result folder can be written, before any simulation.
@@ -470,6 +497,7 @@ pub fn run(a: &TuneArgs) -> CliResult {
     let tuning_time = start.elapsed().as_secs_f64();
     let done = done.load(Ordering::Relaxed);
     if let Some(e) = write_error {
+        *writing = true;
         return Err(e.context(format!("writing {}", ck_path.display())));
     }
     let outcome = outcome.map_err(|e| anyhow!("the tuning could not go on: {e}"))?;
@@ -507,7 +535,8 @@ pub fn run(a: &TuneArgs) -> CliResult {
     let start_score = tuning.score(&configs[0], &reference, &reference, &scoring);
     let best_score = tuning.score(&configs[1], &measured[1], &reference, &scoring);
 
-    // best.toml.
+    // best.toml, and every file after it.
+    *writing = true;
     let tuned = tuning.tuned_config(&main.best);
     #[derive(serde::Serialize)]
     struct Block {

@@ -7,8 +7,8 @@
 //! - a torn last journal record is cut off, said so, and its run done again;
 //! - `--resume` with the journal of another campaign, after a parameter file changed, or
 //!   of another shard is refused with exit 2, and a journal is never overwritten silently;
-//! - an output location that cannot be written ends `run`, `campaign`, `tune`, `replay` and
-//!   `campaign merge` with exit 2 and one line naming it, before any run: the CPU time the
+//! - an output location that cannot be written ends `run`, `campaign`, `tune`, `convergence`,
+//!   `replay` and `campaign merge` with exit 2 and one line naming it, before any run: the CPU time the
 //!   process used is measured;
 //! - a disk that fills up (a file-size limit; a small tmpfs where the machine allows it)
 //!   ends with exit 1, no truncated file, the complete files intact, and the campaign
@@ -655,6 +655,15 @@ fn an_output_that_cannot_be_written_exits_2_before_any_run() {
                 vec![
                     "tune".into(),
                     "long-tune.toml".into(),
+                    "--out".into(),
+                    out.clone(),
+                ],
+            ),
+            (
+                p,
+                vec![
+                    "convergence".into(),
+                    "long.toml".into(),
                     "--out".into(),
                     out.clone(),
                 ],

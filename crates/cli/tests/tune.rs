@@ -475,6 +475,17 @@ fn sigterm_stops_a_tuning_at_a_checkpoint_with_143_and_it_resumes_to_the_same_fi
         "{e}"
     );
     assert!(!p.join("out/hover-pd/best.toml").exists(), "no result yet");
+    // Without --resume the interrupted tuning's checkpoint is not overwritten: exit 2.
+    let before = read(&ck);
+    let o = uam(&["tune", "tune.toml", "--out", "out", "--quiet"], p);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("holds the checkpoint of an interrupted tuning")
+            && text(&o).contains("--resume"),
+        "{}",
+        text(&o)
+    );
+    assert_eq!(read(&ck), before);
     let hist: serde_json::Value = serde_json::from_str(&read(&ck)).unwrap();
     let done = hist["history"].as_array().unwrap().len();
     assert!(done < 60, "stopped midway: {done} generations");
