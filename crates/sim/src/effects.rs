@@ -192,11 +192,18 @@ impl EffectsConfig {
                     frequency,
                     phase,
                 } => {
-                    if !fin(amplitude) || !phase.is_finite() {
+                    if !fin(amplitude) {
                         e.push(
                             format!("wind[{i}].amplitude"),
                             format!("{amplitude:?}"),
                             "must be finite numbers (N)",
+                        );
+                    }
+                    if !phase.is_finite() {
+                        e.push(
+                            format!("wind[{i}].phase"),
+                            format!("{phase}"),
+                            "must be a finite number (rad)",
                         );
                     }
                     if !(frequency.is_finite() && *frequency >= 0.0) {
@@ -443,5 +450,34 @@ pub fn corrupt(noise: &NoiseConfig, xi: &mut Vector8, xi_dot: &mut Vector8, rng:
         let v: f64 = rng.sample(StandardNormal);
         xi[i] += noise.xi_bias[i] + noise.xi_std[i] * w;
         xi_dot[i] += noise.xi_dot_std[i] * v;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_sinusoid_s_bad_phase_and_bad_amplitude_are_named_each() {
+        let wind = |amplitude: [f64; 3], phase: f64| EffectsConfig {
+            wind: vec![WindConfig::Sinusoid {
+                amplitude,
+                frequency: 0.5,
+                phase,
+            }],
+            ..Default::default()
+        };
+        let fields = |c: EffectsConfig| -> Vec<String> {
+            c.validate(0.01, 10.0)
+                .into_iter()
+                .map(|e| e.field)
+                .collect()
+        };
+        assert_eq!(fields(wind([0.1, 0.0, 0.0], f64::NAN)), ["wind[0].phase"]);
+        assert_eq!(
+            fields(wind([f64::INFINITY, 0.0, 0.0], 0.0)),
+            ["wind[0].amplitude"]
+        );
+        assert!(fields(wind([0.1, 0.0, 0.0], 1.0)).is_empty());
     }
 }
