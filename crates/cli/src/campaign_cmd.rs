@@ -137,9 +137,11 @@ pub fn run(a: &CampaignArgs) -> CliResult {
         .num_threads(a.threads.unwrap_or(0))
         .build()
         .context("starting worker threads")?;
-    // The output is checked, and the journal opened, before any run starts.
+    // The output is checked, and the journal opened, before any run starts; the signals are
+    // handled from before the journal exists, so that it is never left with its header alone.
     let dir = a.out.join(&campaign.file.name);
     check_writable(&dir)?;
+    signals::install();
     let header = JournalHeader::of(&campaign, range.clone());
     let journal_path = dir.join(JOURNAL_FILE);
     let resume_cmd = resume_command(a, file);
@@ -193,7 +195,6 @@ pub fn run(a: &CampaignArgs) -> CliResult {
             total - n_done
         );
     }
-    signals::install();
 
     let bar = if a.quiet {
         ProgressBar::hidden()

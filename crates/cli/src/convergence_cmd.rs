@@ -306,11 +306,24 @@ fn pick_sentence(studies: &[Study], tol: Tolerance) -> String {
             )
         })
         .collect();
+    // The rule of three: no failure in n runs bounds the failure rate by about 3/n (95 %),
+    // a bound worth saying only from 4 runs on.
+    let bound = if compared > 3 {
+        format!(
+            " A setting that fails in none of these {compared} runs may still fail in up to \
+             about 3 in {compared} of such runs (95 %): check a choice on more cases before \
+             shipping it."
+        )
+    } else {
+        format!(
+            " {compared} run{} compared: too few to bound how often the setting fails \
+             elsewhere; check a choice on more cases before shipping it.",
+            if compared == 1 { "" } else { "s" }
+        )
+    };
     format!(
-        "{head}: {}. A setting that fails in none of these {compared} runs may still fail in \
-         up to about 3 in {compared} of such runs (95 %): check a choice on more cases before \
-         shipping it. An evaluation of Dormand-Prince costs more than one of RK4 (stages, \
-         error estimate): compare their wall times or instruction counts too.",
+        "{head}: {}.{bound} An evaluation of Dormand-Prince costs more than one of RK4 \
+         (stages, error estimate): compare their wall times or instruction counts too.",
         list.join(", ")
     )
 }

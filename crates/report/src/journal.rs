@@ -105,7 +105,7 @@ impl JournalHeader {
         }
         if self.cases != wanted.cases || self.runs != wanted.runs {
             return Some(format!(
-                "it holds cases {}..{} of {}, this run is of cases {}..{} of {} (another --shard)",
+                "it holds cases {}..{} of {}, this run is of cases {}..{} of {} (another --shard, or other cases)",
                 self.cases[0],
                 self.cases[1],
                 self.runs,

@@ -245,6 +245,7 @@ pub fn run(
     progress: &(dyn Fn() + Sync),
     should_stop: &(dyn Fn() -> bool + Sync),
 ) -> End {
+    let journal_path = journal.path().to_path_buf();
     let index = |name: &str| plan.controllers.iter().position(|c| c == name);
     let finished: HashSet<(usize, Option<usize>)> =
         done.iter().map(|r| (r.run, index(&r.controller))).collect();
@@ -291,7 +292,7 @@ pub fn run(
             Err(_) => (
                 0,
                 Err(ReportError::invalid(
-                    JOURNAL_FILE,
+                    &journal_path,
                     "the journal's writer stopped unexpectedly",
                 )),
             ),
