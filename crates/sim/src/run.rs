@@ -244,6 +244,16 @@ impl TimingNames {
 /// let errors = e.into_vec();
 /// assert_eq!(errors[0].field, "period");
 /// assert!(errors[0].rule.contains("whole multiple of the integrator step"));
+///
+/// // A duration is a whole number of periods to 1e-6 of a period, and at least one.
+/// let rule = |d: f64| {
+///     let mut e = FieldErrors::new();
+///     check_timing(&mut e, &TimingNames::RUN, 0.01, IntegratorKind::Rk4 { step: 0.001 }, d);
+///     e.into_vec().first().map(|e| e.rule.clone())
+/// };
+/// assert_eq!(rule(60.0), None);
+/// assert!(rule(5000.004).unwrap().contains("whole number of control periods"));
+/// assert!(rule(1e-9).unwrap().contains("at least one control period"));
 /// ```
 pub fn check_timing(
     e: &mut FieldErrors,
@@ -278,12 +288,20 @@ pub fn check_timing(
         } => {
             e.positive(setting("rtol"), rtol, "");
             e.positive(setting("atol"), atol, "");
-            e.positive(setting("max_step"), max_step, "");
+            e.positive(setting("max_step"), max_step, "s");
         }
     }
     if d_ok && ts_ok {
         let r = d / ts;
-        if (r - r.round()).abs() > 1e-6 * r.max(1.0) {
+        // An absolute tolerance on the count of periods: the quotient of two exact decimal
+        // inputs is off by ~1e-16 relative, far below 1e-6 periods even at the largest count.
+        if r.round() < 1.0 {
+            e.push(
+                names.duration,
+                d,
+                format!("must be at least one control period ({ts} s)"),
+            );
+        } else if (r - r.round()).abs() > 1e-6 {
             e.push(
                 names.duration,
                 d,
