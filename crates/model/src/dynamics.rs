@@ -286,7 +286,7 @@ struct Sums<L: Lane> {
 
 /// `Q^-1` from `[sin phi, cos phi, sin theta, cos theta]`: Euler rates from the body rate,
 /// `[[1, s_phi t_theta, c_phi t_theta], [0, c_phi, -s_phi], [0, s_phi / c_theta, c_phi / c_theta]]`.
-#[inline]
+#[inline(always)]
 fn euler_rate_matrix_inverse<L: Lane>(t: [L; 4]) -> Matrix3<L> {
     let [sf, cf, st, ct] = t;
     let (tt, sec) = (st / ct, L::one() / ct);

@@ -13,7 +13,9 @@
 //! **Choice:** [`F64x4`] is a plain `[f64; 4]` with element-wise operations, not
 //! `std::arch` intrinsics (which would need `unsafe` everywhere) nor `std::simd` (not stable).
 //! Inside the copy compiled for AVX2 and FMA (`crate::dispatch`) LLVM turns the element-wise
-//! loops into one `ymm` instruction each; in the portable copy they become SSE2 pairs.
+//! loops into one `ymm` instruction each. The portable copy does not use [`F64x4`]: its
+//! `ModelX4` evaluates the four states in turn with the scalar code (SSE2 pairs took as many
+//! instructions and ran slower).
 
 use crate::arith::Arith;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
