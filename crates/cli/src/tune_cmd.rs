@@ -55,19 +55,6 @@ pub struct TuneArgs {
     stop_after: Option<u64>,
 }
 
-/// The line and column of the first occurrence of `needle` in `text` (1-based).
-fn position_of(text: &str, needle: &str) -> (usize, usize) {
-    text.find(needle).map_or((0, 0), |off| {
-        let before = &text[..off];
-        let line = before.matches('\n').count() + 1;
-        let col = before[before.rfind('\n').map_or(0, |i| i + 1)..]
-            .chars()
-            .count()
-            + 1;
-        (line, col)
-    })
-}
-
 fn read_checkpoint(path: &Path, tuning: &Tuning) -> anyhow::Result<Checkpoint> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         anyhow!(
@@ -84,7 +71,9 @@ fn read_checkpoint(path: &Path, tuning: &Tuning) -> anyhow::Result<Checkpoint> {
         )
     })?;
     if let Err(why) = tuning.check_checkpoint(&ck) {
-        let (line, col) = position_of(&text, "\"fingerprint\"");
+        // Where the fingerprint is (the file's first line when it has none).
+        let at = text.find("\"fingerprint\"").unwrap_or(0);
+        let (line, col) = uam_config::SourceMap::new(&text).line_col(at);
         bail!(
             "bad input\n  {}:{line}:{col}: field `fingerprint`: value {:?} {why}\n  (tune file {})",
             path.display(),
