@@ -879,30 +879,35 @@ fn advance_group(
 ) {
     let n = sims.len();
     let mut plans = [(commands[0], 0.0); 4];
-    let mut together = [false; 4];
-    let mut shared: Option<(f64, f64, f64)> = None;
-    let mut count = 0;
-    for j in 0..n {
+    // Each eligible run's (segment start, end, RK4 step): runs that share it fly together.
+    let mut keys: [Option<(f64, f64, f64)>; 4] = [None; 4];
+    for j in 0..n.min(4) {
         let sim = &mut *sims[j];
         plans[j] = sim.plan_period(commands[j]);
         let (command, switch) = plans[j];
         let (t, t1) = (sim.time(), (sim.k + 1) as f64 * sim.period);
         let one_segment = sim.cuts.len() == 1 && sim.cuts[0] > t;
-        let eligible = j < 4
-            && one_segment
+        let eligible = one_segment
             && matches!(
                 sim.segment_input(command, switch, t),
                 PlantInput::Actuators(_) | PlantInput::Lagged { .. }
             );
         if let (true, Some(step)) = (eligible, rk4_step_size(sim.integ.kind())) {
-            let key = (t, t1, step);
-            if shared.is_none() || shared == Some(key) {
-                shared = Some(key);
-                together[j] = true;
-                count += 1;
-            }
+            keys[j] = Some((t, t1, step));
         }
     }
+    // The key most runs share (the first of them on a tie), not merely the first run's.
+    let shares = |k: &(f64, f64, f64)| keys.iter().filter(|x| x.as_ref() == Some(k)).count();
+    let shared = keys
+        .iter()
+        .flatten()
+        .fold(None::<(f64, f64, f64)>, |best, k| match best {
+            Some(b) if shares(&b) >= shares(k) => Some(b),
+            _ => Some(*k),
+        });
+    let together: [bool; 4] = std::array::from_fn(|j| shared.is_some() && keys[j] == shared);
+    let count = together.iter().filter(|x| **x).count();
+    let mut together = together;
     if count < 2 {
         together = [false; 4];
     }

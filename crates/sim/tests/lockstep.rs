@@ -3,7 +3,8 @@
 //! runs that differ in payload time and mass, model mismatch, gusts, sinusoidal wind,
 //! impulses, noise, rotor lag, jitter and delay, the generalized mode, Dormand-Prince,
 //! runs that diverge (position bound, singular mass matrix) at different instants, and
-//! groups of fewer than four. The campaign's records do not depend on the thread count.
+//! groups of fewer than four, and groups whose runs differ in period, step or duration. The
+//! campaign's records do not depend on the thread count.
 
 use rand::Rng;
 use uam_control::{build_controller, Controller, ControllerConfig, LawKind};
@@ -250,4 +251,92 @@ fn the_lanes_are_taken_where_the_cpu_has_them() {
         uam_sim::campaign::lockstep_group(1000) > 1,
         expected == uam_model::HotPath::Fma
     );
+}
+
+/// Runs of different timing in one group: the first run's period, RK4 step or duration is
+/// its own, the three others share theirs (they fly together, the first alone), and a
+/// controller that starts commanding NaN in the middle of the flight ends its lane while
+/// the others go on.
+#[test]
+fn mixed_timing_in_one_group_equals_simulate_bit_for_bit() {
+    struct NanAfter(Box<dyn Controller>, f64);
+    impl Controller for NanAfter {
+        fn name(&self) -> &str {
+            self.0.name()
+        }
+        fn update(
+            &mut self,
+            t: f64,
+            xi: &uam_model::Vector8,
+            xi_dot: &uam_model::Vector8,
+            reference: &uam_control::ReferenceSample,
+        ) -> uam_control::ControlOutput {
+            let mut out = self.0.update(t, xi, xi_dot, reference);
+            if t >= self.1 {
+                // NaN thrusts, in the actuators mode the lanes fly.
+                let mut nan = out.actuators;
+                nan.fill(f64::NAN);
+                out.command = uam_control::Command::Actuators(nan);
+            }
+            out
+        }
+        fn reset(&mut self) {
+            self.0.reset();
+        }
+    }
+    let params = Params::default();
+    let base = |period: f64, step: f64, duration: f64| {
+        Run::new(Model::new(&params))
+            .reference(Paper)
+            .duration(duration)
+            .period(period)
+            .integrator(IntegratorKind::Rk4 { step })
+            .payload(0.777, 0.02)
+    };
+    let groups: Vec<Vec<Run>> = vec![
+        // The first run's period differs.
+        vec![
+            base(0.02, 0.001, 2.0),
+            base(0.01, 0.001, 2.0),
+            base(0.01, 0.001, 1.5),
+            base(0.01, 0.001, 2.0),
+        ],
+        // The first run's step differs; one run of a single step per period.
+        vec![
+            base(0.01, 0.0005, 2.0),
+            base(0.01, 0.001, 2.0),
+            base(0.01, 0.01, 2.0),
+            base(0.01, 0.001, 2.0),
+        ],
+    ];
+    for (g, runs) in groups.iter().enumerate() {
+        let make = |k: usize| -> Box<dyn Controller> {
+            let inner = controller(law(k), &params);
+            // Lane 2 commands NaN from 1.234 s on.
+            Box::new(NanAfter(inner, if k == 2 { 1.234 } else { f64::INFINITY }))
+        };
+        let alone: Vec<RunResult> = runs
+            .iter()
+            .enumerate()
+            .map(|(k, r)| r.simulate(make(k).as_mut()).expect("valid run"))
+            .collect();
+        assert!(!alone[2].status.is_completed(), "the NaN lane ends early");
+        let mut controllers: Vec<Box<dyn Controller>> = (0..runs.len()).map(make).collect();
+        let mut jobs: Vec<(&Run, &mut dyn Controller)> = runs
+            .iter()
+            .zip(controllers.iter_mut())
+            .map(|(r, c)| (r, c.as_mut() as &mut dyn Controller))
+            .collect();
+        for (k, (a, b)) in Run::simulate_lockstep(&mut jobs)
+            .iter()
+            .zip(&alone)
+            .enumerate()
+        {
+            assert_same(
+                a.as_ref().expect("valid run"),
+                b,
+                &format!("group {g}, run {k}"),
+            );
+        }
+    }
 }
