@@ -37,7 +37,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn every_rule_is_worded_at_its_path() {
+    fn the_rules_are_worded_at_their_paths() {
         let mut p = Params::default();
         assert!(validate_params(&p).is_empty());
         p.base.mass = -1.0;
@@ -53,6 +53,28 @@ mod tests {
                 "arm.link2.inertia = [[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]: \
                  must be symmetric",
                 "rotors.thrust_max = -1: must be a finite number > thrust_min = 0 (N)",
+            ]
+        );
+        // The other rules.
+        let mut p = Params::default();
+        p.gravity = -9.81;
+        p.arm.joint_offset[1] = f64::NAN;
+        p.base.inertia[2][2] = f64::INFINITY;
+        p.arm.link1.inertia = [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        p.arm.link2.inertia = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 3.0]];
+        let text: Vec<String> = validate_params(&p).iter().map(|e| e.to_string()).collect();
+        assert_eq!(
+            text,
+            [
+                "gravity = -9.81: must be a finite number >= 0 (m/s^2)",
+                "base.inertia = [[0.0124, 0.0, 0.0], [0.0, 0.0124, 0.0], [0.0, 0.0, inf]]: \
+                 every entry must be a finite number",
+                "arm.joint_offset[1] = NaN: must be a finite number (m)",
+                "arm.link1.inertia = [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]: \
+                 must be positive definite",
+                "arm.link2.inertia = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 3.0]]: \
+                 principal moments must satisfy the triangle inequality (each at most the sum \
+                 of the other two)",
             ]
         );
     }
