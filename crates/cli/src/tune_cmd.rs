@@ -71,13 +71,18 @@ fn read_checkpoint(path: &Path, tuning: &Tuning) -> anyhow::Result<Checkpoint> {
         )
     })?;
     if let Err(why) = tuning.check_checkpoint(&ck) {
-        // Where the fingerprint is (the file's first line when it has none).
-        let at = text.find("\"fingerprint\"").unwrap_or(0);
+        // The field at fault: the fingerprint, or (same tuning, another shape) the
+        // optimizer's state; where it is (the file's first line when it is absent).
+        let (field, value) = if ck.fingerprint != tuning.fingerprint {
+            ("fingerprint", format!("{:?}", ck.fingerprint))
+        } else {
+            ("optimizer", format!("of stage {}", ck.stage))
+        };
+        let at = text.find(&format!("\"{field}\"")).unwrap_or(0);
         let (line, col) = uam_config::SourceMap::new(&text).line_col(at);
         bail!(
-            "bad input\n  {}:{line}:{col}: field `fingerprint`: value {:?} {why}\n  (tune file {})",
+            "bad input\n  {}:{line}:{col}: field `{field}`: value {value} {why}\n  (tune file {})",
             path.display(),
-            ck.fingerprint,
             tuning.path.display()
         );
     }
