@@ -150,11 +150,7 @@ impl PyCampaign {
                     c.file.name,
                     start.elapsed().as_secs_f64()
                 );
-                // Progress is best effort: a closed stderr does not stop the campaign.
-                if let Ok(err) = py.import("sys").and_then(|s| s.getattr("stderr")) {
-                    let _ = err.call_method1("write", (text,));
-                    let _ = err.call_method0("flush");
-                }
+                to_stderr(py, &text);
             }
         };
         let (outcome, interrupt) = py.detach(|| {
@@ -413,7 +409,14 @@ fn open_error(e: OpenError) -> PyErr {
 
 /// A line on `sys.stderr` (best effort).
 fn warn(py: Python<'_>, text: &str) {
+    to_stderr(py, &format!("{text}\n"));
+}
+
+/// `text` written to `sys.stderr` and flushed. Best effort: a closed stderr does not stop
+/// the campaign.
+fn to_stderr(py: Python<'_>, text: &str) {
     if let Ok(err) = py.import("sys").and_then(|s| s.getattr("stderr")) {
-        let _ = err.call_method1("write", (format!("{text}\n"),));
+        let _ = err.call_method1("write", (text,));
+        let _ = err.call_method0("flush");
     }
 }
