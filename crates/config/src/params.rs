@@ -56,8 +56,10 @@ mod tests {
             ]
         );
         // The other rules.
-        let mut p = Params::default();
-        p.gravity = -9.81;
+        let mut p = Params {
+            gravity: -9.81,
+            ..Params::default()
+        };
         p.arm.joint_offset[1] = f64::NAN;
         p.base.inertia[2][2] = f64::INFINITY;
         p.arm.link1.inertia = [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
