@@ -1657,7 +1657,7 @@ impl ModelX4 {
             &transpose8(external),
         );
         std::array::from_fn(|j| {
-            if ok[j] {
+            if ok[j] != 0 {
                 Ok(Vector8::from_fn(|i, _| acc[i].0[j]))
             } else {
                 Err(SingularMassMatrix)

@@ -148,11 +148,12 @@ impl F64x4 {
         F64x4([f(a[0], b[0]), f(a[1], b[1]), f(a[2], b[2]), f(a[3], b[3])])
     }
 
-    /// `f` of each lane, as a mask.
+    /// `f` of each lane, as a mask: all bits set where true, none where false.
     #[inline(always)]
-    fn test(self, f: impl Fn(f64) -> bool) -> [bool; 4] {
+    fn test(self, f: impl Fn(f64) -> bool) -> [u64; 4] {
         let a = self.0;
-        [f(a[0]), f(a[1]), f(a[2]), f(a[3])]
+        let m = |v: f64| u64::from(f(v)).wrapping_neg();
+        [m(a[0]), m(a[1]), m(a[2]), m(a[3])]
     }
 }
 
@@ -211,7 +212,7 @@ impl num_traits::One for F64x4 {
 }
 
 impl Lane for F64x4 {
-    type Mask = [bool; 4];
+    type Mask = [u64; 4];
     #[inline(always)]
     fn splat(v: f64) -> F64x4 {
         F64x4([v; 4])
@@ -231,37 +232,40 @@ impl Lane for F64x4 {
         ])
     }
     #[inline(always)]
-    fn gt_zero(self) -> [bool; 4] {
+    fn gt_zero(self) -> [u64; 4] {
         self.test(|a| a > 0.0)
     }
     #[inline(always)]
-    fn ne_zero(self) -> [bool; 4] {
+    fn ne_zero(self) -> [u64; 4] {
         self.test(|a| a != 0.0)
     }
     #[inline(always)]
-    fn abs_le(self, limit: f64) -> [bool; 4] {
+    fn abs_le(self, limit: f64) -> [u64; 4] {
         self.test(|a| a.abs() <= limit)
     }
     #[inline(always)]
-    fn and(a: [bool; 4], b: [bool; 4]) -> [bool; 4] {
+    fn and(a: [u64; 4], b: [u64; 4]) -> [u64; 4] {
         [a[0] & b[0], a[1] & b[1], a[2] & b[2], a[3] & b[3]]
     }
     #[inline(always)]
-    fn or(a: [bool; 4], b: [bool; 4]) -> [bool; 4] {
+    fn or(a: [u64; 4], b: [u64; 4]) -> [u64; 4] {
         [a[0] | b[0], a[1] | b[1], a[2] | b[2], a[3] | b[3]]
     }
     #[inline(always)]
-    fn all(m: [bool; 4]) -> bool {
-        m[0] & m[1] & m[2] & m[3]
+    fn all(m: [u64; 4]) -> bool {
+        m[0] & m[1] & m[2] & m[3] != 0
     }
     #[inline(always)]
-    fn any(m: [bool; 4]) -> bool {
-        m[0] | m[1] | m[2] | m[3]
+    fn any(m: [u64; 4]) -> bool {
+        m[0] | m[1] | m[2] | m[3] != 0
     }
     #[inline(always)]
-    fn select(m: [bool; 4], a: F64x4, b: F64x4) -> F64x4 {
+    fn select(m: [u64; 4], a: F64x4, b: F64x4) -> F64x4 {
+        // A bitwise blend: the lanes' bits unchanged.
         let (a, b) = (a.0, b.0);
-        F64x4(std::array::from_fn(|i| if m[i] { a[i] } else { b[i] }))
+        F64x4(std::array::from_fn(|i| {
+            f64::from_bits((a[i].to_bits() & m[i]) | (b[i].to_bits() & !m[i]))
+        }))
     }
     #[inline(always)]
     fn table(rounded: F64x4) -> (F64x4, F64x4) {
@@ -275,10 +279,10 @@ impl Lane for F64x4 {
     }
     #[cold]
     #[inline(never)]
-    fn sin_cos_outside<K: Arith>(x: F64x4, inside: [bool; 4]) -> (F64x4, F64x4) {
+    fn sin_cos_outside<K: Arith>(x: F64x4, inside: [u64; 4]) -> (F64x4, F64x4) {
         // Each lane as the scalar evaluation does it: the same operations, the same bits.
         let sc: [(f64, f64); 4] = std::array::from_fn(|i| {
-            if inside[i] {
+            if inside[i] != 0 {
                 crate::trig::sin_cos_with::<K, f64>(x.0[i])
             } else {
                 crate::trig::sin_cos_libm(x.0[i])
