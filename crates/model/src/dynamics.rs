@@ -304,6 +304,16 @@ fn euler_rate_matrix_inverse<L: Lane>(t: [L; 4]) -> Matrix3<L> {
     )
 }
 
+/// `m^T v`, summed as nalgebra's product `m.transpose() * v` sums (column by column:
+/// `(m_0i v_0 + m_1i v_1) + m_2i v_2`, every product taken, zeros included), so that the
+/// results are those of that product bit for bit; written out because nalgebra's product over
+/// lanes is not inlined into the AVX2 copy (it ran there as an out-of-line call in SSE2).
+#[inline(always)]
+fn transpose_mul<L: Lane>(m: &Matrix3<L>, v: &Vector3<L>) -> Vector3<L> {
+    let col = |i: usize| m[(0, i)] * v.x + m[(1, i)] * v.y + m[(2, i)] * v.z;
+    Vector3::new(col(0), col(1), col(2))
+}
+
 /// The vehicle's attitude at one state: sines and cosines of the Euler angles, `R_WB`, the
 /// body rate `w_B = Q [phi_dot, theta_dot, psi_dot]` (rad/s) and the velocity-product part of
 /// its derivative, `alpha = Q_dot [phi_dot, theta_dot, psi_dot]` (rad/s^2).
@@ -941,12 +951,12 @@ impl<L: Lane> HotModel<L> {
         };
         let with_f = nonzero(&ext_f);
         if L::any(with_f) {
-            f_b = select(with_f, f_b + sm.r_wb.transpose() * ext_f, f_b);
+            f_b = select(with_f, f_b + transpose_mul(&sm.r_wb, &ext_f), f_b);
         }
         let with_t = nonzero(&ext_t);
         if L::any(with_t) {
-            let q_inv_t = euler_rate_matrix_inverse(sm.trig).transpose();
-            tau_b = select(with_t, tau_b + q_inv_t * ext_t, tau_b);
+            let q_inv = euler_rate_matrix_inverse(sm.trig);
+            tau_b = select(with_t, tau_b + transpose_mul(&q_inv, &ext_t), tau_b);
         }
         self.solve_body::<K>(
             &sm,
