@@ -381,7 +381,7 @@ mod tests {
     /// dispatched batch against the dispatched scalar): at random states, with four models
     /// that differ (parameters, payload), external forces that are zero in some lanes and
     /// not in others, angles outside the sine table's range, a state that is not finite,
-    /// and singular models in some lanes, which must not change the others. The portable
+    /// and singular models in some lanes, which must not change the others, or in all four. The portable
     /// batch (the scalar evaluations in turn) is checked too.
     #[test]
     fn batched_lanes_equal_the_scalar_evaluation_bit_for_bit() {
@@ -397,6 +397,13 @@ mod tests {
                     rng.random_range(0..4)
                 }
             });
+            // Now and then every lane singular: in the attitude block (where the lanes go on
+            // to the joints' block), or in the joints' block.
+            let pick = match round % 100 {
+                17 => [5; 4],
+                67 => [4; 4],
+                _ => pick,
+            };
             let lanes: [&Model; 4] = pick.map(|k| &models[k]);
             let x4 = ModelX4::new(lanes);
             let mut cases: [_; 4] = std::array::from_fn(|_| random_case(&mut rng));

@@ -994,7 +994,11 @@ impl<L: Lane> HotModel<L> {
         let sc = schur_complement::<K, L>(sm, inv_m, &rhs);
         let (adj, det, ok_w) = attitude_adjugate::<K, L>(&sc.w);
         let ok = L::and(ok, ok_w);
-        if !L::any(ok) {
+        // Four lanes do not stop here when none is left (they do after the joints' block):
+        // with this exit LLVM evaluated the joints' block lane by lane in scalar registers,
+        // and four evaluations took 1.3x more instructions. A failed lane's values are
+        // thrown away.
+        if L::SCALAR && !L::any(ok) {
             return failed(ok);
         }
         let (eta_ddot, ok_s) = joint_complement::<K, L>(&sc, &adj, det);

@@ -37,6 +37,8 @@ pub(crate) trait Lane:
 {
     /// One truth value per lane.
     type Mask: Copy;
+    /// Whether this is one `f64`.
+    const SCALAR: bool;
     /// Every lane `v`.
     fn splat(v: f64) -> Self;
     /// `a * b + c`, two roundings, per lane.
@@ -69,6 +71,7 @@ pub(crate) trait Lane:
 
 impl Lane for f64 {
     type Mask = bool;
+    const SCALAR: bool = true;
     #[inline(always)]
     fn splat(v: f64) -> f64 {
         v
@@ -213,6 +216,7 @@ impl num_traits::One for F64x4 {
 
 impl Lane for F64x4 {
     type Mask = [u64; 4];
+    const SCALAR: bool = false;
     #[inline(always)]
     fn splat(v: f64) -> F64x4 {
         F64x4([v; 4])
