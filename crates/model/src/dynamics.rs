@@ -949,12 +949,14 @@ impl<L: Lane> HotModel<L> {
                 L::select(m, a.z, b.z),
             )
         };
+        // The scalar evaluation skips what is zero; four lanes map both everywhere and keep
+        // it where it is not zero (the branches cost more than the products there).
         let with_f = nonzero(&ext_f);
-        if L::any(with_f) {
+        if !L::SCALAR || L::any(with_f) {
             f_b = select(with_f, f_b + transpose_mul(&sm.r_wb, &ext_f), f_b);
         }
         let with_t = nonzero(&ext_t);
-        if L::any(with_t) {
+        if !L::SCALAR || L::any(with_t) {
             let q_inv = euler_rate_matrix_inverse(sm.trig);
             tau_b = select(with_t, tau_b + transpose_mul(&q_inv, &ext_t), tau_b);
         }
