@@ -131,6 +131,22 @@ impl Lane for f64 {
     }
 }
 
+/// Column `k` of the sine table (`crate::trig_table::TABLE`).
+const fn table_column(k: usize) -> [f64; 512] {
+    let mut c = [0.0; 512];
+    let mut i = 0;
+    while i < 512 {
+        c[i] = crate::trig_table::TABLE[i][k];
+        i += 1;
+    }
+    c
+}
+
+/// The sines of the table, for the lanes' loads.
+static SIN_TABLE: [f64; 512] = table_column(0);
+/// The cosines of the table.
+static COS_TABLE: [f64; 512] = table_column(1);
+
 /// Four `f64` in lanes, operated on element-wise (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[repr(C, align(32))]
@@ -273,12 +289,10 @@ impl Lane for F64x4 {
     }
     #[inline(always)]
     fn table(rounded: F64x4) -> (F64x4, F64x4) {
-        let t = rounded
-            .0
-            .map(|r| crate::trig_table::TABLE[(r.to_bits() & 511) as usize]);
+        let j = rounded.0.map(|r| (r.to_bits() & 511) as usize);
         (
-            F64x4([t[0][0], t[1][0], t[2][0], t[3][0]]),
-            F64x4([t[0][1], t[1][1], t[2][1], t[3][1]]),
+            F64x4(j.map(|j| SIN_TABLE[j])),
+            F64x4(j.map(|j| COS_TABLE[j])),
         )
     }
     #[cold]

@@ -61,7 +61,9 @@ pub(crate) fn sin_cos_libm(x: f64) -> (f64, f64) {
 #[inline(always)]
 pub(crate) fn sin_cos_with<K: Arith, L: Lane>(x: L) -> (L, L) {
     let inside = x.abs_le(REDUCTION_LIMIT);
-    if !L::all(inside) {
+    // One `f64` branches to the C library first; four lanes after the inline code (fewer
+    // values live across the branch), which the lanes outside the range then replace.
+    if L::SCALAR && !L::all(inside) {
         return L::sin_cos_outside::<K>(x, inside);
     }
     // k = round(x 256/pi), exact since |x 256/pi| < 2^51; the low bits of the rounded sum
@@ -75,10 +77,14 @@ pub(crate) fn sin_cos_with<K: Arith, L: Lane>(x: L) -> (L, L) {
     let c = L::splat;
     let sin_r = K::mul_add(r * z, K::mul_add(z, K::mul_add(z, c(S7), c(S5)), c(S3)), r);
     let cos_r_m1 = z * K::mul_add(z, K::mul_add(z, c(C6), c(C4)), c(-0.5));
-    (
+    let sc = (
         sj + K::dot2(sj, cos_r_m1, cj, sin_r),
         cj + K::diff(cj, cos_r_m1, sj, sin_r),
-    )
+    );
+    if !L::SCALAR && !L::all(inside) {
+        return L::sin_cos_outside::<K>(x, inside);
+    }
+    sc
 }
 
 #[cfg(test)]
