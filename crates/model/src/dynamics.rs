@@ -306,10 +306,15 @@ fn euler_rate_matrix_inverse<L: Lane>(t: [L; 4]) -> Matrix3<L> {
 
 /// `m^T v`, summed as nalgebra's product `m.transpose() * v` sums (column by column:
 /// `(m_0i v_0 + m_1i v_1) + m_2i v_2`, every product taken, zeros included), so that the
-/// results are those of that product bit for bit; written out because nalgebra's product over
-/// lanes is not inlined into the AVX2 copy (it ran there as an out-of-line call in SSE2).
+/// results are those of that product bit for bit; written out for lanes because nalgebra's
+/// product is not `#[inline(always)]`: over lanes LLVM called it out of line, compiled for
+/// SSE2. One `f64` keeps nalgebra's product (inlined there; the written-out sum took 1.5 %
+/// more instructions in the scalar evaluation).
 #[inline(always)]
 fn transpose_mul<L: Lane>(m: &Matrix3<L>, v: &Vector3<L>) -> Vector3<L> {
+    if L::SCALAR {
+        return m.transpose() * v;
+    }
     let col = |i: usize| m[(0, i)] * v.x + m[(1, i)] * v.y + m[(2, i)] * v.z;
     Vector3::new(col(0), col(1), col(2))
 }
