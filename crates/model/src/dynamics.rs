@@ -1580,7 +1580,7 @@ impl HotModel<f64> {
 /// **Choice:** on the portable copy (no AVX2 and FMA, or [`NO_SIMD_VAR`](crate::NO_SIMD_VAR)
 /// set) the four states are evaluated one after the other by the scalar code: the lanes in
 /// SSE2 pairs take as many instructions as four scalar evaluations (callgrind, +3 %) and ran
-/// 1.45x slower (criterion, same run); the lanes in AVX2 with FMA take 1.6x fewer.
+/// 1.45x slower (criterion, same run); the lanes in AVX2 with FMA take 2.4x fewer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelX4 {
     hot: HotModel<F64x4>,

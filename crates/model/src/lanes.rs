@@ -37,7 +37,9 @@ pub(crate) trait Lane:
 {
     /// One truth value per lane.
     type Mask: Copy;
-    /// Whether this is one `f64`.
+    /// Whether this is one `f64` (the scalar evaluation). Four lanes skip some of its early
+    /// exits and branches (where, taken, they made LLVM evaluate the lanes one by one in
+    /// scalar registers), with the same results in every lane.
     const SCALAR: bool;
     /// Every lane `v`.
     fn splat(v: f64) -> Self;
