@@ -304,6 +304,21 @@ fn euler_rate_matrix_inverse<L: Lane>(t: [L; 4]) -> Matrix3<L> {
     )
 }
 
+/// `m^T v`, summed as nalgebra's product `m.transpose() * v` sums (column by column:
+/// `(m_0i v_0 + m_1i v_1) + m_2i v_2`, every product taken, zeros included), so that the
+/// results are those of that product bit for bit; written out for lanes because nalgebra's
+/// product is not `#[inline(always)]`: over lanes LLVM called it out of line, compiled for
+/// SSE2. One `f64` keeps nalgebra's product (inlined there; the written-out sum took 1.5 %
+/// more instructions in the scalar evaluation).
+#[inline(always)]
+fn transpose_mul<L: Lane>(m: &Matrix3<L>, v: &Vector3<L>) -> Vector3<L> {
+    if L::SCALAR {
+        return m.transpose() * v;
+    }
+    let col = |i: usize| m[(0, i)] * v.x + m[(1, i)] * v.y + m[(2, i)] * v.z;
+    Vector3::new(col(0), col(1), col(2))
+}
+
 /// The vehicle's attitude at one state: sines and cosines of the Euler angles, `R_WB`, the
 /// body rate `w_B = Q [phi_dot, theta_dot, psi_dot]` (rad/s) and the velocity-product part of
 /// its derivative, `alpha = Q_dot [phi_dot, theta_dot, psi_dot]` (rad/s^2).
@@ -939,14 +954,16 @@ impl<L: Lane> HotModel<L> {
                 L::select(m, a.z, b.z),
             )
         };
+        // The scalar evaluation skips what is zero; four lanes map both everywhere and keep
+        // it where it is not zero (the branches cost more than the products there).
         let with_f = nonzero(&ext_f);
-        if L::any(with_f) {
-            f_b = select(with_f, f_b + sm.r_wb.transpose() * ext_f, f_b);
+        if !L::SCALAR || L::any(with_f) {
+            f_b = select(with_f, f_b + transpose_mul(&sm.r_wb, &ext_f), f_b);
         }
         let with_t = nonzero(&ext_t);
-        if L::any(with_t) {
-            let q_inv_t = euler_rate_matrix_inverse(sm.trig).transpose();
-            tau_b = select(with_t, tau_b + q_inv_t * ext_t, tau_b);
+        if !L::SCALAR || L::any(with_t) {
+            let q_inv = euler_rate_matrix_inverse(sm.trig);
+            tau_b = select(with_t, tau_b + transpose_mul(&q_inv, &ext_t), tau_b);
         }
         self.solve_body::<K>(
             &sm,
@@ -984,7 +1001,11 @@ impl<L: Lane> HotModel<L> {
         let sc = schur_complement::<K, L>(sm, inv_m, &rhs);
         let (adj, det, ok_w) = attitude_adjugate::<K, L>(&sc.w);
         let ok = L::and(ok, ok_w);
-        if !L::any(ok) {
+        // Four lanes do not stop here when none is left (they do after the joints' block):
+        // with this exit LLVM evaluated the joints' block lane by lane in scalar registers,
+        // and four evaluations took 1.3x more instructions. A failed lane's values are
+        // thrown away.
+        if L::SCALAR && !L::any(ok) {
             return failed(ok);
         }
         let (eta_ddot, ok_s) = joint_complement::<K, L>(&sc, &adj, det);
@@ -1559,7 +1580,7 @@ impl HotModel<f64> {
 /// **Choice:** on the portable copy (no AVX2 and FMA, or [`NO_SIMD_VAR`](crate::NO_SIMD_VAR)
 /// set) the four states are evaluated one after the other by the scalar code: the lanes in
 /// SSE2 pairs take as many instructions as four scalar evaluations (callgrind, +3 %) and ran
-/// 1.45x slower (criterion, same run); the lanes in AVX2 with FMA take 1.6x fewer.
+/// 1.45x slower (criterion, same run); the lanes in AVX2 with FMA take 2.4x fewer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelX4 {
     hot: HotModel<F64x4>,
@@ -1657,7 +1678,7 @@ impl ModelX4 {
             &transpose8(external),
         );
         std::array::from_fn(|j| {
-            if ok[j] {
+            if ok[j] != 0 {
                 Ok(Vector8::from_fn(|i, _| acc[i].0[j]))
             } else {
                 Err(SingularMassMatrix)

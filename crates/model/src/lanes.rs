@@ -37,6 +37,10 @@ pub(crate) trait Lane:
 {
     /// One truth value per lane.
     type Mask: Copy;
+    /// Whether this is one `f64` (the scalar evaluation). Four lanes skip some of its early
+    /// exits and branches (where, taken, they made LLVM evaluate the lanes one by one in
+    /// scalar registers), with the same results in every lane.
+    const SCALAR: bool;
     /// Every lane `v`.
     fn splat(v: f64) -> Self;
     /// `a * b + c`, two roundings, per lane.
@@ -69,6 +73,7 @@ pub(crate) trait Lane:
 
 impl Lane for f64 {
     type Mask = bool;
+    const SCALAR: bool = true;
     #[inline(always)]
     fn splat(v: f64) -> f64 {
         v
@@ -128,6 +133,22 @@ impl Lane for f64 {
     }
 }
 
+/// Column `k` of the sine table (`crate::trig_table::TABLE`).
+const fn table_column(k: usize) -> [f64; 512] {
+    let mut c = [0.0; 512];
+    let mut i = 0;
+    while i < 512 {
+        c[i] = crate::trig_table::TABLE[i][k];
+        i += 1;
+    }
+    c
+}
+
+/// The sines of the table, for the lanes' loads.
+static SIN_TABLE: [f64; 512] = table_column(0);
+/// The cosines of the table.
+static COS_TABLE: [f64; 512] = table_column(1);
+
 /// Four `f64` in lanes, operated on element-wise (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[repr(C, align(32))]
@@ -148,11 +169,12 @@ impl F64x4 {
         F64x4([f(a[0], b[0]), f(a[1], b[1]), f(a[2], b[2]), f(a[3], b[3])])
     }
 
-    /// `f` of each lane, as a mask.
+    /// `f` of each lane, as a mask: all bits set where true, none where false.
     #[inline(always)]
-    fn test(self, f: impl Fn(f64) -> bool) -> [bool; 4] {
+    fn test(self, f: impl Fn(f64) -> bool) -> [u64; 4] {
         let a = self.0;
-        [f(a[0]), f(a[1]), f(a[2]), f(a[3])]
+        let m = |v: f64| u64::from(f(v)).wrapping_neg();
+        [m(a[0]), m(a[1]), m(a[2]), m(a[3])]
     }
 }
 
@@ -211,7 +233,8 @@ impl num_traits::One for F64x4 {
 }
 
 impl Lane for F64x4 {
-    type Mask = [bool; 4];
+    type Mask = [u64; 4];
+    const SCALAR: bool = false;
     #[inline(always)]
     fn splat(v: f64) -> F64x4 {
         F64x4([v; 4])
@@ -231,54 +254,55 @@ impl Lane for F64x4 {
         ])
     }
     #[inline(always)]
-    fn gt_zero(self) -> [bool; 4] {
+    fn gt_zero(self) -> [u64; 4] {
         self.test(|a| a > 0.0)
     }
     #[inline(always)]
-    fn ne_zero(self) -> [bool; 4] {
+    fn ne_zero(self) -> [u64; 4] {
         self.test(|a| a != 0.0)
     }
     #[inline(always)]
-    fn abs_le(self, limit: f64) -> [bool; 4] {
+    fn abs_le(self, limit: f64) -> [u64; 4] {
         self.test(|a| a.abs() <= limit)
     }
     #[inline(always)]
-    fn and(a: [bool; 4], b: [bool; 4]) -> [bool; 4] {
+    fn and(a: [u64; 4], b: [u64; 4]) -> [u64; 4] {
         [a[0] & b[0], a[1] & b[1], a[2] & b[2], a[3] & b[3]]
     }
     #[inline(always)]
-    fn or(a: [bool; 4], b: [bool; 4]) -> [bool; 4] {
+    fn or(a: [u64; 4], b: [u64; 4]) -> [u64; 4] {
         [a[0] | b[0], a[1] | b[1], a[2] | b[2], a[3] | b[3]]
     }
     #[inline(always)]
-    fn all(m: [bool; 4]) -> bool {
-        m[0] & m[1] & m[2] & m[3]
+    fn all(m: [u64; 4]) -> bool {
+        m[0] & m[1] & m[2] & m[3] != 0
     }
     #[inline(always)]
-    fn any(m: [bool; 4]) -> bool {
-        m[0] | m[1] | m[2] | m[3]
+    fn any(m: [u64; 4]) -> bool {
+        m[0] | m[1] | m[2] | m[3] != 0
     }
     #[inline(always)]
-    fn select(m: [bool; 4], a: F64x4, b: F64x4) -> F64x4 {
+    fn select(m: [u64; 4], a: F64x4, b: F64x4) -> F64x4 {
+        // A bitwise blend: the lanes' bits unchanged.
         let (a, b) = (a.0, b.0);
-        F64x4(std::array::from_fn(|i| if m[i] { a[i] } else { b[i] }))
+        F64x4(std::array::from_fn(|i| {
+            f64::from_bits((a[i].to_bits() & m[i]) | (b[i].to_bits() & !m[i]))
+        }))
     }
     #[inline(always)]
     fn table(rounded: F64x4) -> (F64x4, F64x4) {
-        let t = rounded
-            .0
-            .map(|r| crate::trig_table::TABLE[(r.to_bits() & 511) as usize]);
+        let j = rounded.0.map(|r| (r.to_bits() & 511) as usize);
         (
-            F64x4([t[0][0], t[1][0], t[2][0], t[3][0]]),
-            F64x4([t[0][1], t[1][1], t[2][1], t[3][1]]),
+            F64x4(j.map(|j| SIN_TABLE[j])),
+            F64x4(j.map(|j| COS_TABLE[j])),
         )
     }
     #[cold]
     #[inline(never)]
-    fn sin_cos_outside<K: Arith>(x: F64x4, inside: [bool; 4]) -> (F64x4, F64x4) {
+    fn sin_cos_outside<K: Arith>(x: F64x4, inside: [u64; 4]) -> (F64x4, F64x4) {
         // Each lane as the scalar evaluation does it: the same operations, the same bits.
         let sc: [(f64, f64); 4] = std::array::from_fn(|i| {
-            if inside[i] {
+            if inside[i] != 0 {
                 crate::trig::sin_cos_with::<K, f64>(x.0[i])
             } else {
                 crate::trig::sin_cos_libm(x.0[i])
