@@ -55,6 +55,15 @@ pub struct TuneArgs {
     stop_after: Option<u64>,
 }
 
+/// The command that continues this tuning from its checkpoint.
+fn resume_command(a: &TuneArgs) -> String {
+    format!(
+        "uam tune {} --out {} --resume",
+        shell_word(&a.file.to_string_lossy()),
+        shell_word(&a.out.to_string_lossy())
+    )
+}
+
 fn read_checkpoint(path: &Path, tuning: &Tuning) -> anyhow::Result<Checkpoint> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         anyhow!(
@@ -383,10 +392,9 @@ fn tune(a: &TuneArgs, writing: &mut bool) -> CliResult {
         if ck_path.is_file() && !dir.join("best.toml").exists() {
             bail!(
                 "bad input\n  {} holds the checkpoint of an interrupted tuning: continue it with \
-                 `uam tune {} --out {} --resume`, or delete it to start again",
+                 `{}`, or delete it to start again",
                 ck_path.display(),
-                shell_word(&a.file.display().to_string()),
-                shell_word(&a.out.display().to_string()),
+                resume_command(a),
             );
         }
         None
@@ -500,11 +508,10 @@ fn tune(a: &TuneArgs, writing: &mut bool) -> CliResult {
         if let Some(sig) = signals::received() {
             eprintln!(
                 "stopped by {} after {this_run} generations of this run; the checkpoint is {}\n\
-                 continue with: uam tune {} --out {} --resume",
+                 continue with: {}",
                 sig.name(),
                 ck_path.display(),
-                shell_word(&a.file.display().to_string()),
-                shell_word(&a.out.display().to_string()),
+                resume_command(a),
             );
             return Ok(Outcome::Interrupted(sig));
         }
@@ -663,11 +670,10 @@ fn tune(a: &TuneArgs, writing: &mut bool) -> CliResult {
         eprintln!(
             "stopped by {} during the before/after comparison: best.toml and history.csv in {} \
              are whole, the comparison was not written\n\
-             write it with: uam tune {} --out {} --resume (the search itself is done)",
+             write it with: {} (the search itself is done)",
             sig.name(),
             dir.display(),
-            shell_word(&a.file.display().to_string()),
-            shell_word(&a.out.display().to_string()),
+            resume_command(a),
         );
         return Ok(Outcome::Interrupted(sig));
     }

@@ -26,7 +26,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Output, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
-use support::{assert_same_files, describe as text, output, stderr, tree, uam_in as uam};
+use support::{
+    assert_same_files, describe as text, output, signal, spawn, stderr, tree, uam_in as uam,
+};
 
 const PARAMS: &str = include_str!("../../../params/default.toml");
 
@@ -86,25 +88,6 @@ fn campaign_args_on<'a>(threads: usize, out: &'a str, extra: &[&'a str]) -> Vec<
     ];
     v.extend_from_slice(extra);
     v
-}
-
-/// Starts `uam` in `dir`, its standard error going to the file `err` (read while it runs).
-fn spawn(dir: &Path, args: &[&str], err: &Path) -> Child {
-    Command::new(uam_bin())
-        .current_dir(dir)
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(std::fs::File::create(err).unwrap())
-        .spawn()
-        .unwrap()
-}
-
-fn signal(child: &Child, name: &str) {
-    let st = Command::new("kill")
-        .args([&format!("-{name}"), &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(st.success(), "kill -{name}");
 }
 
 /// The number of whole records (lines after the header that end) in a journal.

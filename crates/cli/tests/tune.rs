@@ -436,9 +436,9 @@ fn sigterm_stops_a_tuning_at_a_checkpoint_with_143_and_it_resumes_to_the_same_fi
     let p = d.path();
     let ck = p.join("out/hover-pd/checkpoint.json");
     let err = p.join("err.txt");
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_uam"))
-        .current_dir(p)
-        .args([
+    let mut child = support::spawn(
+        p,
+        &[
             "tune",
             "tune.toml",
             "--out",
@@ -446,11 +446,9 @@ fn sigterm_stops_a_tuning_at_a_checkpoint_with_143_and_it_resumes_to_the_same_fi
             "--quiet",
             "--threads",
             "1",
-        ])
-        .stdout(std::process::Stdio::null())
-        .stderr(std::fs::File::create(&err).unwrap())
-        .spawn()
-        .unwrap();
+        ],
+        &err,
+    );
     // The first checkpoint is written after the handlers are installed.
     let start = std::time::Instant::now();
     while !ck.exists() {
@@ -461,11 +459,7 @@ fn sigterm_stops_a_tuning_at_a_checkpoint_with_143_and_it_resumes_to_the_same_fi
         assert!(start.elapsed().as_secs() < 60, "no checkpoint");
         std::thread::sleep(std::time::Duration::from_millis(1));
     }
-    let st = std::process::Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(st.success());
+    support::signal(&child, "TERM");
     let code = child.wait().unwrap().code();
     let e = read(&err);
     assert_eq!(code, Some(143), "{e}");

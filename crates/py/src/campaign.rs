@@ -202,56 +202,44 @@ impl PyCampaign {
         let journal_file = journal
             .as_ref()
             .map(|o| o.join(&c.file.name).join(JOURNAL_FILE));
-        let records =
-            match outcome {
-                // A Ctrl-C that came while the last runs ended is raised all the same (with a
-                // journal the runs are kept: the next call finds them all done).
-                Ran::All(_) | Ran::Journaled(End::Complete(_)) if interrupt.is_some() => {
-                    let kept = match &journal_file {
-                        Some(p) => format!("; its runs are kept in {}", p.display()),
-                        None => String::new(),
-                    };
-                    warn(
-                        py,
-                        &format!(
-                            "campaign {} stopped after its last runs ended{kept}",
-                            c.file.name
-                        ),
-                    );
-                    return Err(interrupt.unwrap_or_else(|| {
-                        pyo3::exceptions::PyKeyboardInterrupt::new_err("the campaign was stopped")
-                    }));
-                }
-                Ran::All(records) | Ran::Journaled(End::Complete(records)) => records,
-                Ran::Journaled(End::JournalFailed { kept, error }) => {
-                    return Err(pyo3::exceptions::PyOSError::new_err(format!(
+        // Stopped by Ctrl-C, also when it came while the last runs ended (then raised all
+        // the same; with a journal the runs are kept and the next call finds them done).
+        let interrupted = interrupt.is_some();
+        let stopped = || {
+            let n = done.load(Ordering::Relaxed);
+            let kept = match &journal_file {
+                Some(p) => format!(
+                    "; the {n} finished runs are kept in {} (run again with the same journal to \
+                     continue)",
+                    p.display()
+                ),
+                None => String::new(),
+            };
+            warn(
+                py,
+                &format!(
+                    "campaign {} stopped: {n} of {total} runs done{kept}",
+                    c.file.name
+                ),
+            );
+            interrupt.unwrap_or_else(|| {
+                pyo3::exceptions::PyKeyboardInterrupt::new_err("the campaign was stopped")
+            })
+        };
+        let records = match outcome {
+            Ran::Journaled(End::JournalFailed { kept, error }) => {
+                return Err(pyo3::exceptions::PyOSError::new_err(format!(
                     "writing the journal failed: {error}; the {kept} of {total} runs journaled \
                      before are kept in {}",
-                    journal_file.as_ref().map_or(String::new(), |p| p.display().to_string())
+                    journal_file
+                        .as_ref()
+                        .map_or(String::new(), |p| p.display().to_string())
                 )))
-                }
-                Ran::Stopped | Ran::Journaled(End::Stopped { .. }) => {
-                    let n = done.load(Ordering::Relaxed);
-                    let kept = match &journal_file {
-                        Some(p) => format!(
-                            "; the {n} finished runs are kept in {} (run again with the same \
-                         journal to continue)",
-                            p.display()
-                        ),
-                        None => String::new(),
-                    };
-                    warn(
-                        py,
-                        &format!(
-                            "campaign {} stopped: {n} of {total} runs done{kept}",
-                            c.file.name
-                        ),
-                    );
-                    return Err(interrupt.unwrap_or_else(|| {
-                        pyo3::exceptions::PyKeyboardInterrupt::new_err("the campaign was stopped")
-                    }));
-                }
-            };
+            }
+            _ if interrupted => return Err(stopped()),
+            Ran::Stopped | Ran::Journaled(End::Stopped { .. }) => return Err(stopped()),
+            Ran::All(records) | Ran::Journaled(End::Complete(records)) => records,
+        };
         show(py, total, "\n");
         let n_env = records.iter().map(|r| r.envelope.len()).max().unwrap_or(0);
         let manifest = Manifest {

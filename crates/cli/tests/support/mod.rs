@@ -217,3 +217,23 @@ dist = {{ kind = "normal", mean = 1.0, std = 0.1, min = 0.8, max = 1.2 }}
         duration - 0.5
     )
 }
+
+/// Starts `uam` in `dir`, its standard error going to the file `err` (read while it runs).
+pub fn spawn(dir: &Path, args: &[&str], err: &Path) -> std::process::Child {
+    uam()
+        .current_dir(dir)
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::fs::File::create(err).unwrap())
+        .spawn()
+        .unwrap()
+}
+
+/// Sends the signal `name` (`TERM`, `INT`) to `child`.
+pub fn signal(child: &std::process::Child, name: &str) {
+    let st = Command::new("kill")
+        .args([&format!("-{name}"), &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success(), "kill -{name}");
+}
