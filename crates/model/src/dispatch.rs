@@ -19,7 +19,9 @@
 
 use crate::actuation::BodyWrench;
 use crate::arith::Plain;
-use crate::dynamics::{DynamicsTerms, Model, ModelX4, SingularMassMatrix, Vector8};
+use crate::dynamics::{
+    DynamicsTerms, LaneInputs, Lanes8, Model, ModelX4, SingularMassMatrix, Vector8,
+};
 use std::sync::atomic::{AtomicU8, Ordering};
 
 /// Which copy of the hot path runs (see [`hot_path`]).
@@ -130,25 +132,22 @@ pub(crate) fn terms(model: &Model, xi: &Vector8, xi_dot: &Vector8) -> DynamicsTe
     model.terms_with::<Plain>(xi, xi_dot)
 }
 
-/// [`ModelX4::forward_dynamics_wrench`] on the copy [`hot_path`] chose: four lanes in `ymm`
-/// registers with fused multiply-adds, or, portable, the four scalar evaluations in turn.
+/// [`ModelX4::accelerations`] on the copy [`hot_path`] chose: four lanes in `ymm` registers
+/// with fused multiply-adds, or, portable, the four scalar evaluations in turn.
 #[inline]
-pub(crate) fn forward_dynamics_wrench_x4(
+pub(crate) fn accelerations_x4(
     model: &ModelX4,
-    xi: &[Vector8; 4],
-    xi_dot: &[Vector8; 4],
-    wrench: &[BodyWrench; 4],
-    tau: &[[f64; 2]; 4],
-    external: &[Vector8; 4],
-) -> [Result<Vector8, SingularMassMatrix>; 4] {
+    xi: &Lanes8,
+    xi_dot: &Lanes8,
+    inputs: &LaneInputs,
+    acc: &mut Lanes8,
+) -> [bool; 4] {
     #[cfg(target_arch = "x86_64")]
     if hot_path() == HotPath::Fma {
         // SAFETY: as in `forward_dynamics`: the CPU has AVX2 and FMA.
-        return unsafe {
-            fma::forward_dynamics_wrench_x4(model, xi, xi_dot, wrench, tau, external)
-        };
+        return unsafe { fma::accelerations_x4(model, xi, xi_dot, inputs, acc) };
     }
-    model.forward_dynamics_wrench_each::<Plain>(xi, xi_dot, wrench, tau, external)
+    model.accelerations_each::<Plain>(xi, xi_dot, inputs, acc)
 }
 
 /// The fused copies, compiled for AVX2 and FMA: the generic code inlined into them is
@@ -187,15 +186,14 @@ mod fma {
     /// # Safety
     /// The CPU must have AVX2 and FMA.
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn forward_dynamics_wrench_x4(
+    pub(super) unsafe fn accelerations_x4(
         model: &ModelX4,
-        xi: &[Vector8; 4],
-        xi_dot: &[Vector8; 4],
-        wrench: &[BodyWrench; 4],
-        tau: &[[f64; 2]; 4],
-        external: &[Vector8; 4],
-    ) -> [Result<Vector8, SingularMassMatrix>; 4] {
-        model.forward_dynamics_wrench_with::<Fused>(xi, xi_dot, wrench, tau, external)
+        xi: &Lanes8,
+        xi_dot: &Lanes8,
+        inputs: &LaneInputs,
+        acc: &mut Lanes8,
+    ) -> [bool; 4] {
+        model.accelerations_with::<Fused>(xi, xi_dot, inputs, acc)
     }
 
     /// # Safety
@@ -382,7 +380,8 @@ mod tests {
     /// that differ (parameters, payload), external forces that are zero in some lanes and
     /// not in others, angles outside the sine table's range, a state that is not finite,
     /// and singular models in some lanes, which must not change the others, or in all four. The portable
-    /// batch (the scalar evaluations in turn) is checked too.
+    /// batch (the scalar evaluations in turn) is checked too, and the states one by one
+    /// ([`ModelX4::forward_dynamics_wrench`]) as well as in lanes ([`ModelX4::accelerations`]).
     #[test]
     fn batched_lanes_equal_the_scalar_evaluation_bit_for_bit() {
         let models = batch_models();
@@ -430,10 +429,38 @@ mod tests {
             let w = cases.map(|c| c.2);
             let tau = cases.map(|c| c.3);
             let ext = cases.map(|c| c.4);
-            let plain = x4.forward_dynamics_wrench_with::<Plain>(&xi, &xd, &w, &tau, &ext);
-            let fused = x4.forward_dynamics_wrench_with::<Fused>(&xi, &xd, &w, &tau, &ext);
+            // In lanes (entry by entry), as a lockstep caller holds them.
+            let lanes8 = |v: &[Vector8; 4]| -> Lanes8 {
+                std::array::from_fn(|i| [v[0][i], v[1][i], v[2][i], v[3][i]])
+            };
+            let (xl, xdl) = (lanes8(&xi), lanes8(&xd));
+            let mut inputs = LaneInputs::default();
+            for j in 0..4 {
+                inputs.set(j, &w[j], tau[j], &ext[j]);
+            }
+            // Per lane: the accelerations where B is positive definite, and there only (NaN
+            // elsewhere).
+            let results = |acc: &Lanes8, ok: [bool; 4]| -> [Result<Vector8, SingularMassMatrix>; 4] {
+                std::array::from_fn(|j| {
+                    let a = Vector8::from_fn(|i, _| acc[i][j]);
+                    if ok[j] {
+                        Ok(a)
+                    } else {
+                        assert!(a.iter().all(|v| v.is_nan()), "round {round} lane {j}: {a:?}");
+                        Err(SingularMassMatrix)
+                    }
+                })
+            };
+            let mut acc = [[0.0; 4]; 8];
+            let ok = x4.accelerations_with::<Plain>(&xl, &xdl, &inputs, &mut acc);
+            let plain = results(&acc, ok);
+            let ok = x4.accelerations_with::<Fused>(&xl, &xdl, &inputs, &mut acc);
+            let fused = results(&acc, ok);
+            let ok = x4.accelerations(&xl, &xdl, &inputs, &mut acc);
+            let dispatched_lanes = results(&acc, ok);
             let dispatched = x4.forward_dynamics_wrench(&xi, &xd, &w, &tau, &ext);
-            let each = x4.forward_dynamics_wrench_each::<Plain>(&xi, &xd, &w, &tau, &ext);
+            let ok = x4.accelerations_each::<Plain>(&xl, &xdl, &inputs, &mut acc);
+            let each = results(&acc, ok);
             let n_err = plain.iter().filter(|r| r.is_err()).count();
             mixed += usize::from(n_err > 0 && n_err < 4);
             for j in 0..4 {
@@ -456,6 +483,7 @@ mod tests {
                     sf
                 );
                 assert!(same_bits(&dispatched[j], &sd), "round {round} lane {j}");
+                assert!(same_bits(&dispatched_lanes[j], &sd), "round {round} lane {j}");
                 assert!(same_bits(&each[j], &sp), "round {round} lane {j}");
                 errors += usize::from(sp.is_err());
                 oks += usize::from(sp.is_ok());

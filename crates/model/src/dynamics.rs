@@ -1588,10 +1588,65 @@ pub struct ModelX4 {
     scalar: [HotModel<f64>; 4],
 }
 
-/// Lane `j` of entry `i` is `v[j][i]`.
+/// Four states side by side, entry by entry: `xi[i][j]` is entry `i` of state `j` (m, rad;
+/// or m/s, rad/s), the layout of [`ModelX4::accelerations`].
+pub type Lanes8 = [[f64; 4]; 8];
+
+/// The inputs of four forward-dynamics evaluations in lanes ([`ModelX4::accelerations`]):
+/// entry `[..][j]` belongs to state `j`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LaneInputs {
+    /// The rotors' total thrust along +z of B (N).
+    pub thrust: [f64; 4],
+    /// The rotors' torque in B, `torque[axis][j]` (N m).
+    pub torque: [[f64; 4]; 3],
+    /// The joint torques, `tau[joint][j]` (N m).
+    pub tau: [[f64; 4]; 2],
+    /// The external generalized forces `U_ext`, `external[i][j]` (N, N m).
+    pub external: Lanes8,
+}
+
+impl LaneInputs {
+    /// Sets lane `j` to a rotors' wrench, joint torques (N m) and external forces (N, N m).
+    #[inline]
+    pub fn set(&mut self, j: usize, wrench: &BodyWrench, tau: [f64; 2], external: &Vector8) {
+        self.thrust[j] = wrench.thrust;
+        for a in 0..3 {
+            self.torque[a][j] = wrench.torque[a];
+        }
+        self.tau[0][j] = tau[0];
+        self.tau[1][j] = tau[1];
+        for i in 0..8 {
+            self.external[i][j] = external[i];
+        }
+    }
+
+    /// Copies lane `from` into lane `to`.
+    #[inline]
+    pub fn copy_lane(&mut self, from: usize, to: usize) {
+        self.thrust[to] = self.thrust[from];
+        for a in 0..3 {
+            self.torque[a][to] = self.torque[a][from];
+        }
+        for t in &mut self.tau {
+            t[to] = t[from];
+        }
+        for e in &mut self.external {
+            e[to] = e[from];
+        }
+    }
+}
+
+/// `[v[0], ..., v[3]]` entry by entry: lane `j` of entry `i` is `v[j][i]`.
 #[inline(always)]
-fn transpose8(v: &[Vector8; 4]) -> SVector<F64x4, 8> {
-    SVector::<F64x4, 8>::from_fn(|i, _| F64x4([v[0][i], v[1][i], v[2][i], v[3][i]]))
+fn to_lanes(v: &[Vector8; 4]) -> Lanes8 {
+    std::array::from_fn(|i| [v[0][i], v[1][i], v[2][i], v[3][i]])
+}
+
+/// A [`Lanes8`] as the hot path's vector of lanes.
+#[inline(always)]
+fn lane_vector(v: &Lanes8) -> SVector<F64x4, 8> {
+    SVector::<F64x4, 8>::from_fn(|i, _| F64x4(v[i]))
 }
 
 impl ModelX4 {
@@ -1603,37 +1658,91 @@ impl ModelX4 {
         }
     }
 
-    /// The four evaluations one after the other, each exactly
-    /// [`Model::forward_dynamics_wrench_with`] in the arithmetic `K`.
+    /// [`ModelX4::accelerations`] on the portable copy: the four evaluations one after the
+    /// other, each exactly [`Model::forward_dynamics_wrench_with`] in the arithmetic `K`.
     #[inline(always)]
-    pub(crate) fn forward_dynamics_wrench_each<K: Arith>(
+    pub(crate) fn accelerations_each<K: Arith>(
         &self,
-        xi: &[Vector8; 4],
-        xi_dot: &[Vector8; 4],
-        wrench: &[BodyWrench; 4],
-        tau: &[[f64; 2]; 4],
-        external: &[Vector8; 4],
-    ) -> [Result<Vector8, SingularMassMatrix>; 4] {
+        xi: &Lanes8,
+        xi_dot: &Lanes8,
+        inputs: &LaneInputs,
+        acc: &mut Lanes8,
+    ) -> [bool; 4] {
+        let lane = |v: &Lanes8, j: usize| Vector8::from_fn(|i, _| v[i][j]);
         std::array::from_fn(|j| {
-            let w = &wrench[j];
-            match self.scalar[j].forward_dynamics_wrench::<K>(
-                &xi[j],
-                &xi_dot[j],
-                w.thrust,
-                w.torque,
-                tau[j],
-                &external[j],
-            ) {
-                (acc, true) => Ok(acc),
-                (_, false) => Err(SingularMassMatrix),
+            let (a, ok) = self.scalar[j].forward_dynamics_wrench::<K>(
+                &lane(xi, j),
+                &lane(xi_dot, j),
+                inputs.thrust[j],
+                Vector3::new(
+                    inputs.torque[0][j],
+                    inputs.torque[1][j],
+                    inputs.torque[2][j],
+                ),
+                [inputs.tau[0][j], inputs.tau[1][j]],
+                &lane(&inputs.external, j),
+            );
+            for i in 0..8 {
+                acc[i][j] = if ok { a[i] } else { f64::NAN };
             }
+            ok
         })
+    }
+
+    /// [`ModelX4::accelerations`] in the arithmetic `K` (in lanes: the dispatched path on
+    /// x86-64 CPUs with AVX2 and FMA).
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    #[inline(always)]
+    pub(crate) fn accelerations_with<K: Arith>(
+        &self,
+        xi: &Lanes8,
+        xi_dot: &Lanes8,
+        inputs: &LaneInputs,
+        acc: &mut Lanes8,
+    ) -> [bool; 4] {
+        let torque = Vector3::new(
+            F64x4(inputs.torque[0]),
+            F64x4(inputs.torque[1]),
+            F64x4(inputs.torque[2]),
+        );
+        let (a, ok) = self.hot.forward_dynamics_wrench::<K>(
+            &lane_vector(xi),
+            &lane_vector(xi_dot),
+            F64x4(inputs.thrust),
+            torque,
+            [F64x4(inputs.tau[0]), F64x4(inputs.tau[1])],
+            &lane_vector(&inputs.external),
+        );
+        let nan = F64x4([f64::NAN; 4]);
+        for i in 0..8 {
+            acc[i] = F64x4::select(ok, a[i], nan).0;
+        }
+        ok.map(|m| m != 0)
+    }
+
+    /// [`Model::forward_dynamics_wrench`] of model `j` at state `j`, for the four `j` at once,
+    /// with everything in lanes (entry `[i][j]` of state `j`, see [`Lanes8`] and
+    /// [`LaneInputs`]), the layout of a caller that keeps four runs side by side: writes the
+    /// accelerations `xi_ddot` (m/s^2, rad/s^2) into `acc` and returns, per lane, whether `B`
+    /// was positive definite there (where it was not, that lane of `acc` is NaN and the
+    /// others are unchanged by it). Each lane equals the scalar evaluation bit for bit. Runs
+    /// the copy [`hot_path`](crate::hot_path) names.
+    #[inline]
+    pub fn accelerations(
+        &self,
+        xi: &Lanes8,
+        xi_dot: &Lanes8,
+        inputs: &LaneInputs,
+        acc: &mut Lanes8,
+    ) -> [bool; 4] {
+        crate::dispatch::accelerations_x4(self, xi, xi_dot, inputs, acc)
     }
 
     /// [`Model::forward_dynamics_wrench`] of model `j` at state `j`, for the four `j` at once
     /// (the wrenches `wrench[j]`, joint torques `tau[j]` (N m), external forces
     /// `external[j]` (N, N m)): the accelerations (m/s^2, rad/s^2), or the error of a lane
-    /// whose `B` is not positive definite. Runs the copy [`hot_path`](crate::hot_path) names.
+    /// whose `B` is not positive definite. The states one by one: it puts them in lanes and
+    /// calls [`ModelX4::accelerations`].
     #[inline]
     pub fn forward_dynamics_wrench(
         &self,
@@ -1643,43 +1752,15 @@ impl ModelX4 {
         tau: &[[f64; 2]; 4],
         external: &[Vector8; 4],
     ) -> [Result<Vector8, SingularMassMatrix>; 4] {
-        crate::dispatch::forward_dynamics_wrench_x4(self, xi, xi_dot, wrench, tau, external)
-    }
-
-    /// [`ModelX4::forward_dynamics_wrench`] in the arithmetic `K` (in lanes: the dispatched
-    /// path on x86-64 CPUs with AVX2 and FMA).
-    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
-    #[inline(always)]
-    pub(crate) fn forward_dynamics_wrench_with<K: Arith>(
-        &self,
-        xi: &[Vector8; 4],
-        xi_dot: &[Vector8; 4],
-        wrench: &[BodyWrench; 4],
-        tau: &[[f64; 2]; 4],
-        external: &[Vector8; 4],
-    ) -> [Result<Vector8, SingularMassMatrix>; 4] {
-        let [w0, w1, w2, w3] = wrench;
-        let torque = Vector3::new(
-            F64x4([w0.torque.x, w1.torque.x, w2.torque.x, w3.torque.x]),
-            F64x4([w0.torque.y, w1.torque.y, w2.torque.y, w3.torque.y]),
-            F64x4([w0.torque.z, w1.torque.z, w2.torque.z, w3.torque.z]),
-        );
-        let thrust = F64x4([w0.thrust, w1.thrust, w2.thrust, w3.thrust]);
-        let tau = [
-            F64x4([tau[0][0], tau[1][0], tau[2][0], tau[3][0]]),
-            F64x4([tau[0][1], tau[1][1], tau[2][1], tau[3][1]]),
-        ];
-        let (acc, ok) = self.hot.forward_dynamics_wrench::<K>(
-            &transpose8(xi),
-            &transpose8(xi_dot),
-            thrust,
-            torque,
-            tau,
-            &transpose8(external),
-        );
+        let mut inputs = LaneInputs::default();
+        for j in 0..4 {
+            inputs.set(j, &wrench[j], tau[j], &external[j]);
+        }
+        let mut acc = [[0.0; 4]; 8];
+        let ok = self.accelerations(&to_lanes(xi), &to_lanes(xi_dot), &inputs, &mut acc);
         std::array::from_fn(|j| {
-            if ok[j] != 0 {
-                Ok(Vector8::from_fn(|i, _| acc[i].0[j]))
+            if ok[j] {
+                Ok(Vector8::from_fn(|i, _| acc[i][j]))
             } else {
                 Err(SingularMassMatrix)
             }

@@ -143,20 +143,41 @@ impl Plant<'_> {
         external
     }
 
+    /// What drives the forward dynamics at `t` (s) in the actuators' modes: the rotors'
+    /// wrench, the joint torques (N m) and the external forces (N, N m).
+    #[inline]
+    pub(crate) fn wrench_at(&self, t: f64) -> (BodyWrench, [f64; 2], Vector8) {
+        let external = self.external_at(t);
+        let f = self.input.actuators_at(t).unwrap_or_else(Inputs::zeros);
+        let wrench = self.mixer.wrench(&Vector4::new(f[0], f[1], f[2], f[3]));
+        (wrench, [f[4], f[5]], external)
+    }
+
+    /// Whether [`Plant::wrench_at`] changes within the interval (lagged rotors, or forces
+    /// that vary in time); if not, one call gives it for the whole interval.
+    #[inline]
+    pub(crate) fn wrench_varies(&self) -> bool {
+        self.varying.is_some() || matches!(self.input, PlantInput::Lagged { .. })
+    }
+
     /// The arguments of the forward dynamics at `(t, x)` in the actuators' modes.
     #[inline]
     pub(crate) fn wrench_input(&self, t: f64, x: &PlantState) -> WrenchInput {
         let (xi, xi_dot) = split(x);
-        let external = self.external_at(t);
-        let f = self.input.actuators_at(t).unwrap_or_else(Inputs::zeros);
-        let wrench = self.mixer.wrench(&Vector4::new(f[0], f[1], f[2], f[3]));
+        let (wrench, tau, external) = self.wrench_at(t);
         WrenchInput {
             xi,
             xi_dot,
             wrench,
-            tau: [f[4], f[5]],
+            tau,
             external,
         }
+    }
+
+    /// Records that an evaluation at a finite state met a singular mass matrix.
+    #[inline]
+    pub(crate) fn set_singular(&self) {
+        self.singular.set(true);
     }
 
     /// The derivative at `x` from the accelerations `acc` (NaN, and the flag set, where the
@@ -171,7 +192,7 @@ impl Plant<'_> {
         let acc = acc.unwrap_or_else(|_| {
             // A state that is not finite is reported as such, not as a singular matrix.
             if x.iter().all(|v| v.is_finite()) {
-                self.singular.set(true);
+                self.set_singular();
             }
             Vector8::from_element(f64::NAN)
         });

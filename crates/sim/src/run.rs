@@ -21,7 +21,7 @@ use rand_chacha::ChaCha8Rng;
 use std::sync::Arc;
 use uam_control::{Command, ControlOutput, Controller, ReferenceSample};
 use uam_field::{FieldError, FieldErrors};
-use uam_model::{Inputs, Mixer, Model, ModelX4, Vector8};
+use uam_model::{Inputs, LaneInputs, Lanes8, Mixer, Model, ModelX4, Vector8};
 
 /// When a run counts as diverged.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -962,11 +962,71 @@ type Lockstep = (
     [u64; 4],
 );
 
+/// Four plant states in lanes, entry by entry: `xi[i][j]` and `xi_dot[i][j]` of run `j`
+/// (m, rad; m/s, rad/s), the layout [`ModelX4::accelerations`] reads.
+#[derive(Debug, Clone, Copy)]
+struct LaneStates {
+    xi: Lanes8,
+    xi_dot: Lanes8,
+}
+
+impl LaneStates {
+    /// Run `j` of `x` in lane `j`.
+    fn new(x: &[PlantState; 4]) -> LaneStates {
+        LaneStates {
+            xi: std::array::from_fn(|i| std::array::from_fn(|j| x[j][i])),
+            xi_dot: std::array::from_fn(|i| std::array::from_fn(|j| x[j][8 + i])),
+        }
+    }
+
+    /// The state in lane `j`.
+    fn lane(&self, j: usize) -> PlantState {
+        PlantState::from_fn(|i, _| {
+            if i < 8 {
+                self.xi[i][j]
+            } else {
+                self.xi_dot[i - 8][j]
+            }
+        })
+    }
+
+    /// Copies lane `from` into lane `to`.
+    #[inline]
+    fn copy_lane(&mut self, from: usize, to: usize) {
+        for r in self.xi.iter_mut().chain(self.xi_dot.iter_mut()) {
+            r[to] = r[from];
+        }
+    }
+
+    /// Whether every entry of lane `j` is finite.
+    #[inline]
+    fn lane_is_finite(&self, j: usize) -> bool {
+        self.xi.iter().chain(self.xi_dot.iter()).all(|r| r[j].is_finite())
+    }
+
+    /// `f(self, k)` entry by entry, every lane.
+    #[inline(always)]
+    fn zip(&self, k: &LaneStates, f: impl Fn(f64, f64) -> f64) -> LaneStates {
+        let row = |a: &[f64; 4], b: &[f64; 4]| std::array::from_fn(|j| f(a[j], b[j]));
+        LaneStates {
+            xi: std::array::from_fn(|i| row(&self.xi[i], &k.xi[i])),
+            xi_dot: std::array::from_fn(|i| row(&self.xi_dot[i], &k.xi_dot[i])),
+        }
+    }
+}
+
 /// RK4 from `t0` to `t1` (s) with steps of `step` (s), as [`Integrator::advance`] takes them,
 /// of the plants `plants` (two to four, actuators' inputs) from the states `starts`, their
 /// stages evaluated together. Per plant: the final state, the outcome (a non-finite state
 /// ends that plant's integration, as in `advance`: with its instant, and singular if the
 /// mass matrix was), and the steps taken.
+///
+/// The states stay in lanes ([`LaneStates`]) from the first stage to the last; every entry
+/// of every lane goes through the operations of [`rk4_step`](crate::integrate::rk4_step) in
+/// its order (`x + k1 * (h / 2)`, ..., `x + (k1 + k2 * 2 + k3 * 2 + k4) * (h / 6)`), so each
+/// run's states are the scalar integrator's bit for bit. A lane without a run (fewer than
+/// four, or one that ended) is padded with an active lane's state and inputs before each
+/// evaluation, and its results dropped.
 fn lockstep_rk4(
     plants: &[Plant<'_>],
     starts: &[PlantState],
@@ -977,129 +1037,115 @@ fn lockstep_rk4(
     let n = plants.len();
     let pad = |j: usize| j.min(n - 1);
     let batch = ModelX4::new(std::array::from_fn(|j| plants[pad(j)].model()));
-    let mut xs = [PlantState::zeros(); 4];
-    for j in 0..4 {
-        xs[j] = starts[pad(j)];
-    }
+    let mut xs = LaneStates::new(&std::array::from_fn(|j| starts[pad(j)]));
     let mut results = [Ok(()); 4];
     let mut steps = [0u64; 4];
     let mut active = [false; 4];
     active[..n].fill(true);
-    let mut args = LaneArgs::new();
-    let (mut k1, mut k2, mut k3, mut k4) = (
-        [PlantState::zeros(); 4],
-        [PlantState::zeros(); 4],
-        [PlantState::zeros(); 4],
-        [PlantState::zeros(); 4],
-    );
-    let mut xm = [PlantState::zeros(); 4];
+    // The inputs, once for the segment where they are constant.
+    let varies = plants.iter().any(Plant::wrench_varies);
+    let mut inputs = LaneInputs::default();
+    for (j, plant) in plants.iter().enumerate() {
+        let (wrench, tau, external) = plant.wrench_at(t0);
+        inputs.set(j, &wrench, tau, &external);
+    }
+    let mut stage = Stage {
+        plants,
+        batch: &batch,
+        active,
+        inputs,
+        varies,
+    };
+    let mut k = [xs; 4];
     let mut t = t0;
-    while t1 - t > 1e-9 * step && active.iter().any(|&a| a) {
+    while t1 - t > 1e-9 * step && stage.active.iter().any(|&a| a) {
         let h = if t1 - t < step * (1.0 + 1e-9) {
             t1 - t
         } else {
             step
         };
-        // The stages of `rk4_step`, lane by lane the same operations.
-        args.eval(plants, &batch, &active, t, &xs, &mut k1);
-        for j in 0..n {
-            xm[j] = xs[j] + k1[j] * (0.5 * h);
-        }
-        args.eval(plants, &batch, &active, t + 0.5 * h, &xm, &mut k2);
-        for j in 0..n {
-            xm[j] = xs[j] + k2[j] * (0.5 * h);
-        }
-        args.eval(plants, &batch, &active, t + 0.5 * h, &xm, &mut k3);
-        for j in 0..n {
-            xm[j] = xs[j] + k3[j] * h;
-        }
-        args.eval(plants, &batch, &active, t + h, &xm, &mut k4);
+        // The stages of `rk4_step`, entry by entry the same operations.
+        stage.eval(t, &mut xs, &mut k[0]);
+        let mut xm = xs.zip(&k[0], |x, k| x + k * (0.5 * h));
+        stage.eval(t + 0.5 * h, &mut xm, &mut k[1]);
+        let mut xm = xs.zip(&k[1], |x, k| x + k * (0.5 * h));
+        stage.eval(t + 0.5 * h, &mut xm, &mut k[2]);
+        let mut xm = xs.zip(&k[2], |x, k| x + k * h);
+        stage.eval(t + h, &mut xm, &mut k[3]);
         let tn = if t1 - (t + h) <= 1e-9 * step {
             t1
         } else {
             t + h
         };
+        let sum = k[0]
+            .zip(&k[1], |a, b| a + b * 2.0)
+            .zip(&k[2], |a, b| a + b * 2.0)
+            .zip(&k[3], |a, b| a + b);
+        xs = xs.zip(&sum, |x, s| x + s * (h / 6.0));
         for j in 0..n {
-            if !active[j] {
+            if !stage.active[j] {
                 continue;
             }
-            let x = xs[j] + (k1[j] + k2[j] * 2.0 + k3[j] * 2.0 + k4[j]) * (h / 6.0);
             steps[j] += 1;
-            if !x.iter().all(|v| v.is_finite()) {
-                active[j] = false;
+            if !xs.lane_is_finite(j) {
+                stage.active[j] = false;
                 results[j] = Err(if plants[j].met_singular_mass_matrix() {
                     (tn, Divergence::SingularMassMatrix)
                 } else {
                     (tn, Divergence::NonFinite)
                 });
-                // The run keeps the state it had at the start of the segment.
-                xs[j] = starts[j];
-            } else {
-                xs[j] = x;
             }
         }
         t = tn;
     }
+    // A run that ended keeps the state it had at the start of the segment.
+    let xs = std::array::from_fn(|j| match results[j] {
+        Ok(()) if j < n => xs.lane(j),
+        _ => starts[pad(j)],
+    });
     (xs, results, steps)
 }
 
-/// The arguments of the four lanes' forward dynamics in one evaluation of
-/// [`lockstep_rk4`], kept between evaluations (no copies of whole arrays).
-struct LaneArgs {
-    xi: [Vector8; 4],
-    xi_dot: [Vector8; 4],
-    wrench: [uam_model::BodyWrench; 4],
-    tau: [[f64; 2]; 4],
-    external: [Vector8; 4],
+/// What every evaluation of [`lockstep_rk4`] shares: the plants, their models in lanes, which
+/// lanes are active, and the inputs in lanes.
+struct Stage<'a, 'p> {
+    plants: &'a [Plant<'p>],
+    batch: &'a ModelX4,
+    active: [bool; 4],
+    inputs: LaneInputs,
+    /// Whether some plant's inputs change within the segment (then taken at each stage).
+    varies: bool,
 }
 
-impl LaneArgs {
-    fn new() -> LaneArgs {
-        let wrench = uam_model::BodyWrench {
-            thrust: 0.0,
-            torque: nalgebra::Vector3::zeros(),
-        };
-        LaneArgs {
-            xi: [Vector8::zeros(); 4],
-            xi_dot: [Vector8::zeros(); 4],
-            wrench: [wrench; 4],
-            tau: [[0.0; 2]; 4],
-            external: [Vector8::zeros(); 4],
-        }
-    }
-
-    /// The derivatives `k[j]` of the active plants at `(t, x[j])`; an inactive lane is
-    /// padded with an active lane's arguments and its result dropped.
+impl Stage<'_, '_> {
+    /// The derivatives `k` of the active lanes at `(t, x)`: `xi_dot` and the accelerations.
+    /// Inactive lanes of `x` and of the inputs are first padded with the first active lane.
     #[inline]
-    fn eval(
-        &mut self,
-        plants: &[Plant<'_>],
-        batch: &ModelX4,
-        active: &[bool; 4],
-        t: f64,
-        x: &[PlantState; 4],
-        k: &mut [PlantState; 4],
-    ) {
-        let first = active.iter().position(|&a| a).unwrap_or(0);
-        for j in 0..4 {
-            let src = if active[j] { j } else { first };
-            let w = plants[src].wrench_input(t, &x[src]);
-            self.xi[j] = w.xi;
-            self.xi_dot[j] = w.xi_dot;
-            self.wrench[j] = w.wrench;
-            self.tau[j] = w.tau;
-            self.external[j] = w.external;
+    fn eval(&mut self, t: f64, x: &mut LaneStates, k: &mut LaneStates) {
+        if self.varies {
+            for (j, plant) in self.plants.iter().enumerate() {
+                if self.active[j] {
+                    let (wrench, tau, external) = plant.wrench_at(t);
+                    self.inputs.set(j, &wrench, tau, &external);
+                }
+            }
         }
-        let acc = batch.forward_dynamics_wrench(
-            &self.xi,
-            &self.xi_dot,
-            &self.wrench,
-            &self.tau,
-            &self.external,
-        );
-        for j in 0..plants.len() {
-            if active[j] {
-                k[j] = plants[j].derivative_from(&x[j], &self.xi_dot[j], acc[j]);
+        let first = self.active.iter().position(|&a| a).unwrap_or(0);
+        for j in 0..4 {
+            if !self.active[j] {
+                x.copy_lane(first, j);
+                self.inputs.copy_lane(first, j);
+            }
+        }
+        let ok = self
+            .batch
+            .accelerations(&x.xi, &x.xi_dot, &self.inputs, &mut k.xi_dot);
+        k.xi = x.xi_dot;
+        for j in 0..self.plants.len() {
+            // NaN where the mass matrix was singular: singular unless the state was not
+            // finite (reported as such), as `Plant::derivative_from` has it.
+            if self.active[j] && !ok[j] && x.lane_is_finite(j) {
+                self.plants[j].set_singular();
             }
         }
     }
