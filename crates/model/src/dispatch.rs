@@ -440,17 +440,21 @@ mod tests {
             }
             // Per lane: the accelerations where B is positive definite, and there only (NaN
             // elsewhere).
-            let results = |acc: &Lanes8, ok: [bool; 4]| -> [Result<Vector8, SingularMassMatrix>; 4] {
-                std::array::from_fn(|j| {
-                    let a = Vector8::from_fn(|i, _| acc[i][j]);
-                    if ok[j] {
-                        Ok(a)
-                    } else {
-                        assert!(a.iter().all(|v| v.is_nan()), "round {round} lane {j}: {a:?}");
-                        Err(SingularMassMatrix)
-                    }
-                })
-            };
+            let results =
+                |acc: &Lanes8, ok: [bool; 4]| -> [Result<Vector8, SingularMassMatrix>; 4] {
+                    std::array::from_fn(|j| {
+                        let a = Vector8::from_fn(|i, _| acc[i][j]);
+                        if ok[j] {
+                            Ok(a)
+                        } else {
+                            assert!(
+                                a.iter().all(|v| v.is_nan()),
+                                "round {round} lane {j}: {a:?}"
+                            );
+                            Err(SingularMassMatrix)
+                        }
+                    })
+                };
             let mut acc = [[0.0; 4]; 8];
             let ok = x4.accelerations_with::<Plain>(&xl, &xdl, &inputs, &mut acc);
             let plain = results(&acc, ok);
@@ -483,7 +487,10 @@ mod tests {
                     sf
                 );
                 assert!(same_bits(&dispatched[j], &sd), "round {round} lane {j}");
-                assert!(same_bits(&dispatched_lanes[j], &sd), "round {round} lane {j}");
+                assert!(
+                    same_bits(&dispatched_lanes[j], &sd),
+                    "round {round} lane {j}"
+                );
                 assert!(same_bits(&each[j], &sp), "round {round} lane {j}");
                 errors += usize::from(sp.is_err());
                 oks += usize::from(sp.is_ok());

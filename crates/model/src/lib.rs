@@ -80,8 +80,7 @@ pub use actuation::{
 pub use dispatch::{hot_path, HotPath, NO_SIMD_VAR};
 pub use dynamics::{
     idx, solve_mass_matrix, BodyStates, DynamicsTerms, LaneInputs, Lanes8, Matrix8, Model, ModelX4,
-    SingularMassMatrix,
-    Vector8,
+    SingularMassMatrix, Vector8,
 };
 pub use params::{slender_rod_inertia, InvalidParam, Param, ParamRule, ParamValue, Params};
 pub use real::{Dual, Real};

@@ -863,7 +863,8 @@ fn rk4_step_size(kind: IntegratorKind) -> Option<f64> {
 }
 
 /// Advances the runs `sims` over their current control period, holding `commands[j]` on
-/// run `j`, and leaves in `out[j]` what [`Simulation::advance`] would have returned.
+/// run `j`, and leaves in `out[j]` what [`Simulation::advance`] would have returned
+/// (`lanes_model`: the models in lanes, kept from one period to the next).
 ///
 /// The runs whose period is one segment integrated by RK4 with the actuators' input, and
 /// that share the first such run's instants and step, go in lockstep (at most four): each
@@ -876,6 +877,7 @@ fn advance_group(
     sims: &mut [&mut Simulation],
     commands: &[Command],
     out: &mut [Result<(), (f64, Divergence)>],
+    lanes_model: &mut LaneModels,
 ) {
     let n = sims.len();
     let mut plans = [(commands[0], 0.0); 4];
@@ -939,7 +941,8 @@ fn advance_group(
         let plants: [Plant<'_>; 4] =
             std::array::from_fn(|l| sims[lanes[l.min(m - 1)]].segment_plant(inputs[l], t0, t1));
         let starts: [PlantState; 4] = std::array::from_fn(|l| sims[lanes[l.min(m - 1)]].x);
-        lockstep_rk4(&plants[..m], &starts[..m], t0, t1, step)
+        let batch = lanes_model.get(std::array::from_fn(|l| plants[l].model()));
+        lockstep_rk4(&plants[..m], batch, &starts[..m], t0, t1, step)
     };
     for (l, &j) in lanes.iter().enumerate() {
         let sim = &mut *sims[j];
@@ -952,6 +955,31 @@ fn advance_group(
             }
             Err(e) => Err(e),
         };
+    }
+}
+
+/// The models of a lockstep group in lanes ([`ModelX4`]), built again only when the lanes'
+/// models change (a payload attached, a run that left the group): building them takes about
+/// as many instructions as one evaluation, once per control period otherwise.
+///
+/// The models are recognized by address: those of the group's simulations, which are
+/// neither moved nor dropped while the group runs (the addresses are compared, never read
+/// through).
+#[derive(Default)]
+struct LaneModels {
+    key: [usize; 4],
+    batch: Option<ModelX4>,
+}
+
+impl LaneModels {
+    /// The four models in lanes.
+    fn get(&mut self, models: [&Model; 4]) -> &ModelX4 {
+        let key = models.map(|m| std::ptr::from_ref(m) as usize);
+        if self.key != key || self.batch.is_none() {
+            self.key = key;
+            self.batch = None;
+        }
+        self.batch.get_or_insert_with(|| ModelX4::new(models))
     }
 }
 
@@ -1001,23 +1029,47 @@ impl LaneStates {
     /// Whether every entry of lane `j` is finite.
     #[inline]
     fn lane_is_finite(&self, j: usize) -> bool {
-        self.xi.iter().chain(self.xi_dot.iter()).all(|r| r[j].is_finite())
+        self.xi
+            .iter()
+            .chain(self.xi_dot.iter())
+            .all(|r| r[j].is_finite())
     }
 
-    /// `f(self, k)` entry by entry, every lane.
+    /// `self + k * c` entry by entry, every lane (an RK4 stage's state).
     #[inline(always)]
-    fn zip(&self, k: &LaneStates, f: impl Fn(f64, f64) -> f64) -> LaneStates {
-        let row = |a: &[f64; 4], b: &[f64; 4]| std::array::from_fn(|j| f(a[j], b[j]));
+    fn plus_scaled(&self, k: &LaneStates, c: f64) -> LaneStates {
+        let row = |x: &[f64; 4], k: &[f64; 4]| std::array::from_fn(|j| x[j] + k[j] * c);
         LaneStates {
             xi: std::array::from_fn(|i| row(&self.xi[i], &k.xi[i])),
             xi_dot: std::array::from_fn(|i| row(&self.xi_dot[i], &k.xi_dot[i])),
         }
     }
+
+    /// The RK4 update `self + (k1 + k2 * 2 + k3 * 2 + k4) * (h / 6)` entry by entry, every
+    /// lane, in one pass (the operations of `rk4_step`, in its order).
+    #[inline(always)]
+    fn rk4_update(&self, [k1, k2, k3, k4]: &[LaneStates; 4], h: f64) -> LaneStates {
+        let c = h / 6.0;
+        let row = |x: &[f64; 4], k: [&[f64; 4]; 4]| {
+            std::array::from_fn(|j| x[j] + (k[0][j] + k[1][j] * 2.0 + k[2][j] * 2.0 + k[3][j]) * c)
+        };
+        LaneStates {
+            xi: std::array::from_fn(|i| {
+                row(&self.xi[i], [&k1.xi[i], &k2.xi[i], &k3.xi[i], &k4.xi[i]])
+            }),
+            xi_dot: std::array::from_fn(|i| {
+                row(
+                    &self.xi_dot[i],
+                    [&k1.xi_dot[i], &k2.xi_dot[i], &k3.xi_dot[i], &k4.xi_dot[i]],
+                )
+            }),
+        }
+    }
 }
 
 /// RK4 from `t0` to `t1` (s) with steps of `step` (s), as [`Integrator::advance`] takes them,
-/// of the plants `plants` (two to four, actuators' inputs) from the states `starts`, their
-/// stages evaluated together. Per plant: the final state, the outcome (a non-finite state
+/// of the plants `plants` (two to four, actuators' inputs; `batch` holds their models in
+/// lanes, the last one repeated) from the states `starts`, their stages evaluated together. Per plant: the final state, the outcome (a non-finite state
 /// ends that plant's integration, as in `advance`: with its instant, and singular if the
 /// mass matrix was), and the steps taken.
 ///
@@ -1029,6 +1081,7 @@ impl LaneStates {
 /// evaluation, and its results dropped.
 fn lockstep_rk4(
     plants: &[Plant<'_>],
+    batch: &ModelX4,
     starts: &[PlantState],
     t0: f64,
     t1: f64,
@@ -1036,7 +1089,6 @@ fn lockstep_rk4(
 ) -> Lockstep {
     let n = plants.len();
     let pad = |j: usize| j.min(n - 1);
-    let batch = ModelX4::new(std::array::from_fn(|j| plants[pad(j)].model()));
     let mut xs = LaneStates::new(&std::array::from_fn(|j| starts[pad(j)]));
     let mut results = [Ok(()); 4];
     let mut steps = [0u64; 4];
@@ -1051,7 +1103,7 @@ fn lockstep_rk4(
     }
     let mut stage = Stage {
         plants,
-        batch: &batch,
+        batch,
         active,
         inputs,
         varies,
@@ -1066,22 +1118,18 @@ fn lockstep_rk4(
         };
         // The stages of `rk4_step`, entry by entry the same operations.
         stage.eval(t, &mut xs, &mut k[0]);
-        let mut xm = xs.zip(&k[0], |x, k| x + k * (0.5 * h));
+        let mut xm = xs.plus_scaled(&k[0], 0.5 * h);
         stage.eval(t + 0.5 * h, &mut xm, &mut k[1]);
-        let mut xm = xs.zip(&k[1], |x, k| x + k * (0.5 * h));
+        let mut xm = xs.plus_scaled(&k[1], 0.5 * h);
         stage.eval(t + 0.5 * h, &mut xm, &mut k[2]);
-        let mut xm = xs.zip(&k[2], |x, k| x + k * h);
+        let mut xm = xs.plus_scaled(&k[2], h);
         stage.eval(t + h, &mut xm, &mut k[3]);
         let tn = if t1 - (t + h) <= 1e-9 * step {
             t1
         } else {
             t + h
         };
-        let sum = k[0]
-            .zip(&k[1], |a, b| a + b * 2.0)
-            .zip(&k[2], |a, b| a + b * 2.0)
-            .zip(&k[3], |a, b| a + b);
-        xs = xs.zip(&sum, |x, s| x + s * (h / 6.0));
+        xs = xs.rk4_update(&k, h);
         for j in 0..n {
             if !stage.active[j] {
                 continue;
@@ -1178,6 +1226,7 @@ impl Run {
                 group.iter().map(|(run, _)| run.start()).collect();
             let mut commands = Vec::with_capacity(4);
             let mut out = Vec::with_capacity(4);
+            let mut lanes_model = LaneModels::default();
             loop {
                 commands.clear();
                 let mut live: Vec<&mut Simulation> = Vec::with_capacity(4);
@@ -1198,7 +1247,7 @@ impl Run {
                 }
                 out.clear();
                 out.resize(live.len(), Ok(()));
-                advance_group(&mut live, &commands, &mut out);
+                advance_group(&mut live, &commands, &mut out, &mut lanes_model);
                 for (sim, advanced) in live.into_iter().zip(out.iter()) {
                     sim.apply_end(*advanced);
                 }
