@@ -1,5 +1,6 @@
 //! The stepping behind `uam.gym`: `N` closed-loop runs of one scenario, advanced one control
-//! period at a time by actions, in parallel in Rust ([`uam_sim::Simulation`]).
+//! period at a time by actions, in parallel in Rust ([`uam_sim::Simulation`]), consecutive
+//! environments together in SIMD lanes ([`uam_sim::Simulation::apply_lockstep`]).
 //!
 //! **Observation** (41 numbers, measured through the scenario's noise and bias, in this
 //! order): `xi` (8; m, rad), `xi_dot` (8; m/s, rad/s), the tracking errors `xi - xi_d` (8)
@@ -23,7 +24,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 use std::sync::Arc;
-use uam_control::ReferenceSample;
+use uam_control::{ControlOutput, ReferenceSample};
 use uam_model::{Model, Params, Vector8};
 use uam_sim::effects::Mismatch;
 use uam_sim::plant::split;
@@ -155,16 +156,20 @@ impl PyEnvCore {
         }
     }
 
-    fn step_one(&self, ep: &mut Episode, action: &[f64]) -> StepOut {
+    /// The control output of `action` for the episode's current instant.
+    fn output(&self, ep: &Episode, action: &[f64]) -> ControlOutput {
         let mut v = [0.0; 8];
         self.values(action, &mut v);
         let n = self.action_dim();
-        let o = *ep.sim.observation();
-        let out = self
-            .actuation
+        let o = ep.sim.observation();
+        self.actuation
             .output(&v[..n], &o.xi, &o.reference)
-            .expect("an action has 6 or 8 values");
-        let goes_on = ep.sim.apply(&out);
+            .expect("an action has 6 or 8 values")
+    }
+
+    /// What a step gives once the episode's simulation has applied the output (`goes_on`:
+    /// what `Simulation::apply` returned).
+    fn outcome(&self, ep: &Episode, goes_on: bool) -> StepOut {
         let terminated = !ep.sim.status().is_completed();
         let k = (ep.sim.time() / ep.sim.period()).round() as usize;
         let truncated = !terminated && (k >= ep.periods || !goes_on);
@@ -318,7 +323,7 @@ impl PyEnvCore {
     /// Steps every environment whose entry of `mask` is true (default: all) by one control
     /// period with its row of `actions` (shape `(N, A)`, in `[-1, 1]`). Returns
     /// `(obs (N, 41), reward (N,), terminated (N,), truncated (N,))`; rows not stepped hold
-    /// the current observation and zeros.
+    /// the current observation (zeros before the first reset) and zeros.
     #[pyo3(signature = (actions, mask = None))]
     fn step<'py>(
         &mut self,
@@ -348,25 +353,46 @@ impl PyEnvCore {
         }
         let mut envs = std::mem::take(&mut self.envs);
         let this = &*self;
+        // Consecutive environments are stepped together, their forward dynamics in SIMD
+        // lanes (`Simulation::apply_lockstep`; the same results as one by one), in groups
+        // that keep every thread busy.
+        let group = uam_sim::campaign::lockstep_group(n);
         let results: Vec<StepOut> = py.detach(|| {
-            let one = |(i, e): (usize, &mut Option<Episode>)| -> StepOut {
-                let ep = e.as_mut().expect("checked above");
-                if mask.as_ref().is_none_or(|m| m[i]) {
-                    this.step_one(ep, a.row(i))
-                } else {
-                    StepOut {
-                        obs: observe(&ep.sim, ep.duration),
-                        reward: 0.0,
-                        terminated: false,
-                        truncated: false,
+            let stepped = |i: usize| mask.as_ref().is_none_or(|m| m[i]);
+            let chunk = |(c, envs): (usize, &mut [Option<Episode>])| -> Vec<StepOut> {
+                let first = c * group;
+                let mut jobs: Vec<(&mut Simulation, ControlOutput)> = Vec::with_capacity(group);
+                // (Every stepped environment has an episode: checked above.)
+                for (o, e) in envs.iter_mut().enumerate() {
+                    if let (true, Some(ep)) = (stepped(first + o), e.as_mut()) {
+                        let out = this.output(ep, a.row(first + o));
+                        jobs.push((&mut ep.sim, out));
                     }
                 }
+                let mut goes_on = Simulation::apply_lockstep(&mut jobs).into_iter();
+                drop(jobs);
+                envs.iter()
+                    .enumerate()
+                    .map(|(o, e)| match (stepped(first + o), e) {
+                        (true, Some(ep)) => this.outcome(ep, goes_on.next().unwrap_or(false)),
+                        // Not stepped: the current observation (zeros before the first reset).
+                        (_, e) => StepOut {
+                            obs: e
+                                .as_ref()
+                                .map_or([0.0; OBS_DIM], |ep| observe(&ep.sim, ep.duration)),
+                            reward: 0.0,
+                            terminated: false,
+                            truncated: false,
+                        },
+                    })
+                    .collect()
             };
-            if n >= 4 {
-                envs.par_iter_mut().enumerate().map(one).collect()
+            let per_chunk: Vec<Vec<StepOut>> = if n >= 4 {
+                envs.par_chunks_mut(group).enumerate().map(chunk).collect()
             } else {
-                envs.iter_mut().enumerate().map(one).collect()
-            }
+                envs.chunks_mut(group).enumerate().map(chunk).collect()
+            };
+            per_chunk.into_iter().flatten().collect()
         });
         self.envs = envs;
         let mut obs = Vec::with_capacity(n * OBS_DIM);

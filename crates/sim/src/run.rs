@@ -1205,7 +1205,7 @@ impl Run {
     /// their plants' forward dynamics evaluated together in SIMD lanes (see
     /// [`uam_model::ModelX4`]). Each run keeps its own controller, effects, events and trace;
     /// a run that ends (completes or diverges) leaves its group. (Unlike `simulate`'s loop,
-    /// this one allocates: one small vector per control period, of the group's runs.)
+    /// this one allocates: two small vectors per control period, of the group's runs.)
     ///
     /// **Choice:** lockstep only pays where the lanes run on the AVX2+FMA copy of the model
     /// ([`uam_model::hot_path`]); on the portable copy (where the four evaluations would go
@@ -1224,12 +1224,10 @@ impl Run {
         for group in jobs.chunks_mut(4) {
             let mut sims: Vec<Result<Simulation, InvalidRun>> =
                 group.iter().map(|(run, _)| run.start()).collect();
-            let mut commands = Vec::with_capacity(4);
-            let mut out = Vec::with_capacity(4);
             let mut lanes_model = LaneModels::default();
+            let mut goes_on = Vec::with_capacity(4);
             loop {
-                commands.clear();
-                let mut live: Vec<&mut Simulation> = Vec::with_capacity(4);
+                let mut live: Vec<(&mut Simulation, ControlOutput)> = Vec::with_capacity(4);
                 for (sim, (_, controller)) in sims.iter_mut().zip(group.iter_mut()) {
                     let Ok(sim) = sim else { continue };
                     if sim.finished {
@@ -1237,24 +1235,75 @@ impl Run {
                     }
                     let o = sim.observation;
                     let control = controller.update(o.t, &o.xi, &o.xi_dot, &o.reference);
-                    if let Some(command) = sim.apply_begin(&control) {
-                        commands.push(command);
-                        live.push(sim);
-                    }
+                    live.push((sim, control));
                 }
                 if live.is_empty() {
                     break;
                 }
-                out.clear();
-                out.resize(live.len(), Ok(()));
-                advance_group(&mut live, &commands, &mut out, &mut lanes_model);
-                for (sim, advanced) in live.into_iter().zip(out.iter()) {
-                    sim.apply_end(*advanced);
-                }
+                apply_group(&mut live, &mut lanes_model, &mut goes_on);
             }
             results.extend(sims.into_iter().map(|s| s.map(Simulation::finish)));
         }
         results
+    }
+}
+
+impl Simulation {
+    /// Applies each `(simulation, output)` of `jobs` as [`Simulation::apply`] does, one after
+    /// the other, and gives the same results bit for bit; returns, per job, what `apply`
+    /// returns (whether the run goes on). Up to four consecutive simulations are advanced
+    /// together where their periods allow it (RK4, the actuators' input, no event or jitter
+    /// inside the period), their forward dynamics evaluated in SIMD lanes
+    /// ([`uam_model::ModelX4`]), as [`Run::simulate_lockstep`] does for whole runs: the means of
+    /// stepping many simulations whose commands come from elsewhere (a vectorized
+    /// environment) at the speed of a campaign. On the portable copy of the model the
+    /// simulations are advanced one after the other.
+    pub fn apply_lockstep(jobs: &mut [(&mut Simulation, ControlOutput)]) -> Vec<bool> {
+        if uam_model::hot_path() != uam_model::HotPath::Fma {
+            return jobs.iter_mut().map(|(sim, out)| sim.apply(out)).collect();
+        }
+        let mut lanes_model = LaneModels::default();
+        let mut goes_on = Vec::with_capacity(jobs.len());
+        let mut group_goes_on = Vec::with_capacity(4);
+        for group in jobs.chunks_mut(4) {
+            apply_group(group, &mut lanes_model, &mut group_goes_on);
+            goes_on.extend_from_slice(&group_goes_on);
+        }
+        goes_on
+    }
+}
+
+/// [`Simulation::apply`] of up to four `(simulation, output)` pairs (any beyond four are
+/// left alone), their periods advanced together by [`advance_group`]; leaves in
+/// `goes_on[j]` what `apply` returns for job `j`.
+fn apply_group(
+    jobs: &mut [(&mut Simulation, ControlOutput)],
+    lanes_model: &mut LaneModels,
+    goes_on: &mut Vec<bool>,
+) {
+    goes_on.clear();
+    goes_on.resize(jobs.len(), false);
+    let Some((_, first)) = jobs.first() else {
+        return;
+    };
+    let mut commands = [first.command; 4];
+    let mut which = [0usize; 4];
+    let mut live: Vec<&mut Simulation> = Vec::with_capacity(4);
+    for (j, (sim, out)) in jobs.iter_mut().enumerate().take(4) {
+        if let Some(command) = sim.apply_begin(out) {
+            commands[live.len()] = command;
+            which[live.len()] = j;
+            live.push(&mut **sim);
+        }
+    }
+    let m = live.len();
+    if m == 0 {
+        return;
+    }
+    let mut advanced = [Ok(()); 4];
+    advance_group(&mut live, &commands[..m], &mut advanced[..m], lanes_model);
+    for (l, sim) in live.into_iter().enumerate() {
+        goes_on[which[l]] = sim.apply_end(advanced[l]);
     }
 }
 

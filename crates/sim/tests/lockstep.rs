@@ -151,6 +151,60 @@ fn lockstep_runs_equal_simulate_bit_for_bit() {
     }
 }
 
+/// Simulations stepped together by `Simulation::apply_lockstep`, with outputs computed
+/// outside (as a vectorized environment gives them), follow `Simulation::apply` one by one
+/// bit for bit, over the varied set (diverging, singular, ending at different instants;
+/// more than four at once, so in several groups), and say the same about going on.
+#[test]
+fn simulations_applied_together_equal_apply_one_by_one() {
+    let params = Params::default();
+    let runs: Vec<Run> = (0..11).map(run).collect();
+    let start = |r: &Run| r.start().expect("valid run");
+    let mut alone: Vec<_> = runs.iter().map(start).collect();
+    let mut together: Vec<_> = runs.iter().map(start).collect();
+    let mut c_alone: Vec<_> = (0..runs.len())
+        .map(|k| controller(law(k), &params))
+        .collect();
+    let mut c_together: Vec<_> = (0..runs.len())
+        .map(|k| controller(law(k), &params))
+        .collect();
+    let mut periods = 0;
+    while alone.iter().any(|s| !s.is_finished()) {
+        let output = |sim: &uam_sim::Simulation, c: &mut Box<dyn Controller>| {
+            let o = *sim.observation();
+            c.update(o.t, &o.xi, &o.xi_dot, &o.reference)
+        };
+        let expected: Vec<bool> = alone
+            .iter_mut()
+            .zip(c_alone.iter_mut())
+            .map(|(sim, c)| {
+                let out = output(sim, c);
+                sim.apply(&out)
+            })
+            .collect();
+        let mut jobs: Vec<_> = together
+            .iter_mut()
+            .zip(c_together.iter_mut())
+            .map(|(sim, c)| {
+                let out = output(sim, c);
+                (sim, out)
+            })
+            .collect();
+        assert_eq!(
+            uam_sim::Simulation::apply_lockstep(&mut jobs),
+            expected,
+            "period {periods}"
+        );
+        periods += 1;
+    }
+    assert!(periods > 100, "{periods} periods");
+    let diverged = alone.iter().filter(|s| !s.status().is_completed()).count();
+    assert!(diverged >= 3, "{diverged} runs diverged");
+    for (k, (a, b)) in together.into_iter().zip(alone).enumerate() {
+        assert_same(&a.finish(), &b.finish(), &format!("run {k}"));
+    }
+}
+
 /// A campaign over payload time and mass, mismatch and gusts, with one run in eight held
 /// to a tight position bound (it diverges), flown by two controllers.
 fn campaign_case(
