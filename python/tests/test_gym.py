@@ -154,3 +154,20 @@ def test_payload_randomization_reaches_the_plant():
     assert env.trace()["payload_mass"][-1] == 0.0
     with pytest.raises(ValueError, match="unknown randomization"):
         env.reset(options={"wind": 1.0})
+
+
+def test_masked_steps_leave_unreset_environments_alone():
+    core = uam._uam.EnvCore(short(), 3)
+    zeros = [0.0] * 8
+    hover = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    for i in (0, 1):
+        core.reset(i, hover, zeros)
+    actions = np.zeros((3, core.action_size))
+    with pytest.raises(ValueError, match="environment 2 must be reset"):
+        core.step(actions)
+    obs, reward, terminated, truncated = core.step(actions, [True, True, False])
+    assert obs.shape == (3, core.observation_size)
+    # The stepped rows moved on one period; the never reset one holds zeros.
+    assert obs[0, 40] > 0.0 and obs[1, 40] > 0.0
+    assert not obs[2].any() and reward[2] == 0.0 and not terminated[2] and not truncated[2]
+    np.testing.assert_array_equal(obs[0], obs[1])

@@ -1259,7 +1259,7 @@ impl Simulation {
     /// environment) at the speed of a campaign. On the portable copy of the model the
     /// simulations are advanced one after the other.
     pub fn apply_lockstep(jobs: &mut [(&mut Simulation, ControlOutput)]) -> Vec<bool> {
-        if uam_model::hot_path() != uam_model::HotPath::Fma {
+        if jobs.len() < 2 || uam_model::hot_path() != uam_model::HotPath::Fma {
             return jobs.iter_mut().map(|(sim, out)| sim.apply(out)).collect();
         }
         let mut lanes_model = LaneModels::default();
