@@ -247,11 +247,58 @@ impl Scenario {
         }
     }
 
-    /// Runs every controller (in parallel), in the order of the file.
+    /// Runs every controller (in parallel, and in lockstep where that pays: see
+    /// [`Scenario::run_controllers`]), in the order of the file.
     pub fn run_all(&self) -> Result<Vec<ControllerRun>, RunError> {
-        (0..self.controllers.len())
-            .into_par_iter()
-            .map(|i| self.run_controller(i))
+        let jobs: Vec<(&Scenario, usize)> =
+            (0..self.controllers.len()).map(|i| (self, i)).collect();
+        Scenario::run_controllers(&jobs).into_iter().collect()
+    }
+
+    /// Runs controller `c` of scenario `sc` for every `(sc, c)` of `jobs`, as
+    /// [`Scenario::run_controller`] does, and gives the same results bit for bit, in the
+    /// order of `jobs`: in parallel on the current rayon pool, consecutive jobs in groups
+    /// flown together by [`Run::simulate_lockstep`] (their forward dynamics in SIMD lanes),
+    /// with the group size of a campaign ([`crate::campaign::lockstep_group`]). The means of
+    /// many independent runs (a tuner's candidates, a scenario's controllers) at a
+    /// campaign's speed.
+    pub fn run_controllers(jobs: &[(&Scenario, usize)]) -> Vec<Result<ControllerRun, RunError>> {
+        let ran: Vec<Vec<Result<ControllerRun, RunError>>> = jobs
+            .par_chunks(crate::campaign::lockstep_group(jobs.len()))
+            .map(Scenario::run_group)
+            .collect();
+        ran.into_iter().flatten().collect()
+    }
+
+    /// [`Scenario::run_controllers`] of one group, flown together.
+    fn run_group(group: &[(&Scenario, usize)]) -> Vec<Result<ControllerRun, RunError>> {
+        let mut built: Vec<Result<Box<dyn Controller>, RunError>> =
+            group.iter().map(|(sc, c)| sc.controller(*c)).collect();
+        let mut flown: Vec<(&Run, &mut dyn Controller)> = Vec::with_capacity(group.len());
+        for ((sc, _), ctl) in group.iter().zip(built.iter_mut()) {
+            if let Ok(ctl) = ctl {
+                ctl.reset();
+                flown.push((&sc.run, ctl.as_mut()));
+            }
+        }
+        let mut results = Run::simulate_lockstep(&mut flown).into_iter();
+        group
+            .iter()
+            .zip(built)
+            .map(|(&(sc, c), ctl)| {
+                let ctl = ctl?;
+                // (`simulate_lockstep` gives one result per run it is given.)
+                let result = results.next().unwrap_or_else(|| {
+                    Err(InvalidRun::from(uam_field::FieldError::new(
+                        "run",
+                        sc.name.as_str(),
+                        "was not flown",
+                    )))
+                })?;
+                let mut run = sc.controller_run(ctl.name(), result);
+                run.config = Some(sc.controllers[c].config.clone());
+                Ok(run)
+            })
             .collect()
     }
 }

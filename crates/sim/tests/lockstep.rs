@@ -394,3 +394,54 @@ fn mixed_timing_in_one_group_equals_simulate_bit_for_bit() {
         }
     }
 }
+
+/// `Scenario::run_controllers` (the tuner's and `run_all`'s runner) gives what
+/// `Scenario::run_controller` gives job by job, bit for bit and in order, on one thread
+/// (groups of four) and on the default pool, with a job that cannot run kept in its place.
+#[test]
+fn scenario_runs_in_lockstep_equal_run_controller() {
+    let params = Params::default();
+    let scenarios: Vec<Scenario> = (0..3)
+        .map(|k| {
+            let mut sc = Scenario::new("lockstep", run(k * 3));
+            for law in [LawKind::Ntstw, LawKind::Antstw, LawKind::Pd, LawKind::Tsm] {
+                sc = sc.controller_config(
+                    ControllerConfig::new(&format!("{law:?}"), law),
+                    params.clone(),
+                );
+            }
+            sc
+        })
+        .collect();
+    let mut jobs: Vec<(&Scenario, usize)> = Vec::new();
+    for sc in &scenarios {
+        jobs.extend((0..4).map(|c| (sc, c)));
+    }
+    jobs.insert(5, (&scenarios[1], 9)); // no such controller
+    let text = |r: &Result<uam_sim::ControllerRun, uam_sim::RunError>| match r {
+        Ok(r) => format!(
+            "{} {:?} {:?} {:?}",
+            r.name, r.config, r.result.trace, r.metrics
+        ),
+        Err(e) => e.to_string(),
+    };
+    let alone: Vec<String> = jobs
+        .iter()
+        .map(|(sc, c)| text(&sc.run_controller(*c)))
+        .collect();
+    assert!(alone[5].contains("no controller number 9"), "{}", alone[5]);
+    let one_thread = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("a thread pool");
+    for together in [
+        one_thread.install(|| Scenario::run_controllers(&jobs)),
+        Scenario::run_controllers(&jobs),
+    ] {
+        let together: Vec<String> = together.iter().map(text).collect();
+        assert_eq!(together.len(), alone.len());
+        for (k, (a, b)) in together.iter().zip(&alone).enumerate() {
+            assert!(a == b, "job {k}");
+        }
+    }
+}

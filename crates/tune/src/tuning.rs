@@ -20,7 +20,7 @@ use uam_control::{ControllerConfig, PerChannel};
 use uam_field::FieldError;
 use uam_model::{idx, Vector8};
 use uam_sim::campaign::RunRecord;
-use uam_sim::scenario::{ControllerRun, Scenario, ScenarioController};
+use uam_sim::scenario::{ControllerRun, RunError, Scenario, ScenarioController};
 
 /// One free value, resolved against the base controller.
 #[derive(Debug, Clone, PartialEq)]
@@ -789,13 +789,18 @@ impl Tuning {
         cfg
     }
 
-    /// Runs the controller `cfg` on case `k` (at the tuning's integrator).
-    fn run_case(&self, cfg: &ControllerConfig, k: usize) -> CaseOutcome {
+    /// Case `k` with the controller `cfg` in place of the base's, and that controller's index.
+    fn case_with(&self, cfg: &ControllerConfig, k: usize) -> (Scenario, usize) {
         let mut sc = self.cases[k].clone();
         let ci = self.controllers[self.case_base[k]];
         sc.controllers[ci].config = cfg.clone();
+        (sc, ci)
+    }
+
+    /// The outcome of a run of case `sc` (at the tuning's integrator).
+    fn outcome(&self, sc: &Scenario, run: Result<ControllerRun, RunError>) -> CaseOutcome {
         let duration = sc.duration();
-        let Ok(r) = sc.run_controller(ci) else {
+        let Ok(r) = run else {
             // Settings the controller refuses were caught before; count it as a failure.
             return CaseOutcome {
                 completed: false,
@@ -855,9 +860,16 @@ impl Tuning {
             .filter_map(|c| c.as_ref().ok())
             .flat_map(|cfg| (0..n).map(move |k| (*cfg, k)))
             .collect();
-        let outcomes: Vec<CaseOutcome> = jobs
+        // Flown as a campaign's runs are: in parallel, in lockstep groups (the same results).
+        let cases: Vec<(Scenario, usize)> = jobs
             .par_iter()
-            .map(|&(cfg, k)| self.run_case(cfg, k))
+            .map(|&(cfg, k)| self.case_with(cfg, k))
+            .collect();
+        let runs: Vec<(&Scenario, usize)> = cases.iter().map(|(sc, ci)| (sc, *ci)).collect();
+        let outcomes: Vec<CaseOutcome> = Scenario::run_controllers(&runs)
+            .into_iter()
+            .zip(&cases)
+            .map(|(run, (sc, _))| self.outcome(sc, run))
             .collect();
         let mut it = outcomes.into_iter();
         checked
