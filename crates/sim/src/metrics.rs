@@ -193,14 +193,6 @@ fn error_metrics(t: &[f64], e: &[f64], dt: f64) -> ErrorMetrics {
     m
 }
 
-/// Position error norm per row.
-fn position_error(errors: &[[f64; 8]]) -> Vec<f64> {
-    errors
-        .iter()
-        .map(|e| (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt())
-        .collect()
-}
-
 /// Settling time: the first time after which `|e| <= band` for good.
 fn settling(t: &[f64], e: &[f64], band: f64) -> Option<f64> {
     let last_out = e.iter().rposition(|v| !(v.abs() <= band));
@@ -211,41 +203,143 @@ fn settling(t: &[f64], e: &[f64], band: f64) -> Option<f64> {
     }
 }
 
-/// In-place iterative radix-2 FFT of `(re, im)`, length a power of two.
-fn fft(re: &mut [f64], im: &mut [f64]) {
-    let n = re.len();
-    let mut j = 0;
-    for i in 1..n {
-        let mut bit = n >> 1;
-        while j & bit != 0 {
-            j ^= bit;
-            bit >>= 1;
+/// What an iterative radix-2 FFT of one length needs beside the data: the pairs that the
+/// bit-reversal permutation swaps, and the twiddle factors of every stage.
+///
+/// The twiddles of a stage of length `len` are the values `(c_k, s_k)`, `k < len / 2`, of the
+/// recurrence `c_0 = 1`, `s_0 = 0`, `c_(k+1) = c_k cos(a) - s_k sin(a)`,
+/// `s_(k+1) = c_k sin(a) + s_k cos(a)`, `a = -2 pi / len`: computed once here, rather than
+/// again in every block of the stage, they are the same numbers, bit for bit.
+#[derive(Debug, Clone)]
+struct FftPlan {
+    /// Length (a power of two).
+    n: usize,
+    /// Index pairs `(i, j)`, `i < j`, swapped by the bit-reversal permutation.
+    swaps: Vec<(u32, u32)>,
+    /// Real parts of the twiddles, stage of length `len` at `len / 2 - 1 .. len - 1`.
+    tw_re: Vec<f64>,
+    /// Imaginary parts, same layout.
+    tw_im: Vec<f64>,
+}
+
+impl FftPlan {
+    /// The plan for length `n`, a power of two.
+    fn new(n: usize) -> FftPlan {
+        debug_assert!(n.is_power_of_two());
+        let mut swaps = Vec::new();
+        let mut j = 0;
+        for i in 1..n {
+            let mut bit = n >> 1;
+            while j & bit != 0 {
+                j ^= bit;
+                bit >>= 1;
+            }
+            j |= bit;
+            if i < j {
+                swaps.push((i as u32, j as u32));
+            }
         }
-        j |= bit;
-        if i < j {
-            re.swap(i, j);
-            im.swap(i, j);
-        }
-    }
-    let mut len = 2;
-    while len <= n {
-        let ang = -2.0 * std::f64::consts::PI / len as f64;
-        let (ws, wc) = ang.sin_cos();
-        for start in (0..n).step_by(len) {
+        let mut tw_re = Vec::with_capacity(n.saturating_sub(1));
+        let mut tw_im = Vec::with_capacity(n.saturating_sub(1));
+        let mut len = 2;
+        while len <= n {
+            let ang = -2.0 * std::f64::consts::PI / len as f64;
+            let (ws, wc) = ang.sin_cos();
             let (mut cr, mut ci) = (1.0, 0.0);
-            for k in 0..len / 2 {
-                let (a, b) = (start + k, start + k + len / 2);
-                let (xr, xi) = (re[b] * cr - im[b] * ci, re[b] * ci + im[b] * cr);
-                re[b] = re[a] - xr;
-                im[b] = im[a] - xi;
-                re[a] += xr;
-                im[a] += xi;
+            for _ in 0..len / 2 {
+                tw_re.push(cr);
+                tw_im.push(ci);
                 let ncr = cr * wc - ci * ws;
                 ci = cr * ws + ci * wc;
                 cr = ncr;
             }
+            len <<= 1;
         }
-        len <<= 1;
+        FftPlan {
+            n,
+            swaps,
+            tw_re,
+            tw_im,
+        }
+    }
+
+    /// In-place FFT of `(re, im)`, both of length `n`.
+    fn run(&self, re: &mut [f64], im: &mut [f64]) {
+        let n = self.n;
+        assert!(
+            re.len() == n && im.len() == n,
+            "buffers of the plan's length"
+        );
+        for &(i, j) in &self.swaps {
+            re.swap(i as usize, j as usize);
+            im.swap(i as usize, j as usize);
+        }
+        let mut len = 2;
+        while len <= n {
+            let half = len / 2;
+            let (wr, wi) = (
+                &self.tw_re[half - 1..len - 1],
+                &self.tw_im[half - 1..len - 1],
+            );
+            match half {
+                1 => stage_fixed::<1>(re, im, wr, wi),
+                2 => stage_fixed::<2>(re, im, wr, wi),
+                4 => stage_fixed::<4>(re, im, wr, wi),
+                _ => {
+                    for (re, im) in re.chunks_exact_mut(len).zip(im.chunks_exact_mut(len)) {
+                        let (ra, rb) = re.split_at_mut(half);
+                        let (ia, ib) = im.split_at_mut(half);
+                        butterflies(ra, rb, ia, ib, wr, wi);
+                    }
+                }
+            }
+            len <<= 1;
+        }
+    }
+}
+
+/// The butterflies of one block of a stage: `x = w b`, `b = a - x`, `a = a + x` elementwise,
+/// with `a = ra + i ia`, `b = rb + i ib`, `w = wr + i wi` (all of the same length).
+///
+/// Separate slices, so that the compiler knows that they do not overlap and runs two
+/// butterflies at a time in SIMD registers (the same operations on each, so the same bits).
+/// Not inlined: inlined, the slices lose that guarantee and the loop runs one at a time.
+#[inline(never)]
+fn butterflies(
+    ra: &mut [f64],
+    rb: &mut [f64],
+    ia: &mut [f64],
+    ib: &mut [f64],
+    wr: &[f64],
+    wi: &[f64],
+) {
+    let lanes = ra.iter_mut().zip(rb).zip(ia.iter_mut().zip(ib));
+    for (((ra, rb), (ia, ib)), (&cr, &ci)) in lanes.zip(wr.iter().zip(wi)) {
+        let (xr, xi) = (*rb * cr - *ib * ci, *rb * ci + *ib * cr);
+        *rb = *ra - xr;
+        *ib = *ia - xi;
+        *ra += xr;
+        *ia += xi;
+    }
+}
+
+/// A stage of blocks of `2 H` points (`H` butterflies each, twiddles `wr`, `wi` of length
+/// `H`), unrolled: the short first stages have many blocks of few butterflies.
+#[inline]
+fn stage_fixed<const H: usize>(re: &mut [f64], im: &mut [f64], wr: &[f64], wi: &[f64]) {
+    let wr: &[f64; H] = wr.try_into().expect("H twiddles");
+    let wi: &[f64; H] = wi.try_into().expect("H twiddles");
+    for (re, im) in re.chunks_exact_mut(2 * H).zip(im.chunks_exact_mut(2 * H)) {
+        let (ra, rb) = re.split_at_mut(H);
+        let (ia, ib) = im.split_at_mut(H);
+        for k in 0..H {
+            let (cr, ci) = (wr[k], wi[k]);
+            let (xr, xi) = (rb[k] * cr - ib[k] * ci, rb[k] * ci + ib[k] * cr);
+            rb[k] = ra[k] - xr;
+            ib[k] = ia[k] - xi;
+            ra[k] += xr;
+            ia[k] += xi;
+        }
     }
 }
 
@@ -262,109 +356,165 @@ pub fn high_frequency_shares(x: &[f64], y: &[f64], dt: f64, cutoff: f64) -> (f64
     if x.len() < 4 {
         return (0.0, 0.0);
     }
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-    let (mx, my) = (mean(x), mean(y));
-    let n = x.len().next_power_of_two();
-    let mut re = vec![0.0; n];
-    let mut im = vec![0.0; n];
-    for i in 0..x.len() {
-        re[i] = x[i] - mx;
-        im[i] = y[i] - my;
+    let plan = FftPlan::new(x.len().next_power_of_two());
+    let mut spectra = Spectra::new(&plan);
+    spectra.shares(x.len(), |i| x[i], |i| y[i], dt, cutoff)
+}
+
+/// The buffers of [`high_frequency_shares`] with their plan, reused for several pairs of
+/// signals of the same length.
+struct Spectra<'a> {
+    plan: &'a FftPlan,
+    re: Vec<f64>,
+    im: Vec<f64>,
+}
+
+impl<'a> Spectra<'a> {
+    fn new(plan: &'a FftPlan) -> Spectra<'a> {
+        Spectra {
+            plan,
+            re: vec![0.0; plan.n],
+            im: vec![0.0; plan.n],
+        }
     }
-    fft(&mut re, &mut im);
-    let (mut total, mut high) = ([0.0; 2], [0.0; 2]);
-    for k in 1..=n / 2 {
-        let (ar, ai, br, bi) = (re[k], im[k], re[n - k], im[n - k]);
-        let px = 0.25 * ((ar + br).powi(2) + (ai - bi).powi(2));
-        let py = 0.25 * ((ai + bi).powi(2) + (ar - br).powi(2));
-        let f = k as f64 / (n as f64 * dt);
-        for (i, p) in [px, py].into_iter().enumerate() {
-            total[i] += p;
-            if f > cutoff {
-                high[i] += p;
+
+    /// [`high_frequency_shares`] of the signals `x(i)`, `y(i)`, `i < len` (`4 <= len <= n`).
+    fn shares(
+        &mut self,
+        len: usize,
+        x: impl Fn(usize) -> f64,
+        y: impl Fn(usize) -> f64,
+        dt: f64,
+        cutoff: f64,
+    ) -> (f64, f64) {
+        let n = self.plan.n;
+        let mx = (0..len).map(&x).sum::<f64>() / len as f64;
+        let my = (0..len).map(&y).sum::<f64>() / len as f64;
+        let (re, im) = (&mut self.re, &mut self.im);
+        for i in 0..len {
+            re[i] = x(i) - mx;
+            im[i] = y(i) - my;
+        }
+        re[len..].fill(0.0);
+        im[len..].fill(0.0);
+        self.plan.run(re, im);
+        let (mut total, mut high) = ([0.0; 2], [0.0; 2]);
+        for k in 1..=n / 2 {
+            let (ar, ai, br, bi) = (re[k], im[k], re[n - k], im[n - k]);
+            let px = 0.25 * ((ar + br).powi(2) + (ai - bi).powi(2));
+            let py = 0.25 * ((ai + bi).powi(2) + (ar - br).powi(2));
+            let f = k as f64 / (n as f64 * dt);
+            for (i, p) in [px, py].into_iter().enumerate() {
+                total[i] += p;
+                if f > cutoff {
+                    high[i] += p;
+                }
             }
         }
+        let share = |i: usize| {
+            if total[i] > 0.0 {
+                high[i] / total[i]
+            } else {
+                0.0
+            }
+        };
+        (share(0), share(1))
     }
-    let share = |i: usize| {
-        if total[i] > 0.0 {
-            high[i] / total[i]
-        } else {
-            0.0
-        }
-    };
-    (share(0), share(1))
 }
 
 /// Computes every metric of a run. `period` is the control period `T_s` (s).
 pub fn compute(trace: &Trace, status: RunStatus, period: f64, cfg: &MetricsConfig) -> Metrics {
     let dt = period;
-    let errors = trace.true_error();
-    let pos = position_error(&errors);
-    let chan: Vec<Vec<f64>> = (0..8).map(|i| Trace::channel(&errors, i)).collect();
-    let mut windows = BTreeMap::new();
+    let rows = trace.t.len();
     let mut all = vec![Window {
         name: "full".into(),
         start: f64::NEG_INFINITY,
         end: f64::INFINITY,
     }];
     all.extend(cfg.windows.iter().cloned());
-    for w in &all {
-        let a = trace.t.partition_point(|t| *t < w.start - 1e-9);
-        let b = trace.t.partition_point(|t| *t <= w.end + 1e-9);
-        let ts = &trace.t[a..b];
-        if ts.is_empty() {
-            continue; // a window the run never reached (it diverged before)
-        }
-        let mut wm = WindowMetrics::new();
-        for i in 0..8 {
-            wm.insert(
-                idx::NAMES[i].to_string(),
-                error_metrics(ts, &chan[i][a..b], dt),
-            );
-        }
-        wm.insert("position".into(), error_metrics(ts, &pos[a..b], dt));
-        windows.insert(w.name.clone(), wm);
-    }
+    // The row range of each window; `None` for a window the run never reached (it diverged
+    // before).
+    let ranges: Vec<Option<(usize, usize)>> = all
+        .iter()
+        .map(|w| {
+            let a = trace.t.partition_point(|t| *t < w.start - 1e-9);
+            let b = trace.t.partition_point(|t| *t <= w.end + 1e-9);
+            (a < b).then_some((a, b))
+        })
+        .collect();
+    let mut per_window: Vec<WindowMetrics> = vec![WindowMetrics::new(); all.len()];
     let mut settling_time = BTreeMap::new();
     let angle_band = cfg.settling_band_angle_deg.to_radians();
-    for i in 0..8 {
-        let band = if i < 3 {
-            cfg.settling_band_position
+    // One column of true errors at a time (channels, then the position error norm).
+    let mut col = vec![0.0; rows];
+    for i in 0..9 {
+        let (name, band) = if i < 8 {
+            let band = if i < 3 {
+                cfg.settling_band_position
+            } else {
+                angle_band
+            };
+            (idx::NAMES[i], band)
         } else {
-            angle_band
+            ("position", cfg.settling_band_position)
         };
-        settling_time.insert(
-            idx::NAMES[i].to_string(),
-            settling(&trace.t, &chan[i], band),
-        );
+        let truth = trace.xi.iter().zip(&trace.reference).take(rows);
+        if i < 8 {
+            for (c, (x, r)) in col.iter_mut().zip(truth) {
+                *c = x[i] - r[i];
+            }
+        } else {
+            for (c, (x, r)) in col.iter_mut().zip(truth) {
+                let e: [f64; 3] = std::array::from_fn(|j| x[j] - r[j]);
+                *c = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
+            }
+        }
+        for (wm, range) in per_window.iter_mut().zip(&ranges) {
+            if let Some((a, b)) = *range {
+                wm.insert(
+                    name.to_string(),
+                    error_metrics(&trace.t[a..b], &col[a..b], dt),
+                );
+            }
+        }
+        settling_time.insert(name.to_string(), settling(&trace.t, &col, band));
     }
-    settling_time.insert(
-        "position".into(),
-        settling(&trace.t, &pos, cfg.settling_band_position),
-    );
+    let mut windows = BTreeMap::new();
+    for ((w, range), wm) in all.iter().zip(&ranges).zip(per_window) {
+        if range.is_some() {
+            windows.insert(w.name.clone(), wm);
+        }
+    }
     let mut effort = BTreeMap::new();
     let mut chattering = BTreeMap::new();
     let span =
         (trace.t.last().copied().unwrap_or(0.0) - trace.t.first().copied().unwrap_or(0.0)).max(dt);
-    let inputs: Vec<Vec<f64>> = (0..6)
-        .map(|j| trace.actuators.iter().map(|a| a[j]).collect())
-        .collect();
+    let act = &trace.actuators;
     // The power spectra two by two (one complex FFT for a pair of real signals).
     let mut hf = [0.0; 6];
-    for j in (0..6).step_by(2) {
-        (hf[j], hf[j + 1]) =
-            high_frequency_shares(&inputs[j], &inputs[j + 1], dt, cfg.chatter_cutoff_hz);
+    if act.len() >= 4 {
+        let plan = FftPlan::new(act.len().next_power_of_two());
+        let mut spectra = Spectra::new(&plan);
+        for j in (0..6).step_by(2) {
+            (hf[j], hf[j + 1]) = spectra.shares(
+                act.len(),
+                |i| act[i][j],
+                |i| act[i][j + 1],
+                dt,
+                cfg.chatter_cutoff_hz,
+            );
+        }
     }
-    for (j, f) in inputs.iter().enumerate() {
+    for (j, name) in INPUT_NAMES.iter().enumerate() {
         // The last row is recorded but never applied.
-        let applied = &f[..f.len().saturating_sub(1)];
+        let applied = &act[..act.len().saturating_sub(1)];
         effort.insert(
-            INPUT_NAMES[j].to_string(),
-            applied.iter().map(|v| v * v * dt).sum(),
+            name.to_string(),
+            applied.iter().map(|a| a[j] * a[j] * dt).sum(),
         );
-        let tv: f64 = f.windows(2).map(|w| (w[1] - w[0]).abs()).sum();
+        let tv: f64 = act.windows(2).map(|w| (w[1][j] - w[0][j]).abs()).sum();
         chattering.insert(
-            INPUT_NAMES[j].to_string(),
+            name.to_string(),
             Chattering {
                 total_variation_per_s: tv / span,
                 hf_power_share: hf[j],
@@ -408,6 +558,64 @@ mod tests {
         assert_eq!(settling(&t, &[1.0, 0.0, 1.0, 0.0, 0.0], 0.5), Some(3.0));
         assert_eq!(settling(&t, &[0.0; 5], 0.5), Some(0.0));
         assert_eq!(settling(&t, &[0.0, 0.0, 0.0, 0.0, 1.0], 0.5), None);
+    }
+
+    /// The FFT as it was first written, with the twiddles' recurrence run again in every
+    /// block: the reference the plan must match bit for bit.
+    fn fft_reference(re: &mut [f64], im: &mut [f64]) {
+        let n = re.len();
+        let mut j = 0;
+        for i in 1..n {
+            let mut bit = n >> 1;
+            while j & bit != 0 {
+                j ^= bit;
+                bit >>= 1;
+            }
+            j |= bit;
+            if i < j {
+                re.swap(i, j);
+                im.swap(i, j);
+            }
+        }
+        let mut len = 2;
+        while len <= n {
+            let ang = -2.0 * std::f64::consts::PI / len as f64;
+            let (ws, wc) = ang.sin_cos();
+            for start in (0..n).step_by(len) {
+                let (mut cr, mut ci) = (1.0, 0.0);
+                for k in 0..len / 2 {
+                    let (a, b) = (start + k, start + k + len / 2);
+                    let (xr, xi) = (re[b] * cr - im[b] * ci, re[b] * ci + im[b] * cr);
+                    re[b] = re[a] - xr;
+                    im[b] = im[a] - xi;
+                    re[a] += xr;
+                    im[a] += xi;
+                    let ncr = cr * wc - ci * ws;
+                    ci = cr * ws + ci * wc;
+                    cr = ncr;
+                }
+            }
+            len <<= 1;
+        }
+    }
+
+    #[test]
+    fn planned_fft_is_the_reference_bit_for_bit() {
+        for n in [1, 2, 4, 8, 64, 1024, 8192] {
+            let plan = FftPlan::new(n);
+            // A deterministic, irregular signal (no RNG needed).
+            let re0: Vec<f64> = (0..n)
+                .map(|k| ((k * 7919) % 1013) as f64 / 37.0 - 13.0)
+                .collect();
+            let im0: Vec<f64> = (0..n).map(|k| (k as f64 * 0.37).sin() * 1e3).collect();
+            let (mut re, mut im) = (re0.clone(), im0.clone());
+            let (mut rr, mut ri) = (re0, im0);
+            plan.run(&mut re, &mut im);
+            fft_reference(&mut rr, &mut ri);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&re), bits(&rr), "n = {n}");
+            assert_eq!(bits(&im), bits(&ri), "n = {n}");
+        }
     }
 
     #[test]
