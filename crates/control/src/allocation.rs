@@ -76,6 +76,9 @@ impl ActuatorLimits {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CommandFilter {
     omega_n: f64,
+    /// `omega_n^2` and `2 omega_n`, the gains of [`CommandFilter::acceleration`].
+    omega_n_sq: f64,
+    two_omega_n: f64,
     a: [[f64; 2]; 2],
     x: f64,
     x_dot: f64,
@@ -88,6 +91,8 @@ impl CommandFilter {
         let e = (-wt).exp();
         CommandFilter {
             omega_n,
+            omega_n_sq: omega_n * omega_n,
+            two_omega_n: 2.0 * omega_n,
             a: [
                 [e * (1.0 + wt), e * period],
                 [-e * omega_n * omega_n * period, e * (1.0 - wt)],
@@ -117,8 +122,7 @@ impl CommandFilter {
     /// `omega_n^2 (u - x) - 2 omega_n x_dot`.
     #[inline]
     pub fn acceleration(&self, u: f64) -> f64 {
-        let w = self.omega_n;
-        w * w * (u - self.x) - 2.0 * w * self.x_dot
+        self.omega_n_sq * (u - self.x) - self.two_omega_n * self.x_dot
     }
 
     /// Advances the filter by one period with `u` held (exact).
@@ -144,12 +148,12 @@ impl CommandFilter {
 /// produce), `n` is turned towards `+z` in its vertical plane until the tilt equals the limit;
 /// with no horizontal component it is `+z`. Both angles then stay within the limit.
 pub fn tilt_setpoint(f_w: &Vector3<f64>, psi_d: f64, tilt_limit: f64) -> (f64, f64) {
-    tilt_setpoint_sc(f_w, psi_d, tilt_limit.sin_cos())
+    tilt_setpoint_sc(f_w, psi_d.sin_cos(), tilt_limit.sin_cos())
 }
 
-/// [`tilt_setpoint`] with `(sin, cos)` of the tilt limit given.
+/// [`tilt_setpoint`] with `(sin, cos)` of the yaw reference and of the tilt limit given.
 #[inline]
-fn tilt_setpoint_sc(f_w: &Vector3<f64>, psi_d: f64, (s, c): (f64, f64)) -> (f64, f64) {
+fn tilt_setpoint_sc(f_w: &Vector3<f64>, (sp, cp): (f64, f64), (s, c): (f64, f64)) -> (f64, f64) {
     let norm = f_w.norm();
     let mut n = if norm > 0.0 && norm.is_finite() {
         f_w / norm
@@ -167,7 +171,6 @@ fn tilt_setpoint_sc(f_w: &Vector3<f64>, psi_d: f64, (s, c): (f64, f64)) -> (f64,
             Vector3::z()
         };
     }
-    let (sp, cp) = psi_d.sin_cos();
     let phi = (n.x * sp - n.y * cp).clamp(-1.0, 1.0).asin();
     let theta = (n.x * cp + n.y * sp).atan2(n.z);
     (phi, theta)
@@ -298,6 +301,11 @@ pub struct Allocation {
     limits: ActuatorLimits,
     tilt_limit: f64,
     tilt_sin_cos: (f64, f64),
+    /// `4 u_min`, `4 u_max`: the limits of the collective thrust (N).
+    collective_limits: (f64, f64),
+    /// The last yaw reference (rad) as bits, and its `(sin, cos)`: a reference yaw that
+    /// stays the same (as it does in most scenarios) costs no `sin_cos` per step.
+    yaw_reference: (u64, (f64, f64)),
     filters: [CommandFilter; 2],
     filters_ready: bool,
     previous_tilt_accel: [f64; 2],
@@ -308,6 +316,9 @@ pub struct Allocation {
 const DIRECT_CHANNELS: [usize; 6] = [idx::X, idx::Y, idx::Z, idx::PSI, idx::ETA1, idx::ETA2];
 
 impl Allocation {
+    /// The yaw cache before the first step: the yaw `0` and its `(sin, cos)`.
+    const YAW_CACHE_START: (u64, (f64, f64)) = (0, (0.0, 1.0));
+
     /// The allocation for `mode` with the nominal parameters `nominal` (mixer and limits),
     /// the command filter `omega_n` (rad/s), the `tilt_limit` (rad) and the control `period` (s).
     pub fn new(
@@ -317,12 +328,15 @@ impl Allocation {
         tilt_limit: f64,
         period: f64,
     ) -> Allocation {
+        let limits = ActuatorLimits::new(nominal);
         Allocation {
             mode,
             mixer: Mixer::new(nominal),
-            limits: ActuatorLimits::new(nominal),
+            limits,
             tilt_limit,
             tilt_sin_cos: tilt_limit.sin_cos(),
+            collective_limits: (4.0 * limits.thrust_min, 4.0 * limits.thrust_max),
+            yaw_reference: Self::YAW_CACHE_START,
             filters: [CommandFilter::new(omega_n, period); 2],
             filters_ready: false,
             previous_tilt_accel: [0.0; 2],
@@ -346,6 +360,7 @@ impl Allocation {
         }
         self.filters_ready = false;
         self.previous_tilt_accel = [0.0; 2];
+        self.yaw_reference = Self::YAW_CACHE_START;
     }
 
     /// One control step: runs `law` on every channel and turns its commanded accelerations
@@ -478,9 +493,14 @@ impl Allocation {
         let e_z = att.thrust_axis();
         let (u_min, u_max) = (self.limits.thrust_min, self.limits.thrust_max);
         let thrust_raw = force.dot(&e_z);
-        let thrust = thrust_raw.clamp(4.0 * u_min, 4.0 * u_max);
-        let thrust = if thrust.is_nan() { 4.0 * u_min } else { thrust };
-        let (phi_sp, theta_sp) = tilt_setpoint_sc(&force, r.xi[idx::PSI], self.tilt_sin_cos);
+        let (t_min, t_max) = self.collective_limits;
+        let thrust = thrust_raw.clamp(t_min, t_max);
+        let thrust = if thrust.is_nan() { t_min } else { thrust };
+        let psi_d = r.xi[idx::PSI];
+        if psi_d.to_bits() != self.yaw_reference.0 {
+            self.yaw_reference = (psi_d.to_bits(), psi_d.sin_cos());
+        }
+        let (phi_sp, theta_sp) = tilt_setpoint_sc(&force, self.yaw_reference.1, self.tilt_sin_cos);
 
         if !self.filters_ready {
             self.filters[0].set_state(phi, 0.0);
@@ -576,6 +596,54 @@ mod tests {
         let q = uam_model::kinematics::euler_rate_matrix(phi, theta);
         let tau = Vector3::new(0.1, -0.2, 0.05);
         assert_relative_eq!(a.q_transpose(&tau), q.transpose() * tau, epsilon = 1e-15);
+    }
+
+    #[test]
+    fn yaw_cache_is_transparent() {
+        // The cache's start is what `sin_cos` gives, bit for bit.
+        let (s, c) = 0.0_f64.sin_cos();
+        let start = Allocation::YAW_CACHE_START;
+        assert_eq!(
+            (s.to_bits(), c.to_bits()),
+            (start.1 .0.to_bits(), start.1 .1.to_bits())
+        );
+        assert_eq!(start.0, 0.0_f64.to_bits());
+        // Steps with a changing, a repeated and a signed-zero yaw reference give the same
+        // output as with the cache emptied before every step.
+        let p = Params::default();
+        let model = Model::new(&p);
+        let gains = crate::gains::GainSet::paper(crate::gains::GainReading::Swapped);
+        let mut law_a = crate::ntstw::Ntstw::new(
+            gains.surface(),
+            gains.twisting,
+            crate::ntstw::Adaptation::Constant,
+            0.01,
+        );
+        let mut law_b = law_a.clone();
+        let mut a = Allocation::new(ActuationMode::Rotors, &p, 20.0, 0.6, 0.01);
+        let mut b = a.clone();
+        let xi = Vector8::from_column_slice(&[0.1, -0.2, 1.0, 0.05, -0.03, 0.2, 0.3, -0.4]);
+        let xi_dot = Vector8::from_column_slice(&[0.2, 0.1, -0.3, 0.01, 0.02, -0.05, 0.1, 0.2]);
+        for psi_d in [0.0, 0.5, 0.5, -0.0, 0.0, -1.2, -1.2] {
+            let mut r = ReferenceSample {
+                xi: Vector8::zeros(),
+                xi_dot: Vector8::zeros(),
+                xi_ddot: Vector8::zeros(),
+            };
+            r.xi[idx::PSI] = psi_d;
+            b.yaw_reference = (f64::NAN.to_bits(), (f64::NAN, f64::NAN));
+            let oa = a.step(&mut law_a, &model, &xi, &xi_dot, &r);
+            let ob = b.step(&mut law_b, &model, &xi, &xi_dot, &r);
+            let bits = |o: &ControlOutput| {
+                o.actuators
+                    .iter()
+                    .chain(o.generalized_force.iter())
+                    .chain(o.reference.iter())
+                    .map(|v| v.to_bits())
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits(&oa), bits(&ob), "psi_d = {psi_d}");
+        }
     }
 
     #[test]

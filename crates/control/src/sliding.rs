@@ -39,12 +39,22 @@ pub fn sig_half(x: f64) -> f64 {
 /// `x != 0` whose power does not underflow, and the quotient is then finite.
 #[inline]
 pub fn sig_pair(x: f64, rho: f64) -> (f64, f64) {
+    sig_pair_with(x, rho - 1.0, 2.0 - rho)
+}
+
+/// [`sig_pair`] with the exponents `rho - 1` and `2 - rho` given (computed once per surface).
+#[inline]
+fn sig_pair_with(x: f64, rho_minus_1: f64, two_minus_rho: f64) -> (f64, f64) {
     let m = x.abs();
     if m == 0.0 {
         return (0.0, 0.0);
     }
-    let a = m.powf(rho - 1.0);
-    let low = if a > 0.0 { m / a } else { m.powf(2.0 - rho) };
+    let a = m.powf(rho_minus_1);
+    let low = if a > 0.0 {
+        m / a
+    } else {
+        m.powf(two_minus_rho)
+    };
     ((m * a).copysign(x), low.copysign(x))
 }
 
@@ -56,6 +66,9 @@ pub struct SlidingSurface {
     rho: Vector8,
     /// `1 / (rho_i w_i)`, the diagonal of `Lambda^-1 W^-1`.
     inv_rho_w: Vector8,
+    /// `rho_i - 1` and `2 - rho_i`, the exponents of [`sig_pair`].
+    rho_minus_1: Vector8,
+    two_minus_rho: Vector8,
 }
 
 /// One channel of the surface: its value and the equivalent-control term.
@@ -81,6 +94,8 @@ impl SlidingSurface {
             w,
             rho,
             inv_rho_w: Vector8::from_fn(|i, _| 1.0 / (rho[i] * w[i])),
+            rho_minus_1: rho.map(|r| r - 1.0),
+            two_minus_rho: rho.map(|r| 2.0 - r),
         }
     }
 
@@ -100,7 +115,7 @@ impl SlidingSurface {
     /// `S_dot` is cancelled by `e_ddot = -sig(e_dot)^(2-rho) / (rho w)`.
     #[inline]
     pub fn eval(&self, i: usize, e: f64, e_dot: f64) -> SurfaceEval {
-        let (hi, lo) = sig_pair(e_dot, self.rho[i]);
+        let (hi, lo) = sig_pair_with(e_dot, self.rho_minus_1[i], self.two_minus_rho[i]);
         SurfaceEval {
             s: e + self.w[i] * hi,
             equivalent: lo * self.inv_rho_w[i],
@@ -116,7 +131,7 @@ impl SlidingSurface {
     /// between the commanded acceleration and `s_dot_i`. It vanishes at `e_dot_i = 0`, where
     /// Assumption 2 (`0 < K_m <= Gamma`) fails (`control.md`).
     pub fn twisting_gain(&self, i: usize, e_dot: f64) -> f64 {
-        self.w[i] * self.rho[i] * e_dot.abs().powf(self.rho[i] - 1.0)
+        self.w[i] * self.rho[i] * e_dot.abs().powf(self.rho_minus_1[i])
     }
 }
 
