@@ -187,7 +187,9 @@ fn error_metrics(t: &[f64], e: &[f64], dt: f64) -> ErrorMetrics {
         sq += a * a;
         m.iae += a * dt;
         m.itae += ti * a * dt;
-        m.max_abs = m.max_abs.max(a);
+        // `f64::max` without its NaN handling, which a compare and select gives here: a NaN
+        // `a` keeps the maximum, as `max` does, and `max_abs` is never NaN or `-0`.
+        m.max_abs = if a > m.max_abs { a } else { m.max_abs };
     }
     m.rmse = (sq / e.len() as f64).sqrt();
     m
@@ -356,26 +358,43 @@ pub fn high_frequency_shares(x: &[f64], y: &[f64], dt: f64, cutoff: f64) -> (f64
     if x.len() < 4 {
         return (0.0, 0.0);
     }
-    let plan = FftPlan::new(x.len().next_power_of_two());
-    let mut spectra = Spectra::new(&plan);
-    spectra.shares(x.len(), |i| x[i], |i| y[i], dt, cutoff)
+    Spectra::with(x.len().next_power_of_two(), |s| {
+        s.shares(x.len(), |i| x[i], |i| y[i], dt, cutoff)
+    })
 }
 
 /// The buffers of [`high_frequency_shares`] with their plan, reused for several pairs of
 /// signals of the same length.
-struct Spectra<'a> {
-    plan: &'a FftPlan,
+struct Spectra {
+    plan: FftPlan,
     re: Vec<f64>,
     im: Vec<f64>,
 }
 
-impl<'a> Spectra<'a> {
-    fn new(plan: &'a FftPlan) -> Spectra<'a> {
+thread_local! {
+    /// The last [`Spectra`] of this thread: the runs of a campaign all have the same length,
+    /// so their plan is made once per thread.
+    static SPECTRA: std::cell::RefCell<Option<Spectra>> = const { std::cell::RefCell::new(None) };
+}
+
+impl Spectra {
+    fn new(n: usize) -> Spectra {
         Spectra {
-            plan,
-            re: vec![0.0; plan.n],
-            im: vec![0.0; plan.n],
+            plan: FftPlan::new(n),
+            re: vec![0.0; n],
+            im: vec![0.0; n],
         }
+    }
+
+    /// Runs `f` on this thread's spectra of length `n` (a power of two), made if needed.
+    fn with<R>(n: usize, f: impl FnOnce(&mut Spectra) -> R) -> R {
+        SPECTRA.with(|cell| {
+            let mut slot = cell.borrow_mut();
+            match &mut *slot {
+                Some(s) if s.plan.n == n => f(s),
+                _ => f(slot.insert(Spectra::new(n))),
+            }
+        })
     }
 
     /// [`high_frequency_shares`] of the signals `x(i)`, `y(i)`, `i < len` (`4 <= len <= n`).
@@ -493,17 +512,17 @@ pub fn compute(trace: &Trace, status: RunStatus, period: f64, cfg: &MetricsConfi
     // The power spectra two by two (one complex FFT for a pair of real signals).
     let mut hf = [0.0; 6];
     if act.len() >= 4 {
-        let plan = FftPlan::new(act.len().next_power_of_two());
-        let mut spectra = Spectra::new(&plan);
-        for j in (0..6).step_by(2) {
-            (hf[j], hf[j + 1]) = spectra.shares(
-                act.len(),
-                |i| act[i][j],
-                |i| act[i][j + 1],
-                dt,
-                cfg.chatter_cutoff_hz,
-            );
-        }
+        Spectra::with(act.len().next_power_of_two(), |spectra| {
+            for j in (0..6).step_by(2) {
+                (hf[j], hf[j + 1]) = spectra.shares(
+                    act.len(),
+                    |i| act[i][j],
+                    |i| act[i][j + 1],
+                    dt,
+                    cfg.chatter_cutoff_hz,
+                );
+            }
+        });
     }
     for (j, name) in INPUT_NAMES.iter().enumerate() {
         // The last row is recorded but never applied.
