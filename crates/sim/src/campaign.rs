@@ -499,13 +499,18 @@ impl Campaign {
         let ts = sc.control_period();
         let every = (self.envelope_period / ts).round().max(1.0) as usize;
         let n_env = (sc.duration() / (every as f64 * ts)).round() as usize + 1;
-        // True position error (not what the controller saw through noise or bias).
-        let errors = trace.true_error();
+        // True position error (not what the controller saw through noise or bias), at the
+        // envelope's rows only.
         let envelope = (0..n_env)
             .map(|k| {
-                errors.get(k * every).map_or(f64::NAN, |e| {
-                    (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
-                })
+                let row = k * every;
+                match (trace.xi.get(row), trace.reference.get(row)) {
+                    (Some(x), Some(r)) => {
+                        let e: [f64; 3] = std::array::from_fn(|i| x[i] - r[i]);
+                        (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
+                    }
+                    _ => f64::NAN,
+                }
             })
             .collect();
         let status = CaseStatus::of(&r.result.status);
