@@ -855,6 +855,12 @@ fn a_second_signal_stops_at_once_and_the_campaign_still_resumes() {
     let err = p.join("err.txt");
     let mut child = spawn(p, &args, &err);
     wait_for_handlers(&mut child);
+    // The runs started: the journal's header is written just before they are dispatched,
+    // and they take far longer than this pause (a signal before the dispatch would stop the
+    // campaign with no run in flight, before the second signal).
+    let journal = p.join("out/long-campaign/journal.jsonl");
+    wait_for_text(&journal, "\n");
+    std::thread::sleep(Duration::from_millis(50));
     signal(&child, "INT");
     wait_for_text(&err, "SIGINT: stopping once the runs in flight finish");
     signal(&child, "INT");
@@ -866,7 +872,6 @@ fn a_second_signal_stops_at_once_and_the_campaign_still_resumes() {
         !e.contains("stopped by SIGINT"),
         "it did not wait for the runs: {e}"
     );
-    let journal = p.join("out/long-campaign/journal.jsonl");
     assert!(journal.is_file());
     let mut args = args.to_vec();
     args.push("--resume");
