@@ -117,6 +117,16 @@ fn wait_for_records(child: &mut Child, journal: &Path, k: usize) -> bool {
     }
 }
 
+/// The state of process `pid` (`R`, `S`, `Z`, ...) and the CPU time it has used, user and
+/// system, in clock ticks (`/proc/PID/stat`: after the command's name in parentheses, the
+/// state, then fields 4..; utime and stime are fields 14 and 15).
+fn proc_stat(pid: u32) -> (String, u64) {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
+    let f: Vec<&str> = s[s.rfind(')').unwrap() + 2..].split_whitespace().collect();
+    let ticks = f[11].parse::<u64>().unwrap() + f[12].parse::<u64>().unwrap();
+    (f[0].to_string(), ticks)
+}
+
 /// Waits until the file `path` contains `needle`.
 fn wait_for_text(path: &Path, needle: &str) {
     let start = Instant::now();
@@ -480,15 +490,11 @@ fn cpu_ticks(mut cmd: Command, err: &Path) -> (u64, ExitStatus, String) {
         .stderr(std::fs::File::create(err).unwrap())
         .spawn()
         .unwrap();
-    let stat = PathBuf::from(format!("/proc/{}/stat", child.id()));
     let start = Instant::now();
     let ticks = loop {
-        let s = std::fs::read_to_string(&stat).unwrap();
-        // After the command name in parentheses: state, then fields 4.., utime and stime
-        // being fields 14 and 15.
-        let f: Vec<&str> = s[s.rfind(')').unwrap() + 2..].split_whitespace().collect();
-        if f[0] == "Z" {
-            break f[11].parse::<u64>().unwrap() + f[12].parse::<u64>().unwrap();
+        let (state, ticks) = proc_stat(child.id());
+        if state == "Z" {
+            break ticks;
         }
         assert!(start.elapsed() < Duration::from_secs(120));
         std::thread::sleep(Duration::from_millis(1));
@@ -855,12 +861,16 @@ fn a_second_signal_stops_at_once_and_the_campaign_still_resumes() {
     let err = p.join("err.txt");
     let mut child = spawn(p, &args, &err);
     wait_for_handlers(&mut child);
-    // The runs started: the journal's header is written just before they are dispatched,
-    // and they take far longer than this pause (a signal before the dispatch would stop the
-    // campaign with no run in flight, before the second signal).
+    // The runs started (a signal before the dispatch would stop the campaign with no run in
+    // flight, before the second signal): the journal's header is written just before they
+    // are dispatched, and then the process spends CPU time on them alone.
     let journal = p.join("out/long-campaign/journal.jsonl");
     wait_for_text(&journal, "\n");
-    std::thread::sleep(Duration::from_millis(50));
+    let start = proc_stat(child.id()).1;
+    while proc_stat(child.id()).1 < start + 5 {
+        assert!(child.try_wait().unwrap().is_none(), "uam ended first");
+        std::thread::sleep(Duration::from_millis(1));
+    }
     signal(&child, "INT");
     wait_for_text(&err, "SIGINT: stopping once the runs in flight finish");
     signal(&child, "INT");

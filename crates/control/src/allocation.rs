@@ -76,7 +76,8 @@ impl ActuatorLimits {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CommandFilter {
     omega_n: f64,
-    /// `omega_n^2` and `2 omega_n`, the gains of [`CommandFilter::acceleration`].
+    /// `omega_n^2` (rad^2/s^2) and `2 omega_n` (rad/s), the gains of
+    /// [`CommandFilter::acceleration`].
     omega_n_sq: f64,
     two_omega_n: f64,
     a: [[f64; 2]; 2],
@@ -624,7 +625,7 @@ mod tests {
         let mut b = a.clone();
         let xi = Vector8::from_column_slice(&[0.1, -0.2, 1.0, 0.05, -0.03, 0.2, 0.3, -0.4]);
         let xi_dot = Vector8::from_column_slice(&[0.2, 0.1, -0.3, 0.01, 0.02, -0.05, 0.1, 0.2]);
-        for psi_d in [0.0, 0.5, 0.5, -0.0, 0.0, -1.2, -1.2] {
+        for psi_d in [-0.0, 0.0, -0.0, 0.5, 0.5, -0.0, 0.0, -1.2, -1.2] {
             let mut r = ReferenceSample {
                 xi: Vector8::zeros(),
                 xi_dot: Vector8::zeros(),

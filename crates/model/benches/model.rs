@@ -10,7 +10,10 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
-use uam_model::{generalized_forces, BodyWrench, Inputs, Mixer, Model, ModelX4, Params, Vector8};
+use uam_model::{
+    generalized_forces, BodyWrench, Inputs, LaneInputs, Lanes8, Mixer, Model, ModelX4, Params,
+    Vector8,
+};
 
 /// A generic state: every angle away from zero, every rate nonzero, payload attached.
 fn generic_state() -> (Vector8, Vector8) {
@@ -60,6 +63,21 @@ fn bench_model(c: &mut Criterion) {
                 &taus,
                 &ext,
             ))
+        })
+    });
+    // The same four in the lanes' own layout, as the lockstep runs hold them.
+    let lanes =
+        |v: &[Vector8; 4]| -> Lanes8 { std::array::from_fn(|i| std::array::from_fn(|j| v[j][i])) };
+    let (xil, xdl) = (lanes(&xis), lanes(&xds));
+    let mut inputs = LaneInputs::default();
+    for j in 0..4 {
+        inputs.set(j, &ws[j], taus[j], &ext[j]);
+    }
+    let mut acc = [[0.0; 4]; 8];
+    c.bench_function("accelerations_x4", |b| {
+        b.iter(|| {
+            black_box(x4.accelerations(black_box(&xil), black_box(&xdl), &inputs, &mut acc));
+            black_box(&acc);
         })
     });
     c.bench_function("terms", |b| {

@@ -1588,8 +1588,10 @@ pub struct ModelX4 {
     scalar: [HotModel<f64>; 4],
 }
 
-/// Four states side by side, entry by entry: `xi[i][j]` is entry `i` of state `j` (m, rad;
-/// or m/s, rad/s), the layout of [`ModelX4::accelerations`].
+/// Four 8-vectors side by side, entry by entry: `v[i][j]` is entry `i` of the vector of lane
+/// `j`, the layout of [`ModelX4::accelerations`] (coordinates `xi` in m and rad, their rates
+/// `xi_dot` in m/s and rad/s, accelerations in m/s^2 and rad/s^2, external forces in N and
+/// N m).
 pub type Lanes8 = [[f64; 4]; 8];
 
 /// The inputs of four forward-dynamics evaluations in lanes ([`ModelX4::accelerations`]):
@@ -1608,6 +1610,9 @@ pub struct LaneInputs {
 
 impl LaneInputs {
     /// Sets lane `j` to a rotors' wrench, joint torques (N m) and external forces (N, N m).
+    ///
+    /// # Panics
+    /// If `j` is not a lane (`j >= 4`).
     #[inline]
     pub fn set(&mut self, j: usize, wrench: &BodyWrench, tau: [f64; 2], external: &Vector8) {
         self.thrust[j] = wrench.thrust;
@@ -1622,6 +1627,9 @@ impl LaneInputs {
     }
 
     /// Copies lane `from` into lane `to`.
+    ///
+    /// # Panics
+    /// If either is not a lane (`>= 4`).
     #[inline]
     pub fn copy_lane(&mut self, from: usize, to: usize) {
         self.thrust[to] = self.thrust[from];

@@ -867,10 +867,10 @@ fn rk4_step_size(kind: IntegratorKind) -> Option<f64> {
 /// (`lanes_model`: the models in lanes, kept from one period to the next).
 ///
 /// The runs whose period is one segment integrated by RK4 with the actuators' input, and
-/// that share the first such run's instants and step, go in lockstep (at most four): each
-/// RK4 stage evaluates their forward dynamics together in SIMD lanes
+/// that share the instants and step most of them share, go in lockstep (at most four, see
+/// [`lockstep_rk4`]): each RK4 stage evaluates their forward dynamics together in SIMD lanes
 /// ([`uam_model::ModelX4`]), each lane bit for bit the scalar evaluation, and every other
-/// operation is the scalar integrator's, run by run, in its order. The others (a payload or
+/// operation is the scalar integrator's, entry by entry, in its order. The others (a payload or
 /// an impulse inside the period, jitter, the generalized mode, Dormand-Prince) are advanced
 /// one by one as [`Simulation::advance`] does. Either way, each run's result is the same.
 fn advance_group(
@@ -964,7 +964,10 @@ fn advance_group(
 ///
 /// The models are recognized by address: those of the group's simulations, which are
 /// neither moved nor dropped while the group runs (the addresses are compared, never read
-/// through).
+/// through). A cache must therefore not outlive the simulations it was filled from: one
+/// whose slot is reused by another simulation (a reset environment) could hold a model of
+/// the same address and other values. `simulate_lockstep` keeps one per group,
+/// `apply_lockstep` one per call.
 #[derive(Default)]
 struct LaneModels {
     key: [usize; 4],
@@ -1069,9 +1072,10 @@ impl LaneStates {
 
 /// RK4 from `t0` to `t1` (s) with steps of `step` (s), as [`Integrator::advance`] takes them,
 /// of the plants `plants` (two to four, actuators' inputs; `batch` holds their models in
-/// lanes, the last one repeated) from the states `starts`, their stages evaluated together. Per plant: the final state, the outcome (a non-finite state
-/// ends that plant's integration, as in `advance`: with its instant, and singular if the
-/// mass matrix was), and the steps taken.
+/// lanes, the last one repeated) from the states `starts`, their stages evaluated together.
+/// Per plant: the final state, the outcome (a non-finite state ends that plant's
+/// integration, as in `advance`: with its instant, and singular if the mass matrix was),
+/// and the steps taken.
 ///
 /// The states stay in lanes ([`LaneStates`]) from the first stage to the last; every entry
 /// of every lane goes through the operations of [`rk4_step`](crate::integrate::rk4_step) in
@@ -1166,7 +1170,8 @@ struct Stage<'a, 'p> {
 }
 
 impl Stage<'_, '_> {
-    /// The derivatives `k` of the active lanes at `(t, x)`: `xi_dot` and the accelerations.
+    /// The derivatives `k` of the active lanes at time `t` (s) and state `x`: `xi_dot` and
+    /// the accelerations.
     /// Inactive lanes of `x` and of the inputs are first padded with the first active lane.
     #[inline]
     fn eval(&mut self, t: f64, x: &mut LaneStates, k: &mut LaneStates) {
@@ -1281,6 +1286,7 @@ fn apply_group(
     lanes_model: &mut LaneModels,
     goes_on: &mut Vec<bool>,
 ) {
+    debug_assert!(jobs.len() <= 4, "a group has at most four jobs");
     goes_on.clear();
     goes_on.resize(jobs.len(), false);
     let Some((_, first)) = jobs.first() else {

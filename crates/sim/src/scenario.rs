@@ -261,11 +261,32 @@ impl Scenario {
     /// flown together by [`Run::simulate_lockstep`] (their forward dynamics in SIMD lanes),
     /// with the group size of a campaign ([`crate::campaign::lockstep_group`]). The means of
     /// many independent runs (a tuner's candidates, a scenario's controllers) at a
-    /// campaign's speed.
+    /// campaign's speed. Every run's trace is kept: see [`Scenario::run_controllers_with`]
+    /// to keep less.
     pub fn run_controllers(jobs: &[(&Scenario, usize)]) -> Vec<Result<ControllerRun, RunError>> {
-        let ran: Vec<Vec<Result<ControllerRun, RunError>>> = jobs
-            .par_chunks(crate::campaign::lockstep_group(jobs.len()))
-            .map(Scenario::run_group)
+        Scenario::run_controllers_with(jobs, |_, run| run)
+    }
+
+    /// [`Scenario::run_controllers`], each job's run (or error) handed to `reduce` with the
+    /// job's index as soon as its group ends, and what `reduce` returns kept instead: a
+    /// caller that needs a few numbers of each run holds at most a group's traces per
+    /// thread, not every run's.
+    pub fn run_controllers_with<T, F>(jobs: &[(&Scenario, usize)], reduce: F) -> Vec<T>
+    where
+        T: Send,
+        F: Fn(usize, Result<ControllerRun, RunError>) -> T + Sync,
+    {
+        let size = crate::campaign::lockstep_group(jobs.len());
+        let ran: Vec<Vec<T>> = jobs
+            .par_chunks(size)
+            .enumerate()
+            .map(|(g, group)| {
+                Scenario::run_group(group)
+                    .into_iter()
+                    .enumerate()
+                    .map(|(j, run)| reduce(g * size + j, run))
+                    .collect()
+            })
             .collect();
         ran.into_iter().flatten().collect()
     }

@@ -397,13 +397,15 @@ fn mixed_timing_in_one_group_equals_simulate_bit_for_bit() {
 
 /// `Scenario::run_controllers` (the tuner's and `run_all`'s runner) gives what
 /// `Scenario::run_controller` gives job by job, bit for bit and in order, on one thread
-/// (groups of four) and on the default pool, with a job that cannot run kept in its place.
+/// (groups of four) and on five (groups of three), with a job that cannot run kept in its
+/// place, and `run_controllers_with` hands each run to its reducer with its job's index.
 #[test]
 fn scenario_runs_in_lockstep_equal_run_controller() {
+    // Runs that go in lockstep: rotor lag, a payload of 30 g, sinusoidal wind.
     let params = Params::default();
     let scenarios: Vec<Scenario> = (0..3)
         .map(|k| {
-            let mut sc = Scenario::new("lockstep", run(k * 3));
+            let mut sc = Scenario::new("lockstep", run([1, 8, 5][k]));
             for law in [LawKind::Ntstw, LawKind::Antstw, LawKind::Pd, LawKind::Tsm] {
                 sc = sc.controller_config(
                     ControllerConfig::new(&format!("{law:?}"), law),
@@ -430,13 +432,28 @@ fn scenario_runs_in_lockstep_equal_run_controller() {
         .map(|(sc, c)| text(&sc.run_controller(*c)))
         .collect();
     assert!(alone[5].contains("no controller number 9"), "{}", alone[5]);
-    let one_thread = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .expect("a thread pool");
+    let pool = |n: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .expect("a thread pool")
+    };
+    let (one, five) = (pool(1), pool(5));
+    assert_eq!(
+        one.install(|| uam_sim::campaign::lockstep_group(jobs.len())),
+        4
+    );
+    assert_eq!(
+        five.install(|| uam_sim::campaign::lockstep_group(jobs.len())),
+        3
+    );
+    let indices = one.install(|| Scenario::run_controllers_with(&jobs, |i, r| (i, text(&r))));
+    for (k, (i, t)) in indices.iter().enumerate() {
+        assert!(*i == k && *t == alone[k], "job {k}");
+    }
     for together in [
-        one_thread.install(|| Scenario::run_controllers(&jobs)),
-        Scenario::run_controllers(&jobs),
+        one.install(|| Scenario::run_controllers(&jobs)),
+        five.install(|| Scenario::run_controllers(&jobs)),
     ] {
         let together: Vec<String> = together.iter().map(text).collect();
         assert_eq!(together.len(), alone.len());

@@ -866,11 +866,9 @@ impl Tuning {
             .map(|&(cfg, k)| self.case_with(cfg, k))
             .collect();
         let runs: Vec<(&Scenario, usize)> = cases.iter().map(|(sc, ci)| (sc, *ci)).collect();
-        let outcomes: Vec<CaseOutcome> = Scenario::run_controllers(&runs)
-            .into_iter()
-            .zip(&cases)
-            .map(|(run, (sc, _))| self.outcome(sc, run))
-            .collect();
+        // Each run reduced to its outcome as its group ends: the traces do not pile up.
+        let outcomes: Vec<CaseOutcome> =
+            Scenario::run_controllers_with(&runs, |i, run| self.outcome(&cases[i].0, run));
         let mut it = outcomes.into_iter();
         checked
             .into_iter()
