@@ -208,7 +208,7 @@ mod fma {
 mod tests {
     use super::*;
     use crate::arith::Fused;
-    use crate::dynamics::ModelX4;
+    use crate::dynamics::{to_lanes, ModelX4};
     use crate::params::Params;
     use nalgebra::Vector3;
     use rand::{Rng, SeedableRng};
@@ -430,10 +430,7 @@ mod tests {
             let tau = cases.map(|c| c.3);
             let ext = cases.map(|c| c.4);
             // In lanes (entry by entry), as a lockstep caller holds them.
-            let lanes8 = |v: &[Vector8; 4]| -> Lanes8 {
-                std::array::from_fn(|i| [v[0][i], v[1][i], v[2][i], v[3][i]])
-            };
-            let (xl, xdl) = (lanes8(&xi), lanes8(&xd));
+            let (xl, xdl) = (to_lanes(&xi), to_lanes(&xd));
             let mut inputs = LaneInputs::default();
             for j in 0..4 {
                 inputs.set(j, &w[j], tau[j], &ext[j]);

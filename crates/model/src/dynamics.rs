@@ -1647,7 +1647,7 @@ impl LaneInputs {
 
 /// `[v[0], ..., v[3]]` entry by entry: lane `j` of entry `i` is `v[j][i]`.
 #[inline(always)]
-fn to_lanes(v: &[Vector8; 4]) -> Lanes8 {
+pub(crate) fn to_lanes(v: &[Vector8; 4]) -> Lanes8 {
     std::array::from_fn(|i| [v[0][i], v[1][i], v[2][i], v[3][i]])
 }
 

@@ -1098,20 +1098,15 @@ fn lockstep_rk4(
     let mut steps = [0u64; 4];
     let mut active = [false; 4];
     active[..n].fill(true);
-    // The inputs, once for the segment where they are constant.
-    let varies = plants.iter().any(Plant::wrench_varies);
-    let mut inputs = LaneInputs::default();
-    for (j, plant) in plants.iter().enumerate() {
-        let (wrench, tau, external) = plant.wrench_at(t0);
-        inputs.set(j, &wrench, tau, &external);
-    }
     let mut stage = Stage {
         plants,
         batch,
         active,
-        inputs,
-        varies,
+        inputs: LaneInputs::default(),
+        varies: plants.iter().any(Plant::wrench_varies),
     };
+    // The inputs, once for the segment where they are constant.
+    stage.set_inputs(t0);
     let mut k = [xs; 4];
     let mut t = t0;
     while t1 - t > 1e-9 * step && stage.active.iter().any(|&a| a) {
@@ -1170,18 +1165,24 @@ struct Stage<'a, 'p> {
 }
 
 impl Stage<'_, '_> {
+    /// The active lanes' inputs at time `t` (s).
+    #[inline]
+    fn set_inputs(&mut self, t: f64) {
+        for (j, plant) in self.plants.iter().enumerate() {
+            if self.active[j] {
+                let (wrench, tau, external) = plant.wrench_at(t);
+                self.inputs.set(j, &wrench, tau, &external);
+            }
+        }
+    }
+
     /// The derivatives `k` of the active lanes at time `t` (s) and state `x`: `xi_dot` and
     /// the accelerations.
     /// Inactive lanes of `x` and of the inputs are first padded with the first active lane.
     #[inline]
     fn eval(&mut self, t: f64, x: &mut LaneStates, k: &mut LaneStates) {
         if self.varies {
-            for (j, plant) in self.plants.iter().enumerate() {
-                if self.active[j] {
-                    let (wrench, tau, external) = plant.wrench_at(t);
-                    self.inputs.set(j, &wrench, tau, &external);
-                }
-            }
+            self.set_inputs(t);
         }
         let first = self.active.iter().position(|&a| a).unwrap_or(0);
         for j in 0..4 {
