@@ -71,6 +71,7 @@ pub mod dynamics;
 pub mod kinematics;
 pub mod params;
 pub mod real;
+pub mod robot;
 mod trig;
 mod trig_table;
 
