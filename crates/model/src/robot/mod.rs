@@ -8,8 +8,13 @@
 //! Capacity: [`MAX_JOINTS`] joints and [`MAX_ROTORS`] rotors ([`MAX_DOF`] coordinates).
 
 mod description;
+mod dof;
+mod model;
+pub mod spatial;
 
 pub use description::{
     InvalidRobot, Joint, JointKind, Link, RobotDescription, RobotElement, RobotRule, Rotor,
     MAX_DOF, MAX_JOINTS, MAX_LINKS, MAX_ROTORS,
 };
+pub use dof::{DofMatrix, DofVector};
+pub use model::{EndEffectorState, RobotModel, RobotTerms, Wrench};

@@ -1,0 +1,869 @@
+//! [`RobotModel`]: the equations of motion of a [`RobotDescription`] in the coordinates
+//! `xi = [x, y, z, phi, theta, psi, q_1 ... q_n]`.
+//!
+//! # Equations
+//!
+//! `M(xi) xi_ddot + C(xi, xi_dot) xi_dot + G(xi) + D q_dot = U + U_ext`, the same form and
+//! coordinates as \[P\] eq. (2) (`D` the joints' viscous damping).
+//!
+//! # Algorithms
+//!
+//! Everything is computed in the base's body velocities `nu = [w_B, v_B, q_dot]` (angular
+//! velocity of the base and velocity of its frame's origin, both in B), with spatial vectors
+//! (Featherstone, "Rigid Body Dynamics Algorithms", Springer 2008; [`super::spatial`]), and
+//! mapped to `xi` at the end by `nu = J xi_dot`, `J = [[0, Q, 0], [R_WB^T, 0, 0], [0, 0, I]]`
+//! (`w_B = Q [phi_dot, theta_dot, psi_dot]`, `v_B = R_WB^T p_dot`). In body coordinates the
+//! base is a 6-DOF joint with motion subspace `I` and no velocity-product term, so the
+//! spatial acceleration of the base is `nu_dot = J xi_ddot + J_dot xi_dot` with
+//! `J_dot xi_dot = (Q_dot phi_b_dot, -w_B x v_B)`.
+//!
+//! - Mass matrix: the composite-rigid-body algorithm (Featherstone 2008, sec. 6.2 and
+//!   sec. 9.3 for the floating base) gives `M_nu`; `M = J^T M_nu J`.
+//! - Bias and gravity: the recursive Newton-Euler algorithm (sec. 5.3): with the base's
+//!   acceleration `J_dot xi_dot` and joint accelerations zero it gives
+//!   `M_nu J_dot xi_dot + h_nu`, so `C xi_dot = J^T (M_nu J_dot xi_dot + h_nu)`; gravity is the
+//!   same pass at rest with the base accelerating at `-g` (sec. 5.3, "fictitious
+//!   acceleration"), `G = J^T g_nu`.
+//! - Forward dynamics: `M_nu y = J^-T (U + U_ext) - D q_dot - (M_nu J_dot xi_dot + h_nu +
+//!   g_nu)` solved by Cholesky (one Newton-Euler pass, one composite-rigid-body pass), then
+//!   `xi_ddot = J^-1 y`. **Choice:** Cholesky of the composite-rigid-body mass matrix rather
+//!   than the articulated-body algorithm: for up to 18 coordinates it needs fewer operations
+//!   and it is the same mass matrix the tests check.
+//! - Inputs: rotor `k`'s thrust `u_k` is the force `u_k a_k` at `p_k` and the torque
+//!   `spin_k c_k u_k a_k` on the base; the body wrench `(f_B, tau_B)` and the joint torques
+//!   map to `U = J^T (tau_B, f_B, tau) = [R_WB f_B; Q^T tau_B; tau]`, as \[P\]'s
+//!   `U = Rbar_b N f`.
+//!
+//! Storage is fixed-size (at most [`MAX_JOINTS`] joints, [`MAX_ROTORS`] rotors): no
+//! evaluation touches the heap.
+
+use super::description::{
+    InvalidRobot, JointKind, RobotDescription, MAX_DOF, MAX_JOINTS, MAX_LINKS, MAX_ROTORS,
+};
+use super::dof::{DofMatrix, DofVector};
+use super::spatial::{Force, Inertia, Motion, Transform};
+use crate::dynamics::SingularMassMatrix;
+use crate::kinematics::{euler_rate_matrix, rotation_zyx, skew};
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+
+/// A wrench on the base: a force and a torque about the base frame's origin, both in B.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Wrench {
+    /// Force, in B (N).
+    pub force: Vector3<f64>,
+    /// Torque about the origin of B, in B (N m).
+    pub torque: Vector3<f64>,
+}
+
+/// `M`, `C xi_dot` and `G` at one state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotTerms {
+    /// Mass matrix `M(xi)`, `(6 + n) x (6 + n)`.
+    pub mass_matrix: DofMatrix,
+    /// Coriolis and centrifugal forces `C(xi, xi_dot) xi_dot` (N, N m).
+    pub bias: DofVector,
+    /// Gravity forces `G(xi)` (N, N m).
+    pub gravity: DofVector,
+}
+
+/// The end effector's pose and velocity in W.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EndEffectorState {
+    /// Pose of the end-effector frame in W (m, rotation).
+    pub pose: Isometry3<f64>,
+    /// Velocity of its origin in W (m/s).
+    pub velocity: Vector3<f64>,
+    /// Its angular velocity in W (rad/s).
+    pub angular_velocity: Vector3<f64>,
+}
+
+/// The model of one robot, built once from a valid description ([`RobotModel::new`]):
+/// constants in fixed-size arrays; every evaluation works on the stack.
+///
+/// **API:** states, velocities and generalized forces are slices `&[f64]` of length
+/// [`RobotModel::dof`] `= 6 + n` in the order of `xi`; joint torques slices of length `n`,
+/// rotor thrusts of length `m`; results are [`DofVector`]s and [`DofMatrix`]es (inline,
+/// fixed capacity). A slice of the wrong length is a programming error and panics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotModel {
+    description: RobotDescription,
+    n: usize,
+    parent: [usize; MAX_LINKS],
+    /// Joint frame of link `i`'s joint in its parent link (rotation, position).
+    origin_rot: [Matrix3<f64>; MAX_LINKS],
+    origin_pos: [Vector3<f64>; MAX_LINKS],
+    kind: [JointKind; MAX_LINKS],
+    axis: [Vector3<f64>; MAX_LINKS],
+    damping: [f64; MAX_LINKS],
+    /// The links' spatial inertias about their frames' origins, payload included.
+    inertia: [Inertia; MAX_LINKS],
+    /// Without payload.
+    inertia_bare: [Inertia; MAX_LINKS],
+    /// Body wrench per newton of each rotor's thrust: `[force; torque]` in B.
+    rotor_wrench: [[f64; 6]; MAX_ROTORS],
+    ee_link: usize,
+    ee_rot: Matrix3<f64>,
+    ee_pos: Vector3<f64>,
+    gravity: f64,
+    payload_mass: f64,
+    total_mass: f64,
+}
+
+/// The kinematics of one state: base quantities and the links' transforms.
+struct State {
+    /// `R_WB`.
+    r: Matrix3<f64>,
+    /// `Q` (`w_B = Q phi_b_dot`).
+    q: Matrix3<f64>,
+    /// `[sin phi, cos phi, sin theta, cos theta]`.
+    trig: [f64; 4],
+    /// `X_i`: parent link of `i` to link `i`.
+    xf: [Transform; MAX_LINKS],
+}
+
+/// Cholesky solve of the leading `n x n` block of `a` (its lower triangle is read, then
+/// overwritten by the factor) for `b` in place. `false` if a pivot is not positive.
+fn cholesky_solve(a: &mut [[f64; MAX_DOF]; MAX_DOF], b: &mut [f64; MAX_DOF], n: usize) -> bool {
+    for j in 0..n {
+        let mut d = a[j][j];
+        for k in 0..j {
+            d -= a[j][k] * a[j][k];
+        }
+        if !(d > 0.0) {
+            return false;
+        }
+        let d = d.sqrt();
+        a[j][j] = d;
+        let inv = 1.0 / d;
+        for i in (j + 1)..n {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s -= a[i][k] * a[j][k];
+            }
+            a[i][j] = s * inv;
+        }
+    }
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= a[i][k] * b[k];
+        }
+        b[i] = s / a[i][i];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in (i + 1)..n {
+            s -= a[k][i] * b[k];
+        }
+        b[i] = s / a[i][i];
+    }
+    true
+}
+
+/// Rotation by `angle` about the unit `axis` (Rodrigues).
+#[inline(always)]
+fn axis_rotation(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
+    let (s, c) = angle.sin_cos();
+    let k = skew(axis);
+    let mut r = axis * axis.transpose() * (1.0 - c) + k * s;
+    for i in 0..3 {
+        r[(i, i)] += c;
+    }
+    r
+}
+
+impl RobotModel {
+    /// Builds the model of a description, which must be valid
+    /// ([`RobotDescription::validate`]; its errors are returned).
+    pub fn new(d: &RobotDescription) -> Result<RobotModel, Vec<InvalidRobot>> {
+        d.validate()?;
+        let n = d.joints.len();
+        let mut m = RobotModel {
+            description: d.clone(),
+            n,
+            parent: [0; MAX_LINKS],
+            origin_rot: [Matrix3::identity(); MAX_LINKS],
+            origin_pos: [Vector3::zeros(); MAX_LINKS],
+            kind: [JointKind::Revolute; MAX_LINKS],
+            axis: [Vector3::zeros(); MAX_LINKS],
+            damping: [0.0; MAX_LINKS],
+            inertia: [Inertia::zero(); MAX_LINKS],
+            inertia_bare: [Inertia::zero(); MAX_LINKS],
+            rotor_wrench: [[0.0; 6]; MAX_ROTORS],
+            ee_link: d.end_effector,
+            ee_rot: d
+                .end_effector_frame
+                .rotation
+                .to_rotation_matrix()
+                .into_inner(),
+            ee_pos: d.end_effector_frame.translation.vector,
+            gravity: d.gravity,
+            payload_mass: 0.0,
+            total_mass: 0.0,
+        };
+        for (i, l) in d.links.iter().enumerate() {
+            m.inertia_bare[i] = Inertia::from_body(l.mass, &l.com, &l.inertia);
+        }
+        for (j, jt) in d.joints.iter().enumerate() {
+            let i = j + 1;
+            m.parent[i] = jt.parent;
+            m.origin_rot[i] = jt.origin.rotation.to_rotation_matrix().into_inner();
+            m.origin_pos[i] = jt.origin.translation.vector;
+            m.kind[i] = jt.kind;
+            m.axis[i] = jt.axis.into_inner();
+            m.damping[i] = jt.damping;
+        }
+        for (k, r) in d.rotors.iter().enumerate() {
+            let a = r.axis.into_inner();
+            let t = r.position.cross(&a) + a * (r.spin * r.torque_ratio);
+            m.rotor_wrench[k] = [a.x, a.y, a.z, t.x, t.y, t.z];
+        }
+        m.set_payload(0.0);
+        Ok(m)
+    }
+
+    fn set_payload(&mut self, mass: f64) {
+        self.payload_mass = mass;
+        self.inertia = self.inertia_bare;
+        self.inertia[self.ee_link].add_point_mass(mass, &self.ee_pos);
+        self.total_mass = self.inertia[..=self.n].iter().map(|i| i.mass).sum();
+    }
+
+    /// The same robot with a point mass `mass` (kg) fixed at the end effector's origin
+    /// (replacing any payload before).
+    pub fn with_payload(&self, mass: f64) -> RobotModel {
+        let mut m = self.clone();
+        m.set_payload(mass);
+        m
+    }
+
+    /// The description the model was built from.
+    pub fn description(&self) -> &RobotDescription {
+        &self.description
+    }
+
+    /// Number of generalized coordinates, `6 + n`.
+    #[inline]
+    pub fn dof(&self) -> usize {
+        6 + self.n
+    }
+
+    /// Number of joints `n`.
+    #[inline]
+    pub fn n_joints(&self) -> usize {
+        self.n
+    }
+
+    /// Number of rotors `m`.
+    #[inline]
+    pub fn n_rotors(&self) -> usize {
+        self.description.rotors.len()
+    }
+
+    /// Payload mass at the end effector (kg).
+    pub fn payload_mass(&self) -> f64 {
+        self.payload_mass
+    }
+
+    /// Total mass, payload included (kg).
+    pub fn total_mass(&self) -> f64 {
+        self.total_mass
+    }
+
+    /// Gravitational acceleration (m/s^2).
+    pub fn gravity(&self) -> f64 {
+        self.gravity
+    }
+
+    #[inline(always)]
+    fn check(&self, v: &[f64], what: &str) {
+        assert_eq!(v.len(), self.dof(), "{what}: length {} != 6 + n", v.len());
+    }
+
+    /// `S_i` of link `i`'s joint as a motion per unit rate.
+    #[inline(always)]
+    fn subspace(&self, i: usize, rate: f64) -> Motion {
+        match self.kind[i] {
+            JointKind::Revolute => Motion {
+                ang: self.axis[i] * rate,
+                lin: Vector3::zeros(),
+            },
+            JointKind::Prismatic => Motion {
+                ang: Vector3::zeros(),
+                lin: self.axis[i] * rate,
+            },
+        }
+    }
+
+    /// `S_i^T f`.
+    #[inline(always)]
+    fn project(&self, i: usize, f: &Force) -> f64 {
+        match self.kind[i] {
+            JointKind::Revolute => self.axis[i].dot(&f.ang),
+            JointKind::Prismatic => self.axis[i].dot(&f.lin),
+        }
+    }
+
+    /// Base rotation, `Q` and the links' transforms at `xi`.
+    #[inline(always)]
+    fn state(&self, xi: &[f64]) -> State {
+        let (sf, cf) = xi[3].sin_cos();
+        let (st, ct) = xi[4].sin_cos();
+        let mut xf = [Transform::identity(); MAX_LINKS];
+        for i in 1..=self.n {
+            let qi = xi[5 + i];
+            let (rot, pos) = match self.kind[i] {
+                JointKind::Revolute => (
+                    self.origin_rot[i] * axis_rotation(&self.axis[i], qi),
+                    self.origin_pos[i],
+                ),
+                JointKind::Prismatic => (
+                    self.origin_rot[i],
+                    self.origin_pos[i] + self.origin_rot[i] * (self.axis[i] * qi),
+                ),
+            };
+            xf[i] = Transform::from_pose(&rot, &pos);
+        }
+        State {
+            r: rotation_zyx(xi[3], xi[4], xi[5]),
+            q: euler_rate_matrix(xi[3], xi[4]),
+            trig: [sf, cf, st, ct],
+            xf,
+        }
+    }
+
+    /// The base's body velocity `(w_B, v_B)` and `J_dot xi_dot`.
+    #[inline(always)]
+    fn base_motion(&self, s: &State, xi_dot: &[f64]) -> (Motion, Motion) {
+        let pd = Vector3::new(xi_dot[0], xi_dot[1], xi_dot[2]);
+        let (fd, td, sd) = (xi_dot[3], xi_dot[4], xi_dot[5]);
+        let w = s.q * Vector3::new(fd, td, sd);
+        let v = s.r.tr_mul(&pd);
+        let [sf, cf, st, ct] = s.trig;
+        let qdot_ed = Vector3::new(
+            -ct * td * sd,
+            -sf * fd * td + (cf * ct * fd - sf * st * td) * sd,
+            -cf * fd * td - (sf * ct * fd + cf * st * td) * sd,
+        );
+        (
+            Motion { ang: w, lin: v },
+            Motion {
+                ang: qdot_ed,
+                lin: -w.cross(&v),
+            },
+        )
+    }
+
+    /// Recursive Newton-Euler with the base at `v0`, `a0` (body coordinates), joint rates
+    /// `qd` (`xi_dot[6..]`) and joint accelerations zero: the generalized forces in `nu`'s
+    /// order `[n_B, f_B, tau]`, into `out`.
+    fn rnea(&self, s: &State, v0: &Motion, a0: &Motion, qd: &[f64], out: &mut [f64; MAX_DOF]) {
+        let mut v = [Motion::zero(); MAX_LINKS];
+        let mut a = [Motion::zero(); MAX_LINKS];
+        let mut f = [Force::default(); MAX_LINKS];
+        v[0] = *v0;
+        a[0] = *a0;
+        f[0] = self.inertia[0].mul_motion(a0) + v0.cross_force(&self.inertia[0].mul_motion(v0));
+        for i in 1..=self.n {
+            let p = self.parent[i];
+            let vj = self.subspace(i, qd[i - 1]);
+            v[i] = s.xf[i].apply_motion(&v[p]) + vj;
+            a[i] = s.xf[i].apply_motion(&a[p]) + v[i].cross_motion(&vj);
+            let ii = &self.inertia[i];
+            f[i] = ii.mul_motion(&a[i]) + v[i].cross_force(&ii.mul_motion(&v[i]));
+        }
+        for i in (1..=self.n).rev() {
+            out[5 + i] = self.project(i, &f[i]);
+            let fp = s.xf[i].inv_apply_force(&f[i]);
+            f[self.parent[i]] += fp;
+        }
+        out[..3].copy_from_slice(f[0].ang.as_slice());
+        out[3..6].copy_from_slice(f[0].lin.as_slice());
+    }
+
+    /// Composite-rigid-body algorithm: `M_nu` (order `[w_B, v_B, q_dot]`), both triangles.
+    fn crba(&self, s: &State, mm: &mut [[f64; MAX_DOF]; MAX_DOF]) {
+        let mut ic = self.inertia;
+        for i in (1..=self.n).rev() {
+            let t = ic[i].to_parent(&s.xf[i]);
+            ic[self.parent[i]] += t;
+        }
+        let b = &ic[0];
+        let hx = skew(&b.h);
+        for r in 0..3 {
+            for c in 0..3 {
+                mm[r][c] = b.ibar[(r, c)];
+                mm[r][3 + c] = hx[(r, c)];
+                mm[3 + c][r] = hx[(r, c)];
+                mm[3 + r][3 + c] = if r == c { b.mass } else { 0.0 };
+            }
+        }
+        for i in 1..=self.n {
+            let row = 5 + i;
+            let mut f = ic[i].mul_motion(&self.subspace(i, 1.0));
+            mm[row][row] = self.project(i, &f);
+            let mut j = i;
+            while self.parent[j] != 0 {
+                f = s.xf[j].inv_apply_force(&f);
+                j = self.parent[j];
+                let v = self.project(j, &f);
+                mm[5 + j][row] = v;
+                mm[row][5 + j] = v;
+            }
+            f = s.xf[j].inv_apply_force(&f);
+            for k in 0..3 {
+                mm[k][row] = f.ang[k];
+                mm[row][k] = f.ang[k];
+                mm[3 + k][row] = f.lin[k];
+                mm[row][3 + k] = f.lin[k];
+            }
+        }
+    }
+
+    /// `J^T F` for `F` in `nu`'s order: `[R f; Q^T n; tau]`.
+    #[inline(always)]
+    fn to_xi_forces(&self, s: &State, f: &[f64; MAX_DOF]) -> DofVector {
+        let mut out = DofVector::zeros(self.dof());
+        let lin = s.r * Vector3::new(f[3], f[4], f[5]);
+        let ang = s.q.tr_mul(&Vector3::new(f[0], f[1], f[2]));
+        out[..3].copy_from_slice(lin.as_slice());
+        out[3..6].copy_from_slice(ang.as_slice());
+        out[6..].copy_from_slice(&f[6..self.dof()]);
+        out
+    }
+
+    /// `J^-T U` in `nu`'s order: `[Q^-T U_ang; R^T U_lin; U_q]`, added to `out`.
+    #[inline(always)]
+    fn add_nu_forces(&self, s: &State, u: &[f64], out: &mut [f64; MAX_DOF]) {
+        let lin = s.r.tr_mul(&Vector3::new(u[0], u[1], u[2]));
+        let ang = q_inverse(s.trig).tr_mul(&Vector3::new(u[3], u[4], u[5]));
+        for k in 0..3 {
+            out[k] += ang[k];
+            out[3 + k] += lin[k];
+        }
+        for k in 6..self.dof() {
+            out[k] += u[k];
+        }
+    }
+
+    /// Mass matrix `M(xi)` (kg, kg m, kg m^2 by block): symmetric positive definite.
+    ///
+    /// # Panics
+    /// If `xi.len() != 6 + n` (as every method taking states).
+    pub fn mass_matrix(&self, xi: &[f64]) -> DofMatrix {
+        self.check(xi, "xi");
+        let s = self.state(xi);
+        let mut mm = [[0.0; MAX_DOF]; MAX_DOF];
+        self.crba(&s, &mut mm);
+        self.to_xi_matrix(&s, &mm)
+    }
+
+    /// `J^T M_nu J`.
+    fn to_xi_matrix(&self, s: &State, mm: &[[f64; MAX_DOF]; MAX_DOF]) -> DofMatrix {
+        let nv = self.dof();
+        // A = M_nu J, column blocks: [M_nu[:, v] R^T, M_nu[:, w] Q, M_nu[:, q]].
+        let mut a = [[0.0; MAX_DOF]; MAX_DOF];
+        for (r, row) in mm.iter().enumerate().take(nv) {
+            let w = Vector3::new(row[0], row[1], row[2]);
+            let v = Vector3::new(row[3], row[4], row[5]);
+            let cv = s.r * v;
+            let cw = s.q.tr_mul(&w);
+            a[r][..3].copy_from_slice(cv.as_slice());
+            a[r][3..6].copy_from_slice(cw.as_slice());
+            a[r][6..nv].copy_from_slice(&row[6..nv]);
+        }
+        let mut out = DofMatrix::zeros(nv, nv);
+        for c in 0..nv {
+            let w = Vector3::new(a[0][c], a[1][c], a[2][c]);
+            let v = Vector3::new(a[3][c], a[4][c], a[5][c]);
+            let rv = s.r * v;
+            let qw = s.q.tr_mul(&w);
+            for k in 0..3 {
+                out[(k, c)] = rv[k];
+                out[(3 + k, c)] = qw[k];
+            }
+            for r in 6..nv {
+                out[(r, c)] = a[r][c];
+            }
+        }
+        out
+    }
+
+    /// Coriolis and centrifugal forces `C(xi, xi_dot) xi_dot` (N, N m).
+    pub fn bias_forces(&self, xi: &[f64], xi_dot: &[f64]) -> DofVector {
+        self.check(xi, "xi");
+        self.check(xi_dot, "xi_dot");
+        let s = self.state(xi);
+        let (v0, a0) = self.base_motion(&s, xi_dot);
+        let mut out = [0.0; MAX_DOF];
+        self.rnea(&s, &v0, &a0, &xi_dot[6..], &mut out);
+        self.to_xi_forces(&s, &out)
+    }
+
+    /// Gravity forces `G(xi)`, the gradient of the potential energy (N, N m).
+    pub fn gravity_vector(&self, xi: &[f64]) -> DofVector {
+        self.check(xi, "xi");
+        let s = self.state(xi);
+        let mut out = [0.0; MAX_DOF];
+        let zeros = [0.0; MAX_JOINTS];
+        self.rnea(
+            &s,
+            &Motion::zero(),
+            &self.gravity_motion(&s),
+            &zeros,
+            &mut out,
+        );
+        self.to_xi_forces(&s, &out)
+    }
+
+    /// `-a_g` in B: the base's fictitious upward acceleration `R^T (0, 0, g)`.
+    #[inline(always)]
+    fn gravity_motion(&self, s: &State) -> Motion {
+        Motion {
+            ang: Vector3::zeros(),
+            lin: s.r.tr_mul(&Vector3::new(0.0, 0.0, self.gravity)),
+        }
+    }
+
+    /// The joints' viscous damping forces `D q_dot` (zero on the base's coordinates).
+    pub fn damping_forces(&self, xi_dot: &[f64]) -> DofVector {
+        self.check(xi_dot, "xi_dot");
+        let mut out = DofVector::zeros(self.dof());
+        for i in 1..=self.n {
+            out[5 + i] = self.damping[i] * xi_dot[5 + i];
+        }
+        out
+    }
+
+    /// `M`, `C xi_dot` and `G` at one state.
+    pub fn terms(&self, xi: &[f64], xi_dot: &[f64]) -> RobotTerms {
+        RobotTerms {
+            mass_matrix: self.mass_matrix(xi),
+            bias: self.bias_forces(xi, xi_dot),
+            gravity: self.gravity_vector(xi),
+        }
+    }
+
+    /// The body wrench of each rotor per newton of thrust, `[force; torque]` in B (torque
+    /// about B's origin): the columns of the `6 x m` map from thrusts to the body wrench.
+    pub fn rotor_wrench_map(&self) -> &[[f64; 6]] {
+        &self.rotor_wrench[..self.n_rotors()]
+    }
+
+    /// The body wrench of the rotor thrusts `u` (N; length `m`).
+    ///
+    /// # Panics
+    /// If `u.len() != m`.
+    pub fn rotor_wrench(&self, u: &[f64]) -> Wrench {
+        assert_eq!(
+            u.len(),
+            self.n_rotors(),
+            "thrusts: length != number of rotors"
+        );
+        let mut w = [0.0; 6];
+        for (col, uk) in self.rotor_wrench.iter().zip(u) {
+            for r in 0..6 {
+                w[r] += col[r] * uk;
+            }
+        }
+        Wrench {
+            force: Vector3::new(w[0], w[1], w[2]),
+            torque: Vector3::new(w[3], w[4], w[5]),
+        }
+    }
+
+    /// Generalized forces `U = [R f_B; Q^T tau_B; tau]` of a body wrench and the joint
+    /// torques `tau` (N m or N; length `n`).
+    ///
+    /// # Panics
+    /// If `tau.len() != n` or `xi.len() != 6 + n`.
+    pub fn generalized_forces_from_wrench(&self, xi: &[f64], w: &Wrench, tau: &[f64]) -> DofVector {
+        self.check(xi, "xi");
+        assert_eq!(tau.len(), self.n, "tau: length != number of joints");
+        let s = self.state_base_only(xi);
+        let mut f = [0.0; MAX_DOF];
+        f[..3].copy_from_slice(w.torque.as_slice());
+        f[3..6].copy_from_slice(w.force.as_slice());
+        f[6..6 + self.n].copy_from_slice(tau);
+        self.to_xi_forces(&s, &f)
+    }
+
+    /// Generalized forces `U` of rotor thrusts `u` (N, length `m`) and joint torques `tau`
+    /// (length `n`): \[P\]'s `U = Rbar_b N f` for any robot.
+    pub fn generalized_forces(&self, xi: &[f64], u: &[f64], tau: &[f64]) -> DofVector {
+        self.generalized_forces_from_wrench(xi, &self.rotor_wrench(u), tau)
+    }
+
+    /// A [`State`] without the links' transforms (for maps of the base only).
+    fn state_base_only(&self, xi: &[f64]) -> State {
+        let (sf, cf) = xi[3].sin_cos();
+        let (st, ct) = xi[4].sin_cos();
+        State {
+            r: rotation_zyx(xi[3], xi[4], xi[5]),
+            q: euler_rate_matrix(xi[3], xi[4]),
+            trig: [sf, cf, st, ct],
+            xf: [Transform::identity(); MAX_LINKS],
+        }
+    }
+
+    /// Forward dynamics: `xi_ddot = M^-1 (U + U_ext - C xi_dot - G - D q_dot)`, with
+    /// `forces = U + U_ext` (N, N m). Fails with [`SingularMassMatrix`] if `M` is not
+    /// positive definite (a state that is not finite).
+    pub fn forward_dynamics(
+        &self,
+        xi: &[f64],
+        xi_dot: &[f64],
+        forces: &[f64],
+    ) -> Result<DofVector, SingularMassMatrix> {
+        self.check(xi, "xi");
+        self.check(xi_dot, "xi_dot");
+        self.check(forces, "forces");
+        let s = self.state(xi);
+        let mut rhs = [0.0; MAX_DOF];
+        self.add_nu_forces(&s, forces, &mut rhs);
+        self.solve(&s, xi_dot, rhs)
+    }
+
+    /// Forward dynamics for a body wrench on the base `wrench` (the rotors', in B), joint
+    /// torques `tau` (length `n`) and external generalized forces `external` (length
+    /// `6 + n`): the same as [`RobotModel::forward_dynamics`] with
+    /// `U + U_ext = [R f_B; Q^T tau_B; tau] + external`, as the closed form's
+    /// `Model::forward_dynamics_wrench` (whose wrench is a thrust along z of B).
+    pub fn forward_dynamics_wrench(
+        &self,
+        xi: &[f64],
+        xi_dot: &[f64],
+        wrench: &Wrench,
+        tau: &[f64],
+        external: &[f64],
+    ) -> Result<DofVector, SingularMassMatrix> {
+        self.check(xi, "xi");
+        self.check(xi_dot, "xi_dot");
+        self.check(external, "external");
+        assert_eq!(tau.len(), self.n, "tau: length != number of joints");
+        let s = self.state(xi);
+        let mut rhs = [0.0; MAX_DOF];
+        rhs[..3].copy_from_slice(wrench.torque.as_slice());
+        rhs[3..6].copy_from_slice(wrench.force.as_slice());
+        rhs[6..6 + self.n].copy_from_slice(tau);
+        if external.iter().any(|e| *e != 0.0) {
+            self.add_nu_forces(&s, external, &mut rhs);
+        }
+        self.solve(&s, xi_dot, rhs)
+    }
+
+    /// Solves `M_nu y = rhs - D q_dot - RNEA` and returns `xi_ddot = J^-1 y`.
+    #[inline(always)]
+    fn solve(
+        &self,
+        s: &State,
+        xi_dot: &[f64],
+        mut rhs: [f64; MAX_DOF],
+    ) -> Result<DofVector, SingularMassMatrix> {
+        let (v0, jdot) = self.base_motion(s, xi_dot);
+        let g = self.gravity_motion(s);
+        let a0 = Motion {
+            ang: jdot.ang,
+            lin: jdot.lin + g.lin,
+        };
+        let mut tot = [0.0; MAX_DOF];
+        self.rnea(s, &v0, &a0, &xi_dot[6..], &mut tot);
+        let nv = self.dof();
+        for k in 0..nv {
+            rhs[k] -= tot[k];
+        }
+        for i in 1..=self.n {
+            rhs[5 + i] -= self.damping[i] * xi_dot[5 + i];
+        }
+        let mut mm = [[0.0; MAX_DOF]; MAX_DOF];
+        self.crba(s, &mut mm);
+        if !cholesky_solve(&mut mm, &mut rhs, nv) {
+            return Err(SingularMassMatrix);
+        }
+        let mut out = DofVector::zeros(nv);
+        let pdd = s.r * Vector3::new(rhs[3], rhs[4], rhs[5]);
+        let edd = q_inverse(s.trig) * Vector3::new(rhs[0], rhs[1], rhs[2]);
+        out[..3].copy_from_slice(pdd.as_slice());
+        out[3..6].copy_from_slice(edd.as_slice());
+        out[6..].copy_from_slice(&rhs[6..nv]);
+        Ok(out)
+    }
+}
+
+/// `Q^-1` from `[sin phi, cos phi, sin theta, cos theta]` (singular at `cos theta = 0`).
+#[inline(always)]
+fn q_inverse(t: [f64; 4]) -> Matrix3<f64> {
+    let [sf, cf, st, ct] = t;
+    let (tt, sec) = (st / ct, 1.0 / ct);
+    Matrix3::new(1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf * sec, cf * sec)
+}
+
+/// Poses, velocities and the quantities built from them.
+impl RobotModel {
+    /// The pose in W of every link's frame (`links[i]` at index `i`; entries past the last
+    /// link are the identity).
+    pub fn link_poses(&self, xi: &[f64]) -> [Isometry3<f64>; MAX_LINKS] {
+        self.check(xi, "xi");
+        let s = self.state(xi);
+        let (rw, pw) = self.world_frames(&s, xi);
+        std::array::from_fn(|i| {
+            Isometry3::from_parts(
+                Translation3::from(pw[i]),
+                UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(rw[i])),
+            )
+        })
+    }
+
+    /// Rotations and origins in W of the links' frames.
+    fn world_frames(
+        &self,
+        s: &State,
+        xi: &[f64],
+    ) -> ([Matrix3<f64>; MAX_LINKS], [Vector3<f64>; MAX_LINKS]) {
+        let mut rw = [Matrix3::identity(); MAX_LINKS];
+        let mut pw = [Vector3::zeros(); MAX_LINKS];
+        rw[0] = s.r;
+        pw[0] = Vector3::new(xi[0], xi[1], xi[2]);
+        for i in 1..=self.n {
+            let p = self.parent[i];
+            pw[i] = pw[p] + rw[p] * s.xf[i].pos;
+            rw[i] = rw[p] * s.xf[i].rot.transpose();
+        }
+        (rw, pw)
+    }
+
+    /// The links' spatial velocities in their own frames.
+    fn link_velocities(&self, s: &State, xi_dot: &[f64]) -> [Motion; MAX_LINKS] {
+        let (v0, _) = self.base_motion(s, xi_dot);
+        let mut v = [Motion::zero(); MAX_LINKS];
+        v[0] = v0;
+        for i in 1..=self.n {
+            v[i] = s.xf[i].apply_motion(&v[self.parent[i]]) + self.subspace(i, xi_dot[5 + i]);
+        }
+        v
+    }
+
+    /// Kinetic energy `1/2 sum v_i . I_i v_i` over the links (J); equals
+    /// `1/2 xi_dot^T M xi_dot`.
+    pub fn kinetic_energy(&self, xi: &[f64], xi_dot: &[f64]) -> f64 {
+        self.check(xi, "xi");
+        self.check(xi_dot, "xi_dot");
+        let s = self.state(xi);
+        let v = self.link_velocities(&s, xi_dot);
+        (0..=self.n)
+            .map(|i| 0.5 * v[i].dot(&self.inertia[i].mul_motion(&v[i])))
+            .sum()
+    }
+
+    /// Potential energy `sum m g z_c` over the links and the payload (J).
+    pub fn potential_energy(&self, xi: &[f64]) -> f64 {
+        self.centre_of_mass(xi).z * self.total_mass * self.gravity
+    }
+
+    /// Centre of mass of the whole robot, payload included, in W (m).
+    pub fn centre_of_mass(&self, xi: &[f64]) -> Vector3<f64> {
+        self.check(xi, "xi");
+        let s = self.state(xi);
+        let (rw, pw) = self.world_frames(&s, xi);
+        let mut sum = Vector3::zeros();
+        for i in 0..=self.n {
+            sum += pw[i] * self.inertia[i].mass + rw[i] * self.inertia[i].h;
+        }
+        sum / self.total_mass
+    }
+
+    /// The total spatial momentum in W about W's origin: (angular, linear).
+    fn momentum_w(&self, xi: &[f64], xi_dot: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
+        self.check(xi, "xi");
+        self.check(xi_dot, "xi_dot");
+        let s = self.state(xi);
+        let (rw, pw) = self.world_frames(&s, xi);
+        let v = self.link_velocities(&s, xi_dot);
+        let (mut ang, mut lin) = (Vector3::zeros(), Vector3::zeros());
+        for i in 0..=self.n {
+            let h = self.inertia[i].mul_motion(&v[i]);
+            let l = rw[i] * h.lin;
+            lin += l;
+            ang += rw[i] * h.ang + pw[i].cross(&l);
+        }
+        (ang, lin)
+    }
+
+    /// Total linear momentum in W (kg m/s).
+    pub fn linear_momentum(&self, xi: &[f64], xi_dot: &[f64]) -> Vector3<f64> {
+        self.momentum_w(xi, xi_dot).1
+    }
+
+    /// Angular momentum about the robot's centre of mass, in W (kg m^2/s).
+    pub fn angular_momentum(&self, xi: &[f64], xi_dot: &[f64]) -> Vector3<f64> {
+        let (ang, lin) = self.momentum_w(xi, xi_dot);
+        ang - self.centre_of_mass(xi).cross(&lin)
+    }
+
+    /// Pose of the end-effector frame in W.
+    pub fn end_effector_pose(&self, xi: &[f64]) -> Isometry3<f64> {
+        self.check(xi, "xi");
+        let s = self.state(xi);
+        let (rw, pw) = self.world_frames(&s, xi);
+        let (r, p) = self.ee_frame(&rw, &pw);
+        Isometry3::from_parts(
+            Translation3::from(p),
+            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r)),
+        )
+    }
+
+    fn ee_frame(
+        &self,
+        rw: &[Matrix3<f64>; MAX_LINKS],
+        pw: &[Vector3<f64>; MAX_LINKS],
+    ) -> (Matrix3<f64>, Vector3<f64>) {
+        let l = self.ee_link;
+        (rw[l] * self.ee_rot, pw[l] + rw[l] * self.ee_pos)
+    }
+
+    /// The end effector's Jacobian `(6 x (6 + n))`: `[v; w] = J xi_dot`, the velocity of the
+    /// end effector's origin (rows 0-2, m/s) and its angular velocity (rows 3-5, rad/s), in W.
+    pub fn end_effector_jacobian(&self, xi: &[f64]) -> DofMatrix {
+        self.check(xi, "xi");
+        let s = self.state(xi);
+        let (rw, pw) = self.world_frames(&s, xi);
+        let (_, pe) = self.ee_frame(&rw, &pw);
+        let mut j = DofMatrix::zeros(6, self.dof());
+        let rq = s.r * s.q;
+        let d = pe - pw[0];
+        let lin = -(skew(&d) * rq);
+        for r in 0..3 {
+            j[(r, r)] = 1.0;
+            for c in 0..3 {
+                j[(r, 3 + c)] = lin[(r, c)];
+                j[(3 + r, 3 + c)] = rq[(r, c)];
+            }
+        }
+        let mut i = self.ee_link;
+        while i != 0 {
+            let a = rw[i] * self.axis[i];
+            let (v, w) = match self.kind[i] {
+                JointKind::Revolute => (a.cross(&(pe - pw[i])), a),
+                JointKind::Prismatic => (a, Vector3::zeros()),
+            };
+            for r in 0..3 {
+                j[(r, 5 + i)] = v[r];
+                j[(3 + r, 5 + i)] = w[r];
+            }
+            i = self.parent[i];
+        }
+        j
+    }
+
+    /// The end effector's pose and velocity in W.
+    pub fn end_effector_state(&self, xi: &[f64], xi_dot: &[f64]) -> EndEffectorState {
+        self.check(xi_dot, "xi_dot");
+        let j = self.end_effector_jacobian(xi);
+        let v = j.mul_vec(xi_dot);
+        EndEffectorState {
+            pose: self.end_effector_pose(xi),
+            velocity: Vector3::new(v[0], v[1], v[2]),
+            angular_velocity: Vector3::new(v[3], v[4], v[5]),
+        }
+    }
+}

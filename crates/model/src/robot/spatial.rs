@@ -1,0 +1,322 @@
+//! Spatial vector algebra in Featherstone's notation ("Rigid Body Dynamics Algorithms",
+//! Springer 2008, ch. 2): 6-D motion and force vectors written as an angular part and a
+//! linear part, both in the coordinates of one frame, and the Plücker transforms between
+//! frames.
+//!
+//! - [`Motion`] `(w, v)`: angular velocity (rad/s) and the velocity of the point at the
+//!   frame's origin (m/s); accelerations alike.
+//! - [`Force`] `(n, f)`: moment about the frame's origin (N m) and force (N); momenta alike.
+//! - [`Transform`] `X` from frame A to frame B: rotation `E` (A's coordinates to B's) and the
+//!   position `r` of B's origin in A; `X m = (E w, E (v - r x w))`.
+//! - [`Inertia`]: a rigid body's spatial inertia about a frame's origin: mass `m`, first
+//!   moment `h = m c` (kg m) and rotational inertia about the origin `Ibar = I_c - m [c]x^2`.
+
+use nalgebra::{Matrix3, Vector3};
+
+/// A spatial motion vector `(w, v)` (rad/s, m/s, or their rates).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Motion {
+    /// Angular part `w`.
+    pub ang: Vector3<f64>,
+    /// Linear part `v`: of the point at the frame's origin.
+    pub lin: Vector3<f64>,
+}
+
+/// A spatial force vector `(n, f)` (N m, N, or momenta kg m^2/s, kg m/s).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Force {
+    /// Moment about the frame's origin `n`.
+    pub ang: Vector3<f64>,
+    /// Force `f`.
+    pub lin: Vector3<f64>,
+}
+
+/// A Plücker transform from frame A (the parent) to frame B (the child).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transform {
+    /// `E`: takes A's coordinates to B's (`E = R_AB^T`, `R_AB` the rotation of B in A).
+    pub rot: Matrix3<f64>,
+    /// `r`: the origin of B in A's coordinates (m).
+    pub pos: Vector3<f64>,
+}
+
+/// A rigid body's spatial inertia about the origin of a frame, in its coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inertia {
+    /// Mass `m` (kg).
+    pub mass: f64,
+    /// First moment `h = m c` (kg m), `c` the centre of mass.
+    pub h: Vector3<f64>,
+    /// Rotational inertia about the origin, `Ibar = I_c - m [c]x [c]x` (kg m^2).
+    pub ibar: Matrix3<f64>,
+}
+
+impl Motion {
+    /// The zero motion.
+    pub fn zero() -> Motion {
+        Motion::default()
+    }
+
+    /// `self x m` (Featherstone's `crm`): the rate of a motion `m` carried by a frame moving
+    /// at `self`.
+    #[inline(always)]
+    pub fn cross_motion(&self, m: &Motion) -> Motion {
+        Motion {
+            ang: self.ang.cross(&m.ang),
+            lin: self.ang.cross(&m.lin) + self.lin.cross(&m.ang),
+        }
+    }
+
+    /// `self x* f` (Featherstone's `crf`): the rate of a force `f` carried by a frame moving
+    /// at `self`.
+    #[inline(always)]
+    pub fn cross_force(&self, f: &Force) -> Force {
+        Force {
+            ang: self.ang.cross(&f.ang) + self.lin.cross(&f.lin),
+            lin: self.ang.cross(&f.lin),
+        }
+    }
+
+    /// The power `m . f` of a force on a motion (W).
+    #[inline(always)]
+    pub fn dot(&self, f: &Force) -> f64 {
+        self.ang.dot(&f.ang) + self.lin.dot(&f.lin)
+    }
+}
+
+impl std::ops::Add for Motion {
+    type Output = Motion;
+    #[inline(always)]
+    fn add(self, o: Motion) -> Motion {
+        Motion {
+            ang: self.ang + o.ang,
+            lin: self.lin + o.lin,
+        }
+    }
+}
+
+impl std::ops::Add for Force {
+    type Output = Force;
+    #[inline(always)]
+    fn add(self, o: Force) -> Force {
+        Force {
+            ang: self.ang + o.ang,
+            lin: self.lin + o.lin,
+        }
+    }
+}
+
+impl std::ops::AddAssign for Force {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Force) {
+        self.ang += o.ang;
+        self.lin += o.lin;
+    }
+}
+
+impl std::ops::Sub for Force {
+    type Output = Force;
+    #[inline(always)]
+    fn sub(self, o: Force) -> Force {
+        Force {
+            ang: self.ang - o.ang,
+            lin: self.lin - o.lin,
+        }
+    }
+}
+
+impl Transform {
+    /// The identity.
+    pub fn identity() -> Transform {
+        Transform {
+            rot: Matrix3::identity(),
+            pos: Vector3::zeros(),
+        }
+    }
+
+    /// The transform to a frame B whose rotation in A is `r_ab` and whose origin in A is `p`.
+    #[inline(always)]
+    pub fn from_pose(r_ab: &Matrix3<f64>, p: &Vector3<f64>) -> Transform {
+        Transform {
+            rot: r_ab.transpose(),
+            pos: *p,
+        }
+    }
+
+    /// `X m`: a motion in A's coordinates to B's.
+    #[inline(always)]
+    pub fn apply_motion(&self, m: &Motion) -> Motion {
+        Motion {
+            ang: self.rot * m.ang,
+            lin: self.rot * (m.lin - self.pos.cross(&m.ang)),
+        }
+    }
+
+    /// `X^-1 m`: a motion in B's coordinates to A's.
+    #[inline(always)]
+    pub fn inv_apply_motion(&self, m: &Motion) -> Motion {
+        let ang = self.rot.tr_mul(&m.ang);
+        Motion {
+            ang,
+            lin: self.rot.tr_mul(&m.lin) + self.pos.cross(&ang),
+        }
+    }
+
+    /// `X* f`: a force in A's coordinates to B's.
+    #[inline(always)]
+    pub fn apply_force(&self, f: &Force) -> Force {
+        Force {
+            ang: self.rot * (f.ang - self.pos.cross(&f.lin)),
+            lin: self.rot * f.lin,
+        }
+    }
+
+    /// `X^T f` (`= X*^-1 f`): a force in B's coordinates to A's.
+    #[inline(always)]
+    pub fn inv_apply_force(&self, f: &Force) -> Force {
+        let lin = self.rot.tr_mul(&f.lin);
+        Force {
+            ang: self.rot.tr_mul(&f.ang) + self.pos.cross(&lin),
+            lin,
+        }
+    }
+}
+
+/// `[a]x [b]x` for vectors `a`, `b`: `b a^T - (a . b) I`.
+#[inline(always)]
+fn skew_skew(a: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {
+    let mut m = b * a.transpose();
+    let d = a.dot(b);
+    for i in 0..3 {
+        m[(i, i)] -= d;
+    }
+    m
+}
+
+impl Inertia {
+    /// A body of mass `mass` (kg) with centre of mass `com` (m) and inertia `i_c` about it
+    /// (kg m^2), all in the frame's coordinates.
+    pub fn from_body(mass: f64, com: &Vector3<f64>, i_c: &Matrix3<f64>) -> Inertia {
+        Inertia {
+            mass,
+            h: com * mass,
+            ibar: i_c - skew_skew(com, com) * mass,
+        }
+    }
+
+    /// Zero mass.
+    pub fn zero() -> Inertia {
+        Inertia {
+            mass: 0.0,
+            h: Vector3::zeros(),
+            ibar: Matrix3::zeros(),
+        }
+    }
+
+    /// `I m`: the momentum of the body moving at `m`.
+    #[inline(always)]
+    pub fn mul_motion(&self, m: &Motion) -> Force {
+        Force {
+            ang: self.ibar * m.ang + self.h.cross(&m.lin),
+            lin: m.lin * self.mass - self.h.cross(&m.ang),
+        }
+    }
+
+    /// `X^T I X`: the inertia, given in B's coordinates, in A's (about A's origin).
+    #[inline(always)]
+    pub fn to_parent(&self, x: &Transform) -> Inertia {
+        let e = &x.rot;
+        let r = &x.pos;
+        let h_rot = e.tr_mul(&self.h);
+        let ibar_rot = e.tr_mul(&(self.ibar * e));
+        let h = h_rot + r * self.mass;
+        // Ibar_A = E^T Ibar E - [E^T h]x [r]x - [r]x [E^T h]x - m [r]x [r]x
+        //        = E^T Ibar E - [r]x [h]x - [E^T h]x [r]x  (with h = E^T h + m r).
+        let ibar = ibar_rot - skew_skew(r, &h) - skew_skew(&h_rot, r);
+        Inertia {
+            mass: self.mass,
+            h,
+            ibar,
+        }
+    }
+
+    /// Adds a point mass `mass` (kg) at `p` (m).
+    pub fn add_point_mass(&mut self, mass: f64, p: &Vector3<f64>) {
+        self.mass += mass;
+        self.h += p * mass;
+        self.ibar -= skew_skew(p, p) * mass;
+    }
+}
+
+impl std::ops::AddAssign for Inertia {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Inertia) {
+        self.mass += o.mass;
+        self.h += o.h;
+        self.ibar += o.ibar;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use nalgebra::{Matrix6, Rotation3, Vector6};
+
+    fn x_matrix(x: &Transform) -> Matrix6<f64> {
+        let mut m = Matrix6::zeros();
+        let rx = crate::kinematics::skew(&x.pos);
+        m.fixed_view_mut::<3, 3>(0, 0).copy_from(&x.rot);
+        m.fixed_view_mut::<3, 3>(3, 3).copy_from(&x.rot);
+        m.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-(x.rot * rx)));
+        m
+    }
+
+    fn i_matrix(i: &Inertia) -> Matrix6<f64> {
+        let mut m = Matrix6::zeros();
+        let hx = crate::kinematics::skew(&i.h);
+        m.fixed_view_mut::<3, 3>(0, 0).copy_from(&i.ibar);
+        m.fixed_view_mut::<3, 3>(0, 3).copy_from(&hx);
+        m.fixed_view_mut::<3, 3>(3, 0).copy_from(&hx.transpose());
+        m.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(Matrix3::identity() * i.mass));
+        m
+    }
+
+    fn v6(a: Vector3<f64>, b: Vector3<f64>) -> Vector6<f64> {
+        Vector6::new(a.x, a.y, a.z, b.x, b.y, b.z)
+    }
+
+    #[test]
+    fn operations_match_their_6x6_matrices() {
+        let r = Rotation3::from_euler_angles(0.3, -0.7, 1.1).into_inner();
+        let x = Transform::from_pose(&r, &Vector3::new(0.2, -0.5, 0.9));
+        let xm = x_matrix(&x);
+        let m = Motion {
+            ang: Vector3::new(0.3, 0.1, -0.4),
+            lin: Vector3::new(-1.0, 0.5, 0.25),
+        };
+        let f = Force {
+            ang: Vector3::new(0.7, -0.2, 0.1),
+            lin: Vector3::new(0.4, 0.9, -0.6),
+        };
+        let xv = x.apply_motion(&m);
+        assert_relative_eq!(v6(xv.ang, xv.lin), xm * v6(m.ang, m.lin), epsilon = 1e-14);
+        let back = x.inv_apply_motion(&xv);
+        assert_relative_eq!(v6(back.ang, back.lin), v6(m.ang, m.lin), epsilon = 1e-14);
+        let xtf = x.inv_apply_force(&f);
+        let xt = xm.transpose();
+        assert_relative_eq!(v6(xtf.ang, xtf.lin), xt * v6(f.ang, f.lin), epsilon = 1e-14);
+        let xf = x.apply_force(&xtf);
+        assert_relative_eq!(v6(xf.ang, xf.lin), v6(f.ang, f.lin), epsilon = 1e-14);
+        let i_c = Matrix3::new(0.3, 0.01, -0.02, 0.01, 0.2, 0.03, -0.02, 0.03, 0.25);
+        let i = Inertia::from_body(1.7, &Vector3::new(0.1, -0.2, 0.05), &i_c);
+        let im = i_matrix(&i);
+        let p = i.mul_motion(&m);
+        assert_relative_eq!(v6(p.ang, p.lin), im * v6(m.ang, m.lin), epsilon = 1e-14);
+        let ip = i.to_parent(&x);
+        assert_relative_eq!(i_matrix(&ip), xt * im * xm, epsilon = 1e-14);
+        // The power is invariant: (X m) . (X* f) = m . f.
+        assert_relative_eq!(xv.dot(&x.apply_force(&f)), m.dot(&f), epsilon = 1e-14);
+    }
+}
