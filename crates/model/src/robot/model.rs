@@ -41,10 +41,12 @@ use super::description::{
     InvalidRobot, JointKind, RobotDescription, MAX_DOF, MAX_JOINTS, MAX_LINKS, MAX_ROTORS,
 };
 use super::dof::{DofMatrix, DofVector};
-use super::spatial::{Force, Inertia, Motion, Transform};
+use super::spatial::{ArticulatedInertia, Force, Inertia, Motion, Transform};
 use crate::dynamics::SingularMassMatrix;
 use crate::kinematics::{euler_rate_matrix, rotation_zyx, skew};
-use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{
+    Isometry3, Matrix3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6,
+};
 
 /// A wrench on the base: a force and a torque about the base frame's origin, both in B.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -119,45 +121,6 @@ struct State {
     trig: [f64; 4],
     /// `X_i`: parent link of `i` to link `i`.
     xf: [Transform; MAX_LINKS],
-}
-
-/// Cholesky solve of the leading `n x n` block of `a` (its lower triangle is read, then
-/// overwritten by the factor) for `b` in place. `false` if a pivot is not positive.
-fn cholesky_solve(a: &mut [[f64; MAX_DOF]; MAX_DOF], b: &mut [f64; MAX_DOF], n: usize) -> bool {
-    for j in 0..n {
-        let mut d = a[j][j];
-        for k in 0..j {
-            d -= a[j][k] * a[j][k];
-        }
-        if !(d > 0.0) {
-            return false;
-        }
-        let d = d.sqrt();
-        a[j][j] = d;
-        let inv = 1.0 / d;
-        for i in (j + 1)..n {
-            let mut s = a[i][j];
-            for k in 0..j {
-                s -= a[i][k] * a[j][k];
-            }
-            a[i][j] = s * inv;
-        }
-    }
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= a[i][k] * b[k];
-        }
-        b[i] = s / a[i][i];
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in (i + 1)..n {
-            s -= a[k][i] * b[k];
-        }
-        b[i] = s / a[i][i];
-    }
-    true
 }
 
 /// Rotation by `angle` about the unit `axis` (Rodrigues).
@@ -652,42 +615,157 @@ impl RobotModel {
         self.solve(&s, xi_dot, rhs)
     }
 
-    /// Solves `M_nu y = rhs - D q_dot - RNEA` and returns `xi_ddot = J^-1 y`.
+    /// The articulated-body algorithm (Featherstone 2008, sec. 7.3, with the floating base
+    /// of sec. 9.2): the base's and joints' accelerations under the applied forces `rhs`
+    /// (`nu`'s order: base torque and force in B, joint forces), then `xi_ddot = J^-1 y`,
+    /// `y = nu_dot - J_dot xi_dot`. Gravity enters as the base's fictitious acceleration:
+    /// the algorithm solves for `a - a_g`.
     #[inline(always)]
     fn solve(
         &self,
         s: &State,
         xi_dot: &[f64],
-        mut rhs: [f64; MAX_DOF],
+        rhs: [f64; MAX_DOF],
     ) -> Result<DofVector, SingularMassMatrix> {
+        let n = self.n;
         let (v0, jdot) = self.base_motion(s, xi_dot);
-        let g = self.gravity_motion(s);
-        let a0 = Motion {
-            ang: jdot.ang,
-            lin: jdot.lin + g.lin,
+        let mut b = [AbaBody::ZERO; MAX_LINKS];
+        let i0 = &self.inertia[0];
+        b[0].v = v0;
+        b[0].ia = ArticulatedInertia::from_rigid(i0);
+        let f0 = Force {
+            ang: Vector3::new(rhs[0], rhs[1], rhs[2]),
+            lin: Vector3::new(rhs[3], rhs[4], rhs[5]),
         };
-        let mut tot = [0.0; MAX_DOF];
-        self.rnea(s, &v0, &a0, &xi_dot[6..], &mut tot);
+        b[0].pa = v0.cross_force(&i0.mul_motion(&v0)) - f0;
+        for i in 1..=n {
+            let vj = self.subspace(i, xi_dot[5 + i]);
+            let v = s.xf[i].apply_motion(&b[self.parent[i]].v) + vj;
+            let ii = &self.inertia[i];
+            let body = &mut b[i];
+            body.v = v;
+            body.c = v.cross_motion(&vj);
+            body.ia = ArticulatedInertia::from_rigid(ii);
+            body.pa = v.cross_force(&ii.mul_motion(&v));
+            body.u = rhs[5 + i] - self.damping[i] * xi_dot[5 + i];
+        }
+        for i in (1..=n).rev() {
+            let body = &mut b[i];
+            let u_vec = body.ia.mul_motion(&self.subspace(i, 1.0));
+            let d = self.project(i, &u_vec);
+            if !(d > 0.0) {
+                return Err(SingularMassMatrix);
+            }
+            let inv_d = 1.0 / d;
+            body.u -= self.project(i, &body.pa);
+            body.inv_d = inv_d;
+            body.uv = u_vec;
+            let mut ia = body.ia;
+            ia.sub_rank_one(&u_vec, inv_d);
+            let mut pa = body.pa + ia.mul_motion(&body.c);
+            let k = body.u * inv_d;
+            pa.ang += u_vec.ang * k;
+            pa.lin += u_vec.lin * k;
+            let x = &s.xf[i];
+            let (ia_p, pa_p) = (ia.to_parent(x), x.inv_apply_force(&pa));
+            let p = &mut b[self.parent[i]];
+            p.ia += ia_p;
+            p.pa += pa_p;
+        }
+        let a0 = solve6(&b[0].ia, &b[0].pa).ok_or(SingularMassMatrix)?;
         let nv = self.dof();
-        for k in 0..nv {
-            rhs[k] -= tot[k];
-        }
-        for i in 1..=self.n {
-            rhs[5 + i] -= self.damping[i] * xi_dot[5 + i];
-        }
-        let mut mm = [[0.0; MAX_DOF]; MAX_DOF];
-        self.crba(s, &mut mm);
-        if !cholesky_solve(&mut mm, &mut rhs, nv) {
-            return Err(SingularMassMatrix);
-        }
         let mut out = DofVector::zeros(nv);
-        let pdd = s.r * Vector3::new(rhs[3], rhs[4], rhs[5]);
-        let edd = q_inverse(s.trig) * Vector3::new(rhs[0], rhs[1], rhs[2]);
+        b[0].a = a0;
+        for i in 1..=n {
+            let a = s.xf[i].apply_motion(&b[self.parent[i]].a) + b[i].c;
+            let body = &b[i];
+            let qdd = (body.u - a.dot(&body.uv)) * body.inv_d;
+            out[5 + i] = qdd;
+            b[i].a = a + self.subspace(i, qdd);
+        }
+        // a0 solves for a - a_g; a_g = -R^T (0, 0, g) in B.
+        let g = self.gravity_motion(s);
+        let y_w = a0.ang - jdot.ang;
+        let y_v = a0.lin - g.lin - jdot.lin;
+        let pdd = s.r * y_v;
+        let edd = q_inverse(s.trig) * y_w;
         out[..3].copy_from_slice(pdd.as_slice());
         out[3..6].copy_from_slice(edd.as_slice());
-        out[6..].copy_from_slice(&rhs[6..nv]);
         Ok(out)
     }
+}
+
+/// One body's quantities in the articulated-body algorithm.
+#[derive(Clone, Copy)]
+struct AbaBody {
+    /// Velocity.
+    v: Motion,
+    /// Velocity-product acceleration `v x S q_dot`.
+    c: Motion,
+    /// Articulated inertia.
+    ia: ArticulatedInertia,
+    /// Bias force.
+    pa: Force,
+    /// `U = IA S`.
+    uv: Force,
+    /// `1 / (S^T U)`.
+    inv_d: f64,
+    /// `tau - S^T pA`.
+    u: f64,
+    /// Acceleration (minus gravity's).
+    a: Motion,
+}
+
+impl AbaBody {
+    const ZERO: AbaBody = AbaBody {
+        v: Motion {
+            ang: Vector3::new(0.0, 0.0, 0.0),
+            lin: Vector3::new(0.0, 0.0, 0.0),
+        },
+        c: Motion {
+            ang: Vector3::new(0.0, 0.0, 0.0),
+            lin: Vector3::new(0.0, 0.0, 0.0),
+        },
+        ia: ArticulatedInertia {
+            a: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+            b: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+            c: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        },
+        pa: Force {
+            ang: Vector3::new(0.0, 0.0, 0.0),
+            lin: Vector3::new(0.0, 0.0, 0.0),
+        },
+        uv: Force {
+            ang: Vector3::new(0.0, 0.0, 0.0),
+            lin: Vector3::new(0.0, 0.0, 0.0),
+        },
+        inv_d: 0.0,
+        u: 0.0,
+        a: Motion {
+            ang: Vector3::new(0.0, 0.0, 0.0),
+            lin: Vector3::new(0.0, 0.0, 0.0),
+        },
+    };
+}
+
+/// `a = -IA^-1 p` for the base's articulated inertia (Cholesky of the 6x6); `None` if it is
+/// not positive definite.
+#[inline(always)]
+fn solve6(ia: &ArticulatedInertia, p: &Force) -> Option<Motion> {
+    let mut m = Matrix6::zeros();
+    m.fixed_view_mut::<3, 3>(0, 0).copy_from(&ia.a);
+    m.fixed_view_mut::<3, 3>(0, 3).copy_from(&ia.b);
+    m.fixed_view_mut::<3, 3>(3, 0).copy_from(&ia.b.transpose());
+    m.fixed_view_mut::<3, 3>(3, 3).copy_from(&ia.c);
+    let rhs = Vector6::new(-p.ang.x, -p.ang.y, -p.ang.z, -p.lin.x, -p.lin.y, -p.lin.z);
+    let x = m.cholesky()?.solve(&rhs);
+    if !x.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    Some(Motion {
+        ang: Vector3::new(x[0], x[1], x[2]),
+        lin: Vector3::new(x[3], x[4], x[5]),
+    })
 }
 
 /// `Q^-1` from `[sin phi, cos phi, sin theta, cos theta]` (singular at `cos theta = 0`).

@@ -257,6 +257,76 @@ impl std::ops::AddAssign for Inertia {
     }
 }
 
+/// An articulated-body inertia (Featherstone 2008, sec. 7.1): a symmetric 6x6 matrix
+/// `[[A, B], [B^T, C]]` in 3x3 blocks, taking a motion `(w, v)` to the force
+/// `(A w + B v, B^T w + C v)`. A rigid body's is `A = Ibar`, `B = [h]x`, `C = m 1`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArticulatedInertia {
+    /// Angular-angular block `A` (kg m^2).
+    pub a: Matrix3<f64>,
+    /// Angular-linear block `B` (kg m).
+    pub b: Matrix3<f64>,
+    /// Linear-linear block `C` (kg).
+    pub c: Matrix3<f64>,
+}
+
+impl ArticulatedInertia {
+    /// The rigid body's inertia as an articulated one.
+    #[inline(always)]
+    pub fn from_rigid(i: &Inertia) -> ArticulatedInertia {
+        ArticulatedInertia {
+            a: i.ibar,
+            b: crate::kinematics::skew(&i.h),
+            c: Matrix3::from_diagonal_element(i.mass),
+        }
+    }
+
+    /// `IA m`.
+    #[inline(always)]
+    pub fn mul_motion(&self, m: &Motion) -> Force {
+        Force {
+            ang: self.a * m.ang + self.b * m.lin,
+            lin: self.b.tr_mul(&m.ang) + self.c * m.lin,
+        }
+    }
+
+    /// `self - U U^T / d` for `U = (un, uf)`.
+    #[inline(always)]
+    pub fn sub_rank_one(&mut self, u: &Force, inv_d: f64) {
+        let (un, uf) = (u.ang * inv_d, u.lin);
+        self.a -= un * u.ang.transpose();
+        self.b -= un * uf.transpose();
+        self.c -= (uf * inv_d) * uf.transpose();
+    }
+
+    /// `X^T IA X`: the inertia, given in B's coordinates, in A's.
+    #[inline(always)]
+    pub fn to_parent(&self, x: &Transform) -> ArticulatedInertia {
+        let e = &x.rot;
+        let rx = crate::kinematics::skew(&x.pos);
+        let a1 = e.tr_mul(&(self.a * e));
+        let b1 = e.tr_mul(&(self.b * e));
+        let c1 = e.tr_mul(&(self.c * e));
+        // With P = [[1, 0], [-[r]x, 1]]: P^T [[A', B'], [B'^T, C']] P.
+        let b2 = b1 + rx * c1;
+        let a2 = a1 - b1 * rx + rx * b2.transpose();
+        ArticulatedInertia {
+            a: a2,
+            b: b2,
+            c: c1,
+        }
+    }
+}
+
+impl std::ops::AddAssign for ArticulatedInertia {
+    #[inline(always)]
+    fn add_assign(&mut self, o: ArticulatedInertia) {
+        self.a += o.a;
+        self.b += o.b;
+        self.c += o.c;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
