@@ -158,9 +158,15 @@ proptest! {
     fn free_flight_keeps_energy_and_momenta(seed in any::<u64>(), n in 0usize..=12) {
         let mut d = common::random_robot(seed, n, 1, false);
         d.gravity = 0.0;
+        // Lighter links turn the base less: its pitch stays away from the Euler angles'
+        // singularity at |theta| = pi/2 over the 10 s.
+        for l in &mut d.links[1..] {
+            l.mass *= 0.25;
+            l.inertia *= 0.25;
+        }
         let model = RobotModel::new(&d).expect("valid").with_payload(0.05);
         let nv = model.dof();
-        let (mut x, mut v) = state(seed, nv, 0.5);
+        let (mut x, mut v) = state(seed, nv, 0.3);
         x[4] = 0.0;
         for k in 3..6 {
             v[k] *= 0.2;

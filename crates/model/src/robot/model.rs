@@ -43,7 +43,9 @@ use super::description::{
 use super::dof::{DofMatrix, DofVector};
 use super::spatial::{ArticulatedInertia, Force, Inertia, Motion, Transform};
 use crate::dynamics::SingularMassMatrix;
-use crate::kinematics::{euler_rate_matrix, rotation_zyx, skew};
+use crate::kinematics::{
+    euler_rate_matrix, euler_rate_matrix_sc, rotation_zyx, rotation_zyx_sc, skew,
+};
 use nalgebra::{
     Isometry3, Matrix3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6,
 };
@@ -94,6 +96,8 @@ pub struct RobotModel {
     /// Joint frame of link `i`'s joint in its parent link (rotation, position).
     origin_rot: [Matrix3<f64>; MAX_LINKS],
     origin_pos: [Vector3<f64>; MAX_LINKS],
+    /// `origin_rot` transposed.
+    origin_rot_t: [Matrix3<f64>; MAX_LINKS],
     kind: [JointKind; MAX_LINKS],
     axis: [Vector3<f64>; MAX_LINKS],
     damping: [f64; MAX_LINKS],
@@ -101,6 +105,8 @@ pub struct RobotModel {
     inertia: [Inertia; MAX_LINKS],
     /// Without payload.
     inertia_bare: [Inertia; MAX_LINKS],
+    /// `inertia` as articulated inertias.
+    articulated: [ArticulatedInertia; MAX_LINKS],
     /// Body wrench per newton of each rotor's thrust: `[force; torque]` in B.
     rotor_wrench: [[f64; 6]; MAX_ROTORS],
     ee_link: usize,
@@ -112,15 +118,15 @@ pub struct RobotModel {
 }
 
 /// The kinematics of one state: base quantities and the links' transforms.
-struct State {
+struct State<const L: usize = MAX_LINKS> {
     /// `R_WB`.
     r: Matrix3<f64>,
     /// `Q` (`w_B = Q phi_b_dot`).
     q: Matrix3<f64>,
     /// `[sin phi, cos phi, sin theta, cos theta]`.
     trig: [f64; 4],
-    /// `X_i`: parent link of `i` to link `i`.
-    xf: [Transform; MAX_LINKS],
+    /// `X_i`: parent link of `i` to link `i` (`L` links; `L = n + 1` on the hot path).
+    xf: [Transform; L],
 }
 
 /// Rotation by `angle` about the unit `axis` (Rodrigues).
@@ -147,11 +153,13 @@ impl RobotModel {
             parent: [0; MAX_LINKS],
             origin_rot: [Matrix3::identity(); MAX_LINKS],
             origin_pos: [Vector3::zeros(); MAX_LINKS],
+            origin_rot_t: [Matrix3::identity(); MAX_LINKS],
             kind: [JointKind::Revolute; MAX_LINKS],
             axis: [Vector3::zeros(); MAX_LINKS],
             damping: [0.0; MAX_LINKS],
             inertia: [Inertia::zero(); MAX_LINKS],
             inertia_bare: [Inertia::zero(); MAX_LINKS],
+            articulated: [ArticulatedInertia::from_rigid(&Inertia::zero()); MAX_LINKS],
             rotor_wrench: [[0.0; 6]; MAX_ROTORS],
             ee_link: d.end_effector,
             ee_rot: d
@@ -172,6 +180,7 @@ impl RobotModel {
             m.parent[i] = jt.parent;
             m.origin_rot[i] = jt.origin.rotation.to_rotation_matrix().into_inner();
             m.origin_pos[i] = jt.origin.translation.vector;
+            m.origin_rot_t[i] = m.origin_rot[i].transpose();
             m.kind[i] = jt.kind;
             m.axis[i] = jt.axis.into_inner();
             m.damping[i] = jt.damping;
@@ -190,6 +199,7 @@ impl RobotModel {
         self.inertia = self.inertia_bare;
         self.inertia[self.ee_link].add_point_mass(mass, &self.ee_pos);
         self.total_mass = self.inertia[..=self.n].iter().map(|i| i.mass).sum();
+        self.articulated = self.inertia.map(|i| ArticulatedInertia::from_rigid(&i));
     }
 
     /// The same robot with a point mass `mass` (kg) fixed at the end effector's origin
@@ -269,27 +279,29 @@ impl RobotModel {
 
     /// Base rotation, `Q` and the links' transforms at `xi`.
     #[inline(always)]
-    fn state(&self, xi: &[f64]) -> State {
+    fn state<const L: usize>(&self, xi: &[f64]) -> State<L> {
         let (sf, cf) = xi[3].sin_cos();
         let (st, ct) = xi[4].sin_cos();
-        let mut xf = [Transform::identity(); MAX_LINKS];
-        for i in 1..=self.n {
+        let (sp, cp) = xi[5].sin_cos();
+        let xf = std::array::from_fn(|i| {
+            if i == 0 || i > self.n {
+                return Transform::identity();
+            }
             let qi = xi[5 + i];
-            let (rot, pos) = match self.kind[i] {
-                JointKind::Revolute => (
-                    self.origin_rot[i] * axis_rotation(&self.axis[i], qi),
-                    self.origin_pos[i],
-                ),
-                JointKind::Prismatic => (
-                    self.origin_rot[i],
-                    self.origin_pos[i] + self.origin_rot[i] * (self.axis[i] * qi),
-                ),
-            };
-            xf[i] = Transform::from_pose(&rot, &pos);
-        }
+            match self.kind[i] {
+                JointKind::Revolute => Transform {
+                    rot: axis_rotation(&self.axis[i], qi).tr_mul(&self.origin_rot_t[i]),
+                    pos: self.origin_pos[i],
+                },
+                JointKind::Prismatic => Transform {
+                    rot: self.origin_rot_t[i],
+                    pos: self.origin_pos[i] + self.origin_rot[i] * (self.axis[i] * qi),
+                },
+            }
+        });
         State {
-            r: rotation_zyx(xi[3], xi[4], xi[5]),
-            q: euler_rate_matrix(xi[3], xi[4]),
+            r: rotation_zyx_sc(sf, cf, st, ct, sp, cp),
+            q: euler_rate_matrix_sc(sf, cf, st, ct),
             trig: [sf, cf, st, ct],
             xf,
         }
@@ -297,7 +309,7 @@ impl RobotModel {
 
     /// The base's body velocity `(w_B, v_B)` and `J_dot xi_dot`.
     #[inline(always)]
-    fn base_motion(&self, s: &State, xi_dot: &[f64]) -> (Motion, Motion) {
+    fn base_motion<const L: usize>(&self, s: &State<L>, xi_dot: &[f64]) -> (Motion, Motion) {
         let pd = Vector3::new(xi_dot[0], xi_dot[1], xi_dot[2]);
         let (fd, td, sd) = (xi_dot[3], xi_dot[4], xi_dot[5]);
         let w = s.q * Vector3::new(fd, td, sd);
@@ -397,7 +409,7 @@ impl RobotModel {
 
     /// `J^-T U` in `nu`'s order: `[Q^-T U_ang; R^T U_lin; U_q]`, added to `out`.
     #[inline(always)]
-    fn add_nu_forces(&self, s: &State, u: &[f64], out: &mut [f64; MAX_DOF]) {
+    fn add_nu_forces<const L: usize>(&self, s: &State<L>, u: &[f64], out: &mut [f64; MAX_DOF]) {
         let lin = s.r.tr_mul(&Vector3::new(u[0], u[1], u[2]));
         let ang = q_inverse(s.trig).tr_mul(&Vector3::new(u[3], u[4], u[5]));
         for k in 0..3 {
@@ -481,7 +493,7 @@ impl RobotModel {
 
     /// `-a_g` in B: the base's fictitious upward acceleration `R^T (0, 0, g)`.
     #[inline(always)]
-    fn gravity_motion(&self, s: &State) -> Motion {
+    fn gravity_motion<const L: usize>(&self, s: &State<L>) -> Motion {
         Motion {
             ang: Vector3::zeros(),
             lin: s.r.tr_mul(&Vector3::new(0.0, 0.0, self.gravity)),
@@ -581,10 +593,7 @@ impl RobotModel {
         self.check(xi, "xi");
         self.check(xi_dot, "xi_dot");
         self.check(forces, "forces");
-        let s = self.state(xi);
-        let mut rhs = [0.0; MAX_DOF];
-        self.add_nu_forces(&s, forces, &mut rhs);
-        self.solve(&s, xi_dot, rhs)
+        self.dispatch(xi, xi_dot, Applied::Generalized(forces))
     }
 
     /// Forward dynamics for a body wrench on the base `wrench` (the rotors', in B), joint
@@ -604,15 +613,49 @@ impl RobotModel {
         self.check(xi_dot, "xi_dot");
         self.check(external, "external");
         assert_eq!(tau.len(), self.n, "tau: length != number of joints");
-        let s = self.state(xi);
-        let mut rhs = [0.0; MAX_DOF];
-        rhs[..3].copy_from_slice(wrench.torque.as_slice());
-        rhs[3..6].copy_from_slice(wrench.force.as_slice());
-        rhs[6..6 + self.n].copy_from_slice(tau);
-        if external.iter().any(|e| *e != 0.0) {
-            self.add_nu_forces(&s, external, &mut rhs);
+        self.dispatch(xi, xi_dot, Applied::Wrench(wrench, tau, external))
+    }
+
+    /// The forward dynamics with storage for exactly `n + 1` links (one copy per `n`).
+    fn dispatch(
+        &self,
+        xi: &[f64],
+        xi_dot: &[f64],
+        applied: Applied,
+    ) -> Result<DofVector, SingularMassMatrix> {
+        macro_rules! by_links {
+            ($($l:literal)*) => {
+                match self.n + 1 {
+                    $($l => self.forward::<$l>(xi, xi_dot, &applied),)*
+                    _ => unreachable!("at most {MAX_JOINTS} joints (validated)"),
+                }
+            };
         }
-        self.solve(&s, xi_dot, rhs)
+        by_links!(1 2 3 4 5 6 7 8 9 10 11 12 13)
+    }
+
+    /// [`RobotModel::forward_dynamics`] for `L = n + 1` links.
+    #[inline(always)]
+    fn forward<const L: usize>(
+        &self,
+        xi: &[f64],
+        xi_dot: &[f64],
+        applied: &Applied,
+    ) -> Result<DofVector, SingularMassMatrix> {
+        let s = self.state::<L>(xi);
+        let mut rhs = [0.0; MAX_DOF];
+        match applied {
+            Applied::Generalized(forces) => self.add_nu_forces(&s, forces, &mut rhs),
+            Applied::Wrench(wrench, tau, external) => {
+                rhs[..3].copy_from_slice(wrench.torque.as_slice());
+                rhs[3..6].copy_from_slice(wrench.force.as_slice());
+                rhs[6..6 + self.n].copy_from_slice(tau);
+                if external.iter().any(|e| *e != 0.0) {
+                    self.add_nu_forces(&s, external, &mut rhs);
+                }
+            }
+        }
+        self.aba(&s, xi_dot, &rhs)
     }
 
     /// The articulated-body algorithm (Featherstone 2008, sec. 7.3, with the floating base
@@ -621,67 +664,61 @@ impl RobotModel {
     /// `y = nu_dot - J_dot xi_dot`. Gravity enters as the base's fictitious acceleration:
     /// the algorithm solves for `a - a_g`.
     #[inline(always)]
-    fn solve(
+    fn aba<const L: usize>(
         &self,
-        s: &State,
+        s: &State<L>,
         xi_dot: &[f64],
-        rhs: [f64; MAX_DOF],
+        rhs: &[f64; MAX_DOF],
     ) -> Result<DofVector, SingularMassMatrix> {
-        let n = self.n;
         let (v0, jdot) = self.base_motion(s, xi_dot);
-        let mut b = [AbaBody::ZERO; MAX_LINKS];
-        let i0 = &self.inertia[0];
-        b[0].v = v0;
-        b[0].ia = ArticulatedInertia::from_rigid(i0);
-        let f0 = Force {
-            ang: Vector3::new(rhs[0], rhs[1], rhs[2]),
-            lin: Vector3::new(rhs[3], rhs[4], rhs[5]),
-        };
-        b[0].pa = v0.cross_force(&i0.mul_motion(&v0)) - f0;
-        for i in 1..=n {
-            let vj = self.subspace(i, xi_dot[5 + i]);
-            let v = s.xf[i].apply_motion(&b[self.parent[i]].v) + vj;
-            let ii = &self.inertia[i];
-            let body = &mut b[i];
-            body.v = v;
-            body.c = v.cross_motion(&vj);
-            body.ia = ArticulatedInertia::from_rigid(ii);
-            body.pa = v.cross_force(&ii.mul_motion(&v));
-            body.u = rhs[5 + i] - self.damping[i] * xi_dot[5 + i];
+        let qd = |i: usize| if i == 0 { 0.0 } else { xi_dot[5 + i] };
+        let mut v = [Motion::zero(); L];
+        v[0] = v0;
+        for i in 1..L {
+            v[i] = s.xf[i].apply_motion(&v[self.parent[i]]) + self.subspace(i, qd(i));
         }
-        for i in (1..=n).rev() {
-            let body = &mut b[i];
-            let u_vec = body.ia.mul_motion(&self.subspace(i, 1.0));
-            let d = self.project(i, &u_vec);
+        let c: [Motion; L] = std::array::from_fn(|i| v[i].cross_motion(&self.subspace(i, qd(i))));
+        let mut ia: [ArticulatedInertia; L] = std::array::from_fn(|i| self.articulated[i]);
+        let mut pa: [Force; L] =
+            std::array::from_fn(|i| v[i].cross_force(&self.inertia[i].mul_motion(&v[i])));
+        pa[0] = pa[0]
+            - Force {
+                ang: Vector3::new(rhs[0], rhs[1], rhs[2]),
+                lin: Vector3::new(rhs[3], rhs[4], rhs[5]),
+            };
+        let mut u: [f64; L] = std::array::from_fn(|i| rhs[5 + i] - self.damping[i] * qd(i));
+        let mut uv = [Force::default(); L];
+        let mut inv_d = [0.0; L];
+        for i in (1..L).rev() {
+            let ui = ia[i].mul_motion(&self.subspace(i, 1.0));
+            let d = self.project(i, &ui);
             if !(d > 0.0) {
                 return Err(SingularMassMatrix);
             }
-            let inv_d = 1.0 / d;
-            body.u -= self.project(i, &body.pa);
-            body.inv_d = inv_d;
-            body.uv = u_vec;
-            let mut ia = body.ia;
-            ia.sub_rank_one(&u_vec, inv_d);
-            let mut pa = body.pa + ia.mul_motion(&body.c);
-            let k = body.u * inv_d;
-            pa.ang += u_vec.ang * k;
-            pa.lin += u_vec.lin * k;
+            let k = 1.0 / d;
+            u[i] -= self.project(i, &pa[i]);
+            let mut ia_i = ia[i];
+            ia_i.sub_rank_one(&ui, k);
+            let mut pa_i = pa[i] + ia_i.mul_motion(&c[i]);
+            let uk = u[i] * k;
+            pa_i.ang += ui.ang * uk;
+            pa_i.lin += ui.lin * uk;
             let x = &s.xf[i];
-            let (ia_p, pa_p) = (ia.to_parent(x), x.inv_apply_force(&pa));
-            let p = &mut b[self.parent[i]];
-            p.ia += ia_p;
-            p.pa += pa_p;
+            let p = self.parent[i];
+            ia[p] += ia_i.to_parent(x);
+            pa[p] += x.inv_apply_force(&pa_i);
+            uv[i] = ui;
+            inv_d[i] = k;
         }
-        let a0 = solve6(&b[0].ia, &b[0].pa).ok_or(SingularMassMatrix)?;
-        let nv = self.dof();
-        let mut out = DofVector::zeros(nv);
-        b[0].a = a0;
-        for i in 1..=n {
-            let a = s.xf[i].apply_motion(&b[self.parent[i]].a) + b[i].c;
-            let body = &b[i];
-            let qdd = (body.u - a.dot(&body.uv)) * body.inv_d;
+        let a0 = solve6(&ia[0], &pa[0]).ok_or(SingularMassMatrix)?;
+        let mut out = DofVector::zeros(self.dof());
+        let mut a = [Motion::zero(); L];
+        a[0] = a0;
+        for i in 1..L {
+            let ai = s.xf[i].apply_motion(&a[self.parent[i]]) + c[i];
+            let qdd = (u[i] - ai.dot(&uv[i])) * inv_d[i];
             out[5 + i] = qdd;
-            b[i].a = a + self.subspace(i, qdd);
+            a[i] = ai + self.subspace(i, qdd);
         }
         // a0 solves for a - a_g; a_g = -R^T (0, 0, g) in B.
         let g = self.gravity_motion(s);
@@ -695,57 +732,12 @@ impl RobotModel {
     }
 }
 
-/// One body's quantities in the articulated-body algorithm.
-#[derive(Clone, Copy)]
-struct AbaBody {
-    /// Velocity.
-    v: Motion,
-    /// Velocity-product acceleration `v x S q_dot`.
-    c: Motion,
-    /// Articulated inertia.
-    ia: ArticulatedInertia,
-    /// Bias force.
-    pa: Force,
-    /// `U = IA S`.
-    uv: Force,
-    /// `1 / (S^T U)`.
-    inv_d: f64,
-    /// `tau - S^T pA`.
-    u: f64,
-    /// Acceleration (minus gravity's).
-    a: Motion,
-}
-
-impl AbaBody {
-    const ZERO: AbaBody = AbaBody {
-        v: Motion {
-            ang: Vector3::new(0.0, 0.0, 0.0),
-            lin: Vector3::new(0.0, 0.0, 0.0),
-        },
-        c: Motion {
-            ang: Vector3::new(0.0, 0.0, 0.0),
-            lin: Vector3::new(0.0, 0.0, 0.0),
-        },
-        ia: ArticulatedInertia {
-            a: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-            b: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-            c: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-        },
-        pa: Force {
-            ang: Vector3::new(0.0, 0.0, 0.0),
-            lin: Vector3::new(0.0, 0.0, 0.0),
-        },
-        uv: Force {
-            ang: Vector3::new(0.0, 0.0, 0.0),
-            lin: Vector3::new(0.0, 0.0, 0.0),
-        },
-        inv_d: 0.0,
-        u: 0.0,
-        a: Motion {
-            ang: Vector3::new(0.0, 0.0, 0.0),
-            lin: Vector3::new(0.0, 0.0, 0.0),
-        },
-    };
+/// The applied forces of a forward dynamics.
+enum Applied<'a> {
+    /// Generalized forces `U + U_ext`.
+    Generalized(&'a [f64]),
+    /// A body wrench, joint torques and external generalized forces.
+    Wrench(&'a Wrench, &'a [f64], &'a [f64]),
 }
 
 /// `a = -IA^-1 p` for the base's articulated inertia (Cholesky of the 6x6); `None` if it is
