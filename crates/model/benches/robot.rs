@@ -1,5 +1,6 @@
 //! Benchmarks of the general model (`uam_model::robot::RobotModel`): forward dynamics on
-//! \[P\]'s robot beside the closed form's `Model::forward_dynamics_wrench`, and on an
+//! \[P\]'s robot beside the closed form's `Model::forward_dynamics_wrench` and the
+//! closed form reached through `RobotModel::from_params` (the fast path), and on an
 //! 11-coordinate hexarotor with tilted rotors and a five-joint arm (`hextilt_arm5` in
 //! `tests/common`); also the mass matrix and the bias on their own.
 //!
@@ -40,6 +41,14 @@ fn bench_paper(c: &mut Criterion) {
                 TAU,
                 &Vector8::zeros(),
             ))
+        })
+    });
+    let fast = RobotModel::from_params(&p)
+        .expect("valid")
+        .with_payload(0.025);
+    c.bench_function("paper/from_params/forward_dynamics_wrench", |b| {
+        b.iter(|| {
+            black_box(fast.forward_dynamics_wrench(black_box(&XI), black_box(&XD), &wg, &TAU, &ext))
         })
     });
     c.bench_function("paper/general/forward_dynamics_wrench", |b| {

@@ -7,7 +7,8 @@
 //!
 //! The first argument picks the robot and the path: `hextilt` (the 11-coordinate hexarotor
 //! with a five-joint arm of `tests/common`), `paper` (\[P\]'s robot through the general
-//! model) or `closed` (\[P\]'s robot through the closed form `Model`); the second the number
+//! model), `fast` (\[P\]'s robot through `RobotModel::from_params`, whose forward dynamics
+//! is the closed form's) or `closed` (the closed form `Model` itself); the second the number
 //! of evaluations. Divide the instructions of the program by the evaluations after
 //! subtracting a run of 0 evaluations (the start-up).
 
@@ -40,16 +41,20 @@ fn main() {
                 sum += a.expect("solve")[7];
             }
         }
-        "paper" | "closed" => {
+        "paper" | "closed" | "fast" => {
             let p = Params::default();
             let w = Mixer::new(&p).wrench(&Vector4::new(5.0, 5.3, 5.2, 5.1));
-            let general = RobotModel::new(&RobotDescription::paper(&p)).expect("valid");
+            let general = if which == "fast" {
+                RobotModel::from_params(&p).expect("valid")
+            } else {
+                RobotModel::new(&RobotDescription::paper(&p)).expect("valid")
+            };
             let wg = general.rotor_wrench(&[5.0, 5.3, 5.2, 5.1]);
             let closed = Model::new(&p);
             let (tau, ext) = ([0.01, -0.005], [0.0; 8]);
             for k in 0..n {
                 xi[0] = k as f64 * 1e-6;
-                if which == "paper" {
+                if which != "closed" {
                     let a = general.forward_dynamics_wrench(
                         black_box(&xi[..8]),
                         &xd[..8],
@@ -73,7 +78,7 @@ fn main() {
             }
         }
         other => {
-            eprintln!("unknown robot `{other}` (hextilt, paper, closed)");
+            eprintln!("unknown robot `{other}` (hextilt, paper, fast, closed)");
             std::process::exit(2);
         }
     }

@@ -168,3 +168,53 @@ fn rotor_spin_convention() {
         .expect("solve");
     assert!(acc[5] > 0.0, "{acc:?}");
 }
+
+/// `RobotModel::from_params` runs the closed form's forward dynamics (bit for bit), which
+/// the general algorithm of the same description matches to 1e-12, payload included; a
+/// wrench with a sideways force goes through the closed form's generalized forces.
+#[test]
+fn from_params_runs_the_closed_form() {
+    let p = Params::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    for payload in [0.0, 0.025] {
+        let fast = RobotModel::from_params(&p)
+            .expect("valid")
+            .with_payload(payload);
+        assert!(fast.is_closed_form());
+        let (closed, general, mixer) = models(payload);
+        assert!(!general.is_closed_form());
+        for _ in 0..100 {
+            let (xi, xd) = random_state(&mut rng);
+            let (x, v) = (xi.as_slice(), xd.as_slice());
+            let u = [5.0, 5.3, 5.2, 5.1];
+            let w = mixer.wrench(&Vector4::from(u));
+            let ext = Vector8::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            let want = closed
+                .forward_dynamics_wrench(&xi, &xd, &w, [0.1, -0.2], &ext)
+                .expect("closed");
+            let wg = Wrench {
+                force: Vector3::new(0.0, 0.0, w.thrust),
+                torque: w.torque,
+            };
+            let got = fast
+                .forward_dynamics_wrench(x, v, &wg, &[0.1, -0.2], ext.as_slice())
+                .expect("fast");
+            assert_eq!(got.as_slice(), want.as_slice());
+            let gen = general
+                .forward_dynamics_wrench(x, v, &wg, &[0.1, -0.2], ext.as_slice())
+                .expect("general");
+            close("general vs closed", &gen, want.as_slice());
+            let side = Wrench {
+                force: Vector3::new(0.4, -0.3, 20.0),
+                torque: Vector3::new(0.01, 0.02, -0.03),
+            };
+            let a = fast.forward_dynamics_wrench(x, v, &side, &[0.0, 0.1], ext.as_slice());
+            let b = general.forward_dynamics_wrench(x, v, &side, &[0.0, 0.1], ext.as_slice());
+            close("sideways", &a.expect("fast"), &b.expect("general"));
+            let f = general.generalized_forces(x, &u, &[0.1, -0.2]);
+            let c = fast.forward_dynamics(x, v, &f).expect("fast");
+            let d = general.forward_dynamics(x, v, &f).expect("general");
+            close("generalized", &c, &d);
+        }
+    }
+}

@@ -42,10 +42,12 @@ use super::description::{
 };
 use super::dof::{DofMatrix, DofVector};
 use super::spatial::{ArticulatedInertia, Force, Inertia, Motion, Transform};
-use crate::dynamics::SingularMassMatrix;
+use crate::actuation::BodyWrench;
+use crate::dynamics::{Model, SingularMassMatrix, Vector8};
 use crate::kinematics::{
     euler_rate_matrix, euler_rate_matrix_sc, rotation_zyx, rotation_zyx_sc, skew,
 };
+use crate::params::Params;
 use nalgebra::{
     Isometry3, Matrix3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6,
 };
@@ -115,6 +117,9 @@ pub struct RobotModel {
     gravity: f64,
     payload_mass: f64,
     total_mass: f64,
+    /// \[P\]'s closed form, the forward dynamics' fast path of a model built by
+    /// [`RobotModel::from_params`].
+    closed: Option<Model>,
 }
 
 /// The kinematics of one state: base quantities and the links' transforms.
@@ -129,10 +134,17 @@ struct State<const L: usize = MAX_LINKS> {
     xf: [Transform; L],
 }
 
+/// `(sin x, cos x)` by the crate's inline table-driven routine (within 2 ulp of the C
+/// library's; it defers to the C library for `|x| > 8192`).
+#[inline(always)]
+fn sin_cos(x: f64) -> (f64, f64) {
+    crate::trig::sin_cos_with::<crate::arith::Plain, f64>(x)
+}
+
 /// Rotation by `angle` about the unit `axis` (Rodrigues).
 #[inline(always)]
 fn axis_rotation(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
-    let (s, c) = angle.sin_cos();
+    let (s, c) = sin_cos(angle);
     let k = skew(axis);
     let mut r = axis * axis.transpose() * (1.0 - c) + k * s;
     for i in 0..3 {
@@ -171,6 +183,7 @@ impl RobotModel {
             gravity: d.gravity,
             payload_mass: 0.0,
             total_mass: 0.0,
+            closed: None,
         };
         for (i, l) in d.links.iter().enumerate() {
             m.inertia_bare[i] = Inertia::from_body(l.mass, &l.com, &l.inertia);
@@ -200,6 +213,29 @@ impl RobotModel {
         self.inertia[self.ee_link].add_point_mass(mass, &self.ee_pos);
         self.total_mass = self.inertia[..=self.n].iter().map(|i| i.mass).sum();
         self.articulated = self.inertia.map(|i| ArticulatedInertia::from_rigid(&i));
+        if let Some(c) = &mut self.closed {
+            *c = c.with_payload(mass);
+        }
+    }
+
+    /// \[P\]'s robot of the parameter set `params` ([`RobotDescription::paper`]), whose forward
+    /// dynamics runs the closed form [`Model`] (the fast path: about a fifth of the general
+    /// algorithm's instructions; the two agree to 1e-12). Everything else is the general
+    /// model's. **Choice:** the path is chosen here, once, when the model is built;
+    /// [`RobotModel::new`] of the same description runs the general algorithm.
+    ///
+    /// # Errors
+    /// The description's broken rules, as [`RobotModel::new`] (parameters that
+    /// [`Params::validate`](crate::Params::validate) refuses are refused here too).
+    pub fn from_params(params: &Params) -> Result<RobotModel, Vec<InvalidRobot>> {
+        let mut m = RobotModel::new(&RobotDescription::paper(params))?;
+        m.closed = Some(Model::new(params));
+        Ok(m)
+    }
+
+    /// Whether the forward dynamics runs \[P\]'s closed form ([`RobotModel::from_params`]).
+    pub fn is_closed_form(&self) -> bool {
+        self.closed.is_some()
     }
 
     /// The same robot with a point mass `mass` (kg) fixed at the end effector's origin
@@ -280,9 +316,9 @@ impl RobotModel {
     /// Base rotation, `Q` and the links' transforms at `xi`.
     #[inline(always)]
     fn state<const L: usize>(&self, xi: &[f64]) -> State<L> {
-        let (sf, cf) = xi[3].sin_cos();
-        let (st, ct) = xi[4].sin_cos();
-        let (sp, cp) = xi[5].sin_cos();
+        let (sf, cf) = sin_cos(xi[3]);
+        let (st, ct) = sin_cos(xi[4]);
+        let (sp, cp) = sin_cos(xi[5]);
         let xf = std::array::from_fn(|i| {
             if i == 0 || i > self.n {
                 return Transform::identity();
@@ -332,10 +368,18 @@ impl RobotModel {
     /// Recursive Newton-Euler with the base at `v0`, `a0` (body coordinates), joint rates
     /// `qd` (`xi_dot[6..]`) and joint accelerations zero: the generalized forces in `nu`'s
     /// order `[n_B, f_B, tau]`, into `out`.
-    fn rnea(&self, s: &State, v0: &Motion, a0: &Motion, qd: &[f64], out: &mut [f64; MAX_DOF]) {
-        let mut v = [Motion::zero(); MAX_LINKS];
-        let mut a = [Motion::zero(); MAX_LINKS];
-        let mut f = [Force::default(); MAX_LINKS];
+    #[inline(always)]
+    fn rnea<const L: usize, const NV: usize>(
+        &self,
+        s: &State<L>,
+        v0: &Motion,
+        a0: &Motion,
+        qd: &[f64],
+        out: &mut [f64; NV],
+    ) {
+        let mut v = [Motion::zero(); L];
+        let mut a = [Motion::zero(); L];
+        let mut f = [Force::default(); L];
         v[0] = *v0;
         a[0] = *a0;
         f[0] = self.inertia[0].mul_motion(a0) + v0.cross_force(&self.inertia[0].mul_motion(v0));
@@ -357,8 +401,9 @@ impl RobotModel {
     }
 
     /// Composite-rigid-body algorithm: `M_nu` (order `[w_B, v_B, q_dot]`), both triangles.
-    fn crba(&self, s: &State, mm: &mut [[f64; MAX_DOF]; MAX_DOF]) {
-        let mut ic = self.inertia;
+    #[inline(always)]
+    fn crba<const L: usize, const NV: usize>(&self, s: &State<L>, mm: &mut [[f64; NV]; NV]) {
+        let mut ic: [Inertia; L] = std::array::from_fn(|i| self.inertia[i]);
         for i in (1..=self.n).rev() {
             let t = ic[i].to_parent(&s.xf[i]);
             ic[self.parent[i]] += t;
@@ -593,6 +638,11 @@ impl RobotModel {
         self.check(xi, "xi");
         self.check(xi_dot, "xi_dot");
         self.check(forces, "forces");
+        if let Some(c) = &self.closed {
+            let v8 = |v: &[f64]| Vector8::from_column_slice(v);
+            let a = c.forward_dynamics(&v8(xi), &v8(xi_dot), &v8(forces))?;
+            return Ok(DofVector::from_slice(a.as_slice()));
+        }
         self.dispatch(xi, xi_dot, Applied::Generalized(forces))
     }
 
@@ -613,6 +663,9 @@ impl RobotModel {
         self.check(xi_dot, "xi_dot");
         self.check(external, "external");
         assert_eq!(tau.len(), self.n, "tau: length != number of joints");
+        if let Some(c) = &self.closed {
+            return closed_form_wrench(c, xi, xi_dot, wrench, tau, external);
+        }
         self.dispatch(xi, xi_dot, Applied::Wrench(wrench, tau, external))
     }
 
@@ -730,6 +783,34 @@ impl RobotModel {
         out[3..6].copy_from_slice(edd.as_slice());
         Ok(out)
     }
+}
+
+/// [`RobotModel::forward_dynamics_wrench`] by the closed form: its hot path for a thrust
+/// along z of B, else its generalized forces.
+fn closed_form_wrench(
+    c: &Model,
+    xi: &[f64],
+    xi_dot: &[f64],
+    wrench: &Wrench,
+    tau: &[f64],
+    external: &[f64],
+) -> Result<DofVector, SingularMassMatrix> {
+    let v8 = |v: &[f64]| Vector8::from_column_slice(v);
+    let (x, v, ext) = (v8(xi), v8(xi_dot), v8(external));
+    let a = if wrench.force.x == 0.0 && wrench.force.y == 0.0 {
+        let w = BodyWrench {
+            thrust: wrench.force.z,
+            torque: wrench.torque,
+        };
+        c.forward_dynamics_wrench(&x, &v, &w, [tau[0], tau[1]], &ext)?
+    } else {
+        let r = rotation_zyx(xi[3], xi[4], xi[5]);
+        let q = euler_rate_matrix(xi[3], xi[4]);
+        let (f, t) = (r * wrench.force, q.tr_mul(&wrench.torque));
+        let u = Vector8::from_column_slice(&[f.x, f.y, f.z, t.x, t.y, t.z, tau[0], tau[1]]);
+        c.forward_dynamics(&x, &v, &(u + ext))?
+    };
+    Ok(DofVector::from_slice(a.as_slice()))
 }
 
 /// The applied forces of a forward dynamics.
