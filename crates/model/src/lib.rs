@@ -15,6 +15,10 @@
 //! - [`SingularMassMatrix`]: the error of a forward dynamics whose `B` is not positive
 //!   definite (parameters that are not physical); [`InvalidParam`]: a parameter that breaks a
 //!   rule of the physics ([`Params::validate`]; `uam-config` words the messages).
+//! - [`robot`]: general rigid-body physics of any aerial manipulator (a floating base with
+//!   rotors and a tree of up to 12 revolute and prismatic joints, in the same coordinates):
+//!   [`robot::RobotDescription`], [`robot::RobotModel`] (composite-rigid-body, recursive
+//!   Newton-Euler and articulated-body algorithms); on \[P\]'s robot it equals [`Model`].
 //! - [`hot_path`]: which copy of the forward dynamics runs, the portable one or the one for
 //!   CPUs with AVX2 and FMA (chosen at run time; [`NO_SIMD_VAR`] forces the portable one).
 //!

@@ -24,11 +24,18 @@
 //!   `M_nu J_dot xi_dot + h_nu`, so `C xi_dot = J^T (M_nu J_dot xi_dot + h_nu)`; gravity is the
 //!   same pass at rest with the base accelerating at `-g` (sec. 5.3, "fictitious
 //!   acceleration"), `G = J^T g_nu`.
-//! - Forward dynamics: `M_nu y = J^-T (U + U_ext) - D q_dot - (M_nu J_dot xi_dot + h_nu +
-//!   g_nu)` solved by Cholesky (one Newton-Euler pass, one composite-rigid-body pass), then
-//!   `xi_ddot = J^-1 y`. **Choice:** Cholesky of the composite-rigid-body mass matrix rather
-//!   than the articulated-body algorithm: for up to 18 coordinates it needs fewer operations
-//!   and it is the same mass matrix the tests check.
+//! - Forward dynamics: the articulated-body algorithm (sec. 7.3; floating base sec. 9.2):
+//!   velocities outwards, articulated inertias and bias forces inwards, the base's 6x6
+//!   articulated inertia solved by Cholesky, accelerations outwards; gravity enters as the
+//!   base's fictitious acceleration. It gives `y = nu_dot - J_dot xi_dot` and
+//!   `xi_ddot = J^-1 y = [R_WB y_v; Q^-1 y_w; q_ddot]`. Its storage is sized for exactly the
+//!   robot's `n + 1` links (one copy of the code per `n`, chosen by `n` at each call).
+//!   **Choice:** the articulated-body algorithm rather than the composite-rigid-body mass
+//!   matrix and a Cholesky of `M`: both were measured (callgrind, 11 coordinates: 11.8 k vs
+//!   12.5 k instructions; 8 coordinates equal), and its cost grows as `n`, not `n^3`. The
+//!   tests check it against `M`, `C xi_dot`, `G` of the other two algorithms.
+//! - \[P\]'s robot built by [`RobotModel::from_params`] runs the closed form `Model`'s forward
+//!   dynamics instead (about 1.5 k instructions against 5.7 k).
 //! - Inputs: rotor `k`'s thrust `u_k` is the force `u_k a_k` at `p_k` and the torque
 //!   `spin_k c_k u_k a_k` on the base; the body wrench `(f_B, tau_B)` and the joint torques
 //!   map to `U = J^T (tau_B, f_B, tau) = [R_WB f_B; Q^T tau_B; tau]`, as \[P\]'s
