@@ -750,7 +750,7 @@ impl RobotModel {
         let mut uv = [Force::default(); L];
         let mut inv_d = [0.0; L];
         for i in (1..L).rev() {
-            let ui = ia[i].mul_motion(&self.subspace(i, 1.0));
+            let ui = ia[i].mul_axis(&self.axis[i], self.kind[i] == JointKind::Revolute);
             let d = self.project(i, &ui);
             if !(d > 0.0) {
                 return Err(SingularMassMatrix);

@@ -299,23 +299,77 @@ impl ArticulatedInertia {
         self.c -= (uf * inv_d) * uf.transpose();
     }
 
-    /// `X^T IA X`: the inertia, given in B's coordinates, in A's.
+    /// `X^T IA X`: the inertia, given in B's coordinates, in A's. With
+    /// `X = diag(E, E) [[1, 0], [-[r]x, 1]]` and `A' = E^T A E` (and so on):
+    /// `C_A = C'`, `B_A = B' + [r]x C'`, `A_A = A' - B' [r]x - (B_A [r]x)^T`.
     #[inline(always)]
     pub fn to_parent(&self, x: &Transform) -> ArticulatedInertia {
         let e = &x.rot;
-        let rx = crate::kinematics::skew(&x.pos);
-        let a1 = e.tr_mul(&(self.a * e));
+        let r = &x.pos;
+        let a1 = sym_congruence(e, &self.a);
+        let c1 = sym_congruence(e, &self.c);
         let b1 = e.tr_mul(&(self.b * e));
-        let c1 = e.tr_mul(&(self.c * e));
-        // With P = [[1, 0], [-[r]x, 1]]: P^T [[A', B'], [B'^T, C']] P.
-        let b2 = b1 + rx * c1;
-        let a2 = a1 - b1 * rx + rx * b2.transpose();
+        let b2 = b1 + skew_mul(r, &c1);
+        let a2 = a1 - mul_skew(&b1, r) - mul_skew(&b2, r).transpose();
         ArticulatedInertia {
             a: a2,
             b: b2,
             c: c1,
         }
     }
+
+    /// `IA S` for a joint whose motion subspace is `(axis, 0)` (revolute) or `(0, axis)`
+    /// (prismatic).
+    #[inline(always)]
+    pub fn mul_axis(&self, axis: &Vector3<f64>, revolute: bool) -> Force {
+        if revolute {
+            Force {
+                ang: self.a * axis,
+                lin: self.b.tr_mul(axis),
+            }
+        } else {
+            Force {
+                ang: self.b * axis,
+                lin: self.c * axis,
+            }
+        }
+    }
+}
+
+/// `E^T M E` for a symmetric `M` (the upper triangle computed, then mirrored).
+#[inline(always)]
+fn sym_congruence(e: &Matrix3<f64>, m: &Matrix3<f64>) -> Matrix3<f64> {
+    let t = m * e;
+    let mut out = Matrix3::zeros();
+    for j in 0..3 {
+        for i in 0..=j {
+            let v = e[(0, i)] * t[(0, j)] + e[(1, i)] * t[(1, j)] + e[(2, i)] * t[(2, j)];
+            out[(i, j)] = v;
+            out[(j, i)] = v;
+        }
+    }
+    out
+}
+
+/// `M [r]x`.
+#[inline(always)]
+fn mul_skew(m: &Matrix3<f64>, r: &Vector3<f64>) -> Matrix3<f64> {
+    let (c0, c1, c2) = (m.column(0), m.column(1), m.column(2));
+    Matrix3::from_columns(&[
+        c1 * r.z - c2 * r.y,
+        c2 * r.x - c0 * r.z,
+        c0 * r.y - c1 * r.x,
+    ])
+}
+
+/// `[r]x M`.
+#[inline(always)]
+fn skew_mul(r: &Vector3<f64>, m: &Matrix3<f64>) -> Matrix3<f64> {
+    Matrix3::from_columns(&[
+        r.cross(&m.column(0).into_owned()),
+        r.cross(&m.column(1).into_owned()),
+        r.cross(&m.column(2).into_owned()),
+    ])
 }
 
 impl std::ops::AddAssign for ArticulatedInertia {
@@ -386,6 +440,27 @@ mod tests {
         assert_relative_eq!(v6(p.ang, p.lin), im * v6(m.ang, m.lin), epsilon = 1e-14);
         let ip = i.to_parent(&x);
         assert_relative_eq!(i_matrix(&ip), xt * im * xm, epsilon = 1e-14);
+        // An articulated inertia (any symmetric positive definite 6x6), after a rank-one
+        // update as in the articulated-body algorithm.
+        let mut ia = ArticulatedInertia::from_rigid(&i);
+        let u = ia.mul_axis(&Vector3::new(0.6, 0.0, 0.8), true);
+        ia.sub_rank_one(&u, 1.0 / 0.9e-1);
+        let am = |a: &ArticulatedInertia| {
+            let mut m = Matrix6::zeros();
+            m.fixed_view_mut::<3, 3>(0, 0).copy_from(&a.a);
+            m.fixed_view_mut::<3, 3>(0, 3).copy_from(&a.b);
+            m.fixed_view_mut::<3, 3>(3, 0).copy_from(&a.b.transpose());
+            m.fixed_view_mut::<3, 3>(3, 3).copy_from(&a.c);
+            m
+        };
+        let want = xt * am(&ia) * xm;
+        assert_relative_eq!(am(&ia.to_parent(&x)), want, epsilon = 1e-13);
+        let p = ia.mul_motion(&m);
+        assert_relative_eq!(
+            v6(p.ang, p.lin),
+            am(&ia) * v6(m.ang, m.lin),
+            epsilon = 1e-14
+        );
         // The power is invariant: (X m) . (X* f) = m . f.
         assert_relative_eq!(xv.dot(&x.apply_force(&f)), m.dot(&f), epsilon = 1e-14);
     }
