@@ -107,6 +107,9 @@ pub struct RobotModel {
     origin_pos: [Vector3<f64>; MAX_LINKS],
     /// `origin_rot` transposed.
     origin_rot_t: [Matrix3<f64>; MAX_LINKS],
+    /// `[O^T, -[a]x O^T, [a]x^2 O^T]` (`O` = `origin_rot`, `a` the axis): the revolute joint's
+    /// `E(q)` is `P0 + sin q P1 + (1 - cos q) P2` (Rodrigues).
+    rot_terms: [[Matrix3<f64>; 3]; MAX_LINKS],
     kind: [JointKind; MAX_LINKS],
     axis: [Vector3<f64>; MAX_LINKS],
     damping: [f64; MAX_LINKS],
@@ -148,18 +151,6 @@ fn sin_cos(x: f64) -> (f64, f64) {
     crate::trig::sin_cos_with::<crate::arith::Plain, f64>(x)
 }
 
-/// Rotation by `angle` about the unit `axis` (Rodrigues).
-#[inline(always)]
-fn axis_rotation(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
-    let (s, c) = sin_cos(angle);
-    let k = skew(axis);
-    let mut r = axis * axis.transpose() * (1.0 - c) + k * s;
-    for i in 0..3 {
-        r[(i, i)] += c;
-    }
-    r
-}
-
 impl RobotModel {
     /// Builds the model of a description, which must be valid
     /// ([`RobotDescription::validate`]; its errors are returned).
@@ -173,6 +164,7 @@ impl RobotModel {
             origin_rot: [Matrix3::identity(); MAX_LINKS],
             origin_pos: [Vector3::zeros(); MAX_LINKS],
             origin_rot_t: [Matrix3::identity(); MAX_LINKS],
+            rot_terms: [[Matrix3::zeros(); 3]; MAX_LINKS],
             kind: [JointKind::Revolute; MAX_LINKS],
             axis: [Vector3::zeros(); MAX_LINKS],
             damping: [0.0; MAX_LINKS],
@@ -201,6 +193,9 @@ impl RobotModel {
             m.origin_rot[i] = jt.origin.rotation.to_rotation_matrix().into_inner();
             m.origin_pos[i] = jt.origin.translation.vector;
             m.origin_rot_t[i] = m.origin_rot[i].transpose();
+            let k = skew(jt.axis.as_ref());
+            let ot = m.origin_rot_t[i];
+            m.rot_terms[i] = [ot, -(k * ot), k * k * ot];
             m.kind[i] = jt.kind;
             m.axis[i] = jt.axis.into_inner();
             m.damping[i] = jt.damping;
@@ -332,10 +327,15 @@ impl RobotModel {
             }
             let qi = xi[5 + i];
             match self.kind[i] {
-                JointKind::Revolute => Transform {
-                    rot: axis_rotation(&self.axis[i], qi).tr_mul(&self.origin_rot_t[i]),
-                    pos: self.origin_pos[i],
-                },
+                JointKind::Revolute => {
+                    // E = (O Rot(a, q))^T = O^T - s [a]x O^T + (1 - c) [a]x^2 O^T.
+                    let (sq, cq) = sin_cos(qi);
+                    let [p0, p1, p2] = &self.rot_terms[i];
+                    Transform {
+                        rot: p0 + p1 * sq + p2 * (1.0 - cq),
+                        pos: self.origin_pos[i],
+                    }
+                }
                 JointKind::Prismatic => Transform {
                     rot: self.origin_rot_t[i],
                     pos: self.origin_pos[i] + self.origin_rot[i] * (self.axis[i] * qi),
