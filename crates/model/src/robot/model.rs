@@ -657,7 +657,9 @@ impl RobotModel {
     /// torques `tau` (length `n`) and external generalized forces `external` (length
     /// `6 + n`): the same as [`RobotModel::forward_dynamics`] with
     /// `U + U_ext = [R f_B; Q^T tau_B; tau] + external`, as the closed form's
-    /// `Model::forward_dynamics_wrench` (whose wrench is a thrust along z of B).
+    /// `Model::forward_dynamics_wrench` (whose wrench is a thrust along z of B). An external
+    /// wrench on the base, in B about its origin, adds to `wrench`; external forces in `xi`'s
+    /// coordinates (wind, disturbances) go in `external`.
     pub fn forward_dynamics_wrench(
         &self,
         xi: &[f64],
