@@ -24,18 +24,22 @@
 //!   `M_nu J_dot xi_dot + h_nu`, so `C xi_dot = J^T (M_nu J_dot xi_dot + h_nu)`; gravity is the
 //!   same pass at rest with the base accelerating at `-g` (sec. 5.3, "fictitious
 //!   acceleration"), `G = J^T g_nu`.
-//! - Forward dynamics: the articulated-body algorithm (sec. 7.3; floating base sec. 9.2):
-//!   velocities outwards, articulated inertias and bias forces inwards, the base's 6x6
-//!   articulated inertia solved by Cholesky, accelerations outwards; gravity enters as the
-//!   base's fictitious acceleration. It gives `y = nu_dot - J_dot xi_dot` and
-//!   `xi_ddot = J^-1 y = [R_WB y_v; Q^-1 y_w; q_ddot]`. Its storage is sized for exactly the
-//!   robot's `n + 1` links (one copy of the code per `n`, chosen by `n` at each call).
-//!   **Choice:** the articulated-body algorithm rather than the composite-rigid-body mass
-//!   matrix and a Cholesky of `M`: both were measured (callgrind, 11 coordinates: 11.8 k vs
-//!   12.5 k instructions; 8 coordinates equal), and its cost grows as `n`, not `n^3`. The
-//!   tests check it against `M`, `C xi_dot`, `G` of the other two algorithms.
+//! - Forward dynamics: the articulated-body algorithm (sec. 7.3; floating base sec. 9.2),
+//!   written in the coordinates of B (the inertial frame coinciding with B at the instant):
+//!   the links' poses, motion subspaces `S_i` and rigid inertias moved into B outwards with
+//!   the velocities, articulated inertias and bias forces summed inwards (no 6x6 transform
+//!   per joint), the base's 6x6 articulated inertia solved by Cholesky, accelerations
+//!   outwards (`S_i_dot = v_i x S_i`); gravity enters as the base's fictitious acceleration.
+//!   It gives `y = nu_dot - J_dot xi_dot` and `xi_ddot = J^-1 y = [R_WB y_v; Q^-1 y_w;
+//!   q_ddot]`. Its storage is sized for exactly the robot's `n + 1` links (one copy of the
+//!   code per `n`, chosen by `n` at each call). **Choice:** measured with callgrind on an
+//!   11-coordinate hexarotor with a five-joint arm, per evaluation: composite-rigid-body mass
+//!   matrix, Newton-Euler and Cholesky of `M` 12.5 k instructions; the articulated-body
+//!   algorithm in each link's coordinates 11.8 k; in B's coordinates 8.3 k (kept). Its cost
+//!   grows as `n`, not `n^3`. The tests check it against `M`, `C xi_dot`, `G` of the other two
+//!   algorithms.
 //! - \[P\]'s robot built by [`RobotModel::from_params`] runs the closed form `Model`'s forward
-//!   dynamics instead (about 1.5 k instructions against 5.7 k).
+//!   dynamics instead (about 1.5 k instructions against 4.3 k).
 //! - Inputs: rotor `k`'s thrust `u_k` is the force `u_k a_k` at `p_k` and the torque
 //!   `spin_k c_k u_k a_k` on the base; the body wrench `(f_B, tau_B)` and the joint torques
 //!   map to `U = J^T (tau_B, f_B, tau) = [R_WB f_B; Q^T tau_B; tau]`, as \[P\]'s
@@ -221,7 +225,7 @@ impl RobotModel {
     }
 
     /// \[P\]'s robot of the parameter set `params` ([`RobotDescription::paper`]), whose forward
-    /// dynamics runs the closed form [`Model`] (the fast path: about a fifth of the general
+    /// dynamics runs the closed form [`Model`] (the fast path: about a third of the general
     /// algorithm's instructions; the two agree to 1e-12). Everything else is the general
     /// model's. **Choice:** the path is chosen here, once, when the model is built;
     /// [`RobotModel::new`] of the same description runs the general algorithm.
@@ -721,10 +725,15 @@ impl RobotModel {
     }
 
     /// The articulated-body algorithm (Featherstone 2008, sec. 7.3, with the floating base
-    /// of sec. 9.2): the base's and joints' accelerations under the applied forces `rhs`
-    /// (`nu`'s order: base torque and force in B, joint forces), then `xi_ddot = J^-1 y`,
-    /// `y = nu_dot - J_dot xi_dot`. Gravity enters as the base's fictitious acceleration:
-    /// the algorithm solves for `a - a_g`.
+    /// of sec. 9.2), every spatial quantity in the coordinates of the base frame B (the
+    /// inertial frame that coincides with B at this instant; Featherstone's algorithm in one
+    /// fixed frame, whose motion subspaces `S_i` move with their links, `S_i_dot = v_i x S_i`):
+    /// the base's and joints' accelerations under the applied forces `rhs` (`nu`'s order: base
+    /// torque and force in B, joint forces), then `xi_ddot = J^-1 y`,
+    /// `y = nu_dot - J_dot xi_dot`. Gravity enters as the base's fictitious acceleration: the
+    /// algorithm solves for `a - a_g`. **Choice:** B's coordinates rather than each link's
+    /// own: the articulated inertias then add without a 6x6 transform per joint (each rigid
+    /// link's inertia is moved into B once instead).
     #[inline(always)]
     fn aba<const L: usize>(
         &self,
@@ -733,42 +742,69 @@ impl RobotModel {
         rhs: &[f64; MAX_DOF],
     ) -> Result<DofVector, SingularMassMatrix> {
         let (v0, jdot) = self.base_motion(s, xi_dot);
-        let qd = |i: usize| if i == 0 { 0.0 } else { xi_dot[5 + i] };
+        // Poses of the links in B, their motion subspaces, velocities, inertias.
+        let mut rb = [Matrix3::identity(); L];
+        let mut pb = [Vector3::zeros(); L];
+        let mut sb = [Motion::zero(); L];
         let mut v = [Motion::zero(); L];
+        let mut c = [Motion::zero(); L];
+        let mut ia = [ArticulatedInertia::ZERO; L];
+        let mut pa = [Force::default(); L];
         v[0] = v0;
-        for i in 1..L {
-            v[i] = s.xf[i].apply_motion(&v[self.parent[i]]) + self.subspace(i, qd(i));
-        }
-        let c: [Motion; L] = std::array::from_fn(|i| v[i].cross_motion(&self.subspace(i, qd(i))));
-        let mut ia: [ArticulatedInertia; L] = std::array::from_fn(|i| self.articulated[i]);
-        let mut pa: [Force; L] =
-            std::array::from_fn(|i| v[i].cross_force(&self.inertia[i].mul_motion(&v[i])));
-        pa[0] = pa[0]
+        ia[0] = self.articulated[0];
+        pa[0] = v0.cross_force(&self.inertia[0].mul_motion(&v0))
             - Force {
                 ang: Vector3::new(rhs[0], rhs[1], rhs[2]),
                 lin: Vector3::new(rhs[3], rhs[4], rhs[5]),
             };
-        let mut u: [f64; L] = std::array::from_fn(|i| rhs[5 + i] - self.damping[i] * qd(i));
+        for i in 1..L {
+            let p = self.parent[i];
+            let x = &s.xf[i];
+            let r = rb[p] * x.rot.transpose();
+            let o = pb[p] + rb[p] * x.pos;
+            let a = r * self.axis[i];
+            let si = match self.kind[i] {
+                JointKind::Revolute => Motion {
+                    ang: a,
+                    lin: o.cross(&a),
+                },
+                JointKind::Prismatic => Motion {
+                    ang: Vector3::zeros(),
+                    lin: a,
+                },
+            };
+            let qd = xi_dot[5 + i];
+            let vj = Motion {
+                ang: si.ang * qd,
+                lin: si.lin * qd,
+            };
+            let vi = v[p] + vj;
+            let ii = self.inertia[i].to_parent(&Transform::from_pose(&r, &o));
+            c[i] = vi.cross_motion(&vj);
+            pa[i] = vi.cross_force(&ii.mul_motion(&vi));
+            ia[i] = ArticulatedInertia::from_rigid(&ii);
+            (rb[i], pb[i], sb[i], v[i]) = (r, o, si, vi);
+        }
+        let mut u = [0.0; L];
         let mut uv = [Force::default(); L];
         let mut inv_d = [0.0; L];
         for i in (1..L).rev() {
-            let ui = ia[i].mul_axis(&self.axis[i], self.kind[i] == JointKind::Revolute);
-            let d = self.project(i, &ui);
+            let ui = ia[i].mul_motion(&sb[i]);
+            let d = sb[i].dot(&ui);
             if !(d > 0.0) {
                 return Err(SingularMassMatrix);
             }
             let k = 1.0 / d;
-            u[i] -= self.project(i, &pa[i]);
+            u[i] = rhs[5 + i] - self.damping[i] * xi_dot[5 + i] - sb[i].dot(&pa[i]);
             let mut ia_i = ia[i];
             ia_i.sub_rank_one(&ui, k);
             let mut pa_i = pa[i] + ia_i.mul_motion(&c[i]);
             let uk = u[i] * k;
             pa_i.ang += ui.ang * uk;
             pa_i.lin += ui.lin * uk;
-            let x = &s.xf[i];
             let p = self.parent[i];
-            ia[p] += ia_i.to_parent(x);
-            pa[p] += x.inv_apply_force(&pa_i);
+            ia[p] += ia_i;
+            pa[p] += pa_i;
             uv[i] = ui;
             inv_d[i] = k;
         }
@@ -777,10 +813,14 @@ impl RobotModel {
         let mut a = [Motion::zero(); L];
         a[0] = a0;
         for i in 1..L {
-            let ai = s.xf[i].apply_motion(&a[self.parent[i]]) + c[i];
+            let ai = a[self.parent[i]] + c[i];
             let qdd = (u[i] - ai.dot(&uv[i])) * inv_d[i];
             out[5 + i] = qdd;
-            a[i] = ai + self.subspace(i, qdd);
+            a[i] = ai
+                + Motion {
+                    ang: sb[i].ang * qdd,
+                    lin: sb[i].lin * qdd,
+                };
         }
         // a0 solves for a - a_g; a_g = -R^T (0, 0, g) in B.
         let g = self.gravity_motion(s);
@@ -792,6 +832,26 @@ impl RobotModel {
         out[3..6].copy_from_slice(edd.as_slice());
         Ok(out)
     }
+}
+
+/// `a = -IA^-1 p` for the base's articulated inertia (Cholesky of the 6x6); `None` if it is
+/// not positive definite.
+#[inline(always)]
+fn solve6(ia: &ArticulatedInertia, p: &Force) -> Option<Motion> {
+    let mut m = Matrix6::zeros();
+    m.fixed_view_mut::<3, 3>(0, 0).copy_from(&ia.a);
+    m.fixed_view_mut::<3, 3>(0, 3).copy_from(&ia.b);
+    m.fixed_view_mut::<3, 3>(3, 0).copy_from(&ia.b.transpose());
+    m.fixed_view_mut::<3, 3>(3, 3).copy_from(&ia.c);
+    let rhs = Vector6::new(-p.ang.x, -p.ang.y, -p.ang.z, -p.lin.x, -p.lin.y, -p.lin.z);
+    let x = m.cholesky()?.solve(&rhs);
+    if !x.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    Some(Motion {
+        ang: Vector3::new(x[0], x[1], x[2]),
+        lin: Vector3::new(x[3], x[4], x[5]),
+    })
 }
 
 /// [`RobotModel::forward_dynamics_wrench`] by the closed form: its hot path for a thrust
@@ -828,26 +888,6 @@ enum Applied<'a> {
     Generalized(&'a [f64]),
     /// A body wrench, joint torques and external generalized forces.
     Wrench(&'a Wrench, &'a [f64], &'a [f64]),
-}
-
-/// `a = -IA^-1 p` for the base's articulated inertia (Cholesky of the 6x6); `None` if it is
-/// not positive definite.
-#[inline(always)]
-fn solve6(ia: &ArticulatedInertia, p: &Force) -> Option<Motion> {
-    let mut m = Matrix6::zeros();
-    m.fixed_view_mut::<3, 3>(0, 0).copy_from(&ia.a);
-    m.fixed_view_mut::<3, 3>(0, 3).copy_from(&ia.b);
-    m.fixed_view_mut::<3, 3>(3, 0).copy_from(&ia.b.transpose());
-    m.fixed_view_mut::<3, 3>(3, 3).copy_from(&ia.c);
-    let rhs = Vector6::new(-p.ang.x, -p.ang.y, -p.ang.z, -p.lin.x, -p.lin.y, -p.lin.z);
-    let x = m.cholesky()?.solve(&rhs);
-    if !x.iter().all(|v| v.is_finite()) {
-        return None;
-    }
-    Some(Motion {
-        ang: Vector3::new(x[0], x[1], x[2]),
-        lin: Vector3::new(x[3], x[4], x[5]),
-    })
 }
 
 /// `Q^-1` from `[sin phi, cos phi, sin theta, cos theta]` (singular at `cos theta = 0`).

@@ -228,7 +228,7 @@ impl Inertia {
         let e = &x.rot;
         let r = &x.pos;
         let h_rot = e.tr_mul(&self.h);
-        let ibar_rot = e.tr_mul(&(self.ibar * e));
+        let ibar_rot = sym_congruence(e, &self.ibar);
         let h = h_rot + r * self.mass;
         // Ibar_A = E^T Ibar E - [E^T h]x [r]x - [r]x [E^T h]x - m [r]x [r]x
         //        = E^T Ibar E - [r]x [h]x - [E^T h]x [r]x  (with h = E^T h + m r).
@@ -271,6 +271,13 @@ pub struct ArticulatedInertia {
 }
 
 impl ArticulatedInertia {
+    /// Zero.
+    pub const ZERO: ArticulatedInertia = ArticulatedInertia {
+        a: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        b: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        c: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
     /// The rigid body's inertia as an articulated one.
     #[inline(always)]
     pub fn from_rigid(i: &Inertia) -> ArticulatedInertia {
