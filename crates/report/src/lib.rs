@@ -12,7 +12,7 @@
 //! On top of it, [`scenario`] and [`campaign`] map simulation traces and metrics onto these
 //! building blocks and write the result folders; [`journal`] keeps a campaign's finished
 //! runs while it runs, and [`resume`] runs a campaign on it, so that an interrupted
-//! campaign continues where it stopped.
+//! campaign continues where it stopped; [`tune`] writes a tuning's folder.
 //!
 //! # Files are never half-written
 //! Every file goes to a hidden temporary file in the same directory, is synced, then renamed
@@ -45,6 +45,7 @@ pub mod journal;
 pub mod plot;
 pub mod resume;
 pub mod scenario;
+pub mod tune;
 pub mod viewer;
 
 pub use error::ReportError;

@@ -12,6 +12,10 @@ pub use space::{Bounded, Scale};
 pub mod file;
 pub mod metric;
 pub mod score;
+pub mod tuned;
+pub mod tuner;
 pub mod tuning;
 
+pub use tuned::{Tradeoff, TradeoffPoint, Tuned};
+pub use tuner::{Generation, Tuner};
 pub use tuning::{Checkpoint, Comparison, Outcome, Tuning};

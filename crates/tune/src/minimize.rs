@@ -66,6 +66,28 @@ pub fn median(values: &[f64]) -> f64 {
     }
 }
 
+/// Runs one generation: draws the candidates, evaluates them with `f` in parallel on the
+/// current rayon pool (the values kept in the candidates' order), updates the optimizer, and
+/// returns the generation's figures and the candidates' values.
+pub fn generation<F>(cma: &mut Cmaes, f: F) -> Result<(GenerationStats, Vec<f64>), String>
+where
+    F: Fn(&[f64]) -> f64 + Sync,
+{
+    let xs = cma.ask();
+    let values: Vec<f64> = xs.par_iter().map(|x| f(x)).collect();
+    cma.tell(&xs, &values)?;
+    let order = ranking(&values);
+    let stats = GenerationStats {
+        generation: cma.state().generation,
+        evaluations: cma.state().evaluations,
+        best: values[order[0]],
+        median: median(&values),
+        best_so_far: cma.best().map_or(f64::NAN, |b| b.1),
+        sigma: cma.sigma(),
+    };
+    Ok((stats, values))
+}
+
 /// Runs generations until the budget is spent or the optimizer stops. Each generation's
 /// candidates are evaluated by `f` in parallel on the current rayon pool, the values kept in
 /// the candidates' order; `after` sees the optimizer after each update (to save a checkpoint)
@@ -83,18 +105,7 @@ where
         if !budget.allows(st.generation, st.evaluations, st.lambda) {
             return Ok(Ended::Budget);
         }
-        let xs = cma.ask();
-        let values: Vec<f64> = xs.par_iter().map(|x| f(x)).collect();
-        cma.tell(&xs, &values)?;
-        let order = ranking(&values);
-        let stats = GenerationStats {
-            generation: cma.state().generation,
-            evaluations: cma.state().evaluations,
-            best: values[order[0]],
-            median: median(&values),
-            best_so_far: cma.best().map_or(f64::NAN, |b| b.1),
-            sigma: cma.sigma(),
-        };
+        let (stats, _) = generation(cma, &f)?;
         if !after(cma, &stats) {
             return Ok(Ended::Interrupted);
         }

@@ -1,14 +1,15 @@
 //! A loaded tuning: the cases, the free values, the scoring, and the run of the optimizer
 //! over them with checkpoints.
 
-use crate::cmaes::{Cmaes, CmaesState, Settings};
+use crate::cmaes::{CmaesState, Settings};
 use crate::file::{
     gain_info, Aggregate, Cap, Combine, ControllerRef, GainShape, MetricRef, OneOrMany, TuneFile,
 };
 use crate::metric;
-use crate::minimize::{minimize, Budget, Ended, GenerationStats};
+use crate::minimize::{Budget, GenerationStats};
 use crate::score::{aggregate, cap_penalty, combine, divergence_penalty, CaseOutcome, Measurement};
 use crate::space::Bounded;
+use crate::tuner::Tuner;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -1131,9 +1132,9 @@ impl Tuning {
         Ok(())
     }
 
-    /// Runs the tuning, every stage, from the start or from `resume`. After every
-    /// generation `after` gets the checkpoint to save and the progress; it returns `false`
-    /// to stop (the result is then `None`). `tick` is called after each evaluation.
+    /// Runs the tuning, every stage, from the start or from `resume`, on a [`Tuner`]. After
+    /// every generation `after` gets the checkpoint to save and the progress; it returns
+    /// `false` to stop (the result is then `None`). `tick` is called after each evaluation.
     /// Evaluations run on the current rayon pool; the result does not depend on its size.
     pub fn run<A>(
         &self,
@@ -1144,105 +1145,20 @@ impl Tuning {
     where
         A: FnMut(&Checkpoint, &Progress) -> bool,
     {
-        if let Some(c) = &resume {
-            self.check_checkpoint(c)?;
-        }
-        let reference = self.measure_base();
-        let (mut stage, mut finished, mut history, mut state) = match resume {
-            Some(c) => (c.stage, c.finished, c.history, Some(c.optimizer)),
-            None => (0, Vec::new(), Vec::new(), None),
-        };
-        let stages = self.stages();
-        let budget = self.budget();
-        while stage < stages {
-            let mut cma = match state.take() {
-                Some(s) => Cmaes::from_state(s)?,
-                // The trade-off's weights start from the tuning's best: each moves along
-                // the front from there.
-                None => match finished.first() {
-                    Some(main) if stage > 0 => {
-                        let u: Vec<f64> = self
-                            .free
-                            .iter()
-                            .zip(&main.best)
-                            .map(|(f, v)| f.bounds.coordinate(*v))
-                            .collect();
-                        let mut settings = self.settings();
-                        settings.sigma0 = self
-                            .file
-                            .tradeoff
-                            .as_ref()
-                            .and_then(|t| t.sigma0)
-                            .unwrap_or(settings.sigma0 / 4.0);
-                        Cmaes::new(&u, &settings)?
-                    }
-                    _ => Cmaes::new(&self.start_coordinates(), &self.settings())?,
-                },
+        let mut tuner = Tuner::new(self, resume)?;
+        while let Some(g) = tuner.step(tick)? {
+            let progress = Progress {
+                stage: g.stage,
+                stages: g.stages,
+                stats: &g.stats,
+                budget: g.budget,
+                lambda: g.lambda,
+            };
+            if !after(&g.checkpoint, &progress) {
+                return Ok(None);
             }
-            .with_tol_x(TOL_X);
-            let scoring = self.scoring(stage);
-            let f = |u: &[f64]| {
-                let cfg = self.config(&self.values(u));
-                let m = self.measure_configs(std::slice::from_ref(&cfg)).remove(0);
-                tick();
-                self.score(&cfg, &m, &reference, &scoring).total
-            };
-            let lambda = cma.lambda();
-            let ended = minimize(&mut cma, budget, f, |c, stats| {
-                history.push(HistoryRow {
-                    stage,
-                    generation: stats.generation,
-                    evaluations: stats.evaluations,
-                    best: stats.best,
-                    median: stats.median,
-                    best_so_far: stats.best_so_far,
-                    sigma: stats.sigma,
-                });
-                let ck = Checkpoint {
-                    fingerprint: self.fingerprint.clone(),
-                    stage,
-                    optimizer: c.state().clone(),
-                    finished: finished.clone(),
-                    history: history.clone(),
-                };
-                after(
-                    &ck,
-                    &Progress {
-                        stage,
-                        stages,
-                        stats,
-                        budget,
-                        lambda,
-                    },
-                )
-            })?;
-            let ended = match ended {
-                Ended::Interrupted => return Ok(None),
-                Ended::Budget => "budget",
-                Ended::Optimizer(crate::cmaes::Stop::Converged) => "converged",
-                Ended::Optimizer(crate::cmaes::Stop::Degenerate) => "degenerate",
-            };
-            let (best, best_f) = match cma.best() {
-                Some((x, f)) => (self.values(x), f),
-                None => (self.start_values(), f64::NAN),
-            };
-            finished.push(StageResult {
-                stage,
-                weight: (stage > 0)
-                    .then(|| self.file.tradeoff.as_ref().map(|t| t.weights[stage - 1]))
-                    .flatten(),
-                best,
-                best_f,
-                generations: cma.state().generation,
-                evaluations: cma.state().evaluations,
-                ended: ended.into(),
-            });
-            stage += 1;
         }
-        Ok(Some(Outcome {
-            stages: finished,
-            history,
-        }))
+        Ok(tuner.outcome())
     }
 
     /// The tuned controller of free values `values` (rounded as `best.toml` writes them),
