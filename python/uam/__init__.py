@@ -13,6 +13,9 @@ The fast, tested Rust core of `uam` on numpy arrays:
   giving :class:`RunResult` objects (trace, metrics, result folder);
 - :class:`Campaign` -- Monte Carlo campaigns (``Campaign.load(path).run()``: the runs table,
   the summary, ``write(out_dir)``);
+- :class:`Tuning` -- gain tuning by CMA-ES (``Tuning.load(path).run(progress=...,
+  checkpoint=DIR)``: the best gains, the history, the before/after comparison,
+  ``write(out_dir)``; Ctrl-C stops at a generation's checkpoint, which a new run resumes);
 - :class:`InputError` -- bad files and values (a ``ValueError`` with the ``file:line:col``
   text of the ``uam`` command).
 
@@ -30,6 +33,8 @@ from ._uam import (
     Reference,
     RunResult,
     Scenario,
+    Tuning,
+    TuningResult,
     __version__,
     _params_from_json,
     write_results,
@@ -45,6 +50,8 @@ __all__ = [
     "Reference",
     "RunResult",
     "Scenario",
+    "Tuning",
+    "TuningResult",
     "__version__",
     "write_results",
 ]

@@ -1,7 +1,7 @@
 """Type stubs of the native module ``uam._uam`` (built from crates/py)."""
 
 from os import PathLike
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -160,6 +160,54 @@ class Campaign:
         """Runs the cases; with ``journal=out_dir`` each finished run is journaled in
         ``out_dir/<name>/journal.jsonl`` and a run interrupted by Ctrl-C (``KeyboardInterrupt``)
         continues from it when called again (or with ``uam campaign --out out_dir --resume``)."""
+        ...
+
+class TuningResult:
+    """A finished tuning: the best gains, the history and the before/after comparison."""
+
+    @property
+    def best(self) -> Dict[str, float]: ...
+    @property
+    def best_toml(self) -> str: ...
+    @property
+    def controllers_toml(self) -> str: ...
+    @property
+    def scores(self) -> Tuple[float, float]: ...
+    @property
+    def evaluations(self) -> int: ...
+    @property
+    def history(self) -> Dict[str, _F]: ...
+    def to_pandas(self) -> Any: ...
+    @property
+    def comparison(self) -> Dict[str, Any]: ...
+    def write(self, out_dir: _Path) -> Any: ...
+
+class Tuning:
+    """A tune file, checked: CMA-ES over a controller's gains (the ``uam tune`` command)."""
+
+    @staticmethod
+    def load(path: _Path) -> Tuning: ...
+    @staticmethod
+    def from_toml(text: str, path: Optional[_Path] = None) -> Tuning: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def free(self) -> List[str]: ...
+    @property
+    def stages(self) -> int: ...
+    @property
+    def cases(self) -> int: ...
+    def run(
+        self,
+        threads: Optional[int] = None,
+        progress: Optional[Callable[[Dict[str, Any]], Any]] = None,
+        checkpoint: Optional[_Path] = None,
+    ) -> TuningResult:
+        """Runs the tuning, then the before/after comparison. ``progress(g)`` is called after
+        every generation (``g``: stage, generation, evaluations, best, median, best_so_far,
+        step_size, scores); with ``checkpoint=DIR`` the state goes to ``DIR/checkpoint.json``
+        after every generation and a tuning stopped by Ctrl-C (``KeyboardInterrupt``) or by
+        an exception of ``progress`` continues from it when run again."""
         ...
 
 class EnvCore:

@@ -232,6 +232,73 @@ fn same_seed_same_files_on_one_and_two_threads_and_resume_is_exact() {
     );
 }
 
+/// The library's path (a `Tuner` stepped to its end, `Tuning::finish`, the comparison,
+/// `uam_report::tune::write_tuning`) writes the command's files: the same bytes but the
+/// timings of the optimizer's line.
+#[test]
+fn the_library_writes_the_commands_files() {
+    let tune = format!("{TUNE}\n[tradeoff]\nterm = 1\nversus = 0\nweights = [0.0, 0.01]\n");
+    let d = setup(&tune);
+    let o = uam(
+        &[
+            "tune",
+            "tune.toml",
+            "--out",
+            "cli",
+            "--threads",
+            "2",
+            "--quiet",
+        ],
+        d.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+
+    let t = uam_tune::Tuning::load(&d.path().join("tune.toml")).expect("valid tune file");
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let mut tuner = pool.install(|| uam_tune::Tuner::new(&t, None)).unwrap();
+    let mut generations = 0;
+    while let Some(g) = pool.install(|| tuner.step(&|| ())).unwrap() {
+        generations += 1;
+        assert_eq!(g.checkpoint.history.len(), generations);
+    }
+    assert_eq!(generations, 18, "6 generations of each of the 3 stages");
+    let mut tuned = pool.install(|| t.finish(tuner.outcome().expect("every stage ran")));
+    pool.install(|| tuned.compare(&t, &|| ()));
+    let run = uam_report::tune::TuneRun {
+        command_path: "tune.toml".into(),
+        threads: 1,
+        evaluations_run: 0,
+        seconds: 1.0,
+        comparison_seconds: 0.0,
+    };
+    let lib = d.path().join("lib/hover-pd");
+    uam_report::tune::write_tuning(&lib, &t, &tuned, &run).unwrap();
+    let cli = d.path().join("cli/hover-pd");
+    for f in [
+        "best.toml",
+        "history.csv",
+        "tradeoff.csv",
+        "scenario/hover/summary.md",
+    ] {
+        assert_eq!(read(&cli.join(f)), read(&lib.join(f)), "{f}");
+    }
+    let untimed = |p: &Path| -> String {
+        read(p)
+            .lines()
+            .filter(|l| !l.starts_with("CMA-ES"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    assert_eq!(
+        untimed(&cli.join("summary.md")),
+        untimed(&lib.join("summary.md"))
+    );
+    assert!(read(&lib.join("summary.md")).contains("## Trade-off"));
+}
+
 /// `text` with `from` replaced (once) by `to`; `from` must be there.
 fn rep(text: &str, from: &str, to: &str) -> String {
     assert!(text.contains(from), "edit of a missing text {from:?}");

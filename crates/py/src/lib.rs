@@ -11,6 +11,9 @@
 //!   `uam.RunResult` (trace, metrics, result folder): [`scenario`];
 //! - `uam.Campaign` (load, run in parallel with progress, runs table, summary, result
 //!   folder): [`campaign`];
+//! - `uam.Tuning` (load, run generation by generation with progress, Ctrl-C and a
+//!   checkpoint to resume) and `uam.TuningResult` (best gains, history, comparison, result
+//!   folder): [`tuning`];
 //! - a Python object with `update(t, xi, xi_dot, reference)` as a
 //!   `uam_control::Controller`: [`controller`];
 //! - the stepping of `uam.gym`'s environments, `N` runs advanced by actions in parallel:
@@ -36,6 +39,7 @@ pub mod errors;
 pub mod model;
 pub mod params;
 pub mod scenario;
+pub mod tuning;
 
 use pyo3::prelude::*;
 
@@ -53,6 +57,8 @@ fn _uam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::PyEnvCore>()?;
     m.add_class::<campaign::PyCampaign>()?;
     m.add_class::<campaign::PyCampaignResult>()?;
+    m.add_class::<tuning::PyTuning>()?;
+    m.add_class::<tuning::PyTuningResult>()?;
     m.add_function(wrap_pyfunction!(scenario::write_results, m)?)?;
     m.add_function(wrap_pyfunction!(params::_params_from_json, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -367,343 +367,445 @@ fn base_error(path: &Path, text: &str, field: &str, message: String) -> Vec<Conf
     }]
 }
 
+/// The bases of a tune file, read.
+struct LoadedBases {
+    bases: Vec<Base>,
+    /// The first base's document (its `[[controllers]]` as written).
+    first_doc: Option<toml::Table>,
+    /// The bases' texts (a campaign's fingerprint), for the tuning's fingerprint.
+    fingerprint_text: String,
+}
+
+/// Reads every base: a campaign has `runs`, a scenario does not.
+fn load_bases(
+    path: &Path,
+    text: &str,
+    file: &TuneFile,
+    dir: &Path,
+) -> Result<LoadedBases, Vec<ConfigError>> {
+    let mut out = LoadedBases {
+        bases: Vec::new(),
+        first_doc: None,
+        fingerprint_text: String::new(),
+    };
+    for (bi, bp) in file.base.list().iter().enumerate() {
+        let field = file.base.path("base", bi);
+        let base_path = resolve_path(dir, bp);
+        let base_text = read_text(&base_path).map_err(|e| {
+            base_error(
+                path,
+                text,
+                &field,
+                format!("{}: {}", base_path.display(), e.problems[0].message),
+            )
+        })?;
+        let is_campaign = toml::from_str::<toml::Table>(&base_text)
+            .map(|t| t.contains_key("runs"))
+            .unwrap_or(false);
+        if is_campaign {
+            let c = CampaignPlan::load(&base_path)?;
+            out.fingerprint_text.push_str(&c.fingerprint);
+            if bi == 0 {
+                out.first_doc = Some(c.base.clone());
+            }
+            out.bases.push(Base::Campaign(Box::new(c)));
+        } else {
+            let s = ScenarioFile::from_text(&base_path, &base_text)?;
+            out.fingerprint_text.push_str(&base_text);
+            if bi == 0 {
+                out.first_doc = toml::from_str(&base_text).ok();
+            }
+            out.bases.push(Base::Scenario(Box::new(s)));
+        }
+        out.fingerprint_text.push('\u{0}');
+    }
+    Ok(out)
+}
+
+/// The tuned controller's index in every base; `None` (the problem in `errs`) when a base
+/// does not have it.
+fn find_controllers(
+    file: &TuneFile,
+    bases: &[Base],
+    errs: &mut Vec<FieldError>,
+) -> Option<Vec<usize>> {
+    let mut controllers = Vec::new();
+    for (bi, base) in bases.iter().enumerate() {
+        let names = controllers_names(base);
+        let found = match &file.controller {
+            ControllerRef::Index(i) if bi == 0 => (*i < names.len()).then_some(*i),
+            ControllerRef::Index(i) => {
+                // Another base: the controller of the first base's name.
+                let first = &controllers_names(&bases[0])[*i];
+                names.iter().position(|m| m == first)
+            }
+            ControllerRef::Name(n) => names.iter().position(|m| m == n),
+        };
+        let Some(k) = found else {
+            let shown = match &file.controller {
+                ControllerRef::Index(i) => i.to_string(),
+                ControllerRef::Name(n) => format!("{n:?}"),
+            };
+            errs.push(FieldError::new(
+                "controller",
+                shown,
+                format!(
+                    "is not a controller of {}; it has {} (by name, or index 0 to {})",
+                    file.base.list()[bi].display(),
+                    names
+                        .iter()
+                        .map(|n| format!("{n:?}"))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    names.len().saturating_sub(1)
+                ),
+            ));
+            return None;
+        };
+        controllers.push(k);
+    }
+    Some(controllers)
+}
+
+/// The cases of the tuning and the base of each: a scenario base's scenario, a campaign
+/// base's first `cases` cases.
+fn tuning_cases(
+    file: &TuneFile,
+    bases: &[Base],
+    errs: &mut Vec<FieldError>,
+) -> (Vec<Scenario>, Vec<usize>) {
+    let mut cases = Vec::new();
+    let mut case_base = Vec::new();
+    let mut any_campaign = false;
+    for (bi, base) in bases.iter().enumerate() {
+        match base {
+            Base::Scenario(s) => {
+                cases.push((**s).clone());
+                case_base.push(bi);
+            }
+            Base::Campaign(c) => {
+                any_campaign = true;
+                campaign_cases(file, bi, c, &mut cases, &mut case_base, errs);
+            }
+        }
+    }
+    if file.cases.is_some() && !any_campaign {
+        errs.push(FieldError::new(
+            "cases",
+            file.cases.unwrap_or(0).to_string(),
+            "is for a campaign base; a scenario base has one case",
+        ));
+    }
+    (cases, case_base)
+}
+
+/// The cases of the campaign base `bi`, appended.
+fn campaign_cases(
+    file: &TuneFile,
+    bi: usize,
+    c: &CampaignPlan,
+    cases: &mut Vec<Scenario>,
+    case_base: &mut Vec<usize>,
+    errs: &mut Vec<FieldError>,
+) {
+    let n = file.cases.unwrap_or(c.file.runs);
+    if n > c.file.runs {
+        errs.push(FieldError::new(
+            "cases",
+            n.to_string(),
+            format!(
+                "{} has only {} cases",
+                file.base.list()[bi].display(),
+                c.file.runs
+            ),
+        ));
+        return;
+    }
+    let mut why = None;
+    let before = cases.len();
+    for i in 0..n {
+        match c.case(i, &mut c.runner().case_rng(i)) {
+            Ok(case) => {
+                cases.push(case.scenario);
+                case_base.push(bi);
+            }
+            Err(e) => why = Some(e.reason),
+        }
+    }
+    if cases.len() == before {
+        errs.push(FieldError::new(
+            file.base.path("base", bi),
+            format!("{:?}", file.base.list()[bi]),
+            format!(
+                "no case of the campaign is a valid scenario ({})",
+                why.unwrap_or_default()
+            ),
+        ));
+    }
+}
+
+/// The free values, resolved against the base controller `start`.
+fn free_values(
+    file: &TuneFile,
+    start: &ControllerConfig,
+    errs: &mut Vec<FieldError>,
+) -> Vec<FreeValue> {
+    let law = start.law.as_str();
+    let mut free = Vec::new();
+    for (i, f) in file.free.iter().enumerate() {
+        let Some((shape, laws, integer)) = gain_info(&f.gain) else {
+            continue; // reported by validate
+        };
+        if !laws.contains(&law) {
+            errs.push(FieldError::new(
+                format!("free[{i}].gain"),
+                format!("{:?}", f.gain),
+                format!(
+                    "is not used by the controller {:?} (law = \"{law}\"); it is a gain of {}",
+                    start.name,
+                    laws.join(", ")
+                ),
+            ));
+            continue;
+        }
+        if f.gain.ends_with("_floor")
+            && start.adaptation != Some(uam_control::AdaptationKind::Shtessel)
+        {
+            errs.push(FieldError::new(
+                format!("free[{i}].gain"),
+                format!("{:?}", f.gain),
+                "is only used with adaptation = \"shtessel\"",
+            ));
+            continue;
+        }
+        free.push(free_value(i, f, shape, integer, start, errs));
+    }
+    free
+}
+
+/// The free value `f` (`free[i]`): its channels, bounds and start.
+fn free_value(
+    i: usize,
+    f: &crate::file::Free,
+    shape: GainShape,
+    integer: bool,
+    start_config: &ControllerConfig,
+    errs: &mut Vec<FieldError>,
+) -> FreeValue {
+    let channels: Vec<usize> = match shape {
+        GainShape::Scalar => Vec::new(),
+        GainShape::PerChannel => f
+            .channel
+            .as_ref()
+            .map(|c| c.list().iter().filter_map(|c| c.resolve()).collect())
+            .unwrap_or_default(),
+    };
+    let cur = current(start_config, &f.gain);
+    let start = f
+        .start
+        .unwrap_or_else(|| cur[channels.first().copied().unwrap_or(0)]);
+    let bounds = Bounded {
+        low: f.low,
+        high: f.high,
+        scale: f.scale,
+    };
+    if f.start.is_none() && !bounds.contains(start) {
+        errs.push(FieldError::new(
+            format!("free[{i}].low"),
+            format!("[{}, {}]", f.low, f.high),
+            format!("must contain the base controller's value {start} (or give `start`)"),
+        ));
+    }
+    FreeValue {
+        gain: f.gain.clone(),
+        channels,
+        bounds,
+        start,
+        integer,
+    }
+}
+
+/// The integrator of the tuning's runs, set on every case.
+fn set_integrator(file: &TuneFile, cases: &mut [Scenario], errs: &mut Vec<FieldError>) {
+    let Some(kind) = file.integrator else {
+        return;
+    };
+    for s in cases.iter_mut() {
+        s.run = s.run.clone().integrator(kind);
+    }
+    if let Err(e) = cases[0].run.check() {
+        errs.push(FieldError::new(
+            "integrator",
+            format!("{kind:?}"),
+            format!(
+                "does not fit the base: {} = {} {}",
+                e.field, e.value, e.rule
+            ),
+        ));
+    }
+}
+
+/// The metric paths of the objective, the limits and the caps, checked against the
+/// metrics of a run of `first` (the first case).
+fn metric_paths(file: &TuneFile, first: &Scenario, errs: &mut Vec<FieldError>) -> Vec<String> {
+    let schema = metric::schema(first);
+    let mut metric_paths: Vec<String> = Vec::new();
+    let mut check = |field: String, m: &MetricRef, errs: &mut Vec<FieldError>| {
+        for (k, p) in m.paths().iter().enumerate() {
+            let f = match m {
+                MetricRef::One(_) => field.clone(),
+                MetricRef::Many(_) => format!("{field}[{k}]"),
+            };
+            match metric::check(&schema, p) {
+                Ok(()) => {
+                    if !metric_paths.iter().any(|q| q == p) {
+                        metric_paths.push(p.to_string());
+                    }
+                }
+                Err(why) => errs.push(FieldError::new(
+                    f,
+                    format!("{p:?}"),
+                    format!("is not a metric: {why}"),
+                )),
+            }
+        }
+    };
+    for (i, t) in file.objective.iter().enumerate() {
+        check(format!("objective[{i}].metric"), &t.metric, errs);
+    }
+    for (i, l) in file.constraints.limit.iter().enumerate() {
+        check(format!("constraints.limit[{i}].metric"), &l.metric, errs);
+    }
+    for p in ROTOR_TV_PATHS.iter().chain([&TIME_AT_LIMIT_PATH]) {
+        check("constraints".into(), &MetricRef::One(p.to_string()), errs);
+    }
+    metric_paths
+}
+
+/// The `[validation]` campaign (its seed and runs set), its fingerprint appended to
+/// `fingerprint_text`.
+fn validation_campaign(
+    file: &TuneFile,
+    dir: &Path,
+    bases: &[Base],
+    fingerprint_text: &mut String,
+    errs: &mut Vec<FieldError>,
+) -> Result<Option<CampaignPlan>, Vec<ConfigError>> {
+    let Some(v) = &file.validation else {
+        return Ok(None);
+    };
+    let Some(mut c) = validation_source(v, dir, bases, errs)? else {
+        return Ok(None);
+    };
+    for b in bases {
+        let Base::Campaign(b) = b else { continue };
+        if b.fingerprint == c.fingerprint && v.seed == b.file.seed {
+            errs.push(FieldError::new(
+                "validation.seed",
+                v.seed.to_string(),
+                "is the seed of the tuning's cases: held-out cases need another seed",
+            ));
+        }
+    }
+    fingerprint_text.push('\u{0}');
+    fingerprint_text.push_str(&c.fingerprint);
+    c.file.seed = v.seed;
+    c.file.runs = v.runs;
+    Ok(Some(c))
+}
+
+/// The campaign the validation draws its cases from: its own file, or the first campaign
+/// base.
+fn validation_source(
+    v: &crate::file::ValidationConfig,
+    dir: &Path,
+    bases: &[Base],
+    errs: &mut Vec<FieldError>,
+) -> Result<Option<CampaignPlan>, Vec<ConfigError>> {
+    if let Some(p) = &v.campaign {
+        let full = resolve_path(dir, p);
+        if let Err(e) = read_text(&full) {
+            errs.push(FieldError::new(
+                "validation.campaign",
+                format!("{p:?}"),
+                format!("{}: {}", full.display(), e.problems[0].message),
+            ));
+            return Ok(None);
+        }
+        return CampaignPlan::load(&full).map(Some);
+    }
+    match bases.iter().find(|b| matches!(b, Base::Campaign(_))) {
+        Some(Base::Campaign(c)) => Ok(Some((**c).clone())),
+        _ => {
+            errs.push(FieldError::new(
+                "validation",
+                "(no campaign)",
+                "needs `campaign`: no base is a campaign, whose distributions would give the cases",
+            ));
+            Ok(None)
+        }
+    }
+}
+
+/// The starting gains must make a valid controller: the problem if they do not.
+fn start_values_check(t: &Tuning) -> Vec<FieldError> {
+    let cfg = t.config(&t.start_values());
+    let bad = cfg.validate();
+    if bad.is_empty() {
+        return Vec::new();
+    }
+    let list: Vec<String> = bad.iter().map(|e| e.to_string()).collect();
+    vec![FieldError::new(
+        "free",
+        "(the start values)",
+        format!("give an invalid controller: {}", list.join("; ")),
+    )]
+}
+
 impl Tuning {
     /// Reads and checks a tune file, its base and its validation campaign: every problem
     /// with its file, line, column, field, value and rule.
     pub fn load(path: &Path) -> Result<Tuning, Vec<ConfigError>> {
         let text = read_text(path).map_err(|e| vec![e])?;
-        let file: TuneFile = parse_toml(path, &text, TuneFile::validate).map_err(|e| vec![e])?;
+        Tuning::from_text(path, &text)
+    }
+
+    /// Reads and checks the tune file `text` as if it were the file `path` (its bases are
+    /// found relative to `path`'s folder; errors name `path`).
+    pub fn from_text(path: &Path, text: &str) -> Result<Tuning, Vec<ConfigError>> {
+        let file: TuneFile = parse_toml(path, text, TuneFile::validate).map_err(|e| vec![e])?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        let map = SourceMap::new(&text);
-        let located = |errs: Vec<FieldError>| ConfigError {
-            file: path.to_path_buf(),
-            problems: map.problems(&errs),
+        let map = SourceMap::new(text);
+        let located = |errs: Vec<FieldError>| {
+            vec![ConfigError {
+                file: path.to_path_buf(),
+                problems: map.problems(&errs),
+            }]
         };
-
-        // The bases: a campaign has `runs`, a scenario does not.
-        let mut bases = Vec::new();
-        let mut first_doc: Option<toml::Table> = None;
-        let mut fingerprint_text = String::new();
-        let base_list = file.base.list();
-        for (bi, bp) in base_list.iter().enumerate() {
-            let field = file.base.path("base", bi);
-            let base_path = resolve_path(dir, bp);
-            let base_text = read_text(&base_path).map_err(|e| {
-                base_error(
-                    path,
-                    &text,
-                    &field,
-                    format!("{}: {}", base_path.display(), e.problems[0].message),
-                )
-            })?;
-            let is_campaign = toml::from_str::<toml::Table>(&base_text)
-                .map(|t| t.contains_key("runs"))
-                .unwrap_or(false);
-            if is_campaign {
-                let c = CampaignPlan::load(&base_path)?;
-                fingerprint_text.push_str(&c.fingerprint);
-                if bi == 0 {
-                    first_doc = Some(c.base.clone());
-                }
-                bases.push(Base::Campaign(Box::new(c)));
-            } else {
-                let s = ScenarioFile::from_text(&base_path, &base_text)?;
-                fingerprint_text.push_str(&base_text);
-                if bi == 0 {
-                    first_doc = toml::from_str(&base_text).ok();
-                }
-                bases.push(Base::Scenario(Box::new(s)));
-            }
-            fingerprint_text.push('\u{0}');
-        }
-
+        let loaded = load_bases(path, text, &file, dir)?;
+        let mut fingerprint_text = loaded.fingerprint_text;
+        let bases = loaded.bases;
         let mut errs = Vec::new();
-        // The controller, in every base.
-        let mut controllers = Vec::new();
-        for (bi, base) in bases.iter().enumerate() {
-            let names: Vec<String> = match base {
-                Base::Scenario(s) => s
-                    .controllers
-                    .iter()
-                    .map(|c| c.config.name.clone())
-                    .collect(),
-                Base::Campaign(c) => c.controllers.clone(),
-            };
-            let found = match &file.controller {
-                ControllerRef::Index(i) if bi == 0 => (*i < names.len()).then_some(*i),
-                ControllerRef::Index(i) => {
-                    // Another base: the controller of the first base's name.
-                    let first = &controllers_names(&bases[0])[*i];
-                    names.iter().position(|m| m == first)
-                }
-                ControllerRef::Name(n) => names.iter().position(|m| m == n),
-            };
-            match found {
-                Some(k) => controllers.push(k),
-                None => {
-                    let shown = match &file.controller {
-                        ControllerRef::Index(i) => i.to_string(),
-                        ControllerRef::Name(n) => format!("{n:?}"),
-                    };
-                    errs.push(FieldError::new(
-                        "controller",
-                        shown,
-                        format!(
-                            "is not a controller of {}; it has {} (by name, or index 0 to {})",
-                            file.base.list()[bi].display(),
-                            names
-                                .iter()
-                                .map(|n| format!("{n:?}"))
-                                .collect::<Vec<_>>()
-                                .join(", "),
-                            names.len().saturating_sub(1)
-                        ),
-                    ));
-                    return Err(vec![located(errs)]);
-                }
-            }
-        }
-
-        // The cases.
-        let mut cases = Vec::new();
-        let mut case_base = Vec::new();
-        let mut any_campaign = false;
-        for (bi, base) in bases.iter().enumerate() {
-            match base {
-                Base::Scenario(s) => {
-                    cases.push((**s).clone());
-                    case_base.push(bi);
-                }
-                Base::Campaign(c) => {
-                    any_campaign = true;
-                    let n = file.cases.unwrap_or(c.file.runs);
-                    if n > c.file.runs {
-                        errs.push(FieldError::new(
-                            "cases",
-                            n.to_string(),
-                            format!(
-                                "{} has only {} cases",
-                                file.base.list()[bi].display(),
-                                c.file.runs
-                            ),
-                        ));
-                        continue;
-                    }
-                    let mut why = None;
-                    let before = cases.len();
-                    for i in 0..n {
-                        match c.case(i, &mut c.runner().case_rng(i)) {
-                            Ok(case) => {
-                                cases.push(case.scenario);
-                                case_base.push(bi);
-                            }
-                            Err(e) => why = Some(e.reason),
-                        }
-                    }
-                    if cases.len() == before {
-                        errs.push(FieldError::new(
-                            file.base.path("base", bi),
-                            format!("{:?}", file.base.list()[bi]),
-                            format!(
-                                "no case of the campaign is a valid scenario ({})",
-                                why.unwrap_or_default()
-                            ),
-                        ));
-                    }
-                }
-            }
-        }
-        if file.cases.is_some() && !any_campaign {
-            errs.push(FieldError::new(
-                "cases",
-                file.cases.unwrap_or(0).to_string(),
-                "is for a campaign base; a scenario base has one case",
-            ));
-        }
+        let Some(controllers) = find_controllers(&file, &bases, &mut errs) else {
+            return Err(located(errs));
+        };
+        let (mut cases, case_base) = tuning_cases(&file, &bases, &mut errs);
         if cases.is_empty() {
-            return Err(vec![located(errs)]);
+            return Err(located(errs));
         }
         let start_config = cases[0].controllers[controllers[case_base[0]]]
             .config
             .clone();
-        let law = start_config.law.as_str();
-        let start_nominal_params = first_doc
+        let start_nominal_params = loaded
+            .first_doc
             .as_ref()
             .and_then(|doc| nominal_params_key(doc, controllers[0]));
-
-        // The free values.
-        let mut free = Vec::new();
-        for (i, f) in file.free.iter().enumerate() {
-            let Some((shape, laws, integer)) = gain_info(&f.gain) else {
-                continue; // reported by validate
-            };
-            if !laws.contains(&law) {
-                errs.push(FieldError::new(
-                    format!("free[{i}].gain"),
-                    format!("{:?}", f.gain),
-                    format!(
-                        "is not used by the controller {:?} (law = \"{law}\"); it is a gain of {}",
-                        start_config.name,
-                        laws.join(", ")
-                    ),
-                ));
-                continue;
-            }
-            if f.gain.ends_with("_floor")
-                && start_config.adaptation != Some(uam_control::AdaptationKind::Shtessel)
-            {
-                errs.push(FieldError::new(
-                    format!("free[{i}].gain"),
-                    format!("{:?}", f.gain),
-                    "is only used with adaptation = \"shtessel\"",
-                ));
-                continue;
-            }
-            let channels: Vec<usize> = match shape {
-                GainShape::Scalar => Vec::new(),
-                GainShape::PerChannel => f
-                    .channel
-                    .as_ref()
-                    .map(|c| c.list().iter().filter_map(|c| c.resolve()).collect())
-                    .unwrap_or_default(),
-            };
-            let cur = current(&start_config, &f.gain);
-            let start = f
-                .start
-                .unwrap_or_else(|| cur[channels.first().copied().unwrap_or(0)]);
-            let bounds = Bounded {
-                low: f.low,
-                high: f.high,
-                scale: f.scale,
-            };
-            if f.start.is_none() && !bounds.contains(start) {
-                errs.push(FieldError::new(
-                    format!("free[{i}].low"),
-                    format!("[{}, {}]", f.low, f.high),
-                    format!("must contain the base controller's value {start} (or give `start`)"),
-                ));
-            }
-            free.push(FreeValue {
-                gain: f.gain.clone(),
-                channels,
-                bounds,
-                start,
-                integer,
-            });
-        }
-
-        // The integrator of the tuning's runs.
-        if let Some(kind) = file.integrator {
-            for s in &mut cases {
-                s.run = s.run.clone().integrator(kind);
-            }
-            if let Err(e) = cases[0].run.check() {
-                errs.push(FieldError::new(
-                    "integrator",
-                    format!("{kind:?}"),
-                    format!(
-                        "does not fit the base: {} = {} {}",
-                        e.field, e.value, e.rule
-                    ),
-                ));
-            }
-        }
-
-        // The metric paths, against the metrics of a run of the first case.
-        let schema = metric::schema(&cases[0]);
-        let mut metric_paths: Vec<String> = Vec::new();
-        let mut add = |p: &str| {
-            if !metric_paths.iter().any(|q| q == p) {
-                metric_paths.push(p.to_string());
-            }
-        };
-        let mut check = |field: String, m: &MetricRef, errs: &mut Vec<FieldError>| {
-            for (k, p) in m.paths().iter().enumerate() {
-                let f = match m {
-                    MetricRef::One(_) => field.clone(),
-                    MetricRef::Many(_) => format!("{field}[{k}]"),
-                };
-                match metric::check(&schema, p) {
-                    Ok(()) => add(p),
-                    Err(why) => errs.push(FieldError::new(
-                        f,
-                        format!("{p:?}"),
-                        format!("is not a metric: {why}"),
-                    )),
-                }
-            }
-        };
-        for (i, t) in file.objective.iter().enumerate() {
-            check(format!("objective[{i}].metric"), &t.metric, &mut errs);
-        }
-        for (i, l) in file.constraints.limit.iter().enumerate() {
-            check(
-                format!("constraints.limit[{i}].metric"),
-                &l.metric,
-                &mut errs,
-            );
-        }
-        for p in ROTOR_TV_PATHS.iter().chain([&TIME_AT_LIMIT_PATH]) {
-            check(
-                "constraints".into(),
-                &MetricRef::One(p.to_string()),
-                &mut errs,
-            );
-        }
-
-        // The validation campaign.
-        let mut validation = None;
-        if let Some(v) = &file.validation {
-            let vc = match &v.campaign {
-                Some(p) => {
-                    let full = resolve_path(dir, p);
-                    if let Err(e) = read_text(&full) {
-                        errs.push(FieldError::new(
-                            "validation.campaign",
-                            format!("{p:?}"),
-                            format!("{}: {}", full.display(), e.problems[0].message),
-                        ));
-                        None
-                    } else {
-                        match CampaignPlan::load(&full) {
-                            Ok(c) => Some(c),
-                            Err(es) => return Err(es),
-                        }
-                    }
-                }
-                None => match bases.iter().find(|b| matches!(b, Base::Campaign(_))) {
-                    Some(Base::Campaign(c)) => Some((**c).clone()),
-                    _ => {
-                        errs.push(FieldError::new(
-                            "validation",
-                            "(no campaign)",
-                            "needs `campaign`: no base is a campaign, whose distributions would give the cases",
-                        ));
-                        None
-                    }
-                },
-            };
-            if let Some(mut c) = vc {
-                for b in &bases {
-                    let Base::Campaign(b) = b else { continue };
-                    if b.fingerprint == c.fingerprint && v.seed == b.file.seed {
-                        errs.push(FieldError::new(
-                            "validation.seed",
-                            v.seed.to_string(),
-                            "is the seed of the tuning's cases: held-out cases need another seed",
-                        ));
-                    }
-                }
-                fingerprint_text.push('\u{0}');
-                fingerprint_text.push_str(&c.fingerprint);
-                c.file.seed = v.seed;
-                c.file.runs = v.runs;
-                validation = Some(c);
-            }
-        }
-
+        let free = free_values(&file, &start_config, &mut errs);
+        set_integrator(&file, &mut cases, &mut errs);
+        let metric_paths = metric_paths(&file, &cases[0], &mut errs);
+        let validation = validation_campaign(&file, dir, &bases, &mut fingerprint_text, &mut errs)?;
         if !errs.is_empty() {
-            return Err(vec![located(errs)]);
+            return Err(located(errs));
         }
         let fingerprint = format!(
             "{:016x}",
@@ -723,17 +825,9 @@ impl Tuning {
             metric_paths,
             validation,
         };
-        // The starting gains must make a valid controller.
-        let cfg = t.config(&t.start_values());
-        let bad = cfg.validate();
+        let bad = start_values_check(&t);
         if !bad.is_empty() {
-            let list: Vec<String> = bad.iter().map(|e| e.to_string()).collect();
-            let errs = vec![FieldError::new(
-                "free",
-                "(the start values)",
-                format!("give an invalid controller: {}", list.join("; ")),
-            )];
-            return Err(vec![located(errs)]);
+            return Err(located(bad));
         }
         Ok(t)
     }
