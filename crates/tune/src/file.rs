@@ -621,6 +621,57 @@ fn check_per_channel(field: &str, v: &PerChannel<f64>, positive: bool, out: &mut
     }
 }
 
+/// `free[i]`'s bounds and start.
+fn check_free_bounds(i: usize, f: &Free, integer: bool, out: &mut Vec<FieldError>) {
+    let at = |k: &str| format!("free[{i}].{k}");
+    let b = crate::space::Bounded {
+        low: f.low,
+        high: f.high,
+        scale: f.scale,
+    };
+    if !(f.low.is_finite()) {
+        out.push(FieldError::new(
+            at("low"),
+            f.low.to_string(),
+            "must be a finite number",
+        ));
+    } else if !(f.high.is_finite()) {
+        out.push(FieldError::new(
+            at("high"),
+            f.high.to_string(),
+            "must be a finite number",
+        ));
+    } else if !(f.low < f.high) {
+        out.push(FieldError::new(
+            at("high"),
+            f.high.to_string(),
+            format!("must be above low = {} (bounds reversed or equal)", f.low),
+        ));
+    } else if b.check().is_err() {
+        out.push(FieldError::new(
+            at("low"),
+            f.low.to_string(),
+            "must be > 0 on a log scale (use scale = \"linear\" for a range that reaches 0)",
+        ));
+    }
+    if integer && f.low < 1.0 && f.low.is_finite() && f.low < f.high {
+        out.push(FieldError::new(
+            at("low"),
+            f.low.to_string(),
+            format!("must be >= 1: `{}` is an odd positive integer", f.gain),
+        ));
+    }
+    if let Some(s) = f.start {
+        if !(s.is_finite() && s >= f.low && s <= f.high) {
+            out.push(FieldError::new(
+                at("start"),
+                s.to_string(),
+                format!("must lie within [low, high] = [{}, {}]", f.low, f.high),
+            ));
+        }
+    }
+}
+
 impl TuneFile {
     /// Every broken rule of the file's own values (the base and the metric paths are checked
     /// when loaded, see [`crate::Tuning::load`]).
@@ -653,128 +704,7 @@ impl TuneFile {
             ));
         }
         for (i, f) in self.free.iter().enumerate() {
-            let at = |k: &str| format!("free[{i}].{k}");
-            let Some((shape, _, integer)) = gain_info(&f.gain) else {
-                let names: Vec<&str> = GAINS.iter().map(|g| g.0).collect();
-                out.push(FieldError::new(
-                    at("gain"),
-                    format!("{:?}", f.gain),
-                    format!(
-                        "is not a gain that can be tuned; one of {}",
-                        names.join(", ")
-                    ),
-                ));
-                continue;
-            };
-            match (shape, &f.channel) {
-                (GainShape::PerChannel, None) => out.push(FieldError::new(
-                    at("gain"),
-                    format!("{:?}", f.gain),
-                    "is one value per channel: give `channel` (an index 0-7, a name x ... eta2, or a list)",
-                )),
-                (GainShape::Scalar, Some(_)) => out.push(FieldError::new(
-                    at("channel"),
-                    "(set)",
-                    format!("`{}` is one value for the controller: it has no channel", f.gain),
-                )),
-                (GainShape::PerChannel, Some(ch)) => {
-                    let list = ch.list();
-                    if list.is_empty() {
-                        out.push(FieldError::new(at("channel"), "[]", "must name at least one channel"));
-                    }
-                    for (k, c) in list.iter().enumerate() {
-                        let field = match ch {
-                            Channels::One(_) => at("channel"),
-                            Channels::Many(_) => format!("free[{i}].channel[{k}]"),
-                        };
-                        if c.resolve().is_none() {
-                            out.push(FieldError::new(
-                                field,
-                                c.shown(),
-                                format!(
-                                    "is not a channel: an index 0-7 or one of {}",
-                                    idx::NAMES.join(", ")
-                                ),
-                            ));
-                        } else if list[..k].iter().any(|o| o.resolve() == c.resolve()) {
-                            out.push(FieldError::new(field, c.shown(), "is listed twice"));
-                        }
-                    }
-                    // The same gain and channel free twice.
-                    for (j, g) in self.free[..i].iter().enumerate() {
-                        if g.gain != f.gain {
-                            continue;
-                        }
-                        let theirs: Vec<Option<usize>> = g
-                            .channel
-                            .as_ref()
-                            .map(|c| c.list().iter().map(|c| c.resolve()).collect())
-                            .unwrap_or_default();
-                        if list.iter().any(|c| c.resolve().is_some() && theirs.contains(&c.resolve())) {
-                            out.push(FieldError::new(
-                                at("channel"),
-                                ch.list().iter().map(|c| c.shown()).collect::<Vec<_>>().join(", "),
-                                format!("is already free in free[{j}] (gain `{}`)", f.gain),
-                            ));
-                        }
-                    }
-                }
-                (GainShape::Scalar, None) => {
-                    if let Some(j) = self.free[..i].iter().position(|g| g.gain == f.gain) {
-                        out.push(FieldError::new(
-                            at("gain"),
-                            format!("{:?}", f.gain),
-                            format!("is already free in free[{j}]"),
-                        ));
-                    }
-                }
-            }
-            let b = crate::space::Bounded {
-                low: f.low,
-                high: f.high,
-                scale: f.scale,
-            };
-            if !(f.low.is_finite()) {
-                out.push(FieldError::new(
-                    at("low"),
-                    f.low.to_string(),
-                    "must be a finite number",
-                ));
-            } else if !(f.high.is_finite()) {
-                out.push(FieldError::new(
-                    at("high"),
-                    f.high.to_string(),
-                    "must be a finite number",
-                ));
-            } else if !(f.low < f.high) {
-                out.push(FieldError::new(
-                    at("high"),
-                    f.high.to_string(),
-                    format!("must be above low = {} (bounds reversed or equal)", f.low),
-                ));
-            } else if b.check().is_err() {
-                out.push(FieldError::new(
-                    at("low"),
-                    f.low.to_string(),
-                    "must be > 0 on a log scale (use scale = \"linear\" for a range that reaches 0)",
-                ));
-            }
-            if integer && f.low < 1.0 && f.low.is_finite() && f.low < f.high {
-                out.push(FieldError::new(
-                    at("low"),
-                    f.low.to_string(),
-                    format!("must be >= 1: `{}` is an odd positive integer", f.gain),
-                ));
-            }
-            if let Some(s) = f.start {
-                if !(s.is_finite() && s >= f.low && s <= f.high) {
-                    out.push(FieldError::new(
-                        at("start"),
-                        s.to_string(),
-                        format!("must lie within [low, high] = [{}, {}]", f.low, f.high),
-                    ));
-                }
-            }
+            self.check_free(i, f, &mut out);
         }
         if self.objective.is_empty() {
             out.push(FieldError::new(
@@ -783,6 +713,122 @@ impl TuneFile {
                 "needs at least one [[objective]] term",
             ));
         }
+        self.check_bases_of_terms(&mut out);
+        for (i, t) in self.objective.iter().enumerate() {
+            check_metric(&format!("objective[{i}].metric"), &t.metric, &mut out);
+            if !t.weight.is_finite() {
+                out.push(FieldError::new(
+                    format!("objective[{i}].weight"),
+                    t.weight.to_string(),
+                    "must be a finite number",
+                ));
+            }
+        }
+        self.check_constraints(&mut out);
+        self.check_budget(&mut out);
+        if let Some(v) = &self.validation {
+            if v.runs == 0 {
+                out.push(FieldError::new(
+                    "validation.runs",
+                    "0",
+                    "must be at least 1",
+                ));
+            }
+        }
+        self.check_tradeoff(&mut out);
+        out
+    }
+
+    /// `free[i]`: a gain that can be tuned, its channels, bounds and start.
+    fn check_free(&self, i: usize, f: &Free, out: &mut Vec<FieldError>) {
+        let at = |k: &str| format!("free[{i}].{k}");
+        let Some((shape, _, integer)) = gain_info(&f.gain) else {
+            let names: Vec<&str> = GAINS.iter().map(|g| g.0).collect();
+            out.push(FieldError::new(
+                at("gain"),
+                format!("{:?}", f.gain),
+                format!(
+                    "is not a gain that can be tuned; one of {}",
+                    names.join(", ")
+                ),
+            ));
+            return;
+        };
+        self.check_free_channels(i, f, shape, out);
+        check_free_bounds(i, f, integer, out);
+    }
+
+    /// `free[i]`'s channels: given for a gain per channel only, valid, not listed twice,
+    /// not free twice.
+    fn check_free_channels(&self, i: usize, f: &Free, shape: GainShape, out: &mut Vec<FieldError>) {
+        let at = |k: &str| format!("free[{i}].{k}");
+        match (shape, &f.channel) {
+            (GainShape::PerChannel, None) => out.push(FieldError::new(
+                at("gain"),
+                format!("{:?}", f.gain),
+                "is one value per channel: give `channel` (an index 0-7, a name x ... eta2, or a list)",
+            )),
+            (GainShape::Scalar, Some(_)) => out.push(FieldError::new(
+                at("channel"),
+                "(set)",
+                format!("`{}` is one value for the controller: it has no channel", f.gain),
+            )),
+            (GainShape::PerChannel, Some(ch)) => {
+                let list = ch.list();
+                if list.is_empty() {
+                    out.push(FieldError::new(at("channel"), "[]", "must name at least one channel"));
+                }
+                for (k, c) in list.iter().enumerate() {
+                    let field = match ch {
+                        Channels::One(_) => at("channel"),
+                        Channels::Many(_) => format!("free[{i}].channel[{k}]"),
+                    };
+                    if c.resolve().is_none() {
+                        out.push(FieldError::new(
+                            field,
+                            c.shown(),
+                            format!(
+                                "is not a channel: an index 0-7 or one of {}",
+                                idx::NAMES.join(", ")
+                            ),
+                        ));
+                    } else if list[..k].iter().any(|o| o.resolve() == c.resolve()) {
+                        out.push(FieldError::new(field, c.shown(), "is listed twice"));
+                    }
+                }
+                // The same gain and channel free twice.
+                for (j, g) in self.free[..i].iter().enumerate() {
+                    if g.gain != f.gain {
+                        continue;
+                    }
+                    let theirs: Vec<Option<usize>> = g
+                        .channel
+                        .as_ref()
+                        .map(|c| c.list().iter().map(|c| c.resolve()).collect())
+                        .unwrap_or_default();
+                    if list.iter().any(|c| c.resolve().is_some() && theirs.contains(&c.resolve())) {
+                        out.push(FieldError::new(
+                            at("channel"),
+                            ch.list().iter().map(|c| c.shown()).collect::<Vec<_>>().join(", "),
+                            format!("is already free in free[{j}] (gain `{}`)", f.gain),
+                        ));
+                    }
+                }
+            }
+            (GainShape::Scalar, None) => {
+                if let Some(j) = self.free[..i].iter().position(|g| g.gain == f.gain) {
+                    out.push(FieldError::new(
+                        at("gain"),
+                        format!("{:?}", f.gain),
+                        format!("is already free in free[{j}]"),
+                    ));
+                }
+            }
+        }
+    }
+
+    /// The `on` lists (base indices) of the terms, limits and caps.
+    fn check_bases_of_terms(&self, out: &mut Vec<FieldError>) {
         let n_bases = self.base.list().len();
         let check_on = |field: String, on: &Option<OneOrMany<usize>>, out: &mut Vec<FieldError>| {
             if let Some(on) = on {
@@ -816,29 +862,23 @@ impl TuneFile {
             ));
         }
         for (i, t) in self.objective.iter().enumerate() {
-            check_on(format!("objective[{i}].on"), &t.on, &mut out);
+            check_on(format!("objective[{i}].on"), &t.on, out);
         }
         for (i, l) in self.constraints.limit.iter().enumerate() {
-            check_on(format!("constraints.limit[{i}].on"), &l.on, &mut out);
+            check_on(format!("constraints.limit[{i}].on"), &l.on, out);
         }
         for (name, cap) in [
             ("rotor_tv", &self.constraints.rotor_tv),
             ("time_at_limit", &self.constraints.time_at_limit),
         ] {
             if let Some(c) = cap {
-                check_on(format!("constraints.{name}.on"), &c.on, &mut out);
+                check_on(format!("constraints.{name}.on"), &c.on, out);
             }
         }
-        for (i, t) in self.objective.iter().enumerate() {
-            check_metric(&format!("objective[{i}].metric"), &t.metric, &mut out);
-            if !t.weight.is_finite() {
-                out.push(FieldError::new(
-                    format!("objective[{i}].weight"),
-                    t.weight.to_string(),
-                    "must be a finite number",
-                ));
-            }
-        }
+    }
+
+    /// The constraints: divergence penalty, caps, admissibility, limits.
+    fn check_constraints(&self, out: &mut Vec<FieldError>) {
         let c = &self.constraints;
         if !(c.diverged.is_finite() && c.diverged >= 0.0) {
             out.push(FieldError::new(
@@ -857,13 +897,13 @@ impl TuneFile {
                     cap.max,
                     cap.max_factor,
                     cap.penalty,
-                    &mut out,
+                    out,
                 );
             }
         }
         if let Some(a) = &c.admissibility {
-            check_per_channel("constraints.admissibility.sigma", &a.sigma, false, &mut out);
-            check_per_channel("constraints.admissibility.k_m", &a.k_m, true, &mut out);
+            check_per_channel("constraints.admissibility.sigma", &a.sigma, false, out);
+            check_per_channel("constraints.admissibility.k_m", &a.k_m, true, out);
             if !(a.penalty.is_finite() && a.penalty >= 0.0) {
                 out.push(FieldError::new(
                     "constraints.admissibility.penalty",
@@ -874,9 +914,13 @@ impl TuneFile {
         }
         for (i, l) in c.limit.iter().enumerate() {
             let field = format!("constraints.limit[{i}]");
-            check_metric(&format!("{field}.metric"), &l.metric, &mut out);
-            check_cap(&field, l.max, l.max_factor, l.penalty, &mut out);
+            check_metric(&format!("{field}.metric"), &l.metric, out);
+            check_cap(&field, l.max, l.max_factor, l.penalty, out);
         }
+    }
+
+    /// The budget: a limit, a population, the initial step size.
+    fn check_budget(&self, out: &mut Vec<FieldError>) {
         let b = &self.budget;
         if b.generations.is_none() && b.evaluations.is_none() {
             out.push(FieldError::new(
@@ -926,71 +970,66 @@ impl TuneFile {
                 "must lie in (0, 1] (a fraction of each scaled range)",
             ));
         }
-        if let Some(v) = &self.validation {
-            if v.runs == 0 {
+    }
+
+    /// The trade-off: two terms, weights, step size, the penalties dropped.
+    fn check_tradeoff(&self, out: &mut Vec<FieldError>) {
+        let Some(t) = &self.tradeoff else {
+            return;
+        };
+        let n = self.objective.len();
+        for (k, v) in [("term", t.term), ("versus", t.versus)] {
+            if v >= n {
                 out.push(FieldError::new(
-                    "validation.runs",
-                    "0",
-                    "must be at least 1",
+                    format!("tradeoff.{k}"),
+                    v.to_string(),
+                    format!(
+                        "must be the index of an [[objective]] term, 0 to {}",
+                        n.saturating_sub(1)
+                    ),
                 ));
             }
         }
-        if let Some(t) = &self.tradeoff {
-            let n = self.objective.len();
-            for (k, v) in [("term", t.term), ("versus", t.versus)] {
-                if v >= n {
-                    out.push(FieldError::new(
-                        format!("tradeoff.{k}"),
-                        v.to_string(),
-                        format!(
-                            "must be the index of an [[objective]] term, 0 to {}",
-                            n.saturating_sub(1)
-                        ),
-                    ));
-                }
-            }
-            if t.term == t.versus && t.term < n {
+        if t.term == t.versus && t.term < n {
+            out.push(FieldError::new(
+                "tradeoff.versus",
+                t.versus.to_string(),
+                "must be another term than `term`",
+            ));
+        }
+        if t.weights.is_empty() {
+            out.push(FieldError::new(
+                "tradeoff.weights",
+                "[]",
+                "needs at least one weight",
+            ));
+        }
+        for (k, w) in t.weights.iter().enumerate() {
+            if !(w.is_finite() && *w >= 0.0) {
                 out.push(FieldError::new(
-                    "tradeoff.versus",
-                    t.versus.to_string(),
-                    "must be another term than `term`",
+                    format!("tradeoff.weights[{k}]"),
+                    w.to_string(),
+                    "must be a finite number >= 0",
                 ));
-            }
-            if t.weights.is_empty() {
-                out.push(FieldError::new(
-                    "tradeoff.weights",
-                    "[]",
-                    "needs at least one weight",
-                ));
-            }
-            for (k, w) in t.weights.iter().enumerate() {
-                if !(w.is_finite() && *w >= 0.0) {
-                    out.push(FieldError::new(
-                        format!("tradeoff.weights[{k}]"),
-                        w.to_string(),
-                        "must be a finite number >= 0",
-                    ));
-                }
-            }
-            if let Some(s) = t.sigma0 {
-                if !(s.is_finite() && s > 0.0 && s <= 1.0) {
-                    out.push(FieldError::new(
-                        "tradeoff.sigma0",
-                        s.to_string(),
-                        "must lie in (0, 1] (a fraction of each scaled range)",
-                    ));
-                }
-            }
-            for (k, w) in t.without.iter().enumerate() {
-                if !DROPPABLE.contains(&w.as_str()) {
-                    out.push(FieldError::new(
-                        format!("tradeoff.without[{k}]"),
-                        format!("{w:?}"),
-                        format!("must be one of {}", DROPPABLE.join(", ")),
-                    ));
-                }
             }
         }
-        out
+        if let Some(s) = t.sigma0 {
+            if !(s.is_finite() && s > 0.0 && s <= 1.0) {
+                out.push(FieldError::new(
+                    "tradeoff.sigma0",
+                    s.to_string(),
+                    "must lie in (0, 1] (a fraction of each scaled range)",
+                ));
+            }
+        }
+        for (k, w) in t.without.iter().enumerate() {
+            if !DROPPABLE.contains(&w.as_str()) {
+                out.push(FieldError::new(
+                    format!("tradeoff.without[{k}]"),
+                    format!("{w:?}"),
+                    format!("must be one of {}", DROPPABLE.join(", ")),
+                ));
+            }
+        }
     }
 }

@@ -1047,8 +1047,8 @@ impl Tuning {
         aggregate(how, &self.per_case(cases, &m, Combine::Sum, &on))
     }
 
-    /// Scores the measurement `m` of the controller `cfg`. `reference` is the starting gains' measurement (for the caps
-    /// given as `max_factor`).
+    /// Scores the measurement `m` of the controller `cfg`. `reference` is the starting
+    /// gains' measurement (for the caps given as `max_factor`).
     pub fn score(
         &self,
         cfg: &ControllerConfig,
@@ -1057,22 +1057,8 @@ impl Tuning {
         scoring: &Scoring,
     ) -> Score {
         let c = &self.file.constraints;
-        let n_cases = self.cases.len();
         let cases = match m {
-            Measurement::Invalid(why) => {
-                // Worse than any candidate that runs: every case diverging at once.
-                return Score {
-                    total: 2.0 * c.diverged.max(1.0) * 10.0,
-                    terms: vec![f64::NAN; self.file.objective.len()],
-                    limits: vec![f64::NAN; c.limit.len()],
-                    rotor_tv: f64::NAN,
-                    time_at_limit: f64::NAN,
-                    penalties: vec![("invalid".into(), 2.0 * c.diverged.max(1.0) * 10.0)],
-                    diverged: 0,
-                    cases: n_cases,
-                    invalid: Some(why.clone()),
-                };
-            }
+            Measurement::Invalid(why) => return self.invalid_score(why),
             Measurement::Ran(cases) => cases,
         };
         let ref_cases: &[CaseOutcome] = match reference {
@@ -1103,42 +1089,10 @@ impl Tuning {
         if diverged > 0 {
             penalties.push(("diverged".to_string(), pd));
         }
-        let cap = |value_ref: f64, max: Option<f64>, factor: Option<f64>| {
-            max.unwrap_or_else(|| factor.unwrap_or(1.0) * value_ref)
-        };
+        let (rotor_tv, time_at_limit) =
+            self.cap_penalties(cases, ref_cases, scoring, &mut penalties);
+        let limits = self.limit_penalties(cases, ref_cases, &mut penalties);
         let used = |name: &str| !scoring.without.iter().any(|w| w == name);
-        let rotor_tv = self.rotor_tv(cases, c.rotor_tv.as_ref());
-        if let (Some(k), true) = (&c.rotor_tv, used("rotor_tv")) {
-            let capv = cap(self.rotor_tv(ref_cases, Some(k)), k.max, k.max_factor);
-            let p = cap_penalty(rotor_tv, capv, k.penalty);
-            if p > 0.0 {
-                penalties.push(("rotor_tv".into(), p));
-            }
-        }
-        let time_at_limit = self.time_at_limit(cases, c.time_at_limit.as_ref());
-        if let (Some(k), true) = (&c.time_at_limit, used("time_at_limit")) {
-            let capv = cap(self.time_at_limit(ref_cases, Some(k)), k.max, k.max_factor);
-            let p = cap_penalty(time_at_limit, capv, k.penalty);
-            if p > 0.0 {
-                penalties.push(("time_at_limit".into(), p));
-            }
-        }
-        let mut limits = Vec::new();
-        for (i, l) in c.limit.iter().enumerate() {
-            let v = aggregate(
-                l.aggregate,
-                &self.per_case(cases, &l.metric, l.combine, &l.on),
-            );
-            let r = aggregate(
-                l.aggregate,
-                &self.per_case(ref_cases, &l.metric, l.combine, &l.on),
-            );
-            let p = cap_penalty(v, cap(r, l.max, l.max_factor), l.penalty);
-            if p > 0.0 {
-                penalties.push((format!("limit[{i}]"), p));
-            }
-            limits.push(v);
-        }
         if let (Some(a), true) = (&c.admissibility, used("admissibility")) {
             let p = a.penalty * admissibility_shortfall(cfg, a);
             if p > 0.0 {
@@ -1154,10 +1108,88 @@ impl Tuning {
             time_at_limit,
             penalties,
             diverged,
-            cases: n_cases,
+            cases: self.cases.len(),
             invalid: None,
         }
     }
+
+    /// The score of a configuration that breaks a rule of the controller: worse than any
+    /// candidate that runs (every case diverging at once).
+    fn invalid_score(&self, why: &str) -> Score {
+        let c = &self.file.constraints;
+        Score {
+            total: 2.0 * c.diverged.max(1.0) * 10.0,
+            terms: vec![f64::NAN; self.file.objective.len()],
+            limits: vec![f64::NAN; c.limit.len()],
+            rotor_tv: f64::NAN,
+            time_at_limit: f64::NAN,
+            penalties: vec![("invalid".into(), 2.0 * c.diverged.max(1.0) * 10.0)],
+            diverged: 0,
+            cases: self.cases.len(),
+            invalid: Some(why.to_string()),
+        }
+    }
+
+    /// The caps on the rotors' activity and the time at the limits: their values, and
+    /// their penalties appended (unless the scoring drops them).
+    fn cap_penalties(
+        &self,
+        cases: &[CaseOutcome],
+        ref_cases: &[CaseOutcome],
+        scoring: &Scoring,
+        penalties: &mut Vec<(String, f64)>,
+    ) -> (f64, f64) {
+        let c = &self.file.constraints;
+        let used = |name: &str| !scoring.without.iter().any(|w| w == name);
+        let rotor_tv = self.rotor_tv(cases, c.rotor_tv.as_ref());
+        if let (Some(k), true) = (&c.rotor_tv, used("rotor_tv")) {
+            let capv = cap_value(self.rotor_tv(ref_cases, Some(k)), k.max, k.max_factor);
+            let p = cap_penalty(rotor_tv, capv, k.penalty);
+            if p > 0.0 {
+                penalties.push(("rotor_tv".into(), p));
+            }
+        }
+        let time_at_limit = self.time_at_limit(cases, c.time_at_limit.as_ref());
+        if let (Some(k), true) = (&c.time_at_limit, used("time_at_limit")) {
+            let capv = cap_value(self.time_at_limit(ref_cases, Some(k)), k.max, k.max_factor);
+            let p = cap_penalty(time_at_limit, capv, k.penalty);
+            if p > 0.0 {
+                penalties.push(("time_at_limit".into(), p));
+            }
+        }
+        (rotor_tv, time_at_limit)
+    }
+
+    /// The limits' values, and their penalties appended.
+    fn limit_penalties(
+        &self,
+        cases: &[CaseOutcome],
+        ref_cases: &[CaseOutcome],
+        penalties: &mut Vec<(String, f64)>,
+    ) -> Vec<f64> {
+        let mut limits = Vec::new();
+        for (i, l) in self.file.constraints.limit.iter().enumerate() {
+            let v = aggregate(
+                l.aggregate,
+                &self.per_case(cases, &l.metric, l.combine, &l.on),
+            );
+            let r = aggregate(
+                l.aggregate,
+                &self.per_case(ref_cases, &l.metric, l.combine, &l.on),
+            );
+            let p = cap_penalty(v, cap_value(r, l.max, l.max_factor), l.penalty);
+            if p > 0.0 {
+                penalties.push((format!("limit[{i}]"), p));
+            }
+            limits.push(v);
+        }
+        limits
+    }
+}
+
+/// A cap: `max`, or `factor` (default 1) times the starting gains' value.
+fn cap_value(value_ref: f64, max: Option<f64>, factor: Option<f64>) -> f64 {
+    max.unwrap_or_else(|| factor.unwrap_or(1.0) * value_ref)
 }
 
 /// Sum over the channels of the relative shortfall of `alpha_i` below the smallest value
