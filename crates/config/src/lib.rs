@@ -10,7 +10,10 @@
 //!   [`uam_sim::Scenario`];
 //! - [`campaign`]: campaign files ([`CampaignFile`]), variations at dotted paths of the base
 //!   scenario, and [`CampaignPlan`], whose cases run on [`uam_sim::campaign::Campaign`];
-//! - [`inputs`]: the inputs CSV of an open-loop replay.
+//! - [`inputs`]: the inputs CSV of an open-loop replay;
+//! - [`paper_robot`]: \[P\]'s robot as a robot file (`robots/paper.toml`, `robots/paper.urdf`);
+//! - [`robot`]: robot files (TOML beside a URDF) into a [`uam_model::robot::RobotDescription`];
+//! - [`urdf`]: URDF files reduced to their moving bodies (fixed joints merged).
 //!
 //! ```
 //! use std::path::Path;
@@ -35,11 +38,15 @@
 
 pub mod campaign;
 pub mod inputs;
+pub mod paper_robot;
 pub mod params;
+pub mod robot;
 pub mod scenario;
 pub mod source;
+pub mod urdf;
 
 pub use campaign::{CampaignFile, CampaignPlan};
 pub use params::validate_params;
+pub use robot::{load_robot, LoadedRobot, RobotFile};
 pub use scenario::{ControllerEntry, ScenarioFile};
 pub use source::{format_f64, load_params, parse_toml, read_text, ConfigError, Problem, SourceMap};

@@ -198,16 +198,7 @@ impl SourceMap {
 
     /// Line and column (1-based) of a byte offset.
     pub fn line_col(&self, offset: usize) -> (usize, usize) {
-        let mut offset = offset.min(self.text.len());
-        while !self.text.is_char_boundary(offset) {
-            offset -= 1;
-        }
-        let before = &self.text[..offset];
-        let line = before.matches('\n').count() + 1;
-        let start = before.rfind('\n').map_or(0, |i| i + 1);
-        // Columns count characters, not bytes.
-        let col = before[start..].chars().count() + 1;
-        (line, col)
+        line_col(&self.text, offset)
     }
 
     /// The dotted path (`controllers[1].q[2]`) of the deepest key or value of the file that
@@ -294,6 +285,21 @@ impl SourceMap {
         out.sort_by_key(|p| (p.line, p.column));
         out
     }
+}
+
+/// Line and column (1-based; columns count characters) of byte `offset` of `text` (the end
+/// of the text past it).
+pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let mut offset = offset.min(text.len());
+    while !text.is_char_boundary(offset) {
+        offset -= 1;
+    }
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let start = before.rfind('\n').map_or(0, |i| i + 1);
+    // Columns count characters, not bytes.
+    let col = before[start..].chars().count() + 1;
+    (line, col)
 }
 
 /// Formats a number for CSV so that it reads back exactly: the shortest decimal that
