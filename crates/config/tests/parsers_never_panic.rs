@@ -1,17 +1,20 @@
 //! The file parsers return `Ok` or `Err` on any text, never panic.
 //!
 //! Random bytes, and random mutations of valid files (the shipped `scenarios/*.toml`,
-//! `params/default.toml`, a small inputs CSV): characters deleted, duplicated or replaced,
-//! lines swapped, numbers changed to huge, negative, NaN or infinite values. Each text goes
-//! to the scenario parser (`parse_toml::<ScenarioFile>` with `ScenarioFile::validate`), the
-//! parameter parser and the inputs CSV parser; what validates must also build its
-//! controllers and reference without a panic. The `cargo fuzz` targets in `fuzz/` do the same
+//! `params/default.toml`, a small inputs CSV, the robot file `robots/paper.toml` and its
+//! URDF): characters deleted, duplicated or replaced, lines swapped, numbers changed to huge,
+//! negative, NaN or infinite values. Each text goes to the scenario parser
+//! (`parse_toml::<ScenarioFile>` with `ScenarioFile::validate`), the parameter parser, the
+//! inputs CSV parser, the robot-file parser (with `robots/paper.urdf` as its URDF) and the
+//! URDF reader (as the URDF of `robots/paper.toml`); what validates must also build its
+//! controllers and reference, or its robot description, without a panic. The `cargo fuzz` targets in `fuzz/` do the same
 //! without a time limit.
 
 use proptest::prelude::*;
 use std::path::Path;
 use uam_config::inputs::parse_inputs;
 use uam_config::parse_toml;
+use uam_config::robot::load_robot_text;
 use uam_config::ScenarioFile;
 use uam_control::build_controller;
 use uam_model::Params;
@@ -30,14 +33,27 @@ fn corpus() -> Vec<String> {
     }
     out.push(std::fs::read_to_string(repo::path("params/default.toml")).unwrap());
     out.push(INPUTS.to_string());
+    out.push(robot_toml());
+    out.push(robot_urdf());
     out
 }
 
+fn robot_toml() -> String {
+    std::fs::read_to_string(repo::path("robots/paper.toml")).unwrap()
+}
+
+fn robot_urdf() -> String {
+    std::fs::read_to_string(repo::path("robots/paper.urdf")).unwrap()
+}
+
+/// Number of parsers [`parse_all`] feeds.
+const PARSERS: usize = 5;
+
 /// Feeds `text` to every parser; a panic fails the test. Returns which parsers accepted it
-/// (scenario, parameters, inputs).
-fn parse_all(text: &str) -> [bool; 3] {
+/// (scenario, parameters, inputs, robot file, URDF).
+fn parse_all(text: &str) -> [bool; PARSERS] {
     let file = Path::new("fuzz.toml");
-    let mut ok = [false; 3];
+    let mut ok = [false; PARSERS];
     match parse_toml(file, text, ScenarioFile::validate) {
         Ok(s) => {
             // What validates must build: its controllers on the default nominal model, its
@@ -71,6 +87,28 @@ fn parse_all(text: &str) -> [bool; 3] {
         Ok(_) => ok[2] = true,
         Err(e) => {
             let _ = e.to_string();
+        }
+    }
+    // The text as a robot file (its URDF: the shipped one), and as the URDF of the shipped
+    // robot file.
+    let urdf = robot_urdf();
+    let toml = robot_toml();
+    for (k, toml, urdf) in [(3, text, urdf.as_str()), (4, toml.as_str(), text)] {
+        let urdf = urdf.to_string();
+        match load_robot_text(Path::new("fuzz/robot.toml"), toml, &move |_| {
+            Ok(urdf.clone())
+        }) {
+            Ok(r) => {
+                assert_eq!(
+                    r.description.validate(),
+                    Ok(()),
+                    "a loaded robot must be valid"
+                );
+                ok[k] = true;
+            }
+            Err(e) => {
+                let _ = e.to_string();
+            }
         }
     }
     ok
@@ -245,8 +283,8 @@ fn number_edits_reach_every_kind_of_value() {
     // Every replacement value, on every numeric field of every file: exhaustive over the
     // numbers of the corpus, so huge, negative, NaN and infinite values are all seen by every
     // rule (a few thousand parses). Both outcomes must occur, or the edits test nothing.
-    let mut accepted = [0usize; 3];
-    let mut refused = [0usize; 3];
+    let mut accepted = [0usize; PARSERS];
+    let mut refused = [0usize; PARSERS];
     for base in corpus() {
         let count = {
             let mut t = base.clone();
@@ -276,7 +314,7 @@ fn number_edits_reach_every_kind_of_value() {
             }
         }
     }
-    for i in 0..3 {
+    for i in 0..PARSERS {
         assert!(
             accepted[i] > 0 && refused[i] > 0,
             "parser {i}: {accepted:?} accepted, {refused:?} refused"
