@@ -1,27 +1,40 @@
-//! `uam replay`: open-loop replay of an inputs CSV (`model.md`, last section).
+//! `uam replay`: open-loop replay of an inputs CSV (`model.md`, last section), on \[P\]'s
+//! robot (its closed-form model) or, with `--robot FILE`, on the robot of a robot file
+//! (`docs/robots.md`).
 
 use crate::outputs::{check_file_writable, WriteFailed};
 use crate::{signals, CliResult, Outcome};
 use anyhow::anyhow;
 use clap::Args;
-use std::path::PathBuf;
-use uam_config::inputs::read_inputs;
+use std::path::{Path, PathBuf};
+use uam_config::inputs::{read_inputs, read_robot_inputs};
+use uam_config::load_robot;
+use uam_model::robot::RobotModel;
 use uam_model::{Model, Params};
 use uam_report::CsvFile;
-use uam_sim::replay::{replay_until, ReplaySettings, STATE_COLUMNS};
+use uam_sim::replay::{
+    replay_robot_until, replay_until, robot_state_columns, ReplaySettings, SettingsError,
+    STATE_COLUMNS,
+};
+use uam_sim::IntegrationError;
 
 /// Arguments of `uam replay`.
 #[derive(Args, Debug)]
 pub struct ReplayArgs {
-    /// Inputs CSV with header `t,u1,u2,u3,u4,tau1,tau2` (s, N, N m), first row at t = 0.
+    /// Inputs CSV with header `t,u1,u2,u3,u4,tau1,tau2` (s, N, N m), first row at t = 0;
+    /// with --robot, `t,u1..um,tau1..taun` (one thrust per rotor, one torque per joint).
     #[arg(long)]
     inputs: PathBuf,
-    /// States CSV to write (`t,x,...,deta2`).
+    /// States CSV to write (`t,x,...,deta2`; with --robot, the joints by their names).
     #[arg(long)]
     out: PathBuf,
     /// Parameter file (default: the built-in set, same as params/default.toml).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "robot")]
     params: Option<PathBuf>,
+    /// Robot file (TOML beside a URDF, docs/robots.md): replay that robot on the general
+    /// rigid-body model instead of [P]'s closed form.
+    #[arg(long)]
+    robot: Option<PathBuf>,
     /// RK4 step (s).
     #[arg(long, default_value_t = 0.001)]
     dt: f64,
@@ -41,36 +54,78 @@ pub struct ReplayArgs {
 
 /// Runs `uam replay`.
 pub fn run(a: &ReplayArgs) -> CliResult {
-    let params = match &a.params {
-        Some(p) => uam_config::load_params(p).map_err(|e| anyhow!("{e}"))?,
-        None => Params::default(),
-    };
-    let rows = read_inputs(&a.inputs).map_err(|e| anyhow!("{e}"))?;
     let settings = ReplaySettings {
         dt: a.dt,
         t_end: a.t_end,
         every: a.every,
         payload: a.payload_mass.zip(a.payload_time),
     };
+    if let Some(robot) = &a.robot {
+        return run_robot(a, robot, &settings);
+    }
+    let params = match &a.params {
+        Some(p) => uam_config::load_params(p).map_err(|e| anyhow!("{e}"))?,
+        None => Params::default(),
+    };
+    let rows = read_inputs(&a.inputs).map_err(|e| anyhow!("{e}"))?;
     let model = Model::new(&params);
+    write_replay(a, &STATE_COLUMNS, rows.len(), |sink| {
+        replay_until(
+            &model,
+            &rows,
+            &settings,
+            |t, x| sink(t, x.as_slice()),
+            &signals::stop_requested,
+        )
+    })
+}
+
+/// `uam replay --robot FILE`: the robot file's robot on the general model.
+fn run_robot(a: &ReplayArgs, robot: &Path, settings: &ReplaySettings) -> CliResult {
+    let loaded = load_robot(robot).map_err(|e| anyhow!("{e}"))?;
+    let model = RobotModel::new(&loaded.description).map_err(|e| {
+        let why: Vec<String> = e.iter().map(|x| x.to_string()).collect();
+        anyhow!("{}: {}", robot.display(), why.join("; "))
+    })?;
+    let (m, n) = (model.n_rotors(), model.n_joints());
+    let rows = read_robot_inputs(&a.inputs, m, n).map_err(|e| anyhow!("{e}"))?;
+    let columns = robot_state_columns(&loaded.description);
+    let d = model.dof();
+    write_replay(a, &columns, rows.len(), |sink| {
+        replay_robot_until(
+            &model,
+            &rows,
+            settings,
+            |t, x| sink(t, &x.as_slice()[..2 * d]),
+            &signals::stop_requested,
+        )
+    })
+}
+
+/// The outcome of a replay: its end time and state, or where the integration failed; or
+/// settings that cannot be used.
+type Replayed<X> = Result<Result<(f64, X), IntegrationError>, SettingsError>;
+
+/// Writes the states of a replay to `--out` under the header `columns`: `replay(sink)` runs
+/// it, calling `sink(t, state)` for each sample. `n_rows` input rows were read.
+fn write_replay<S: AsRef<str>, X>(
+    a: &ReplayArgs,
+    columns: &[S],
+    n_rows: usize,
+    replay: impl FnOnce(&mut dyn FnMut(f64, &[f64])) -> Replayed<X>,
+) -> CliResult {
     check_file_writable(&a.out)?;
     signals::install();
-    let mut csv = CsvFile::new(&a.out, &STATE_COLUMNS)?;
+    let mut csv = CsvFile::new(&a.out, columns)?;
     let mut write_err = None;
-    let mut row = [0.0; 17];
-    let outcome = replay_until(
-        &model,
-        &rows,
-        &settings,
-        |t, x| {
-            row[0] = t;
-            row[1..].copy_from_slice(x.as_slice());
-            if write_err.is_none() {
-                write_err = csv.write_f64_row(&row).err();
-            }
-        },
-        &signals::stop_requested,
-    )
+    let mut row = vec![0.0; columns.len()];
+    let outcome = replay(&mut |t, x| {
+        row[0] = t;
+        row[1..].copy_from_slice(x);
+        if write_err.is_none() {
+            write_err = csv.write_f64_row(&row).err();
+        }
+    })
     .map_err(|e| anyhow!("{}: {e}", a.inputs.display()))?;
     if let Some(e) = write_err {
         return Err(e.into());
@@ -94,8 +149,7 @@ pub fn run(a: &ReplayArgs) -> CliResult {
     match outcome {
         Ok((t, _)) => {
             eprintln!(
-                "replayed {} input rows to t = {t} s: {n} states written to {}",
-                rows.len(),
+                "replayed {n_rows} input rows to t = {t} s: {n} states written to {}",
                 a.out.display()
             );
             Ok(Outcome::Success)

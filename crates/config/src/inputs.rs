@@ -1,11 +1,12 @@
-//! The inputs CSV of an open-loop replay (`t,u1,u2,u3,u4,tau1,tau2`, columns in any order),
+//! The inputs CSV of an open-loop replay (`t,u1,u2,u3,u4,tau1,tau2` for \[P\]'s robot,
+//! `t,u1..um,tau1..taun` for a robot of `m` rotors and `n` joints; columns in any order),
 //! read into the typed rows of `uam_sim::replay`, with errors that name the file, the line,
 //! the character column and the CSV column.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
 use uam_model::Inputs;
-use uam_sim::replay::InputRow;
+use uam_sim::replay::{InputRow, RobotInputRow};
 
 /// A problem in an inputs CSV file, with its position.
 #[derive(Debug, Clone, PartialEq)]
@@ -46,6 +47,43 @@ pub const INPUT_COLUMNS: [&str; 7] = ["t", "u1", "u2", "u3", "u4", "tau1", "tau2
 /// Parses the text of an inputs CSV (header `t,u1,u2,u3,u4,tau1,tau2`, columns in any
 /// order): every value finite, the first `t = 0`, times strictly increasing.
 pub fn parse_inputs(file: &Path, text: &str) -> Result<Vec<InputRow>, CsvError> {
+    let rows = parse_columns(file, text, &INPUT_COLUMNS)?;
+    Ok(rows
+        .into_iter()
+        .map(|v| InputRow {
+            t: v[0],
+            f: Inputs::from_column_slice(&v[1..]),
+        })
+        .collect())
+}
+
+/// Parses the text of an inputs CSV of a robot of `rotors` rotors and `joints` joints
+/// (header `t,u1..um,tau1..taun`, columns in any order), with the rules of
+/// [`parse_inputs`].
+pub fn parse_robot_inputs(
+    file: &Path,
+    text: &str,
+    rotors: usize,
+    joints: usize,
+) -> Result<Vec<RobotInputRow>, CsvError> {
+    let mut columns = vec!["t".to_string()];
+    columns.extend((1..=rotors).map(|k| format!("u{k}")));
+    columns.extend((1..=joints).map(|k| format!("tau{k}")));
+    let names: Vec<&str> = columns.iter().map(String::as_str).collect();
+    let rows = parse_columns(file, text, &names)?;
+    Ok(rows
+        .into_iter()
+        .map(|mut v| {
+            let t = v.remove(0);
+            RobotInputRow { t, f: v }
+        })
+        .collect())
+}
+
+/// Parses a CSV whose header holds exactly `columns` (in any order), the first `t`: each
+/// row's values in the order of `columns`, every value finite, the first `t = 0`, times
+/// strictly increasing.
+fn parse_columns(file: &Path, text: &str, columns: &[&str]) -> Result<Vec<Vec<f64>>, CsvError> {
     // Positions: the line and the character column of field `field` (0-based index in the
     // row; `usize::MAX` for the end of the line, 0 column when `None`).
     let err_at = |line: u64, field: Option<usize>, column: &str, message: String| CsvError {
@@ -60,7 +98,10 @@ pub fn parse_inputs(file: &Path, text: &str) -> Result<Vec<InputRow>, CsvError> 
         return Err(err(
             0,
             "",
-            "the file is empty (expected a header `t,u1,u2,u3,u4,tau1,tau2` and rows)".into(),
+            format!(
+                "the file is empty (expected a header `{}` and rows)",
+                columns.join(",")
+            ),
         ));
     }
     let mut rdr = csv::ReaderBuilder::new()
@@ -71,40 +112,8 @@ pub fn parse_inputs(file: &Path, text: &str) -> Result<Vec<InputRow>, CsvError> 
         .headers()
         .map_err(|e| err(1, "", format!("cannot read the header: {e}")))?
         .clone();
-    let mut pos = [usize::MAX; 7];
-    for (i, h) in headers.iter().enumerate() {
-        match INPUT_COLUMNS.iter().position(|c| *c == h) {
-            Some(k) if pos[k] != usize::MAX => {
-                return Err(err_at(
-                    1,
-                    Some(i),
-                    h,
-                    "column appears twice in the header".into(),
-                ))
-            }
-            Some(k) => pos[k] = i,
-            None => {
-                return Err(err_at(
-                    1,
-                    Some(i),
-                    h,
-                    format!(
-                        "unknown column (expected exactly {})",
-                        INPUT_COLUMNS.join(",")
-                    ),
-                ))
-            }
-        }
-    }
-    if let Some(k) = pos.iter().position(|p| *p == usize::MAX) {
-        return Err(err_at(
-            1,
-            Some(usize::MAX),
-            INPUT_COLUMNS[k],
-            "missing column in the header".into(),
-        ));
-    }
-    let mut rows: Vec<InputRow> = Vec::new();
+    let pos = header_positions(&headers, columns, &err_at)?;
+    let mut rows: Vec<Vec<f64>> = Vec::new();
     for rec in rdr.records() {
         let rec = rec.map_err(|e| {
             let line = e.position().map_or(0, |p| p.line());
@@ -126,18 +135,18 @@ pub fn parse_inputs(file: &Path, text: &str) -> Result<Vec<InputRow>, CsvError> 
             }
         })?;
         let line = rec.position().map_or(0, |p| p.line());
-        let mut v = [0.0; 7];
-        for k in 0..7 {
+        let mut v = vec![0.0; columns.len()];
+        for k in 0..columns.len() {
             let s = &rec[pos[k]];
             let at = Some(pos[k]);
-            let x: f64 = s.parse().map_err(|_| {
-                err_at(line, at, INPUT_COLUMNS[k], format!("`{s}` is not a number"))
-            })?;
+            let x: f64 = s
+                .parse()
+                .map_err(|_| err_at(line, at, columns[k], format!("`{s}` is not a number")))?;
             if !x.is_finite() {
                 return Err(err_at(
                     line,
                     at,
-                    INPUT_COLUMNS[k],
+                    columns[k],
                     format!("`{s}` is not a finite number"),
                 ));
             }
@@ -153,25 +162,65 @@ pub fn parse_inputs(file: &Path, text: &str) -> Result<Vec<InputRow>, CsvError> 
                     format!("the first row must have t = 0, not {t}"),
                 ))
             }
-            Some(prev) if t <= prev.t => {
+            Some(prev) if t <= prev[0] => {
                 return Err(err_at(
                     line,
                     Some(pos[0]),
                     "t",
-                    format!("times must increase strictly: {t} after {}", prev.t),
+                    format!("times must increase strictly: {t} after {}", prev[0]),
                 ))
             }
             _ => {}
         }
-        rows.push(InputRow {
-            t,
-            f: Inputs::from_column_slice(&v[1..]),
-        });
+        rows.push(v);
     }
     if rows.is_empty() {
         return Err(err(0, "", "the file has a header but no rows".into()));
     }
     Ok(rows)
+}
+
+/// The error at a line, a field index (see `parse_columns`), a column name, with a message.
+type ErrAt<'a> = dyn Fn(u64, Option<usize>, &str, String) -> CsvError + 'a;
+
+/// The field index of each of `columns` in the header, or the error of a column that is
+/// unknown, twice there or missing.
+fn header_positions(
+    headers: &csv::StringRecord,
+    columns: &[&str],
+    err_at: &ErrAt<'_>,
+) -> Result<Vec<usize>, CsvError> {
+    let mut pos = vec![usize::MAX; columns.len()];
+    for (i, h) in headers.iter().enumerate() {
+        match columns.iter().position(|c| *c == h) {
+            Some(k) if pos[k] != usize::MAX => {
+                return Err(err_at(
+                    1,
+                    Some(i),
+                    h,
+                    "column appears twice in the header".into(),
+                ))
+            }
+            Some(k) => pos[k] = i,
+            None => {
+                return Err(err_at(
+                    1,
+                    Some(i),
+                    h,
+                    format!("unknown column (expected exactly {})", columns.join(",")),
+                ))
+            }
+        }
+    }
+    if let Some(k) = pos.iter().position(|p| *p == usize::MAX) {
+        return Err(err_at(
+            1,
+            Some(usize::MAX),
+            columns[k],
+            "missing column in the header".into(),
+        ));
+    }
+    Ok(pos)
 }
 
 /// The 1-based character column where field `k` (0-based) of line `line` (1-based) starts,
@@ -213,6 +262,20 @@ fn field_column(text: &str, line: u64, k: usize) -> usize {
 
 /// Reads an inputs CSV file; see [`parse_inputs`].
 pub fn read_inputs(file: &Path) -> Result<Vec<InputRow>, CsvError> {
+    parse_inputs(file, &read_csv_text(file)?)
+}
+
+/// Reads an inputs CSV file of a robot; see [`parse_robot_inputs`].
+pub fn read_robot_inputs(
+    file: &Path,
+    rotors: usize,
+    joints: usize,
+) -> Result<Vec<RobotInputRow>, CsvError> {
+    parse_robot_inputs(file, &read_csv_text(file)?, rotors, joints)
+}
+
+/// The text of a CSV file, or the error of a file that is missing or not text.
+fn read_csv_text(file: &Path) -> Result<String, CsvError> {
     let bytes = std::fs::read(file).map_err(|e| CsvError {
         file: file.to_path_buf(),
         line: 0,
@@ -224,14 +287,13 @@ pub fn read_inputs(file: &Path) -> Result<Vec<InputRow>, CsvError> {
             format!("cannot read file: {e}")
         },
     })?;
-    let text = String::from_utf8(bytes).map_err(|e| CsvError {
+    String::from_utf8(bytes).map_err(|e| CsvError {
         file: file.to_path_buf(),
         line: 0,
         column: String::new(),
         col: 0,
         message: format!("file is not UTF-8 text: {e}"),
-    })?;
-    parse_inputs(file, &text)
+    })
 }
 
 #[cfg(test)]
@@ -249,6 +311,18 @@ mod tests {
         assert_eq!(rows[1].t, 0.5);
         assert_eq!(rows[0].f[0], 1.0);
         assert_eq!(rows[0].f[5], 6.0);
+    }
+
+    #[test]
+    fn robot_inputs_have_one_column_per_rotor_and_joint() {
+        let text = "t,u1,u2,u3,tau1\n0,1,2,3,4\n0.5,1,2,3,-4\n";
+        let rows = parse_robot_inputs(Path::new("in.csv"), text, 3, 1).unwrap();
+        assert_eq!(rows[1].t, 0.5);
+        assert_eq!(rows[1].f, [1.0, 2.0, 3.0, -4.0]);
+        let e = parse_robot_inputs(Path::new("in.csv"), text, 4, 1).unwrap_err();
+        assert_eq!(e.column, "u4", "{e}");
+        let e = parse_robot_inputs(Path::new("in.csv"), text, 3, 0).unwrap_err();
+        assert!(e.to_string().contains("expected exactly t,u1,u2,u3"), "{e}");
     }
 
     #[test]

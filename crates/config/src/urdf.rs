@@ -565,8 +565,9 @@ impl Walk<'_> {
             let (kind, axis) = match moving_joint(j) {
                 Ok(x) => x,
                 Err(e) => {
+                    // Reported; the links below are still checked (as a body of their own).
                     p.push(Elem::Joint(&j.name), e);
-                    continue;
+                    (UrdfJointKind::Continuous, Vector3::z_axis())
                 }
             };
             let l = &j.limit;

@@ -304,6 +304,30 @@ fn fixed_joints_are_merged_with_their_inertias() {
     let mut want = without.description.clone();
     want.end_effector_frame = d.end_effector_frame;
     assert_same_description(d, &want, 1e-12, true);
+
+    // The same dynamics: mass matrix, gravity and bias of the two models at random states.
+    let a = uam_model::robot::RobotModel::new(d).unwrap();
+    let b = uam_model::robot::RobotModel::new(&without.description).unwrap();
+    let mut seed = 12345u64;
+    let mut rnd = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    for _ in 0..100 {
+        let xi: Vec<f64> = (0..9).map(|_| rnd()).collect();
+        let xi_dot: Vec<f64> = (0..9).map(|_| 2.0 * rnd()).collect();
+        let (ma, mb) = (a.mass_matrix(&xi), b.mass_matrix(&xi));
+        let scale = ma.to_dmatrix().amax();
+        assert!((ma.to_dmatrix() - mb.to_dmatrix()).amax() <= 1e-12 * scale);
+        let (ga, gb) = (a.gravity_vector(&xi), b.gravity_vector(&xi));
+        let (ba, bb) = (a.bias_forces(&xi, &xi_dot), b.bias_forces(&xi, &xi_dot));
+        for k in 0..9 {
+            assert!((ga[k] - gb[k]).abs() <= 1e-12 * (1.0 + ga[k].abs()));
+            assert!((ba[k] - bb[k]).abs() <= 1e-12 * (1.0 + ba[k].abs()));
+        }
+    }
 }
 
 /// The URDF of [`tree_with_fixed`] with its fixed joints gone: each body one link with the

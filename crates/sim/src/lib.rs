@@ -3,9 +3,10 @@
 //! Everything between the model and the outputs: integrators ([`integrate`]), the plant as
 //! an ODE ([`plant`]), reference trajectories ([`reference`](mod@reference)), effects of real flights
 //! ([`effects`]), the closed loop ([`run`]) and its [`trace`], metrics ([`metrics`]),
-//! open-loop [`replay`], typed scenarios ([`scenario`]), Monte Carlo campaigns
-//! ([`campaign`]) and, with the feature `convergence`, convergence studies of the
-//! integrator settings (module `convergence`). No file formats: `uam-config` reads files
+//! open-loop [`replay`] (on \[P\]'s closed form, or on any robot through
+//! [`robot_plant`]), typed scenarios ([`scenario`]), Monte Carlo campaigns ([`campaign`])
+//! and, with the feature `convergence`, convergence studies of the integrator settings
+//! (module `convergence`). No file formats: `uam-config` reads files
 //! into these types.
 //!
 //! ```
@@ -51,6 +52,7 @@ pub mod metrics;
 pub mod plant;
 pub mod reference;
 pub mod replay;
+pub mod robot_plant;
 pub mod run;
 pub mod scenario;
 pub mod trace;
