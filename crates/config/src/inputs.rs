@@ -135,23 +135,7 @@ fn parse_columns(file: &Path, text: &str, columns: &[&str]) -> Result<Vec<Vec<f6
             }
         })?;
         let line = rec.position().map_or(0, |p| p.line());
-        let mut v = vec![0.0; columns.len()];
-        for k in 0..columns.len() {
-            let s = &rec[pos[k]];
-            let at = Some(pos[k]);
-            let x: f64 = s
-                .parse()
-                .map_err(|_| err_at(line, at, columns[k], format!("`{s}` is not a number")))?;
-            if !x.is_finite() {
-                return Err(err_at(
-                    line,
-                    at,
-                    columns[k],
-                    format!("`{s}` is not a finite number"),
-                ));
-            }
-            v[k] = x;
-        }
+        let v = row_values(&rec, line, &pos, columns, &err_at)?;
         let t = v[0];
         match rows.last() {
             None if t != 0.0 => {
@@ -178,6 +162,35 @@ fn parse_columns(file: &Path, text: &str, columns: &[&str]) -> Result<Vec<Vec<f6
         return Err(err(0, "", "the file has a header but no rows".into()));
     }
     Ok(rows)
+}
+
+/// The values of one record in the order of `columns` (at fields `pos`), each a finite
+/// number, or the error of the first that is not.
+fn row_values(
+    rec: &csv::StringRecord,
+    line: u64,
+    pos: &[usize],
+    columns: &[&str],
+    err_at: &ErrAt<'_>,
+) -> Result<Vec<f64>, CsvError> {
+    let mut v = vec![0.0; columns.len()];
+    for k in 0..columns.len() {
+        let s = &rec[pos[k]];
+        let at = Some(pos[k]);
+        let x: f64 = s
+            .parse()
+            .map_err(|_| err_at(line, at, columns[k], format!("`{s}` is not a number")))?;
+        if !x.is_finite() {
+            return Err(err_at(
+                line,
+                at,
+                columns[k],
+                format!("`{s}` is not a finite number"),
+            ));
+        }
+        v[k] = x;
+    }
+    Ok(v)
 }
 
 /// The error at a line, a field index (see `parse_columns`), a column name, with a message.
