@@ -604,6 +604,40 @@ impl Walk<'_> {
     }
 }
 
+/// Most links a URDF may have (the walk over the tree recurses once per link).
+pub const MAX_LINKS: usize = 1000;
+
+/// Deepest nesting of XML elements read (a URDF nests about five deep).
+const MAX_NESTING: usize = 64;
+
+/// An upper bound on the nesting depth of the XML elements of `text`: each `<name` opens
+/// one, each `</` or `/>` closes one (`<?`, `<!` are skipped).
+fn nesting_depth(text: &str) -> usize {
+    let b = text.as_bytes();
+    let (mut depth, mut deepest) = (0usize, 0usize);
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'<' {
+            match b.get(i + 1) {
+                Some(b'/') => depth = depth.saturating_sub(1),
+                Some(b'?') | Some(b'!') => {}
+                _ => {
+                    depth += 1;
+                    deepest = deepest.max(depth);
+                    let end = text[i..].find('>').map_or(b.len(), |k| i + k);
+                    if end > 0 && end < b.len() && b[end - 1] == b'/' {
+                        depth -= 1;
+                    }
+                    i = end.max(i + 1);
+                    continue;
+                }
+            }
+        }
+        i += 1;
+    }
+    deepest
+}
+
 /// The position of a message of the XML parser (`Line: N, Column: M`), if it gives one.
 fn xml_position(message: &str) -> (usize, usize) {
     let num = |key: &str| {
@@ -629,6 +663,20 @@ pub fn parse_urdf(file: &Path, text: &str) -> Result<UrdfTree, ConfigError> {
         file: file.to_path_buf(),
         problems: list,
     };
+    let whole = |message: String| {
+        fail(vec![Problem {
+            line: 0,
+            column: 0,
+            field: String::new(),
+            message,
+        }])
+    };
+    // The XML parser and the walk below recurse: bound their depth before they start.
+    if nesting_depth(text) > MAX_NESTING {
+        return Err(whole(format!(
+            "elements nested more than {MAX_NESTING} deep: not a URDF"
+        )));
+    }
     let robot = urdf_rs::read_from_string(text).map_err(|e| {
         let msg = e.to_string();
         let (line, column) = xml_position(&msg);
@@ -645,6 +693,13 @@ pub fn parse_urdf(file: &Path, text: &str) -> Result<UrdfTree, ConfigError> {
     };
     if robot.links.is_empty() {
         p.push(Elem::Robot, "the file has no <link>".into());
+        return Err(fail(p.list));
+    }
+    if robot.links.len() > MAX_LINKS {
+        p.push(
+            Elem::Robot,
+            format!("{} links: at most {MAX_LINKS} are read", robot.links.len()),
+        );
         return Err(fail(p.list));
     }
     let Some((children, root)) = structure(&robot, &mut p) else {
@@ -712,6 +767,29 @@ mod tests {
         let want = Matrix3::from_diagonal(&Vector3::new(0.3, 3.3, 3.3));
         assert!((c.inertia - want).amax() < 1e-14, "{}", c.inertia);
         assert_eq!(a.combined(&MassProps::zero()), a);
+    }
+
+    #[test]
+    fn deep_nesting_and_huge_trees_are_refused_without_a_stack_overflow() {
+        assert_eq!(
+            nesting_depth("<robot><link name=\"a\"/><link><x/></link></robot>"),
+            3
+        );
+        let deep = "<a>".repeat(100_000);
+        let e = parse_urdf(Path::new("d.urdf"), &deep).unwrap_err();
+        assert!(e.to_string().contains("nested more than"), "{e}");
+        // A chain of 5000 fixed links.
+        let mut t = String::from("<robot name=\"r\"><link name=\"l0\"/>");
+        for k in 1..5000 {
+            t += &format!(
+                "<link name=\"l{k}\"/><joint name=\"j{k}\" type=\"fixed\"><parent link=\"l{}\"/>\
+                 <child link=\"l{k}\"/></joint>",
+                k - 1
+            );
+        }
+        t += "</robot>";
+        let e = parse_urdf(Path::new("c.urdf"), &t).unwrap_err();
+        assert!(e.to_string().contains("at most 1000"), "{e}");
     }
 
     #[test]
