@@ -394,11 +394,18 @@ def urdf_for_mujoco(urdf: Path, out: Path) -> Path:
 
 def mujoco_model(urdf: Path, rotors: list[Rotor], workdir: Path, gravity: float = 9.81,
                  dt: float = 1e-3, payload: float = 0.0, end_effector: str | None = None):
+    """The compiled model of `mujoco_spec` and the joint names in MuJoCo's order."""
+    spec, names = mujoco_spec(urdf, rotors, workdir, gravity, dt, payload, end_effector)
+    return spec.compile(), names
+
+
+def mujoco_spec(urdf: Path, rotors: list[Rotor], workdir: Path, gravity: float = 9.81,
+                dt: float = 1e-3, payload: float = 0.0, end_effector: str | None = None):
     """The URDF through MuJoCo's own importer, with a free joint at the root link, the
     rotors as sites with motors of gear `[0 0 1 0 0 spin c]` along each rotor axis, a
     motor of gear 1 on each joint, RK4 at `dt`, gravity along -z; no contacts, joint
     limits, friction loss, actuator force limits or armature; the URDF's joint damping
-    kept. Returns (model, joint names in MuJoCo's order)."""
+    kept. Returns (spec, joint names in MuJoCo's order)."""
     import mujoco
 
     spec = mujoco.MjSpec.from_file(str(urdf_for_mujoco(urdf, workdir / "mujoco.urdf")))
@@ -431,8 +438,7 @@ def mujoco_model(urdf: Path, rotors: list[Rotor], workdir: Path, gravity: float 
                                 trntype=mujoco.mjtTrn.mjTRN_JOINT)  # fmt: skip
         act.gear = [1, 0, 0, 0, 0, 0]
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
-    model = spec.compile()
-    return model, [j.name for j in joints]
+    return spec, [j.name for j in joints]
 
 
 def mujoco_state(xi: np.ndarray, xi_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
