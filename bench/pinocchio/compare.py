@@ -12,7 +12,7 @@ table, and [P]'s robot from robots/paper.urdf or params/default.toml):
   rotor site motors, joint motors; contacts, constraints and limits off), saved as MJCF,
   `mj_forward` timed by `bench`;
 - uam: the forward dynamics of the robot file (`uam_robot_bench`, an example of
-  crates/model) on the same robot.
+  crates/config) on the same robot.
 
 All run one after the other in the same run, alternating, REPS times; medians of the
 nanoseconds per evaluation, and with --callgrind the instructions per evaluation
@@ -169,7 +169,7 @@ def main(argv: list[str]) -> int:
     uam_bench = a.uam_bench if a.uam_bench.is_file() else None
     if uam_bench is None:
         print(f"note: {a.uam_bench} is missing: uam is not timed "
-              "(cargo build --release -p uam-model --example uam_robot_bench)")  # fmt: skip
+              "(cargo build --release -p uam-config --example uam_robot_bench)")  # fmt: skip
     a.out.mkdir(parents=True, exist_ok=True)
     robs = robots(a.out)
     for rob in robs:

@@ -264,7 +264,11 @@ class PinRobot:
     def q_of(self, xi: np.ndarray) -> np.ndarray:
         r = rot_zyx(*xi[3:6])
         w, x, y, z = quat_wxyz(r)
-        return np.concatenate([xi[0:3], [x, y, z, w], xi[6:]])
+        q = [xi[0:3], [x, y, z, w]]
+        for jm, qj in zip(list(self.model.joints)[2:], xi[6:]):
+            # URDF "continuous" joints are Pinocchio's unbounded revolute (cos q, sin q).
+            q.append([np.cos(qj), np.sin(qj)] if jm.nq == 2 else [qj])
+        return np.concatenate(q)
 
     def jac(self, xi: np.ndarray) -> np.ndarray:
         """`J = blockdiag(R^T, W, I)`: `v_pin = J xi_dot`."""

@@ -7,6 +7,11 @@ The fast, tested Rust core of `uam` on numpy arrays:
 - :class:`Model` -- the 8-DOF Euler-Lagrange model of Riache, Kidouche & Rezoug (2019), [P]
   eqs. (1)-(3): mass matrix, Coriolis matrix, gravity, forward dynamics, end effector and
   energy, on one state ``(8,)`` or a batch ``(N, 8)``;
+- :class:`Robot` -- any aerial manipulator: a robot file (TOML) beside a URDF
+  (``Robot.load(path)``: ``name``, ``joint_names``, ``link_names``, ``rotors``, ``n_joints``,
+  ``n_rotors``); ``Model(robot=robot)`` is its general rigid-body model on states
+  ``(6 + n,)`` and batches ``(N, 6 + n)``, and :class:`RobotSimulation` flies it open loop
+  (RK4, rotor thrusts and joint torques or generalized forces);
 - :class:`Scenario` -- scenario files (``Scenario.load(path)``, ``Scenario.from_toml(text)``)
   run with the shipped laws and with controllers written in Python (any object with
   ``update(t, xi, xi_dot, reference)`` returning 6 actuator values or an 8-vector ``U``),
@@ -28,6 +33,8 @@ from ._uam import (
     Params,
     ParamsTable,
     Reference,
+    Robot,
+    RobotSimulation,
     RunResult,
     Scenario,
     __version__,
@@ -43,6 +50,8 @@ __all__ = [
     "Params",
     "ParamsTable",
     "Reference",
+    "Robot",
+    "RobotSimulation",
     "RunResult",
     "Scenario",
     "__version__",

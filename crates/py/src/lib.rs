@@ -7,6 +7,9 @@
 //! - `uam.Params` (default, load, attributes, `replace`): [`params`];
 //! - `uam.Model` (`B`, `C`, `G`, forward dynamics, end effector, energy) on one state or a
 //!   batch computed in parallel without the GIL: [`model`];
+//! - `uam.Robot` (a robot file and its URDF), `uam.Model(robot=...)` (the general rigid-body
+//!   model on `(6 + n,)` states) and `uam.RobotSimulation` (open-loop RK4 flight): [`robot`],
+//!   [`robot_sim`];
 //! - `uam.Scenario` (load, run with the shipped laws and Python controllers) and
 //!   `uam.RunResult` (trace, metrics, result folder): [`scenario`];
 //! - `uam.Campaign` (load, run in parallel with progress, runs table, summary, result
@@ -35,6 +38,8 @@ pub mod env;
 pub mod errors;
 pub mod model;
 pub mod params;
+pub mod robot;
+pub mod robot_sim;
 pub mod scenario;
 
 use pyo3::prelude::*;
@@ -47,6 +52,8 @@ fn _uam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<params::PyParams>()?;
     m.add_class::<params::PyParamsTable>()?;
     m.add_class::<model::PyModel>()?;
+    m.add_class::<robot::PyRobot>()?;
+    m.add_class::<robot_sim::PyRobotSimulation>()?;
     m.add_class::<scenario::PyScenario>()?;
     m.add_class::<scenario::PyRunResult>()?;
     m.add_class::<controller::PyReference>()?;

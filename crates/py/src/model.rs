@@ -1,10 +1,16 @@
-//! `uam.Model`: the 8-DOF Euler-Lagrange model, [P] eqs. (1)-(3), on one state or a batch.
+//! `uam.Model`: the 8-DOF Euler-Lagrange model, [P] eqs. (1)-(3), on one state or a batch;
+//! with `robot=`, the general rigid-body model of any robot ([`crate::robot`]).
 
 use crate::arrays::{common_batch, map_rows, to_python, Rows};
 use crate::errors::value_error;
 use crate::params::PyParams;
+use crate::robot::{
+    input_error, robot_forward_dynamics, robot_generalized_force, robot_model, PyRobot, RobotCalls,
+    RobotInputs,
+};
 use nalgebra::Vector4;
 use pyo3::prelude::*;
+use uam_model::robot::{RobotDescription, RobotModel};
 use uam_model::{generalized_forces, Inputs, Matrix8, Mixer, Model, Params, Vector8};
 
 /// The model of one vehicle: `B(xi) xi_ddot + C(xi, xi_dot) xi_dot + G(xi) = U`, [P] eq. (2).
@@ -14,10 +20,16 @@ use uam_model::{generalized_forces, Inputs, Matrix8, Mixer, Model, Params, Vecto
 /// `xi = [x, y, z, phi, theta, psi, eta1, eta2]` (m, rad: position of the base in the world
 /// frame, ZYX Euler angles, the two joint angles); `xi_dot` their rates. Batches are
 /// computed in Rust, in parallel, without holding the GIL.
+///
+/// With `robot=` (a `uam.Robot`), the general rigid-body model of that robot: states
+/// `(6 + n,)` or `(N, 6 + n)`, rotor thrusts `(m,)`, joint torques `(n,)`.
 #[pyclass(frozen, name = "Model", module = "uam")]
 pub struct PyModel {
     model: Model,
     mixer: Mixer,
+    /// The general model, for `Model(robot=...)`; the closed form above is then unused.
+    robot: Option<RobotModel>,
+    robot_obj: Option<Py<PyRobot>>,
 }
 
 fn write_matrix(m: &Matrix8, out: &mut [f64]) {
@@ -40,6 +52,28 @@ impl PyModel {
         PyModel {
             model,
             mixer: Mixer::new(params),
+            robot: None,
+            robot_obj: None,
+        }
+    }
+
+    /// The general model's calls, for `Model(robot=...)`.
+    fn general(&self) -> Option<RobotCalls<'_>> {
+        self.robot.as_ref().map(|model| RobotCalls { model })
+    }
+
+    /// The general model of this model: the robot's, or \[P\]'s robot of the parameters.
+    fn general_model(&self) -> PyResult<std::borrow::Cow<'_, RobotModel>> {
+        match &self.robot {
+            Some(r) => Ok(std::borrow::Cow::Borrowed(r)),
+            None => {
+                let d = RobotDescription::paper(self.model.params());
+                let r = RobotModel::new(&d)
+                    .map_err(|_| input_error("the parameters make no valid robot"))?;
+                Ok(std::borrow::Cow::Owned(
+                    r.with_payload(self.model.payload_mass()),
+                ))
+            }
         }
     }
 
@@ -53,34 +87,75 @@ impl PyModel {
 impl PyModel {
     /// The model of `params` (default: `Params.default()`) with a point mass `payload` (kg)
     /// fixed at the end effector.
+    ///
+    /// `Model(robot=Robot.load(path), payload=...)`: the general model of a robot instead.
     #[new]
-    #[pyo3(signature = (params = None, payload = 0.0))]
-    fn new(params: Option<PyRef<'_, PyParams>>, payload: f64) -> PyResult<PyModel> {
+    #[pyo3(signature = (params = None, payload = 0.0, robot = None))]
+    fn new(
+        params: Option<PyRef<'_, PyParams>>,
+        payload: f64,
+        robot: Option<Bound<'_, PyRobot>>,
+    ) -> PyResult<PyModel> {
         if !(payload.is_finite() && payload >= 0.0) {
-            return Err(value_error(format!(
-                "payload = {payload}: must be a finite number >= 0 (kg)"
-            )));
+            let msg = format!("payload = {payload}: must be a finite number >= 0 (kg)");
+            return Err(if robot.is_some() {
+                input_error(msg)
+            } else {
+                value_error(msg)
+            });
+        }
+        if let Some(r) = robot {
+            if params.is_some() {
+                return Err(input_error(
+                    "Model: give either params (the closed-form model) or robot, not both",
+                ));
+            }
+            let mut m = PyModel::build(&Params::default(), 0.0);
+            m.robot = Some(robot_model(&r.get(), payload)?);
+            m.robot_obj = Some(r.unbind());
+            return Ok(m);
         }
         let p = params.map_or_else(Params::default, |p| p.inner.clone());
         Ok(PyModel::build(&p, payload))
     }
 
-    /// The parameters of the model.
+    /// The parameters of the model (None for `Model(robot=...)`).
     #[getter]
-    fn params(&self) -> PyParams {
-        PyParams::new(self.model.params().clone())
+    fn params(&self) -> Option<PyParams> {
+        if self.robot.is_some() {
+            return None;
+        }
+        Some(PyParams::new(self.model.params().clone()))
+    }
+
+    /// The robot of `Model(robot=...)` (None for the closed-form model of a parameter set).
+    #[getter]
+    fn robot(&self, py: Python<'_>) -> Option<Py<PyRobot>> {
+        self.robot_obj.as_ref().map(|r| r.clone_ref(py))
+    }
+
+    /// Number of generalized coordinates (8, or `6 + n` for a robot).
+    #[getter]
+    fn dof(&self) -> usize {
+        self.robot.as_ref().map_or(8, RobotModel::dof)
     }
 
     /// The payload at the end effector (kg).
     #[getter]
     fn payload(&self) -> f64 {
-        self.model.payload_mass()
+        match &self.robot {
+            Some(r) => r.payload_mass(),
+            None => self.model.payload_mass(),
+        }
     }
 
     /// Total mass, payload included (kg).
     #[getter]
     fn total_mass(&self) -> f64 {
-        self.model.total_mass()
+        match &self.robot {
+            Some(r) => r.total_mass(),
+            None => self.model.total_mass(),
+        }
     }
 
     /// Inertia matrix `B(xi)` (symmetric positive definite), summed over the bodies.
@@ -89,6 +164,9 @@ impl PyModel {
         py: Python<'py>,
         xi: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        if let Some(g) = self.general() {
+            return g.mass_matrix(py, xi);
+        }
         let x = Rows::read("xi", xi, 8)?;
         let n = x.batch;
         let out = py.detach(|| {
@@ -107,6 +185,13 @@ impl PyModel {
         xi: &Bound<'py, PyAny>,
         xi_dot: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        if self.robot.is_some() {
+            let _ = (xi, xi_dot);
+            return Err(input_error(
+                "coriolis: the general model gives the bias C(xi, xi_dot) xi_dot only \
+                 (bias_forces), not the matrix C",
+            ));
+        }
         let x = Rows::read("xi", xi, 8)?;
         let v = Rows::read("xi_dot", xi_dot, 8)?;
         let n = common_batch(&[("xi", &x), ("xi_dot", &v)])?;
@@ -129,6 +214,9 @@ impl PyModel {
         xi: &Bound<'py, PyAny>,
         xi_dot: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        if let Some(g) = self.general() {
+            return g.vector2(py, xi, xi_dot, |m, x, v| m.bias_forces(x, v));
+        }
         let x = Rows::read("xi", xi, 8)?;
         let v = Rows::read("xi_dot", xi_dot, 8)?;
         let n = common_batch(&[("xi", &x), ("xi_dot", &v)])?;
@@ -145,6 +233,9 @@ impl PyModel {
 
     /// Gravity forces `G(xi)` (N, N m).
     fn gravity<'py>(&self, py: Python<'py>, xi: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        if let Some(g) = self.general() {
+            return g.gravity(py, xi);
+        }
         let x = Rows::read("xi", xi, 8)?;
         let n = x.batch;
         let out = py.detach(|| {
@@ -164,6 +255,13 @@ impl PyModel {
         xi: &Bound<'py, PyAny>,
         xi_dot: &Bound<'py, PyAny>,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        if let Some(g) = self.general() {
+            return Ok((
+                g.mass_matrix(py, xi)?,
+                g.vector2(py, xi, xi_dot, |m, x, v| m.bias_forces(x, v))?,
+                g.gravity(py, xi)?,
+            ));
+        }
         let x = Rows::read("xi", xi, 8)?;
         let v = Rows::read("xi_dot", xi_dot, 8)?;
         let n = common_batch(&[("xi", &x), ("xi_dot", &v)])?;
@@ -213,6 +311,10 @@ impl PyModel {
         u: Option<&Bound<'py, PyAny>>,
         external: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        if let Some(r) = &self.robot {
+            let inputs = RobotInputs::read(r, thrusts, torques, u, external)?;
+            return robot_forward_dynamics(py, r, xi, xi_dot, &inputs);
+        }
         if u.is_some() && (thrusts.is_some() || torques.is_some()) {
             return Err(value_error(
                 "forward_dynamics: give either the actuators (thrusts, torques) or a \
@@ -306,6 +408,9 @@ impl PyModel {
         thrusts: &Bound<'py, PyAny>,
         torques: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        if let Some(r) = &self.robot {
+            return robot_generalized_force(py, r, xi, thrusts, torques);
+        }
         let x = Rows::read("xi", xi, 8)?;
         let th = Rows::read("thrusts", thrusts, 4)?;
         let tq = match torques {
@@ -330,6 +435,9 @@ impl PyModel {
         py: Python<'py>,
         xi: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        if let Some(g) = self.general() {
+            return g.end_effector(py, xi, false);
+        }
         let x = Rows::read("xi", xi, 8)?;
         let n = x.batch;
         let out = py.detach(|| {
@@ -369,6 +477,9 @@ impl PyModel {
         py: Python<'py>,
         xi: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        if let Some(g) = self.general() {
+            return g.scalar2(py, xi, None, |m, x, _| m.potential_energy(x));
+        }
         let zeros = numpy::PyArray1::<f64>::zeros(py, 8, false).into_any();
         let x = Rows::read("xi", xi, 8)?;
         let z = match x.batch {
@@ -378,7 +489,49 @@ impl PyModel {
         self.energies(py, xi, &z, 1)
     }
 
+    /// Pose of the end-effector frame in W as a homogeneous matrix `(4, 4)` (rotation and
+    /// position, m), or `(N, 4, 4)`; for a parameter set, of \[P\]'s robot built from it.
+    fn end_effector_pose<'py>(
+        &self,
+        py: Python<'py>,
+        xi: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let m = self.general_model()?;
+        RobotCalls { model: &m }.end_effector(py, xi, true)
+    }
+
+    /// The end effector's Jacobian `(6, dof)`: the velocity of its origin (rows 0-2, m/s)
+    /// and its angular velocity (rows 3-5, rad/s) in W are `J xi_dot`; or `(N, 6, dof)`.
+    fn end_effector_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        xi: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let m = self.general_model()?;
+        RobotCalls { model: &m }.end_effector_jacobian(py, xi)
+    }
+
+    /// The joints' viscous damping forces `D q_dot` (zero on the base's coordinates; the
+    /// forward dynamics subtracts them), shape `(dof,)` or `(N, dof)`.
+    fn damping_forces<'py>(
+        &self,
+        py: Python<'py>,
+        xi_dot: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let m = self.general_model()?;
+        RobotCalls { model: &m }.vector2(py, xi_dot, xi_dot, |m, _, v| m.damping_forces(v))
+    }
+
     fn __repr__(&self) -> String {
+        if let Some(r) = &self.robot {
+            return format!(
+                "Model(robot={:?}, dof={}, total_mass={} kg, payload={} kg)",
+                r.description().name,
+                r.dof(),
+                r.total_mass(),
+                r.payload_mass()
+            );
+        }
         format!(
             "Model(total_mass={} kg, payload={} kg)",
             self.model.total_mass(),
@@ -396,6 +549,13 @@ impl PyModel {
         xi_dot: &Bound<'py, PyAny>,
         which: u8,
     ) -> PyResult<Bound<'py, PyAny>> {
+        if let Some(g) = self.general() {
+            return g.scalar2(py, xi, Some(xi_dot), move |m, x, v| match which {
+                0 => m.kinetic_energy(x, v),
+                1 => m.potential_energy(x),
+                _ => m.kinetic_energy(x, v) + m.potential_energy(x),
+            });
+        }
         let x = Rows::read("xi", xi, 8)?;
         let v = Rows::read("xi_dot", xi_dot, 8)?;
         let n = common_batch(&[("xi", &x), ("xi_dot", &v)])?;
