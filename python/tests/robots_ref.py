@@ -61,12 +61,12 @@ HEXTILT_ROTORS = [
     ((0.169472, -0.353409, -0.042755), (0.576009, 0.132048, 0.806707), 1),
 ]
 # No rotor data is published with borinot: an "x" quadrotor of 0.25 m arms of our choice,
-# slightly tilted axes so that the test covers axes that are not the base's z.
+# its axes along the base's z, 2 cm above the base link's origin.
 BORINOT_ROTORS = [
-    ((0.1768, -0.1768, 0.0), (0.05, 0.0, 1.0), -1),
-    ((0.1768, 0.1768, 0.0), (0.0, 0.05, 1.0), 1),
-    ((-0.1768, 0.1768, 0.0), (-0.05, 0.0, 1.0), -1),
-    ((-0.1768, -0.1768, 0.0), (0.0, -0.05, 1.0), 1),
+    ((0.1768, -0.1768, 0.02), (0.0, 0.0, 1.0), -1),
+    ((0.1768, 0.1768, 0.02), (0.0, 0.0, 1.0), 1),
+    ((-0.1768, 0.1768, 0.02), (0.0, 0.0, 1.0), -1),
+    ((-0.1768, -0.1768, 0.02), (0.0, 0.0, 1.0), 1),
 ]
 
 
@@ -92,7 +92,8 @@ def rotors_from_table(table, torque_ratio: float = 0.016, thrust=(0.0, 20.0)) ->
 
 def robot_toml(name: str, urdf: Path, rotors: list[Rotor], end_effector: str | None = None,
                gravity: float = 9.81) -> str:
-    """The text of a uam robot file for `urdf` and `rotors` (absolute URDF path)."""
+    """The text of a uam robot file for `urdf` (an absolute path, or one relative to the
+    robot file's folder) and `rotors`."""
     lines = [f'name = "{name}"', f'urdf = "{urdf.as_posix()}"', f"gravity = {gravity!r}"]
     if end_effector:
         lines.append(f'end_effector = "{end_effector}"')
@@ -463,24 +464,66 @@ def uam_state(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return xi, xd
 
 
-def mujoco_replay(model, inputs: np.ndarray, xi0=None, xi_dot0=None) -> np.ndarray:
-    """Open-loop replay in MuJoCo: `inputs[k]` (u.., tau..) held over step k; returns uam's
-    `[xi, xi_dot]` after each step, the Euler angles unwrapped along time."""
+def mujoco_replay(model, inputs: np.ndarray, steps_per_row: int = 1, xi0=None,
+                  xi_dot0=None) -> np.ndarray:
+    """Open-loop replay in MuJoCo: row k of `inputs` (u.., tau..) held over `steps_per_row`
+    steps; returns uam's `[xi, xi_dot]` after each row, the Euler angles unwrapped along
+    time (from the branch of (-pi, pi])."""
     import mujoco
 
     data = mujoco.MjData(model)
     n = model.nv
     if xi0 is not None:
-        data.qpos[:], data.qvel[:] = mujoco_state(np.asarray(xi0, float),
-                                                  np.zeros(n) if xi_dot0 is None else np.asarray(xi_dot0, float))  # fmt: skip
+        xd0 = np.zeros(n) if xi_dot0 is None else np.asarray(xi_dot0, float)
+        data.qpos[:], data.qvel[:] = mujoco_state(np.asarray(xi0, float), xd0)
     out = np.empty((len(inputs), 2 * n))
     for k, row in enumerate(inputs):
         data.ctrl[:] = row
-        mujoco.mj_step(model, data)
+        mujoco.mj_step(model, data, nstep=steps_per_row)
         xi, xd = uam_state(data.qpos, data.qvel)
         out[k, :n], out[k, n:] = xi, xd
     out[:, 3:6] = np.unwrap(out[:, 3:6], axis=0)
     return out
+
+
+def hover_thrusts(ref: "PinRobot", rotors: list[Rotor]) -> np.ndarray:
+    """Thrusts that hold the robot at rest at `xi = 0`: the weight at the centre of mass
+    (Pinocchio's) balanced by the rotors' wrench, least squares over the thrust, roll, pitch
+    and yaw rows (a quadrotor cannot cancel the side forces of tilted axes; six rotors can,
+    all six rows then)."""
+    q = ref.q_of(np.zeros(6 + ref.n))
+    com = ref.pin.centerOfMass(ref.model, ref.data, q)
+    mass = sum(i.mass for i in ref.model.inertias)
+    weight = np.array([0.0, 0.0, mass * ref.gravity])
+    target = np.concatenate([weight, np.cross(com, weight)])
+    a = np.stack([rotor_wrench([r], [1.0]) for r in rotors], axis=1)
+    rows = slice(0, 6) if len(rotors) >= 6 else slice(2, 6)
+    return np.linalg.lstsq(a[rows], target[rows], rcond=None)[0]
+
+
+def varied_inputs(rotors: list[Rotor], joint_inertia, hover: np.ndarray, seconds: float = 3.0,
+                  period: float = 0.01, seed: int = 0, differential: float = 0.001,
+                  accel: float = 3.0) -> np.ndarray:
+    """Rows of `[u.., tau..]`, one per `period` (s): the `hover` thrusts (N) with a
+    collective sine of 3 % and a step of 2 % at a third of the flight, plus each rotor its
+    own sine of `differential` of the mean thrust (different frequencies and phases: the
+    base turns); each joint torque a sine and a step at two thirds whose amplitude gives an
+    acceleration about `accel` (rad/s^2) on the joint's diagonal inertia
+    `joint_inertia[j]` (kg m^2)."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(int(round(seconds / period))) * period
+    collective = 1 + 0.03 * np.sin(2 * np.pi * 0.7 * t) + 0.02 * (t >= seconds / 3)
+    mean = float(np.mean(hover))
+    cols = []
+    for i, _ in enumerate(rotors):
+        f = rng.uniform(0.3, 1.5)
+        cols.append(hover[i] * collective + differential * mean * np.sin(2 * np.pi * f * t + i))
+    for j, inertia in enumerate(joint_inertia):
+        f = rng.uniform(0.5, 2.0)
+        amp = accel * inertia
+        step = rng.uniform(-0.5, 0.5) * amp * (t >= 2 * seconds / 3)
+        cols.append(amp * np.sin(2 * np.pi * f * t + 2 * j) + step)
+    return np.stack(cols, axis=1)
 
 
 def mujoco_terms(model, xi: np.ndarray, xi_dot: np.ndarray):
