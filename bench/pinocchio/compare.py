@@ -107,7 +107,7 @@ def robots(out: Path) -> list[dict]:
 def parse(text: str) -> dict[str, list[float]]:
     out: dict[str, list[float]] = {}
     for line in text.splitlines():
-        m = re.fullmatch(r"(\w+) ([0-9.eE+-]+)", line.strip())
+        m = re.fullmatch(r"([\w-]+) ([0-9.eE+-]+)", line.strip())
         if m:
             out.setdefault(m.group(1), []).append(float(m.group(2)))
     return out
@@ -135,6 +135,7 @@ def callgrind_ir(cmd: list[str]) -> int:
 def commands(rob: dict, bench: Path, uam_bench: Path | None, out: Path, n: int, reps: int):
     """The command of each timed thing of a robot: {label: argv}."""
     name = rob["name"]
+    portable = bench.with_name("bench-x86-64")
     cmds = {
         f"{name}/pinocchio_aba": [bench, "pin", rob["model_file"], n, reps, "aba"],
         f"{name}/pinocchio_aba_world": [bench, "pin", rob["model_file"], n, reps, "aba_world"],
@@ -142,6 +143,9 @@ def commands(rob: dict, bench: Path, uam_bench: Path | None, out: Path, n: int, 
         f"{name}/pinocchio_rnea": [bench, "pin", rob["model_file"], n, reps, "rnea"],
         f"{name}/mujoco_mj_forward": [bench, "mj", rob["mjcf"], n, reps],
     }
+    if portable.is_file():
+        # Pinocchio built for the baseline x86-64 (SSE2), as uam's Rust code is.
+        cmds[f"{name}/pinocchio_aba_x86-64"] = [portable, "pin", rob["model_file"], n, reps, "aba"]
     if uam_bench is not None:
         cmds[f"{name}/uam_forward_dynamics"] = [uam_bench, rob["toml"], n, reps, "fd"]
         cmds[f"{name}/uam_mass_matrix"] = [uam_bench, rob["toml"], n, reps, "mass"]

@@ -111,7 +111,7 @@ impl PyModel {
                 ));
             }
             let mut m = PyModel::build(&Params::default(), 0.0);
-            m.robot = Some(robot_model(&r.get(), payload)?);
+            m.robot = Some(robot_model(r.get(), payload)?);
             m.robot_obj = Some(r.unbind());
             return Ok(m);
         }
