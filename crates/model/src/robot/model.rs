@@ -24,11 +24,22 @@
 //!   `M_nu J_dot xi_dot + h_nu`, so `C xi_dot = J^T (M_nu J_dot xi_dot + h_nu)`; gravity is the
 //!   same pass at rest with the base accelerating at `-g` (sec. 5.3, "fictitious
 //!   acceleration"), `G = J^T g_nu`.
-//! - Forward dynamics: `M_nu y = J^-T (U + U_ext) - D q_dot - (M_nu J_dot xi_dot + h_nu +
-//!   g_nu)` solved by Cholesky (one Newton-Euler pass, one composite-rigid-body pass), then
-//!   `xi_ddot = J^-1 y`. **Choice:** Cholesky of the composite-rigid-body mass matrix rather
-//!   than the articulated-body algorithm: for up to 18 coordinates it needs fewer operations
-//!   and it is the same mass matrix the tests check.
+//! - Forward dynamics: the articulated-body algorithm (sec. 7.3; floating base sec. 9.2),
+//!   written in the coordinates of B (the inertial frame coinciding with B at the instant):
+//!   the links' poses, motion subspaces `S_i` and rigid inertias moved into B outwards with
+//!   the velocities, articulated inertias and bias forces summed inwards (no 6x6 transform
+//!   per joint), the base's 6x6 articulated inertia solved by Cholesky, accelerations
+//!   outwards (`S_i_dot = v_i x S_i`); gravity enters as the base's fictitious acceleration.
+//!   It gives `y = nu_dot - J_dot xi_dot` and `xi_ddot = J^-1 y = [R_WB y_v; Q^-1 y_w;
+//!   q_ddot]`. Its storage is sized for exactly the robot's `n + 1` links (one copy of the
+//!   code per `n`, chosen by `n` at each call). **Choice:** measured with callgrind on an
+//!   11-coordinate hexarotor with a five-joint arm, per evaluation: composite-rigid-body mass
+//!   matrix, Newton-Euler and Cholesky of `M` 12.5 k instructions; the articulated-body
+//!   algorithm in each link's coordinates 11.8 k; in B's coordinates 8.3 k (kept). Its cost
+//!   grows as `n`, not `n^3`. The tests check it against `M`, `C xi_dot`, `G` of the other two
+//!   algorithms.
+//! - \[P\]'s robot built by [`RobotModel::from_params`] runs the closed form `Model`'s forward
+//!   dynamics instead (about 1.5 k instructions against 4.3 k).
 //! - Inputs: rotor `k`'s thrust `u_k` is the force `u_k a_k` at `p_k` and the torque
 //!   `spin_k c_k u_k a_k` on the base; the body wrench `(f_B, tau_B)` and the joint torques
 //!   map to `U = J^T (tau_B, f_B, tau) = [R_WB f_B; Q^T tau_B; tau]`, as \[P\]'s
@@ -42,8 +53,12 @@ use super::description::{
 };
 use super::dof::{DofMatrix, DofVector};
 use super::spatial::{ArticulatedInertia, Force, Inertia, Motion, Transform};
-use crate::dynamics::SingularMassMatrix;
-use crate::kinematics::{euler_rate_matrix, rotation_zyx, skew};
+use crate::actuation::BodyWrench;
+use crate::dynamics::{Model, SingularMassMatrix, Vector8};
+use crate::kinematics::{
+    euler_rate_matrix, euler_rate_matrix_sc, rotation_zyx, rotation_zyx_sc, skew,
+};
+use crate::params::Params;
 use nalgebra::{
     Isometry3, Matrix3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6,
 };
@@ -94,6 +109,11 @@ pub struct RobotModel {
     /// Joint frame of link `i`'s joint in its parent link (rotation, position).
     origin_rot: [Matrix3<f64>; MAX_LINKS],
     origin_pos: [Vector3<f64>; MAX_LINKS],
+    /// `origin_rot` transposed.
+    origin_rot_t: [Matrix3<f64>; MAX_LINKS],
+    /// `[O^T, -[a]x O^T, [a]x^2 O^T]` (`O` = `origin_rot`, `a` the axis): the revolute joint's
+    /// `E(q)` is `P0 + sin q P1 + (1 - cos q) P2` (Rodrigues).
+    rot_terms: [[Matrix3<f64>; 3]; MAX_LINKS],
     kind: [JointKind; MAX_LINKS],
     axis: [Vector3<f64>; MAX_LINKS],
     damping: [f64; MAX_LINKS],
@@ -101,6 +121,8 @@ pub struct RobotModel {
     inertia: [Inertia; MAX_LINKS],
     /// Without payload.
     inertia_bare: [Inertia; MAX_LINKS],
+    /// `inertia` as articulated inertias.
+    articulated: [ArticulatedInertia; MAX_LINKS],
     /// Body wrench per newton of each rotor's thrust: `[force; torque]` in B.
     rotor_wrench: [[f64; 6]; MAX_ROTORS],
     ee_link: usize,
@@ -109,30 +131,28 @@ pub struct RobotModel {
     gravity: f64,
     payload_mass: f64,
     total_mass: f64,
+    /// \[P\]'s closed form, the forward dynamics' fast path of a model built by
+    /// [`RobotModel::from_params`].
+    closed: Option<Model>,
 }
 
 /// The kinematics of one state: base quantities and the links' transforms.
-struct State {
+struct State<const L: usize = MAX_LINKS> {
     /// `R_WB`.
     r: Matrix3<f64>,
     /// `Q` (`w_B = Q phi_b_dot`).
     q: Matrix3<f64>,
     /// `[sin phi, cos phi, sin theta, cos theta]`.
     trig: [f64; 4],
-    /// `X_i`: parent link of `i` to link `i`.
-    xf: [Transform; MAX_LINKS],
+    /// `X_i`: parent link of `i` to link `i` (`L` links; `L = n + 1` on the hot path).
+    xf: [Transform; L],
 }
 
-/// Rotation by `angle` about the unit `axis` (Rodrigues).
+/// `(sin x, cos x)` by the crate's inline table-driven routine (within 2 ulp of the C
+/// library's; it defers to the C library for `|x| > 8192`).
 #[inline(always)]
-fn axis_rotation(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
-    let (s, c) = angle.sin_cos();
-    let k = skew(axis);
-    let mut r = axis * axis.transpose() * (1.0 - c) + k * s;
-    for i in 0..3 {
-        r[(i, i)] += c;
-    }
-    r
+fn sin_cos(x: f64) -> (f64, f64) {
+    crate::trig::sin_cos_with::<crate::arith::Plain, f64>(x)
 }
 
 impl RobotModel {
@@ -147,11 +167,14 @@ impl RobotModel {
             parent: [0; MAX_LINKS],
             origin_rot: [Matrix3::identity(); MAX_LINKS],
             origin_pos: [Vector3::zeros(); MAX_LINKS],
+            origin_rot_t: [Matrix3::identity(); MAX_LINKS],
+            rot_terms: [[Matrix3::zeros(); 3]; MAX_LINKS],
             kind: [JointKind::Revolute; MAX_LINKS],
             axis: [Vector3::zeros(); MAX_LINKS],
             damping: [0.0; MAX_LINKS],
             inertia: [Inertia::zero(); MAX_LINKS],
             inertia_bare: [Inertia::zero(); MAX_LINKS],
+            articulated: [ArticulatedInertia::from_rigid(&Inertia::zero()); MAX_LINKS],
             rotor_wrench: [[0.0; 6]; MAX_ROTORS],
             ee_link: d.end_effector,
             ee_rot: d
@@ -163,6 +186,7 @@ impl RobotModel {
             gravity: d.gravity,
             payload_mass: 0.0,
             total_mass: 0.0,
+            closed: None,
         };
         for (i, l) in d.links.iter().enumerate() {
             m.inertia_bare[i] = Inertia::from_body(l.mass, &l.com, &l.inertia);
@@ -172,6 +196,10 @@ impl RobotModel {
             m.parent[i] = jt.parent;
             m.origin_rot[i] = jt.origin.rotation.to_rotation_matrix().into_inner();
             m.origin_pos[i] = jt.origin.translation.vector;
+            m.origin_rot_t[i] = m.origin_rot[i].transpose();
+            let k = skew(jt.axis.as_ref());
+            let ot = m.origin_rot_t[i];
+            m.rot_terms[i] = [ot, -(k * ot), k * k * ot];
             m.kind[i] = jt.kind;
             m.axis[i] = jt.axis.into_inner();
             m.damping[i] = jt.damping;
@@ -190,6 +218,30 @@ impl RobotModel {
         self.inertia = self.inertia_bare;
         self.inertia[self.ee_link].add_point_mass(mass, &self.ee_pos);
         self.total_mass = self.inertia[..=self.n].iter().map(|i| i.mass).sum();
+        self.articulated = self.inertia.map(|i| ArticulatedInertia::from_rigid(&i));
+        if let Some(c) = &mut self.closed {
+            *c = c.with_payload(mass);
+        }
+    }
+
+    /// \[P\]'s robot of the parameter set `params` ([`RobotDescription::paper`]), whose forward
+    /// dynamics runs the closed form [`Model`] (the fast path: about a third of the general
+    /// algorithm's instructions; the two agree to 1e-12). Everything else is the general
+    /// model's. **Choice:** the path is chosen here, once, when the model is built;
+    /// [`RobotModel::new`] of the same description runs the general algorithm.
+    ///
+    /// # Errors
+    /// The description's broken rules, as [`RobotModel::new`] (parameters that
+    /// [`Params::validate`](crate::Params::validate) refuses are refused here too).
+    pub fn from_params(params: &Params) -> Result<RobotModel, Vec<InvalidRobot>> {
+        let mut m = RobotModel::new(&RobotDescription::paper(params))?;
+        m.closed = Some(Model::new(params));
+        Ok(m)
+    }
+
+    /// Whether the forward dynamics runs \[P\]'s closed form ([`RobotModel::from_params`]).
+    pub fn is_closed_form(&self) -> bool {
+        self.closed.is_some()
     }
 
     /// The same robot with a point mass `mass` (kg) fixed at the end effector's origin
@@ -269,27 +321,34 @@ impl RobotModel {
 
     /// Base rotation, `Q` and the links' transforms at `xi`.
     #[inline(always)]
-    fn state(&self, xi: &[f64]) -> State {
-        let (sf, cf) = xi[3].sin_cos();
-        let (st, ct) = xi[4].sin_cos();
-        let mut xf = [Transform::identity(); MAX_LINKS];
-        for i in 1..=self.n {
+    fn state<const L: usize>(&self, xi: &[f64]) -> State<L> {
+        let (sf, cf) = sin_cos(xi[3]);
+        let (st, ct) = sin_cos(xi[4]);
+        let (sp, cp) = sin_cos(xi[5]);
+        let xf = std::array::from_fn(|i| {
+            if i == 0 || i > self.n {
+                return Transform::identity();
+            }
             let qi = xi[5 + i];
-            let (rot, pos) = match self.kind[i] {
-                JointKind::Revolute => (
-                    self.origin_rot[i] * axis_rotation(&self.axis[i], qi),
-                    self.origin_pos[i],
-                ),
-                JointKind::Prismatic => (
-                    self.origin_rot[i],
-                    self.origin_pos[i] + self.origin_rot[i] * (self.axis[i] * qi),
-                ),
-            };
-            xf[i] = Transform::from_pose(&rot, &pos);
-        }
+            match self.kind[i] {
+                JointKind::Revolute => {
+                    // E = (O Rot(a, q))^T = O^T - s [a]x O^T + (1 - c) [a]x^2 O^T.
+                    let (sq, cq) = sin_cos(qi);
+                    let [p0, p1, p2] = &self.rot_terms[i];
+                    Transform {
+                        rot: p0 + p1 * sq + p2 * (1.0 - cq),
+                        pos: self.origin_pos[i],
+                    }
+                }
+                JointKind::Prismatic => Transform {
+                    rot: self.origin_rot_t[i],
+                    pos: self.origin_pos[i] + self.origin_rot[i] * (self.axis[i] * qi),
+                },
+            }
+        });
         State {
-            r: rotation_zyx(xi[3], xi[4], xi[5]),
-            q: euler_rate_matrix(xi[3], xi[4]),
+            r: rotation_zyx_sc(sf, cf, st, ct, sp, cp),
+            q: euler_rate_matrix_sc(sf, cf, st, ct),
             trig: [sf, cf, st, ct],
             xf,
         }
@@ -297,7 +356,7 @@ impl RobotModel {
 
     /// The base's body velocity `(w_B, v_B)` and `J_dot xi_dot`.
     #[inline(always)]
-    fn base_motion(&self, s: &State, xi_dot: &[f64]) -> (Motion, Motion) {
+    fn base_motion<const L: usize>(&self, s: &State<L>, xi_dot: &[f64]) -> (Motion, Motion) {
         let pd = Vector3::new(xi_dot[0], xi_dot[1], xi_dot[2]);
         let (fd, td, sd) = (xi_dot[3], xi_dot[4], xi_dot[5]);
         let w = s.q * Vector3::new(fd, td, sd);
@@ -320,10 +379,18 @@ impl RobotModel {
     /// Recursive Newton-Euler with the base at `v0`, `a0` (body coordinates), joint rates
     /// `qd` (`xi_dot[6..]`) and joint accelerations zero: the generalized forces in `nu`'s
     /// order `[n_B, f_B, tau]`, into `out`.
-    fn rnea(&self, s: &State, v0: &Motion, a0: &Motion, qd: &[f64], out: &mut [f64; MAX_DOF]) {
-        let mut v = [Motion::zero(); MAX_LINKS];
-        let mut a = [Motion::zero(); MAX_LINKS];
-        let mut f = [Force::default(); MAX_LINKS];
+    #[inline(always)]
+    fn rnea<const L: usize, const NV: usize>(
+        &self,
+        s: &State<L>,
+        v0: &Motion,
+        a0: &Motion,
+        qd: &[f64],
+        out: &mut [f64; NV],
+    ) {
+        let mut v = [Motion::zero(); L];
+        let mut a = [Motion::zero(); L];
+        let mut f = [Force::default(); L];
         v[0] = *v0;
         a[0] = *a0;
         f[0] = self.inertia[0].mul_motion(a0) + v0.cross_force(&self.inertia[0].mul_motion(v0));
@@ -345,8 +412,9 @@ impl RobotModel {
     }
 
     /// Composite-rigid-body algorithm: `M_nu` (order `[w_B, v_B, q_dot]`), both triangles.
-    fn crba(&self, s: &State, mm: &mut [[f64; MAX_DOF]; MAX_DOF]) {
-        let mut ic = self.inertia;
+    #[inline(always)]
+    fn crba<const L: usize, const NV: usize>(&self, s: &State<L>, mm: &mut [[f64; NV]; NV]) {
+        let mut ic: [Inertia; L] = std::array::from_fn(|i| self.inertia[i]);
         for i in (1..=self.n).rev() {
             let t = ic[i].to_parent(&s.xf[i]);
             ic[self.parent[i]] += t;
@@ -397,7 +465,7 @@ impl RobotModel {
 
     /// `J^-T U` in `nu`'s order: `[Q^-T U_ang; R^T U_lin; U_q]`, added to `out`.
     #[inline(always)]
-    fn add_nu_forces(&self, s: &State, u: &[f64], out: &mut [f64; MAX_DOF]) {
+    fn add_nu_forces<const L: usize>(&self, s: &State<L>, u: &[f64], out: &mut [f64; MAX_DOF]) {
         let lin = s.r.tr_mul(&Vector3::new(u[0], u[1], u[2]));
         let ang = q_inverse(s.trig).tr_mul(&Vector3::new(u[3], u[4], u[5]));
         for k in 0..3 {
@@ -481,7 +549,7 @@ impl RobotModel {
 
     /// `-a_g` in B: the base's fictitious upward acceleration `R^T (0, 0, g)`.
     #[inline(always)]
-    fn gravity_motion(&self, s: &State) -> Motion {
+    fn gravity_motion<const L: usize>(&self, s: &State<L>) -> Motion {
         Motion {
             ang: Vector3::zeros(),
             lin: s.r.tr_mul(&Vector3::new(0.0, 0.0, self.gravity)),
@@ -581,17 +649,21 @@ impl RobotModel {
         self.check(xi, "xi");
         self.check(xi_dot, "xi_dot");
         self.check(forces, "forces");
-        let s = self.state(xi);
-        let mut rhs = [0.0; MAX_DOF];
-        self.add_nu_forces(&s, forces, &mut rhs);
-        self.solve(&s, xi_dot, rhs)
+        if let Some(c) = &self.closed {
+            let v8 = |v: &[f64]| Vector8::from_column_slice(v);
+            let a = c.forward_dynamics(&v8(xi), &v8(xi_dot), &v8(forces))?;
+            return Ok(DofVector::from_slice(a.as_slice()));
+        }
+        self.dispatch(xi, xi_dot, Applied::Generalized(forces))
     }
 
     /// Forward dynamics for a body wrench on the base `wrench` (the rotors', in B), joint
     /// torques `tau` (length `n`) and external generalized forces `external` (length
     /// `6 + n`): the same as [`RobotModel::forward_dynamics`] with
     /// `U + U_ext = [R f_B; Q^T tau_B; tau] + external`, as the closed form's
-    /// `Model::forward_dynamics_wrench` (whose wrench is a thrust along z of B).
+    /// `Model::forward_dynamics_wrench` (whose wrench is a thrust along z of B). An external
+    /// wrench on the base, in B about its origin, adds to `wrench`; external forces in `xi`'s
+    /// coordinates (wind, disturbances) go in `external`.
     pub fn forward_dynamics_wrench(
         &self,
         xi: &[f64],
@@ -604,84 +676,151 @@ impl RobotModel {
         self.check(xi_dot, "xi_dot");
         self.check(external, "external");
         assert_eq!(tau.len(), self.n, "tau: length != number of joints");
-        let s = self.state(xi);
-        let mut rhs = [0.0; MAX_DOF];
-        rhs[..3].copy_from_slice(wrench.torque.as_slice());
-        rhs[3..6].copy_from_slice(wrench.force.as_slice());
-        rhs[6..6 + self.n].copy_from_slice(tau);
-        if external.iter().any(|e| *e != 0.0) {
-            self.add_nu_forces(&s, external, &mut rhs);
+        if let Some(c) = &self.closed {
+            return closed_form_wrench(c, xi, xi_dot, wrench, tau, external);
         }
-        self.solve(&s, xi_dot, rhs)
+        self.dispatch(xi, xi_dot, Applied::Wrench(wrench, tau, external))
+    }
+
+    /// The forward dynamics with storage for exactly `n + 1` links (one copy per `n`).
+    fn dispatch(
+        &self,
+        xi: &[f64],
+        xi_dot: &[f64],
+        applied: Applied,
+    ) -> Result<DofVector, SingularMassMatrix> {
+        macro_rules! by_links {
+            ($($l:literal)*) => {
+                match self.n + 1 {
+                    $($l => self.forward::<$l>(xi, xi_dot, &applied),)*
+                    _ => unreachable!("at most {MAX_JOINTS} joints (validated)"),
+                }
+            };
+        }
+        by_links!(1 2 3 4 5 6 7 8 9 10 11 12 13)
+    }
+
+    /// [`RobotModel::forward_dynamics`] for `L = n + 1` links.
+    #[inline(always)]
+    fn forward<const L: usize>(
+        &self,
+        xi: &[f64],
+        xi_dot: &[f64],
+        applied: &Applied,
+    ) -> Result<DofVector, SingularMassMatrix> {
+        let s = self.state::<L>(xi);
+        let mut rhs = [0.0; MAX_DOF];
+        match applied {
+            Applied::Generalized(forces) => self.add_nu_forces(&s, forces, &mut rhs),
+            Applied::Wrench(wrench, tau, external) => {
+                rhs[..3].copy_from_slice(wrench.torque.as_slice());
+                rhs[3..6].copy_from_slice(wrench.force.as_slice());
+                rhs[6..6 + self.n].copy_from_slice(tau);
+                if external.iter().any(|e| *e != 0.0) {
+                    self.add_nu_forces(&s, external, &mut rhs);
+                }
+            }
+        }
+        self.aba(&s, xi_dot, &rhs)
     }
 
     /// The articulated-body algorithm (Featherstone 2008, sec. 7.3, with the floating base
-    /// of sec. 9.2): the base's and joints' accelerations under the applied forces `rhs`
-    /// (`nu`'s order: base torque and force in B, joint forces), then `xi_ddot = J^-1 y`,
-    /// `y = nu_dot - J_dot xi_dot`. Gravity enters as the base's fictitious acceleration:
-    /// the algorithm solves for `a - a_g`.
+    /// of sec. 9.2), every spatial quantity in the coordinates of the base frame B (the
+    /// inertial frame that coincides with B at this instant; Featherstone's algorithm in one
+    /// fixed frame, whose motion subspaces `S_i` move with their links, `S_i_dot = v_i x S_i`):
+    /// the base's and joints' accelerations under the applied forces `rhs` (`nu`'s order: base
+    /// torque and force in B, joint forces), then `xi_ddot = J^-1 y`,
+    /// `y = nu_dot - J_dot xi_dot`. Gravity enters as the base's fictitious acceleration: the
+    /// algorithm solves for `a - a_g`. **Choice:** B's coordinates rather than each link's
+    /// own: the articulated inertias then add without a 6x6 transform per joint (each rigid
+    /// link's inertia is moved into B once instead).
     #[inline(always)]
-    fn solve(
+    fn aba<const L: usize>(
         &self,
-        s: &State,
+        s: &State<L>,
         xi_dot: &[f64],
-        rhs: [f64; MAX_DOF],
+        rhs: &[f64; MAX_DOF],
     ) -> Result<DofVector, SingularMassMatrix> {
-        let n = self.n;
         let (v0, jdot) = self.base_motion(s, xi_dot);
-        let mut b = [AbaBody::ZERO; MAX_LINKS];
-        let i0 = &self.inertia[0];
-        b[0].v = v0;
-        b[0].ia = ArticulatedInertia::from_rigid(i0);
-        let f0 = Force {
-            ang: Vector3::new(rhs[0], rhs[1], rhs[2]),
-            lin: Vector3::new(rhs[3], rhs[4], rhs[5]),
-        };
-        b[0].pa = v0.cross_force(&i0.mul_motion(&v0)) - f0;
-        for i in 1..=n {
-            let vj = self.subspace(i, xi_dot[5 + i]);
-            let v = s.xf[i].apply_motion(&b[self.parent[i]].v) + vj;
-            let ii = &self.inertia[i];
-            let body = &mut b[i];
-            body.v = v;
-            body.c = v.cross_motion(&vj);
-            body.ia = ArticulatedInertia::from_rigid(ii);
-            body.pa = v.cross_force(&ii.mul_motion(&v));
-            body.u = rhs[5 + i] - self.damping[i] * xi_dot[5 + i];
+        // Poses of the links in B, their motion subspaces, velocities, inertias.
+        let mut rb = [Matrix3::identity(); L];
+        let mut pb = [Vector3::zeros(); L];
+        let mut sb = [Motion::zero(); L];
+        let mut v = [Motion::zero(); L];
+        let mut c = [Motion::zero(); L];
+        let mut ia = [ArticulatedInertia::ZERO; L];
+        let mut pa = [Force::default(); L];
+        v[0] = v0;
+        ia[0] = self.articulated[0];
+        pa[0] = v0.cross_force(&self.inertia[0].mul_motion(&v0))
+            - Force {
+                ang: Vector3::new(rhs[0], rhs[1], rhs[2]),
+                lin: Vector3::new(rhs[3], rhs[4], rhs[5]),
+            };
+        for i in 1..L {
+            let p = self.parent[i];
+            let x = &s.xf[i];
+            let r = rb[p] * x.rot.transpose();
+            let o = pb[p] + rb[p] * x.pos;
+            let a = r * self.axis[i];
+            let si = match self.kind[i] {
+                JointKind::Revolute => Motion {
+                    ang: a,
+                    lin: o.cross(&a),
+                },
+                JointKind::Prismatic => Motion {
+                    ang: Vector3::zeros(),
+                    lin: a,
+                },
+            };
+            let qd = xi_dot[5 + i];
+            let vj = Motion {
+                ang: si.ang * qd,
+                lin: si.lin * qd,
+            };
+            let vi = v[p] + vj;
+            let ii = self.inertia[i].to_parent(&Transform::from_pose(&r, &o));
+            c[i] = vi.cross_motion(&vj);
+            pa[i] = vi.cross_force(&ii.mul_motion(&vi));
+            ia[i] = ArticulatedInertia::from_rigid(&ii);
+            (rb[i], pb[i], sb[i], v[i]) = (r, o, si, vi);
         }
-        for i in (1..=n).rev() {
-            let body = &mut b[i];
-            let u_vec = body.ia.mul_motion(&self.subspace(i, 1.0));
-            let d = self.project(i, &u_vec);
+        let mut u = [0.0; L];
+        let mut uv = [Force::default(); L];
+        let mut inv_d = [0.0; L];
+        for i in (1..L).rev() {
+            let ui = ia[i].mul_motion(&sb[i]);
+            let d = sb[i].dot(&ui);
             if !(d > 0.0) {
                 return Err(SingularMassMatrix);
             }
-            let inv_d = 1.0 / d;
-            body.u -= self.project(i, &body.pa);
-            body.inv_d = inv_d;
-            body.uv = u_vec;
-            let mut ia = body.ia;
-            ia.sub_rank_one(&u_vec, inv_d);
-            let mut pa = body.pa + ia.mul_motion(&body.c);
-            let k = body.u * inv_d;
-            pa.ang += u_vec.ang * k;
-            pa.lin += u_vec.lin * k;
-            let x = &s.xf[i];
-            let (ia_p, pa_p) = (ia.to_parent(x), x.inv_apply_force(&pa));
-            let p = &mut b[self.parent[i]];
-            p.ia += ia_p;
-            p.pa += pa_p;
+            let k = 1.0 / d;
+            u[i] = rhs[5 + i] - self.damping[i] * xi_dot[5 + i] - sb[i].dot(&pa[i]);
+            let mut ia_i = ia[i];
+            ia_i.sub_rank_one(&ui, k);
+            let mut pa_i = pa[i] + ia_i.mul_motion(&c[i]);
+            let uk = u[i] * k;
+            pa_i.ang += ui.ang * uk;
+            pa_i.lin += ui.lin * uk;
+            let p = self.parent[i];
+            ia[p] += ia_i;
+            pa[p] += pa_i;
+            uv[i] = ui;
+            inv_d[i] = k;
         }
-        let a0 = solve6(&b[0].ia, &b[0].pa).ok_or(SingularMassMatrix)?;
-        let nv = self.dof();
-        let mut out = DofVector::zeros(nv);
-        b[0].a = a0;
-        for i in 1..=n {
-            let a = s.xf[i].apply_motion(&b[self.parent[i]].a) + b[i].c;
-            let body = &b[i];
-            let qdd = (body.u - a.dot(&body.uv)) * body.inv_d;
+        let a0 = solve6(&ia[0], &pa[0]).ok_or(SingularMassMatrix)?;
+        let mut out = DofVector::zeros(self.dof());
+        let mut a = [Motion::zero(); L];
+        a[0] = a0;
+        for i in 1..L {
+            let ai = a[self.parent[i]] + c[i];
+            let qdd = (u[i] - ai.dot(&uv[i])) * inv_d[i];
             out[5 + i] = qdd;
-            b[i].a = a + self.subspace(i, qdd);
+            a[i] = ai
+                + Motion {
+                    ang: sb[i].ang * qdd,
+                    lin: sb[i].lin * qdd,
+                };
         }
         // a0 solves for a - a_g; a_g = -R^T (0, 0, g) in B.
         let g = self.gravity_motion(s);
@@ -693,59 +832,6 @@ impl RobotModel {
         out[3..6].copy_from_slice(edd.as_slice());
         Ok(out)
     }
-}
-
-/// One body's quantities in the articulated-body algorithm.
-#[derive(Clone, Copy)]
-struct AbaBody {
-    /// Velocity.
-    v: Motion,
-    /// Velocity-product acceleration `v x S q_dot`.
-    c: Motion,
-    /// Articulated inertia.
-    ia: ArticulatedInertia,
-    /// Bias force.
-    pa: Force,
-    /// `U = IA S`.
-    uv: Force,
-    /// `1 / (S^T U)`.
-    inv_d: f64,
-    /// `tau - S^T pA`.
-    u: f64,
-    /// Acceleration (minus gravity's).
-    a: Motion,
-}
-
-impl AbaBody {
-    const ZERO: AbaBody = AbaBody {
-        v: Motion {
-            ang: Vector3::new(0.0, 0.0, 0.0),
-            lin: Vector3::new(0.0, 0.0, 0.0),
-        },
-        c: Motion {
-            ang: Vector3::new(0.0, 0.0, 0.0),
-            lin: Vector3::new(0.0, 0.0, 0.0),
-        },
-        ia: ArticulatedInertia {
-            a: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-            b: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-            c: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-        },
-        pa: Force {
-            ang: Vector3::new(0.0, 0.0, 0.0),
-            lin: Vector3::new(0.0, 0.0, 0.0),
-        },
-        uv: Force {
-            ang: Vector3::new(0.0, 0.0, 0.0),
-            lin: Vector3::new(0.0, 0.0, 0.0),
-        },
-        inv_d: 0.0,
-        u: 0.0,
-        a: Motion {
-            ang: Vector3::new(0.0, 0.0, 0.0),
-            lin: Vector3::new(0.0, 0.0, 0.0),
-        },
-    };
 }
 
 /// `a = -IA^-1 p` for the base's articulated inertia (Cholesky of the 6x6); `None` if it is
@@ -766,6 +852,42 @@ fn solve6(ia: &ArticulatedInertia, p: &Force) -> Option<Motion> {
         ang: Vector3::new(x[0], x[1], x[2]),
         lin: Vector3::new(x[3], x[4], x[5]),
     })
+}
+
+/// [`RobotModel::forward_dynamics_wrench`] by the closed form: its hot path for a thrust
+/// along z of B, else its generalized forces.
+fn closed_form_wrench(
+    c: &Model,
+    xi: &[f64],
+    xi_dot: &[f64],
+    wrench: &Wrench,
+    tau: &[f64],
+    external: &[f64],
+) -> Result<DofVector, SingularMassMatrix> {
+    let v8 = |v: &[f64]| Vector8::from_column_slice(v);
+    let (x, v, ext) = (v8(xi), v8(xi_dot), v8(external));
+    let a = if wrench.force.x == 0.0 && wrench.force.y == 0.0 {
+        let w = BodyWrench {
+            thrust: wrench.force.z,
+            torque: wrench.torque,
+        };
+        c.forward_dynamics_wrench(&x, &v, &w, [tau[0], tau[1]], &ext)?
+    } else {
+        let r = rotation_zyx(xi[3], xi[4], xi[5]);
+        let q = euler_rate_matrix(xi[3], xi[4]);
+        let (f, t) = (r * wrench.force, q.tr_mul(&wrench.torque));
+        let u = Vector8::from_column_slice(&[f.x, f.y, f.z, t.x, t.y, t.z, tau[0], tau[1]]);
+        c.forward_dynamics(&x, &v, &(u + ext))?
+    };
+    Ok(DofVector::from_slice(a.as_slice()))
+}
+
+/// The applied forces of a forward dynamics.
+enum Applied<'a> {
+    /// Generalized forces `U + U_ext`.
+    Generalized(&'a [f64]),
+    /// A body wrench, joint torques and external generalized forces.
+    Wrench(&'a Wrench, &'a [f64], &'a [f64]),
 }
 
 /// `Q^-1` from `[sin phi, cos phi, sin theta, cos theta]` (singular at `cos theta = 0`).
