@@ -1,5 +1,7 @@
 //! `uam animate`: a GIF of a scenario's flight, the picture of its page's 3-D view, from the
-//! result folder `uam run` wrote (its `view.json` and the controllers' `trace.csv`).
+//! result folder `uam run` wrote (its `view.json` and the controllers' `trace.csv`); or, with
+//! `--robot`, the flight of any robot from its states file (and its inputs, for the rotors'
+//! colours) as a GIF (`--out`) and as a self-contained page with the 3-D view (`--html`).
 
 use crate::outputs::{check_file_writable, WriteFailed};
 use crate::{CliResult, Outcome};
@@ -13,12 +15,32 @@ use uam_report::write_atomic;
 /// Arguments of `uam animate`.
 #[derive(Args, Debug)]
 pub struct AnimateArgs {
-    /// A scenario's result folder written by `uam run` (e.g. out/paper-payload).
-    pub result_dir: PathBuf,
+    /// A scenario's result folder written by `uam run` (e.g. out/paper-payload); not with
+    /// --robot.
+    #[arg(required_unless_present = "robot", conflicts_with = "robot")]
+    pub result_dir: Option<PathBuf>,
+    /// A robot file (TOML beside its URDF): draw this robot's flight from --states.
+    #[arg(
+        long,
+        value_name = "ROBOT.toml",
+        requires = "states",
+        conflicts_with = "controllers"
+    )]
+    pub robot: Option<PathBuf>,
+    /// The robot's states (header `t,x,y,z,phi,theta,psi,<joints>,vx,...,d<joints>`, as an
+    /// open-loop replay of the robot writes them).
+    #[arg(long, value_name = "STATES.csv", requires = "robot")]
+    pub states: Option<PathBuf>,
+    /// The robot's inputs (header `t,u1..um,tau1..taun`), which colour the rotors by thrust.
+    #[arg(long, value_name = "IN.csv", requires = "robot")]
+    pub inputs: Option<PathBuf>,
+    /// With --robot: also write the 3-D view as a self-contained HTML page.
+    #[arg(long, value_name = "FILE.html", requires = "robot")]
+    pub html: Option<PathBuf>,
     /// Show only this controller (repeat for several; default: all, overlaid).
     #[arg(long = "controller", value_name = "NAME")]
     pub controllers: Vec<String>,
-    /// The GIF to write (default: RESULT_DIR/animation.gif).
+    /// The GIF to write (default: RESULT_DIR/animation.gif; with --robot, no GIF without it).
     #[arg(long, value_name = "FILE.gif")]
     pub out: Option<PathBuf>,
     /// Frames per second of the animation (1 to 50).
@@ -56,7 +78,9 @@ fn parse_size(s: &str) -> anyhow::Result<(u32, u32)> {
 
 /// Runs `uam animate`.
 pub fn run(a: &AnimateArgs) -> CliResult {
-    let dir = &a.result_dir;
+    let Some(dir) = &a.result_dir else {
+        return robot::run(a);
+    };
     if !dir.is_dir() {
         bail!(
             "result folder {} does not exist (or is not a folder): give a scenario's folder \
@@ -64,7 +88,7 @@ pub fn run(a: &AnimateArgs) -> CliResult {
             dir.display()
         );
     }
-    let size = parse_size(&a.size)?;
+    parse_size(&a.size)?;
     if !dir.join(MANIFEST_FILE).is_file() {
         bail!(
             "{} has no {MANIFEST_FILE}: it is not a scenario's result folder written by \
@@ -124,6 +148,15 @@ pub fn run(a: &AnimateArgs) -> CliResult {
         })
         .collect();
     let view = ViewData::full_rate(&manifest.scenario, manifest.geometry.clone(), &runs);
+    let opts = gif_options(a, &view)?;
+    let out = a.out.clone().unwrap_or_else(|| dir.join("animation.gif"));
+    write_gif(&view, &opts, &out)?;
+    Ok(Outcome::Success)
+}
+
+/// The GIF options of `a` for a view, checked.
+fn gif_options(a: &AnimateArgs, view: &ViewData) -> anyhow::Result<GifOptions> {
+    let size = parse_size(&a.size)?;
     let (start, end) = view.time_range();
     let opts = GifOptions {
         width: size.0,
@@ -136,10 +169,14 @@ pub fn run(a: &AnimateArgs) -> CliResult {
     if let Err(m) = opts.check((start, end)) {
         bail!("{m}");
     }
-    let out = a.out.clone().unwrap_or_else(|| dir.join("animation.gif"));
-    check_file_writable(&out)?;
-    let bytes = render_gif(&view, &opts, &out)?;
-    write_atomic(&out, &bytes).map_err(|e| {
+    Ok(opts)
+}
+
+/// Renders and writes the GIF (atomically), and says what was written.
+fn write_gif(view: &ViewData, opts: &GifOptions, out: &std::path::Path) -> anyhow::Result<()> {
+    check_file_writable(out)?;
+    let bytes = render_gif(view, opts, out)?;
+    write_atomic(out, &bytes).map_err(|e| {
         WriteFailed(format!(
             "writing {} failed: {e}\nnothing is left truncated",
             out.display()
@@ -157,5 +194,7 @@ pub fn run(a: &AnimateArgs) -> CliResult {
         opts.fps,
         bytes.len().div_ceil(1024)
     );
-    Ok(Outcome::Success)
+    Ok(())
 }
+
+mod robot;

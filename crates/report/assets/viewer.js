@@ -109,12 +109,13 @@
 
   function View(root) {
     var data = JSON.parse(root.querySelector('script.uam-view-data').textContent);
-    if (data.format !== 'uam-view-1') throw new Error('uam view: unknown data format ' + data.format);
+    if (data.format !== 'uam-view-1' && data.format !== 'uam-view-2') throw new Error('uam view: unknown data format ' + data.format);
     var self = this;
     this.root = root;
     this.data = data;
     this.geom = data.geometry;
     this.style = data.style;
+    this.robot = data.format === 'uam-view-2' ? data.robot : null;
     var ch = {};
     data.channels.forEach(function (name, i) { ch[name] = i; });
     this.ch = ch;
@@ -208,7 +209,10 @@
     this.canvas = el('canvas', { 'class': 'uam-canvas', tabindex: '0', 'aria-label': '3-D view of the flight' }, root);
     var table = el('table', { 'class': 'uam-readout' }, root);
     var head = el('tr', {}, el('thead', {}, table));
-    ['controller', 'state', '|e_p| (mm)', 'e_x, e_y, e_z (mm)', 'e_psi (deg)', 'e_eta1, e_eta2 (deg)', 'thrusts u1..u4 (N)', 'payload'].forEach(function (h) {
+    var heads = this.robot
+      ? ['run', 'state', 'base x, y, z (m)', 'joints (deg, m)', 'thrusts u1..u' + this.robot.rotors.length + ' (N)']
+      : ['controller', 'state', '|e_p| (mm)', 'e_x, e_y, e_z (mm)', 'e_psi (deg)', 'e_eta1, e_eta2 (deg)', 'thrusts u1..u4 (N)', 'payload'];
+    heads.forEach(function (h) {
       el('th', { text: h }, head);
     });
     var body = el('tbody', {}, table);
@@ -315,9 +319,10 @@
     return finite(p) ? p : this.cam.target;
   };
 
-  View.prototype.thrustColor = function (u) {
+  View.prototype.thrustColor = function (u, lo, hi) {
     var cols = this.style.thrust_colors, g = this.geom;
-    var a = (u - g.thrust_min) / Math.max(1e-9, g.thrust_max - g.thrust_min);
+    if (lo === undefined) { lo = g.thrust_min; hi = g.thrust_max; }
+    var a = (u - lo) / Math.max(1e-9, hi - lo);
     if (!isFinite(a)) a = 0;
     var i = Math.max(0, Math.min(cols.length - 1, Math.floor(a * cols.length)));
     return cols[i];
@@ -352,11 +357,12 @@
     var self = this, t = this.t, vis = this.visibleSeries();
     this.drawGrid(g, pr, px);
     var frames = vis.map(function (s) { return s.sample(t); });
-    vis.forEach(function (s, i) { self.drawShadow(g, pr, frames[i], px); });
+    var scenes = frames.map(function (f) { return self.scene(f); });
+    vis.forEach(function (s, i) { self.drawShadow(g, pr, scenes[i], px); });
     if (vis.length) this.drawReference(g, pr, vis[0], px);
     vis.forEach(function (s, i) { self.drawTrail(g, pr, s, frames[i], px); });
     var prims = [];
-    vis.forEach(function (s, i) { self.vehicle(prims, pr, s, frames[i], px); });
+    vis.forEach(function (s, i) { self.vehicle(prims, pr, s, scenes[i], px); });
     prims.sort(function (a, b) { return b.depth - a.depth; });
     prims.forEach(function (p) { p.draw(g); });
     this.drawOverlay(g, pr, w, h, px);
@@ -410,16 +416,16 @@
     for (var y = y0; y <= y1 + 1e-9; y += step) line(g, pr.segment([x0, y, 0], [x1, y, 0]), '#dde1e6', px);
   };
 
-  View.prototype.drawShadow = function (g, pr, f, px) {
+  View.prototype.drawShadow = function (g, pr, sc, px) {
     var flat = function (p) { return [p[0], p[1], 0]; };
-    var b = this.point(f, 'base');
-    for (var i = 1; i <= 4; i++) line(g, pr.segment(flat(b), flat(this.point(f, 'rotor' + i))), '#c9cdd3', 2 * px);
-    line(g, pr.segment(flat(this.point(f, 'joint1')), flat(this.point(f, 'joint2'))), '#c9cdd3', 2 * px);
-    line(g, pr.segment(flat(this.point(f, 'joint2')), flat(this.point(f, 'ee'))), '#c9cdd3', 2 * px);
+    var b = sc.base;
+    sc.rotors.forEach(function (r) { line(g, pr.segment(flat(b), flat(r.c)), '#c9cdd3', 2 * px); });
+    sc.segments.forEach(function (s) { if (!s[2]) line(g, pr.segment(flat(s[0]), flat(s[1])), '#c9cdd3', 2 * px); });
     line(g, pr.segment(b, flat(b)), '#c9cdd3', px, [4 * px, 4 * px]);
   };
 
   View.prototype.drawReference = function (g, pr, s, px) {
+    if (!('ref_x' in this.ch)) return;
     var pts = [];
     for (var k = 0; k < s.n; k++) pts.push(this.point(s.values.subarray(k * s.nch, (k + 1) * s.nch), 'ref'));
     polyline(g, pr, pts, '#8a8f98', 1.5 * px, [6 * px, 4 * px]);
@@ -434,14 +440,105 @@
     g.globalAlpha = 1;
   };
 
-  // The vehicle as primitives with a depth each, drawn back to front.
-  View.prototype.vehicle = function (prims, pr, s, f, px) {
+  // What is drawn of a vehicle in frame f, in W (the same parts for both formats): the base,
+  // link segments [from, to, mount], joints, end effector, payload centre, the visuals'
+  // faces and spheres, the rotors (centre, disc vectors u and v, axis, thrust, colour).
+  View.prototype.scene = function (f) {
+    return this.robot ? this.sceneRobot(f) : this.scenePaper(f);
+  };
+
+  View.prototype.scenePaper = function (f) {
     var self = this, st = this.style, geom = this.geom;
     var base = this.point(f, 'base');
-    if (!finite(base)) return;
     var rotors = [1, 2, 3, 4].map(function (i) { return self.point(f, 'rotor' + i); });
     var xb = unit(sub(rotors[0], rotors[2])), yb = unit(sub(rotors[1], rotors[3])), zb = unit(cross(xb, yb));
     var j1 = this.point(f, 'joint1'), j2 = this.point(f, 'joint2'), ee = this.point(f, 'ee');
+    return {
+      base: base, segments: [[base, j1, true], [j1, j2, false], [j2, ee, false]], joints: [j1, j2], ee: ee,
+      payload: add(ee, mul(sub(ee, j2), st.payload_radius / Math.max(1e-9, geom.link_lengths[1]))),
+      faces: [], spheres: [],
+      rotors: rotors.map(function (r, i) {
+        var u = f[self.ch['thrust' + (i + 1)]];
+        return { c: r, u: xb, v: yb, axis: zb, thrust: u, color: self.thrustColor(u) };
+      })
+    };
+  };
+
+  // The rotation matrix (rows) of a quaternion, normalized.
+  function quatMatrix(w, x, y, z) {
+    var n = Math.sqrt(w * w + x * x + y * y + z * z) || 1;
+    w /= n; x /= n; y /= n; z /= n;
+    return [[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+      [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+      [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]];
+  }
+  function mat(m, v) { return [dot(m[0], v), dot(m[1], v), dot(m[2], v)]; }
+  function matmul(a, b) {
+    return [0, 1, 2].map(function (i) { return [0, 1, 2].map(function (j) { return a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j]; }); });
+  }
+  function col(m, j) { return [m[0][j], m[1][j], m[2][j]]; }
+
+  View.prototype.sceneRobot = function (f) {
+    var self = this, rb = this.robot, st = this.style, c = this.ch;
+    var links = rb.links.map(function (l, k) {
+      var p = k === 0 ? 'base' : 'link' + k;
+      return { p: [f[c[p + '_x']], f[c[p + '_y']], f[c[p + '_z']]], r: quatMatrix(f[c[p + '_qw']], f[c[p + '_qx']], f[c[p + '_qy']], f[c[p + '_qz']]) };
+    });
+    var base = links[0].p, rB = links[0].r, ee = this.point(f, 'ee');
+    var segments = [];
+    links.forEach(function (l, i) {
+      rb.links.forEach(function (m, k) { if (m.parent === i) segments.push([l.p, links[k].p, i === 0]); });
+      if (rb.end_effector_link === i) segments.push([l.p, ee, i === 0]);
+    });
+    var d = sub(ee, links[rb.end_effector_link].p), dn = Math.sqrt(dot(d, d));
+    var dir = dn > 1e-9 ? mul(d, 1 / dn) : [0, 0, -1];
+    var faces = [], spheres = [];
+    rb.visuals.forEach(function (v) { self.visualShapes(v, links[v.link], faces, spheres); });
+    return {
+      base: base, segments: segments, joints: links.slice(1).map(function (l) { return l.p; }), ee: ee,
+      payload: add(ee, mul(dir, st.payload_radius)), faces: faces, spheres: spheres,
+      rotors: rb.rotors.map(function (r, i) {
+        var u = f[c['thrust' + (i + 1)]];
+        var axis = unit(mat(rB, r.axis));
+        var x = col(rB, 0);
+        if (Math.abs(dot(x, axis)) > 0.9) x = col(rB, 1);
+        var e1 = unit(sub(x, mul(axis, dot(x, axis))));
+        return {
+          c: add(base, mat(rB, r.position)), u: e1, v: cross(axis, e1), axis: axis, thrust: u,
+          color: isFinite(u) ? self.thrustColor(u, r.thrust[0], r.thrust[1]) : '#c8ccd2'
+        };
+      })
+    };
+  };
+
+  // A visual's faces (boxes, cylinders of 16 sides) or sphere, in W.
+  View.prototype.visualShapes = function (v, link, faces, spheres) {
+    if (!link) return;
+    var rot = matmul(link.r, v.rotation), c = add(link.p, mat(link.r, v.position));
+    var at = function (x, y, z) { return add(c, mat(rot, [x, y, z])); };
+    var sh = v.shape;
+    if (sh.type === 'sphere') { spheres.push([c, sh.radius]); return; }
+    if (sh.type === 'box') {
+      var h = mul(sh.size, 0.5);
+      var corner = function (k) { return at((k & 1 ? 1 : -1) * h[0], (k & 2 ? 1 : -1) * h[1], (k & 4 ? 1 : -1) * h[2]); };
+      [[0, 1, 3, 2], [4, 5, 7, 6], [0, 1, 5, 4], [2, 3, 7, 6], [0, 2, 6, 4], [1, 3, 7, 5]].forEach(function (q) { faces.push(q.map(corner)); });
+      return;
+    }
+    var N = 16, ring = function (z) {
+      var out = [];
+      for (var k = 0; k < N; k++) { var a = 2 * Math.PI * k / N; out.push(at(sh.radius * Math.cos(a), sh.radius * Math.sin(a), z)); }
+      return out;
+    };
+    var lo = ring(-sh.length / 2), hi = ring(sh.length / 2);
+    for (var k = 0; k < N; k++) { var k1 = (k + 1) % N; faces.push([lo[k], lo[k1], hi[k1], hi[k]]); }
+    faces.push(lo); faces.push(hi);
+  };
+
+  // The vehicle as primitives with a depth each, drawn back to front.
+  View.prototype.vehicle = function (prims, pr, s, sc, px) {
+    var st = this.style, geom = this.geom;
+    var base = sc.base;
+    if (!finite(base)) return;
     var width = function (wm, p) { var c = pr.toCam(p); return c[2] > NEAR ? Math.max(px, Math.min(14 * px, wm * pr.focal / c[2])) : px; };
     var depth = function (p) { return pr.toCam(p)[2]; };
     var seg = function (a, b, color, wm) {
@@ -460,35 +557,41 @@
         }
       });
     };
-    seg(base, j1, '#7d8590', 0.010);
-    seg(j1, j2, s.color, 0.012);
-    seg(j2, ee, s.color, 0.012);
-    ball(j1, 0.012, '#2b2b2b');
-    ball(j2, 0.012, '#2b2b2b');
-    ball(ee, 0.009, '#2b2b2b');
-    if (s.payloadDrawn(this.t)) ball(add(ee, mul(sub(ee, j2), st.payload_radius / Math.max(1e-9, geom.link_lengths[1]))), st.payload_radius, st.payload_color, '#000000');
-    rotors.forEach(function (r, i) {
-      seg(base, r, '#33373d', 0.014);
-      var u = f[self.ch['thrust' + (i + 1)]];
-      var col = self.thrustColor(u);
-      var disc = [];
-      for (var k = 0; k < 24; k++) {
-        var a = 2 * Math.PI * k / 24;
-        disc.push(add(r, add(mul(xb, geom.rotor_radius * Math.cos(a)), mul(yb, geom.rotor_radius * Math.sin(a)))));
-      }
+    var polygon = function (pts, dep, fill, stroke) {
       prims.push({
-        depth: depth(r), draw: function (g) {
-          var q = disc.map(function (p) { return pr.point(p); });
+        depth: dep, draw: function (g) {
+          var q = pts.map(function (p) { return pr.point(p); });
           if (q.some(function (p) { return !p; })) return;
           g.beginPath();
           q.forEach(function (p, k) { if (k) g.lineTo(p[0], p[1]); else g.moveTo(p[0], p[1]); });
           g.closePath();
-          g.globalAlpha = 0.55; g.fillStyle = col; g.fill(); g.globalAlpha = 1;
-          g.strokeStyle = s.color; g.lineWidth = px; g.stroke();
+          g.globalAlpha = 0.55; g.fillStyle = fill; g.fill(); g.globalAlpha = 1;
+          g.strokeStyle = stroke; g.lineWidth = px; g.stroke();
         }
       });
+    };
+    sc.segments.forEach(function (sg) {
+      if (sg[2]) seg(sg[0], sg[1], '#7d8590', 0.010); else seg(sg[0], sg[1], s.color, 0.012);
+    });
+    sc.joints.forEach(function (j) { ball(j, 0.012, '#2b2b2b'); });
+    ball(sc.ee, 0.009, '#2b2b2b');
+    if (s.payloadDrawn(this.t)) ball(sc.payload, st.payload_radius, st.payload_color, '#000000');
+    sc.faces.forEach(function (fc) {
+      var c = mul(fc.reduce(function (a, p) { return add(a, p); }, [0, 0, 0]), 1 / fc.length);
+      polygon(fc, depth(c), '#aab2bd', '#5a616b');
+    });
+    sc.spheres.forEach(function (sp) { ball(sp[0], sp[1], '#aab2bd', '#5a616b'); });
+    sc.rotors.forEach(function (ro) {
+      var r = ro.c, u = ro.thrust, col = ro.color;
+      seg(base, r, '#33373d', 0.014);
+      var disc = [];
+      for (var k = 0; k < 24; k++) {
+        var a = 2 * Math.PI * k / 24;
+        disc.push(add(r, add(mul(ro.u, geom.rotor_radius * Math.cos(a)), mul(ro.v, geom.rotor_radius * Math.sin(a)))));
+      }
+      polygon(disc, depth(r), col, s.color);
       if (isFinite(u) && u > 0) {
-        var tip = add(r, mul(zb, u * st.arrow_per_newton));
+        var tip = add(r, mul(ro.axis, u * st.arrow_per_newton));
         prims.push({
           depth: depth(tip) - 0.01, draw: function (g) {
             var sg = pr.segment(r, tip);
@@ -530,7 +633,8 @@
     cols.forEach(function (c, i) { g.fillStyle = c; g.fillRect(x0 + i * bw, yb, bw, 10 * px); });
     g.fillStyle = '#1b1b1b';
     g.textBaseline = 'bottom';
-    g.fillText('rotor thrust ' + this.geom.thrust_min + ' to ' + this.geom.thrust_max + ' N', x0, yb - 3 * px);
+    var uniform = !this.robot || this.robot.rotors.every(function (r) { return r.thrust[0] === this.robot.rotors[0].thrust[0] && r.thrust[1] === this.robot.rotors[0].thrust[1]; }, this);
+    g.fillText(uniform ? 'rotor thrust ' + this.geom.thrust_min + ' to ' + this.geom.thrust_max + ' N' : 'rotor thrust, each from its lower to its upper limit', x0, yb - 3 * px);
     // Axis triad: the directions of x, y, z of W on the screen.
     var ox = w - 45 * px, oy = h - 45 * px, L = 28 * px;
     [['x', [1, 0, 0], '#d55e00'], ['y', [0, 1, 0], '#009e73'], ['z', [0, 0, 1], '#0072b2']].forEach(function (a) {
@@ -551,7 +655,7 @@
       var deg = function (v) { return fixed(180 / Math.PI * v, 2); };
       var ex = f[c.e_x], ey = f[c.e_y], ez = f[c.e_z];
       var state = t < s.t0 ? 'not started' : t > s.tLast ? 'ended at ' + s.tLast.toFixed(2) + ' s (' + s.status + ')' : 'flying';
-      var cells = [s.name, state, mm(Math.sqrt(ex * ex + ey * ey + ez * ez)), [mm(ex), mm(ey), mm(ez)].join(', '), deg(f[c.e_psi]),
+      var cells = self.robot ? self.robotCells(s, f, state) : [s.name, state, mm(Math.sqrt(ex * ex + ey * ey + ez * ez)), [mm(ex), mm(ey), mm(ez)].join(', '), deg(f[c.e_psi]),
         deg(f[c.e_eta1]) + ', ' + deg(f[c.e_eta2]), [1, 2, 3, 4].map(function (k) { return fixed(f[c['thrust' + k]], 2); }).join(', '),
         s.payloadDrawn(t) ? s.payload.mass.toFixed(3) + ' kg since ' + s.payload.time.toFixed(2) + ' s' : (s.payload ? 'at ' + s.payload.time.toFixed(2) + ' s' : 'none')];
       var row = self.rows[i];
@@ -562,6 +666,19 @@
         if (!s.visible) td.style.color = '#999';
       });
     });
+  };
+
+  // The read-out of a robot's run: base position, joints (deg, or m for a prismatic joint),
+  // thrusts ('-' where not known).
+  View.prototype.robotCells = function (s, f, state) {
+    var c = this.ch, rb = this.robot;
+    var num = function (v, d) { return isFinite(v) ? fixed(v, d) : '-'; };
+    var joints = rb.joints.map(function (j, k) {
+      var q = f[c['q' + (k + 1)]];
+      return j.name + ' ' + (j.prismatic ? num(q, 3) + ' m' : num(180 / Math.PI * q, 1));
+    }).join(', ') || 'none';
+    var thrusts = rb.rotors.map(function (r, k) { return num(f[c['thrust' + (k + 1)]], 2); }).join(', ');
+    return [s.name, state, [num(f[c.base_x], 3), num(f[c.base_y], 3), num(f[c.base_z], 3)].join(', '), joints, thrusts];
   };
 
   function init() {

@@ -16,7 +16,8 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{ch, point, thrust_color, Frame, ViewData, ViewSeries, PAYLOAD_COLOR, THRUST_STEPS};
+use super::robot::{self, RobotView, ViewShape};
+use super::{ch, point, thrust_color, ViewData, ViewSeries, PAYLOAD_COLOR, THRUST_STEPS};
 use crate::error::ReportError;
 
 /// What a GIF shows and how.
@@ -332,25 +333,214 @@ fn draw_prim(area: &Area<'_>, p: &Prim) -> Result<(), String> {
 
 fn thrust_rgb(view: &ViewData, u: f64) -> Rgb {
     let g = &view.geometry;
-    let a = (u - g.thrust_min) / (g.thrust_max - g.thrust_min).max(1e-9);
+    thrust_rgb_in(u, g.thrust_min, g.thrust_max)
+}
+
+fn thrust_rgb_in(u: f64, lo: f64, hi: f64) -> Rgb {
+    let a = (u - lo) / (hi - lo).max(1e-9);
     let a = if a.is_finite() { a } else { 0.0 };
     thrust_color(((a * THRUST_STEPS as f64).floor().max(0.0) as usize).min(THRUST_STEPS - 1))
 }
 
-/// The primitives of one vehicle with their depths (the page's `vehicle`).
-fn vehicle(view: &ViewData, cam: &Camera, s: &ViewSeries, f: &Frame, t: f64) -> Vec<(f64, Prim)> {
-    let mut out = Vec::new();
-    let base = point(f, ch::BASE);
-    if !finite(base) {
-        return out;
-    }
+/// A rotor as drawn: its centre, two unit vectors spanning its disc, its thrust direction,
+/// its thrust (N) and the colour of the thrust.
+struct SceneRotor {
+    centre: V3,
+    u: V3,
+    v: V3,
+    axis: V3,
+    thrust: f64,
+    color: Rgb,
+}
+
+/// What is drawn of one vehicle at one time, in W: the same for \[P\]'s frames
+/// (`uam-view-1`) and for any robot's (`uam-view-2`).
+struct Scene {
+    base: V3,
+    /// Link segments `(from, to, mount)`.
+    segments: Vec<(V3, V3, bool)>,
+    joints: Vec<V3>,
+    ee: V3,
+    /// Centre of the payload ball.
+    payload: V3,
+    /// Faces of the visuals (polygons) and their spheres (centre, radius).
+    faces: Vec<Vec<V3>>,
+    spheres: Vec<(V3, f64)>,
+    rotors: Vec<SceneRotor>,
+}
+
+/// The scene of a `uam-view-1` frame: the body axes from the rotors (`x_B` along rotor 3 to
+/// 1, `y_B` along 4 to 2).
+fn scene_paper(view: &ViewData, f: &[f64]) -> Scene {
     let g = &view.geometry;
     let st = &view.style;
+    let base = point(f, ch::BASE);
     let rotors: Vec<V3> = (0..4).map(|i| point(f, ch::ROTORS + 3 * i)).collect();
     let xb = unit(sub(rotors[0], rotors[2]));
     let yb = unit(sub(rotors[1], rotors[3]));
     let zb = unit(cross(xb, yb));
     let (j1, j2, ee) = (point(f, ch::JOINT1), point(f, ch::JOINT2), point(f, ch::EE));
+    Scene {
+        base,
+        segments: vec![(base, j1, true), (j1, j2, false), (j2, ee, false)],
+        joints: vec![j1, j2],
+        ee,
+        payload: add(
+            ee,
+            mul(sub(ee, j2), st.payload_radius / g.link_lengths[1].max(1e-9)),
+        ),
+        faces: Vec::new(),
+        spheres: Vec::new(),
+        rotors: rotors
+            .iter()
+            .enumerate()
+            .map(|(i, &r)| {
+                let u = f[ch::THRUST + i];
+                SceneRotor {
+                    centre: r,
+                    u: xb,
+                    v: yb,
+                    axis: zb,
+                    thrust: u,
+                    color: thrust_rgb(view, u),
+                }
+            })
+            .collect(),
+    }
+}
+
+/// Grey of a rotor whose thrust is not known.
+const NO_THRUST: Rgb = [200, 204, 210];
+/// Fill and edge of the visuals.
+const VISUAL: Rgb = [170, 178, 189];
+const VISUAL_EDGE: Rgb = [90, 97, 107];
+
+/// Two unit vectors perpendicular to the unit `a` and to each other: `x` of the frame `rot`
+/// made perpendicular to `a` (its `y` when `x` is nearly along `a`), and `a x u`.
+fn disc_axes(a: V3, rot: &nalgebra::Matrix3<f64>) -> (V3, V3) {
+    let col = |j: usize| [rot[(0, j)], rot[(1, j)], rot[(2, j)]];
+    let mut x = col(0);
+    if dot(x, a).abs() > 0.9 {
+        x = col(1);
+    }
+    let u = unit(sub(x, mul(a, dot(x, a))));
+    (u, cross(a, u))
+}
+
+/// The scene of a `uam-view-2` frame of `robot`.
+fn scene_robot(view: &ViewData, robot: &RobotView, f: &[f64]) -> Scene {
+    let pts = robot.points(f);
+    let base = pts.links[0];
+    let e = robot.end_effector_link;
+    let d = sub(pts.ee, pts.links[e]);
+    let n = dot(d, d).sqrt();
+    let dir = if n > 1e-9 {
+        mul(d, 1.0 / n)
+    } else {
+        [0.0, 0.0, -1.0]
+    };
+    let (faces, spheres) = visual_shapes(robot, &pts);
+    let th = robot.thrust_channel();
+    Scene {
+        base,
+        segments: pts.segments.clone(),
+        joints: pts.links[1..].to_vec(),
+        ee: pts.ee,
+        payload: add(pts.ee, mul(dir, view.style.payload_radius)),
+        faces,
+        spheres,
+        rotors: robot
+            .rotors
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let u = f[th + i];
+                let axis = unit(pts.axes[i]);
+                let (a, b) = disc_axes(axis, &pts.rotations[0]);
+                SceneRotor {
+                    centre: pts.rotors[i],
+                    u: a,
+                    v: b,
+                    axis,
+                    thrust: u,
+                    color: if u.is_finite() {
+                        thrust_rgb_in(u, r.thrust[0], r.thrust[1])
+                    } else {
+                        NO_THRUST
+                    },
+                }
+            })
+            .collect(),
+    }
+}
+
+/// Sides of a drawn cylinder.
+const CYLINDER_SIDES: usize = 16;
+
+/// The visuals of a robot frame: boxes and cylinders as faces, spheres as balls.
+fn visual_shapes(robot: &RobotView, pts: &robot::RobotPoints) -> (Vec<Vec<V3>>, Vec<(V3, f64)>) {
+    let mut faces = Vec::new();
+    let mut spheres = Vec::new();
+    for (v, (c, rot)) in robot.visuals.iter().zip(robot.visual_poses(pts)) {
+        let at =
+            |x: f64, y: f64, z: f64| -> V3 { (c + rot * nalgebra::Vector3::new(x, y, z)).into() };
+        match v.shape {
+            ViewShape::Sphere { radius } => spheres.push((c.into(), radius)),
+            ViewShape::Box { size } => {
+                let h = [size[0] / 2.0, size[1] / 2.0, size[2] / 2.0];
+                let corner = |k: usize| {
+                    let s = |b: usize| if k & (1 << b) != 0 { 1.0 } else { -1.0 };
+                    at(s(0) * h[0], s(1) * h[1], s(2) * h[2])
+                };
+                for quad in [
+                    [0, 1, 3, 2],
+                    [4, 5, 7, 6],
+                    [0, 1, 5, 4],
+                    [2, 3, 7, 6],
+                    [0, 2, 6, 4],
+                    [1, 3, 7, 5],
+                ] {
+                    faces.push(quad.iter().map(|&k| corner(k)).collect());
+                }
+            }
+            ViewShape::Cylinder { radius, length } => {
+                let ring = |z: f64| -> Vec<V3> {
+                    (0..CYLINDER_SIDES)
+                        .map(|k| {
+                            let a = 2.0 * std::f64::consts::PI * k as f64 / CYLINDER_SIDES as f64;
+                            at(radius * a.cos(), radius * a.sin(), z)
+                        })
+                        .collect()
+                };
+                let (lo, hi) = (ring(-length / 2.0), ring(length / 2.0));
+                for k in 0..CYLINDER_SIDES {
+                    let k1 = (k + 1) % CYLINDER_SIDES;
+                    faces.push(vec![lo[k], lo[k1], hi[k1], hi[k]]);
+                }
+                faces.push(lo);
+                faces.push(hi);
+            }
+        }
+    }
+    (faces, spheres)
+}
+
+fn scene(view: &ViewData, f: &[f64]) -> Scene {
+    match &view.robot {
+        None => scene_paper(view, f),
+        Some(r) => scene_robot(view, r, f),
+    }
+}
+
+/// The primitives of one vehicle with their depths (the page's `vehicle`).
+fn vehicle(view: &ViewData, cam: &Camera, s: &ViewSeries, sc: &Scene, t: f64) -> Vec<(f64, Prim)> {
+    let mut out = Vec::new();
+    let base = sc.base;
+    if !finite(base) {
+        return out;
+    }
+    let g = &view.geometry;
+    let st = &view.style;
     let seg = |out: &mut Vec<(f64, Prim)>, a: V3, b: V3, color: Rgb, wm: f64| {
         let m = mul(add(a, b), 0.5);
         if let Some((pa, pb)) = cam.segment(a, b) {
@@ -379,37 +569,62 @@ fn vehicle(view: &ViewData, cam: &Camera, s: &ViewSeries, f: &Frame, t: f64) -> 
             ));
         }
     };
-    seg(&mut out, base, j1, MOUNT, 0.010);
-    seg(&mut out, j1, j2, s.color, 0.012);
-    seg(&mut out, j2, ee, s.color, 0.012);
-    ball(&mut out, j1, 0.012, JOINT, None);
-    ball(&mut out, j2, 0.012, JOINT, None);
-    ball(&mut out, ee, 0.009, JOINT, None);
+    for &(a, b, mount) in &sc.segments {
+        if mount {
+            seg(&mut out, a, b, MOUNT, 0.010);
+        } else {
+            seg(&mut out, a, b, s.color, 0.012);
+        }
+    }
+    for &j in &sc.joints {
+        ball(&mut out, j, 0.012, JOINT, None);
+    }
+    ball(&mut out, sc.ee, 0.009, JOINT, None);
     if s.payload_drawn(t) {
-        let c = add(
-            ee,
-            mul(sub(ee, j2), st.payload_radius / g.link_lengths[1].max(1e-9)),
-        );
         ball(
             &mut out,
-            c,
+            sc.payload,
             st.payload_radius,
             PAYLOAD_COLOR,
             Some([0, 0, 0]),
         );
     }
-    for (i, &r) in rotors.iter().enumerate() {
+    for face in &sc.faces {
+        let pts: Option<Vec<(f64, f64)>> = face
+            .iter()
+            .map(|&p| cam.point(p).map(|(x, y, _)| (x, y)))
+            .collect();
+        if let Some(pts) = pts {
+            let c = mul(
+                face.iter().fold([0.0; 3], |a, &p| add(a, p)),
+                1.0 / face.len() as f64,
+            );
+            out.push((
+                cam.depth(c),
+                Prim::Disc {
+                    pts,
+                    fill: VISUAL,
+                    stroke: VISUAL_EDGE,
+                },
+            ));
+        }
+    }
+    for &(c, r) in &sc.spheres {
+        ball(&mut out, c, r, VISUAL, Some(VISUAL_EDGE));
+    }
+    for rotor in &sc.rotors {
+        let r = rotor.centre;
         seg(&mut out, base, r, BODY, 0.014);
-        let u = f[ch::THRUST + i];
-        let col = thrust_rgb(view, u);
+        let u = rotor.thrust;
+        let col = rotor.color;
         let pts: Option<Vec<(f64, f64)>> = (0..24)
             .map(|k| {
                 let a = 2.0 * std::f64::consts::PI * k as f64 / 24.0;
                 let p = add(
                     r,
                     add(
-                        mul(xb, g.rotor_radius * a.cos()),
-                        mul(yb, g.rotor_radius * a.sin()),
+                        mul(rotor.u, g.rotor_radius * a.cos()),
+                        mul(rotor.v, g.rotor_radius * a.sin()),
                     ),
                 );
                 cam.point(p).map(|(x, y, _)| (x, y))
@@ -426,7 +641,7 @@ fn vehicle(view: &ViewData, cam: &Camera, s: &ViewSeries, f: &Frame, t: f64) -> 
             ));
         }
         if u.is_finite() && u > 0.0 {
-            let tip = add(r, mul(zb, u * st.arrow_per_newton));
+            let tip = add(r, mul(rotor.axis, u * st.arrow_per_newton));
             if let Some((a, b)) = cam.segment(r, tip) {
                 let d = cam.depth(tip) - 0.01;
                 out.push((
@@ -520,7 +735,12 @@ fn bounds(view: &ViewData) -> (V3, V3) {
     let mut hi = [f64::NEG_INFINITY; 3];
     for s in &view.series {
         for f in &s.frames {
-            for p in [point(f, ch::BASE), point(f, ch::REF)] {
+            let reference = if view.robot.is_none() {
+                point(f, ch::REF)
+            } else {
+                [f64::NAN; 3]
+            };
+            for p in [point(f, ch::BASE), reference] {
                 if finite(p) {
                     for i in 0..3 {
                         lo[i] = lo[i].min(p[i]);
@@ -537,17 +757,59 @@ fn bounds(view: &ViewData) -> (V3, V3) {
     (lo, hi)
 }
 
+/// The ground grid over the scene's bounds.
+fn grid(flat: &mut Vec<Prim>, view: &ViewData, cam: &Camera) {
+    let (lo, hi) = bounds(view);
+    let step = view.style.grid_step;
+    let (x0, x1) = (
+        ((lo[0] - 1.0) / step).floor() * step,
+        ((hi[0] + 1.0) / step).ceil() * step,
+    );
+    let (y0, y1) = (
+        ((lo[1] - 1.0) / step).floor() * step,
+        ((hi[1] + 1.0) / step).ceil() * step,
+    );
+    let mut x = x0;
+    while x <= x1 + 1e-9 {
+        dashed(flat, cam, &[[x, y0, 0.0], [x, y1, 0.0]], GRID, 1.0, None);
+        x += step;
+    }
+    let mut y = y0;
+    while y <= y1 + 1e-9 {
+        dashed(flat, cam, &[[x0, y, 0.0], [x1, y, 0.0]], GRID, 1.0, None);
+        y += step;
+    }
+}
+
+/// The shadow of a vehicle on the ground: body, links (not the mount) and a drop line.
+fn shadow(flat: &mut Vec<Prim>, cam: &Camera, sc: &Scene) {
+    let ground = |p: V3| [p[0], p[1], 0.0];
+    let b = sc.base;
+    for r in &sc.rotors {
+        dashed(flat, cam, &[ground(b), ground(r.centre)], SHADOW, 2.0, None);
+    }
+    for &(p, q, mount) in &sc.segments {
+        if !mount {
+            dashed(flat, cam, &[ground(p), ground(q)], SHADOW, 2.0, None);
+        }
+    }
+    dashed(flat, cam, &[b, ground(b)], SHADOW, 1.0, Some((4.0, 4.0)));
+}
+
 /// Draws the view at time `t` into an RGB buffer of `w x h` pixels; `speed` (the playback
 /// speed) is shown beside the time.
 pub fn draw_frame(view: &ViewData, t: f64, speed: f64, w: u32, h: u32) -> Result<Vec<u8>, String> {
     crate::ensure_font().map_err(|e| e.to_string())?;
     let st = &view.style;
-    let frames: Vec<Option<Frame>> = view.series.iter().map(|s| s.sample(t)).collect();
+    let frames: Vec<Option<Vec<f64>>> = view.series.iter().map(|s| s.sample(t)).collect();
+    let scenes: Vec<Option<Scene>> = frames
+        .iter()
+        .map(|f| f.as_ref().map(|f| scene(view, f)))
+        .collect();
     let target = frames
         .first()
-        .copied()
-        .flatten()
-        .map(|f| point(&f, ch::BASE))
+        .and_then(Option::as_ref)
+        .map(|f| point(f, ch::BASE))
         .filter(|p| finite(*p))
         .unwrap_or([0.0; 3]);
     let cam = Camera::new(
@@ -559,77 +821,12 @@ pub fn draw_frame(view: &ViewData, t: f64, speed: f64, w: u32, h: u32) -> Result
         f64::from(h),
     );
     let mut flat: Vec<Prim> = Vec::new();
-    // Ground grid.
-    let (lo, hi) = bounds(view);
-    let step = st.grid_step;
-    let (x0, x1) = (
-        ((lo[0] - 1.0) / step).floor() * step,
-        ((hi[0] + 1.0) / step).ceil() * step,
-    );
-    let (y0, y1) = (
-        ((lo[1] - 1.0) / step).floor() * step,
-        ((hi[1] + 1.0) / step).ceil() * step,
-    );
-    let mut x = x0;
-    while x <= x1 + 1e-9 {
-        dashed(
-            &mut flat,
-            &cam,
-            &[[x, y0, 0.0], [x, y1, 0.0]],
-            GRID,
-            1.0,
-            None,
-        );
-        x += step;
-    }
-    let mut y = y0;
-    while y <= y1 + 1e-9 {
-        dashed(
-            &mut flat,
-            &cam,
-            &[[x0, y, 0.0], [x1, y, 0.0]],
-            GRID,
-            1.0,
-            None,
-        );
-        y += step;
-    }
-    // Shadows.
-    let ground = |p: V3| [p[0], p[1], 0.0];
-    for f in frames.iter().flatten() {
-        let b = point(f, ch::BASE);
-        for i in 0..4 {
-            let r = point(f, ch::ROTORS + 3 * i);
-            dashed(&mut flat, &cam, &[ground(b), ground(r)], SHADOW, 2.0, None);
-        }
-        let (j1, j2, ee) = (point(f, ch::JOINT1), point(f, ch::JOINT2), point(f, ch::EE));
-        dashed(
-            &mut flat,
-            &cam,
-            &[ground(j1), ground(j2)],
-            SHADOW,
-            2.0,
-            None,
-        );
-        dashed(
-            &mut flat,
-            &cam,
-            &[ground(j2), ground(ee)],
-            SHADOW,
-            2.0,
-            None,
-        );
-        dashed(
-            &mut flat,
-            &cam,
-            &[b, ground(b)],
-            SHADOW,
-            1.0,
-            Some((4.0, 4.0)),
-        );
+    grid(&mut flat, view, &cam);
+    for sc in scenes.iter().flatten() {
+        shadow(&mut flat, &cam, sc);
     }
     // The reference of the first controller, and the trails.
-    if let Some(s) = view.series.first() {
+    if let (Some(s), None) = (view.series.first(), &view.robot) {
         let pts: Vec<V3> = s.frames.iter().map(|f| point(f, ch::REF)).collect();
         dashed(&mut flat, &cam, &pts, REFERENCE, 1.5, Some((6.0, 4.0)));
     }
@@ -646,9 +843,9 @@ pub fn draw_frame(view: &ViewData, t: f64, speed: f64, w: u32, h: u32) -> Result
         dashed(&mut flat, &cam, &pts, s.color, 1.0, None);
     }
     let mut prims: Vec<(f64, Prim)> = Vec::new();
-    for (s, f) in view.series.iter().zip(&frames) {
-        if let Some(f) = f {
-            prims.extend(vehicle(view, &cam, s, f, t));
+    for (s, sc) in view.series.iter().zip(&scenes) {
+        if let Some(sc) = sc {
+            prims.extend(vehicle(view, &cam, s, sc, t));
         }
     }
     prims.sort_by(|a, b| b.0.total_cmp(&a.0));
@@ -713,12 +910,14 @@ fn overlay(
         .map_err(err)?;
     }
     let g = &view.geometry;
-    area.draw(&Text::new(
-        format!("rotor thrust {} to {} N", g.thrust_min, g.thrust_max),
-        (x0, yb - 21),
-        font(TEXT),
-    ))
-    .map_err(err)?;
+    let label = match &view.robot {
+        Some(r) if !r.uniform_thrust_limits() => {
+            "rotor thrust, each from its lower to its upper limit".to_string()
+        }
+        _ => format!("rotor thrust {} to {} N", g.thrust_min, g.thrust_max),
+    };
+    area.draw(&Text::new(label, (x0, yb - 21), font(TEXT)))
+        .map_err(err)?;
     let (ox, oy, l) = (w as f64 - 45.0, h as f64 - 45.0, 28.0);
     for (i, (name, c)) in ["x", "y", "z"].iter().zip(AXES).enumerate() {
         let mut axis = [0.0; 3];
@@ -755,6 +954,9 @@ fn palette(view: &ViewData) -> Vec<Rgb> {
         PAYLOAD_COLOR,
     ];
     p.extend(AXES);
+    if view.robot.is_some() {
+        p.extend([NO_THRUST, VISUAL, VISUAL_EDGE]);
+    }
     p.extend(view.series.iter().map(|s| s.color));
     p.extend((0..THRUST_STEPS).map(thrust_color));
     p.dedup();

@@ -66,10 +66,17 @@
 
 mod campaign;
 pub mod gif;
+pub mod robot;
+mod robot_csv;
 mod trace_csv;
 
 pub use campaign::{campaign_view, merge_worst, worst_cases, WorstCase, WorstCases, WORST_DIR};
 
+pub use robot::{RobotFlight, RobotView};
+pub use robot_csv::{
+    input_columns, read_robot_inputs, read_robot_states, state_columns, thrust_at, RobotInputs,
+    RobotStates,
+};
 pub use trace_csv::read_trace_csv;
 
 use std::fmt::Write as _;
@@ -98,6 +105,9 @@ pub const PAGE_BUDGET_BYTES: usize = 1_000_000;
 
 /// Name of the data format, written in the data and checked by the script.
 pub const FORMAT: &str = "uam-view-1";
+
+/// Name of the data format of a view of any robot ([`robot`]).
+pub const FORMAT_ROBOT: &str = "uam-view-2";
 
 /// Number of channels of a frame.
 pub const N_CHANNELS: usize = 39;
@@ -135,7 +145,7 @@ pub mod ch {
 pub type Frame = [f64; N_CHANNELS];
 
 /// A point of a frame, from its first channel (see [`ch`]).
-pub fn point(f: &Frame, first: usize) -> [f64; 3] {
+pub fn point(f: &[f64], first: usize) -> [f64; 3] {
     [f[first], f[first + 1], f[first + 2]]
 }
 
@@ -295,8 +305,9 @@ pub struct ViewSeries {
     pub status: String,
     /// Times of the frames (s), increasing.
     pub times: Vec<f64>,
-    /// The frames.
-    pub frames: Vec<Frame>,
+    /// The frames: the values of the view's channels ([`CHANNELS`], or those of
+    /// [`RobotView::channels`]).
+    pub frames: Vec<Vec<f64>>,
     /// The payload, if the trace has one.
     pub payload: Option<PayloadMark>,
 }
@@ -336,6 +347,7 @@ impl ViewSeries {
                 let a = &tr.actuators[k];
                 let e: [f64; 8] = std::array::from_fn(|i| tr.xi[k][i] - tr.reference[k][i]);
                 geom.frame(&tr.xi[k], &[a[0], a[1], a[2], a[3]], &tr.reference[k], &e)
+                    .to_vec()
             })
             .collect();
         let payload = (0..n).find(|&k| tr.payload[k] > 0.0).map(|k| PayloadMark {
@@ -364,22 +376,27 @@ impl ViewSeries {
 
     /// The frame at `t`, interpolated linearly between frames and held before the first and
     /// after the last (`None` without frames).
-    pub fn sample(&self, t: f64) -> Option<Frame> {
+    pub fn sample(&self, t: f64) -> Option<Vec<f64>> {
         let n = self.times.len();
         if n == 0 {
             return None;
         }
         if n == 1 || t <= self.times[0] {
-            return Some(self.frames[0]);
+            return Some(self.frames[0].clone());
         }
         if t >= self.times[n - 1] {
-            return Some(self.frames[n - 1]);
+            return Some(self.frames[n - 1].clone());
         }
         let k = self.times.partition_point(|&x| x <= t).saturating_sub(1);
         let (ta, tb) = (self.times[k], self.times[k + 1]);
         let a = if tb > ta { (t - ta) / (tb - ta) } else { 0.0 };
         let (fa, fb) = (&self.frames[k], &self.frames[k + 1]);
-        Some(std::array::from_fn(|j| fa[j] * (1.0 - a) + fb[j] * a))
+        Some(
+            fa.iter()
+                .zip(fb)
+                .map(|(x, y)| x * (1.0 - a) + y * a)
+                .collect(),
+        )
     }
 
     /// Whether the payload is drawn at `t`.
@@ -418,9 +435,10 @@ impl ViewSeries {
     /// Per channel `(offset, scale)` and the quantized values, frame-major (see the module
     /// documentation).
     pub fn quantize(&self) -> (Vec<f64>, Vec<f64>, Vec<i16>) {
-        let mut offset = vec![0.0; N_CHANNELS];
-        let mut scale = vec![1.0; N_CHANNELS];
-        for j in 0..N_CHANNELS {
+        let nch = self.frames.first().map_or(N_CHANNELS, Vec::len);
+        let mut offset = vec![0.0; nch];
+        let mut scale = vec![1.0; nch];
+        for j in 0..nch {
             let (lo, hi) = self
                 .frames
                 .iter()
@@ -435,9 +453,9 @@ impl ViewSeries {
                 scale[j] = if half > 0.0 { half / 32767.0 } else { 1.0 };
             }
         }
-        let mut q = Vec::with_capacity(self.frames.len() * N_CHANNELS);
+        let mut q = Vec::with_capacity(self.frames.len() * nch);
         for f in &self.frames {
-            for j in 0..N_CHANNELS {
+            for j in 0..nch {
                 let v = f[j];
                 q.push(if v.is_finite() {
                     ((v - offset[j]) / scale[j])
@@ -463,14 +481,28 @@ pub struct ViewData {
     pub style: ViewStyle,
     /// One per controller, in order.
     pub series: Vec<ViewSeries>,
+    /// The robot of a view of any robot (format `uam-view-2`, [`robot`]); `None` for
+    /// \[P\]'s robot drawn from its parameters (format `uam-view-1`, [`CHANNELS`]). With a
+    /// robot, `geometry` gives only the look: the rotor radius and the thrust range of the
+    /// colour bar ([`RobotView::look`]).
+    pub robot: Option<RobotView>,
 }
 
 /// The rows kept of each run for a page: every `k`-th for about [`TARGET_FPS`] frames per
 /// second of flight, `k` raised for all runs alike (by a quarter at a time) until the whole
 /// view fits in [`PAGE_BUDGET_BYTES`].
 fn page_strides(runs: &[ViewRun<'_>]) -> Vec<usize> {
-    let period = |r: &ViewRun<'_>| {
-        let t = &r.trace.t;
+    let lengths: Vec<(usize, &[f64])> = runs
+        .iter()
+        .map(|r| (r.trace.len(), &r.trace.t[..]))
+        .collect();
+    strides(&lengths, FRAME_BYTES)
+}
+
+/// The strides of [`page_strides`] for runs given by their lengths and times, with frames of
+/// `frame_bytes` bytes each.
+fn strides(runs: &[(usize, &[f64])], frame_bytes: usize) -> Vec<usize> {
+    let period = |t: &[f64]| {
         if t.len() >= 2 && t[1] > t[0] {
             t[1] - t[0]
         } else {
@@ -483,15 +515,15 @@ fn page_strides(runs: &[ViewRun<'_>]) -> Vec<usize> {
     loop {
         let every: Vec<usize> = runs
             .iter()
-            .map(|r| ((frame_period / period(r)).round() as usize).max(1))
+            .map(|(_, t)| ((frame_period / period(t)).round() as usize).max(1))
             .collect();
         let bytes: usize = runs
             .iter()
             .zip(&every)
-            .map(|(r, &e)| rows(r.trace.len(), e).len() * FRAME_BYTES)
+            .map(|((n, _), &e)| rows(*n, e).len() * frame_bytes)
             .sum();
         // Each pass lengthens the period by a quarter, so a run of any length ends.
-        if bytes <= budget || every.iter().zip(runs).all(|(&e, r)| e >= r.trace.len()) {
+        if bytes <= budget || every.iter().zip(runs).all(|(&e, (n, _))| e >= *n) {
             return every;
         }
         frame_period *= 1.25;
@@ -500,6 +532,11 @@ fn page_strides(runs: &[ViewRun<'_>]) -> Vec<usize> {
 
 /// Bytes of one frame's data in the page (base64 of 2 bytes per channel).
 const FRAME_BYTES: usize = N_CHANNELS * 2 * 4 / 3;
+
+/// Bytes of one frame of `n` channels in the page.
+const fn frame_bytes(n: usize) -> usize {
+    n * 2 * 4 / 3
+}
 
 /// Room kept for the view's markup, style, names, offsets and scales (bytes).
 const OVERHEAD_BYTES: usize = 16_000;
@@ -554,6 +591,50 @@ impl ViewData {
             geometry,
             style: ViewStyle::default(),
             series,
+            robot: None,
+        }
+    }
+
+    /// The view of a robot's flight (format `uam-view-2`): every state when `page` is
+    /// false (for GIFs), else about [`TARGET_FPS`] frames per second of flight within
+    /// [`PAGE_BUDGET_BYTES`], as [`ViewData::for_page`].
+    ///
+    /// **Choice:** the camera's default distance grows with the robot: at least the
+    /// default's, and 5 times the robot's reach at rest (the farthest of its rotors, joints
+    /// and end effector from the base origin).
+    pub fn for_robot(
+        title: &str,
+        view: RobotView,
+        model: &uam_model::robot::RobotModel,
+        flight: &RobotFlight<'_>,
+        page: bool,
+    ) -> Self {
+        let every = if page {
+            strides(
+                &[(flight.t.len(), flight.t)],
+                frame_bytes(view.n_channels()),
+            )[0]
+        } else {
+            1
+        };
+        let series = vec![ViewSeries::from_robot(model, flight, every)];
+        let mut style = ViewStyle::default();
+        let rest = robot::robot_frame(model, &vec![0.0; model.dof()], &[]);
+        let pts = view.points(&rest);
+        let reach = pts
+            .links
+            .iter()
+            .chain(&pts.rotors)
+            .chain(std::iter::once(&pts.ee))
+            .map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt())
+            .fold(0.0, f64::max);
+        style.distance = style.distance.max(5.0 * reach);
+        Self {
+            title: title.to_string(),
+            geometry: view.look(),
+            style,
+            series,
+            robot: Some(view),
         }
     }
 
@@ -576,7 +657,10 @@ impl ViewData {
     pub fn to_json(&self) -> String {
         let controllers: Vec<serde_json::Value> =
             self.series.iter().map(ViewSeries::to_json_value).collect();
-        page_json(&self.title, &self.geometry, &self.style, controllers)
+        match &self.robot {
+            None => page_json(&self.title, &self.geometry, &self.style, controllers),
+            Some(r) => robot_page_json(&self.title, r, &self.geometry, &self.style, controllers),
+        }
     }
 
     /// The view's HTML: the element the script fills, its data and the script.
@@ -598,6 +682,28 @@ pub fn page_json(
         "channels": CHANNELS.to_vec(),
         "geometry": geometry,
         "style": style,
+        "controllers": controllers,
+    });
+    // Serialising a tree of JSON values cannot fail.
+    let text = serde_json::to_string(&v).unwrap_or_default();
+    text.replace('<', "\\u003c")
+}
+
+/// The page's JSON of a robot's view (format `uam-view-2`; see [`robot`]).
+pub fn robot_page_json(
+    title: &str,
+    robot: &RobotView,
+    look: &ViewGeometry,
+    style: &ViewStyle,
+    controllers: Vec<serde_json::Value>,
+) -> String {
+    let v = serde_json::json!({
+        "format": FORMAT_ROBOT,
+        "title": title,
+        "channels": robot.channels(),
+        "geometry": look,
+        "style": style,
+        "robot": robot,
         "controllers": controllers,
     });
     // Serialising a tree of JSON values cannot fail.
@@ -670,6 +776,20 @@ pub fn add_to_page(page: &mut HtmlPage, view: &ViewData) {
          payload once attached, the flown trail and the dashed reference path. Drag to \
          orbit, scroll to zoom.",
     );
+    page.trusted_html(view.html_block());
+}
+
+/// Adds the section of a robot's 3-D view ([`ViewData::for_robot`]) to a page: a heading, a
+/// line on what it shows, the view.
+pub fn add_robot_to_page(page: &mut HtmlPage, view: &ViewData) {
+    let rotors = view.robot.as_ref().map_or(0, |r| r.rotors.len());
+    page.heading("Flight in 3-D");
+    page.paragraph(format!(
+        "The robot's links between its joints' origins and to its end effector, its URDF's \
+         box, cylinder and sphere visuals, and its {rotors} rotors along their axes, each \
+         coloured by its thrust between its own limits (grey where not known) with a thrust \
+         arrow; the flown trail of the base. Drag to orbit, scroll to zoom."
+    ));
     page.trusted_html(view.html_block());
 }
 

@@ -1,0 +1,256 @@
+//! Reading a robot's states and inputs CSV files for its view, with errors at
+//! `file:line:column`.
+//!
+//! - States (as an open-loop replay of the robot writes them): the header
+//!   `t,x,y,z,phi,theta,psi,<joint names>,vx,vy,vz,dphi,dtheta,dpsi,d<joint names>` exactly
+//!   (s, m, rad, m/s, rad/s; a prismatic joint in m and m/s), times increasing.
+//! - Inputs: `t,u1 ... um,tau1 ... taun` exactly (s, N, N m), times strictly increasing; the
+//!   thrusts in force at a time are those of the last row at or before it (the inputs are
+//!   held between rows, as the replay holds them).
+//!
+//! Every value must be a finite number. A file of another robot (other joints, another
+//! number of rotors) is refused at the first column of its header that differs.
+
+use std::path::Path;
+
+use uam_config::inputs::CsvError;
+use uam_model::robot::RobotDescription;
+
+/// A robot's states: times and states `xi` (`6 + n` values each).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RobotStates {
+    /// Times (s).
+    pub t: Vec<f64>,
+    /// The states `xi` (m, rad).
+    pub xi: Vec<Vec<f64>>,
+}
+
+/// A robot's inputs: times, rotor thrusts and joint torques.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RobotInputs {
+    /// Times (s), strictly increasing.
+    pub t: Vec<f64>,
+    /// Rotor thrusts `u1 ... um` (N) of each row.
+    pub thrust: Vec<Vec<f64>>,
+}
+
+/// The columns of a robot's states file.
+pub fn state_columns(d: &RobotDescription) -> Vec<String> {
+    let mut c: Vec<String> = ["t", "x", "y", "z", "phi", "theta", "psi"]
+        .map(String::from)
+        .to_vec();
+    c.extend(d.joints.iter().map(|j| j.name.clone()));
+    c.extend(["vx", "vy", "vz", "dphi", "dtheta", "dpsi"].map(String::from));
+    c.extend(d.joints.iter().map(|j| format!("d{}", j.name)));
+    c
+}
+
+/// The columns of a robot's inputs file.
+pub fn input_columns(d: &RobotDescription) -> Vec<String> {
+    let mut c = vec!["t".to_string()];
+    c.extend((1..=d.rotors.len()).map(|k| format!("u{k}")));
+    c.extend((1..=d.joints.len()).map(|k| format!("tau{k}")));
+    c
+}
+
+fn error(file: &Path, line: u64, col: usize, column: &str, message: String) -> CsvError {
+    CsvError {
+        file: file.to_path_buf(),
+        line,
+        column: column.to_string(),
+        col,
+        message,
+    }
+}
+
+/// The 1-based character columns where the fields of `line` start, and the column past its
+/// end.
+fn field_starts(line: &str) -> Vec<usize> {
+    let mut starts = vec![1];
+    for (i, c) in line.chars().enumerate() {
+        if c == ',' {
+            starts.push(i + 2);
+        }
+    }
+    starts.push(line.chars().count() + 1);
+    starts
+}
+
+/// The rows of a CSV text with the expected header: each row's values and its line.
+fn parse_table(
+    file: &Path,
+    text: &str,
+    expected: &[String],
+    what: &str,
+) -> Result<Vec<(u64, Vec<f64>)>, CsvError> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let Some((_, head)) = lines.next() else {
+        return Err(error(
+            file,
+            0,
+            0,
+            "",
+            format!(
+                "the file is empty (expected the header {})",
+                expected.join(",")
+            ),
+        ));
+    };
+    let head = head.trim_end_matches('\r');
+    let names: Vec<&str> = head.split(',').map(str::trim).collect();
+    let starts = field_starts(head);
+    for (j, want) in expected.iter().enumerate() {
+        match names.get(j) {
+            Some(got) if got == want => {}
+            got => {
+                let why = match got {
+                    Some(g) => format!("header `{g}`, expected `{want}`"),
+                    None => format!("missing column `{want}`"),
+                };
+                return Err(error(
+                    file,
+                    1,
+                    starts[j.min(starts.len() - 1)],
+                    want,
+                    format!(
+                        "{why}: {what} has the columns {} ({} of them)",
+                        expected.join(","),
+                        expected.len()
+                    ),
+                ));
+            }
+        }
+    }
+    if names.len() > expected.len() {
+        return Err(error(
+            file,
+            1,
+            starts[expected.len()],
+            names[expected.len()],
+            format!(
+                "an extra column: {what} has the columns {} ({} of them)",
+                expected.join(","),
+                expected.len()
+            ),
+        ));
+    }
+    let mut rows = Vec::new();
+    for (i, l) in lines {
+        let line = i as u64 + 1;
+        let l = l.trim_end_matches('\r');
+        let fields: Vec<&str> = l.split(',').collect();
+        let starts = field_starts(l);
+        if fields.len() != expected.len() {
+            let at = starts[fields.len().min(expected.len())];
+            return Err(error(
+                file,
+                line,
+                at,
+                "",
+                format!(
+                    "row has {} fields, the header has {}",
+                    fields.len(),
+                    expected.len()
+                ),
+            ));
+        }
+        let mut v = Vec::with_capacity(fields.len());
+        for (j, s) in fields.iter().enumerate() {
+            let s = s.trim();
+            match s.parse::<f64>() {
+                Ok(x) if x.is_finite() => v.push(x),
+                _ => {
+                    return Err(error(
+                        file,
+                        line,
+                        starts[j],
+                        &expected[j],
+                        format!("`{s}` is not a finite number"),
+                    ))
+                }
+            }
+        }
+        if let Some((_, prev)) = rows.last() {
+            let prev: &Vec<f64> = prev;
+            if v[0] <= prev[0] {
+                return Err(error(
+                    file,
+                    line,
+                    1,
+                    "t",
+                    format!("times must increase strictly: {} after {}", v[0], prev[0]),
+                ));
+            }
+        }
+        rows.push((line, v));
+    }
+    if rows.is_empty() {
+        return Err(error(
+            file,
+            0,
+            0,
+            "",
+            "the file has a header but no rows".into(),
+        ));
+    }
+    Ok(rows)
+}
+
+fn read(file: &Path) -> Result<String, CsvError> {
+    std::fs::read_to_string(file).map_err(|e| {
+        error(
+            file,
+            0,
+            0,
+            "",
+            if e.kind() == std::io::ErrorKind::NotFound {
+                "file does not exist".into()
+            } else {
+                format!("cannot read file: {e}")
+            },
+        )
+    })
+}
+
+/// Reads a robot's states file (see the module documentation).
+pub fn read_robot_states(file: &Path, d: &RobotDescription) -> Result<RobotStates, CsvError> {
+    let text = read(file)?;
+    let what = format!("a states file of robot `{}`", d.name);
+    let rows = parse_table(file, &text, &state_columns(d), &what)?;
+    let n = d.dof();
+    Ok(RobotStates {
+        t: rows.iter().map(|(_, v)| v[0]).collect(),
+        xi: rows.iter().map(|(_, v)| v[1..=n].to_vec()).collect(),
+    })
+}
+
+/// Reads a robot's inputs file (see the module documentation).
+pub fn read_robot_inputs(file: &Path, d: &RobotDescription) -> Result<RobotInputs, CsvError> {
+    let text = read(file)?;
+    let what = format!("an inputs file of robot `{}`", d.name);
+    let rows = parse_table(file, &text, &input_columns(d), &what)?;
+    let m = d.rotors.len();
+    Ok(RobotInputs {
+        t: rows.iter().map(|(_, v)| v[0]).collect(),
+        thrust: rows.iter().map(|(_, v)| v[1..=m].to_vec()).collect(),
+    })
+}
+
+/// The thrusts in force at each time of `t`: those of the last input row at or before it
+/// (NaN before the first row).
+pub fn thrust_at(inputs: &RobotInputs, t: &[f64]) -> Vec<Vec<f64>> {
+    let m = inputs.thrust.first().map_or(0, Vec::len);
+    t.iter()
+        .map(|&tk| {
+            let k = inputs.t.partition_point(|&ti| ti <= tk);
+            if k == 0 {
+                vec![f64::NAN; m]
+            } else {
+                inputs.thrust[k - 1].clone()
+            }
+        })
+        .collect()
+}
