@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Browser tests of the result pages: installs what is missing (Debian's chromium, the npm
 # packages of package-lock.json; never a browser download), builds `uam`, writes the result
-# folders of the paper scenarios and of the smoke campaign into target/, opens the pages in
+# folders of the paper scenarios and of the smoke campaign, and the page of a made-up flight of
+# the test robot tests/robots/hexarm (`uam animate --robot ... --html`) into target/, opens the pages in
 # headless Chromium and keeps screenshots under target/browser-screenshots/.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
@@ -25,7 +26,11 @@ out="$root/target/browser-out"
 rm -rf "$out"
 "$root/target/release/uam" run --out "$out" >/dev/null
 "$root/target/release/uam" campaign campaigns/smoke.toml --out "$out" --quiet >/dev/null
-mkdir -p "$root/target/browser-screenshots"
+mkdir -p "$out/hexarm" "$root/target/browser-screenshots"
+node "$here/robot-flight.mjs" "$out/hexarm"
+"$root/target/release/uam" animate --robot tests/robots/hexarm.toml \
+  --states "$out/hexarm/hexarm-states.csv" --inputs "$out/hexarm/hexarm-inputs.csv" \
+  --html "$out/hexarm/index.html" >/dev/null
 
 cd "$here"
 UAM_RESULTS="$out" UAM_SCREENSHOTS="$root/target/browser-screenshots" node --test

@@ -250,3 +250,35 @@ test('campaign smoke: the worst case of each controller', async () => {
   noNetwork(o);
   await page.close();
 });
+
+test('any robot: the test hexarotor with its arm (uam animate --robot --html)', async () => {
+  const o = await open('hexarm/index.html');
+  const { page } = o;
+  await page.locator('.uam-view').scrollIntoViewIfNeeded();
+  const first = await pixels(page);
+  assert.ok(first.drawn > 0.01 * first.total, `canvas nearly blank: ${first.drawn} of ${first.total} pixels drawn`);
+  const s0 = await state(page);
+  assert.equal(s0.controllers.length, 1);
+  assert.equal(s0.tEnd, 4);
+  // At t = 0 the base is at (0, 0, 1); the arm hangs below it (shoulder pitched 0.6 rad down,
+  // the slide out 5 cm): the gripper 0.06 + 0.04 + 0.25 sin(0.6) + ... below the base.
+  const c = s0.controllers[0];
+  assert.ok(Math.abs(c.base[2] - 1) < 1e-3, `base ${c.base}`);
+  assert.ok(c.ee[2] < c.base[2] - 0.2, `end effector ${c.ee} vs base ${c.base}`);
+  const head = await page.locator('.uam-readout thead').textContent();
+  assert.match(head, /thrusts u1\.\.u6 \(N\)/);
+  let readout = await page.locator('.uam-readout tbody').textContent();
+  assert.match(readout, /shoulder_yaw 0\.0, shoulder_pitch 34\.4, slide 0\.050 m/);
+  assert.doesNotMatch(readout, /NaN/);
+  await page.locator('.uam-view').screenshot({ path: path.join(shots, 'hexarm-start.png') });
+  await setSlider(page, 2.5);
+  const later = await pixels(page);
+  assert.notEqual(later.hash, first.hash, 'the picture at 2.5 s equals the one at 0 s');
+  readout = await page.locator('.uam-readout tbody').textContent();
+  assert.doesNotMatch(readout, /NaN/);
+  await page.locator('.uam-view').screenshot({ path: path.join(shots, 'hexarm-2.5s.png') });
+  await page.locator('.uam-camera').selectOption('whole');
+  await page.locator('.uam-view').screenshot({ path: path.join(shots, 'hexarm-whole.png') });
+  noNetwork(o);
+  await page.close();
+});

@@ -532,6 +532,138 @@ fn scene(view: &ViewData, f: &[f64]) -> Scene {
     }
 }
 
+/// The primitives of one rotor: its body segment, its disc and its thrust arrow.
+fn rotor_prims(
+    out: &mut Vec<(f64, Prim)>,
+    view: &ViewData,
+    cam: &Camera,
+    s: &ViewSeries,
+    base: V3,
+    rotor: &SceneRotor,
+) {
+    let g = &view.geometry;
+    let st = &view.style;
+    let m = mul(add(base, rotor.centre), 0.5);
+    if let Some((pa, pb)) = cam.segment(base, rotor.centre) {
+        out.push((
+            cam.depth(m),
+            Prim::Line {
+                a: pa,
+                b: pb,
+                color: BODY,
+                width: cam.width(0.014, m),
+                round: true,
+            },
+        ));
+    }
+    let r = rotor.centre;
+    let u = rotor.thrust;
+    let col = rotor.color;
+    let pts: Option<Vec<(f64, f64)>> = (0..24)
+        .map(|k| {
+            let a = 2.0 * std::f64::consts::PI * k as f64 / 24.0;
+            let p = add(
+                r,
+                add(
+                    mul(rotor.u, g.rotor_radius * a.cos()),
+                    mul(rotor.v, g.rotor_radius * a.sin()),
+                ),
+            );
+            cam.point(p).map(|(x, y, _)| (x, y))
+        })
+        .collect();
+    if let Some(pts) = pts {
+        out.push((
+            cam.depth(r),
+            Prim::Disc {
+                pts,
+                fill: col,
+                stroke: s.color,
+            },
+        ));
+    }
+    if u.is_finite() && u > 0.0 {
+        arrow_prims(
+            out,
+            cam,
+            r,
+            add(r, mul(rotor.axis, u * st.arrow_per_newton)),
+            col,
+        );
+    }
+}
+
+/// A thrust arrow from `r` to `tip`: a line and, when long enough on the screen, a head.
+fn arrow_prims(out: &mut Vec<(f64, Prim)>, cam: &Camera, r: V3, tip: V3, col: Rgb) {
+    if let Some((a, b)) = cam.segment(r, tip) {
+        let d = cam.depth(tip) - 0.01;
+        out.push((
+            d,
+            Prim::Line {
+                a,
+                b,
+                color: col,
+                width: 2.5,
+                round: false,
+            },
+        ));
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let n = (dx * dx + dy * dy).sqrt();
+        if n >= 4.0 {
+            let (ux, uy) = (dx / n, dy / n);
+            let hl = (9.0_f64).min(0.4 * n);
+            out.push((
+                d,
+                Prim::Triangle {
+                    pts: [
+                        b,
+                        (b.0 - hl * ux - 0.5 * hl * uy, b.1 - hl * uy + 0.5 * hl * ux),
+                        (b.0 - hl * ux + 0.5 * hl * uy, b.1 - hl * uy - 0.5 * hl * ux),
+                    ],
+                    color: col,
+                },
+            ));
+        }
+    }
+}
+
+/// The primitives of a scene's visuals: faces and spheres.
+fn visual_prims(out: &mut Vec<(f64, Prim)>, cam: &Camera, sc: &Scene) {
+    for face in &sc.faces {
+        let pts: Option<Vec<(f64, f64)>> = face
+            .iter()
+            .map(|&p| cam.point(p).map(|(x, y, _)| (x, y)))
+            .collect();
+        if let Some(pts) = pts {
+            let c = mul(
+                face.iter().fold([0.0; 3], |a, &p| add(a, p)),
+                1.0 / face.len() as f64,
+            );
+            out.push((
+                cam.depth(c),
+                Prim::Disc {
+                    pts,
+                    fill: VISUAL,
+                    stroke: VISUAL_EDGE,
+                },
+            ));
+        }
+    }
+    for &(c, r) in &sc.spheres {
+        if let Some((x, y, z)) = cam.point(c) {
+            out.push((
+                z - r,
+                Prim::Ball {
+                    c: (x, y),
+                    r: (r * cam.focal / z).max(1.5),
+                    fill: VISUAL,
+                    stroke: Some(VISUAL_EDGE),
+                },
+            ));
+        }
+    }
+}
+
 /// The primitives of one vehicle with their depths (the page's `vehicle`).
 fn vehicle(view: &ViewData, cam: &Camera, s: &ViewSeries, sc: &Scene, t: f64) -> Vec<(f64, Prim)> {
     let mut out = Vec::new();
@@ -539,7 +671,6 @@ fn vehicle(view: &ViewData, cam: &Camera, s: &ViewSeries, sc: &Scene, t: f64) ->
     if !finite(base) {
         return out;
     }
-    let g = &view.geometry;
     let st = &view.style;
     let seg = |out: &mut Vec<(f64, Prim)>, a: V3, b: V3, color: Rgb, wm: f64| {
         let m = mul(add(a, b), 0.5);
@@ -589,90 +720,9 @@ fn vehicle(view: &ViewData, cam: &Camera, s: &ViewSeries, sc: &Scene, t: f64) ->
             Some([0, 0, 0]),
         );
     }
-    for face in &sc.faces {
-        let pts: Option<Vec<(f64, f64)>> = face
-            .iter()
-            .map(|&p| cam.point(p).map(|(x, y, _)| (x, y)))
-            .collect();
-        if let Some(pts) = pts {
-            let c = mul(
-                face.iter().fold([0.0; 3], |a, &p| add(a, p)),
-                1.0 / face.len() as f64,
-            );
-            out.push((
-                cam.depth(c),
-                Prim::Disc {
-                    pts,
-                    fill: VISUAL,
-                    stroke: VISUAL_EDGE,
-                },
-            ));
-        }
-    }
-    for &(c, r) in &sc.spheres {
-        ball(&mut out, c, r, VISUAL, Some(VISUAL_EDGE));
-    }
+    visual_prims(&mut out, cam, sc);
     for rotor in &sc.rotors {
-        let r = rotor.centre;
-        seg(&mut out, base, r, BODY, 0.014);
-        let u = rotor.thrust;
-        let col = rotor.color;
-        let pts: Option<Vec<(f64, f64)>> = (0..24)
-            .map(|k| {
-                let a = 2.0 * std::f64::consts::PI * k as f64 / 24.0;
-                let p = add(
-                    r,
-                    add(
-                        mul(rotor.u, g.rotor_radius * a.cos()),
-                        mul(rotor.v, g.rotor_radius * a.sin()),
-                    ),
-                );
-                cam.point(p).map(|(x, y, _)| (x, y))
-            })
-            .collect();
-        if let Some(pts) = pts {
-            out.push((
-                cam.depth(r),
-                Prim::Disc {
-                    pts,
-                    fill: col,
-                    stroke: s.color,
-                },
-            ));
-        }
-        if u.is_finite() && u > 0.0 {
-            let tip = add(r, mul(rotor.axis, u * st.arrow_per_newton));
-            if let Some((a, b)) = cam.segment(r, tip) {
-                let d = cam.depth(tip) - 0.01;
-                out.push((
-                    d,
-                    Prim::Line {
-                        a,
-                        b,
-                        color: col,
-                        width: 2.5,
-                        round: false,
-                    },
-                ));
-                let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-                let n = (dx * dx + dy * dy).sqrt();
-                if n >= 4.0 {
-                    let (ux, uy) = (dx / n, dy / n);
-                    let hl = (9.0_f64).min(0.4 * n);
-                    out.push((
-                        d,
-                        Prim::Triangle {
-                            pts: [
-                                b,
-                                (b.0 - hl * ux - 0.5 * hl * uy, b.1 - hl * uy + 0.5 * hl * ux),
-                                (b.0 - hl * ux + 0.5 * hl * uy, b.1 - hl * uy - 0.5 * hl * ux),
-                            ],
-                            color: col,
-                        },
-                    ));
-                }
-            }
-        }
+        rotor_prims(&mut out, view, cam, s, base, rotor);
     }
     ball(&mut out, base, 0.035, s.color, Some([27, 27, 27]));
     out

@@ -76,30 +76,8 @@ fn field_starts(line: &str) -> Vec<usize> {
     starts
 }
 
-/// The rows of a CSV text with the expected header: each row's values and its line.
-fn parse_table(
-    file: &Path,
-    text: &str,
-    expected: &[String],
-    what: &str,
-) -> Result<Vec<(u64, Vec<f64>)>, CsvError> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
-    let Some((_, head)) = lines.next() else {
-        return Err(error(
-            file,
-            0,
-            0,
-            "",
-            format!(
-                "the file is empty (expected the header {})",
-                expected.join(",")
-            ),
-        ));
-    };
-    let head = head.trim_end_matches('\r');
+/// Checks a header line against the expected columns.
+fn check_header(file: &Path, head: &str, expected: &[String], what: &str) -> Result<(), CsvError> {
     let names: Vec<&str> = head.split(',').map(str::trim).collect();
     let starts = field_starts(head);
     for (j, want) in expected.iter().enumerate() {
@@ -137,42 +115,75 @@ fn parse_table(
             ),
         ));
     }
+    Ok(())
+}
+
+/// The values of one row (line `line`), each a finite number.
+fn parse_row(file: &Path, line: u64, l: &str, expected: &[String]) -> Result<Vec<f64>, CsvError> {
+    let fields: Vec<&str> = l.split(',').collect();
+    let starts = field_starts(l);
+    if fields.len() != expected.len() {
+        let at = starts[fields.len().min(expected.len())];
+        return Err(error(
+            file,
+            line,
+            at,
+            "",
+            format!(
+                "row has {} fields, the header has {}",
+                fields.len(),
+                expected.len()
+            ),
+        ));
+    }
+    let mut v = Vec::with_capacity(fields.len());
+    for (j, s) in fields.iter().enumerate() {
+        let s = s.trim();
+        match s.parse::<f64>() {
+            Ok(x) if x.is_finite() => v.push(x),
+            _ => {
+                return Err(error(
+                    file,
+                    line,
+                    starts[j],
+                    &expected[j],
+                    format!("`{s}` is not a finite number"),
+                ))
+            }
+        }
+    }
+    Ok(v)
+}
+
+/// The rows of a CSV text with the expected header: each row's values and its line.
+fn parse_table(
+    file: &Path,
+    text: &str,
+    expected: &[String],
+    what: &str,
+) -> Result<Vec<(u64, Vec<f64>)>, CsvError> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let Some((_, head)) = lines.next() else {
+        return Err(error(
+            file,
+            0,
+            0,
+            "",
+            format!(
+                "the file is empty (expected the header {})",
+                expected.join(",")
+            ),
+        ));
+    };
+    check_header(file, head.trim_end_matches('\r'), expected, what)?;
     let mut rows = Vec::new();
     for (i, l) in lines {
         let line = i as u64 + 1;
         let l = l.trim_end_matches('\r');
-        let fields: Vec<&str> = l.split(',').collect();
-        let starts = field_starts(l);
-        if fields.len() != expected.len() {
-            let at = starts[fields.len().min(expected.len())];
-            return Err(error(
-                file,
-                line,
-                at,
-                "",
-                format!(
-                    "row has {} fields, the header has {}",
-                    fields.len(),
-                    expected.len()
-                ),
-            ));
-        }
-        let mut v = Vec::with_capacity(fields.len());
-        for (j, s) in fields.iter().enumerate() {
-            let s = s.trim();
-            match s.parse::<f64>() {
-                Ok(x) if x.is_finite() => v.push(x),
-                _ => {
-                    return Err(error(
-                        file,
-                        line,
-                        starts[j],
-                        &expected[j],
-                        format!("`{s}` is not a finite number"),
-                    ))
-                }
-            }
-        }
+        let v = parse_row(file, line, l, expected)?;
         if let Some((_, prev)) = rows.last() {
             let prev: &Vec<f64> = prev;
             if v[0] <= prev[0] {
