@@ -60,6 +60,12 @@
 //! view would exceed [`PAGE_BUDGET_BYTES`]; the last instant of a run (where a diverged run
 //! stopped) is always a frame. Between frames the view interpolates linearly.
 //!
+//! # Any robot (`uam-view-2`)
+//! A robot file's robot is drawn by [`robot`]: links between joint origins, the URDF's
+//! visuals, rotors along their axes; its page data carries a `robot` object and its own
+//! channels ([`RobotView::channels`]), and the script draws both formats with one routine
+//! (as the GIF renderer does).
+//!
 //! `view.json` in a scenario's result folder ([`ViewManifest`]) records the geometry and
 //! the controllers with their folders, so that `uam animate` can draw the same view from the
 //! folder's `trace.csv` files at their full rate.
