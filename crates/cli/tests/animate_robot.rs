@@ -177,7 +177,7 @@ fn bad_robot_input_is_exit_2_at_its_line_and_column() {
             "--out",
             o,
         ]),
-        "in.csv:1:15: column `u5`: header `tau1`",
+        "in.csv:1:29: column `u5`: missing column in the header",
     );
     // Nothing to write; a result folder and a robot at once; a robot file that is missing.
     assert_exit_2(&animate(&["--robot", r, "--states", s]), "nothing to write");
@@ -199,4 +199,57 @@ fn bad_robot_input_is_exit_2_at_its_line_and_column() {
         "--to 9 s is outside the run",
     );
     assert!(!out_gif.exists());
+}
+
+#[test]
+fn states_of_uam_replay_robot_are_drawn() {
+    // Hover thrusts (about 3 kg / 6 rotors / cos 15 deg) for 1 s, replayed on the general
+    // model, then drawn.
+    let tmp = tempfile::tempdir().unwrap();
+    let inputs = tmp.path().join("in.csv");
+    std::fs::write(
+        &inputs,
+        "t,u1,u2,u3,u4,u5,u6,tau1,tau2,tau3\n0,5.1,5.1,5.1,5.1,5.1,5.1,0,0.01,0\n",
+    )
+    .unwrap();
+    let states = tmp.path().join("states.csv");
+    let r = robot();
+    let out = Command::new(env!("CARGO_BIN_EXE_uam"))
+        .args(["replay", "--robot", r.to_str().unwrap(), "--inputs"])
+        .arg(&inputs)
+        .arg("--out")
+        .arg(&states)
+        .args(["--t-end", "1", "--every", "10"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let gif_path = tmp.path().join("replay.gif");
+    let out = animate(&[
+        "--robot",
+        r.to_str().unwrap(),
+        "--states",
+        states.to_str().unwrap(),
+        "--inputs",
+        inputs.to_str().unwrap(),
+        "--out",
+        gif_path.to_str().unwrap(),
+        "--fps",
+        "10",
+        "--speed",
+        "1",
+        "--size",
+        "160x120",
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("11 frames of 160x120 px"));
 }

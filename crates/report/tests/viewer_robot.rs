@@ -284,7 +284,10 @@ fn states_or_inputs_of_another_robot_are_refused_at_their_column() {
     let inputs = dir.path().join("in.csv");
     std::fs::write(&inputs, "t,u1,u2,u3,u4,tau1,tau2\n0,1,2,3,4,0,0\n").unwrap();
     let e = read_robot_inputs(&inputs, d).unwrap_err().to_string();
-    assert!(e.contains("in.csv:1:15: column `u5`: header `tau1`"), "{e}");
+    assert!(
+        e.contains("in.csv:1:24: column `u5`: missing column in the header"),
+        "{e}"
+    );
     std::fs::write(
         &inputs,
         "t,u1,u2,u3,u4,u5,u6,tau1,tau2,tau3\n0,1,2,3,4,5,6,0,0,0\n0,1,2,3,4,5,6,0,0,0\n",

@@ -4,7 +4,7 @@
 //! - States (as an open-loop replay of the robot writes them): the header
 //!   `t,x,y,z,phi,theta,psi,<joint names>,vx,vy,vz,dphi,dtheta,dpsi,d<joint names>` exactly
 //!   (s, m, rad, m/s, rad/s; a prismatic joint in m and m/s), times increasing.
-//! - Inputs: `t,u1 ... um,tau1 ... taun` exactly (s, N, N m), times strictly increasing; the
+//! - Inputs: `t,u1 ... um,tau1 ... taun` (s, N, N m), read as the replay reads them; the
 //!   thrusts in force at a time are those of the last row at or before it (the inputs are
 //!   held between rows, as the replay holds them).
 //!
@@ -34,23 +34,9 @@ pub struct RobotInputs {
     pub thrust: Vec<Vec<f64>>,
 }
 
-/// The columns of a robot's states file.
+/// The columns of a robot's states file (those the replay writes).
 pub fn state_columns(d: &RobotDescription) -> Vec<String> {
-    let mut c: Vec<String> = ["t", "x", "y", "z", "phi", "theta", "psi"]
-        .map(String::from)
-        .to_vec();
-    c.extend(d.joints.iter().map(|j| j.name.clone()));
-    c.extend(["vx", "vy", "vz", "dphi", "dtheta", "dpsi"].map(String::from));
-    c.extend(d.joints.iter().map(|j| format!("d{}", j.name)));
-    c
-}
-
-/// The columns of a robot's inputs file.
-pub fn input_columns(d: &RobotDescription) -> Vec<String> {
-    let mut c = vec!["t".to_string()];
-    c.extend((1..=d.rotors.len()).map(|k| format!("u{k}")));
-    c.extend((1..=d.joints.len()).map(|k| format!("tau{k}")));
-    c
+    uam_sim::replay::robot_state_columns(d)
 }
 
 fn error(file: &Path, line: u64, col: usize, column: &str, message: String) -> CsvError {
@@ -238,15 +224,15 @@ pub fn read_robot_states(file: &Path, d: &RobotDescription) -> Result<RobotState
     })
 }
 
-/// Reads a robot's inputs file (see the module documentation).
+/// Reads a robot's inputs file by the replay's reader
+/// ([`uam_config::inputs::read_robot_inputs`]: columns in any order, the first row at
+/// `t = 0`, times strictly increasing).
 pub fn read_robot_inputs(file: &Path, d: &RobotDescription) -> Result<RobotInputs, CsvError> {
-    let text = read(file)?;
-    let what = format!("an inputs file of robot `{}`", d.name);
-    let rows = parse_table(file, &text, &input_columns(d), &what)?;
+    let rows = uam_config::inputs::read_robot_inputs(file, d.rotors.len(), d.joints.len())?;
     let m = d.rotors.len();
     Ok(RobotInputs {
-        t: rows.iter().map(|(_, v)| v[0]).collect(),
-        thrust: rows.iter().map(|(_, v)| v[1..=m].to_vec()).collect(),
+        t: rows.iter().map(|r| r.t).collect(),
+        thrust: rows.iter().map(|r| r.f[..m].to_vec()).collect(),
     })
 }
 
