@@ -13,6 +13,9 @@ The fast, tested Rust core of `uam` on numpy arrays:
   giving :class:`RunResult` objects (trace, metrics, result folder);
 - :class:`Campaign` -- Monte Carlo campaigns (``Campaign.load(path).run()``: the runs table,
   the summary, ``write(out_dir)``);
+- :func:`convergence` -- a convergence study of the integrator settings on scenario and
+  campaign files (``convergence(paths, cases=8)``: the rows of ``convergence.csv``, the
+  conclusion, ``to_pandas()``);
 - :class:`InputError` -- bad files and values (a ``ValueError`` with the ``file:line:col``
   text of the ``uam`` command).
 
@@ -23,6 +26,7 @@ throughout.
 from ._uam import (
     Campaign,
     CampaignResult,
+    ConvergenceResult,
     InputError,
     Model,
     Params,
@@ -32,12 +36,14 @@ from ._uam import (
     Scenario,
     __version__,
     _params_from_json,
+    convergence,
     write_results,
 )
 
 __all__ = [
     "Campaign",
     "CampaignResult",
+    "ConvergenceResult",
     "InputError",
     "Model",
     "Params",
@@ -46,5 +52,6 @@ __all__ = [
     "RunResult",
     "Scenario",
     "__version__",
+    "convergence",
     "write_results",
 ]

@@ -162,6 +162,25 @@ class Campaign:
         continues from it when called again (or with ``uam campaign --out out_dir --resume``)."""
         ...
 
+class ConvergenceResult:
+    """A convergence study's result: the rows of ``convergence.csv`` and its conclusion."""
+
+    @property
+    def rows(self) -> List[Dict[str, Any]]: ...
+    @property
+    def conclusion(self) -> Dict[str, Any]: ...
+    @property
+    def markdown(self) -> str: ...
+    def to_pandas(self) -> Any: ...
+
+def convergence(
+    paths: Sequence[_Path], cases: int = 8, threads: Optional[int] = None
+) -> ConvergenceResult:
+    """Every run of the scenario and campaign files (the first ``cases`` cases of each
+    campaign) at RK4 1 ms, its checks and cheaper settings, every metric compared, as
+    ``uam convergence``; Ctrl-C raises ``KeyboardInterrupt``."""
+    ...
+
 class EnvCore:
     """N closed-loop runs stepped by actions (behind ``uam.gym``)."""
 

@@ -149,3 +149,91 @@ fn convergence_bad_input_exits_2_naming_the_file() {
     let err = uam_fails(d, &["convergence", "short.toml", "--cases", "0"], 2);
     assert!(err.contains("--cases"), "{err}");
 }
+
+/// A line of `convergence.csv` with its `seconds` field (the fifth, a wall time) replaced
+/// by `S`; a comma inside a quoted field does not end it.
+fn mask_seconds(line: &str) -> String {
+    let (mut out, mut field, mut quoted) = (String::new(), 0, false);
+    for ch in line.chars() {
+        if ch == '"' {
+            quoted = !quoted;
+        }
+        if ch == ',' && !quoted {
+            field += 1;
+            out.push(ch);
+            if field == 4 {
+                out.push('S');
+            }
+        } else if field != 4 || quoted {
+            out.push(ch);
+        }
+    }
+    out
+}
+
+/// A summary table's wall-time columns (`time (s)` and its `x ref`) replaced by `T`.
+fn mask_times(text: &str) -> String {
+    text.lines()
+        .map(|l| {
+            if l.starts_with("| ") && !l.starts_with("| integrator") {
+                let mut cells: Vec<&str> = l.split('|').collect();
+                cells[4] = "T";
+                cells[5] = "T";
+                cells.join("|")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// FNV-1a (64 bits): a fingerprint of a text too long to keep as a snapshot.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// What `uam convergence` writes and prints is pinned: the snapshots (and the fingerprint
+/// of the 3614-line `convergence.csv`) are those of the command before the study became a
+/// library operation, on the scenario and two cases of the campaign above; only the wall
+/// times differ from run to run.
+#[test]
+fn convergence_output_is_pinned() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("short.toml"), SCENARIO).unwrap();
+    std::fs::write(d.join("base.toml"), BASE).unwrap();
+    std::fs::write(d.join("few.toml"), CAMPAIGN).unwrap();
+    let args = [
+        "convergence",
+        "short.toml",
+        "few.toml",
+        "--cases",
+        "2",
+        "--out",
+        "conv",
+    ];
+    let stdout = uam_ok(d, &args);
+    let snapshots = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/snapshots");
+    let expected = |f: &str| mask_times(&read_text(&snapshots.join("convergence").join(f)));
+    assert_eq!(mask_times(&stdout), expected("stdout.txt"));
+    let md = read_text(&d.join("conv/convergence.md"));
+    assert_eq!(mask_times(&md), expected("convergence.md"));
+    let csv = read_text(&d.join("conv/convergence.csv"));
+    let lines: Vec<&str> = csv.split('\n').collect();
+    assert_eq!(lines.len(), 3614);
+    let masked: Vec<String> = lines
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            if i == 0 {
+                l.to_string()
+            } else {
+                mask_seconds(l)
+            }
+        })
+        .collect();
+    assert_eq!(fnv1a(masked.join("\n").as_bytes()), 0x0fa4_e44f_1b42_2bef);
+}

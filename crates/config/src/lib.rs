@@ -34,12 +34,14 @@
 //! ```
 
 pub mod campaign;
+pub mod convergence;
 pub mod inputs;
 pub mod params;
 pub mod scenario;
 pub mod source;
 
 pub use campaign::{CampaignFile, CampaignPlan};
+pub use convergence::load_convergence;
 pub use params::validate_params;
 pub use scenario::{ControllerEntry, ScenarioFile};
 pub use source::{format_f64, load_params, parse_toml, read_text, ConfigError, Problem, SourceMap};

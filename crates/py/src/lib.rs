@@ -11,6 +11,8 @@
 //!   `uam.RunResult` (trace, metrics, result folder): [`scenario`];
 //! - `uam.Campaign` (load, run in parallel with progress, runs table, summary, result
 //!   folder): [`campaign`];
+//! - `uam.convergence` (a convergence study of the integrator settings, its rows and
+//!   conclusion): [`convergence`];
 //! - a Python object with `update(t, xi, xi_dot, reference)` as a
 //!   `uam_control::Controller`: [`controller`];
 //! - the stepping of `uam.gym`'s environments, `N` runs advanced by actions in parallel:
@@ -31,6 +33,7 @@
 pub mod arrays;
 pub mod campaign;
 pub mod controller;
+pub mod convergence;
 pub mod env;
 pub mod errors;
 pub mod model;
@@ -53,6 +56,8 @@ fn _uam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::PyEnvCore>()?;
     m.add_class::<campaign::PyCampaign>()?;
     m.add_class::<campaign::PyCampaignResult>()?;
+    m.add_class::<convergence::PyConvergenceResult>()?;
+    m.add_function(wrap_pyfunction!(convergence::convergence, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::write_results, m)?)?;
     m.add_function(wrap_pyfunction!(params::_params_from_json, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

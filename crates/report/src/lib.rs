@@ -38,6 +38,7 @@
 //! ```
 
 pub mod campaign;
+pub mod convergence;
 pub mod error;
 pub mod fsio;
 pub mod html;

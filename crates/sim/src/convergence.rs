@@ -66,6 +66,12 @@ use std::ops::Range;
 use std::time::Instant;
 use uam_model::Vector8;
 
+mod plan;
+pub use plan::{
+    CampaignCases, CaseBuilder, Cheaper, Conclusion, ConvergenceResult, ConvergenceStudy, Row,
+    StudySource,
+};
+
 /// The reference integrator of every study: RK4 at 1 ms (the setting of \[P\]'s scenarios).
 pub const REFERENCE: IntegratorKind = IntegratorKind::Rk4 { step: 1e-3 };
 
@@ -560,28 +566,43 @@ pub fn study_scenario(
     settings: &[Setting],
     tolerance: Tolerance,
 ) -> Result<Study, RunError> {
+    study_scenario_until(scenario, settings, tolerance, &|| false)
+}
+
+/// As [`study_scenario`], asking `should_stop` before each run: once it is true no new
+/// run starts, and the study returned is incomplete (its caller, which stopped it, drops
+/// it).
+pub fn study_scenario_until(
+    scenario: &Scenario,
+    settings: &[Setting],
+    tolerance: Tolerance,
+    should_stop: &(dyn Fn() -> bool + Sync),
+) -> Result<Study, RunError> {
     let variants: Vec<Scenario> = settings.iter().map(|k| at_setting(scenario, *k)).collect();
     let nc = scenario.controllers.len();
     let jobs: Vec<(usize, usize)> = (0..settings.len())
         .flat_map(|s| (0..nc).map(move |c| (s, c)))
         .collect();
-    let samples: Vec<Sample> = jobs
+    let samples: Vec<Option<Sample>> = jobs
         .par_iter()
         .map(|&(s, c)| {
+            if should_stop() {
+                return Ok(None);
+            }
             let sc = &variants[s];
             let (r, seconds) = timed(|| sc.run_controller(c))?;
-            Ok(Sample {
+            Ok(Some(Sample {
                 run: r.name.clone(),
                 metrics: flatten(&r.metrics),
                 evaluations: r.result.evaluations,
                 seconds,
-            })
+            }))
         })
         .collect::<Result<_, RunError>>()?;
     Ok(group(
         &scenario.name,
         settings,
-        samples,
+        samples.into_iter().flatten().collect(),
         nc,
         tolerance,
         false,
@@ -629,6 +650,25 @@ pub fn study_campaign<B>(
 where
     B: Fn(usize, &mut ChaCha8Rng) -> Result<Case, InvalidCase> + Sync,
 {
+    study_campaign_until(source, campaign, cases, build, settings, tolerance, &|| {
+        false
+    })
+}
+
+/// As [`study_campaign`], asking `should_stop` before each run: once it is true no new run
+/// starts, and the study returned is incomplete (its caller, which stopped it, drops it).
+pub fn study_campaign_until<B>(
+    source: &str,
+    campaign: &Campaign,
+    cases: Range<usize>,
+    build: B,
+    settings: &[Setting],
+    tolerance: Tolerance,
+    should_stop: &(dyn Fn() -> bool + Sync),
+) -> Result<Study, RunError>
+where
+    B: Fn(usize, &mut ChaCha8Rng) -> Result<Case, InvalidCase> + Sync,
+{
     let nc = campaign.controllers().len();
     let per_setting = cases.len() * nc;
     let jobs: Vec<(usize, usize, usize)> = (0..settings.len())
@@ -638,53 +678,70 @@ where
                 .flat_map(move |i| (0..nc).map(move |c| (s, i, c)))
         })
         .collect();
-    let samples: Vec<Sample> = jobs
+    let samples: Vec<Option<Sample>> = jobs
         .par_iter()
         .map(|&(s, i, c)| {
-            let name = &campaign.controllers()[c];
-            let run = format!("case {i} / {name}");
-            let mut case = match build(i, &mut campaign.case_rng(i)) {
-                Ok(case) => case,
-                Err(e) => {
-                    let mut metrics = FlatMetrics::new();
-                    metrics.insert("invalid".into(), Leaf::Text(e.reason));
-                    return Ok(Sample {
-                        run,
-                        metrics,
-                        evaluations: 0,
-                        seconds: 0.0,
-                    });
-                }
-            };
-            let sc = at_setting(&case.scenario, settings[s]);
-            let own = sc.controllers.len();
-            let (r, seconds) = timed(|| {
-                if c < own {
-                    sc.run_controller(c)
-                } else {
-                    match case.custom.get_mut(c - own) {
-                        Some(ctl) => sc.run_with(ctl.as_mut()),
-                        None => Err(RunError::NoSuchController(c)),
-                    }
-                }
-            })?;
-            let record = campaign.record(i, name, &sc, &r, case.values);
-            Ok(Sample {
-                run,
-                metrics: record_metrics(&record, &r),
-                evaluations: r.result.evaluations,
-                seconds,
-            })
+            if should_stop() {
+                return Ok(None);
+            }
+            campaign_sample(campaign, &build, settings[s], i, c).map(Some)
         })
         .collect::<Result<_, RunError>>()?;
     Ok(group(
         source,
         settings,
-        samples,
+        samples.into_iter().flatten().collect(),
         per_setting,
         tolerance,
         true,
     ))
+}
+
+/// Controller `c` on case `i` of a campaign at `setting`.
+fn campaign_sample<B>(
+    campaign: &Campaign,
+    build: &B,
+    setting: Setting,
+    i: usize,
+    c: usize,
+) -> Result<Sample, RunError>
+where
+    B: Fn(usize, &mut ChaCha8Rng) -> Result<Case, InvalidCase> + Sync,
+{
+    let name = &campaign.controllers()[c];
+    let run = format!("case {i} / {name}");
+    let mut case = match build(i, &mut campaign.case_rng(i)) {
+        Ok(case) => case,
+        Err(e) => {
+            let mut metrics = FlatMetrics::new();
+            metrics.insert("invalid".into(), Leaf::Text(e.reason));
+            return Ok(Sample {
+                run,
+                metrics,
+                evaluations: 0,
+                seconds: 0.0,
+            });
+        }
+    };
+    let sc = at_setting(&case.scenario, setting);
+    let own = sc.controllers.len();
+    let (r, seconds) = timed(|| {
+        if c < own {
+            sc.run_controller(c)
+        } else {
+            match case.custom.get_mut(c - own) {
+                Some(ctl) => sc.run_with(ctl.as_mut()),
+                None => Err(RunError::NoSuchController(c)),
+            }
+        }
+    })?;
+    let record = campaign.record(i, name, &sc, &r, case.values);
+    Ok(Sample {
+        run,
+        metrics: record_metrics(&record, &r),
+        evaluations: r.result.evaluations,
+        seconds,
+    })
 }
 
 /// What a campaign reports of a run, flattened: `status`, `diverged_at` (s, when it
