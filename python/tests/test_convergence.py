@@ -103,7 +103,8 @@ def test_rows_are_the_commands_convergence_csv(repo, tmp_path):
         text=True,
     )
     assert done.returncode == 0, done.stderr
-    assert conclusion["text"] in done.stdout
+    # (The terminal's lines are wrapped at 100 columns.)
+    assert " ".join(conclusion["text"].split()) in " ".join(done.stdout.split())
     with open(tmp_path / "conv" / "convergence.csv", newline="") as f:
         table = list(csv.DictReader(f))
     assert len(table) == len(rows)

@@ -17,7 +17,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use uam_config::CampaignPlan;
-use uam_report::campaign::{merge_campaigns, write_campaign_with_view, Manifest};
+use uam_report::campaign::{
+    merge_campaigns, terminal_table, write_campaign_with_view, Manifest, WrittenCampaign,
+};
 use uam_report::journal::{remove_journal, JournalHeader, JOURNAL_FILE};
 use uam_report::resume::{self, End, OpenError, Start};
 
@@ -143,15 +145,87 @@ pub fn run(a: &CampaignArgs) -> CliResult {
     check_writable(&dir)?;
     signals::install();
     let header = JournalHeader::of(&campaign, range.clone());
-    let journal_path = dir.join(JOURNAL_FILE);
-    let resume_cmd = resume_command(a, file);
-    let (journal, done) = match resume::open(&dir, &header, a.resume) {
+    let ctx = RunContext {
+        journal_path: dir.join(JOURNAL_FILE),
+        resume_cmd: resume_command(a, file),
+        total: range.len() * campaign.controllers.len(),
+    };
+    let Some((journal, done)) = open_journal(a, &dir, &header, &ctx)? else {
+        return Ok(Outcome::Success);
+    };
+    let n_done = done.len();
+    let start = Instant::now();
+    let bar = progress_bar(a.quiet, ctx.total, n_done);
+    let end = pool.install(|| {
+        resume::run(
+            &campaign,
+            range.clone(),
+            journal,
+            done,
+            &|| bar.inc(1),
+            &signals::stop_requested,
+        )
+    });
+    bar.finish_and_clear();
+    let elapsed = start.elapsed().as_secs_f64();
+    let records = match finished(end, &ctx)? {
+        Ok(records) => records,
+        Err(stopped) => return Ok(stopped),
+    };
+    let w = write_results(a, &campaign, range.clone(), &records, &ctx)?;
+    println!(
+        "{} runs ({} cases x {} controllers) in {:.1} s on {} threads{}\n",
+        records.len(),
+        range.len(),
+        campaign.controllers.len(),
+        elapsed,
+        pool.current_num_threads(),
+        if n_done > 0 {
+            format!(" ({n_done} of them from the journal)")
+        } else {
+            String::new()
+        }
+    );
+    print!("{}", terminal_table(&w.summary));
+    println!("\nresults in {}", w.dir.display());
+    if let Some(sig) = signals::received() {
+        println!(
+            "({} came while the results were being written: they are complete)",
+            sig.name()
+        );
+    }
+    // A diverged run is a result of the campaign, not a failure of the command.
+    Ok(Outcome::Success)
+}
+
+/// What the messages of a campaign's run name: its journal, the command that continues it,
+/// its number of runs.
+struct RunContext {
+    journal_path: PathBuf,
+    resume_cmd: String,
+    total: usize,
+}
+
+/// The journal to run on and the runs it holds, or `None` when the folder holds the
+/// campaign's complete result (nothing to do); an error for a journal in the way.
+fn open_journal(
+    a: &CampaignArgs,
+    dir: &Path,
+    header: &JournalHeader,
+    ctx: &RunContext,
+) -> anyhow::Result<
+    Option<(
+        uam_report::journal::Journal,
+        Vec<uam_sim::campaign::RunRecord>,
+    )>,
+> {
+    let opened = match resume::open(dir, header, a.resume) {
         Ok(Start::Complete) => {
             println!(
                 "{} holds the complete result of this campaign: nothing to do",
                 dir.display()
             );
-            return Ok(Outcome::Success);
+            return Ok(None);
         }
         Ok(Start::Fresh(j)) => {
             if a.resume {
@@ -168,35 +242,45 @@ pub fn run(a: &CampaignArgs) -> CliResult {
             torn,
         }) => {
             if let Some(t) = torn {
-                eprintln!("{}: {t}", journal_path.display());
+                eprintln!("{}: {t}", ctx.journal_path.display());
             }
             (journal, done)
         }
-        Err(e @ OpenError::InTheWay { .. }) => {
-            bail!("{e}: continue it with `{resume_cmd}`, or delete the file to start again")
-        }
-        Err(e @ OpenError::OtherCampaign { .. }) => bail!("{e}; delete it to start this one"),
-        Err(OpenError::Damaged(e)) if a.resume => bail!("cannot resume: {e}"),
-        Err(OpenError::Damaged(e)) => bail!(
-            "{} is in the way: {e}; delete it to start the campaign again",
-            journal_path.display()
-        ),
-        Err(OpenError::Unwritable { path, reason }) => {
-            return Err(Unwritable { path, reason }.into())
-        }
-        Err(e @ (OpenError::Foreign { .. } | OpenError::Busy { .. })) => bail!("{e}"),
+        Err(e) => return Err(open_error(e, a.resume, ctx)),
     };
-    let total = range.len() * campaign.controllers.len();
-    let n_done = done.len();
+    let n_done = opened.1.len();
     if a.resume && n_done > 0 {
         eprintln!(
-            "resuming from {}: {n_done} of {total} runs done, {} to run",
-            journal_path.display(),
-            total - n_done
+            "resuming from {}: {n_done} of {} runs done, {} to run",
+            ctx.journal_path.display(),
+            ctx.total,
+            ctx.total - n_done
         );
     }
+    Ok(Some(opened))
+}
 
-    let bar = if a.quiet {
+/// A journal that cannot be used, as the command's error.
+fn open_error(e: OpenError, resuming: bool, ctx: &RunContext) -> anyhow::Error {
+    match e {
+        e @ OpenError::InTheWay { .. } => anyhow!(
+            "{e}: continue it with `{}`, or delete the file to start again",
+            ctx.resume_cmd
+        ),
+        e @ OpenError::OtherCampaign { .. } => anyhow!("{e}; delete it to start this one"),
+        OpenError::Damaged(e) if resuming => anyhow!("cannot resume: {e}"),
+        OpenError::Damaged(e) => anyhow!(
+            "{} is in the way: {e}; delete it to start the campaign again",
+            ctx.journal_path.display()
+        ),
+        OpenError::Unwritable { path, reason } => Unwritable { path, reason }.into(),
+        e @ (OpenError::Foreign { .. } | OpenError::Busy { .. }) => anyhow!("{e}"),
+    }
+}
+
+/// The progress bar of `total` runs, `done` of them done (hidden with `--quiet`).
+fn progress_bar(quiet: bool, total: usize, done: usize) -> ProgressBar {
+    let bar = if quiet {
         ProgressBar::hidden()
     } else {
         ProgressBar::new(total as u64)
@@ -205,94 +289,69 @@ pub fn run(a: &CampaignArgs) -> CliResult {
         ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} elapsed, eta {eta}")
             .expect("valid template"),
     );
-    bar.set_position(n_done as u64);
+    bar.set_position(done as u64);
     bar.reset_eta();
-    let start = Instant::now();
-    let end = pool.install(|| {
-        resume::run(
-            &campaign,
-            range.clone(),
-            journal,
-            done,
-            &|| bar.inc(1),
-            &signals::stop_requested,
-        )
-    });
-    bar.finish_and_clear();
-    let elapsed = start.elapsed().as_secs_f64();
-    let records = match end {
-        End::Complete(records) => records,
-        End::JournalFailed { kept, error } => {
-            return Err(WriteFailed(format!(
-                "writing the journal failed: {error}\nthe {kept} of {total} runs journaled \
-                 before are kept in {}; free some space, then continue with: {resume_cmd}",
-                journal_path.display()
-            ))
-            .into());
-        }
+    bar
+}
+
+/// The records of a campaign that ran to its end; `Err(outcome)` when a signal stopped it
+/// (the runs kept in the journal); an error when the journal could not be written.
+fn finished(
+    end: End,
+    ctx: &RunContext,
+) -> anyhow::Result<Result<Vec<uam_sim::campaign::RunRecord>, Outcome>> {
+    match end {
+        End::Complete(records) => Ok(Ok(records)),
+        End::JournalFailed { kept, error } => Err(WriteFailed(format!(
+            "writing the journal failed: {error}\nthe {kept} of {} runs journaled before are \
+             kept in {}; free some space, then continue with: {}",
+            ctx.total,
+            ctx.journal_path.display(),
+            ctx.resume_cmd
+        ))
+        .into()),
         End::Stopped { kept } => {
             let sig = signals::received().unwrap_or(signals::Signal::Interrupt);
             eprintln!(
-                "stopped by {}: {kept} of {total} runs done, kept in {} (the runs in flight \
-                 finished)\ncontinue with: {resume_cmd}",
+                "stopped by {}: {kept} of {} runs done, kept in {}\n(the runs in flight \
+                 finished)\ncontinue with: {}",
                 sig.name(),
-                journal_path.display()
+                ctx.total,
+                ctx.journal_path.display(),
+                ctx.resume_cmd
             );
-            return Ok(Outcome::Interrupted(sig));
+            Ok(Err(Outcome::Interrupted(sig)))
         }
-    };
-    let n_new = records.len() - n_done;
+    }
+}
 
-    let n_env = records.iter().map(|r| r.envelope.len()).max().unwrap_or(0);
-    let manifest = Manifest {
-        name: campaign.file.name.clone(),
-        description: campaign.file.description.clone(),
-        fingerprint: campaign.fingerprint.clone(),
-        runs: campaign.file.runs,
-        controllers: campaign.controllers.clone(),
-        values: campaign.value_names(),
-        envelope_times: campaign.envelope_times(n_env),
-        cases: [range.start, range.end],
-    };
+/// Writes the result folder of the campaign's `records` and removes the journal.
+fn write_results(
+    a: &CampaignArgs,
+    campaign: &CampaignPlan,
+    range: std::ops::Range<usize>,
+    records: &[uam_sim::campaign::RunRecord],
+    ctx: &RunContext,
+) -> anyhow::Result<WrittenCampaign> {
+    let manifest = Manifest::of(campaign, range, records);
     let worst = if a.no_figures {
         None
     } else {
-        Some(uam_report::viewer::campaign_view(&campaign, &records)?)
+        Some(uam_report::viewer::campaign_view(campaign, records)?)
     };
-    let w = write_campaign_with_view(&manifest, &records, &a.out, !a.no_figures, worst.as_ref())
+    let w = write_campaign_with_view(&manifest, records, &a.out, !a.no_figures, worst.as_ref())
         .map_err(|e| {
             WriteFailed(format!(
                 "writing the results failed: {e}\nthe files written before are whole; every run \
-                 is kept in {}: free some space, then finish with: {resume_cmd}",
-                journal_path.display()
+                 is kept in {}: free some space, then finish with: {}",
+                ctx.journal_path.display(),
+                ctx.resume_cmd
             ))
         })?;
-    if let Err(e) = remove_journal(&journal_path) {
+    if let Err(e) = remove_journal(&ctx.journal_path) {
         eprintln!("warning: the results are complete, but {e}");
     }
-    println!(
-        "{} runs ({} cases x {} controllers) in {:.1} s on {} threads{}\n",
-        records.len(),
-        range.len(),
-        campaign.controllers.len(),
-        elapsed,
-        pool.current_num_threads(),
-        if n_new < records.len() {
-            format!(" ({} of them from the journal)", records.len() - n_new)
-        } else {
-            String::new()
-        }
-    );
-    print!("{}", w.table);
-    println!("\nresults in {}", w.dir.display());
-    if let Some(sig) = signals::received() {
-        println!(
-            "({} came while the results were being written: they are complete)",
-            sig.name()
-        );
-    }
-    // A diverged run is a result of the campaign, not a failure of the command.
-    Ok(Outcome::Success)
+    Ok(w)
 }
 
 /// Runs `uam campaign merge ...`.
@@ -308,7 +367,7 @@ fn merge(m: &MergeArgs) -> CliResult {
             ))
         })?;
     println!("merged {} folders: {} runs\n", m.dirs.len(), records.len());
-    print!("{}", w.table);
+    print!("{}", terminal_table(&w.summary));
     println!("\nresults in {}", w.dir.display());
     Ok(Outcome::Success)
 }

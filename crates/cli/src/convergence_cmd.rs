@@ -9,6 +9,7 @@ use clap::Args;
 use std::path::PathBuf;
 use uam_config::{load_convergence, ConfigError};
 use uam_report::convergence::{conclusion_text, terminal_summary, write_convergence};
+use uam_report::text::{wrap, WIDTH};
 
 /// Arguments of `uam convergence`.
 #[derive(Args, Debug)]
@@ -48,17 +49,19 @@ pub fn run(a: &ConvergenceArgs) -> CliResult {
     let study = load_convergence(&files, a.cases).map_err(bad_input)?;
     crate::outputs::check_writable(&a.out)?;
     let result = study.run(&mut |st| print!("{}", terminal_summary(st)))?;
-    println!("\n{}", conclusion_text(&result.conclusion()));
+    let conclusion = conclusion_text(&result.conclusion());
+    println!("\n{}", wrap(&conclusion, WIDTH, ""));
     write_convergence(&a.out, &result).map_err(|e| {
         crate::outputs::WriteFailed(format!(
             "writing the results failed: {}\nthe files written before are whole, none is truncated",
             crate::message(&anyhow::Error::from(e))
         ))
     })?;
-    println!(
+    let done = format!(
         "Every metric in {}, the tables in {}.",
         a.out.join("convergence.csv").display(),
         a.out.join("convergence.md").display()
     );
+    println!("{}", wrap(&done, WIDTH, "  "));
     Ok(Outcome::Success)
 }

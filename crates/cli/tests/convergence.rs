@@ -171,14 +171,16 @@ fn mask_seconds(line: &str) -> String {
     out
 }
 
-/// A summary table's wall-time columns (`time (s)` and its `x ref`) replaced by `T`.
-fn mask_times(text: &str) -> String {
+/// The cells `columns` (1-based) of every row of a table replaced by `T` (the wall-time
+/// columns of a summary table).
+fn mask_times(text: &str, columns: &[usize]) -> String {
     text.lines()
         .map(|l| {
             if l.starts_with("| ") && !l.starts_with("| integrator") {
                 let mut cells: Vec<&str> = l.split('|').collect();
-                cells[4] = "T";
-                cells[5] = "T";
+                for c in columns {
+                    cells[*c] = "T";
+                }
                 cells.join("|")
             } else {
                 l.to_string()
@@ -195,10 +197,11 @@ fn fnv1a(bytes: &[u8]) -> u64 {
     })
 }
 
-/// What `uam convergence` writes and prints is pinned: the snapshots (and the fingerprint
-/// of the 3614-line `convergence.csv`) are those of the command before the study became a
-/// library operation, on the scenario and two cases of the campaign above; only the wall
-/// times differ from run to run.
+/// What `uam convergence` writes and prints is pinned, on the scenario and two cases of the
+/// campaign above: `convergence.md` and the fingerprint of the 3614-line `convergence.csv`
+/// are those of the command before the study became a library operation (only the wall
+/// times differ from run to run); the terminal's text is the same but for its tables, which
+/// fit 100 columns.
 #[test]
 fn convergence_output_is_pinned() {
     let dir = tempfile::tempdir().unwrap();
@@ -217,10 +220,17 @@ fn convergence_output_is_pinned() {
     ];
     let stdout = uam_ok(d, &args);
     let snapshots = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/snapshots");
-    let expected = |f: &str| mask_times(&read_text(&snapshots.join("convergence").join(f)));
-    assert_eq!(mask_times(&stdout), expected("stdout.txt"));
+    let expected = |f: &str| read_text(&snapshots.join("convergence").join(f));
+    assert_eq!(
+        mask_times(&stdout, &[3]),
+        mask_times(&expected("stdout.txt"), &[3])
+    );
+    assert!(stdout.lines().all(|l| l.chars().count() <= 100), "{stdout}");
     let md = read_text(&d.join("conv/convergence.md"));
-    assert_eq!(mask_times(&md), expected("convergence.md"));
+    assert_eq!(
+        mask_times(&md, &[4, 5]),
+        mask_times(&expected("convergence.md"), &[4, 5])
+    );
     let csv = read_text(&d.join("conv/convergence.csv"));
     let lines: Vec<&str> = csv.split('\n').collect();
     assert_eq!(lines.len(), 3614);

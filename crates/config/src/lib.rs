@@ -33,6 +33,7 @@
 //! # Ok::<(), uam_sim::RunError>(())
 //! ```
 
+pub mod batch;
 pub mod campaign;
 pub mod convergence;
 pub mod inputs;
@@ -40,6 +41,7 @@ pub mod params;
 pub mod scenario;
 pub mod source;
 
+pub use batch::{load_scenarios, shorten_scenarios};
 pub use campaign::{CampaignFile, CampaignPlan};
 pub use convergence::load_convergence;
 pub use params::validate_params;

@@ -241,17 +241,7 @@ impl PyCampaign {
             Ran::All(records) | Ran::Journaled(End::Complete(records)) => records,
         };
         show(py, total, "\n");
-        let n_env = records.iter().map(|r| r.envelope.len()).max().unwrap_or(0);
-        let manifest = Manifest {
-            name: c.file.name.clone(),
-            description: c.file.description.clone(),
-            fingerprint: c.fingerprint.clone(),
-            runs: c.file.runs,
-            controllers: c.controllers.clone(),
-            values: c.value_names(),
-            envelope_times: c.envelope_times(n_env),
-            cases: [range.start, range.end],
-        };
+        let manifest = Manifest::of(&c, range, &records);
         Ok(PyCampaignResult {
             plan: c.clone(),
             manifest,

@@ -45,6 +45,28 @@ pub struct Manifest {
     pub cases: [usize; 2],
 }
 
+impl Manifest {
+    /// The manifest of `records`, the runs of the cases `cases` of `plan`: its envelope
+    /// times as long as the longest run's envelope.
+    pub fn of(
+        plan: &uam_config::CampaignPlan,
+        cases: std::ops::Range<usize>,
+        records: &[RunRecord],
+    ) -> Manifest {
+        let n_env = records.iter().map(|r| r.envelope.len()).max().unwrap_or(0);
+        Manifest {
+            name: plan.file.name.clone(),
+            description: plan.file.description.clone(),
+            fingerprint: plan.fingerprint.clone(),
+            runs: plan.file.runs,
+            controllers: plan.controllers.clone(),
+            values: plan.value_names(),
+            envelope_times: plan.envelope_times(n_env),
+            cases: [cases.start, cases.end],
+        }
+    }
+}
+
 fn header(m: &Manifest) -> Vec<String> {
     let mut h = vec!["run".to_string(), "controller".to_string()];
     h.extend(m.values.iter().cloned());
@@ -57,6 +79,40 @@ fn header(m: &Manifest) -> Vec<String> {
 /// Human labels of the metrics with units.
 pub fn metric_label(k: usize) -> String {
     format!("{} ({})", RUN_METRICS[k], RUN_METRIC_UNITS[k])
+}
+
+/// The summary for a terminal (within 100 columns for names of controllers up to 16
+/// characters): runs, success rate, and the medians of the position error, the joints'
+/// error after the payload and the rotors' total variation over the completed runs;
+/// `summary.md` has every metric's median and 95th percentile.
+pub fn terminal_table(s: &[ControllerSummary]) -> String {
+    const SHOWN: [usize; 3] = [0, 5, 6];
+    let mut headers = vec!["controller".to_string(), "runs".into(), "success".into()];
+    headers.extend(SHOWN.iter().map(|k| metric_label(*k)));
+    let rows: Vec<Vec<String>> = s
+        .iter()
+        .map(|c| {
+            let mut r = vec![
+                c.controller.clone(),
+                c.runs.to_string(),
+                format!("{:.1} %", 100.0 * c.success_rate),
+            ];
+            r.extend(SHOWN.iter().map(|k| {
+                let st = c.metrics[*k].1;
+                if st.median.is_finite() {
+                    format!("{:.4}", st.median)
+                } else {
+                    "-".into()
+                }
+            }));
+            r
+        })
+        .collect();
+    format!(
+        "{}Medians over the completed runs; every metric's median and 95th percentile in \
+         summary.md.\n",
+        markdown_table(&headers, &rows)
+    )
 }
 
 fn summary_table(s: &[ControllerSummary]) -> (Vec<String>, Vec<Vec<String>>) {

@@ -5,6 +5,7 @@
 use crate::error::ReportError;
 use crate::fsio::{ensure_dir, format_f64, write_atomic, CsvFile};
 use crate::html::markdown_table;
+use crate::text::{wrap, WIDTH};
 use std::path::Path;
 use uam_sim::convergence::{
     Conclusion, ConvergenceResult, Difference, Leaf, Study, Tolerance, REFERENCE_SETTING,
@@ -139,17 +140,37 @@ fn undetermined_note(st: &Study, all: bool) -> String {
     }
 }
 
+/// The columns of a summary table on a terminal (which fits 100 columns): the costs as
+/// ratios to the reference, no worst metric (`convergence.md` names it).
+const TERMINAL_HEADERS: [&str; 5] = [
+    "integrator",
+    "x evaluations",
+    "x time",
+    "difference",
+    "within",
+];
+
 /// What `uam convergence` prints as a source's study ends: its heading, its summary table
-/// and what the checks leave out.
+/// (the columns of [`TERMINAL_HEADERS`]) and what the checks leave out, within
+/// [`WIDTH`] columns.
 pub fn terminal_summary(st: &Study) -> String {
-    format!(
+    let rows: Vec<Vec<String>> = table_rows(st, false)
+        .into_iter()
+        .map(|r| {
+            let [label, _, evals, _, time, _, diff, within] =
+                <[String; 8]>::try_from(r).unwrap_or_else(|_| unreachable!("8 columns"));
+            vec![label, evals, time, diff, within]
+        })
+        .collect();
+    let text = format!(
         "\n== {}: {} runs per setting, against {}\n{}{}",
         st.source,
         st.settings[0].runs.len(),
         REFERENCE_SETTING.label(),
-        markdown_table(&HEADERS, &table_rows(st, false)),
+        markdown_table(&TERMINAL_HEADERS, &rows),
         undetermined_note(st, false)
-    )
+    );
+    wrap(&text, WIDTH, "  ")
 }
 
 /// The sentence naming the settings within tolerance everywhere, cheapest first.

@@ -46,6 +46,7 @@ pub mod journal;
 pub mod plot;
 pub mod resume;
 pub mod scenario;
+pub mod text;
 pub mod viewer;
 
 pub use error::ReportError;

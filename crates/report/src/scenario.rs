@@ -445,6 +445,29 @@ pub struct WrittenScenario {
     pub terminal: String,
 }
 
+/// The result folders of several scenarios (`runs[i]` the runs of `scenarios[i]`) under
+/// `out`, in parallel on the current rayon pool, each as [`write_scenario`]: a folder is
+/// written whole once started; `should_stop` is asked before each, and once it is true no
+/// other folder starts (`None` for the folders not written).
+pub fn write_scenarios(
+    scenarios: &[Scenario],
+    runs: &[Vec<ControllerRun>],
+    out: &Path,
+    should_stop: &(dyn Fn() -> bool + Sync),
+) -> Result<Vec<Option<WrittenScenario>>, ReportError> {
+    use rayon::prelude::*;
+    scenarios
+        .par_iter()
+        .zip(runs.par_iter())
+        .map(|(s, runs)| {
+            if should_stop() {
+                return Ok(None);
+            }
+            write_scenario(s, runs, out).map(Some)
+        })
+        .collect()
+}
+
 /// Writes the whole result folder of a scenario under `out/<name>/`.
 pub fn write_scenario(
     scenario: &Scenario,

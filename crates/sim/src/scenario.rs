@@ -255,6 +255,39 @@ impl Scenario {
         Scenario::run_controllers(&jobs).into_iter().collect()
     }
 
+    /// Every controller of every scenario, one run each as [`Scenario::run_controller`]
+    /// (the same results bit for bit), all of them in one parallel batch on the current
+    /// rayon pool; `should_stop` is asked before each run, and once it is true no new run
+    /// starts (the scenarios then lack the runs not started). The runs of each scenario,
+    /// in the order of its controllers.
+    pub fn run_each(
+        scenarios: &[Scenario],
+        should_stop: &(dyn Fn() -> bool + Sync),
+    ) -> Result<Vec<Vec<ControllerRun>>, RunError> {
+        let jobs: Vec<(usize, usize)> = scenarios
+            .iter()
+            .enumerate()
+            .flat_map(|(i, s)| (0..s.controllers.len()).map(move |c| (i, c)))
+            .collect();
+        let results: Vec<Option<((usize, usize), ControllerRun)>> = jobs
+            .par_iter()
+            .map(|&(i, c)| {
+                if should_stop() {
+                    return Ok(None);
+                }
+                Ok(Some(((i, c), scenarios[i].run_controller(c)?)))
+            })
+            .collect::<Result<_, RunError>>()?;
+        let mut results: Vec<((usize, usize), ControllerRun)> =
+            results.into_iter().flatten().collect();
+        results.sort_by_key(|(k, _)| *k);
+        let mut per: Vec<Vec<ControllerRun>> = scenarios.iter().map(|_| Vec::new()).collect();
+        for ((i, _), r) in results {
+            per[i].push(r);
+        }
+        Ok(per)
+    }
+
     /// Runs controller `c` of scenario `sc` for every `(sc, c)` of `jobs`, as
     /// [`Scenario::run_controller`] does, and gives the same results bit for bit, in the
     /// order of `jobs`: in parallel on the current rayon pool, consecutive jobs in groups
