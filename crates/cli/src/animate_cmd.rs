@@ -5,10 +5,11 @@ use crate::outputs::{check_file_writable, WriteFailed};
 use crate::{CliResult, Outcome};
 use anyhow::bail;
 use clap::Args;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use uam_report::viewer::gif::{render_gif, GifOptions, SIZE_LIMITS};
 use uam_report::viewer::{read_trace_csv, ViewData, ViewManifest, ViewRun, MANIFEST_FILE};
 use uam_report::write_atomic;
+use uam_sim::trace::Trace;
 
 /// Arguments of `uam animate`.
 #[derive(Args, Debug)]
@@ -54,6 +55,50 @@ fn parse_size(s: &str) -> anyhow::Result<(u32, u32)> {
     Ok((w, h))
 }
 
+/// Every controller asked for (`--controller`) is one of the folder's.
+fn check_controllers(wanted: &[String], dir: &Path, manifest: &ViewManifest) -> anyhow::Result<()> {
+    let names: Vec<&str> = manifest
+        .controllers
+        .iter()
+        .map(|c| c.name.as_str())
+        .collect();
+    for want in wanted {
+        if !names.contains(&want.as_str()) {
+            bail!(
+                "--controller {want:?}: {} has no such controller; it has {}",
+                dir.display(),
+                names
+                    .iter()
+                    .map(|n| format!("{n:?}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The traces of the controllers' folders `folders` of the result folder `dir`.
+fn read_traces(dir: &Path, folders: &[&str]) -> anyhow::Result<Vec<Trace>> {
+    let mut traces = Vec::new();
+    for folder in folders {
+        let path = dir.join(folder).join("trace.csv");
+        if !path.is_file() {
+            bail!(
+                "{} does not exist: the scenario was run without traces (`[outputs] trace = \
+                 false`)",
+                path.display()
+            );
+        }
+        let trace = read_trace_csv(&path)?;
+        if trace.is_empty() {
+            bail!("{}: the trace has no rows", path.display());
+        }
+        traces.push(trace);
+    }
+    Ok(traces)
+}
+
 /// Runs `uam animate`.
 pub fn run(a: &AnimateArgs) -> CliResult {
     let dir = &a.result_dir;
@@ -73,46 +118,15 @@ pub fn run(a: &AnimateArgs) -> CliResult {
         );
     }
     let manifest = ViewManifest::read(dir)?;
-    let names: Vec<&str> = manifest
-        .controllers
-        .iter()
-        .map(|c| c.name.as_str())
-        .collect();
-    for want in &a.controllers {
-        if !names.contains(&want.as_str()) {
-            bail!(
-                "--controller {want:?}: {} has no such controller; it has {}",
-                dir.display(),
-                names
-                    .iter()
-                    .map(|n| format!("{n:?}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            );
-        }
-    }
+    check_controllers(&a.controllers, dir, &manifest)?;
     let chosen: Vec<(usize, _)> = manifest
         .controllers
         .iter()
         .enumerate()
         .filter(|(_, c)| a.controllers.is_empty() || a.controllers.contains(&c.name))
         .collect();
-    let mut traces = Vec::new();
-    for (_, c) in &chosen {
-        let path = dir.join(&c.folder).join("trace.csv");
-        if !path.is_file() {
-            bail!(
-                "{} does not exist: the scenario was run without traces (`[outputs] trace = \
-                 false`)",
-                path.display()
-            );
-        }
-        let trace = read_trace_csv(&path)?;
-        if trace.is_empty() {
-            bail!("{}: the trace has no rows", path.display());
-        }
-        traces.push(trace);
-    }
+    let folders: Vec<&str> = chosen.iter().map(|(_, c)| c.folder.as_str()).collect();
+    let traces = read_traces(dir, &folders)?;
     let runs: Vec<ViewRun<'_>> = chosen
         .iter()
         .zip(&traces)

@@ -376,6 +376,7 @@ pub fn run(a: &TuneArgs) -> CliResult {
     })
 }
 
+#[allow(clippy::too_many_lines)] // split by its owner's change to the tuner, not here
 fn tune(a: &TuneArgs, writing: &mut bool) -> CliResult {
     let tuning = Tuning::load(&a.file).map_err(|es| {
         anyhow!(

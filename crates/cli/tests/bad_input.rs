@@ -5,6 +5,8 @@
 //! Every bad file is a copy of a shipped file with one edit: `scenarios/paper-free.toml`
 //! (its `plant_params` made absolute), `params/default.toml` (named by an otherwise valid
 //! scenario) or a small valid inputs CSV (`uam replay`).
+// Tests are exempt from the workspace's 80-line rule: a test reads as one sequence of steps.
+#![allow(clippy::too_many_lines)]
 
 mod support;
 

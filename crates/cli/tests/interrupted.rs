@@ -17,6 +17,8 @@
 //!
 //! The journal is removed once the result folder is written, so the folders compared hold
 //! the same files as an uninterrupted run's, with nothing excluded.
+// Tests are exempt from the workspace's 80-line rule: a test reads as one sequence of steps.
+#![allow(clippy::too_many_lines)]
 
 mod support;
 

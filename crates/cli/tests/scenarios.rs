@@ -19,6 +19,8 @@
 //! controllers: shortened before they diverge, `uam run` counts their completing as a failed
 //! run (exit 1), so such a scenario runs for [`PAST_DIVERGENCE`] s, past the divergence of
 //! the `printed` gains (about 18.5 s).
+// Tests are exempt from the workspace's 80-line rule: a test reads as one sequence of steps.
+#![allow(clippy::too_many_lines)]
 
 mod support;
 

@@ -3,6 +3,8 @@
 //! resumed tuning equals an uninterrupted one; every bad input ends with exit 2 and
 //! `file:line:col`; the shipped tune files load and the shipped tuned scenario holds the
 //! targets it was tuned for.
+// Tests are exempt from the workspace's 80-line rule: a test reads as one sequence of steps.
+#![allow(clippy::too_many_lines)]
 
 mod support;
 

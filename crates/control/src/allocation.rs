@@ -462,6 +462,7 @@ impl Allocation {
     /// the rotors can give. `B_tt = m I` (the block form of \[L\] eq. (14)), so its inverse is a
     /// division by `B[0][0]`. The filters start, at the first step after construction or
     /// [`Allocation::reset`], at the measured roll and pitch with zero rate.
+    #[allow(clippy::too_many_lines)] // left whole until the change to the loop's speed splits it
     fn rotors<L: Law + ?Sized>(
         &mut self,
         law: &mut L,

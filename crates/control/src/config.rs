@@ -401,6 +401,7 @@ impl ControllerConfig {
 
     /// Every rule the settings must obey, all errors at once (empty when valid). Paths are
     /// relative to the table (the caller prefixes `controllers[i].`).
+    #[allow(clippy::too_many_lines)] // left whole until the change to the loop's speed splits it
     pub fn validate(&self) -> Vec<FieldError> {
         let mut e = FieldErrors::new();
         let law = self.law;

@@ -383,6 +383,7 @@ mod tests {
     /// batch (the scalar evaluations in turn) is checked too, and the states one by one
     /// ([`ModelX4::forward_dynamics_wrench`]) as well as in lanes ([`ModelX4::accelerations`]).
     #[test]
+    #[allow(clippy::too_many_lines)] // a test (tests are exempt from the 80-line rule)
     fn batched_lanes_equal_the_scalar_evaluation_bit_for_bit() {
         let models = batch_models();
         let mut rng = ChaCha8Rng::seed_from_u64(23);

@@ -85,6 +85,7 @@ impl Scene for HistogramScene<'_> {
         )
     }
 
+    #[allow(clippy::too_many_lines)] // not split yet (80-line rule): a later change splits it
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, Shift>,

@@ -1,5 +1,7 @@
 //! Figures: both pictures drawn, labels present, awkward data survived, bad input refused,
 //! speed.
+// Tests are exempt from the workspace's 80-line rule: a test reads as one sequence of steps.
+#![allow(clippy::too_many_lines)]
 
 mod common;
 

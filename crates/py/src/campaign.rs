@@ -103,43 +103,14 @@ impl PyCampaign {
             .map_err(|e| value_error(format!("cannot start {threads:?} threads: {e}")))?;
         let total = range.len() * c.controllers.len();
         // The journal's runs, and the journal to continue.
-        let mut opened = None;
-        let mut n_before = 0;
-        if let Some(out) = &journal {
-            let dir = out.join(&c.file.name);
-            std::fs::create_dir_all(&dir).map_err(|e| {
-                pyo3::exceptions::PyOSError::new_err(format!(
-                    "cannot write to {}: {e}",
-                    dir.display()
-                ))
-            })?;
-            let header = JournalHeader::of(&c, range.clone());
-            match resume::open(&dir, &header, true).map_err(open_error)? {
-                Start::Complete => {
-                    // The folder holds this campaign's complete result: nothing to run.
-                    let (manifest, records) = read_campaign(&dir)
-                        .map_err(|e| pyo3::exceptions::PyOSError::new_err(e.to_string()))?;
-                    return Ok(PyCampaignResult {
-                        plan: c.clone(),
-                        manifest,
-                        records,
-                        elapsed: 0.0,
-                    });
-                }
-                Start::Fresh(j) => opened = Some((j, Vec::new())),
-                Start::Resumed {
-                    journal,
-                    done,
-                    torn,
-                } => {
-                    if let Some(t) = torn {
-                        warn(py, &format!("{}: {t}", dir.join(JOURNAL_FILE).display()));
-                    }
-                    n_before = done.len();
-                    opened = Some((journal, done));
-                }
-            }
-        }
+        let opened = match &journal {
+            Some(out) => match open_journal(py, &c, out, range.clone())? {
+                Opened::Complete(result) => return Ok(*result),
+                Opened::Journal(j, done) => Some((j, done)),
+            },
+            None => None,
+        };
+        let n_before = opened.as_ref().map_or(0, |(_, done)| done.len());
         let done = AtomicUsize::new(n_before);
         let stop = AtomicBool::new(false);
         let start = Instant::now();
@@ -155,33 +126,8 @@ impl PyCampaign {
         };
         let (outcome, interrupt) = py.detach(|| {
             std::thread::scope(|s| {
-                let h = s.spawn(|| {
-                    pool.install(|| {
-                        let tick = || {
-                            done.fetch_add(1, Ordering::Relaxed);
-                        };
-                        let should_stop = || stop.load(Ordering::Relaxed);
-                        match opened {
-                            Some((j, d)) => Ran::Journaled(resume::run(
-                                &c,
-                                range.clone(),
-                                j,
-                                d,
-                                &tick,
-                                &should_stop,
-                            )),
-                            None => {
-                                let jobs = c.runner().jobs(range.clone());
-                                let records = c.run_jobs(&jobs, &|_| tick(), &should_stop);
-                                if records.len() < jobs.len() {
-                                    Ran::Stopped
-                                } else {
-                                    Ran::All(records)
-                                }
-                            }
-                        }
-                    })
-                });
+                let h =
+                    s.spawn(|| pool.install(|| run_cases(&c, range.clone(), opened, &done, &stop)));
                 // Progress every 5 polls (250 ms); Ctrl-C stops the dispatch of new runs.
                 let mut polls = 0u32;
                 let interrupt = watch_signals(
@@ -202,44 +148,13 @@ impl PyCampaign {
         let journal_file = journal
             .as_ref()
             .map(|o| o.join(&c.file.name).join(JOURNAL_FILE));
-        // Stopped by Ctrl-C, also when it came while the last runs ended (then raised all
-        // the same; with a journal the runs are kept and the next call finds them done).
-        let interrupted = interrupt.is_some();
-        let stopped = || {
-            let n = done.load(Ordering::Relaxed);
-            let kept = match &journal_file {
-                Some(p) => format!(
-                    "; the {n} finished runs are kept in {} (run again with the same journal to \
-                     continue)",
-                    p.display()
-                ),
-                None => String::new(),
-            };
-            warn(
-                py,
-                &format!(
-                    "campaign {} stopped: {n} of {total} runs done{kept}",
-                    c.file.name
-                ),
-            );
-            interrupt.unwrap_or_else(|| {
-                pyo3::exceptions::PyKeyboardInterrupt::new_err("the campaign was stopped")
-            })
+        let ended = Ended {
+            name: &c.file.name,
+            done: done.load(Ordering::Relaxed),
+            total,
+            journal_file,
         };
-        let records = match outcome {
-            Ran::Journaled(End::JournalFailed { kept, error }) => {
-                return Err(pyo3::exceptions::PyOSError::new_err(format!(
-                    "writing the journal failed: {error}; the {kept} of {total} runs journaled \
-                     before are kept in {}",
-                    journal_file
-                        .as_ref()
-                        .map_or(String::new(), |p| p.display().to_string())
-                )))
-            }
-            _ if interrupted => return Err(stopped()),
-            Ran::Stopped | Ran::Journaled(End::Stopped { .. }) => return Err(stopped()),
-            Ran::All(records) | Ran::Journaled(End::Complete(records)) => records,
-        };
+        let records = ended.records(py, outcome, interrupt)?;
         show(py, total, "\n");
         let manifest = Manifest::of(&c, range, &records);
         Ok(PyCampaignResult {
@@ -361,6 +276,142 @@ impl PyCampaignResult {
             self.records.len(),
             self.elapsed
         )
+    }
+}
+
+/// A journal opened for a run from Python: the result when the folder holds it whole, else
+/// the journal and the runs it holds.
+enum Opened {
+    Complete(Box<PyCampaignResult>),
+    Journal(uam_report::journal::Journal, Vec<RunRecord>),
+}
+
+/// Opens (or creates) the journal of the cases `range` of `c` in `out/<campaign>/`.
+fn open_journal(
+    py: Python<'_>,
+    c: &Arc<Campaign>,
+    out: &std::path::Path,
+    range: std::ops::Range<usize>,
+) -> PyResult<Opened> {
+    let dir = out.join(&c.file.name);
+    std::fs::create_dir_all(&dir).map_err(|e| {
+        pyo3::exceptions::PyOSError::new_err(format!("cannot write to {}: {e}", dir.display()))
+    })?;
+    let header = JournalHeader::of(c, range);
+    Ok(
+        match resume::open(&dir, &header, true).map_err(open_error)? {
+            Start::Complete => {
+                // The folder holds this campaign's complete result: nothing to run.
+                let (manifest, records) = read_campaign(&dir)
+                    .map_err(|e| pyo3::exceptions::PyOSError::new_err(e.to_string()))?;
+                Opened::Complete(Box::new(PyCampaignResult {
+                    plan: c.clone(),
+                    manifest,
+                    records,
+                    elapsed: 0.0,
+                }))
+            }
+            Start::Fresh(j) => Opened::Journal(j, Vec::new()),
+            Start::Resumed {
+                journal,
+                done,
+                torn,
+            } => {
+                if let Some(t) = torn {
+                    warn(py, &format!("{}: {t}", dir.join(JOURNAL_FILE).display()));
+                }
+                Opened::Journal(journal, done)
+            }
+        },
+    )
+}
+
+/// Runs the cases `range` of `c` on the current rayon pool, on the journal `opened` if
+/// any: `done` counts the finished runs, `stop` stops the dispatch of new ones.
+fn run_cases(
+    c: &Campaign,
+    range: std::ops::Range<usize>,
+    opened: Option<(uam_report::journal::Journal, Vec<RunRecord>)>,
+    done: &AtomicUsize,
+    stop: &AtomicBool,
+) -> Ran {
+    let tick = || {
+        done.fetch_add(1, Ordering::Relaxed);
+    };
+    let should_stop = || stop.load(Ordering::Relaxed);
+    match opened {
+        Some((j, d)) => Ran::Journaled(resume::run(c, range, j, d, &tick, &should_stop)),
+        None => {
+            let jobs = c.runner().jobs(range);
+            let records = c.run_jobs(&jobs, &|_| tick(), &should_stop);
+            if records.len() < jobs.len() {
+                Ran::Stopped
+            } else {
+                Ran::All(records)
+            }
+        }
+    }
+}
+
+/// How a run from Python ended, for its messages.
+struct Ended<'a> {
+    /// The campaign's name.
+    name: &'a str,
+    /// Runs finished.
+    done: usize,
+    /// Runs in all.
+    total: usize,
+    /// The journal, if any.
+    journal_file: Option<PathBuf>,
+}
+
+impl Ended<'_> {
+    /// The records of a run that ended; the error to raise for one stopped by Ctrl-C (also
+    /// when it came while the last runs ended: raised all the same; with a journal the runs
+    /// are kept and the next call finds them done) or whose journal could not be written.
+    fn records(
+        &self,
+        py: Python<'_>,
+        outcome: Ran,
+        interrupt: Option<PyErr>,
+    ) -> PyResult<Vec<RunRecord>> {
+        let total = self.total;
+        let interrupted = interrupt.is_some();
+        let stopped = || {
+            let n = self.done;
+            let kept = match &self.journal_file {
+                Some(p) => format!(
+                    "; the {n} finished runs are kept in {} (run again with the same journal to \
+                     continue)",
+                    p.display()
+                ),
+                None => String::new(),
+            };
+            warn(
+                py,
+                &format!(
+                    "campaign {} stopped: {n} of {total} runs done{kept}",
+                    self.name
+                ),
+            );
+            interrupt.unwrap_or_else(|| {
+                pyo3::exceptions::PyKeyboardInterrupt::new_err("the campaign was stopped")
+            })
+        };
+        match outcome {
+            Ran::Journaled(End::JournalFailed { kept, error }) => {
+                Err(pyo3::exceptions::PyOSError::new_err(format!(
+                    "writing the journal failed: {error}; the {kept} of {total} runs journaled \
+                     before are kept in {}",
+                    self.journal_file
+                        .as_ref()
+                        .map_or(String::new(), |p| p.display().to_string())
+                )))
+            }
+            _ if interrupted => Err(stopped()),
+            Ran::Stopped | Ran::Journaled(End::Stopped { .. }) => Err(stopped()),
+            Ran::All(records) | Ran::Journaled(End::Complete(records)) => Ok(records),
+        }
     }
 }
 

@@ -248,23 +248,13 @@ impl PyModel {
                 );
                 let (acc, finite) = if generalized {
                     let uk = Vector8::from(uu.row8(k)) + ek;
-                    let finite = xk
-                        .iter()
-                        .chain(vk.iter())
-                        .chain(uk.iter())
-                        .all(|a| a.is_finite());
+                    let finite = all_finite(&[xk.as_slice(), vk.as_slice(), uk.as_slice()]);
                     (self.model.forward_dynamics(&xk, &vk, &uk), finite)
                 } else {
                     let t = th.row(k);
                     let w = self.mixer.wrench(&Vector4::new(t[0], t[1], t[2], t[3]));
                     let q = tq.row(k);
-                    let finite = xk
-                        .iter()
-                        .chain(vk.iter())
-                        .chain(ek.iter())
-                        .chain(t.iter())
-                        .chain(q.iter())
-                        .all(|a| a.is_finite());
+                    let finite = all_finite(&[xk.as_slice(), vk.as_slice(), ek.as_slice(), t, q]);
                     (
                         self.model
                             .forward_dynamics_wrench(&xk, &vk, &w, [q[0], q[1]], &ek),
@@ -417,4 +407,9 @@ impl PyModel {
         });
         to_python(py, n, &[], out)
     }
+}
+
+/// Whether every number of every slice is finite.
+fn all_finite(parts: &[&[f64]]) -> bool {
+    parts.iter().all(|p| p.iter().all(|a| a.is_finite()))
 }

@@ -345,27 +345,7 @@ impl PyScenario {
         builtin: bool,
     ) -> PyResult<Vec<PyRunResult>> {
         let sc = self.inner.clone();
-        let mine = python_controllers(py, controllers)?;
-        let mut taken: Vec<String> = if builtin {
-            self.controllers()
-        } else {
-            Vec::new()
-        };
-        let mut adapters = Vec::new();
-        for (name, obj) in mine {
-            let folder = uam_sim::scenario::folder_name(&name);
-            if let Some(other) = taken
-                .iter()
-                .find(|n| uam_sim::scenario::folder_name(n) == folder)
-            {
-                return Err(value_error(format!(
-                    "controller name {name:?} gives the same result folder `{folder}` as \
-                     controller {other:?}"
-                )));
-            }
-            taken.push(name.clone());
-            adapters.push(PyController::new(py, &name, obj, sc.run.plant().params())?);
-        }
+        let adapters = self.adapters(py, controllers, builtin)?;
         if threads == Some(0) {
             return Err(value_error("threads must be at least 1"));
         }
@@ -463,6 +443,45 @@ impl PyScenario {
 
 /// A scenario's run that could not start (a file's values are checked when it is read, so
 /// this is a value changed since).
+impl PyScenario {
+    /// The Python controllers of `run`, each a `uam_control::Controller`; an error for a
+    /// name whose result folder another controller (of the scenario, with `builtin`) has.
+    fn adapters(
+        &self,
+        py: Python<'_>,
+        controllers: Option<&Bound<'_, PyAny>>,
+        builtin: bool,
+    ) -> PyResult<Vec<PyController>> {
+        let mine = python_controllers(py, controllers)?;
+        let mut taken: Vec<String> = if builtin {
+            self.controllers()
+        } else {
+            Vec::new()
+        };
+        let mut adapters = Vec::new();
+        for (name, obj) in mine {
+            let folder = uam_sim::scenario::folder_name(&name);
+            if let Some(other) = taken
+                .iter()
+                .find(|n| uam_sim::scenario::folder_name(n) == folder)
+            {
+                return Err(value_error(format!(
+                    "controller name {name:?} gives the same result folder `{folder}` as \
+                     controller {other:?}"
+                )));
+            }
+            taken.push(name.clone());
+            adapters.push(PyController::new(
+                py,
+                &name,
+                obj,
+                self.inner.run.plant().params(),
+            )?);
+        }
+        Ok(adapters)
+    }
+}
+
 fn run_error(e: RunError) -> PyErr {
     value_error(e.to_string())
 }

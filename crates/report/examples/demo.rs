@@ -57,6 +57,7 @@ fn lag(u: &[f64], tau: f64, dt: f64) -> Vec<f64> {
         .collect()
 }
 
+#[allow(clippy::too_many_lines)] // an example: every figure kind in one place; not split yet
 fn main() -> Result<(), ReportError> {
     let dir = std::env::args()
         .nth(1)

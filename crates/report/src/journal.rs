@@ -223,6 +223,30 @@ pub struct JournalContents {
     pub whole_len: u64,
 }
 
+/// Whether a record fits its journal's header: a known controller, a case of the header's,
+/// as many values and metrics; else why not.
+fn fits_header(header: &JournalHeader, r: &RunRecord) -> Result<(), String> {
+    if !header.controllers.contains(&r.controller) {
+        return Err(format!("unknown controller {:?}", r.controller));
+    }
+    if !(header.cases[0]..header.cases[1]).contains(&r.run) {
+        return Err(format!(
+            "case {} is outside the journal's cases {}..{}",
+            r.run, header.cases[0], header.cases[1]
+        ));
+    }
+    if r.values.len() != header.values.len() || r.metrics.len() != RUN_METRICS.len() {
+        return Err(format!(
+            "{} values and {} metrics, not {} and {}",
+            r.values.len(),
+            r.metrics.len(),
+            header.values.len(),
+            RUN_METRICS.len()
+        ));
+    }
+    Ok(())
+}
+
 /// Reads a journal: its header, its whole records and any torn last line. A line before the
 /// last that is not a record, a record that does not fit the header (an unknown controller,
 /// a case outside the header's, the wrong number of values or metrics) or a run recorded
@@ -271,32 +295,8 @@ pub fn read_journal(path: &Path) -> Result<JournalContents, ReportError> {
             }
             Err(why) => return Err(bad(line_no, format!("not a run record: {why}"))),
         };
-        if !header.controllers.contains(&r.controller) {
-            return Err(bad(
-                line_no,
-                format!("unknown controller {:?}", r.controller),
-            ));
-        }
-        if !(header.cases[0]..header.cases[1]).contains(&r.run) {
-            return Err(bad(
-                line_no,
-                format!(
-                    "case {} is outside the journal's cases {}..{}",
-                    r.run, header.cases[0], header.cases[1]
-                ),
-            ));
-        }
-        if r.values.len() != header.values.len() || r.metrics.len() != RUN_METRICS.len() {
-            return Err(bad(
-                line_no,
-                format!(
-                    "{} values and {} metrics, not {} and {}",
-                    r.values.len(),
-                    r.metrics.len(),
-                    header.values.len(),
-                    RUN_METRICS.len()
-                ),
-            ));
+        if let Err(why) = fits_header(&header, &r) {
+            return Err(bad(line_no, why));
         }
         if let Some(before) = seen.insert((r.run, r.controller.clone()), line_no) {
             return Err(bad(

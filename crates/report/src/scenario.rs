@@ -468,6 +468,57 @@ pub fn write_scenarios(
         .collect()
 }
 
+/// The figures of a scenario's runs in `dir/figures/` (PNG and SVG): their stems and
+/// captions, in the order of the page.
+fn write_figures(
+    scenario: &Scenario,
+    runs: &[ControllerRun],
+    dir: &Path,
+) -> Result<Vec<(&'static str, &'static str)>, ReportError> {
+    let f = scenario;
+    let mut figs: Vec<(&'static str, &'static str)> = Vec::new();
+    let fdir = dir.join("figures");
+    ensure_dir(&fdir)?;
+    let sf = ScenarioFigures { scenario, runs };
+    let list: Vec<(&str, &str, Figure)> = vec![
+        (
+            "tracking",
+            "Tracking of the eight coordinates against the reference ([P] fig. 3).",
+            sf.tracking(),
+        ),
+        ("errors", "Tracking errors ([P] fig. 4).", sf.errors()),
+        (
+            "zoom",
+            "Zoom on the payload response, or on the 40 s transition ([P] fig. 5).",
+            sf.zoom(),
+        ),
+        (
+            "controls",
+            "Rotor thrusts and joint torques ([P] fig. 6).",
+            sf.controls(),
+        ),
+        (
+            "gains",
+            "Super-twisting gains over time: beta solid, alpha dashed.",
+            sf.gains(),
+        ),
+    ];
+    for (stem, cap, fig) in &list {
+        render(fig, &fdir.join(stem))?;
+        figs.push((stem, cap));
+    }
+    render_paths_3d(
+        &format!("{}: paths of the vehicle and end effector (m)", f.name),
+        &sf.paths(),
+        &fdir.join("paths3d"),
+    )?;
+    figs.push((
+        "paths3d",
+        "Paths of the vehicle's base and of the end effector in space.",
+    ));
+    Ok(figs)
+}
+
 /// Writes the whole result folder of a scenario under `out/<name>/`.
 pub fn write_scenario(
     scenario: &Scenario,
@@ -514,48 +565,11 @@ pub fn write_scenario(
     );
     write_atomic(dir.join("summary.md"), md.as_bytes())?;
 
-    let mut figs: Vec<(&str, &str)> = Vec::new();
-    if f.outputs.figures {
-        let fdir = dir.join("figures");
-        ensure_dir(&fdir)?;
-        let sf = ScenarioFigures { scenario, runs };
-        let list: Vec<(&str, &str, Figure)> = vec![
-            (
-                "tracking",
-                "Tracking of the eight coordinates against the reference ([P] fig. 3).",
-                sf.tracking(),
-            ),
-            ("errors", "Tracking errors ([P] fig. 4).", sf.errors()),
-            (
-                "zoom",
-                "Zoom on the payload response, or on the 40 s transition ([P] fig. 5).",
-                sf.zoom(),
-            ),
-            (
-                "controls",
-                "Rotor thrusts and joint torques ([P] fig. 6).",
-                sf.controls(),
-            ),
-            (
-                "gains",
-                "Super-twisting gains over time: beta solid, alpha dashed.",
-                sf.gains(),
-            ),
-        ];
-        for (stem, cap, fig) in &list {
-            render(fig, &fdir.join(stem))?;
-            figs.push((stem, cap));
-        }
-        render_paths_3d(
-            &format!("{}: paths of the vehicle and end effector (m)", f.name),
-            &sf.paths(),
-            &fdir.join("paths3d"),
-        )?;
-        figs.push((
-            "paths3d",
-            "Paths of the vehicle's base and of the end effector in space.",
-        ));
-    }
+    let figs = if f.outputs.figures {
+        write_figures(scenario, runs, &dir)?
+    } else {
+        Vec::new()
+    };
     if f.outputs.html {
         let mut page = HtmlPage::new(format!("uam: {}", f.name));
         page.heading(format!("Scenario {}", f.name));

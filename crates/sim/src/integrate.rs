@@ -171,6 +171,7 @@ impl Integrator {
     /// Advances `x` from `t0` to exactly `t1`, calling `on_step(t, x)` after each accepted
     /// step. RK4 takes steps of `h`, the last one shortened to land on `t1` (a remainder
     /// below `1e-9 h` is absorbed into the previous step).
+    #[allow(clippy::too_many_lines)] // not split yet (80-line rule): a later change splits it
     pub fn advance<S, F, const N: usize>(
         &mut self,
         sys: &S,

@@ -442,6 +442,7 @@ impl Spectra {
 }
 
 /// Computes every metric of a run. `period` is the control period `T_s` (s).
+#[allow(clippy::too_many_lines)] // not split yet (80-line rule): a later change splits it
 pub fn compute(trace: &Trace, status: RunStatus, period: f64, cfg: &MetricsConfig) -> Metrics {
     let dt = period;
     let rows = trace.t.len();

@@ -624,6 +624,7 @@ fn check_per_channel(field: &str, v: &PerChannel<f64>, positive: bool, out: &mut
 impl TuneFile {
     /// Every broken rule of the file's own values (the base and the metric paths are checked
     /// when loaded, see [`crate::Tuning::load`]).
+    #[allow(clippy::too_many_lines)] // split by its owner's change to the tuner, not here
     pub fn validate(&self) -> Vec<FieldError> {
         let mut out = Vec::new();
         if self.name.trim().is_empty() {

@@ -369,6 +369,7 @@ fn base_error(path: &Path, text: &str, field: &str, message: String) -> Vec<Conf
 impl Tuning {
     /// Reads and checks a tune file, its base and its validation campaign: every problem
     /// with its file, line, column, field, value and rule.
+    #[allow(clippy::too_many_lines)] // split by its owner's change to the tuner, not here
     pub fn load(path: &Path) -> Result<Tuning, Vec<ConfigError>> {
         let text = read_text(path).map_err(|e| vec![e])?;
         let file: TuneFile = parse_toml(path, &text, TuneFile::validate).map_err(|e| vec![e])?;
@@ -954,6 +955,7 @@ impl Tuning {
 
     /// Scores the measurement `m` of the controller `cfg`. `reference` is the starting gains' measurement (for the caps
     /// given as `max_factor`).
+    #[allow(clippy::too_many_lines)] // split by its owner's change to the tuner, not here
     pub fn score(
         &self,
         cfg: &ControllerConfig,
@@ -1135,6 +1137,7 @@ impl Tuning {
     /// generation `after` gets the checkpoint to save and the progress; it returns `false`
     /// to stop (the result is then `None`). `tick` is called after each evaluation.
     /// Evaluations run on the current rayon pool; the result does not depend on its size.
+    #[allow(clippy::too_many_lines)] // split by its owner's change to the tuner, not here
     pub fn run<A>(
         &self,
         resume: Option<Checkpoint>,

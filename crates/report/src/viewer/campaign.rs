@@ -109,6 +109,22 @@ fn worst_file(dir: &Path, controller: &str) -> PathBuf {
         .join(format!("{}.json", crate::scenario::slug(controller)))
 }
 
+/// Every how many rows of `trace` a frame of the view is kept: [`TARGET_FPS`] frames per
+/// second of flight (rows `control_period` (s) apart when the trace has fewer than two),
+/// fewer when its frames would pass `share` bytes.
+fn frame_step(trace: &uam_sim::trace::Trace, control_period: f64, share: usize) -> usize {
+    let ts = if trace.t.len() >= 2 {
+        trace.t[1] - trace.t[0]
+    } else {
+        control_period
+    };
+    let mut every = ((1.0 / (TARGET_FPS * ts)).round() as usize).max(1);
+    while every < trace.len() && (trace.len() / every + 2) * FRAME_BYTES > share {
+        every = every + every.div_ceil(4);
+    }
+    every
+}
+
 /// Runs the worst case of each controller of `records` again (on `campaign`) and keeps its
 /// view. An error if a case does not run again to its record (the records are not this
 /// campaign's).
@@ -159,15 +175,7 @@ pub fn campaign_view(
         }
         let geometry = ViewGeometry::from_params(sc.run.plant().params());
         let trace = &run.result.trace;
-        let ts = if trace.t.len() >= 2 {
-            trace.t[1] - trace.t[0]
-        } else {
-            sc.control_period()
-        };
-        let mut every = ((1.0 / (TARGET_FPS * ts)).round() as usize).max(1);
-        while every < trace.len() && (trace.len() / every + 2) * FRAME_BYTES > share {
-            every = every + every.div_ceil(4);
-        }
+        let every = frame_step(trace, sc.control_period(), share);
         let status = run.result.status.to_string();
         let name = format!("{} (case {})", r.controller, r.run);
         let rgb = crate::palette_color(k);
