@@ -151,7 +151,7 @@ const TERMINAL_HEADERS: [&str; 5] = [
 ];
 
 /// What `uam convergence` prints as a source's study ends: its heading, its summary table
-/// (the columns of [`TERMINAL_HEADERS`]) and what the checks leave out, within
+/// (integrator, cost ratios, difference, within) and what the checks leave out, within
 /// [`WIDTH`] columns.
 pub fn terminal_summary(st: &Study) -> String {
     let rows: Vec<Vec<String>> = table_rows(st, false)
