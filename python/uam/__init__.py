@@ -21,6 +21,9 @@ The fast, tested Rust core of `uam` on numpy arrays:
 - :class:`Tuning` -- gain tuning by CMA-ES (``Tuning.load(path).run(progress=...,
   checkpoint=DIR)``: the best gains, the history, the before/after comparison,
   ``write(out_dir)``; Ctrl-C stops at a generation's checkpoint, which a new run resumes);
+- :func:`convergence` -- a convergence study of the integrator settings on scenario and
+  campaign files (``convergence(paths, cases=8)``: the rows of ``convergence.csv``, the
+  conclusion, ``to_pandas()``);
 - :class:`InputError` -- bad files and values (a ``ValueError`` with the ``file:line:col``
   text of the ``uam`` command).
 
@@ -31,6 +34,7 @@ throughout.
 from ._uam import (
     Campaign,
     CampaignResult,
+    ConvergenceResult,
     InputError,
     Model,
     Params,
@@ -44,12 +48,14 @@ from ._uam import (
     TuningResult,
     __version__,
     _params_from_json,
+    convergence,
     write_results,
 )
 
 __all__ = [
     "Campaign",
     "CampaignResult",
+    "ConvergenceResult",
     "InputError",
     "Model",
     "Params",
@@ -62,5 +68,6 @@ __all__ = [
     "Tuning",
     "TuningResult",
     "__version__",
+    "convergence",
     "write_results",
 ]

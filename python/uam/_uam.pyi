@@ -280,6 +280,24 @@ class Tuning:
         after every generation and a tuning stopped by Ctrl-C (``KeyboardInterrupt``) or by
         an exception of ``progress`` continues from it when run again."""
         ...
+class ConvergenceResult:
+    """A convergence study's result: the rows of ``convergence.csv`` and its conclusion."""
+
+    @property
+    def rows(self) -> List[Dict[str, Any]]: ...
+    @property
+    def conclusion(self) -> Dict[str, Any]: ...
+    @property
+    def markdown(self) -> str: ...
+    def to_pandas(self) -> Any: ...
+
+def convergence(
+    paths: Sequence[_Path], cases: int = 8, threads: Optional[int] = None
+) -> ConvergenceResult:
+    """Every run of the scenario and campaign files (the first ``cases`` cases of each
+    campaign) at RK4 1 ms, its checks and cheaper settings, every metric compared, as
+    ``uam convergence``; Ctrl-C raises ``KeyboardInterrupt``."""
+    ...
 
 class EnvCore:
     """N closed-loop runs stepped by actions (behind ``uam.gym``)."""

@@ -36,7 +36,9 @@
 //! # Ok::<(), uam_sim::RunError>(())
 //! ```
 
+pub mod batch;
 pub mod campaign;
+pub mod convergence;
 pub mod inputs;
 pub mod paper_robot;
 pub mod params;
@@ -45,7 +47,9 @@ pub mod scenario;
 pub mod source;
 pub mod urdf;
 
+pub use batch::{load_scenarios, shorten_scenarios};
 pub use campaign::{CampaignFile, CampaignPlan};
+pub use convergence::load_convergence;
 pub use params::validate_params;
 pub use robot::{load_robot, LoadedRobot, RobotFile};
 pub use scenario::{ControllerEntry, ScenarioFile};

@@ -17,6 +17,8 @@
 //! - `uam.Tuning` (load, run generation by generation with progress, Ctrl-C and a
 //!   checkpoint to resume) and `uam.TuningResult` (best gains, history, comparison, result
 //!   folder): [`tuning`];
+//! - `uam.convergence` (a convergence study of the integrator settings, its rows and
+//!   conclusion): [`convergence`];
 //! - a Python object with `update(t, xi, xi_dot, reference)` as a
 //!   `uam_control::Controller`: [`controller`];
 //! - the stepping of `uam.gym`'s environments, `N` runs advanced by actions in parallel:
@@ -37,6 +39,7 @@
 pub mod arrays;
 pub mod campaign;
 pub mod controller;
+pub mod convergence;
 pub mod env;
 pub mod errors;
 pub mod model;
@@ -66,6 +69,8 @@ fn _uam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<campaign::PyCampaignResult>()?;
     m.add_class::<tuning::PyTuning>()?;
     m.add_class::<tuning::PyTuningResult>()?;
+    m.add_class::<convergence::PyConvergenceResult>()?;
+    m.add_function(wrap_pyfunction!(convergence::convergence, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::write_results, m)?)?;
     m.add_function(wrap_pyfunction!(params::_params_from_json, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -45,6 +45,28 @@ pub struct Manifest {
     pub cases: [usize; 2],
 }
 
+impl Manifest {
+    /// The manifest of `records`, the runs of the cases `cases` of `plan`: its envelope
+    /// times as long as the longest run's envelope.
+    pub fn of(
+        plan: &uam_config::CampaignPlan,
+        cases: std::ops::Range<usize>,
+        records: &[RunRecord],
+    ) -> Manifest {
+        let n_env = records.iter().map(|r| r.envelope.len()).max().unwrap_or(0);
+        Manifest {
+            name: plan.file.name.clone(),
+            description: plan.file.description.clone(),
+            fingerprint: plan.fingerprint.clone(),
+            runs: plan.file.runs,
+            controllers: plan.controllers.clone(),
+            values: plan.value_names(),
+            envelope_times: plan.envelope_times(n_env),
+            cases: [cases.start, cases.end],
+        }
+    }
+}
+
 fn header(m: &Manifest) -> Vec<String> {
     let mut h = vec!["run".to_string(), "controller".to_string()];
     h.extend(m.values.iter().cloned());
@@ -57,6 +79,40 @@ fn header(m: &Manifest) -> Vec<String> {
 /// Human labels of the metrics with units.
 pub fn metric_label(k: usize) -> String {
     format!("{} ({})", RUN_METRICS[k], RUN_METRIC_UNITS[k])
+}
+
+/// The summary for a terminal (within 100 columns for names of controllers up to 16
+/// characters): runs, success rate, and the medians of the position error, the joints'
+/// error after the payload and the rotors' total variation over the completed runs;
+/// `summary.md` has every metric's median and 95th percentile.
+pub fn terminal_table(s: &[ControllerSummary]) -> String {
+    const SHOWN: [usize; 3] = [0, 5, 6];
+    let mut headers = vec!["controller".to_string(), "runs".into(), "success".into()];
+    headers.extend(SHOWN.iter().map(|k| metric_label(*k)));
+    let rows: Vec<Vec<String>> = s
+        .iter()
+        .map(|c| {
+            let mut r = vec![
+                c.controller.clone(),
+                c.runs.to_string(),
+                format!("{:.1} %", 100.0 * c.success_rate),
+            ];
+            r.extend(SHOWN.iter().map(|k| {
+                let st = c.metrics[*k].1;
+                if st.median.is_finite() {
+                    format!("{:.4}", st.median)
+                } else {
+                    "-".into()
+                }
+            }));
+            r
+        })
+        .collect();
+    format!(
+        "{}Medians over the completed runs; every metric's median and 95th percentile in \
+         summary.md.\n",
+        markdown_table(&headers, &rows)
+    )
 }
 
 fn summary_table(s: &[ControllerSummary]) -> (Vec<String>, Vec<Vec<String>>) {
@@ -111,6 +167,7 @@ pub fn write_campaign(
 /// As [`write_campaign`]; with `figures`, also the worst case of each controller in 3-D
 /// on the page and in `worst/` ([`crate::viewer::campaign_view`] runs them again,
 /// [`crate::viewer::merge_worst`] takes them from the shards).
+#[allow(clippy::too_many_lines)] // not split yet (80-line rule): a later change splits it
 pub fn write_campaign_with_view(
     m: &Manifest,
     records: &[RunRecord],
@@ -270,6 +327,40 @@ fn parse_f64(path: &Path, line: usize, s: &str) -> Result<f64, ReportError> {
         .map_err(|_| ReportError::invalid(path, format!("line {line}: `{s}` is not a number")))
 }
 
+/// The envelopes of `records` from a campaign folder's `envelope.csv` (`epath`): one row per
+/// run, in the order of `runs.csv`.
+fn read_envelope(epath: &Path, records: &mut [RunRecord]) -> Result<(), ReportError> {
+    let mut rdr =
+        csv::Reader::from_path(epath).map_err(|e| ReportError::invalid(epath, e.to_string()))?;
+    let mut env_rows = 0;
+    for (n, rec) in rdr.records().enumerate() {
+        env_rows = n + 1;
+        let rec = rec.map_err(|e| ReportError::invalid(epath, e.to_string()))?;
+        let r = records
+            .get_mut(n)
+            .ok_or_else(|| ReportError::invalid(epath, "more rows than runs.csv"))?;
+        if rec[0] != *r.run.to_string() || rec[1] != r.controller {
+            return Err(ReportError::invalid(
+                epath,
+                format!("line {}: does not match runs.csv", n + 2),
+            ));
+        }
+        r.envelope = (2..rec.len())
+            .map(|k| parse_f64(epath, n + 2, &rec[k]))
+            .collect::<Result<_, _>>()?;
+    }
+    if env_rows != records.len() {
+        return Err(ReportError::invalid(
+            epath,
+            format!(
+                "{env_rows} rows, fewer than the {} of runs.csv",
+                records.len()
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Reads a campaign folder back: its manifest and records.
 pub fn read_campaign(dir: &Path) -> Result<(Manifest, Vec<RunRecord>), ReportError> {
     let mpath = dir.join("campaign.json");
@@ -335,35 +426,7 @@ pub fn read_campaign(dir: &Path) -> Result<(Manifest, Vec<RunRecord>), ReportErr
             ),
         ));
     }
-    let epath = dir.join("envelope.csv");
-    let mut rdr =
-        csv::Reader::from_path(&epath).map_err(|e| ReportError::invalid(&epath, e.to_string()))?;
-    let mut env_rows = 0;
-    for (n, rec) in rdr.records().enumerate() {
-        env_rows = n + 1;
-        let rec = rec.map_err(|e| ReportError::invalid(&epath, e.to_string()))?;
-        let r = records
-            .get_mut(n)
-            .ok_or_else(|| ReportError::invalid(&epath, "more rows than runs.csv"))?;
-        if rec[0] != *r.run.to_string() || rec[1] != r.controller {
-            return Err(ReportError::invalid(
-                &epath,
-                format!("line {}: does not match runs.csv", n + 2),
-            ));
-        }
-        r.envelope = (2..rec.len())
-            .map(|k| parse_f64(&epath, n + 2, &rec[k]))
-            .collect::<Result<_, _>>()?;
-    }
-    if env_rows != records.len() {
-        return Err(ReportError::invalid(
-            &epath,
-            format!(
-                "{env_rows} rows, fewer than the {} of runs.csv",
-                records.len()
-            ),
-        ));
-    }
+    read_envelope(&dir.join("envelope.csv"), &mut records)?;
     Ok((m, records))
 }
 

@@ -38,6 +38,7 @@
 //! ```
 
 pub mod campaign;
+pub mod convergence;
 pub mod error;
 pub mod fsio;
 pub mod html;
@@ -45,6 +46,7 @@ pub mod journal;
 pub mod plot;
 pub mod resume;
 pub mod scenario;
+pub mod text;
 pub mod tune;
 pub mod viewer;
 
