@@ -5,6 +5,9 @@
 //! file or URDF ends with exit 2, a message naming the file (with `file:LINE:COL` where the
 //! problem has a place) and nothing written.
 
+// Tests are exempt from the 80-line rule: each reads as one scenario of checks.
+#![allow(clippy::too_many_lines)]
+
 mod support;
 
 use std::path::Path;

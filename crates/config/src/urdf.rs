@@ -663,30 +663,7 @@ pub fn parse_urdf(file: &Path, text: &str) -> Result<UrdfTree, ConfigError> {
         file: file.to_path_buf(),
         problems: list,
     };
-    let whole = |message: String| {
-        fail(vec![Problem {
-            line: 0,
-            column: 0,
-            field: String::new(),
-            message,
-        }])
-    };
-    // The XML parser and the walk below recurse: bound their depth before they start.
-    if nesting_depth(text) > MAX_NESTING {
-        return Err(whole(format!(
-            "elements nested more than {MAX_NESTING} deep: not a URDF"
-        )));
-    }
-    let robot = urdf_rs::read_from_string(text).map_err(|e| {
-        let msg = e.to_string();
-        let (line, column) = xml_position(&msg);
-        fail(vec![Problem {
-            line,
-            column,
-            field: String::new(),
-            message: format!("does not parse as URDF: {msg}"),
-        }])
-    })?;
+    let robot = read_robot(text).map_err(|problem| fail(vec![problem]))?;
     let mut p = Problems {
         text,
         list: Vec::new(),
@@ -705,8 +682,50 @@ pub fn parse_urdf(file: &Path, text: &str) -> Result<UrdfTree, ConfigError> {
     let Some((children, root)) = structure(&robot, &mut p) else {
         return Err(fail(p.list));
     };
+    let tree = walk_tree(&robot, children, root, &mut p);
+    if p.list.is_empty() {
+        Ok(tree)
+    } else {
+        p.list.sort_by_key(|q| (q.line, q.column));
+        Err(fail(p.list))
+    }
+}
+
+/// The URDF's XML read by `urdf-rs`, or the one problem that stops it: elements nested too
+/// deep (the parser and the walk recurse: their depth is bounded before they start), or the
+/// parser's own error at its line and column.
+fn read_robot(text: &str) -> Result<urdf_rs::Robot, Problem> {
+    if nesting_depth(text) > MAX_NESTING {
+        return Err(Problem {
+            line: 0,
+            column: 0,
+            field: String::new(),
+            message: format!("elements nested more than {MAX_NESTING} deep: not a URDF"),
+        });
+    }
+    urdf_rs::read_from_string(text).map_err(|e| {
+        let msg = e.to_string();
+        let (line, column) = xml_position(&msg);
+        Problem {
+            line,
+            column,
+            field: String::new(),
+            message: format!("does not parse as URDF: {msg}"),
+        }
+    })
+}
+
+/// Walks the links from `root`, merging fixed joints, and gives the tree with each body's
+/// combined mass properties; a body without mass (no `<inertial>`, nor a link fixed to it
+/// that has one) is a problem in `p`.
+fn walk_tree(
+    robot: &urdf_rs::Robot,
+    children: Vec<Vec<usize>>,
+    root: usize,
+    p: &mut Problems<'_>,
+) -> UrdfTree {
     let mut walk = Walk {
-        robot: &robot,
+        robot,
         children,
         tree: UrdfTree {
             name: robot.name.clone(),
@@ -720,7 +739,7 @@ pub fn parse_urdf(file: &Path, text: &str) -> Result<UrdfTree, ConfigError> {
         },
         mass: vec![MassProps::zero()],
     };
-    walk.visit(root, 0, Isometry3::identity(), &mut p);
+    walk.visit(root, 0, Isometry3::identity(), p);
     let Walk { mut tree, mass, .. } = walk;
     if p.list.is_empty() {
         for (b, m) in mass.into_iter().enumerate() {
@@ -736,12 +755,7 @@ pub fn parse_urdf(file: &Path, text: &str) -> Result<UrdfTree, ConfigError> {
             tree.bodies[b].mass = m;
         }
     }
-    if p.list.is_empty() {
-        Ok(tree)
-    } else {
-        p.list.sort_by_key(|q| (q.line, q.column));
-        Err(fail(p.list))
-    }
+    tree
 }
 
 #[cfg(test)]

@@ -3,6 +3,9 @@
 //! and the end effector agree to 1e-12 (relative to each quantity's largest entry) at 1000
 //! random states, with and without payloads.
 
+// Tests are exempt from the 80-line rule: each reads as one scenario of checks.
+#![allow(clippy::too_many_lines)]
+
 use nalgebra::{Vector3, Vector4};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -1,6 +1,9 @@
 //! Each rule of `RobotDescription::validate` gives its typed error, naming the element, the
 //! field and the rule; `RobotModel::new` refuses an invalid description with those errors.
 
+// Tests are exempt from the 80-line rule: each reads as one scenario of checks.
+#![allow(clippy::too_many_lines)]
+
 mod common;
 
 use nalgebra::{Matrix3, Unit, Vector3};

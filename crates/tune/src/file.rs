@@ -675,7 +675,6 @@ fn check_free_bounds(i: usize, f: &Free, integer: bool, out: &mut Vec<FieldError
 impl TuneFile {
     /// Every broken rule of the file's own values (the base and the metric paths are checked
     /// when loaded, see [`crate::Tuning::load`]).
-    #[allow(clippy::too_many_lines)] // split by its owner's change to the tuner, not here
     pub fn validate(&self) -> Vec<FieldError> {
         let mut out = Vec::new();
         if self.name.trim().is_empty() {

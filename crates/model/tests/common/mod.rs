@@ -123,6 +123,7 @@ type ArmRow = ([f64; 3], [f64; 3], f64, [f64; 3], [f64; 3], [f64; 3]);
 /// A hexarotor whose six rotors are tilted 36.2 degrees (the layout of the hextilt platform)
 /// carrying a five-joint revolute arm with offsets and full inertia tensors: 11 coordinates.
 /// The masses, inertias and arm geometry are this project's own.
+#[allow(clippy::too_many_lines)] // a data table: the rotors' and the arm's numbers
 pub fn hextilt_arm5() -> RobotDescription {
     let table: [([f64; 3], [f64; 3], f64); 6] = [
         (
