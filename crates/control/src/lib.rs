@@ -15,6 +15,8 @@
 //!   `U = C xi_dot + G + B v` and then to rotor thrusts and joint torques (`rotors` mode:
 //!   thrust and tilt set-points, command filter, consistent realization, inverse mixer with
 //!   saturation priority) or to `U` itself (`generalized` mode).
+//! - [`rotor_allocation`]: bounded allocation for any rotor layout (its wrench map's rank:
+//!   fully actuated or parallel thrust axes), exact prioritized bounded least squares.
 //! - [`config`]: [`ControllerConfig`], the `[[controllers]]` tables of a scenario, with
 //!   `validate()`, and [`build_controller`].
 //!
@@ -65,6 +67,7 @@ pub mod controller;
 pub mod gains;
 pub mod law;
 pub mod ntstw;
+pub mod rotor_allocation;
 pub mod sliding;
 
 pub use allocation::{
@@ -80,6 +83,7 @@ pub use gains::{
 };
 pub use law::{ChannelCommand, Law};
 pub use ntstw::{Adaptation, AdaptationRates, Ntstw};
+pub use rotor_allocation::{Allocated, LayoutError, LayoutKind, RotorAllocator};
 pub use sliding::{sig, sign, SlidingSurface};
 
 use uam_model::{Inputs, Vector8};
