@@ -57,6 +57,11 @@
 //! degenerate problems. Storage is fixed-size (`nalgebra` static matrices of at most
 //! [`MAX_ROTORS`] columns): an allocation never touches the heap.
 //!
+//! **Known limitation:** on nearly degenerate layouts (random ones with almost dependent
+//! columns: a few in a thousand of the random layouts of the tests) a feasible wrench can
+//! end up to about 5e-5 off: the multipliers of a degenerate working set are ambiguous and
+//! the iterations may stop early or cycle to their cap. The limits always hold.
+//!
 //! **Choice (solver):** the project's own active-set method, not an interior-point solver
 //! such as `clarabel`: the result is exact (the active-set method finishes with the exact
 //! minimizer of each level, up to rounding, rather than to an interior-point tolerance), it
