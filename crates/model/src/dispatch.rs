@@ -22,6 +22,8 @@ use crate::arith::Plain;
 use crate::dynamics::{
     DynamicsTerms, LaneInputs, Lanes8, Model, ModelX4, SingularMassMatrix, Vector8,
 };
+use crate::robot::model::Applied;
+use crate::robot::{DofVector, RobotModel};
 use std::sync::atomic::{AtomicU8, Ordering};
 
 /// Which copy of the hot path runs (see [`hot_path`]).
@@ -150,6 +152,26 @@ pub(crate) fn accelerations_x4(
     model.accelerations_each::<Plain>(xi, xi_dot, inputs, acc)
 }
 
+/// [`RobotModel`]'s general forward dynamics (the articulated-body algorithm) on the copy
+/// [`hot_path`] chose. **Choice:** its arithmetic is the same in both copies (no explicit
+/// fused multiply-adds, and the compiler does not contract): the copy built for AVX2 and
+/// FMA gains from the three-operand VEX encoding and wider moves, and its results are
+/// bit-identical to the portable copy's.
+#[inline]
+pub(crate) fn robot_forward(
+    model: &RobotModel,
+    xi: &[f64],
+    xi_dot: &[f64],
+    applied: &Applied,
+) -> Result<DofVector, SingularMassMatrix> {
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 and FMA.
+        return unsafe { fma::robot_forward(model, xi, xi_dot, applied) };
+    }
+    model.forward_by_links(xi, xi_dot, applied)
+}
+
 /// The fused copies, compiled for AVX2 and FMA: the generic code inlined into them is
 /// generated with those features, and `f64::mul_add` becomes one instruction.
 #[cfg(target_arch = "x86_64")]
@@ -201,6 +223,18 @@ mod fma {
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn terms(model: &Model, xi: &Vector8, xi_dot: &Vector8) -> DynamicsTerms {
         model.terms_with::<Fused>(xi, xi_dot)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn robot_forward(
+        model: &RobotModel,
+        xi: &[f64],
+        xi_dot: &[f64],
+        applied: &Applied,
+    ) -> Result<DofVector, SingularMassMatrix> {
+        model.forward_by_links(xi, xi_dot, applied)
     }
 }
 

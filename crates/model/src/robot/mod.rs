@@ -53,7 +53,7 @@
 
 mod description;
 mod dof;
-mod model;
+pub(crate) mod model;
 pub mod spatial;
 
 pub use description::{

@@ -654,7 +654,7 @@ impl RobotModel {
             let a = c.forward_dynamics(&v8(xi), &v8(xi_dot), &v8(forces))?;
             return Ok(DofVector::from_slice(a.as_slice()));
         }
-        self.dispatch(xi, xi_dot, Applied::Generalized(forces))
+        crate::dispatch::robot_forward(self, xi, xi_dot, &Applied::Generalized(forces))
     }
 
     /// Forward dynamics for a body wrench on the base `wrench` (the rotors', in B), joint
@@ -679,20 +679,22 @@ impl RobotModel {
         if let Some(c) = &self.closed {
             return closed_form_wrench(c, xi, xi_dot, wrench, tau, external);
         }
-        self.dispatch(xi, xi_dot, Applied::Wrench(wrench, tau, external))
+        crate::dispatch::robot_forward(self, xi, xi_dot, &Applied::Wrench(wrench, tau, external))
     }
 
-    /// The forward dynamics with storage for exactly `n + 1` links (one copy per `n`).
-    fn dispatch(
+    /// The forward dynamics with storage for exactly `n + 1` links (one copy per `n`),
+    /// compiled into each copy of [`crate::dispatch`]'s hot path.
+    #[inline(always)]
+    pub(crate) fn forward_by_links(
         &self,
         xi: &[f64],
         xi_dot: &[f64],
-        applied: Applied,
+        applied: &Applied,
     ) -> Result<DofVector, SingularMassMatrix> {
         macro_rules! by_links {
             ($($l:literal)*) => {
                 match self.n + 1 {
-                    $($l => self.forward::<$l>(xi, xi_dot, &applied),)*
+                    $($l => self.forward::<$l>(xi, xi_dot, applied),)*
                     _ => unreachable!("at most {MAX_JOINTS} joints (validated)"),
                 }
             };
@@ -883,7 +885,7 @@ fn closed_form_wrench(
 }
 
 /// The applied forces of a forward dynamics.
-enum Applied<'a> {
+pub(crate) enum Applied<'a> {
     /// Generalized forces `U + U_ext`.
     Generalized(&'a [f64]),
     /// A body wrench, joint torques and external generalized forces.
