@@ -153,10 +153,8 @@ pub(crate) fn accelerations_x4(
 }
 
 /// [`RobotModel`]'s general forward dynamics (the articulated-body algorithm) on the copy
-/// [`hot_path`] chose. **Choice:** its arithmetic is the same in both copies (no explicit
-/// fused multiply-adds, and the compiler does not contract): the copy built for AVX2 and
-/// FMA gains from the three-operand VEX encoding and wider moves, and its results are
-/// bit-identical to the portable copy's.
+/// [`hot_path`] chose: plain arithmetic, or fused multiply-adds built for AVX2 and FMA
+/// (the same generic source, `RobotModel::forward_by_links`).
 #[inline]
 pub(crate) fn robot_forward(
     model: &RobotModel,
@@ -169,7 +167,7 @@ pub(crate) fn robot_forward(
         // SAFETY: as in `forward_dynamics`: the CPU has AVX2 and FMA.
         return unsafe { fma::robot_forward(model, xi, xi_dot, applied) };
     }
-    model.forward_by_links(xi, xi_dot, applied)
+    model.forward_by_links::<Plain>(xi, xi_dot, applied)
 }
 
 /// The fused copies, compiled for AVX2 and FMA: the generic code inlined into them is
@@ -234,7 +232,7 @@ mod fma {
         xi_dot: &[f64],
         applied: &Applied,
     ) -> Result<DofVector, SingularMassMatrix> {
-        model.forward_by_links(xi, xi_dot, applied)
+        model.forward_by_links::<Fused>(xi, xi_dot, applied)
     }
 }
 

@@ -52,8 +52,9 @@ use super::description::{
     InvalidRobot, JointKind, RobotDescription, MAX_DOF, MAX_JOINTS, MAX_LINKS, MAX_ROTORS,
 };
 use super::dof::{DofMatrix, DofVector};
-use super::spatial::{ArticulatedInertia, Force, Inertia, Motion, Transform};
+use super::spatial::{with, ArticulatedInertia, Force, Inertia, Motion, Transform};
 use crate::actuation::BodyWrench;
+use crate::arith::Arith;
 use crate::dynamics::{Model, SingularMassMatrix, Vector8};
 use crate::kinematics::{
     euler_rate_matrix, euler_rate_matrix_sc, rotation_zyx, rotation_zyx_sc, skew,
@@ -685,7 +686,7 @@ impl RobotModel {
     /// The forward dynamics with storage for exactly `n + 1` links (one copy per `n`),
     /// compiled into each copy of [`crate::dispatch`]'s hot path.
     #[inline(always)]
-    pub(crate) fn forward_by_links(
+    pub(crate) fn forward_by_links<A: Arith>(
         &self,
         xi: &[f64],
         xi_dot: &[f64],
@@ -694,7 +695,7 @@ impl RobotModel {
         macro_rules! by_links {
             ($($l:literal)*) => {
                 match self.n + 1 {
-                    $($l => self.forward::<$l>(xi, xi_dot, applied),)*
+                    $($l => self.forward::<A, $l>(xi, xi_dot, applied),)*
                     _ => unreachable!("at most {MAX_JOINTS} joints (validated)"),
                 }
             };
@@ -704,7 +705,7 @@ impl RobotModel {
 
     /// [`RobotModel::forward_dynamics`] for `L = n + 1` links.
     #[inline(always)]
-    fn forward<const L: usize>(
+    fn forward<A: Arith, const L: usize>(
         &self,
         xi: &[f64],
         xi_dot: &[f64],
@@ -723,7 +724,7 @@ impl RobotModel {
                 }
             }
         }
-        self.aba(&s, xi_dot, &rhs)
+        self.aba::<A, L>(&s, xi_dot, &rhs)
     }
 
     /// The articulated-body algorithm (Featherstone 2008, sec. 7.3, with the floating base
@@ -737,7 +738,7 @@ impl RobotModel {
     /// own: the articulated inertias then add without a 6x6 transform per joint (each rigid
     /// link's inertia is moved into B once instead).
     #[inline(always)]
-    fn aba<const L: usize>(
+    fn aba<A: Arith, const L: usize>(
         &self,
         s: &State<L>,
         xi_dot: &[f64],
@@ -754,21 +755,22 @@ impl RobotModel {
         let mut pa = [Force::default(); L];
         v[0] = v0;
         ia[0] = self.articulated[0];
-        pa[0] = v0.cross_force(&self.inertia[0].mul_motion(&v0))
-            - Force {
-                ang: Vector3::new(rhs[0], rhs[1], rhs[2]),
-                lin: Vector3::new(rhs[3], rhs[4], rhs[5]),
-            };
+        let base_rhs = Force {
+            ang: Vector3::new(rhs[0], rhs[1], rhs[2]),
+            lin: Vector3::new(rhs[3], rhs[4], rhs[5]),
+        };
+        pa[0] =
+            with::cross_force::<A>(&v0, &with::inertia_mul::<A>(&self.inertia[0], &v0)) - base_rhs;
         for i in 1..L {
             let p = self.parent[i];
             let x = &s.xf[i];
-            let r = rb[p] * x.rot.transpose();
-            let o = pb[p] + rb[p] * x.pos;
-            let a = r * self.axis[i];
+            let r = with::mmt::<A>(&rb[p], &x.rot);
+            let o = pb[p] + with::mv::<A>(&rb[p], &x.pos);
+            let a = with::mv::<A>(&r, &self.axis[i]);
             let si = match self.kind[i] {
                 JointKind::Revolute => Motion {
                     ang: a,
-                    lin: o.cross(&a),
+                    lin: with::cross::<A>(&o, &a),
                 },
                 JointKind::Prismatic => Motion {
                     ang: Vector3::zeros(),
@@ -780,10 +782,13 @@ impl RobotModel {
                 ang: si.ang * qd,
                 lin: si.lin * qd,
             };
-            let vi = v[p] + vj;
-            let ii = self.inertia[i].to_parent(&Transform::from_pose(&r, &o));
-            c[i] = vi.cross_motion(&vj);
-            pa[i] = vi.cross_force(&ii.mul_motion(&vi));
+            let vi = Motion {
+                ang: with::axpy::<A>(&si.ang, qd, &v[p].ang),
+                lin: with::axpy::<A>(&si.lin, qd, &v[p].lin),
+            };
+            let ii = with::inertia_moved::<A>(&self.inertia[i], &r, &o);
+            c[i] = with::cross_motion::<A>(&vi, &vj);
+            pa[i] = with::cross_force::<A>(&vi, &with::inertia_mul::<A>(&ii, &vi));
             ia[i] = ArticulatedInertia::from_rigid(&ii);
             (rb[i], pb[i], sb[i], v[i]) = (r, o, si, vi);
         }
@@ -791,22 +796,22 @@ impl RobotModel {
         let mut uv = [Force::default(); L];
         let mut inv_d = [0.0; L];
         for i in (1..L).rev() {
-            let ui = ia[i].mul_motion(&sb[i]);
-            let d = sb[i].dot(&ui);
+            let ui = with::articulated_mul_add::<A>(&ia[i], &sb[i], &Force::default());
+            let d = with::power::<A>(&sb[i], &ui);
             if !(d > 0.0) {
                 return Err(SingularMassMatrix);
             }
             let k = 1.0 / d;
-            u[i] = rhs[5 + i] - self.damping[i] * xi_dot[5 + i] - sb[i].dot(&pa[i]);
+            let qd = xi_dot[5 + i];
+            u[i] = A::mul_add(-self.damping[i], qd, rhs[5 + i]) - with::power::<A>(&sb[i], &pa[i]);
             let mut ia_i = ia[i];
-            ia_i.sub_rank_one(&ui, k);
-            let mut pa_i = pa[i] + ia_i.mul_motion(&c[i]);
+            with::sub_rank_one::<A>(&mut ia_i, &ui, k);
+            let pa_i = with::articulated_mul_add::<A>(&ia_i, &c[i], &pa[i]);
             let uk = u[i] * k;
-            pa_i.ang += ui.ang * uk;
-            pa_i.lin += ui.lin * uk;
             let p = self.parent[i];
+            pa[p].ang += with::axpy::<A>(&ui.ang, uk, &pa_i.ang);
+            pa[p].lin += with::axpy::<A>(&ui.lin, uk, &pa_i.lin);
             ia[p] += ia_i;
-            pa[p] += pa_i;
             uv[i] = ui;
             inv_d[i] = k;
         }
@@ -816,13 +821,12 @@ impl RobotModel {
         a[0] = a0;
         for i in 1..L {
             let ai = a[self.parent[i]] + c[i];
-            let qdd = (u[i] - ai.dot(&uv[i])) * inv_d[i];
+            let qdd = (u[i] - with::power::<A>(&ai, &uv[i])) * inv_d[i];
             out[5 + i] = qdd;
-            a[i] = ai
-                + Motion {
-                    ang: sb[i].ang * qdd,
-                    lin: sb[i].lin * qdd,
-                };
+            a[i] = Motion {
+                ang: with::axpy::<A>(&sb[i].ang, qdd, &ai.ang),
+                lin: with::axpy::<A>(&sb[i].lin, qdd, &ai.lin),
+            };
         }
         // a0 solves for a - a_g; a_g = -R^T (0, 0, g) in B.
         let g = self.gravity_motion(s);

@@ -388,6 +388,189 @@ impl std::ops::AddAssign for ArticulatedInertia {
     }
 }
 
+/// The articulated-body algorithm's operations over an arithmetic `A` ([`crate::arith::Plain`]: each
+/// product and sum rounded, in the order written; [`crate::arith::Fused`]: each product fused
+/// into the sum that consumes it). Sums of three products are summed left to right.
+pub(crate) mod with {
+    use super::{ArticulatedInertia, Force, Inertia, Motion};
+    use crate::arith::Arith;
+    use nalgebra::{Matrix3, Vector3};
+
+    /// `a . b`.
+    #[inline(always)]
+    pub(crate) fn dot<A: Arith>(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+        A::dot3([a.x, a.y, a.z], [b.x, b.y, b.z])
+    }
+
+    /// `a x b`.
+    #[inline(always)]
+    pub(crate) fn cross<A: Arith>(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector3<f64> {
+        Vector3::from(A::cross([a.x, a.y, a.z], [b.x, b.y, b.z]))
+    }
+
+    /// `a s + c`.
+    #[inline(always)]
+    pub(crate) fn axpy<A: Arith>(a: &Vector3<f64>, s: f64, c: &Vector3<f64>) -> Vector3<f64> {
+        Vector3::new(
+            A::mul_add(a.x, s, c.x),
+            A::mul_add(a.y, s, c.y),
+            A::mul_add(a.z, s, c.z),
+        )
+    }
+
+    /// `m v`.
+    #[inline(always)]
+    pub(crate) fn mv<A: Arith>(m: &Matrix3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
+        let v = [v.x, v.y, v.z];
+        Vector3::from_fn(|i, _| A::dot3([m[(i, 0)], m[(i, 1)], m[(i, 2)]], v))
+    }
+
+    /// `a b^T`.
+    #[inline(always)]
+    pub(crate) fn mmt<A: Arith>(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Matrix3<f64> {
+        Matrix3::from_fn(|i, j| {
+            A::dot3(
+                [a[(i, 0)], a[(i, 1)], a[(i, 2)]],
+                [b[(j, 0)], b[(j, 1)], b[(j, 2)]],
+            )
+        })
+    }
+
+    /// `m + u w^T`; only the upper triangle computed and then mirrored when `sym` (`m` and
+    /// `u w^T` symmetric).
+    #[inline(always)]
+    fn add_outer<A: Arith>(m: &mut Matrix3<f64>, u: &Vector3<f64>, w: &Vector3<f64>, sym: bool) {
+        for j in 0..3 {
+            for i in 0..3 {
+                if !sym || i <= j {
+                    m[(i, j)] = A::mul_add(u[i], w[j], m[(i, j)]);
+                }
+            }
+        }
+        if sym {
+            (m[(1, 0)], m[(2, 0)], m[(2, 1)]) = (m[(0, 1)], m[(0, 2)], m[(1, 2)]);
+        }
+    }
+
+    /// `self x m`.
+    #[inline(always)]
+    pub(crate) fn cross_motion<A: Arith>(s: &Motion, m: &Motion) -> Motion {
+        let l1 = cross::<A>(&s.ang, &m.lin);
+        let l2 = cross::<A>(&s.lin, &m.ang);
+        Motion {
+            ang: cross::<A>(&s.ang, &m.ang),
+            lin: l1 + l2,
+        }
+    }
+
+    /// `s x* f`.
+    #[inline(always)]
+    pub(crate) fn cross_force<A: Arith>(s: &Motion, f: &Force) -> Force {
+        let a1 = cross::<A>(&s.ang, &f.ang);
+        let a2 = cross::<A>(&s.lin, &f.lin);
+        Force {
+            ang: a1 + a2,
+            lin: cross::<A>(&s.ang, &f.lin),
+        }
+    }
+
+    /// `m . f`.
+    #[inline(always)]
+    pub(crate) fn power<A: Arith>(m: &Motion, f: &Force) -> f64 {
+        A::mul_add(
+            m.lin.z,
+            f.lin.z,
+            A::mul_add(
+                m.lin.y,
+                f.lin.y,
+                A::mul_add(m.lin.x, f.lin.x, dot::<A>(&m.ang, &f.ang)),
+            ),
+        )
+    }
+
+    /// `I m` of a rigid inertia.
+    #[inline(always)]
+    pub(crate) fn inertia_mul<A: Arith>(i: &Inertia, m: &Motion) -> Force {
+        Force {
+            ang: mv::<A>(&i.ibar, &m.ang) + cross::<A>(&i.h, &m.lin),
+            lin: m.lin * i.mass - cross::<A>(&i.h, &m.ang),
+        }
+    }
+
+    /// The rigid inertia `i` of a frame at rotation `r` (its axes in the target's
+    /// coordinates) and origin `o`, in the target's coordinates about its origin:
+    /// `Ibar = R Ibar R^T - [o]x [h]x - [R h]x [o]x` with `h = R h + m o`.
+    #[inline(always)]
+    pub(crate) fn inertia_moved<A: Arith>(
+        i: &Inertia,
+        r: &Matrix3<f64>,
+        o: &Vector3<f64>,
+    ) -> Inertia {
+        let h_rot = mv::<A>(r, &i.h);
+        let t = mmt::<A>(&i.ibar, r);
+        let h = axpy::<A>(o, i.mass, &h_rot);
+        // [a]x [b]x = b a^T - (a . b) I, for (a, b) = (o, h) and (h_rot, o).
+        let d = A::mul_add(
+            h_rot.z,
+            o.z,
+            A::mul_add(h_rot.y, o.y, A::mul_add(h_rot.x, o.x, dot::<A>(o, &h))),
+        );
+        let mut ibar = Matrix3::zeros();
+        for j in 0..3 {
+            for k in 0..=j {
+                let rt = A::dot3(
+                    [r[(k, 0)], r[(k, 1)], r[(k, 2)]],
+                    [t[(0, j)], t[(1, j)], t[(2, j)]],
+                );
+                let v = rt - A::mul_add(h[k], o[j], o[k] * h_rot[j]);
+                let v = if k == j { v + d } else { v };
+                ibar[(k, j)] = v;
+                ibar[(j, k)] = v;
+            }
+        }
+        Inertia {
+            mass: i.mass,
+            h,
+            ibar,
+        }
+    }
+
+    /// `IA m + f`.
+    #[inline(always)]
+    pub(crate) fn articulated_mul_add<A: Arith>(
+        ia: &ArticulatedInertia,
+        m: &Motion,
+        f: &Force,
+    ) -> Force {
+        let (w, v) = ([m.ang.x, m.ang.y, m.ang.z], [m.lin.x, m.lin.y, m.lin.z]);
+        let row = |a: [f64; 3], b: [f64; 3], c: f64| {
+            let x = A::mul_add(a[0], w[0], c);
+            let x = A::mul_add(a[1], w[1], x);
+            let x = A::mul_add(a[2], w[2], x);
+            let x = A::mul_add(b[0], v[0], x);
+            let x = A::mul_add(b[1], v[1], x);
+            A::mul_add(b[2], v[2], x)
+        };
+        let r = |m: &Matrix3<f64>, k: usize| [m[(k, 0)], m[(k, 1)], m[(k, 2)]];
+        let col = |m: &Matrix3<f64>, k: usize| [m[(0, k)], m[(1, k)], m[(2, k)]];
+        // Angular rows: A w + B v; linear rows: B^T w + C v.
+        Force {
+            ang: Vector3::from_fn(|k, _| row(r(&ia.a, k), r(&ia.b, k), f.ang[k])),
+            lin: Vector3::from_fn(|k, _| row(col(&ia.b, k), r(&ia.c, k), f.lin[k])),
+        }
+    }
+
+    /// `IA - U U^T / d`, `k = 1 / d`.
+    #[inline(always)]
+    pub(crate) fn sub_rank_one<A: Arith>(ia: &mut ArticulatedInertia, u: &Force, k: f64) {
+        let un = -(u.ang * k);
+        let uf = -(u.lin * k);
+        add_outer::<A>(&mut ia.a, &un, &u.ang, true);
+        add_outer::<A>(&mut ia.b, &un, &u.lin, false);
+        add_outer::<A>(&mut ia.c, &uf, &u.lin, true);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
