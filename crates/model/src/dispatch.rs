@@ -327,6 +327,47 @@ mod tests {
         eprintln!("largest relative difference fused - plain: {worst:e}");
     }
 
+    /// The general robot model's two copies of the forward dynamics (the articulated-body
+    /// algorithm, plain and fused) agree to 1e-12 relative to the largest acceleration at
+    /// random states and forces, on \[P\]'s robot with full inertias and on the same robot
+    /// with its second joint prismatic; they do differ (the fused arithmetic is in use); and
+    /// the dispatched entry point gives exactly the copy [`hot_path`] names.
+    #[test]
+    fn robot_forward_copies_agree_to_rounding() {
+        use crate::robot::{JointKind, RobotDescription};
+        let mut rng = ChaCha8Rng::seed_from_u64(23);
+        let mut differ = 0;
+        for p in param_sets() {
+            let revolute = RobotDescription::paper(&p);
+            let mut prismatic = revolute.clone();
+            prismatic.joints[1].kind = JointKind::Prismatic;
+            for d in [revolute, prismatic] {
+                let m = RobotModel::new(&d).unwrap().with_payload(0.025);
+                for _ in 0..200 {
+                    let (xi, xd, _, _, ext) = random_case(&mut rng);
+                    let (xi, xd, u) = (xi.as_slice(), xd.as_slice(), ext * 5.0);
+                    let applied = Applied::Generalized(u.as_slice());
+                    let plain = m.forward_by_links::<Plain>(xi, xd, &applied).unwrap();
+                    let fused = m.forward_by_links::<Fused>(xi, xd, &applied).unwrap();
+                    let scale = plain.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                    let err = plain
+                        .iter()
+                        .zip(fused.iter())
+                        .fold(0.0f64, |a, (p, f)| a.max((p - f).abs()));
+                    assert!(err <= 1e-12 * scale, "{err:e} against {scale:e}");
+                    differ += usize::from(plain != fused);
+                    let got = m.forward_dynamics(xi, xd, u.as_slice()).unwrap();
+                    let want = match hot_path() {
+                        HotPath::Fma => fused,
+                        HotPath::Portable => plain,
+                    };
+                    assert_eq!(got, want);
+                }
+            }
+        }
+        assert!(differ > 100, "the copies differ at {differ} of 800 states");
+    }
+
     /// Whatever this CPU runs: the dispatched entry points (forward dynamics, `terms`) give
     /// exactly the copy
     /// [`hot_path`] names, and that copy solves `B xi_ddot = U - C xi_dot - G` of the
