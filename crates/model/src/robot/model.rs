@@ -54,7 +54,7 @@ use super::description::{
 use super::dof::{DofMatrix, DofVector};
 use super::spatial::{with, ArticulatedInertia, Force, Inertia, Motion, Transform};
 use crate::actuation::BodyWrench;
-use crate::arith::Arith;
+use crate::arith::{Arith, Plain};
 use crate::dynamics::{Model, SingularMassMatrix, Vector8};
 use crate::kinematics::{
     euler_rate_matrix, euler_rate_matrix_sc, rotation_zyx, rotation_zyx_sc, skew,
@@ -323,21 +323,28 @@ impl RobotModel {
     /// Base rotation, `Q` and the links' transforms at `xi`.
     #[inline(always)]
     fn state<const L: usize>(&self, xi: &[f64]) -> State<L> {
+        self.state_with::<Plain, L>(xi)
+    }
+
+    /// [`RobotModel::state`] over the arithmetic `A`.
+    #[inline(always)]
+    fn state_with<A: Arith, const L: usize>(&self, xi: &[f64]) -> State<L> {
         let (sf, cf) = sin_cos(xi[3]);
         let (st, ct) = sin_cos(xi[4]);
         let (sp, cp) = sin_cos(xi[5]);
-        let xf = std::array::from_fn(|i| {
-            if i == 0 || i > self.n {
-                return Transform::identity();
-            }
+        let mut xf = [Transform::identity(); L];
+        for (i, x) in xf.iter_mut().enumerate().take(self.n + 1).skip(1) {
             let qi = xi[5 + i];
-            match self.kind[i] {
+            *x = match self.kind[i] {
                 JointKind::Revolute => {
                     // E = (O Rot(a, q))^T = O^T - s [a]x O^T + (1 - c) [a]x^2 O^T.
                     let (sq, cq) = sin_cos(qi);
                     let [p0, p1, p2] = &self.rot_terms[i];
+                    let omc = 1.0 - cq;
                     Transform {
-                        rot: p0 + p1 * sq + p2 * (1.0 - cq),
+                        rot: Matrix3::from_fn(|r, c| {
+                            A::mul_add(p2[(r, c)], omc, A::mul_add(p1[(r, c)], sq, p0[(r, c)]))
+                        }),
                         pos: self.origin_pos[i],
                     }
                 }
@@ -345,8 +352,8 @@ impl RobotModel {
                     rot: self.origin_rot_t[i],
                     pos: self.origin_pos[i] + self.origin_rot[i] * (self.axis[i] * qi),
                 },
-            }
-        });
+            };
+        }
         State {
             r: rotation_zyx_sc(sf, cf, st, ct, sp, cp),
             q: euler_rate_matrix_sc(sf, cf, st, ct),
@@ -711,7 +718,7 @@ impl RobotModel {
         xi_dot: &[f64],
         applied: &Applied,
     ) -> Result<DofVector, SingularMassMatrix> {
-        let s = self.state::<L>(xi);
+        let s = self.state_with::<A, L>(xi);
         let mut rhs = [0.0; MAX_DOF];
         match applied {
             Applied::Generalized(forces) => self.add_nu_forces(&s, forces, &mut rhs),
