@@ -149,13 +149,6 @@ struct State<const L: usize = MAX_LINKS> {
     xf: [Transform; L],
 }
 
-/// `(sin x, cos x)` by the crate's inline table-driven routine (within 2 ulp of the C
-/// library's; it defers to the C library for `|x| > 8192`).
-#[inline(always)]
-fn sin_cos(x: f64) -> (f64, f64) {
-    crate::trig::sin_cos_with::<crate::arith::Plain, f64>(x)
-}
-
 impl RobotModel {
     /// Builds the model of a description, which must be valid
     /// ([`RobotDescription::validate`]; its errors are returned).
@@ -329,16 +322,18 @@ impl RobotModel {
     /// [`RobotModel::state`] over the arithmetic `A`.
     #[inline(always)]
     fn state_with<A: Arith, const L: usize>(&self, xi: &[f64]) -> State<L> {
-        let (sf, cf) = sin_cos(xi[3]);
-        let (st, ct) = sin_cos(xi[4]);
-        let (sp, cp) = sin_cos(xi[5]);
+        // The crate's inline table-driven `(sin x, cos x)` (within 2 ulp of the C library's; it
+        // defers to the C library for `|x| > 8192`).
+        let (sf, cf) = crate::trig::sin_cos_with::<A, f64>(xi[3]);
+        let (st, ct) = crate::trig::sin_cos_with::<A, f64>(xi[4]);
+        let (sp, cp) = crate::trig::sin_cos_with::<A, f64>(xi[5]);
         let mut xf = [Transform::identity(); L];
         for (i, x) in xf.iter_mut().enumerate().take(self.n + 1).skip(1) {
             let qi = xi[5 + i];
             *x = match self.kind[i] {
                 JointKind::Revolute => {
                     // E = (O Rot(a, q))^T = O^T - s [a]x O^T + (1 - c) [a]x^2 O^T.
-                    let (sq, cq) = sin_cos(qi);
+                    let (sq, cq) = crate::trig::sin_cos_with::<A, f64>(qi);
                     let [p0, p1, p2] = &self.rot_terms[i];
                     let omc = 1.0 - cq;
                     Transform {
