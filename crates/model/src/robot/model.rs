@@ -780,14 +780,8 @@ impl RobotModel {
                 },
             };
             let qd = xi_dot[5 + i];
-            let vj = Motion {
-                ang: si.ang * qd,
-                lin: si.lin * qd,
-            };
-            let vi = Motion {
-                ang: with::axpy::<A>(&si.ang, qd, &v[p].ang),
-                lin: with::axpy::<A>(&si.lin, qd, &v[p].lin),
-            };
+            let vj = si.scaled(qd);
+            let vi = with::motion_axpy::<A>(&si, qd, &v[p]);
             let ii = with::inertia_moved::<A>(&self.inertia[i], &r, &o);
             c[i] = with::cross_motion::<A>(&vi, &vj);
             pa[i] = with::cross_force::<A>(&vi, &with::inertia_mul::<A>(&ii, &vi));
@@ -819,18 +813,27 @@ impl RobotModel {
         }
         let a0 = solve6(&ia[0], &pa[0]).ok_or(SingularMassMatrix)?;
         let mut out = DofVector::zeros(self.dof());
-        let mut a = [Motion::zero(); L];
-        a[0] = a0;
+        let mut a = [a0; L];
         for i in 1..L {
             let ai = a[self.parent[i]] + c[i];
             let qdd = (u[i] - with::power::<A>(&ai, &uv[i])) * inv_d[i];
             out[5 + i] = qdd;
-            a[i] = Motion {
-                ang: with::axpy::<A>(&sb[i].ang, qdd, &ai.ang),
-                lin: with::axpy::<A>(&sb[i].lin, qdd, &ai.lin),
-            };
+            a[i] = with::motion_axpy::<A>(&sb[i], qdd, &ai);
         }
-        // a0 solves for a - a_g; a_g = -R^T (0, 0, g) in B.
+        self.base_xi_ddot(s, &a0, &jdot, &mut out);
+        Ok(out)
+    }
+
+    /// The base's `xi_ddot = [R_WB y_v; Q^-1 y_w]` from the algorithm's `a0` (which solves
+    /// for `a - a_g`, `a_g = -R^T (0, 0, g)` in B), `y = a0 + a_g - J_dot xi_dot`.
+    #[inline(always)]
+    fn base_xi_ddot<const L: usize>(
+        &self,
+        s: &State<L>,
+        a0: &Motion,
+        jdot: &Motion,
+        out: &mut DofVector,
+    ) {
         let g = self.gravity_motion(s);
         let y_w = a0.ang - jdot.ang;
         let y_v = a0.lin - g.lin - jdot.lin;
@@ -838,7 +841,6 @@ impl RobotModel {
         let edd = q_inverse(s.trig) * y_w;
         out[..3].copy_from_slice(pdd.as_slice());
         out[3..6].copy_from_slice(edd.as_slice());
-        Ok(out)
     }
 }
 

@@ -77,6 +77,15 @@ impl Motion {
         }
     }
 
+    /// `self s`.
+    #[inline(always)]
+    pub fn scaled(&self, s: f64) -> Motion {
+        Motion {
+            ang: self.ang * s,
+            lin: self.lin * s,
+        }
+    }
+
     /// The power `m . f` of a force on a motion (W).
     #[inline(always)]
     pub fn dot(&self, f: &Force) -> f64 {
@@ -416,6 +425,15 @@ pub(crate) mod with {
             A::mul_add(a.y, s, c.y),
             A::mul_add(a.z, s, c.z),
         )
+    }
+
+    /// `m s + c` for motions.
+    #[inline(always)]
+    pub(crate) fn motion_axpy<A: Arith>(m: &Motion, s: f64, c: &Motion) -> Motion {
+        Motion {
+            ang: axpy::<A>(&m.ang, s, &c.ang),
+            lin: axpy::<A>(&m.lin, s, &c.lin),
+        }
     }
 
     /// `m v`.
