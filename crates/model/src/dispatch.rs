@@ -5,7 +5,10 @@
 //! 85 % of a simulation's time, is bound by the floating-point ports; on a CPU with FMA
 //! (Intel Haswell, AMD Zen and later) its fused copy evaluates it about 1.3x faster (1.5x
 //! fewer instructions), and a 60 s simulation runs about 1.15x faster (1.4x fewer
-//! instructions; as measured on the development machine). Both copies come from the same generic source (`Model::forward_dynamics_with`,
+//! instructions; as measured on the development machine). The general robot model's forward
+//! dynamics (`RobotModel::forward_by_links`, the articulated-body algorithm) has the same two
+//! copies: 5.6 k instructions fused against 8.2 k portable on an 11-coordinate hexarotor.
+//! Both copies come from the same generic source (`Model::forward_dynamics_with`,
 //! `Model::forward_dynamics_wrench_with` and `Model::terms_with`, everything below them
 //! `#[inline(always)]`); only the arithmetic differs, by rounding.
 //!
