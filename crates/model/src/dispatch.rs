@@ -150,6 +150,53 @@ pub(crate) fn accelerations_x4(
     model.accelerations_each::<Plain>(xi, xi_dot, inputs, acc)
 }
 
+/// `out = x + k * c` entry by entry, every lane (an RK4 stage's state in lanes, m or rad and
+/// their rates), on the copy [`hot_path`] chose. Both copies do the same IEEE operations (a
+/// product, then a sum: never fused), so they give the same bits; the AVX2 copy does four
+/// lanes per instruction.
+#[inline]
+pub fn lanes_plus_scaled(x: &Lanes8, k: &Lanes8, c: f64, out: &mut Lanes8) {
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 (and FMA).
+        return unsafe { fma::lanes_plus_scaled(x, k, c, out) };
+    }
+    plus_scaled_plain(x, k, c, out);
+}
+
+/// The RK4 update `x += (k1 + k2 * 2 + k3 * 2 + k4) * c` entry by entry, every lane, in that
+/// order (with `c = h / 6`, the operations of a scalar RK4 step), on the copy [`hot_path`]
+/// chose; the same bits in both, as in [`lanes_plus_scaled`].
+#[inline]
+pub fn lanes_rk4_update(x: &mut Lanes8, k: [&Lanes8; 4], c: f64) {
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 (and FMA).
+        return unsafe { fma::lanes_rk4_update(x, k, c) };
+    }
+    rk4_update_plain(x, k, c);
+}
+
+/// [`lanes_plus_scaled`]'s operations, inlined into each copy.
+#[inline(always)]
+fn plus_scaled_plain(x: &Lanes8, k: &Lanes8, c: f64, out: &mut Lanes8) {
+    for ((o, x), k) in out.iter_mut().zip(x).zip(k) {
+        for j in 0..4 {
+            o[j] = x[j] + k[j] * c;
+        }
+    }
+}
+
+/// [`lanes_rk4_update`]'s operations, inlined into each copy.
+#[inline(always)]
+fn rk4_update_plain(x: &mut Lanes8, [k1, k2, k3, k4]: [&Lanes8; 4], c: f64) {
+    for i in 0..8 {
+        for j in 0..4 {
+            x[i][j] += (k1[i][j] + k2[i][j] * 2.0 + k3[i][j] * 2.0 + k4[i][j]) * c;
+        }
+    }
+}
+
 /// The fused copies, compiled for AVX2 and FMA: the generic code inlined into them is
 /// generated with those features, and `f64::mul_add` becomes one instruction.
 #[cfg(target_arch = "x86_64")]
@@ -194,6 +241,20 @@ mod fma {
         acc: &mut Lanes8,
     ) -> [bool; 4] {
         model.accelerations_with::<Fused>(xi, xi_dot, inputs, acc)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2. (FMA is not enabled: nothing here may be fused.)
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn lanes_plus_scaled(x: &Lanes8, k: &Lanes8, c: f64, out: &mut Lanes8) {
+        plus_scaled_plain(x, k, c, out);
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2. (FMA is not enabled: nothing here may be fused.)
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn lanes_rk4_update(x: &mut Lanes8, k: [&Lanes8; 4], c: f64) {
+        rk4_update_plain(x, k, c);
     }
 
     /// # Safety
@@ -498,5 +559,42 @@ mod tests {
             errors > 300 && oks > 4000 && mixed > 200,
             "{errors} {oks} {mixed}"
         );
+    }
+
+    /// The lanes' RK4 sums give the bits of the scalar operations on either copy: random
+    /// entries of mixed magnitudes (where a fused multiply-add would round differently).
+    #[test]
+    fn lanes_rk4_sums_are_the_scalar_operations_on_either_copy() {
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        let mut lanes = || -> Lanes8 {
+            std::array::from_fn(|_| {
+                std::array::from_fn(|_| {
+                    rng.random_range(-1.0..1.0) * 10f64.powi(rng.random_range(-8..8))
+                })
+            })
+        };
+        for _ in 0..200 {
+            let (x, k1, k2, k3, k4) = (lanes(), lanes(), lanes(), lanes(), lanes());
+            let c = 1e-3 / 6.0;
+            let mut stage = [[0.0; 4]; 8];
+            lanes_plus_scaled(&x, &k1, 0.5e-3, &mut stage);
+            let mut portable = [[0.0; 4]; 8];
+            plus_scaled_plain(&x, &k1, 0.5e-3, &mut portable);
+            let mut updated = x;
+            lanes_rk4_update(&mut updated, [&k1, &k2, &k3, &k4], c);
+            let mut updated_portable = x;
+            rk4_update_plain(&mut updated_portable, [&k1, &k2, &k3, &k4], c);
+            for i in 0..8 {
+                for j in 0..4 {
+                    let scalar_stage = x[i][j] + k1[i][j] * 0.5e-3;
+                    assert_eq!(stage[i][j].to_bits(), scalar_stage.to_bits());
+                    assert_eq!(portable[i][j].to_bits(), scalar_stage.to_bits());
+                    let scalar =
+                        x[i][j] + (k1[i][j] + k2[i][j] * 2.0 + k3[i][j] * 2.0 + k4[i][j]) * c;
+                    assert_eq!(updated[i][j].to_bits(), scalar.to_bits());
+                    assert_eq!(updated_portable[i][j].to_bits(), scalar.to_bits());
+                }
+            }
+        }
     }
 }

@@ -21,7 +21,9 @@ use rand_chacha::ChaCha8Rng;
 use std::sync::Arc;
 use uam_control::{Command, ControlOutput, Controller, ReferenceSample};
 use uam_field::{FieldError, FieldErrors};
-use uam_model::{Inputs, LaneInputs, Lanes8, Mixer, Model, ModelX4, Vector8};
+use uam_model::{
+    lanes_plus_scaled, lanes_rk4_update, Inputs, LaneInputs, Lanes8, Mixer, Model, ModelX4, Vector8,
+};
 
 /// When a run counts as diverged.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -1038,35 +1040,24 @@ impl LaneStates {
             .all(|r| r[j].is_finite())
     }
 
-    /// `self + k * c` entry by entry, every lane (an RK4 stage's state).
+    /// `out = self + k * c` entry by entry, every lane (an RK4 stage's state).
     #[inline(always)]
-    fn plus_scaled(&self, k: &LaneStates, c: f64) -> LaneStates {
-        let row = |x: &[f64; 4], k: &[f64; 4]| std::array::from_fn(|j| x[j] + k[j] * c);
-        LaneStates {
-            xi: std::array::from_fn(|i| row(&self.xi[i], &k.xi[i])),
-            xi_dot: std::array::from_fn(|i| row(&self.xi_dot[i], &k.xi_dot[i])),
-        }
+    fn plus_scaled_into(&self, k: &LaneStates, c: f64, out: &mut LaneStates) {
+        lanes_plus_scaled(&self.xi, &k.xi, c, &mut out.xi);
+        lanes_plus_scaled(&self.xi_dot, &k.xi_dot, c, &mut out.xi_dot);
     }
 
-    /// The RK4 update `self + (k1 + k2 * 2 + k3 * 2 + k4) * (h / 6)` entry by entry, every
+    /// The RK4 update `self += (k1 + k2 * 2 + k3 * 2 + k4) * (h / 6)` entry by entry, every
     /// lane, in one pass (the operations of `rk4_step`, in its order).
     #[inline(always)]
-    fn rk4_update(&self, [k1, k2, k3, k4]: &[LaneStates; 4], h: f64) -> LaneStates {
+    fn rk4_update(&mut self, [k1, k2, k3, k4]: &[LaneStates; 4], h: f64) {
         let c = h / 6.0;
-        let row = |x: &[f64; 4], k: [&[f64; 4]; 4]| {
-            std::array::from_fn(|j| x[j] + (k[0][j] + k[1][j] * 2.0 + k[2][j] * 2.0 + k[3][j]) * c)
-        };
-        LaneStates {
-            xi: std::array::from_fn(|i| {
-                row(&self.xi[i], [&k1.xi[i], &k2.xi[i], &k3.xi[i], &k4.xi[i]])
-            }),
-            xi_dot: std::array::from_fn(|i| {
-                row(
-                    &self.xi_dot[i],
-                    [&k1.xi_dot[i], &k2.xi_dot[i], &k3.xi_dot[i], &k4.xi_dot[i]],
-                )
-            }),
-        }
+        lanes_rk4_update(&mut self.xi, [&k1.xi, &k2.xi, &k3.xi, &k4.xi], c);
+        lanes_rk4_update(
+            &mut self.xi_dot,
+            [&k1.xi_dot, &k2.xi_dot, &k3.xi_dot, &k4.xi_dot],
+            c,
+        );
     }
 }
 
@@ -1108,6 +1099,7 @@ fn lockstep_rk4(
     // The inputs, once for the segment where they are constant.
     stage.set_inputs(t0);
     let mut k = [xs; 4];
+    let mut xm = xs;
     let mut t = t0;
     while t1 - t > 1e-9 * step && stage.active.iter().any(|&a| a) {
         let h = if t1 - t < step * (1.0 + 1e-9) {
@@ -1117,18 +1109,18 @@ fn lockstep_rk4(
         };
         // The stages of `rk4_step`, entry by entry the same operations.
         stage.eval(t, &mut xs, &mut k[0]);
-        let mut xm = xs.plus_scaled(&k[0], 0.5 * h);
+        xs.plus_scaled_into(&k[0], 0.5 * h, &mut xm);
         stage.eval(t + 0.5 * h, &mut xm, &mut k[1]);
-        let mut xm = xs.plus_scaled(&k[1], 0.5 * h);
+        xs.plus_scaled_into(&k[1], 0.5 * h, &mut xm);
         stage.eval(t + 0.5 * h, &mut xm, &mut k[2]);
-        let mut xm = xs.plus_scaled(&k[2], h);
+        xs.plus_scaled_into(&k[2], h, &mut xm);
         stage.eval(t + h, &mut xm, &mut k[3]);
         let tn = if t1 - (t + h) <= 1e-9 * step {
             t1
         } else {
             t + h
         };
-        xs = xs.rk4_update(&k, h);
+        xs.rk4_update(&k, h);
         for j in 0..n {
             if !stage.active[j] {
                 continue;
