@@ -365,12 +365,18 @@ impl Disturbances {
                     state[g][i] = sigma[i] * w; // stationary start
                 }
             }
+            // Each gust's `a` and `sqrt(1 - a^2)`, once (the same values every period).
+            let ab: Vec<(f64, f64)> = gusts
+                .iter()
+                .map(|(_, tc)| {
+                    let a = (-period / tc).exp();
+                    (a, (1.0 - a * a).sqrt())
+                })
+                .collect();
             d.gust.reserve(n + 1);
             for _ in 0..=n {
                 let mut sum = [0.0; 3];
-                for (g, (sigma, tc)) in gusts.iter().enumerate() {
-                    let a = (-period / tc).exp();
-                    let b = (1.0 - a * a).sqrt();
+                for (g, ((sigma, _), &(a, b))) in gusts.iter().zip(&ab).enumerate() {
                     for i in 0..3 {
                         sum[i] += state[g][i];
                         let w: f64 = rng.sample(StandardNormal);

@@ -1040,24 +1040,35 @@ impl LaneStates {
             .all(|r| r[j].is_finite())
     }
 
-    /// `out = self + k * c` entry by entry, every lane (an RK4 stage's state).
+    /// `out = self + k * c` entry by entry, every lane (an RK4 stage's state), where the
+    /// derivative `k` is the rates `rates` (its `xi` part) and the accelerations `acc`.
     #[inline(always)]
-    fn plus_scaled_into(&self, k: &LaneStates, c: f64, out: &mut LaneStates) {
-        lanes_plus_scaled(&self.xi, &k.xi, c, &mut out.xi);
-        lanes_plus_scaled(&self.xi_dot, &k.xi_dot, c, &mut out.xi_dot);
+    fn plus_scaled_into(&self, rates: &Lanes8, acc: &Lanes8, c: f64, out: &mut LaneStates) {
+        lanes_plus_scaled(&self.xi, rates, c, &mut out.xi);
+        lanes_plus_scaled(&self.xi_dot, acc, c, &mut out.xi_dot);
     }
+}
 
-    /// The RK4 update `self += (k1 + k2 * 2 + k3 * 2 + k4) * (h / 6)` entry by entry, every
-    /// lane, in one pass (the operations of `rk4_step`, in its order).
+/// One RK4 step's stages: the states `x` at which the four derivatives were evaluated (the
+/// first is the step's start) and their accelerations `acc`; derivative `s` is
+/// `(x[s].xi_dot, acc[s])`, read in place instead of copied.
+struct Rk4Stages {
+    x: [LaneStates; 4],
+    acc: [Lanes8; 4],
+}
+
+impl Rk4Stages {
+    /// The RK4 update of the start `x[0]`: `x[0] += (k1 + k2 * 2 + k3 * 2 + k4) * (h / 6)`
+    /// entry by entry, every lane (the operations of `rk4_step`, in its order; `xi` first,
+    /// while `x[0].xi_dot` still is the first derivative's rates).
     #[inline(always)]
-    fn rk4_update(&mut self, [k1, k2, k3, k4]: &[LaneStates; 4], h: f64) {
+    fn rk4_update(&mut self, h: f64) {
         let c = h / 6.0;
-        lanes_rk4_update(&mut self.xi, [&k1.xi, &k2.xi, &k3.xi, &k4.xi], c);
-        lanes_rk4_update(
-            &mut self.xi_dot,
-            [&k1.xi_dot, &k2.xi_dot, &k3.xi_dot, &k4.xi_dot],
-            c,
-        );
+        let [x0, x1, x2, x3] = &mut self.x;
+        let rates = [&x0.xi_dot, &x1.xi_dot, &x2.xi_dot, &x3.xi_dot];
+        lanes_rk4_update(&mut x0.xi, rates, c);
+        let [a0, a1, a2, a3] = &self.acc;
+        lanes_rk4_update(&mut x0.xi_dot, [a0, a1, a2, a3], c);
     }
 }
 
@@ -1084,7 +1095,7 @@ fn lockstep_rk4(
 ) -> Lockstep {
     let n = plants.len();
     let pad = |j: usize| j.min(n - 1);
-    let mut xs = LaneStates::new(&std::array::from_fn(|j| starts[pad(j)]));
+    let xs = LaneStates::new(&std::array::from_fn(|j| starts[pad(j)]));
     let mut results = [Ok(()); 4];
     let mut steps = [0u64; 4];
     let mut active = [false; 4];
@@ -1098,8 +1109,10 @@ fn lockstep_rk4(
     };
     // The inputs, once for the segment where they are constant.
     stage.set_inputs(t0);
-    let mut k = [xs; 4];
-    let mut xm = xs;
+    let mut st = Rk4Stages {
+        x: [xs; 4],
+        acc: [[[0.0; 4]; 8]; 4],
+    };
     let mut t = t0;
     while t1 - t > 1e-9 * step && stage.active.iter().any(|&a| a) {
         let h = if t1 - t < step * (1.0 + 1e-9) {
@@ -1108,19 +1121,22 @@ fn lockstep_rk4(
             step
         };
         // The stages of `rk4_step`, entry by entry the same operations.
-        stage.eval(t, &mut xs, &mut k[0]);
-        xs.plus_scaled_into(&k[0], 0.5 * h, &mut xm);
-        stage.eval(t + 0.5 * h, &mut xm, &mut k[1]);
-        xs.plus_scaled_into(&k[1], 0.5 * h, &mut xm);
-        stage.eval(t + 0.5 * h, &mut xm, &mut k[2]);
-        xs.plus_scaled_into(&k[2], h, &mut xm);
-        stage.eval(t + h, &mut xm, &mut k[3]);
+        let [x0, x1, x2, x3] = &mut st.x;
+        let [a0, a1, a2, a3] = &mut st.acc;
+        stage.eval(t, x0, a0);
+        x0.plus_scaled_into(&x0.xi_dot, a0, 0.5 * h, x1);
+        stage.eval(t + 0.5 * h, x1, a1);
+        x0.plus_scaled_into(&x1.xi_dot, a1, 0.5 * h, x2);
+        stage.eval(t + 0.5 * h, x2, a2);
+        x0.plus_scaled_into(&x2.xi_dot, a2, h, x3);
+        stage.eval(t + h, x3, a3);
         let tn = if t1 - (t + h) <= 1e-9 * step {
             t1
         } else {
             t + h
         };
-        xs.rk4_update(&k, h);
+        st.rk4_update(h);
+        let xs = &st.x[0];
         for j in 0..n {
             if !stage.active[j] {
                 continue;
@@ -1138,6 +1154,7 @@ fn lockstep_rk4(
         t = tn;
     }
     // A run that ended keeps the state it had at the start of the segment.
+    let xs = &st.x[0];
     let xs = std::array::from_fn(|j| match results[j] {
         Ok(()) if j < n => xs.lane(j),
         _ => starts[pad(j)],
@@ -1172,7 +1189,7 @@ impl Stage<'_, '_> {
     /// the accelerations.
     /// Inactive lanes of `x` and of the inputs are first padded with the first active lane.
     #[inline]
-    fn eval(&mut self, t: f64, x: &mut LaneStates, k: &mut LaneStates) {
+    fn eval(&mut self, t: f64, x: &mut LaneStates, acc: &mut Lanes8) {
         if self.varies {
             self.set_inputs(t);
         }
@@ -1185,8 +1202,7 @@ impl Stage<'_, '_> {
         }
         let ok = self
             .batch
-            .accelerations(&x.xi, &x.xi_dot, &self.inputs, &mut k.xi_dot);
-        k.xi = x.xi_dot;
+            .accelerations(&x.xi, &x.xi_dot, &self.inputs, acc);
         for j in 0..self.plants.len() {
             // NaN where the mass matrix was singular: singular unless the state was not
             // finite (reported as such), as `Plant::derivative_from` has it.
