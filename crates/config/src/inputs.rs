@@ -46,7 +46,6 @@ pub const INPUT_COLUMNS: [&str; 7] = ["t", "u1", "u2", "u3", "u4", "tau1", "tau2
 
 /// Parses the text of an inputs CSV (header `t,u1,u2,u3,u4,tau1,tau2`, columns in any
 /// order): every value finite, the first `t = 0`, times strictly increasing.
-#[allow(clippy::too_many_lines)] // not split yet (80-line rule): a later change splits it
 pub fn parse_inputs(file: &Path, text: &str) -> Result<Vec<InputRow>, CsvError> {
     let rows = parse_columns(file, text, &INPUT_COLUMNS)?;
     Ok(rows

@@ -168,7 +168,6 @@ pub struct EffectsConfig {
 impl EffectsConfig {
     /// Every broken rule, paths relative to `[effects]`. `period` and `duration` are the
     /// scenario's (s).
-    #[allow(clippy::too_many_lines)] // not split yet (80-line rule): a later change splits it
     pub fn validate(&self, period: f64, duration: f64) -> Vec<FieldError> {
         let mut e = FieldErrors::new();
         if let Some(tau) = self.rotor_lag {
@@ -181,106 +180,10 @@ impl EffectsConfig {
             }
         }
         for (i, w) in self.wind.iter().enumerate() {
-            let fin = |v: &[f64]| v.iter().all(|x| x.is_finite());
-            match w {
-                WindConfig::Constant { force } if !fin(force) => e.push(
-                    format!("wind[{i}].force"),
-                    format!("{force:?}"),
-                    "must be finite numbers (N)",
-                ),
-                WindConfig::Sinusoid {
-                    amplitude,
-                    frequency,
-                    phase,
-                } => {
-                    if !fin(amplitude) {
-                        e.push(
-                            format!("wind[{i}].amplitude"),
-                            format!("{amplitude:?}"),
-                            "must be finite numbers (N)",
-                        );
-                    }
-                    if !phase.is_finite() {
-                        e.push(
-                            format!("wind[{i}].phase"),
-                            format!("{phase}"),
-                            "must be a finite number (rad)",
-                        );
-                    }
-                    if !(frequency.is_finite() && *frequency >= 0.0) {
-                        e.push(
-                            format!("wind[{i}].frequency"),
-                            format!("{frequency}"),
-                            "must be a finite number >= 0 (Hz)",
-                        );
-                    }
-                }
-                WindConfig::Gust {
-                    sigma,
-                    correlation_time,
-                } => {
-                    if !(fin(sigma) && sigma.iter().all(|s| *s >= 0.0)) {
-                        e.push(
-                            format!("wind[{i}].sigma"),
-                            format!("{sigma:?}"),
-                            "must be finite numbers >= 0 (N)",
-                        );
-                    }
-                    if !(correlation_time.is_finite() && *correlation_time > 0.0) {
-                        e.push(
-                            format!("wind[{i}].correlation_time"),
-                            format!("{correlation_time}"),
-                            "must be a finite number > 0 (s)",
-                        );
-                    }
-                }
-                WindConfig::Impulse {
-                    time,
-                    impulse,
-                    duration: d,
-                } => {
-                    if !(time.is_finite() && *time >= 0.0 && *time < duration) {
-                        e.push(
-                            format!("wind[{i}].time"),
-                            format!("{time}"),
-                            format!("must lie inside the run, in [0, {duration}) s"),
-                        );
-                    }
-                    if !fin(impulse) {
-                        e.push(
-                            format!("wind[{i}].impulse"),
-                            format!("{impulse:?}"),
-                            "must be finite numbers (N s)",
-                        );
-                    }
-                    if !(d.is_finite() && *d > 0.0) {
-                        e.push(
-                            format!("wind[{i}].duration"),
-                            format!("{d}"),
-                            "must be a finite number > 0 (s)",
-                        );
-                    }
-                }
-                _ => {}
-            }
+            wind_errors(&mut e, i, w, duration);
         }
         if let Some(n) = &self.noise {
-            for (name, v) in [("xi_std", &n.xi_std), ("xi_dot_std", &n.xi_dot_std)] {
-                if !v.iter().all(|x| x.is_finite() && *x >= 0.0) {
-                    e.push(
-                        format!("noise.{name}"),
-                        format!("{v:?}"),
-                        "must be finite numbers >= 0",
-                    );
-                }
-            }
-            if !n.xi_bias.iter().all(|x| x.is_finite()) {
-                e.push(
-                    "noise.xi_bias",
-                    format!("{:?}", n.xi_bias),
-                    "must be finite numbers",
-                );
-            }
+            noise_errors(&mut e, n);
         }
         if !(self.jitter.is_finite() && self.jitter >= 0.0 && self.jitter < period) {
             e.push(
@@ -290,23 +193,148 @@ impl EffectsConfig {
             );
         }
         if let Some(m) = &self.mismatch {
-            for (name, v) in [
-                ("base_mass", m.base_mass),
-                ("link_mass", m.link_mass),
-                ("inertia", m.inertia),
-                ("link_length", m.link_length),
-                ("arm_offset", m.arm_offset),
-            ] {
-                if !(v.is_finite() && v > 0.0) {
-                    e.push(
-                        format!("mismatch.{name}"),
-                        format!("{v}"),
-                        "must be a finite factor > 0",
-                    );
-                }
-            }
+            mismatch_errors(&mut e, m);
         }
         e.into_vec()
+    }
+}
+
+/// Whether every value of `v` is finite.
+fn all_finite(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// The broken rules of wind entry `i` (`wind[i]`) into `e`, field by field in the order of
+/// its variant; `duration` is the run's (s).
+fn wind_errors(e: &mut FieldErrors, i: usize, w: &WindConfig, duration: f64) {
+    match w {
+        WindConfig::Constant { force } if !all_finite(force) => e.push(
+            format!("wind[{i}].force"),
+            format!("{force:?}"),
+            "must be finite numbers (N)",
+        ),
+        WindConfig::Sinusoid {
+            amplitude,
+            frequency,
+            phase,
+        } => {
+            if !all_finite(amplitude) {
+                e.push(
+                    format!("wind[{i}].amplitude"),
+                    format!("{amplitude:?}"),
+                    "must be finite numbers (N)",
+                );
+            }
+            if !phase.is_finite() {
+                e.push(
+                    format!("wind[{i}].phase"),
+                    format!("{phase}"),
+                    "must be a finite number (rad)",
+                );
+            }
+            if !(frequency.is_finite() && *frequency >= 0.0) {
+                e.push(
+                    format!("wind[{i}].frequency"),
+                    format!("{frequency}"),
+                    "must be a finite number >= 0 (Hz)",
+                );
+            }
+        }
+        WindConfig::Gust {
+            sigma,
+            correlation_time,
+        } => {
+            if !(all_finite(sigma) && sigma.iter().all(|s| *s >= 0.0)) {
+                e.push(
+                    format!("wind[{i}].sigma"),
+                    format!("{sigma:?}"),
+                    "must be finite numbers >= 0 (N)",
+                );
+            }
+            if !(correlation_time.is_finite() && *correlation_time > 0.0) {
+                e.push(
+                    format!("wind[{i}].correlation_time"),
+                    format!("{correlation_time}"),
+                    "must be a finite number > 0 (s)",
+                );
+            }
+        }
+        WindConfig::Impulse {
+            time,
+            impulse,
+            duration: d,
+        } => impulse_errors(e, i, (*time, impulse, *d), duration),
+        WindConfig::Constant { .. } => {}
+    }
+}
+
+/// The broken rules of the impulse `(time (s), impulse (N s), d: its duration (s))` of wind
+/// entry `i` into `e`, in the order time, impulse, duration; `duration` is the run's (s).
+fn impulse_errors(
+    e: &mut FieldErrors,
+    i: usize,
+    (time, impulse, d): (f64, &[f64; 3], f64),
+    duration: f64,
+) {
+    if !(time.is_finite() && time >= 0.0 && time < duration) {
+        e.push(
+            format!("wind[{i}].time"),
+            format!("{time}"),
+            format!("must lie inside the run, in [0, {duration}) s"),
+        );
+    }
+    if !all_finite(impulse) {
+        e.push(
+            format!("wind[{i}].impulse"),
+            format!("{impulse:?}"),
+            "must be finite numbers (N s)",
+        );
+    }
+    if !(d.is_finite() && d > 0.0) {
+        e.push(
+            format!("wind[{i}].duration"),
+            format!("{d}"),
+            "must be a finite number > 0 (s)",
+        );
+    }
+}
+
+/// The broken rules of `[effects.noise]` into `e`: the standard deviations, then the bias.
+fn noise_errors(e: &mut FieldErrors, n: &NoiseConfig) {
+    for (name, v) in [("xi_std", &n.xi_std), ("xi_dot_std", &n.xi_dot_std)] {
+        if !v.iter().all(|x| x.is_finite() && *x >= 0.0) {
+            e.push(
+                format!("noise.{name}"),
+                format!("{v:?}"),
+                "must be finite numbers >= 0",
+            );
+        }
+    }
+    if !all_finite(&n.xi_bias) {
+        e.push(
+            "noise.xi_bias",
+            format!("{:?}", n.xi_bias),
+            "must be finite numbers",
+        );
+    }
+}
+
+/// The broken rules of `[effects.mismatch]` into `e`, factor by factor.
+fn mismatch_errors(e: &mut FieldErrors, m: &Mismatch) {
+    for (name, v) in [
+        ("base_mass", m.base_mass),
+        ("link_mass", m.link_mass),
+        ("inertia", m.inertia),
+        ("link_length", m.link_length),
+        ("arm_offset", m.arm_offset),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            e.push(
+                format!("mismatch.{name}"),
+                format!("{v}"),
+                "must be a finite factor > 0",
+            );
+        }
     }
 }
 

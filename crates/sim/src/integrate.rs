@@ -171,10 +171,35 @@ impl Integrator {
     /// Advances `x` from `t0` to exactly `t1`, calling `on_step(t, x)` after each accepted
     /// step. RK4 takes steps of `h`, the last one shortened to land on `t1` (a remainder
     /// below `1e-9 h` is absorbed into the previous step).
-    #[allow(clippy::too_many_lines)] // not split yet (80-line rule): a later change splits it
     pub fn advance<S, F, const N: usize>(
         &mut self,
         sys: &S,
+        t0: f64,
+        x0: &SVector<f64, N>,
+        t1: f64,
+        on_step: F,
+    ) -> Result<SVector<f64, N>, IntegrationError>
+    where
+        S: OdeSystem<N> + ?Sized,
+        F: FnMut(f64, &SVector<f64, N>),
+    {
+        match self.kind {
+            IntegratorKind::Rk4 { step } => self.advance_rk4(sys, step, t0, x0, t1, on_step),
+            IntegratorKind::DormandPrince45 {
+                rtol,
+                atol,
+                max_step,
+            } => self.advance_dp45(sys, (rtol, atol, max_step), t0, x0, t1, on_step),
+        }
+    }
+
+    /// [`Integrator::advance`] by fixed-step RK4 of `step` (s): steps of `step`, the last
+    /// one shortened to land on `t1` (a remainder below `1e-9 step` is absorbed into the
+    /// previous step); a non-finite state is an error at the time it is reached.
+    fn advance_rk4<S, F, const N: usize>(
+        &mut self,
+        sys: &S,
+        step: f64,
         t0: f64,
         x0: &SVector<f64, N>,
         t1: f64,
@@ -186,102 +211,133 @@ impl Integrator {
     {
         let mut t = t0;
         let mut x = *x0;
-        match self.kind {
-            IntegratorKind::Rk4 { step } => {
-                while t1 - t > 1e-9 * step {
-                    let h = if t1 - t < step * (1.0 + 1e-9) {
-                        t1 - t
-                    } else {
-                        step
-                    };
-                    x = rk4_step(sys, t, &x, h);
-                    self.evaluations += 4;
-                    // Land exactly on t1 at the end of the interval.
-                    t = if t1 - (t + h) <= 1e-9 * step {
-                        t1
-                    } else {
-                        t + h
-                    };
+        while t1 - t > 1e-9 * step {
+            let h = if t1 - t < step * (1.0 + 1e-9) {
+                t1 - t
+            } else {
+                step
+            };
+            x = rk4_step(sys, t, &x, h);
+            self.evaluations += 4;
+            // Land exactly on t1 at the end of the interval.
+            t = if t1 - (t + h) <= 1e-9 * step {
+                t1
+            } else {
+                t + h
+            };
+            self.steps += 1;
+            if !x.iter().all(|v| v.is_finite()) {
+                return Err(IntegrationError::NonFinite { t });
+            }
+            on_step(t, &x);
+        }
+        Ok(x)
+    }
+
+    /// [`Integrator::advance`] by adaptive Dormand-Prince 5(4) with tolerances
+    /// `(rtol, atol, max_step)` (relative, absolute, largest step (s)): each step tried by
+    /// [`dp45_trial`], accepted when its scaled error is at most 1, the next step size
+    /// proposed from that error (factor in `[0.2, 5]`); a step below `1e-12 max(|t1|, 1)`
+    /// is an error.
+    fn advance_dp45<S, F, const N: usize>(
+        &mut self,
+        sys: &S,
+        (rtol, atol, max_step): (f64, f64, f64),
+        t0: f64,
+        x0: &SVector<f64, N>,
+        t1: f64,
+        mut on_step: F,
+    ) -> Result<SVector<f64, N>, IntegrationError>
+    where
+        S: OdeSystem<N> + ?Sized,
+        F: FnMut(f64, &SVector<f64, N>),
+    {
+        let mut t = t0;
+        let mut x = *x0;
+        let mut k1 = sys.derivative(t, &x);
+        self.evaluations += 1;
+        let span = (t1 - t0).abs().max(1e-300);
+        while t1 - t > 1e-12 * span {
+            let mut h = self.h_next.min(max_step).min(t1 - t);
+            if t1 - t - h < 1e-12 * span {
+                h = t1 - t;
+            }
+            let h_min = 1e-12 * t1.abs().max(1.0);
+            loop {
+                if h < h_min {
+                    return Err(IntegrationError::StepUnderflow { t, h });
+                }
+                let (x_new, k7, err) = dp45_trial(sys, t, &x, &k1, h, (rtol, atol));
+                self.evaluations += 6;
+                if !err.is_finite() {
+                    h *= 0.2;
+                    continue;
+                }
+                let fac = if err == 0.0 {
+                    5.0
+                } else {
+                    (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+                };
+                if err <= 1.0 {
+                    let landed = t1 - (t + h) <= 1e-12 * span;
+                    t = if landed { t1 } else { t + h };
+                    x = x_new;
+                    k1 = k7; // first-same-as-last
                     self.steps += 1;
-                    if !x.iter().all(|v| v.is_finite()) {
-                        return Err(IntegrationError::NonFinite { t });
+                    // Keep the proposal of a full step even if this one was clipped.
+                    if !landed || h >= self.h_next {
+                        self.h_next = h * fac;
                     }
                     on_step(t, &x);
+                    break;
                 }
-                Ok(x)
-            }
-            IntegratorKind::DormandPrince45 {
-                rtol,
-                atol,
-                max_step,
-            } => {
-                let mut k1 = sys.derivative(t, &x);
-                self.evaluations += 1;
-                let span = (t1 - t0).abs().max(1e-300);
-                while t1 - t > 1e-12 * span {
-                    let mut h = self.h_next.min(max_step).min(t1 - t);
-                    if t1 - t - h < 1e-12 * span {
-                        h = t1 - t;
-                    }
-                    let h_min = 1e-12 * t1.abs().max(1.0);
-                    loop {
-                        if h < h_min {
-                            return Err(IntegrationError::StepUnderflow { t, h });
-                        }
-                        let k2 = sys.derivative(t + h / 5.0, &(x + k1 * (h * A21)));
-                        let k3 =
-                            sys.derivative(t + 3.0 * h / 10.0, &(x + (k1 * A31 + k2 * A32) * h));
-                        let k4 = sys.derivative(
-                            t + 4.0 * h / 5.0,
-                            &(x + (k1 * A41 + k2 * A42 + k3 * A43) * h),
-                        );
-                        let k5 = sys.derivative(
-                            t + 8.0 * h / 9.0,
-                            &(x + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h),
-                        );
-                        let k6 = sys.derivative(
-                            t + h,
-                            &(x + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h),
-                        );
-                        let x_new = x + (k1 * B1 + k3 * B3 + k4 * B4 + k5 * B5 + k6 * B6) * h;
-                        let k7 = sys.derivative(t + h, &x_new);
-                        self.evaluations += 6;
-                        let err_v = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
-                        let mut err2 = 0.0;
-                        for i in 0..N {
-                            let sc = atol + rtol * x[i].abs().max(x_new[i].abs());
-                            err2 += (err_v[i] / sc).powi(2);
-                        }
-                        let err = (err2 / N as f64).sqrt();
-                        if !err.is_finite() {
-                            h *= 0.2;
-                            continue;
-                        }
-                        let fac = if err == 0.0 {
-                            5.0
-                        } else {
-                            (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
-                        };
-                        if err <= 1.0 {
-                            let landed = t1 - (t + h) <= 1e-12 * span;
-                            t = if landed { t1 } else { t + h };
-                            x = x_new;
-                            k1 = k7; // first-same-as-last
-                            self.steps += 1;
-                            // Keep the proposal of a full step even if this one was clipped.
-                            if !landed || h >= self.h_next {
-                                self.h_next = h * fac;
-                            }
-                            on_step(t, &x);
-                            break;
-                        }
-                        h *= fac.min(1.0);
-                    }
-                }
-                Ok(x)
+                h *= fac.min(1.0);
             }
         }
+        Ok(x)
     }
+}
+
+/// One Dormand-Prince 5(4) step of size `h` (s) from `(t, x)` whose first stage is `k1`
+/// (`f(t, x)`), with tolerances `(rtol, atol)`: the fifth-order state at `t + h`, its
+/// derivative there (the next step's first stage) and the RMS over components of the
+/// embedded error scaled by `atol + rtol max(|x_i|, |x_new_i|)`. Six evaluations of `f`.
+fn dp45_trial<S, const N: usize>(
+    sys: &S,
+    t: f64,
+    x: &SVector<f64, N>,
+    k1: &SVector<f64, N>,
+    h: f64,
+    (rtol, atol): (f64, f64),
+) -> (SVector<f64, N>, SVector<f64, N>, f64)
+where
+    S: OdeSystem<N> + ?Sized,
+{
+    let (x, k1) = (*x, *k1);
+    let k2 = sys.derivative(t + h / 5.0, &(x + k1 * (h * A21)));
+    let k3 = sys.derivative(t + 3.0 * h / 10.0, &(x + (k1 * A31 + k2 * A32) * h));
+    let k4 = sys.derivative(
+        t + 4.0 * h / 5.0,
+        &(x + (k1 * A41 + k2 * A42 + k3 * A43) * h),
+    );
+    let k5 = sys.derivative(
+        t + 8.0 * h / 9.0,
+        &(x + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h),
+    );
+    let k6 = sys.derivative(
+        t + h,
+        &(x + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h),
+    );
+    let x_new = x + (k1 * B1 + k3 * B3 + k4 * B4 + k5 * B5 + k6 * B6) * h;
+    let k7 = sys.derivative(t + h, &x_new);
+    let err_v = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
+    let mut err2 = 0.0;
+    for i in 0..N {
+        let sc = atol + rtol * x[i].abs().max(x_new[i].abs());
+        err2 += (err_v[i] / sc).powi(2);
+    }
+    let err = (err2 / N as f64).sqrt();
+    (x_new, k7, err)
 }
 
 #[cfg(test)]

@@ -64,7 +64,6 @@ pub fn replay<F: FnMut(f64, &PlantState)>(
 /// [`replay`] with a way to stop early: `should_stop()` is asked before each interval
 /// between input rows (and the payload's time), and once it says `true` the replay ends
 /// there, returning the time and state reached (before the end time).
-#[allow(clippy::too_many_lines)] // not split yet (80-line rule): a later change splits it
 pub fn replay_until<F: FnMut(f64, &PlantState)>(
     model: &Model,
     rows: &[InputRow],
