@@ -74,54 +74,21 @@ impl HistogramScene<'_> {
             .collect();
         LegendLayout::new(entries, 2 * HIST_PANEL.0 - 2 * PAD)
     }
-}
 
-impl Scene for HistogramScene<'_> {
-    fn size(&self) -> (u32, u32) {
-        let top = title_height(self.title).max(PAD);
-        (
-            2 * HIST_PANEL.0,
-            HIST_PANEL.1 + top + self.legend().height(),
-        )
-    }
-
-    #[allow(clippy::too_many_lines)] // not split yet (80-line rule): a later change splits it
-    fn draw<DB: DrawingBackend>(
+    /// The left panel: the histogram of each group's `sorted` finite values on the shared
+    /// bin `edges`, filled bars with a step-line outline, over the value range `xr`.
+    fn draw_histograms<DB: DrawingBackend>(
         &self,
-        root: &DrawingArea<DB, Shift>,
+        left: &DrawingArea<DB, Shift>,
+        sorted: &[Vec<f64>],
+        edges: &[f64],
+        xr: (f64, f64),
         raster: bool,
     ) -> Result<(), String> {
-        draw_title(root, self.title, FIG_TITLE_PX, raster)?;
-        // One legend for both panels, under the title, so that the two plots line up.
-        let (w, _) = root.dim_in_pixel();
-        let legend = self.legend();
-        let top = title_height(self.title).max(PAD);
-        legend.draw(
-            root,
-            top as i32,
-            w as i32 / 2,
-            (PAD as i32, (w - PAD) as i32),
-            raster,
-        )?;
-        let (_, body) = root.split_vertically(top + legend.height());
-        let (left, right) = body.split_horizontally(HIST_PANEL.0);
-
-        let sorted: Vec<Vec<f64>> = self
-            .groups
-            .iter()
-            .map(|g| sorted_finite(&g.values))
-            .collect();
-        let mut all: Vec<f64> = sorted.iter().flatten().copied().collect();
-        all.sort_unstable_by(|a, b| a.total_cmp(b));
-        let edges = bin_edges(&all);
-        let (e0, e1) = (edges[0], edges[edges.len() - 1]);
-        let xr = (e0 - 0.02 * (e1 - e0), e1 + 0.02 * (e1 - e0));
-
-        // Left: histograms.
-        let counts: Vec<Vec<usize>> = sorted.iter().map(|s| histogram(s, &edges)).collect();
+        let counts: Vec<Vec<usize>> = sorted.iter().map(|s| histogram(s, edges)).collect();
         let max_count = counts.iter().flatten().copied().max().unwrap_or(0).max(1);
         let frame = Frame::new(
-            &left,
+            left,
             "Histogram",
             self.value_label,
             "runs",
@@ -131,7 +98,7 @@ impl Scene for HistogramScene<'_> {
             YAxis::Numeric,
             raster,
         )?;
-        let ca = frame.chart_area(&left);
+        let ca = frame.chart_area(left);
         let mut chart = frame.chart(&ca)?;
         for (g, c) in self.groups.iter().zip(&counts) {
             let color = palette_color(g.color);
@@ -153,14 +120,24 @@ impl Scene for HistogramScene<'_> {
             let coord = chart.as_coord_spec();
             draw_stroke(&plot_area, coord, step, color.to_rgba(), (2, false), raster)?;
         }
+        Ok(())
+    }
 
-        // Right: box plots over the individual runs, first group on top.
+    /// The right panel: one box plot per group over its `sorted` finite values, the
+    /// individual runs as jittered dots, first group on top, over the value range `xr`.
+    fn draw_box_plots<DB: DrawingBackend>(
+        &self,
+        right: &DrawingArea<DB, Shift>,
+        sorted: &[Vec<f64>],
+        xr: (f64, f64),
+        raster: bool,
+    ) -> Result<(), String> {
         let n = self.groups.len();
         let names: Vec<String> = (0..n)
             .map(|i| self.groups[n - 1 - i].label.clone())
             .collect();
         let frame = Frame::new(
-            &right,
+            right,
             "Box plot over runs",
             self.value_label,
             "",
@@ -170,9 +147,9 @@ impl Scene for HistogramScene<'_> {
             YAxis::Categories(names),
             raster,
         )?;
-        let ca = frame.chart_area(&right);
+        let ca = frame.chart_area(right);
         let mut chart = frame.chart(&ca)?;
-        for (i, (g, s)) in self.groups.iter().zip(&sorted).enumerate() {
+        for (i, (g, s)) in self.groups.iter().zip(sorted).enumerate() {
             let y = (n - 1 - i) as f64;
             let color = palette_color(g.color);
             let dots = s.iter().enumerate().map(|(k, &v)| {
@@ -211,6 +188,50 @@ impl Scene for HistogramScene<'_> {
                 .msg()?;
         }
         Ok(())
+    }
+}
+
+impl Scene for HistogramScene<'_> {
+    fn size(&self) -> (u32, u32) {
+        let top = title_height(self.title).max(PAD);
+        (
+            2 * HIST_PANEL.0,
+            HIST_PANEL.1 + top + self.legend().height(),
+        )
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        raster: bool,
+    ) -> Result<(), String> {
+        draw_title(root, self.title, FIG_TITLE_PX, raster)?;
+        // One legend for both panels, under the title, so that the two plots line up.
+        let (w, _) = root.dim_in_pixel();
+        let legend = self.legend();
+        let top = title_height(self.title).max(PAD);
+        legend.draw(
+            root,
+            top as i32,
+            w as i32 / 2,
+            (PAD as i32, (w - PAD) as i32),
+            raster,
+        )?;
+        let (_, body) = root.split_vertically(top + legend.height());
+        let (left, right) = body.split_horizontally(HIST_PANEL.0);
+
+        let sorted: Vec<Vec<f64>> = self
+            .groups
+            .iter()
+            .map(|g| sorted_finite(&g.values))
+            .collect();
+        let mut all: Vec<f64> = sorted.iter().flatten().copied().collect();
+        all.sort_unstable_by(|a, b| a.total_cmp(b));
+        let edges = bin_edges(&all);
+        let (e0, e1) = (edges[0], edges[edges.len() - 1]);
+        let xr = (e0 - 0.02 * (e1 - e0), e1 + 0.02 * (e1 - e0));
+        self.draw_histograms(&left, &sorted, &edges, xr, raster)?;
+        self.draw_box_plots(&right, &sorted, xr, raster)
     }
 }
 

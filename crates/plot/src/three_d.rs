@@ -96,20 +96,143 @@ fn finite_runs(p: &Series3) -> Vec<Vec<(f64, f64, f64)>> {
     runs
 }
 
-impl Scene for PathsScene<'_> {
-    fn size(&self) -> (u32, u32) {
-        (SIZE.0, SIZE.1 + title_height(self.title))
+/// The finite runs of one path (see [`finite_runs`]).
+type Runs = Vec<Vec<(f64, f64, f64)>>;
+
+/// The 3-D coordinates of the chart: plotters (x, y, z) = world (x, z, -y).
+type Coord3 = Cartesian3d<TickAxis, TickAxis, TickAxis>;
+
+/// The ranges of the view (m): x and y on one scale, centred on the paths; z on its own;
+/// `nyr` the range of `-y` (plotters' third axis).
+struct ViewRanges {
+    xr: (f64, f64),
+    yr: (f64, f64),
+    zr: (f64, f64),
+    nyr: (f64, f64),
+}
+
+/// The view ranges of `runs` (all paths): each axis padded by 5 %, x and y widened to the
+/// larger of the two spans.
+fn view_ranges(runs: &[Runs]) -> ViewRanges {
+    let all = || runs.iter().flatten().flatten();
+    let bx = finite_bounds(all().map(|p| p.0));
+    let by = finite_bounds(all().map(|p| p.1));
+    let bz = finite_bounds(all().map(|p| p.2));
+    let (x0, x1) = axis_range(bx, 0.05);
+    let (y0, y1) = axis_range(by, 0.05);
+    let half = 0.5 * (x1 - x0).max(y1 - y0);
+    let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    let xr = (cx - half, cx + half);
+    let yr = (cy - half, cy + half);
+    let zr = axis_range(bz, 0.05);
+    // plotters' 3-D frame has y up; plotters (x, y, z) = world (x, z, -y) keeps the picture
+    // right-handed (a counter-clockwise circle seen from above stays counter-clockwise).
+    let nyr = (-yr.1, -yr.0);
+    ViewRanges { xr, yr, zr, nyr }
+}
+
+/// The 3-D chart on `area` over the view `v`: the fixed oblique projection, the box with
+/// its grid and tick labels drawn.
+fn build_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    v: &ViewRanges,
+) -> Result<ChartContext<'a, DB, Coord3>, String> {
+    let tx = nice_ticks(v.xr.0, v.xr.1, 5);
+    let ty = nice_ticks(v.nyr.0, v.nyr.1, 5);
+    let tz = nice_ticks(v.zr.0, v.zr.1, 5);
+    let (fx, fy, fz) = (
+        TickFormat::for_ticks(&tx),
+        TickFormat::for_ticks(&ty),
+        TickFormat::for_ticks(&tz),
+    );
+    let mut chart = ChartBuilder::on(area)
+        .margin(40)
+        .build_cartesian_3d(
+            TickAxis::new(v.xr, &tx),
+            TickAxis::new(v.zr, &tz),
+            TickAxis::new(v.nyr, &ty),
+        )
+        .msg()?;
+    chart.with_projection(|mut pb| {
+        pb.yaw = 0.6;
+        pb.pitch = 0.45;
+        pb.scale = 0.88;
+        pb.into_matrix()
+    });
+    let lx = |v: &f64| fx.format(*v);
+    let ly = |v: &f64| fy.format(-*v);
+    let lz = |v: &f64| fz.format(*v);
+    chart
+        .configure_axes()
+        .label_style(super::frame::text_style(TICK_PX - 1))
+        .bold_grid_style(GRID_MAJOR)
+        .light_grid_style(GRID_MINOR)
+        .axis_panel_style(RGBColor(248, 248, 250))
+        .tick_size(6)
+        .x_formatter(&lx)
+        .y_formatter(&lz)
+        .z_formatter(&ly)
+        .draw()
+        .msg()?;
+    Ok(chart)
+}
+
+/// The points of `run` worth drawing, in plotters coordinates (on the floor at height
+/// `floor` (m) when given): each at least one pixel from the last kept, and the last point.
+fn thin(coord: &Coord3, run: &[(f64, f64, f64)], floor: Option<f64>) -> Vec<(f64, f64, f64)> {
+    let mut out: Vec<(f64, f64, f64)> = Vec::with_capacity(run.len().min(4096));
+    let mut last: Option<(i32, i32)> = None;
+    for (k, &(x, y, z)) in run.iter().enumerate() {
+        let p = (x, floor.unwrap_or(z), -y);
+        let s = coord.translate(&p);
+        let far = last.is_none_or(|l| (s.0 - l.0).abs() + (s.1 - l.1).abs() >= 1);
+        if far || k + 1 == run.len() {
+            out.push(p);
+            last = Some(s);
+        }
     }
+    out
+}
 
-    #[allow(clippy::too_many_lines)] // not split yet (80-line rule): a later change splits it
-    fn draw<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        raster: bool,
-    ) -> Result<(), String> {
-        let (w, _) = root.dim_in_pixel();
-        let top = draw_title(root, self.title, FIG_TITLE_PX, raster)?.max(PAD);
+/// The axis titles on `area`, placed beyond the tick labels of the edges plotters labels
+/// for this projection: away from the centre of the box of the view `v`, on screen.
+fn draw_axis_titles<DB: DrawingBackend>(
+    chart: &ChartContext<'_, DB, Coord3>,
+    area: &DrawingArea<DB, Shift>,
+    v: &ViewRanges,
+    raster: bool,
+) -> Result<(), String> {
+    let (xr, yr, zr, nyr) = (v.xr, v.yr, v.zr, v.nyr);
+    let coord = chart.as_coord_spec();
+    let center = coord.translate(&(
+        0.5 * (xr.0 + xr.1),
+        0.5 * (zr.0 + zr.1),
+        0.0 - 0.5 * (yr.0 + yr.1),
+    ));
+    let (bx0, by0) = area.get_base_pixel();
+    let put = |text: &str, at: (f64, f64, f64), push: f64| -> Result<(), String> {
+        let s = coord.translate(&at);
+        let (dx, dy) = ((s.0 - center.0) as f64, (s.1 - center.1) as f64);
+        let n = (dx * dx + dy * dy).sqrt().max(1.0);
+        let pos = (
+            s.0 + (dx / n * push) as i32 - bx0,
+            s.1 + (dy / n * push) as i32 - by0,
+        );
+        let anchor = (HPos::Center, VPos::Center);
+        draw_text(area, text, pos, DESC_PX, anchor, false, raster)
+    };
+    let xm = 0.5 * (xr.0 + xr.1);
+    let ym = 0.5 * (yr.0 + yr.1);
+    let zm = 0.5 * (zr.0 + zr.1);
+    put("x (m)", (xm, zr.0, nyr.1), 48.0)?;
+    put("y (m)", (xr.1, zr.0, -ym), 48.0)?;
+    put("z (m)", (xr.0, zm, nyr.1), 56.0)?;
+    Ok(())
+}
 
+impl PathsScene<'_> {
+    /// The legend, `w` px wide: each labelled path, then the start and end markers.
+    fn legend(&self, w: u32) -> LegendLayout {
         let mut entries: Vec<LegendEntry> = self
             .paths
             .iter()
@@ -120,103 +243,36 @@ impl Scene for PathsScene<'_> {
             entries.push(LegendEntry::new("start", Swatch::Dot(TEXT)));
             entries.push(LegendEntry::new("end", Swatch::Square(TEXT)));
         }
-        let legend = LegendLayout::new(entries, w - 2 * PAD);
-        let bounds = (PAD as i32, (w - PAD) as i32);
-        legend.draw(root, top as i32, w as i32 / 2, bounds, raster)?;
+        LegendLayout::new(entries, w - 2 * PAD)
+    }
 
-        // Ranges: x and y on one scale, z on its own.
-        let runs: Vec<Vec<Vec<(f64, f64, f64)>>> = self.paths.iter().map(finite_runs).collect();
-        let all = || runs.iter().flatten().flatten();
-        let bx = finite_bounds(all().map(|p| p.0));
-        let by = finite_bounds(all().map(|p| p.1));
-        let bz = finite_bounds(all().map(|p| p.2));
-        let (x0, x1) = axis_range(bx, 0.05);
-        let (y0, y1) = axis_range(by, 0.05);
-        let half = 0.5 * (x1 - x0).max(y1 - y0);
-        let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-        let xr = (cx - half, cx + half);
-        let yr = (cy - half, cy + half);
-        let zr = axis_range(bz, 0.05);
-
-        // plotters' 3-D frame has y up; plotters (x, y, z) = world (x, z, -y) keeps the picture
-        // right-handed (a counter-clockwise circle seen from above stays counter-clockwise).
-        let nyr = (-yr.1, -yr.0);
-        let tx = nice_ticks(xr.0, xr.1, 5);
-        let ty = nice_ticks(nyr.0, nyr.1, 5);
-        let tz = nice_ticks(zr.0, zr.1, 5);
-        let (fx, fy, fz) = (
-            TickFormat::for_ticks(&tx),
-            TickFormat::for_ticks(&ty),
-            TickFormat::for_ticks(&tz),
-        );
-
-        let area = root.margin(top + legend.height(), PAD, PAD, PAD);
-        let mut chart = ChartBuilder::on(&area)
-            .margin(40)
-            .build_cartesian_3d(
-                TickAxis::new(xr, &tx),
-                TickAxis::new(zr, &tz),
-                TickAxis::new(nyr, &ty),
-            )
-            .msg()?;
-        chart.with_projection(|mut pb| {
-            pb.yaw = 0.6;
-            pb.pitch = 0.45;
-            pb.scale = 0.88;
-            pb.into_matrix()
-        });
-        let lx = |v: &f64| fx.format(*v);
-        let ly = |v: &f64| fy.format(-*v);
-        let lz = |v: &f64| fz.format(*v);
-        chart
-            .configure_axes()
-            .label_style(super::frame::text_style(TICK_PX - 1))
-            .bold_grid_style(GRID_MAJOR)
-            .light_grid_style(GRID_MINOR)
-            .axis_panel_style(RGBColor(248, 248, 250))
-            .tick_size(6)
-            .x_formatter(&lx)
-            .y_formatter(&lz)
-            .z_formatter(&ly)
-            .draw()
-            .msg()?;
-
-        // Floor shadows first, then the paths, then start and end markers.
-        let thin = |coord: &Cartesian3d<TickAxis, TickAxis, TickAxis>,
-                    run: &[(f64, f64, f64)],
-                    floor: bool|
-         -> Vec<(f64, f64, f64)> {
-            let mut out: Vec<(f64, f64, f64)> = Vec::with_capacity(run.len().min(4096));
-            let mut last: Option<(i32, i32)> = None;
-            for (k, &(x, y, z)) in run.iter().enumerate() {
-                let p = (x, if floor { zr.0 } else { z }, -y);
-                let s = coord.translate(&p);
-                let far = last.is_none_or(|l| (s.0 - l.0).abs() + (s.1 - l.1).abs() >= 1);
-                if far || k + 1 == run.len() {
-                    out.push(p);
-                    last = Some(s);
-                }
-            }
-            out
-        };
+    /// The paths' `runs` in `chart`: floor shadows (at height `floor` (m)) first, then the
+    /// paths, then a dot at each start and a square at each end.
+    fn draw_paths<DB: DrawingBackend>(
+        &self,
+        chart: &mut ChartContext<'_, DB, Coord3>,
+        runs: &[Runs],
+        floor: f64,
+        raster: bool,
+    ) -> Result<(), String> {
         let plot_area = chart.plotting_area().strip_coord_spec();
         let coord = chart.as_coord_spec();
-        for (p, prs) in self.paths.iter().zip(&runs) {
+        for (p, prs) in self.paths.iter().zip(runs) {
             let shadow = palette_color(p.style.color).mix(0.3);
             for run in prs {
-                let pts = thin(coord, run, true);
+                let pts = thin(coord, run, Some(floor));
                 draw_stroke(&plot_area, coord, pts, shadow, (1, false), raster)?;
             }
         }
-        for (p, prs) in self.paths.iter().zip(&runs) {
+        for (p, prs) in self.paths.iter().zip(runs) {
             let color = palette_color(p.style.color).to_rgba();
             for run in prs {
-                let pts = thin(coord, run, false);
+                let pts = thin(coord, run, None);
                 let shape = (p.style.width, p.style.dashed);
                 draw_stroke(&plot_area, coord, pts, color, shape, raster)?;
             }
         }
-        for (p, prs) in self.paths.iter().zip(&runs) {
+        for (p, prs) in self.paths.iter().zip(runs) {
             let color = palette_color(p.style.color);
             if let Some(&(x, y, z)) = prs.first().and_then(|r| r.first()) {
                 chart
@@ -229,33 +285,30 @@ impl Scene for PathsScene<'_> {
                 chart.draw_series(std::iter::once(marker)).msg()?;
             }
         }
-
-        // Axis titles, placed beyond the tick labels of the edges plotters labels for this
-        // projection: away from the centre of the box, on screen.
-        let coord = chart.as_coord_spec();
-        let center = coord.translate(&(
-            0.5 * (xr.0 + xr.1),
-            0.5 * (zr.0 + zr.1),
-            0.0 - 0.5 * (yr.0 + yr.1),
-        ));
-        let (bx0, by0) = area.get_base_pixel();
-        let put = |text: &str, at: (f64, f64, f64), push: f64| -> Result<(), String> {
-            let s = coord.translate(&at);
-            let (dx, dy) = ((s.0 - center.0) as f64, (s.1 - center.1) as f64);
-            let n = (dx * dx + dy * dy).sqrt().max(1.0);
-            let pos = (
-                s.0 + (dx / n * push) as i32 - bx0,
-                s.1 + (dy / n * push) as i32 - by0,
-            );
-            let anchor = (HPos::Center, VPos::Center);
-            draw_text(&area, text, pos, DESC_PX, anchor, false, raster)
-        };
-        let xm = 0.5 * (xr.0 + xr.1);
-        let ym = 0.5 * (yr.0 + yr.1);
-        let zm = 0.5 * (zr.0 + zr.1);
-        put("x (m)", (xm, zr.0, nyr.1), 48.0)?;
-        put("y (m)", (xr.1, zr.0, -ym), 48.0)?;
-        put("z (m)", (xr.0, zm, nyr.1), 56.0)?;
         Ok(())
+    }
+}
+
+impl Scene for PathsScene<'_> {
+    fn size(&self) -> (u32, u32) {
+        (SIZE.0, SIZE.1 + title_height(self.title))
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        raster: bool,
+    ) -> Result<(), String> {
+        let (w, _) = root.dim_in_pixel();
+        let top = draw_title(root, self.title, FIG_TITLE_PX, raster)?.max(PAD);
+        let legend = self.legend(w);
+        let bounds = (PAD as i32, (w - PAD) as i32);
+        legend.draw(root, top as i32, w as i32 / 2, bounds, raster)?;
+        let runs: Vec<Runs> = self.paths.iter().map(finite_runs).collect();
+        let view = view_ranges(&runs);
+        let area = root.margin(top + legend.height(), PAD, PAD, PAD);
+        let mut chart = build_chart(&area, &view)?;
+        self.draw_paths(&mut chart, &runs, view.zr.0, raster)?;
+        draw_axis_titles(&chart, &area, &view, raster)
     }
 }

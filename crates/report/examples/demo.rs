@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release -p uam-report --example demo [DIR]`
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use uam_report::{
@@ -57,18 +57,18 @@ fn lag(u: &[f64], tau: f64, dt: f64) -> Vec<f64> {
         .collect()
 }
 
-#[allow(clippy::too_many_lines)] // an example: every figure kind in one place; not split yet
-fn main() -> Result<(), ReportError> {
-    let dir = std::env::args()
-        .nth(1)
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("/tmp/uam-demo"));
-    ensure_dir(&dir)?;
-    let dt = 0.01;
-    let t: Vec<f64> = (0..6000).map(|k| k as f64 * dt).collect();
-    let refs: Vec<[f64; 4]> = t.iter().map(|&t| reference(t)).collect();
-    let mut noise = Noise(0x2545_f491_4f6c_dd1d);
+/// The tracking error of one channel: name, unit, and the errors of the two controllers.
+type ChannelErrors = (&'static str, &'static str, Vec<f64>, Vec<f64>);
 
+/// The tracking panels of x, y, z and the joint angle at times `t` (sampled every `dt`)
+/// against `refs`: the two controllers (lags of the reference, the second noisy) and the
+/// reference; with the errors of each channel.
+fn tracking_panels(
+    t: &[f64],
+    refs: &[[f64; 4]],
+    dt: f64,
+    noise: &mut Noise,
+) -> (Vec<Panel>, Vec<ChannelErrors>) {
     let channel = |i: usize| -> Vec<f64> { refs.iter().map(|r| r[i]).collect() };
     let names = [
         ("x", "m"),
@@ -97,17 +97,22 @@ fn main() -> Result<(), ReportError> {
                 "t (s)",
                 format!("{name} ({unit})"),
             )
-            .with_series(Series::new("NTSTW", t.clone(), a, SeriesStyle::solid(0)))
-            .with_series(Series::new("ANTSTW", t.clone(), b, SeriesStyle::solid(1)))
+            .with_series(Series::new("NTSTW", t.to_vec(), a, SeriesStyle::solid(0)))
+            .with_series(Series::new("ANTSTW", t.to_vec(), b, SeriesStyle::solid(1)))
             .with_series(Series::new(
                 "reference",
-                t.clone(),
+                t.to_vec(),
                 r,
                 SeriesStyle::dashed(6),
             )),
         );
     }
-    // Rotor thrusts with chattering, a spike at 50 s (payload) and a data gap.
+    (panels, errors)
+}
+
+/// The panel of three rotor thrusts at times `t`, with chattering, a spike at 50 s
+/// (payload) and a data gap.
+fn thrust_panel(t: &[f64], noise: &mut Noise) -> Panel {
     let mut thrust = |offset: f64, amp: f64| -> Vec<f64> {
         t.iter()
             .map(|&t| {
@@ -124,27 +129,30 @@ fn main() -> Result<(), ReportError> {
     let f1 = thrust(4.2, 0.25);
     let f2 = thrust(4.0, 0.05);
     let f3 = thrust(3.8, 0.12);
-    panels.push(
-        Panel::new("Rotor thrusts (chattering)", "t (s)", "f (N)")
-            .with_series(Series::new(
-                "f\u{2081}",
-                t.clone(),
-                f1,
-                SeriesStyle::solid(2),
-            ))
-            .with_series(Series::new(
-                "f\u{2082}",
-                t.clone(),
-                f2,
-                SeriesStyle::solid(3),
-            ))
-            .with_series(Series::new(
-                "f\u{2083}",
-                t.clone(),
-                f3,
-                SeriesStyle::solid(4),
-            )),
-    );
+    Panel::new("Rotor thrusts (chattering)", "t (s)", "f (N)")
+        .with_series(Series::new(
+            "f\u{2081}",
+            t.to_vec(),
+            f1,
+            SeriesStyle::solid(2),
+        ))
+        .with_series(Series::new(
+            "f\u{2082}",
+            t.to_vec(),
+            f2,
+            SeriesStyle::solid(3),
+        ))
+        .with_series(Series::new(
+            "f\u{2083}",
+            t.to_vec(),
+            f3,
+            SeriesStyle::solid(4),
+        ))
+}
+
+/// The panels of the errors in x, y and z at times `t`, both controllers against zero.
+fn error_panels(t: &[f64], errors: &[ChannelErrors]) -> Vec<Panel> {
+    let mut panels = Vec::new();
     for (name, unit, ea, eb) in errors.iter().take(3) {
         let zero = vec![0.0; t.len()];
         panels.push(
@@ -155,62 +163,57 @@ fn main() -> Result<(), ReportError> {
             )
             .with_series(Series::new(
                 "zero",
-                t.clone(),
+                t.to_vec(),
                 zero,
                 SeriesStyle::dashed(6).with_width(1),
             ))
             .with_series(Series::new(
                 "NTSTW",
-                t.clone(),
+                t.to_vec(),
                 ea.clone(),
                 SeriesStyle::solid(0),
             ))
             .with_series(Series::new(
                 "ANTSTW",
-                t.clone(),
+                t.to_vec(),
                 eb.clone(),
                 SeriesStyle::solid(1),
             )),
         );
     }
-    let fig = Figure::new(
-        "paper-free: NTSTW and ANTSTW (synthetic demo data)",
-        panels,
-        2,
-    );
+    panels
+}
 
-    // Warm up once (font registration, page cache), then time the 8 x 3 x 6000 figure.
-    render(&fig, &dir.join("tracking"))?;
+/// Renders `fig` to `stem` once to warm up (font registration, page cache), then times five
+/// renders and prints the mean.
+fn time_render(fig: &Figure, stem: &Path) -> Result<(), ReportError> {
+    render(fig, stem)?;
     let runs = 5;
     let start = Instant::now();
     for _ in 0..runs {
-        render(&fig, &dir.join("tracking"))?;
+        render(fig, stem)?;
     }
     let per = start.elapsed().as_secs_f64() / runs as f64;
     println!(
         "8 panels x 3 series x 6000 points -> PNG + SVG: {:.1} ms",
         per * 1e3
     );
+    Ok(())
+}
 
-    // A zoomed panel with fixed ranges (lines clipped at the frame).
-    let mut zoom = fig.panels[4].clone();
-    zoom.title = "Rotor thrusts, 49-51 s (fixed ranges)".into();
-    zoom.x_range = Some((49.0, 51.0));
-    zoom.y_range = Some((3.0, 5.5));
-    render(&Figure::new("", vec![zoom], 1), &dir.join("zoom"))?;
-
-    // 3-D paths: vehicle and end effector.
+/// Renders `paths3d` in `dir`: the vehicle's path along `refs` and the end effector's.
+fn render_paths(refs: &[[f64; 4]], dir: &Path) -> Result<(), ReportError> {
     let px: Vec<f64> = refs.iter().map(|r| r[0]).collect();
     let py: Vec<f64> = refs.iter().map(|r| r[1]).collect();
     let pz: Vec<f64> = refs.iter().map(|r| r[2]).collect();
     let ex: Vec<f64> = px
         .iter()
-        .zip(&refs)
+        .zip(refs)
         .map(|(x, r)| x + 0.12 * r[3].cos())
         .collect();
     let ez: Vec<f64> = pz
         .iter()
-        .zip(&refs)
+        .zip(refs)
         .map(|(z, r)| z - 0.2 + 0.12 * r[3].sin())
         .collect();
     render_paths_3d(
@@ -227,8 +230,12 @@ fn main() -> Result<(), ReportError> {
         ],
         &dir.join("paths3d"),
     )?;
+    Ok(())
+}
 
-    // Monte Carlo: distributions and envelopes.
+/// Renders `rmse_hist` and `envelope` in `dir`: Monte Carlo distributions (one value left
+/// non-finite) and envelopes of decaying errors at times `t`.
+fn render_monte_carlo(t: &[f64], noise: &mut Noise, dir: &Path) -> Result<(), ReportError> {
     let mut sample = |mean: f64, sd: f64, n: usize| -> Vec<f64> {
         (0..n)
             .map(|_| mean + sd * (noise.next() + noise.next() + noise.next()) * 2.0)
@@ -256,7 +263,7 @@ fn main() -> Result<(), ReportError> {
     )?;
     let env = |color: usize, gain: f64, noise: &mut Noise| EnvelopeGroup {
         label: if color == 0 { "NTSTW" } else { "ANTSTW" }.into(),
-        x: t.clone(),
+        x: t.to_vec(),
         runs: (0..50)
             .map(|_| {
                 let k = gain * (1.0 + 0.3 * noise.next());
@@ -268,7 +275,7 @@ fn main() -> Result<(), ReportError> {
             .collect(),
         color,
     };
-    let env_groups = [env(0, 0.08, &mut noise), env(1, 0.05, &mut noise)];
+    let env_groups = [env(0, 0.08, noise), env(1, 0.05, noise)];
     render_envelope(
         "Monte Carlo: error in x over 50 runs (synthetic)",
         "t (s)",
@@ -276,8 +283,11 @@ fn main() -> Result<(), ReportError> {
         &env_groups,
         &dir.join("envelope"),
     )?;
+    Ok(())
+}
 
-    // The page.
+/// Writes `index.html` (a summary table and the figures) and `summary.md` in `dir`.
+fn write_page(dir: &Path) -> Result<(), ReportError> {
     let headers = ["controller", "RMSE x (m)", "RMSE z (m)", "chattering (N/s)"];
     let rows = vec![
         vec![
@@ -311,7 +321,42 @@ fn main() -> Result<(), ReportError> {
     uam_report::write_atomic(
         dir.join("summary.md"),
         markdown_table(&headers, &rows).as_bytes(),
-    )?;
+    )
+}
+
+fn main() -> Result<(), ReportError> {
+    let dir = std::env::args()
+        .nth(1)
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("/tmp/uam-demo"));
+    ensure_dir(&dir)?;
+    let dt = 0.01;
+    let t: Vec<f64> = (0..6000).map(|k| k as f64 * dt).collect();
+    let refs: Vec<[f64; 4]> = t.iter().map(|&t| reference(t)).collect();
+    let mut noise = Noise(0x2545_f491_4f6c_dd1d);
+
+    let (mut panels, errors) = tracking_panels(&t, &refs, dt, &mut noise);
+    panels.push(thrust_panel(&t, &mut noise));
+    panels.extend(error_panels(&t, &errors));
+    let fig = Figure::new(
+        "paper-free: NTSTW and ANTSTW (synthetic demo data)",
+        panels,
+        2,
+    );
+    // The 8 x 3 x 6000 figure, timed.
+    time_render(&fig, &dir.join("tracking"))?;
+
+    // A zoomed panel with fixed ranges (lines clipped at the frame).
+    let mut zoom = fig.panels[4].clone();
+    zoom.title = "Rotor thrusts, 49-51 s (fixed ranges)".into();
+    zoom.x_range = Some((49.0, 51.0));
+    zoom.y_range = Some((3.0, 5.5));
+    render(&Figure::new("", vec![zoom], 1), &dir.join("zoom"))?;
+
+    // 3-D paths: vehicle and end effector; Monte Carlo: distributions and envelopes.
+    render_paths(&refs, &dir)?;
+    render_monte_carlo(&t, &mut noise, &dir)?;
+    write_page(&dir)?;
     println!("wrote {}", dir.display());
     Ok(())
 }

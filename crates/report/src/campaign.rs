@@ -167,7 +167,6 @@ pub fn write_campaign(
 /// As [`write_campaign`]; with `figures`, also the worst case of each controller in 3-D
 /// on the page and in `worst/` ([`crate::viewer::campaign_view`] runs them again,
 /// [`crate::viewer::merge_worst`] takes them from the shards).
-#[allow(clippy::too_many_lines)] // not split yet (80-line rule): a later change splits it
 pub fn write_campaign_with_view(
     m: &Manifest,
     records: &[RunRecord],
@@ -178,6 +177,36 @@ pub fn write_campaign_with_view(
     let dir = out.join(&m.name);
     ensure_dir(&dir)?;
     write_json_atomic(dir.join("campaign.json"), m)?;
+    write_runs_csv(&dir, m, records)?;
+    write_envelope_csv(&dir, m, records)?;
+    let summary = summarize(records, &m.controllers);
+    write_summary_json(&dir, m, &summary)?;
+    let (headers, rows) = summary_table(&summary);
+    let table = markdown_table(&headers, &rows);
+    let md = format!(
+        "# Campaign {}\n\n{}\n\nCases {}..{} of {}, varied: {}.\nMedians and 95th percentiles over the completed runs; success = completed runs.\n\n{}",
+        m.name,
+        m.description,
+        m.cases[0],
+        m.cases[1],
+        m.runs,
+        if m.values.is_empty() { "nothing".to_string() } else { m.values.join(", ") },
+        table
+    );
+    write_atomic(dir.join("summary.md"), md.as_bytes())?;
+    if figures {
+        write_page(&dir, m, records, (&headers, &rows), worst)?;
+    }
+    Ok(WrittenCampaign {
+        dir,
+        table,
+        summary,
+    })
+}
+
+/// `runs.csv` in `dir`: one row per record (run, controller, sampled values, status,
+/// reason, metrics), under [`header`].
+fn write_runs_csv(dir: &Path, m: &Manifest, records: &[RunRecord]) -> Result<(), ReportError> {
     let mut csv = CsvFile::new(dir.join("runs.csv"), &header(m))?;
     for r in records {
         let mut row = vec![r.run.to_string(), r.controller.clone()];
@@ -187,7 +216,12 @@ pub fn write_campaign_with_view(
         row.extend(r.metrics.iter().map(|v| format_f64(*v)));
         csv.write_row(row)?;
     }
-    csv.finish()?;
+    csv.finish()
+}
+
+/// `envelope.csv` in `dir`: one row per record (run, controller, then the position error
+/// norm (m) at each of the manifest's envelope times, `NaN` past a run's end).
+fn write_envelope_csv(dir: &Path, m: &Manifest, records: &[RunRecord]) -> Result<(), ReportError> {
     let mut eh = vec!["run".to_string(), "controller".to_string()];
     eh.extend(
         m.envelope_times
@@ -203,9 +237,16 @@ pub fn write_campaign_with_view(
         );
         env.write_row(row)?;
     }
-    env.finish()?;
+    env.finish()
+}
 
-    let summary = summarize(records, &m.controllers);
+/// `summary.json` in `dir`: per controller, the runs, completed runs, success rate and
+/// each metric's median and 95th percentile.
+fn write_summary_json(
+    dir: &Path,
+    m: &Manifest,
+    summary: &[ControllerSummary],
+) -> Result<(), ReportError> {
     let json = serde_json::json!({
         "campaign": m.name,
         "cases": m.cases,
@@ -219,107 +260,126 @@ pub fn write_campaign_with_view(
             "metrics": c.metrics.iter().map(|(n, s)| (n.clone(), serde_json::json!({"median": s.median, "p95": s.p95}))).collect::<serde_json::Map<_, _>>(),
         })).collect::<Vec<_>>(),
     });
-    write_json_atomic(dir.join("summary.json"), &json)?;
-    let (headers, rows) = summary_table(&summary);
-    let table = markdown_table(&headers, &rows);
-    let md = format!(
-        "# Campaign {}\n\n{}\n\nCases {}..{} of {}, varied: {}.\nMedians and 95th percentiles over the completed runs; success = completed runs.\n\n{}",
-        m.name,
-        m.description,
+    write_json_atomic(dir.join("summary.json"), &json)
+}
+
+/// The completed runs of controller `name` among `records`.
+fn completed_of<'a>(
+    records: &'a [RunRecord],
+    name: &'a str,
+) -> impl Iterator<Item = &'a RunRecord> {
+    records
+        .iter()
+        .filter(move |r| r.controller == name && r.status == CaseStatus::Completed)
+}
+
+/// `index.html` in `dir` with its figures in `figures/`: the summary `table` (headers,
+/// rows), the worst cases in 3-D (written to `worst/`) when given, the envelope of the
+/// position error and the distribution of each charted metric.
+fn write_page(
+    dir: &Path,
+    m: &Manifest,
+    records: &[RunRecord],
+    (headers, rows): (&[String], &[Vec<String>]),
+    worst: Option<&crate::viewer::WorstCases>,
+) -> Result<(), ReportError> {
+    let fdir = dir.join("figures");
+    ensure_dir(&fdir)?;
+    let mut page = HtmlPage::new(format!("uam campaign: {}", m.name));
+    page.heading(format!("Campaign {}", m.name));
+    page.paragraph(m.description.clone());
+    page.paragraph(format!(
+        "Cases {}..{} of {}; every controller on the same cases. Varied: {}.",
         m.cases[0],
         m.cases[1],
         m.runs,
-        if m.values.is_empty() { "nothing".to_string() } else { m.values.join(", ") },
-        table
-    );
-    write_atomic(dir.join("summary.md"), md.as_bytes())?;
+        m.values.join(", ")
+    ));
+    page.table(headers, rows);
+    if let Some(w) = worst {
+        w.write(dir)?;
+        w.add_to_page(&mut page, &m.name);
+    }
+    add_envelope_figure(&mut page, &fdir, m, records)?;
+    add_metric_figures(&mut page, &fdir, m, records)?;
+    page.write(dir.join("index.html"))
+}
 
-    if figures {
-        let fdir = dir.join("figures");
-        ensure_dir(&fdir)?;
-        let mut page = HtmlPage::new(format!("uam campaign: {}", m.name));
-        page.heading(format!("Campaign {}", m.name));
-        page.paragraph(m.description.clone());
-        page.paragraph(format!(
-            "Cases {}..{} of {}; every controller on the same cases. Varied: {}.",
-            m.cases[0],
-            m.cases[1],
-            m.runs,
-            m.values.join(", ")
-        ));
-        page.table(&headers, &rows);
-        if let Some(w) = worst {
-            w.write(&dir)?;
-            w.add_to_page(&mut page, &m.name);
-        }
-        let groups: Vec<EnvelopeGroup> = m
+/// Renders `envelope.{png,svg}` in `fdir` (median and 5-95 % band of the position error
+/// norm over the completed runs, per controller) and adds it to `page`.
+fn add_envelope_figure(
+    page: &mut HtmlPage,
+    fdir: &Path,
+    m: &Manifest,
+    records: &[RunRecord],
+) -> Result<(), ReportError> {
+    let groups: Vec<EnvelopeGroup> = m
+        .controllers
+        .iter()
+        .enumerate()
+        .map(|(c, name)| EnvelopeGroup {
+            label: name.clone(),
+            x: m.envelope_times.clone(),
+            // Completed runs only: a diverging run's error grows without bound until it
+            // stops, and would hide the others' band.
+            runs: completed_of(records, name)
+                .map(|r| r.envelope.clone())
+                .collect(),
+            color: c,
+        })
+        .collect();
+    render_envelope(
+        &format!(
+            "{}: position error across completed runs (median, 5-95 %)",
+            m.name
+        ),
+        "t (s)",
+        "|e_p| (m)",
+        &groups,
+        &fdir.join("envelope"),
+    )?;
+    page.figure_png_file(
+        fdir.join("envelope.png"),
+        "Position error norm across the completed runs: median and 5-95 % band per controller.",
+    )?;
+    Ok(())
+}
+
+/// Renders `<metric>.{png,svg}` in `fdir` for each charted metric (its distribution over
+/// the completed runs, per controller) and adds each to `page`.
+fn add_metric_figures(
+    page: &mut HtmlPage,
+    fdir: &Path,
+    m: &Manifest,
+    records: &[RunRecord],
+) -> Result<(), ReportError> {
+    for k in [0usize, 1, 3, 5, 6, 9] {
+        let d: Vec<Distribution> = m
             .controllers
             .iter()
             .enumerate()
-            .map(|(c, name)| EnvelopeGroup {
+            .map(|(c, name)| Distribution {
                 label: name.clone(),
-                x: m.envelope_times.clone(),
-                // Completed runs only: a diverging run's error grows without bound until it
-                // stops, and would hide the others' band.
-                runs: records
-                    .iter()
-                    .filter(|r| &r.controller == name && r.status == CaseStatus::Completed)
-                    .map(|r| r.envelope.clone())
-                    .collect(),
+                values: completed_of(records, name).map(|r| r.metrics[k]).collect(),
                 color: c,
             })
             .collect();
-        render_envelope(
-            &format!(
-                "{}: position error across completed runs (median, 5-95 %)",
-                m.name
-            ),
-            "t (s)",
-            "|e_p| (m)",
-            &groups,
-            &fdir.join("envelope"),
+        let stem = fdir.join(RUN_METRICS[k]);
+        render_histograms(
+            &format!("{}: {}", m.name, RUN_METRICS[k]),
+            &metric_label(k),
+            &d,
+            &stem,
         )?;
         page.figure_png_file(
-            fdir.join("envelope.png"),
-            "Position error norm across the completed runs: median and 5-95 % band per controller.",
+            fdir.join(format!("{}.png", RUN_METRICS[k])),
+            format!(
+                "Distribution of {} over the completed runs.",
+                metric_label(k)
+            ),
         )?;
-        for k in [0usize, 1, 3, 5, 6, 9] {
-            let d: Vec<Distribution> = m
-                .controllers
-                .iter()
-                .enumerate()
-                .map(|(c, name)| Distribution {
-                    label: name.clone(),
-                    values: records
-                        .iter()
-                        .filter(|r| &r.controller == name && r.status == CaseStatus::Completed)
-                        .map(|r| r.metrics[k])
-                        .collect(),
-                    color: c,
-                })
-                .collect();
-            let stem = fdir.join(RUN_METRICS[k]);
-            render_histograms(
-                &format!("{}: {}", m.name, RUN_METRICS[k]),
-                &metric_label(k),
-                &d,
-                &stem,
-            )?;
-            page.figure_png_file(
-                fdir.join(format!("{}.png", RUN_METRICS[k])),
-                format!(
-                    "Distribution of {} over the completed runs.",
-                    metric_label(k)
-                ),
-            )?;
-        }
-        page.write(dir.join("index.html"))?;
     }
-    Ok(WrittenCampaign {
-        dir,
-        table,
-        summary,
-    })
+    Ok(())
 }
 
 fn parse_f64(path: &Path, line: usize, s: &str) -> Result<f64, ReportError> {
