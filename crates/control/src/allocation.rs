@@ -462,7 +462,6 @@ impl Allocation {
     /// the rotors can give. `B_tt = m I` (the block form of \[L\] eq. (14)), so its inverse is a
     /// division by `B[0][0]`. The filters start, at the first step after construction or
     /// [`Allocation::reset`], at the measured roll and pitch with zero rate.
-    #[allow(clippy::too_many_lines)] // left whole until the change to the loop's speed splits it
     fn rotors<L: Law + ?Sized>(
         &mut self,
         law: &mut L,
@@ -471,16 +470,8 @@ impl Allocation {
         xi_dot: &Vector8,
         r: &ReferenceSample,
     ) -> ControlOutput {
-        let mut v = Vector8::zeros();
-        let mut s = Vector8::zeros();
+        let (mut v, mut s, mut e, mut e_dot) = direct_channels(law, xi, xi_dot, r);
         let mut reference = r.xi;
-        let mut e = xi - r.xi;
-        let mut e_dot = xi_dot - r.xi_dot;
-        for i in DIRECT_CHANNELS {
-            let c = law.channel(i, e[i], e_dot[i], r.xi_ddot[i]);
-            v[i] = c.v;
-            s[i] = c.s;
-        }
         let h = terms.bias + terms.gravity;
         let b = &terms.mass_matrix;
         let b_tr = b.fixed_view::<3, 5>(0, 3);
@@ -493,7 +484,6 @@ impl Allocation {
         let (phi, theta, psi) = (xi[idx::PHI], xi[idx::THETA], xi[idx::PSI]);
         let att = Attitude::new(phi, theta, psi);
         let e_z = att.thrust_axis();
-        let (u_min, u_max) = (self.limits.thrust_min, self.limits.thrust_max);
         let thrust_raw = force.dot(&e_z);
         let (t_min, t_max) = self.collective_limits;
         let thrust = thrust_raw.clamp(t_min, t_max);
@@ -504,11 +494,7 @@ impl Allocation {
         }
         let (phi_sp, theta_sp) = tilt_setpoint_sc(&force, self.yaw_reference.1, self.tilt_sin_cos);
 
-        if !self.filters_ready {
-            self.filters[0].set_state(phi, 0.0);
-            self.filters[1].set_state(theta, 0.0);
-            self.filters_ready = true;
-        }
+        self.start_filters(phi, theta);
         for (k, (ch, sp)) in [(idx::PHI, phi_sp), (idx::THETA, theta_sp)]
             .into_iter()
             .enumerate()
@@ -527,7 +513,52 @@ impl Allocation {
             self.previous_tilt_accel[k] = c.v;
         }
 
-        // Consistent realization of the rotational and joint forces.
+        let (f, generalized_force, saturated) =
+            self.realize(b, &h, &att, &e_z, (thrust, thrust_raw), &v_r);
+        let SuperTwistingGains { beta, alpha } = law.gains();
+        ControlOutput {
+            command: Command::Actuators(f),
+            sliding: s,
+            error: e,
+            reference,
+            generalized_force,
+            actuators: f,
+            beta,
+            alpha,
+            saturated,
+        }
+    }
+
+    /// Starts the tilt command filters at the measured roll and pitch (rad) with zero rate,
+    /// at the first step after construction or [`Allocation::reset`].
+    #[inline(always)]
+    fn start_filters(&mut self, phi: f64, theta: f64) {
+        if !self.filters_ready {
+            self.filters[0].set_state(phi, 0.0);
+            self.filters[1].set_state(theta, 0.0);
+            self.filters_ready = true;
+        }
+    }
+
+    /// The consistent realization of the rotational and joint forces (steps 5-7 of
+    /// [`Allocation::rotors`]): the translational acceleration `a_t` that the clipped
+    /// collective thrust `thrust.0` (N) gives, the rotational and joint forces of that
+    /// acceleration, the rotor thrusts by the inverse mixer with its saturation priority and
+    /// the joint torques within their limits. Returns the actuator inputs, the generalized
+    /// force `U = Rbar_b N f` they apply, and whether any limit was hit (`thrust.1` is the
+    /// collective thrust before clipping).
+    #[inline(always)]
+    fn realize(
+        &self,
+        b: &uam_model::Matrix8,
+        h: &Vector8,
+        att: &Attitude,
+        e_z: &Vector3<f64>,
+        (thrust, thrust_raw): (f64, f64),
+        v_r: &SVector<f64, 5>,
+    ) -> (Inputs, Vector8, bool) {
+        let (u_min, u_max) = (self.limits.thrust_min, self.limits.thrust_max);
+        let b_tr = b.fixed_view::<3, 5>(0, 3);
         let m = b[(0, 0)];
         let a_t = (e_z * thrust - h.fixed_rows::<3>(0) - b_tr * v_r) / m;
         let u_r = h.fixed_rows::<5>(3)
@@ -557,19 +588,31 @@ impl Allocation {
             force_w.x, force_w.y, force_w.z, torque_q.x, torque_q.y, torque_q.z, joints[0],
             joints[1],
         ]);
-        let SuperTwistingGains { beta, alpha } = law.gains();
-        ControlOutput {
-            command: Command::Actuators(f),
-            sliding: s,
-            error: e,
-            reference,
-            generalized_force,
-            actuators: f,
-            beta,
-            alpha,
-            saturated,
-        }
+        (f, generalized_force, saturated)
     }
+}
+
+/// The laws' commands on the channels they track directly (every channel but roll and
+/// pitch, whose references come from the tilt set-points): `(v, s, e, e_dot)`, the
+/// commanded accelerations and sliding variables, with the errors `xi - xi_d` and
+/// `xi_dot - xi_d_dot` of every channel.
+#[inline(always)]
+fn direct_channels<L: Law + ?Sized>(
+    law: &mut L,
+    xi: &Vector8,
+    xi_dot: &Vector8,
+    r: &ReferenceSample,
+) -> (Vector8, Vector8, Vector8, Vector8) {
+    let mut v = Vector8::zeros();
+    let mut s = Vector8::zeros();
+    let e = xi - r.xi;
+    let e_dot = xi_dot - r.xi_dot;
+    for i in DIRECT_CHANNELS {
+        let c = law.channel(i, e[i], e_dot[i], r.xi_ddot[i]);
+        v[i] = c.v;
+        s[i] = c.s;
+    }
+    (v, s, e, e_dot)
 }
 
 #[cfg(test)]

@@ -401,83 +401,121 @@ impl ControllerConfig {
 
     /// Every rule the settings must obey, all errors at once (empty when valid). Paths are
     /// relative to the table (the caller prefixes `controllers[i].`).
-    #[allow(clippy::too_many_lines)] // left whole until the change to the loop's speed splits it
     pub fn validate(&self) -> Vec<FieldError> {
         let mut e = FieldErrors::new();
-        let law = self.law;
         if self.name.trim().is_empty() {
             e.push("name", format!("{:?}", self.name), "must not be empty");
         }
-        let not_for = |e: &mut FieldErrors, field: &str, used_by: &str| {
-            e.push(
-                field,
-                "(set)",
-                format!(
-                    "is not used by law = \"{}\" (only by {used_by})",
-                    law.as_str()
-                ),
-            );
-        };
-        let surface_law = matches!(law, LawKind::Ntstw | LawKind::Antstw | LawKind::Tsm);
-        let twisting_law = matches!(law, LawKind::Ntstw | LawKind::Antstw);
-        let adaptive = law == LawKind::Antstw;
+        self.surface_errors(&mut e);
+        self.twisting_errors(&mut e);
+        self.adaptation_errors(&mut e);
+        self.floor_errors(&mut e);
+        // Actuation.
+        e.positive("filter_omega_n", self.filter_omega_n, "rad/s");
+        if !(self.tilt_limit > 0.0 && self.tilt_limit < std::f64::consts::FRAC_PI_2) {
+            e.push("tilt_limit", self.tilt_limit, "must lie in (0, pi/2) rad");
+        }
+        // Baselines.
+        let law = self.law;
+        for (f, v, used, by) in [
+            ("kp", &self.kp, law == LawKind::Pd, "pd"),
+            ("kd", &self.kd, law == LawKind::Pd, "pd"),
+            ("k", &self.k, law == LawKind::Tsm, "tsm"),
+        ] {
+            check_reals(&mut e, f, v, Bound::Positive);
+            if v.is_some() && !used {
+                self.not_for(&mut e, f, by);
+            }
+        }
+        e.into_vec()
+    }
 
-        // Surface.
-        check_reals(&mut e, "w", &self.w, Bound::Positive);
-        let p = check_odd(&mut e, "p", &self.p);
-        let q = check_odd(&mut e, "q", &self.q);
+    /// The error of a field set for a law that does not use it (`used_by`: the laws that do).
+    fn not_for(&self, e: &mut FieldErrors, field: &str, used_by: &str) {
+        e.push(
+            field,
+            "(set)",
+            format!(
+                "is not used by law = \"{}\" (only by {used_by})",
+                self.law.as_str()
+            ),
+        );
+    }
+
+    /// The sliding surface's settings (eq. 5): `w` positive, `p` and `q` odd with
+    /// `1 < p/q < 2` per channel, and only for the laws with a surface.
+    fn surface_errors(&self, e: &mut FieldErrors) {
+        let surface_law = matches!(self.law, LawKind::Ntstw | LawKind::Antstw | LawKind::Tsm);
+        check_reals(e, "w", &self.w, Bound::Positive);
+        let p = check_odd(e, "p", &self.p);
+        let q = check_odd(e, "q", &self.q);
         for (f, set) in [
             ("w", self.w.is_some()),
             ("p", self.p.is_some()),
             ("q", self.q.is_some()),
         ] {
             if set && !surface_law {
-                not_for(&mut e, f, "ntstw, antstw, tsm");
+                self.not_for(e, f, "ntstw, antstw, tsm");
             }
         }
         let lists_ok = (self.p.is_none() || p.is_some()) && (self.q.is_none() || q.is_some());
         if (self.p.is_some() || self.q.is_some()) && lists_ok {
-            let g = GainSet::paper(self.gains);
-            let p = p.unwrap_or(g.p.map(i64::from));
-            let q = q.unwrap_or(g.q.map(i64::from));
-            let mut reported = false;
-            for i in 0..8 {
-                if p[i] <= 0 || q[i] <= 0 || p[i] % 2 == 0 || q[i] % 2 == 0 {
-                    continue; // already reported
+            self.rho_errors(e, p, q);
+        }
+    }
+
+    /// `rho = p/q` in (1, 2) per channel, for the `p` and `q` that passed their own checks
+    /// (the paper's where not set); a list given as one value for all channels is reported
+    /// once.
+    fn rho_errors(&self, e: &mut FieldErrors, p: Option<[i64; 8]>, q: Option<[i64; 8]>) {
+        let g = GainSet::paper(self.gains);
+        let p = p.unwrap_or(g.p.map(i64::from));
+        let q = q.unwrap_or(g.q.map(i64::from));
+        let mut reported = false;
+        for i in 0..8 {
+            if p[i] <= 0 || q[i] <= 0 || p[i] % 2 == 0 || q[i] % 2 == 0 {
+                continue; // already reported
+            }
+            let rho = p[i] as f64 / q[i] as f64;
+            if !(rho > 1.0 && rho < 2.0) {
+                let (field, pc) = match (&self.q, &self.p) {
+                    (Some(pc), _) => ("q", pc),
+                    (None, Some(pc)) => ("p", pc),
+                    (None, None) => unreachable!(),
+                };
+                if reported && matches!(pc, PerChannel::All(_)) {
+                    continue;
                 }
-                let rho = p[i] as f64 / q[i] as f64;
-                if !(rho > 1.0 && rho < 2.0) {
-                    let (field, pc) = match (&self.q, &self.p) {
-                        (Some(pc), _) => ("q", pc),
-                        (None, Some(pc)) => ("p", pc),
-                        (None, None) => unreachable!(),
-                    };
-                    if reported && matches!(pc, PerChannel::All(_)) {
-                        continue;
-                    }
-                    reported = true;
-                    e.push(
-                        pc.path(field, i),
-                        format!("p/q = {}/{}", p[i], q[i]),
-                        format!("gives rho = {rho:.4}, which must lie in (1, 2)"),
-                    );
-                }
+                reported = true;
+                e.push(
+                    pc.path(field, i),
+                    format!("p/q = {}/{}", p[i], q[i]),
+                    format!("gives rho = {rho:.4}, which must lie in (1, 2)"),
+                );
             }
         }
+    }
 
-        // Super-twisting gains.
-        check_reals(&mut e, "alpha", &self.alpha, Bound::Positive);
-        check_reals(&mut e, "beta", &self.beta, Bound::Positive);
+    /// The super-twisting gains `alpha` and `beta` (eq. 9): positive, only for NTSTW and
+    /// ANTSTW.
+    fn twisting_errors(&self, e: &mut FieldErrors) {
+        let twisting_law = matches!(self.law, LawKind::Ntstw | LawKind::Antstw);
+        check_reals(e, "alpha", &self.alpha, Bound::Positive);
+        check_reals(e, "beta", &self.beta, Bound::Positive);
         for (f, set) in [
             ("alpha", self.alpha.is_some()),
             ("beta", self.beta.is_some()),
         ] {
             if set && !twisting_law {
-                not_for(&mut e, f, "ntstw, antstw");
+                self.not_for(e, f, "ntstw, antstw");
             }
         }
+    }
 
-        // Adaptation.
+    /// The adaptation's settings (eqs. 16-18): positive rates and bounds, `mu` not
+    /// negative, only for ANTSTW.
+    fn adaptation_errors(&self, e: &mut FieldErrors) {
+        let adaptive = self.law == LawKind::Antstw;
         for (f, v, bound) in [
             ("delta1", &self.delta1, Bound::Positive),
             ("delta2", &self.delta2, Bound::Positive),
@@ -485,9 +523,9 @@ impl ControllerConfig {
             ("omega2", &self.omega2, Bound::Positive),
             ("mu", &self.mu, Bound::NonNegative),
         ] {
-            check_reals(&mut e, f, v, bound);
+            check_reals(e, f, v, bound);
             if v.is_some() && !adaptive {
-                not_for(&mut e, f, "antstw");
+                self.not_for(e, f, "antstw");
             }
         }
         if let Some(a) = self.adaptation {
@@ -495,10 +533,19 @@ impl ControllerConfig {
                 e.push(
                     "adaptation",
                     format!("{a:?}").to_lowercase(),
-                    format!("is not used by law = \"{}\" (only by antstw)", law.as_str()),
+                    format!(
+                        "is not used by law = \"{}\" (only by antstw)",
+                        self.law.as_str()
+                    ),
                 );
             }
         }
+    }
+
+    /// The floors of the gain-lowering adaptation: positive, not above the initial gains,
+    /// only for ANTSTW with `adaptation = "shtessel"`.
+    fn floor_errors(&self, e: &mut FieldErrors) {
+        let adaptive = self.law == LawKind::Antstw;
         let shtessel = adaptive && self.adaptation == Some(AdaptationKind::Shtessel);
         let g = self.gain_set();
         for (f, v, init) in [
@@ -506,7 +553,7 @@ impl ControllerConfig {
             ("alpha_floor", &self.alpha_floor, g.twisting.alpha),
         ] {
             let before = e.len();
-            let vals = check_reals(&mut e, f, v, Bound::Positive);
+            let vals = check_reals(e, f, v, Bound::Positive);
             if v.is_some() && !shtessel {
                 e.push(
                     f,
@@ -533,25 +580,6 @@ impl ControllerConfig {
                 }
             }
         }
-
-        // Actuation.
-        e.positive("filter_omega_n", self.filter_omega_n, "rad/s");
-        if !(self.tilt_limit > 0.0 && self.tilt_limit < std::f64::consts::FRAC_PI_2) {
-            e.push("tilt_limit", self.tilt_limit, "must lie in (0, pi/2) rad");
-        }
-
-        // Baselines.
-        for (f, v, used, by) in [
-            ("kp", &self.kp, law == LawKind::Pd, "pd"),
-            ("kd", &self.kd, law == LawKind::Pd, "pd"),
-            ("k", &self.k, law == LawKind::Tsm, "tsm"),
-        ] {
-            check_reals(&mut e, f, v, Bound::Positive);
-            if v.is_some() && !used {
-                not_for(&mut e, f, by);
-            }
-        }
-        e.into_vec()
     }
 }
 

@@ -442,9 +442,36 @@ impl Spectra {
 }
 
 /// Computes every metric of a run. `period` is the control period `T_s` (s).
-#[allow(clippy::too_many_lines)] // not split yet (80-line rule): a later change splits it
 pub fn compute(trace: &Trace, status: RunStatus, period: f64, cfg: &MetricsConfig) -> Metrics {
     let dt = period;
+    let (windows, settling_time) = tracking_metrics(trace, dt, cfg);
+    let (effort, chattering) = input_metrics(trace, dt, cfg);
+    let n_applied = trace.saturated.len().saturating_sub(1);
+    let time_at_limit = trace.saturated[..n_applied].iter().filter(|s| **s).count() as f64 * dt;
+    Metrics {
+        status,
+        duration: trace.t.last().copied().unwrap_or(0.0),
+        windows,
+        settling_time,
+        effort,
+        chattering,
+        time_at_limit,
+        final_beta: trace.beta.last().map(|b| b.to_vec()).unwrap_or_default(),
+        final_alpha: trace.alpha.last().map(|b| b.to_vec()).unwrap_or_default(),
+    }
+}
+
+/// The tracking metrics of every window the run reached (the whole run, `"full"`, and the
+/// configured ones) and the settling time of each channel and of the position error norm,
+/// from the true errors `xi - xi_d` of the trace; `dt` is the control period (s).
+fn tracking_metrics(
+    trace: &Trace,
+    dt: f64,
+    cfg: &MetricsConfig,
+) -> (
+    BTreeMap<String, WindowMetrics>,
+    BTreeMap<String, Option<f64>>,
+) {
     let rows = trace.t.len();
     let mut all = vec![Window {
         name: "full".into(),
@@ -478,17 +505,7 @@ pub fn compute(trace: &Trace, status: RunStatus, period: f64, cfg: &MetricsConfi
         } else {
             ("position", cfg.settling_band_position)
         };
-        let truth = trace.xi.iter().zip(&trace.reference).take(rows);
-        if i < 8 {
-            for (c, (x, r)) in col.iter_mut().zip(truth) {
-                *c = x[i] - r[i];
-            }
-        } else {
-            for (c, (x, r)) in col.iter_mut().zip(truth) {
-                let e: [f64; 3] = std::array::from_fn(|j| x[j] - r[j]);
-                *c = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
-            }
-        }
+        error_column(trace, i, &mut col);
         for (wm, range) in per_window.iter_mut().zip(&ranges) {
             if let Some((a, b)) = *range {
                 wm.insert(
@@ -505,6 +522,33 @@ pub fn compute(trace: &Trace, status: RunStatus, period: f64, cfg: &MetricsConfi
             windows.insert(w.name.clone(), wm);
         }
     }
+    (windows, settling_time)
+}
+
+/// The true error of channel `i` (0-7) at every row of the trace into `col`, or for `i = 8`
+/// the norm of the position error (m).
+fn error_column(trace: &Trace, i: usize, col: &mut [f64]) {
+    let truth = trace.xi.iter().zip(&trace.reference).take(col.len());
+    if i < 8 {
+        for (c, (x, r)) in col.iter_mut().zip(truth) {
+            *c = x[i] - r[i];
+        }
+    } else {
+        for (c, (x, r)) in col.iter_mut().zip(truth) {
+            let e: [f64; 3] = std::array::from_fn(|j| x[j] - r[j]);
+            *c = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
+        }
+    }
+}
+
+/// The control effort (the integral of each input squared over the applied commands) and
+/// the chattering of each input (total variation per second, share of power above the
+/// cutoff); `dt` is the control period (s).
+fn input_metrics(
+    trace: &Trace,
+    dt: f64,
+    cfg: &MetricsConfig,
+) -> (BTreeMap<String, f64>, BTreeMap<String, Chattering>) {
     let mut effort = BTreeMap::new();
     let mut chattering = BTreeMap::new();
     let span =
@@ -541,19 +585,7 @@ pub fn compute(trace: &Trace, status: RunStatus, period: f64, cfg: &MetricsConfi
             },
         );
     }
-    let n_applied = trace.saturated.len().saturating_sub(1);
-    let time_at_limit = trace.saturated[..n_applied].iter().filter(|s| **s).count() as f64 * dt;
-    Metrics {
-        status,
-        duration: trace.t.last().copied().unwrap_or(0.0),
-        windows,
-        settling_time,
-        effort,
-        chattering,
-        time_at_limit,
-        final_beta: trace.beta.last().map(|b| b.to_vec()).unwrap_or_default(),
-        final_alpha: trace.alpha.last().map(|b| b.to_vec()).unwrap_or_default(),
-    }
+    (effort, chattering)
 }
 
 #[cfg(test)]
