@@ -32,7 +32,7 @@ pub struct ReplayArgs {
     #[arg(long, conflicts_with = "robot")]
     params: Option<PathBuf>,
     /// Robot file (TOML beside a URDF, docs/robots.md): replay that robot on the general
-    /// rigid-body model instead of [P]'s closed form.
+    /// rigid-body model instead of the paper's closed form.
     #[arg(long)]
     robot: Option<PathBuf>,
     /// RK4 step (s).
