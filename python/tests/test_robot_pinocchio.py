@@ -213,8 +213,8 @@ def test_bad_robot_input_is_an_input_error(tmp_path):
         model.mass_matrix(np.zeros(9))
     with pytest.raises(uam.InputError, match="thrusts"):
         model.forward_dynamics(np.zeros(8), np.zeros(8), thrusts=np.zeros(3))
-    with pytest.raises(uam.InputError, match="coriolis"):
-        model.coriolis(np.zeros(8), np.zeros(8))
+    with pytest.raises(uam.InputError, match="xi_dot must have shape"):
+        model.coriolis(np.zeros(8), np.zeros(7))
     with pytest.raises(uam.InputError, match="rows"):
         model.bias_forces(np.zeros((3, 8)), np.zeros((2, 8)))
     with pytest.raises(uam.InputError, match="either"):
@@ -226,3 +226,23 @@ def test_bad_robot_input_is_an_input_error(tmp_path):
     bad.write_text(c.toml.read_text().replace('urdf = "', 'urdf = "nowhere/'))
     with pytest.raises(uam.InputError, match="bad.toml"):
         uam.Robot.load(bad)
+
+
+def test_the_coriolis_matrix_gives_the_bias_and_is_christoffel(tmp_path):
+    """``coriolis`` of a robot: ``C xi_dot`` is the bias, and ``M_dot - 2C`` is skew
+    (``M_dot`` by central differences of the mass matrix along ``xi_dot``)."""
+    c = case("borinot", tmp_path)
+    model = uam.Model(robot=uam.Robot.load(c.toml))
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        xi = rng.uniform(-0.8, 0.8, model.dof)
+        xi_dot = rng.uniform(-1.0, 1.0, model.dof)
+        cm = model.coriolis(xi, xi_dot)
+        bias = model.bias_forces(xi, xi_dot)
+        assert np.max(np.abs(cm @ xi_dot - bias)) <= 1e-12 * max(1.0, np.max(np.abs(bias)))
+        h = 1e-6
+        m_dot = (model.mass_matrix(xi + h * xi_dot) - model.mass_matrix(xi - h * xi_dot)) / (2 * h)
+        n = m_dot - 2 * cm
+        assert np.max(np.abs(n + n.T)) <= 1e-7 * max(1.0, np.max(np.abs(m_dot)))
+    batch = model.coriolis(np.zeros((2, model.dof)), np.ones((2, model.dof)))
+    assert batch.shape == (2, model.dof, model.dof)

@@ -221,3 +221,30 @@ fn from_params_runs_the_closed_form() {
         }
     }
 }
+
+#[test]
+fn coriolis_matrix_equals_the_closed_form_christoffel_symbols() {
+    // The general model's C by polarization of its bias against the closed form's C from
+    // the Christoffel symbols of B by automatic differentiation: two independent routes.
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    for payload in [0.0, 0.025] {
+        let (closed, general, _) = models(payload);
+        for _ in 0..200 {
+            let (xi, xi_dot) = random_state(&mut rng);
+            let c = closed.coriolis_matrix(&xi, &xi_dot);
+            let g = general.coriolis_matrix(xi.as_slice(), xi_dot.as_slice());
+            let scale = c.amax().max(1e-3);
+            for i in 0..8 {
+                for j in 0..8 {
+                    let d = (g[(i, j)] - c[(i, j)]).abs();
+                    assert!(
+                        d <= 1e-11 * scale,
+                        "C[{i}][{j}]: {} vs {}",
+                        g[(i, j)],
+                        c[(i, j)]
+                    );
+                }
+            }
+        }
+    }
+}

@@ -185,12 +185,8 @@ impl PyModel {
         xi: &Bound<'py, PyAny>,
         xi_dot: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        if self.robot.is_some() {
-            let _ = (xi, xi_dot);
-            return Err(input_error(
-                "coriolis: the general model gives the bias C(xi, xi_dot) xi_dot only \
-                 (bias_forces), not the matrix C",
-            ));
+        if let Some(g) = self.general() {
+            return g.coriolis(py, xi, xi_dot);
         }
         let x = Rows::read("xi", xi, 8)?;
         let v = Rows::read("xi_dot", xi_dot, 8)?;

@@ -265,6 +265,30 @@ impl RobotCalls<'_> {
         to_python(py, x.batch, &[d, d], out)
     }
 
+    /// `C(xi, xi_dot)` of the Christoffel symbols, `(dof, dof)` or `(N, dof, dof)`.
+    pub fn coriolis<'py>(
+        &self,
+        py: Python<'py>,
+        xi: &Bound<'py, PyAny>,
+        xi_dot: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let d = self.dof();
+        let x = rows("xi", xi, d)?;
+        let v = rows("xi_dot", xi_dot, d)?;
+        let n = batch(py, &[("xi", &x), ("xi_dot", &v)])?;
+        let out = py.detach(|| {
+            map_rows(n.unwrap_or(1), d * d, |k, o| {
+                let c = self.model.coriolis_matrix(x.row(k), v.row(k));
+                for i in 0..d {
+                    for j in 0..d {
+                        o[i * d + j] = c[(i, j)];
+                    }
+                }
+            })
+        });
+        to_python(py, n, &[d, d], out)
+    }
+
     /// A vector function of `(xi, xi_dot)` on one state or a batch.
     pub fn vector2<'py>(
         &self,

@@ -537,6 +537,37 @@ impl RobotModel {
         self.to_xi_forces(&s, &out)
     }
 
+    /// The Coriolis and centrifugal matrix `C(xi, xi_dot)` of the Christoffel symbols of the
+    /// mass matrix, `c_ij = sum_k Gamma_ijk xi_dot_k` with `Gamma_ijk = 1/2 (d m_ij/d xi_k +
+    /// d m_ik/d xi_j - d m_jk/d xi_i)`, the `C` for which `M_dot - 2C` is skew-symmetric
+    /// (N s, N m s: per unit rate).
+    ///
+    /// **Choice:** computed from the bias by polarization, with no derivative of `M`. The bias
+    /// is the quadratic form `Gamma(xi_dot, xi_dot)` of the symmetric bilinear form
+    /// `Gamma(a, b)_i = sum_jk Gamma_ijk a_j b_k`, which the quadratic form determines:
+    /// column `j` of `C` is `Gamma(e_j, xi_dot) = 1/2 (b(e_j + xi_dot) - b(e_j) - b(xi_dot))`,
+    /// `b` the bias at `xi` (`6 + n` evaluations of [`RobotModel::bias_forces`] plus one).
+    /// Exact but for rounding; for \[P\]'s robot the closed form's `coriolis_matrix` (by
+    /// automatic differentiation of `B`) is the independent check.
+    pub fn coriolis_matrix(&self, xi: &[f64], xi_dot: &[f64]) -> DofMatrix {
+        self.check(xi, "xi");
+        self.check(xi_dot, "xi_dot");
+        let d = self.dof();
+        let b_v = self.bias_forces(xi, xi_dot);
+        let mut out = DofMatrix::zeros(d, d);
+        let mut a = DofVector::from_slice(xi_dot);
+        for j in 0..d {
+            let b_e = self.bias_forces(xi, &unit(d, j));
+            a[j] += 1.0;
+            let b_sum = self.bias_forces(xi, &a);
+            a[j] = xi_dot[j];
+            for i in 0..d {
+                out[(i, j)] = 0.5 * (b_sum[i] - b_e[i] - b_v[i]);
+            }
+        }
+        out
+    }
+
     /// Gravity forces `G(xi)`, the gradient of the potential energy (N, N m).
     pub fn gravity_vector(&self, xi: &[f64]) -> DofVector {
         self.check(xi, "xi");
@@ -1079,4 +1110,11 @@ impl RobotModel {
             angular_velocity: Vector3::new(v[3], v[4], v[5]),
         }
     }
+}
+
+/// The unit vector `e_j` of length `d`.
+fn unit(d: usize, j: usize) -> DofVector {
+    let mut e = DofVector::zeros(d);
+    e[j] = 1.0;
+    e
 }
