@@ -4,62 +4,19 @@
 //! hexarotor, parallel axes), `CASE` `feasible` or `saturated`, `N` allocations; the
 //! instructions of `N = 1000` minus those of `N = 0`, over 1000, are the cost of one.
 
-use nalgebra::Vector3;
 use std::hint::black_box;
 use uam_control::rotor_allocation::RotorAllocator;
 
-fn column(p: [f64; 3], a: [f64; 3], spin: f64) -> [f64; 6] {
-    let (p, a) = (Vector3::from(p), Vector3::from(a).normalize());
-    let t = p.cross(&a) + a * (spin * 0.016);
-    [a.x, a.y, a.z, t.x, t.y, t.z]
-}
+#[path = "../tests/common/layouts.rs"]
+mod layouts;
 
 fn layout(name: &str) -> RotorAllocator {
-    if name == "hextilt" {
-        let z = -0.042755;
-        let map = [
-            column(
-                [0.390797, 0.029938, z],
-                [0.173648, -0.564863, 0.806707],
-                -1.0,
-            ),
-            column(
-                [0.221325, 0.323471, z],
-                [-0.402361, 0.432815, 0.806707],
-                1.0,
-            ),
-            column(
-                [-0.221325, 0.323471, z],
-                [0.402361, 0.432815, 0.806707],
-                -1.0,
-            ),
-            column(
-                [-0.390797, 0.029938, z],
-                [-0.173648, -0.564863, 0.806707],
-                1.0,
-            ),
-            column(
-                [-0.169472, -0.353409, z],
-                [-0.576009, 0.132048, 0.806707],
-                -1.0,
-            ),
-            column(
-                [0.169472, -0.353409, z],
-                [0.576009, 0.132048, 0.806707],
-                1.0,
-            ),
-        ];
-        RotorAllocator::new(&map, &[(0.0854858, 10.3437818); 6]).expect("hextilt")
+    let (map, limits) = if name == "hextilt" {
+        layouts::hextilt()
     } else {
-        let map: Vec<[f64; 6]> = (0..6)
-            .map(|k| {
-                let a = std::f64::consts::FRAC_PI_3 * f64::from(k);
-                let s = if k % 2 == 0 { -1.0 } else { 1.0 };
-                column([0.3 * a.cos(), 0.3 * a.sin(), 0.0], [0.0, 0.0, 1.0], s)
-            })
-            .collect();
-        RotorAllocator::new(&map, &[(0.1, 8.0); 6]).expect("hex")
-    }
+        layouts::flat_hex()
+    };
+    RotorAllocator::new(&map, &limits).expect("layout")
 }
 
 fn main() {

@@ -3,64 +3,20 @@
 //! allocations (counted by `uam-test-support`'s counting allocator; the same loop with one
 //! deliberate allocation per call counts at least 1000, so the count is live).
 
-use nalgebra::Vector3;
 use std::hint::black_box;
 use uam_control::rotor_allocation::RotorAllocator;
 use uam_test_support::alloc::count;
 
 uam_test_support::count_allocations!();
 
-fn column(p: [f64; 3], a: [f64; 3], spin: f64) -> [f64; 6] {
-    let (p, a) = (Vector3::from(p), Vector3::from(a).normalize());
-    let t = p.cross(&a) + a * (spin * 0.016);
-    [a.x, a.y, a.z, t.x, t.y, t.z]
-}
+mod common;
+use common::layouts::{flat_hex, hextilt};
 
 fn layouts() -> Vec<RotorAllocator> {
-    let z = -0.042755;
-    let hextilt = [
-        column(
-            [0.390797, 0.029938, z],
-            [0.173648, -0.564863, 0.806707],
-            -1.0,
-        ),
-        column(
-            [0.221325, 0.323471, z],
-            [-0.402361, 0.432815, 0.806707],
-            1.0,
-        ),
-        column(
-            [-0.221325, 0.323471, z],
-            [0.402361, 0.432815, 0.806707],
-            -1.0,
-        ),
-        column(
-            [-0.390797, 0.029938, z],
-            [-0.173648, -0.564863, 0.806707],
-            1.0,
-        ),
-        column(
-            [-0.169472, -0.353409, z],
-            [-0.576009, 0.132048, 0.806707],
-            -1.0,
-        ),
-        column(
-            [0.169472, -0.353409, z],
-            [0.576009, 0.132048, 0.806707],
-            1.0,
-        ),
-    ];
-    let hex: Vec<[f64; 6]> = (0..6)
-        .map(|k| {
-            let a = std::f64::consts::FRAC_PI_3 * f64::from(k);
-            let s = if k % 2 == 0 { -1.0 } else { 1.0 };
-            column([0.3 * a.cos(), 0.3 * a.sin(), 0.0], [0.0, 0.0, 1.0], s)
-        })
-        .collect();
-    vec![
-        RotorAllocator::new(&hextilt, &[(0.0854858, 10.3437818); 6]).unwrap(),
-        RotorAllocator::new(&hex, &[(0.1, 8.0); 6]).unwrap(),
-    ]
+    [hextilt(), flat_hex()]
+        .iter()
+        .map(|(map, limits)| RotorAllocator::new(map, limits).unwrap())
+        .collect()
 }
 
 fn run(a: &RotorAllocator, calls: usize, leak: bool) -> f64 {

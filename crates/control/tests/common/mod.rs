@@ -1,0 +1,3 @@
+//! Fixtures shared by the tests of uam-control.
+
+pub mod layouts;
