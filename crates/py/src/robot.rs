@@ -8,7 +8,7 @@ use crate::params::PyParams;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
-use uam_model::robot::{DofVector, JointKind, RobotDescription, RobotModel};
+use uam_model::robot::{DofMatrix, DofVector, JointKind, RobotDescription, RobotModel};
 use uam_model::Params;
 
 /// A `uam.InputError` with `message` (no file, an empty `problems` list).
@@ -254,12 +254,7 @@ impl RobotCalls<'_> {
         let x = rows("xi", xi, d)?;
         let out = py.detach(|| {
             map_rows(x.batch.unwrap_or(1), d * d, |k, o| {
-                let m = self.model.mass_matrix(x.row(k));
-                for i in 0..d {
-                    for j in 0..d {
-                        o[i * d + j] = m[(i, j)];
-                    }
-                }
+                write_dof_matrix(&self.model.mass_matrix(x.row(k)), o)
             })
         });
         to_python(py, x.batch, &[d, d], out)
@@ -278,12 +273,7 @@ impl RobotCalls<'_> {
         let n = batch(py, &[("xi", &x), ("xi_dot", &v)])?;
         let out = py.detach(|| {
             map_rows(n.unwrap_or(1), d * d, |k, o| {
-                let c = self.model.coriolis_matrix(x.row(k), v.row(k));
-                for i in 0..d {
-                    for j in 0..d {
-                        o[i * d + j] = c[(i, j)];
-                    }
-                }
+                write_dof_matrix(&self.model.coriolis_matrix(x.row(k), v.row(k)), o)
             })
         });
         to_python(py, n, &[d, d], out)
@@ -542,4 +532,12 @@ pub fn robot_generalized_force<'py>(
         })
     });
     to_python(py, n, &[d], out)
+}
+
+/// A square matrix of the general model row by row into `o` (`dof * dof` values).
+fn write_dof_matrix(m: &DofMatrix, o: &mut [f64]) {
+    let d = m.nrows();
+    for i in 0..d {
+        o[i * d..(i + 1) * d].copy_from_slice(m.row(i));
+    }
 }
