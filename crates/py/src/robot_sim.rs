@@ -2,16 +2,17 @@
 //! `[xi, xi_dot]` over the general model (`uam_model::robot::RobotModel`), inputs held over
 //! each step.
 //!
-//! **Choice:** the stepper lives here, on the model's forward dynamics, not in `uam-sim`:
-//! the scenarios' simulator runs \[P\]'s robot with its controllers; a robot without a
-//! controller only needs its plant stepped. No thrust or torque limits, no rotor lag: the
+//! The plant and the integrator are `uam-sim`'s (`RobotPlant`, `rk4_step`), as the open-loop
+//! replay of any robot uses them. No thrust or torque limits, no rotor lag: the
 //! inputs are applied as given (as `uam replay` applies them).
 
 use crate::arrays::to_python;
 use crate::robot::{input_error, robot_model, PyRobot};
 use pyo3::prelude::*;
 use std::sync::Mutex;
-use uam_model::robot::{DofVector, RobotModel, MAX_DOF};
+use uam_model::robot::RobotModel;
+use uam_sim::integrate::rk4_step;
+use uam_sim::robot_plant::{RobotPlant, RobotState};
 
 /// The state of a simulation: time and `[xi, xi_dot]`.
 struct SimState {
@@ -31,96 +32,29 @@ pub struct PyRobotSimulation {
     state: Mutex<SimState>,
 }
 
-/// `dx/dt` of `x = [xi, xi_dot]` for the generalized force `f` (rotors', joints', external).
-fn derivative(model: &RobotModel, x: &[f64], f: &Force, out: &mut [f64]) -> bool {
-    let d = model.dof();
-    let (xi, xd) = x.split_at(d);
-    let u = f.at(model, xi);
-    match model.forward_dynamics(xi, xd, &u) {
-        Ok(a) => {
-            out[..d].copy_from_slice(xd);
-            out[d..2 * d].copy_from_slice(&a);
-            true
-        }
-        Err(_) => false,
-    }
-}
-
-/// What is held over a step: actuators (mapped at each stage's state) or a generalized force.
-enum Force {
-    Actuators {
-        thrusts: Vec<f64>,
-        torques: Vec<f64>,
-        external: Vec<f64>,
-    },
-    Generalized(Vec<f64>),
-}
-
-impl Force {
-    fn at(&self, model: &RobotModel, xi: &[f64]) -> DofVector {
-        match self {
-            Force::Generalized(u) => DofVector::from_slice(u),
-            Force::Actuators {
-                thrusts,
-                torques,
-                external,
-            } => {
-                let mut u = model.generalized_forces(xi, thrusts, torques);
-                for (a, e) in u.iter_mut().zip(external) {
-                    *a += e;
-                }
-                u
-            }
-        }
-    }
-}
-
-/// One RK4 step of `dt`; false if the mass matrix is not positive definite on the way.
-fn rk4(model: &RobotModel, x: &mut [f64], f: &Force, dt: f64) -> bool {
-    let n = x.len();
-    let (mut k1, mut k2, mut k3, mut k4) = (
-        [0.0; 2 * MAX_DOF],
-        [0.0; 2 * MAX_DOF],
-        [0.0; 2 * MAX_DOF],
-        [0.0; 2 * MAX_DOF],
-    );
-    let mut y = [0.0; 2 * MAX_DOF];
-    if !derivative(model, x, f, &mut k1) {
-        return false;
-    }
-    for i in 0..n {
-        y[i] = x[i] + 0.5 * dt * k1[i];
-    }
-    if !derivative(model, &y[..n], f, &mut k2) {
-        return false;
-    }
-    for i in 0..n {
-        y[i] = x[i] + 0.5 * dt * k2[i];
-    }
-    if !derivative(model, &y[..n], f, &mut k3) {
-        return false;
-    }
-    for i in 0..n {
-        y[i] = x[i] + dt * k3[i];
-    }
-    if !derivative(model, &y[..n], f, &mut k4) {
-        return false;
-    }
-    for i in 0..n {
-        x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-    }
-    true
+/// What is held over a step: rotor thrusts (N), joint torques (N m or N) and external
+/// generalized forces (one per coordinate); a generalized force `u` given directly is held as
+/// external forces with no thrust and no torque.
+struct Held {
+    thrusts: Vec<f64>,
+    torques: Vec<f64>,
+    external: Vec<f64>,
 }
 
 impl PyRobotSimulation {
     /// Steps `count` times with `f` held; an error names the step where the state stopped
     /// being finite or the mass matrix singular.
-    fn advance(&self, st: &mut SimState, f: &Force, count: u64) -> PyResult<()> {
+    fn advance(&self, st: &mut SimState, f: &Held, count: u64) -> PyResult<()> {
+        let plant = RobotPlant::new(&self.model, &f.thrusts, &f.torques).with_external(&f.external);
+        let n = st.x.len();
+        let mut x = RobotState::zeros();
+        x.as_mut_slice()[..n].copy_from_slice(&st.x);
         for _ in 0..count {
-            let ok = rk4(&self.model, &mut st.x, f, self.dt);
+            x = rk4_step(&plant, st.t, &x, self.dt);
             st.steps += 1;
             st.t = st.steps as f64 * self.dt;
-            if !ok || !st.x.iter().all(|a| a.is_finite()) {
+            st.x.copy_from_slice(&x.as_slice()[..n]);
+            if plant.met_singular_mass_matrix() || !st.x.iter().all(|a| a.is_finite()) {
                 return Err(input_error(format!(
                     "RobotSimulation: the state is no longer finite (or the mass matrix not \
                      positive definite) at t = {} s",
@@ -277,9 +211,13 @@ impl PyRobotSimulation {
             for (a, e) in g.iter_mut().zip(self.one_row("external", external, d)?) {
                 *a += e;
             }
-            Force::Generalized(g)
+            Held {
+                thrusts: vec![0.0; self.model.n_rotors()],
+                torques: vec![0.0; self.model.n_joints()],
+                external: g,
+            }
         } else {
-            Force::Actuators {
+            Held {
                 thrusts: self.one_row("thrusts", thrusts, self.model.n_rotors())?,
                 torques: self.one_row("torques", torques, self.model.n_joints())?,
                 external: self.one_row("external", external, d)?,
@@ -323,7 +261,7 @@ impl PyRobotSimulation {
             let mut out = Vec::with_capacity(k * 2 * d);
             for i in 0..k {
                 let r = rows.row(i);
-                let f = Force::Actuators {
+                let f = Held {
                     thrusts: r[..m].to_vec(),
                     torques: r[m..].to_vec(),
                     external: vec![0.0; d],

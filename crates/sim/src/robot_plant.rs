@@ -22,6 +22,8 @@ pub struct RobotPlant<'a> {
     model: &'a RobotModel,
     wrench: Wrench,
     tau: [f64; MAX_JOINTS],
+    /// External generalized forces `U_ext` (N, N m; the first `6 + n` entries).
+    external: [f64; MAX_DOF],
     /// Set when an evaluation met a mass matrix that is not positive definite at a finite
     /// state (the derivative is then NaN, which ends the integration).
     singular: Cell<bool>,
@@ -41,8 +43,21 @@ impl<'a> RobotPlant<'a> {
             model,
             wrench: model.rotor_wrench(thrusts),
             tau,
+            external: [0.0; MAX_DOF],
             singular: Cell::new(false),
         }
+    }
+
+    /// The same plant with external generalized forces `external` (N, N m, one per
+    /// coordinate) held too. A generalized force `U` applied directly is this with no thrust
+    /// and no torque.
+    ///
+    /// # Panics
+    /// If `external` is not of the model's `6 + n` entries.
+    pub fn with_external(mut self, external: &[f64]) -> RobotPlant<'a> {
+        assert_eq!(external.len(), self.model.dof(), "one force per coordinate");
+        self.external[..external.len()].copy_from_slice(external);
+        self
     }
 
     /// Whether an evaluation met a singular mass matrix.
@@ -56,13 +71,12 @@ impl OdeSystem<ROBOT_STATE_CAPACITY> for RobotPlant<'_> {
         let d = self.model.dof();
         let n = self.model.n_joints();
         let (xi, xi_dot) = (&x.as_slice()[..d], &x.as_slice()[d..2 * d]);
-        let external = [0.0; MAX_DOF];
         let acc = self.model.forward_dynamics_wrench(
             xi,
             xi_dot,
             &self.wrench,
             &self.tau[..n],
-            &external[..d],
+            &self.external[..d],
         );
         let mut out = RobotState::zeros();
         out.as_mut_slice()[..d].copy_from_slice(xi_dot);
