@@ -17,6 +17,7 @@
 //!   saturation priority) or to `U` itself (`generalized` mode).
 //! - [`rotor_allocation`]: bounded allocation for any rotor layout (its wrench map's rank:
 //!   fully actuated or parallel thrust axes), exact prioritized bounded least squares.
+//! - [`robot`]: what the loop and a controller of any robot (`6 + n` coordinates) exchange.
 //! - [`config`]: [`ControllerConfig`], the `[[controllers]]` tables of a scenario, with
 //!   `validate()`, and [`build_controller`].
 //!
@@ -67,6 +68,7 @@ pub mod controller;
 pub mod gains;
 pub mod law;
 pub mod ntstw;
+pub mod robot;
 pub mod rotor_allocation;
 pub mod sliding;
 
@@ -83,6 +85,10 @@ pub use gains::{
 };
 pub use law::{ChannelCommand, Law};
 pub use ntstw::{Adaptation, AdaptationRates, Ntstw};
+pub use robot::{
+    channel_names, Actuators, RobotCommand, RobotControlOutput, RobotController, RobotReference,
+    BASE_CHANNELS,
+};
 pub use rotor_allocation::{Allocated, LayoutError, LayoutKind, RotorAllocator};
 pub use sliding::{sig, sign, SlidingSurface};
 
