@@ -53,6 +53,10 @@ pub mod plant;
 pub mod reference;
 pub mod replay;
 pub mod robot_plant;
+pub mod robot_reference;
+pub mod robot_run;
+pub mod robot_scenario;
+pub mod robot_trace;
 pub mod run;
 pub mod scenario;
 pub mod trace;
@@ -60,6 +64,10 @@ pub mod trace;
 pub use integrate::{rk4_step, IntegrationError, Integrator, IntegratorKind, OdeSystem};
 pub use plant::{Plant, PlantInput, PlantState};
 pub use reference::{Paper, ReferenceConfig, Trajectory};
+pub use robot_reference::{JointReference, RobotReferenceConfig, RobotTrajectory};
+pub use robot_run::{RobotObservation, RobotRun, RobotRunResult, RobotSimulation};
+pub use robot_scenario::{RobotControllerRun, RobotScenario, RobotScenarioController};
+pub use robot_trace::RobotTrace;
 pub use run::{
     check_timing, Divergence, DivergenceLimits, InvalidRun, Observation, Payload, Run, RunResult,
     RunStatus, Simulation, TimingNames, MAX_CONTROL_PERIODS,

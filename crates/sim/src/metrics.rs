@@ -7,6 +7,7 @@
 //! tilt set-points), not the errors the controller saw through measurement noise and bias;
 //! "position" is the norm of the x, y, z errors.
 
+use crate::robot_trace::RobotTrace;
 use crate::run::RunStatus;
 use crate::trace::Trace;
 use std::collections::BTreeMap;
@@ -461,6 +462,75 @@ pub fn compute(trace: &Trace, status: RunStatus, period: f64, cfg: &MetricsConfi
     }
 }
 
+/// Computes every metric of a run of any robot, by the definitions of [`compute`]: per
+/// channel by its name (`x` ... `psi`, then the joints' names) and `position` (the norm of
+/// the x, y, z errors); effort and chattering per input (`u1 ... um`, `tau_<joint>`); the
+/// time at a limit; the final gains. `period` is the control period `T_s` (s).
+///
+/// **Choice:** settling bands: [`MetricsConfig::settling_band_position`] for `x, y, z`,
+/// [`MetricsConfig::settling_band_angle_deg`] for the angles and every joint (a prismatic
+/// joint's band is then read in m).
+pub fn compute_robot(
+    trace: &RobotTrace,
+    status: RunStatus,
+    period: f64,
+    cfg: &MetricsConfig,
+) -> Metrics {
+    let dt = period;
+    let angle_band = cfg.settling_band_angle_deg.to_radians();
+    let mut channels: Vec<(&str, f64)> = trace
+        .channels
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let band = if i < 3 {
+                cfg.settling_band_position
+            } else {
+                angle_band
+            };
+            (c.as_str(), band)
+        })
+        .collect();
+    channels.push(("position", cfg.settling_band_position));
+    let d = trace.dof();
+    let fill = |i: usize, col: &mut [f64]| {
+        for (k, c) in col.iter_mut().enumerate() {
+            let (x, r) = (trace.row(&trace.xi, k), trace.row(&trace.reference, k));
+            *c = if i < d {
+                x[i] - r[i]
+            } else {
+                let e: [f64; 3] = std::array::from_fn(|j| x[j] - r[j]);
+                (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
+            };
+        }
+    };
+    let (windows, settling_time) = tracking_metrics_of(&trace.t, &channels, fill, dt, cfg);
+    let names = trace.input_names();
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
+    let (effort, chattering) =
+        input_metrics_of(&trace.t, &names, |k, j| trace.input(k, j), dt, cfg);
+    let n_applied = trace.saturated.len().saturating_sub(1);
+    let time_at_limit = trace.saturated[..n_applied].iter().filter(|s| **s).count() as f64 * dt;
+    let last = |field: &[f64]| {
+        if trace.is_empty() {
+            Vec::new()
+        } else {
+            trace.row(field, trace.len() - 1).to_vec()
+        }
+    };
+    Metrics {
+        status,
+        duration: trace.t.last().copied().unwrap_or(0.0),
+        windows,
+        settling_time,
+        effort,
+        chattering,
+        time_at_limit,
+        final_beta: last(&trace.beta),
+        final_alpha: last(&trace.alpha),
+    }
+}
+
 /// The tracking metrics of every window the run reached (the whole run, `"full"`, and the
 /// configured ones) and the settling time of each channel and of the position error norm,
 /// from the true errors `xi - xi_d` of the trace; `dt` is the control period (s).
@@ -472,7 +542,45 @@ fn tracking_metrics(
     BTreeMap<String, WindowMetrics>,
     BTreeMap<String, Option<f64>>,
 ) {
-    let rows = trace.t.len();
+    let angle_band = cfg.settling_band_angle_deg.to_radians();
+    let channels: Vec<(&str, f64)> = (0..9)
+        .map(|i| {
+            if i < 8 {
+                let band = if i < 3 {
+                    cfg.settling_band_position
+                } else {
+                    angle_band
+                };
+                (idx::NAMES[i], band)
+            } else {
+                ("position", cfg.settling_band_position)
+            }
+        })
+        .collect();
+    tracking_metrics_of(
+        &trace.t,
+        &channels,
+        |i, col| error_column(trace, i, col),
+        dt,
+        cfg,
+    )
+}
+
+/// The tracking metrics of every window the run reached and the settling time of each
+/// channel `channels[i] = (name, settling band)`, whose error column `i` `fill(i, col)`
+/// writes (one value per time of `t`); `dt` is the control period (s). One computation for
+/// \[P\]'s trace and any robot's.
+pub(crate) fn tracking_metrics_of(
+    t: &[f64],
+    channels: &[(&str, f64)],
+    fill: impl Fn(usize, &mut [f64]),
+    dt: f64,
+    cfg: &MetricsConfig,
+) -> (
+    BTreeMap<String, WindowMetrics>,
+    BTreeMap<String, Option<f64>>,
+) {
+    let rows = t.len();
     let mut all = vec![Window {
         name: "full".into(),
         start: f64::NEG_INFINITY,
@@ -484,37 +592,23 @@ fn tracking_metrics(
     let ranges: Vec<Option<(usize, usize)>> = all
         .iter()
         .map(|w| {
-            let a = trace.t.partition_point(|t| *t < w.start - 1e-9);
-            let b = trace.t.partition_point(|t| *t <= w.end + 1e-9);
+            let a = t.partition_point(|t| *t < w.start - 1e-9);
+            let b = t.partition_point(|t| *t <= w.end + 1e-9);
             (a < b).then_some((a, b))
         })
         .collect();
     let mut per_window: Vec<WindowMetrics> = vec![WindowMetrics::new(); all.len()];
     let mut settling_time = BTreeMap::new();
-    let angle_band = cfg.settling_band_angle_deg.to_radians();
-    // One column of true errors at a time (channels, then the position error norm).
+    // One column of true errors at a time.
     let mut col = vec![0.0; rows];
-    for i in 0..9 {
-        let (name, band) = if i < 8 {
-            let band = if i < 3 {
-                cfg.settling_band_position
-            } else {
-                angle_band
-            };
-            (idx::NAMES[i], band)
-        } else {
-            ("position", cfg.settling_band_position)
-        };
-        error_column(trace, i, &mut col);
+    for (i, &(name, band)) in channels.iter().enumerate() {
+        fill(i, &mut col);
         for (wm, range) in per_window.iter_mut().zip(&ranges) {
             if let Some((a, b)) = *range {
-                wm.insert(
-                    name.to_string(),
-                    error_metrics(&trace.t[a..b], &col[a..b], dt),
-                );
+                wm.insert(name.to_string(), error_metrics(&t[a..b], &col[a..b], dt));
             }
         }
-        settling_time.insert(name.to_string(), settling(&trace.t, &col, band));
+        settling_time.insert(name.to_string(), settling(t, &col, band));
     }
     let mut windows = BTreeMap::new();
     for ((w, range), wm) in all.iter().zip(&ranges).zip(per_window) {
@@ -549,34 +643,52 @@ fn input_metrics(
     dt: f64,
     cfg: &MetricsConfig,
 ) -> (BTreeMap<String, f64>, BTreeMap<String, Chattering>) {
+    let act = &trace.actuators;
+    input_metrics_of(&trace.t, &INPUT_NAMES, |k, j| act[k][j], dt, cfg)
+}
+
+/// [`input_metrics`] of the inputs named `names`, input `j` at row `k` being `value(k, j)`
+/// (one row per time of `t`). One computation for \[P\]'s trace and any robot's.
+pub(crate) fn input_metrics_of(
+    t: &[f64],
+    names: &[&str],
+    value: impl Fn(usize, usize) -> f64,
+    dt: f64,
+    cfg: &MetricsConfig,
+) -> (BTreeMap<String, f64>, BTreeMap<String, Chattering>) {
     let mut effort = BTreeMap::new();
     let mut chattering = BTreeMap::new();
-    let span =
-        (trace.t.last().copied().unwrap_or(0.0) - trace.t.first().copied().unwrap_or(0.0)).max(dt);
-    let act = &trace.actuators;
-    // The power spectra two by two (one complex FFT for a pair of real signals).
-    let mut hf = [0.0; 6];
-    if act.len() >= 4 {
-        Spectra::with(act.len().next_power_of_two(), |spectra| {
-            for j in (0..6).step_by(2) {
-                (hf[j], hf[j + 1]) = spectra.shares(
-                    act.len(),
-                    |i| act[i][j],
-                    |i| act[i][j + 1],
+    let span = (t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0)).max(dt);
+    let rows = t.len();
+    // The power spectra two by two (one complex FFT for a pair of real signals; an odd
+    // last input with itself).
+    let mut hf = vec![0.0; names.len()];
+    if rows >= 4 {
+        Spectra::with(rows.next_power_of_two(), |spectra| {
+            for j in (0..names.len()).step_by(2) {
+                let j2 = (j + 1).min(names.len() - 1);
+                let (a, b) = spectra.shares(
+                    rows,
+                    |i| value(i, j),
+                    |i| value(i, j2),
                     dt,
                     cfg.chatter_cutoff_hz,
                 );
+                hf[j] = a;
+                hf[j2] = if j2 == j { a } else { b };
             }
         });
     }
-    for (j, name) in INPUT_NAMES.iter().enumerate() {
-        // The last row is recorded but never applied.
-        let applied = &act[..act.len().saturating_sub(1)];
+    // The last row is recorded but never applied.
+    let applied = rows.saturating_sub(1);
+    for (j, name) in names.iter().enumerate() {
         effort.insert(
             name.to_string(),
-            applied.iter().map(|a| a[j] * a[j] * dt).sum(),
+            (0..applied).map(|k| value(k, j) * value(k, j) * dt).sum(),
         );
-        let tv: f64 = act.windows(2).map(|w| (w[1][j] - w[0][j]).abs()).sum();
+        let tv: f64 = (1..rows)
+            .map(|k| (value(k, j) - value(k - 1, j)).abs())
+            .sum();
         chattering.insert(
             name.to_string(),
             Chattering {

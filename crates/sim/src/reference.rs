@@ -269,7 +269,7 @@ impl Trajectory for Setpoint {
 
 /// Quintic blend `s(u) = 10u^3 - 15u^4 + 6u^5` on `[0, 1]` with its first two derivatives
 /// in `u`: zero velocity and acceleration at both ends.
-fn quintic(u: f64) -> (f64, f64, f64) {
+pub(crate) fn quintic(u: f64) -> (f64, f64, f64) {
     let u = u.clamp(0.0, 1.0);
     let (u2, u3) = (u * u, u * u * u);
     (
@@ -300,10 +300,7 @@ impl Trajectory for Waypoints {
         if t >= self.times[n - 1] {
             return hold(self.poses[n - 1]);
         }
-        let k = self.times.partition_point(|&ti| ti <= t) - 1;
-        let (t0, t1) = (self.times[k], self.times[k + 1]);
-        let d = t1 - t0;
-        let (s, sd, sdd) = quintic((t - t0) / d);
+        let (k, d, (s, sd, sdd)) = segment_blend(&self.times, t);
         let dp = self.poses[k + 1] - self.poses[k];
         ReferenceSample {
             xi: self.poses[k] + dp * s,
@@ -311,6 +308,18 @@ impl Trajectory for Waypoints {
             xi_ddot: dp * (sdd / (d * d)),
         }
     }
+}
+
+/// The segment of `times` (strictly increasing, at least two) that holds `t`, strictly
+/// inside `(times[0], times[last])`: its index `k`, its length `d` (s) and the quintic blend
+/// at `t` ([`quintic`]). One interpolation for every waypoint reference: the pose is
+/// `p_k + (p_(k+1) - p_k) s`, its rate `(p_(k+1) - p_k) sd / d`, its acceleration
+/// `(p_(k+1) - p_k) sdd / d^2`.
+pub(crate) fn segment_blend(times: &[f64], t: f64) -> (usize, f64, (f64, f64, f64)) {
+    let k = times.partition_point(|&ti| ti <= t) - 1;
+    let (t0, t1) = (times[k], times[k + 1]);
+    let d = t1 - t0;
+    (k, d, quintic((t - t0) / d))
 }
 
 /// A horizontal circle, phase ramped up smoothly from rest.
