@@ -1,6 +1,7 @@
 //! Several scenario files run together (`uam run`): read and checked before anything runs,
 //! and shortened for a quick look.
 
+use crate::robot_scenario::{load_any, AnyScenario};
 use crate::scenario::ScenarioFile;
 use crate::source::{ConfigError, Problem, SourceMap};
 use std::path::PathBuf;
@@ -8,10 +9,10 @@ use uam_sim::scenario::Scenario;
 
 /// Scenarios that would write into the same result folder (the same `name`): an error at
 /// the `name` of every one after the first.
-fn shared_folders(scenarios: &[(PathBuf, Scenario)]) -> Vec<ConfigError> {
+fn shared_folders(scenarios: &[(PathBuf, &str)]) -> Vec<ConfigError> {
     let mut out = Vec::new();
-    for (i, (path, s)) in scenarios.iter().enumerate() {
-        let Some((first, _)) = scenarios[..i].iter().find(|(_, o)| o.name == s.name) else {
+    for (i, (path, name)) in scenarios.iter().enumerate() {
+        let Some((first, _)) = scenarios[..i].iter().find(|(_, o)| o == name) else {
             continue;
         };
         let path = path.clone();
@@ -26,9 +27,9 @@ fn shared_folders(scenarios: &[(PathBuf, Scenario)]) -> Vec<ConfigError> {
                 field: "name".into(),
                 message: format!(
                     "value {:?} is also the name of {}: both would write the result folder {}",
-                    s.name,
+                    name,
                     first.display(),
-                    s.name
+                    name
                 ),
             }],
         });
@@ -47,7 +48,36 @@ pub fn load_scenarios(files: &[PathBuf]) -> Result<Vec<(PathBuf, Scenario)>, Vec
             Err(es) => problems.extend(es),
         }
     }
-    problems.extend(shared_folders(&scenarios));
+    let names: Vec<(PathBuf, &str)> = scenarios
+        .iter()
+        .map(|(p, s)| (p.clone(), s.name.as_str()))
+        .collect();
+    problems.extend(shared_folders(&names));
+    if problems.is_empty() {
+        Ok(scenarios)
+    } else {
+        Err(problems)
+    }
+}
+
+/// As [`load_scenarios`], for scenarios of either kind ([`load_any`]): \[P\]'s and robot
+/// files' robots.
+pub fn load_any_scenarios(
+    files: &[PathBuf],
+) -> Result<Vec<(PathBuf, AnyScenario)>, Vec<ConfigError>> {
+    let mut scenarios = Vec::new();
+    let mut problems = Vec::new();
+    for f in files {
+        match load_any(f) {
+            Ok(s) => scenarios.push((f.clone(), s)),
+            Err(es) => problems.extend(es),
+        }
+    }
+    let names: Vec<(PathBuf, &str)> = scenarios
+        .iter()
+        .map(|(p, s)| (p.clone(), s.name()))
+        .collect();
+    problems.extend(shared_folders(&names));
     if problems.is_empty() {
         Ok(scenarios)
     } else {
@@ -62,9 +92,37 @@ pub fn shorten_scenarios(
     scenarios: &mut [(PathBuf, Scenario)],
     duration: f64,
 ) -> Result<(), Vec<String>> {
+    shorten_each(
+        scenarios
+            .iter_mut()
+            .map(|(p, s)| (&*p, s.truncate(duration))),
+        duration,
+    )
+}
+
+/// As [`shorten_scenarios`], for scenarios of either kind.
+pub fn shorten_any_scenarios(
+    scenarios: &mut [(PathBuf, AnyScenario)],
+    duration: f64,
+) -> Result<(), Vec<String>> {
+    let each = scenarios.iter_mut().map(|(p, s)| {
+        let r = match s {
+            AnyScenario::Paper(s) => s.truncate(duration),
+            AnyScenario::Robot(s) => s.truncate(duration),
+        };
+        (&*p, r)
+    });
+    shorten_each(each, duration)
+}
+
+/// The error lines of the scenarios (by path) that shortening to `duration` broke.
+fn shorten_each<'a>(
+    results: impl Iterator<Item = (&'a PathBuf, Result<(), uam_sim::InvalidRun>)>,
+    duration: f64,
+) -> Result<(), Vec<String>> {
     let mut bad = Vec::new();
-    for (path, s) in scenarios {
-        if let Err(e) = s.truncate(duration) {
+    for (path, r) in results {
+        if let Err(e) = r {
             bad.push(format!(
                 "  {}: with --duration {duration}: field `{}`: value {} {}\n",
                 path.display(),

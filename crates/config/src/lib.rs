@@ -13,6 +13,8 @@
 //! - [`inputs`]: the inputs CSV of an open-loop replay;
 //! - [`paper_robot`]: \[P\]'s robot as a robot file (`robots/paper.toml`, `robots/paper.urdf`);
 //! - [`robot`]: robot files (TOML beside a URDF) into a [`uam_model::robot::RobotDescription`];
+//! - [`robot_scenario`]: scenario files that name a robot file, into a
+//!   [`uam_sim::RobotScenario`] ([`load_any`] reads a scenario of either kind);
 //! - [`urdf`]: URDF files reduced to their moving bodies (fixed joints merged).
 //!
 //! ```
@@ -43,14 +45,16 @@ pub mod inputs;
 pub mod paper_robot;
 pub mod params;
 pub mod robot;
+pub mod robot_scenario;
 pub mod scenario;
 pub mod source;
 pub mod urdf;
 
-pub use batch::{load_scenarios, shorten_scenarios};
+pub use batch::{load_any_scenarios, load_scenarios, shorten_any_scenarios, shorten_scenarios};
 pub use campaign::{CampaignFile, CampaignPlan};
 pub use convergence::load_convergence;
 pub use params::validate_params;
 pub use robot::{load_robot, LoadedRobot, RobotFile};
+pub use robot_scenario::{load_any, AnyScenario, RobotScenarioFile};
 pub use scenario::{ControllerEntry, ScenarioFile};
 pub use source::{format_f64, load_params, parse_toml, read_text, ConfigError, Problem, SourceMap};

@@ -277,121 +277,187 @@ impl ScenarioFile {
 
     /// The name names a folder: no separators, not `.` or `..`.
     fn check_name(&self, e: &mut FieldErrors) {
-        let n = &self.name;
-        if n.trim().is_empty() || n.contains(['/', '\\']) || n == "." || n == ".." {
-            e.push(
-                "name",
-                format!("{n:?}"),
-                "must be a non-empty name without path separators",
-            );
-        }
+        check_name(e, &self.name);
     }
 
     /// Duration, control period and integrator: the timing rules of the loop
     /// ([`check_timing`]), at the file's keys.
     fn check_timing(&self, e: &mut FieldErrors) {
-        const FILE: TimingNames = TimingNames {
-            period: "timing.control_period",
-            duration: "duration",
-            integrator: "timing.integrator",
-        };
-        let t = &self.timing;
-        check_timing(e, &FILE, t.control_period, t.integrator, self.duration);
+        check_file_timing(e, &self.timing, self.duration);
     }
 
     /// At most one payload, inside the run, of non-negative mass.
     fn check_events(&self, e: &mut FieldErrors) {
-        let d = self.duration;
-        let mut payloads = 0;
-        for (i, ev) in self.events.iter().enumerate() {
-            match ev {
-                Event::Payload { time, mass } => {
-                    payloads += 1;
-                    if payloads > 1 {
-                        e.push(
-                            format!("events[{i}]"),
-                            "payload",
-                            "at most one payload event",
-                        );
-                    }
-                    if !(time.is_finite() && *time >= 0.0 && *time <= d) {
-                        e.push(
-                            format!("events[{i}].time"),
-                            time,
-                            format!("must lie inside the run, in [0, {d}] s"),
-                        );
-                    }
-                    e.non_negative(format!("events[{i}].mass"), *mass, "kg");
-                }
-            }
-        }
+        check_events(e, &self.events, self.duration);
     }
 
     /// A finite initial state; divergence limits inside their ranges.
     fn check_initial_and_limits(&self, e: &mut FieldErrors) {
         e.finite("initial.xi", &self.initial.xi);
         e.finite("initial.xi_dot", &self.initial.xi_dot);
-        let a = self.limits.max_attitude;
-        if !(a > 0.0 && a < std::f64::consts::FRAC_PI_2) {
-            e.push("limits.max_attitude", a, "must be in (0, pi/2) rad");
-        }
-        e.positive(
-            "limits.max_position_error",
-            self.limits.max_position_error,
-            "m",
-        );
+        check_limits(e, &self.limits);
     }
 
     /// At least one controller, each valid, with a name (and result folder) of its own;
     /// `expect_diverged` names controllers of the scenario.
     fn check_controllers(&self, e: &mut FieldErrors) {
-        if self.controllers.is_empty() {
-            e.push(
-                "controllers",
-                "[]",
-                "needs at least one [[controllers]] table",
-            );
-        }
-        let mut names: Vec<&str> = Vec::new();
-        for (i, c) in self.controllers.iter().enumerate() {
-            let p = format!("controllers[{i}]");
-            let c = &c.config;
-            e.nested(&p, c.validate());
-            if names.contains(&c.name.as_str()) {
-                e.push(
-                    format!("{p}.name"),
-                    format!("{:?}", c.name),
-                    "controller names must be unique within a scenario",
-                );
-            } else if let Some(other) = names
-                .iter()
-                .find(|n| folder_name(n) == folder_name(&c.name))
-            {
-                e.push(
-                    format!("{p}.name"),
-                    format!("{:?}", c.name),
-                    format!(
-                        "gives the same result folder `{}` as controller {other:?} (names are \
-                         compared by their letters and digits, ignoring case)",
-                        folder_name(&c.name)
-                    ),
-                );
-            }
-            names.push(&c.name);
-        }
-        for (i, n) in self.expect_diverged.iter().enumerate() {
-            if !self.controllers.iter().any(|c| &c.config.name == n) {
-                e.push(
-                    format!("expect_diverged[{i}]"),
-                    format!("{n:?}"),
-                    "must name a controller of this scenario",
-                );
+        let configs: Vec<&ControllerConfig> = self.controllers.iter().map(|c| &c.config).collect();
+        check_controllers(e, &configs, &self.expect_diverged, |p, c, e| {
+            e.nested(p, c.validate());
+        });
+    }
+}
+
+/// The name names a folder: no separators, not `.` or `..`.
+pub(crate) fn check_name(e: &mut FieldErrors, n: &str) {
+    if n.trim().is_empty() || n.contains(['/', '\\']) || n == "." || n == ".." {
+        e.push(
+            "name",
+            format!("{n:?}"),
+            "must be a non-empty name without path separators",
+        );
+    }
+}
+
+/// Duration, control period and integrator of a scenario file: the timing rules of the loop
+/// ([`check_timing`]), at the file's keys.
+pub(crate) fn check_file_timing(e: &mut FieldErrors, t: &Timing, duration: f64) {
+    const FILE: TimingNames = TimingNames {
+        period: "timing.control_period",
+        duration: "duration",
+        integrator: "timing.integrator",
+    };
+    check_timing(e, &FILE, t.control_period, t.integrator, duration);
+}
+
+/// At most one payload, inside the run of `d` (s), of non-negative mass.
+pub(crate) fn check_events(e: &mut FieldErrors, events: &[Event], d: f64) {
+    let mut payloads = 0;
+    for (i, ev) in events.iter().enumerate() {
+        match ev {
+            Event::Payload { time, mass } => {
+                payloads += 1;
+                if payloads > 1 {
+                    e.push(
+                        format!("events[{i}]"),
+                        "payload",
+                        "at most one payload event",
+                    );
+                }
+                if !(time.is_finite() && *time >= 0.0 && *time <= d) {
+                    e.push(
+                        format!("events[{i}].time"),
+                        time,
+                        format!("must lie inside the run, in [0, {d}] s"),
+                    );
+                }
+                e.non_negative(format!("events[{i}].mass"), *mass, "kg");
             }
         }
     }
 }
 
-fn resolve(base: &Path, p: &Path) -> PathBuf {
+/// The payload event of `events`, if any.
+pub(crate) fn payload_of(events: &[Event]) -> Option<Payload> {
+    events
+        .iter()
+        .map(|e| match e {
+            Event::Payload { time, mass } => Payload {
+                time: *time,
+                mass: *mass,
+            },
+        })
+        .next()
+}
+
+/// Divergence limits inside their ranges.
+pub(crate) fn check_limits(e: &mut FieldErrors, limits: &DivergenceLimits) {
+    let a = limits.max_attitude;
+    if !(a > 0.0 && a < std::f64::consts::FRAC_PI_2) {
+        e.push("limits.max_attitude", a, "must be in (0, pi/2) rad");
+    }
+    e.positive("limits.max_position_error", limits.max_position_error, "m");
+}
+
+/// At least one controller, each checked by `each(path, config, e)`, with a name (and result
+/// folder) of its own; `expect_diverged` names controllers of the scenario.
+pub(crate) fn check_controllers(
+    e: &mut FieldErrors,
+    configs: &[&ControllerConfig],
+    expect_diverged: &[String],
+    each: impl Fn(&str, &ControllerConfig, &mut FieldErrors),
+) {
+    if configs.is_empty() {
+        e.push(
+            "controllers",
+            "[]",
+            "needs at least one [[controllers]] table",
+        );
+    }
+    let mut names: Vec<&str> = Vec::new();
+    for (i, c) in configs.iter().enumerate() {
+        let p = format!("controllers[{i}]");
+        each(&p, c, e);
+        if names.contains(&c.name.as_str()) {
+            e.push(
+                format!("{p}.name"),
+                format!("{:?}", c.name),
+                "controller names must be unique within a scenario",
+            );
+        } else if let Some(other) = names
+            .iter()
+            .find(|n| folder_name(n) == folder_name(&c.name))
+        {
+            e.push(
+                format!("{p}.name"),
+                format!("{:?}", c.name),
+                format!(
+                    "gives the same result folder `{}` as controller {other:?} (names are \
+                     compared by their letters and digits, ignoring case)",
+                    folder_name(&c.name)
+                ),
+            );
+        }
+        names.push(&c.name);
+    }
+    for (i, n) in expect_diverged.iter().enumerate() {
+        if !configs.iter().any(|c| &c.name == n) {
+            e.push(
+                format!("expect_diverged[{i}]"),
+                format!("{n:?}"),
+                "must name a controller of this scenario",
+            );
+        }
+    }
+}
+
+/// The metric windows a file leaves at their defaults (`transition` 40-45 s, `payload`
+/// 50-60 s) are dropped where they do not fit the duration `d` (s), so that a short scenario
+/// needs no `[metrics]` table; windows the file names are checked as written. Returns a note
+/// per dropped window.
+pub(crate) fn drop_unfitting_default_windows(
+    metrics: &mut MetricsConfig,
+    d: f64,
+    map: &SourceMap,
+) -> Vec<String> {
+    if map.contains("metrics.windows") {
+        return Vec::new();
+    }
+    let mut notes = Vec::new();
+    metrics.windows.retain(|w| {
+        let fits = w.end <= d;
+        if !fits {
+            notes.push(format!(
+                "default metric window `{}` ({}-{} s) dropped: it does not fit the duration of {d} s",
+                w.name, w.start, w.end
+            ));
+        }
+        fits
+    });
+    notes
+}
+
+pub(crate) fn resolve(base: &Path, p: &Path) -> PathBuf {
     if p.is_absolute() {
         p.to_path_buf()
     } else {
@@ -486,27 +552,10 @@ impl ScenarioFile {
         Ok(file.into_scenario(&plant_params, nominal_params))
     }
 
-    /// The metric windows a file leaves at their defaults (`transition` 40-45 s, `payload`
-    /// 50-60 s) are dropped where they do not fit the duration, so that a short scenario
-    /// needs no `[metrics]` table; windows the file names are checked as written. Returns a
-    /// note per dropped window.
+    /// The metric windows a file leaves at their defaults are dropped where they do not fit
+    /// the duration ([`drop_unfitting_default_windows`]).
     fn drop_unfitting_default_windows(&mut self, map: &SourceMap) -> Vec<String> {
-        if map.contains("metrics.windows") {
-            return Vec::new();
-        }
-        let d = self.duration;
-        let mut notes = Vec::new();
-        self.metrics.windows.retain(|w| {
-            let fits = w.end <= d;
-            if !fits {
-                notes.push(format!(
-                    "default metric window `{}` ({}-{} s) dropped: it does not fit the duration of {d} s",
-                    w.name, w.start, w.end
-                ));
-            }
-            fits
-        });
-        notes
+        drop_unfitting_default_windows(&mut self.metrics, self.duration, map)
     }
 
     /// The typed scenario of this (checked) file, with the plant's parameters and each
@@ -516,16 +565,7 @@ impl ScenarioFile {
             Some(m) => m.apply(plant_params),
             None => plant_params.clone(),
         };
-        let payload = self
-            .events
-            .iter()
-            .map(|e| match e {
-                Event::Payload { time, mass } => Payload {
-                    time: *time,
-                    mass: *mass,
-                },
-            })
-            .next();
+        let payload = payload_of(&self.events);
         let run = Run::new(Model::new(&plant))
             .shared_reference(Arc::from(self.reference.build()))
             .period(self.timing.control_period)

@@ -1,0 +1,525 @@
+//! Scenario files of any robot: a scenario that names a robot file (`robot = "..."`) flies
+//! that robot ([`uam_sim::RobotScenario`]); one without is \[P\]'s ([`ScenarioFile`], read as
+//! it always was). The format is in `docs/scenarios.md` ("Scenarios of any robot"):
+//!
+//! ```toml
+//! name = "reach"
+//! robot = "../robots/hextilt-arm5.toml"  # relative to this file
+//! # nominal_robot = "..."                # the controllers' model (default: the robot)
+//! duration = 20.0
+//!
+//! [reference]
+//! tilt = [0.0, 0.0]                      # roll, pitch held (rad); zero for parallel rotors
+//! base = { kind = "setpoint", position = [0.0, 0.0, 1.5] }  # x, y, z, psi: [P]'s kinds
+//!
+//! [reference.joints]                     # by joint name; unnamed joints hold their start
+//! kind = "waypoints"
+//! points = [
+//!   { t = 2.0, pose = { shoulder = 0.0 } },
+//!   { t = 6.0, pose = { shoulder = 0.8, elbow = -0.6 } },
+//! ]
+//!
+//! [initial]
+//! xi = { z = 1.5 }                       # by channel name; the rest 0
+//!
+//! [[events]]
+//! kind = "payload"
+//! time = 12.0
+//! mass = 0.2
+//!
+//! [[controllers]]
+//! name = "NTSTW"
+//! law = "ntstw"
+//! ```
+//!
+//! Every problem is reported with the file, line and column: those of the file's own rules
+//! together, then those that need the robot (a joint name it lacks, a tilt it cannot hold,
+//! a nominal robot of other joints, a controller its laws refuse).
+
+use crate::robot::load_robot;
+use crate::scenario::{
+    check_controllers, check_events, check_file_timing, check_limits, check_name,
+    drop_unfitting_default_windows, payload_of, resolve, Event, ScenarioFile, Timing,
+};
+use crate::source::{parse_toml_prepared, read_text, ConfigError, Problem, SourceMap};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use uam_control::{channel_names, ControllerConfig, LayoutKind, RotorAllocator};
+use uam_field::{FieldError, FieldErrors};
+use uam_model::robot::RobotModel;
+use uam_sim::metrics::MetricsConfig;
+use uam_sim::reference::ReferenceConfig;
+use uam_sim::scenario::{Outputs, Scenario};
+use uam_sim::{
+    DivergenceLimits, JointReference, RobotReferenceConfig, RobotRun, RobotScenario,
+    RobotScenarioController,
+};
+
+/// `[reference]` of a robot scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotReferenceFile {
+    /// The base's `x, y, z, psi`: any kind of \[P\]'s `[reference]` (its joint angles, which
+    /// are \[P\]'s robot's, must stay zero).
+    pub base: ReferenceConfig,
+    /// Roll and pitch held (rad), default level.
+    #[serde(default)]
+    pub tilt: [f64; 2],
+    /// The joints, by name (default: every joint holds its initial angle).
+    #[serde(default)]
+    pub joints: JointReferenceFile,
+}
+
+/// `[reference.joints]`: poses are tables of joint name to angle (rad, or m for a prismatic
+/// joint); a joint a pose does not name keeps its value of the pose before (the first pose:
+/// its initial angle).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum JointReferenceFile {
+    /// Every joint held.
+    Hold {
+        /// The angles held.
+        #[serde(default)]
+        pose: BTreeMap<String, f64>,
+    },
+    /// Rest-to-rest quintic segments between timed poses (before the first, if it is after
+    /// `t = 0`, the initial pose is held; after the last, the last).
+    Waypoints {
+        /// The poses, times strictly increasing.
+        points: Vec<JointWaypoint>,
+    },
+}
+
+impl Default for JointReferenceFile {
+    fn default() -> Self {
+        JointReferenceFile::Hold {
+            pose: BTreeMap::new(),
+        }
+    }
+}
+
+/// One pose of `[reference.joints]` waypoints.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointWaypoint {
+    /// Time at which the pose is reached (s).
+    pub t: f64,
+    /// Joint name to angle (rad or m).
+    #[serde(default)]
+    pub pose: BTreeMap<String, f64>,
+}
+
+/// `[initial]` of a robot scenario: channel name to value (default: rest at the origin).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotInitial {
+    /// `xi(0)` by channel (`x` ... `psi`, the joints' names) (m, rad).
+    #[serde(default)]
+    pub xi: BTreeMap<String, f64>,
+    /// `xi_dot(0)` by channel (m/s, rad/s).
+    #[serde(default)]
+    pub xi_dot: BTreeMap<String, f64>,
+}
+
+/// A scenario file of a robot, as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotScenarioFile {
+    /// Short name (the output folder).
+    pub name: String,
+    /// One or two sentences on what the scenario shows.
+    #[serde(default)]
+    pub description: String,
+    /// The robot file of the plant, relative to the scenario file.
+    pub robot: PathBuf,
+    /// The robot file of the controllers' nominal model (default: the plant's robot); the
+    /// same joints and rotors, other masses or geometry.
+    #[serde(default)]
+    pub nominal_robot: Option<PathBuf>,
+    /// Duration (s), default 60.
+    #[serde(default = "default_duration")]
+    pub duration: f64,
+    /// Controller period and integrator.
+    #[serde(default)]
+    pub timing: Timing,
+    /// The reference.
+    pub reference: RobotReferenceFile,
+    /// Events (payload at the end effector).
+    #[serde(default)]
+    pub events: Vec<Event>,
+    /// Initial state.
+    #[serde(default)]
+    pub initial: RobotInitial,
+    /// When a run counts as diverged.
+    #[serde(default)]
+    pub limits: DivergenceLimits,
+    /// The controllers to compare.
+    pub controllers: Vec<ControllerConfig>,
+    /// Metric windows and bands.
+    #[serde(default)]
+    pub metrics: MetricsConfig,
+    /// Which outputs to write.
+    #[serde(default)]
+    pub outputs: Outputs,
+    /// Names of controllers whose runs are expected to diverge.
+    #[serde(default)]
+    pub expect_diverged: Vec<String>,
+}
+
+fn default_duration() -> f64 {
+    60.0
+}
+
+/// A scenario of either kind, as [`load_any`] reads it.
+#[derive(Debug, Clone)]
+pub enum AnyScenario {
+    /// \[P\]'s robot ([`ScenarioFile`]; boxed, as the other).
+    Paper(Box<Scenario>),
+    /// A robot file's robot ([`RobotScenarioFile`]; boxed: it holds two robot models).
+    Robot(Box<RobotScenario>),
+}
+
+impl AnyScenario {
+    /// Its name (the result folder).
+    pub fn name(&self) -> &str {
+        match self {
+            AnyScenario::Paper(s) => &s.name,
+            AnyScenario::Robot(s) => &s.name,
+        }
+    }
+}
+
+/// Whether a scenario's text names a robot file (a top-level key `robot`). A text that does
+/// not parse is not: \[P\]'s reader reports its error.
+pub fn names_robot(text: &str) -> bool {
+    text.parse::<toml::Table>()
+        .is_ok_and(|t| t.contains_key("robot"))
+}
+
+/// Reads, checks and loads a scenario file of either kind: with a `robot` key a robot
+/// scenario, else \[P\]'s ([`ScenarioFile::load`], unchanged).
+pub fn load_any(path: &Path) -> Result<AnyScenario, Vec<ConfigError>> {
+    let text = read_text(path).map_err(|e| vec![e])?;
+    if names_robot(&text) {
+        RobotScenarioFile::from_text(path, &text).map(|s| AnyScenario::Robot(Box::new(s)))
+    } else {
+        ScenarioFile::from_text(path, &text).map(|s| AnyScenario::Paper(Box::new(s)))
+    }
+}
+
+impl RobotScenarioFile {
+    /// Every broken rule of the file's own values (those that need the robot are checked
+    /// when it is loaded).
+    pub fn validate(&self) -> Vec<FieldError> {
+        let mut e = FieldErrors::new();
+        check_name(&mut e, &self.name);
+        check_file_timing(&mut e, &self.timing, self.duration);
+        check_events(&mut e, &self.events, self.duration);
+        check_limits(&mut e, &self.limits);
+        let configs: Vec<&ControllerConfig> = self.controllers.iter().collect();
+        check_controllers(&mut e, &configs, &self.expect_diverged, |_, _, _| {});
+        let base = &self.reference.base;
+        e.nested("reference.base", base.validate());
+        let paper_joints = match base {
+            ReferenceConfig::Setpoint { joints, .. } => joints.iter().any(|q| *q != 0.0),
+            ReferenceConfig::Waypoints { points } => {
+                points.iter().any(|p| p.joints.iter().any(|q| *q != 0.0))
+            }
+            _ => false,
+        };
+        if paper_joints {
+            e.push(
+                "reference.base",
+                "joints",
+                "the base reference takes x, y, z and yaw; give the robot's joints by name in \
+                 [reference.joints]",
+            );
+        }
+        let tilt = self.reference.tilt;
+        if !tilt
+            .iter()
+            .all(|a| a.is_finite() && a.abs() < std::f64::consts::FRAC_PI_2)
+        {
+            e.push(
+                "reference.tilt",
+                format!("{tilt:?}"),
+                "roll and pitch must be finite, in (-pi/2, pi/2) rad",
+            );
+        }
+        if let JointReferenceFile::Waypoints { points } = &self.reference.joints {
+            if points.is_empty() {
+                e.push(
+                    "reference.joints.points",
+                    "[]",
+                    "needs at least one waypoint",
+                );
+            }
+            for (i, p) in points.iter().enumerate() {
+                let at = format!("reference.joints.points[{i}].t");
+                if !(p.t.is_finite() && p.t >= 0.0) {
+                    e.push(at, p.t, "must be a finite time >= 0 (s)");
+                } else if i > 0 && !(p.t > points[i - 1].t) {
+                    e.push(at, p.t, "waypoint times must increase strictly");
+                }
+            }
+        }
+        e.nested("metrics", self.metrics.validate(self.duration));
+        e.into_vec()
+    }
+
+    /// Reads, checks and loads a robot scenario file and the robot files it names.
+    pub fn load(path: &Path) -> Result<RobotScenario, Vec<ConfigError>> {
+        let text = read_text(path).map_err(|e| vec![e])?;
+        RobotScenarioFile::from_text(path, &text)
+    }
+
+    /// As [`RobotScenarioFile::load`], from text (`path` names it and anchors relative
+    /// paths).
+    pub fn from_text(path: &Path, text: &str) -> Result<RobotScenario, Vec<ConfigError>> {
+        let mut notes = Vec::new();
+        let file: RobotScenarioFile = parse_toml_prepared(
+            path,
+            text,
+            |f: &mut RobotScenarioFile, map: &SourceMap| {
+                notes = drop_unfitting_default_windows(&mut f.metrics, f.duration, map);
+            },
+            RobotScenarioFile::validate,
+        )
+        .map_err(|e| vec![e])?;
+        let map = SourceMap::new(text);
+        let plant = load_model(path, &map, &file.robot, "robot")?;
+        let nominal = match &file.nominal_robot {
+            Some(p) => {
+                let m = load_model(path, &map, p, "nominal_robot")?;
+                same_structure(&plant, &m)
+                    .map_err(|why| vec![at_field(path, &map, "nominal_robot", why)])?;
+                m
+            }
+            None => plant.clone(),
+        };
+        let mut sc = file.into_scenario(path, &map, plant, &nominal)?;
+        sc.notes.extend(notes);
+        Ok(sc)
+    }
+
+    /// The typed scenario of this (checked) file on `plant`, every controller's nominal
+    /// model `nominal`; the problems that need the robot, located in `map`.
+    fn into_scenario(
+        self,
+        path: &Path,
+        map: &SourceMap,
+        plant: RobotModel,
+        nominal: &RobotModel,
+    ) -> Result<RobotScenario, Vec<ConfigError>> {
+        let mut e = FieldErrors::new();
+        let channels = channel_names(&plant);
+        let xi0 = by_channel(&mut e, "initial.xi", &self.initial.xi, &channels);
+        let xi_dot0 = by_channel(&mut e, "initial.xi_dot", &self.initial.xi_dot, &channels);
+        let joints = joint_reference(&mut e, &self.reference.joints, &channels, &xi0[6..]);
+        let tilt = self.reference.tilt;
+        if tilt != [0.0, 0.0] && !fully_actuated(&plant) {
+            e.push(
+                "reference.tilt",
+                format!("{tilt:?}"),
+                format!(
+                    "robot `{}` cannot hold a tilted attitude: its rotor axes are parallel (it \
+                     tilts to move); leave the tilt at [0.0, 0.0]",
+                    plant.description().name
+                ),
+            );
+        }
+        let errors = e.into_vec();
+        if !errors.is_empty() {
+            return Err(vec![ConfigError {
+                file: path.to_path_buf(),
+                problems: map.problems(&errors),
+            }]);
+        }
+        let reference = RobotReferenceConfig {
+            base: self.reference.base.clone(),
+            tilt,
+            joints,
+        };
+        let run = RobotRun::new(plant)
+            .shared_reference(Arc::new(reference.build()))
+            .period(self.timing.control_period)
+            .integrator(self.timing.integrator)
+            .duration(self.duration)
+            .payload_event(payload_of(&self.events))
+            .limits(self.limits)
+            .initial(&xi0, &xi_dot0);
+        Ok(RobotScenario {
+            name: self.name,
+            description: self.description,
+            run,
+            controllers: self
+                .controllers
+                .into_iter()
+                .map(|config| RobotScenarioController {
+                    config,
+                    nominal: nominal.clone(),
+                })
+                .collect(),
+            metrics: self.metrics,
+            outputs: self.outputs,
+            expect_diverged: self.expect_diverged,
+            notes: Vec::new(),
+        })
+    }
+}
+
+/// Whether a robot's rotors actuate every direction of the base's wrench (rank 6); a layout
+/// of parallel axes (or one that cannot be allocated) is not.
+pub fn fully_actuated(model: &RobotModel) -> bool {
+    RotorAllocator::for_robot(model, model.description())
+        .is_ok_and(|a| a.kind() == LayoutKind::FullyActuated)
+}
+
+/// A problem of the scenario file at the line of `field`.
+fn at_field(path: &Path, map: &SourceMap, field: &str, message: String) -> ConfigError {
+    let (line, column) = map.locate(field);
+    ConfigError {
+        file: path.to_path_buf(),
+        problems: vec![Problem {
+            line,
+            column,
+            field: field.into(),
+            message,
+        }],
+    }
+}
+
+/// The model of the robot file `p` (relative to the scenario at `path`) named at `field`:
+/// a file that cannot be read is reported at the key; one that breaks its own rules, at its
+/// own lines.
+fn load_model(
+    path: &Path,
+    map: &SourceMap,
+    p: &Path,
+    field: &str,
+) -> Result<RobotModel, Vec<ConfigError>> {
+    let base = path.parent().unwrap_or(Path::new("."));
+    let full = resolve(base, p);
+    let robot = match load_robot(&full) {
+        Ok(r) => r,
+        Err(e) if e.file == full && e.problems.iter().all(|p| p.line == 0) => {
+            let why = e
+                .problems
+                .first()
+                .map_or(String::new(), |p| p.message.clone());
+            return Err(vec![at_field(
+                path,
+                map,
+                field,
+                format!(
+                    "robot file {} (read as {}): {why}",
+                    p.display(),
+                    full.display()
+                ),
+            )]);
+        }
+        Err(e) => return Err(vec![e]),
+    };
+    RobotModel::new(&robot.description).map_err(|broken| {
+        let why: Vec<String> = broken.iter().map(ToString::to_string).collect();
+        vec![at_field(
+            path,
+            map,
+            field,
+            format!("robot file {}: {}", p.display(), why.join("; ")),
+        )]
+    })
+}
+
+/// Why a nominal model cannot stand for the plant's robot: other joints or rotors.
+fn same_structure(plant: &RobotModel, nominal: &RobotModel) -> Result<(), String> {
+    let (a, b) = (channel_names(plant), channel_names(nominal));
+    if a != b || plant.n_rotors() != nominal.n_rotors() {
+        return Err(format!(
+            "the nominal robot `{}` has the channels {} and {} rotors; the robot `{}` has {} and \
+             {} rotors: a nominal model needs the same joints (names, order) and rotors",
+            nominal.description().name,
+            b.join(", "),
+            nominal.n_rotors(),
+            plant.description().name,
+            a.join(", "),
+            plant.n_rotors()
+        ));
+    }
+    Ok(())
+}
+
+/// The list of `channels` in the error of a name that is not one of them.
+fn unknown(what: &str, name: &str, names: &[String]) -> String {
+    format!(
+        "no {what} `{name}` in this robot: its {what}s are {}",
+        names.join(", ")
+    )
+}
+
+/// The values of `table` (channel name to value) in the order of `channels`, the others 0;
+/// a name that is no channel is an error at `field.<name>`.
+fn by_channel(
+    e: &mut FieldErrors,
+    field: &str,
+    table: &BTreeMap<String, f64>,
+    channels: &[String],
+) -> Vec<f64> {
+    let mut v = vec![0.0; channels.len()];
+    for (name, x) in table {
+        match channels.iter().position(|c| c == name) {
+            Some(i) => v[i] = *x,
+            None => e.push(
+                format!("{field}.{name}"),
+                x,
+                unknown("channel", name, channels),
+            ),
+        }
+        e.finite_number(format!("{field}.{name}"), *x, "");
+    }
+    v
+}
+
+/// The joints' reference of `file` on a robot of channels `channels` (the joints are those
+/// after the base's six), starting from the joint angles `start`.
+fn joint_reference(
+    e: &mut FieldErrors,
+    file: &JointReferenceFile,
+    channels: &[String],
+    start: &[f64],
+) -> JointReference {
+    let joints = &channels[6..];
+    let mut pose_of = |field: &str, table: &BTreeMap<String, f64>, before: &[f64]| {
+        let mut q = before.to_vec();
+        for (name, x) in table {
+            match joints.iter().position(|j| j == name) {
+                Some(i) => q[i] = *x,
+                None => e.push(format!("{field}.{name}"), x, unknown("joint", name, joints)),
+            }
+            e.finite_number(format!("{field}.{name}"), *x, "");
+        }
+        q
+    };
+    match file {
+        JointReferenceFile::Hold { pose } => {
+            JointReference::Hold(pose_of("reference.joints.pose", pose, start))
+        }
+        JointReferenceFile::Waypoints { points } => {
+            let mut times = Vec::new();
+            let mut poses: Vec<Vec<f64>> = Vec::new();
+            if points.first().is_some_and(|p| p.t > 0.0) {
+                times.push(0.0);
+                poses.push(start.to_vec());
+            }
+            for (i, p) in points.iter().enumerate() {
+                let before = poses.last().cloned().unwrap_or_else(|| start.to_vec());
+                let field = format!("reference.joints.points[{i}].pose");
+                poses.push(pose_of(&field, &p.pose, &before));
+                times.push(p.t);
+            }
+            JointReference::Waypoints { times, poses }
+        }
+    }
+}
