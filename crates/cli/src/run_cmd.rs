@@ -6,10 +6,13 @@ use anyhow::{anyhow, bail};
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use uam_config::{load_scenarios, shorten_scenarios, ConfigError};
+use uam_config::{load_any_scenarios, shorten_any_scenarios, AnyScenario, ConfigError};
+use uam_report::robot_scenario::write_robot_scenario;
 use uam_report::scenario::{write_scenarios, WrittenScenario};
 use uam_report::text::{wrap, WIDTH};
+use uam_sim::robot_scenario::RobotControllerFactory;
 use uam_sim::scenario::{ControllerRun, Scenario};
+use uam_sim::{RobotControllerRun, RobotScenario};
 
 /// The scenarios `uam run` runs when given none: \[P\]'s section 4.
 pub const PAPER_SCENARIOS: [&str; 3] = [
@@ -55,19 +58,9 @@ pub fn run(a: &RunArgs) -> CliResult {
     } else {
         a.scenarios.clone()
     };
-    // Check every file before running anything.
-    let mut scenarios = load_scenarios(&files).map_err(bad_input)?;
-    if let Some(d) = a.duration {
-        if !(d.is_finite() && d > 0.0) {
-            bail!("--duration must be a finite number > 0, not {d}");
-        }
-        shorten_scenarios(&mut scenarios, d)
-            .map_err(|bad| anyhow!("bad input\n{}", bad.join("")))?;
-    }
-    let scenarios: Vec<Scenario> = scenarios.into_iter().map(|(_, s)| s).collect();
-    // Every result folder can be written, before anything runs.
-    for s in &scenarios {
-        check_writable(&a.out.join(&s.name))?;
+    let (scenarios, robots) = load(a, &files)?;
+    if !robots.is_empty() {
+        return run_robots(a, &scenarios, &robots);
     }
     signals::install();
     let start = Instant::now();
@@ -102,6 +95,124 @@ pub fn run(a: &RunArgs) -> CliResult {
     let written: Vec<WrittenScenario> = written.into_iter().flatten().collect();
     let failed = print_results(&scenarios, &per, &written, a.duration.is_some());
     let runs: usize = per.iter().map(Vec::len).sum();
+    println!(
+        "\n{runs} runs simulated in {:.2} s, results written in {:.2} s in total.\n\
+         Full tables in <scenario>/summary.md. Open {}/<scenario>/index.html.",
+        sim_time.as_secs_f64(),
+        start.elapsed().as_secs_f64(),
+        a.out.display()
+    );
+    if failed.is_empty() {
+        Ok(Outcome::Success)
+    } else {
+        for f in &failed {
+            eprintln!("{}", wrap(&format!("run failed: {f}"), WIDTH, "  "));
+        }
+        Ok(Outcome::RunFailed)
+    }
+}
+
+/// Every scenario file loaded and checked (and shortened with `--duration`), before
+/// anything runs, and every result folder writable: \[P\]'s scenarios and the robot
+/// scenarios, each in the order of the files.
+fn load(a: &RunArgs, files: &[PathBuf]) -> anyhow::Result<(Vec<Scenario>, Vec<RobotScenario>)> {
+    // Check every file before running anything.
+    let mut scenarios = load_any_scenarios(files).map_err(bad_input)?;
+    if let Some(d) = a.duration {
+        if !(d.is_finite() && d > 0.0) {
+            bail!("--duration must be a finite number > 0, not {d}");
+        }
+        shorten_any_scenarios(&mut scenarios, d)
+            .map_err(|bad| anyhow!("bad input\n{}", bad.join("")))?;
+    }
+    // Every result folder can be written, before anything runs.
+    for (_, s) in &scenarios {
+        check_writable(&a.out.join(s.name()))?;
+    }
+    let (paper, robots): (Vec<_>, Vec<_>) = scenarios
+        .into_iter()
+        .map(|(_, s)| s)
+        .partition(|s| matches!(s, AnyScenario::Paper(_)));
+    let scenarios: Vec<Scenario> = paper
+        .into_iter()
+        .filter_map(|s| match s {
+            AnyScenario::Paper(s) => Some(*s),
+            AnyScenario::Robot(_) => None,
+        })
+        .collect();
+    let robots: Vec<RobotScenario> = robots
+        .into_iter()
+        .filter_map(|s| match s {
+            AnyScenario::Robot(s) => Some(*s),
+            AnyScenario::Paper(_) => None,
+        })
+        .collect();
+    Ok((scenarios, robots))
+}
+
+/// The laws that fly a robot scenario's controllers.
+fn robot_laws() -> RobotControllerFactory {
+    |c, _, _| {
+        Err(uam_control::InvalidController {
+            errors: vec![uam_field::FieldError::new(
+                "law",
+                format!("{:?}", c.name),
+                "no law of this uam flies a robot file's robot yet",
+            )],
+        })
+    }
+}
+
+/// `uam run` of scenarios among which some fly a robot file's robot: \[P\]'s scenarios run as
+/// [`run`] runs them, then each robot scenario's controllers (in parallel); every result
+/// folder is written, and the tables printed in the order of the files of each kind.
+fn run_robots(a: &RunArgs, scenarios: &[Scenario], robots: &[RobotScenario]) -> CliResult {
+    signals::install();
+    let start = Instant::now();
+    let per = Scenario::run_each(scenarios, &signals::stop_requested)?;
+    let mut robot_runs: Vec<Vec<RobotControllerRun>> = Vec::with_capacity(robots.len());
+    for r in robots {
+        if signals::stop_requested() {
+            break;
+        }
+        robot_runs.push(r.run_all(robot_laws())?);
+    }
+    if let Some(sig) = signals::received() {
+        eprintln!(
+            "stopped by {} before the results were written: nothing was written\n(what {} \
+             held is as it was)",
+            sig.name(),
+            a.out.display()
+        );
+        return Ok(Outcome::Interrupted(sig));
+    }
+    let sim_time = start.elapsed();
+    let fail = |e: uam_report::ReportError| {
+        WriteFailed(format!(
+            "writing the results failed: {e}\nthe files written before are whole, none is \
+             truncated"
+        ))
+    };
+    let written = write_scenarios(scenarios, &per, &a.out, &|| false).map_err(fail)?;
+    let written: Vec<WrittenScenario> = written.into_iter().flatten().collect();
+    let mut failed = print_results(scenarios, &per, &written, a.duration.is_some());
+    for (s, runs) in robots.iter().zip(&robot_runs) {
+        let w = write_robot_scenario(s, runs, &a.out).map_err(fail)?;
+        println!("\n== {} ({})", s.name, w.dir.display());
+        print!("{}", w.terminal);
+        for r in runs {
+            if !r.as_expected(s) {
+                failed.push(format!("{}: {}: {}", s.name, r.name, r.result.status));
+            } else if !r.result.status.is_completed() {
+                println!(
+                    "  {}: {} (expected by the scenario)",
+                    r.name, r.result.status
+                );
+            }
+        }
+    }
+    let runs: usize =
+        per.iter().map(Vec::len).sum::<usize>() + robot_runs.iter().map(Vec::len).sum::<usize>();
     println!(
         "\n{runs} runs simulated in {:.2} s, results written in {:.2} s in total.\n\
          Full tables in <scenario>/summary.md. Open {}/<scenario>/index.html.",

@@ -64,9 +64,9 @@ pub struct RobotReferenceFile {
     /// The base's `x, y, z, psi`: any kind of \[P\]'s `[reference]` (its joint angles, which
     /// are \[P\]'s robot's, must stay zero).
     pub base: ReferenceConfig,
-    /// Roll and pitch held (rad), default level.
-    #[serde(default)]
-    pub tilt: [f64; 2],
+    /// Roll and pitch held (rad), default level: two numbers.
+    #[serde(default = "level")]
+    pub tilt: Vec<f64>,
     /// The joints, by name (default: every joint holds its initial angle).
     #[serde(default)]
     pub joints: JointReferenceFile,
@@ -172,6 +172,10 @@ fn default_duration() -> f64 {
     60.0
 }
 
+fn level() -> Vec<f64> {
+    vec![0.0, 0.0]
+}
+
 /// A scenario of either kind, as [`load_any`] reads it.
 #[derive(Debug, Clone)]
 pub enum AnyScenario {
@@ -237,8 +241,17 @@ impl RobotScenarioFile {
                  [reference.joints]",
             );
         }
-        let tilt = self.reference.tilt;
-        if !tilt
+        let tilt = &self.reference.tilt;
+        if tilt.len() != 2 {
+            e.push(
+                "reference.tilt",
+                format!("{tilt:?}"),
+                format!(
+                    "must have 2 entries (roll, pitch in rad), not {}",
+                    tilt.len()
+                ),
+            );
+        } else if !tilt
             .iter()
             .all(|a| a.is_finite() && a.abs() < std::f64::consts::FRAC_PI_2)
         {
@@ -318,7 +331,7 @@ impl RobotScenarioFile {
         let xi0 = by_channel(&mut e, "initial.xi", &self.initial.xi, &channels);
         let xi_dot0 = by_channel(&mut e, "initial.xi_dot", &self.initial.xi_dot, &channels);
         let joints = joint_reference(&mut e, &self.reference.joints, &channels, &xi0[6..]);
-        let tilt = self.reference.tilt;
+        let tilt = [self.reference.tilt[0], self.reference.tilt[1]];
         if tilt != [0.0, 0.0] && !fully_actuated(&plant) {
             e.push(
                 "reference.tilt",

@@ -9,7 +9,7 @@
 //! | [`html`] | one self-contained page ([`HtmlPage`]) and Markdown tables ([`markdown_table`]) |
 //! | [`viewer`] | the animated 3-D view of a flight: in a page ([`viewer::ViewData::html_block`]) and as a GIF ([`viewer::gif::render_gif`]) |
 //!
-//! On top of it, [`scenario`] and [`campaign`] map simulation traces and metrics onto these
+//! On top of it, [`scenario`], [`robot_scenario`] (any robot's) and [`campaign`] map simulation traces and metrics onto these
 //! building blocks and write the result folders; [`journal`] keeps a campaign's finished
 //! runs while it runs, and [`resume`] runs a campaign on it, so that an interrupted
 //! campaign continues where it stopped; [`tune`] writes a tuning's folder.
@@ -45,6 +45,7 @@ pub mod html;
 pub mod journal;
 pub mod plot;
 pub mod resume;
+pub mod robot_scenario;
 pub mod scenario;
 pub mod text;
 pub mod tune;

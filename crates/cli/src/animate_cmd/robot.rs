@@ -7,7 +7,8 @@ use crate::{CliResult, Outcome};
 use anyhow::{anyhow, bail};
 use uam_model::robot::RobotModel;
 use uam_report::viewer::{
-    read_robot_inputs, read_robot_states, thrust_at, RobotFlight, RobotView, ViewData,
+    read_robot_inputs, read_robot_states, read_robot_trace_thrusts, thrust_at, RobotFlight,
+    RobotView, ViewData,
 };
 use uam_report::HtmlPage;
 
@@ -41,7 +42,8 @@ pub fn run(a: &AnimateArgs) -> CliResult {
             let inputs = read_robot_inputs(p, d).map_err(|e| anyhow!("{e}"))?;
             Some(thrust_at(&inputs, &states.t))
         }
-        None => None,
+        // A trace of `uam run` holds the thrusts too.
+        None => read_robot_trace_thrusts(states_path, d).map_err(|e| anyhow!("{e}"))?,
     };
     let name = format!("{} ({})", d.name, file_name(states_path));
     let flight = RobotFlight {

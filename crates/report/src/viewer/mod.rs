@@ -80,7 +80,8 @@ pub use campaign::{campaign_view, merge_worst, worst_cases, WorstCase, WorstCase
 
 pub use robot::{RobotFlight, RobotView};
 pub use robot_csv::{
-    read_robot_inputs, read_robot_states, state_columns, thrust_at, RobotInputs, RobotStates,
+    read_robot_inputs, read_robot_states, read_robot_trace_thrusts, state_columns, thrust_at,
+    RobotInputs, RobotStates,
 };
 pub use trace_csv::read_trace_csv;
 

@@ -8,6 +8,10 @@
 //!   thrusts in force at a time are those of the last row at or before it (the inputs are
 //!   held between rows, as the replay holds them).
 //!
+//! - A trace of `uam run` on the robot (`<controller>/trace.csv`), whose first columns are
+//!   the states' and whose next is `ref_x`, is read as a states file; its thrust columns
+//!   `u1 ... um` colour the rotors ([`read_robot_trace_thrusts`]).
+//!
 //! Every value must be a finite number. A file of another robot (other joints, another
 //! number of rotors) is refused at the first column of its header that differs.
 
@@ -62,8 +66,17 @@ fn field_starts(line: &str) -> Vec<usize> {
     starts
 }
 
-/// Checks a header line against the expected columns.
-fn check_header(file: &Path, head: &str, expected: &[String], what: &str) -> Result<(), CsvError> {
+/// The first column of a trace of `uam run` after the states' columns.
+const TRACE_NEXT: &str = "ref_x";
+
+/// Checks a header line against the expected columns; returns the number of fields of the
+/// header (more than expected for a trace of `uam run`, see [`TRACE_NEXT`]).
+fn check_header(
+    file: &Path,
+    head: &str,
+    expected: &[String],
+    what: &str,
+) -> Result<usize, CsvError> {
     let names: Vec<&str> = head.split(',').map(str::trim).collect();
     let starts = field_starts(head);
     for (j, want) in expected.iter().enumerate() {
@@ -88,7 +101,7 @@ fn check_header(file: &Path, head: &str, expected: &[String], what: &str) -> Res
             }
         }
     }
-    if names.len() > expected.len() {
+    if names.len() > expected.len() && names[expected.len()] != TRACE_NEXT {
         return Err(error(
             file,
             1,
@@ -101,29 +114,32 @@ fn check_header(file: &Path, head: &str, expected: &[String], what: &str) -> Res
             ),
         ));
     }
-    Ok(())
+    Ok(names.len())
 }
 
-/// The values of one row (line `line`), each a finite number.
-fn parse_row(file: &Path, line: u64, l: &str, expected: &[String]) -> Result<Vec<f64>, CsvError> {
+/// The values of the first `expected.len()` fields of one row (line `line`) of `width`
+/// fields, each a finite number.
+fn parse_row(
+    file: &Path,
+    line: u64,
+    l: &str,
+    expected: &[String],
+    width: usize,
+) -> Result<Vec<f64>, CsvError> {
     let fields: Vec<&str> = l.split(',').collect();
     let starts = field_starts(l);
-    if fields.len() != expected.len() {
-        let at = starts[fields.len().min(expected.len())];
+    if fields.len() != width {
+        let at = starts[fields.len().min(width)];
         return Err(error(
             file,
             line,
             at,
             "",
-            format!(
-                "row has {} fields, the header has {}",
-                fields.len(),
-                expected.len()
-            ),
+            format!("row has {} fields, the header has {}", fields.len(), width),
         ));
     }
     let mut v = Vec::with_capacity(fields.len());
-    for (j, s) in fields.iter().enumerate() {
+    for (j, s) in fields.iter().enumerate().take(expected.len()) {
         let s = s.trim();
         match s.parse::<f64>() {
             Ok(x) if x.is_finite() => v.push(x),
@@ -164,12 +180,12 @@ fn parse_table(
             ),
         ));
     };
-    check_header(file, head.trim_end_matches('\r'), expected, what)?;
+    let width = check_header(file, head.trim_end_matches('\r'), expected, what)?;
     let mut rows = Vec::new();
     for (i, l) in lines {
         let line = i as u64 + 1;
         let l = l.trim_end_matches('\r');
-        let v = parse_row(file, line, l, expected)?;
+        let v = parse_row(file, line, l, expected, width)?;
         if let Some((_, prev)) = rows.last() {
             let prev: &Vec<f64> = prev;
             if v[0] <= prev[0] {
@@ -222,6 +238,45 @@ pub fn read_robot_states(file: &Path, d: &RobotDescription) -> Result<RobotState
         t: rows.iter().map(|(_, v)| v[0]).collect(),
         xi: rows.iter().map(|(_, v)| v[1..=n].to_vec()).collect(),
     })
+}
+
+/// The thrusts `u1 ... um` of each row of a trace of `uam run` on robot `d`, or `None` if
+/// `file` is not such a trace (a states file); errors as [`read_robot_states`]'s.
+pub fn read_robot_trace_thrusts(
+    file: &Path,
+    d: &RobotDescription,
+) -> Result<Option<Vec<Vec<f64>>>, CsvError> {
+    let text = read(file)?;
+    let head = text.lines().next().unwrap_or("").trim_end_matches('\r');
+    let names: Vec<&str> = head.split(',').map(str::trim).collect();
+    let states = state_columns(d);
+    if names.get(states.len()) != Some(&TRACE_NEXT) {
+        return Ok(None);
+    }
+    let m = d.rotors.len();
+    let mut at = Vec::with_capacity(m);
+    for k in 1..=m {
+        let want = format!("u{k}");
+        match names.iter().position(|n| *n == want) {
+            Some(i) => at.push(i),
+            None => {
+                return Err(error(
+                    file,
+                    1,
+                    0,
+                    &want,
+                    format!("a trace of robot `{}` has a column `{want}`", d.name),
+                ))
+            }
+        }
+    }
+    let all: Vec<String> = names.iter().map(|n| n.to_string()).collect();
+    let rows = parse_table(file, &text, &all, "a trace")?;
+    Ok(Some(
+        rows.iter()
+            .map(|(_, v)| at.iter().map(|&i| v[i]).collect())
+            .collect(),
+    ))
 }
 
 /// Reads a robot's inputs file by the replay's reader

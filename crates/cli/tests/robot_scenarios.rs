@@ -1,0 +1,183 @@
+//! `uam run` on scenarios that name a robot file: every bad robot scenario ends with exit 2,
+//! `file:LINE:COL`, the field and the rule, and nothing written: a joint name the robot
+//! lacks (in the joints' reference, in the initial state), a reference of the wrong size, a
+//! tilt asked of a robot whose rotor axes are parallel, a nominal robot of other joints, a
+//! robot file that is missing, a key a robot scenario does not take.
+
+// Tests are exempt from the 80-line rule: each reads as one scenario of checks.
+#![allow(clippy::too_many_lines)]
+
+mod support;
+
+use support::{line_of, uam_fails};
+use uam_test_support::repo;
+
+/// A robot scenario on the shipped robot `robot` (a file name in `robots/`), with `extra`
+/// lines appended.
+fn scenario(robot: &str, extra: &str) -> String {
+    let path = repo::path(format!("robots/{robot}"));
+    format!(
+        r#"name = "bad"
+robot = "{}"
+duration = 1.0
+
+[initial]
+xi = {{ z = 1.5 }}
+
+[reference]
+base = {{ kind = "setpoint", position = [0.0, 0.0, 1.5] }}
+{extra}
+
+[[controllers]]
+name = "NTSTW"
+law = "ntstw"
+"#,
+        path.display()
+    )
+}
+
+/// Writes `text` as `s.toml` in a fresh folder, runs `uam run s.toml --out out` there and
+/// checks exit 2 and that nothing was written; the standard error.
+fn refused(text: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("s.toml"), text).unwrap();
+    let err = uam_fails(dir.path(), &["run", "s.toml", "--out", "out"], 2);
+    assert!(
+        !dir.path().join("out").exists(),
+        "nothing is written:\n{err}"
+    );
+    err
+}
+
+/// The standard error names `s.toml:LINE:` (the line of `marker` in `text`), the field and
+/// the words of the rule.
+fn at(err: &str, text: &str, marker: &str, field: &str, words: &str) {
+    let line = line_of(text, marker);
+    assert!(
+        err.contains(&format!("s.toml:{line}:")),
+        "expected line {line} for {field}:\n{err}"
+    );
+    assert!(err.contains(&format!("field `{field}`")), "{field}:\n{err}");
+    assert!(err.contains(words), "{words:?}:\n{err}");
+}
+
+#[test]
+fn joint_names_the_robot_lacks_are_refused_at_their_key() {
+    let text = scenario(
+        "hextilt-arm5.toml",
+        "\n[reference.joints]\nkind = \"waypoints\"\npoints = [\n  { t = 0.5, pose = { arm_shoulder = 0.3 } },\n  { t = 0.8, pose = { arm_knee = 0.2 } },\n]\n",
+    );
+    let err = refused(&text);
+    at(
+        &err,
+        &text,
+        "arm_knee = 0.2",
+        "reference.joints.points[1].pose.arm_knee",
+        "no joint `arm_knee` in this robot: its joints are arm_yaw, arm_shoulder, arm_elbow, \
+         arm_wrist_roll, arm_wrist_pitch",
+    );
+    // A held pose and the initial state by channel name.
+    let text = scenario(
+        "quad-arm3.toml",
+        "\n[reference.joints]\nkind = \"hold\"\npose = { elbow = 0.4 }\n",
+    )
+    .replace("xi = { z = 1.5 }", "xi = { z = 1.5, wrist = 0.1 }");
+    let err = refused(&text);
+    at(
+        &err,
+        &text,
+        "pose = { elbow",
+        "reference.joints.pose.elbow",
+        "no joint `elbow`",
+    );
+    at(
+        &err,
+        &text,
+        "xi = { z = 1.5, wrist",
+        "initial.xi.wrist",
+        "no channel `wrist`",
+    );
+}
+
+#[test]
+fn a_reference_of_the_wrong_size_is_refused() {
+    let text = scenario("hextilt-arm5.toml", "tilt = [0.0, 0.1, 0.0]\n");
+    let err = refused(&text);
+    at(
+        &err,
+        &text,
+        "tilt = [",
+        "reference.tilt",
+        "must have 2 entries (roll, pitch in rad), not 3",
+    );
+    // [P]'s joint angles in the base reference are not the robot's.
+    let text = scenario("hextilt-arm5.toml", "").replace(
+        "position = [0.0, 0.0, 1.5] }",
+        "position = [0.0, 0.0, 1.5], joints = [0.3, 0.0] }",
+    );
+    let err = refused(&text);
+    at(
+        &err,
+        &text,
+        "base = {",
+        "reference.base",
+        "give the robot's joints by name",
+    );
+}
+
+#[test]
+fn a_tilt_is_refused_for_parallel_rotor_axes_and_taken_by_the_hextilt() {
+    let text = scenario("hex-arm5-parallel.toml", "tilt = [0.1, 0.0]\n");
+    let err = refused(&text);
+    at(
+        &err,
+        &text,
+        "tilt = [0.1",
+        "reference.tilt",
+        "robot `hex-arm5-parallel` cannot hold a tilted attitude: its rotor axes are parallel",
+    );
+    // The fully actuated twin takes it (the file is read; what follows is the controller's).
+    let dir = tempfile::tempdir().unwrap();
+    let text = scenario("hextilt-arm5.toml", "tilt = [0.1, 0.0]\n");
+    std::fs::write(dir.path().join("s.toml"), &text).unwrap();
+    let o = support::uam_in(dir.path(), &["run", "s.toml", "--out", "out"]);
+    assert!(
+        !support::stderr(&o).contains("reference.tilt"),
+        "{}",
+        support::describe(&o)
+    );
+}
+
+#[test]
+fn a_nominal_robot_of_other_joints_and_a_missing_robot_are_refused() {
+    let nominal = repo::path("robots/quad-arm3.toml");
+    let text = scenario("hextilt-arm5.toml", "").replace(
+        "duration = 1.0",
+        &format!("duration = 1.0\nnominal_robot = \"{}\"", nominal.display()),
+    );
+    let err = refused(&text);
+    at(
+        &err,
+        &text,
+        "nominal_robot =",
+        "nominal_robot",
+        "a nominal model needs the same joints (names, order) and rotors",
+    );
+    let text =
+        scenario("hextilt-arm5.toml", "").replace("robots/hextilt-arm5.toml", "robots/none.toml");
+    let err = refused(&text);
+    at(&err, &text, "robot = ", "robot", "file does not exist");
+    // A key of [P]'s scenarios that a robot scenario does not take.
+    let text = scenario("hextilt-arm5.toml", "").replace(
+        "duration = 1.0",
+        "duration = 1.0\nplant_params = \"p.toml\"",
+    );
+    let err = refused(&text);
+    at(
+        &err,
+        &text,
+        "plant_params",
+        "plant_params",
+        "unknown field `plant_params`",
+    );
+}
