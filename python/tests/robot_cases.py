@@ -38,10 +38,21 @@ def _erd_case(tmp: Path, name: str, rel: str, table, ee: str, thrust) -> Case:
     return Case(name, toml, urdf, rotors, ee)
 
 
+#: The robot files of the repository among the cases: [P]'s robot and the robots of the
+#: project's own design.
+SHIPPED = {
+    "paper": "paper.toml",
+    "hextilt-arm5": "hextilt-arm5.toml",
+    "hex-arm5-parallel": "hex-arm5-parallel.toml",
+    "quad-arm3": "quad-arm3.toml",
+}
+
+
 def case(name: str, tmp: Path) -> Case:
     """The robot `name`: "hextilt" (hextilt_flying_arm_5 with the hextilt platform's rotor
-    table), "borinot" (borinot_flying_arm_2 with 4 rotors of our choice) or "paper"
-    (robots/paper.toml)."""
+    table), "borinot" (borinot_flying_arm_2 with 4 rotors of our choice), or a robot file
+    of the repository's `robots/` (`SHIPPED`: "paper", "hextilt-arm5", "hex-arm5-parallel",
+    "quad-arm3")."""
     if name == "hextilt":
         return _erd_case(tmp, "hextilt-arm5", rr.HEXTILT, rr.HEXTILT_ROTORS,
                          "flying_arm_5__gripper", (0.0854858, 10.3437818))  # fmt: skip
@@ -50,7 +61,7 @@ def case(name: str, tmp: Path) -> Case:
                          "flying_arm_2__ee", (0.0, 20.0))  # fmt: skip
     import tomllib
 
-    toml = REPO / "robots" / "paper.toml"
+    toml = REPO / "robots" / SHIPPED[name]
     with open(toml, "rb") as fh:
         f = tomllib.load(fh)
     rotors = [
@@ -58,10 +69,10 @@ def case(name: str, tmp: Path) -> Case:
                  r["spin"], r["torque_ratio"], tuple(r["thrust"]))  # fmt: skip
         for r in f["rotors"]
     ]
-    return Case("paper", toml, toml.parent / f["urdf"], rotors, f["end_effector"], f["gravity"])
+    return Case(name, toml, toml.parent / f["urdf"], rotors, f["end_effector"], f["gravity"])
 
 
-NAMES = ["hextilt", "borinot", "paper"]
+NAMES = ["hextilt", "borinot", *SHIPPED]
 
 
 def random_states(n: int, dof: int, seed: int = 0):

@@ -13,7 +13,8 @@ between the two is the integrators' truncation error on two different coordinate
 9,300 1/s (up to 13,600 1/s over random poses), and explicit RK4 is stable only for
 `dt lambda < 2.79`, i.e. dt below 0.2-0.3 ms. At 1 ms both simulators blow up within a few
 milliseconds (MuJoCo warns of NaN at t = 3-5 ms), so this robot is flown at 0.1 ms; the
-other two (no damping) at 1 ms.
+other two (no damping) at 1 ms, and the shipped robots of the project's own design (damping
+chosen for the shipped step: their fastest mode is 308 1/s) at 1 ms too.
 """
 
 from __future__ import annotations
@@ -31,7 +32,16 @@ from robot_cases import case  # noqa: E402
 
 TOL = 1e-8  # m, rad: base position, orientation (ZYX angles) and joints over 3 s
 PERIOD = 0.01  # s, inputs held per row
-CASES = [("paper", 1e-3), ("borinot", 1e-3), ("hextilt", 1e-4)]
+# The shipped robots of the project's own design at the shipped step, 1 ms (their damping is
+# chosen for it: docs/robots.md, "Joint damping and the 1 ms step").
+CASES = [
+    ("paper", 1e-3),
+    ("borinot", 1e-3),
+    ("hextilt", 1e-4),
+    ("hextilt-arm5", 1e-3),
+    ("hex-arm5-parallel", 1e-3),
+    ("quad-arm3", 1e-3),
+]
 
 
 def joint_inertia(robot):

@@ -461,3 +461,45 @@ fn the_hextilt_and_its_parallel_twin_fly_alike_open_loop_under_the_same_body_wre
         assert!((a - b).amax() < 1e-9, "{}", (a - b).amax());
     }
 }
+
+#[test]
+fn the_fastest_joint_mode_stays_below_500_per_second_over_the_joint_ranges() {
+    // The modes depend on the joints only (a change of the base's coordinates is a
+    // congruence of M that leaves D alone): 200 poses drawn within the joints' limits.
+    let mut seed: u64 = 0x5eed_0f_a4a5;
+    let mut uniform = move || {
+        seed = seed
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    // The hextilt and its twin share their URDF: the twin stands for both.
+    for s in &SHIPPED[1..] {
+        let d = load(s).description;
+        let m = model(&d);
+        let mut fastest: (f64, Vec<f64>) = (0.0, Vec::new());
+        for _ in 0..200 {
+            let q: Vec<f64> = d
+                .joints
+                .iter()
+                .map(|j| {
+                    let (lo, hi) = j.limits.unwrap();
+                    lo + (hi - lo) * uniform()
+                })
+                .collect();
+            let top = damping_modes(&m, &pose(&q))
+                .iter()
+                .map(|(l, _)| *l)
+                .fold(0.0, f64::max);
+            if top > fastest.0 {
+                fastest = (top, q);
+            }
+        }
+        println!(
+            "{}: fastest joint mode over 200 poses {:.1} 1/s at q = {:.2?}",
+            s.name, fastest.0, fastest.1
+        );
+        // Seen: 233 and 74 1/s, below the home pose's 308 and 101.
+        assert!(fastest.0 < 500.0, "{}: {:?}", s.name, fastest);
+    }
+}
