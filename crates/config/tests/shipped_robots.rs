@@ -466,7 +466,7 @@ fn the_hextilt_and_its_parallel_twin_fly_alike_open_loop_under_the_same_body_wre
 fn the_fastest_joint_mode_stays_below_500_per_second_over_the_joint_ranges() {
     // The modes depend on the joints only (a change of the base's coordinates is a
     // congruence of M that leaves D alone): 200 poses drawn within the joints' limits.
-    let mut seed: u64 = 0x5eed_0f_a4a5;
+    let mut seed: u64 = 0x005e_ed0f_a4a5;
     let mut uniform = move || {
         seed = seed
             .wrapping_mul(6_364_136_223_846_793_005)
