@@ -15,10 +15,15 @@
 use crate::allocation::{ActuationMode, Allocation};
 use crate::baseline::{Pd, Tsm};
 use crate::controller::ModelController;
-use crate::gains::{GainReading, GainSet, DEFAULT_MU};
+use crate::gains::{GainReading, GainSet, SuperTwistingGains, DEFAULT_MU};
 use crate::ntstw::{Adaptation, Ntstw};
+use crate::robot::RobotController;
+use crate::robot_controller::{ActuatorMap, RobotActuation, RobotModelController};
 use crate::Controller;
+use nalgebra::SVector;
+use std::collections::BTreeMap;
 use uam_field::{FieldError, FieldErrors};
+use uam_model::robot::{RobotModel, MAX_DOF};
 use uam_model::{idx, Model, Params, Vector8};
 
 /// Which control law.
@@ -61,39 +66,177 @@ pub enum AdaptationKind {
     Shtessel,
 }
 
-/// A per-channel setting: one value for all eight channels, or a list of eight in the order
-/// of `xi`.
+/// A per-channel setting: one value for all channels, a list with one value per channel in
+/// the order of `xi`, or a table keyed by channel name (`beta = { x = 0.5, arm_j1 = 2.0 }`),
+/// whose channels not named keep their defaults.
+///
+/// The channels are \[P\]'s eight (`x, y, z, phi, theta, psi, eta1, eta2`) or a robot's
+/// `6 + n` ([`crate::channel_names`]); [`PerChannel::resolve`] reads a setting against them.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(untagged))]
 pub enum PerChannel<T> {
     /// The same value for every channel.
     All(T),
-    /// One value per channel (must have 8 entries).
+    /// One value per channel (as many entries as channels).
     Each(Vec<T>),
+    /// Values by channel name; the channels not named keep their defaults.
+    Named(BTreeMap<String, T>),
 }
 
 impl<T: Copy> PerChannel<T> {
-    /// The eight values, or `None` if the list does not have 8 entries.
+    /// The eight values on \[P\]'s channels, or `None` if a list does not have 8 entries or
+    /// the setting is a table (which needs defaults: [`PerChannel::resolve`]).
     pub fn values(&self) -> Option<[T; 8]> {
         match self {
             PerChannel::All(v) => Some([*v; 8]),
             PerChannel::Each(v) if v.len() == 8 => Some(std::array::from_fn(|i| v[i])),
-            PerChannel::Each(_) => None,
-        }
-    }
-
-    /// The path of entry `i` below `field`: `field[i]` for a list, `field` for one value.
-    fn path(&self, field: &str, i: usize) -> String {
-        match self {
-            PerChannel::All(_) => field.to_string(),
-            PerChannel::Each(_) => format!("{field}[{i}]"),
+            PerChannel::Each(_) | PerChannel::Named(_) => None,
         }
     }
 }
 
-fn v8(a: [f64; 8]) -> Vector8 {
-    Vector8::from_column_slice(&a)
+impl<T: Copy + std::fmt::Display> PerChannel<T> {
+    /// The values on the channels `names`, with `defaults[i]` (one per channel) where a table
+    /// does not name channel `i`; or the errors of field `field`: a list whose length is not
+    /// the number of channels, a table key that names no channel.
+    pub fn resolve<S: AsRef<str>>(
+        &self,
+        field: &str,
+        names: &[S],
+        defaults: &[T],
+    ) -> Result<Vec<T>, Vec<FieldError>> {
+        assert_eq!(names.len(), defaults.len(), "one default per channel");
+        match self {
+            PerChannel::All(v) => Ok(vec![*v; names.len()]),
+            PerChannel::Each(v) if v.len() == names.len() => Ok(v.clone()),
+            PerChannel::Each(v) => Err(vec![FieldError::new(
+                field,
+                format!("{} entries", v.len()),
+                length_rule(names),
+            )]),
+            PerChannel::Named(table) => {
+                let mut out = defaults.to_vec();
+                let mut errors = Vec::new();
+                for (key, v) in table {
+                    match names.iter().position(|n| n.as_ref() == key) {
+                        Some(i) => out[i] = *v,
+                        None => errors.push(FieldError::new(
+                            format!("{field}.{key}"),
+                            v,
+                            format!("no channel \"{key}\" (channels: {})", joined(names)),
+                        )),
+                    }
+                }
+                if errors.is_empty() {
+                    Ok(out)
+                } else {
+                    Err(errors)
+                }
+            }
+        }
+    }
+
+    /// The entries written, each with its path below `field` (`field` for one value,
+    /// `field[i]` for a list, `field.name` for a table) and its channel; a table's keys that
+    /// name no channel are left out.
+    fn entries<S: AsRef<str>>(&self, field: &str, names: &[S]) -> Vec<(String, usize, T)> {
+        match self {
+            PerChannel::All(v) => vec![(field.to_string(), 0, *v)],
+            PerChannel::Each(v) => v
+                .iter()
+                .enumerate()
+                .map(|(i, x)| (format!("{field}[{i}]"), i, *x))
+                .collect(),
+            PerChannel::Named(table) => table
+                .iter()
+                .filter_map(|(k, x)| {
+                    let i = names.iter().position(|n| n.as_ref() == k)?;
+                    Some((format!("{field}.{k}"), i, *x))
+                })
+                .collect(),
+        }
+    }
+
+    /// The path of channel `i`'s entry below `field`: `field` for one value, `field[i]` for a
+    /// list, `field.<name>` for a table.
+    fn path<S: AsRef<str>>(&self, field: &str, i: usize, names: &[S]) -> String {
+        match self {
+            PerChannel::All(_) => field.to_string(),
+            PerChannel::Each(_) => format!("{field}[{i}]"),
+            PerChannel::Named(_) => format!("{field}.{}", names[i].as_ref()),
+        }
+    }
+}
+
+/// The channel names joined by `", "`.
+fn joined<S: AsRef<str>>(names: &[S]) -> String {
+    names
+        .iter()
+        .map(|n| n.as_ref())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Whether `names` are \[P\]'s eight channels.
+fn is_paper<S: AsRef<str>>(names: &[S]) -> bool {
+    names.len() == 8 && names.iter().zip(idx::NAMES).all(|(a, b)| a.as_ref() == b)
+}
+
+/// The rule a list of the wrong length breaks.
+fn length_rule<S: AsRef<str>>(names: &[S]) -> String {
+    if is_paper(names) {
+        LENGTH_RULE.to_string()
+    } else {
+        format!(
+            "this robot has {} channels: give one number, a list of {} (in the order {}) or a \
+             table by channel name",
+            names.len(),
+            names.len(),
+            joined(names)
+        )
+    }
+}
+
+/// The default of channel `i` of a setting whose \[P\] values are `paper`: \[P\]'s value
+/// for the six base channels; for joint `k` (`i = 5 + k`, from 1) \[P\]'s value of joint
+/// channel `min(k, 2)`.
+///
+/// **Choice:** \[P\]'s two joints are a shoulder and an elbow; a robot's first joint gets
+/// the shoulder's gains and every further joint the elbow's (lighter links nearer the tip).
+/// \[P\]'s robot (two joints) gets exactly \[P\]'s gains.
+pub fn channel_default<T: Copy>(paper: &[T; 8], i: usize) -> T {
+    if i < 6 {
+        paper[i]
+    } else {
+        paper[5 + (i - 5).min(2)]
+    }
+}
+
+/// [`channel_default`] for the `len` channels `0..len`.
+fn defaults<T: Copy>(paper: &[T; 8], len: usize) -> Vec<T> {
+    (0..len).map(|i| channel_default(paper, i)).collect()
+}
+
+/// The first `values.len()` entries of a vector of `N`, the rest from [`channel_default`]
+/// (never evaluated: padding beyond the robot's channels).
+fn padded<const N: usize>(values: &[f64], paper: &[f64; 8]) -> SVector<f64, N> {
+    SVector::<f64, N>::from_fn(|i, _| {
+        values
+            .get(i)
+            .copied()
+            .unwrap_or_else(|| channel_default(paper, i))
+    })
+}
+
+/// [`padded`] for integers.
+fn padded_int<const N: usize>(values: &[u32], paper: &[u32; 8]) -> [u32; N] {
+    std::array::from_fn(|i| {
+        values
+            .get(i)
+            .copied()
+            .unwrap_or_else(|| channel_default(paper, i))
+    })
 }
 
 /// Default tilt limit of the thrust axis (rad), about 34 deg.
@@ -260,57 +403,67 @@ enum Bound {
 
 const LENGTH_RULE: &str = "must be one number or a list of 8 (one per channel, in the order of xi)";
 
-/// The eight values of a per-channel field, or `None` (recorded in `e`) for a list that does
-/// not have 8 entries.
-fn values_of<T: Copy>(e: &mut FieldErrors, field: &str, pc: &PerChannel<T>) -> Option<[T; 8]> {
-    let vals = pc.values();
-    if let (None, PerChannel::Each(v)) = (&vals, pc) {
-        e.push(field, format!("{} entries", v.len()), LENGTH_RULE);
-    }
-    vals
-}
-
-/// The entries written: one for a single value, eight for a list.
-fn written<T>(pc: &PerChannel<T>) -> usize {
-    if matches!(pc, PerChannel::All(_)) {
-        1
-    } else {
-        8
-    }
-}
-
-/// Checks a real per-channel field; returns its values when present and of the right length.
+/// Checks a real per-channel field on the channels `names` (`defaults`: the values of the
+/// channels a table does not name); returns its values when present and resolved.
 fn check_reals(
     e: &mut FieldErrors,
     field: &str,
     value: &Option<PerChannel<f64>>,
     bound: Bound,
-) -> Option<[f64; 8]> {
+    names: &[&str],
+    defaults: &[f64],
+) -> Option<Vec<f64>> {
     let pc = value.as_ref()?;
-    let vals = values_of(e, field, pc)?;
-    for (i, v) in vals.iter().enumerate().take(written(pc)) {
+    let vals = resolved_or_report(e, field, pc, names, defaults)?;
+    for (path, _, v) in pc.entries(field, names) {
         match bound {
-            Bound::Positive => e.positive(pc.path(field, i), *v, ""),
-            Bound::NonNegative => e.non_negative(pc.path(field, i), *v, ""),
+            Bound::Positive => e.positive(path, v, ""),
+            Bound::NonNegative => e.non_negative(path, v, ""),
         };
     }
     Some(vals)
 }
 
-/// Checks an odd positive integer per-channel field.
+/// `pc` resolved on `names`, or `None` with its errors recorded in `e`.
+fn resolved_or_report<T: Copy + std::fmt::Display>(
+    e: &mut FieldErrors,
+    field: &str,
+    pc: &PerChannel<T>,
+    names: &[&str],
+    defaults: &[T],
+) -> Option<Vec<T>> {
+    match pc.resolve(field, names, defaults) {
+        Ok(v) => Some(v),
+        Err(errors) => {
+            for err in errors {
+                e.push(err.field, err.value, err.rule);
+            }
+            None
+        }
+    }
+}
+
+/// Checks an odd positive integer per-channel field (`defaults` as in [`check_reals`]).
 fn check_odd(
     e: &mut FieldErrors,
     field: &str,
     value: &Option<PerChannel<i64>>,
-) -> Option<[i64; 8]> {
+    names: &[&str],
+    defaults: &[i64],
+) -> Option<Vec<i64>> {
     let pc = value.as_ref()?;
-    let vals = values_of(e, field, pc)?;
-    for (i, v) in vals.iter().enumerate().take(written(pc)) {
-        if !(*v > 0 && v % 2 == 1) {
-            e.push(pc.path(field, i), v, "must be an odd positive integer");
+    let vals = resolved_or_report(e, field, pc, names, defaults)?;
+    for (path, _, v) in pc.entries(field, names) {
+        if !(v > 0 && v % 2 == 1) {
+            e.push(path, v, "must be an odd positive integer");
         }
     }
     Some(vals)
+}
+
+/// The names as `&str`.
+fn as_strs<S: AsRef<str>>(names: &[S]) -> Vec<&str> {
+    names.iter().map(|n| n.as_ref()).collect()
 }
 
 impl ControllerConfig {
@@ -342,53 +495,94 @@ impl ControllerConfig {
         }
     }
 
-    /// The gain set in force: \[P\]'s gains in the named reading, with the explicit arrays laid
-    /// over it (an override of the wrong length is ignored here; [`Self::validate`] reports it).
+    /// The gain set in force on \[P\]'s robot: \[P\]'s gains in the named reading, with the
+    /// explicit settings laid over it (a setting that does not resolve is ignored here;
+    /// [`Self::validate`] reports it).
     pub fn gain_set(&self) -> GainSet {
-        let mut g = GainSet::paper(self.gains);
-        let real = |o: &Option<PerChannel<f64>>, d: &mut Vector8| {
-            if let Some(v) = o.as_ref().and_then(|p| p.values()) {
-                *d = v8(v);
-            }
+        self.gain_set_for(&idx::NAMES)
+    }
+
+    /// The gain set in force on the channels `names` (at most `N`; \[P\]'s eight, or a
+    /// robot's [`crate::channel_names`]): each channel's default from \[P\]'s gains in the
+    /// named reading ([`channel_default`]), the explicit settings laid over it (a setting
+    /// that does not resolve is ignored here; [`Self::validate_for`] reports it). Entries
+    /// beyond the channels are padding, never evaluated.
+    pub fn gain_set_for<const N: usize, S: AsRef<str>>(&self, names: &[S]) -> GainSet<N> {
+        let names = as_strs(names);
+        let paper = GainSet::paper(self.gains);
+        let arr = |v: &Vector8| -> [f64; 8] { std::array::from_fn(|i| v[i]) };
+        let real = |o: &Option<PerChannel<f64>>, d: &Vector8| -> SVector<f64, N> {
+            padded(&resolved(o, "", &names, &arr(d)), &arr(d))
         };
-        real(&self.w, &mut g.w);
-        real(&self.alpha, &mut g.twisting.alpha);
-        real(&self.beta, &mut g.twisting.beta);
-        real(&self.delta1, &mut g.delta1);
-        real(&self.delta2, &mut g.delta2);
-        real(&self.omega1, &mut g.omega1);
-        real(&self.omega2, &mut g.omega2);
-        let int = |o: &Option<PerChannel<i64>>, d: &mut [u32; 8]| {
-            if let Some(v) = o.as_ref().and_then(|p| p.values()) {
-                *d = v.map(|x| x.clamp(1, u32::MAX as i64) as u32);
-            }
+        let int = |o: &Option<PerChannel<i64>>, d: &[u32; 8]| -> [u32; N] {
+            let d64 = d.map(i64::from);
+            let v: Vec<u32> = resolved(o, "", &names, &d64)
+                .into_iter()
+                .map(|x| x.clamp(1, u32::MAX as i64) as u32)
+                .collect();
+            padded_int(&v, d)
         };
-        int(&self.p, &mut g.p);
-        int(&self.q, &mut g.q);
-        g
+        GainSet {
+            w: real(&self.w, &paper.w),
+            p: int(&self.p, &paper.p),
+            q: int(&self.q, &paper.q),
+            twisting: SuperTwistingGains {
+                beta: real(&self.beta, &paper.twisting.beta),
+                alpha: real(&self.alpha, &paper.twisting.alpha),
+            },
+            delta1: real(&self.delta1, &paper.delta1),
+            delta2: real(&self.delta2, &paper.delta2),
+            omega1: real(&self.omega1, &paper.omega1),
+            omega2: real(&self.omega2, &paper.omega2),
+        }
     }
 
     /// The band `mu` in force (default 1e-3 on every channel).
     pub fn band(&self) -> Vector8 {
-        self.mu
-            .as_ref()
-            .and_then(|p| p.values())
-            .map(v8)
-            .unwrap_or(Vector8::from_element(DEFAULT_MU))
+        self.band_for(&idx::NAMES)
+    }
+
+    /// [`Self::band`] on the channels `names` (at most `N`).
+    pub fn band_for<const N: usize, S: AsRef<str>>(&self, names: &[S]) -> SVector<f64, N> {
+        self.per_channel_for(&self.mu, names, &[DEFAULT_MU; 8])
+    }
+
+    /// A real per-channel setting on the channels `names` (at most `N`), with the defaults
+    /// [`channel_default`] of `paper` where it is not set or does not resolve.
+    fn per_channel_for<const N: usize, S: AsRef<str>>(
+        &self,
+        value: &Option<PerChannel<f64>>,
+        names: &[S],
+        paper: &[f64; 8],
+    ) -> SVector<f64, N> {
+        let names = as_strs(names);
+        padded(&resolved(value, "", &names, paper), paper)
     }
 
     /// The adaptation law in force (ANTSTW; `Constant` for the other laws).
     pub fn adaptation_law(&self) -> Adaptation {
+        self.adaptation_law_for(&idx::NAMES)
+    }
+
+    /// [`Self::adaptation_law`] on the channels `names` (at most `N`).
+    pub fn adaptation_law_for<const N: usize, S: AsRef<str>>(&self, names: &[S]) -> Adaptation<N> {
         if self.law != LawKind::Antstw {
             return Adaptation::Constant;
         }
-        let g = self.gain_set();
-        let rates = g.rates(self.band());
+        let g: GainSet<N> = self.gain_set_for(names);
+        let rates = g.rates(self.band_for(names));
         match self.adaptation.unwrap_or_default() {
             AdaptationKind::Paper => Adaptation::Paper(rates),
             AdaptationKind::Shtessel => {
-                let floor = |o: &Option<PerChannel<f64>>, d: Vector8| {
-                    o.as_ref().and_then(|p| p.values()).map(v8).unwrap_or(d)
+                let names = as_strs(names);
+                let floor = |o: &Option<PerChannel<f64>>, d: SVector<f64, N>| {
+                    let dv: Vec<f64> = d.iter().take(names.len()).copied().collect();
+                    match o.as_ref().map(|pc| pc.resolve("", &names, &dv)) {
+                        Some(Ok(v)) => {
+                            SVector::<f64, N>::from_fn(|i, _| v.get(i).copied().unwrap_or(d[i]))
+                        }
+                        _ => d,
+                    }
                 };
                 Adaptation::Shtessel {
                     rates,
@@ -399,17 +593,26 @@ impl ControllerConfig {
         }
     }
 
-    /// Every rule the settings must obey, all errors at once (empty when valid). Paths are
-    /// relative to the table (the caller prefixes `controllers[i].`).
+    /// Every rule the settings must obey on \[P\]'s robot, all errors at once (empty when
+    /// valid). Paths are relative to the table (the caller prefixes `controllers[i].`).
     pub fn validate(&self) -> Vec<FieldError> {
+        self.validate_for(&idx::NAMES)
+    }
+
+    /// Every rule the settings must obey on the channels `names` (\[P\]'s eight, or a
+    /// robot's [`crate::channel_names`]): [`Self::validate`]'s rules, with lists of one
+    /// entry per channel and tables keyed by these names.
+    pub fn validate_for<S: AsRef<str>>(&self, names: &[S]) -> Vec<FieldError> {
+        let names = as_strs(names);
+        let names = names.as_slice();
         let mut e = FieldErrors::new();
         if self.name.trim().is_empty() {
             e.push("name", format!("{:?}", self.name), "must not be empty");
         }
-        self.surface_errors(&mut e);
-        self.twisting_errors(&mut e);
-        self.adaptation_errors(&mut e);
-        self.floor_errors(&mut e);
+        self.surface_errors(&mut e, names);
+        self.twisting_errors(&mut e, names);
+        self.adaptation_errors(&mut e, names);
+        self.floor_errors(&mut e, names);
         // Actuation.
         e.positive("filter_omega_n", self.filter_omega_n, "rad/s");
         if !(self.tilt_limit > 0.0 && self.tilt_limit < std::f64::consts::FRAC_PI_2) {
@@ -417,12 +620,13 @@ impl ControllerConfig {
         }
         // Baselines.
         let law = self.law;
-        for (f, v, used, by) in [
-            ("kp", &self.kp, law == LawKind::Pd, "pd"),
-            ("kd", &self.kd, law == LawKind::Pd, "pd"),
-            ("k", &self.k, law == LawKind::Tsm, "tsm"),
+        for (f, v, used, by, paper) in [
+            ("kp", &self.kp, law == LawKind::Pd, "pd", &DEFAULT_PD_KP),
+            ("kd", &self.kd, law == LawKind::Pd, "pd", &DEFAULT_PD_KD),
+            ("k", &self.k, law == LawKind::Tsm, "tsm", &DEFAULT_TSM_K),
         ] {
-            check_reals(&mut e, f, v, Bound::Positive);
+            let d = defaults(paper, names.len());
+            check_reals(&mut e, f, v, Bound::Positive, names, &d);
             if v.is_some() && !used {
                 self.not_for(&mut e, f, by);
             }
@@ -444,11 +648,18 @@ impl ControllerConfig {
 
     /// The sliding surface's settings (eq. 5): `w` positive, `p` and `q` odd with
     /// `1 < p/q < 2` per channel, and only for the laws with a surface.
-    fn surface_errors(&self, e: &mut FieldErrors) {
+    fn surface_errors(&self, e: &mut FieldErrors, names: &[&str]) {
         let surface_law = matches!(self.law, LawKind::Ntstw | LawKind::Antstw | LawKind::Tsm);
-        check_reals(e, "w", &self.w, Bound::Positive);
-        let p = check_odd(e, "p", &self.p);
-        let q = check_odd(e, "q", &self.q);
+        let g = GainSet::paper(self.gains);
+        let w_paper: [f64; 8] = std::array::from_fn(|i| g.w[i]);
+        let (p_paper, q_paper) = (
+            defaults(&g.p.map(i64::from), names.len()),
+            defaults(&g.q.map(i64::from), names.len()),
+        );
+        let wd = defaults(&w_paper, names.len());
+        check_reals(e, "w", &self.w, Bound::Positive, names, &wd);
+        let p = check_odd(e, "p", &self.p, names, &p_paper);
+        let q = check_odd(e, "q", &self.q, names, &q_paper);
         for (f, set) in [
             ("w", self.w.is_some()),
             ("p", self.p.is_some()),
@@ -460,19 +671,18 @@ impl ControllerConfig {
         }
         let lists_ok = (self.p.is_none() || p.is_some()) && (self.q.is_none() || q.is_some());
         if (self.p.is_some() || self.q.is_some()) && lists_ok {
-            self.rho_errors(e, p, q);
+            let p = p.unwrap_or(p_paper);
+            let q = q.unwrap_or(q_paper);
+            self.rho_errors(e, &p, &q, names);
         }
     }
 
     /// `rho = p/q` in (1, 2) per channel, for the `p` and `q` that passed their own checks
-    /// (the paper's where not set); a list given as one value for all channels is reported
-    /// once.
-    fn rho_errors(&self, e: &mut FieldErrors, p: Option<[i64; 8]>, q: Option<[i64; 8]>) {
-        let g = GainSet::paper(self.gains);
-        let p = p.unwrap_or(g.p.map(i64::from));
-        let q = q.unwrap_or(g.q.map(i64::from));
+    /// (the defaults where not set); a setting given as one value for all channels is
+    /// reported once.
+    fn rho_errors(&self, e: &mut FieldErrors, p: &[i64], q: &[i64], names: &[&str]) {
         let mut reported = false;
-        for i in 0..8 {
+        for i in 0..names.len() {
             if p[i] <= 0 || q[i] <= 0 || p[i] % 2 == 0 || q[i] % 2 == 0 {
                 continue; // already reported
             }
@@ -488,7 +698,7 @@ impl ControllerConfig {
                 }
                 reported = true;
                 e.push(
-                    pc.path(field, i),
+                    pc.path(field, i, names),
                     format!("p/q = {}/{}", p[i], q[i]),
                     format!("gives rho = {rho:.4}, which must lie in (1, 2)"),
                 );
@@ -498,10 +708,13 @@ impl ControllerConfig {
 
     /// The super-twisting gains `alpha` and `beta` (eq. 9): positive, only for NTSTW and
     /// ANTSTW.
-    fn twisting_errors(&self, e: &mut FieldErrors) {
+    fn twisting_errors(&self, e: &mut FieldErrors, names: &[&str]) {
         let twisting_law = matches!(self.law, LawKind::Ntstw | LawKind::Antstw);
-        check_reals(e, "alpha", &self.alpha, Bound::Positive);
-        check_reals(e, "beta", &self.beta, Bound::Positive);
+        let g = GainSet::paper(self.gains);
+        let ad = self.real_defaults(&g.twisting.alpha, names);
+        let bd = self.real_defaults(&g.twisting.beta, names);
+        check_reals(e, "alpha", &self.alpha, Bound::Positive, names, &ad);
+        check_reals(e, "beta", &self.beta, Bound::Positive, names, &bd);
         for (f, set) in [
             ("alpha", self.alpha.is_some()),
             ("beta", self.beta.is_some()),
@@ -512,18 +725,30 @@ impl ControllerConfig {
         }
     }
 
+    /// The defaults on `names` of a setting whose \[P\] values are `paper`.
+    fn real_defaults(&self, paper: &Vector8, names: &[&str]) -> Vec<f64> {
+        defaults(&std::array::from_fn(|i| paper[i]), names.len())
+    }
+
     /// The adaptation's settings (eqs. 16-18): positive rates and bounds, `mu` not
     /// negative, only for ANTSTW.
-    fn adaptation_errors(&self, e: &mut FieldErrors) {
+    fn adaptation_errors(&self, e: &mut FieldErrors, names: &[&str]) {
         let adaptive = self.law == LawKind::Antstw;
-        for (f, v, bound) in [
-            ("delta1", &self.delta1, Bound::Positive),
-            ("delta2", &self.delta2, Bound::Positive),
-            ("omega1", &self.omega1, Bound::Positive),
-            ("omega2", &self.omega2, Bound::Positive),
-            ("mu", &self.mu, Bound::NonNegative),
+        let g = GainSet::paper(self.gains);
+        for (f, v, bound, paper) in [
+            ("delta1", &self.delta1, Bound::Positive, g.delta1),
+            ("delta2", &self.delta2, Bound::Positive, g.delta2),
+            ("omega1", &self.omega1, Bound::Positive, g.omega1),
+            ("omega2", &self.omega2, Bound::Positive, g.omega2),
+            (
+                "mu",
+                &self.mu,
+                Bound::NonNegative,
+                Vector8::from_element(DEFAULT_MU),
+            ),
         ] {
-            check_reals(e, f, v, bound);
+            let d = self.real_defaults(&paper, names);
+            check_reals(e, f, v, bound, names, &d);
             if v.is_some() && !adaptive {
                 self.not_for(e, f, "antstw");
             }
@@ -544,16 +769,17 @@ impl ControllerConfig {
 
     /// The floors of the gain-lowering adaptation: positive, not above the initial gains,
     /// only for ANTSTW with `adaptation = "shtessel"`.
-    fn floor_errors(&self, e: &mut FieldErrors) {
+    fn floor_errors(&self, e: &mut FieldErrors, names: &[&str]) {
         let adaptive = self.law == LawKind::Antstw;
         let shtessel = adaptive && self.adaptation == Some(AdaptationKind::Shtessel);
-        let g = self.gain_set();
+        let g: GainSet<MAX_DOF> = self.gain_set_for(names);
         for (f, v, init) in [
             ("beta_floor", &self.beta_floor, g.twisting.beta),
             ("alpha_floor", &self.alpha_floor, g.twisting.alpha),
         ] {
             let before = e.len();
-            let vals = check_reals(e, f, v, Bound::Positive);
+            let init: Vec<f64> = init.iter().take(names.len()).copied().collect();
+            let vals = check_reals(e, f, v, Bound::Positive, names, &init);
             if v.is_some() && !shtessel {
                 e.push(
                     f,
@@ -562,15 +788,14 @@ impl ControllerConfig {
                 );
             }
             if let (Some(vals), Some(pc), true) = (vals, v, e.len() == before) {
-                for i in 0..8 {
+                for i in 0..names.len() {
                     if vals[i] > init[i] {
                         e.push(
-                            pc.path(f, i),
+                            pc.path(f, i, names),
                             vals[i],
                             format!(
                                 "must not exceed the initial gain of channel {} ({})",
-                                idx::NAMES[i],
-                                init[i]
+                                names[i], init[i]
                             ),
                         );
                         if matches!(pc, PerChannel::All(_)) {
@@ -580,6 +805,21 @@ impl ControllerConfig {
                 }
             }
         }
+    }
+}
+
+/// `value` resolved on `names` with the defaults [`channel_default`] of `paper`; the
+/// defaults where it is not set or does not resolve.
+fn resolved<T: Copy + std::fmt::Display>(
+    value: &Option<PerChannel<T>>,
+    field: &str,
+    names: &[&str],
+    paper: &[T; 8],
+) -> Vec<T> {
+    let d = defaults(paper, names.len());
+    match value.as_ref().map(|pc| pc.resolve(field, names, &d)) {
+        Some(Ok(v)) => v,
+        _ => d,
     }
 }
 
@@ -630,9 +870,7 @@ pub fn build_controller(
     );
     let g = cfg.gain_set();
     let name = cfg.name.as_str();
-    let per = |o: &Option<PerChannel<f64>>, d: [f64; 8]| {
-        v8(o.as_ref().and_then(|p| p.values()).unwrap_or(d))
-    };
+    let per = |o: &Option<PerChannel<f64>>, d: [f64; 8]| cfg.per_channel_for(o, &idx::NAMES, &d);
     Ok(match cfg.law {
         LawKind::Ntstw | LawKind::Antstw => {
             let law = Ntstw::new(g.surface(), g.twisting, cfg.adaptation_law(), period);
@@ -653,4 +891,77 @@ pub fn build_controller(
             Box::new(ModelController::new(name, model, law, alloc))
         }
     })
+}
+
+/// Builds the controller of `cfg` for any robot: the law on the `6 + n` channels of
+/// `nominal` (named by [`crate::channel_names`]; outputs in that order), with `nominal` as
+/// its model, run every `period` (s). The settings are checked on the robot's channels first
+/// ([`ControllerConfig::validate_for`]: lists of `6 + n` entries, tables keyed by channel
+/// name) and every broken rule returned.
+///
+/// `actuation = "generalized"` applies `U = M v + h` as it is ([`RobotActuation::Generalized`]).
+pub fn build_robot_controller(
+    cfg: &ControllerConfig,
+    nominal: &RobotModel,
+    period: f64,
+) -> Result<Box<dyn RobotController>, InvalidController> {
+    let names = crate::robot::channel_names(nominal);
+    let mut e = FieldErrors::new();
+    e.positive("period", period, "s");
+    let mut errors = cfg.validate_for(&names);
+    errors.extend(e.into_vec());
+    let actuation = match robot_actuation(cfg, nominal) {
+        Ok(a) => Some(a),
+        Err(err) => {
+            errors.push(err);
+            None
+        }
+    };
+    let Some(actuation) = actuation.filter(|_| errors.is_empty()) else {
+        return Err(InvalidController { errors });
+    };
+    let model = nominal.clone();
+    let name = cfg.name.as_str();
+    let g: GainSet<MAX_DOF> = cfg.gain_set_for(&names);
+    let per = |o: &Option<PerChannel<f64>>, d: [f64; 8]| cfg.per_channel_for(o, &names, &d);
+    Ok(match cfg.law {
+        LawKind::Ntstw | LawKind::Antstw => {
+            let law = Ntstw::new(
+                g.surface(),
+                g.twisting,
+                cfg.adaptation_law_for(&names),
+                period,
+            );
+            Box::new(RobotModelController::new(name, model, law, actuation))
+        }
+        LawKind::Pd => {
+            let law = Pd {
+                kp: per(&cfg.kp, DEFAULT_PD_KP),
+                kd: per(&cfg.kd, DEFAULT_PD_KD),
+            };
+            Box::new(RobotModelController::new(name, model, law, actuation))
+        }
+        LawKind::Tsm => {
+            let law = Tsm {
+                surface: g.surface(),
+                k: per(&cfg.k, DEFAULT_TSM_K),
+            };
+            Box::new(RobotModelController::new(name, model, law, actuation))
+        }
+    })
+}
+
+/// The actuation of `cfg` on the robot `nominal`, or the error of field `actuation`.
+fn robot_actuation(
+    cfg: &ControllerConfig,
+    nominal: &RobotModel,
+) -> Result<RobotActuation, FieldError> {
+    match cfg.actuation {
+        ActuationMode::Generalized => Ok(RobotActuation::Generalized(ActuatorMap::new(nominal))),
+        ActuationMode::Rotors => Err(FieldError::new(
+            "actuation",
+            "rotors",
+            "is not built yet for robot files (use \"generalized\")",
+        )),
+    }
 }

@@ -2,6 +2,7 @@
 
 use crate::ntstw::AdaptationRates;
 use crate::sliding::SlidingSurface;
+use nalgebra::SVector;
 use uam_model::Vector8;
 
 /// How to read the `alpha`, `beta` printed in \[P\] section 4 (`control.md`, "Gains").
@@ -35,40 +36,46 @@ impl GainReading {
 /// The two gains of the super-twisting term of \[P\] eq. (9), per channel:
 /// `-beta sig(S)^(1/2) - alpha z` with `z_dot = sign(S)`. Named, so that the two same-typed
 /// vectors cannot be swapped by position (the very swap behind \[P\]'s two readings).
+/// On `N` channels (\[P\]'s eight by default).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SuperTwistingGains {
+pub struct SuperTwistingGains<const N: usize = 8> {
     /// Gain of `sig(S)^(1/2)` (unit of `e`^(1/2) per s^2; the initial value for ANTSTW).
-    pub beta: Vector8,
+    pub beta: SVector<f64, N>,
     /// Gain of the integral term `z` (unit of `e` per s^3; the initial value for ANTSTW).
-    pub alpha: Vector8,
+    pub alpha: SVector<f64, N>,
 }
 
-impl SuperTwistingGains {
+impl<const N: usize> SuperTwistingGains<N> {
     /// Eq. (17) for every channel, for perturbation bounds `sigma` and gain bounds `k_m`.
-    pub fn admissibility(&self, sigma: &Vector8, k_m: &Vector8) -> [Admissibility; 8] {
+    pub fn admissibility(
+        &self,
+        sigma: &SVector<f64, N>,
+        k_m: &SVector<f64, N>,
+    ) -> [Admissibility; N] {
         admissibility(self, sigma, k_m)
     }
 }
 
-/// A complete set of surface, super-twisting and adaptation gains, per channel.
+/// A complete set of surface, super-twisting and adaptation gains, per channel (`N`
+/// channels, \[P\]'s eight by default).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GainSet {
+pub struct GainSet<const N: usize = 8> {
     /// `w_i` of eq. (5).
-    pub w: Vector8,
+    pub w: SVector<f64, N>,
     /// `p_i` (odd, positive).
-    pub p: [u32; 8],
+    pub p: [u32; N],
     /// `q_i` (odd, positive), `rho_i = p_i / q_i in (1, 2)`.
-    pub q: [u32; 8],
+    pub q: [u32; N],
     /// The super-twisting gains `beta`, `alpha` of eq. (9).
-    pub twisting: SuperTwistingGains,
+    pub twisting: SuperTwistingGains<N>,
     /// `delta_1i` of eq. (18).
-    pub delta1: Vector8,
+    pub delta1: SVector<f64, N>,
     /// `delta_2i` of eq. (18).
-    pub delta2: Vector8,
+    pub delta2: SVector<f64, N>,
     /// `omega_1i` of eq. (18).
-    pub omega1: Vector8,
+    pub omega1: SVector<f64, N>,
     /// `omega_2i` of eq. (18).
-    pub omega2: Vector8,
+    pub omega2: SVector<f64, N>,
 }
 
 fn v8(a: [f64; 8]) -> Vector8 {
@@ -118,14 +125,16 @@ impl GainSet {
             omega2: Vector8::from_element(PAPER_OMEGA),
         }
     }
+}
 
+impl<const N: usize> GainSet<N> {
     /// The surface of eq. (5) with these `w`, `p`, `q`.
-    pub fn surface(&self) -> SlidingSurface {
+    pub fn surface(&self) -> SlidingSurface<N> {
         SlidingSurface::new(self.w, self.p, self.q)
     }
 
     /// The constants of eq. (18) with the band `mu`.
-    pub fn rates(&self, mu: Vector8) -> AdaptationRates {
+    pub fn rates(&self, mu: SVector<f64, N>) -> AdaptationRates<N> {
         AdaptationRates {
             delta1: self.delta1,
             delta2: self.delta2,
@@ -136,7 +145,11 @@ impl GainSet {
     }
 
     /// Eq. (17) for every channel, for perturbation bounds `sigma` and gain bounds `k_m`.
-    pub fn admissibility(&self, sigma: &Vector8, k_m: &Vector8) -> [Admissibility; 8] {
+    pub fn admissibility(
+        &self,
+        sigma: &SVector<f64, N>,
+        k_m: &SVector<f64, N>,
+    ) -> [Admissibility; N] {
         admissibility(&self.twisting, sigma, k_m)
     }
 }
@@ -166,11 +179,11 @@ pub struct Admissibility {
 }
 
 /// Eq. (17) for each channel of the super-twisting `gains`.
-pub fn admissibility(
-    gains: &SuperTwistingGains,
-    sigma: &Vector8,
-    k_m: &Vector8,
-) -> [Admissibility; 8] {
+pub fn admissibility<const N: usize>(
+    gains: &SuperTwistingGains<N>,
+    sigma: &SVector<f64, N>,
+    k_m: &SVector<f64, N>,
+) -> [Admissibility; N] {
     let (beta, alpha) = (&gains.beta, &gains.alpha);
     std::array::from_fn(|i| {
         let alpha_min = min_admissible_alpha(sigma[i], k_m[i], beta[i]);

@@ -1,6 +1,6 @@
 //! What every control law provides to the shared allocation ([`crate::allocation`]).
 //!
-//! A law is diagonal: each of the eight channels gets a commanded acceleration `v_i` from its
+//! A law is diagonal: each channel (eight for \[P\]'s robot, `6 + n` for a robot) gets a commanded acceleration `v_i` from its
 //! own error `e_i = xi_i - xi_d_i`, error rate and reference acceleration. The allocation
 //! turns `v` into a generalized force `U = C xi_dot + G + B v` and then into actuator
 //! commands; it calls the law channel by channel because in the `rotors` mode the roll and
@@ -17,15 +17,16 @@ pub struct ChannelCommand {
     pub s: f64,
 }
 
-/// A diagonal control law that yields commanded accelerations.
-pub trait Law: Send {
+/// A diagonal control law that yields commanded accelerations, on `N` channels (\[P\]'s
+/// eight by default; a robot's controller uses `N = MAX_DOF` and its first `6 + n`).
+pub trait Law<const N: usize = 8>: Send {
     /// Channel `i` (order of `xi`) at error `e`, error rate `e_dot` and reference
     /// acceleration `xi_d_ddot`; advances the law's internal state of that channel (integral
     /// terms, adapted gains) by one control period. Called exactly once per channel and step.
     fn channel(&mut self, i: usize, e: f64, e_dot: f64, xi_d_ddot: f64) -> ChannelCommand;
 
     /// The current super-twisting gains (zeros for laws without them).
-    fn gains(&self) -> SuperTwistingGains;
+    fn gains(&self) -> SuperTwistingGains<N>;
 
     /// Back to the initial internal state.
     fn reset(&mut self);

@@ -18,6 +18,8 @@
 //! - [`rotor_allocation`]: bounded allocation for any rotor layout (its wrench map's rank:
 //!   fully actuated or parallel thrust axes), exact prioritized bounded least squares.
 //! - [`robot`]: what the loop and a controller of any robot (`6 + n` coordinates) exchange.
+//! - [`robot_controller`]: the laws on a robot's `6 + n` coordinates with its nominal
+//!   [`uam_model::robot::RobotModel`] ([`build_robot_controller`]).
 //! - [`config`]: [`ControllerConfig`], the `[[controllers]]` tables of a scenario, with
 //!   `validate()`, and [`build_controller`].
 //!
@@ -69,6 +71,7 @@ pub mod gains;
 pub mod law;
 pub mod ntstw;
 pub mod robot;
+pub mod robot_controller;
 pub mod rotor_allocation;
 pub mod sliding;
 
@@ -77,7 +80,8 @@ pub use allocation::{
 };
 pub use baseline::{Pd, Tsm};
 pub use config::{
-    build_controller, AdaptationKind, ControllerConfig, InvalidController, LawKind, PerChannel,
+    build_controller, build_robot_controller, channel_default, AdaptationKind, ControllerConfig,
+    InvalidController, LawKind, PerChannel,
 };
 pub use controller::ModelController;
 pub use gains::{
@@ -89,7 +93,10 @@ pub use robot::{
     channel_names, Actuators, RobotCommand, RobotControlOutput, RobotController, RobotReference,
     BASE_CHANNELS,
 };
-pub use rotor_allocation::{Allocated, LayoutError, LayoutKind, RotorAllocator};
+pub use robot_controller::{computed_torque, ActuatorMap, RobotActuation, RobotModelController};
+pub use rotor_allocation::{
+    wrench_map_pseudo_inverse, Allocated, LayoutError, LayoutKind, RotorAllocator,
+};
 pub use sliding::{sig, sign, SlidingSurface};
 
 use uam_model::{Inputs, Vector8};

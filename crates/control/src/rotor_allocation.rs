@@ -605,6 +605,24 @@ fn sorted_singular_values(a: &Rows) -> [f64; 6] {
     s
 }
 
+/// The pseudo-inverse of a `6 x m` wrench map (one `[force; torque]` column per rotor, at
+/// most [`MAX_ROTORS`]; singular values below [`RANK_TOLERANCE`] times the largest dropped):
+/// the least-squares, least-norm thrusts of a body wrench. Rows `m..` are zero.
+///
+/// # Panics
+/// If the map has more than [`MAX_ROTORS`] columns.
+pub fn wrench_map_pseudo_inverse(map: &[[f64; 6]]) -> SMatrix<f64, MAX_ROTORS, 6> {
+    assert!(map.len() <= MAX_ROTORS, "{} rotors", map.len());
+    let mut rows = Rows::zeros();
+    for (k, col) in map.iter().enumerate() {
+        for r in 0..6 {
+            rows[(r, k)] = col[r];
+        }
+    }
+    let tol = RANK_TOLERANCE * sorted_singular_values(&rows)[0];
+    pseudo_inverse(&rows, tol)
+}
+
 /// The pseudo-inverse of `rows` (singular values below `tol` dropped).
 fn pseudo_inverse(rows: &Rows, tol: f64) -> SMatrix<f64, MAX_ROTORS, 6> {
     let mut out = SMatrix::<f64, MAX_ROTORS, 6>::zeros();

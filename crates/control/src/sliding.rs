@@ -3,7 +3,7 @@
 //! All functions are per channel and safe for every finite argument: `sig(0)^r = 0`, and the
 //! equivalent-control term `|e_dot|^(2 - rho)` is computed without dividing by zero.
 
-use uam_model::Vector8;
+use nalgebra::SVector;
 
 /// `sign(x)`: `1` for `x > 0`, `-1` for `x < 0`, `0` at `0` (and for NaN).
 #[inline]
@@ -59,16 +59,17 @@ fn sig_pair_with(x: f64, rho_minus_1: f64, two_minus_rho: f64) -> (f64, f64) {
 }
 
 /// The surface `S = e + W sig(e_dot)^rho` of \[P\] eq. (5), with `W = diag(w_i) > 0` and
-/// `rho_i = p_i / q_i in (1, 2)` (`p_i`, `q_i` odd).
+/// `rho_i = p_i / q_i in (1, 2)` (`p_i`, `q_i` odd), on `N` channels (\[P\]'s eight by
+/// default; a robot's controller uses `N = MAX_DOF` and its first `6 + n` channels).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SlidingSurface {
-    w: Vector8,
-    rho: Vector8,
+pub struct SlidingSurface<const N: usize = 8> {
+    w: SVector<f64, N>,
+    rho: SVector<f64, N>,
     /// `1 / (rho_i w_i)`, the diagonal of `Lambda^-1 W^-1`.
-    inv_rho_w: Vector8,
+    inv_rho_w: SVector<f64, N>,
     /// `rho_i - 1` and `2 - rho_i`, the exponents of [`sig_pair`].
-    rho_minus_1: Vector8,
-    two_minus_rho: Vector8,
+    rho_minus_1: SVector<f64, N>,
+    two_minus_rho: SVector<f64, N>,
 }
 
 /// One channel of the surface: its value and the equivalent-control term.
@@ -81,31 +82,34 @@ pub struct SurfaceEval {
     pub equivalent: f64,
 }
 
-impl SlidingSurface {
+impl<const N: usize> SlidingSurface<N> {
     /// The surface of `w` (`w_i` in s^rho_i, so that `w_i |e_dot_i|^rho_i` has the unit of
     /// `e_i`) with exponents `rho_i = p_i / q_i`.
-    pub fn new(w: Vector8, p: [u32; 8], q: [u32; 8]) -> SlidingSurface {
-        SlidingSurface::with_exponents(w, Vector8::from_fn(|i, _| p[i] as f64 / q[i] as f64))
+    pub fn new(w: SVector<f64, N>, p: [u32; N], q: [u32; N]) -> SlidingSurface<N> {
+        SlidingSurface::with_exponents(
+            w,
+            SVector::<f64, N>::from_fn(|i, _| p[i] as f64 / q[i] as f64),
+        )
     }
 
     /// The surface of `w` with the exponents `rho` given directly.
-    pub fn with_exponents(w: Vector8, rho: Vector8) -> SlidingSurface {
+    pub fn with_exponents(w: SVector<f64, N>, rho: SVector<f64, N>) -> SlidingSurface<N> {
         SlidingSurface {
             w,
             rho,
-            inv_rho_w: Vector8::from_fn(|i, _| 1.0 / (rho[i] * w[i])),
+            inv_rho_w: SVector::<f64, N>::from_fn(|i, _| 1.0 / (rho[i] * w[i])),
             rho_minus_1: rho.map(|r| r - 1.0),
             two_minus_rho: rho.map(|r| 2.0 - r),
         }
     }
 
     /// The weights `w_i`.
-    pub fn w(&self) -> &Vector8 {
+    pub fn w(&self) -> &SVector<f64, N> {
         &self.w
     }
 
     /// The exponents `rho_i`.
-    pub fn rho(&self) -> &Vector8 {
+    pub fn rho(&self) -> &SVector<f64, N> {
         &self.rho
     }
 
@@ -122,9 +126,9 @@ impl SlidingSurface {
         }
     }
 
-    /// `S` for all eight channels, \[P\] eq. (5).
-    pub fn value(&self, e: &Vector8, e_dot: &Vector8) -> Vector8 {
-        Vector8::from_fn(|i, _| self.eval(i, e[i], e_dot[i]).s)
+    /// `S` for all `N` channels, \[P\] eq. (5).
+    pub fn value(&self, e: &SVector<f64, N>, e_dot: &SVector<f64, N>) -> SVector<f64, N> {
+        SVector::<f64, N>::from_fn(|i, _| self.eval(i, e[i], e_dot[i]).s)
     }
 
     /// The super-twisting gain of \[P\] eq. (13), `w_i rho_i |e_dot_i|^(rho_i - 1)`: the factor
@@ -139,6 +143,7 @@ impl SlidingSurface {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+    use uam_model::Vector8;
 
     #[test]
     fn signed_powers() {

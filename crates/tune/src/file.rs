@@ -603,7 +603,8 @@ fn check_per_channel(field: &str, v: &PerChannel<f64>, positive: bool, out: &mut
         if !ok {
             let f = match v {
                 PerChannel::All(_) => field.to_string(),
-                PerChannel::Each(_) => format!("{field}[{i}]"),
+                // `values()` is `None` for a table: only lists reach this arm.
+                PerChannel::Each(_) | PerChannel::Named(_) => format!("{field}[{i}]"),
             };
             out.push(FieldError::new(
                 f,
