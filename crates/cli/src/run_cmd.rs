@@ -10,7 +10,6 @@ use uam_config::{load_any_scenarios, shorten_any_scenarios, AnyScenario, ConfigE
 use uam_report::robot_scenario::write_robot_scenario;
 use uam_report::scenario::{write_scenarios, WrittenScenario};
 use uam_report::text::{wrap, WIDTH};
-use uam_sim::robot_scenario::RobotControllerFactory;
 use uam_sim::scenario::{ControllerRun, Scenario};
 use uam_sim::{RobotControllerRun, RobotScenario};
 
@@ -150,19 +149,6 @@ fn load(a: &RunArgs, files: &[PathBuf]) -> anyhow::Result<(Vec<Scenario>, Vec<Ro
     Ok((scenarios, robots))
 }
 
-/// The laws that fly a robot scenario's controllers.
-fn robot_laws() -> RobotControllerFactory {
-    |c, _, _| {
-        Err(uam_control::InvalidController {
-            errors: vec![uam_field::FieldError::new(
-                "law",
-                format!("{:?}", c.name),
-                "no law of this uam flies a robot file's robot yet",
-            )],
-        })
-    }
-}
-
 /// `uam run` of scenarios among which some fly a robot file's robot: \[P\]'s scenarios run as
 /// [`run`] runs them, then each robot scenario's controllers (in parallel); every result
 /// folder is written, and the tables printed in the order of the files of each kind.
@@ -175,7 +161,7 @@ fn run_robots(a: &RunArgs, scenarios: &[Scenario], robots: &[RobotScenario]) -> 
         if signals::stop_requested() {
             break;
         }
-        robot_runs.push(r.run_all(robot_laws())?);
+        robot_runs.push(r.run_all(uam_control::build_robot_controller)?);
     }
     if let Some(sig) = signals::received() {
         eprintln!(

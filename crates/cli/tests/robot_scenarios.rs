@@ -181,3 +181,14 @@ fn a_nominal_robot_of_other_joints_and_a_missing_robot_are_refused() {
         "unknown field `plant_params`",
     );
 }
+
+#[test]
+fn gains_of_the_wrong_length_or_channel_are_refused_at_their_key() {
+    // quad-arm3 has 6 + 3 channels: a list of 8 ([P]'s) is the wrong length.
+    let text = scenario("quad-arm3.toml", "").replace(
+        "law = \"ntstw\"",
+        "law = \"pd\"\nactuation = \"generalized\"\nkp = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]",
+    );
+    let err = refused(&text);
+    at(&err, &text, "kp = [", "controllers[0].kp", "9");
+}

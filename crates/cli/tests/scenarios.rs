@@ -1,4 +1,4 @@
-//! Every shipped scenario (`scenarios/*.toml`) runs through the real `uam` binary, shortened
+//! Every shipped scenario of \[P\]'s robot (`scenarios/*.toml` that name no robot file) runs through the real `uam` binary, shortened
 //! with `--duration`, and every output it writes exists and parses:
 //!
 //! - exit code 0;
@@ -28,6 +28,7 @@ use serde_json::Value;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use support::{files_under, read, read_json, read_text, run_ok, uam};
+use uam_config::robot_scenario::names_robot;
 use uam_config::ScenarioFile;
 use uam_report::scenario::{slug, trace_header, SUMMARY_HEADERS, TERMINAL_HEADERS};
 use uam_sim::scenario::Scenario;
@@ -350,7 +351,11 @@ fn check_scenario_outputs(sc: &Scenario, duration: f64, out: &Path, shown: &Path
 #[test]
 fn every_shipped_scenario_runs_shortened_and_writes_every_output() {
     let tmp = tempfile::tempdir().expect("tempdir");
-    let files = repo::files("scenarios", "toml");
+    // [P]'s scenarios (those of robot files: crates/cli/tests/robot_scenarios.rs).
+    let files: Vec<PathBuf> = repo::files("scenarios", "toml")
+        .into_iter()
+        .filter(|p| !names_robot(&read_text(p)))
+        .collect();
     let scenarios: Vec<(PathBuf, Scenario)> = files.iter().map(|p| (p.clone(), load(p))).collect();
     for (duration, diverging) in [(SHORT, false), (PAST_DIVERGENCE, true)] {
         let group: Vec<&(PathBuf, Scenario)> = scenarios

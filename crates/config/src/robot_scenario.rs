@@ -34,7 +34,8 @@
 //!
 //! Every problem is reported with the file, line and column: those of the file's own rules
 //! together, then those that need the robot (a joint name it lacks, a tilt it cannot hold,
-//! a nominal robot of other joints, a controller its laws refuse).
+//! a nominal robot of other joints, a controller the laws of any robot refuse on its
+//! channels: [`uam_control::build_robot_controller`], e.g. gains of the wrong length).
 
 use crate::robot::load_robot;
 use crate::scenario::{
@@ -46,7 +47,9 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use uam_control::{channel_names, ControllerConfig, LayoutKind, RotorAllocator};
+use uam_control::{
+    build_robot_controller, channel_names, ControllerConfig, LayoutKind, RotorAllocator,
+};
 use uam_field::{FieldError, FieldErrors};
 use uam_model::robot::RobotModel;
 use uam_sim::metrics::MetricsConfig;
@@ -342,6 +345,13 @@ impl RobotScenarioFile {
                     plant.description().name
                 ),
             );
+        }
+        // The controllers as the laws of any robot take them (gains by channel, of 6 + n
+        // entries or keyed by channel name).
+        for (i, c) in self.controllers.iter().enumerate() {
+            if let Err(bad) = build_robot_controller(c, nominal, self.timing.control_period) {
+                e.nested(&format!("controllers[{i}]"), bad.errors);
+            }
         }
         let errors = e.into_vec();
         if !errors.is_empty() {
