@@ -192,3 +192,55 @@ fn gains_of_the_wrong_length_or_channel_are_refused_at_their_key() {
     let err = refused(&text);
     at(&err, &text, "kp = [", "controllers[0].kp", "9");
 }
+
+#[test]
+fn shipped_robot_scenarios_run_shortened_and_animate_from_their_trace() {
+    let dir = tempfile::tempdir().unwrap();
+    let files: Vec<std::path::PathBuf> = repo::files("scenarios", "toml")
+        .into_iter()
+        .filter(|p| uam_config::robot_scenario::names_robot(&support::read_text(p)))
+        .collect();
+    assert!(files.len() >= 3, "{files:?}");
+    let mut args: Vec<String> = vec!["run".into()];
+    args.extend(files.iter().map(|p| p.display().to_string()));
+    args.extend([
+        "--out".into(),
+        "out".into(),
+        "--duration".into(),
+        "2".into(),
+    ]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let stdout = support::uam_ok(dir.path(), &args);
+    for f in &files {
+        let sc = uam_config::RobotScenarioFile::load(f).expect("loads");
+        let folder = dir.path().join("out").join(&sc.name);
+        assert!(stdout.contains(&format!("== {}", sc.name)), "{stdout}");
+        for stem in [
+            "position", "attitude", "joints", "errors", "thrusts", "torques",
+        ] {
+            assert!(folder.join("figures").join(format!("{stem}.png")).is_file());
+        }
+        for c in &sc.controllers {
+            let cdir = folder.join(uam_report::scenario::slug(&c.config.name));
+            let trace = support::read_text(&cdir.join("trace.csv"));
+            assert_eq!(trace.lines().count(), 1 + 201, "{}", sc.name);
+            assert!(cdir.join("metrics.csv").is_file() && cdir.join("metrics.json").is_file());
+        }
+    }
+    // `uam animate --robot` takes a run's trace as the states (and its thrusts).
+    let robot = repo::path("robots/hextilt-arm5.toml");
+    let trace = dir.path().join("out/hextilt-arm5-reach/ntstw/trace.csv");
+    support::uam_ok(
+        dir.path(),
+        &[
+            "animate",
+            "--robot",
+            robot.to_str().unwrap(),
+            "--states",
+            trace.to_str().unwrap(),
+            "--html",
+            "view.html",
+        ],
+    );
+    assert!(dir.path().join("view.html").is_file());
+}
