@@ -145,7 +145,7 @@ pub fn parse(text: &str) -> Result<Entries, String> {
 pub fn compare(scenario: &str, runs: &[(String, ControllerSnapshot)], file: &Path) {
     if std::env::var(UPDATE_VAR).is_ok_and(|v| v == "1") {
         std::fs::create_dir_all(file.parent().expect("snapshot folder")).expect("mkdir");
-        std::fs::write(file, render(scenario, &runs)).expect("write snapshot");
+        std::fs::write(file, render(scenario, runs)).expect("write snapshot");
         println!("{scenario}: snapshot written to {}", file.display());
         return;
     }
