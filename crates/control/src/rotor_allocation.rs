@@ -45,22 +45,22 @@
 //! active-set method (Nocedal & Wright, "Numerical Optimization", 2nd ed., sec. 16.5): a
 //! working set of thrusts held at a bound; on the others the step to the minimum of the
 //! level's objective within the null space of the earlier levels' rows, the least-norm
-//! one (pseudo-inverse through an SVD, so rank-deficient levels need no special case;
-//! **Choice:** every SVD is of a tall `12 x 6` matrix, the transposes of the `6 x 12` row
-//! blocks: `nalgebra`'s SVD of the wide blocks themselves gave singular vectors accurate to
-//! only about 1e-11, enough to leave feasible wrenches realized to 1e-6);
-//! a step cut at the first bound it meets, which joins the working set; at a minimum the
+//! one; a step cut at the first bound it meets, which joins the working set; at a minimum the
 //! multipliers of the bounds, and the thrust whose multiplier has the wrong sign leaves
-//! the working set. Every iterate stays within the limits (the start is the box projection
-//! of the unconstrained pseudo-inverse solution), so the result always holds the limits; the
-//! iterations per level are capped ([`MAX_ITERATIONS_PER_LEVEL`]) against cycling on
-//! degenerate problems. Storage is fixed-size (`nalgebra` static matrices of at most
-//! [`MAX_ROTORS`] columns): an allocation never touches the heap.
+//! the working set. The null spaces, least-norm steps and multipliers come from orthonormal
+//! bases of the (at most six) rows involved, by Gram-Schmidt twice (`RowBasis`; **Choice:**
+//! not an SVD, see there), so rank-deficient levels and dependent earlier rows need no
+//! special case and the earlier levels' outputs stay as they were to rounding. Every iterate
+//! stays within the limits (the start is the box projection of the unconstrained
+//! pseudo-inverse solution), so the result always holds the limits; the iterations per
+//! level are capped ([`MAX_ITERATIONS_PER_LEVEL`]), and a bound released only to block again
+//! at once (the multipliers of a degenerate working set are not unique) is not released
+//! again before the iterate moves. Storage is fixed-size (`nalgebra` static matrices of at
+//! most [`MAX_ROTORS`] columns): an allocation never touches the heap.
 //!
-//! **Known limitation:** on nearly degenerate layouts (random ones with almost dependent
-//! columns: a few in a thousand of the random layouts of the tests) a feasible wrench can
-//! end up to about 5e-5 off: the multipliers of a degenerate working set are ambiguous and
-//! the iterations may stop early or cycle to their cap. The limits always hold.
+//! Feasible wrenches are realized to rounding on every layout of the tests, random ones with
+//! nearly dependent columns included (`tests/rotor_allocation.rs`: 2000 per run; 10^5 passed
+//! once).
 //!
 //! **Choice (solver):** the project's own active-set method, not an interior-point solver
 //! such as `clarabel`: the result is exact (the active-set method finishes with the exact
@@ -411,22 +411,29 @@ impl RotorAllocator {
 
     /// One priority level by the primal active-set method, from the feasible `u`, keeping
     /// `equalities * u` as it is; returns the iterations made.
+    ///
+    /// **Choice (degenerate working sets):** when the earlier levels' rows are dependent on
+    /// the free thrusts, their multipliers are not unique, and a bound whose multiplier has
+    /// the wrong sign for the least-norm choice may be released only to block again at once
+    /// (a zero step). Such a thrust is not released again until the iterate moves; with no
+    /// other candidate the level is finished.
     fn solve_level(&self, objective: Objective<'_>, equalities: &Rows, u: &mut Thrusts) -> usize {
         let mut w = self.working_set(u);
+        let e_tol = CONSTRAINT_TOLERANCE * self.singular_values[0];
+        let move_tol = 1e-14 * (1.0 + self.hi.amax().max(-self.lo.min()));
+        let mut stalled = [false; MAX_ROTORS];
+        let mut released: Option<usize> = None;
         for it in 1..=MAX_ITERATIONS_PER_LEVEL {
             let mask = Thrusts::from_fn(|k, _| if w[k] == 0 { 1.0 } else { 0.0 });
-            let e_f = masked(equalities, &mask);
-            let Some(svd_e) = SVD::try_new(e_f.transpose(), true, true, f64::EPSILON, 0) else {
-                return it;
-            };
-            let e_tol = CONSTRAINT_TOLERANCE * self.singular_values[0];
-            let projector = null_space_projector(&svd_e, &mask, e_tol);
-            let Some(step) = objective.step(&projector, u, self.tol) else {
-                return it;
-            };
+            let basis = RowBasis::new(&masked(equalities, &mask), e_tol);
+            let projector = basis.null_space_projector(&mask);
+            let step = objective.step(&projector, u, self.tol);
             let (alpha, block) = self.ratio_test(u, &step, &w);
 
             *u += step * alpha;
+            if (step * alpha).amax() > move_tol {
+                stalled = [false; MAX_ROTORS];
+            }
             if let Some(k) = block {
                 u[k] = if step[k] < 0.0 {
                     self.lo[k]
@@ -434,22 +441,26 @@ impl RotorAllocator {
                     self.hi[k]
                 };
                 w[k] = if step[k] < 0.0 { -1 } else { 1 };
+                if released == Some(k) && (step * alpha).amax() <= move_tol {
+                    stalled[k] = true;
+                }
+                released = None;
                 continue;
             }
+            released = None;
             // At the minimum on the working set: the multipliers of the bounds.
             let g = objective.gradient(u);
-            let nu = multipliers(&svd_e, &(g.component_mul(&mask)), e_tol);
+            let nu = basis.multipliers(&(g.component_mul(&mask)));
             let q = g - equalities.transpose() * nu;
             let tol_q = 1e-10 * (1.0 + objective.scale());
-            let mut release = None;
             let mut worst = tol_q;
             for k in 0..self.m {
                 let v = f64::from(w[k]) * q[k];
-                if w[k] != 0 && self.lo[k] < self.hi[k] && v > worst {
-                    (worst, release) = (v, Some(k));
+                if w[k] != 0 && self.lo[k] < self.hi[k] && !stalled[k] && v > worst {
+                    (worst, released) = (v, Some(k));
                 }
             }
-            match release {
+            match released {
                 Some(k) => w[k] = 0,
                 None => return it,
             }
@@ -502,24 +513,14 @@ impl Objective<'_> {
         projector: &SMatrix<f64, MAX_ROTORS, MAX_ROTORS>,
         u: &Thrusts,
         tol: f64,
-    ) -> Option<Thrusts> {
+    ) -> Thrusts {
         match self {
-            Objective::Norm => Some(-(projector * u)),
+            Objective::Norm => -(projector * u),
             Objective::Rows(c, t) => {
+                // The least-norm solution of `A y = r` in the least-squares sense, `A = C P`.
                 let a = *c * projector;
                 let r = *t - *c * u;
-                // The least-norm solution through the SVD of the tall `A^T` (12 x 6).
-                let svd = SVD::try_new(a.transpose(), true, true, f64::EPSILON, 0)?;
-                let (u_t, v_t) = (svd.u.as_ref()?, svd.v_t.as_ref()?);
-                // A = V S U^T, A^+ = U S^+ V^T.
-                let vr = v_t * r;
-                let mut y = Thrusts::zeros();
-                for (i, &s) in svd.singular_values.iter().enumerate() {
-                    if s > tol {
-                        y += u_t.column(i) * (vr[i] / s);
-                    }
-                }
-                Some(projector * y)
+                projector * RowBasis::new(&a, tol).least_norm_solution(&r)
             }
         }
     }
@@ -552,47 +553,89 @@ fn masked(rows: &Rows, mask: &Thrusts) -> Rows {
     out
 }
 
-/// The orthogonal projector onto the free thrusts (`mask`) that leave the rows of the SVD's
-/// transposed matrix unchanged: `diag(mask) - sum_k v_k v_k^T` over its left singular vectors
-/// (the rows' space) with singular value above `tol`.
-fn null_space_projector(
-    svd: &SVD<f64, nalgebra::Const<MAX_ROTORS>, nalgebra::Const<6>>,
-    mask: &Thrusts,
-    tol: f64,
-) -> SMatrix<f64, MAX_ROTORS, MAX_ROTORS> {
-    let mut p = SMatrix::<f64, MAX_ROTORS, MAX_ROTORS>::from_diagonal(mask);
-    let u = svd.u.as_ref().expect("computed");
-    for (i, &s) in svd.singular_values.iter().enumerate() {
-        if s > tol {
-            let v = u.column(i);
-            p -= v * v.transpose();
-        }
-    }
-    // Held thrusts do not move, not even by the rounding of the singular vectors.
-    let d = SMatrix::<f64, MAX_ROTORS, MAX_ROTORS>::from_diagonal(mask);
-    d * p * d
+/// An orthonormal basis of the space spanned by the rows of a `6 x MAX_ROTORS` matrix `A`,
+/// by classical Gram-Schmidt with reorthogonalization (each row orthogonalized twice against
+/// the basis so far): `A = R Q`, `Q` the `rank` orthonormal rows, `R` lower trapezoidal
+/// (`6 x rank`). A row whose part orthogonal to the earlier ones is at most `tol` in norm
+/// adds no basis row (it counts as dependent).
+///
+/// **Choice:** not an SVD. `nalgebra`'s SVD loses accuracy on matrices with a tiny
+/// nonzero singular value (its convergence test uses an absolute epsilon): on nearly
+/// degenerate rotor layouts the projector onto the earlier levels' null space built from it
+/// moved their outputs by up to 1e-7, which left feasible wrenches realized only to about
+/// 5e-5 after the later levels. Gram-Schmidt twice keeps the basis orthogonal to rounding
+/// (Giraud, Langou, Rozloznik, "The loss of orthogonality in the Gram-Schmidt
+/// orthogonalization process", Comput. Math. Appl. 50 (2005) 1069-1075) and its projector
+/// keeps the earlier outputs to rounding.
+struct RowBasis {
+    q: SMatrix<f64, 6, MAX_ROTORS>,
+    r: SMatrix<f64, 6, 6>,
+    rank: usize,
 }
 
-/// The least-norm `nu` with `E_F^T nu = g_F` in the least-squares sense, from the SVD of
-/// `E_F^T = U S V^T`: `nu = V S^+ U^T g_F`.
-fn multipliers(
-    svd: &SVD<f64, nalgebra::Const<MAX_ROTORS>, nalgebra::Const<6>>,
-    g_free: &Thrusts,
-    tol: f64,
-) -> Outputs {
-    // E_F^T = U S V^T: nu = V S^+ U^T g_F.
-    let (u, v_t) = (
-        svd.u.as_ref().expect("computed"),
-        svd.v_t.as_ref().expect("computed"),
-    );
-    let ug = u.transpose() * g_free;
-    let mut nu = Outputs::zeros();
-    for (i, &s) in svd.singular_values.iter().enumerate() {
-        if s > tol {
-            nu += v_t.row(i).transpose() * (ug[i] / s);
+impl RowBasis {
+    fn new(a: &Rows, tol: f64) -> RowBasis {
+        let mut q = SMatrix::<f64, 6, MAX_ROTORS>::zeros();
+        let mut r = SMatrix::<f64, 6, 6>::zeros();
+        let mut rank = 0;
+        for i in 0..6 {
+            let mut v = a.row(i).into_owned();
+            if v.amax() == 0.0 {
+                continue;
+            }
+            for _ in 0..2 {
+                for j in 0..rank {
+                    let c = q.row(j).dot(&v);
+                    v -= q.row(j) * c;
+                    r[(i, j)] += c;
+                }
+            }
+            let norm = v.norm();
+            if norm > tol && norm.is_finite() {
+                q.set_row(rank, &(v / norm));
+                r[(i, rank)] = norm;
+                rank += 1;
+            }
         }
+        RowBasis { q, r, rank }
     }
-    nu
+
+    /// `diag(mask) - Q^T Q`: the orthogonal projector onto the free thrusts (`mask`) that
+    /// leave every row unchanged (the rows are zero off the mask).
+    fn null_space_projector(&self, mask: &Thrusts) -> SMatrix<f64, MAX_ROTORS, MAX_ROTORS> {
+        let mut p = SMatrix::<f64, MAX_ROTORS, MAX_ROTORS>::from_diagonal(mask);
+        for j in 0..self.rank {
+            let v = self.q.row(j);
+            p -= v.transpose() * v;
+        }
+        p
+    }
+
+    /// `z = (R^T R)^-1 x` on the `rank` basis coordinates (`R` has full column rank).
+    fn gram_solve(&self, x: &SVector<f64, 6>) -> SVector<f64, 6> {
+        let mut g = self.r.transpose() * self.r;
+        for j in self.rank..6 {
+            g[(j, j)] = 1.0;
+        }
+        let mut x = *x;
+        for j in self.rank..6 {
+            x[j] = 0.0;
+        }
+        nalgebra::Cholesky::new(g).map_or(SVector::zeros(), |c| c.solve(&x))
+    }
+
+    /// The least-norm least-squares solution `y` of `A y = b`: `y = Q^T z` with
+    /// `R^T R z = R^T b`.
+    fn least_norm_solution(&self, b: &Outputs) -> Thrusts {
+        let z = self.gram_solve(&(self.r.transpose() * b));
+        self.q.transpose() * z
+    }
+
+    /// The least-norm `nu` with `A^T nu = g` in the least-squares sense (`g` zero off the
+    /// rows' support): `A^T = Q^T R^T`, so `R^T nu = Q g` and `nu = R (R^T R)^-1 Q g`.
+    fn multipliers(&self, g: &Thrusts) -> Outputs {
+        self.r * self.gram_solve(&(self.q * g))
+    }
 }
 
 /// The singular values of a `6 x 12` matrix, largest first.

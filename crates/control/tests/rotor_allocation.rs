@@ -490,11 +490,10 @@ proptest! {
         }
     }
 
-    /// Known to fail: on a few random layouts in 1000 (nearly degenerate ones), a feasible
-    /// wrench ends up to 5e-5 off (the active-set iterations cycle to their cap or stop on
-    /// ambiguous multipliers). The named layouts above are exact to 1e-12.
+    /// Any wrench that thrusts within the limits give is realized to rounding, on random
+    /// layouts with nearly dependent columns too (they once failed by up to 5e-5, when the
+    /// projectors came from an SVD that lost accuracy on a tiny singular value).
     #[test]
-    #[ignore = "known limitation: degenerate random layouts, see the comment"]
     fn random_layouts_realize_feasible_wrenches(
         (map, limits) in layout(),
         mix in prop::collection::vec(0.0f64..1.0, 12),
