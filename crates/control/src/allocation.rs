@@ -9,7 +9,7 @@
 //! - [`ActuationMode::Generalized`]: the 8-vector `U` as it is.
 
 use crate::gains::SuperTwistingGains;
-use crate::law::Law;
+use crate::law::{ChannelCommand, Law};
 use crate::{Command, ControlOutput, ReferenceSample};
 use nalgebra::{SVector, Vector3, Vector4};
 use uam_model::{idx, BodyWrench, DynamicsTerms, Inputs, Mixer, Model, Params, Vector8};
@@ -300,10 +300,20 @@ pub struct Allocation {
     mode: ActuationMode,
     mixer: Mixer,
     limits: ActuatorLimits,
-    tilt_limit: f64,
-    tilt_sin_cos: (f64, f64),
     /// `4 u_min`, `4 u_max`: the limits of the collective thrust (N).
     collective_limits: (f64, f64),
+    tilt: TiltCascade,
+}
+
+/// The state of the tilt cascade of a layout with parallel thrust axes (the `rotors` mode of
+/// \[P\]'s robot and of any robot whose rotors all point along `+z` of the base): the roll
+/// and pitch set-points that point the thrust axis along the translational force
+/// ([`tilt_setpoint`]), their command filters, and the previous roll and pitch commanded
+/// accelerations (the force of a step is computed before this step's roll and pitch).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TiltCascade {
+    tilt_limit: f64,
+    tilt_sin_cos: (f64, f64),
     /// The last yaw reference (rad) as bits, and its `(sin, cos)`: a reference yaw that
     /// stays the same (as it does in most scenarios) costs no `sin_cos` per step.
     yaw_reference: (u64, (f64, f64)),
@@ -312,41 +322,34 @@ pub struct Allocation {
     previous_tilt_accel: [f64; 2],
 }
 
-/// The order in which the `rotors` mode evaluates the channels: those with direct references
-/// first, roll and pitch (whose references come from the translational force) last.
-const DIRECT_CHANNELS: [usize; 6] = [idx::X, idx::Y, idx::Z, idx::PSI, idx::ETA1, idx::ETA2];
+/// One attitude channel (roll or pitch) tracked through its command filter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackedTilt {
+    /// The filtered set-point tracked, `xi_d` (rad).
+    pub reference: f64,
+    /// `e = xi - xi_d` (rad).
+    pub error: f64,
+    /// `e_dot = xi_dot - xi_d_dot` (rad/s).
+    pub error_rate: f64,
+    /// The law's output on the channel.
+    pub command: ChannelCommand,
+}
 
-impl Allocation {
+impl TiltCascade {
     /// The yaw cache before the first step: the yaw `0` and its `(sin, cos)`.
     const YAW_CACHE_START: (u64, (f64, f64)) = (0, (0.0, 1.0));
 
-    /// The allocation for `mode` with the nominal parameters `nominal` (mixer and limits),
-    /// the command filter `omega_n` (rad/s), the `tilt_limit` (rad) and the control `period` (s).
-    pub fn new(
-        mode: ActuationMode,
-        nominal: &Params,
-        omega_n: f64,
-        tilt_limit: f64,
-        period: f64,
-    ) -> Allocation {
-        let limits = ActuatorLimits::new(nominal);
-        Allocation {
-            mode,
-            mixer: Mixer::new(nominal),
-            limits,
+    /// A cascade with the command filters `omega_n` (rad/s) advanced every `period` (s), the
+    /// tilt limit `tilt_limit` (rad); at rest, filters started at the first step.
+    pub fn new(omega_n: f64, tilt_limit: f64, period: f64) -> TiltCascade {
+        TiltCascade {
             tilt_limit,
             tilt_sin_cos: tilt_limit.sin_cos(),
-            collective_limits: (4.0 * limits.thrust_min, 4.0 * limits.thrust_max),
             yaw_reference: Self::YAW_CACHE_START,
             filters: [CommandFilter::new(omega_n, period); 2],
             filters_ready: false,
             previous_tilt_accel: [0.0; 2],
         }
-    }
-
-    /// The actuation mode.
-    pub fn mode(&self) -> ActuationMode {
-        self.mode
     }
 
     /// The tilt limit of the thrust axis (rad).
@@ -362,6 +365,103 @@ impl Allocation {
         self.filters_ready = false;
         self.previous_tilt_accel = [0.0; 2];
         self.yaw_reference = Self::YAW_CACHE_START;
+    }
+
+    /// The roll and pitch commanded accelerations of the previous step (rad/s^2; 0 at the
+    /// first).
+    #[inline(always)]
+    pub fn previous_accelerations(&self) -> [f64; 2] {
+        self.previous_tilt_accel
+    }
+
+    /// `(phi_d, theta_d)` (rad) that point the thrust axis along `force` (N, in W) for the
+    /// yaw reference `psi_d` (rad), within the tilt limit ([`tilt_setpoint`]).
+    #[inline(always)]
+    pub fn setpoint(&mut self, force: &Vector3<f64>, psi_d: f64) -> (f64, f64) {
+        if psi_d.to_bits() != self.yaw_reference.0 {
+            self.yaw_reference = (psi_d.to_bits(), psi_d.sin_cos());
+        }
+        tilt_setpoint_sc(force, self.yaw_reference.1, self.tilt_sin_cos)
+    }
+
+    /// Starts the command filters at the measured roll and pitch (rad) with zero rate, at
+    /// the first step after construction or [`TiltCascade::reset`].
+    #[inline(always)]
+    pub fn start(&mut self, phi: f64, theta: f64) {
+        if !self.filters_ready {
+            self.filters[0].set_state(phi, 0.0);
+            self.filters[1].set_state(theta, 0.0);
+            self.filters_ready = true;
+        }
+    }
+
+    /// Attitude channel `k` (0: roll, 1: pitch), channel `ch` of `law`, at the measured
+    /// angle `x` (rad) and rate `x_dot` (rad/s), with the set-point `setpoint` (rad): the
+    /// filter's output and its rate and acceleration are the reference, the filter advances
+    /// one period, and the law's command is kept as the previous acceleration.
+    #[inline(always)]
+    pub fn track<const N: usize, L: Law<N> + ?Sized>(
+        &mut self,
+        law: &mut L,
+        k: usize,
+        ch: usize,
+        setpoint: f64,
+        (x, x_dot): (f64, f64),
+    ) -> TrackedTilt {
+        let f = &mut self.filters[k];
+        let (x_f, x_f_dot) = f.state();
+        let x_f_ddot = f.acceleration(setpoint);
+        f.advance(setpoint);
+        let error = x - x_f;
+        let error_rate = x_dot - x_f_dot;
+        let command = law.channel(ch, error, error_rate, x_f_ddot);
+        self.previous_tilt_accel[k] = command.v;
+        TrackedTilt {
+            reference: x_f,
+            error,
+            error_rate,
+            command,
+        }
+    }
+}
+
+/// The order in which the `rotors` mode evaluates the channels: those with direct references
+/// first, roll and pitch (whose references come from the translational force) last.
+const DIRECT_CHANNELS: [usize; 6] = [idx::X, idx::Y, idx::Z, idx::PSI, idx::ETA1, idx::ETA2];
+
+impl Allocation {
+    /// The allocation for `mode` with the nominal parameters `nominal` (mixer and limits),
+    /// the command filter `omega_n` (rad/s), the `tilt_limit` (rad) and the control `period` (s).
+    pub fn new(
+        mode: ActuationMode,
+        nominal: &Params,
+        omega_n: f64,
+        tilt_limit: f64,
+        period: f64,
+    ) -> Allocation {
+        let limits = ActuatorLimits::new(nominal);
+        Allocation {
+            mode,
+            mixer: Mixer::new(nominal),
+            limits,
+            collective_limits: (4.0 * limits.thrust_min, 4.0 * limits.thrust_max),
+            tilt: TiltCascade::new(omega_n, tilt_limit, period),
+        }
+    }
+
+    /// The actuation mode.
+    pub fn mode(&self) -> ActuationMode {
+        self.mode
+    }
+
+    /// The tilt limit of the thrust axis (rad).
+    pub fn tilt_limit(&self) -> f64 {
+        self.tilt.tilt_limit()
+    }
+
+    /// Back to the initial state.
+    pub fn reset(&mut self) {
+        self.tilt.reset();
     }
 
     /// One control step: runs `law` on every channel and turns its commanded accelerations
@@ -476,8 +576,7 @@ impl Allocation {
         let b = &terms.mass_matrix;
         let b_tr = b.fixed_view::<3, 5>(0, 3);
         let mut v_r = SVector::<f64, 5>::from_column_slice(&v.as_slice()[3..8]);
-        v_r[0] = self.previous_tilt_accel[0];
-        v_r[1] = self.previous_tilt_accel[1];
+        [v_r[0], v_r[1]] = self.tilt.previous_accelerations();
         let v_t = v.fixed_rows::<3>(0);
         let force = h.fixed_rows::<3>(0) + b.fixed_view::<3, 3>(0, 0) * v_t + b_tr * v_r;
 
@@ -488,29 +587,20 @@ impl Allocation {
         let (t_min, t_max) = self.collective_limits;
         let thrust = thrust_raw.clamp(t_min, t_max);
         let thrust = if thrust.is_nan() { t_min } else { thrust };
-        let psi_d = r.xi[idx::PSI];
-        if psi_d.to_bits() != self.yaw_reference.0 {
-            self.yaw_reference = (psi_d.to_bits(), psi_d.sin_cos());
-        }
-        let (phi_sp, theta_sp) = tilt_setpoint_sc(&force, self.yaw_reference.1, self.tilt_sin_cos);
+        let (phi_sp, theta_sp) = self.tilt.setpoint(&force, r.xi[idx::PSI]);
 
-        self.start_filters(phi, theta);
+        self.tilt.start(phi, theta);
         for (k, (ch, sp)) in [(idx::PHI, phi_sp), (idx::THETA, theta_sp)]
             .into_iter()
             .enumerate()
         {
-            let f = &mut self.filters[k];
-            let (x_f, x_f_dot) = f.state();
-            let x_f_ddot = f.acceleration(sp);
-            f.advance(sp);
-            reference[ch] = x_f;
-            e[ch] = xi[ch] - x_f;
-            e_dot[ch] = xi_dot[ch] - x_f_dot;
-            let c = law.channel(ch, e[ch], e_dot[ch], x_f_ddot);
-            v[ch] = c.v;
-            s[ch] = c.s;
-            v_r[k] = c.v;
-            self.previous_tilt_accel[k] = c.v;
+            let t = self.tilt.track(law, k, ch, sp, (xi[ch], xi_dot[ch]));
+            reference[ch] = t.reference;
+            e[ch] = t.error;
+            e_dot[ch] = t.error_rate;
+            v[ch] = t.command.v;
+            s[ch] = t.command.s;
+            v_r[k] = t.command.v;
         }
 
         let (f, generalized_force, saturated) =
@@ -526,17 +616,6 @@ impl Allocation {
             beta,
             alpha,
             saturated,
-        }
-    }
-
-    /// Starts the tilt command filters at the measured roll and pitch (rad) with zero rate,
-    /// at the first step after construction or [`Allocation::reset`].
-    #[inline(always)]
-    fn start_filters(&mut self, phi: f64, theta: f64) {
-        if !self.filters_ready {
-            self.filters[0].set_state(phi, 0.0);
-            self.filters[1].set_state(theta, 0.0);
-            self.filters_ready = true;
         }
     }
 
@@ -647,7 +726,7 @@ mod tests {
     fn yaw_cache_is_transparent() {
         // The cache's start is what `sin_cos` gives, bit for bit.
         let (s, c) = 0.0_f64.sin_cos();
-        let start = Allocation::YAW_CACHE_START;
+        let start = TiltCascade::YAW_CACHE_START;
         assert_eq!(
             (s.to_bits(), c.to_bits()),
             (start.1 .0.to_bits(), start.1 .1.to_bits())
@@ -676,7 +755,7 @@ mod tests {
                 xi_ddot: Vector8::zeros(),
             };
             r.xi[idx::PSI] = psi_d;
-            b.yaw_reference = (f64::NAN.to_bits(), (f64::NAN, f64::NAN));
+            b.tilt.yaw_reference = (f64::NAN.to_bits(), (f64::NAN, f64::NAN));
             let oa = a.step(&mut law_a, &model, &xi, &xi_dot, &r);
             let ob = b.step(&mut law_b, &model, &xi, &xi_dot, &r);
             let bits = |o: &ControlOutput| {

@@ -18,7 +18,7 @@ use crate::controller::ModelController;
 use crate::gains::{GainReading, GainSet, SuperTwistingGains, DEFAULT_MU};
 use crate::ntstw::{Adaptation, Ntstw};
 use crate::robot::RobotController;
-use crate::robot_controller::{ActuatorMap, RobotActuation, RobotModelController};
+use crate::robot_controller::{ActuatorMap, RobotActuation, RobotModelController, RotorActuation};
 use crate::Controller;
 use nalgebra::SVector;
 use std::collections::BTreeMap;
@@ -899,7 +899,10 @@ pub fn build_controller(
 /// ([`ControllerConfig::validate_for`]: lists of `6 + n` entries, tables keyed by channel
 /// name) and every broken rule returned.
 ///
-/// `actuation = "generalized"` applies `U = M v + h` as it is ([`RobotActuation::Generalized`]).
+/// `actuation = "generalized"` applies `U = M v + h` as it is ([`RobotActuation::Generalized`]);
+/// `actuation = "rotors"` (the default) commands thrusts and joint torques by the layout's
+/// class ([`RobotActuation::Rotors`]): a layout that cannot be allocated is an error of
+/// field `actuation` naming its rank.
 pub fn build_robot_controller(
     cfg: &ControllerConfig,
     nominal: &RobotModel,
@@ -910,7 +913,7 @@ pub fn build_robot_controller(
     e.positive("period", period, "s");
     let mut errors = cfg.validate_for(&names);
     errors.extend(e.into_vec());
-    let actuation = match robot_actuation(cfg, nominal) {
+    let actuation = match robot_actuation(cfg, nominal, period) {
         Ok(a) => Some(a),
         Err(err) => {
             errors.push(err);
@@ -955,13 +958,16 @@ pub fn build_robot_controller(
 fn robot_actuation(
     cfg: &ControllerConfig,
     nominal: &RobotModel,
+    period: f64,
 ) -> Result<RobotActuation, FieldError> {
     match cfg.actuation {
-        ActuationMode::Generalized => Ok(RobotActuation::Generalized(ActuatorMap::new(nominal))),
-        ActuationMode::Rotors => Err(FieldError::new(
-            "actuation",
-            "rotors",
-            "is not built yet for robot files (use \"generalized\")",
-        )),
+        ActuationMode::Generalized => Ok(RobotActuation::Generalized(Box::new(ActuatorMap::new(
+            nominal,
+        )))),
+        ActuationMode::Rotors => {
+            RotorActuation::new(nominal, cfg.filter_omega_n, cfg.tilt_limit, period)
+                .map(|r| RobotActuation::Rotors(Box::new(r)))
+                .map_err(|e| FieldError::new("actuation", "rotors", e.to_string()))
+        }
     }
 }

@@ -77,6 +77,7 @@ pub mod sliding;
 
 pub use allocation::{
     saturating_thrusts, tilt_setpoint, ActuationMode, ActuatorLimits, Allocation, CommandFilter,
+    TiltCascade, TrackedTilt,
 };
 pub use baseline::{Pd, Tsm};
 pub use config::{
@@ -93,7 +94,10 @@ pub use robot::{
     channel_names, Actuators, RobotCommand, RobotControlOutput, RobotController, RobotReference,
     BASE_CHANNELS,
 };
-pub use robot_controller::{computed_torque, ActuatorMap, RobotActuation, RobotModelController};
+pub use robot_controller::{
+    computed_torque, layout_kind, requires_level_attitude, ActuatorMap, RobotActuation,
+    RobotModelController, RotorActuation, RotorActuationError,
+};
 pub use rotor_allocation::{
     wrench_map_pseudo_inverse, Allocated, LayoutError, LayoutKind, RotorAllocator,
 };

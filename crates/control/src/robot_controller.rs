@@ -6,14 +6,23 @@
 //! forward dynamics gives `xi_ddot = v`): the general form of \[P\] eq. (9)'s
 //! `U = C xi_dot + G + B v`. The actuation takes it from there:
 //! - [`RobotActuation::Generalized`]: `U` applied as it is ([`RobotCommand::Generalized`]).
+//! - [`RobotActuation::Rotors`]: rotor thrusts and joint torques ([`RobotCommand::Actuators`])
+//!   by the layout's class ([`RotorAllocator`]): a fully actuated layout (rank 6) realizes
+//!   the body wrench of `U` directly, every channel tracking its own reference (a horizontal
+//!   force without tilting; the attitude follows its reference, level by default); a layout
+//!   with parallel thrust axes (rank 4) runs \[P\]'s cascade generalized to `m` rotors: x and
+//!   y set the thrust direction, whose roll and pitch set-points go through the command
+//!   filters of [`TiltCascade`]. Thrusts come from the prioritized bounded allocation
+//!   ([`RotorAllocator::allocate`]), joint torques from `U` within their efforts.
 
-use crate::allocation::body_torque;
+use crate::allocation::{body_torque, TiltCascade};
 use crate::gains::SuperTwistingGains;
 use crate::law::Law;
 use crate::robot::{
     channel_names, Actuators, RobotCommand, RobotControlOutput, RobotController, RobotReference,
 };
-use nalgebra::{SMatrix, SVector, Vector3};
+use crate::rotor_allocation::{LayoutError, LayoutKind, RotorAllocator};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use uam_model::kinematics::rotation_zyx;
 use uam_model::robot::{DofVector, RobotModel, MAX_DOF, MAX_JOINTS, MAX_ROTORS};
 
@@ -83,7 +92,116 @@ pub enum RobotActuation {
     /// The idealized mode: the `6 + n` vector `U` applied as it is; every channel tracks its
     /// reference (roll and pitch included: the loop gives a level attitude by default).
     /// The reported actuators are those `U` would need ([`ActuatorMap::needed`]).
-    Generalized(ActuatorMap),
+    Generalized(Box<ActuatorMap>),
+    /// The physical mode: rotor thrusts within their limits and joint torques within their
+    /// efforts, by the layout's class ([`RotorActuation`]).
+    Rotors(Box<RotorActuation>),
+}
+
+/// The class of a robot's rotor layout ([`RotorAllocator::for_robot`]), or why it cannot
+/// be allocated (a rank other than 6 or 4 with parallel axes).
+pub fn layout_kind(model: &RobotModel) -> Result<LayoutKind, LayoutError> {
+    RotorAllocator::for_robot(model, model.description()).map(|a| a.kind())
+}
+
+/// Whether the robot must keep a level attitude in the `rotors` actuation: its thrust axes
+/// are parallel (under-actuated), so roll and pitch serve the horizontal position and a
+/// reference that asks to hold a roll or pitch cannot be followed. `false` for a fully
+/// actuated layout; the layout's error for one that cannot be allocated.
+pub fn requires_level_attitude(model: &RobotModel) -> Result<bool, LayoutError> {
+    layout_kind(model).map(|k| matches!(k, LayoutKind::Parallel { .. }))
+}
+
+/// The `rotors` actuation of a robot: its allocator, joint efforts, and for parallel thrust
+/// axes the tilt cascade and the limits of the collective thrust.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RotorActuation {
+    allocator: RotorAllocator,
+    /// Largest joint torque magnitude per joint (N m or N; infinite when unlimited).
+    effort: [f64; MAX_JOINTS],
+    cascade: TiltCascade,
+    /// Parallel axes: the lowest and highest collective thrust `T` (N).
+    collective: (f64, f64),
+}
+
+/// Why the `rotors` actuation cannot be built for a robot.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RotorActuationError {
+    /// The layout cannot be allocated (its rank).
+    #[error("{0}")]
+    Layout(#[from] LayoutError),
+    /// Parallel thrust axes that are not `+z` of the base frame.
+    #[error(
+        "the rotors' common thrust axis is ({:.4}, {:.4}, {:.4}) in the base frame: the tilt \
+         cascade of parallel axes needs them along +z (0, 0, 1)",
+        .0[0], .0[1], .0[2]
+    )]
+    AxisNotUp([f64; 3]),
+}
+
+impl RotorActuation {
+    /// The actuation of `model`'s rotors, with the tilt cascade's command filters
+    /// `omega_n` (rad/s) and tilt limit (rad) for parallel axes, every `period` (s).
+    ///
+    /// **Choice:** parallel thrust axes must be `+z` of the base (every such layout of a
+    /// multirotor): with another common axis the level attitude would not hover.
+    pub fn new(
+        model: &RobotModel,
+        omega_n: f64,
+        tilt_limit: f64,
+        period: f64,
+    ) -> Result<RotorActuation, RotorActuationError> {
+        let allocator = RotorAllocator::for_robot(model, model.description())?;
+        let mut collective = (0.0, 0.0);
+        if let LayoutKind::Parallel { axis } = allocator.kind() {
+            if (axis - Vector3::z()).norm() > 1e-9 {
+                return Err(RotorActuationError::AxisNotUp([axis.x, axis.y, axis.z]));
+            }
+            for (col, r) in model
+                .rotor_wrench_map()
+                .iter()
+                .zip(&model.description().rotors)
+            {
+                let c = axis.dot(&Vector3::new(col[0], col[1], col[2]));
+                let (a, b) = (c * r.thrust_min, c * r.thrust_max);
+                collective.0 += a.min(b);
+                collective.1 += a.max(b);
+            }
+        }
+        let mut effort = [f64::INFINITY; MAX_JOINTS];
+        for (j, jt) in model.description().joints.iter().enumerate() {
+            effort[j] = jt.effort.unwrap_or(f64::INFINITY);
+        }
+        Ok(RotorActuation {
+            allocator,
+            effort,
+            cascade: TiltCascade::new(omega_n, tilt_limit, period),
+            collective,
+        })
+    }
+
+    /// The layout's class.
+    pub fn kind(&self) -> LayoutKind {
+        self.allocator.kind()
+    }
+
+    /// The allocator.
+    pub fn allocator(&self) -> &RotorAllocator {
+        &self.allocator
+    }
+
+    /// Joint torques `u[6..]` held to the efforts; whether any was held.
+    fn joint_torques(&self, u: &[f64], out: &mut Actuators) -> bool {
+        let mut held = false;
+        for (j, t) in out.torques_mut().iter_mut().enumerate() {
+            let lim = self.effort[j];
+            let c = u[6 + j].clamp(-lim, lim);
+            let c = if c.is_nan() { 0.0 } else { c };
+            held |= c != u[6 + j];
+            *t = c;
+        }
+        held
+    }
 }
 
 /// A law with its nominal robot model and actuation: what
@@ -134,40 +252,48 @@ impl<L: Law<MAX_DOF>> RobotModelController<L> {
     pub fn actuation(&self) -> &RobotActuation {
         &self.actuation
     }
+}
 
-    /// The law on every channel `0..6 + n` against `r`: `(v, s, e)`.
-    fn run_law(
-        &mut self,
-        xi: &DofVector,
-        xi_dot: &DofVector,
-        r: &RobotReference,
-    ) -> (DofVector, DofVector, DofVector) {
-        let d = self.model.dof();
-        let (mut v, mut s, mut e) = (
-            DofVector::zeros(d),
-            DofVector::zeros(d),
-            DofVector::zeros(d),
-        );
-        for i in 0..d {
-            e[i] = xi[i] - r.xi[i];
-            let c = self
-                .law
-                .channel(i, e[i], xi_dot[i] - r.xi_dot[i], r.xi_ddot[i]);
-            v[i] = c.v;
-            s[i] = c.s;
+/// The commanded accelerations, sliding variables and errors of one step (length `6 + n`).
+struct LawOutput {
+    v: DofVector,
+    s: DofVector,
+    e: DofVector,
+}
+
+/// `law` on every channel `0..d` against `r` but roll and pitch when `skip_tilt` (their
+/// references come from the tilt cascade).
+fn run_law<L: Law<MAX_DOF>>(
+    law: &mut L,
+    d: usize,
+    xi: &DofVector,
+    xi_dot: &DofVector,
+    r: &RobotReference,
+    skip_tilt: bool,
+) -> LawOutput {
+    let mut out = LawOutput {
+        v: DofVector::zeros(d),
+        s: DofVector::zeros(d),
+        e: DofVector::zeros(d),
+    };
+    for i in 0..d {
+        out.e[i] = xi[i] - r.xi[i];
+        if skip_tilt && (i == 3 || i == 4) {
+            continue;
         }
-        (v, s, e)
+        let c = law.channel(i, out.e[i], xi_dot[i] - r.xi_dot[i], r.xi_ddot[i]);
+        out.v[i] = c.v;
+        out.s[i] = c.s;
     }
+    out
+}
 
-    /// The current gains on the robot's channels.
-    fn gains(&self) -> (DofVector, DofVector) {
-        let d = self.model.dof();
-        let SuperTwistingGains { beta, alpha } = self.law.gains();
-        (
-            DofVector::from_slice(&beta.as_slice()[..d]),
-            DofVector::from_slice(&alpha.as_slice()[..d]),
-        )
-    }
+/// What an actuation makes of one step's `U`.
+struct Step {
+    command: RobotCommand,
+    generalized_force: DofVector,
+    actuators: Actuators,
+    saturated: bool,
 }
 
 /// `U = M v + C xi_dot + G + D q_dot` of the nominal `model` at the measured state.
@@ -182,6 +308,106 @@ pub fn computed_torque(model: &RobotModel, xi: &[f64], xi_dot: &[f64], v: &[f64]
         u[i] = bias[i] + gravity[i] + mv + damping[i];
     }
     u
+}
+
+/// The body wrench `[R^T U_t; Q^-T U_r]` (N, N m; in B) whose generalized force is the base
+/// part of `u`, at the attitude of `xi` with rotation `r = R_WB`.
+fn body_wrench(r: &Matrix3<f64>, xi: &[f64], u: &[f64]) -> [f64; 6] {
+    let f = r.tr_mul(&Vector3::new(u[0], u[1], u[2]));
+    let t = body_torque(xi[3], xi[4], &Vector3::new(u[3], u[4], u[5]));
+    [f.x, f.y, f.z, t.x, t.y, t.z]
+}
+
+/// The thrusts of `desired` (the layout's outputs) and the joint torques of `u`, the
+/// generalized force they apply at `xi`, and whether any limit was hit.
+fn realize(
+    model: &RobotModel,
+    rotors: &RotorActuation,
+    xi: &[f64],
+    desired: &[f64],
+    u: &[f64],
+) -> Step {
+    let alloc = rotors.allocator.allocate(desired);
+    let mut actuators = Actuators::zeros(model.n_rotors(), model.n_joints());
+    actuators.thrusts_mut().copy_from_slice(alloc.thrusts());
+    let held = rotors.joint_torques(u, &mut actuators);
+    let generalized_force = model.generalized_forces(xi, actuators.thrusts(), actuators.torques());
+    Step {
+        command: RobotCommand::Actuators(actuators),
+        generalized_force,
+        actuators,
+        saturated: alloc.saturated || held,
+    }
+}
+
+/// The fully actuated `rotors` step: the body wrench of `U` through the allocator.
+fn full_step(model: &RobotModel, rotors: &RotorActuation, xi: &[f64], u: &[f64]) -> Step {
+    let r = rotation_zyx(xi[3], xi[4], xi[5]);
+    let w = body_wrench(&r, xi, u);
+    realize(model, rotors, xi, &w, u)
+}
+
+/// The parallel-axes `rotors` step, \[P\]'s cascade generalized to any robot (`control.md`):
+/// 1. the channels with direct references (all but roll and pitch) gave `v` ([`run_law`]);
+/// 2. `F = h_t + M_t v` (N, in W), with the roll and pitch entries of `v` from the previous
+///    step (they are computed later in this one);
+/// 3. `T = F . R_WB e_z`, held to the collective limits, and the set-points `phi_d`,
+///    `theta_d` that point `e_z` along `F` for `psi_d`, within the tilt limit;
+/// 4. roll and pitch track the filtered set-points ([`TiltCascade::track`]);
+/// 5. consistent realization: `a_t = (R_WB e_z T - h_t - M_tr v_r) / m`,
+///    `U_r = h_r + M_rt a_t + M_rr v_r` (`M_tt = m I`, `m` the total mass);
+/// 6. `[T, Q^-T U_r[phi, theta, psi]]` through the allocator, joint torques `U_r[q]`.
+#[allow(clippy::too_many_arguments)]
+fn cascade_step<L: Law<MAX_DOF>>(
+    law: &mut L,
+    model: &RobotModel,
+    rotors: &mut RotorActuation,
+    xi: &DofVector,
+    xi_dot: &DofVector,
+    reference: &RobotReference,
+    out: &mut LawOutput,
+    tracked: &mut DofVector,
+) -> Step {
+    let d = model.dof();
+    let m = model.mass_matrix(xi);
+    let (bias, gravity) = (model.bias_forces(xi, xi_dot), model.gravity_vector(xi));
+    let damping = model.damping_forces(xi_dot);
+    let mut h = DofVector::zeros(d);
+    for i in 0..d {
+        h[i] = bias[i] + gravity[i] + damping[i];
+    }
+    [out.v[3], out.v[4]] = rotors.cascade.previous_accelerations();
+    let row = |i: usize, v: &DofVector| -> f64 {
+        m.row(i).iter().zip(v.iter()).map(|(a, b)| a * b).sum()
+    };
+    let force = Vector3::from_fn(|i, _| h[i] + row(i, &out.v));
+    let r = rotation_zyx(xi[3], xi[4], xi[5]);
+    let e_z = r.column(2).into_owned();
+    let thrust_raw = force.dot(&e_z);
+    let (t_min, t_max) = rotors.collective;
+    let thrust = thrust_raw.clamp(t_min, t_max);
+    let thrust = if thrust.is_nan() { t_min } else { thrust };
+    let (phi_sp, theta_sp) = rotors.cascade.setpoint(&force, reference.xi[5]);
+    rotors.cascade.start(xi[3], xi[4]);
+    for (k, (ch, sp)) in [(3, phi_sp), (4, theta_sp)].into_iter().enumerate() {
+        let t = rotors.cascade.track(law, k, ch, sp, (xi[ch], xi_dot[ch]));
+        tracked[ch] = t.reference;
+        out.e[ch] = t.error;
+        out.v[ch] = t.command.v;
+        out.s[ch] = t.command.s;
+    }
+    // a_t from the thrust the rotors give, then U_r of that acceleration.
+    let total = m[(0, 0)];
+    let coupling = |i: usize| -> f64 { (3..d).map(|j| m[(i, j)] * out.v[j]).sum() };
+    let a_t = Vector3::from_fn(|i, _| (e_z[i] * thrust - h[i] - coupling(i)) / total);
+    let mut u = DofVector::zeros(d);
+    for i in 3..d {
+        u[i] = h[i] + (0..3).map(|j| m[(i, j)] * a_t[j]).sum::<f64>() + coupling(i);
+    }
+    let tau = body_torque(xi[3], xi[4], &Vector3::new(u[3], u[4], u[5]));
+    let mut step = realize(model, rotors, xi, &[thrust, tau.x, tau.y, tau.z], &u);
+    step.saturated |= thrust != thrust_raw;
+    step
 }
 
 /// Panics unless every vector has `d` entries (a programming error of the loop).
@@ -209,29 +435,58 @@ impl<L: Law<MAX_DOF>> RobotController for RobotModelController<L> {
         xi_dot: &DofVector,
         reference: &RobotReference,
     ) -> RobotControlOutput {
-        check_lengths(self.model.dof(), xi, xi_dot, reference);
-        let (v, s, e) = self.run_law(xi, xi_dot, reference);
-        let (beta, alpha) = self.gains();
-        match &self.actuation {
+        let d = self.model.dof();
+        check_lengths(d, xi, xi_dot, reference);
+        let parallel = matches!(
+            &self.actuation,
+            RobotActuation::Rotors(r) if matches!(r.kind(), LayoutKind::Parallel { .. })
+        );
+        let mut out = run_law(&mut self.law, d, xi, xi_dot, reference, parallel);
+        let mut tracked = reference.xi;
+        let step = match &mut self.actuation {
             RobotActuation::Generalized(map) => {
-                let u = computed_torque(&self.model, xi, xi_dot, &v);
+                let u = computed_torque(&self.model, xi, xi_dot, &out.v);
                 let (actuators, saturated) = map.needed(xi, &u);
-                RobotControlOutput {
+                Step {
                     command: RobotCommand::Generalized(u),
-                    sliding: s,
-                    error: e,
-                    reference: reference.xi,
                     generalized_force: u,
                     actuators,
-                    beta,
-                    alpha,
                     saturated,
                 }
             }
+            RobotActuation::Rotors(rotors) if parallel => cascade_step(
+                &mut self.law,
+                &self.model,
+                rotors,
+                xi,
+                xi_dot,
+                reference,
+                &mut out,
+                &mut tracked,
+            ),
+            RobotActuation::Rotors(rotors) => {
+                let u = computed_torque(&self.model, xi, xi_dot, &out.v);
+                full_step(&self.model, rotors, xi, &u)
+            }
+        };
+        let SuperTwistingGains { beta, alpha } = self.law.gains();
+        RobotControlOutput {
+            command: step.command,
+            sliding: out.s,
+            error: out.e,
+            reference: tracked,
+            generalized_force: step.generalized_force,
+            actuators: step.actuators,
+            beta: DofVector::from_slice(&beta.as_slice()[..d]),
+            alpha: DofVector::from_slice(&alpha.as_slice()[..d]),
+            saturated: step.saturated,
         }
     }
 
     fn reset(&mut self) {
         self.law.reset();
+        if let RobotActuation::Rotors(r) = &mut self.actuation {
+            r.cascade.reset();
+        }
     }
 }

@@ -1,3 +1,4 @@
 //! Fixtures shared by the tests of uam-control.
 
+pub mod flight;
 pub mod layouts;
