@@ -4,10 +4,13 @@
 //!   of random states, with the same law state (integrals, adapted gains) step after step;
 //! - gains by channel name, lists of `6 + n`, and the errors of both;
 //! - a closed-loop hold on an 11-coordinate hexarotor with a five-joint arm, integrated by
-//!   RK4 on the general forward dynamics: it settles to the set-point.
+//!   RK4 on the general forward dynamics (`common/flight.rs`): it settles to the set-point.
 
+mod common;
 #[path = "../../model/tests/common/mod.rs"]
 mod robots;
+
+use common::flight::{fly, TS};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -20,7 +23,6 @@ use uam_control::{
 use uam_model::robot::{DofVector, RobotModel};
 use uam_model::{idx, Params, Vector8};
 
-const TS: f64 = 0.01;
 const LAWS: [LawKind; 4] = [LawKind::Ntstw, LawKind::Antstw, LawKind::Pd, LawKind::Tsm];
 
 fn generalized(law: LawKind) -> ControllerConfig {
@@ -284,61 +286,34 @@ fn resolution_errors_name_the_field() {
     assert!(cfg.validate()[0].rule.contains("list of 8"));
 }
 
-/// One RK4 step of `h` (s) of the robot's forward dynamics with the generalized force `u`
-/// held.
-fn rk4(model: &RobotModel, xi: &mut DofVector, xi_dot: &mut DofVector, u: &[f64], h: f64) {
-    let d = xi.len();
-    let f = |x: &DofVector, v: &DofVector| model.forward_dynamics(x, v, u).expect("solve");
-    let add = |a: &DofVector, b: &DofVector, s: f64| {
-        let mut out = *a;
-        for i in 0..d {
-            out[i] += s * b[i];
-        }
-        out
-    };
-    let (x0, v0) = (*xi, *xi_dot);
-    let a1 = f(&x0, &v0);
-    let (x1, v1) = (add(&x0, &v0, h / 2.0), add(&v0, &a1, h / 2.0));
-    let a2 = f(&x1, &v1);
-    let (x2, v2) = (add(&x0, &v1, h / 2.0), add(&v0, &a2, h / 2.0));
-    let a3 = f(&x2, &v2);
-    let (x3, v3) = (add(&x0, &v2, h), add(&v0, &a3, h));
-    let a4 = f(&x3, &v3);
-    for i in 0..d {
-        xi[i] = x0[i] + h / 6.0 * (v0[i] + 2.0 * v1[i] + 2.0 * v2[i] + v3[i]);
-        xi_dot[i] = v0[i] + h / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]);
-    }
-}
-
 /// Flies `controller` on `model` for `seconds` from `xi` at rest towards the constant
 /// `target`; returns the largest |error| over the last second and the final state.
 fn hold(
     controller: &mut dyn RobotController,
     model: &RobotModel,
-    mut xi: DofVector,
+    xi: DofVector,
     target: DofVector,
     seconds: f64,
 ) -> (f64, DofVector) {
-    let mut xi_dot = DofVector::zeros(xi.len());
     let reference = RobotReference::constant(target);
-    let steps = (seconds / TS).round() as usize;
     let mut tail = 0.0_f64;
-    for k in 0..steps {
-        let out = controller.update(k as f64 * TS, &xi, &xi_dot, &reference);
-        let RobotCommand::Generalized(u) = out.command else {
-            panic!("generalized");
-        };
-        for _ in 0..10 {
-            rk4(model, &mut xi, &mut xi_dot, &u, TS / 10.0);
-        }
-        if k + 100 >= steps {
-            let e = (0..xi.len())
-                .map(|i| (xi[i] - target[i]).abs())
-                .fold(0.0, f64::max);
-            tail = tail.max(e);
-        }
-    }
-    (tail, xi)
+    let end = fly(
+        controller,
+        model,
+        xi,
+        seconds,
+        |_| reference,
+        |t, xi, out| {
+            assert!(matches!(out.command, RobotCommand::Generalized(_)));
+            if t >= seconds - 1.0 {
+                let e = (0..xi.len())
+                    .map(|i| (xi[i] - target[i]).abs())
+                    .fold(0.0, f64::max);
+                tail = tail.max(e);
+            }
+        },
+    );
+    (tail, end)
 }
 
 #[test]
