@@ -4,8 +4,8 @@
 use serde::de::value::{Error as DeError, MapDeserializer};
 use serde::Deserialize;
 use uam_control::{
-    build_controller, ActuationMode, AdaptationKind, ControllerConfig, GainReading, LawKind,
-    PerChannel,
+    build_controller, ActuationMode, AdaptationKind, ControllerConfig, GainReading, GainSet,
+    LawKind, PerChannel,
 };
 use uam_model::Params;
 
@@ -195,4 +195,42 @@ fn table_defaults_and_unknown_fields() {
     assert!(from_pairs(&[("name", "A"), ("law", "ntstw"), ("gain", "swapped")]).is_err());
     assert!(from_pairs(&[("name", "A"), ("law", "lqr")]).is_err());
     assert!(from_pairs(&[("name", "A")]).is_err(), "law is required");
+}
+
+#[test]
+fn per_channel_settings_read_from_toml_in_three_forms() {
+    let cfg: ControllerConfig = toml::from_str(
+        r#"
+        name = "N"
+        law = "ntstw"
+        beta = { x = 0.5, eta2 = 3 }
+        alpha = 0.2
+        q = [9, 9, 7, 9, 9, 9, 9, 9]
+        "#,
+    )
+    .expect("parses");
+    assert_eq!(
+        cfg.beta,
+        Some(PerChannel::Named(std::collections::BTreeMap::from([
+            ("eta2".to_string(), 3.0),
+            ("x".to_string(), 0.5)
+        ])))
+    );
+    assert_eq!(cfg.alpha, Some(PerChannel::All(0.2)));
+    assert!(matches!(cfg.q, Some(PerChannel::Each(ref v)) if v.len() == 8));
+    assert!(cfg.validate().is_empty());
+    let g = cfg.gain_set();
+    assert_eq!((g.twisting.beta[0], g.twisting.beta[7]), (0.5, 3.0));
+    assert_eq!(
+        g.twisting.beta[1],
+        GainSet::paper(GainReading::Swapped).twisting.beta[1]
+    );
+    // A key that is no channel of [P]'s robot.
+    let bad: ControllerConfig =
+        toml::from_str("name = \"N\"\nlaw = \"ntstw\"\nbeta = { elbow = 1.0 }").unwrap();
+    let errs = bad.validate();
+    assert_eq!(errs[0].field, "beta.elbow");
+    assert!(errs[0]
+        .rule
+        .contains("channels: x, y, z, phi, theta, psi, eta1, eta2"));
 }
