@@ -47,9 +47,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use uam_control::{
-    build_robot_controller, channel_names, ControllerConfig, LayoutKind, RotorAllocator,
-};
+use uam_control::{build_robot_controller, channel_names, ControllerConfig};
 use uam_field::{FieldError, FieldErrors};
 use uam_model::robot::RobotModel;
 use uam_sim::metrics::MetricsConfig;
@@ -393,11 +391,11 @@ impl RobotScenarioFile {
     }
 }
 
-/// Whether a robot's rotors actuate every direction of the base's wrench (rank 6); a layout
-/// of parallel axes (or one that cannot be allocated) is not.
+/// Whether a robot can hold a tilted attitude: its rotors actuate every direction of the
+/// base's wrench ([`uam_control::requires_level_attitude`] is false); a layout of parallel
+/// axes (or one that cannot be allocated) cannot.
 pub fn fully_actuated(model: &RobotModel) -> bool {
-    RotorAllocator::for_robot(model, model.description())
-        .is_ok_and(|a| a.kind() == LayoutKind::FullyActuated)
+    uam_control::requires_level_attitude(model).is_ok_and(|level| !level)
 }
 
 /// A problem of the scenario file at the line of `field`.
