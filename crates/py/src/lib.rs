@@ -22,7 +22,7 @@
 //! - a Python object with `update(t, xi, xi_dot, reference)` as a
 //!   `uam_control::Controller`: [`controller`];
 //! - the stepping of `uam.gym`'s environments, `N` runs advanced by actions in parallel:
-//!   [`env`];
+//!   [`env`], and on any robot file, [`robot_env`];
 //! - `uam.InputError` (a `ValueError` with the CLI's `file:line:col` text): [`errors`].
 //!
 //! Long calls release the GIL ([`pyo3::Python::detach`]). The workspace's
@@ -45,6 +45,7 @@ pub mod errors;
 pub mod model;
 pub mod params;
 pub mod robot;
+pub mod robot_env;
 pub mod robot_sim;
 pub mod scenario;
 pub mod tuning;
@@ -65,6 +66,7 @@ fn _uam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scenario::PyRunResult>()?;
     m.add_class::<controller::PyReference>()?;
     m.add_class::<env::PyEnvCore>()?;
+    m.add_class::<robot_env::PyRobotEnvCore>()?;
     m.add_class::<campaign::PyCampaign>()?;
     m.add_class::<campaign::PyCampaignResult>()?;
     m.add_class::<tuning::PyTuning>()?;

@@ -41,6 +41,41 @@ override it for that episode), drawn from the environment's seeded generator:
   the initial state itself.
 
 Every episode also draws the seed of the scenario's random effects (noise, gusts, jitter).
+
+**Any robot file** (``robot=``: a path to a robot TOML, or a :class:`uam.Robot`): the same
+environments fly that robot on its general model (``6 + n`` coordinates ``x, y, z, phi,
+theta, psi`` and one per joint, ``m`` rotors), stepped in Rust as above. The registered id
+keeps [P]'s robot; ``gymnasium.make("uam/AerialManipulator-v0", robot="robots/x.toml")``
+chooses another.
+
+- **Observation** (``5 (6 + n) + 1`` values, of the true state): ``xi``, ``xi_dot``,
+  ``xi - xi_d``, ``xi_dot - xi_d_dot``, ``xi_d_ddot`` and ``t / duration``; their names are
+  ``env.observation_names`` (the channels are ``env.channels``: the joints by their names).
+- **Action** in ``[-1, 1]`` (clipped): ``actuation="rotors"`` (``m + n``): each rotor's thrust
+  mapped linearly onto its ``[thrust_min, thrust_max]`` and each joint's torque onto
+  ``[-effort, effort]`` (a joint without an effort is an error); ``actuation="generalized"``
+  (``6 + n``): a generalized force, each entry times the sum of the rotors' ``thrust_max``
+  for x, y, z, ``0.5 sum_k |A_ik| (thrust_max_k - thrust_min_k)`` for the torque about base
+  axis ``i`` (``A``: the rotors' wrench map per newton), the joint efforts. The values of -1
+  and +1 per entry: ``env.action_ranges``; ``env.action_of_actuators(thrusts, torques)``
+  (or ``u=``) and ``env.actuators_of_action(action)`` convert; ``env.hover_action()``
+  holds the initial pose at rest (the allocator's thrusts and the joints' gravity torques).
+- **Reference**: with no ``scenario``, the initial pose held (hover) for 60 s, RK4 at 1 ms,
+  10 ms control period (the timing of [P]'s default); with a ``scenario`` (whose
+  ``[effects]`` must be empty: effects are not applied to robot files), its timing,
+  duration, limits, payload event, the base's initial pose and its reference's ``x, y, z,
+  psi`` (``follow=False`` holds the initial pose instead); roll and pitch held at ``tilt``
+  (default: the initial ones); the joints held at ``initial_joints`` (default: zeros), or
+  ``joint_reference``: a pose, or ``{"times": [...], "poses": [[...], ...]}`` (rest-to-rest
+  quintic segments in joint space).
+- **Reward** (default): ``-(|p - p_d|^2 + 0.1 (psi - psi_d)^2 + 0.1 w ((phi - phi_d)^2 +
+  (theta - theta_d)^2) + 0.1 |q - q_d|^2)`` with ``w = 1`` for a fully actuated robot (its
+  rotors span every force and torque: roll and pitch are targets) and ``w = 0`` for parallel
+  rotor axes (they are the means of moving, as in [P]'s reward); ``-max_position_error^2`` on
+  termination.
+- **Randomization**: ``payload``, ``payload_mass``, ``payload_time`` (at the end effector),
+  ``initial_xi``, ``initial_xi_dot``, ``initial_xi_std``, ``initial_xi_dot_std`` (one number
+  or ``6 + n``) as above; ``mismatch`` is not available on robot files (a ``ValueError``).
 """
 
 from __future__ import annotations
@@ -55,7 +90,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from .._uam import EnvCore, Scenario
+from .._uam import EnvCore, Robot, RobotEnvCore, Scenario
 
 __all__ = ["AerialManipulatorEnv", "AerialManipulatorVectorEnv", "OBSERVATION_NAMES"]
 
@@ -97,6 +132,82 @@ def _scenario(scenario: Union[None, str, Path, Scenario]) -> Scenario:
     return Scenario.load(scenario)
 
 
+def _robot(robot: Union[str, Path, Robot]) -> Robot:
+    if isinstance(robot, Robot):
+        return robot
+    return Robot.load(robot)
+
+
+def _core(scenario, robot, num_envs, actuation, follow, joint_reference, tilt, initial_joints):
+    """The Rust core of an environment: [P]'s robot on a scenario, or a robot file."""
+    if robot is None:
+        extra = {"follow": follow, "joint_reference": joint_reference, "tilt": tilt,
+                 "initial_joints": initial_joints}
+        given = [k for k, v in extra.items() if v is not None]
+        if given:
+            raise ValueError(f"{', '.join(given)}: only with robot=")
+        sc = _scenario(scenario)
+        return sc, EnvCore(sc, num_envs, actuation)
+    if follow is None:
+        follow = scenario is not None
+    sc = _scenario(scenario)
+    core = RobotEnvCore(_robot(robot), sc, num_envs, actuation, bool(follow), joint_reference,
+                        tilt, initial_joints)
+    return sc, core
+
+
+def _observation_names(core) -> list:
+    if isinstance(core, EnvCore):
+        return list(OBSERVATION_NAMES)
+    c = core.channels
+    return c + ["d" + n for n in c] + ["e_" + n for n in c] + ["de_" + n for n in c] + [
+        "dd_ref_" + n for n in c] + ["t_fraction"]
+
+
+class _RobotHelpers:
+    """The helpers of an environment on a robot file (``robot=``)."""
+
+    def _robot_core(self):
+        if not isinstance(self._core, RobotEnvCore):
+            raise ValueError("only for an environment on a robot file (robot=...)")
+        return self._core
+
+    @property
+    def channels(self) -> list:
+        """The channel names: ``x, y, z, phi, theta, psi`` and the coordinates' joints."""
+        if isinstance(self._core, EnvCore):
+            return list(_COORDS)
+        return self._core.channels
+
+    @property
+    def observation_names(self) -> list:
+        """The names of the observation's entries, in order."""
+        return _observation_names(self._core)
+
+    @property
+    def action_ranges(self) -> list:
+        """Per action entry, the values of -1 and +1 (N, N m)."""
+        return self._robot_core().action_ranges
+
+    def hover_action(self) -> np.ndarray:
+        """The action that holds the initial pose at rest: the allocator's rotor thrusts and
+        the joints' gravity torques (``rotors``), or ``U = G(xi_0)`` (``generalized``)."""
+        return np.asarray(self._robot_core().hover_action(), dtype=np.float64)
+
+    def action_of_actuators(self, thrusts=None, torques=None, u=None) -> np.ndarray:
+        """The action (not clipped) of rotor thrusts (N) and joint torques, or of a
+        generalized force ``u`` in the ``generalized`` mode."""
+        def lst(v):
+            return None if v is None else np.asarray(v, dtype=np.float64).ravel().tolist()
+        return np.asarray(self._robot_core().action_of_actuators(lst(thrusts), lst(torques),
+                                                                 lst(u)), dtype=np.float64)
+
+    def actuators_of_action(self, action):
+        """What an action holds (clipped): ``(thrusts, torques)``, or ``U``."""
+        return self._robot_core().actuators_of_action(
+            np.asarray(action, dtype=np.float64).ravel().tolist())
+
+
 def _value(rng: np.random.Generator, v) -> float:
     """A number, or a draw from ``(low, high)``."""
     if isinstance(v, (tuple, list)):
@@ -108,7 +219,8 @@ def _value(rng: np.random.Generator, v) -> float:
 class _Episodes:
     """Draws the values of an episode: the same code for the single and the vector env."""
 
-    def __init__(self, core: EnvCore, randomize: Optional[dict]):
+    def __init__(self, core, randomize: Optional[dict]):
+        self.robot = isinstance(core, RobotEnvCore)
         d = core.defaults()
         self.xi = np.asarray(d["xi"], dtype=np.float64)
         self.xi_dot = np.asarray(d["xi_dot"], dtype=np.float64)
@@ -116,8 +228,7 @@ class _Episodes:
         self.randomize = dict(randomize or {})
         self.check(self.randomize)
 
-    @staticmethod
-    def check(r: dict) -> None:
+    def check(self, r: dict) -> None:
         known = {
             "payload",
             "payload_mass",
@@ -131,6 +242,8 @@ class _Episodes:
         unknown = set(r) - known
         if unknown:
             raise ValueError(f"unknown randomization {sorted(unknown)}; known: {sorted(known)}")
+        if self.robot and r.get("mismatch") is not None:
+            raise ValueError("randomize: mismatch is not available on robot files")
 
     def draw(self, rng: np.random.Generator, options: Optional[dict]) -> dict:
         self.check(options or {})
@@ -157,10 +270,13 @@ class _Episodes:
                 mismatch = {k: float(rng.uniform(1 - f, 1 + f)) for k in _MISMATCH_FACTORS}
         xi = np.array(r.get("initial_xi", self.xi), dtype=np.float64)
         xi_dot = np.array(r.get("initial_xi_dot", self.xi_dot), dtype=np.float64)
+        d = self.xi.size
         if "initial_xi_std" in r:
-            xi = xi + rng.normal(0.0, 1.0, 8) * np.broadcast_to(r["initial_xi_std"], (8,))
+            xi = xi + rng.normal(0.0, 1.0, d) * np.broadcast_to(r["initial_xi_std"], (d,))
         if "initial_xi_dot_std" in r:
-            xi_dot = xi_dot + rng.normal(0.0, 1.0, 8) * np.broadcast_to(r["initial_xi_dot_std"], (8,))
+            xi_dot = xi_dot + rng.normal(0.0, 1.0, d) * np.broadcast_to(r["initial_xi_dot_std"], (d,))
+        if self.robot:
+            return {"xi": xi.tolist(), "xi_dot": xi_dot.tolist(), "payload": payload}
         return {
             "xi": xi.tolist(),
             "xi_dot": xi_dot.tolist(),
@@ -176,7 +292,7 @@ def _spaces(core: EnvCore):
     return obs, act
 
 
-class AerialManipulatorEnv(gymnasium.Env):
+class AerialManipulatorEnv(_RobotHelpers, gymnasium.Env):
     """One closed-loop run of a scenario, one step per control period (see the module's
     documentation for the observation, action, reward and randomization).
 
@@ -187,6 +303,15 @@ class AerialManipulatorEnv(gymnasium.Env):
             ``"generalized"`` (8: a generalized force).
         reward_fn: ``reward_fn(obs, action, info) -> float`` instead of the default reward.
         randomize: what ``reset`` draws for every episode (module documentation).
+        robot: a robot file (path) or a :class:`uam.Robot` to fly instead of [P]'s robot
+            (module documentation: observation, action, reference and reward on any robot).
+        follow: on a robot, whether the base follows the scenario's reference (default: when
+            a scenario is given) or holds its initial pose.
+        joint_reference: on a robot, the joints' reference: a pose or ``{"times": [...],
+            "poses": [[...], ...]}`` (default: held at ``initial_joints``).
+        tilt: on a robot, the roll and pitch held (rad; default: the initial ones).
+        initial_joints: on a robot, the joints' initial pose (default: zeros, or the joint
+            reference's first pose).
     """
 
     metadata = {"render_modes": []}
@@ -197,14 +322,20 @@ class AerialManipulatorEnv(gymnasium.Env):
         actuation: str = "rotors",
         reward_fn: Optional[Callable[[np.ndarray, np.ndarray, dict], float]] = None,
         randomize: Optional[dict] = None,
+        robot: Union[None, str, Path, Robot] = None,
+        follow: Optional[bool] = None,
+        joint_reference=None,
+        tilt=None,
+        initial_joints=None,
     ):
-        self.scenario = _scenario(scenario)
-        self._core = EnvCore(self.scenario, 1, actuation)
+        self.robot = None if robot is None else _robot(robot)
+        self.scenario, self._core = _core(scenario, self.robot, 1, actuation, follow,
+                                          joint_reference, tilt, initial_joints)
         self._episodes = _Episodes(self._core, randomize)
         self.observation_space, self.action_space = _spaces(self._core)
         self.reward_fn = reward_fn
         self.actuation = actuation
-        self._duration = self.scenario.duration
+        self._duration = self._core.duration if self.robot is not None else self.scenario.duration
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
         """Starts a new episode (values drawn as the randomization says); returns
@@ -212,7 +343,7 @@ class AerialManipulatorEnv(gymnasium.Env):
         super().reset(seed=seed)
         ep = self._episodes.draw(self.np_random, options)
         obs = self._core.reset(0, **ep)
-        return obs, {"t": 0.0, "payload": ep["payload"], "mismatch": ep["mismatch"]}
+        return obs, {"t": 0.0, "payload": ep["payload"], "mismatch": ep.get("mismatch")}
 
     def step(self, action):
         """Holds the action over one control period; returns ``(observation, reward,
@@ -225,7 +356,7 @@ class AerialManipulatorEnv(gymnasium.Env):
         if term:
             info = self._core.info(0)
         else:
-            info = {"t": float(obs[40] * self._duration)}
+            info = {"t": float(obs[-1] * self._duration)}
         r = float(reward[0]) if self.reward_fn is None else float(self.reward_fn(obs, action, info))
         return obs, r, term, trunc, info
 
@@ -235,7 +366,7 @@ class AerialManipulatorEnv(gymnasium.Env):
         return self._core.trace(0)
 
 
-class AerialManipulatorVectorEnv(VectorEnv):
+class AerialManipulatorVectorEnv(_RobotHelpers, VectorEnv):
     """``num_envs`` :class:`AerialManipulatorEnv` stepped together inside Rust, in parallel,
     with next-step autoreset (the step after an episode ended returns the first observation
     of a new one, reward 0, and ignores that environment's action).
@@ -255,17 +386,23 @@ class AerialManipulatorVectorEnv(VectorEnv):
         actuation: str = "rotors",
         reward_fn: Optional[Callable[[np.ndarray, np.ndarray, dict], np.ndarray]] = None,
         randomize: Optional[dict] = None,
+        robot: Union[None, str, Path, Robot] = None,
+        follow: Optional[bool] = None,
+        joint_reference=None,
+        tilt=None,
+        initial_joints=None,
     ):
-        self.scenario = _scenario(scenario)
         self.num_envs = int(num_envs)
-        self._core = EnvCore(self.scenario, self.num_envs, actuation)
+        self.robot = None if robot is None else _robot(robot)
+        self.scenario, self._core = _core(scenario, self.robot, self.num_envs, actuation, follow,
+                                          joint_reference, tilt, initial_joints)
         self._episodes = _Episodes(self._core, randomize)
         self.single_observation_space, self.single_action_space = _spaces(self._core)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.reward_fn = reward_fn
         self.actuation = actuation
-        self._duration = self.scenario.duration
+        self._duration = self._core.duration if self.robot is not None else self.scenario.duration
         self._rngs: list = [None] * self.num_envs
         self._needs_reset = np.zeros(self.num_envs, dtype=bool)
         self._options: Optional[dict] = None
@@ -302,7 +439,7 @@ class AerialManipulatorVectorEnv(VectorEnv):
         obs, rewards, terminated, truncated = self._core.step(a, mask)
         for i in ended:
             obs[i] = self._reset_one(int(i))
-        infos = {"t": obs[:, 40] * self._duration}
+        infos = {"t": obs[:, -1] * self._duration}
         if self.reward_fn is not None:
             rewards = np.asarray(self.reward_fn(obs, a, infos), dtype=np.float64)
             rewards[ended] = 0.0

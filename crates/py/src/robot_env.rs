@@ -1,0 +1,799 @@
+//! The stepping behind `uam.gym` on any robot file: `N` closed-loop runs of a robot
+//! ([`uam_sim::robot_run::RobotSimulation`]), advanced one control period at a time by
+//! actions, in parallel in Rust (rayon across the environments, no Python loop per
+//! environment).
+//!
+//! With `d = 6 + n` coordinates, `m` rotors and `n` joints:
+//!
+//! **Observation** (`5 d + 1` numbers, of the true state, in this order): `xi` (d; m, rad),
+//! `xi_dot` (d; m/s, rad/s), the tracking errors `xi - xi_d` (d) and `xi_dot - xi_d_dot` (d)
+//! against the reference, the reference's acceleration `xi_d_ddot` (d), and the time as a
+//! fraction of the duration (1).
+//!
+//! **Action**, in `[-1, 1]` (clipped): `rotors` (`m + n`) maps each entry linearly onto a
+//! rotor's thrust range `[thrust_min, thrust_max]` and a joint's effort `[-effort, effort]`;
+//! `generalized` (`d`) onto a generalized force `U` within [`generalized_scale`].
+//!
+//! **Reward** (default): see [`robot_reward`]. **Termination**: the run diverged (a
+//! non-finite state, roll or pitch beyond the limit, the base farther than the bound from its
+//! reference); **truncation**: the duration is reached.
+//!
+//! **Reference**: the base's `x, y, z, psi` held at the initial pose, or a scenario's
+//! reference; roll and pitch held at `tilt`; the joints held at the initial pose, or a held
+//! pose or joint-space waypoints ([`JointReference`]).
+
+use crate::arrays::Rows;
+use crate::errors::value_error;
+use crate::robot::PyRobot;
+use crate::scenario::PyScenario;
+use numpy::ndarray::{Array1, Array2};
+use numpy::IntoPyArray;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rayon::prelude::*;
+use std::sync::Arc;
+use uam_control::{
+    channel_names, Actuators, LayoutKind, RobotCommand, RobotControlOutput, RobotReference,
+    RotorAllocator,
+};
+use uam_model::robot::{DofVector, RobotModel};
+use uam_sim::reference::ReferenceConfig;
+use uam_sim::robot_reference::{
+    JointReference, RobotReferenceConfig, RobotReferenceTrajectory, RobotTrajectory,
+};
+use uam_sim::robot_run::{RobotRun, RobotSimulation};
+use uam_sim::scenario::Scenario;
+use uam_sim::{Payload, RunStatus};
+
+/// The largest generalized force an action of 1 asks for, per coordinate, from the rotor
+/// table's wrench map `A` (column `k`: the body wrench per newton of rotor `k`) and limits:
+/// the total of the rotors' `thrust_max` (N) for x, y and z; for the torques about the base's
+/// axes `0.5 sum_k |A_(3+i),k| (thrust_max_k - thrust_min_k)` (N m: what opposite rotors give
+/// when one goes from its least thrust to its most and its partner the other way); each
+/// joint's effort (N m or N).
+///
+/// **Choice:** a linear map from `[-1, 1]` with these bounds, the same rule as \[P\]'s
+/// environment (`4 u_max` for the forces, `l (u_max - u_min)` for roll and pitch and
+/// `2 c (u_max - u_min)` for yaw on its quadrotor); the hover force is then an action well
+/// inside `[-1, 1]` on z.
+pub fn generalized_scale(model: &RobotModel) -> Vec<f64> {
+    let desc = model.description();
+    let map = model.rotor_wrench_map();
+    let total: f64 = desc.rotors.iter().map(|r| r.thrust_max).sum();
+    let mut s = vec![total; 3];
+    for i in 3..6 {
+        let sum: f64 = map
+            .iter()
+            .zip(&desc.rotors)
+            .map(|(col, r)| col[i].abs() * (r.thrust_max - r.thrust_min))
+            .sum();
+        s.push(0.5 * sum);
+    }
+    s.extend(
+        desc.joints
+            .iter()
+            .map(|j| j.effort.unwrap_or(f64::INFINITY)),
+    );
+    s
+}
+
+/// The default reward of one step, from the true coordinates `xi` at its end and the
+/// reference `xi_d` there (m^2, rad^2):
+/// `-(|p - p_d|^2 + 0.1 (psi - psi_d)^2 + w 0.1 ((phi - phi_d)^2 + (theta - theta_d)^2) +
+/// 0.1 |q - q_d|^2)`, with `w = 1` for a fully actuated robot and `w = 0` for one whose
+/// rotor axes are parallel.
+///
+/// **Choice:** \[P\]'s reward (position, yaw, joints at 0.1) with the attitude added where it
+/// is a target: a fully actuated base holds its roll and pitch reference while it moves; an
+/// under-actuated one tilts to move, so there (as in \[P\]'s reward) roll and pitch are the
+/// means, not targets. On termination the reward is `-max_position_error^2`.
+pub fn robot_reward(xi: &[f64], xi_d: &[f64], attitude_weight: f64) -> f64 {
+    let e = |i: usize| xi[i] - xi_d[i];
+    let joints: f64 = (6..xi.len()).map(|i| e(i) * e(i)).sum();
+    -(e(0) * e(0) + e(1) * e(1) + e(2) * e(2))
+        - 0.1 * e(5) * e(5)
+        - 0.1 * attitude_weight * (e(3) * e(3) + e(4) * e(4))
+        - 0.1 * joints
+}
+
+/// The reference of a robot environment: the joints and the tilt from a
+/// [`RobotReferenceConfig`]; the base's `x, y, z, psi` from it too, or from a scenario's
+/// reference.
+struct EnvReference {
+    own: RobotReferenceTrajectory,
+    scenario: Option<Arc<Scenario>>,
+}
+
+impl RobotTrajectory for EnvReference {
+    fn dof(&self) -> usize {
+        self.own.dof()
+    }
+
+    fn sample(&self, t: f64) -> RobotReference {
+        let mut r = self.own.sample(t);
+        if let Some(sc) = &self.scenario {
+            let b = sc.run.trajectory().sample(t);
+            for i in [0, 1, 2, 5] {
+                r.xi[i] = b.xi[i];
+                r.xi_dot[i] = b.xi_dot[i];
+                r.xi_ddot[i] = b.xi_ddot[i];
+            }
+        }
+        r
+    }
+}
+
+/// One environment's run.
+struct Episode {
+    sim: RobotSimulation,
+    periods: usize,
+}
+
+/// What one step gives.
+struct StepOut {
+    obs: Vec<f64>,
+    reward: f64,
+    terminated: bool,
+    truncated: bool,
+}
+
+/// What `RobotEnvCore.step` returns: observations, rewards, terminations, truncations.
+type Step<'py> = (
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+);
+
+/// `N` environments on one robot: reset one by one, stepped all at once (in parallel,
+/// without the GIL).
+#[pyclass(name = "RobotEnvCore", module = "uam")]
+pub struct PyRobotEnvCore {
+    model: RobotModel,
+    /// The template of every episode's run: timing, duration, limits, payload, reference.
+    run: RobotRun,
+    generalized: bool,
+    /// Per action entry, the value of -1 and of +1.
+    ranges: Vec<(f64, f64)>,
+    attitude_weight: f64,
+    allocator: RotorAllocator,
+    initial: (Vec<f64>, Vec<f64>),
+    envs: Vec<Option<Episode>>,
+}
+
+/// Reads a joint reference: a pose (`n` numbers) or `{"times": [...], "poses": [[...]]}`.
+fn read_joint_reference(obj: &Bound<'_, PyAny>, n: usize) -> PyResult<JointReference> {
+    let jr = if let Ok(d) = obj.cast::<PyDict>() {
+        let get = |k: &str| {
+            d.get_item(k)?
+                .ok_or_else(|| value_error(format!("joint_reference: needs {k:?}")))
+        };
+        JointReference::Waypoints {
+            times: get("times")?.extract()?,
+            poses: get("poses")?.extract()?,
+        }
+    } else {
+        JointReference::Hold(obj.extract().map_err(|e| {
+            value_error(format!(
+                "joint_reference must be a pose of {n} numbers or a dict of times and poses: {e}"
+            ))
+        })?)
+    };
+    let mut problems: Vec<String> = jr
+        .validate()
+        .into_iter()
+        .map(|e| format!("joint_reference.{e}"))
+        .collect();
+    if jr.joints() != n {
+        problems.push(format!(
+            "joint_reference: {} joints, the robot has {n}",
+            jr.joints()
+        ));
+    }
+    if problems.is_empty() {
+        Ok(jr)
+    } else {
+        Err(value_error(problems.join("; ")))
+    }
+}
+
+impl PyRobotEnvCore {
+    fn dof(&self) -> usize {
+        self.model.dof()
+    }
+
+    fn obs_dim(&self) -> usize {
+        5 * self.dof() + 1
+    }
+
+    fn action_dim(&self) -> usize {
+        self.ranges.len()
+    }
+
+    /// The value of each action entry (clipped to `[-1, 1]`): thrusts and torques, or `U`.
+    fn values(&self, a: &[f64], out: &mut [f64]) {
+        for ((o, &(lo, hi)), &v) in out.iter_mut().zip(&self.ranges).zip(a) {
+            *o = lo + 0.5 * (v.clamp(-1.0, 1.0) + 1.0) * (hi - lo);
+        }
+    }
+
+    /// The control output of `action` at the simulation's current instant.
+    fn output(&self, sim: &RobotSimulation, action: &[f64]) -> RobotControlOutput {
+        let (d, m, n) = (self.dof(), self.model.n_rotors(), self.model.n_joints());
+        let mut v = DofVector::zeros(self.action_dim());
+        self.values(action, &mut v);
+        let o = sim.observation();
+        let mut act = Actuators::zeros(m, n);
+        let (command, u) = if self.generalized {
+            (RobotCommand::Generalized(v), v)
+        } else {
+            act.thrusts_mut().copy_from_slice(&v[..m]);
+            act.torques_mut().copy_from_slice(&v[m..]);
+            let u = sim
+                .model()
+                .generalized_forces(&o.xi, act.thrusts(), act.torques());
+            (RobotCommand::Actuators(act), u)
+        };
+        let mut error = DofVector::zeros(d);
+        for i in 0..d {
+            error[i] = o.xi[i] - o.reference.xi[i];
+        }
+        RobotControlOutput {
+            command,
+            sliding: DofVector::zeros(d),
+            error,
+            reference: o.reference.xi,
+            generalized_force: u,
+            actuators: act,
+            beta: DofVector::zeros(d),
+            alpha: DofVector::zeros(d),
+            saturated: false,
+        }
+    }
+
+    fn observe(&self, sim: &RobotSimulation) -> Vec<f64> {
+        let o = sim.observation();
+        let r = &o.reference;
+        let d = self.dof();
+        let mut out = Vec::with_capacity(self.obs_dim());
+        out.extend_from_slice(&o.xi);
+        out.extend_from_slice(&o.xi_dot);
+        out.extend((0..d).map(|i| o.xi[i] - r.xi[i]));
+        out.extend((0..d).map(|i| o.xi_dot[i] - r.xi_dot[i]));
+        out.extend_from_slice(&r.xi_ddot);
+        out.push(o.t / self.run.run_duration());
+        out
+    }
+
+    /// What a step gives once the episode's simulation has applied the output (`goes_on`:
+    /// what `RobotSimulation::apply` returned).
+    fn outcome(&self, ep: &Episode, goes_on: bool) -> StepOut {
+        let terminated = !ep.sim.status().is_completed();
+        let k = (ep.sim.time() / ep.sim.period()).round() as usize;
+        let truncated = !terminated && (k >= ep.periods || !goes_on);
+        let reward = if terminated {
+            let b = self.run.divergence_limits().max_position_error;
+            -b * b
+        } else {
+            let o = ep.sim.observation();
+            robot_reward(&o.xi, &o.reference.xi, self.attitude_weight)
+        };
+        StepOut {
+            obs: self.observe(&ep.sim),
+            reward,
+            terminated,
+            truncated,
+        }
+    }
+
+    fn episode(&self, i: usize) -> PyResult<&Episode> {
+        self.envs
+            .get(i)
+            .ok_or_else(|| value_error(format!("no environment {i}")))?
+            .as_ref()
+            .ok_or_else(|| value_error(format!("environment {i} has not been reset")))
+    }
+
+    /// The actuators that hold the initial pose at rest, `U = G(xi_0)`: the joints' torques
+    /// from gravity, the rotors' thrusts from the allocator (the whole wrench for a fully
+    /// actuated robot; collective thrust and torques for parallel axes).
+    fn hover_actuators(&self) -> PyResult<(Vec<f64>, Vec<f64>)> {
+        let xi = &self.initial.0;
+        let g = self.model.gravity_vector(xi);
+        let desired: Vec<f64> = match self.allocator.kind() {
+            LayoutKind::FullyActuated => g[..6].to_vec(),
+            LayoutKind::Parallel { .. } => vec![g[2], g[3], g[4], g[5]],
+        };
+        let out = self.allocator.allocate(&desired);
+        if out.saturated {
+            return Err(value_error(
+                "hover: the rotors cannot hold the initial pose within their limits",
+            ));
+        }
+        Ok((out.thrusts().to_vec(), g[6..].to_vec()))
+    }
+
+    /// The action of actuator values or of a generalized force (not clipped).
+    fn action_of(&self, values: &[f64]) -> Vec<f64> {
+        values
+            .iter()
+            .zip(&self.ranges)
+            .map(|(&v, &(lo, hi))| 2.0 * (v - lo) / (hi - lo) - 1.0)
+            .collect()
+    }
+}
+
+#[pymethods]
+impl PyRobotEnvCore {
+    /// `num_envs` environments of `robot` with `actuation` `"rotors"` (`m + n` actions) or
+    /// `"generalized"` (`6 + n`). `scenario` gives the timing, the duration, the divergence
+    /// limits, the payload event and the base's initial pose; with `follow = True` its
+    /// reference's `x, y, z, psi` too (else the initial pose is held). `joint_reference`: a
+    /// pose or `{"times", "poses"}` (default: the joints held at `initial_joints`, zeros by
+    /// default); `tilt`: roll and pitch held (rad; default: the initial ones).
+    #[new]
+    #[pyo3(signature = (robot, scenario, num_envs = 1, actuation = "rotors", follow = false,
+                        joint_reference = None, tilt = None, initial_joints = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        robot: &PyRobot,
+        scenario: &PyScenario,
+        num_envs: usize,
+        actuation: &str,
+        follow: bool,
+        joint_reference: Option<&Bound<'_, PyAny>>,
+        tilt: Option<[f64; 2]>,
+        initial_joints: Option<Vec<f64>>,
+    ) -> PyResult<PyRobotEnvCore> {
+        let generalized = match actuation {
+            "rotors" => false,
+            "generalized" => true,
+            other => {
+                return Err(value_error(format!(
+                    "actuation = {other:?}: must be \"rotors\" or \"generalized\""
+                )))
+            }
+        };
+        if num_envs == 0 {
+            return Err(value_error("num_envs must be at least 1"));
+        }
+        let model = crate::robot::robot_model(robot, 0.0)?;
+        let desc = model.description();
+        let n = model.n_joints();
+        let sc = Arc::clone(&scenario.inner);
+        if *sc.run.effects_config() != uam_sim::effects::EffectsConfig::default() {
+            return Err(value_error(format!(
+                "scenario {:?}: its [effects] (noise, wind, rotor lag, delay, jitter, \
+                 mismatch) are not applied to robot files; give a scenario without them",
+                sc.name
+            )));
+        }
+        let ranges = action_ranges(&model, generalized)?;
+        let allocator = RotorAllocator::for_robot(&model, desc)
+            .map_err(|e| value_error(format!("robot {:?}: {e}", desc.name)))?;
+        let attitude_weight = match allocator.kind() {
+            LayoutKind::FullyActuated => 1.0,
+            LayoutKind::Parallel { .. } => 0.0,
+        };
+        let joints = match joint_reference {
+            Some(obj) => read_joint_reference(obj, n)?,
+            None => JointReference::Hold(match &initial_joints {
+                Some(q) => q.clone(),
+                None => vec![0.0; n],
+            }),
+        };
+        let (xi0, xi_dot0) = initial_pose(&sc, n, &joints, initial_joints)?;
+        let tilt = tilt.unwrap_or([xi0[3], xi0[4]]);
+        let own = RobotReferenceConfig {
+            base: ReferenceConfig::Setpoint {
+                position: [xi0[0], xi0[1], xi0[2]],
+                yaw: xi0[5],
+                joints: [0.0; 2],
+            },
+            tilt,
+            joints,
+        };
+        let problems: Vec<String> = own.validate().iter().map(|e| e.to_string()).collect();
+        if !problems.is_empty() {
+            return Err(value_error(format!("reference: {}", problems.join("; "))));
+        }
+        let reference = EnvReference {
+            own: own.build(),
+            scenario: follow.then(|| Arc::clone(&sc)),
+        };
+        let base = &sc.run;
+        let run = RobotRun::new(model.clone())
+            .reference(reference)
+            .period(base.control_period())
+            .integrator(base.integrator_kind())
+            .duration(base.run_duration())
+            .payload_event(base.payload_at())
+            .limits(base.divergence_limits())
+            .initial(&xi0, &xi_dot0);
+        run.check()
+            .map_err(|e| value_error(format!("robot environment: {e}")))?;
+        Ok(PyRobotEnvCore {
+            model,
+            run,
+            generalized,
+            ranges,
+            attitude_weight,
+            allocator,
+            initial: (xi0, xi_dot0),
+            envs: (0..num_envs).map(|_| None).collect(),
+        })
+    }
+
+    /// Number of environments.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Numbers per action (`m + n` or `6 + n`).
+    #[getter]
+    fn action_size(&self) -> usize {
+        self.action_dim()
+    }
+
+    /// Numbers per observation, `5 (6 + n) + 1`.
+    #[getter]
+    fn observation_size(&self) -> usize {
+        self.obs_dim()
+    }
+
+    /// Control period `T_s` (s): one step.
+    #[getter]
+    fn period(&self) -> f64 {
+        self.run.control_period()
+    }
+
+    /// Duration of an episode (s).
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.run.run_duration()
+    }
+
+    /// The channel names `x, y, z, phi, theta, psi` and the joints' names.
+    #[getter]
+    fn channels(&self) -> Vec<String> {
+        channel_names(&self.model)
+    }
+
+    /// Per action entry, the values of -1 and +1: `(thrust_min, thrust_max)` (N) per rotor
+    /// and `(-effort, effort)` per joint, or `(-s, s)` of [`generalized_scale`] per coordinate.
+    #[getter]
+    fn action_ranges(&self) -> Vec<(f64, f64)> {
+        self.ranges.clone()
+    }
+
+    /// Whether the robot's rotors span every force and torque (rank 6).
+    #[getter]
+    fn fully_actuated(&self) -> bool {
+        matches!(self.allocator.kind(), LayoutKind::FullyActuated)
+    }
+
+    /// The action (not clipped) of rotor thrusts (N, `m`) and joint torques (`n`) in the
+    /// `rotors` mode, or of a generalized force `u` (`6 + n`) in the `generalized` mode.
+    #[pyo3(signature = (thrusts = None, torques = None, u = None))]
+    fn action_of_actuators(
+        &self,
+        thrusts: Option<Vec<f64>>,
+        torques: Option<Vec<f64>>,
+        u: Option<Vec<f64>>,
+    ) -> PyResult<Vec<f64>> {
+        let (m, n, d) = (self.model.n_rotors(), self.model.n_joints(), self.dof());
+        let values = if self.generalized {
+            let u = u.ok_or_else(|| value_error("the generalized mode takes u (6 + n values)"))?;
+            if u.len() != d || thrusts.is_some() || torques.is_some() {
+                return Err(value_error(format!(
+                    "the generalized mode takes u of {d} values only"
+                )));
+            }
+            u
+        } else {
+            let t = thrusts.ok_or_else(|| value_error("the rotors mode takes thrusts"))?;
+            let q = torques.unwrap_or_else(|| vec![0.0; n]);
+            if t.len() != m || q.len() != n || u.is_some() {
+                return Err(value_error(format!(
+                    "the rotors mode takes {m} thrusts and {n} torques, got {} and {}",
+                    t.len(),
+                    q.len()
+                )));
+            }
+            t.into_iter().chain(q).collect()
+        };
+        Ok(self.action_of(&values))
+    }
+
+    /// The values an action holds (clipped): `(thrusts, torques)` in the `rotors` mode, `U`
+    /// in the `generalized` mode.
+    fn actuators_of_action<'py>(
+        &self,
+        py: Python<'py>,
+        action: Vec<f64>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        if action.len() != self.action_dim() {
+            return Err(value_error(format!(
+                "the action has {} values, not {}",
+                self.action_dim(),
+                action.len()
+            )));
+        }
+        let mut v = vec![0.0; action.len()];
+        self.values(&action, &mut v);
+        if self.generalized {
+            return Ok(v.into_pyobject(py)?.into_any());
+        }
+        let m = self.model.n_rotors();
+        Ok((v[..m].to_vec(), v[m..].to_vec())
+            .into_pyobject(py)?
+            .into_any())
+    }
+
+    /// The action that holds the initial pose at rest (see `hover_actuators`): rotor thrusts
+    /// from the allocator and the joints' gravity torques, or `U = G(xi_0)`.
+    fn hover_action(&self) -> PyResult<Vec<f64>> {
+        if self.generalized {
+            let g = self.model.gravity_vector(&self.initial.0);
+            return Ok(self.action_of(&g));
+        }
+        let (t, q) = self.hover_actuators()?;
+        let v: Vec<f64> = t.into_iter().chain(q).collect();
+        Ok(self.action_of(&v))
+    }
+
+    /// Starts environment `i` anew from `xi`, `xi_dot` (`6 + n` each), with the payload
+    /// `(time, mass)` (s, kg) at the end effector or none. Returns the first observation.
+    #[pyo3(signature = (i, xi, xi_dot, payload = None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        i: usize,
+        xi: Vec<f64>,
+        xi_dot: Vec<f64>,
+        payload: Option<(f64, f64)>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        if i >= self.envs.len() {
+            return Err(value_error(format!("no environment {i}")));
+        }
+        let run = self
+            .run
+            .clone()
+            .payload_event(payload.map(|(time, mass)| Payload { time, mass }))
+            .initial(&xi, &xi_dot);
+        let sim = run
+            .start()
+            .map_err(|e| value_error(format!("reset: {e}")))?;
+        let ep = Episode {
+            sim,
+            periods: run.periods(),
+        };
+        let obs = self.observe(&ep.sim);
+        self.envs[i] = Some(ep);
+        Ok(Array1::from(obs).into_pyarray(py).into_any())
+    }
+
+    /// Steps every environment whose entry of `mask` is true (default: all) by one control
+    /// period with its row of `actions` (shape `(N, A)`, in `[-1, 1]`). Returns
+    /// `(obs (N, 5 (6 + n) + 1), reward (N,), terminated (N,), truncated (N,))`; rows not
+    /// stepped hold the current observation (zeros before the first reset) and zeros.
+    #[pyo3(signature = (actions, mask = None))]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+        mask: Option<Vec<bool>>,
+    ) -> PyResult<Step<'py>> {
+        let n = self.envs.len();
+        let w = self.action_dim();
+        let a = Rows::read("actions", actions, w)?;
+        if a.batch.is_some_and(|b| b != n) || (a.batch.is_none() && n != 1) {
+            return Err(value_error(format!(
+                "actions must have shape ({n}, {w}), one row per environment"
+            )));
+        }
+        if mask.as_ref().is_some_and(|m| m.len() != n) {
+            return Err(value_error(format!("mask must have {n} entries")));
+        }
+        let stepped = |i: usize| mask.as_ref().is_none_or(|m| m[i]);
+        for (i, e) in self.envs.iter().enumerate() {
+            if stepped(i) && e.as_ref().is_none_or(|e| e.sim.is_finished()) {
+                return Err(value_error(format!(
+                    "environment {i} must be reset before it is stepped (it is new or its \
+                     episode has ended)"
+                )));
+            }
+        }
+        let mut envs = std::mem::take(&mut self.envs);
+        let this = &*self;
+        let one = |(i, e): (usize, &mut Option<Episode>)| -> StepOut {
+            match (stepped(i), e.as_mut()) {
+                (true, Some(ep)) => {
+                    let out = this.output(&ep.sim, a.row(i));
+                    let goes_on = ep.sim.apply(&out);
+                    this.outcome(ep, goes_on)
+                }
+                // Not stepped: the current observation (zeros before the first reset).
+                (_, e) => StepOut {
+                    obs: e.map_or_else(|| vec![0.0; this.obs_dim()], |ep| this.observe(&ep.sim)),
+                    reward: 0.0,
+                    terminated: false,
+                    truncated: false,
+                },
+            }
+        };
+        let results: Vec<StepOut> = py.detach(|| {
+            if n >= 2 {
+                envs.par_iter_mut().enumerate().map(one).collect()
+            } else {
+                envs.iter_mut().enumerate().map(one).collect()
+            }
+        });
+        self.envs = envs;
+        let dim = self.obs_dim();
+        let mut obs = Vec::with_capacity(n * dim);
+        for r in &results {
+            obs.extend_from_slice(&r.obs);
+        }
+        let obs = Array2::from_shape_vec((n, dim), obs).map_err(|e| value_error(e.to_string()))?;
+        Ok((
+            obs.into_pyarray(py).into_any(),
+            Array1::from_iter(results.iter().map(|r| r.reward))
+                .into_pyarray(py)
+                .into_any(),
+            Array1::from_iter(results.iter().map(|r| r.terminated))
+                .into_pyarray(py)
+                .into_any(),
+            Array1::from_iter(results.iter().map(|r| r.truncated))
+                .into_pyarray(py)
+                .into_any(),
+        ))
+    }
+
+    /// Environment `i`'s time (s), true state `[xi; xi_dot]` (`2 (6 + n)`), status
+    /// (`"completed"` so far, or `"diverged"`) and the reason of a divergence.
+    fn info<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
+        let ep = self.episode(i)?;
+        let d = PyDict::new(py);
+        d.set_item("t", ep.sim.time())?;
+        let dof = self.dof();
+        d.set_item(
+            "state",
+            Array1::from(ep.sim.state().as_slice()[..2 * dof].to_vec()).into_pyarray(py),
+        )?;
+        let status = ep.sim.status();
+        d.set_item(
+            "status",
+            if status.is_completed() {
+                "completed"
+            } else {
+                "diverged"
+            },
+        )?;
+        if let RunStatus::Diverged { why, .. } = status {
+            d.set_item("reason", why.to_string())?;
+        }
+        Ok(d)
+    }
+
+    /// Environment `i`'s trace so far (see [`robot_trace_dict`]).
+    fn trace<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
+        robot_trace_dict(py, self.episode(i)?.sim.trace())
+    }
+
+    /// The defaults of an episode: `{"xi": [6 + n], "xi_dot": [6 + n], "payload": (time,
+    /// mass) or None}`.
+    fn defaults<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("xi", self.initial.0.clone())?;
+        d.set_item("xi_dot", self.initial.1.clone())?;
+        d.set_item("payload", self.run.payload_at().map(|p| (p.time, p.mass)))?;
+        Ok(d)
+    }
+}
+
+/// The joints' pose of a joint reference at `t = 0`.
+fn joints_at_start(j: &JointReference) -> Vec<f64> {
+    match j {
+        JointReference::Hold(q) => q.clone(),
+        JointReference::Waypoints { poses, .. } => poses.first().cloned().unwrap_or_default(),
+    }
+}
+
+/// The columns of a robot's trace as numpy arrays, named as \[P\]'s `trace.csv` with the
+/// robot's channels: `t`; per channel `c` (`x` ... `psi`, then the joints' names) `c` and
+/// `dc` (`xi`, `xi_dot`), `ref_c`, `e_c`, `s_c`, `U_c`, `beta_c`, `alpha_c`; the inputs
+/// `u1 ... um`, `tau_<joint>`; `saturated` (0 or 1) and `payload_mass` (kg).
+pub fn robot_trace_dict<'py>(
+    py: Python<'py>,
+    t: &uam_sim::robot_trace::RobotTrace,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let put =
+        |name: String, values: Vec<f64>| d.set_item(name, Array1::from(values).into_pyarray(py));
+    put("t".into(), t.t.clone())?;
+    for (prefix, field) in [
+        ("", &t.xi),
+        ("d", &t.xi_dot),
+        ("ref_", &t.reference),
+        ("e_", &t.error),
+        ("s_", &t.sliding),
+        ("U_", &t.generalized_force),
+        ("beta_", &t.beta),
+        ("alpha_", &t.alpha),
+    ] {
+        for (i, c) in t.channels.iter().enumerate() {
+            put(format!("{prefix}{c}"), t.column(field, i))?;
+        }
+    }
+    for (j, name) in t.input_names().into_iter().enumerate() {
+        put(name, (0..t.len()).map(|k| t.input(k, j)).collect())?;
+    }
+    put(
+        "saturated".into(),
+        t.saturated
+            .iter()
+            .map(|s| f64::from(u8::from(*s)))
+            .collect(),
+    )?;
+    put("payload_mass".into(), t.payload.clone())?;
+    Ok(d)
+}
+
+/// Per action entry, the values of -1 and +1: each rotor's thrust range and each joint's
+/// `(-effort, effort)`, or `(-s, s)` of [`generalized_scale`]; a joint without an effort is
+/// an error (an action in `[-1, 1]` could not map onto it).
+fn action_ranges(model: &RobotModel, generalized: bool) -> PyResult<Vec<(f64, f64)>> {
+    let desc = model.description();
+    let ranges: Vec<(f64, f64)> = if generalized {
+        generalized_scale(model).iter().map(|&s| (-s, s)).collect()
+    } else {
+        desc.rotors
+            .iter()
+            .map(|r| (r.thrust_min, r.thrust_max))
+            .chain(desc.joints.iter().map(|j| {
+                let e = j.effort.unwrap_or(f64::INFINITY);
+                (-e, e)
+            }))
+            .collect()
+    };
+    if let Some(k) = ranges
+        .iter()
+        .position(|(lo, hi)| !(lo.is_finite() && hi.is_finite()))
+    {
+        let joint = &desc.joints[k - if generalized { 6 } else { desc.rotors.len() }];
+        return Err(value_error(format!(
+            "robot {:?}: joint {:?} has no effort limit, which an action in [-1, 1] maps \
+                 onto; give it an effort in its URDF",
+            desc.name, joint.name
+        )));
+    }
+    Ok(ranges)
+}
+
+/// The initial `(xi, xi_dot)` of a robot environment: the scenario's base pose and rates,
+/// the joints at `initial_joints` or at the joint reference's first pose, at rest.
+fn initial_pose(
+    sc: &Scenario,
+    n: usize,
+    joints: &JointReference,
+    initial_joints: Option<Vec<f64>>,
+) -> PyResult<(Vec<f64>, Vec<f64>)> {
+    let (xi8, xi_dot8) = uam_sim::plant::split(&sc.run.initial_state());
+    let mut xi0: Vec<f64> = xi8.as_slice()[..6].to_vec();
+    let q0 = match initial_joints {
+        Some(q) => q,
+        None => joints_at_start(joints),
+    };
+    if q0.len() != n {
+        return Err(value_error(format!(
+            "initial_joints: {} entries, the robot has {n} joints",
+            q0.len()
+        )));
+    }
+    xi0.extend_from_slice(&q0);
+    let mut xi_dot0: Vec<f64> = xi_dot8.as_slice()[..6].to_vec();
+    xi_dot0.resize(6 + n, 0.0);
+    Ok((xi0, xi_dot0))
+}
