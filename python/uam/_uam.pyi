@@ -325,3 +325,48 @@ class EnvCore:
 
 def _params_from_json(json: str) -> Params: ...
 
+
+class RobotEnvCore:
+    """N closed-loop runs of a robot file stepped by actions (behind ``uam.gym`` with
+    ``robot=``)."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        scenario: Scenario,
+        num_envs: int = 1,
+        actuation: str = "rotors",
+        follow: bool = False,
+        joint_reference: Union[None, Sequence[float], Mapping[str, Any]] = None,
+        tilt: Optional[Tuple[float, float]] = None,
+        initial_joints: Optional[Sequence[float]] = None,
+    ) -> None: ...
+    num_envs: int
+    action_size: int
+    observation_size: int
+    period: float
+    duration: float
+    channels: List[str]
+    action_ranges: List[Tuple[float, float]]
+    fully_actuated: bool
+    def action_of_actuators(
+        self,
+        thrusts: Optional[Sequence[float]] = None,
+        torques: Optional[Sequence[float]] = None,
+        u: Optional[Sequence[float]] = None,
+    ) -> List[float]: ...
+    def actuators_of_action(self, action: Sequence[float]) -> Any: ...
+    def hover_action(self) -> List[float]: ...
+    def reset(
+        self,
+        i: int,
+        xi: Sequence[float],
+        xi_dot: Sequence[float],
+        payload: Optional[Tuple[float, float]] = None,
+    ) -> _F: ...
+    def step(
+        self, actions: _Array, mask: Optional[Sequence[bool]] = None
+    ) -> Tuple[_F, _F, npt.NDArray[np.bool_], npt.NDArray[np.bool_]]: ...
+    def info(self, i: int) -> Dict[str, Any]: ...
+    def trace(self, i: int) -> Dict[str, _F]: ...
+    def defaults(self) -> Dict[str, Any]: ...

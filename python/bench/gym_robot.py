@@ -7,12 +7,13 @@ same run, with 64 and 256 environments.
 
 Each measurement resets the environments (seeded), steps them STEPS times at the hover
 action plus small noise (drawn before the clock starts) and divides the environment-steps by
-the wall time of the stepping. The load average (`uptime`) is printed before each; the table
+the wall time of the stepping, and by the CPU time of the process (all threads: steps per
+CPU-second of one core, the figure a busy machine moves least). The load average (`uptime`) is printed before each; the table
 gives the median of the repeats per case with the load averages seen. The episodes hold the
 initial pose for 10 s (1000 steps; no episode ends within a measurement).
 
-    target/venv/bin/python bench/gym/run.py [--repeat N] [--steps K] [--envs 64,256]
-    target/venv/bin/python bench/gym/run.py --callgrind CASE ENVS STEPS   (one case, for
+    target/venv/bin/python python/bench/gym_robot.py [--repeat N] [--steps K] [--envs 64,256]
+    target/venv/bin/python python/bench/gym_robot.py --callgrind CASE ENVS STEPS   (one case, for
         valgrind --tool=callgrind: no timing, no uptime)
 
 CASE is `paper`, `hextilt-1ms`, `hextilt-2.5ms` or `hextilt-5ms`. Needs the package installed
@@ -34,6 +35,7 @@ import uam
 from uam.gym import AerialManipulatorVectorEnv
 
 REPO = Path(__file__).resolve().parents[2]
+assert (REPO / "robots").is_dir(), REPO
 HEXTILT = REPO / "robots" / "hextilt-arm5.toml"
 
 SCENARIO = """
@@ -84,14 +86,16 @@ def actions(env: AerialManipulatorVectorEnv, n: int, steps: int) -> np.ndarray:
     return np.clip(a, -1, 1)
 
 
-def measure(case: str, n: int, steps: int) -> float:
+def measure(case: str, n: int, steps: int):
+    """Steps per second of wall time and per CPU-second."""
     env = make(case, n)
     a = actions(env, n, steps)
     env.reset(seed=0)
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     for k in range(steps):
         env.step(a[k])
-    return n * steps / (time.perf_counter() - t0)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return n * steps / wall, n * steps / cpu
 
 
 def main() -> None:
@@ -118,20 +122,22 @@ def main() -> None:
             for case in cases:
                 up = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
                 load = up.split("load average:")[-1].split(",")[0].strip()
-                sps = measure(case, n, args.steps)
-                rows.setdefault((case, n), []).append((sps, load))
-                print(f"repeat {r + 1}, {case:14s} {n:4d} envs: {sps:10.0f} steps/s  ({up})",
-                      flush=True)
+                sps, cps = measure(case, n, args.steps)
+                rows.setdefault((case, n), []).append((sps, load, cps))
+                print(f"repeat {r + 1}, {case:14s} {n:4d} envs: {sps:10.0f} steps/s, "
+                      f"{cps:10.0f} per CPU-s  ({up})", flush=True)
     print()
-    print("| case | envs | median steps/s | x [P] | runs (steps/s @ load) |")
-    print("|---|---:|---:|---:|---|")
+    print("| case | envs | median steps/s | x [P] | median steps per CPU-s | runs (steps/s @ load) |")
+    print("|---|---:|---:|---:|---:|---|")
+    nan = [(float("nan"), "", float("nan"))]
     for n in sizes:
-        base = statistics.median(s for s, _ in rows.get(("paper", n), [(float("nan"), "")]))
+        base = statistics.median(s for s, _, _ in rows.get(("paper", n), nan))
         for case in cases:
             runs = rows[(case, n)]
-            med = statistics.median(s for s, _ in runs)
-            each = ", ".join(f"{s:.0f} @ {l}" for s, l in runs)
-            print(f"| {case} | {n} | {med:.0f} | {med / base:.2f} | {each} |")
+            med = statistics.median(s for s, _, _ in runs)
+            cpu = statistics.median(c for _, _, c in runs)
+            each = ", ".join(f"{s:.0f} @ {l}" for s, l, _ in runs)
+            print(f"| {case} | {n} | {med:.0f} | {med / base:.2f} | {cpu:.0f} | {each} |")
 
 
 if __name__ == "__main__":
