@@ -253,3 +253,89 @@ def test_bad_input_is_a_clear_error():
         AerialManipulatorEnv(tilt=(0.0, 0.0))
     with pytest.raises(ValueError, match="only for an environment on a robot file"):
         AerialManipulatorEnv().hover_action()
+
+
+def fly(env, controller, steps):
+    """Steps `env` with `controller` in the loop (its generalized force as the action);
+    returns the last observation and whether any action left [-1, 1]."""
+    d = len(env.channels)
+    obs, _ = env.reset(seed=0)
+    controller.reset()
+    clipped = False
+    for k in range(steps):
+        xi, xi_dot = obs[:d], obs[d:2 * d]
+        xi_d, xi_d_dot = xi - obs[2 * d:3 * d], xi_dot - obs[3 * d:4 * d]
+        out = controller.update(k * env._core.period, xi, xi_dot, xi_d, xi_d_dot,
+                                obs[4 * d:5 * d])
+        assert out["command"] == "generalized"
+        a = env.action_of_actuators(u=out["u"])
+        clipped |= bool(np.any(np.abs(a) > 1))
+        obs, r, term, trunc, info = env.step(a)
+        assert not term, info
+    return obs, clipped
+
+
+@pytest.mark.parametrize("law", ["ntstw", "antstw", "pd"])
+def test_robot_controller_flies_the_hextilt_in_the_env(law):
+    robot = uam.Robot.load(HEXTILT)
+    c = uam.RobotController(robot, law=law, actuation="generalized")
+    assert c.channels == ["x", "y", "z", "phi", "theta", "psi"] + robot.joint_names
+    d = robot.dof
+    # At hover: it stays there (2 s).
+    env = AerialManipulatorEnv(uam.Scenario.from_toml(SHORT.replace("1.0\n[timing]", "2.0\n[timing]")),
+                               robot=robot, actuation="generalized")
+    obs, clipped = fly(env, c, 200)
+    assert not clipped
+    # (The twisting laws' switching terms leave a residue of a few 1e-7 m at rest.)
+    assert np.abs(obs[2 * d:3 * d]).max() < 1e-5, obs[2 * d:3 * d]
+    assert np.abs(obs[3 * d:4 * d]).max() < 1e-4, obs[3 * d:4 * d]
+    # From 0.24 m off, the arm held out at a pose: back within 2 mm and 2 mrad in 5 s.
+    sc = uam.Scenario.from_toml(SHORT.replace("1.0\n[timing]", "5.0\n[timing]")
+                                .replace("xi = [0.0, 0.0, 1.0,", "xi = [0.2, -0.1, 0.8,"))
+    env = AerialManipulatorEnv(sc, robot=robot, actuation="generalized",
+                               joint_reference=[0.3, 0.5, -0.4, 0.0, 0.2])
+    obs, clipped = fly(env, c, 500)
+    assert not clipped
+    assert np.abs(obs[2 * d:3 * d]).max() < 2e-3, obs[2 * d:3 * d]
+
+
+def test_robot_controller_pd_is_the_computed_torque_of_its_model():
+    """Through the nominal model's forward dynamics, PD's `U` gives `xi_ddot = v =
+    xi_d_ddot - kp e - kd e_dot` (gains by channel name and as lists)."""
+    robot = uam.Robot.load(QUAD)
+    d = robot.dof
+    kp = np.linspace(1.0, 9.0, d)
+    kd = {"x": 2.5, "turret_yaw": 7.0}
+    c = uam.RobotController(robot, law="pd", actuation="generalized", kp=kp.tolist(), kd=kd)
+    c2 = uam.RobotController(robot, toml=f'name = "t"\nlaw = "pd"\nactuation = "generalized"\n'
+                             f'kp = {kp.tolist()}\nkd = {{ x = 2.5, turret_yaw = 7.0 }}\n')
+    assert c2.name == "t" and c.name == "pd"
+    model = uam.Model(robot=robot)
+    rng = np.random.default_rng(2)
+    for _ in range(5):
+        xi, xi_dot = rng.uniform(-0.5, 0.5, d), rng.uniform(-1, 1, d)
+        xi_d, xi_d_dot, xi_d_ddot = (rng.uniform(-0.5, 0.5, d) for _ in range(3))
+        out = c.update(0.0, xi, xi_dot, xi_d, xi_d_dot, xi_d_ddot)
+        np.testing.assert_array_equal(out["u"],
+                                      c2.update(0.0, xi, xi_dot, xi_d, xi_d_dot, xi_d_ddot)["u"])
+        kd_all = np.array([kd.get(n, np.nan) for n in c.channels])
+        e, e_dot = xi - xi_d, xi_dot - xi_d_dot
+        acc = model.forward_dynamics(xi, xi_dot, u=out["u"])
+        # Channels with kd given: v exactly; the others at the default kd (not compared).
+        v_given = xi_d_ddot - kp * e - kd_all * e_dot
+        given = ~np.isnan(kd_all)
+        np.testing.assert_allclose(acc[given], v_given[given], rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(out["error"], e, atol=1e-15)
+
+
+def test_robot_controller_bad_settings_name_the_field():
+    robot = uam.Robot.load(HEXTILT)
+    with pytest.raises(uam.InputError, match='elbow'):
+        uam.RobotController(robot, law="pd", actuation="generalized", kp={"elbow": 2.0})
+    with pytest.raises(uam.InputError, match="11 channels"):
+        uam.RobotController(robot, law="ntstw", actuation="generalized", beta=[1.0] * 7)
+    with pytest.raises(ValueError, match="kpp"):
+        uam.RobotController(robot, law="pd", kpp=1.0)
+    c = uam.RobotController(robot, law="pd", actuation="generalized")
+    with pytest.raises(ValueError, match="xi must be 11"):
+        c.update(0.0, np.zeros(8), np.zeros(11), np.zeros(11), np.zeros(11), np.zeros(11))

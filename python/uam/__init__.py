@@ -11,7 +11,11 @@ The fast, tested Rust core of `uam` on numpy arrays:
   (``Robot.load(path)``: ``name``, ``joint_names``, ``link_names``, ``rotors``, ``n_joints``,
   ``n_rotors``); ``Model(robot=robot)`` is its general rigid-body model on states
   ``(6 + n,)`` and batches ``(N, 6 + n)``, and :class:`RobotSimulation` flies it open loop
-  (RK4, rotor thrusts and joint torques or generalized forces);
+  (RK4, rotor thrusts and joint torques or generalized forces); :class:`RobotController` is
+  one of the shipped laws on its ``6 + n`` channels (``RobotController(robot, law="pd",
+  kp={"x": 2.0, "arm_yaw": 9.0}, actuation="generalized")`` or ``toml=`` a controller table),
+  ``update(t, xi, xi_dot, xi_d, xi_d_dot, xi_d_ddot)`` giving ``u``, ``thrusts``,
+  ``torques``, ``sliding``, ...; ``uam.gym`` flies it with ``robot=``;
 - :class:`Scenario` -- scenario files (``Scenario.load(path)``, ``Scenario.from_toml(text)``)
   run with the shipped laws and with controllers written in Python (any object with
   ``update(t, xi, xi_dot, reference)`` returning 6 actuator values or an 8-vector ``U``),
@@ -41,6 +45,7 @@ from ._uam import (
     ParamsTable,
     Reference,
     Robot,
+    RobotController,
     RobotSimulation,
     RunResult,
     Scenario,
@@ -62,6 +67,7 @@ __all__ = [
     "ParamsTable",
     "Reference",
     "Robot",
+    "RobotController",
     "RobotSimulation",
     "RunResult",
     "Scenario",

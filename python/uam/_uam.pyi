@@ -370,3 +370,31 @@ class RobotEnvCore:
     def info(self, i: int) -> Dict[str, Any]: ...
     def trace(self, i: int) -> Dict[str, _F]: ...
     def defaults(self) -> Dict[str, Any]: ...
+
+class RobotController:
+    """One of the shipped laws (``ntstw``, ``antstw``, ``pd``, ``tsm``) on the ``6 + n``
+    channels of a robot file (``x, y, z, phi, theta, psi``, then the joints' names), gains by
+    channel name."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        toml: Optional[str] = None,
+        period: float = 0.01,
+        nominal: Optional[Robot] = None,
+        **settings: Any,
+    ) -> None: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def channels(self) -> List[str]: ...
+    def update(
+        self,
+        t: float,
+        xi: Sequence[float],
+        xi_dot: Sequence[float],
+        xi_d: Sequence[float],
+        xi_d_dot: Sequence[float],
+        xi_d_ddot: Sequence[float],
+    ) -> Dict[str, Any]: ...
+    def reset(self) -> None: ...

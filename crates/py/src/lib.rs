@@ -19,6 +19,8 @@
 //!   folder): [`tuning`];
 //! - `uam.convergence` (a convergence study of the integrator settings, its rows and
 //!   conclusion): [`convergence`];
+//! - `uam.RobotController` (a shipped law on a robot's channels, gains by channel name):
+//!   [`robot_controller`];
 //! - a Python object with `update(t, xi, xi_dot, reference)` as a
 //!   `uam_control::Controller`: [`controller`];
 //! - the stepping of `uam.gym`'s environments, `N` runs advanced by actions in parallel:
@@ -45,6 +47,7 @@ pub mod errors;
 pub mod model;
 pub mod params;
 pub mod robot;
+pub mod robot_controller;
 pub mod robot_env;
 pub mod robot_sim;
 pub mod scenario;
@@ -67,6 +70,7 @@ fn _uam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<controller::PyReference>()?;
     m.add_class::<env::PyEnvCore>()?;
     m.add_class::<robot_env::PyRobotEnvCore>()?;
+    m.add_class::<robot_controller::PyRobotController>()?;
     m.add_class::<campaign::PyCampaign>()?;
     m.add_class::<campaign::PyCampaignResult>()?;
     m.add_class::<tuning::PyTuning>()?;
