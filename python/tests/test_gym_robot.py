@@ -339,3 +339,59 @@ def test_robot_controller_bad_settings_name_the_field():
     c = uam.RobotController(robot, law="pd", actuation="generalized")
     with pytest.raises(ValueError, match="xi must be 11"):
         c.update(0.0, np.zeros(8), np.zeros(11), np.zeros(11), np.zeros(11), np.zeros(11))
+
+
+ROBOT_SCENARIO = """
+name = "hold-and-reach"
+robot = "../robots/hextilt-arm5.toml"
+duration = 2.0
+[reference]
+base = { kind = "setpoint", position = [0.0, 0.0, 1.0] }
+[reference.joints]
+kind = "waypoints"
+points = [{ t = 0.5, pose = { arm_shoulder = 0.0 } }, { t = 1.5, pose = { arm_shoulder = 0.4 } }]
+[initial]
+xi = { z = 1.0 }
+[[controllers]]
+name = "NTSTW"
+law = "ntstw"
+actuation = "generalized"
+[[controllers]]
+name = "PD"
+law = "pd"
+actuation = "generalized"
+[metrics]
+windows = []
+"""
+
+
+def test_scenario_load_gives_robot_runs_by_channel_name(tmp_path):
+    path = ROBOTS.parent / "scenarios" / "hold-and-reach.toml"  # never written: anchors paths
+    sc = uam.Scenario.from_toml(ROBOT_SCENARIO, path=path)
+    assert isinstance(sc, uam.RobotScenario)
+    assert sc.robot_name == "hextilt-arm5" and sc.controllers == ["NTSTW", "PD"]
+    assert sc.channels[6:] == uam.Robot.load(HEXTILT).joint_names
+    runs = sc.run()
+    assert [r.name for r in runs] == ["NTSTW", "PD"]
+    for r in runs:
+        assert r.status == "completed" and r.reason is None
+        t = r.trace
+        assert t["t"].size == 201
+        for col in ["x", "darm_shoulder", "ref_arm_shoulder", "e_z", "U_arm_elbow", "u1", "u6",
+                    "tau_arm_wrist_pitch", "saturated", "payload_mass"]:
+            assert t[col].size == 201, col
+        # The reference's shoulder waypoints, and the base held within a millimetre.
+        assert t["ref_arm_shoulder"][-1] == 0.4 and t["ref_arm_shoulder"][0] == 0.0
+        assert np.abs(t["z"] - 1.0).max() < 1e-3
+        assert isinstance(r.metrics, dict)
+    # The same file from disk: Scenario.load reads either kind.
+    f = tmp_path / "s.toml"
+    f.write_text(ROBOT_SCENARIO.replace("../robots/", str(ROBOTS) + "/"))
+    assert isinstance(uam.Scenario.load(f), uam.RobotScenario)
+    assert isinstance(uam.Scenario.from_toml(SHORT), uam.Scenario)
+    # A joint the robot lacks: the file, line and the name.
+    bad = ROBOT_SCENARIO.replace("{ arm_shoulder = 0.4 }", "{ elbow = 0.4 }")
+    with pytest.raises(uam.InputError, match="elbow"):
+        uam.Scenario.from_toml(bad, path=path)
+    with pytest.raises(ValueError, match="names a robot file"):
+        AerialManipulatorEnv(sc, robot=HEXTILT)

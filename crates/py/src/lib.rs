@@ -11,7 +11,9 @@
 //!   model on `(6 + n,)` states) and `uam.RobotSimulation` (open-loop RK4 flight): [`robot`],
 //!   [`robot_sim`];
 //! - `uam.Scenario` (load, run with the shipped laws and Python controllers) and
-//!   `uam.RunResult` (trace, metrics, result folder): [`scenario`];
+//!   `uam.RunResult` (trace, metrics, result folder): [`scenario`]; on a file that names a
+//!   robot file, `uam.RobotScenario` and `uam.RobotRunResult` (traces by channel name):
+//!   [`robot_scenario`];
 //! - `uam.Campaign` (load, run in parallel with progress, runs table, summary, result
 //!   folder): [`campaign`];
 //! - `uam.Tuning` (load, run generation by generation with progress, Ctrl-C and a
@@ -49,6 +51,7 @@ pub mod params;
 pub mod robot;
 pub mod robot_controller;
 pub mod robot_env;
+pub mod robot_scenario;
 pub mod robot_sim;
 pub mod scenario;
 pub mod tuning;
@@ -71,6 +74,8 @@ fn _uam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::PyEnvCore>()?;
     m.add_class::<robot_env::PyRobotEnvCore>()?;
     m.add_class::<robot_controller::PyRobotController>()?;
+    m.add_class::<robot_scenario::PyRobotScenario>()?;
+    m.add_class::<robot_scenario::PyRobotRunResult>()?;
     m.add_class::<campaign::PyCampaign>()?;
     m.add_class::<campaign::PyCampaignResult>()?;
     m.add_class::<tuning::PyTuning>()?;

@@ -253,21 +253,33 @@ impl PyScenario {
     /// Reads and checks a scenario file and the parameter files it names. Raises
     /// `InputError` with the `file:line:col: field ...` text of every problem.
     #[staticmethod]
-    fn load(py: Python<'_>, path: PathBuf) -> PyResult<PyScenario> {
-        uam_config::ScenarioFile::load(&path)
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Py<PyAny>> {
+        // A file that names a robot file is a `uam.RobotScenario`.
+        if let Ok(text) = uam_config::read_text(&path) {
+            if let Some(r) = crate::robot_scenario::PyRobotScenario::try_from_text(py, &path, &text)
+            {
+                return Ok(Py::new(py, r?)?.into_any());
+            }
+        }
+        let sc = uam_config::ScenarioFile::load(&path)
             .map(|s| PyScenario { inner: Arc::new(s) })
-            .map_err(|e| config_errors(py, &e))
+            .map_err(|e| config_errors(py, &e))?;
+        Ok(Py::new(py, sc)?.into_any())
     }
 
     /// Reads and checks a scenario from TOML text. `path` names it in messages and anchors
     /// its relative paths (default: `<scenario>` in the current folder).
     #[staticmethod]
     #[pyo3(signature = (text, path = None))]
-    fn from_toml(py: Python<'_>, text: &str, path: Option<PathBuf>) -> PyResult<PyScenario> {
+    fn from_toml(py: Python<'_>, text: &str, path: Option<PathBuf>) -> PyResult<Py<PyAny>> {
         let path = path.unwrap_or_else(|| PathBuf::from("<scenario>"));
-        uam_config::ScenarioFile::from_text(&path, text)
+        if let Some(r) = crate::robot_scenario::PyRobotScenario::try_from_text(py, &path, text) {
+            return Ok(Py::new(py, r?)?.into_any());
+        }
+        let sc = uam_config::ScenarioFile::from_text(&path, text)
             .map(|s| PyScenario { inner: Arc::new(s) })
-            .map_err(|e| config_errors(py, &e))
+            .map_err(|e| config_errors(py, &e))?;
+        Ok(Py::new(py, sc)?.into_any())
     }
 
     /// The scenario's name (its result folder).

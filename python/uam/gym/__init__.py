@@ -90,7 +90,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from .._uam import EnvCore, Robot, RobotEnvCore, Scenario
+from .._uam import EnvCore, Robot, RobotEnvCore, RobotScenario, Scenario
 
 __all__ = ["AerialManipulatorEnv", "AerialManipulatorVectorEnv", "OBSERVATION_NAMES"]
 
@@ -127,9 +127,12 @@ _MISMATCH_FACTORS = ("base_mass", "link_mass", "inertia", "link_length", "arm_of
 def _scenario(scenario: Union[None, str, Path, Scenario]) -> Scenario:
     if scenario is None:
         return Scenario.from_toml(DEFAULT_SCENARIO)
-    if isinstance(scenario, Scenario):
-        return scenario
-    return Scenario.load(scenario)
+    sc = scenario if isinstance(scenario, (Scenario, RobotScenario)) else Scenario.load(scenario)
+    if isinstance(sc, RobotScenario):
+        raise ValueError(
+            f"scenario {sc.name!r} names a robot file: uam.gym takes the robot as robot= and "
+            "the timing, reference and limits from a scenario of [P]'s format")
+    return sc
 
 
 def _robot(robot: Union[str, Path, Robot]) -> Robot:
