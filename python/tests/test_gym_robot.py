@@ -395,3 +395,61 @@ def test_scenario_load_gives_robot_runs_by_channel_name(tmp_path):
         uam.Scenario.from_toml(bad, path=path)
     with pytest.raises(ValueError, match="names a robot file"):
         AerialManipulatorEnv(sc, robot=HEXTILT)
+
+
+def test_env_with_a_controller_equals_the_rust_closed_loop():
+    """A shipped law stepping the environment from Python (its thrusts and torques as the
+    action, `rotors` mode) gives the trace of the same law in the Rust loop of a robot
+    scenario: to rounding for PD (the action's map to [-1, 1] and back rounds the thrusts in
+    their last bits); NTSTW's sign terms switch on such bits near S = 0 (below)."""
+    text = """
+name = "back-to-hover"
+robot = "../robots/hextilt-arm5.toml"
+duration = 2.0
+[reference]
+base = { kind = "setpoint", position = [0.0, 0.0, 1.0] }
+[initial]
+xi = { x = 0.1, y = -0.05, z = 0.9 }
+[[controllers]]
+name = "PD"
+law = "pd"
+[[controllers]]
+name = "NTSTW"
+law = "ntstw"
+[metrics]
+windows = []
+"""
+    runs = uam.Scenario.from_toml(text, path=ROBOTS.parent / "scenarios" / "b.toml").run()
+    # PD: every column to rounding; NTSTW: the base within 1e-4 m, the joints within 1e-3 rad
+    # (its twisting terms chatter there at the 5e-5 rad scale, on whichever side the
+    # rounding puts them), the inputs not compared.
+    fly_against(runs[0], {c: 1e-12 for c in ["x", "y", "z", "phi", "psi", "arm_shoulder",
+                                            "dz", "ref_z", "u1", "u6", "tau_arm_yaw"]})
+    fly_against(runs[1], {"x": 1e-4, "y": 1e-4, "z": 1e-4, "phi": 1e-3, "psi": 1e-3,
+                          "arm_shoulder": 1e-3, "ref_z": 0.0})
+
+
+def fly_against(rust, tolerances):
+    robot = uam.Robot.load(HEXTILT)
+    d = robot.dof
+    sc = uam.Scenario.from_toml(SHORT.replace("1.0\n[timing]", "2.0\n[timing]")
+                                .replace("xi = [0.0, 0.0, 1.0,", "xi = [0.1, -0.05, 0.9,"))
+    env = AerialManipulatorEnv(sc, robot=robot)
+    c = uam.RobotController(robot, law=rust.name.lower(), name=rust.name)
+    obs, _ = env.reset(seed=0)
+    while True:
+        xi, xi_dot = obs[:d], obs[d:2 * d]
+        t = round(obs[-1] * 200) * 0.01
+        out = c.update(t, xi, xi_dot, xi - obs[2 * d:3 * d], xi_dot - obs[3 * d:4 * d],
+                       obs[4 * d:5 * d])
+        assert out["command"] == "actuators"
+        obs, _, term, trunc, _ = env.step(env.action_of_actuators(out["thrusts"], out["torques"]))
+        assert not term
+        if trunc:
+            break
+    mine, theirs = env.trace(), rust.trace
+    assert mine["t"].size == 200 and theirs["t"].size == 201  # the Rust loop records t = 2 s too
+    for col, tol in tolerances.items():
+        np.testing.assert_allclose(mine[col], theirs[col][:200], rtol=0, atol=tol,
+                                   err_msg=f"{rust.name}: {col}")
+    assert np.abs(theirs["z"][-1] - 1.0) < 0.02
