@@ -19,7 +19,9 @@ The fast, tested Rust core of `uam` on numpy arrays:
 - :class:`Scenario` -- scenario files (``Scenario.load(path)``, ``Scenario.from_toml(text)``)
   run with the shipped laws and with controllers written in Python (any object with
   ``update(t, xi, xi_dot, reference)`` returning 6 actuator values or an 8-vector ``U``),
-  giving :class:`RunResult` objects (trace, metrics, result folder);
+  giving :class:`RunResult` objects (trace, metrics, result folder); on a file that names a
+  robot file (``robot = "..."``) ``Scenario.load`` gives a :class:`RobotScenario`, whose
+  ``run()`` gives :class:`RobotRunResult` objects (traces named by the robot's channels);
 - :class:`Campaign` -- Monte Carlo campaigns (``Campaign.load(path).run()``: the runs table,
   the summary, ``write(out_dir)``);
 - :class:`Tuning` -- gain tuning by CMA-ES (``Tuning.load(path).run(progress=...,
