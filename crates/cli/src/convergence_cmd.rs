@@ -20,6 +20,11 @@ pub struct ConvergenceArgs {
     /// Cases of each campaign to run (its first ones).
     #[arg(long, default_value_t = 8)]
     pub cases: usize,
+    /// Run every campaign at the settings of its statistics rule only (the reference, RK4
+    /// 0.5 ms, the reference from a moved initial state, RK4 2/2.5/5 ms, DP45 1e-6/1e-8)
+    /// instead of every setting. Every campaign's statistics are judged either way.
+    #[arg(long)]
+    pub statistics: bool,
     /// Folder for convergence.csv and convergence.md.
     #[arg(long, default_value = "out/convergence")]
     pub out: PathBuf,
@@ -46,7 +51,15 @@ pub fn run(a: &ConvergenceArgs) -> CliResult {
         bail!("--cases must be at least 1");
     }
     // Every file is checked, and the output folder, before any simulation.
-    let study = load_convergence(&files, a.cases).map_err(bad_input)?;
+    let mut study = load_convergence(&files, a.cases).map_err(bad_input)?;
+    if a.statistics {
+        study.campaign_settings = study.sources.iter().find_map(|s| match s {
+            uam_sim::convergence::StudySource::Campaign(c) => {
+                Some(uam_sim::convergence::statistics_settings(c.control_period))
+            }
+            uam_sim::convergence::StudySource::Scenario(_) => None,
+        });
+    }
     crate::outputs::check_writable(&a.out)?;
     let result = study.run(&mut |st| print!("{}", terminal_summary(st)))?;
     let conclusion = conclusion_text(&result.conclusion());

@@ -226,7 +226,14 @@ fn convergence_output_is_pinned() {
         mask_times(&expected("stdout.txt"), &[3])
     );
     assert!(stdout.lines().all(|l| l.chars().count() <= 100), "{stdout}");
-    let md = read_text(&d.join("conv/convergence.md"));
+    let full = read_text(&d.join("conv/convergence.md"));
+    // The campaign's statistics section follows the pinned text, which is unchanged.
+    let (md, stats) = full
+        .split_once("\n## few (cases 0-1): statistics")
+        .expect("a statistics section for the campaign");
+    assert!(stats.contains("Passes: "), "{stats}");
+    assert!(d.join("conv/statistics.csv").is_file());
+    let md = md.to_string();
     assert_eq!(
         mask_times(&md, &[4, 5]),
         mask_times(&expected("convergence.md"), &[4, 5])

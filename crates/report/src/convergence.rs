@@ -8,7 +8,8 @@ use crate::html::markdown_table;
 use crate::text::{wrap, WIDTH};
 use std::path::Path;
 use uam_sim::convergence::{
-    Conclusion, ConvergenceResult, Difference, Leaf, Study, Tolerance, REFERENCE_SETTING,
+    CampaignStatistics, Conclusion, ConvergenceResult, Difference, Leaf, Study, Tolerance,
+    REFERENCE_SETTING, RUNS_BEYOND_FACTOR, STATISTIC_REL,
 };
 
 /// The columns of `convergence.csv`.
@@ -305,7 +306,141 @@ pub fn convergence_markdown(result: &ConvergenceResult) -> String {
         md.push_str(&md_section(st));
     }
     md.push_str(&format!("\n{}\n", conclusion_text(&result.conclusion())));
+    for cs in result.statistics() {
+        md.push_str(&statistics_section(&cs));
+    }
     md
+}
+
+/// The columns of `statistics.csv`.
+pub const STATISTICS_HEADERS: [&str; 7] = [
+    "source",
+    "statistic",
+    "setting",
+    "kind",
+    "value",
+    "allowed",
+    "within",
+];
+
+/// `statistics.csv`: per campaign, per statistic, its value at the reference, each check
+/// and each candidate (with the move allowed and, for a candidate, whether it is within).
+fn write_statistics_csv(path: &Path, stats: &[CampaignStatistics]) -> Result<(), ReportError> {
+    let mut csv = CsvFile::new(path, &STATISTICS_HEADERS)?;
+    for cs in stats {
+        for r in &cs.rows {
+            let mut row = |setting: &str, kind: &str, v: f64, within: &str| {
+                csv.write_row([
+                    cs.source.clone(),
+                    r.name.clone(),
+                    setting.to_string(),
+                    kind.to_string(),
+                    format_f64(v),
+                    format_f64(r.allowed),
+                    within.to_string(),
+                ])
+            };
+            row(&cs.reference.0, "reference", r.reference, "")?;
+            for (l, v) in cs.checks.iter().zip(&r.checks) {
+                row(l, "check", *v, "")?;
+            }
+            for ((l, v), w) in cs.candidates.iter().zip(&r.candidates).zip(&r.within) {
+                row(l, "candidate", *v, &w.to_string())?;
+            }
+        }
+    }
+    csv.finish()
+}
+
+/// A campaign's statistics section of `convergence.md`: the verdict of each candidate and
+/// the table of every statistic.
+pub fn statistics_section(cs: &CampaignStatistics) -> String {
+    let mut md = format!(
+        "\n## {}: statistics\n\nWhat the campaign's summary reports (per controller the \
+         success rate, the median and 95th percentile of each per-run metric over the \
+         completed runs) at {}, at its checks ({}) and at each candidate. A candidate passes \
+         when every statistic moves by at most max({} % relative, the largest move of a \
+         check), and at most {RUNS_BEYOND_FACTOR}x the checks' {} runs have a metric beyond \
+         the per-run tolerance. Per-run differences are reported, not judged.\n\n",
+        cs.source,
+        cs.reference.0,
+        cs.checks.join("; "),
+        STATISTIC_REL * 100.0,
+        cs.checks_beyond,
+    );
+    let ref_evals = cs.reference.1.max(1) as f64;
+    let headers = [
+        "setting",
+        "x ref evaluations",
+        "statistics outside",
+        "worst (move / allowed)",
+        "runs beyond 0.1 %",
+        "passes",
+    ];
+    let rows: Vec<Vec<String>> = cs
+        .verdicts
+        .iter()
+        .map(|v| {
+            let worst = v
+                .worst
+                .as_ref()
+                .map_or("-".into(), |(n, s)| format!("{n} ({s:.2})"));
+            vec![
+                v.setting.clone(),
+                format!("{:.3}", v.evaluations as f64 / ref_evals),
+                format!("{} of {}", v.statistics_outside, cs.rows.len()),
+                worst,
+                format!(
+                    "{} (limit {})",
+                    v.runs_beyond,
+                    RUNS_BEYOND_FACTOR * cs.checks_beyond
+                ),
+                if v.passes { "yes" } else { "no" }.into(),
+            ]
+        })
+        .collect();
+    md.push_str(&markdown_table(&headers, &rows));
+    let passing: Vec<&str> = cs
+        .verdicts
+        .iter()
+        .filter(|v| v.passes)
+        .map(|v| v.setting.as_str())
+        .collect();
+    md.push_str(&format!(
+        "\nPasses: {}.\n\n",
+        if passing.is_empty() {
+            "none".into()
+        } else {
+            passing.join(", ")
+        }
+    ));
+    md.push_str(&statistics_table(cs));
+    md
+}
+
+/// Every statistic at the reference, the checks and the candidates.
+fn statistics_table(cs: &CampaignStatistics) -> String {
+    let mut headers = vec!["statistic".to_string(), cs.reference.0.clone()];
+    headers.extend(cs.checks.iter().cloned());
+    headers.push("allowed".into());
+    headers.extend(cs.candidates.iter().cloned());
+    let rows: Vec<Vec<String>> = cs
+        .rows
+        .iter()
+        .map(|r| {
+            let mut row = vec![r.name.clone(), format!("{:.6}", r.reference)];
+            row.extend(r.checks.iter().map(|v| format!("{v:.6}")));
+            row.push(format!("{:.2e}", r.allowed));
+            row.extend(
+                r.candidates
+                    .iter()
+                    .zip(&r.within)
+                    .map(|(v, w)| format!("{v:.6}{}", if *w { "" } else { " (out)" })),
+            );
+            row
+        })
+        .collect();
+    markdown_table(&headers, &rows)
 }
 
 /// Writes `convergence.csv` and `convergence.md` into `out` (created if missing), each
@@ -313,6 +448,10 @@ pub fn convergence_markdown(result: &ConvergenceResult) -> String {
 pub fn write_convergence(out: &Path, result: &ConvergenceResult) -> Result<(), ReportError> {
     ensure_dir(out)?;
     write_csv(&out.join("convergence.csv"), result)?;
+    let stats = result.statistics();
+    if !stats.is_empty() {
+        write_statistics_csv(&out.join("statistics.csv"), &stats)?;
+    }
     write_atomic(
         out.join("convergence.md"),
         convergence_markdown(result).as_bytes(),

@@ -67,9 +67,14 @@ use std::time::Instant;
 use uam_model::Vector8;
 
 mod plan;
+mod statistics;
 pub use plan::{
     CampaignCases, CaseBuilder, Cheaper, Conclusion, ConvergenceResult, ConvergenceStudy, Row,
     StudySource,
+};
+pub use statistics::{
+    campaign_statistics, CampaignStatistics, StatisticRow, StatisticsVerdict, RUNS_BEYOND_FACTOR,
+    STATISTIC_REL,
 };
 
 /// The reference integrator of every study: RK4 at 1 ms (the setting of \[P\]'s scenarios).
@@ -213,6 +218,30 @@ pub fn settings(control_period: f64) -> Vec<Setting> {
         }));
     }
     out
+}
+
+/// The settings of a campaign judged by its statistics ([`campaign_statistics`]): the
+/// reference, its checks RK4 at 0.5 ms and RK4 at 1 ms from `xi(0)` moved by
+/// [`CHECK_OFFSET`] (all `+`), then RK4 at 2, 2.5 and 5 ms where the step divides the control
+/// period `control_period` (s), and Dormand-Prince 5(4) at 1e-6 and 1e-8.
+///
+/// **Choice:** one perturbed check, not four, and no fine Dormand-Prince check: the rule
+/// needs what a change far below the integration error moves, and each check costs a whole
+/// campaign at the reference.
+pub fn statistics_settings(control_period: f64) -> Vec<Setting> {
+    let c = checks(control_period);
+    settings(control_period)
+        .into_iter()
+        .filter(|s| {
+            *s == REFERENCE_SETTING
+                || *s == c[0]
+                || *s == c[2]
+                || match s.kind {
+                    IntegratorKind::Rk4 { step } => !s.check && step < 9e-3 && step > 1.5e-3,
+                    IntegratorKind::DormandPrince45 { rtol, .. } => !s.check && rtol > 1e-9,
+                }
+        })
+        .collect()
 }
 
 /// A short name of an integrator: `RK4 1 ms`, `DP45 tol 1e-8`.

@@ -4,8 +4,8 @@
 //! tolerance on every source, cheapest first.
 
 use super::{
-    settings, study_campaign_until, study_scenario_until, Leaf, Setting, SettingSummary, Study,
-    Tolerance, REFERENCE_SETTING,
+    campaign_statistics, settings, study_campaign_until, study_scenario_until, CampaignStatistics,
+    Leaf, Setting, SettingSummary, Study, Tolerance, REFERENCE_SETTING,
 };
 use crate::campaign::{Campaign, Case, InvalidCase};
 use crate::scenario::{RunError, Scenario};
@@ -59,6 +59,17 @@ impl StudySource {
         tolerance: Tolerance,
         should_stop: &(dyn Fn() -> bool + Sync),
     ) -> Result<Study, RunError> {
+        self.study_with(None, tolerance, should_stop)
+    }
+
+    /// As [`StudySource::study`]; a campaign at `campaign_settings` when given (the
+    /// reference first) instead of the [`settings`] of its control period.
+    pub fn study_with(
+        &self,
+        campaign_settings: Option<&[Setting]>,
+        tolerance: Tolerance,
+        should_stop: &(dyn Fn() -> bool + Sync),
+    ) -> Result<Study, RunError> {
         match self {
             StudySource::Scenario(sc) => {
                 study_scenario_until(sc, &settings(sc.control_period()), tolerance, should_stop)
@@ -68,7 +79,7 @@ impl StudySource {
                 &c.campaign,
                 c.cases.clone(),
                 &c.build,
-                &settings(c.control_period),
+                &campaign_settings.map_or_else(|| settings(c.control_period), <[Setting]>::to_vec),
                 tolerance,
                 should_stop,
             ),
@@ -82,6 +93,10 @@ pub struct ConvergenceStudy {
     pub sources: Vec<StudySource>,
     /// When a metric agrees with its reference value.
     pub tolerance: Tolerance,
+    /// The settings of every campaign source (the reference first, then checks and
+    /// candidates), instead of the [`settings`] of its control period; scenarios always run
+    /// at their [`settings`].
+    pub campaign_settings: Option<Vec<Setting>>,
 }
 
 impl ConvergenceStudy {
@@ -90,6 +105,7 @@ impl ConvergenceStudy {
         ConvergenceStudy {
             sources,
             tolerance: Tolerance::default(),
+            campaign_settings: None,
         }
     }
 
@@ -111,7 +127,11 @@ impl ConvergenceStudy {
     ) -> Result<Option<ConvergenceResult>, RunError> {
         let mut studies = Vec::new();
         for s in &self.sources {
-            let st = s.study(self.tolerance, should_stop)?;
+            let st = s.study_with(
+                self.campaign_settings.as_deref(),
+                self.tolerance,
+                should_stop,
+            )?;
             if should_stop() {
                 return Ok(None);
             }
@@ -262,6 +282,15 @@ impl ConvergenceResult {
             .unwrap_or_default();
         ok.sort_by_key(|c| c.evaluations);
         ok
+    }
+
+    /// Each campaign source's statistics and verdicts (see [`campaign_statistics`]), in the
+    /// order of the sources; scenario sources have none.
+    pub fn statistics(&self) -> Vec<CampaignStatistics> {
+        self.studies
+            .iter()
+            .filter_map(campaign_statistics)
+            .collect()
     }
 
     /// The conclusion: the settings that can replace the reference, and each source's
