@@ -15,6 +15,9 @@
 //!   `U = C xi_dot + G + B v` and then to rotor thrusts and joint torques (`rotors` mode:
 //!   thrust and tilt set-points, command filter, consistent realization, inverse mixer with
 //!   saturation priority) or to `U` itself (`generalized` mode).
+//! - [`rotor_allocation`]: bounded allocation for any rotor layout (its wrench map's rank:
+//!   fully actuated or parallel thrust axes), exact prioritized bounded least squares.
+//! - [`robot`]: what the loop and a controller of any robot (`6 + n` coordinates) exchange.
 //! - [`config`]: [`ControllerConfig`], the `[[controllers]]` tables of a scenario, with
 //!   `validate()`, and [`build_controller`].
 //!
@@ -65,6 +68,8 @@ pub mod controller;
 pub mod gains;
 pub mod law;
 pub mod ntstw;
+pub mod robot;
+pub mod rotor_allocation;
 pub mod sliding;
 
 pub use allocation::{
@@ -80,6 +85,11 @@ pub use gains::{
 };
 pub use law::{ChannelCommand, Law};
 pub use ntstw::{Adaptation, AdaptationRates, Ntstw};
+pub use robot::{
+    channel_names, Actuators, RobotCommand, RobotControlOutput, RobotController, RobotReference,
+    BASE_CHANNELS,
+};
+pub use rotor_allocation::{Allocated, LayoutError, LayoutKind, RotorAllocator};
 pub use sliding::{sig, sign, SlidingSurface};
 
 use uam_model::{Inputs, Vector8};

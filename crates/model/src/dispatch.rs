@@ -5,7 +5,10 @@
 //! 85 % of a simulation's time, is bound by the floating-point ports; on a CPU with FMA
 //! (Intel Haswell, AMD Zen and later) its fused copy evaluates it about 1.3x faster (1.5x
 //! fewer instructions), and a 60 s simulation runs about 1.15x faster (1.4x fewer
-//! instructions; as measured on the development machine). Both copies come from the same generic source (`Model::forward_dynamics_with`,
+//! instructions; as measured on the development machine). The general robot model's forward
+//! dynamics (`RobotModel::forward_by_links`, the articulated-body algorithm) has the same two
+//! copies: 5.6 k instructions fused against 8.2 k portable on an 11-coordinate hexarotor.
+//! Both copies come from the same generic source (`Model::forward_dynamics_with`,
 //! `Model::forward_dynamics_wrench_with` and `Model::terms_with`, everything below them
 //! `#[inline(always)]`); only the arithmetic differs, by rounding.
 //!
@@ -22,6 +25,8 @@ use crate::arith::Plain;
 use crate::dynamics::{
     DynamicsTerms, LaneInputs, Lanes8, Model, ModelX4, SingularMassMatrix, Vector8,
 };
+use crate::robot::model::Applied;
+use crate::robot::{DofVector, RobotModel};
 use std::sync::atomic::{AtomicU8, Ordering};
 
 /// Which copy of the hot path runs (see [`hot_path`]).
@@ -150,6 +155,71 @@ pub(crate) fn accelerations_x4(
     model.accelerations_each::<Plain>(xi, xi_dot, inputs, acc)
 }
 
+/// [`RobotModel`]'s general forward dynamics (the articulated-body algorithm) on the copy
+/// [`hot_path`] chose: plain arithmetic, or fused multiply-adds built for AVX2 and FMA
+/// (the same generic source, `RobotModel::forward_by_links`).
+#[inline]
+pub(crate) fn robot_forward(
+    model: &RobotModel,
+    xi: &[f64],
+    xi_dot: &[f64],
+    applied: &Applied,
+) -> Result<DofVector, SingularMassMatrix> {
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 and FMA.
+        return unsafe { fma::robot_forward(model, xi, xi_dot, applied) };
+    }
+    model.forward_by_links::<Plain>(xi, xi_dot, applied)
+}
+
+/// `out = x + k * c` entry by entry, every lane (an RK4 stage's state in lanes, m or rad and
+/// their rates), on the copy [`hot_path`] chose. Both copies do the same IEEE operations (a
+/// product, then a sum: never fused), so they give the same bits; the AVX2 copy does four
+/// lanes per instruction.
+#[inline]
+pub fn lanes_plus_scaled(x: &Lanes8, k: &Lanes8, c: f64, out: &mut Lanes8) {
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 (and FMA).
+        return unsafe { fma::lanes_plus_scaled(x, k, c, out) };
+    }
+    plus_scaled_plain(x, k, c, out);
+}
+
+/// The RK4 update `x += (k1 + k2 * 2 + k3 * 2 + k4) * c` entry by entry, every lane, in that
+/// order (with `c = h / 6`, the operations of a scalar RK4 step), on the copy [`hot_path`]
+/// chose; the same bits in both, as in [`lanes_plus_scaled`].
+#[inline]
+pub fn lanes_rk4_update(x: &mut Lanes8, k: [&Lanes8; 4], c: f64) {
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 (and FMA).
+        return unsafe { fma::lanes_rk4_update(x, k, c) };
+    }
+    rk4_update_plain(x, k, c);
+}
+
+/// [`lanes_plus_scaled`]'s operations, inlined into each copy.
+#[inline(always)]
+fn plus_scaled_plain(x: &Lanes8, k: &Lanes8, c: f64, out: &mut Lanes8) {
+    for ((o, x), k) in out.iter_mut().zip(x).zip(k) {
+        for j in 0..4 {
+            o[j] = x[j] + k[j] * c;
+        }
+    }
+}
+
+/// [`lanes_rk4_update`]'s operations, inlined into each copy.
+#[inline(always)]
+fn rk4_update_plain(x: &mut Lanes8, [k1, k2, k3, k4]: [&Lanes8; 4], c: f64) {
+    for i in 0..8 {
+        for j in 0..4 {
+            x[i][j] += (k1[i][j] + k2[i][j] * 2.0 + k3[i][j] * 2.0 + k4[i][j]) * c;
+        }
+    }
+}
+
 /// The fused copies, compiled for AVX2 and FMA: the generic code inlined into them is
 /// generated with those features, and `f64::mul_add` becomes one instruction.
 #[cfg(target_arch = "x86_64")]
@@ -197,10 +267,36 @@ mod fma {
     }
 
     /// # Safety
+    /// The CPU must have AVX2. (FMA is not enabled: nothing here may be fused.)
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn lanes_plus_scaled(x: &Lanes8, k: &Lanes8, c: f64, out: &mut Lanes8) {
+        plus_scaled_plain(x, k, c, out);
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2. (FMA is not enabled: nothing here may be fused.)
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn lanes_rk4_update(x: &mut Lanes8, k: [&Lanes8; 4], c: f64) {
+        rk4_update_plain(x, k, c);
+    }
+
+    /// # Safety
     /// The CPU must have AVX2 and FMA.
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn terms(model: &Model, xi: &Vector8, xi_dot: &Vector8) -> DynamicsTerms {
         model.terms_with::<Fused>(xi, xi_dot)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn robot_forward(
+        model: &RobotModel,
+        xi: &[f64],
+        xi_dot: &[f64],
+        applied: &Applied,
+    ) -> Result<DofVector, SingularMassMatrix> {
+        model.forward_by_links::<Fused>(xi, xi_dot, applied)
     }
 }
 
@@ -293,6 +389,47 @@ mod tests {
             3000 - differ
         );
         eprintln!("largest relative difference fused - plain: {worst:e}");
+    }
+
+    /// The general robot model's two copies of the forward dynamics (the articulated-body
+    /// algorithm, plain and fused) agree to 1e-12 relative to the largest acceleration at
+    /// random states and forces, on \[P\]'s robot with full inertias and on the same robot
+    /// with its second joint prismatic; they do differ (the fused arithmetic is in use); and
+    /// the dispatched entry point gives exactly the copy [`hot_path`] names.
+    #[test]
+    fn robot_forward_copies_agree_to_rounding() {
+        use crate::robot::{JointKind, RobotDescription};
+        let mut rng = ChaCha8Rng::seed_from_u64(23);
+        let mut differ = 0;
+        for p in param_sets() {
+            let revolute = RobotDescription::paper(&p);
+            let mut prismatic = revolute.clone();
+            prismatic.joints[1].kind = JointKind::Prismatic;
+            for d in [revolute, prismatic] {
+                let m = RobotModel::new(&d).unwrap().with_payload(0.025);
+                for _ in 0..200 {
+                    let (xi, xd, _, _, ext) = random_case(&mut rng);
+                    let (xi, xd, u) = (xi.as_slice(), xd.as_slice(), ext * 5.0);
+                    let applied = Applied::Generalized(u.as_slice());
+                    let plain = m.forward_by_links::<Plain>(xi, xd, &applied).unwrap();
+                    let fused = m.forward_by_links::<Fused>(xi, xd, &applied).unwrap();
+                    let scale = plain.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                    let err = plain
+                        .iter()
+                        .zip(fused.iter())
+                        .fold(0.0f64, |a, (p, f)| a.max((p - f).abs()));
+                    assert!(err <= 1e-12 * scale, "{err:e} against {scale:e}");
+                    differ += usize::from(plain != fused);
+                    let got = m.forward_dynamics(xi, xd, u.as_slice()).unwrap();
+                    let want = match hot_path() {
+                        HotPath::Fma => fused,
+                        HotPath::Portable => plain,
+                    };
+                    assert_eq!(got, want);
+                }
+            }
+        }
+        assert!(differ > 100, "the copies differ at {differ} of 800 states");
     }
 
     /// Whatever this CPU runs: the dispatched entry points (forward dynamics, `terms`) give
@@ -499,5 +636,42 @@ mod tests {
             errors > 300 && oks > 4000 && mixed > 200,
             "{errors} {oks} {mixed}"
         );
+    }
+
+    /// The lanes' RK4 sums give the bits of the scalar operations on either copy: random
+    /// entries of mixed magnitudes (where a fused multiply-add would round differently).
+    #[test]
+    fn lanes_rk4_sums_are_the_scalar_operations_on_either_copy() {
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        let mut lanes = || -> Lanes8 {
+            std::array::from_fn(|_| {
+                std::array::from_fn(|_| {
+                    rng.random_range(-1.0..1.0) * 10f64.powi(rng.random_range(-8..8))
+                })
+            })
+        };
+        for _ in 0..200 {
+            let (x, k1, k2, k3, k4) = (lanes(), lanes(), lanes(), lanes(), lanes());
+            let c = 1e-3 / 6.0;
+            let mut stage = [[0.0; 4]; 8];
+            lanes_plus_scaled(&x, &k1, 0.5e-3, &mut stage);
+            let mut portable = [[0.0; 4]; 8];
+            plus_scaled_plain(&x, &k1, 0.5e-3, &mut portable);
+            let mut updated = x;
+            lanes_rk4_update(&mut updated, [&k1, &k2, &k3, &k4], c);
+            let mut updated_portable = x;
+            rk4_update_plain(&mut updated_portable, [&k1, &k2, &k3, &k4], c);
+            for i in 0..8 {
+                for j in 0..4 {
+                    let scalar_stage = x[i][j] + k1[i][j] * 0.5e-3;
+                    assert_eq!(stage[i][j].to_bits(), scalar_stage.to_bits());
+                    assert_eq!(portable[i][j].to_bits(), scalar_stage.to_bits());
+                    let scalar =
+                        x[i][j] + (k1[i][j] + k2[i][j] * 2.0 + k3[i][j] * 2.0 + k4[i][j]) * c;
+                    assert_eq!(updated[i][j].to_bits(), scalar.to_bits());
+                    assert_eq!(updated_portable[i][j].to_bits(), scalar.to_bits());
+                }
+            }
+        }
     }
 }

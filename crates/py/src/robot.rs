@@ -8,7 +8,7 @@ use crate::params::PyParams;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
-use uam_model::robot::{DofVector, JointKind, RobotDescription, RobotModel};
+use uam_model::robot::{DofMatrix, DofVector, JointKind, RobotDescription, RobotModel};
 use uam_model::Params;
 
 /// A `uam.InputError` with `message` (no file, an empty `problems` list).
@@ -254,15 +254,29 @@ impl RobotCalls<'_> {
         let x = rows("xi", xi, d)?;
         let out = py.detach(|| {
             map_rows(x.batch.unwrap_or(1), d * d, |k, o| {
-                let m = self.model.mass_matrix(x.row(k));
-                for i in 0..d {
-                    for j in 0..d {
-                        o[i * d + j] = m[(i, j)];
-                    }
-                }
+                write_dof_matrix(&self.model.mass_matrix(x.row(k)), o)
             })
         });
         to_python(py, x.batch, &[d, d], out)
+    }
+
+    /// `C(xi, xi_dot)` of the Christoffel symbols, `(dof, dof)` or `(N, dof, dof)`.
+    pub fn coriolis<'py>(
+        &self,
+        py: Python<'py>,
+        xi: &Bound<'py, PyAny>,
+        xi_dot: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let d = self.dof();
+        let x = rows("xi", xi, d)?;
+        let v = rows("xi_dot", xi_dot, d)?;
+        let n = batch(py, &[("xi", &x), ("xi_dot", &v)])?;
+        let out = py.detach(|| {
+            map_rows(n.unwrap_or(1), d * d, |k, o| {
+                write_dof_matrix(&self.model.coriolis_matrix(x.row(k), v.row(k)), o)
+            })
+        });
+        to_python(py, n, &[d, d], out)
     }
 
     /// A vector function of `(xi, xi_dot)` on one state or a batch.
@@ -518,4 +532,12 @@ pub fn robot_generalized_force<'py>(
         })
     });
     to_python(py, n, &[d], out)
+}
+
+/// A square matrix of the general model row by row into `o` (`dof * dof` values).
+fn write_dof_matrix(m: &DofMatrix, o: &mut [f64]) {
+    let d = m.nrows();
+    for i in 0..d {
+        o[i * d..(i + 1) * d].copy_from_slice(m.row(i));
+    }
 }

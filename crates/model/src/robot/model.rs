@@ -37,7 +37,10 @@
 //!   matrix, Newton-Euler and Cholesky of `M` 12.5 k instructions; the articulated-body
 //!   algorithm in each link's coordinates 11.8 k; in B's coordinates 8.3 k (kept). Its cost
 //!   grows as `n`, not `n^3`. The tests check it against `M`, `C xi_dot`, `G` of the other two
-//!   algorithms.
+//!   algorithms. It is written once, generic over the arithmetic (`spatial::with`), and runs
+//!   on the crate's run-time dispatch (`crate::dispatch`): a copy built for AVX2 and FMA with
+//!   fused multiply-adds where the CPU has them (5.6 k instructions on that hexarotor), the
+//!   portable copy otherwise (8.2 k); the two agree to 1e-12.
 //! - \[P\]'s robot built by [`RobotModel::from_params`] runs the closed form `Model`'s forward
 //!   dynamics instead (about 1.5 k instructions against 4.3 k).
 //! - Inputs: rotor `k`'s thrust `u_k` is the force `u_k a_k` at `p_k` and the torque
@@ -52,8 +55,9 @@ use super::description::{
     InvalidRobot, JointKind, RobotDescription, MAX_DOF, MAX_JOINTS, MAX_LINKS, MAX_ROTORS,
 };
 use super::dof::{DofMatrix, DofVector};
-use super::spatial::{ArticulatedInertia, Force, Inertia, Motion, Transform};
+use super::spatial::{with, ArticulatedInertia, Force, Inertia, Motion, Transform};
 use crate::actuation::BodyWrench;
+use crate::arith::{Arith, Plain};
 use crate::dynamics::{Model, SingularMassMatrix, Vector8};
 use crate::kinematics::{
     euler_rate_matrix, euler_rate_matrix_sc, rotation_zyx, rotation_zyx_sc, skew,
@@ -146,13 +150,6 @@ struct State<const L: usize = MAX_LINKS> {
     trig: [f64; 4],
     /// `X_i`: parent link of `i` to link `i` (`L` links; `L = n + 1` on the hot path).
     xf: [Transform; L],
-}
-
-/// `(sin x, cos x)` by the crate's inline table-driven routine (within 2 ulp of the C
-/// library's; it defers to the C library for `|x| > 8192`).
-#[inline(always)]
-fn sin_cos(x: f64) -> (f64, f64) {
-    crate::trig::sin_cos_with::<crate::arith::Plain, f64>(x)
 }
 
 impl RobotModel {
@@ -322,21 +319,30 @@ impl RobotModel {
     /// Base rotation, `Q` and the links' transforms at `xi`.
     #[inline(always)]
     fn state<const L: usize>(&self, xi: &[f64]) -> State<L> {
-        let (sf, cf) = sin_cos(xi[3]);
-        let (st, ct) = sin_cos(xi[4]);
-        let (sp, cp) = sin_cos(xi[5]);
-        let xf = std::array::from_fn(|i| {
-            if i == 0 || i > self.n {
-                return Transform::identity();
-            }
+        self.state_with::<Plain, L>(xi)
+    }
+
+    /// [`RobotModel::state`] over the arithmetic `A`.
+    #[inline(always)]
+    fn state_with<A: Arith, const L: usize>(&self, xi: &[f64]) -> State<L> {
+        // The crate's inline table-driven `(sin x, cos x)` (within 2 ulp of the C library's; it
+        // defers to the C library for `|x| > 8192`).
+        let (sf, cf) = crate::trig::sin_cos_with::<A, f64>(xi[3]);
+        let (st, ct) = crate::trig::sin_cos_with::<A, f64>(xi[4]);
+        let (sp, cp) = crate::trig::sin_cos_with::<A, f64>(xi[5]);
+        let mut xf = [Transform::identity(); L];
+        for (i, x) in xf.iter_mut().enumerate().take(self.n + 1).skip(1) {
             let qi = xi[5 + i];
-            match self.kind[i] {
+            *x = match self.kind[i] {
                 JointKind::Revolute => {
                     // E = (O Rot(a, q))^T = O^T - s [a]x O^T + (1 - c) [a]x^2 O^T.
-                    let (sq, cq) = sin_cos(qi);
+                    let (sq, cq) = crate::trig::sin_cos_with::<A, f64>(qi);
                     let [p0, p1, p2] = &self.rot_terms[i];
+                    let omc = 1.0 - cq;
                     Transform {
-                        rot: p0 + p1 * sq + p2 * (1.0 - cq),
+                        rot: Matrix3::from_fn(|r, c| {
+                            A::mul_add(p2[(r, c)], omc, A::mul_add(p1[(r, c)], sq, p0[(r, c)]))
+                        }),
                         pos: self.origin_pos[i],
                     }
                 }
@@ -344,8 +350,8 @@ impl RobotModel {
                     rot: self.origin_rot_t[i],
                     pos: self.origin_pos[i] + self.origin_rot[i] * (self.axis[i] * qi),
                 },
-            }
-        });
+            };
+        }
         State {
             r: rotation_zyx_sc(sf, cf, st, ct, sp, cp),
             q: euler_rate_matrix_sc(sf, cf, st, ct),
@@ -531,6 +537,37 @@ impl RobotModel {
         self.to_xi_forces(&s, &out)
     }
 
+    /// The Coriolis and centrifugal matrix `C(xi, xi_dot)` of the Christoffel symbols of the
+    /// mass matrix, `c_ij = sum_k Gamma_ijk xi_dot_k` with `Gamma_ijk = 1/2 (d m_ij/d xi_k +
+    /// d m_ik/d xi_j - d m_jk/d xi_i)`, the `C` for which `M_dot - 2C` is skew-symmetric
+    /// (N s, N m s: per unit rate).
+    ///
+    /// **Choice:** computed from the bias by polarization, with no derivative of `M`. The bias
+    /// is the quadratic form `Gamma(xi_dot, xi_dot)` of the symmetric bilinear form
+    /// `Gamma(a, b)_i = sum_jk Gamma_ijk a_j b_k`, which the quadratic form determines:
+    /// column `j` of `C` is `Gamma(e_j, xi_dot) = 1/2 (b(e_j + xi_dot) - b(e_j) - b(xi_dot))`,
+    /// `b` the bias at `xi` (`6 + n` evaluations of [`RobotModel::bias_forces`] plus one).
+    /// Exact but for rounding; for \[P\]'s robot the closed form's `coriolis_matrix` (by
+    /// automatic differentiation of `B`) is the independent check.
+    pub fn coriolis_matrix(&self, xi: &[f64], xi_dot: &[f64]) -> DofMatrix {
+        self.check(xi, "xi");
+        self.check(xi_dot, "xi_dot");
+        let d = self.dof();
+        let b_v = self.bias_forces(xi, xi_dot);
+        let mut out = DofMatrix::zeros(d, d);
+        let mut a = DofVector::from_slice(xi_dot);
+        for j in 0..d {
+            let b_e = self.bias_forces(xi, &unit(d, j));
+            a[j] += 1.0;
+            let b_sum = self.bias_forces(xi, &a);
+            a[j] = xi_dot[j];
+            for i in 0..d {
+                out[(i, j)] = 0.5 * (b_sum[i] - b_e[i] - b_v[i]);
+            }
+        }
+        out
+    }
+
     /// Gravity forces `G(xi)`, the gradient of the potential energy (N, N m).
     pub fn gravity_vector(&self, xi: &[f64]) -> DofVector {
         self.check(xi, "xi");
@@ -654,7 +691,7 @@ impl RobotModel {
             let a = c.forward_dynamics(&v8(xi), &v8(xi_dot), &v8(forces))?;
             return Ok(DofVector::from_slice(a.as_slice()));
         }
-        self.dispatch(xi, xi_dot, Applied::Generalized(forces))
+        crate::dispatch::robot_forward(self, xi, xi_dot, &Applied::Generalized(forces))
     }
 
     /// Forward dynamics for a body wrench on the base `wrench` (the rotors', in B), joint
@@ -679,20 +716,22 @@ impl RobotModel {
         if let Some(c) = &self.closed {
             return closed_form_wrench(c, xi, xi_dot, wrench, tau, external);
         }
-        self.dispatch(xi, xi_dot, Applied::Wrench(wrench, tau, external))
+        crate::dispatch::robot_forward(self, xi, xi_dot, &Applied::Wrench(wrench, tau, external))
     }
 
-    /// The forward dynamics with storage for exactly `n + 1` links (one copy per `n`).
-    fn dispatch(
+    /// The forward dynamics with storage for exactly `n + 1` links (one copy per `n`),
+    /// compiled into each copy of [`crate::dispatch`]'s hot path.
+    #[inline(always)]
+    pub(crate) fn forward_by_links<A: Arith>(
         &self,
         xi: &[f64],
         xi_dot: &[f64],
-        applied: Applied,
+        applied: &Applied,
     ) -> Result<DofVector, SingularMassMatrix> {
         macro_rules! by_links {
             ($($l:literal)*) => {
                 match self.n + 1 {
-                    $($l => self.forward::<$l>(xi, xi_dot, &applied),)*
+                    $($l => self.forward::<A, $l>(xi, xi_dot, applied),)*
                     _ => unreachable!("at most {MAX_JOINTS} joints (validated)"),
                 }
             };
@@ -702,13 +741,13 @@ impl RobotModel {
 
     /// [`RobotModel::forward_dynamics`] for `L = n + 1` links.
     #[inline(always)]
-    fn forward<const L: usize>(
+    fn forward<A: Arith, const L: usize>(
         &self,
         xi: &[f64],
         xi_dot: &[f64],
         applied: &Applied,
     ) -> Result<DofVector, SingularMassMatrix> {
-        let s = self.state::<L>(xi);
+        let s = self.state_with::<A, L>(xi);
         let mut rhs = [0.0; MAX_DOF];
         match applied {
             Applied::Generalized(forces) => self.add_nu_forces(&s, forces, &mut rhs),
@@ -721,7 +760,7 @@ impl RobotModel {
                 }
             }
         }
-        self.aba(&s, xi_dot, &rhs)
+        self.aba::<A, L>(&s, xi_dot, &rhs)
     }
 
     /// The articulated-body algorithm (Featherstone 2008, sec. 7.3, with the floating base
@@ -735,7 +774,7 @@ impl RobotModel {
     /// own: the articulated inertias then add without a 6x6 transform per joint (each rigid
     /// link's inertia is moved into B once instead).
     #[inline(always)]
-    fn aba<const L: usize>(
+    fn aba<A: Arith, const L: usize>(
         &self,
         s: &State<L>,
         xi_dot: &[f64],
@@ -752,21 +791,22 @@ impl RobotModel {
         let mut pa = [Force::default(); L];
         v[0] = v0;
         ia[0] = self.articulated[0];
-        pa[0] = v0.cross_force(&self.inertia[0].mul_motion(&v0))
-            - Force {
-                ang: Vector3::new(rhs[0], rhs[1], rhs[2]),
-                lin: Vector3::new(rhs[3], rhs[4], rhs[5]),
-            };
+        let base_rhs = Force {
+            ang: Vector3::new(rhs[0], rhs[1], rhs[2]),
+            lin: Vector3::new(rhs[3], rhs[4], rhs[5]),
+        };
+        pa[0] =
+            with::cross_force::<A>(&v0, &with::inertia_mul::<A>(&self.inertia[0], &v0)) - base_rhs;
         for i in 1..L {
             let p = self.parent[i];
             let x = &s.xf[i];
-            let r = rb[p] * x.rot.transpose();
-            let o = pb[p] + rb[p] * x.pos;
-            let a = r * self.axis[i];
+            let r = with::mmt::<A>(&rb[p], &x.rot);
+            let o = pb[p] + with::mv::<A>(&rb[p], &x.pos);
+            let a = with::mv::<A>(&r, &self.axis[i]);
             let si = match self.kind[i] {
                 JointKind::Revolute => Motion {
                     ang: a,
-                    lin: o.cross(&a),
+                    lin: with::cross::<A>(&o, &a),
                 },
                 JointKind::Prismatic => Motion {
                     ang: Vector3::zeros(),
@@ -774,14 +814,11 @@ impl RobotModel {
                 },
             };
             let qd = xi_dot[5 + i];
-            let vj = Motion {
-                ang: si.ang * qd,
-                lin: si.lin * qd,
-            };
-            let vi = v[p] + vj;
-            let ii = self.inertia[i].to_parent(&Transform::from_pose(&r, &o));
-            c[i] = vi.cross_motion(&vj);
-            pa[i] = vi.cross_force(&ii.mul_motion(&vi));
+            let vj = si.scaled(qd);
+            let vi = with::motion_axpy::<A>(&si, qd, &v[p]);
+            let ii = with::inertia_moved::<A>(&self.inertia[i], &r, &o);
+            c[i] = with::cross_motion::<A>(&vi, &vj);
+            pa[i] = with::cross_force::<A>(&vi, &with::inertia_mul::<A>(&ii, &vi));
             ia[i] = ArticulatedInertia::from_rigid(&ii);
             (rb[i], pb[i], sb[i], v[i]) = (r, o, si, vi);
         }
@@ -789,40 +826,48 @@ impl RobotModel {
         let mut uv = [Force::default(); L];
         let mut inv_d = [0.0; L];
         for i in (1..L).rev() {
-            let ui = ia[i].mul_motion(&sb[i]);
-            let d = sb[i].dot(&ui);
+            let ui = with::articulated_mul_add::<A>(&ia[i], &sb[i], &Force::default());
+            let d = with::power::<A>(&sb[i], &ui);
             if !(d > 0.0) {
                 return Err(SingularMassMatrix);
             }
             let k = 1.0 / d;
-            u[i] = rhs[5 + i] - self.damping[i] * xi_dot[5 + i] - sb[i].dot(&pa[i]);
+            let qd = xi_dot[5 + i];
+            u[i] = A::mul_add(-self.damping[i], qd, rhs[5 + i]) - with::power::<A>(&sb[i], &pa[i]);
             let mut ia_i = ia[i];
-            ia_i.sub_rank_one(&ui, k);
-            let mut pa_i = pa[i] + ia_i.mul_motion(&c[i]);
+            with::sub_rank_one::<A>(&mut ia_i, &ui, k);
+            let pa_i = with::articulated_mul_add::<A>(&ia_i, &c[i], &pa[i]);
             let uk = u[i] * k;
-            pa_i.ang += ui.ang * uk;
-            pa_i.lin += ui.lin * uk;
             let p = self.parent[i];
+            pa[p].ang += with::axpy::<A>(&ui.ang, uk, &pa_i.ang);
+            pa[p].lin += with::axpy::<A>(&ui.lin, uk, &pa_i.lin);
             ia[p] += ia_i;
-            pa[p] += pa_i;
             uv[i] = ui;
             inv_d[i] = k;
         }
         let a0 = solve6(&ia[0], &pa[0]).ok_or(SingularMassMatrix)?;
         let mut out = DofVector::zeros(self.dof());
-        let mut a = [Motion::zero(); L];
-        a[0] = a0;
+        let mut a = [a0; L];
         for i in 1..L {
             let ai = a[self.parent[i]] + c[i];
-            let qdd = (u[i] - ai.dot(&uv[i])) * inv_d[i];
+            let qdd = (u[i] - with::power::<A>(&ai, &uv[i])) * inv_d[i];
             out[5 + i] = qdd;
-            a[i] = ai
-                + Motion {
-                    ang: sb[i].ang * qdd,
-                    lin: sb[i].lin * qdd,
-                };
+            a[i] = with::motion_axpy::<A>(&sb[i], qdd, &ai);
         }
-        // a0 solves for a - a_g; a_g = -R^T (0, 0, g) in B.
+        self.base_xi_ddot(s, &a0, &jdot, &mut out);
+        Ok(out)
+    }
+
+    /// The base's `xi_ddot = [R_WB y_v; Q^-1 y_w]` from the algorithm's `a0` (which solves
+    /// for `a - a_g`, `a_g = -R^T (0, 0, g)` in B), `y = a0 + a_g - J_dot xi_dot`.
+    #[inline(always)]
+    fn base_xi_ddot<const L: usize>(
+        &self,
+        s: &State<L>,
+        a0: &Motion,
+        jdot: &Motion,
+        out: &mut DofVector,
+    ) {
         let g = self.gravity_motion(s);
         let y_w = a0.ang - jdot.ang;
         let y_v = a0.lin - g.lin - jdot.lin;
@@ -830,7 +875,6 @@ impl RobotModel {
         let edd = q_inverse(s.trig) * y_w;
         out[..3].copy_from_slice(pdd.as_slice());
         out[3..6].copy_from_slice(edd.as_slice());
-        Ok(out)
     }
 }
 
@@ -883,7 +927,7 @@ fn closed_form_wrench(
 }
 
 /// The applied forces of a forward dynamics.
-enum Applied<'a> {
+pub(crate) enum Applied<'a> {
     /// Generalized forces `U + U_ext`.
     Generalized(&'a [f64]),
     /// A body wrench, joint torques and external generalized forces.
@@ -1066,4 +1110,11 @@ impl RobotModel {
             angular_velocity: Vector3::new(v[3], v[4], v[5]),
         }
     }
+}
+
+/// The unit vector `e_j` of length `d`.
+fn unit(d: usize, j: usize) -> DofVector {
+    let mut e = DofVector::zeros(d);
+    e[j] = 1.0;
+    e
 }
