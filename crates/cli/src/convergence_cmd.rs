@@ -53,12 +53,7 @@ pub fn run(a: &ConvergenceArgs) -> CliResult {
     // Every file is checked, and the output folder, before any simulation.
     let mut study = load_convergence(&files, a.cases).map_err(bad_input)?;
     if a.statistics {
-        study.campaign_settings = study.sources.iter().find_map(|s| match s {
-            uam_sim::convergence::StudySource::Campaign(c) => {
-                Some(uam_sim::convergence::statistics_settings(c.control_period))
-            }
-            uam_sim::convergence::StudySource::Scenario(_) => None,
-        });
+        study.statistics_only();
     }
     crate::outputs::check_writable(&a.out)?;
     let result = study.run(&mut |st| print!("{}", terminal_summary(st)))?;

@@ -328,25 +328,16 @@ pub const STATISTICS_HEADERS: [&str; 7] = [
 fn write_statistics_csv(path: &Path, stats: &[CampaignStatistics]) -> Result<(), ReportError> {
     let mut csv = CsvFile::new(path, &STATISTICS_HEADERS)?;
     for cs in stats {
-        for r in &cs.rows {
-            let mut row = |setting: &str, kind: &str, v: f64, within: &str| {
-                csv.write_row([
-                    cs.source.clone(),
-                    r.name.clone(),
-                    setting.to_string(),
-                    kind.to_string(),
-                    format_f64(v),
-                    format_f64(r.allowed),
-                    within.to_string(),
-                ])
-            };
-            row(&cs.reference.0, "reference", r.reference, "")?;
-            for (l, v) in cs.checks.iter().zip(&r.checks) {
-                row(l, "check", *v, "")?;
-            }
-            for ((l, v), w) in cs.candidates.iter().zip(&r.candidates).zip(&r.within) {
-                row(l, "candidate", *v, &w.to_string())?;
-            }
+        for r in cs.records() {
+            csv.write_row([
+                r.source.to_string(),
+                r.statistic.to_string(),
+                r.setting.to_string(),
+                r.kind.as_str().to_string(),
+                format_f64(r.value),
+                format_f64(r.allowed),
+                r.within.map_or(String::new(), |w| w.to_string()),
+            ])?;
         }
     }
     csv.finish()

@@ -73,8 +73,8 @@ pub use plan::{
     StudySource,
 };
 pub use statistics::{
-    campaign_statistics, CampaignStatistics, StatisticRow, StatisticsVerdict, RUNS_BEYOND_FACTOR,
-    STATISTIC_REL,
+    campaign_statistics, CampaignStatistics, StatisticKind, StatisticRecord, StatisticRow,
+    StatisticsVerdict, RUNS_BEYOND_FACTOR, STATISTIC_REL,
 };
 
 /// The reference integrator of every study: RK4 at 1 ms (the setting of \[P\]'s scenarios).

@@ -29,7 +29,7 @@ pub enum Measurement {
 /// Linear-interpolated quantile of sorted values, `p` in [0, 1]: the workspace's, as a
 /// campaign's summary takes it.
 fn quantile(sorted: &[f64], p: f64) -> f64 {
-    uam_plot::quantile_sorted(sorted, p).unwrap_or(f64::NAN)
+    uam_stats::quantile_sorted(sorted, p).unwrap_or(f64::NAN)
 }
 
 /// Combines the values of several paths of one case.

@@ -4,8 +4,8 @@
 //! tolerance on every source, cheapest first.
 
 use super::{
-    campaign_statistics, settings, study_campaign_until, study_scenario_until, CampaignStatistics,
-    Leaf, Setting, SettingSummary, Study, Tolerance, REFERENCE_SETTING,
+    campaign_statistics, settings, statistics_settings, study_campaign_until, study_scenario_until,
+    CampaignStatistics, Leaf, Setting, SettingSummary, Study, Tolerance, REFERENCE_SETTING,
 };
 use crate::campaign::{Campaign, Case, InvalidCase};
 use crate::scenario::{RunError, Scenario};
@@ -107,6 +107,16 @@ impl ConvergenceStudy {
             tolerance: Tolerance::default(),
             campaign_settings: None,
         }
+    }
+
+    /// Runs every campaign at the settings of its statistics rule only
+    /// ([`statistics_settings`] of the first campaign's control period) instead of every
+    /// setting; scenarios still run at all their settings.
+    pub fn statistics_only(&mut self) {
+        self.campaign_settings = self.sources.iter().find_map(|s| match s {
+            StudySource::Campaign(c) => Some(statistics_settings(c.control_period)),
+            StudySource::Scenario(_) => None,
+        });
     }
 
     /// Runs every source in order (each in parallel on the current rayon pool), calling

@@ -16,7 +16,7 @@
 
 use super::{Leaf, Study, CHECK_STEP};
 use std::collections::BTreeSet;
-use uam_plot::{quantile_sorted, sorted_finite};
+use uam_stats::{quantile_sorted, sorted_finite};
 
 /// The relative tolerance of a statistic (0.005 = 0.5 %).
 pub const STATISTIC_REL: f64 = 5e-3;
@@ -80,6 +80,85 @@ pub struct CampaignStatistics {
     pub checks_beyond: usize,
     /// One verdict per candidate.
     pub verdicts: Vec<StatisticsVerdict>,
+}
+
+/// What a value of a [`StatisticRecord`] is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StatisticKind {
+    /// The reference's value.
+    Reference,
+    /// A check's value.
+    Check,
+    /// A candidate's value.
+    Candidate,
+}
+
+impl StatisticKind {
+    /// `reference`, `check` or `candidate`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StatisticKind::Reference => "reference",
+            StatisticKind::Check => "check",
+            StatisticKind::Candidate => "candidate",
+        }
+    }
+}
+
+/// One statistic at one setting: a line of `statistics.csv` (and a row of the Python
+/// result's `statistics`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StatisticRecord<'a> {
+    /// The campaign's name.
+    pub source: &'a str,
+    /// The statistic (`NTSTW pos_rmse median`).
+    pub statistic: &'a str,
+    /// The setting's label.
+    pub setting: &'a str,
+    /// Whether it is the reference, a check or a candidate.
+    pub kind: StatisticKind,
+    /// Its value (a fraction for a success rate, the metric's unit else).
+    pub value: f64,
+    /// The move allowed from the reference.
+    pub allowed: f64,
+    /// For a candidate, whether it is within `allowed` of the reference.
+    pub within: Option<bool>,
+}
+
+impl CampaignStatistics {
+    /// Every statistic at the reference, then at each check, then at each candidate, one
+    /// statistic after the other.
+    pub fn records(&self) -> Vec<StatisticRecord<'_>> {
+        let mut out = Vec::new();
+        for r in &self.rows {
+            let mut at = vec![(
+                &self.reference.0,
+                StatisticKind::Reference,
+                r.reference,
+                None,
+            )];
+            at.extend(
+                (self.checks.iter().zip(&r.checks))
+                    .map(|(l, v)| (l, StatisticKind::Check, *v, None)),
+            );
+            at.extend(
+                (self.candidates.iter().zip(&r.candidates).zip(&r.within))
+                    .map(|((l, v), w)| (l, StatisticKind::Candidate, *v, Some(*w))),
+            );
+            out.extend(
+                at.into_iter()
+                    .map(|(setting, kind, value, within)| StatisticRecord {
+                        source: &self.source,
+                        statistic: &r.name,
+                        setting,
+                        kind,
+                        value,
+                        allowed: r.allowed,
+                        within,
+                    }),
+            );
+        }
+        out
+    }
 }
 
 /// The statistics of the runs of one setting, in the order of [`statistic_names`].

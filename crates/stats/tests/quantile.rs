@@ -2,7 +2,7 @@
 //! properties that define it.
 
 use proptest::prelude::*;
-use uam_plot::{quantile_sorted, sorted_finite};
+use uam_stats::{quantile_sorted, sorted_finite};
 
 #[test]
 fn known_values() {
