@@ -1,21 +1,36 @@
-//! The integrator of the shipped scenarios and campaigns, and why: RK4 at 1 ms, because no
-//! cheaper setting of the convergence study (`uam convergence`, `uam_sim::convergence`)
-//! keeps the robustness campaign's per-run results within 0.1 % (or 1e-6 absolute near
-//! zero) of it. For each cheaper candidate the test runs a case of the shipped campaign
-//! (every effect on) where the candidate moves a per-run metric of `runs.csv` beyond the
-//! tolerance while all six checks of the reference (RK4 at 0.5 ms, Dormand-Prince at 1e-12,
-//! the reference from initial coordinates moved by 1e-15 in four sign patterns) reproduce
-//! every metric of that run: a failure of the candidate's accuracy, not round-off or chaos.
-//! (The cases were found by the study on 32 cases and by whole 1000-case campaigns at each
-//! setting; README, "Choosing the integrator".)
+//! The integrator of the shipped files, and why.
+//!
+//! [P]'s scenarios (`scenarios/*.toml`) stay at RK4 1 ms: they are read run by run, and no
+//! cheaper setting reproduces every metric the model determines. The shipped campaigns
+//! (`campaigns/*.toml`) and the vector environment's default scenario are read by their
+//! statistics, and use [`CHOSEN`], the cheapest setting that passes the statistics rule of
+//! `uam convergence` (docs/convergence.md) on the 1000-case robustness campaign with every
+//! effect on and on the shipped tunings' cases: every statistic of the summary (per
+//! controller the success rate, the median and the 95th percentile of each per-run metric)
+//! within `max(0.5 %, the checks' move)` of RK4 1 ms, and at most twice the checks' runs
+//! beyond 0.1 %. No cheaper candidate passes: [`CHOSEN`] is the reference itself, and
+//! [`counterexamples`] holds, for each candidate, a statistic of the robustness campaign it
+//! moves beyond its allowance (the next cheaper setting, RK4 at 2 ms, first).
+//!
+//! The study's output is committed (`bench/convergence/results/*/statistics.csv`, written by
+//! `bench/convergence/run`); the tests read it and judge every statistic again from its
+//! values, not from the file's verdicts.
 
+use std::collections::BTreeMap;
+use std::path::Path;
 use uam_config::{CampaignPlan, ScenarioFile};
-use uam_sim::campaign::Campaign;
-use uam_sim::convergence::{
-    checks, study_campaign, Difference, Setting, Tolerance, REFERENCE, REFERENCE_SETTING,
-};
+use uam_sim::convergence::{label, REFERENCE};
 use uam_sim::IntegratorKind;
 use uam_test_support::repo;
+
+/// The setting of the shipped campaigns and the vector environment: the reference, as no
+/// cheaper candidate passes.
+const CHOSEN: IntegratorKind = REFERENCE;
+
+/// The setting of the tunings' own runs (`integrator` of `tuning/*.toml`): RK4 at 5 ms, a
+/// choice older than the statistics rule, which does not accept it (its counterexample
+/// below); every tuning's before/after comparison runs at each base's RK4 1 ms.
+const TUNING_SEARCH: IntegratorKind = IntegratorKind::Rk4 { step: 5e-3 };
 
 fn dp45(tol: f64) -> IntegratorKind {
     IntegratorKind::DormandPrince45 {
@@ -25,93 +40,239 @@ fn dp45(tol: f64) -> IntegratorKind {
     }
 }
 
-/// The candidates cheaper than RK4 at 1 ms (fewer evaluations, fewer instructions), each
-/// with a case of `campaigns/paper-robustness.toml` and a controller where it fails by
-/// several times the tolerance (3 to 30 times) while the checks stay below a hundredth of
-/// it. (Dormand-Prince at 1e-10 takes fewer evaluations than the reference but more
-/// instructions: it is no candidate.)
-fn counterexamples() -> Vec<(IntegratorKind, usize, &'static str)> {
+/// Each candidate of the statistics rule, cheapest last by evaluations of the forward
+/// dynamics (RK4 2 ms 0.50x, RK4 2.5 ms 0.40x, Dormand-Prince 1e-8 0.40x, RK4 5 ms 0.20x,
+/// Dormand-Prince 1e-6 0.19x), with a statistic of the robustness campaign it moves beyond
+/// its allowance: the name, the reference's value and the candidate's (4 significant
+/// digits). The 95th percentile of ANTSTW's joint RMSE after the payload is where the
+/// campaign's distribution is thin (runs that lose the arm): RK4 at 2 ms moves it by 4.4 %
+/// where either check moves it by less than 1e-10.
+fn counterexamples() -> Vec<(IntegratorKind, &'static str, f64, f64)> {
     vec![
-        (IntegratorKind::Rk4 { step: 2e-3 }, 8, "NTSTW"),
-        (IntegratorKind::Rk4 { step: 2.5e-3 }, 8, "NTSTW"),
-        (IntegratorKind::Rk4 { step: 5e-3 }, 8, "NTSTW"),
-        (IntegratorKind::Rk4 { step: 10e-3 }, 8, "NTSTW"),
-        (dp45(1e-6), 8, "NTSTW"),
-        (dp45(1e-8), 248, "ANTSTW"),
+        (
+            IntegratorKind::Rk4 { step: 2e-3 },
+            "ANTSTW joint_rmse_payload p95",
+            1.995,
+            1.908,
+        ),
+        (
+            IntegratorKind::Rk4 { step: 2.5e-3 },
+            "ANTSTW joint_rmse_payload p95",
+            1.995,
+            1.918,
+        ),
+        (dp45(1e-8), "ANTSTW joint_rmse_payload p95", 1.995, 1.918),
+        (
+            IntegratorKind::Rk4 { step: 5e-3 },
+            "NTSTW pos_max_steady median",
+            0.1184,
+            0.1169,
+        ),
+        (dp45(1e-6), "NTSTW joint_rmse_payload p95", 3.682, 3.727),
     ]
 }
 
+/// One statistic of a campaign: its value at the reference, at each check and at each
+/// candidate (by the setting's label), from `statistics.csv`.
+#[derive(Debug, Default)]
+struct Statistic {
+    reference: f64,
+    checks: Vec<f64>,
+    candidates: BTreeMap<String, (f64, bool)>,
+    allowed: f64,
+}
+
+/// The statistics of `statistics.csv` by source and name.
+fn read_statistics(path: &Path) -> BTreeMap<(String, String), Statistic> {
+    let mut out: BTreeMap<(String, String), Statistic> = BTreeMap::new();
+    let mut csv =
+        csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let headers = csv.headers().expect("a header").clone();
+    assert_eq!(
+        headers.iter().collect::<Vec<_>>(),
+        [
+            "source",
+            "statistic",
+            "setting",
+            "kind",
+            "value",
+            "allowed",
+            "within"
+        ]
+    );
+    for row in csv.records() {
+        let row = row.expect("a row");
+        let value: f64 = row[4].parse().expect("a number");
+        let s = out
+            .entry((row[0].to_string(), row[1].to_string()))
+            .or_default();
+        s.allowed = row[5].parse().expect("a number");
+        match &row[3] {
+            "reference" => s.reference = value,
+            "check" => s.checks.push(value),
+            "candidate" => {
+                s.candidates
+                    .insert(row[2].to_string(), (value, &row[6] == "true"));
+            }
+            k => panic!("unknown kind {k}"),
+        }
+    }
+    out
+}
+
+/// `|a - b|`, 0 when both are NaN (no completed run at either) and infinite when one is.
+fn moved(a: f64, b: f64) -> f64 {
+    match (a.is_nan(), b.is_nan()) {
+        (true, true) => 0.0,
+        (false, false) => (a - b).abs(),
+        _ => f64::INFINITY,
+    }
+}
+
+/// The statistics of `setting` beyond their allowance, judged again from the values: the
+/// allowance is `max(0.5 % |reference|, the largest move of a check)`. Also checks that the
+/// file's allowance and verdicts say the same.
+fn outside(
+    stats: &BTreeMap<(String, String), Statistic>,
+    setting: &str,
+) -> Vec<(String, f64, f64)> {
+    let mut out = Vec::new();
+    for ((_, name), s) in stats {
+        let check_move = s
+            .checks
+            .iter()
+            .map(|c| moved(*c, s.reference))
+            .fold(0.0, f64::max);
+        let allowed = (5e-3 * s.reference.abs()).max(check_move);
+        assert!(
+            moved(allowed, s.allowed) <= 1e-12 * allowed.abs().max(1e-300),
+            "{name}: allowed {} in the file, {allowed} from its values",
+            s.allowed
+        );
+        let (value, within) = s.candidates[setting];
+        let ok = moved(value, s.reference) <= allowed;
+        assert_eq!(
+            ok, within,
+            "{name} at {setting}: the file's verdict differs"
+        );
+        if !ok {
+            out.push((name.clone(), s.reference, value));
+        }
+    }
+    out
+}
+
+fn results(study: &str) -> BTreeMap<(String, String), Statistic> {
+    read_statistics(&repo::path(format!(
+        "bench/convergence/results/{study}/statistics.csv"
+    )))
+}
+
 #[test]
-fn paper_scenarios_and_shipped_campaigns_use_rk4_at_1_ms() {
+fn paper_scenarios_stay_at_rk4_1_ms() {
     for f in [
         "paper-free.toml",
         "paper-payload.toml",
         "paper-printed.toml",
+        "paper-payload-tuned.toml",
     ] {
         let sc = ScenarioFile::load(&repo::path("scenarios").join(f)).expect("loads");
         assert_eq!(sc.run.integrator_kind(), REFERENCE, "{f}");
     }
-    for f in ["smoke.toml", "paper-robustness.toml"] {
-        let plan = CampaignPlan::load(&repo::path("campaigns").join(f)).expect("loads");
-        let case = plan.case(0, &mut plan.runner().case_rng(0)).expect("valid");
-        assert_eq!(case.scenario.run.integrator_kind(), REFERENCE, "{f}");
-    }
 }
 
 #[test]
-fn every_cheaper_setting_changes_a_reproducible_robustness_run() {
-    let plan = CampaignPlan::load(&repo::path("campaigns/paper-robustness.toml")).expect("loads");
-    // NTSTW and ANTSTW, the first two controllers of the base scenario, on the same cases.
-    assert_eq!(plan.controllers[..2], ["NTSTW", "ANTSTW"]);
-    let runner = Campaign::new(
-        plan.file.runs,
-        plan.file.seed,
-        vec!["NTSTW".into(), "ANTSTW".into()],
-    );
-    let all = counterexamples();
-    let mut cases: Vec<usize> = all.iter().map(|(_, i, _)| *i).collect();
-    cases.sort();
-    cases.dedup();
-    for case in cases {
-        let candidates: Vec<&(IntegratorKind, usize, &str)> =
-            all.iter().filter(|(_, i, _)| *i == case).collect();
-        let mut settings = vec![REFERENCE_SETTING];
-        settings.extend(checks(0.01));
-        settings.extend(candidates.iter().map(|(k, _, _)| Setting::candidate(*k)));
-        let study = study_campaign(
-            "paper-robustness",
-            &runner,
-            case..case + 1,
-            |i, rng| plan.case(i, rng),
-            &settings,
-            Tolerance::default(),
-        )
-        .expect("runs");
-        for (kind, _, controller) in candidates {
-            let run = format!("case {case} / {controller}");
-            assert!(
-                !study.runs_left_out().contains(&run),
-                "{run}: a check of the reference does not reproduce it"
-            );
-            let s = study
-                .settings
-                .iter()
-                .position(|s| s.setting == Setting::candidate(*kind))
-                .expect("the candidate was run");
-            let outside: Vec<Difference> = study
-                .differences(s)
-                .into_iter()
-                .filter(|(r, d)| *r == run && !d.within())
-                .map(|(_, d)| d)
-                .collect();
-            assert!(
-                !outside.is_empty(),
-                "{kind:?} reproduces every metric of {run}: it may now be the cheaper \
-                 setting; run `uam convergence` and consider shipping it"
-            );
-            // Fewer evaluations of the forward dynamics than the reference.
-            let sum = study.summary();
-            assert!(sum[s].evaluations < sum[0].evaluations, "{kind:?}");
+fn shipped_campaigns_and_the_vector_env_use_the_chosen_setting() {
+    let mut campaigns = 0;
+    for dir in ["campaigns", "bench/campaign"] {
+        for entry in std::fs::read_dir(repo::path(dir)).expect("a folder") {
+            let path = entry.expect("an entry").path();
+            if path.extension().is_none_or(|e| e != "toml") {
+                continue;
+            }
+            if uam_config::convergence::is_campaign(&path) {
+                let plan = CampaignPlan::load(&path).expect("loads");
+                let case = plan.case(0, &mut plan.runner().case_rng(0)).expect("valid");
+                assert_eq!(
+                    case.scenario.run.integrator_kind(),
+                    CHOSEN,
+                    "{}",
+                    path.display()
+                );
+                campaigns += 1;
+            } else {
+                let sc = ScenarioFile::load(&path).expect("loads");
+                assert_eq!(sc.run.integrator_kind(), CHOSEN, "{}", path.display());
+            }
         }
     }
+    assert!(
+        campaigns >= 3,
+        "paper-robustness, smoke and the benchmark's"
+    );
+    let mut tunings = 0;
+    for entry in std::fs::read_dir(repo::path("tuning")).expect("tuning/") {
+        let path = entry.expect("an entry").path();
+        let text = std::fs::read_to_string(&path).expect("reads");
+        let table: toml::Table = text.parse().expect("TOML");
+        let kind: IntegratorKind = table
+            .get("integrator")
+            .unwrap_or_else(|| panic!("{}: no integrator", path.display()))
+            .clone()
+            .try_into()
+            .expect("an integrator");
+        assert_eq!(kind, TUNING_SEARCH, "{}", path.display());
+        tunings += 1;
+    }
+    assert_eq!(tunings, 3);
+    // The default scenario of `uam.gym` (the vector environment's), a TOML text in Python.
+    let gym = repo::path("python/uam/gym/__init__.py");
+    let text = std::fs::read_to_string(&gym).expect("reads");
+    let start = text
+        .find("DEFAULT_SCENARIO = \"\"\"")
+        .expect("the default scenario")
+        + 22;
+    let end = start + text[start..].find("\"\"\"").expect("its end");
+    let sc = ScenarioFile::from_text(&gym, &text[start..end]).expect("loads");
+    assert_eq!(
+        sc.run.integrator_kind(),
+        CHOSEN,
+        "uam.gym's default scenario"
+    );
+}
+
+#[test]
+fn every_cheaper_candidate_moves_a_statistic_beyond_its_allowance() {
+    let close = |a: f64, b: f64| (a - b).abs() <= 5e-4 * b.abs();
+    let robustness = results("robustness");
+    assert_eq!(
+        robustness.len(),
+        4 * 21,
+        "4 controllers: a success rate, 10 medians and 10 p95 each"
+    );
+    let tuned = results("tuned");
+    assert_eq!(tuned.len(), 2 * 2 * 21, "2 sources of 2 tuned controllers");
+    let all = counterexamples();
+    for (kind, name, reference, value) in &all {
+        let setting = label(kind);
+        let bad = outside(&robustness, &setting);
+        assert!(
+            bad.iter()
+                .any(|(n, r, v)| n == name && close(*r, *reference) && close(*v, *value)),
+            "{setting}: expected {name} {reference} -> {value} among {bad:?}"
+        );
+        // It fails on the tunings' cases too.
+        assert!(
+            !outside(&tuned, &setting).is_empty(),
+            "{setting} on the tunings' cases"
+        );
+    }
+    // Every candidate of the study is there: nothing cheaper passes.
+    let candidates: std::collections::BTreeSet<String> = robustness
+        .values()
+        .flat_map(|s| s.candidates.keys().cloned())
+        .collect();
+    let listed: std::collections::BTreeSet<String> = all.iter().map(|(k, ..)| label(k)).collect();
+    assert_eq!(candidates, listed);
+    assert_eq!(label(&CHOSEN), label(&REFERENCE));
 }
