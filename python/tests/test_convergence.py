@@ -1,5 +1,6 @@
-"""`uam.convergence`: the rows and the conclusion of `uam convergence` on a small study (a
-2 s scenario and two cases of a short campaign), compared with the command's files."""
+"""`uam.convergence`: the rows, the conclusion and the campaign statistics of `uam
+convergence` on a small study (a 2 s scenario and a few cases of a short campaign), compared
+with the command's files."""
 
 import csv
 import math
@@ -121,6 +122,68 @@ def test_rows_are_the_commands_convergence_csv(repo, tmp_path):
     assert md.endswith(conclusion["text"] + "\n")
 
 
+def test_statistics_are_the_commands_statistics_csv(repo, tmp_path):
+    files = _files(tmp_path)
+    result = uam.convergence(files[1:], cases=3, threads=2, statistics=True)
+    stats = result.statistics
+    # The campaign's rule: the reference, its two checks and five candidates at a 10 ms
+    # control period, per statistic (NTSTW's success, and a median and a p95 per metric).
+    settings = {r["setting"] for r in stats}
+    assert {"RK4 1 ms", "RK4 0.5 ms", "RK4 2 ms", "RK4 5 ms", "DP45 tol 1e-6"} <= settings
+    assert len(settings) == 8
+    kinds = {r["setting"]: r["kind"] for r in stats}
+    assert kinds["RK4 1 ms"] == "reference" and kinds["RK4 0.5 ms"] == "check"
+    assert kinds["RK4 2.5 ms"] == "candidate"
+    success = [r for r in stats if r["statistic"] == "NTSTW success"]
+    assert len(success) == 8 and all(r["value"] == 1.0 for r in success)
+    assert all((r["within"] is None) == (r["kind"] != "candidate") for r in stats)
+    assert any(r["statistic"] == "NTSTW pos_rmse p95" for r in stats)
+    # A candidate within the move allowed on every statistic is reported so.
+    for r in stats:
+        if r["kind"] == "candidate" and not math.isnan(r["value"]):
+            reference = next(
+                x["value"]
+                for x in stats
+                if x["statistic"] == r["statistic"] and x["kind"] == "reference"
+            )
+            assert r["within"] == (abs(r["value"] - reference) <= r["allowed"]), r
+    verdicts = result.verdicts
+    assert [v["setting"] for v in verdicts] == [
+        "RK4 2 ms",
+        "RK4 2.5 ms",
+        "RK4 5 ms",
+        "DP45 tol 1e-6",
+        "DP45 tol 1e-8",
+    ]
+    for v in verdicts:
+        outside = [
+            r for r in stats if r["setting"] == v["setting"] and r["within"] is False
+        ]
+        assert v["statistics_outside"] == len(outside)
+        limit = 2 * v["checks_beyond"]
+        assert v["passes"] == (not outside and v["runs_beyond"] <= limit)
+
+    binary = repo / "target" / "release" / "uam"
+    if not binary.exists():
+        pytest.skip("no target/release/uam (scripts/test builds it first)")
+    done = subprocess.run(
+        [binary, "convergence", files[1], "--cases", "3", "--statistics", "--out", tmp_path / "conv"],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stderr
+    with open(tmp_path / "conv" / "statistics.csv", newline="") as f:
+        table = list(csv.DictReader(f))
+    assert len(table) == len(stats)
+    for line, row in zip(table, stats):
+        assert list(line) == list(row)
+        for key, text in line.items():
+            if key == "within" and row[key] is None:
+                assert text == ""
+            else:
+                assert _same(text, row[key]), (key, text, row)
+
+
 def test_to_pandas_has_the_rows(tmp_path):
     pd = pytest.importorskip("pandas")
     files = _files(tmp_path)
@@ -129,6 +192,14 @@ def test_to_pandas_has_the_rows(tmp_path):
     assert isinstance(frame, pd.DataFrame)
     assert len(frame) == len(result.rows)
     assert list(frame.columns)[:3] == ["source", "integrator", "run"]
+    frame = uam.convergence(files[1:], cases=1, threads=1, statistics=True).to_pandas(
+        "statistics"
+    )
+    assert list(frame.columns) == [
+        "source", "statistic", "setting", "kind", "value", "allowed", "within"
+    ]
+    with pytest.raises(ValueError, match="table"):
+        result.to_pandas("nothing")
 
 
 def test_bad_files_raise_input_error(tmp_path):

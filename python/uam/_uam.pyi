@@ -281,22 +281,41 @@ class Tuning:
         an exception of ``progress`` continues from it when run again."""
         ...
 class ConvergenceResult:
-    """A convergence study's result: the rows of ``convergence.csv`` and its conclusion."""
+    """A convergence study's result: the rows of ``convergence.csv``, its conclusion, and
+    each campaign's statistics (the rows of ``statistics.csv``) and verdicts."""
 
     @property
     def rows(self) -> List[Dict[str, Any]]: ...
     @property
     def conclusion(self) -> Dict[str, Any]: ...
     @property
+    def statistics(self) -> List[Dict[str, Any]]:
+        """One dict per statistic of a campaign at a setting: ``source``, ``statistic``,
+        ``setting``, ``kind`` (``"reference"``, ``"check"``, ``"candidate"``), ``value``,
+        ``allowed``, ``within`` (``None`` but for a candidate)."""
+        ...
+    @property
+    def verdicts(self) -> List[Dict[str, Any]]:
+        """One dict per candidate of a campaign: ``source``, ``setting``, ``evaluations``,
+        ``statistics_outside``, ``worst``, ``worst_share``, ``runs_beyond``,
+        ``checks_beyond``, ``passes``."""
+        ...
+    @property
     def markdown(self) -> str: ...
-    def to_pandas(self) -> Any: ...
+    def to_pandas(self, table: str = "rows") -> Any:
+        """``rows``, ``statistics`` or ``verdicts`` as a ``pandas.DataFrame``."""
+        ...
 
 def convergence(
-    paths: Sequence[_Path], cases: int = 8, threads: Optional[int] = None
+    paths: Sequence[_Path],
+    cases: int = 8,
+    threads: Optional[int] = None,
+    statistics: bool = False,
 ) -> ConvergenceResult:
     """Every run of the scenario and campaign files (the first ``cases`` cases of each
     campaign) at RK4 1 ms, its checks and cheaper settings, every metric compared, as
-    ``uam convergence``; Ctrl-C raises ``KeyboardInterrupt``."""
+    ``uam convergence``; with ``statistics=True`` campaigns run at the settings of their
+    statistics rule only. Ctrl-C raises ``KeyboardInterrupt``."""
     ...
 
 class EnvCore:

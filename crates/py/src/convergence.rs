@@ -1,6 +1,7 @@
 //! `uam.convergence(paths, cases=8)`: a convergence study of the integrator settings on
 //! scenario and campaign files (`uam_sim::convergence`), with the rows of `uam
-//! convergence`'s `convergence.csv` and its conclusion.
+//! convergence`'s `convergence.csv`, its conclusion and each campaign's statistics (the rows
+//! of `statistics.csv` and the verdicts of its rule).
 
 use crate::errors::{config_errors, value_error, watch_signals};
 use pyo3::prelude::*;
@@ -13,7 +14,9 @@ use uam_sim::convergence::{ConvergenceResult, Leaf};
 
 /// The study's result: `rows` (one dict per metric of a run at a setting, the columns of
 /// `convergence.csv`), `conclusion` (a dict: the settings within tolerance, cheapest
-/// first, the runs compared, the text), `markdown` (the text of `convergence.md`).
+/// first, the runs compared, the text), `statistics` (one dict per statistic of a campaign
+/// at a setting, the columns of `statistics.csv`), `verdicts` (each campaign candidate's
+/// verdict on its statistics), `markdown` (the text of `convergence.md`).
 #[pyclass(frozen, name = "ConvergenceResult", module = "uam")]
 pub struct PyConvergenceResult {
     result: ConvergenceResult,
@@ -80,20 +83,81 @@ impl PyConvergenceResult {
         Ok(d)
     }
 
+    /// One dict per statistic of every campaign at every setting, in the order of
+    /// `statistics.csv`: `source`, `statistic`, `setting`, `kind` (`reference`, `check` or
+    /// `candidate`), `value`, `allowed` (the move allowed from the reference) and `within`
+    /// (a candidate's verdict on it; `None` for the reference and the checks).
+    #[getter]
+    fn statistics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let list = PyList::empty(py);
+        for cs in self.result.statistics() {
+            for r in cs.records() {
+                let d = PyDict::new(py);
+                d.set_item("source", r.source)?;
+                d.set_item("statistic", r.statistic)?;
+                d.set_item("setting", r.setting)?;
+                d.set_item("kind", r.kind.as_str())?;
+                d.set_item("value", r.value)?;
+                d.set_item("allowed", r.allowed)?;
+                d.set_item("within", r.within)?;
+                list.append(d)?;
+            }
+        }
+        Ok(list)
+    }
+
+    /// One dict per candidate of every campaign, the verdict of its statistics rule:
+    /// `source`, `setting`, `evaluations`, `statistics_outside`, `worst` (the statistic
+    /// that uses most of its allowed move) and `worst_share` (its move over the move
+    /// allowed), `runs_beyond` (runs with a metric beyond the per-run tolerance),
+    /// `checks_beyond` (the checks' count), `passes`.
+    #[getter]
+    fn verdicts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let list = PyList::empty(py);
+        for cs in self.result.statistics() {
+            for v in &cs.verdicts {
+                let d = PyDict::new(py);
+                d.set_item("source", &cs.source)?;
+                d.set_item("setting", &v.setting)?;
+                d.set_item("evaluations", v.evaluations)?;
+                d.set_item("statistics_outside", v.statistics_outside)?;
+                d.set_item("worst", v.worst.as_ref().map(|w| w.0.as_str()))?;
+                d.set_item("worst_share", v.worst.as_ref().map(|w| w.1))?;
+                d.set_item("runs_beyond", v.runs_beyond)?;
+                d.set_item("checks_beyond", cs.checks_beyond)?;
+                d.set_item("passes", v.passes)?;
+                list.append(d)?;
+            }
+        }
+        Ok(list)
+    }
+
     /// The text of `convergence.md`: every source's table and the conclusion.
     #[getter]
     fn markdown(&self) -> String {
         convergence_markdown(&self.result)
     }
 
-    /// The rows as a `pandas.DataFrame` (needs pandas).
-    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    /// The rows as a `pandas.DataFrame` (needs pandas); `table="statistics"` gives the
+    /// campaigns' statistics instead, `table="verdicts"` their verdicts.
+    #[pyo3(signature = (table = "rows"))]
+    fn to_pandas<'py>(&self, py: Python<'py>, table: &str) -> PyResult<Bound<'py, PyAny>> {
+        let data = match table {
+            "rows" => self.rows(py)?,
+            "statistics" => self.statistics(py)?,
+            "verdicts" => self.verdicts(py)?,
+            other => {
+                return Err(value_error(format!(
+                    "table must be \"rows\", \"statistics\" or \"verdicts\", not {other:?}"
+                )))
+            }
+        };
         let pd = py.import("pandas").map_err(|e| {
             pyo3::exceptions::PyImportError::new_err(format!(
                 "to_pandas() needs pandas (pip install pandas): {e}"
             ))
         })?;
-        pd.call_method1("DataFrame", (self.rows(py)?,))
+        pd.call_method1("DataFrame", (data,))
     }
 
     fn __repr__(&self) -> String {
@@ -109,17 +173,21 @@ impl PyConvergenceResult {
 /// `base` key, of which the first `cases` cases are studied): every run at RK4 1 ms, its
 /// checks and coarser or adaptive settings, every metric compared, as `uam convergence`.
 ///
+/// With `statistics=True` every campaign runs at the settings of its statistics rule only
+/// (as `uam convergence --statistics`); its statistics are judged either way.
+///
 /// Runs in parallel on `threads` threads (default: all cores) without the GIL. Raises
 /// `InputError` for files that cannot be used (before anything runs). Ctrl-C raises
 /// `KeyboardInterrupt` within about 0.1 s of the runs in flight ending (no new run
 /// starts).
 #[pyfunction]
-#[pyo3(signature = (paths, cases = 8, threads = None))]
+#[pyo3(signature = (paths, cases = 8, threads = None, statistics = false))]
 pub fn convergence(
     py: Python<'_>,
     paths: Vec<PathBuf>,
     cases: usize,
     threads: Option<usize>,
+    statistics: bool,
 ) -> PyResult<PyConvergenceResult> {
     if cases == 0 {
         return Err(value_error("cases must be at least 1"));
@@ -130,7 +198,10 @@ pub fn convergence(
     if threads == Some(0) {
         return Err(value_error("threads must be at least 1"));
     }
-    let study = load_convergence(&paths, cases).map_err(|es| config_errors(py, &es))?;
+    let mut study = load_convergence(&paths, cases).map_err(|es| config_errors(py, &es))?;
+    if statistics {
+        study.statistics_only();
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()
