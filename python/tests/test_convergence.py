@@ -119,7 +119,10 @@ def test_rows_are_the_commands_convergence_csv(repo, tmp_path):
     # The study's text is the command's, but for the wall times in its tables.
     md = (tmp_path / "conv" / "convergence.md").read_text()
     assert md.splitlines()[:3] == result.markdown.splitlines()[:3]
-    assert md.endswith(conclusion["text"] + "\n")
+    # The conclusion, then the campaign's statistics section.
+    head, stats_section = md.split("\n## few (cases 0-1): statistics\n")
+    assert head.endswith(conclusion["text"] + "\n")
+    assert "Passes: " in stats_section
 
 
 def test_statistics_are_the_commands_statistics_csv(repo, tmp_path):
