@@ -349,14 +349,26 @@ fn full_step(model: &RobotModel, rotors: &RotorActuation, xi: &[f64], u: &[f64])
 
 /// The parallel-axes `rotors` step, \[P\]'s cascade generalized to any robot (`control.md`):
 /// 1. the channels with direct references (all but roll and pitch) gave `v` ([`run_law`]);
-/// 2. `F = h_t + M_t v` (N, in W), with the roll and pitch entries of `v` from the previous
-///    step (they are computed later in this one);
+/// 2. `F = h_t + M_t v` (N, in W), with the roll and pitch entries of `v` taken as zero
+///    (they are computed later in this one, from the set-points of `F`);
 /// 3. `T = F . R_WB e_z`, held to the collective limits, and the set-points `phi_d`,
 ///    `theta_d` that point `e_z` along `F` for `psi_d`, within the tilt limit;
 /// 4. roll and pitch track the filtered set-points ([`TiltCascade::track`]);
 /// 5. consistent realization: `a_t = (R_WB e_z T - h_t - M_tr v_r) / m`,
 ///    `U_r = h_r + M_rt a_t + M_rr v_r` (`M_tt = m I`, `m` the total mass);
 /// 6. `[T, Q^-T U_r[phi, theta, psi]]` through the allocator, joint torques `U_r[q]`.
+///
+/// **Choice (deviation from \[P\]'s cascade):** \[P\]'s step 2 adds `M_t,tilt` times the
+/// previous step's roll and pitch accelerations. That closes a loop through one period:
+/// the tilt set-point moves by about `(M_t,tilt / m) v_tilt / g`, and the tracked filter's
+/// acceleration by `omega_n^2` times the set-point, a gain of `omega_n^2 c / g` per period
+/// with `c = M_t,tilt / m` (m) the offset of the centre of mass below the base's origin
+/// (the hanging arm). Above 1 the loop alternates in sign every period and grows: with the
+/// 20 rad/s filter, `c > 2.45 cm`; `robots/quad-arm3.toml` has 8.5 cm (gain 3.5),
+/// `robots/hex-arm5-parallel.toml` 6.9 cm (2.8), \[P\]'s robot 1.07 cm (0.44). Without the
+/// term the set-point is that of the translational demand alone; step 5 still realizes
+/// the roll and pitch accelerations consistently, and at rest nothing changes. On \[P\]'s
+/// robot the two cascades agree from reset and differ afterwards by that term.
 #[allow(clippy::too_many_arguments)]
 fn cascade_step<L: Law<MAX_DOF>>(
     law: &mut L,
@@ -376,7 +388,8 @@ fn cascade_step<L: Law<MAX_DOF>>(
     for i in 0..d {
         h[i] = bias[i] + gravity[i] + damping[i];
     }
-    [out.v[3], out.v[4]] = rotors.cascade.previous_accelerations();
+    // The set-point's force leaves out the roll and pitch accelerations (see above).
+    [out.v[3], out.v[4]] = [0.0, 0.0];
     let row = |i: usize, v: &DofVector| -> f64 {
         m.row(i).iter().zip(v.iter()).map(|(a, b)| a * b).sum()
     };
