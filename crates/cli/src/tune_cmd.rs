@@ -198,7 +198,7 @@ fn progress_bar(a: &TuneArgs, t: &Tuning, lambda: u64) -> ProgressBar {
 /// The first lines: what is tuned, and where a resumed tuning goes on.
 fn print_start(a: &TuneArgs, s: &Setup, lambda: u64, bar: &ProgressBar) {
     let t = &s.tuning;
-    let (n_cases, stages) = (t.cases.len(), t.stages());
+    let (n_cases, stages) = (t.n_cases(), t.stages());
     if !a.quiet {
         println!(
             "tuning {} of {} on {} case{} ({} free values, population {lambda}, {} stage{}) on {} threads",
@@ -359,7 +359,7 @@ fn tune(a: &TuneArgs, writing: &mut bool) -> CliResult {
 
 /// The last lines: the speed, the scores, the comparison's tables, where the files are.
 fn print_end(a: &TuneArgs, t: &Tuning, tuned: &Tuned, run: &TuneRun, w: &WrittenTuning) {
-    let (done, n_cases) = (run.evaluations_run, t.cases.len() as u64);
+    let (done, n_cases) = (run.evaluations_run, t.n_cases() as u64);
     println!(
         "{done} evaluations ({} runs) in {:.1} s on {} threads: {:.1} runs/s ({} in all)",
         done * n_cases,

@@ -192,7 +192,7 @@ impl PyTuning {
     /// Number of cases each candidate runs.
     #[getter]
     fn cases(&self) -> usize {
-        self.inner.cases.len()
+        self.inner.n_cases()
     }
 
     /// Runs the tuning on `threads` threads (default: all cores) without the GIL, then the
@@ -353,7 +353,8 @@ impl PyTuningResult {
     }
 
     /// The before/after comparison: `held_out` (whether the campaign's cases are another
-    /// seed's than the tuning's), `scenarios` (per scenario base, one dict per controller:
+    /// seed's than the tuning's), `scenarios` (per scenario base, robot scenario bases too,
+    /// one dict per controller:
     /// `scenario`, `controller`, `status`, `metrics`), `campaign` (one dict per controller,
     /// as `CampaignResult.summary`; None without a campaign).
     #[getter]
@@ -365,6 +366,18 @@ impl PyTuningResult {
         d.set_item("held_out", cmp.held_out)?;
         let scenarios = PyList::empty(py);
         for (sc, runs) in &cmp.scenarios {
+            for r in runs {
+                let e = PyDict::new(py);
+                e.set_item("scenario", &sc.name)?;
+                e.set_item("controller", &r.name)?;
+                e.set_item("status", format!("{:?}", r.result.status).to_lowercase())?;
+                let m = serde_json::to_value(&r.metrics).map_err(|e| value_error(e.to_string()))?;
+                e.set_item("metrics", json_to_python(py, &m)?)?;
+                scenarios.append(e)?;
+            }
+        }
+        // A robot scenario base: the same entries.
+        for (sc, runs) in &cmp.robots {
             for r in runs {
                 let e = PyDict::new(py);
                 e.set_item("scenario", &sc.name)?;

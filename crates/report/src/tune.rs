@@ -186,7 +186,7 @@ pub fn best_toml(t: &Tuning, tuned: &Tuned, command_path: &str) -> Result<String
          # Tuned: {}. Paste into a scenario's controllers.\n{body}",
         command_path,
         t.start_config.name,
-        t.cases.len(),
+        t.n_cases(),
         base_names(t),
         tuned.evaluations,
         fmt(tuned.start_score.total),
@@ -491,7 +491,7 @@ fn optimizer_line(t: &Tuning, tuned: &Tuned, run: &TuneRun) -> String {
         .population
         .unwrap_or_else(|| uam_tune::cmaes::default_population(t.free.len()));
     let done = run.evaluations_run;
-    let speed = done as f64 * t.cases.len() as f64 / run.seconds.max(1e-9);
+    let speed = done as f64 * t.n_cases() as f64 / run.seconds.max(1e-9);
     format!(
         "CMA-ES, population {lambda}, seed {}, sigma0 {}: {} generations, {} evaluations \
          ({} runs of {} s each), ended by {}{}; {done} evaluations run by this invocation in {:.1} s \
@@ -500,8 +500,8 @@ fn optimizer_line(t: &Tuning, tuned: &Tuned, run: &TuneRun) -> String {
         t.file.budget.sigma0,
         main.generations,
         main.evaluations,
-        main.evaluations * t.cases.len() as u64,
-        t.cases[0].duration(),
+        main.evaluations * t.n_cases() as u64,
+        t.case_duration(),
         main.ended,
         if stages > 1 {
             format!("; all {stages} stages: {} evaluations", tuned.evaluations)
@@ -529,6 +529,34 @@ fn free_rows(t: &Tuning, tuned: &Tuned) -> Vec<Vec<String>> {
             ]
         })
         .collect()
+}
+
+/// The metrics the tuning reads, the base's gains against the tuned ones, on a robot
+/// scenario's two runs (a Markdown table).
+pub fn robot_table(t: &Tuning, runs: &[uam_sim::RobotControllerRun]) -> String {
+    let values: Vec<serde_json::Value> = runs
+        .iter()
+        .map(|r| uam_tune::metric::to_value(&r.metrics))
+        .collect();
+    let number = |k: usize, p: &str| {
+        values
+            .get(k)
+            .map_or(f64::NAN, |v| uam_tune::metric::number(v, p))
+    };
+    let status = |k: usize| {
+        runs.get(k)
+            .map_or("not run".to_string(), |r| format!("{:?}", r.result.status))
+    };
+    let mut rows = vec![vec![
+        "status".to_string(),
+        status(0),
+        status(1),
+        String::new(),
+    ]];
+    for p in &t.metric_paths {
+        rows.push(row(format!("`{p}`"), number(0, p), number(1, p)));
+    }
+    markdown_table(&["metric", "base gains", "tuned", "tuned / base"], &rows)
 }
 
 fn integrator_text(t: &Tuning) -> String {
@@ -572,7 +600,7 @@ struct Pages<'a> {
 
 fn summary_md(p: &Pages) -> String {
     let t = p.t;
-    let n_cases = t.cases.len() as u64;
+    let n_cases = t.n_cases() as u64;
     let mut md = format!(
         "# Tuning {}\n\n{}\n\nTuned: {} of `{}` on {} case{}; runs of the tuning with integrator {}.\n\n{}\n\n\
          ## Free values\n\n{}\n## Scores on the tuning's cases\n\n{}\n",
@@ -591,6 +619,14 @@ fn summary_md(p: &Pages) -> String {
         md.push_str(&format!(
             "\n## The base's and the tuned gains on {} (its own integrator, {:?})\n\n{}\nFigures in `scenario/{}/`.\n",
             sc.name, sc.run.integrator_kind(), w.table, sc.name
+        ));
+    }
+    for (sc, runs) in &p.cmp.robots {
+        md.push_str(&format!(
+            "\n## The base's and the tuned gains on {} (its own integrator, {:?})\n\n{}",
+            sc.name,
+            sc.run.integrator_kind(),
+            robot_table(t, runs)
         ));
     }
     if let Some(w) = &p.campaign {
@@ -630,7 +666,7 @@ fn index_html(p: &Pages, dir: &Path) -> Result<(), ReportError> {
         "Tuned: {} of {} on {} case(s); tuning runs with integrator {}.",
         t.start_config.name,
         base_names(t),
-        t.cases.len(),
+        t.n_cases(),
         integrator_text(t)
     ));
     page.paragraph(p.opt_line.clone());
@@ -672,6 +708,10 @@ fn comparison_html(p: &Pages, page: &mut HtmlPage) -> Result<(), ReportError> {
                 page.figure_png_file(png, cap)?;
             }
         }
+    }
+    for (sc, runs) in &p.cmp.robots {
+        page.heading(&format!("The base's and the tuned gains on {}", sc.name));
+        page.preformatted(robot_table(p.t, runs));
     }
     if let Some(w) = &p.campaign {
         page.heading(if p.cmp.held_out {
@@ -727,7 +767,18 @@ pub fn write_comparison(
     Ok(WrittenTuning {
         dir: dir.to_path_buf(),
         scores: markdown_table(&SCORE_HEADERS, &pages.score_rows),
-        scenarios: pages.scenarios.iter().map(|w| w.table.clone()).collect(),
+        scenarios: pages
+            .scenarios
+            .iter()
+            .map(|w| w.table.clone())
+            .chain(
+                pages
+                    .cmp
+                    .robots
+                    .iter()
+                    .map(|(sc, runs)| format!("{}:\n{}", sc.name, robot_table(t, runs))),
+            )
+            .collect(),
         campaign: pages.campaign.as_ref().map(|w| w.table.clone()),
         p95_line: pages.p95_line,
     })

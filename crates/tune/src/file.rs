@@ -118,7 +118,27 @@ impl ChannelRef {
         }
     }
 
-    fn shown(&self) -> String {
+    /// The index among the channels `names` (\[P\]'s eight, or a robot's `6 + n`), if it is
+    /// one of them.
+    pub fn resolve_in<S: AsRef<str>>(&self, names: &[S]) -> Option<usize> {
+        match self {
+            ChannelRef::Index(i) => (0..names.len() as i64).contains(i).then_some(*i as usize),
+            ChannelRef::Name(n) => names.iter().position(|m| m.as_ref() == n),
+        }
+    }
+
+    /// What identifies the channel before the base is known (a name of \[P\]'s channels for
+    /// an index 0-7, else the name or index as written), for the checks of repeats.
+    fn key(&self) -> String {
+        match self {
+            ChannelRef::Index(i) if (0..8).contains(i) => idx::NAMES[*i as usize].to_string(),
+            ChannelRef::Index(i) => i.to_string(),
+            ChannelRef::Name(n) => n.clone(),
+        }
+    }
+
+    /// As written (an index, or a quoted name).
+    pub fn shown(&self) -> String {
         match self {
             ChannelRef::Index(i) => i.to_string(),
             ChannelRef::Name(n) => format!("{n:?}"),
@@ -784,16 +804,9 @@ impl TuneFile {
                         Channels::One(_) => at("channel"),
                         Channels::Many(_) => format!("free[{i}].channel[{k}]"),
                     };
-                    if c.resolve().is_none() {
-                        out.push(FieldError::new(
-                            field,
-                            c.shown(),
-                            format!(
-                                "is not a channel: an index 0-7 or one of {}",
-                                idx::NAMES.join(", ")
-                            ),
-                        ));
-                    } else if list[..k].iter().any(|o| o.resolve() == c.resolve()) {
+                    // Whether the channel exists is checked against the base's channels
+                    // when the base is read (a robot's joints have their own names).
+                    if list[..k].iter().any(|o| o.key() == c.key()) {
                         out.push(FieldError::new(field, c.shown(), "is listed twice"));
                     }
                 }
@@ -802,12 +815,12 @@ impl TuneFile {
                     if g.gain != f.gain {
                         continue;
                     }
-                    let theirs: Vec<Option<usize>> = g
+                    let theirs: Vec<String> = g
                         .channel
                         .as_ref()
-                        .map(|c| c.list().iter().map(|c| c.resolve()).collect())
+                        .map(|c| c.list().iter().map(|c| c.key()).collect())
                         .unwrap_or_default();
-                    if list.iter().any(|c| c.resolve().is_some() && theirs.contains(&c.resolve())) {
+                    if list.iter().any(|c| theirs.contains(&c.key())) {
                         out.push(FieldError::new(
                             at("channel"),
                             ch.list().iter().map(|c| c.shown()).collect::<Vec<_>>().join(", "),

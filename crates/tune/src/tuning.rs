@@ -13,23 +13,34 @@ use crate::tuner::Tuner;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use uam_config::robot_scenario::names_robot;
 use uam_config::{
-    parse_toml, read_text, CampaignPlan, ConfigError, Problem, ScenarioFile, SourceMap,
+    parse_toml, read_text, CampaignPlan, ConfigError, Problem, RobotScenarioFile, ScenarioFile,
+    SourceMap,
 };
 use uam_control::config::{DEFAULT_PD_KD, DEFAULT_PD_KP, DEFAULT_TSM_K};
-use uam_control::{ControllerConfig, PerChannel};
+use uam_control::{
+    build_robot_controller, channel_default, channel_names, ControllerConfig, PerChannel,
+};
 use uam_field::FieldError;
+use uam_model::robot::MAX_DOF;
 use uam_model::{idx, Vector8};
 use uam_sim::campaign::RunRecord;
+use uam_sim::metrics::Metrics;
+use uam_sim::robot_trace::RobotTrace;
 use uam_sim::scenario::{ControllerRun, RunError, Scenario, ScenarioController};
+use uam_sim::{RobotControllerRun, RobotScenario, RobotScenarioController};
 
 /// One free value, resolved against the base controller.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FreeValue {
     /// The setting's name (`beta`, ...).
     pub gain: String,
-    /// The channels it sets (empty for a controller-wide setting).
+    /// The channels it sets (empty for a controller-wide setting), as indices in
+    /// [`Tuning::channels`].
     pub channels: Vec<usize>,
+    /// Their names.
+    pub names: Vec<String>,
     /// Bounds and scale.
     pub bounds: Bounded,
     /// Starting value.
@@ -44,8 +55,7 @@ impl FreeValue {
         if self.channels.is_empty() {
             self.gain.clone()
         } else {
-            let ch: Vec<&str> = self.channels.iter().map(|c| idx::NAMES[*c]).collect();
-            format!("{}[{}]", self.gain, ch.join(","))
+            format!("{}[{}]", self.gain, self.names.join(","))
         }
     }
 
@@ -95,6 +105,11 @@ fn controllers_names(b: &Base) -> Vec<String> {
             .map(|c| c.config.name.clone())
             .collect(),
         Base::Campaign(c) => c.controllers.clone(),
+        Base::Robot(s) => s
+            .controllers
+            .iter()
+            .map(|c| c.config.name.clone())
+            .collect(),
     }
 }
 
@@ -105,6 +120,9 @@ pub enum Base {
     Scenario(Box<Scenario>),
     /// A campaign: its first cases.
     Campaign(Box<CampaignPlan>),
+    /// A scenario of a robot file (`robot = ...`): its one run is the case; it is the
+    /// tuning's only base.
+    Robot(Box<RobotScenario>),
 }
 
 /// A tune file loaded and checked, with its cases.
@@ -119,8 +137,17 @@ pub struct Tuning {
     pub fingerprint: String,
     /// The bases, as written.
     pub bases: Vec<Base>,
-    /// The cases the candidates are scored on (with the tuning's integrator).
+    /// The cases the candidates are scored on (with the tuning's integrator); empty for a
+    /// robot base (its case is in [`Tuning::robot_cases`]).
     pub cases: Vec<Scenario>,
+    /// The case of a robot scenario base (with the tuning's integrator).
+    pub robot_cases: Vec<RobotScenario>,
+    /// The tuned controller's channels by name: \[P\]'s eight, or the robot's `6 + n`
+    /// (`x` ... `psi`, then the joints).
+    pub channels: Vec<String>,
+    /// The rotors' total-variation metrics (`chattering.u1.total_variation_per_s`, ...,
+    /// one per rotor).
+    pub rotor_paths: Vec<String>,
     /// The base of each case.
     pub case_base: Vec<usize>,
     /// Index of the tuned controller in each base's `[[controllers]]` (the first base's
@@ -263,6 +290,9 @@ pub struct Comparison {
     /// On each scenario base at its own integrator: the base's gains' run, then the tuned
     /// gains'.
     pub scenarios: Vec<(Scenario, Vec<ControllerRun>)>,
+    /// On a robot scenario base at its own integrator: the base's gains' run, then the tuned
+    /// gains'.
+    pub robots: Vec<(RobotScenario, Vec<RobotControllerRun>)>,
     /// On the validation cases (or, for a campaign base without `[validation]`, its tuning
     /// cases): the campaign run with the two controllers, and its records.
     pub campaign: Option<(CampaignPlan, Vec<RunRecord>)>,
@@ -285,6 +315,42 @@ fn resolve_path(dir: &Path, p: &Path) -> PathBuf {
         p.to_path_buf()
     } else {
         dir.join(p)
+    }
+}
+
+/// The current values of a per-channel setting on the channels `names` (\[P\]'s eight as
+/// [`current`] gives them, or a robot's with the defaults of [`channel_default`]), or the one
+/// value of a scalar one.
+fn current_on(cfg: &ControllerConfig, gain: &str, names: &[String]) -> Vec<f64> {
+    if names.iter().map(String::as_str).eq(idx::NAMES) {
+        return current(cfg, gain);
+    }
+    let n = names.len();
+    let g: uam_control::GainSet<MAX_DOF> = cfg.gain_set_for(names);
+    let take = |v: &[f64]| v[..n].to_vec();
+    let or = |o: &Option<PerChannel<f64>>, d: Vec<f64>| {
+        o.as_ref()
+            .and_then(|p| p.resolve(gain, names, &d).ok())
+            .unwrap_or(d)
+    };
+    let paper = |p: &[f64; 8]| (0..n).map(|i| channel_default(p, i)).collect::<Vec<f64>>();
+    match gain {
+        "w" => take(g.w.as_slice()),
+        "p" => g.p[..n].iter().map(|x| *x as f64).collect(),
+        "q" => g.q[..n].iter().map(|x| *x as f64).collect(),
+        "alpha" => take(g.twisting.alpha.as_slice()),
+        "beta" => take(g.twisting.beta.as_slice()),
+        "delta1" => take(g.delta1.as_slice()),
+        "delta2" => take(g.delta2.as_slice()),
+        "omega1" => take(g.omega1.as_slice()),
+        "omega2" => take(g.omega2.as_slice()),
+        "mu" => take(cfg.band_for::<MAX_DOF, _>(names).as_slice()),
+        "beta_floor" => or(&cfg.beta_floor, take(g.twisting.beta.as_slice())),
+        "alpha_floor" => or(&cfg.alpha_floor, take(g.twisting.alpha.as_slice())),
+        "kp" => or(&cfg.kp, paper(&DEFAULT_PD_KP)),
+        "kd" => or(&cfg.kd, paper(&DEFAULT_PD_KD)),
+        "k" => or(&cfg.k, paper(&DEFAULT_TSM_K)),
+        _ => current(cfg, gain),
     }
 }
 
@@ -320,6 +386,46 @@ fn current(cfg: &ControllerConfig, gain: &str) -> Vec<f64> {
     }
 }
 
+/// Writes a setting's values on the channels `names` into the configuration: as [`set`] on
+/// \[P\]'s channels; on a robot's, a table by channel name (what `best.toml` shows).
+fn set_on(cfg: &mut ControllerConfig, gain: &str, v: Vec<f64>, names: &[String]) {
+    if names.iter().map(String::as_str).eq(idx::NAMES) || v.len() != names.len() {
+        return set(cfg, gain, v);
+    }
+    let named = |v: &[f64]| {
+        Some(PerChannel::Named(
+            names.iter().cloned().zip(v.iter().copied()).collect(),
+        ))
+    };
+    let ints = |v: &[f64]| {
+        Some(PerChannel::Named(
+            names
+                .iter()
+                .cloned()
+                .zip(v.iter().map(|x| *x as i64))
+                .collect(),
+        ))
+    };
+    match gain {
+        "w" => cfg.w = named(&v),
+        "p" => cfg.p = ints(&v),
+        "q" => cfg.q = ints(&v),
+        "alpha" => cfg.alpha = named(&v),
+        "beta" => cfg.beta = named(&v),
+        "delta1" => cfg.delta1 = named(&v),
+        "delta2" => cfg.delta2 = named(&v),
+        "omega1" => cfg.omega1 = named(&v),
+        "omega2" => cfg.omega2 = named(&v),
+        "mu" => cfg.mu = named(&v),
+        "beta_floor" => cfg.beta_floor = named(&v),
+        "alpha_floor" => cfg.alpha_floor = named(&v),
+        "kp" => cfg.kp = named(&v),
+        "kd" => cfg.kd = named(&v),
+        "k" => cfg.k = named(&v),
+        _ => set(cfg, gain, v),
+    }
+}
+
 /// Writes a setting's values into the configuration.
 fn set(cfg: &mut ControllerConfig, gain: &str, v: Vec<f64>) {
     let each = |v: Vec<f64>| Some(PerChannel::Each(v));
@@ -346,6 +452,13 @@ fn set(cfg: &mut ControllerConfig, gain: &str, v: Vec<f64>) {
     }
 }
 
+/// The total-variation metric of rotors `u1` ... `u<m>`.
+fn rotor_paths(m: usize) -> Vec<String> {
+    (1..=m)
+        .map(|k| format!("chattering.u{k}.total_variation_per_s"))
+        .collect()
+}
+
 const ROTOR_TV_PATHS: [&str; 4] = [
     "chattering.u1.total_variation_per_s",
     "chattering.u2.total_variation_per_s",
@@ -365,6 +478,40 @@ fn base_error(path: &Path, text: &str, field: &str, message: String) -> Vec<Conf
             message,
         }],
     }]
+}
+
+/// The metrics of a run of the robot scenario `sc` (on the channels `names`) as
+/// `metrics.json` writes them, from a trace of zeros: every path a tune file may name.
+fn robot_schema(sc: &RobotScenario, names: &[String]) -> serde_json::Value {
+    let ts = sc.control_period();
+    let n = (sc.duration() / ts).round() as usize + 1;
+    let d = names.len();
+    let m = sc.run.plant().n_rotors();
+    let mut trace = RobotTrace::with_capacity(names.to_vec(), m, n);
+    trace.t = (0..n).map(|k| k as f64 * ts).collect();
+    for v in [
+        &mut trace.xi,
+        &mut trace.xi_dot,
+        &mut trace.reference,
+        &mut trace.error,
+        &mut trace.sliding,
+        &mut trace.generalized_force,
+    ] {
+        *v = vec![0.0; n * d];
+    }
+    trace.beta = vec![1.0; n * d];
+    trace.alpha = vec![1.0; n * d];
+    trace.thrusts = vec![1.0; n * m];
+    trace.torques = vec![1.0; n * (d - 6)];
+    trace.saturated = vec![false; n];
+    trace.payload = vec![0.0; n];
+    let m = uam_sim::metrics::compute_robot(
+        &trace,
+        uam_sim::run::RunStatus::Completed,
+        ts,
+        &sc.metrics,
+    );
+    metric::to_value(&m)
 }
 
 /// The bases of a tune file, read.
@@ -402,7 +549,14 @@ fn load_bases(
         let is_campaign = toml::from_str::<toml::Table>(&base_text)
             .map(|t| t.contains_key("runs"))
             .unwrap_or(false);
-        if is_campaign {
+        if names_robot(&base_text) {
+            let s = RobotScenarioFile::from_text(&base_path, &base_text)?;
+            out.fingerprint_text.push_str(&base_text);
+            if bi == 0 {
+                out.first_doc = toml::from_str(&base_text).ok();
+            }
+            out.bases.push(Base::Robot(Box::new(s)));
+        } else if is_campaign {
             let c = CampaignPlan::load(&base_path)?;
             out.fingerprint_text.push_str(&c.fingerprint);
             if bi == 0 {
@@ -487,6 +641,8 @@ fn tuning_cases(
                 any_campaign = true;
                 campaign_cases(file, bi, c, &mut cases, &mut case_base, errs);
             }
+            // Read by `Tuning::from_robot`.
+            Base::Robot(_) => {}
         }
     }
     if file.cases.is_some() && !any_campaign {
@@ -548,6 +704,7 @@ fn campaign_cases(
 fn free_values(
     file: &TuneFile,
     start: &ControllerConfig,
+    channels: &[String],
     errs: &mut Vec<FieldError>,
 ) -> Vec<FreeValue> {
     let law = start.law.as_str();
@@ -578,18 +735,61 @@ fn free_values(
             ));
             continue;
         }
-        free.push(free_value(i, f, shape, integer, start, errs));
+        if !free_channels_exist(i, f, channels, errs) {
+            continue;
+        }
+        free.push(free_value(i, f, shape, integer, start, channels, errs));
     }
     free
 }
 
 /// The free value `f` (`free[i]`): its channels, bounds and start.
+/// Whether every channel of `free[i]` is one of the base's `channels`; each that is not is
+/// an error naming the channels there are.
+fn free_channels_exist(
+    i: usize,
+    f: &crate::file::Free,
+    channels: &[String],
+    errs: &mut Vec<FieldError>,
+) -> bool {
+    let Some(ch) = &f.channel else {
+        return true;
+    };
+    let paper = channels.iter().map(String::as_str).eq(idx::NAMES);
+    let mut ok = true;
+    for (k, c) in ch.list().iter().enumerate() {
+        if c.resolve_in(channels).is_some() {
+            continue;
+        }
+        ok = false;
+        let field = match ch {
+            crate::file::Channels::One(_) => format!("free[{i}].channel"),
+            crate::file::Channels::Many(_) => format!("free[{i}].channel[{k}]"),
+        };
+        let message = if paper {
+            format!(
+                "is not a channel: an index 0-7 or one of {}",
+                idx::NAMES.join(", ")
+            )
+        } else {
+            format!(
+                "is not a channel of the robot: an index 0-{} or one of {}",
+                channels.len() - 1,
+                channels.join(", ")
+            )
+        };
+        errs.push(FieldError::new(field, c.shown(), message));
+    }
+    ok
+}
+
 fn free_value(
     i: usize,
     f: &crate::file::Free,
     shape: GainShape,
     integer: bool,
     start_config: &ControllerConfig,
+    names: &[String],
     errs: &mut Vec<FieldError>,
 ) -> FreeValue {
     let channels: Vec<usize> = match shape {
@@ -597,10 +797,15 @@ fn free_value(
         GainShape::PerChannel => f
             .channel
             .as_ref()
-            .map(|c| c.list().iter().filter_map(|c| c.resolve()).collect())
+            .map(|c| {
+                c.list()
+                    .iter()
+                    .filter_map(|c| c.resolve_in(names))
+                    .collect()
+            })
             .unwrap_or_default(),
     };
-    let cur = current(start_config, &f.gain);
+    let cur = current_on(start_config, &f.gain, names);
     let start = f
         .start
         .unwrap_or_else(|| cur[channels.first().copied().unwrap_or(0)]);
@@ -618,6 +823,7 @@ fn free_value(
     }
     FreeValue {
         gain: f.gain.clone(),
+        names: channels.iter().map(|c| names[*c].clone()).collect(),
         channels,
         bounds,
         start,
@@ -647,8 +853,12 @@ fn set_integrator(file: &TuneFile, cases: &mut [Scenario], errs: &mut Vec<FieldE
 
 /// The metric paths of the objective, the limits and the caps, checked against the
 /// metrics of a run of `first` (the first case).
-fn metric_paths(file: &TuneFile, first: &Scenario, errs: &mut Vec<FieldError>) -> Vec<String> {
-    let schema = metric::schema(first);
+fn metric_paths(
+    file: &TuneFile,
+    schema: &serde_json::Value,
+    rotor_paths: &[String],
+    errs: &mut Vec<FieldError>,
+) -> Vec<String> {
     let mut metric_paths: Vec<String> = Vec::new();
     let mut check = |field: String, m: &MetricRef, errs: &mut Vec<FieldError>| {
         for (k, p) in m.paths().iter().enumerate() {
@@ -656,7 +866,7 @@ fn metric_paths(file: &TuneFile, first: &Scenario, errs: &mut Vec<FieldError>) -
                 MetricRef::One(_) => field.clone(),
                 MetricRef::Many(_) => format!("{field}[{k}]"),
             };
-            match metric::check(&schema, p) {
+            match metric::check(schema, p) {
                 Ok(()) => {
                     if !metric_paths.iter().any(|q| q == p) {
                         metric_paths.push(p.to_string());
@@ -676,7 +886,11 @@ fn metric_paths(file: &TuneFile, first: &Scenario, errs: &mut Vec<FieldError>) -
     for (i, l) in file.constraints.limit.iter().enumerate() {
         check(format!("constraints.limit[{i}].metric"), &l.metric, errs);
     }
-    for p in ROTOR_TV_PATHS.iter().chain([&TIME_AT_LIMIT_PATH]) {
+    for p in rotor_paths
+        .iter()
+        .map(String::as_str)
+        .chain([TIME_AT_LIMIT_PATH])
+    {
         check("constraints".into(), &MetricRef::One(p.to_string()), errs);
     }
     metric_paths
@@ -750,7 +964,7 @@ fn validation_source(
 /// The starting gains must make a valid controller: the problem if they do not.
 fn start_values_check(t: &Tuning) -> Vec<FieldError> {
     let cfg = t.config(&t.start_values());
-    let bad = cfg.validate();
+    let bad = t.validate_config(&cfg);
     if bad.is_empty() {
         return Vec::new();
     }
@@ -783,6 +997,9 @@ impl Tuning {
             }]
         };
         let loaded = load_bases(path, text, &file, dir)?;
+        if loaded.bases.iter().any(|b| matches!(b, Base::Robot(_))) {
+            return Tuning::from_robot(path, text, file, loaded).map_err(located);
+        }
         let mut fingerprint_text = loaded.fingerprint_text;
         let bases = loaded.bases;
         let mut errs = Vec::new();
@@ -800,9 +1017,12 @@ impl Tuning {
             .first_doc
             .as_ref()
             .and_then(|doc| nominal_params_key(doc, controllers[0]));
-        let free = free_values(&file, &start_config, &mut errs);
+        let channels: Vec<String> = idx::NAMES.iter().map(|n| n.to_string()).collect();
+        let free = free_values(&file, &start_config, &channels, &mut errs);
         set_integrator(&file, &mut cases, &mut errs);
-        let metric_paths = metric_paths(&file, &cases[0], &mut errs);
+        let rotor_paths: Vec<String> = ROTOR_TV_PATHS.iter().map(|p| p.to_string()).collect();
+        let schema = metric::schema(&cases[0]);
+        let metric_paths = metric_paths(&file, &schema, &rotor_paths, &mut errs);
         let validation = validation_campaign(&file, dir, &bases, &mut fingerprint_text, &mut errs)?;
         if !errs.is_empty() {
             return Err(located(errs));
@@ -817,6 +1037,9 @@ impl Tuning {
             fingerprint,
             bases,
             cases,
+            robot_cases: Vec::new(),
+            channels,
+            rotor_paths,
             case_base,
             controllers,
             start_config,
@@ -830,6 +1053,117 @@ impl Tuning {
             return Err(located(bad));
         }
         Ok(t)
+    }
+
+    /// A tune file whose base is a robot scenario (the only base): the free values by the
+    /// robot's channel names, the metrics of the robot's run (`compute_robot`'s names).
+    fn from_robot(
+        path: &Path,
+        text: &str,
+        file: TuneFile,
+        loaded: LoadedBases,
+    ) -> Result<Tuning, Vec<FieldError>> {
+        let mut errs = Vec::new();
+        let [Base::Robot(base)] = loaded.bases.as_slice() else {
+            return Err(vec![FieldError::new(
+                "base",
+                format!("{} files", loaded.bases.len()),
+                "a robot scenario must be the tuning's only base",
+            )]);
+        };
+        let Some(controllers) = find_controllers(&file, &loaded.bases, &mut errs) else {
+            return Err(errs);
+        };
+        if let Some(n) = file.cases {
+            errs.push(FieldError::new(
+                "cases",
+                n.to_string(),
+                "is for a campaign base; a scenario base has one case",
+            ));
+        }
+        if file.validation.is_some() {
+            errs.push(FieldError::new(
+                "validation",
+                "(set)",
+                "held-out campaigns are of [P]'s robot; a robot scenario base is compared on itself",
+            ));
+        }
+        let mut case = (**base).clone();
+        let tuned = &case.controllers[controllers[0]];
+        let start_config = tuned.config.clone();
+        let channels = channel_names(&tuned.nominal);
+        let free = free_values(&file, &start_config, &channels, &mut errs);
+        if let Some(kind) = file.integrator {
+            case.run = case.run.clone().integrator(kind);
+            if let Err(e) = case.run.check() {
+                errs.push(FieldError::new(
+                    "integrator",
+                    format!("{kind:?}"),
+                    format!(
+                        "does not fit the base: {} = {} {}",
+                        e.field, e.value, e.rule
+                    ),
+                ));
+            }
+        }
+        let rotor_paths = rotor_paths(case.run.plant().n_rotors());
+        let schema = robot_schema(&case, &channels);
+        let metric_paths = metric_paths(&file, &schema, &rotor_paths, &mut errs);
+        if !errs.is_empty() {
+            return Err(errs);
+        }
+        let start_nominal_params = loaded
+            .first_doc
+            .as_ref()
+            .and_then(|doc| nominal_params_key(doc, controllers[0]));
+        let fingerprint = format!(
+            "{:016x}",
+            fnv1a(format!("{text}\u{0}{}", loaded.fingerprint_text).as_bytes())
+        );
+        let t = Tuning {
+            file,
+            path: path.to_path_buf(),
+            fingerprint,
+            bases: loaded.bases,
+            cases: Vec::new(),
+            robot_cases: vec![case],
+            channels,
+            rotor_paths,
+            case_base: vec![0],
+            controllers,
+            start_config,
+            start_nominal_params,
+            free,
+            metric_paths,
+            validation: None,
+        };
+        let bad = start_values_check(&t);
+        if !bad.is_empty() {
+            return Err(bad);
+        }
+        Ok(t)
+    }
+
+    /// Duration of the first case (s).
+    pub fn case_duration(&self) -> f64 {
+        self.cases.first().map_or_else(
+            || self.robot_cases.first().map_or(0.0, |c| c.duration()),
+            |c| c.duration(),
+        )
+    }
+
+    /// Number of cases each candidate runs.
+    pub fn n_cases(&self) -> usize {
+        self.cases.len() + self.robot_cases.len()
+    }
+
+    /// The broken rules of `cfg` on the tuned controller's channels.
+    pub fn validate_config(&self, cfg: &ControllerConfig) -> Vec<FieldError> {
+        if self.robot_cases.is_empty() {
+            cfg.validate()
+        } else {
+            cfg.validate_for(&self.channels)
+        }
     }
 
     /// The starting values of the free values.
@@ -871,7 +1205,7 @@ impl Tuning {
     pub fn config(&self, values: &[f64]) -> ControllerConfig {
         let mut cfg = self.start_config.clone();
         for (f, v) in self.free.iter().zip(values) {
-            let mut cur = current(&cfg, &f.gain);
+            let mut cur = current_on(&cfg, &f.gain, &self.channels);
             if f.channels.is_empty() {
                 cur[0] = *v;
             } else {
@@ -879,7 +1213,7 @@ impl Tuning {
                     cur[*c] = *v;
                 }
             }
-            set(&mut cfg, &f.gain, cur);
+            set_on(&mut cfg, &f.gain, cur, &self.channels);
         }
         cfg
     }
@@ -894,8 +1228,16 @@ impl Tuning {
 
     /// The outcome of a run of case `sc` (at the tuning's integrator).
     fn outcome(&self, sc: &Scenario, run: Result<ControllerRun, RunError>) -> CaseOutcome {
-        let duration = sc.duration();
-        let Ok(r) = run else {
+        self.outcome_of(
+            sc.duration(),
+            run.as_ref()
+                .map(|r| (&r.metrics, r.result.status.is_completed())),
+        )
+    }
+
+    /// The outcome of a run of `duration` (s): its metrics and whether it completed.
+    fn outcome_of(&self, duration: f64, run: Result<(&Metrics, bool), &RunError>) -> CaseOutcome {
+        let Ok((metrics, completed)) = run else {
             // Settings the controller refuses were caught before; count it as a failure.
             return CaseOutcome {
                 completed: false,
@@ -904,11 +1246,10 @@ impl Tuning {
                 values: vec![f64::NAN; self.metric_paths.len()],
             };
         };
-        let v = metric::to_value(&r.metrics);
-        let completed = r.result.status.is_completed();
+        let v = metric::to_value(metrics);
         CaseOutcome {
             completed,
-            reached: r.metrics.duration,
+            reached: metrics.duration,
             duration,
             values: self
                 .metric_paths
@@ -937,7 +1278,7 @@ impl Tuning {
         let checked: Vec<Result<&ControllerConfig, String>> = configs
             .iter()
             .map(|cfg| {
-                let bad = cfg.validate();
+                let bad = self.validate_config(cfg);
                 if bad.is_empty() {
                     Ok(cfg)
                 } else {
@@ -949,12 +1290,29 @@ impl Tuning {
                 }
             })
             .collect();
-        let n = self.cases.len();
+        let n = self.n_cases();
         let jobs: Vec<(&ControllerConfig, usize)> = checked
             .iter()
             .filter_map(|c| c.as_ref().ok())
             .flat_map(|cfg| (0..n).map(move |k| (*cfg, k)))
             .collect();
+        let outcomes = if self.robot_cases.is_empty() {
+            self.paper_outcomes(&jobs)
+        } else {
+            self.robot_outcomes(&jobs)
+        };
+        let mut it = outcomes.into_iter();
+        checked
+            .into_iter()
+            .map(|c| match c {
+                Err(why) => Measurement::Invalid(why),
+                Ok(_) => Measurement::Ran(it.by_ref().take(n).collect()),
+            })
+            .collect()
+    }
+
+    /// The outcomes of the jobs (configuration, case) on \[P\]'s robot.
+    fn paper_outcomes(&self, jobs: &[(&ControllerConfig, usize)]) -> Vec<CaseOutcome> {
         // Flown as a campaign's runs are: in parallel, in lockstep groups (the same results).
         let cases: Vec<(Scenario, usize)> = jobs
             .par_iter()
@@ -962,14 +1320,22 @@ impl Tuning {
             .collect();
         let runs: Vec<(&Scenario, usize)> = cases.iter().map(|(sc, ci)| (sc, *ci)).collect();
         // Each run reduced to its outcome as its group ends: the traces do not pile up.
-        let outcomes: Vec<CaseOutcome> =
-            Scenario::run_controllers_with(&runs, |i, run| self.outcome(&cases[i].0, run));
-        let mut it = outcomes.into_iter();
-        checked
-            .into_iter()
-            .map(|c| match c {
-                Err(why) => Measurement::Invalid(why),
-                Ok(_) => Measurement::Ran(it.by_ref().take(n).collect()),
+        Scenario::run_controllers_with(&runs, |i, run| self.outcome(&cases[i].0, run))
+    }
+
+    /// The outcomes of the jobs (configuration, case) on a robot scenario, in parallel.
+    fn robot_outcomes(&self, jobs: &[(&ControllerConfig, usize)]) -> Vec<CaseOutcome> {
+        jobs.par_iter()
+            .map(|&(cfg, k)| {
+                let mut sc = self.robot_cases[k].clone();
+                let ci = self.controllers[self.case_base[k]];
+                sc.controllers[ci].config = cfg.clone();
+                let run = sc.run_controller(ci, build_robot_controller);
+                self.outcome_of(
+                    sc.duration(),
+                    run.as_ref()
+                        .map(|r| (&r.metrics, r.result.status.is_completed())),
+                )
             })
             .collect()
     }
@@ -1036,7 +1402,7 @@ impl Tuning {
     }
 
     fn rotor_tv(&self, cases: &[CaseOutcome], cap: Option<&Cap>) -> f64 {
-        let m = MetricRef::Many(ROTOR_TV_PATHS.iter().map(|s| s.to_string()).collect());
+        let m = MetricRef::Many(self.rotor_paths.clone());
         let (how, on) = cap.map_or((Aggregate::Max, None), |c| (c.aggregate, c.on.clone()));
         aggregate(how, &self.per_case(cases, &m, Combine::Sum, &on))
     }
@@ -1108,7 +1474,7 @@ impl Tuning {
             time_at_limit,
             penalties,
             diverged,
-            cases: self.cases.len(),
+            cases: self.n_cases(),
             invalid: None,
         }
     }
@@ -1125,7 +1491,7 @@ impl Tuning {
             time_at_limit: f64::NAN,
             penalties: vec![("invalid".into(), 2.0 * c.diverged.max(1.0) * 10.0)],
             diverged: 0,
-            cases: self.cases.len(),
+            cases: self.n_cases(),
             invalid: Some(why.to_string()),
         }
     }
@@ -1306,7 +1672,7 @@ impl Tuning {
             .enumerate()
             .filter_map(|(bi, b)| match b {
                 Base::Scenario(s) => Some((bi, s)),
-                Base::Campaign(_) => None,
+                Base::Campaign(_) | Base::Robot(_) => None,
             })
             .map(|(bi, s)| {
                 let mut sc = (**s).clone();
@@ -1330,6 +1696,7 @@ impl Tuning {
                 (sc, runs)
             })
             .collect();
+        let robots = self.compare_robots(&pair, tick);
         let (campaign, held_out) = self.comparison_campaign();
         let campaign = campaign.and_then(|mut c| {
             let v = toml::Value::try_from(&pair).ok()?;
@@ -1340,19 +1707,57 @@ impl Tuning {
         });
         Comparison {
             scenarios,
+            robots,
             campaign,
             held_out,
         }
     }
 
     /// The campaign of the comparison and whether its cases are held out.
+    /// The robot scenario bases at their own integrator, flown with the pair of controllers.
+    fn compare_robots(
+        &self,
+        pair: &[ControllerConfig],
+        tick: &(dyn Fn() + Sync),
+    ) -> Vec<(RobotScenario, Vec<RobotControllerRun>)> {
+        self.bases
+            .iter()
+            .enumerate()
+            .filter_map(|(bi, b)| match b {
+                Base::Robot(s) => Some((bi, s)),
+                _ => None,
+            })
+            .map(|(bi, s)| {
+                let mut sc = (**s).clone();
+                let nominal = sc.controllers[self.controllers[bi]].nominal.clone();
+                sc.controllers = pair
+                    .iter()
+                    .map(|config| RobotScenarioController {
+                        config: config.clone(),
+                        nominal: nominal.clone(),
+                    })
+                    .collect();
+                sc.expect_diverged.clear();
+                let runs: Vec<RobotControllerRun> = (0..2)
+                    .into_par_iter()
+                    .filter_map(|i| {
+                        let r = sc.run_controller(i, build_robot_controller).ok();
+                        tick();
+                        r
+                    })
+                    .collect();
+                (sc, runs)
+            })
+            .collect()
+    }
+
     fn comparison_campaign(&self) -> (Option<CampaignPlan>, bool) {
         if let Some(v) = &self.validation {
             return (Some(v.clone()), true);
         }
         let first = self.bases.iter().find_map(|b| match b {
             Base::Campaign(c) => Some(c),
-            Base::Scenario(_) => None,
+            Base::Scenario(_) | Base::Robot(_) => None,
         });
         match first {
             Some(c) => {
@@ -1369,7 +1774,7 @@ impl Tuning {
         let s = self
             .bases
             .iter()
-            .filter(|b| matches!(b, Base::Scenario(_)))
+            .filter(|b| matches!(b, Base::Scenario(_) | Base::Robot(_)))
             .count()
             * 2;
         s + self.comparison_campaign().0.map_or(0, |c| c.file.runs * 2)
