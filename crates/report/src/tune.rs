@@ -710,7 +710,7 @@ fn comparison_html(p: &Pages, page: &mut HtmlPage) -> Result<(), ReportError> {
         }
     }
     for (sc, runs) in &p.cmp.robots {
-        page.heading(&format!("The base's and the tuned gains on {}", sc.name));
+        page.heading(format!("The base's and the tuned gains on {}", sc.name));
         page.preformatted(robot_table(p.t, runs));
     }
     if let Some(w) = &p.campaign {
