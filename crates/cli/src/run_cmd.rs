@@ -94,21 +94,7 @@ pub fn run(a: &RunArgs) -> CliResult {
     let written: Vec<WrittenScenario> = written.into_iter().flatten().collect();
     let failed = print_results(&scenarios, &per, &written, a.duration.is_some());
     let runs: usize = per.iter().map(Vec::len).sum();
-    println!(
-        "\n{runs} runs simulated in {:.2} s, results written in {:.2} s in total.\n\
-         Full tables in <scenario>/summary.md. Open {}/<scenario>/index.html.",
-        sim_time.as_secs_f64(),
-        start.elapsed().as_secs_f64(),
-        a.out.display()
-    );
-    if failed.is_empty() {
-        Ok(Outcome::Success)
-    } else {
-        for f in &failed {
-            eprintln!("{}", wrap(&format!("run failed: {f}"), WIDTH, "  "));
-        }
-        Ok(Outcome::RunFailed)
-    }
+    finish(a, runs, sim_time, start, &failed)
 }
 
 /// Every scenario file loaded and checked (and shortened with `--duration`), before
@@ -199,6 +185,18 @@ fn run_robots(a: &RunArgs, scenarios: &[Scenario], robots: &[RobotScenario]) -> 
     }
     let runs: usize =
         per.iter().map(Vec::len).sum::<usize>() + robot_runs.iter().map(Vec::len).sum::<usize>();
+    finish(a, runs, sim_time, start, &failed)
+}
+
+/// The closing lines of `uam run`: how many runs, how long, where the tables are, and the
+/// failed runs (exit 1 if any).
+fn finish(
+    a: &RunArgs,
+    runs: usize,
+    sim_time: std::time::Duration,
+    start: Instant,
+    failed: &[String],
+) -> CliResult {
     println!(
         "\n{runs} runs simulated in {:.2} s, results written in {:.2} s in total.\n\
          Full tables in <scenario>/summary.md. Open {}/<scenario>/index.html.",
@@ -209,7 +207,7 @@ fn run_robots(a: &RunArgs, scenarios: &[Scenario], robots: &[RobotScenario]) -> 
     if failed.is_empty() {
         Ok(Outcome::Success)
     } else {
-        for f in &failed {
+        for f in failed {
             eprintln!("{}", wrap(&format!("run failed: {f}"), WIDTH, "  "));
         }
         Ok(Outcome::RunFailed)
