@@ -73,38 +73,7 @@ const SHIPPED: [Shipped; 3] = [
 ];
 
 /// The published hextilt platform layout: position (m), thrust axis, spin of each rotor.
-const HEXTILT_TABLE: [([f64; 3], [f64; 3], f64); 6] = [
-    (
-        [0.390797, 0.029938, -0.042755],
-        [0.173648, -0.564863, 0.806707],
-        -1.0,
-    ),
-    (
-        [0.221325, 0.323471, -0.042755],
-        [-0.402361, 0.432815, 0.806707],
-        1.0,
-    ),
-    (
-        [-0.221325, 0.323471, -0.042755],
-        [0.402361, 0.432815, 0.806707],
-        -1.0,
-    ),
-    (
-        [-0.390797, 0.029938, -0.042755],
-        [-0.173648, -0.564863, 0.806707],
-        1.0,
-    ),
-    (
-        [-0.169472, -0.353409, -0.042755],
-        [-0.576009, 0.132048, 0.806707],
-        -1.0,
-    ),
-    (
-        [0.169472, -0.353409, -0.042755],
-        [0.576009, 0.132048, 0.806707],
-        1.0,
-    ),
-];
+const HEXTILT_TABLE: [uam_test_support::layouts::RotorRow; 6] = uam_test_support::layouts::HEXTILT;
 
 fn load(s: &Shipped) -> LoadedRobot {
     load_robot(&repo::path(s.file)).unwrap_or_else(|e| panic!("{}: {e}", s.file))

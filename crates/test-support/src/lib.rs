@@ -6,10 +6,12 @@
 //! - [`alloc`]: how many heap allocations a piece of code makes, for the tests that prove a
 //!   hot path does not allocate. A test binary registers the counting allocator with
 //!   [`count_allocations!`], then asserts on [`alloc::count`].
+//! - [`layouts`]: rotor tables (the hextilt platform's).
 //! - [`repo`]: paths into the repository (its root, its shipped files), for tests that read
 //!   the files the project ships.
 
 pub mod alloc;
+pub mod layouts;
 pub mod repo;
 
 /// Registers [`alloc::CountingAllocator`] as the global allocator of the test binary it is
