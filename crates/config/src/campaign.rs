@@ -10,6 +10,8 @@
 //! whatever the number of threads or the shard that runs it; its `effects.seed` (gusts,
 //! noise, jitter) is drawn from the same generator unless a variation sets it.
 
+use crate::robot_campaign::{check_link_targets, robot_files_text, RobotCampaign};
+use crate::robot_scenario::{names_robot, RobotScenarioFile};
 use crate::scenario::{ControllerEntry, Event, ScenarioFile};
 use crate::source::{parse_toml, read_text, ConfigError, Problem, SourceMap};
 use rand::{Rng, RngCore};
@@ -18,7 +20,7 @@ use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use uam_field::{FieldError, FieldErrors};
-use uam_sim::campaign::{Campaign, Case, InvalidCase, RunRecord};
+use uam_sim::campaign::{Campaign, Case, InvalidCase, RobotCase, RunRecord};
 use uam_sim::metrics::Window;
 use uam_sim::Scenario;
 
@@ -156,6 +158,11 @@ pub struct CampaignFile {
     pub description: String,
     /// The base scenario, relative to the campaign file.
     pub base: PathBuf,
+    /// A robot file, relative to the campaign file, that replaces the base scenario's plant
+    /// robot (and is the controllers' nominal model unless the base names a
+    /// `nominal_robot`): one scenario flown on two robots by two campaigns.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<PathBuf>,
     /// Number of cases; every controller runs every case.
     pub runs: usize,
     /// Campaign seed.
@@ -285,6 +292,9 @@ pub struct CampaignPlan {
     /// Hash of the campaign's and the base scenario's text and of the parameter files they
     /// name: shards must agree on it, and a journal is resumed only by the same campaign.
     pub fingerprint: String,
+    /// For a campaign on a robot file's robot, what its records are named after; `None`
+    /// for \[P\]'s robot.
+    pub robot: Option<RobotCampaign>,
 }
 
 /// FNV-1a, 64 bits: a stable fingerprint of texts (not for security).
@@ -366,6 +376,31 @@ fn value_text(v: &toml::Value) -> String {
         toml::Value::Float(f) => crate::format_f64(*f),
         other => other.to_string(),
     }
+}
+
+/// The error of variation `i` whose typical value does not give a valid scenario.
+fn target_error(i: usize, v: &Variation, why: &str) -> FieldError {
+    FieldError {
+        field: format!("vary[{i}].target"),
+        value: format!("{:?} = {}", v.target, value_text(&v.dist.typical())),
+        rule: format!("does not give a valid scenario: {why}"),
+    }
+}
+
+/// Writes the campaign's controllers (if it names any) into the base document; their
+/// names, or `None` when the base's own fly.
+fn insert_controllers(
+    base: &mut toml::Table,
+    file: &CampaignFile,
+    path: &Path,
+) -> Result<Option<Vec<String>>, Vec<ConfigError>> {
+    let Some(cs) = &file.controllers else {
+        return Ok(None);
+    };
+    let v = toml::Value::try_from(cs)
+        .map_err(|e| vec![ConfigError::whole_file(path, e.to_string())])?;
+    base.insert("controllers".into(), v);
+    Ok(Some(cs.iter().map(|c| c.config.name.clone()).collect()))
 }
 
 impl CampaignFile {
@@ -504,17 +539,15 @@ impl CampaignPlan {
                 }],
             }]
         })?;
+        if file.robot.is_some() || names_robot(&base_text) {
+            return CampaignPlan::load_robot(path, &text, file, base_path, &base_text);
+        }
         // The base must be a valid scenario on its own.
         let base_sc = ScenarioFile::from_text(&base_path, &base_text)?;
         let mut base: toml::Table = toml::from_str(&base_text)
             .map_err(|e| vec![ConfigError::whole_file(&base_path, e.message().to_string())])?;
-        let controllers: Vec<String> = match &file.controllers {
-            Some(cs) => {
-                let v = toml::Value::try_from(cs)
-                    .map_err(|e| vec![ConfigError::whole_file(path, e.to_string())])?;
-                base.insert("controllers".into(), v);
-                cs.iter().map(|c| c.config.name.clone()).collect()
-            }
+        let controllers = match insert_controllers(&mut base, &file, path)? {
+            Some(names) => names,
             None => base_sc
                 .controllers
                 .iter()
@@ -531,11 +564,7 @@ impl CampaignPlan {
                 file.payload_window,
                 file.steady_from,
             ) {
-                errs.push(FieldError {
-                    field: format!("vary[{i}].target"),
-                    value: format!("{:?} = {}", v.target, value_text(&v.dist.typical())),
-                    rule: format!("does not give a valid scenario: {why}"),
-                });
+                errs.push(target_error(i, v, &why));
             }
         }
         if !errs.is_empty() {
@@ -549,6 +578,106 @@ impl CampaignPlan {
             base,
             controllers,
             fingerprint,
+            robot: None,
+        })
+    }
+
+    /// [`CampaignPlan::load`] of a campaign on a robot file's robot: the base scenario
+    /// (with the campaign's `robot` in place of its own) must load as a robot scenario; the
+    /// variations on links must name the plant's links.
+    fn load_robot(
+        path: &Path,
+        text: &str,
+        file: CampaignFile,
+        base_path: PathBuf,
+        base_text: &str,
+    ) -> Result<CampaignPlan, Vec<ConfigError>> {
+        let mut base: toml::Table = toml::from_str(base_text)
+            .map_err(|e| vec![ConfigError::whole_file(&base_path, e.message().to_string())])?;
+        let map = SourceMap::new(text);
+        let at = |field: &str, message: String| {
+            let (line, column) = map.locate(field);
+            vec![ConfigError {
+                file: path.to_path_buf(),
+                problems: vec![Problem {
+                    line,
+                    column,
+                    field: field.into(),
+                    message,
+                }],
+            }]
+        };
+        let base_sc = match &file.robot {
+            None => RobotScenarioFile::from_text(&base_path, base_text)?,
+            Some(r) => {
+                let dir = path.parent().unwrap_or(Path::new("."));
+                let full = crate::scenario::resolve(dir, r);
+                let full = std::path::absolute(&full).unwrap_or(full);
+                base.insert("robot".into(), full.to_string_lossy().into_owned().into());
+                let doc = toml::to_string(&base).map_err(|e| at("robot", e.to_string()))?;
+                // The base on its own first (its problems at its own lines), then on the robot.
+                RobotScenarioFile::from_text(&base_path, base_text)?;
+                RobotScenarioFile::from_text(&base_path, &doc).map_err(|es| {
+                    let why: Vec<String> = es
+                        .iter()
+                        .flat_map(|e| e.problems.iter())
+                        .map(|p| format!("{}: {}", p.field, p.message))
+                        .collect();
+                    at(
+                        "robot",
+                        format!(
+                            "the base scenario {} cannot fly robot {}: {}",
+                            base_path.display(),
+                            r.display(),
+                            why.join("; ")
+                        ),
+                    )
+                })?
+            }
+        };
+        let controllers = match insert_controllers(&mut base, &file, path)? {
+            Some(names) => names,
+            None => base_sc
+                .controllers
+                .iter()
+                .map(|c| c.config.name.clone())
+                .collect(),
+        };
+        let robot = RobotCampaign::of(&base_sc, &base).map_err(|why| at("base", why))?;
+        let targets: Vec<String> = file.vary.iter().map(|v| v.target.clone()).collect();
+        let plant_name = base_sc.run.plant().description().name.clone();
+        let mut errs = check_link_targets(&targets, &plant_name, &robot.links);
+        for (i, v) in file.vary.iter().enumerate() {
+            if errs.iter().any(|e| e.field == format!("vary[{i}].target")) {
+                continue;
+            }
+            let vals = vec![(v.target.clone(), v.dist.typical())];
+            let f = &file;
+            if let Err(why) =
+                robot.case_scenario(&base, &base_path, &vals, f.payload_window, f.steady_from)
+            {
+                errs.push(target_error(i, v, &why));
+            }
+        }
+        if !errs.is_empty() {
+            return Err(vec![campaign_error(path, text, errs)]);
+        }
+        let robots = robot_files_text(&base, &base_path);
+        let fingerprint = fingerprint(
+            &format!("{text}\u{0}{robots}"),
+            base_text,
+            &base,
+            &base_path,
+            &file.vary,
+        );
+        Ok(CampaignPlan {
+            file,
+            path: path.to_path_buf(),
+            base_path,
+            base,
+            controllers,
+            fingerprint,
+            robot: Some(robot),
         })
     }
 
@@ -566,7 +695,7 @@ impl CampaignPlan {
             .iter()
             .map(|v| (v.target.clone(), v.dist.sample(rng)))
             .collect();
-        if !self.file.vary.iter().any(|v| v.target == "effects.seed") {
+        if self.robot.is_none() && !self.file.vary.iter().any(|v| v.target == "effects.seed") {
             // A TOML integer is an i64: keep the seed in its range.
             let s = (rng.next_u64() >> 1) as i64;
             values.push(("effects.seed".into(), toml::Value::Integer(s)));
@@ -574,10 +703,15 @@ impl CampaignPlan {
         values
     }
 
-    /// The typed campaign this file describes (cases, seed, controllers, envelope).
+    /// The typed campaign this file describes (cases, seed, controllers, envelope; a
+    /// robot's metrics for a campaign on a robot).
     pub fn runner(&self) -> Campaign {
-        Campaign::new(self.file.runs, self.file.seed, self.controllers.clone())
-            .envelope_period(self.file.envelope_period)
+        let c = Campaign::new(self.file.runs, self.file.seed, self.controllers.clone())
+            .envelope_period(self.file.envelope_period);
+        match &self.robot {
+            Some(r) => c.robot_metrics(&r.channels, &r.windows),
+            None => c,
+        }
     }
 
     /// Case `i` drawn from its generator `rng`: the base scenario with the sampled values
@@ -585,6 +719,14 @@ impl CampaignPlan {
     pub fn case(&self, i: usize, rng: &mut ChaCha8Rng) -> Result<Case, InvalidCase> {
         let _ = i;
         let values = self.sample_with(rng);
+        if self.robot.is_some() {
+            return Err(InvalidCase {
+                values: Vec::new(),
+                reason: "a campaign on a robot file's robot: its cases are robot cases \
+                         (CampaignPlan::robot_case)"
+                    .into(),
+            });
+        }
         let shown: Vec<String> = values
             .iter()
             .take(self.file.vary.len())
@@ -606,6 +748,38 @@ impl CampaignPlan {
         }
     }
 
+    /// Case `i` of a campaign on a robot, drawn from its generator `rng`: the base
+    /// scenario with the sampled values written at their paths (and on the plant's links),
+    /// read and checked like any robot scenario file.
+    pub fn robot_case(&self, i: usize, rng: &mut ChaCha8Rng) -> Result<RobotCase, InvalidCase> {
+        let _ = i;
+        let values = self.sample_with(rng);
+        let shown: Vec<String> = values.iter().map(|(_, v)| value_text(v)).collect();
+        let Some(robot) = &self.robot else {
+            return Err(InvalidCase {
+                values: shown,
+                reason: "a campaign on [P]'s robot: its cases are CampaignPlan::case".into(),
+            });
+        };
+        let f = &self.file;
+        robot
+            .case_scenario(
+                &self.base,
+                &self.base_path,
+                &values,
+                f.payload_window,
+                f.steady_from,
+            )
+            .map(|scenario| RobotCase {
+                scenario,
+                values: shown.clone(),
+            })
+            .map_err(|reason| InvalidCase {
+                values: shown,
+                reason,
+            })
+    }
+
     /// The runs of the cases `range`, every controller on each, in parallel on the current
     /// rayon pool ([`Campaign::run_range_with`]). `progress` is called once per finished
     /// run. Records come in order of (case, controller), whatever the number of threads.
@@ -614,6 +788,10 @@ impl CampaignPlan {
         range: std::ops::Range<usize>,
         progress: &(dyn Fn() + Sync),
     ) -> Vec<RunRecord> {
+        if self.robot.is_some() {
+            let jobs = self.runner().jobs(range);
+            return self.run_jobs(&jobs, &|_| progress(), &|| false);
+        }
         self.runner()
             .run_range_with(range, |i, rng| self.case(i, rng), progress)
     }
@@ -628,8 +806,17 @@ impl CampaignPlan {
         on_record: &(dyn Fn(&RunRecord) + Sync),
         should_stop: &(dyn Fn() -> bool + Sync),
     ) -> Vec<RunRecord> {
-        self.runner()
-            .run_jobs_with(jobs, |i, rng| self.case(i, rng), on_record, should_stop)
+        let runner = self.runner();
+        if self.robot.is_some() {
+            return runner.run_robot_jobs_with(
+                jobs,
+                |i, rng| self.robot_case(i, rng),
+                uam_control::build_robot_controller,
+                on_record,
+                should_stop,
+            );
+        }
+        runner.run_jobs_with(jobs, |i, rng| self.case(i, rng), on_record, should_stop)
     }
 
     /// Cases of shard `k` of `n` (1-based `k`): a contiguous slice of `0..runs`.

@@ -45,6 +45,7 @@ pub mod inputs;
 pub mod paper_robot;
 pub mod params;
 pub mod robot;
+pub mod robot_campaign;
 pub mod robot_scenario;
 pub mod scenario;
 pub mod source;

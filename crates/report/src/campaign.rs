@@ -22,7 +22,9 @@ use crate::plot::{render_envelope, render_histograms, Distribution, EnvelopeGrou
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use uam_plot::{quantile_sorted, sorted_finite};
-use uam_sim::campaign::{CaseStatus, RunRecord, RUN_METRICS, RUN_METRIC_UNITS};
+use uam_sim::campaign::{
+    paper_metric_columns, CaseStatus, MetricColumn, RunRecord, RUN_METRICS, RUN_METRIC_UNITS,
+};
 
 /// What `campaign.json` records.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -43,6 +45,56 @@ pub struct Manifest {
     pub envelope_times: Vec<f64>,
     /// The cases this folder holds: `[start, end)`.
     pub cases: [usize; 2],
+    /// The per-run metrics of a campaign on a robot file's robot, in the columns of
+    /// `runs.csv` (empty for \[P\]'s robot: [`RUN_METRICS`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub metrics: Vec<MetricInfo>,
+}
+
+/// One per-run metric of a campaign on a robot, as `campaign.json` records it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MetricInfo {
+    /// Name (the column of `runs.csv`).
+    pub name: String,
+    /// Unit.
+    pub unit: String,
+    /// Whether `summary.md` shows it.
+    pub summary: bool,
+}
+
+impl Manifest {
+    /// The columns of its records' metrics: [`RUN_METRICS`] for \[P\]'s robot, those of
+    /// `campaign.json` for a robot's.
+    pub fn metric_columns(&self) -> Vec<MetricColumn> {
+        if self.metrics.is_empty() {
+            return paper_metric_columns();
+        }
+        self.metrics
+            .iter()
+            .map(|m| MetricColumn {
+                name: m.name.clone(),
+                unit: m.unit.clone(),
+                summary: m.summary,
+            })
+            .collect()
+    }
+
+    /// Indices of the metrics charted as distributions: \[P\]'s six, or a robot's
+    /// position and tilt metrics and time at the limits.
+    fn charted(&self) -> Vec<usize> {
+        if self.metrics.is_empty() {
+            return vec![0, 1, 3, 5, 6, 9];
+        }
+        self.metrics
+            .iter()
+            .enumerate()
+            .filter(|(_, m)| {
+                m.summary && (m.name.starts_with("pos_") || m.name.starts_with("tilt_max"))
+                    || m.name == "time_at_limit"
+            })
+            .map(|(k, _)| k)
+            .collect()
+    }
 }
 
 impl Manifest {
@@ -63,6 +115,19 @@ impl Manifest {
             values: plan.value_names(),
             envelope_times: plan.envelope_times(n_env),
             cases: [cases.start, cases.end],
+            metrics: match plan.robot {
+                Some(_) => plan
+                    .runner()
+                    .metric_columns()
+                    .into_iter()
+                    .map(|c| MetricInfo {
+                        name: c.name,
+                        unit: c.unit,
+                        summary: c.summary,
+                    })
+                    .collect(),
+                None => Vec::new(),
+            },
         }
     }
 }
@@ -72,8 +137,13 @@ fn header(m: &Manifest) -> Vec<String> {
     h.extend(m.values.iter().cloned());
     h.push("status".into());
     h.push("reason".into());
-    h.extend(RUN_METRICS.iter().map(|s| s.to_string()));
+    h.extend(m.metric_columns().into_iter().map(|c| c.name));
     h
+}
+
+/// The label of a metric column, with its unit.
+fn column_label(c: &MetricColumn) -> String {
+    format!("{} ({})", c.name, c.unit)
 }
 
 /// Human labels of the metrics with units.
@@ -85,10 +155,35 @@ pub fn metric_label(k: usize) -> String {
 /// characters): runs, success rate, and the medians of the position error, the joints'
 /// error after the payload and the rotors' total variation over the completed runs;
 /// `summary.md` has every metric's median and 95th percentile.
+///
+/// For a campaign on a robot file's robot (its summaries name other metrics), the medians of
+/// `pos_rmse`, `pos_max`, `tilt_max` and `time_at_limit`.
 pub fn terminal_table(s: &[ControllerSummary]) -> String {
-    const SHOWN: [usize; 3] = [0, 5, 6];
+    let paper = s.first().is_none_or(|c| {
+        c.metrics.len() == RUN_METRICS.len()
+            && c.metrics.iter().zip(RUN_METRICS).all(|((n, _), r)| n == r)
+    });
+    let (shown, labels): (Vec<usize>, Vec<String>) = if paper {
+        (
+            [0, 5, 6].to_vec(),
+            [0, 5, 6].iter().map(|k| metric_label(*k)).collect(),
+        )
+    } else {
+        [
+            ("pos_rmse", "m"),
+            ("pos_max", "m"),
+            ("tilt_max", "rad"),
+            ("time_at_limit", "s"),
+        ]
+        .iter()
+        .filter_map(|(n, u)| {
+            let k = s[0].metrics.iter().position(|(m, _)| m == n)?;
+            Some((k, format!("{n} ({u})")))
+        })
+        .unzip()
+    };
     let mut headers = vec!["controller".to_string(), "runs".into(), "success".into()];
-    headers.extend(SHOWN.iter().map(|k| metric_label(*k)));
+    headers.extend(labels);
     let rows: Vec<Vec<String>> = s
         .iter()
         .map(|c| {
@@ -97,7 +192,7 @@ pub fn terminal_table(s: &[ControllerSummary]) -> String {
                 c.runs.to_string(),
                 format!("{:.1} %", 100.0 * c.success_rate),
             ];
-            r.extend(SHOWN.iter().map(|k| {
+            r.extend(shown.iter().map(|k| {
                 let st = c.metrics[*k].1;
                 if st.median.is_finite() {
                     format!("{:.4}", st.median)
@@ -115,10 +210,14 @@ pub fn terminal_table(s: &[ControllerSummary]) -> String {
     )
 }
 
-fn summary_table(s: &[ControllerSummary]) -> (Vec<String>, Vec<Vec<String>>) {
+fn summary_table(
+    s: &[ControllerSummary],
+    cols: &[MetricColumn],
+) -> (Vec<String>, Vec<Vec<String>>) {
+    let shown: Vec<usize> = (0..cols.len()).filter(|k| cols[*k].summary).collect();
     let mut headers = vec!["controller".to_string(), "runs".into(), "success".into()];
-    for k in [0usize, 1, 2, 3, 5, 6, 9] {
-        headers.push(format!("{} median / p95", metric_label(k)));
+    for &k in &shown {
+        headers.push(format!("{} median / p95", column_label(&cols[k])));
     }
     let rows = s
         .iter()
@@ -128,7 +227,7 @@ fn summary_table(s: &[ControllerSummary]) -> (Vec<String>, Vec<Vec<String>>) {
                 c.runs.to_string(),
                 format!("{:.1} %", 100.0 * c.success_rate),
             ];
-            for k in [0usize, 1, 2, 3, 5, 6, 9] {
+            for &k in &shown {
                 let st = c.metrics[k].1;
                 r.push(if st.median.is_finite() {
                     format!("{:.4} / {:.4}", st.median, st.p95)
@@ -179,9 +278,11 @@ pub fn write_campaign_with_view(
     write_json_atomic(dir.join("campaign.json"), m)?;
     write_runs_csv(&dir, m, records)?;
     write_envelope_csv(&dir, m, records)?;
-    let summary = summarize(records, &m.controllers);
+    let cols = m.metric_columns();
+    let names: Vec<String> = cols.iter().map(|c| c.name.clone()).collect();
+    let summary = summarize_named(records, &m.controllers, &names);
     write_summary_json(&dir, m, &summary)?;
-    let (headers, rows) = summary_table(&summary);
+    let (headers, rows) = summary_table(&summary, &cols);
     let table = markdown_table(&headers, &rows);
     let md = format!(
         "# Campaign {}\n\n{}\n\nCases {}..{} of {}, varied: {}.\nMedians and 95th percentiles over the completed runs; success = completed runs.\n\n{}",
@@ -353,7 +454,10 @@ fn add_metric_figures(
     m: &Manifest,
     records: &[RunRecord],
 ) -> Result<(), ReportError> {
-    for k in [0usize, 1, 3, 5, 6, 9] {
+    let cols = m.metric_columns();
+    for k in m.charted() {
+        let label = column_label(&cols[k]);
+        let name = &cols[k].name;
         let d: Vec<Distribution> = m
             .controllers
             .iter()
@@ -364,19 +468,11 @@ fn add_metric_figures(
                 color: c,
             })
             .collect();
-        let stem = fdir.join(RUN_METRICS[k]);
-        render_histograms(
-            &format!("{}: {}", m.name, RUN_METRICS[k]),
-            &metric_label(k),
-            &d,
-            &stem,
-        )?;
+        let stem = fdir.join(name);
+        render_histograms(&format!("{}: {name}", m.name), &label, &d, &stem)?;
         page.figure_png_file(
-            fdir.join(format!("{}.png", RUN_METRICS[k])),
-            format!(
-                "Distribution of {} over the completed runs.",
-                metric_label(k)
-            ),
+            fdir.join(format!("{name}.png")),
+            format!("Distribution of {label} over the completed runs."),
         )?;
     }
     Ok(())
@@ -428,6 +524,7 @@ pub fn read_campaign(dir: &Path) -> Result<(Manifest, Vec<RunRecord>), ReportErr
     let m: Manifest = serde_json::from_str(&text)
         .map_err(|e| ReportError::invalid(&mpath, format!("not a campaign manifest: {e}")))?;
     let nv = m.values.len();
+    let n_metrics = m.metric_columns().len();
     let rpath = dir.join("runs.csv");
     let mut rdr =
         csv::Reader::from_path(&rpath).map_err(|e| ReportError::invalid(&rpath, e.to_string()))?;
@@ -451,7 +548,7 @@ pub fn read_campaign(dir: &Path) -> Result<(Manifest, Vec<RunRecord>), ReportErr
         let run = rec[0]
             .parse()
             .map_err(|_| ReportError::invalid(&rpath, format!("line {line}: bad run index")))?;
-        let metrics = (0..RUN_METRICS.len())
+        let metrics = (0..n_metrics)
             .map(|k| parse_f64(&rpath, line, &rec[4 + nv + k]))
             .collect::<Result<Vec<_>, _>>()?;
         records.push(RunRecord {
@@ -573,8 +670,19 @@ pub struct ControllerSummary {
     pub metrics: Vec<(String, Stat)>,
 }
 
-/// Summaries per controller, in the order of `controllers`.
+/// Summaries per controller, in the order of `controllers`, of \[P\]'s [`RUN_METRICS`].
 pub fn summarize(records: &[RunRecord], controllers: &[String]) -> Vec<ControllerSummary> {
+    let names: Vec<String> = RUN_METRICS.iter().map(|s| s.to_string()).collect();
+    summarize_named(records, controllers, &names)
+}
+
+/// Summaries per controller, in the order of `controllers`, of the records' metrics named
+/// `names` (in their order).
+pub fn summarize_named(
+    records: &[RunRecord],
+    controllers: &[String],
+    names: &[String],
+) -> Vec<ControllerSummary> {
     controllers
         .iter()
         .map(|c| {
@@ -583,7 +691,7 @@ pub fn summarize(records: &[RunRecord], controllers: &[String]) -> Vec<Controlle
                 .iter()
                 .filter(|r| r.status == CaseStatus::Completed)
                 .collect();
-            let metrics = RUN_METRICS
+            let metrics = names
                 .iter()
                 .enumerate()
                 .map(|(k, name)| {

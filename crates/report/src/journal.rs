@@ -60,6 +60,10 @@ pub struct JournalHeader {
     /// amplifies, so a journal is continued only on the same one.
     #[serde(default)]
     pub arithmetic: String,
+    /// The per-run metrics' names of a campaign on a robot file's robot (empty for
+    /// \[P\]'s robot: [`RUN_METRICS`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub metrics: Vec<String>,
 }
 
 /// The name of the hot path this process runs, as journals record it.
@@ -89,6 +93,7 @@ impl JournalHeader {
             controllers: controllers.to_vec(),
             values: values.to_vec(),
             arithmetic: arithmetic().into(),
+            metrics: Vec::new(),
         }
     }
 
@@ -235,13 +240,17 @@ fn fits_header(header: &JournalHeader, r: &RunRecord) -> Result<(), String> {
             r.run, header.cases[0], header.cases[1]
         ));
     }
-    if r.values.len() != header.values.len() || r.metrics.len() != RUN_METRICS.len() {
+    let n_metrics = if header.metrics.is_empty() {
+        RUN_METRICS.len()
+    } else {
+        header.metrics.len()
+    };
+    if r.values.len() != header.values.len() || r.metrics.len() != n_metrics {
         return Err(format!(
-            "{} values and {} metrics, not {} and {}",
+            "{} values and {} metrics, not {} and {n_metrics}",
             r.values.len(),
             r.metrics.len(),
             header.values.len(),
-            RUN_METRICS.len()
         ));
     }
     Ok(())

@@ -51,14 +51,23 @@ use uam_sim::campaign::RunRecord;
 impl JournalHeader {
     /// The header of a run of the cases `range` of `plan`.
     pub fn of(plan: &CampaignPlan, range: Range<usize>) -> JournalHeader {
-        JournalHeader::new(
+        let mut h = JournalHeader::new(
             &plan.file.name,
             &plan.fingerprint,
             plan.file.runs,
             [range.start, range.end],
             &plan.controllers,
             &plan.value_names(),
-        )
+        );
+        if plan.robot.is_some() {
+            h.metrics = plan
+                .runner()
+                .metric_columns()
+                .into_iter()
+                .map(|c| c.name)
+                .collect();
+        }
+        h
     }
 }
 

@@ -476,6 +476,7 @@ fn write_comparison_runs(
         values: c.value_names(),
         envelope_times: c.envelope_times(n_env),
         cases: [0, c.file.runs],
+        metrics: Vec::new(),
     };
     let w = write_campaign(&manifest, records, &dir.join("validation"), true)?;
     Ok((written_sc, Some(w)))

@@ -27,6 +27,7 @@
 //! assert!(records.iter().all(|r| r.status == CaseStatus::Completed));
 //! ```
 
+use crate::robot_scenario::{RobotControllerFactory, RobotControllerRun, RobotScenario};
 use crate::run::RunStatus;
 use crate::scenario::{ControllerRun, RunError, Scenario};
 use rand::SeedableRng;
@@ -203,6 +204,10 @@ pub struct Campaign {
     seed: u64,
     controllers: Vec<String>,
     envelope_period: f64,
+    /// For a campaign of a robot: its channels and the metric windows beside the whole run,
+    /// which name its metrics ([`robot_metric_columns`]); `None` for \[P\]'s
+    /// ([`RUN_METRICS`]).
+    robot: Option<(Vec<String>, Vec<String>)>,
 }
 
 impl Campaign {
@@ -215,6 +220,24 @@ impl Campaign {
             seed,
             controllers,
             envelope_period: 0.25,
+            robot: None,
+        }
+    }
+
+    /// A campaign of a robot of channels `channels` (`x` ... `psi`, then the joints), its
+    /// metrics taken over the whole run and the windows named `windows`
+    /// ([`robot_metric_columns`]); its cases run by [`Campaign::run_robot_jobs_with`].
+    pub fn robot_metrics(mut self, channels: &[String], windows: &[String]) -> Campaign {
+        self.robot = Some((channels.to_vec(), windows.to_vec()));
+        self
+    }
+
+    /// The columns of its records' metrics: [`RUN_METRICS`] for \[P\]'s robot, a robot's
+    /// [`robot_metric_columns`] after [`Campaign::robot_metrics`].
+    pub fn metric_columns(&self) -> Vec<MetricColumn> {
+        match &self.robot {
+            Some((channels, windows)) => robot_metric_columns(channels, windows),
+            None => paper_metric_columns(),
         }
     }
 
@@ -342,20 +365,13 @@ impl Campaign {
     where
         B: Fn(usize, &mut ChaCha8Rng) -> Result<Case, InvalidCase> + Sync,
     {
-        let ran: Vec<Vec<RunRecord>> = jobs
-            .par_chunks(lockstep_group(jobs.len()))
-            .map(|group| {
-                if should_stop() {
-                    return Vec::new();
-                }
-                let records = self.run_group(group, &build);
-                for r in &records {
-                    on_record(r);
-                }
-                records
-            })
-            .collect();
-        ran.into_iter().flatten().collect()
+        run_groups(
+            jobs,
+            lockstep_group(jobs.len()),
+            &|group| self.run_group(group, &build),
+            on_record,
+            should_stop,
+        )
     }
 
     /// The records of the jobs `group` (at most [`LOCKSTEP`]), run together by
@@ -449,7 +465,7 @@ impl Campaign {
             values,
             status: CaseStatus::Invalid,
             reason,
-            metrics: vec![f64::NAN; RUN_METRICS.len()],
+            metrics: vec![f64::NAN; self.metric_columns().len()],
             envelope: Vec::new(),
         }
     }
@@ -533,5 +549,218 @@ impl Campaign {
     pub fn envelope_times(&self, period: f64, n: usize) -> Vec<f64> {
         let every = (self.envelope_period / period).round().max(1.0);
         (0..n).map(|k| k as f64 * every * period).collect()
+    }
+}
+
+/// The given jobs in groups of `size` consecutive jobs, the groups in parallel on the
+/// current rayon pool, each run by `run_group`; `should_stop()` asked before each group
+/// starts, `on_record` called with each record of a finished group. The one loop of
+/// [`Campaign::run_jobs_with`] and [`Campaign::run_robot_jobs_with`].
+fn run_groups(
+    jobs: &[(usize, usize)],
+    size: usize,
+    run_group: &(dyn Fn(&[(usize, usize)]) -> Vec<RunRecord> + Sync),
+    on_record: &(dyn Fn(&RunRecord) + Sync),
+    should_stop: &(dyn Fn() -> bool + Sync),
+) -> Vec<RunRecord> {
+    let ran: Vec<Vec<RunRecord>> = jobs
+        .par_chunks(size.max(1))
+        .map(|group| {
+            if should_stop() {
+                return Vec::new();
+            }
+            let records = run_group(group);
+            for r in &records {
+                on_record(r);
+            }
+            records
+        })
+        .collect();
+    ran.into_iter().flatten().collect()
+}
+
+/// One per-run metric of a campaign's records: its name (the column of `runs.csv`), its
+/// unit, and whether the summary tables show it (the others are in `runs.csv` and
+/// `summary.json`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MetricColumn {
+    /// Name.
+    pub name: String,
+    /// Unit.
+    pub unit: String,
+    /// Whether `summary.md` shows it.
+    pub summary: bool,
+}
+
+impl MetricColumn {
+    fn new(name: impl Into<String>, unit: &str, summary: bool) -> MetricColumn {
+        MetricColumn {
+            name: name.into(),
+            unit: unit.to_string(),
+            summary,
+        }
+    }
+}
+
+/// \[P\]'s columns: [`RUN_METRICS`] and their units; the summary shows all but `joint_rmse`,
+/// `hf_share` and `effort_rotors`.
+pub fn paper_metric_columns() -> Vec<MetricColumn> {
+    RUN_METRICS
+        .iter()
+        .zip(RUN_METRIC_UNITS)
+        .enumerate()
+        .map(|(k, (n, u))| MetricColumn::new(*n, u, [0, 1, 2, 3, 5, 6, 9].contains(&k)))
+        .collect()
+}
+
+/// The metrics of a campaign on a robot of channels `channels` (`x, y, z, phi, theta, psi`,
+/// then the joints by name), in the columns of `runs.csv`:
+/// - for the whole run and each window of `windows` (suffix `_<window>`, none for the whole
+///   run): `pos_rmse` and `pos_max`, the RMS and the largest norm of the base's position
+///   error (m), and `tilt_max`, the largest roll or pitch error (rad: the attitude's
+///   excursion from the held tilt);
+/// - `time_at_limit` (s, any actuator at a limit or the allocation saturated),
+///   `effort_rotors` (N^2 s, the sum of the thrusts' efforts) and `rotor_tv` (N/s, the sum
+///   of the thrusts' total variations per second);
+/// - per channel by name, over the whole run: `<channel>_rmse` and `<channel>_max` (m for
+///   `x, y, z`, rad for the others; m for a prismatic joint).
+///
+/// The summary shows the whole run's, every window's but `steady`'s, and `time_at_limit`.
+pub fn robot_metric_columns(channels: &[String], windows: &[String]) -> Vec<MetricColumn> {
+    let mut cols = Vec::new();
+    for w in std::iter::once("").chain(windows.iter().map(String::as_str)) {
+        let (sfx, shown) = match w {
+            "" => (String::new(), true),
+            "steady" => ("_steady".to_string(), false),
+            w => (format!("_{w}"), true),
+        };
+        cols.push(MetricColumn::new(format!("pos_rmse{sfx}"), "m", shown));
+        cols.push(MetricColumn::new(format!("pos_max{sfx}"), "m", shown));
+        cols.push(MetricColumn::new(format!("tilt_max{sfx}"), "rad", shown));
+    }
+    cols.push(MetricColumn::new("time_at_limit", "s", true));
+    cols.push(MetricColumn::new("effort_rotors", "N^2 s", false));
+    cols.push(MetricColumn::new("rotor_tv", "N/s", false));
+    for (i, c) in channels.iter().enumerate() {
+        let unit = if i < 3 { "m" } else { "rad" };
+        cols.push(MetricColumn::new(format!("{c}_rmse"), unit, false));
+        cols.push(MetricColumn::new(format!("{c}_max"), unit, false));
+    }
+    cols
+}
+
+/// One case of a campaign on any robot: the robot scenario its controllers fly and the
+/// sampled values shown in `runs.csv`.
+pub struct RobotCase {
+    /// The scenario of this case.
+    pub scenario: RobotScenario,
+    /// The sampled values, as text, in the order of the campaign's varied quantities.
+    pub values: Vec<String>,
+}
+
+impl Campaign {
+    /// As [`Campaign::run_jobs_with`], for cases of a robot: `build(i, rng)` makes case `i`
+    /// from its own generator, `factory` builds each controller of the case's scenario with
+    /// its nominal model. The same seeding, order, parallelism, stopping and journaling; the
+    /// jobs run one by one (the robot loop has no lockstep copy). The records' metrics are
+    /// [`Campaign::metric_columns`] (call [`Campaign::robot_metrics`] first).
+    pub fn run_robot_jobs_with<B>(
+        &self,
+        jobs: &[(usize, usize)],
+        build: B,
+        factory: RobotControllerFactory,
+        on_record: &(dyn Fn(&RunRecord) + Sync),
+        should_stop: &(dyn Fn() -> bool + Sync),
+    ) -> Vec<RunRecord>
+    where
+        B: Fn(usize, &mut ChaCha8Rng) -> Result<RobotCase, InvalidCase> + Sync,
+    {
+        let one = |&(i, c): &(usize, usize)| {
+            let mut rng = self.case_rng(i);
+            let case = match build(i, &mut rng) {
+                Ok(case) => case,
+                Err(e) => return self.invalid(i, c, e.values, e.reason),
+            };
+            match case.scenario.run_controller(c, factory) {
+                Ok(r) => {
+                    self.robot_record(i, &self.controllers[c], &case.scenario, &r, case.values)
+                }
+                Err(e) => self.invalid(i, c, case.values, e.to_string()),
+            }
+        };
+        run_groups(
+            jobs,
+            1,
+            &|group| group.iter().map(one).collect(),
+            on_record,
+            should_stop,
+        )
+    }
+
+    /// The record of one finished run `r` of case `i` of a robot scenario `sc`: the metrics
+    /// of [`robot_metric_columns`] (NaN for a window the case lacks) and the envelope of the
+    /// base's position error norm, as [`Campaign::record`] has.
+    pub fn robot_record(
+        &self,
+        i: usize,
+        controller: &str,
+        sc: &RobotScenario,
+        r: &RobotControllerRun,
+        values: Vec<String>,
+    ) -> RunRecord {
+        let m = &r.metrics;
+        let trace = &r.result.trace;
+        let windows: &[String] = self.robot.as_ref().map_or(&[], |(_, w)| w.as_slice());
+        let err = |w: &str, ch: &str| m.windows.get(w).and_then(|x| x.get(ch)).copied();
+        let rms = |w: &str, ch: &str| err(w, ch).map_or(f64::NAN, |e| e.rmse);
+        let max = |w: &str, ch: &str| err(w, ch).map_or(f64::NAN, |e| e.max_abs);
+        let mut metrics = Vec::new();
+        for w in std::iter::once("full").chain(windows.iter().map(String::as_str)) {
+            metrics.push(rms(w, "position"));
+            metrics.push(max(w, "position"));
+            metrics.push(max(w, "phi").max(max(w, "theta")));
+        }
+        metrics.push(m.time_at_limit);
+        let rotors: Vec<String> = (1..=trace.rotors).map(|k| format!("u{k}")).collect();
+        let sum = |f: &dyn Fn(&str) -> f64| rotors.iter().map(|u| f(u)).sum::<f64>();
+        metrics.push(sum(&|u| m.effort.get(u).copied().unwrap_or(f64::NAN)));
+        metrics.push(sum(&|u| {
+            m.chattering
+                .get(u)
+                .map_or(f64::NAN, |c| c.total_variation_per_s)
+        }));
+        for c in &trace.channels {
+            metrics.push(rms("full", c));
+            metrics.push(max("full", c));
+        }
+        let ts = sc.control_period();
+        let every = (self.envelope_period / ts).round().max(1.0) as usize;
+        let n_env = (sc.duration() / (every as f64 * ts)).round() as usize + 1;
+        let envelope = (0..n_env)
+            .map(|k| {
+                let row = k * every;
+                if row < trace.len() {
+                    let (x, r) = (trace.row(&trace.xi, row), trace.row(&trace.reference, row));
+                    let e: [f64; 3] = std::array::from_fn(|i| x[i] - r[i]);
+                    (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
+                } else {
+                    f64::NAN
+                }
+            })
+            .collect();
+        let status = CaseStatus::of(&r.result.status);
+        let reason = match r.result.status {
+            RunStatus::Completed => String::new(),
+            s @ RunStatus::Diverged { .. } => s.to_string(),
+        };
+        RunRecord {
+            run: i,
+            controller: controller.to_string(),
+            values,
+            status,
+            reason,
+            metrics,
+            envelope,
+        }
     }
 }

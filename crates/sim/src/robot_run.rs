@@ -87,6 +87,13 @@ impl RobotRun {
         }
     }
 
+    /// The same run on another plant of the same coordinates: a mismatch study's plant
+    /// (the controllers keep their nominal models).
+    pub fn with_plant(mut self, plant: RobotModel) -> RobotRun {
+        self.plant = plant;
+        self
+    }
+
     /// The reference trajectory (of the plant's `6 + n` coordinates).
     pub fn reference(mut self, reference: impl RobotTrajectory + 'static) -> RobotRun {
         self.reference = Arc::new(reference);
