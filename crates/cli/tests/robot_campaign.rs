@@ -7,7 +7,7 @@
 //!   without it, and a heavier one other records (the plant changes, the run sees it);
 //! - the campaign's `robot` key swaps the plant: the same scenario on `hextilt-arm5` and on
 //!   `hex-arm5-parallel` (the same URDF) under generalized actuation, which does not use the
-//!   rotors, gives the same records;
+//!   rotors, gives the same errors, and the layouts' own thrusts;
 //! - bad input exits 2 with `file:line:col`, the field and the rule: a link the robot lacks
 //!   (its links listed), a channel it lacks, a quantity of a link that cannot be varied, a
 //!   robot the base scenario cannot fly.
@@ -234,11 +234,22 @@ dist = {{ kind = "uniform", low = 0.1, high = 0.14 }}
         std::fs::write(d.join(format!("{robot}.toml")), text).unwrap();
         campaign(d, &format!("{robot}.toml"), "out", &["--no-figures"]);
     }
-    let a = read_text(&d.join("out/hextilt-arm5/runs.csv"));
-    let b = read_text(&d.join("out/hex-arm5-parallel/runs.csv"));
-    assert_eq!(a.lines().count(), 3);
-    // Generalized actuation applies U to the coordinates: the rotors' axes do not count.
-    assert_eq!(a, b);
+    let (ha, a) = runs_csv(&d.join("out/hextilt-arm5/runs.csv"));
+    let (hb, b) = runs_csv(&d.join("out/hex-arm5-parallel/runs.csv"));
+    assert_eq!((ha.clone(), a.len()), (hb, 2));
+    // Generalized actuation applies U to the coordinates: the rotors' axes do not move the
+    // robot, every error is the same; the thrusts that would give U are the layout's own.
+    let col = |n: &str| ha.iter().position(|h| h == n).unwrap();
+    let thrusts = [col("effort_rotors"), col("rotor_tv")];
+    for (ra, rb) in a.iter().zip(&b) {
+        for k in 0..ra.len() {
+            if thrusts.contains(&k) {
+                assert_ne!(ra[k], rb[k], "{}: the same thrusts on both layouts", ha[k]);
+            } else {
+                assert_eq!(ra[k], rb[k], "{}", ha[k]);
+            }
+        }
+    }
     let fa = read_text(&d.join("out/hextilt-arm5/campaign.json"));
     let fb = read_text(&d.join("out/hex-arm5-parallel/campaign.json"));
     assert_ne!(fa, fb, "the two robots' campaigns have one fingerprint");

@@ -378,6 +378,59 @@ fn value_text(v: &toml::Value) -> String {
     }
 }
 
+/// A problem of the campaign file at `path` (its text mapped by `map`) at `field`.
+fn at_field(path: &Path, map: &SourceMap, field: &str, message: String) -> Vec<ConfigError> {
+    let (line, column) = map.locate(field);
+    vec![ConfigError {
+        file: path.to_path_buf(),
+        problems: vec![Problem {
+            line,
+            column,
+            field: field.into(),
+            message,
+        }],
+    }]
+}
+
+/// The base robot scenario of a campaign: as written, or (with the campaign's `robot`) on
+/// that robot, written into `base`; a base that cannot fly the campaign's robot is an error
+/// at the campaign's `robot` key (`at`).
+fn robot_base(
+    path: &Path,
+    file: &CampaignFile,
+    base_path: &Path,
+    base_text: &str,
+    base: &mut toml::Table,
+    at: &dyn Fn(&str, String) -> Vec<ConfigError>,
+) -> Result<uam_sim::RobotScenario, Vec<ConfigError>> {
+    let Some(r) = &file.robot else {
+        return RobotScenarioFile::from_text(base_path, base_text);
+    };
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let full = crate::scenario::resolve(dir, r);
+    let full = std::path::absolute(&full).unwrap_or(full);
+    base.insert("robot".into(), full.to_string_lossy().into_owned().into());
+    let doc = toml::to_string(&base).map_err(|e| at("robot", e.to_string()))?;
+    // The base on its own first (its problems at its own lines), then on the robot.
+    RobotScenarioFile::from_text(base_path, base_text)?;
+    RobotScenarioFile::from_text(base_path, &doc).map_err(|es| {
+        let why: Vec<String> = es
+            .iter()
+            .flat_map(|e| e.problems.iter())
+            .map(|p| format!("{}: {}", p.field, p.message))
+            .collect();
+        at(
+            "robot",
+            format!(
+                "the base scenario {} cannot fly robot {}: {}",
+                base_path.display(),
+                r.display(),
+                why.join("; ")
+            ),
+        )
+    })
+}
+
 /// The error of variation `i` whose typical value does not give a valid scenario.
 fn target_error(i: usize, v: &Variation, why: &str) -> FieldError {
     FieldError {
@@ -595,46 +648,8 @@ impl CampaignPlan {
         let mut base: toml::Table = toml::from_str(base_text)
             .map_err(|e| vec![ConfigError::whole_file(&base_path, e.message().to_string())])?;
         let map = SourceMap::new(text);
-        let at = |field: &str, message: String| {
-            let (line, column) = map.locate(field);
-            vec![ConfigError {
-                file: path.to_path_buf(),
-                problems: vec![Problem {
-                    line,
-                    column,
-                    field: field.into(),
-                    message,
-                }],
-            }]
-        };
-        let base_sc = match &file.robot {
-            None => RobotScenarioFile::from_text(&base_path, base_text)?,
-            Some(r) => {
-                let dir = path.parent().unwrap_or(Path::new("."));
-                let full = crate::scenario::resolve(dir, r);
-                let full = std::path::absolute(&full).unwrap_or(full);
-                base.insert("robot".into(), full.to_string_lossy().into_owned().into());
-                let doc = toml::to_string(&base).map_err(|e| at("robot", e.to_string()))?;
-                // The base on its own first (its problems at its own lines), then on the robot.
-                RobotScenarioFile::from_text(&base_path, base_text)?;
-                RobotScenarioFile::from_text(&base_path, &doc).map_err(|es| {
-                    let why: Vec<String> = es
-                        .iter()
-                        .flat_map(|e| e.problems.iter())
-                        .map(|p| format!("{}: {}", p.field, p.message))
-                        .collect();
-                    at(
-                        "robot",
-                        format!(
-                            "the base scenario {} cannot fly robot {}: {}",
-                            base_path.display(),
-                            r.display(),
-                            why.join("; ")
-                        ),
-                    )
-                })?
-            }
-        };
+        let at = |field: &str, message: String| at_field(path, &map, field, message);
+        let base_sc = robot_base(path, &file, &base_path, base_text, &mut base, &at)?;
         let controllers = match insert_controllers(&mut base, &file, path)? {
             Some(names) => names,
             None => base_sc

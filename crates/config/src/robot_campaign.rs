@@ -270,3 +270,66 @@ pub fn robot_files_text(base: &toml::Table, base_path: &Path) -> String {
     }
     all
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn quad() -> RobotModel {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/quad-arm3.toml");
+        let robot = crate::load_robot(&path).expect("loads");
+        RobotModel::new(&robot.description).expect("valid")
+    }
+
+    fn link<'a>(m: &'a RobotModel, name: &str) -> &'a uam_model::robot::Link {
+        let d = m.description();
+        d.links.iter().find(|l| l.name == name).expect("link")
+    }
+
+    #[test]
+    fn targets_on_links() {
+        assert_eq!(
+            link_target("robot.links.upper_arm.mass"),
+            Some(("upper_arm", "mass"))
+        );
+        assert_eq!(link_target("events[0].mass"), None);
+        let links = ["base_link".to_string(), "forearm".to_string()];
+        let t = |s: &str| vec![s.to_string()];
+        assert!(check_link_targets(&t("robot.links.forearm.inertia"), "q", &links).is_empty());
+        assert!(check_link_targets(&t("initial.xi.z"), "q", &links).is_empty());
+        let e = check_link_targets(&t("robot.links.wrist.mass"), "q", &links);
+        assert_eq!(e[0].field, "vary[0].target");
+        assert!(
+            e[0].rule.contains("its links are base_link, forearm"),
+            "{}",
+            e[0].rule
+        );
+        let e = check_link_targets(&t("robot.mass"), "q", &links);
+        assert!(
+            e[0].rule.contains("robot.links.<link>.mass"),
+            "{}",
+            e[0].rule
+        );
+    }
+
+    #[test]
+    fn a_link_mass_scales_its_inertia_and_nothing_else() {
+        let m = quad();
+        let v = toml::Value::Float(0.3);
+        let heavy = vary_links(&m, &[("upper_arm", "mass", &v)]).expect("valid");
+        let (a, b) = (link(&m, "upper_arm"), link(&heavy, "upper_arm"));
+        assert_eq!(b.mass, 0.3);
+        assert!((b.inertia - a.inertia * (0.3 / a.mass)).norm() < 1e-15);
+        assert_eq!(a.com, b.com);
+        for other in ["base_link", "turret", "forearm"] {
+            assert_eq!(link(&m, other), link(&heavy, other), "{other}");
+        }
+        let two = toml::Value::Integer(2);
+        let stiff = vary_links(&m, &[("forearm", "inertia", &two)]).expect("valid");
+        let (a, b) = (link(&m, "forearm"), link(&stiff, "forearm"));
+        assert_eq!((a.mass, a.inertia * 2.0), (b.mass, b.inertia));
+        let zero = toml::Value::Float(0.0);
+        let e = vary_links(&m, &[("forearm", "mass", &zero)]).unwrap_err();
+        assert!(e.contains("must be a finite number > 0"), "{e}");
+    }
+}
