@@ -24,7 +24,10 @@ fn shipped_campaigns_load_and_run_one_case() {
         for r in &records {
             assert_eq!(r.run, 0);
             assert_eq!(r.values.len(), c.file.vary.len());
-            assert_eq!(r.metrics.len(), RUN_METRICS.len());
+            assert_eq!(r.metrics.len(), c.runner().metric_columns().len());
+            if c.robot.is_none() {
+                assert_eq!(r.metrics.len(), RUN_METRICS.len());
+            }
             assert!(
                 ["completed", "diverged"].contains(&r.status.as_str()),
                 "{}: {}",
