@@ -11,11 +11,17 @@ The fast, tested Rust core of `uam` on numpy arrays:
   (``Robot.load(path)``: ``name``, ``joint_names``, ``link_names``, ``rotors``, ``n_joints``,
   ``n_rotors``); ``Model(robot=robot)`` is its general rigid-body model on states
   ``(6 + n,)`` and batches ``(N, 6 + n)``, and :class:`RobotSimulation` flies it open loop
-  (RK4, rotor thrusts and joint torques or generalized forces);
+  (RK4, rotor thrusts and joint torques or generalized forces); :class:`RobotController` is
+  one of the shipped laws on its ``6 + n`` channels (``RobotController(robot, law="pd",
+  kp={"x": 2.0, "arm_yaw": 9.0}, actuation="generalized")`` or ``toml=`` a controller table),
+  ``update(t, xi, xi_dot, xi_d, xi_d_dot, xi_d_ddot)`` giving ``u``, ``thrusts``,
+  ``torques``, ``sliding``, ...; ``uam.gym`` flies it with ``robot=``;
 - :class:`Scenario` -- scenario files (``Scenario.load(path)``, ``Scenario.from_toml(text)``)
   run with the shipped laws and with controllers written in Python (any object with
   ``update(t, xi, xi_dot, reference)`` returning 6 actuator values or an 8-vector ``U``),
-  giving :class:`RunResult` objects (trace, metrics, result folder);
+  giving :class:`RunResult` objects (trace, metrics, result folder); on a file that names a
+  robot file (``robot = "..."``) ``Scenario.load`` gives a :class:`RobotScenario`, whose
+  ``run()`` gives :class:`RobotRunResult` objects (traces named by the robot's channels);
 - :class:`Campaign` -- Monte Carlo campaigns (``Campaign.load(path).run()``: the runs table,
   the summary, ``write(out_dir)``);
 - :class:`Tuning` -- gain tuning by CMA-ES (``Tuning.load(path).run(progress=...,
@@ -41,6 +47,9 @@ from ._uam import (
     ParamsTable,
     Reference,
     Robot,
+    RobotController,
+    RobotRunResult,
+    RobotScenario,
     RobotSimulation,
     RunResult,
     Scenario,
@@ -62,6 +71,9 @@ __all__ = [
     "ParamsTable",
     "Reference",
     "Robot",
+    "RobotController",
+    "RobotRunResult",
+    "RobotScenario",
     "RobotSimulation",
     "RunResult",
     "Scenario",

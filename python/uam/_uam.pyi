@@ -173,9 +173,9 @@ class Scenario:
     """A scenario file, checked and loaded."""
 
     @staticmethod
-    def load(path: _Path) -> Scenario: ...
+    def load(path: _Path) -> Union[Scenario, RobotScenario]: ...
     @staticmethod
-    def from_toml(text: str, path: Optional[_Path] = None) -> Scenario: ...
+    def from_toml(text: str, path: Optional[_Path] = None) -> Union[Scenario, RobotScenario]: ...
     @property
     def name(self) -> str: ...
     @property
@@ -281,22 +281,41 @@ class Tuning:
         an exception of ``progress`` continues from it when run again."""
         ...
 class ConvergenceResult:
-    """A convergence study's result: the rows of ``convergence.csv`` and its conclusion."""
+    """A convergence study's result: the rows of ``convergence.csv``, its conclusion, and
+    each campaign's statistics (the rows of ``statistics.csv``) and verdicts."""
 
     @property
     def rows(self) -> List[Dict[str, Any]]: ...
     @property
     def conclusion(self) -> Dict[str, Any]: ...
     @property
+    def statistics(self) -> List[Dict[str, Any]]:
+        """One dict per statistic of a campaign at a setting: ``source``, ``statistic``,
+        ``setting``, ``kind`` (``"reference"``, ``"check"``, ``"candidate"``), ``value``,
+        ``allowed``, ``within`` (``None`` but for a candidate)."""
+        ...
+    @property
+    def verdicts(self) -> List[Dict[str, Any]]:
+        """One dict per candidate of a campaign: ``source``, ``setting``, ``evaluations``,
+        ``statistics_outside``, ``worst``, ``worst_share``, ``runs_beyond``,
+        ``checks_beyond``, ``passes``."""
+        ...
+    @property
     def markdown(self) -> str: ...
-    def to_pandas(self) -> Any: ...
+    def to_pandas(self, table: str = "rows") -> Any:
+        """``rows``, ``statistics`` or ``verdicts`` as a ``pandas.DataFrame``."""
+        ...
 
 def convergence(
-    paths: Sequence[_Path], cases: int = 8, threads: Optional[int] = None
+    paths: Sequence[_Path],
+    cases: int = 8,
+    threads: Optional[int] = None,
+    statistics: bool = False,
 ) -> ConvergenceResult:
     """Every run of the scenario and campaign files (the first ``cases`` cases of each
     campaign) at RK4 1 ms, its checks and cheaper settings, every metric compared, as
-    ``uam convergence``; Ctrl-C raises ``KeyboardInterrupt``."""
+    ``uam convergence``; with ``statistics=True`` campaigns run at the settings of their
+    statistics rule only. Ctrl-C raises ``KeyboardInterrupt``."""
     ...
 
 class EnvCore:
@@ -325,3 +344,113 @@ class EnvCore:
 
 def _params_from_json(json: str) -> Params: ...
 
+
+class RobotEnvCore:
+    """N closed-loop runs of a robot file stepped by actions (behind ``uam.gym`` with
+    ``robot=``)."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        scenario: Scenario,
+        num_envs: int = 1,
+        actuation: str = "rotors",
+        follow: bool = False,
+        joint_reference: Union[None, Sequence[float], Mapping[str, Any]] = None,
+        tilt: Optional[Tuple[float, float]] = None,
+        initial_joints: Optional[Sequence[float]] = None,
+    ) -> None: ...
+    num_envs: int
+    action_size: int
+    observation_size: int
+    period: float
+    duration: float
+    channels: List[str]
+    action_ranges: List[Tuple[float, float]]
+    fully_actuated: bool
+    def action_of_actuators(
+        self,
+        thrusts: Optional[Sequence[float]] = None,
+        torques: Optional[Sequence[float]] = None,
+        u: Optional[Sequence[float]] = None,
+    ) -> List[float]: ...
+    def actuators_of_action(self, action: Sequence[float]) -> Any: ...
+    def hover_action(self) -> List[float]: ...
+    def reset(
+        self,
+        i: int,
+        xi: Sequence[float],
+        xi_dot: Sequence[float],
+        payload: Optional[Tuple[float, float]] = None,
+    ) -> _F: ...
+    def step(
+        self, actions: _Array, mask: Optional[Sequence[bool]] = None
+    ) -> Tuple[_F, _F, npt.NDArray[np.bool_], npt.NDArray[np.bool_]]: ...
+    def info(self, i: int) -> Dict[str, Any]: ...
+    def trace(self, i: int) -> Dict[str, _F]: ...
+    def defaults(self) -> Dict[str, Any]: ...
+
+class RobotController:
+    """One of the shipped laws (``ntstw``, ``antstw``, ``pd``, ``tsm``) on the ``6 + n``
+    channels of a robot file (``x, y, z, phi, theta, psi``, then the joints' names), gains by
+    channel name."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        toml: Optional[str] = None,
+        period: float = 0.01,
+        nominal: Optional[Robot] = None,
+        **settings: Any,
+    ) -> None: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def channels(self) -> List[str]: ...
+    def update(
+        self,
+        t: float,
+        xi: Sequence[float],
+        xi_dot: Sequence[float],
+        xi_d: Sequence[float],
+        xi_d_dot: Sequence[float],
+        xi_d_ddot: Sequence[float],
+    ) -> Dict[str, Any]: ...
+    def reset(self) -> None: ...
+
+class RobotRunResult:
+    """The run of one controller of a robot scenario (traces by channel name)."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def status(self) -> str: ...
+    @property
+    def reason(self) -> Optional[str]: ...
+    @property
+    def diverged_at(self) -> Optional[float]: ...
+    @property
+    def trace(self) -> Dict[str, _F]: ...
+    @property
+    def metrics(self) -> Dict[str, Any]: ...
+
+class RobotScenario:
+    """A scenario file that names a robot file (``Scenario.load`` returns one for it)."""
+
+    @staticmethod
+    def load(path: _Path) -> RobotScenario: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def description(self) -> str: ...
+    @property
+    def duration(self) -> float: ...
+    @property
+    def control_period(self) -> float: ...
+    @property
+    def robot_name(self) -> str: ...
+    @property
+    def channels(self) -> List[str]: ...
+    @property
+    def controllers(self) -> List[str]: ...
+    def run(self) -> List[RobotRunResult]: ...

@@ -11,7 +11,9 @@
 //!   model on `(6 + n,)` states) and `uam.RobotSimulation` (open-loop RK4 flight): [`robot`],
 //!   [`robot_sim`];
 //! - `uam.Scenario` (load, run with the shipped laws and Python controllers) and
-//!   `uam.RunResult` (trace, metrics, result folder): [`scenario`];
+//!   `uam.RunResult` (trace, metrics, result folder): [`scenario`]; on a file that names a
+//!   robot file, `uam.RobotScenario` and `uam.RobotRunResult` (traces by channel name):
+//!   [`robot_scenario`];
 //! - `uam.Campaign` (load, run in parallel with progress, runs table, summary, result
 //!   folder): [`campaign`];
 //! - `uam.Tuning` (load, run generation by generation with progress, Ctrl-C and a
@@ -19,10 +21,12 @@
 //!   folder): [`tuning`];
 //! - `uam.convergence` (a convergence study of the integrator settings, its rows and
 //!   conclusion): [`convergence`];
+//! - `uam.RobotController` (a shipped law on a robot's channels, gains by channel name):
+//!   [`robot_controller`];
 //! - a Python object with `update(t, xi, xi_dot, reference)` as a
 //!   `uam_control::Controller`: [`controller`];
 //! - the stepping of `uam.gym`'s environments, `N` runs advanced by actions in parallel:
-//!   [`env`];
+//!   [`env`], and on any robot file, [`robot_env`];
 //! - `uam.InputError` (a `ValueError` with the CLI's `file:line:col` text): [`errors`].
 //!
 //! Long calls release the GIL ([`pyo3::Python::detach`]). The workspace's
@@ -45,6 +49,9 @@ pub mod errors;
 pub mod model;
 pub mod params;
 pub mod robot;
+pub mod robot_controller;
+pub mod robot_env;
+pub mod robot_scenario;
 pub mod robot_sim;
 pub mod scenario;
 pub mod tuning;
@@ -65,6 +72,10 @@ fn _uam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scenario::PyRunResult>()?;
     m.add_class::<controller::PyReference>()?;
     m.add_class::<env::PyEnvCore>()?;
+    m.add_class::<robot_env::PyRobotEnvCore>()?;
+    m.add_class::<robot_controller::PyRobotController>()?;
+    m.add_class::<robot_scenario::PyRobotScenario>()?;
+    m.add_class::<robot_scenario::PyRobotRunResult>()?;
     m.add_class::<campaign::PyCampaign>()?;
     m.add_class::<campaign::PyCampaignResult>()?;
     m.add_class::<tuning::PyTuning>()?;
