@@ -192,17 +192,22 @@ fn shipped_campaigns_and_the_vector_env_use_the_chosen_setting() {
             }
             if uam_config::convergence::is_campaign(&path) {
                 let plan = CampaignPlan::load(&path).expect("loads");
-                let case = plan.case(0, &mut plan.runner().case_rng(0)).expect("valid");
-                assert_eq!(
-                    case.scenario.run.integrator_kind(),
-                    CHOSEN,
-                    "{}",
-                    path.display()
-                );
+                let mut rng = plan.runner().case_rng(0);
+                let kind = if plan.robot.is_some() {
+                    let case = plan.robot_case(0, &mut rng).expect("valid");
+                    case.scenario.run.integrator_kind()
+                } else {
+                    let case = plan.case(0, &mut rng).expect("valid");
+                    case.scenario.run.integrator_kind()
+                };
+                assert_eq!(kind, CHOSEN, "{}", path.display());
                 campaigns += 1;
             } else {
-                let sc = ScenarioFile::load(&path).expect("loads");
-                assert_eq!(sc.run.integrator_kind(), CHOSEN, "{}", path.display());
+                let kind = match uam_config::load_any(&path).expect("loads") {
+                    uam_config::AnyScenario::Paper(sc) => sc.run.integrator_kind(),
+                    uam_config::AnyScenario::Robot(sc) => sc.run.integrator_kind(),
+                };
+                assert_eq!(kind, CHOSEN, "{}", path.display());
             }
         }
     }
