@@ -34,7 +34,8 @@
 //!
 //! Every problem is reported with the file, line and column: those of the file's own rules
 //! together, then those that need the robot (a joint name it lacks, a tilt it cannot hold,
-//! a nominal robot of other joints, a controller its laws refuse).
+//! a nominal robot of other joints, a controller the laws of any robot refuse on its
+//! channels: [`uam_control::build_robot_controller`], e.g. gains of the wrong length).
 
 use crate::robot::load_robot;
 use crate::scenario::{
@@ -46,7 +47,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use uam_control::{channel_names, ControllerConfig, LayoutKind, RotorAllocator};
+use uam_control::{build_robot_controller, channel_names, ControllerConfig};
 use uam_field::{FieldError, FieldErrors};
 use uam_model::robot::RobotModel;
 use uam_sim::metrics::MetricsConfig;
@@ -64,9 +65,9 @@ pub struct RobotReferenceFile {
     /// The base's `x, y, z, psi`: any kind of \[P\]'s `[reference]` (its joint angles, which
     /// are \[P\]'s robot's, must stay zero).
     pub base: ReferenceConfig,
-    /// Roll and pitch held (rad), default level.
-    #[serde(default)]
-    pub tilt: [f64; 2],
+    /// Roll and pitch held (rad), default level: two numbers.
+    #[serde(default = "level")]
+    pub tilt: Vec<f64>,
     /// The joints, by name (default: every joint holds its initial angle).
     #[serde(default)]
     pub joints: JointReferenceFile,
@@ -172,6 +173,10 @@ fn default_duration() -> f64 {
     60.0
 }
 
+fn level() -> Vec<f64> {
+    vec![0.0, 0.0]
+}
+
 /// A scenario of either kind, as [`load_any`] reads it.
 #[derive(Debug, Clone)]
 pub enum AnyScenario {
@@ -237,8 +242,17 @@ impl RobotScenarioFile {
                  [reference.joints]",
             );
         }
-        let tilt = self.reference.tilt;
-        if !tilt
+        let tilt = &self.reference.tilt;
+        if tilt.len() != 2 {
+            e.push(
+                "reference.tilt",
+                format!("{tilt:?}"),
+                format!(
+                    "must have 2 entries (roll, pitch in rad), not {}",
+                    tilt.len()
+                ),
+            );
+        } else if !tilt
             .iter()
             .all(|a| a.is_finite() && a.abs() < std::f64::consts::FRAC_PI_2)
         {
@@ -318,7 +332,7 @@ impl RobotScenarioFile {
         let xi0 = by_channel(&mut e, "initial.xi", &self.initial.xi, &channels);
         let xi_dot0 = by_channel(&mut e, "initial.xi_dot", &self.initial.xi_dot, &channels);
         let joints = joint_reference(&mut e, &self.reference.joints, &channels, &xi0[6..]);
-        let tilt = self.reference.tilt;
+        let tilt = [self.reference.tilt[0], self.reference.tilt[1]];
         if tilt != [0.0, 0.0] && !fully_actuated(&plant) {
             e.push(
                 "reference.tilt",
@@ -329,6 +343,13 @@ impl RobotScenarioFile {
                     plant.description().name
                 ),
             );
+        }
+        // The controllers as the laws of any robot take them (gains by channel, of 6 + n
+        // entries or keyed by channel name).
+        for (i, c) in self.controllers.iter().enumerate() {
+            if let Err(bad) = build_robot_controller(c, nominal, self.timing.control_period) {
+                e.nested(&format!("controllers[{i}]"), bad.errors);
+            }
         }
         let errors = e.into_vec();
         if !errors.is_empty() {
@@ -370,11 +391,11 @@ impl RobotScenarioFile {
     }
 }
 
-/// Whether a robot's rotors actuate every direction of the base's wrench (rank 6); a layout
-/// of parallel axes (or one that cannot be allocated) is not.
+/// Whether a robot can hold a tilted attitude: its rotors actuate every direction of the
+/// base's wrench ([`uam_control::requires_level_attitude`] is false); a layout of parallel
+/// axes (or one that cannot be allocated) cannot.
 pub fn fully_actuated(model: &RobotModel) -> bool {
-    RotorAllocator::for_robot(model, model.description())
-        .is_ok_and(|a| a.kind() == LayoutKind::FullyActuated)
+    uam_control::requires_level_attitude(model).is_ok_and(|level| !level)
 }
 
 /// A problem of the scenario file at the line of `field`.
