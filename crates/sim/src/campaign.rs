@@ -552,6 +552,9 @@ impl Campaign {
     }
 }
 
+/// What runs one group of jobs into their records.
+type GroupRunner<'a> = dyn Fn(&[(usize, usize)]) -> Vec<RunRecord> + Sync + 'a;
+
 /// The given jobs in groups of `size` consecutive jobs, the groups in parallel on the
 /// current rayon pool, each run by `run_group`; `should_stop()` asked before each group
 /// starts, `on_record` called with each record of a finished group. The one loop of
@@ -559,7 +562,7 @@ impl Campaign {
 fn run_groups(
     jobs: &[(usize, usize)],
     size: usize,
-    run_group: &(dyn Fn(&[(usize, usize)]) -> Vec<RunRecord> + Sync),
+    run_group: &GroupRunner<'_>,
     on_record: &(dyn Fn(&RunRecord) + Sync),
     should_stop: &(dyn Fn() -> bool + Sync),
 ) -> Vec<RunRecord> {
