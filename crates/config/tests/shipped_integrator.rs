@@ -220,16 +220,16 @@ fn shipped_campaigns_and_the_vector_env_use_the_chosen_setting() {
         let path = entry.expect("an entry").path();
         let text = std::fs::read_to_string(&path).expect("reads");
         let table: toml::Table = text.parse().expect("TOML");
-        let kind: IntegratorKind = table
-            .get("integrator")
-            .unwrap_or_else(|| panic!("{}: no integrator", path.display()))
-            .clone()
-            .try_into()
-            .expect("an integrator");
+        // A tuning without its own setting (the robot tunings) flies its base scenario's,
+        // which the loop above pins; [P]'s tunings search at their own.
+        let Some(integrator) = table.get("integrator") else {
+            continue;
+        };
+        let kind: IntegratorKind = integrator.clone().try_into().expect("an integrator");
         assert_eq!(kind, TUNING_SEARCH, "{}", path.display());
         tunings += 1;
     }
-    assert_eq!(tunings, 3);
+    assert_eq!(tunings, 3, "[P]'s three tunings");
     // The default scenario of `uam.gym` (the vector environment's), a TOML text in Python.
     let gym = repo::path("python/uam/gym/__init__.py");
     let text = std::fs::read_to_string(&gym).expect("reads");
