@@ -512,37 +512,31 @@ impl Campaign {
             m.time_at_limit,
         ];
         let trace = &r.result.trace;
-        let ts = sc.control_period();
-        let every = (self.envelope_period / ts).round().max(1.0) as usize;
-        let n_env = (sc.duration() / (every as f64 * ts)).round() as usize + 1;
         // True position error (not what the controller saw through noise or bias), at the
         // envelope's rows only.
-        let envelope = (0..n_env)
-            .map(|k| {
-                let row = k * every;
-                match (trace.xi.get(row), trace.reference.get(row)) {
-                    (Some(x), Some(r)) => {
-                        let e: [f64; 3] = std::array::from_fn(|i| x[i] - r[i]);
-                        (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
-                    }
-                    _ => f64::NAN,
-                }
+        let envelope = self.envelope(sc.control_period(), sc.duration(), |row| {
+            let (x, r) = (trace.xi.get(row)?, trace.reference.get(row)?);
+            Some(std::array::from_fn(|i| x[i] - r[i]))
+        });
+        finished(i, controller, values, &r.result.status, metrics, envelope)
+    }
+
+    /// The envelope of a run of control period `period` (s) and `duration` (s): the norm of
+    /// `error(row)` (m) at every row the envelope samples, NaN past the run's end (`None`).
+    fn envelope(
+        &self,
+        period: f64,
+        duration: f64,
+        error: impl Fn(usize) -> Option<[f64; 3]>,
+    ) -> Vec<f64> {
+        let every = (self.envelope_period / period).round().max(1.0) as usize;
+        let n_env = (duration / (every as f64 * period)).round() as usize + 1;
+        (0..n_env)
+            .map(|k| match error(k * every) {
+                Some(e) => (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt(),
+                None => f64::NAN,
             })
-            .collect();
-        let status = CaseStatus::of(&r.result.status);
-        let reason = match r.result.status {
-            RunStatus::Completed => String::new(),
-            s @ RunStatus::Diverged { .. } => s.to_string(),
-        };
-        RunRecord {
-            run: i,
-            controller: controller.to_string(),
-            values,
-            status,
-            reason,
-            metrics,
-            envelope,
-        }
+            .collect()
     }
 
     /// Times of the envelope samples (s) of a scenario of control period `period` (s).
@@ -736,34 +730,36 @@ impl Campaign {
             metrics.push(rms("full", c));
             metrics.push(max("full", c));
         }
-        let ts = sc.control_period();
-        let every = (self.envelope_period / ts).round().max(1.0) as usize;
-        let n_env = (sc.duration() / (every as f64 * ts)).round() as usize + 1;
-        let envelope = (0..n_env)
-            .map(|k| {
-                let row = k * every;
-                if row < trace.len() {
-                    let (x, r) = (trace.row(&trace.xi, row), trace.row(&trace.reference, row));
-                    let e: [f64; 3] = std::array::from_fn(|i| x[i] - r[i]);
-                    (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
-                } else {
-                    f64::NAN
-                }
+        let envelope = self.envelope(sc.control_period(), sc.duration(), |row| {
+            (row < trace.len()).then(|| {
+                let (x, r) = (trace.row(&trace.xi, row), trace.row(&trace.reference, row));
+                std::array::from_fn(|i| x[i] - r[i])
             })
-            .collect();
-        let status = CaseStatus::of(&r.result.status);
-        let reason = match r.result.status {
-            RunStatus::Completed => String::new(),
-            s @ RunStatus::Diverged { .. } => s.to_string(),
-        };
-        RunRecord {
-            run: i,
-            controller: controller.to_string(),
-            values,
-            status,
-            reason,
-            metrics,
-            envelope,
-        }
+        });
+        finished(i, controller, values, &r.result.status, metrics, envelope)
+    }
+}
+
+/// The record of a run of case `i` that ran to its end or diverged (`status`).
+fn finished(
+    i: usize,
+    controller: &str,
+    values: Vec<String>,
+    status: &RunStatus,
+    metrics: Vec<f64>,
+    envelope: Vec<f64>,
+) -> RunRecord {
+    let reason = match *status {
+        RunStatus::Completed => String::new(),
+        s @ RunStatus::Diverged { .. } => s.to_string(),
+    };
+    RunRecord {
+        run: i,
+        controller: controller.to_string(),
+        values,
+        status: CaseStatus::of(status),
+        reason,
+        metrics,
+        envelope,
     }
 }
