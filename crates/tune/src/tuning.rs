@@ -1713,7 +1713,6 @@ impl Tuning {
         }
     }
 
-    /// The campaign of the comparison and whether its cases are held out.
     /// The robot scenario bases at their own integrator, flown with the pair of controllers.
     fn compare_robots(
         &self,
@@ -1751,6 +1750,7 @@ impl Tuning {
             .collect()
     }
 
+    /// The campaign of the comparison and whether its cases are held out.
     fn comparison_campaign(&self) -> (Option<CampaignPlan>, bool) {
         if let Some(v) = &self.validation {
             return (Some(v.clone()), true);
