@@ -2,6 +2,7 @@
 //! run from Python, with the runs table, the summary and the result folder of `uam campaign`.
 
 use crate::errors::{config_errors, value_error, watch_signals};
+use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::path::PathBuf;
@@ -9,10 +10,10 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 use uam_config::CampaignPlan as Campaign;
-use uam_report::campaign::{read_campaign, summarize, write_campaign_with_view, Manifest};
+use uam_report::campaign::{read_campaign, write_campaign_with_view, Manifest};
 use uam_report::journal::{remove_journal, JournalHeader, JOURNAL_FILE};
 use uam_report::resume::{self, End, OpenError, Start};
-use uam_sim::campaign::{RunRecord, RUN_METRICS};
+use uam_sim::campaign::{MetricColumn, RunRecord};
 
 /// A campaign file, checked (its base scenario and every variation).
 #[pyclass(frozen, name = "Campaign", module = "uam")]
@@ -60,6 +61,27 @@ impl PyCampaign {
     #[getter]
     fn controllers(&self) -> Vec<String> {
         self.inner.controllers.clone()
+    }
+
+    /// The per-run metrics its runs report, in the columns of `runs.csv`: \[P\]'s
+    /// (`pos_rmse` ... `time_at_limit`), or on a robot file's robot the robot's own (per
+    /// window, then per channel by name: `arm_elbow_rmse`, ...).
+    #[getter]
+    fn metrics(&self) -> Vec<String> {
+        names(&self.inner.runner().metric_columns())
+    }
+
+    /// The unit of each metric of `metrics`, by name.
+    #[getter]
+    fn units<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        units(py, &self.inner.runner().metric_columns())
+    }
+
+    /// On a robot file's robot, its channels (`x` ... `psi`, then the joints by name);
+    /// `None` on \[P\]'s robot.
+    #[getter]
+    fn channels(&self) -> Option<Vec<String>> {
+        self.inner.robot.as_ref().map(|r| r.channels.clone())
     }
 
     /// Runs the cases `[start, end)` (default: all) of every controller, in parallel on
@@ -177,11 +199,11 @@ impl PyCampaign {
 impl PyCampaignResult {
     /// One dict per run, in order of (case, controller): `run`, `controller`, the sampled
     /// values by target name (as TOML text), `status` (`completed`, `diverged` or
-    /// `invalid`), `reason`, and the metrics (`pos_rmse` ... `time_at_limit`; NaN where
-    /// undefined).
+    /// `invalid`), `reason`, and the metrics of `metrics` by name (NaN where undefined).
     #[getter]
     fn runs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let list = PyList::empty(py);
+        let metrics = self.manifest.metric_names();
         for r in &self.records {
             let d = PyDict::new(py);
             d.set_item("run", r.run)?;
@@ -191,20 +213,57 @@ impl PyCampaignResult {
             }
             d.set_item("status", r.status.as_str())?;
             d.set_item("reason", &r.reason)?;
-            for (name, v) in RUN_METRICS.iter().zip(&r.metrics) {
-                d.set_item(*name, *v)?;
+            for (name, v) in metrics.iter().zip(&r.metrics) {
+                d.set_item(name, *v)?;
             }
             list.append(d)?;
         }
         Ok(list)
     }
 
+    /// The per-run metrics of `runs`, in the columns of `runs.csv` (see `Campaign.metrics`).
+    #[getter]
+    fn metrics(&self) -> Vec<String> {
+        self.manifest.metric_names()
+    }
+
+    /// The unit of each metric of `metrics`, by name.
+    #[getter]
+    fn units<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        units(py, &self.manifest.metric_columns())
+    }
+
+    /// The runs as columns: a dict of `run` (int64 array), `controller` and `status`
+    /// (lists of text) and every metric of `metrics` by name (a float64 array, NaN where
+    /// undefined), each in the order of `runs`.
+    #[getter]
+    fn arrays<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        let runs: Vec<i64> = self.records.iter().map(|r| r.run as i64).collect();
+        d.set_item("run", runs.into_pyarray(py))?;
+        let text = |f: &dyn Fn(&RunRecord) -> String| -> Vec<String> {
+            self.records.iter().map(f).collect()
+        };
+        d.set_item("controller", text(&|r| r.controller.clone()))?;
+        d.set_item("status", text(&|r| r.status.as_str().to_string()))?;
+        for (k, name) in self.manifest.metric_names().iter().enumerate() {
+            let col: Vec<f64> = self
+                .records
+                .iter()
+                .map(|r| r.metrics.get(k).copied().unwrap_or(f64::NAN))
+                .collect();
+            d.set_item(name, col.into_pyarray(py))?;
+        }
+        Ok(d)
+    }
+
     /// One dict per controller: `controller`, `runs`, `completed`, `success_rate`, and for
-    /// every metric `<metric>_median` and `<metric>_p95` over the completed runs.
+    /// every metric of `metrics` `<metric>_median` and `<metric>_p95` over the completed
+    /// runs: the numbers of `summary.json` (the same function writes it).
     #[getter]
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let list = PyList::empty(py);
-        for s in summarize(&self.records, &self.manifest.controllers) {
+        for s in self.manifest.summarize(&self.records) {
             let d = PyDict::new(py);
             d.set_item("controller", &s.controller)?;
             d.set_item("runs", s.runs)?;
@@ -448,4 +507,18 @@ fn to_stderr(py: Python<'_>, text: &str) {
         let _ = err.call_method1("write", (text,));
         let _ = err.call_method0("flush");
     }
+}
+
+/// The names of `columns`.
+fn names(columns: &[MetricColumn]) -> Vec<String> {
+    columns.iter().map(|c| c.name.clone()).collect()
+}
+
+/// A dict of the unit of each of `columns` by its name, in their order.
+fn units<'py>(py: Python<'py>, columns: &[MetricColumn]) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for c in columns {
+        d.set_item(&c.name, &c.unit)?;
+    }
+    Ok(d)
 }

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
-use uam_report::campaign::summarize;
+use uam_report::campaign::summarize_named;
 use uam_report::tune::{best_toml, write_tuning, TuneRun};
 use uam_tune::{Checkpoint, Generation, Tuned, Tuner, Tuning};
 
@@ -419,7 +419,14 @@ fn campaign_summary<'py>(
         return Ok(None);
     };
     let list = PyList::empty(py);
-    for s in summarize(records, &c.controllers) {
+    // Named by the campaign's own metrics (a robot's on a robot file's robot).
+    let names: Vec<String> = c
+        .runner()
+        .metric_columns()
+        .into_iter()
+        .map(|m| m.name)
+        .collect();
+    for s in summarize_named(records, &c.controllers, &names) {
         let d = PyDict::new(py);
         d.set_item("controller", &s.controller)?;
         d.set_item("runs", s.runs)?;

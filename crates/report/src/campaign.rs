@@ -79,6 +79,18 @@ impl Manifest {
             .collect()
     }
 
+    /// The names of its records' metrics ([`Manifest::metric_columns`]), in their order.
+    pub fn metric_names(&self) -> Vec<String> {
+        self.metric_columns().into_iter().map(|c| c.name).collect()
+    }
+
+    /// The summary of `records` (runs of this campaign) per controller, over every metric of
+    /// its records by name ([`Manifest::metric_names`]): what `summary.json` and
+    /// `summary.md` hold, and what Python's `CampaignResult.summary` gives.
+    pub fn summarize(&self, records: &[RunRecord]) -> Vec<ControllerSummary> {
+        summarize_named(records, &self.controllers, &self.metric_names())
+    }
+
     /// Indices of the metrics charted as distributions: \[P\]'s six, or a robot's
     /// position and tilt metrics and time at the limits.
     fn charted(&self) -> Vec<usize> {
@@ -279,8 +291,7 @@ pub fn write_campaign_with_view(
     write_runs_csv(&dir, m, records)?;
     write_envelope_csv(&dir, m, records)?;
     let cols = m.metric_columns();
-    let names: Vec<String> = cols.iter().map(|c| c.name.clone()).collect();
-    let summary = summarize_named(records, &m.controllers, &names);
+    let summary = m.summarize(records);
     write_summary_json(&dir, m, &summary)?;
     let (headers, rows) = summary_table(&summary, &cols);
     let table = markdown_table(&headers, &rows);
