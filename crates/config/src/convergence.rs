@@ -2,11 +2,12 @@
 //! [`ConvergenceStudy`] of `uam_sim::convergence`.
 
 use crate::campaign::CampaignPlan;
+use crate::robot_scenario::{load_any, AnyScenario};
 use crate::scenario::ScenarioFile;
 use crate::source::ConfigError;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use uam_sim::convergence::{CampaignCases, ConvergenceStudy, StudySource};
+use uam_sim::convergence::{CampaignCases, Cases, ConvergenceStudy, StudySource};
 
 /// Whether `path` holds a campaign (a TOML table with a `base` key); anything else is read
 /// as a scenario, whose loader reports what is wrong with it.
@@ -17,19 +18,32 @@ pub fn is_campaign(path: &Path) -> bool {
         .is_some_and(|t| t.contains_key("base"))
 }
 
-/// The first `cases` cases of a campaign file's plan (all of them if it has fewer).
+/// The first `cases` cases of a campaign file's plan (all of them if it has fewer): of
+/// \[P\]'s robot, or of a robot file's robot (its cases and controllers as
+/// [`CampaignPlan::run_jobs`] makes them).
 fn campaign_source(plan: CampaignPlan, cases: usize) -> Result<StudySource, Vec<ConfigError>> {
     let n = cases.min(plan.file.runs);
     // The control period of the base scenario (every case shares it).
-    let control_period = ScenarioFile::load(&plan.base_path)?.control_period();
+    let control_period = match load_any(&plan.base_path)? {
+        AnyScenario::Paper(s) => s.control_period(),
+        AnyScenario::Robot(s) => s.control_period(),
+    };
     let plan = Arc::new(plan);
     let builder = Arc::clone(&plan);
+    let build = if plan.robot.is_some() {
+        Cases::Robot(
+            Box::new(move |i, rng| builder.robot_case(i, rng)),
+            uam_control::build_robot_controller,
+        )
+    } else {
+        Cases::Paper(Box::new(move |i, rng| builder.case(i, rng)))
+    };
     Ok(StudySource::Campaign(Box::new(CampaignCases {
         name: plan.file.name.clone(),
         campaign: plan.runner(),
         cases: 0..n,
         control_period,
-        build: Box::new(move |i, rng| builder.case(i, rng)),
+        build,
     })))
 }
 

@@ -9,7 +9,8 @@
 //!   flattened into paths such as `windows.payload.eta2.rmse`);
 //! - in a campaign, what its `runs.csv` reports of each run: the status, the time of a
 //!   divergence (`diverged_at`) and the per-run metrics of its records ([`RUN_METRICS`], as
-//!   `run.pos_rmse` ...).
+//!   `run.pos_rmse` ...; on a robot file's robot the campaign's
+//!   [`Campaign::metric_columns`], as `run.arm_elbow_rmse` ..., see [`study_robot_campaign`]).
 //!
 //! A metric agrees when `|value - reference| <= max(rel |reference|, abs)` (the
 //! [`Tolerance`], by default 0.1 % relative or 1e-6 absolute for values near zero); text
@@ -67,11 +68,13 @@ use std::time::Instant;
 use uam_model::Vector8;
 
 mod plan;
+mod robot;
 mod statistics;
 pub use plan::{
-    CampaignCases, CaseBuilder, Cheaper, Conclusion, ConvergenceResult, ConvergenceStudy, Row,
-    StudySource,
+    CampaignCases, CaseBuilder, Cases, Cheaper, Conclusion, ConvergenceResult, ConvergenceStudy,
+    RobotCaseBuilder, Row, StudySource,
 };
+pub use robot::{at_robot_setting, study_robot_campaign, study_robot_campaign_until};
 pub use statistics::{
     campaign_statistics, CampaignStatistics, StatisticKind, StatisticRecord, StatisticRow,
     StatisticsVerdict, RUNS_BEYOND_FACTOR, STATISTIC_REL,
@@ -580,9 +583,8 @@ pub fn at_setting(scenario: &Scenario, setting: Setting) -> Scenario {
     s
 }
 
-fn timed(
-    f: impl FnOnce() -> Result<ControllerRun, RunError>,
-) -> Result<(ControllerRun, f64), RunError> {
+/// The result of `f` and its wall time (s).
+fn timed<R>(f: impl FnOnce() -> Result<R, RunError>) -> Result<(R, f64), RunError> {
     let start = Instant::now();
     let r = f()?;
     Ok((r, start.elapsed().as_secs_f64()))
@@ -698,32 +700,85 @@ pub fn study_campaign_until<B>(
 where
     B: Fn(usize, &mut ChaCha8Rng) -> Result<Case, InvalidCase> + Sync,
 {
-    let nc = campaign.controllers().len();
-    let per_setting = cases.len() * nc;
-    let jobs: Vec<(usize, usize, usize)> = (0..settings.len())
-        .flat_map(|s| {
-            cases
-                .clone()
-                .flat_map(move |i| (0..nc).map(move |c| (s, i, c)))
-        })
-        .collect();
-    let samples: Vec<Option<Sample>> = jobs
-        .par_iter()
-        .map(|&(s, i, c)| {
-            if should_stop() {
-                return Ok(None);
-            }
-            campaign_sample(campaign, &build, settings[s], i, c).map(Some)
-        })
-        .collect::<Result<_, RunError>>()?;
-    Ok(group(
+    let jobs = CampaignJobs {
         source,
+        controllers: campaign.controllers().len(),
+        cases,
         settings,
-        samples.into_iter().flatten().collect(),
-        per_setting,
         tolerance,
-        true,
-    ))
+    };
+    jobs.study(
+        &|setting, i, c| campaign_sample(campaign, &build, setting, i, c),
+        should_stop,
+    )
+}
+
+/// What one run of a campaign's study gives: controller `c` on case `i` at a setting.
+type CampaignSampler<'a> = dyn Fn(Setting, usize, usize) -> Result<Sample, RunError> + Sync + 'a;
+
+/// The jobs of a campaign's study: every controller on every case at every setting.
+struct CampaignJobs<'a> {
+    /// The source's name.
+    source: &'a str,
+    /// The number of controllers of each case.
+    controllers: usize,
+    /// The cases studied.
+    cases: Range<usize>,
+    /// The settings, the reference first.
+    settings: &'a [Setting],
+    /// The per-run tolerance.
+    tolerance: Tolerance,
+}
+
+impl CampaignJobs<'_> {
+    /// Every job run by `sample`, in parallel on the current rayon pool, `should_stop`
+    /// asked before each: the study of the source, whose runs are whole units. The one loop
+    /// of \[P\]'s campaigns and of robot campaigns.
+    fn study(
+        &self,
+        sample: &CampaignSampler<'_>,
+        should_stop: &(dyn Fn() -> bool + Sync),
+    ) -> Result<Study, RunError> {
+        let nc = self.controllers;
+        let per_setting = self.cases.len() * nc;
+        let jobs: Vec<(usize, usize, usize)> = (0..self.settings.len())
+            .flat_map(|s| {
+                self.cases
+                    .clone()
+                    .flat_map(move |i| (0..nc).map(move |c| (s, i, c)))
+            })
+            .collect();
+        let samples: Vec<Option<Sample>> = jobs
+            .par_iter()
+            .map(|&(s, i, c)| {
+                if should_stop() {
+                    return Ok(None);
+                }
+                sample(self.settings[s], i, c).map(Some)
+            })
+            .collect::<Result<_, RunError>>()?;
+        Ok(group(
+            self.source,
+            self.settings,
+            samples.into_iter().flatten().collect(),
+            per_setting,
+            self.tolerance,
+            true,
+        ))
+    }
+}
+
+/// The sample of case `i` / controller `name` that could not be built: its only metric is
+/// the reason.
+fn invalid_sample(i: usize, name: &str, reason: String) -> Sample {
+    let mut metrics = FlatMetrics::new();
+    metrics.insert("invalid".into(), Leaf::Text(reason));
+    Sample {
+        run: format!("case {i} / {name}"),
+        metrics,
+        evaluations: 0,
+        seconds: 0.0,
+    }
 }
 
 /// Controller `c` on case `i` of a campaign at `setting`.
@@ -741,16 +796,7 @@ where
     let run = format!("case {i} / {name}");
     let mut case = match build(i, &mut campaign.case_rng(i)) {
         Ok(case) => case,
-        Err(e) => {
-            let mut metrics = FlatMetrics::new();
-            metrics.insert("invalid".into(), Leaf::Text(e.reason));
-            return Ok(Sample {
-                run,
-                metrics,
-                evaluations: 0,
-                seconds: 0.0,
-            });
-        }
+        Err(e) => return Ok(invalid_sample(i, name, e.reason)),
     };
     let sc = at_setting(&case.scenario, setting);
     let own = sc.controllers.len();
@@ -773,18 +819,25 @@ where
     })
 }
 
-/// What a campaign reports of a run, flattened: `status`, `diverged_at` (s, when it
-/// diverged) and the per-run metrics as `run.<name>` (NaN as [`Leaf::Null`]).
+/// What a campaign of \[P\]'s robot reports of a run, flattened: `status`, `diverged_at`
+/// (s, when it diverged) and the per-run metrics as `run.<name>` (NaN as [`Leaf::Null`]).
 pub fn record_metrics(record: &RunRecord, run: &ControllerRun) -> FlatMetrics {
+    let names: Vec<String> = RUN_METRICS.iter().map(|n| n.to_string()).collect();
+    flat_record(record, &names, &run.result.status)
+}
+
+/// A campaign's record of a run that ended with `status`, flattened as [`record_metrics`]
+/// does, its metrics named `names` (the campaign's [`Campaign::metric_columns`]).
+pub fn flat_record(record: &RunRecord, names: &[String], status: &RunStatus) -> FlatMetrics {
     let mut metrics = FlatMetrics::new();
     metrics.insert(
         "status".into(),
         Leaf::Text(record.status.as_str().to_string()),
     );
-    if let RunStatus::Diverged { t, .. } = run.result.status {
+    if let RunStatus::Diverged { t, .. } = *status {
         metrics.insert("diverged_at".into(), Leaf::Number(t));
     }
-    for (k, v) in RUN_METRICS.iter().zip(&record.metrics) {
+    for (k, v) in names.iter().zip(&record.metrics) {
         let leaf = if v.is_finite() {
             Leaf::Number(*v)
         } else {

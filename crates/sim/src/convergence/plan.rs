@@ -4,10 +4,12 @@
 //! tolerance on every source, cheapest first.
 
 use super::{
-    campaign_statistics, settings, statistics_settings, study_campaign_until, study_scenario_until,
-    CampaignStatistics, Leaf, Setting, SettingSummary, Study, Tolerance, REFERENCE_SETTING,
+    campaign_statistics, settings, statistics_settings, study_campaign_until,
+    study_robot_campaign_until, study_scenario_until, CampaignStatistics, Leaf, Setting,
+    SettingSummary, Study, Tolerance, REFERENCE_SETTING,
 };
-use crate::campaign::{Campaign, Case, InvalidCase};
+use crate::campaign::{Campaign, Case, InvalidCase, RobotCase};
+use crate::robot_scenario::RobotControllerFactory;
 use crate::scenario::{RunError, Scenario};
 use rand_chacha::ChaCha8Rng;
 use std::ops::Range;
@@ -16,6 +18,21 @@ use std::ops::Range;
 /// [`Campaign::run_range_with`]).
 pub type CaseBuilder =
     Box<dyn Fn(usize, &mut ChaCha8Rng) -> Result<Case, InvalidCase> + Send + Sync>;
+
+/// Builds case `i` of a campaign on a robot from its generator (as for
+/// [`Campaign::run_robot_jobs_with`]).
+pub type RobotCaseBuilder =
+    Box<dyn Fn(usize, &mut ChaCha8Rng) -> Result<RobotCase, InvalidCase> + Send + Sync>;
+
+/// How a campaign source makes its cases: of \[P\]'s robot, or of a robot file's robot with
+/// the factory of its controllers.
+pub enum Cases {
+    /// Cases of \[P\]'s robot.
+    Paper(CaseBuilder),
+    /// Cases of a robot file's robot; the campaign's runner names its metrics
+    /// ([`Campaign::robot_metrics`]).
+    Robot(RobotCaseBuilder, RobotControllerFactory),
+}
 
 /// The first cases of a campaign, as one source of a study.
 pub struct CampaignCases {
@@ -28,7 +45,7 @@ pub struct CampaignCases {
     /// The control period of its base scenario (s), which every case shares.
     pub control_period: f64,
     /// Makes a case from its generator.
-    pub build: CaseBuilder,
+    pub build: Cases,
 }
 
 impl CampaignCases {
@@ -74,15 +91,30 @@ impl StudySource {
             StudySource::Scenario(sc) => {
                 study_scenario_until(sc, &settings(sc.control_period()), tolerance, should_stop)
             }
-            StudySource::Campaign(c) => study_campaign_until(
-                &c.source(),
-                &c.campaign,
-                c.cases.clone(),
-                &c.build,
-                &campaign_settings.map_or_else(|| settings(c.control_period), <[Setting]>::to_vec),
-                tolerance,
-                should_stop,
-            ),
+            StudySource::Campaign(c) => {
+                let at = campaign_settings
+                    .map_or_else(|| settings(c.control_period), <[Setting]>::to_vec);
+                let (source, cases) = (c.source(), c.cases.clone());
+                match &c.build {
+                    Cases::Paper(build) => study_campaign_until(
+                        &source,
+                        &c.campaign,
+                        cases,
+                        build,
+                        &at,
+                        tolerance,
+                        should_stop,
+                    ),
+                    Cases::Robot(build, factory) => study_robot_campaign_until(
+                        &source,
+                        &c.campaign,
+                        (cases, build, *factory),
+                        &at,
+                        tolerance,
+                        should_stop,
+                    ),
+                }
+            }
         }
     }
 }
