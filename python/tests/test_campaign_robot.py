@@ -149,3 +149,25 @@ def test_a_robot_campaign_with_a_bad_distribution_is_an_input_error(repo, tmp_pa
     line = 1 + next(i for i, l in enumerate(text.splitlines()) if "low = 0.096, high = 0.064" in l)
     with pytest.raises(uam.InputError, match=rf"hextilt-vs-parallel-hextilt.toml:{line}:\d+"):
         uam.Campaign.load(path)
+
+
+def test_convergence_statistics_of_a_robot_campaign_are_its_summary_at_the_reference(repo, tmp_path):
+    # Two cases of the hextilt's campaign (20 s runs, three controllers) at the rule's settings.
+    path = _few_cases(repo, tmp_path, "hextilt-vs-parallel-hextilt", 2)
+    study = uam.convergence([path], cases=2, threads=2, statistics=True)
+    stats = study.statistics
+    assert {r["setting"] for r in stats} >= {"RK4 1 ms", "RK4 0.5 ms", "RK4 2 ms", "DP45 tol 1e-8"}
+    at_reference = {r["statistic"]: r["value"] for r in stats if r["kind"] == "reference"}
+    summary = uam.Campaign.load(path).run(threads=2, progress=False).summary
+    compared = 0
+    for s in summary:
+        assert at_reference[f"{s['controller']} success"] == s["success_rate"]
+        for key, v in s.items():
+            for q in ("median", "p95"):
+                if key.endswith(f"_{q}"):
+                    name = f"{s['controller']} {key[: -len(q) - 1]} {q}"
+                    assert _same(at_reference[name], v), name
+                    compared += 1
+    assert compared == len(at_reference) - len(summary)
+    assert any(r["statistic"] == "PD arm_wrist_pitch_max p95" for r in stats)
+    assert {v["setting"] for v in study.verdicts} == {"RK4 2 ms", "RK4 2.5 ms", "RK4 5 ms", "DP45 tol 1e-6", "DP45 tol 1e-8"}
