@@ -170,32 +170,42 @@ impl EffectsConfig {
     /// scenario's (s).
     pub fn validate(&self, period: f64, duration: f64) -> Vec<FieldError> {
         let mut e = FieldErrors::new();
-        if let Some(tau) = self.rotor_lag {
-            if !(tau.is_finite() && tau > 0.0) {
-                e.push(
-                    "rotor_lag",
-                    format!("{tau}"),
-                    "must be a finite time constant > 0 (s)",
-                );
-            }
-        }
+        rotor_lag_errors(&mut e, self.rotor_lag);
         for (i, w) in self.wind.iter().enumerate() {
             wind_errors(&mut e, i, w, duration);
         }
         if let Some(n) = &self.noise {
             noise_errors(&mut e, n);
         }
-        if !(self.jitter.is_finite() && self.jitter >= 0.0 && self.jitter < period) {
-            e.push(
-                "jitter",
-                format!("{}", self.jitter),
-                format!("must be in [0, control_period = {period}) s"),
-            );
-        }
+        jitter_errors(&mut e, self.jitter, period);
         if let Some(m) = &self.mismatch {
             mismatch_errors(&mut e, m);
         }
         e.into_vec()
+    }
+}
+
+/// The broken rule of `rotor_lag` (a time constant, s) into `e`.
+pub(crate) fn rotor_lag_errors(e: &mut FieldErrors, rotor_lag: Option<f64>) {
+    if let Some(tau) = rotor_lag {
+        if !(tau.is_finite() && tau > 0.0) {
+            e.push(
+                "rotor_lag",
+                format!("{tau}"),
+                "must be a finite time constant > 0 (s)",
+            );
+        }
+    }
+}
+
+/// The broken rule of `jitter` (s) into `e`: in `[0, period)`.
+pub(crate) fn jitter_errors(e: &mut FieldErrors, jitter: f64, period: f64) {
+    if !(jitter.is_finite() && jitter >= 0.0 && jitter < period) {
+        e.push(
+            "jitter",
+            format!("{jitter}"),
+            format!("must be in [0, control_period = {period}) s"),
+        );
     }
 }
 
@@ -206,7 +216,7 @@ fn all_finite(v: &[f64]) -> bool {
 
 /// The broken rules of wind entry `i` (`wind[i]`) into `e`, field by field in the order of
 /// its variant; `duration` is the run's (s).
-fn wind_errors(e: &mut FieldErrors, i: usize, w: &WindConfig, duration: f64) {
+pub(crate) fn wind_errors(e: &mut FieldErrors, i: usize, w: &WindConfig, duration: f64) {
     match w {
         WindConfig::Constant { force } if !all_finite(force) => e.push(
             format!("wind[{i}].force"),
@@ -435,6 +445,14 @@ impl Disturbances {
     /// gust sample of control period `k`, and the impulses active at the segment's midpoint
     /// `t_mid` (s) (segments are split at impulse edges, see [`Disturbances::breakpoints`]).
     pub fn held(&self, k: usize, t_mid: f64) -> Vector8 {
+        force(self.held_force(k, t_mid))
+    }
+
+    /// The force of [`Disturbances::held`] on the base in W (N), of any robot: the
+    /// generalized force of a force at the base frame's origin is `[F; 0]` in the
+    /// coordinates `[x, y, z, phi, theta, psi, joints]` of every robot.
+    #[inline]
+    pub fn held_force(&self, k: usize, t_mid: f64) -> [f64; 3] {
         let mut f = self.constant;
         for (t0, t1, fi) in &self.impulses {
             if t_mid >= *t0 && t_mid < *t1 {
@@ -444,7 +462,7 @@ impl Disturbances {
         if let Some(g) = self.gust.get(k.min(self.gust.len().saturating_sub(1))) {
             (0..3).for_each(|i| f[i] += g[i]);
         }
-        force(f)
+        f
     }
 
     /// Whether part of `U_ext` varies within a segment (sinusoids).
@@ -455,12 +473,18 @@ impl Disturbances {
     /// The part of `U_ext` that varies continuously in time: the sinusoids at `t` (s).
     #[inline]
     pub fn varying(&self, t: f64) -> Vector8 {
+        force(self.varying_force(t))
+    }
+
+    /// The force of [`Disturbances::varying`] on the base in W at `t` (s) (N), of any robot.
+    #[inline]
+    pub fn varying_force(&self, t: f64) -> [f64; 3] {
         let mut f = [0.0; 3];
         for (a, fr, ph) in &self.sinusoids {
             let s = (2.0 * std::f64::consts::PI * fr * t + ph).sin();
             (0..3).for_each(|i| f[i] += a[i] * s);
         }
-        force(f)
+        f
     }
 
     /// Control period used for the gust samples (s).
@@ -480,11 +504,53 @@ fn force(f: [f64; 3]) -> Vector8 {
 
 /// Adds the configured noise and bias to a measured state.
 pub fn corrupt(noise: &NoiseConfig, xi: &mut Vector8, xi_dot: &mut Vector8, rng: &mut ChaCha8Rng) {
-    for i in 0..8 {
+    let n = ChannelNoise {
+        xi_std: &noise.xi_std,
+        xi_dot_std: &noise.xi_dot_std,
+        xi_bias: &noise.xi_bias,
+    };
+    corrupt_channels(&n, xi.as_mut_slice(), xi_dot.as_mut_slice(), rng);
+}
+
+/// Noise and bias on the channels of any robot (`6 + n`, or \[P\]'s eight): one entry per
+/// channel in each list.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChannelNoise<'a> {
+    /// Standard deviation of the white noise on `xi` per channel (m, rad; m or rad for a
+    /// prismatic or revolute joint).
+    pub xi_std: &'a [f64],
+    /// Standard deviation of the white noise on `xi_dot` per channel (m/s, rad/s).
+    pub xi_dot_std: &'a [f64],
+    /// Constant bias on `xi` per channel (m, rad).
+    pub xi_bias: &'a [f64],
+}
+
+/// Adds `noise` to a measured state `(xi, xi_dot)` of any number of channels: channel by
+/// channel, a standard normal `w` then `v` from `rng`, `xi += bias + xi_std w`,
+/// `xi_dot += xi_dot_std v` (\[P\]'s [`corrupt`] is this on its eight channels: the same
+/// draws, the same operations).
+///
+/// # Panics
+/// If the lists of `noise` are shorter than `xi`, or `xi_dot` is shorter than `xi`.
+#[inline]
+pub fn corrupt_channels(
+    noise: &ChannelNoise<'_>,
+    xi: &mut [f64],
+    xi_dot: &mut [f64],
+    rng: &mut ChaCha8Rng,
+) {
+    let n = xi.len();
+    let (std, dot_std, bias) = (
+        &noise.xi_std[..n],
+        &noise.xi_dot_std[..n],
+        &noise.xi_bias[..n],
+    );
+    let xi_dot = &mut xi_dot[..n];
+    for i in 0..n {
         let w: f64 = rng.sample(StandardNormal);
         let v: f64 = rng.sample(StandardNormal);
-        xi[i] += noise.xi_bias[i] + noise.xi_std[i] * w;
-        xi_dot[i] += noise.xi_dot_std[i] * v;
+        xi[i] += bias[i] + std[i] * w;
+        xi_dot[i] += dot_std[i] * v;
     }
 }
 

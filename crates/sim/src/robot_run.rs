@@ -14,16 +14,29 @@
 //! 4. the new state is checked: non-finite, roll or pitch beyond the limit, or the base
 //!    farther than the bound from its reference end the run as diverged.
 //!
+//! With [`RobotEffects`] (\[P\]'s effects sized by the robot, [`crate::robot_effects`]) the
+//! controller reads the state through the noise, the command is held one period late
+//! (`delay`) or from `t_k + jitter_k`, the rotor thrusts follow their lag, and the wind acts
+//! on the base; the steps are split at impulse edges and at a jittered command's switch, as
+//! \[P\]'s run does, and the random draws come in \[P\]'s order from one generator seeded
+//! with `seed` (the gusts of the whole run first, then the noise and the jitter period by
+//! period), so that \[P\]'s robot flown through this loop meets the same draws.
+//!
 //! No allocation per period or per integrator step: the trace is reserved when the run
 //! starts, the plant and the integrator's stages live on the stack.
 
+use crate::effects::Disturbances;
 use crate::integrate::{IntegrationError, Integrator, IntegratorKind};
 use crate::reference::ReferenceConfig;
+use crate::robot_effects::{RobotEffects, RobotInput, SegmentPlant};
 use crate::robot_plant::{RobotPlant, RobotState};
 use crate::robot_reference::{JointReference, RobotReferenceConfig, RobotTrajectory};
 use crate::robot_trace::RobotTrace;
 use crate::run::TimingNames;
 use crate::run::{check_timing, Divergence, DivergenceLimits, InvalidRun, Payload, RunStatus};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::cell::Cell;
 use std::sync::Arc;
 use uam_control::{
     channel_names, RobotCommand, RobotControlOutput, RobotController, RobotReference,
@@ -45,6 +58,7 @@ pub struct RobotRun {
     payload: Option<Payload>,
     limits: DivergenceLimits,
     initial: (Vec<f64>, Vec<f64>),
+    effects: RobotEffects,
 }
 
 impl std::fmt::Debug for RobotRun {
@@ -57,6 +71,7 @@ impl std::fmt::Debug for RobotRun {
             .field("payload", &self.payload)
             .field("limits", &self.limits)
             .field("initial", &self.initial)
+            .field("effects", &self.effects)
             .finish_non_exhaustive()
     }
 }
@@ -84,6 +99,7 @@ impl RobotRun {
             payload: None,
             limits: DivergenceLimits::default(),
             initial: (vec![0.0; d], vec![0.0; d]),
+            effects: RobotEffects::default(),
         }
     }
 
@@ -148,6 +164,18 @@ impl RobotRun {
         self
     }
 
+    /// Effects of real flights (rotor lag, wind, noise, delay, jitter, seed), sized by the
+    /// robot: noise lists of `6 + n` entries.
+    pub fn effects(mut self, effects: RobotEffects) -> RobotRun {
+        self.effects = effects;
+        self
+    }
+
+    /// The effects.
+    pub fn effects_config(&self) -> &RobotEffects {
+        &self.effects
+    }
+
     /// The plant's model (without the payload).
     pub fn plant(&self) -> &RobotModel {
         &self.plant
@@ -199,12 +227,18 @@ impl RobotRun {
         if self.payload.is_some_and(|p| p.time > duration) {
             self.payload = None;
         }
+        // As [P]'s runs: impulses that start at or after the new end are dropped.
+        self.effects.wind.retain(|w| match w {
+            crate::effects::WindConfig::Impulse { time, .. } => *time < duration,
+            _ => true,
+        });
         self
     }
 
     /// Checks what the loop relies on: the timing rules of [`check_timing`], a finite payload
-    /// of non-negative mass, a finite initial state of `6 + n` entries, and a reference of
-    /// `6 + n` coordinates. The first broken rule is the error.
+    /// of non-negative mass, a finite initial state of `6 + n` entries, a reference of
+    /// `6 + n` coordinates, and the rules of the effects ([`RobotEffects::validate`], at
+    /// `effects.*`). The first broken rule is the error.
     pub fn check(&self) -> Result<(), InvalidRun> {
         let d = self.plant.dof();
         let mut e = FieldErrors::new();
@@ -236,6 +270,10 @@ impl RobotRun {
                 format!("must have the robot's 6 + n = {d} coordinates"),
             );
         }
+        e.nested(
+            "effects",
+            self.effects.validate(d, self.period, self.duration),
+        );
         match e.into_vec().into_iter().next() {
             Some(first) => Err(first.into()),
             None => Ok(()),
@@ -286,16 +324,6 @@ pub struct RobotRunResult {
     pub evaluations: u64,
 }
 
-/// The input held over a period: clamped thrusts and torques, or a generalized force.
-#[derive(Debug, Clone, Copy)]
-enum Held {
-    Actuators {
-        thrusts: [f64; MAX_ROTORS],
-        torques: [f64; MAX_JOINTS],
-    },
-    Generalized([f64; MAX_DOF]),
-}
-
 /// A closed-loop run of a robot in progress, advanced one control period at a time: read
 /// [`RobotSimulation::observation`], compute a [`RobotControlOutput`],
 /// [`RobotSimulation::apply`] it. [`RobotRun::simulate`] is this loop with a
@@ -318,6 +346,17 @@ pub struct RobotSimulation {
     thrust_limits: [(f64, f64); MAX_ROTORS],
     /// Effort per joint (N m or N; infinite where unlimited).
     effort: [f64; MAX_JOINTS],
+    effects: RobotEffects,
+    rng: ChaCha8Rng,
+    disturbances: Disturbances,
+    /// The input in force before the new command.
+    held: Option<RobotInput>,
+    /// The command of the period before (with `delay`).
+    delayed: Option<RobotInput>,
+    /// The rotors' thrusts reached, with a lag (N).
+    rotors: Option<[f64; MAX_ROTORS]>,
+    /// The ends of the period's segments.
+    cuts: Vec<f64>,
 }
 
 impl RobotSimulation {
@@ -338,6 +377,10 @@ impl RobotSimulation {
         x.as_mut_slice()[d..2 * d].copy_from_slice(&run.initial.1);
         let trace =
             RobotTrace::with_capacity(channel_names(&run.plant), run.plant.n_rotors(), n + 1);
+        // [P]'s order: the generator of the seed, the gusts of the whole run drawn first.
+        let mut rng = ChaCha8Rng::seed_from_u64(run.effects.seed);
+        let disturbances = Disturbances::new(&run.effects.wind, run.period, n, &mut rng);
+        let cuts = Vec::with_capacity(3 + disturbances.breakpoints().count());
         let mut sim = RobotSimulation {
             with_payload: run
                 .payload
@@ -361,6 +404,13 @@ impl RobotSimulation {
             },
             thrust_limits,
             effort,
+            effects: run.effects.clone(),
+            rng,
+            disturbances,
+            held: None,
+            delayed: None,
+            rotors: None,
+            cuts,
         };
         let r = sim.observation.reference;
         sim.observe(r);
@@ -378,12 +428,18 @@ impl RobotSimulation {
         (&s[..d], &s[d..2 * d])
     }
 
+    /// Measures the state at the current instant (through the noise, if any) against the
+    /// reference `r` sampled there.
     fn observe(&mut self, reference: RobotReference) {
         let (xi, xi_dot) = self.split();
+        let (mut xi, mut xi_dot) = (DofVector::from_slice(xi), DofVector::from_slice(xi_dot));
+        if let Some(noise) = &self.effects.noise {
+            noise.corrupt(xi.as_mut_slice(), xi_dot.as_mut_slice(), &mut self.rng);
+        }
         self.observation = RobotObservation {
             t: self.time(),
-            xi: DofVector::from_slice(xi),
-            xi_dot: DofVector::from_slice(xi_dot),
+            xi,
+            xi_dot,
             reference,
         };
     }
@@ -447,7 +503,7 @@ impl RobotSimulation {
     ///
     /// # Panics
     /// If the command is not of this robot's sizes (a controller of another robot).
-    fn hold(&self, command: &RobotCommand) -> (Held, bool) {
+    fn hold(&self, command: &RobotCommand) -> (RobotInput, bool) {
         let (m, n, d) = (self.plant.n_rotors(), self.plant.n_joints(), self.dof());
         match command {
             RobotCommand::Actuators(a) => {
@@ -471,7 +527,7 @@ impl RobotSimulation {
                     torques[j] = tau.clamp(-e, e);
                     clamped |= torques[j] != tau;
                 }
-                (Held::Actuators { thrusts, torques }, clamped)
+                (RobotInput::Actuators { thrusts, torques }, clamped)
             }
             RobotCommand::Generalized(u) => {
                 assert_eq!(
@@ -482,7 +538,7 @@ impl RobotSimulation {
                 );
                 let mut f = [0.0; MAX_DOF];
                 f[..d].copy_from_slice(u);
-                (Held::Generalized(f), false)
+                (RobotInput::Generalized(f), false)
             }
         }
     }
@@ -514,7 +570,7 @@ impl RobotSimulation {
             self.finished = true;
             return false;
         }
-        match self.advance(&held) {
+        match self.advance(held) {
             Ok(()) => {
                 self.k += 1;
                 let r = self.reference.sample(self.time());
@@ -537,46 +593,120 @@ impl RobotSimulation {
         }
     }
 
-    /// Holds `held` over `[t_k, t_k+1]`, the integration split at the payload's attachment.
-    fn advance(&mut self, held: &Held) -> Result<(), (f64, Divergence)> {
-        let t0 = self.time();
-        let t1 = (self.k + 1) as f64 * self.period;
-        let cut = match &self.with_payload {
-            Some((tp, _)) if *tp > t0 && *tp < t1 => Some(*tp),
-            _ => None,
-        };
-        let mut ta = t0;
-        for tb in cut.into_iter().chain(std::iter::once(t1)) {
-            self.segment(held, ta, tb)?;
+    /// Holds `command` over `[t_k, t_k+1]` (with the effects: from the period after, or
+    /// from its jittered switch), integrating segment by segment.
+    fn advance(&mut self, command: RobotInput) -> Result<(), (f64, Divergence)> {
+        let (command, switch) = self.plan_period(command);
+        let mut ta = self.time();
+        for i in 0..self.cuts.len() {
+            let tb = self.cuts[i];
+            if tb <= ta {
+                continue;
+            }
+            let input = match self.held {
+                Some(h) if ta < switch => h,
+                _ => match self.effects.rotor_lag {
+                    Some(tau) => command.lagged(self.rotors, ta, tau),
+                    None => command,
+                },
+            };
+            self.segment(&input, ta, tb)?;
+            if let RobotInput::Lagged { .. } = input {
+                self.rotors = input.thrusts_at(tb);
+            }
+            self.held = Some(input.continued(tb));
             ta = tb;
         }
         Ok(())
     }
 
-    /// Integrates the segment `[ta, tb]` (s) under `held`.
-    fn segment(&mut self, held: &Held, ta: f64, tb: f64) -> Result<(), (f64, Divergence)> {
+    /// \[P\]'s plan of a period: the command in force over it (the one of the period before
+    /// with `delay`) and the instant it takes over (`t_k`, or later with jitter); leaves the
+    /// segments' ends inside `(t_k, t_k+1]` in `self.cuts`, in order (at the switch, the
+    /// payload's attachment, the impulses' edges).
+    fn plan_period(&mut self, command: RobotInput) -> (RobotInput, f64) {
+        let t = self.time();
+        let t1 = (self.k + 1) as f64 * self.period;
+        let command = if self.effects.delay {
+            self.delayed.replace(command).unwrap_or(command)
+        } else {
+            command
+        };
+        let jitter = self.effects.jitter;
+        let switch = if jitter > 0.0 && self.held.is_some() {
+            t + self.rng.random_range(0.0..jitter)
+        } else {
+            t
+        };
+        let cuts = &mut self.cuts;
+        cuts.clear();
+        cuts.push(switch);
+        if let Some((tp, _)) = &self.with_payload {
+            cuts.push(*tp);
+        }
+        cuts.extend(self.disturbances.breakpoints());
+        cuts.retain(|c| *c > t && *c < t1);
+        cuts.push(t1);
+        cuts.sort_by(f64::total_cmp);
+        (command, switch)
+    }
+
+    /// Integrates the segment `[ta, tb]` (s) under `input`: one [`RobotPlant`] for the
+    /// segment, or, where the thrusts lag or the wind varies within it, a [`SegmentPlant`].
+    fn segment(&mut self, input: &RobotInput, ta: f64, tb: f64) -> Result<(), (f64, Divergence)> {
         let model = match &self.with_payload {
             Some((tp, m)) if ta >= *tp => m,
             _ => &self.plant,
         };
         let (m, n, d) = (model.n_rotors(), model.n_joints(), model.dof());
-        let plant = match held {
-            Held::Actuators { thrusts, torques } => {
-                RobotPlant::new(model, &thrusts[..m], &torques[..n])
+        let d_ = &self.disturbances;
+        let force = d_.held_force(self.k, 0.5 * (ta + tb));
+        let varying = d_.has_varying().then_some(d_);
+        let constant = |u: &[f64]| {
+            let mut ext = [0.0; MAX_DOF];
+            ext[..d].copy_from_slice(u);
+            if !d_.is_empty() {
+                (0..3).for_each(|i| ext[i] += force[i]);
             }
-            Held::Generalized(f) => {
-                RobotPlant::new(model, &[0.0; MAX_ROTORS][..m], &[0.0; MAX_JOINTS][..n])
-                    .with_external(&f[..d])
+            ext
+        };
+        let mut integ = self.integ;
+        let (advanced, singular) = match input {
+            RobotInput::Actuators { thrusts, torques } if varying.is_none() => {
+                let mut plant = RobotPlant::new(model, &thrusts[..m], &torques[..n]);
+                if !d_.is_empty() {
+                    plant = plant.with_external(&constant(&[0.0; MAX_DOF][..d])[..d]);
+                }
+                let a = integ.advance(&plant, ta, &self.x, tb, |_, _| {});
+                (a, plant.met_singular_mass_matrix())
+            }
+            RobotInput::Generalized(f) if varying.is_none() => {
+                let plant =
+                    RobotPlant::new(model, &[0.0; MAX_ROTORS][..m], &[0.0; MAX_JOINTS][..n])
+                        .with_external(&constant(&f[..d])[..d]);
+                let a = integ.advance(&plant, ta, &self.x, tb, |_, _| {});
+                (a, plant.met_singular_mass_matrix())
+            }
+            _ => {
+                let plant = SegmentPlant {
+                    model,
+                    input: *input,
+                    force,
+                    varying,
+                    singular: Cell::new(false),
+                };
+                let a = integ.advance(&plant, ta, &self.x, tb, |_, _| {});
+                (a, plant.singular.get())
             }
         };
-        let advanced = self.integ.advance(&plant, ta, &self.x, tb, |_, _| {});
+        self.integ = integ;
         match advanced {
             Ok(x) => {
                 self.x = x;
                 Ok(())
             }
             Err(e) => Err(match e {
-                _ if plant.met_singular_mass_matrix() => (e.time(), Divergence::SingularMassMatrix),
+                _ if singular => (e.time(), Divergence::SingularMassMatrix),
                 IntegrationError::NonFinite { t } => (t, Divergence::NonFinite),
                 IntegrationError::StepUnderflow { t, .. } => (t, Divergence::StepUnderflow),
             }),

@@ -407,3 +407,219 @@ fn control_periods_do_not_allocate() {
         assert!(sim.time() > 1.0, "the payload was attached while counting");
     }
 }
+
+/// \[P\]'s effects on \[P\]'s run, and the same effects sized by the robot on the robot loop.
+fn both_effects(
+    wind: Vec<uam_sim::effects::WindConfig>,
+    lag: Option<f64>,
+    delay: bool,
+    jitter: f64,
+) -> (uam_sim::effects::EffectsConfig, uam_sim::RobotEffects) {
+    let xi_std = [0.004, 0.005, 0.003, 0.0017, 0.0018, 0.0019, 0.002, 0.0021];
+    let xi_dot_std = [0.02, 0.021, 0.019, 0.0087, 0.0088, 0.0089, 0.01, 0.011];
+    let xi_bias = [0.001, -0.002, 0.0, 0.0005, 0.0, -0.0004, 0.001, 0.0];
+    let paper = uam_sim::effects::EffectsConfig {
+        rotor_lag: lag,
+        wind: wind.clone(),
+        noise: Some(uam_sim::effects::NoiseConfig {
+            xi_std,
+            xi_dot_std,
+            xi_bias,
+        }),
+        delay,
+        jitter,
+        mismatch: None,
+        seed: 17,
+    };
+    let robot = uam_sim::RobotEffects {
+        rotor_lag: lag,
+        wind,
+        noise: Some(uam_sim::RobotNoise {
+            xi_std: xi_std.to_vec(),
+            xi_dot_std: xi_dot_std.to_vec(),
+            xi_bias: xi_bias.to_vec(),
+        }),
+        delay,
+        jitter,
+        seed: 17,
+    };
+    (paper, robot)
+}
+
+#[test]
+fn paper_robot_with_effects_through_the_robot_loop_flies_as_in_the_paper_loop() {
+    use uam_sim::effects::WindConfig;
+    let p = Params::default();
+    let gusts = || {
+        vec![
+            WindConfig::Gust {
+                sigma: [0.3, 0.4, 0.15],
+                correlation_time: 1.0,
+            },
+            WindConfig::Sinusoid {
+                amplitude: [0.2, -0.1, 0.05],
+                frequency: 0.3,
+                phase: 0.4,
+            },
+            WindConfig::Impulse {
+                time: 12.345,
+                impulse: [0.5, -0.3, 0.2],
+                duration: 0.0234,
+            },
+            WindConfig::Constant {
+                force: [0.1, 0.05, -0.02],
+            },
+        ]
+    };
+    let cases = [
+        (
+            LawKind::Ntstw,
+            ActuationMode::Rotors,
+            Some(0.03),
+            false,
+            0.0,
+        ),
+        (
+            LawKind::Ntstw,
+            ActuationMode::Rotors,
+            Some(0.02),
+            true,
+            0.004,
+        ),
+        (LawKind::Pd, ActuationMode::Generalized, None, false, 0.003),
+        (LawKind::Pd, ActuationMode::Rotors, None, true, 0.0),
+    ];
+    for (law, mode, lag, delay, jitter) in cases {
+        let (pe, re) = both_effects(gusts(), lag, delay, jitter);
+        let paper = Run::new(uam_model::Model::new(&p))
+            .duration(20.0)
+            .payload(15.0, 0.025)
+            .effects(pe)
+            .simulate(paper_controller(law, mode).as_mut())
+            .expect("valid");
+        let robot = RobotRun::new(RobotModel::from_params(&p).expect("valid"))
+            .reference(PaperAll)
+            .duration(20.0)
+            .payload(15.0, 0.025)
+            .effects(re)
+            .simulate(&mut Wrapped(paper_controller(law, mode)))
+            .expect("valid");
+        let what = format!("{law:?} {mode:?} lag {lag:?} delay {delay} jitter {jitter}");
+        assert!(
+            paper.status.is_completed() && robot.status.is_completed(),
+            "{what}: {:?} {:?}",
+            paper.status,
+            robot.status
+        );
+        let (a, b) = (&paper.trace, &robot.trace);
+        assert_eq!(a.len(), b.len());
+        let mut worst = 0.0_f64;
+        for k in 0..a.len() {
+            for i in 0..8 {
+                worst = worst.max((a.xi[k][i] - b.row(&b.xi, k)[i]).abs());
+                // What the controllers saw: the same noise draws on the same states.
+                worst = worst.max((a.error[k][i] - b.row(&b.error, k)[i]).abs());
+            }
+        }
+        assert!(worst < 1e-9, "{what}: states differ by {worst:e}");
+        assert_eq!(paper.steps, robot.steps, "{what}");
+        // The effects moved the flight: without them it is another one.
+        let plain = Run::new(uam_model::Model::new(&p))
+            .duration(20.0)
+            .payload(15.0, 0.025)
+            .simulate(paper_controller(law, mode).as_mut())
+            .expect("valid");
+        let moved = (0..a.len())
+            .map(|k| (a.xi[k][1] - plain.trace.xi[k][1]).abs())
+            .fold(0.0, f64::max);
+        assert!(moved > 1e-4, "{what}: the effects moved y by {moved:e}");
+    }
+}
+
+/// Equal thrusts on every rotor: `u0` (N) over the first period, `u1` after.
+struct Step {
+    m: usize,
+    d: usize,
+    u0: f64,
+    u1: f64,
+}
+
+impl RobotController for Step {
+    fn name(&self) -> &str {
+        "step"
+    }
+    fn update(
+        &mut self,
+        t: f64,
+        _xi: &DofVector,
+        _xi_dot: &DofVector,
+        _r: &RobotReference,
+    ) -> RobotControlOutput {
+        let mut a = Actuators::zeros(self.m, 0);
+        let u = if t < 0.005 { self.u0 } else { self.u1 };
+        a.thrusts_mut().iter_mut().for_each(|f| *f = u);
+        let z = DofVector::zeros(self.d);
+        RobotControlOutput {
+            command: RobotCommand::Actuators(a),
+            sliding: z,
+            error: z,
+            reference: z,
+            generalized_force: z,
+            actuators: a,
+            beta: z,
+            alpha: z,
+            saturated: false,
+        }
+    }
+    fn reset(&mut self) {}
+}
+
+#[test]
+fn a_rotor_lag_is_a_first_order_step_response_of_its_time_constant() {
+    // [P]'s base alone (no arm): level, its vertical motion driven by the four thrusts only.
+    let p = Params::default();
+    let mut desc = RobotDescription::paper(&p);
+    desc.links.truncate(1);
+    desc.joints.clear();
+    desc.end_effector = 0;
+    desc.end_effector_frame = nalgebra::Isometry3::identity();
+    let model = RobotModel::new(&desc).expect("valid");
+    let mass = desc.links[0].mass;
+    let m = model.n_rotors();
+    let u0 = mass * desc.gravity / m as f64;
+    let u1 = 1.2 * u0;
+    for tau in [0.02, 0.07] {
+        let run = RobotRun::new(model.clone())
+            .duration(0.5)
+            .effects(uam_sim::RobotEffects {
+                rotor_lag: Some(tau),
+                ..Default::default()
+            });
+        let mut c = Step { m, d: 6, u0, u1 };
+        let r = run.simulate(&mut c).expect("valid");
+        assert!(r.status.is_completed());
+        let tr = &r.trace;
+        // z_ddot = m (u(t) - u0) / M, u(t) = u1 + (u0 - u1) e^(-s / tau), s = t - 10 ms.
+        let gain = m as f64 * (u1 - u0) / mass;
+        let mut worst = 0.0_f64;
+        let mut unlagged = 0.0_f64;
+        for k in 0..tr.len() {
+            let s = (tr.t[k] - 0.01).max(0.0);
+            let v = gain * (s - tau * (1.0 - (-s / tau).exp()));
+            let vz = tr.row(&tr.xi_dot, k)[2];
+            worst = worst.max((vz - v).abs());
+            unlagged = unlagged.max((vz - gain * s).abs());
+            let (phi, theta) = (tr.row(&tr.xi, k)[3], tr.row(&tr.xi, k)[4]);
+            assert!(
+                phi.abs() < 1e-12 && theta.abs() < 1e-12,
+                "tilted at row {k}"
+            );
+        }
+        assert!(
+            worst < 1e-9,
+            "tau {tau}: v_z off the first-order response by {worst:e}"
+        );
+        // The lag shows: without it the velocity would be a ramp from 10 ms on.
+        assert!(unlagged > 0.1 * gain * tau, "tau {tau}: {unlagged:e}");
+    }
+}

@@ -1,0 +1,319 @@
+//! The effects of real flights on any robot ([`RobotEffects`]): \[P\]'s effects of
+//! [`crate::effects`] (rotor lag, wind and gusts, measurement noise and bias, delay, jitter,
+//! a seeded generator) sized by the robot: the noise per channel of its `6 + n` coordinates,
+//! the lag on each of its `m` rotors, the wind a force on its base.
+//!
+//! One mechanism with \[P\]'s: the wind is [`Disturbances`] (the same models, drawn in the
+//! same order, its force by [`Disturbances::held_force`] and
+//! [`Disturbances::varying_force`]), the noise [`corrupt_channels`] (which \[P\]'s
+//! [`crate::effects::corrupt`] is on eight channels), the rules those of
+//! [`EffectsConfig::validate`](crate::effects::EffectsConfig::validate). The mismatch of a
+//! robot is its plant's robot against the controllers' nominal model (a `nominal_robot`, or
+//! a campaign's `robot.links.<link>.mass`), not a table of factors.
+
+use crate::effects::{
+    corrupt_channels, jitter_errors, rotor_lag_errors, wind_errors, ChannelNoise, Disturbances,
+    WindConfig,
+};
+use crate::integrate::OdeSystem;
+use crate::robot_plant::{RobotPlant, RobotState, ROBOT_STATE_CAPACITY};
+use rand_chacha::ChaCha8Rng;
+use std::cell::Cell;
+use uam_field::{FieldError, FieldErrors};
+use uam_model::robot::{RobotModel, MAX_DOF, MAX_JOINTS, MAX_ROTORS};
+
+/// Noise and bias added to the state a robot's controllers see (not to the plant): one entry
+/// per channel `x, y, z, phi, theta, psi`, then the joints in the robot's order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotNoise {
+    /// Standard deviation of the white noise on `xi` per channel (m, rad).
+    pub xi_std: Vec<f64>,
+    /// Standard deviation of the white noise on `xi_dot` per channel (m/s, rad/s).
+    pub xi_dot_std: Vec<f64>,
+    /// Constant bias on `xi` per channel (m, rad).
+    pub xi_bias: Vec<f64>,
+}
+
+impl RobotNoise {
+    /// No noise on `dof` channels (every entry 0).
+    pub fn zeros(dof: usize) -> RobotNoise {
+        RobotNoise {
+            xi_std: vec![0.0; dof],
+            xi_dot_std: vec![0.0; dof],
+            xi_bias: vec![0.0; dof],
+        }
+    }
+
+    /// The lists as [`corrupt_channels`] takes them.
+    pub fn channels(&self) -> ChannelNoise<'_> {
+        ChannelNoise {
+            xi_std: &self.xi_std,
+            xi_dot_std: &self.xi_dot_std,
+            xi_bias: &self.xi_bias,
+        }
+    }
+
+    /// Adds the noise to a measured state `(xi, xi_dot)` of the robot's `6 + n` channels,
+    /// drawing from `rng` as \[P\]'s runs do ([`corrupt_channels`]).
+    pub fn corrupt(&self, xi: &mut [f64], xi_dot: &mut [f64], rng: &mut ChaCha8Rng) {
+        corrupt_channels(&self.channels(), xi, xi_dot, rng);
+    }
+}
+
+/// The effects of a robot's run, all off by default: \[P\]'s `[effects]` table without its
+/// mismatch factors (see the module's doc).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RobotEffects {
+    /// First-order lag of every rotor's thrust, time constant (s); the joint torques act at
+    /// once (as on \[P\]'s robot). Off when absent.
+    pub rotor_lag: Option<f64>,
+    /// External forces on the base, in W (N).
+    pub wind: Vec<WindConfig>,
+    /// Measurement noise and bias per channel.
+    pub noise: Option<RobotNoise>,
+    /// Apply each command one control period late (over the first period, the first).
+    pub delay: bool,
+    /// Largest random lateness of each command within its period (s), uniform in `[0, jitter]`.
+    pub jitter: f64,
+    /// Seed of the run's random generator (gusts, noise, jitter).
+    pub seed: u64,
+}
+
+impl RobotEffects {
+    /// Every broken rule, paths relative to the effects, in \[P\]'s order (rotor lag, wind,
+    /// noise, jitter): \[P\]'s rules, and noise lists of the robot's `dof = 6 + n` entries.
+    /// `period` and `duration` are the run's (s).
+    pub fn validate(&self, dof: usize, period: f64, duration: f64) -> Vec<FieldError> {
+        let mut e = FieldErrors::new();
+        rotor_lag_errors(&mut e, self.rotor_lag);
+        for (i, w) in self.wind.iter().enumerate() {
+            wind_errors(&mut e, i, w, duration);
+        }
+        if let Some(n) = &self.noise {
+            for (name, v, positive) in [
+                ("xi_std", &n.xi_std, true),
+                ("xi_dot_std", &n.xi_dot_std, true),
+                ("xi_bias", &n.xi_bias, false),
+            ] {
+                let field = format!("noise.{name}");
+                if v.len() != dof {
+                    e.push(
+                        field,
+                        format!("{} entries", v.len()),
+                        format!("must have 6 + n = {dof} entries"),
+                    );
+                } else if positive {
+                    for (i, x) in v.iter().enumerate() {
+                        e.non_negative(format!("{field}[{i}]"), *x, "");
+                    }
+                } else {
+                    e.finite(&field, v);
+                }
+            }
+        }
+        jitter_errors(&mut e, self.jitter, period);
+        e.into_vec()
+    }
+
+    /// Whether any effect is on (a run without any keeps the loop of a run without effects).
+    pub fn is_empty(&self) -> bool {
+        self.rotor_lag.is_none()
+            && self.wind.is_empty()
+            && self.noise.is_none()
+            && !self.delay
+            && self.jitter == 0.0
+    }
+}
+
+/// The input on a robot's plant over an interval: rotor thrusts (clamped to their limits)
+/// and joint torques (to their efforts), those thrusts behind a first-order lag, or a
+/// generalized force.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum RobotInput {
+    /// Thrusts (N) and torques (N m or N), the first `m` and `n` entries.
+    Actuators {
+        thrusts: [f64; MAX_ROTORS],
+        torques: [f64; MAX_JOINTS],
+    },
+    /// Thrusts from `start` (at `t0`, s) towards `target` (N) with time constant `tau` (s),
+    /// solved exactly: `u(t) = target + (start - target) e^(-(t - t0) / tau)`; the torques
+    /// act at once.
+    Lagged {
+        start: [f64; MAX_ROTORS],
+        target: [f64; MAX_ROTORS],
+        torques: [f64; MAX_JOINTS],
+        t0: f64,
+        tau: f64,
+    },
+    /// A generalized force `U` (N, N m; the first `6 + n` entries).
+    Generalized([f64; MAX_DOF]),
+}
+
+impl RobotInput {
+    /// The thrusts in force at `t` (s), if the input is made of actuators (\[P\]'s
+    /// `PlantInput::actuators_at`, per rotor).
+    #[inline]
+    pub(crate) fn thrusts_at(&self, t: f64) -> Option<[f64; MAX_ROTORS]> {
+        match self {
+            RobotInput::Actuators { thrusts, .. } => Some(*thrusts),
+            RobotInput::Generalized(_) => None,
+            RobotInput::Lagged {
+                start,
+                target,
+                t0,
+                tau,
+                ..
+            } => {
+                let a = (-(t - t0) / tau).exp();
+                let mut f = *target;
+                for i in 0..MAX_ROTORS {
+                    f[i] = target[i] + (start[i] - target[i]) * a;
+                }
+                Some(f)
+            }
+        }
+    }
+
+    /// This input with its thrusts behind a lag of `tau` (s) from `start` (N) at `t0` (s);
+    /// a generalized force stays as it is.
+    pub(crate) fn lagged(self, start: Option<[f64; MAX_ROTORS]>, t0: f64, tau: f64) -> Self {
+        match self {
+            RobotInput::Actuators { thrusts, torques } => RobotInput::Lagged {
+                start: start.unwrap_or(thrusts),
+                target: thrusts,
+                torques,
+                t0,
+                tau,
+            },
+            other => other,
+        }
+    }
+
+    /// The input that goes on from `tb` (s): a lag restarted where it stands at `tb`.
+    pub(crate) fn continued(self, tb: f64) -> Self {
+        match self {
+            RobotInput::Lagged {
+                target,
+                torques,
+                tau,
+                ..
+            } => RobotInput::Lagged {
+                start: self.thrusts_at(tb).unwrap_or(target),
+                target,
+                torques,
+                t0: tb,
+                tau,
+            },
+            other => other,
+        }
+    }
+}
+
+/// A robot's plant over one segment with effects that change within it: lagged thrusts, or
+/// a force that varies in time (sinusoidal wind). Each evaluation is the [`RobotPlant`] of
+/// the thrusts and the external force at that instant. **Choice:** a plant of the instant
+/// per evaluation (its rotor wrench computed again, about `6 m` products) rather than a
+/// second copy of the plant's forward dynamics; segments without such effects use one
+/// [`RobotPlant`] for the whole segment, as a run without effects does.
+pub(crate) struct SegmentPlant<'a> {
+    pub(crate) model: &'a RobotModel,
+    pub(crate) input: RobotInput,
+    /// The force on the base held over the segment, in W (N).
+    pub(crate) force: [f64; 3],
+    pub(crate) varying: Option<&'a Disturbances>,
+    pub(crate) singular: Cell<bool>,
+}
+
+impl SegmentPlant<'_> {
+    /// The external generalized force at `t` (s): the base's force (held and varying) in its
+    /// first three entries (the generalized force of a force at the base frame's origin).
+    #[inline]
+    fn external_at(&self, t: f64) -> [f64; MAX_DOF] {
+        let mut f = self.force;
+        if let Some(d) = self.varying {
+            let v = d.varying_force(t);
+            (0..3).for_each(|i| f[i] += v[i]);
+        }
+        let mut ext = [0.0; MAX_DOF];
+        ext[..3].copy_from_slice(&f);
+        ext
+    }
+}
+
+impl OdeSystem<ROBOT_STATE_CAPACITY> for SegmentPlant<'_> {
+    fn derivative(&self, t: f64, x: &RobotState) -> RobotState {
+        let (m, n, d) = (
+            self.model.n_rotors(),
+            self.model.n_joints(),
+            self.model.dof(),
+        );
+        let mut ext = self.external_at(t);
+        let plant = match (&self.input, self.input.thrusts_at(t)) {
+            (RobotInput::Generalized(u), _) => {
+                (0..d).for_each(|i| ext[i] += u[i]);
+                RobotPlant::new(self.model, &[0.0; MAX_ROTORS][..m], &[0.0; MAX_JOINTS][..n])
+            }
+            (
+                RobotInput::Actuators { torques, .. } | RobotInput::Lagged { torques, .. },
+                Some(thrusts),
+            ) => RobotPlant::new(self.model, &thrusts[..m], &torques[..n]),
+            (_, None) => unreachable!("actuators always have thrusts"),
+        }
+        .with_external(&ext[..d]);
+        let out = plant.derivative(t, x);
+        if plant.met_singular_mass_matrix() {
+            self.singular.set(true);
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_lag_goes_from_its_start_to_its_target_and_restarts_where_it_stands() {
+        let mut target = [0.0; MAX_ROTORS];
+        target[0] = 2.0;
+        let mut start = [0.0; MAX_ROTORS];
+        start[0] = 1.0;
+        let held = RobotInput::Actuators {
+            thrusts: target,
+            torques: [0.0; MAX_JOINTS],
+        };
+        let lag = held.lagged(Some(start), 1.0, 0.1);
+        let at = |i: RobotInput, t: f64| i.thrusts_at(t).expect("thrusts")[0];
+        assert_eq!(at(lag, 1.0), 1.0);
+        let e = 1.0 - (-1.0_f64).exp();
+        assert!((at(lag, 1.1) - (1.0 + e)).abs() < 1e-15);
+        let on = lag.continued(1.05);
+        assert!((at(on, 1.1) - at(lag, 1.1)).abs() < 1e-15);
+        // The first command: no earlier thrust, the lag starts at the command.
+        assert_eq!(at(held.lagged(None, 0.0, 0.1), 0.5), 2.0);
+    }
+
+    #[test]
+    fn noise_lists_of_the_wrong_length_or_negative_are_named() {
+        let mut eff = RobotEffects {
+            noise: Some(RobotNoise::zeros(9)),
+            ..Default::default()
+        };
+        assert!(eff.validate(9, 0.01, 1.0).is_empty());
+        let fields = |eff: &RobotEffects| -> Vec<String> {
+            eff.validate(9, 0.01, 1.0)
+                .into_iter()
+                .map(|e| e.field)
+                .collect()
+        };
+        eff.noise.as_mut().expect("noise").xi_std[7] = -1.0;
+        eff.noise.as_mut().expect("noise").xi_bias = vec![0.0; 8];
+        assert_eq!(fields(&eff), ["noise.xi_std[7]", "noise.xi_bias"]);
+        eff.jitter = 0.02;
+        eff.rotor_lag = Some(0.0);
+        assert_eq!(
+            fields(&eff),
+            ["rotor_lag", "noise.xi_std[7]", "noise.xi_bias", "jitter"]
+        );
+    }
+}
