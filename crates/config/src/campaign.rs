@@ -710,7 +710,7 @@ impl CampaignPlan {
             .iter()
             .map(|v| (v.target.clone(), v.dist.sample(rng)))
             .collect();
-        if self.robot.is_none() && !self.file.vary.iter().any(|v| v.target == "effects.seed") {
+        if !self.file.vary.iter().any(|v| v.target == "effects.seed") {
             // A TOML integer is an i64: keep the seed in its range.
             let s = (rng.next_u64() >> 1) as i64;
             values.push(("effects.seed".into(), toml::Value::Integer(s)));
@@ -769,7 +769,11 @@ impl CampaignPlan {
     pub fn robot_case(&self, i: usize, rng: &mut ChaCha8Rng) -> Result<RobotCase, InvalidCase> {
         let _ = i;
         let values = self.sample_with(rng);
-        let shown: Vec<String> = values.iter().map(|(_, v)| value_text(v)).collect();
+        let shown: Vec<String> = values
+            .iter()
+            .take(self.file.vary.len())
+            .map(|(_, v)| value_text(v))
+            .collect();
         let Some(robot) = &self.robot else {
             return Err(InvalidCase {
                 values: shown,

@@ -27,6 +27,12 @@
 //! time = 12.0
 //! mass = 0.2
 //!
+//! [effects]                             # [P]'s effects, sized by the robot
+//! seed = 7
+//! rotor_lag = 0.03                       # s, on every rotor's thrust
+//! wind = [{ kind = "gust", sigma = [0.5, 0.5, 0.2], correlation_time = 1.0 }]
+//! noise = { xi_std = { x = 0.005, shoulder = 0.002 } }  # by channel name; the rest 0
+//!
 //! [[controllers]]
 //! name = "NTSTW"
 //! law = "ntstw"
@@ -47,15 +53,16 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use uam_control::{build_robot_controller, channel_names, ControllerConfig};
+use uam_control::{build_robot_controller, channel_names, ControllerConfig, PerChannel};
 use uam_field::{FieldError, FieldErrors};
 use uam_model::robot::RobotModel;
+use uam_sim::effects::WindConfig;
 use uam_sim::metrics::MetricsConfig;
 use uam_sim::reference::ReferenceConfig;
 use uam_sim::scenario::{Outputs, Scenario};
 use uam_sim::{
-    DivergenceLimits, JointReference, RobotReferenceConfig, RobotRun, RobotScenario,
-    RobotScenarioController,
+    DivergenceLimits, JointReference, RobotEffects, RobotNoise, RobotReferenceConfig, RobotRun,
+    RobotScenario, RobotScenarioController,
 };
 
 /// `[reference]` of a robot scenario.
@@ -124,6 +131,129 @@ pub struct RobotInitial {
     pub xi_dot: BTreeMap<String, f64>,
 }
 
+/// `[effects]` of a robot scenario: \[P\]'s keys and models (`docs/scenarios.md`, "Effects
+/// beyond \[P\]"), the noise per channel by name; all off by default.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotEffectsFile {
+    /// First-order lag of every rotor's thrust, time constant (s).
+    #[serde(default)]
+    pub rotor_lag: Option<f64>,
+    /// External forces on the base (\[P\]'s kinds: constant, sinusoid, gust, impulse).
+    #[serde(default)]
+    pub wind: Vec<WindConfig>,
+    /// Measurement noise and bias per channel.
+    #[serde(default)]
+    pub noise: Option<RobotNoiseFile>,
+    /// Apply each command one control period late.
+    #[serde(default)]
+    pub delay: bool,
+    /// Largest random lateness of each command within its period (s).
+    #[serde(default)]
+    pub jitter: f64,
+    /// Not taken on a robot (an error that says what to use): \[P\]'s factors name \[P\]'s
+    /// parameters; a robot's mismatch is its `nominal_robot` or a campaign's
+    /// `robot.links.<link>.mass`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mismatch: Option<toml::Value>,
+    /// Seed of the run's random generator (gusts, noise, jitter); a campaign draws one per
+    /// case.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// `[effects.noise]` of a robot scenario: each list one number for every channel, a list of
+/// `6 + n` (in the order of `xi`), or a table keyed by channel name (`x` ... `psi`, the
+/// joints' names), the channels not named 0.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotNoiseFile {
+    /// Standard deviation of the white noise on `xi` (m, rad).
+    #[serde(default)]
+    pub xi_std: Option<PerChannel<f64>>,
+    /// Standard deviation of the white noise on `xi_dot` (m/s, rad/s).
+    #[serde(default)]
+    pub xi_dot_std: Option<PerChannel<f64>>,
+    /// Constant bias on `xi` (m, rad).
+    #[serde(default)]
+    pub xi_bias: Option<PerChannel<f64>>,
+}
+
+impl RobotEffectsFile {
+    /// The rules that need no robot (those of [`RobotEffects::validate`] but the noise's),
+    /// paths relative to `[effects]`; `period` and `duration` are the scenario's (s).
+    fn validate(&self, period: f64, duration: f64) -> Vec<FieldError> {
+        let mut errors = self.typed(None).validate(0, period, duration);
+        if let Some(m) = &self.mismatch {
+            errors.push(FieldError::new(
+                "mismatch",
+                m,
+                "a robot scenario takes no mismatch factors: give the controllers' model as \
+                 `nominal_robot`, or vary the plant's links in a campaign \
+                 (`robot.links.<link>.mass`, `robot.links.<link>.inertia`)",
+            ));
+        }
+        errors
+    }
+
+    /// The typed effects with the noise `noise` (resolved on the robot's channels).
+    fn typed(&self, noise: Option<RobotNoise>) -> RobotEffects {
+        RobotEffects {
+            rotor_lag: self.rotor_lag,
+            wind: self.wind.clone(),
+            noise,
+            delay: self.delay,
+            jitter: self.jitter,
+            seed: self.seed,
+        }
+    }
+
+    /// The typed effects on a robot of channels `channels`: the noise by channel (a name
+    /// that is none, a list of the wrong length, a negative standard deviation or a
+    /// bias that is not finite are errors in `e`, at `effects.noise.*`).
+    fn on_robot(&self, e: &mut FieldErrors, channels: &[String]) -> RobotEffects {
+        let noise = self.noise.as_ref().map(|n| {
+            let zeros = vec![0.0; channels.len()];
+            let mut list = |name: &str, v: &Option<PerChannel<f64>>, std: bool| {
+                let field = format!("effects.noise.{name}");
+                let Some(v) = v else {
+                    return zeros.clone();
+                };
+                let values = match v.resolve(&field, channels, &zeros) {
+                    Ok(values) => values,
+                    Err(errs) => {
+                        errs.into_iter()
+                            .for_each(|x| e.push(x.field, x.value, x.rule));
+                        return zeros.clone();
+                    }
+                };
+                for (i, x) in values.iter().enumerate() {
+                    let at = match v {
+                        PerChannel::All(_) => field.clone(),
+                        PerChannel::Each(_) => format!("{field}[{i}]"),
+                        PerChannel::Named(t) if t.contains_key(&channels[i]) => {
+                            format!("{field}.{}", channels[i])
+                        }
+                        PerChannel::Named(_) => continue,
+                    };
+                    if std {
+                        e.non_negative(at, *x, "");
+                    } else {
+                        e.finite_number(at, *x, "");
+                    }
+                }
+                values
+            };
+            RobotNoise {
+                xi_std: list("xi_std", &n.xi_std, true),
+                xi_dot_std: list("xi_dot_std", &n.xi_dot_std, true),
+                xi_bias: list("xi_bias", &n.xi_bias, false),
+            }
+        });
+        self.typed(noise)
+    }
+}
+
 /// A scenario file of a robot, as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -167,6 +297,13 @@ pub struct RobotScenarioFile {
     /// Names of controllers whose runs are expected to diverge.
     #[serde(default)]
     pub expect_diverged: Vec<String>,
+    /// Effects of real flights (all off by default).
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub effects: RobotEffectsFile,
+}
+
+fn is_default(e: &RobotEffectsFile) -> bool {
+    *e == RobotEffectsFile::default()
 }
 
 fn default_duration() -> f64 {
@@ -280,6 +417,11 @@ impl RobotScenarioFile {
             }
         }
         e.nested("metrics", self.metrics.validate(self.duration));
+        e.nested(
+            "effects",
+            self.effects
+                .validate(self.timing.control_period, self.duration),
+        );
         e.into_vec()
     }
 
@@ -332,6 +474,7 @@ impl RobotScenarioFile {
         let xi0 = by_channel(&mut e, "initial.xi", &self.initial.xi, &channels);
         let xi_dot0 = by_channel(&mut e, "initial.xi_dot", &self.initial.xi_dot, &channels);
         let joints = joint_reference(&mut e, &self.reference.joints, &channels, &xi0[6..]);
+        let effects = self.effects.on_robot(&mut e, &channels);
         let tilt = [self.reference.tilt[0], self.reference.tilt[1]];
         if tilt != [0.0, 0.0] && !fully_actuated(&plant) {
             e.push(
@@ -370,7 +513,8 @@ impl RobotScenarioFile {
             .duration(self.duration)
             .payload_event(payload_of(&self.events))
             .limits(self.limits)
-            .initial(&xi0, &xi_dot0);
+            .initial(&xi0, &xi_dot0)
+            .effects(effects);
         Ok(RobotScenario {
             name: self.name,
             description: self.description,
