@@ -78,11 +78,15 @@ fn shipped_quad_campaign_shortened() {
     assert_eq!(rows.len(), 8);
     let status = header.iter().position(|h| h == "status").unwrap();
     let pos = header.iter().position(|h| h == "pos_max").unwrap();
+    let controller = header.iter().position(|h| h == "controller").unwrap();
     for r in &rows {
         assert_eq!(r[status], "completed", "{r:?}");
-        // The base held within 0.5 m, and moved at all (a run that did nothing is 0).
+        // The base held within 1 m by PD, and moved at all (a run that did nothing is 0);
+        // NTSTW's [P] gains let it wander in the gusts, lag and noise (these four cases:
+        // 0.13 to 1.73 m), within 3 m.
         let e: f64 = r[pos].parse().unwrap();
-        assert!(e > 1e-4 && e < 0.5, "pos_max {e}: {r:?}");
+        let bound = if r[controller] == "PD" { 1.0 } else { 3.0 };
+        assert!(e > 1e-4 && e < bound, "pos_max {e}: {r:?}");
     }
     let summary = read_text(&res.join("summary.md"));
     for s in [
@@ -139,6 +143,9 @@ fn short_base(dir: &Path, src: &str, duration: f64, payload: f64) {
     );
     let w: toml::Table = window.parse().unwrap();
     doc.insert("metrics".into(), toml::Value::Table(w));
+    // Without the effects: these tests compare campaigns of other variations, whose cases'
+    // seeds (drawn after the varied values) differ, and so would their noise and gusts.
+    doc.remove("effects");
     std::fs::write(dir.join("base.toml"), toml::to_string(&doc).unwrap()).unwrap();
 }
 

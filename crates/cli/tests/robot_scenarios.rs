@@ -2,7 +2,9 @@
 //! `file:LINE:COL`, the field and the rule, and nothing written: a joint name the robot
 //! lacks (in the joints' reference, in the initial state), a reference of the wrong size, a
 //! tilt asked of a robot whose rotor axes are parallel, a nominal robot of other joints, a
-//! robot file that is missing, a key a robot scenario does not take.
+//! robot file that is missing, a key a robot scenario does not take; effects sized for
+//! another robot (a noise channel it lacks, a list of the wrong length, a negative standard
+//! deviation, \[P\]'s mismatch factors, a bad gust).
 
 // Tests are exempt from the 80-line rule: each reads as one scenario of checks.
 #![allow(clippy::too_many_lines)]
@@ -191,6 +193,65 @@ fn gains_of_the_wrong_length_or_channel_are_refused_at_their_key() {
     );
     let err = refused(&text);
     at(&err, &text, "kp = [", "controllers[0].kp", "9");
+}
+
+#[test]
+fn effects_of_the_wrong_channels_length_or_sign_are_refused_at_their_key() {
+    // A channel the robot lacks, in a table by name: the error lists the robot's channels.
+    let text = scenario(
+        "quad-arm3.toml",
+        "\n[effects.noise]\nxi_std = { x = 0.01, arm_knee = 0.002 }\n",
+    );
+    let err = refused(&text);
+    at(
+        &err,
+        &text,
+        "xi_std = {",
+        "effects.noise.xi_std.arm_knee",
+        "no channel \"arm_knee\" (channels: x, y, z, phi, theta, psi, turret_yaw, \
+         shoulder_pitch, elbow_pitch)",
+    );
+    // A negative standard deviation, by name.
+    let text = scenario(
+        "quad-arm3.toml",
+        "\n[effects.noise]\nxi_dot_std = { z = 0.01, elbow_pitch = -0.002 }\n",
+    );
+    let err = refused(&text);
+    at(
+        &err,
+        &text,
+        "xi_dot_std = {",
+        "effects.noise.xi_dot_std.elbow_pitch",
+        ">= 0",
+    );
+    // [P]'s eight channels on a robot of nine.
+    let text = scenario(
+        "quad-arm3.toml",
+        "\n[effects.noise]\nxi_bias = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n",
+    );
+    let err = refused(&text);
+    at(&err, &text, "xi_bias = [", "effects.noise.xi_bias", "9");
+    // [P]'s mismatch factors: a robot's mismatch is its nominal robot or a campaign's links.
+    let text = scenario(
+        "hextilt-arm5.toml",
+        "\n[effects]\nseed = 3\nmismatch = { link_mass = 1.1 }\n",
+    );
+    let err = refused(&text);
+    at(
+        &err,
+        &text,
+        "mismatch = {",
+        "effects.mismatch",
+        "nominal_robot",
+    );
+    // [P]'s rules of the gusts and the lag, at their keys.
+    let text = scenario(
+        "hextilt-arm5.toml",
+        "\n[effects]\nrotor_lag = -0.02\nwind = [{ kind = \"gust\", sigma = [0.3, -0.3, 0.1], correlation_time = 1.0 }]\n",
+    );
+    let err = refused(&text);
+    at(&err, &text, "rotor_lag", "effects.rotor_lag", "> 0 (s)");
+    at(&err, &text, "wind = [", "effects.wind[0].sigma", ">= 0 (N)");
 }
 
 #[test]
