@@ -1,9 +1,10 @@
 //! Regression snapshots of the metrics of the shipped robot scenarios
 //! (`scenarios/hextilt-arm5-reach.toml`, `hex-arm5-parallel-reach.toml`,
-//! `quad-arm3-reach.toml`), as `snapshots.rs` pins \[P\]'s: each runs for its full 60 s
-//! through [`RobotScenarioFile::load`] and [`uam_sim::RobotScenario::run_all`] with the laws
-//! of any robot, and a fixed list of metrics per controller (status, the position error per
-//! window, every channel's RMSE and largest error by name, the rotors' total variation, the
+//! `quad-arm3-reach.toml`, and `hextilt-arm5-gusts.toml` with effects), as `snapshots.rs`
+//! pins \[P\]'s: each runs for its full 60 s through [`RobotScenarioFile::load`] and
+//! [`uam_sim::RobotScenario::run_all`] with the laws of any robot, and a fixed list of
+//! metrics per controller (status, the position error per window, every channel's RMSE and
+//! largest error by name, the rotors' total variation, the
 //! time at a limit) is compared with `crates/config/tests/snapshots/<scenario>.txt`.
 //!
 //! **Updating.** When results change on purpose:
@@ -99,4 +100,9 @@ fn hex_arm5_parallel_reach_metrics_match_snapshot() {
 #[test]
 fn quad_arm3_reach_metrics_match_snapshot() {
     check_scenario("quad-arm3-reach");
+}
+
+#[test]
+fn hextilt_arm5_gusts_metrics_match_snapshot() {
+    check_scenario("hextilt-arm5-gusts");
 }
