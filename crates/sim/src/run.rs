@@ -1031,6 +1031,26 @@ impl LaneStates {
         }
     }
 
+    /// Per lane, whether every entry is finite: `x - x` is `0` for a finite `x` and NaN
+    /// otherwise, and a sum of such terms is `0` only if every term is (all lanes at once,
+    /// in SIMD registers, where testing each entry of each lane took four times as many
+    /// instructions).
+    #[inline]
+    fn finite_lanes(&self) -> [bool; 4] {
+        let mut sum = [0.0_f64; 4];
+        for r in &self.xi {
+            for j in 0..4 {
+                sum[j] += r[j] - r[j];
+            }
+        }
+        for r in &self.xi_dot {
+            for j in 0..4 {
+                sum[j] += r[j] - r[j];
+            }
+        }
+        sum.map(|s| s == 0.0)
+    }
+
     /// Whether every entry of lane `j` is finite.
     #[inline]
     fn lane_is_finite(&self, j: usize) -> bool {
@@ -1136,13 +1156,13 @@ fn lockstep_rk4(
             t + h
         };
         st.rk4_update(h);
-        let xs = &st.x[0];
+        let finite = st.x[0].finite_lanes();
         for j in 0..n {
             if !stage.active[j] {
                 continue;
             }
             steps[j] += 1;
-            if !xs.lane_is_finite(j) {
+            if !finite[j] {
                 stage.active[j] = false;
                 results[j] = Err(if plants[j].met_singular_mass_matrix() {
                     (tn, Divergence::SingularMassMatrix)
@@ -1193,16 +1213,21 @@ impl Stage<'_, '_> {
         if self.varies {
             self.set_inputs(t);
         }
-        let first = self.active.iter().position(|&a| a).unwrap_or(0);
-        for j in 0..4 {
-            if !self.active[j] {
-                x.copy_lane(first, j);
-                self.inputs.copy_lane(first, j);
+        if self.active != [true; 4] {
+            let first = self.active.iter().position(|&a| a).unwrap_or(0);
+            for j in 0..4 {
+                if !self.active[j] {
+                    x.copy_lane(first, j);
+                    self.inputs.copy_lane(first, j);
+                }
             }
         }
         let ok = self
             .batch
             .accelerations(&x.xi, &x.xi_dot, &self.inputs, acc);
+        if ok == [true; 4] {
+            return;
+        }
         for j in 0..self.plants.len() {
             // NaN where the mass matrix was singular: singular unless the state was not
             // finite (reported as such), as `Plant::derivative_from` has it.
