@@ -1036,6 +1036,7 @@ impl LaneStates {
     /// in SIMD registers, where testing each entry of each lane took four times as many
     /// instructions).
     #[inline]
+    #[allow(clippy::eq_op)] // `x - x` on purpose: `0` exactly when `x` is finite.
     fn finite_lanes(&self) -> [bool; 4] {
         let mut sum = [0.0_f64; 4];
         for r in &self.xi {
@@ -1208,7 +1209,7 @@ impl Stage<'_, '_> {
     /// The derivatives `k` of the active lanes at time `t` (s) and state `x`: `xi_dot` and
     /// the accelerations.
     /// Inactive lanes of `x` and of the inputs are first padded with the first active lane.
-    #[inline]
+    #[inline(always)]
     fn eval(&mut self, t: f64, x: &mut LaneStates, acc: &mut Lanes8) {
         if self.varies {
             self.set_inputs(t);
