@@ -474,10 +474,24 @@ impl Allocation {
         xi_dot: &Vector8,
         reference: &ReferenceSample,
     ) -> ControlOutput {
-        let terms = model.terms(xi, xi_dot);
+        self.step_with_terms(law, &model.terms(xi, xi_dot), xi, xi_dot, reference)
+    }
+
+    /// [`Allocation::step`] with the nominal model's terms at the measured state given
+    /// (`model.terms(xi, xi_dot)`, computed by the caller, e.g. for several controllers at
+    /// once in lanes).
+    #[inline]
+    pub fn step_with_terms<L: Law + ?Sized>(
+        &mut self,
+        law: &mut L,
+        terms: &DynamicsTerms,
+        xi: &Vector8,
+        xi_dot: &Vector8,
+        reference: &ReferenceSample,
+    ) -> ControlOutput {
         match self.mode {
-            ActuationMode::Generalized => self.generalized(law, &terms, xi, xi_dot, reference),
-            ActuationMode::Rotors => self.rotors(law, &terms, xi, xi_dot, reference),
+            ActuationMode::Generalized => self.generalized(law, terms, xi, xi_dot, reference),
+            ActuationMode::Rotors => self.rotors(law, terms, xi, xi_dot, reference),
         }
     }
 

@@ -4,7 +4,7 @@
 use crate::allocation::Allocation;
 use crate::law::Law;
 use crate::{ControlOutput, Controller, ReferenceSample};
-use uam_model::{Model, Vector8};
+use uam_model::{DynamicsTerms, Model, Vector8};
 
 /// A law with its nominal model and actuation: what [`crate::build_controller`] returns.
 ///
@@ -65,5 +65,22 @@ impl<L: Law> Controller for ModelController<L> {
     fn reset(&mut self) {
         self.law.reset();
         self.allocation.reset();
+    }
+
+    fn nominal_model(&self) -> Option<&Model> {
+        Some(&self.model)
+    }
+
+    #[inline]
+    fn update_with_terms(
+        &mut self,
+        _t: f64,
+        xi: &Vector8,
+        xi_dot: &Vector8,
+        reference: &ReferenceSample,
+        terms: &DynamicsTerms,
+    ) -> ControlOutput {
+        self.allocation
+            .step_with_terms(&mut self.law, terms, xi, xi_dot, reference)
     }
 }

@@ -103,7 +103,7 @@ pub use rotor_allocation::{
 };
 pub use sliding::{sig, sign, SlidingSurface};
 
-use uam_model::{Inputs, Vector8};
+use uam_model::{DynamicsTerms, Inputs, Model, Vector8};
 
 /// Desired trajectory sample at time t (8 channels in the order of xi).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -177,4 +177,25 @@ pub trait Controller: Send {
     ) -> ControlOutput;
     /// Back to the initial internal state (integrals, adapted gains, filters).
     fn reset(&mut self);
+    /// The nominal model whose terms `B`, `C xi_dot`, `G` ([`Model::terms`]) at the measured
+    /// state every [`Controller::update`] computes: a caller that runs several controllers
+    /// at once can compute them together ([`uam_model::ModelX4::terms`]) and pass them to
+    /// [`Controller::update_with_terms`]. `None` (the default) for a controller without one.
+    fn nominal_model(&self) -> Option<&Model> {
+        None
+    }
+    /// [`Controller::update`] with the terms of its nominal model at `xi`, `xi_dot` given:
+    /// `terms` must be `nominal_model().terms(xi, xi_dot)`, and the output is then
+    /// `update`'s, bit for bit. The default ignores them.
+    fn update_with_terms(
+        &mut self,
+        t: f64,
+        xi: &Vector8,
+        xi_dot: &Vector8,
+        reference: &ReferenceSample,
+        terms: &DynamicsTerms,
+    ) -> ControlOutput {
+        let _ = terms;
+        self.update(t, xi, xi_dot, reference)
+    }
 }

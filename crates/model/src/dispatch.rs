@@ -23,7 +23,8 @@
 use crate::actuation::BodyWrench;
 use crate::arith::Plain;
 use crate::dynamics::{
-    DynamicsTerms, LaneInputs, Lanes8, Model, ModelX4, SingularMassMatrix, Vector8,
+    terms_of_lanes, DynamicsTerms, LaneInputs, Lanes8, Model, ModelX4, SingularMassMatrix,
+    TermsLanes, Vector8,
 };
 use crate::robot::model::Applied;
 use crate::robot::{DofVector, RobotModel};
@@ -155,6 +156,19 @@ pub(crate) fn accelerations_x4(
     model.accelerations_each::<Plain>(xi, xi_dot, inputs, acc)
 }
 
+/// [`ModelX4::terms`] on the copy [`hot_path`] chose: four lanes in `ymm` registers with
+/// fused multiply-adds, or, portable, the four scalar evaluations in turn.
+#[inline]
+pub(crate) fn terms_x4(model: &ModelX4, xi: &Lanes8, xi_dot: &Lanes8) -> [DynamicsTerms; 4] {
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 and FMA.
+        let lanes = unsafe { fma::terms_x4(model, xi, xi_dot) };
+        return terms_of_lanes(&lanes);
+    }
+    model.terms_each::<Plain>(xi, xi_dot)
+}
+
 /// [`RobotModel`]'s general forward dynamics (the articulated-body algorithm) on the copy
 /// [`hot_path`] chose: plain arithmetic, or fused multiply-adds built for AVX2 and FMA
 /// (the same generic source, `RobotModel::forward_by_links`).
@@ -284,6 +298,13 @@ mod fma {
     /// The CPU must have AVX2 and FMA.
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn terms(model: &Model, xi: &Vector8, xi_dot: &Vector8) -> DynamicsTerms {
+        model.terms_with::<Fused>(xi, xi_dot)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn terms_x4(model: &ModelX4, xi: &Lanes8, xi_dot: &Lanes8) -> TermsLanes {
         model.terms_with::<Fused>(xi, xi_dot)
     }
 
@@ -636,6 +657,79 @@ mod tests {
             errors > 300 && oks > 4000 && mixed > 200,
             "{errors} {oks} {mixed}"
         );
+    }
+
+    /// The assembly's written-out products are nalgebra's, bit for bit: random entries of
+    /// mixed magnitudes and signs (where another order of the sums would round differently).
+    #[test]
+    fn written_out_products_are_nalgebra_s() {
+        use nalgebra::{Matrix3, Matrix3x2};
+        let mut rng = ChaCha8Rng::seed_from_u64(31);
+        let mut entry = || rng.random_range(-1.0..1.0) * 10f64.powi(rng.random_range(-6..6));
+        for _ in 0..2000 {
+            let a = Matrix3::from_fn(|_, _| entry());
+            let b = Matrix3::from_fn(|_, _| entry());
+            let c = Matrix3x2::from_fn(|_, _| entry());
+            let v = Vector3::from_fn(|_, _| entry());
+            let bits = |m: &[f64]| m.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            let mul3 = crate::dynamics::mul3::<f64, 3>;
+            assert_eq!(bits(mul3(&a, &b).as_slice()), bits((a * b).as_slice()));
+            let m32 = crate::dynamics::mul3(&a, &c);
+            assert_eq!(bits(m32.as_slice()), bits((a * c).as_slice()));
+            let m31 = crate::dynamics::mul3(&a, &v);
+            assert_eq!(bits(m31.as_slice()), bits((a * v).as_slice()));
+        }
+    }
+
+    /// The controllers' terms in lanes (`ModelX4::terms`) are the scalar `Model::terms` of each
+    /// lane bit for bit, on either copy and dispatched: four different models, random states,
+    /// now and then an angle outside the sine table's range or a state that is not finite.
+    #[test]
+    fn batched_terms_equal_the_scalar_terms_bit_for_bit() {
+        let models = batch_models();
+        let mut rng = ChaCha8Rng::seed_from_u64(29);
+        let bits = |t: &DynamicsTerms| -> Vec<u64> {
+            let all = t
+                .mass_matrix
+                .iter()
+                .chain(t.bias.iter())
+                .chain(t.gravity.iter());
+            // One NaN for every NaN (their payloads are not the point).
+            all.map(|v| if v.is_nan() { 1 } else { v.to_bits() })
+                .collect()
+        };
+        for round in 0..1000 {
+            let pick: [usize; 4] = std::array::from_fn(|_| rng.random_range(0..models.len()));
+            let lanes: [&Model; 4] = pick.map(|k| &models[k]);
+            let x4 = ModelX4::new(lanes);
+            let mut cases: [_; 4] = std::array::from_fn(|_| random_case(&mut rng));
+            if round % 50 == 7 {
+                cases[1].0[5] = 1.0e5;
+            }
+            if round % 50 == 11 {
+                cases[2].1[3] = f64::NAN;
+            }
+            if round % 50 == 13 {
+                cases[3].0[6] = -2.0e4;
+            }
+            let xi = cases.map(|c| c.0);
+            let xd = cases.map(|c| c.1);
+            let (xl, xdl) = (to_lanes(&xi), to_lanes(&xd));
+            let plain = terms_of_lanes(&x4.terms_with::<Plain>(&xl, &xdl));
+            let fused = terms_of_lanes(&x4.terms_with::<Fused>(&xl, &xdl));
+            let each = x4.terms_each::<Plain>(&xl, &xdl);
+            let dispatched = x4.terms(&xl, &xdl);
+            for j in 0..4 {
+                let m = lanes[j];
+                let sp = m.terms_with::<Plain>(&xi[j], &xd[j]);
+                let sf = m.terms_with::<Fused>(&xi[j], &xd[j]);
+                let sd = m.terms(&xi[j], &xd[j]);
+                assert_eq!(bits(&plain[j]), bits(&sp), "round {round} lane {j}");
+                assert_eq!(bits(&fused[j]), bits(&sf), "round {round} lane {j}");
+                assert_eq!(bits(&each[j]), bits(&sp), "round {round} lane {j}");
+                assert_eq!(bits(&dispatched[j]), bits(&sd), "round {round} lane {j}");
+            }
+        }
     }
 
     /// The lanes' RK4 sums give the bits of the scalar operations on either copy: random

@@ -10,15 +10,14 @@
 
 use crate::actuation::BodyWrench;
 use crate::arith::Arith;
-use crate::kinematics::{
-    euler_rate_matrix, euler_rate_matrix_sc, rotation_zyx, skew, ArmGeometry, ArmPoint, ArmPoints,
-    Jac35,
-};
+use crate::kinematics::{euler_rate_matrix, rotation_zyx, ArmGeometry, ArmPoint, ArmPoints, Jac35};
 use crate::lanes::{F64x4, Lane};
 use crate::params::{Mat3Rows, Params};
 use crate::real::{Dual, Real};
 use crate::trig::sin_cos_with;
-use nalgebra::{Matrix2, Matrix3, Matrix3x2, Matrix5, SMatrix, SVector, Vector2, Vector3};
+use nalgebra::{
+    ArrayStorage, Matrix2, Matrix3, Matrix3x2, Matrix5, SMatrix, SVector, Vector2, Vector3,
+};
 
 /// A vector of the 8 generalized coordinates (or velocities, forces), in the order
 /// `[x, y, z, phi, theta, psi, eta1, eta2]` (\[P\] eq. (1)).
@@ -1301,64 +1300,14 @@ impl Model {
     }
 
     /// [`Model::terms`] in the arithmetic `K` (the products of the assembly by `Q` are
-    /// nalgebra's, unfused).
+    /// nalgebra's, unfused): [`HotModel::terms_parts`] in one `f64`.
     #[inline(always)]
     pub(crate) fn terms_with<K: Arith>(&self, xi: &Vector8, xi_dot: &Vector8) -> DynamicsTerms {
-        let Sums {
-            r_wb,
-            trig,
-            w_in,
-            x_in,
-            y_in,
-            s,
-            kr,
-            h_p,
-            h_w,
-            h_eta,
-            g_eta,
-            e_z_b,
-            ..
-        } = self.hot.sums::<K>(xi, xi_dot);
-        let g = self.gravity;
-        let [sf, cf, st, ct] = trig;
-        let q = euler_rate_matrix_sc(sf, cf, st, ct);
-        let qt = q.transpose();
-        let d_ww = qt * w_in * q;
-        let d_we = qt * x_in;
-        let mut b = Matrix8::zeros();
-        let mut bias = Vector8::zeros();
-        let mut grav = Vector8::zeros();
-        for i in 0..3 {
-            b[(i, i)] = self.total_mass;
-        }
-        // Attitude block, symmetrized (W is symmetric only up to rounding).
-        for i in 0..3 {
-            for j in 0..3 {
-                b[(3 + i, 3 + j)] = 0.5 * (d_ww[(i, j)] + d_ww[(j, i)]);
-            }
-        }
-        b.fixed_view_mut::<3, 2>(3, 6).copy_from(&d_we);
-        b.fixed_view_mut::<2, 3>(6, 3).copy_from(&d_we.transpose());
-        b.fixed_view_mut::<2, 2>(6, 6).copy_from(&y_in);
-        let rk_ang = -(r_wb * skew(&s) * q);
-        let rk_eta = r_wb * kr;
-        b.fixed_view_mut::<3, 3>(0, 3).copy_from(&rk_ang);
-        b.fixed_view_mut::<3, 2>(0, 6).copy_from(&rk_eta);
-        b.fixed_view_mut::<3, 3>(3, 0)
-            .copy_from(&rk_ang.transpose());
-        b.fixed_view_mut::<2, 3>(6, 0)
-            .copy_from(&rk_eta.transpose());
-        bias.fixed_rows_mut::<3>(0).copy_from(&(r_wb * h_p));
-        bias.fixed_rows_mut::<3>(3).copy_from(&(qt * h_w));
-        bias.fixed_rows_mut::<2>(6).copy_from(&h_eta);
-        grav[2] = self.total_mass * g;
-        grav.fixed_rows_mut::<3>(3)
-            .copy_from(&(qt * s.cross(&e_z_b) * g));
-        grav.fixed_rows_mut::<2>(6).copy_from(&g_eta);
+        let (mass_matrix, bias, gravity) = self.hot.terms_parts::<K>(xi, xi_dot);
         DynamicsTerms {
-            mass_matrix: b,
+            mass_matrix,
             bias,
-            gravity: grav,
+            gravity,
         }
     }
 
@@ -1547,6 +1496,140 @@ impl Model {
             l += inertias_w[i] * s.angular_velocities[i];
         }
         l
+    }
+}
+
+/// [`DynamicsTerms`] of four lanes, entry by entry: the columns of `B`, `C xi_dot` and `G`.
+pub(crate) struct TermsLanes {
+    mass_matrix: [[F64x4; 8]; 8],
+    bias: [F64x4; 8],
+    gravity: [F64x4; 8],
+}
+
+/// Lane `j` of eight entries in lanes.
+#[inline(always)]
+fn lane_of(v: &[F64x4; 8], j: usize) -> [f64; 8] {
+    [
+        v[0].0[j], v[1].0[j], v[2].0[j], v[3].0[j], v[4].0[j], v[5].0[j], v[6].0[j], v[7].0[j],
+    ]
+}
+
+/// The four [`DynamicsTerms`] of `t`, lane `j` of each entry.
+///
+/// **Choice:** called outside the AVX2 copy, on its result: inside it, LLVM took the lanes
+/// apart with an encoding of `vmovq` that valgrind 3.19 cannot run (callgrind being the
+/// measure of this path), and a zeroed buffer instead cost a `memset` of 2.5 kB per call.
+#[inline]
+pub(crate) fn terms_of_lanes(t: &TermsLanes) -> [DynamicsTerms; 4] {
+    let b = &t.mass_matrix;
+    let terms = |j: usize| DynamicsTerms {
+        mass_matrix: Matrix8::from_array_storage(ArrayStorage([
+            lane_of(&b[0], j),
+            lane_of(&b[1], j),
+            lane_of(&b[2], j),
+            lane_of(&b[3], j),
+            lane_of(&b[4], j),
+            lane_of(&b[5], j),
+            lane_of(&b[6], j),
+            lane_of(&b[7], j),
+        ])),
+        bias: Vector8::from_array_storage(ArrayStorage([lane_of(&t.bias, j)])),
+        gravity: Vector8::from_array_storage(ArrayStorage([lane_of(&t.gravity, j)])),
+    };
+    [terms(0), terms(1), terms(2), terms(3)]
+}
+
+/// `a b` of a 3x3 matrix and a 3xC one, each entry with nalgebra's products and sums in
+/// their order, `c_ij = (a_i0 b_0j + a_i1 b_1j) + a_i2 b_2j` (nalgebra's static-size
+/// products are one `a_ik b_kj` column step after the other): the same bits as `a * b` for
+/// `f64`, and inlined, for lanes, where nalgebra's generic product was called out of line.
+#[inline(always)]
+pub(crate) fn mul3<L: Lane, const C: usize>(
+    a: &Matrix3<L>,
+    b: &SMatrix<L, 3, C>,
+) -> SMatrix<L, 3, C> {
+    // Column-major storage filled by loops: nalgebra's `from_fn` and `std::array::from_fn`
+    // are called out of line for lanes (in SSE2, outside the AVX2 copy).
+    let mut c = [[L::zero(); 3]; C];
+    for (j, col) in c.iter_mut().enumerate() {
+        for (i, v) in col.iter_mut().enumerate() {
+            *v = a[(i, 0)] * b[(0, j)] + a[(i, 1)] * b[(1, j)] + a[(i, 2)] * b[(2, j)];
+        }
+    }
+    SMatrix::from_array_storage(ArrayStorage(c))
+}
+
+impl<L: Lane> HotModel<L> {
+    /// `B`, `C xi_dot` and `G` ([`Model::terms`]) assembled from [`HotModel::sums`]: with `f64`
+    /// the scalar terms; with [`F64x4`] four of them, each lane the scalar operations in
+    /// their order, so equal to the scalar terms bit for bit (the products are [`mul3`],
+    /// nalgebra's order written out).
+    #[inline(always)]
+    fn terms_parts<K: Arith>(
+        &self,
+        xi: &SVector<L, 8>,
+        xi_dot: &SVector<L, 8>,
+    ) -> (SMatrix<L, 8, 8>, SVector<L, 8>, SVector<L, 8>) {
+        let Sums {
+            r_wb,
+            trig,
+            w_in,
+            x_in,
+            y_in,
+            s,
+            kr,
+            h_p,
+            h_w,
+            h_eta,
+            g_eta,
+            e_z_b,
+            ..
+        } = self.sums::<K>(xi, xi_dot);
+        let g = self.gravity;
+        let [sf, cf, st, ct] = trig;
+        let (z, o) = (L::zero(), L::one());
+        // `euler_rate_matrix_sc` and `skew`, written for a lane.
+        let q = Matrix3::new(o, z, -st, z, cf, sf * ct, z, -sf, cf * ct);
+        let skew_s = Matrix3::new(z, -s.z, s.y, s.z, z, -s.x, -s.y, s.x, z);
+        let qt = q.transpose();
+        let d_ww = mul3(&mul3(&qt, &w_in), &q);
+        let d_we = mul3(&qt, &x_in);
+        let mut b = SMatrix::<L, 8, 8>::from_array_storage(ArrayStorage([[z; 8]; 8]));
+        let mut bias = SVector::<L, 8>::from_array_storage(ArrayStorage([[z; 8]]));
+        let mut grav = SVector::<L, 8>::from_array_storage(ArrayStorage([[z; 8]]));
+        for i in 0..3 {
+            b[(i, i)] = self.total_mass;
+        }
+        // Attitude block, symmetrized (W is symmetric only up to rounding).
+        let half = L::splat(0.5);
+        for i in 0..3 {
+            for j in 0..3 {
+                b[(3 + i, 3 + j)] = half * (d_ww[(i, j)] + d_ww[(j, i)]);
+            }
+        }
+        b.fixed_view_mut::<3, 2>(3, 6).copy_from(&d_we);
+        b.fixed_view_mut::<2, 3>(6, 3).copy_from(&d_we.transpose());
+        b.fixed_view_mut::<2, 2>(6, 6).copy_from(&y_in);
+        let rk_ang = -mul3(&mul3(&r_wb, &skew_s), &q);
+        let rk_eta = mul3(&r_wb, &kr);
+        b.fixed_view_mut::<3, 3>(0, 3).copy_from(&rk_ang);
+        b.fixed_view_mut::<3, 2>(0, 6).copy_from(&rk_eta);
+        b.fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&rk_ang.transpose());
+        b.fixed_view_mut::<2, 3>(6, 0)
+            .copy_from(&rk_eta.transpose());
+        bias.fixed_rows_mut::<3>(0).copy_from(&mul3(&r_wb, &h_p));
+        bias.fixed_rows_mut::<3>(3).copy_from(&mul3(&qt, &h_w));
+        bias.fixed_rows_mut::<2>(6).copy_from(&h_eta);
+        grav[2] = self.total_mass * g;
+        let [ax, ay, az] = [s.x, s.y, s.z];
+        let [bx, by, bz] = [e_z_b.x, e_z_b.y, e_z_b.z];
+        // `s x e_z^B` as nalgebra's `cross` computes it.
+        let s_x_ez = Vector3::new(ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx);
+        grav.fixed_rows_mut::<3>(3)
+            .copy_from(&mul3(&qt, &s_x_ez).map(|v| v * g));
+        grav.fixed_rows_mut::<2>(6).copy_from(&g_eta);
+        (b, bias, grav)
     }
 }
 
@@ -1744,6 +1827,45 @@ impl ModelX4 {
         acc: &mut Lanes8,
     ) -> [bool; 4] {
         crate::dispatch::accelerations_x4(self, xi, xi_dot, inputs, acc)
+    }
+
+    /// [`Model::terms`] of model `j` at state `j` (`xi[i][j]`, `xi_dot[i][j]`, see [`Lanes8`]),
+    /// for the four `j` at once: each equal to `Model::terms` of that model and state bit for
+    /// bit. Runs the copy [`hot_path`](crate::hot_path) names (in lanes with fused
+    /// multiply-adds, or the four scalar evaluations in turn).
+    #[inline]
+    pub fn terms(&self, xi: &Lanes8, xi_dot: &Lanes8) -> [DynamicsTerms; 4] {
+        crate::dispatch::terms_x4(self, xi, xi_dot)
+    }
+
+    /// [`ModelX4::terms`] in the arithmetic `K`, in lanes: `B`, `C xi_dot`, `G` with the four
+    /// lanes in each entry ([`terms_of_lanes`] takes lane `j` of each).
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    #[inline(always)]
+    pub(crate) fn terms_with<K: Arith>(&self, xi: &Lanes8, xi_dot: &Lanes8) -> TermsLanes {
+        let (b, bias, grav) = self
+            .hot
+            .terms_parts::<K>(&lane_vector(xi), &lane_vector(xi_dot));
+        TermsLanes {
+            mass_matrix: b.data.0,
+            bias: bias.data.0[0],
+            gravity: grav.data.0[0],
+        }
+    }
+
+    /// [`ModelX4::terms`] on the portable copy: the four scalar evaluations in turn.
+    #[inline(always)]
+    pub(crate) fn terms_each<K: Arith>(&self, xi: &Lanes8, xi_dot: &Lanes8) -> [DynamicsTerms; 4] {
+        let lane = |v: &Lanes8, j: usize| Vector8::from_fn(|i, _| v[i][j]);
+        std::array::from_fn(|j| {
+            let (mass_matrix, bias, gravity) =
+                self.scalar[j].terms_parts::<K>(&lane(xi, j), &lane(xi_dot, j));
+            DynamicsTerms {
+                mass_matrix,
+                bias,
+                gravity,
+            }
+        })
     }
 
     /// [`Model::forward_dynamics_wrench`] of model `j` at state `j`, for the four `j` at once

@@ -1265,18 +1265,10 @@ impl Run {
             let mut sims: Vec<Result<Simulation, InvalidRun>> =
                 group.iter().map(|(run, _)| run.start()).collect();
             let mut lanes_model = LaneModels::default();
+            let mut nominal = LaneModels::default();
             let mut goes_on = Vec::with_capacity(4);
             loop {
-                let mut live: Vec<(&mut Simulation, ControlOutput)> = Vec::with_capacity(4);
-                for (sim, (_, controller)) in sims.iter_mut().zip(group.iter_mut()) {
-                    let Ok(sim) = sim else { continue };
-                    if sim.finished {
-                        continue;
-                    }
-                    let o = sim.observation;
-                    let control = controller.update(o.t, &o.xi, &o.xi_dot, &o.reference);
-                    live.push((sim, control));
-                }
+                let mut live = control_group(&mut sims, group, &mut nominal);
                 if live.is_empty() {
                     break;
                 }
@@ -1286,6 +1278,66 @@ impl Run {
         }
         results
     }
+}
+
+/// The outputs of the controllers of a lockstep group's live runs at their current instants,
+/// with the runs: each `update` of [`Controller::update`], the terms of the controllers'
+/// nominal models computed together in lanes ([`uam_model::ModelX4::terms`], each lane bit
+/// for bit `Model::terms`) where at least two live runs' controllers have one
+/// ([`Controller::nominal_model`]); `nominal` keeps those models in lanes from one period
+/// to the next.
+fn control_group<'s>(
+    sims: &'s mut [Result<Simulation, InvalidRun>],
+    controllers: &mut [(&Run, &mut dyn Controller)],
+    nominal: &mut LaneModels,
+) -> Vec<(&'s mut Simulation, ControlOutput)> {
+    // The live runs' observed states in lanes and their controllers' nominal models.
+    let (mut xi, mut xi_dot): (Lanes8, Lanes8) = ([[0.0; 4]; 8], [[0.0; 4]; 8]);
+    let mut models: [Option<&Model>; 4] = [None; 4];
+    let mut m = 0;
+    for (sim, (_, controller)) in sims.iter().zip(controllers.iter()).take(4) {
+        let Ok(sim) = sim else { continue };
+        if sim.finished {
+            continue;
+        }
+        for i in 0..8 {
+            xi[i][m] = sim.observation.xi[i];
+            xi_dot[i][m] = sim.observation.xi_dot[i];
+        }
+        models[m] = controller.nominal_model();
+        m += 1;
+    }
+    // Lanes without a run repeat the last live one.
+    let last = m.max(1) - 1;
+    let picked: [Option<&Model>; 4] = std::array::from_fn(|l| models[l.min(last)]);
+    let terms = match picked {
+        [Some(a), Some(b), Some(c), Some(d)] if m >= 2 => {
+            for l in m..4 {
+                for i in 0..8 {
+                    xi[i][l] = xi[i][last];
+                    xi_dot[i][l] = xi_dot[i][last];
+                }
+            }
+            Some(nominal.get([a, b, c, d]).terms(&xi, &xi_dot))
+        }
+        _ => None,
+    };
+    let mut live = Vec::with_capacity(4);
+    for (sim, (_, controller)) in sims.iter_mut().zip(controllers.iter_mut()) {
+        let Ok(sim) = sim else { continue };
+        if sim.finished {
+            continue;
+        }
+        let o = &sim.observation;
+        let control = match &terms {
+            Some(t) => {
+                controller.update_with_terms(o.t, &o.xi, &o.xi_dot, &o.reference, &t[live.len()])
+            }
+            None => controller.update(o.t, &o.xi, &o.xi_dot, &o.reference),
+        };
+        live.push((sim, control));
+    }
+    live
 }
 
 impl Simulation {
