@@ -85,6 +85,13 @@ pub const RANK_TOLERANCE: f64 = 1e-9;
 /// output by more than rounding (a nearly dependent row stays a constraint).
 const CONSTRAINT_TOLERANCE: f64 = 1e-13;
 
+/// Relative residual below which the pseudo-inverse thrusts count as realizing the desired
+/// outputs exactly ([`RotorAllocator::allocate`]'s fast path). **Choice:** a thousandth of
+/// the saturation test's `1e-9`: on a well-conditioned layout the residual is rounding
+/// (about `1e-16`); on a nearly degenerate one, whose pseudo-inverse (by an SVD) is less
+/// accurate, the active-set levels refine it.
+const FAST_PATH_TOLERANCE: f64 = 1e-12;
+
 /// Largest magnitude of a desired output (N or N m): larger values are held to it, so that
 /// no product overflows.
 const OUTPUT_BOUND: f64 = 1e12;
@@ -326,9 +333,45 @@ impl RotorAllocator {
     /// module's documentation). A non-finite desired output is taken as 0 (and reported
     /// as saturated); magnitudes are held to 1e12.
     ///
+    /// **Fast path:** the layout's pseudo-inverse (computed once, in
+    /// [`RotorAllocator::new`]) gives the least-norm thrusts that realize `desired` (the
+    /// output rows have full rank). When they are within their limits (and realize it to
+    /// rounding) they solve every level: each level's objective is zero there, and among the
+    /// thrusts that realize every output they have the least `|u|^2`. The levels then do not
+    /// run (`iterations` 0); otherwise they start from the box projection of those thrusts.
+    /// The problem's solution is unique where the wrench is feasible, so both paths give it
+    /// (`tests/rotor_allocation.rs` compares them with [`RotorAllocator::allocate_by_levels`]).
+    ///
     /// # Panics
     /// If `desired.len() != self.n_outputs()`.
     pub fn allocate(&self, desired: &[f64]) -> Allocated {
+        let (d, bad_input) = self.clean(desired);
+        let mut u = self.pinv * d;
+        let iterations = if !bad_input && self.is_exact_within_limits(&d, &u) {
+            0
+        } else {
+            self.project(&mut u);
+            self.solve_levels(&d, &mut u)
+        };
+        self.finish(&d, u, bad_input, iterations)
+    }
+
+    /// [`RotorAllocator::allocate`] always by the active-set levels, also where the
+    /// pseudo-inverse thrusts are within their limits (the reference of its fast path).
+    ///
+    /// # Panics
+    /// If `desired.len() != self.n_outputs()`.
+    pub fn allocate_by_levels(&self, desired: &[f64]) -> Allocated {
+        let (d, bad_input) = self.clean(desired);
+        let mut u = self.pinv * d;
+        self.project(&mut u);
+        let iterations = self.solve_levels(&d, &mut u);
+        self.finish(&d, u, bad_input, iterations)
+    }
+
+    /// The desired outputs with non-finite entries as 0 and magnitudes held to
+    /// [`OUTPUT_BOUND`], and whether any was not finite.
+    fn clean(&self, desired: &[f64]) -> (Outputs, bool) {
         assert_eq!(desired.len(), self.n_out, "desired: length != outputs");
         let mut d = Outputs::zeros();
         let mut bad_input = false;
@@ -340,8 +383,22 @@ impl RotorAllocator {
                 0.0
             };
         }
-        let mut u = self.pinv * d;
-        self.project(&mut u);
+        (d, bad_input)
+    }
+
+    /// Whether every thrust of `u` is within its limits and `u` realizes `d` to
+    /// [`FAST_PATH_TOLERANCE`] (relative to the scale of [`RotorAllocator::finish`]'s test).
+    fn is_exact_within_limits(&self, d: &Outputs, u: &Thrusts) -> bool {
+        if !(0..self.m).all(|k| u[k] >= self.lo[k] && u[k] <= self.hi[k]) {
+            return false;
+        }
+        let y = self.rows * u;
+        let s = self.singular_values[0] * u.amax();
+        (0..self.n_out).all(|i| (y[i] - d[i]).abs() <= FAST_PATH_TOLERANCE * (1.0 + d[i].abs() + s))
+    }
+
+    /// The priority levels from the feasible `u`; returns the iterations made.
+    fn solve_levels(&self, d: &Outputs, u: &mut Thrusts) -> usize {
         let mut equalities = Rows::zeros();
         let mut iterations = 0;
         for level in self.levels {
@@ -351,16 +408,21 @@ impl RotorAllocator {
                 c.set_row(i, &self.rows.row(r));
                 t[i] = d[r];
             }
-            iterations += self.solve_level(Objective::Rows(&c, &t), &equalities, &mut u);
+            iterations += self.solve_level(Objective::Rows(&c, &t), &equalities, u);
 
             for &r in level.iter() {
                 equalities.set_row(r, &self.rows.row(r));
             }
         }
         if self.m > self.n_out {
-            iterations += self.solve_level(Objective::Norm, &equalities, &mut u);
+            iterations += self.solve_level(Objective::Norm, &equalities, u);
         }
-        self.project(&mut u);
+        self.project(u);
+        iterations
+    }
+
+    /// The result of the thrusts `u` (within their limits) for the desired outputs `d`.
+    fn finish(&self, d: &Outputs, u: Thrusts, bad_input: bool, iterations: usize) -> Allocated {
         let y = self.rows * u;
         let mut achieved = [0.0; 6];
         let mut saturated = bad_input;

@@ -490,6 +490,27 @@ proptest! {
         }
     }
 
+    /// The fast path gives the levels' solution on random layouts too, feasible wrenches
+    /// and any others.
+    #[test]
+    fn random_layouts_fast_path_equals_the_levels(
+        (map, limits) in layout(),
+        w in prop::array::uniform6(-200.0f64..200.0),
+        mix in prop::collection::vec(0.0f64..1.0, 12),
+    ) {
+        let Ok(a) = RotorAllocator::new(&map, &limits) else { return Ok(()) };
+        let n = a.n_outputs();
+        let u: Vec<f64> = limits.iter().zip(&mix).map(|((lo, hi), t)| lo + (hi - lo) * t).collect();
+        let feasible = a.outputs(&u);
+        for want in [&w[..n], &feasible[..n]] {
+            let (got, reference) = (a.allocate(want), a.allocate_by_levels(want));
+            let scale = 1.0 + reference.thrusts().iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (x, y) in got.thrusts().iter().zip(reference.thrusts()) {
+                prop_assert!((x - y).abs() <= 1e-12 * scale, "{want:?}: {x} != {y} (it {})", got.iterations);
+            }
+        }
+    }
+
     /// Any wrench that thrusts within the limits give is realized to rounding, on random
     /// layouts with nearly dependent columns too (they once failed by up to 5e-5, when the
     /// projectors came from an SVD that lost accuracy on a tiny singular value).
@@ -508,5 +529,61 @@ proptest! {
         for i in 0..n {
             prop_assert!((back[i] - want[i]).abs() < 1e-9 * (1.0 + want[i].abs()), "{back:?} {want:?} it {}", got.iterations);
         }
+    }
+}
+
+/// The fast path of `allocate` (the pseudo-inverse thrusts when they are within their
+/// limits) gives the active-set levels' solution (`allocate_by_levels`) to 1e-12, on random
+/// feasible wrenches (the fast path) and on wrenches beyond reach (the levels in both), on
+/// [P]'s quadrotor, the flat hexarotor and the hextilt; and the fast path is taken.
+#[test]
+fn fast_path_equals_the_levels() {
+    let p = Params::default();
+    let quad_map = RobotModel::from_params(&p)
+        .unwrap()
+        .rotor_wrench_map()
+        .to_vec();
+    let r = &p.rotors;
+    let layouts = [
+        (quad_map, vec![(r.thrust_min, r.thrust_max); 4]),
+        flat_hex(),
+        hextilt(),
+    ];
+    let mut seed = 987_u64;
+    let mut rand = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for (map, limits) in layouts {
+        let a = RotorAllocator::new(&map, &limits).unwrap();
+        let n = a.n_outputs();
+        let (mut fast, mut saturated) = (0, 0);
+        for case in 0..400 {
+            let u: Vec<f64> = limits
+                .iter()
+                .map(|(lo, hi)| lo + (hi - lo) * rand())
+                .collect();
+            let mut want = a.outputs(&u);
+            if case % 2 == 1 {
+                // Beyond reach: the torques (and forces) scaled up.
+                let s = 1.0 + 5.0 * rand();
+                want.iter_mut().skip(1).for_each(|w| *w *= s);
+            }
+            let got = a.allocate(&want[..n]);
+            let reference = a.allocate_by_levels(&want[..n]);
+            fast += usize::from(got.iterations == 0);
+            saturated += usize::from(reference.saturated);
+            assert_eq!(got.saturated, reference.saturated, "{want:?}");
+            for (x, y) in got.thrusts().iter().zip(reference.thrusts()) {
+                assert!(
+                    (x - y).abs() <= 1e-12 * (1.0 + y.abs()),
+                    "{want:?}: {x} != {y}"
+                );
+            }
+        }
+        assert!(fast >= 200, "fast path taken {fast} times of 400");
+        assert!(saturated >= 50, "only {saturated} saturated of 400");
     }
 }
