@@ -296,18 +296,11 @@ struct Step {
     saturated: bool,
 }
 
-/// `U = M v + C xi_dot + G + D q_dot` of the nominal `model` at the measured state.
+/// `U = M v + C xi_dot + G + D q_dot` of the nominal `model` at the measured state, by its
+/// inverse dynamics ([`RobotModel::inverse_dynamics`]: one Newton-Euler pass, the sum of the
+/// four terms to rounding).
 pub fn computed_torque(model: &RobotModel, xi: &[f64], xi_dot: &[f64], v: &[f64]) -> DofVector {
-    let m = model.mass_matrix(xi);
-    let bias = model.bias_forces(xi, xi_dot);
-    let gravity = model.gravity_vector(xi);
-    let damping = model.damping_forces(xi_dot);
-    let mut u = DofVector::zeros(model.dof());
-    for i in 0..model.dof() {
-        let mv: f64 = m.row(i).iter().zip(v).map(|(a, b)| a * b).sum();
-        u[i] = bias[i] + gravity[i] + mv + damping[i];
-    }
-    u
+    model.inverse_dynamics(xi, xi_dot, v)
 }
 
 /// The body wrench `[R^T U_t; Q^-T U_r]` (N, N m; in B) whose generalized force is the base

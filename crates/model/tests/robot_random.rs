@@ -111,6 +111,14 @@ proptest! {
         for i in 0..nv {
             prop_assert!((acc[i] - acc2[i]).abs() <= 1e-12 * amax(&acc));
         }
+        // Inverse dynamics: the sum of the four terms, and the forward dynamics' inverse.
+        let id = model.inverse_dynamics(&xi, &xd, &acc);
+        let sum: Vec<f64> = (0..nv).map(|i| lhs[(i, 0)] + b[i] + g[i] + d[i]).collect();
+        let scale = amax(&total) + amax(&g) + amax(&b);
+        for i in 0..nv {
+            prop_assert!((id[i] - sum[i]).abs() <= 1e-11 * scale, "{id:?} vs {sum:?}");
+            prop_assert!((id[i] - total[i]).abs() <= 1e-11 * scale, "{id:?} vs {total:?}");
+        }
     }
 
     #[test]

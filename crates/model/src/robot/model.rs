@@ -383,15 +383,15 @@ impl RobotModel {
     }
 
     /// Recursive Newton-Euler with the base at `v0`, `a0` (body coordinates), joint rates
-    /// `qd` (`xi_dot[6..]`) and joint accelerations zero: the generalized forces in `nu`'s
-    /// order `[n_B, f_B, tau]`, into `out`.
+    /// `qd` (`xi_dot[6..]`) and joint accelerations `qdd` (zero when `None`): the
+    /// generalized forces in `nu`'s order `[n_B, f_B, tau]`, into `out`.
     #[inline(always)]
     fn rnea<const L: usize, const NV: usize>(
         &self,
         s: &State<L>,
-        v0: &Motion,
-        a0: &Motion,
+        (v0, a0): (&Motion, &Motion),
         qd: &[f64],
+        qdd: Option<&[f64]>,
         out: &mut [f64; NV],
     ) {
         let mut v = [Motion::zero(); L];
@@ -405,6 +405,9 @@ impl RobotModel {
             let vj = self.subspace(i, qd[i - 1]);
             v[i] = s.xf[i].apply_motion(&v[p]) + vj;
             a[i] = s.xf[i].apply_motion(&a[p]) + v[i].cross_motion(&vj);
+            if let Some(qdd) = qdd {
+                a[i] = a[i] + self.subspace(i, qdd[i - 1]);
+            }
             let ii = &self.inertia[i];
             f[i] = ii.mul_motion(&a[i]) + v[i].cross_force(&ii.mul_motion(&v[i]));
         }
@@ -459,7 +462,7 @@ impl RobotModel {
 
     /// `J^T F` for `F` in `nu`'s order: `[R f; Q^T n; tau]`.
     #[inline(always)]
-    fn to_xi_forces(&self, s: &State, f: &[f64; MAX_DOF]) -> DofVector {
+    fn to_xi_forces<const L: usize>(&self, s: &State<L>, f: &[f64; MAX_DOF]) -> DofVector {
         let mut out = DofVector::zeros(self.dof());
         let lin = s.r * Vector3::new(f[3], f[4], f[5]);
         let ang = s.q.tr_mul(&Vector3::new(f[0], f[1], f[2]));
@@ -489,7 +492,7 @@ impl RobotModel {
     /// If `xi.len() != 6 + n` (as every method taking states).
     pub fn mass_matrix(&self, xi: &[f64]) -> DofMatrix {
         self.check(xi, "xi");
-        let s = self.state(xi);
+        let s: State = self.state(xi);
         let mut mm = [[0.0; MAX_DOF]; MAX_DOF];
         self.crba(&s, &mut mm);
         self.to_xi_matrix(&s, &mm)
@@ -530,11 +533,60 @@ impl RobotModel {
     pub fn bias_forces(&self, xi: &[f64], xi_dot: &[f64]) -> DofVector {
         self.check(xi, "xi");
         self.check(xi_dot, "xi_dot");
-        let s = self.state(xi);
+        let s: State = self.state(xi);
         let (v0, a0) = self.base_motion(&s, xi_dot);
         let mut out = [0.0; MAX_DOF];
-        self.rnea(&s, &v0, &a0, &xi_dot[6..], &mut out);
+        self.rnea(&s, (&v0, &a0), &xi_dot[6..], None, &mut out);
         self.to_xi_forces(&s, &out)
+    }
+
+    /// Inverse dynamics: the generalized force `U = M(xi) xi_ddot + C(xi, xi_dot) xi_dot +
+    /// G(xi) + D q_dot` (N, N m) that gives the accelerations `xi_ddot` without external
+    /// forces, by one recursive Newton-Euler pass (Featherstone 2008, sec. 5.3): the base
+    /// accelerating at `nu_dot = J xi_ddot + J_dot xi_dot` plus the fictitious `-a_g`, the
+    /// joints at `q_ddot`, mapped by `J^T`. Equal to the sum of [`RobotModel::mass_matrix`]
+    /// times `xi_ddot`, [`RobotModel::bias_forces`], [`RobotModel::gravity_vector`] and
+    /// [`RobotModel::damping_forces`] to rounding, at a fraction of their cost (the
+    /// computed torque of the controllers).
+    ///
+    /// # Panics
+    /// If a slice's length is not `6 + n`.
+    pub fn inverse_dynamics(&self, xi: &[f64], xi_dot: &[f64], xi_ddot: &[f64]) -> DofVector {
+        self.check(xi, "xi");
+        self.check(xi_dot, "xi_dot");
+        self.check(xi_ddot, "xi_ddot");
+        macro_rules! by_links {
+            ($($l:literal)*) => {
+                match self.n + 1 {
+                    $($l => self.inverse::<$l>(xi, xi_dot, xi_ddot),)*
+                    _ => unreachable!("at most {MAX_JOINTS} joints (validated)"),
+                }
+            };
+        }
+        by_links!(1 2 3 4 5 6 7 8 9 10 11 12 13)
+    }
+
+    /// [`RobotModel::inverse_dynamics`] for `L = n + 1` links.
+    #[inline(always)]
+    fn inverse<const L: usize>(&self, xi: &[f64], xi_dot: &[f64], xi_ddot: &[f64]) -> DofVector {
+        let s = self.state::<L>(xi);
+        let (v0, jdot) = self.base_motion(&s, xi_dot);
+        let g = self.gravity_motion(&s);
+        let a0 = Motion {
+            ang: s.q * Vector3::new(xi_ddot[3], xi_ddot[4], xi_ddot[5]) + jdot.ang,
+            lin: s
+                .r
+                .tr_mul(&Vector3::new(xi_ddot[0], xi_ddot[1], xi_ddot[2]))
+                + jdot.lin
+                + g.lin,
+        };
+        let mut out = [0.0; MAX_DOF];
+        self.rnea(&s, (&v0, &a0), &xi_dot[6..], Some(&xi_ddot[6..]), &mut out);
+        let mut u = self.to_xi_forces(&s, &out);
+        for i in 1..=self.n {
+            u[5 + i] += self.damping[i] * xi_dot[5 + i];
+        }
+        u
     }
 
     /// The Coriolis and centrifugal matrix `C(xi, xi_dot)` of the Christoffel symbols of the
@@ -571,14 +623,14 @@ impl RobotModel {
     /// Gravity forces `G(xi)`, the gradient of the potential energy (N, N m).
     pub fn gravity_vector(&self, xi: &[f64]) -> DofVector {
         self.check(xi, "xi");
-        let s = self.state(xi);
+        let s: State = self.state(xi);
         let mut out = [0.0; MAX_DOF];
         let zeros = [0.0; MAX_JOINTS];
         self.rnea(
             &s,
-            &Motion::zero(),
-            &self.gravity_motion(&s),
+            (&Motion::zero(), &self.gravity_motion(&s)),
             &zeros,
+            None,
             &mut out,
         );
         self.to_xi_forces(&s, &out)
@@ -948,7 +1000,7 @@ impl RobotModel {
     /// link are the identity).
     pub fn link_poses(&self, xi: &[f64]) -> [Isometry3<f64>; MAX_LINKS] {
         self.check(xi, "xi");
-        let s = self.state(xi);
+        let s: State = self.state(xi);
         let (rw, pw) = self.world_frames(&s, xi);
         std::array::from_fn(|i| {
             Isometry3::from_parts(
@@ -992,7 +1044,7 @@ impl RobotModel {
     pub fn kinetic_energy(&self, xi: &[f64], xi_dot: &[f64]) -> f64 {
         self.check(xi, "xi");
         self.check(xi_dot, "xi_dot");
-        let s = self.state(xi);
+        let s: State = self.state(xi);
         let v = self.link_velocities(&s, xi_dot);
         (0..=self.n)
             .map(|i| 0.5 * v[i].dot(&self.inertia[i].mul_motion(&v[i])))
@@ -1007,7 +1059,7 @@ impl RobotModel {
     /// Centre of mass of the whole robot, payload included, in W (m).
     pub fn centre_of_mass(&self, xi: &[f64]) -> Vector3<f64> {
         self.check(xi, "xi");
-        let s = self.state(xi);
+        let s: State = self.state(xi);
         let (rw, pw) = self.world_frames(&s, xi);
         let mut sum = Vector3::zeros();
         for i in 0..=self.n {
@@ -1020,7 +1072,7 @@ impl RobotModel {
     fn momentum_w(&self, xi: &[f64], xi_dot: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
         self.check(xi, "xi");
         self.check(xi_dot, "xi_dot");
-        let s = self.state(xi);
+        let s: State = self.state(xi);
         let (rw, pw) = self.world_frames(&s, xi);
         let v = self.link_velocities(&s, xi_dot);
         let (mut ang, mut lin) = (Vector3::zeros(), Vector3::zeros());
@@ -1047,7 +1099,7 @@ impl RobotModel {
     /// Pose of the end-effector frame in W.
     pub fn end_effector_pose(&self, xi: &[f64]) -> Isometry3<f64> {
         self.check(xi, "xi");
-        let s = self.state(xi);
+        let s: State = self.state(xi);
         let (rw, pw) = self.world_frames(&s, xi);
         let (r, p) = self.ee_frame(&rw, &pw);
         Isometry3::from_parts(
@@ -1069,7 +1121,7 @@ impl RobotModel {
     /// end effector's origin (rows 0-2, m/s) and its angular velocity (rows 3-5, rad/s), in W.
     pub fn end_effector_jacobian(&self, xi: &[f64]) -> DofMatrix {
         self.check(xi, "xi");
-        let s = self.state(xi);
+        let s: State = self.state(xi);
         let (rw, pw) = self.world_frames(&s, xi);
         let (_, pe) = self.ee_frame(&rw, &pw);
         let mut j = DofMatrix::zeros(6, self.dof());
