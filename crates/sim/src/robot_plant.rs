@@ -78,10 +78,17 @@ impl OdeSystem<ROBOT_STATE_CAPACITY> for RobotPlant<'_> {
             &self.tau[..n],
             &self.external[..d],
         );
+        // Element by element: `d` is small, a call to `memcpy` per copy costs more.
         let mut out = RobotState::zeros();
-        out.as_mut_slice()[..d].copy_from_slice(xi_dot);
+        for k in 0..d {
+            out[k] = xi_dot[k];
+        }
         match acc {
-            Ok(a) => out.as_mut_slice()[d..2 * d].copy_from_slice(&a),
+            Ok(a) => {
+                for k in 0..d {
+                    out[d + k] = a[k];
+                }
+            }
             Err(_) => {
                 // A state that is not finite is reported as such, not as a singular matrix.
                 if x.iter().all(|v| v.is_finite()) {

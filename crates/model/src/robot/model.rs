@@ -63,9 +63,7 @@ use crate::kinematics::{
     euler_rate_matrix, euler_rate_matrix_sc, rotation_zyx, rotation_zyx_sc, skew,
 };
 use crate::params::Params;
-use nalgebra::{
-    Isometry3, Matrix3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6,
-};
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 /// A wrench on the base: a force and a torque about the base frame's origin, both in B.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -331,9 +329,9 @@ impl RobotModel {
         let (st, ct) = crate::trig::sin_cos_with::<A, f64>(xi[4]);
         let (sp, cp) = crate::trig::sin_cos_with::<A, f64>(xi[5]);
         let mut xf = [Transform::identity(); L];
-        for (i, x) in xf.iter_mut().enumerate().take(self.n + 1).skip(1) {
+        for i in 1..(self.n + 1).min(L) {
             let qi = xi[5 + i];
-            *x = match self.kind[i] {
+            xf[i] = match self.kind[i] {
                 JointKind::Revolute => {
                     // E = (O Rot(a, q))^T = O^T - s [a]x O^T + (1 - c) [a]x^2 O^T.
                     let (sq, cq) = crate::trig::sin_cos_with::<A, f64>(qi);
@@ -807,7 +805,11 @@ impl RobotModel {
                 rhs[..3].copy_from_slice(wrench.torque.as_slice());
                 rhs[3..6].copy_from_slice(wrench.force.as_slice());
                 rhs[6..6 + self.n].copy_from_slice(tau);
-                if external.iter().any(|e| *e != 0.0) {
+                let mut any = false;
+                for e in external.iter() {
+                    any |= *e != 0.0;
+                }
+                if any {
                     self.add_nu_forces(&s, external, &mut rhs);
                 }
             }
@@ -897,7 +899,7 @@ impl RobotModel {
             uv[i] = ui;
             inv_d[i] = k;
         }
-        let a0 = solve6(&ia[0], &pa[0]).ok_or(SingularMassMatrix)?;
+        let a0 = solve6::<A>(&ia[0], &pa[0]).ok_or(SingularMassMatrix)?;
         let mut out = DofVector::zeros(self.dof());
         let mut a = [a0; L];
         for i in 1..L {
@@ -930,24 +932,119 @@ impl RobotModel {
     }
 }
 
-/// `a = -IA^-1 p` for the base's articulated inertia (Cholesky of the 6x6); `None` if it is
-/// not positive definite.
+/// `a = -IA^-1 p` for the base's articulated inertia `IA = [[A, B], [B^T, C]]`, by its
+/// Cholesky factor in 3x3 blocks, `L = [[L_A, 0], [W, L_S]]` with `L_A L_A^T = A`,
+/// `W = B^T L_A^-T` and `L_S L_S^T = C - W W^T`, and two block triangular solves, written
+/// out over the arithmetic `A`; `None` if `IA` is not positive definite or the result not
+/// finite. **Choice:** not `nalgebra`'s `Cholesky` (the same factorization, to rounding):
+/// written out, without its generic loops and storage moves, it costs a fraction.
 #[inline(always)]
-fn solve6(ia: &ArticulatedInertia, p: &Force) -> Option<Motion> {
-    let mut m = Matrix6::zeros();
-    m.fixed_view_mut::<3, 3>(0, 0).copy_from(&ia.a);
-    m.fixed_view_mut::<3, 3>(0, 3).copy_from(&ia.b);
-    m.fixed_view_mut::<3, 3>(3, 0).copy_from(&ia.b.transpose());
-    m.fixed_view_mut::<3, 3>(3, 3).copy_from(&ia.c);
-    let rhs = Vector6::new(-p.ang.x, -p.ang.y, -p.ang.z, -p.lin.x, -p.lin.y, -p.lin.z);
-    let x = m.cholesky()?.solve(&rhs);
-    if !x.iter().all(|v| v.is_finite()) {
+fn solve6<A: Arith>(ia: &ArticulatedInertia, p: &Force) -> Option<Motion> {
+    // Plain loops over arrays (no closures handed to generic constructors, which are not
+    // inlined into the copy built for FMA and would call a software `fma`).
+    let la = Chol3::new::<A>(&ia.a)?;
+    // W^T = L_A^-1 B, column by column: w[r] is row r of W (column r of W^T).
+    let mut w = [[0.0; 3]; 3];
+    for (r, wr) in w.iter_mut().enumerate() {
+        *wr = la.forward::<A>([ia.b[(0, r)], ia.b[(1, r)], ia.b[(2, r)]]);
+    }
+    let mut s = Matrix3::zeros();
+    for i in 0..3 {
+        for j in 0..3 {
+            s[(i, j)] = A::mul_add(
+                -w[i][2],
+                w[j][2],
+                A::mul_add(
+                    -w[i][1],
+                    w[j][1],
+                    A::mul_add(-w[i][0], w[j][0], ia.c[(i, j)]),
+                ),
+            );
+        }
+    }
+    let ls = Chol3::new::<A>(&s)?;
+    let y1 = la.forward::<A>([-p.ang.x, -p.ang.y, -p.ang.z]);
+    let b = [-p.lin.x, -p.lin.y, -p.lin.z];
+    let mut b2 = [0.0; 3];
+    for i in 0..3 {
+        b2[i] = A::mul_add(
+            -w[i][2],
+            y1[2],
+            A::mul_add(-w[i][1], y1[1], A::mul_add(-w[i][0], y1[0], b[i])),
+        );
+    }
+    let x2 = ls.backward::<A>(ls.forward::<A>(b2));
+    let mut r1 = [0.0; 3];
+    for i in 0..3 {
+        r1[i] = A::mul_add(
+            -w[2][i],
+            x2[2],
+            A::mul_add(-w[1][i], x2[1], A::mul_add(-w[0][i], x2[0], y1[i])),
+        );
+    }
+    let x1 = la.backward::<A>(r1);
+    if !(x1.iter().all(|v| v.is_finite()) && x2.iter().all(|v| v.is_finite())) {
         return None;
     }
     Some(Motion {
-        ang: Vector3::new(x[0], x[1], x[2]),
-        lin: Vector3::new(x[3], x[4], x[5]),
+        ang: Vector3::new(x1[0], x1[1], x1[2]),
+        lin: Vector3::new(x2[0], x2[1], x2[2]),
     })
+}
+
+/// `sqrt(x)` for `x > 0`.
+#[inline(always)]
+fn root(x: f64) -> Option<f64> {
+    if x > 0.0 {
+        Some(x.sqrt())
+    } else {
+        None
+    }
+}
+
+/// The Cholesky factor `L` (lower) of a symmetric positive definite 3x3 matrix, with the
+/// reciprocals of its diagonal.
+struct Chol3 {
+    l: [[f64; 3]; 3],
+    inv: [f64; 3],
+}
+
+impl Chol3 {
+    /// The factor of `m` (its lower triangle read); `None` unless positive definite.
+    #[inline(always)]
+    fn new<A: Arith>(m: &Matrix3<f64>) -> Option<Chol3> {
+        let l00 = root(m[(0, 0)])?;
+        let i0 = 1.0 / l00;
+        let (l10, l20) = (m[(1, 0)] * i0, m[(2, 0)] * i0);
+        let l11 = root(A::mul_add(-l10, l10, m[(1, 1)]))?;
+        let i1 = 1.0 / l11;
+        let l21 = A::mul_add(-l20, l10, m[(2, 1)]) * i1;
+        let l22 = root(A::mul_add(-l21, l21, A::mul_add(-l20, l20, m[(2, 2)])))?;
+        Some(Chol3 {
+            l: [[l00, 0.0, 0.0], [l10, l11, 0.0], [l20, l21, l22]],
+            inv: [i0, i1, 1.0 / l22],
+        })
+    }
+
+    /// `L^-1 b`.
+    #[inline(always)]
+    fn forward<A: Arith>(&self, b: [f64; 3]) -> [f64; 3] {
+        let (l, k) = (&self.l, &self.inv);
+        let y0 = b[0] * k[0];
+        let y1 = A::mul_add(-l[1][0], y0, b[1]) * k[1];
+        let y2 = A::mul_add(-l[2][1], y1, A::mul_add(-l[2][0], y0, b[2])) * k[2];
+        [y0, y1, y2]
+    }
+
+    /// `L^-T y`.
+    #[inline(always)]
+    fn backward<A: Arith>(&self, y: [f64; 3]) -> [f64; 3] {
+        let (l, k) = (&self.l, &self.inv);
+        let x2 = y[2] * k[2];
+        let x1 = A::mul_add(-l[2][1], x2, y[1]) * k[1];
+        let x0 = A::mul_add(-l[1][0], x1, A::mul_add(-l[2][0], x2, y[0])) * k[0];
+        [x0, x1, x2]
+    }
 }
 
 /// [`RobotModel::forward_dynamics_wrench`] by the closed form: its hot path for a thrust
