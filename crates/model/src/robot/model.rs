@@ -39,8 +39,10 @@
 //!   grows as `n`, not `n^3`. The tests check it against `M`, `C xi_dot`, `G` of the other two
 //!   algorithms. It is written once, generic over the arithmetic (`spatial::with`), and runs
 //!   on the crate's run-time dispatch (`crate::dispatch`): a copy built for AVX2 and FMA with
-//!   fused multiply-adds where the CPU has them (5.6 k instructions on that hexarotor), the
-//!   portable copy otherwise (8.2 k); the two agree to 1e-12.
+//!   fused multiply-adds where the CPU has them (5.6 k instructions on that hexarotor; 4.9 k
+//!   since the base's 6x6 solve is written out, `solve6`,
+//!   measured in a run of `scenarios/hextilt-arm5-reach.toml`), the portable copy otherwise
+//!   (8.2 k before that); the two agree to 1e-12.
 //! - \[P\]'s robot built by [`RobotModel::from_params`] runs the closed form `Model`'s forward
 //!   dynamics instead (about 1.5 k instructions against 4.3 k).
 //! - Inputs: rotor `k`'s thrust `u_k` is the force `u_k a_k` at `p_k` and the torque
