@@ -39,8 +39,10 @@
 //!   grows as `n`, not `n^3`. The tests check it against `M`, `C xi_dot`, `G` of the other two
 //!   algorithms. It is written once, generic over the arithmetic (`spatial::with`), and runs
 //!   on the crate's run-time dispatch (`crate::dispatch`): a copy built for AVX2 and FMA with
-//!   fused multiply-adds where the CPU has them (5.6 k instructions on that hexarotor), the
-//!   portable copy otherwise (8.2 k); the two agree to 1e-12.
+//!   fused multiply-adds where the CPU has them (5.6 k instructions on that hexarotor; 4.9 k
+//!   since the base's 6x6 solve is written out, `solve6`,
+//!   measured in a run of `scenarios/hextilt-arm5-reach.toml`), the portable copy otherwise
+//!   (8.2 k before that); the two agree to 1e-12.
 //! - \[P\]'s robot built by [`RobotModel::from_params`] runs the closed form `Model`'s forward
 //!   dynamics instead (about 1.5 k instructions against 4.3 k).
 //! - Inputs: rotor `k`'s thrust `u_k` is the force `u_k a_k` at `p_k` and the torque
@@ -63,9 +65,7 @@ use crate::kinematics::{
     euler_rate_matrix, euler_rate_matrix_sc, rotation_zyx, rotation_zyx_sc, skew,
 };
 use crate::params::Params;
-use nalgebra::{
-    Isometry3, Matrix3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6,
-};
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 /// A wrench on the base: a force and a torque about the base frame's origin, both in B.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -331,9 +331,9 @@ impl RobotModel {
         let (st, ct) = crate::trig::sin_cos_with::<A, f64>(xi[4]);
         let (sp, cp) = crate::trig::sin_cos_with::<A, f64>(xi[5]);
         let mut xf = [Transform::identity(); L];
-        for (i, x) in xf.iter_mut().enumerate().take(self.n + 1).skip(1) {
+        for i in 1..(self.n + 1).min(L) {
             let qi = xi[5 + i];
-            *x = match self.kind[i] {
+            xf[i] = match self.kind[i] {
                 JointKind::Revolute => {
                     // E = (O Rot(a, q))^T = O^T - s [a]x O^T + (1 - c) [a]x^2 O^T.
                     let (sq, cq) = crate::trig::sin_cos_with::<A, f64>(qi);
@@ -383,15 +383,15 @@ impl RobotModel {
     }
 
     /// Recursive Newton-Euler with the base at `v0`, `a0` (body coordinates), joint rates
-    /// `qd` (`xi_dot[6..]`) and joint accelerations zero: the generalized forces in `nu`'s
-    /// order `[n_B, f_B, tau]`, into `out`.
+    /// `qd` (`xi_dot[6..]`) and joint accelerations `qdd` (zero when `None`): the
+    /// generalized forces in `nu`'s order `[n_B, f_B, tau]`, into `out`.
     #[inline(always)]
     fn rnea<const L: usize, const NV: usize>(
         &self,
         s: &State<L>,
-        v0: &Motion,
-        a0: &Motion,
+        (v0, a0): (&Motion, &Motion),
         qd: &[f64],
+        qdd: Option<&[f64]>,
         out: &mut [f64; NV],
     ) {
         let mut v = [Motion::zero(); L];
@@ -405,6 +405,9 @@ impl RobotModel {
             let vj = self.subspace(i, qd[i - 1]);
             v[i] = s.xf[i].apply_motion(&v[p]) + vj;
             a[i] = s.xf[i].apply_motion(&a[p]) + v[i].cross_motion(&vj);
+            if let Some(qdd) = qdd {
+                a[i] = a[i] + self.subspace(i, qdd[i - 1]);
+            }
             let ii = &self.inertia[i];
             f[i] = ii.mul_motion(&a[i]) + v[i].cross_force(&ii.mul_motion(&v[i]));
         }
@@ -459,7 +462,7 @@ impl RobotModel {
 
     /// `J^T F` for `F` in `nu`'s order: `[R f; Q^T n; tau]`.
     #[inline(always)]
-    fn to_xi_forces(&self, s: &State, f: &[f64; MAX_DOF]) -> DofVector {
+    fn to_xi_forces<const L: usize>(&self, s: &State<L>, f: &[f64; MAX_DOF]) -> DofVector {
         let mut out = DofVector::zeros(self.dof());
         let lin = s.r * Vector3::new(f[3], f[4], f[5]);
         let ang = s.q.tr_mul(&Vector3::new(f[0], f[1], f[2]));
@@ -489,7 +492,7 @@ impl RobotModel {
     /// If `xi.len() != 6 + n` (as every method taking states).
     pub fn mass_matrix(&self, xi: &[f64]) -> DofMatrix {
         self.check(xi, "xi");
-        let s = self.state(xi);
+        let s: State = self.state(xi);
         let mut mm = [[0.0; MAX_DOF]; MAX_DOF];
         self.crba(&s, &mut mm);
         self.to_xi_matrix(&s, &mm)
@@ -530,11 +533,60 @@ impl RobotModel {
     pub fn bias_forces(&self, xi: &[f64], xi_dot: &[f64]) -> DofVector {
         self.check(xi, "xi");
         self.check(xi_dot, "xi_dot");
-        let s = self.state(xi);
+        let s: State = self.state(xi);
         let (v0, a0) = self.base_motion(&s, xi_dot);
         let mut out = [0.0; MAX_DOF];
-        self.rnea(&s, &v0, &a0, &xi_dot[6..], &mut out);
+        self.rnea(&s, (&v0, &a0), &xi_dot[6..], None, &mut out);
         self.to_xi_forces(&s, &out)
+    }
+
+    /// Inverse dynamics: the generalized force `U = M(xi) xi_ddot + C(xi, xi_dot) xi_dot +
+    /// G(xi) + D q_dot` (N, N m) that gives the accelerations `xi_ddot` without external
+    /// forces, by one recursive Newton-Euler pass (Featherstone 2008, sec. 5.3): the base
+    /// accelerating at `nu_dot = J xi_ddot + J_dot xi_dot` plus the fictitious `-a_g`, the
+    /// joints at `q_ddot`, mapped by `J^T`. Equal to the sum of [`RobotModel::mass_matrix`]
+    /// times `xi_ddot`, [`RobotModel::bias_forces`], [`RobotModel::gravity_vector`] and
+    /// [`RobotModel::damping_forces`] to rounding, at a fraction of their cost (the
+    /// computed torque of the controllers).
+    ///
+    /// # Panics
+    /// If a slice's length is not `6 + n`.
+    pub fn inverse_dynamics(&self, xi: &[f64], xi_dot: &[f64], xi_ddot: &[f64]) -> DofVector {
+        self.check(xi, "xi");
+        self.check(xi_dot, "xi_dot");
+        self.check(xi_ddot, "xi_ddot");
+        macro_rules! by_links {
+            ($($l:literal)*) => {
+                match self.n + 1 {
+                    $($l => self.inverse::<$l>(xi, xi_dot, xi_ddot),)*
+                    _ => unreachable!("at most {MAX_JOINTS} joints (validated)"),
+                }
+            };
+        }
+        by_links!(1 2 3 4 5 6 7 8 9 10 11 12 13)
+    }
+
+    /// [`RobotModel::inverse_dynamics`] for `L = n + 1` links.
+    #[inline(always)]
+    fn inverse<const L: usize>(&self, xi: &[f64], xi_dot: &[f64], xi_ddot: &[f64]) -> DofVector {
+        let s = self.state::<L>(xi);
+        let (v0, jdot) = self.base_motion(&s, xi_dot);
+        let g = self.gravity_motion(&s);
+        let a0 = Motion {
+            ang: s.q * Vector3::new(xi_ddot[3], xi_ddot[4], xi_ddot[5]) + jdot.ang,
+            lin: s
+                .r
+                .tr_mul(&Vector3::new(xi_ddot[0], xi_ddot[1], xi_ddot[2]))
+                + jdot.lin
+                + g.lin,
+        };
+        let mut out = [0.0; MAX_DOF];
+        self.rnea(&s, (&v0, &a0), &xi_dot[6..], Some(&xi_ddot[6..]), &mut out);
+        let mut u = self.to_xi_forces(&s, &out);
+        for i in 1..=self.n {
+            u[5 + i] += self.damping[i] * xi_dot[5 + i];
+        }
+        u
     }
 
     /// The Coriolis and centrifugal matrix `C(xi, xi_dot)` of the Christoffel symbols of the
@@ -571,14 +623,14 @@ impl RobotModel {
     /// Gravity forces `G(xi)`, the gradient of the potential energy (N, N m).
     pub fn gravity_vector(&self, xi: &[f64]) -> DofVector {
         self.check(xi, "xi");
-        let s = self.state(xi);
+        let s: State = self.state(xi);
         let mut out = [0.0; MAX_DOF];
         let zeros = [0.0; MAX_JOINTS];
         self.rnea(
             &s,
-            &Motion::zero(),
-            &self.gravity_motion(&s),
+            (&Motion::zero(), &self.gravity_motion(&s)),
             &zeros,
+            None,
             &mut out,
         );
         self.to_xi_forces(&s, &out)
@@ -755,7 +807,11 @@ impl RobotModel {
                 rhs[..3].copy_from_slice(wrench.torque.as_slice());
                 rhs[3..6].copy_from_slice(wrench.force.as_slice());
                 rhs[6..6 + self.n].copy_from_slice(tau);
-                if external.iter().any(|e| *e != 0.0) {
+                let mut any = false;
+                for e in external.iter() {
+                    any |= *e != 0.0;
+                }
+                if any {
                     self.add_nu_forces(&s, external, &mut rhs);
                 }
             }
@@ -845,7 +901,7 @@ impl RobotModel {
             uv[i] = ui;
             inv_d[i] = k;
         }
-        let a0 = solve6(&ia[0], &pa[0]).ok_or(SingularMassMatrix)?;
+        let a0 = solve6::<A>(&ia[0], &pa[0]).ok_or(SingularMassMatrix)?;
         let mut out = DofVector::zeros(self.dof());
         let mut a = [a0; L];
         for i in 1..L {
@@ -878,24 +934,119 @@ impl RobotModel {
     }
 }
 
-/// `a = -IA^-1 p` for the base's articulated inertia (Cholesky of the 6x6); `None` if it is
-/// not positive definite.
+/// `a = -IA^-1 p` for the base's articulated inertia `IA = [[A, B], [B^T, C]]`, by its
+/// Cholesky factor in 3x3 blocks, `L = [[L_A, 0], [W, L_S]]` with `L_A L_A^T = A`,
+/// `W = B^T L_A^-T` and `L_S L_S^T = C - W W^T`, and two block triangular solves, written
+/// out over the arithmetic `A`; `None` if `IA` is not positive definite or the result not
+/// finite. **Choice:** not `nalgebra`'s `Cholesky` (the same factorization, to rounding):
+/// written out, without its generic loops and storage moves, it costs a fraction.
 #[inline(always)]
-fn solve6(ia: &ArticulatedInertia, p: &Force) -> Option<Motion> {
-    let mut m = Matrix6::zeros();
-    m.fixed_view_mut::<3, 3>(0, 0).copy_from(&ia.a);
-    m.fixed_view_mut::<3, 3>(0, 3).copy_from(&ia.b);
-    m.fixed_view_mut::<3, 3>(3, 0).copy_from(&ia.b.transpose());
-    m.fixed_view_mut::<3, 3>(3, 3).copy_from(&ia.c);
-    let rhs = Vector6::new(-p.ang.x, -p.ang.y, -p.ang.z, -p.lin.x, -p.lin.y, -p.lin.z);
-    let x = m.cholesky()?.solve(&rhs);
-    if !x.iter().all(|v| v.is_finite()) {
+fn solve6<A: Arith>(ia: &ArticulatedInertia, p: &Force) -> Option<Motion> {
+    // Plain loops over arrays (no closures handed to generic constructors, which are not
+    // inlined into the copy built for FMA and would call a software `fma`).
+    let la = Chol3::new::<A>(&ia.a)?;
+    // W^T = L_A^-1 B, column by column: w[r] is row r of W (column r of W^T).
+    let mut w = [[0.0; 3]; 3];
+    for (r, wr) in w.iter_mut().enumerate() {
+        *wr = la.forward::<A>([ia.b[(0, r)], ia.b[(1, r)], ia.b[(2, r)]]);
+    }
+    let mut s = Matrix3::zeros();
+    for i in 0..3 {
+        for j in 0..3 {
+            s[(i, j)] = A::mul_add(
+                -w[i][2],
+                w[j][2],
+                A::mul_add(
+                    -w[i][1],
+                    w[j][1],
+                    A::mul_add(-w[i][0], w[j][0], ia.c[(i, j)]),
+                ),
+            );
+        }
+    }
+    let ls = Chol3::new::<A>(&s)?;
+    let y1 = la.forward::<A>([-p.ang.x, -p.ang.y, -p.ang.z]);
+    let b = [-p.lin.x, -p.lin.y, -p.lin.z];
+    let mut b2 = [0.0; 3];
+    for i in 0..3 {
+        b2[i] = A::mul_add(
+            -w[i][2],
+            y1[2],
+            A::mul_add(-w[i][1], y1[1], A::mul_add(-w[i][0], y1[0], b[i])),
+        );
+    }
+    let x2 = ls.backward::<A>(ls.forward::<A>(b2));
+    let mut r1 = [0.0; 3];
+    for i in 0..3 {
+        r1[i] = A::mul_add(
+            -w[2][i],
+            x2[2],
+            A::mul_add(-w[1][i], x2[1], A::mul_add(-w[0][i], x2[0], y1[i])),
+        );
+    }
+    let x1 = la.backward::<A>(r1);
+    if !(x1.iter().all(|v| v.is_finite()) && x2.iter().all(|v| v.is_finite())) {
         return None;
     }
     Some(Motion {
-        ang: Vector3::new(x[0], x[1], x[2]),
-        lin: Vector3::new(x[3], x[4], x[5]),
+        ang: Vector3::new(x1[0], x1[1], x1[2]),
+        lin: Vector3::new(x2[0], x2[1], x2[2]),
     })
+}
+
+/// `sqrt(x)` for `x > 0`.
+#[inline(always)]
+fn root(x: f64) -> Option<f64> {
+    if x > 0.0 {
+        Some(x.sqrt())
+    } else {
+        None
+    }
+}
+
+/// The Cholesky factor `L` (lower) of a symmetric positive definite 3x3 matrix, with the
+/// reciprocals of its diagonal.
+struct Chol3 {
+    l: [[f64; 3]; 3],
+    inv: [f64; 3],
+}
+
+impl Chol3 {
+    /// The factor of `m` (its lower triangle read); `None` unless positive definite.
+    #[inline(always)]
+    fn new<A: Arith>(m: &Matrix3<f64>) -> Option<Chol3> {
+        let l00 = root(m[(0, 0)])?;
+        let i0 = 1.0 / l00;
+        let (l10, l20) = (m[(1, 0)] * i0, m[(2, 0)] * i0);
+        let l11 = root(A::mul_add(-l10, l10, m[(1, 1)]))?;
+        let i1 = 1.0 / l11;
+        let l21 = A::mul_add(-l20, l10, m[(2, 1)]) * i1;
+        let l22 = root(A::mul_add(-l21, l21, A::mul_add(-l20, l20, m[(2, 2)])))?;
+        Some(Chol3 {
+            l: [[l00, 0.0, 0.0], [l10, l11, 0.0], [l20, l21, l22]],
+            inv: [i0, i1, 1.0 / l22],
+        })
+    }
+
+    /// `L^-1 b`.
+    #[inline(always)]
+    fn forward<A: Arith>(&self, b: [f64; 3]) -> [f64; 3] {
+        let (l, k) = (&self.l, &self.inv);
+        let y0 = b[0] * k[0];
+        let y1 = A::mul_add(-l[1][0], y0, b[1]) * k[1];
+        let y2 = A::mul_add(-l[2][1], y1, A::mul_add(-l[2][0], y0, b[2])) * k[2];
+        [y0, y1, y2]
+    }
+
+    /// `L^-T y`.
+    #[inline(always)]
+    fn backward<A: Arith>(&self, y: [f64; 3]) -> [f64; 3] {
+        let (l, k) = (&self.l, &self.inv);
+        let x2 = y[2] * k[2];
+        let x1 = A::mul_add(-l[2][1], x2, y[1]) * k[1];
+        let x0 = A::mul_add(-l[1][0], x1, A::mul_add(-l[2][0], x2, y[0])) * k[0];
+        [x0, x1, x2]
+    }
 }
 
 /// [`RobotModel::forward_dynamics_wrench`] by the closed form: its hot path for a thrust
@@ -948,7 +1099,7 @@ impl RobotModel {
     /// link are the identity).
     pub fn link_poses(&self, xi: &[f64]) -> [Isometry3<f64>; MAX_LINKS] {
         self.check(xi, "xi");
-        let s = self.state(xi);
+        let s: State = self.state(xi);
         let (rw, pw) = self.world_frames(&s, xi);
         std::array::from_fn(|i| {
             Isometry3::from_parts(
@@ -992,7 +1143,7 @@ impl RobotModel {
     pub fn kinetic_energy(&self, xi: &[f64], xi_dot: &[f64]) -> f64 {
         self.check(xi, "xi");
         self.check(xi_dot, "xi_dot");
-        let s = self.state(xi);
+        let s: State = self.state(xi);
         let v = self.link_velocities(&s, xi_dot);
         (0..=self.n)
             .map(|i| 0.5 * v[i].dot(&self.inertia[i].mul_motion(&v[i])))
@@ -1007,7 +1158,7 @@ impl RobotModel {
     /// Centre of mass of the whole robot, payload included, in W (m).
     pub fn centre_of_mass(&self, xi: &[f64]) -> Vector3<f64> {
         self.check(xi, "xi");
-        let s = self.state(xi);
+        let s: State = self.state(xi);
         let (rw, pw) = self.world_frames(&s, xi);
         let mut sum = Vector3::zeros();
         for i in 0..=self.n {
@@ -1020,7 +1171,7 @@ impl RobotModel {
     fn momentum_w(&self, xi: &[f64], xi_dot: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
         self.check(xi, "xi");
         self.check(xi_dot, "xi_dot");
-        let s = self.state(xi);
+        let s: State = self.state(xi);
         let (rw, pw) = self.world_frames(&s, xi);
         let v = self.link_velocities(&s, xi_dot);
         let (mut ang, mut lin) = (Vector3::zeros(), Vector3::zeros());
@@ -1047,7 +1198,7 @@ impl RobotModel {
     /// Pose of the end-effector frame in W.
     pub fn end_effector_pose(&self, xi: &[f64]) -> Isometry3<f64> {
         self.check(xi, "xi");
-        let s = self.state(xi);
+        let s: State = self.state(xi);
         let (rw, pw) = self.world_frames(&s, xi);
         let (r, p) = self.ee_frame(&rw, &pw);
         Isometry3::from_parts(
@@ -1069,7 +1220,7 @@ impl RobotModel {
     /// end effector's origin (rows 0-2, m/s) and its angular velocity (rows 3-5, rad/s), in W.
     pub fn end_effector_jacobian(&self, xi: &[f64]) -> DofMatrix {
         self.check(xi, "xi");
-        let s = self.state(xi);
+        let s: State = self.state(xi);
         let (rw, pw) = self.world_frames(&s, xi);
         let (_, pe) = self.ee_frame(&rw, &pw);
         let mut j = DofMatrix::zeros(6, self.dof());
