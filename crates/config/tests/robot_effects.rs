@@ -14,13 +14,14 @@
 
 use uam_config::{RobotScenarioFile, ScenarioFile};
 use uam_control::{
-    build_controller, build_robot_controller, ActuationMode, Actuators, Command, Controller,
-    ControllerConfig, LawKind, ReferenceSample, RobotCommand, RobotControlOutput, RobotController,
-    RobotReference,
+    build_controller, build_robot_controller, ActuationMode, ControllerConfig, LawKind,
 };
-use uam_model::robot::DofVector;
-use uam_model::{Params, Vector8};
+use uam_model::Params;
 use uam_sim::RobotScenario;
+
+#[path = "../../sim/tests/common/wrapped.rs"]
+mod wrapped;
+use wrapped::Wrapped;
 
 fn robot_file(name: &str) -> String {
     uam_test_support::repo::path(format!("robots/{name}"))
@@ -119,60 +120,6 @@ actuation = "generalized"
                 "{what} {ch}: std {s} vs {std}"
             );
         }
-    }
-}
-
-/// \[P\]'s controller behind the interface of any robot (its 8 coordinates as `6 + 2`).
-struct Wrapped(Box<dyn Controller>);
-
-fn v8(v: &[f64]) -> Vector8 {
-    Vector8::from_column_slice(v)
-}
-
-fn dv(v: &Vector8) -> DofVector {
-    DofVector::from_slice(v.as_slice())
-}
-
-impl RobotController for Wrapped {
-    fn name(&self) -> &str {
-        self.0.name()
-    }
-    fn update(
-        &mut self,
-        t: f64,
-        xi: &DofVector,
-        xi_dot: &DofVector,
-        r: &RobotReference,
-    ) -> RobotControlOutput {
-        let rs = ReferenceSample {
-            xi: v8(&r.xi),
-            xi_dot: v8(&r.xi_dot),
-            xi_ddot: v8(&r.xi_ddot),
-        };
-        let o = self.0.update(t, &v8(xi), &v8(xi_dot), &rs);
-        let actuators = |f: &[f64]| {
-            let mut a = Actuators::zeros(4, 2);
-            a.thrusts_mut().copy_from_slice(&f[..4]);
-            a.torques_mut().copy_from_slice(&f[4..6]);
-            a
-        };
-        RobotControlOutput {
-            command: match o.command {
-                Command::Actuators(f) => RobotCommand::Actuators(actuators(f.as_slice())),
-                Command::Generalized(u) => RobotCommand::Generalized(dv(&u)),
-            },
-            sliding: dv(&o.sliding),
-            error: dv(&o.error),
-            reference: dv(&o.reference),
-            generalized_force: dv(&o.generalized_force),
-            actuators: actuators(o.actuators.as_slice()),
-            beta: dv(&o.beta),
-            alpha: dv(&o.alpha),
-            saturated: o.saturated,
-        }
-    }
-    fn reset(&mut self) {
-        self.0.reset();
     }
 }
 

@@ -33,8 +33,10 @@ use crate::robot_plant::{RobotPlant, RobotState};
 use crate::robot_reference::{JointReference, RobotReferenceConfig, RobotTrajectory};
 use crate::robot_trace::RobotTrace;
 use crate::run::TimingNames;
-use crate::run::{check_timing, Divergence, DivergenceLimits, InvalidRun, Payload, RunStatus};
-use rand::{Rng, SeedableRng};
+use crate::run::{
+    check_timing, period_cuts, Divergence, DivergenceLimits, InvalidRun, Payload, RunStatus,
+};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::cell::Cell;
 use std::sync::Arc;
@@ -632,22 +634,14 @@ impl RobotSimulation {
         } else {
             command
         };
-        let jitter = self.effects.jitter;
-        let switch = if jitter > 0.0 && self.held.is_some() {
-            t + self.rng.random_range(0.0..jitter)
-        } else {
-            t
-        };
-        let cuts = &mut self.cuts;
-        cuts.clear();
-        cuts.push(switch);
-        if let Some((tp, _)) = &self.with_payload {
-            cuts.push(*tp);
-        }
-        cuts.extend(self.disturbances.breakpoints());
-        cuts.retain(|c| *c > t && *c < t1);
-        cuts.push(t1);
-        cuts.sort_by(f64::total_cmp);
+        let switch = period_cuts(
+            &mut self.cuts,
+            &mut self.rng,
+            (self.effects.jitter, self.held.is_some()),
+            (t, t1),
+            self.with_payload.as_ref().map(|(tp, _)| *tp),
+            self.disturbances.breakpoints(),
+        );
         (command, switch)
     }
 

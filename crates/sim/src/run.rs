@@ -723,22 +723,14 @@ impl Simulation {
         } else {
             command
         };
-        let switch = if eff.jitter > 0.0 && self.held.is_some() {
-            t + self.rng.random_range(0.0..eff.jitter)
-        } else {
-            t
-        };
-        // Segment boundaries inside [t, t1].
-        let cuts = &mut self.cuts;
-        cuts.clear();
-        cuts.push(switch);
-        if let Some((tp, _)) = &self.with_payload {
-            cuts.push(*tp);
-        }
-        cuts.extend(self.disturbances.breakpoints());
-        cuts.retain(|c| *c > t && *c < t1);
-        cuts.push(t1);
-        cuts.sort_by(f64::total_cmp);
+        let switch = period_cuts(
+            &mut self.cuts,
+            &mut self.rng,
+            (eff.jitter, self.held.is_some()),
+            (t, t1),
+            self.with_payload.as_ref().map(|(tp, _)| *tp),
+            self.disturbances.breakpoints(),
+        );
         (command, switch)
     }
 
@@ -1416,4 +1408,33 @@ pub struct RunResult {
 /// The state at rest at `xi` (m, rad).
 pub fn at_rest(xi: &Vector8) -> PlantState {
     join(xi, &Vector8::zeros())
+}
+
+/// The plan of one period `[t, t1]` (s), shared by \[P\]'s run and any robot's: the instant
+/// the period's command takes over (`t`, or with `jitter` (s) a uniform draw in
+/// `[t, t + jitter)` once a command is held: `jitter.1`) and, left in `cuts` in order, the
+/// segments' ends inside `(t, t1]`: at that switch, at the payload's attachment, at the
+/// disturbances' breakpoints, and `t1`.
+#[inline]
+pub(crate) fn period_cuts(
+    cuts: &mut Vec<f64>,
+    rng: &mut ChaCha8Rng,
+    jitter: (f64, bool),
+    (t, t1): (f64, f64),
+    payload: Option<f64>,
+    breakpoints: impl Iterator<Item = f64>,
+) -> f64 {
+    let switch = if jitter.0 > 0.0 && jitter.1 {
+        t + rng.random_range(0.0..jitter.0)
+    } else {
+        t
+    };
+    cuts.clear();
+    cuts.push(switch);
+    cuts.extend(payload);
+    cuts.extend(breakpoints);
+    cuts.retain(|c| *c > t && *c < t1);
+    cuts.push(t1);
+    cuts.sort_by(f64::total_cmp);
+    switch
 }

@@ -1,3 +1,4 @@
 //! Helpers of the tests.
 
 pub mod computed_torque;
+pub mod wrapped;
