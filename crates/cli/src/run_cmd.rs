@@ -66,14 +66,8 @@ pub fn run(a: &RunArgs) -> CliResult {
     // Every (scenario, controller) pair in one parallel batch; after a stop signal, no new
     // run starts.
     let per = Scenario::run_each(&scenarios, &signals::stop_requested)?;
-    if let Some(sig) = signals::received() {
-        eprintln!(
-            "stopped by {} before the results were written: nothing was written\n(what {} \
-             held is as it was)",
-            sig.name(),
-            a.out.display()
-        );
-        return Ok(Outcome::Interrupted(sig));
+    if let Some(outcome) = stopped_before_writing(&a.out) {
+        return Ok(outcome);
     }
     let sim_time = start.elapsed();
     // A scenario's folder is written whole once started; after a stop signal no other
@@ -149,14 +143,8 @@ fn run_robots(a: &RunArgs, scenarios: &[Scenario], robots: &[RobotScenario]) -> 
         }
         robot_runs.push(r.run_all(uam_control::build_robot_controller)?);
     }
-    if let Some(sig) = signals::received() {
-        eprintln!(
-            "stopped by {} before the results were written: nothing was written\n(what {} \
-             held is as it was)",
-            sig.name(),
-            a.out.display()
-        );
-        return Ok(Outcome::Interrupted(sig));
+    if let Some(outcome) = stopped_before_writing(&a.out) {
+        return Ok(outcome);
     }
     let sim_time = start.elapsed();
     let fail = |e: uam_report::ReportError| {
@@ -212,6 +200,19 @@ fn finish(
         }
         Ok(Outcome::RunFailed)
     }
+}
+
+/// After a stop signal that came before anything was written: says so (the folder `out`
+/// as it was) and gives the interrupted outcome.
+fn stopped_before_writing(out: &std::path::Path) -> Option<Outcome> {
+    let sig = signals::received()?;
+    eprintln!(
+        "stopped by {} before the results were written: nothing was written\n(what {} \
+         held is as it was)",
+        sig.name(),
+        out.display()
+    );
+    Some(Outcome::Interrupted(sig))
 }
 
 /// What a stop signal during the writing left, when it left a folder unwritten.

@@ -471,6 +471,18 @@ fn layout() -> impl Strategy<Value = (Vec<[f64; 6]>, Vec<(f64, f64)>)> {
     })
 }
 
+/// The wrenches a random-layout property asks of `a`: `w` (any, often infeasible) and the
+/// outputs of thrusts within `limits` at the fractions `mix` (feasible).
+fn wants(a: &RotorAllocator, limits: &[(f64, f64)], w: &[f64; 6], mix: &[f64]) -> [Vec<f64>; 2] {
+    let n = a.n_outputs();
+    let u: Vec<f64> = limits
+        .iter()
+        .zip(mix)
+        .map(|((lo, hi), t)| lo + (hi - lo) * t)
+        .collect();
+    [w[..n].to_vec(), a.outputs(&u)[..n].to_vec()]
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(2000))]
     #[test]
@@ -480,10 +492,7 @@ proptest! {
         mix in prop::collection::vec(0.0f64..1.0, 12),
     ) {
         let Ok(a) = RotorAllocator::new(&map, &limits) else { return Ok(()) };
-        let n = a.n_outputs();
-        let u: Vec<f64> = limits.iter().zip(&mix).map(|((lo, hi), t)| lo + (hi - lo) * t).collect();
-        let feasible = a.outputs(&u);
-        for want in [&w[..n], &feasible[..n]] {
+        for want in &wants(&a, &limits, &w, &mix) {
             let got = a.allocate(want);
             prop_assert!(within(got.thrusts(), &limits), "{:?}", got.thrusts());
             prop_assert!(got.achieved.iter().all(|v| v.is_finite()));
@@ -499,10 +508,7 @@ proptest! {
         mix in prop::collection::vec(0.0f64..1.0, 12),
     ) {
         let Ok(a) = RotorAllocator::new(&map, &limits) else { return Ok(()) };
-        let n = a.n_outputs();
-        let u: Vec<f64> = limits.iter().zip(&mix).map(|((lo, hi), t)| lo + (hi - lo) * t).collect();
-        let feasible = a.outputs(&u);
-        for want in [&w[..n], &feasible[..n]] {
+        for want in &wants(&a, &limits, &w, &mix) {
             let (got, reference) = (a.allocate(want), a.allocate_by_levels(want));
             let scale = 1.0 + reference.thrusts().iter().fold(0.0f64, |m, v| m.max(v.abs()));
             for (x, y) in got.thrusts().iter().zip(reference.thrusts()) {
