@@ -2,15 +2,17 @@
 //!
 //! [P]'s scenarios (`scenarios/*.toml`) stay at RK4 1 ms: they are read run by run, and no
 //! cheaper setting reproduces every metric the model determines. The shipped campaigns
-//! (`campaigns/*.toml`) and the vector environment's default scenario are read by their
-//! statistics, and use [`CHOSEN`], the cheapest setting that passes the statistics rule of
-//! `uam convergence` (docs/convergence.md) on the 1000-case robustness campaign with every
-//! effect on and on the shipped tunings' cases: every statistic of the summary (per
-//! controller the success rate, the median and the 95th percentile of each per-run metric)
-//! within `max(0.5 %, the checks' move)` of RK4 1 ms, and at most twice the checks' runs
-//! beyond 0.1 %. No cheaper candidate passes: [`CHOSEN`] is the reference itself, and
+//! (`campaigns/*.toml`), the vector environment's default scenario and the search of [P]'s
+//! tune files (`tuning/*.toml`) are read by their statistics, and use [`CHOSEN`], the
+//! cheapest setting that passes the statistics rule of `uam convergence`
+//! (docs/convergence.md) on the 1000-case robustness campaign with every effect on and on
+//! the shipped tunings' cases: every statistic of the summary (per controller the success
+//! rate, the median and the 95th percentile of each per-run metric) within
+//! `max(0.5 %, the checks' move)` of RK4 1 ms, and at most twice the checks' runs beyond
+//! 0.1 %. No cheaper candidate passes: [`CHOSEN`] is the reference itself;
 //! [`counterexamples`] holds, for each candidate, a statistic of the robustness campaign it
-//! moves beyond its allowance (the next cheaper setting, RK4 at 2 ms, first).
+//! moves beyond its allowance, and [`tuning_counterexamples`] one of the tunings' cases
+//! (the next cheaper setting, RK4 at 2 ms, first in both).
 //!
 //! The study's output is committed (`bench/convergence/results/*/statistics.csv`, written by
 //! `bench/convergence/run`); the tests read it and judge every statistic again from its
@@ -23,14 +25,9 @@ use uam_sim::convergence::{label, REFERENCE};
 use uam_sim::IntegratorKind;
 use uam_test_support::repo;
 
-/// The setting of the shipped campaigns and the vector environment: the reference, as no
-/// cheaper candidate passes.
+/// The setting of the shipped campaigns, the vector environment and the tunings' search:
+/// the reference, as no cheaper candidate passes.
 const CHOSEN: IntegratorKind = REFERENCE;
-
-/// The setting of the tunings' own runs (`integrator` of `tuning/*.toml`): RK4 at 5 ms, a
-/// choice older than the statistics rule, which does not accept it (its counterexample
-/// below); every tuning's before/after comparison runs at each base's RK4 1 ms.
-const TUNING_SEARCH: IntegratorKind = IntegratorKind::Rk4 { step: 5e-3 };
 
 fn dp45(tol: f64) -> IntegratorKind {
     IntegratorKind::DormandPrince45 {
@@ -69,6 +66,54 @@ fn counterexamples() -> Vec<(IntegratorKind, &'static str, f64, f64)> {
             0.1169,
         ),
         (dp45(1e-6), "NTSTW joint_rmse_payload p95", 3.682, 3.727),
+    ]
+}
+
+/// Each candidate with a statistic of the shipped tunings' cases it moves beyond its
+/// allowance (`bench/convergence/results/tuned/`, the gains of
+/// `scenarios/paper-payload-tuned.toml`): the source (`tuned-cases`: the 8 robustness cases
+/// the tunings score on; `tuned-validation`: their 100 held-out cases), the name, the
+/// reference's value and the candidate's (4 significant digits). RK4 at 2 ms passes on the
+/// held-out cases but not on the 8 scored ones: NTSTW-tuned's median joint RMSE after the
+/// payload moves by 8.4 %, where RK4 at 0.5 ms moves it by 3.5 % (the median of 8 runs is
+/// the mean of two of them, and these two are among the runs the checks move).
+fn tuning_counterexamples() -> Vec<(IntegratorKind, &'static str, &'static str, f64, f64)> {
+    vec![
+        (
+            IntegratorKind::Rk4 { step: 2e-3 },
+            "tuned-cases",
+            "NTSTW tuned joint_rmse_payload median",
+            0.03369,
+            0.03085,
+        ),
+        (
+            IntegratorKind::Rk4 { step: 2.5e-3 },
+            "tuned-cases",
+            "NTSTW tuned pos_max_payload p95",
+            0.04437,
+            0.04580,
+        ),
+        (
+            dp45(1e-8),
+            "tuned-cases",
+            "NTSTW tuned pos_max_payload p95",
+            0.04437,
+            0.04392,
+        ),
+        (
+            IntegratorKind::Rk4 { step: 5e-3 },
+            "tuned-validation",
+            "ANTSTW tuned joint_rmse median",
+            0.03466,
+            0.03597,
+        ),
+        (
+            dp45(1e-6),
+            "tuned-validation",
+            "ANTSTW tuned joint_rmse_payload median",
+            0.03087,
+            0.03012,
+        ),
     ]
 }
 
@@ -135,9 +180,9 @@ fn moved(a: f64, b: f64) -> f64 {
 fn outside(
     stats: &BTreeMap<(String, String), Statistic>,
     setting: &str,
-) -> Vec<(String, f64, f64)> {
+) -> Vec<(String, String, f64, f64)> {
     let mut out = Vec::new();
-    for ((_, name), s) in stats {
+    for ((source, name), s) in stats {
         let check_move = s
             .checks
             .iter()
@@ -156,7 +201,7 @@ fn outside(
             "{name} at {setting}: the file's verdict differs"
         );
         if !ok {
-            out.push((name.clone(), s.reference, value));
+            out.push((source.clone(), name.clone(), s.reference, value));
         }
     }
     out
@@ -221,12 +266,12 @@ fn shipped_campaigns_and_the_vector_env_use_the_chosen_setting() {
         let text = std::fs::read_to_string(&path).expect("reads");
         let table: toml::Table = text.parse().expect("TOML");
         // A tuning without its own setting (the robot tunings) flies its base scenario's,
-        // which the loop above pins; [P]'s tunings search at their own.
+        // which the loop above pins; [P]'s tunings search at their own, the chosen one.
         let Some(integrator) = table.get("integrator") else {
             continue;
         };
         let kind: IntegratorKind = integrator.clone().try_into().expect("an integrator");
-        assert_eq!(kind, TUNING_SEARCH, "{}", path.display());
+        assert_eq!(kind, CHOSEN, "{}", path.display());
         tunings += 1;
     }
     assert_eq!(tunings, 3, "[P]'s three tunings");
@@ -263,13 +308,21 @@ fn every_cheaper_candidate_moves_a_statistic_beyond_its_allowance() {
         let bad = outside(&robustness, &setting);
         assert!(
             bad.iter()
-                .any(|(n, r, v)| n == name && close(*r, *reference) && close(*v, *value)),
+                .any(|(_, n, r, v)| n == name && close(*r, *reference) && close(*v, *value)),
             "{setting}: expected {name} {reference} -> {value} among {bad:?}"
         );
-        // It fails on the tunings' cases too.
+    }
+    // And on the tunings' cases, which the tune files' search (at CHOSEN) reads.
+    let tuning = tuning_counterexamples();
+    for (kind, source, name, reference, value) in &tuning {
+        let setting = label(kind);
+        let bad = outside(&tuned, &setting);
         assert!(
-            !outside(&tuned, &setting).is_empty(),
-            "{setting} on the tunings' cases"
+            bad.iter().any(|(s, n, r, v)| s.starts_with(source)
+                && n == name
+                && close(*r, *reference)
+                && close(*v, *value)),
+            "{setting}: expected {source} {name} {reference} -> {value} among {bad:?}"
         );
     }
     // Every candidate of the study is there: nothing cheaper passes.
@@ -279,5 +332,15 @@ fn every_cheaper_candidate_moves_a_statistic_beyond_its_allowance() {
         .collect();
     let listed: std::collections::BTreeSet<String> = all.iter().map(|(k, ..)| label(k)).collect();
     assert_eq!(candidates, listed);
+    let tuned_candidates: std::collections::BTreeSet<String> = tuned
+        .values()
+        .flat_map(|s| s.candidates.keys().cloned())
+        .collect();
+    let listed: std::collections::BTreeSet<String> =
+        tuning.iter().map(|(k, ..)| label(k)).collect();
+    assert_eq!(tuned_candidates, listed);
+    // The next cheaper setting after the chosen one comes first in both lists.
+    assert_eq!(all[0].0, IntegratorKind::Rk4 { step: 2e-3 });
+    assert_eq!(tuning[0].0, IntegratorKind::Rk4 { step: 2e-3 });
     assert_eq!(label(&CHOSEN), label(&REFERENCE));
 }
