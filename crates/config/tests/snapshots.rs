@@ -1,9 +1,10 @@
-//! Regression snapshots of the metrics of the three paper scenarios.
+//! Regression snapshots of the metrics of the three paper scenarios and of the tuned payload
+//! scenario (`paper-payload-tuned`: [P]'s gains beside the gains of the shipped tunings).
 //!
 //! Each test runs one shipped scenario (`scenarios/paper-*.toml`) for its full 60 s through
 //! [`Scenario::load`] and [`Scenario::run_all`], takes a fixed list of metrics per controller
 //! (see [`snapshot_of`]), rounds them to 4 significant digits, and compares them with the
-//! committed file `crates/sim/tests/snapshots/<scenario>.txt`, one `controller / metric =
+//! committed file `crates/config/tests/snapshots/<scenario>.txt`, one `controller / metric =
 //! value` line each. Run in release mode (about a second per scenario).
 //!
 //! A value matches its snapshot when it is within one unit of the snapshot's 4th significant
@@ -14,7 +15,7 @@
 //! **Updating.** When results change on purpose, rerun with `UAM_UPDATE_SNAPSHOTS=1`:
 //!
 //! ```text
-//! UAM_UPDATE_SNAPSHOTS=1 cargo test --release -p uam-sim --test snapshots
+//! UAM_UPDATE_SNAPSHOTS=1 cargo test --release -p uam-config --test snapshots
 //! ```
 //!
 //! which rewrites the files instead of comparing; review and commit the diff with the reason
@@ -142,6 +143,11 @@ fn paper_payload_metrics_match_snapshot() {
 #[test]
 fn paper_printed_metrics_match_snapshot() {
     check_scenario("paper-printed");
+}
+
+#[test]
+fn paper_payload_tuned_metrics_match_snapshot() {
+    check_scenario("paper-payload-tuned");
 }
 
 /// The comparison itself: a change in the 4th digit fails, rounding does not.
