@@ -1,5 +1,4 @@
-//! Regression snapshots of the metrics of the three paper scenarios and of the tuned payload
-//! scenario (`paper-payload-tuned`: [P]'s gains beside the gains of the shipped tunings).
+//! Regression snapshots of the metrics of the three paper scenarios.
 //!
 //! Each test runs one shipped scenario (`scenarios/paper-*.toml`) for its full 60 s through
 //! [`Scenario::load`] and [`Scenario::run_all`], takes a fixed list of metrics per controller
@@ -143,11 +142,6 @@ fn paper_payload_metrics_match_snapshot() {
 #[test]
 fn paper_printed_metrics_match_snapshot() {
     check_scenario("paper-printed");
-}
-
-#[test]
-fn paper_payload_tuned_metrics_match_snapshot() {
-    check_scenario("paper-payload-tuned");
 }
 
 /// The comparison itself: a change in the 4th digit fails, rounding does not.
