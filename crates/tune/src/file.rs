@@ -7,7 +7,7 @@
 //!                                        # (its cases), or a list of them (all their cases)
 //! controller = "ANTSTW"                  # by name, or index (0-based) in the (first) base
 //! cases = 8                              # campaign bases: their first 8 cases (default: all)
-//! integrator = { kind = "rk4", step = 0.005 }  # for the tuning only (default: the base's)
+//! integrator = { kind = "rk4", step = 0.001 }  # for the tuning's runs (default: the base's)
 //!
 //! [[free]]                               # one value, bounded, on a log or linear scale
 //! gain = "beta"                          # w p q alpha beta delta1 delta2 omega1 omega2 mu
