@@ -214,6 +214,105 @@ pub fn lanes_rk4_update(x: &mut Lanes8, k: [&Lanes8; 4], c: f64) {
     rk4_update_plain(x, k, c);
 }
 
+/// One RK4 step of four states in lanes: the stages of a scalar RK4 step, entry by entry
+/// the same IEEE operations in the same order (`x + k1 * (h / 2)`, `x + k2 * (h / 2)`,
+/// `x + k3 * h`, `x + (k1 + k2 * 2 + k3 * 2 + k4) * (h / 6)`: products and sums, never fused),
+/// on the copy [`hot_path`] chose.
+///
+/// `stages.xi[0]`, `stages.xi_dot[0]` hold the step's start and, on return, its end; the
+/// result says per lane whether every entry of the end is finite;
+/// `eval(s, xi, xi_dot, acc)` leaves in `acc` the accelerations at stage `s` (0 to 3, at
+/// `t`, `t + h / 2`, `t + h / 2`, `t + h`) of the state `(xi, xi_dot)`, which it may change
+/// (padding lanes) before it evaluates. The stages and their accelerations stay in `stages`
+/// (stage `s`'s derivative is `(stages.xi_dot[s], stages.acc[s])`).
+///
+/// One call per step: the stages' sums and the update are inlined into it (on the AVX2
+/// copy, four lanes per instruction) with `eval`, instead of eight calls of
+/// [`lanes_plus_scaled`] and [`lanes_rk4_update`] through the dispatch.
+#[inline]
+pub fn lanes_rk4_step<E>(stages: &mut Rk4Lanes, h: f64, eval: E) -> [bool; 4]
+where
+    E: FnMut(usize, &mut Lanes8, &mut Lanes8, &mut Lanes8),
+{
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 (and FMA).
+        return unsafe { fma::lanes_rk4_step(stages, h, eval) };
+    }
+    rk4_step_plain(stages, h, eval)
+}
+
+/// The stages of one RK4 step of four states in lanes ([`lanes_rk4_step`]): per stage `s`,
+/// the state `(xi[s], xi_dot[s])` and its accelerations `acc[s]`; stage 0 is the step's start.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rk4Lanes {
+    /// The coordinates of each stage (m, rad).
+    pub xi: [Lanes8; 4],
+    /// Their rates (m/s, rad/s): the first half of each stage's derivative.
+    pub xi_dot: [Lanes8; 4],
+    /// The accelerations at each stage (m/s^2, rad/s^2): the second half.
+    pub acc: [Lanes8; 4],
+}
+
+impl Rk4Lanes {
+    /// Every stage at the start `(xi, xi_dot)`, accelerations zero.
+    pub fn new(xi: &Lanes8, xi_dot: &Lanes8) -> Rk4Lanes {
+        Rk4Lanes {
+            xi: [*xi; 4],
+            xi_dot: [*xi_dot; 4],
+            acc: [[[0.0; 4]; 8]; 4],
+        }
+    }
+}
+
+/// [`lanes_rk4_step`]'s operations, inlined into each copy.
+#[inline(always)]
+fn rk4_step_plain<E>(stages: &mut Rk4Lanes, h: f64, mut eval: E) -> [bool; 4]
+where
+    E: FnMut(usize, &mut Lanes8, &mut Lanes8, &mut Lanes8),
+{
+    let Rk4Lanes { xi, xi_dot, acc } = stages;
+    let [x0, x1, x2, x3] = xi;
+    let [v0, v1, v2, v3] = xi_dot;
+    let [a0, a1, a2, a3] = acc;
+    eval(0, x0, v0, a0);
+    plus_scaled_plain(x0, v0, 0.5 * h, x1);
+    plus_scaled_plain(v0, a0, 0.5 * h, v1);
+    eval(1, x1, v1, a1);
+    plus_scaled_plain(x0, v1, 0.5 * h, x2);
+    plus_scaled_plain(v0, a1, 0.5 * h, v2);
+    eval(2, x2, v2, a2);
+    plus_scaled_plain(x0, v2, h, x3);
+    plus_scaled_plain(v0, a2, h, v3);
+    eval(3, x3, v3, a3);
+    let c = h / 6.0;
+    // `xi` first, while `v0` still is the first derivative's rates.
+    rk4_update_plain(x0, [v0, v1, v2, v3], c);
+    rk4_update_plain(v0, [a0, a1, a2, a3], c);
+    finite_lanes(x0, v0)
+}
+
+/// Per lane, whether every entry of the state `(xi, xi_dot)` is finite: `x - x` is `0` for
+/// a finite `x` and NaN otherwise, and a sum of such terms is `0` only if every term is (all
+/// lanes at once, where testing each entry of each lane takes four times as many
+/// instructions).
+#[inline(always)]
+#[allow(clippy::eq_op)] // `x - x` on purpose: `0` exactly when `x` is finite.
+fn finite_lanes(xi: &Lanes8, xi_dot: &Lanes8) -> [bool; 4] {
+    let mut sum = [0.0_f64; 4];
+    for r in xi {
+        for j in 0..4 {
+            sum[j] += r[j] - r[j];
+        }
+    }
+    for r in xi_dot {
+        for j in 0..4 {
+            sum[j] += r[j] - r[j];
+        }
+    }
+    sum.map(|s| s == 0.0)
+}
+
 /// [`lanes_plus_scaled`]'s operations, inlined into each copy.
 #[inline(always)]
 fn plus_scaled_plain(x: &Lanes8, k: &Lanes8, c: f64, out: &mut Lanes8) {
@@ -285,6 +384,17 @@ mod fma {
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn lanes_plus_scaled(x: &Lanes8, k: &Lanes8, c: f64, out: &mut Lanes8) {
         plus_scaled_plain(x, k, c, out);
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2. (FMA is not enabled: nothing here may be fused; `eval`
+    /// calls the fused copies it needs through the dispatch.)
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn lanes_rk4_step<E>(stages: &mut Rk4Lanes, h: f64, eval: E) -> [bool; 4]
+    where
+        E: FnMut(usize, &mut Lanes8, &mut Lanes8, &mut Lanes8),
+    {
+        rk4_step_plain(stages, h, eval)
     }
 
     /// # Safety
@@ -728,6 +838,82 @@ mod tests {
                 assert_eq!(bits(&fused[j]), bits(&sf), "round {round} lane {j}");
                 assert_eq!(bits(&each[j]), bits(&sp), "round {round} lane {j}");
                 assert_eq!(bits(&dispatched[j]), bits(&sd), "round {round} lane {j}");
+            }
+        }
+    }
+
+    /// One RK4 step in lanes gives, lane by lane, the bits of the scalar RK4 step's
+    /// operations on either copy, with the stages' times and states passed to `eval`; and
+    /// its finite flags name the lanes whose end has a non-finite entry.
+    #[test]
+    fn lanes_rk4_step_is_the_scalar_step_on_either_copy() {
+        let mut rng = ChaCha8Rng::seed_from_u64(29);
+        let mut lanes = || -> Lanes8 {
+            std::array::from_fn(|_| {
+                std::array::from_fn(|_| {
+                    rng.random_range(-1.0..1.0) * 10f64.powi(rng.random_range(-6..6))
+                })
+            })
+        };
+        // A nonlinear derivative of mixed magnitudes, the same function per entry.
+        let f = |x: f64, v: f64, t: f64| (x * 3.7).sin() * 1e3 - v * v * 0.25 + t;
+        let (h, t) = (1e-3, 0.25);
+        for round in 0..100 {
+            let (mut xi, xi_dot) = (lanes(), lanes());
+            if round % 10 == 0 {
+                xi[round % 8][round % 4] = f64::NAN;
+            }
+            let mut times = Vec::new();
+            let mut eval = |s: usize, x: &mut Lanes8, v: &mut Lanes8, a: &mut Lanes8| {
+                times.push((s, [t, t + 0.5 * h, t + 0.5 * h, t + h][s]));
+                for i in 0..8 {
+                    for j in 0..4 {
+                        a[i][j] = f(x[i][j], v[i][j], times.last().map_or(0.0, |p| p.1));
+                    }
+                }
+            };
+            let mut dispatched = Rk4Lanes::new(&xi, &xi_dot);
+            let finite = lanes_rk4_step(&mut dispatched, h, &mut eval);
+            let mut portable = Rk4Lanes::new(&xi, &xi_dot);
+            let finite_portable = rk4_step_plain(&mut portable, h, &mut eval);
+            assert_eq!(
+                times.iter().map(|p| p.0).collect::<Vec<_>>(),
+                [0, 1, 2, 3, 0, 1, 2, 3]
+            );
+            for j in 0..4 {
+                let mut x = [0.0; 8];
+                let mut v = [0.0; 8];
+                for i in 0..8 {
+                    (x[i], v[i]) = (xi[i][j], xi_dot[i][j]);
+                }
+                // The scalar step: k_s = (v_s, f(x_s, v_s, t_s)).
+                let acc = |x: &[f64; 8], v: &[f64; 8], ts: f64| -> [f64; 8] {
+                    std::array::from_fn(|i| f(x[i], v[i], ts))
+                };
+                let stage = |x: &[f64; 8], k: &[f64; 8], c: f64| -> [f64; 8] {
+                    std::array::from_fn(|i| x[i] + k[i] * c)
+                };
+                let a1 = acc(&x, &v, t);
+                let (x2, v2) = (stage(&x, &v, 0.5 * h), stage(&v, &a1, 0.5 * h));
+                let a2 = acc(&x2, &v2, t + 0.5 * h);
+                let (x3, v3) = (stage(&x, &v2, 0.5 * h), stage(&v, &a2, 0.5 * h));
+                let a3 = acc(&x3, &v3, t + 0.5 * h);
+                let (x4, v4) = (stage(&x, &v3, h), stage(&v, &a3, h));
+                let a4 = acc(&x4, &v4, t + h);
+                let c = h / 6.0;
+                for i in 0..8 {
+                    let xe = x[i] + (v[i] + v2[i] * 2.0 + v3[i] * 2.0 + v4[i]) * c;
+                    let ve = v[i] + (a1[i] + a2[i] * 2.0 + a3[i] * 2.0 + a4[i]) * c;
+                    for st in [&dispatched, &portable] {
+                        assert_eq!(st.xi[0][i][j].to_bits(), xe.to_bits(), "round {round}");
+                        assert_eq!(st.xi_dot[0][i][j].to_bits(), ve.to_bits(), "round {round}");
+                    }
+                }
+                let end_finite = (0..8).all(|i| {
+                    dispatched.xi[0][i][j].is_finite() && dispatched.xi_dot[0][i][j].is_finite()
+                });
+                assert_eq!(finite[j], end_finite);
+                assert_eq!(finite_portable[j], end_finite);
             }
         }
     }

@@ -22,7 +22,7 @@ use std::sync::Arc;
 use uam_control::{Command, ControlOutput, Controller, ReferenceSample};
 use uam_field::{FieldError, FieldErrors};
 use uam_model::{
-    lanes_plus_scaled, lanes_rk4_update, Inputs, LaneInputs, Lanes8, Mixer, Model, ModelX4, Vector8,
+    lanes_rk4_step, Inputs, LaneInputs, Lanes8, Mixer, Model, ModelX4, Rk4Lanes, Vector8,
 };
 
 /// When a run counts as diverged.
@@ -1014,75 +1014,20 @@ impl LaneStates {
             }
         })
     }
+}
 
-    /// Copies lane `from` into lane `to`.
-    #[inline]
-    fn copy_lane(&mut self, from: usize, to: usize) {
-        for r in self.xi.iter_mut().chain(self.xi_dot.iter_mut()) {
-            r[to] = r[from];
-        }
-    }
-
-    /// Per lane, whether every entry is finite: `x - x` is `0` for a finite `x` and NaN
-    /// otherwise, and a sum of such terms is `0` only if every term is (all lanes at once,
-    /// in SIMD registers, where testing each entry of each lane took four times as many
-    /// instructions).
-    #[inline]
-    #[allow(clippy::eq_op)] // `x - x` on purpose: `0` exactly when `x` is finite.
-    fn finite_lanes(&self) -> [bool; 4] {
-        let mut sum = [0.0_f64; 4];
-        for r in &self.xi {
-            for j in 0..4 {
-                sum[j] += r[j] - r[j];
-            }
-        }
-        for r in &self.xi_dot {
-            for j in 0..4 {
-                sum[j] += r[j] - r[j];
-            }
-        }
-        sum.map(|s| s == 0.0)
-    }
-
-    /// Whether every entry of lane `j` is finite.
-    #[inline]
-    fn lane_is_finite(&self, j: usize) -> bool {
-        self.xi
-            .iter()
-            .chain(self.xi_dot.iter())
-            .all(|r| r[j].is_finite())
-    }
-
-    /// `out = self + k * c` entry by entry, every lane (an RK4 stage's state), where the
-    /// derivative `k` is the rates `rates` (its `xi` part) and the accelerations `acc`.
-    #[inline(always)]
-    fn plus_scaled_into(&self, rates: &Lanes8, acc: &Lanes8, c: f64, out: &mut LaneStates) {
-        lanes_plus_scaled(&self.xi, rates, c, &mut out.xi);
-        lanes_plus_scaled(&self.xi_dot, acc, c, &mut out.xi_dot);
+/// Copies lane `from` of the state `(xi, xi_dot)` into lane `to`.
+#[inline]
+fn copy_lane(xi: &mut Lanes8, xi_dot: &mut Lanes8, from: usize, to: usize) {
+    for r in xi.iter_mut().chain(xi_dot.iter_mut()) {
+        r[to] = r[from];
     }
 }
 
-/// One RK4 step's stages: the states `x` at which the four derivatives were evaluated (the
-/// first is the step's start) and their accelerations `acc`; derivative `s` is
-/// `(x[s].xi_dot, acc[s])`, read in place instead of copied.
-struct Rk4Stages {
-    x: [LaneStates; 4],
-    acc: [Lanes8; 4],
-}
-
-impl Rk4Stages {
-    /// The RK4 update of the start `x[0]`: `x[0] += (k1 + k2 * 2 + k3 * 2 + k4) * (h / 6)`
-    /// entry by entry, every lane (the operations of `rk4_step`, in its order; `xi` first,
-    /// while `x[0].xi_dot` still is the first derivative's rates).
-    #[inline(always)]
-    fn rk4_update(&mut self, h: f64) {
-        let c = h / 6.0;
-        let [x0, x1, x2, x3] = &mut self.x;
-        let rates = [&x0.xi_dot, &x1.xi_dot, &x2.xi_dot, &x3.xi_dot];
-        lanes_rk4_update(&mut x0.xi, rates, c);
-        let [a0, a1, a2, a3] = &self.acc;
-        lanes_rk4_update(&mut x0.xi_dot, [a0, a1, a2, a3], c);
-    }
+/// Whether every entry of lane `j` of the state `(xi, xi_dot)` is finite.
+#[inline]
+fn lane_is_finite(xi: &Lanes8, xi_dot: &Lanes8, j: usize) -> bool {
+    xi.iter().chain(xi_dot.iter()).all(|r| r[j].is_finite())
 }
 
 /// RK4 from `t0` to `t1` (s) with steps of `step` (s), as [`Integrator::advance`] takes them,
@@ -1122,10 +1067,7 @@ fn lockstep_rk4(
     };
     // The inputs, once for the segment where they are constant.
     stage.set_inputs(t0);
-    let mut st = Rk4Stages {
-        x: [xs; 4],
-        acc: [[[0.0; 4]; 8]; 4],
-    };
+    let mut st = Rk4Lanes::new(&xs.xi, &xs.xi_dot);
     let mut t = t0;
     while t1 - t > 1e-9 * step && stage.active.iter().any(|&a| a) {
         let h = if t1 - t < step * (1.0 + 1e-9) {
@@ -1134,22 +1076,15 @@ fn lockstep_rk4(
             step
         };
         // The stages of `rk4_step`, entry by entry the same operations.
-        let [x0, x1, x2, x3] = &mut st.x;
-        let [a0, a1, a2, a3] = &mut st.acc;
-        stage.eval(t, x0, a0);
-        x0.plus_scaled_into(&x0.xi_dot, a0, 0.5 * h, x1);
-        stage.eval(t + 0.5 * h, x1, a1);
-        x0.plus_scaled_into(&x1.xi_dot, a1, 0.5 * h, x2);
-        stage.eval(t + 0.5 * h, x2, a2);
-        x0.plus_scaled_into(&x2.xi_dot, a2, h, x3);
-        stage.eval(t + h, x3, a3);
+        let times = [t, t + 0.5 * h, t + 0.5 * h, t + h];
+        let finite = lanes_rk4_step(&mut st, h, |s, xi, xi_dot, acc| {
+            stage.eval(times[s], xi, xi_dot, acc);
+        });
         let tn = if t1 - (t + h) <= 1e-9 * step {
             t1
         } else {
             t + h
         };
-        st.rk4_update(h);
-        let finite = st.x[0].finite_lanes();
         for j in 0..n {
             if !stage.active[j] {
                 continue;
@@ -1167,7 +1102,10 @@ fn lockstep_rk4(
         t = tn;
     }
     // A run that ended keeps the state it had at the start of the segment.
-    let xs = &st.x[0];
+    let xs = LaneStates {
+        xi: st.xi[0],
+        xi_dot: st.xi_dot[0],
+    };
     let xs = std::array::from_fn(|j| match results[j] {
         Ok(()) if j < n => xs.lane(j),
         _ => starts[pad(j)],
@@ -1198,11 +1136,11 @@ impl Stage<'_, '_> {
         }
     }
 
-    /// The derivatives `k` of the active lanes at time `t` (s) and state `x`: `xi_dot` and
+    /// The derivatives `k` of the active lanes at time `t` (s) and state `(xi, xi_dot)`: `xi_dot` and
     /// the accelerations.
-    /// Inactive lanes of `x` and of the inputs are first padded with the first active lane.
+    /// Inactive lanes of the state and of the inputs are first padded with the first active lane.
     #[inline(always)]
-    fn eval(&mut self, t: f64, x: &mut LaneStates, acc: &mut Lanes8) {
+    fn eval(&mut self, t: f64, xi: &mut Lanes8, xi_dot: &mut Lanes8, acc: &mut Lanes8) {
         if self.varies {
             self.set_inputs(t);
         }
@@ -1210,21 +1148,19 @@ impl Stage<'_, '_> {
             let first = self.active.iter().position(|&a| a).unwrap_or(0);
             for j in 0..4 {
                 if !self.active[j] {
-                    x.copy_lane(first, j);
+                    copy_lane(xi, xi_dot, first, j);
                     self.inputs.copy_lane(first, j);
                 }
             }
         }
-        let ok = self
-            .batch
-            .accelerations(&x.xi, &x.xi_dot, &self.inputs, acc);
+        let ok = self.batch.accelerations(xi, xi_dot, &self.inputs, acc);
         if ok == [true; 4] {
             return;
         }
         for j in 0..self.plants.len() {
             // NaN where the mass matrix was singular: singular unless the state was not
             // finite (reported as such), as `Plant::derivative_from` has it.
-            if self.active[j] && !ok[j] && x.lane_is_finite(j) {
+            if self.active[j] && !ok[j] && lane_is_finite(xi, xi_dot, j) {
                 self.plants[j].set_singular();
             }
         }
