@@ -19,6 +19,13 @@ use uam_model::Vector8;
 pub trait Trajectory: Send + Sync {
     /// `xi_d`, `xi_d_dot`, `xi_d_ddot` at time `t` (s).
     fn sample(&self, t: f64) -> ReferenceSample;
+
+    /// Whether this trajectory samples as [`Paper`] does (the same function of `t`, with no
+    /// data): the runs of a lockstep group then share one sample per instant. `false`
+    /// unless a trajectory says otherwise.
+    fn is_paper(&self) -> bool {
+        false
+    }
 }
 
 /// One timed waypoint.
@@ -216,6 +223,10 @@ pub struct Paper;
 pub const PAPER_PHASE_TIME: f64 = 40.0;
 
 impl Trajectory for Paper {
+    fn is_paper(&self) -> bool {
+        true
+    }
+
     fn sample(&self, t: f64) -> ReferenceSample {
         let mut r = ReferenceSample {
             xi: Vector8::zeros(),

@@ -656,7 +656,7 @@ impl Simulation {
         match self.apply_begin(out) {
             Some(command) => {
                 let advanced = self.advance(command);
-                self.apply_end(advanced)
+                self.apply_end(advanced, &mut SharedSample::default())
             }
             None => false,
         }
@@ -680,12 +680,17 @@ impl Simulation {
     }
 
     /// The last part of [`Simulation::apply`], after the period was integrated: the checks
-    /// at the new instant and its observation. Returns whether the run goes on.
-    fn apply_end(&mut self, advanced: Result<(), (f64, Divergence)>) -> bool {
+    /// at the new instant and its observation (the reference sampled there through
+    /// `shared`). Returns whether the run goes on.
+    fn apply_end(
+        &mut self,
+        advanced: Result<(), (f64, Divergence)>,
+        shared: &mut SharedSample,
+    ) -> bool {
         match advanced {
             Ok(()) => {
                 self.k += 1;
-                let r = self.reference.sample(self.time());
+                let r = shared.sample(&self.reference, self.time());
                 if let Some(why) = self.check_state(&r) {
                     self.status = RunStatus::Diverged {
                         t: self.time(),
@@ -1323,8 +1328,33 @@ fn apply_group(
     }
     let mut advanced = [Ok(()); 4];
     advance_group(&mut live, &commands[..m], &mut advanced[..m], lanes_model);
+    let mut shared = SharedSample::default();
     for (l, sim) in live.into_iter().enumerate() {
-        goes_on[which[l]] = sim.apply_end(advanced[l]);
+        goes_on[which[l]] = sim.apply_end(advanced[l], &mut shared);
+    }
+}
+
+/// The reference sample of the last run of a group at its instant, for the next ones: runs
+/// of the same trajectory (the same one, or each [`Paper`]'s, [`Trajectory::is_paper`]) at
+/// the same instant get the same sample, bit for bit, without sampling again.
+#[derive(Default)]
+struct SharedSample {
+    last: Option<(*const (), bool, u64, ReferenceSample)>,
+}
+
+impl SharedSample {
+    /// `reference` at `t` (s): the last sample if it was of the same trajectory at `t`.
+    #[inline]
+    fn sample(&mut self, reference: &Arc<dyn Trajectory>, t: f64) -> ReferenceSample {
+        let (address, paper) = (Arc::as_ptr(reference).cast::<()>(), reference.is_paper());
+        match self.last {
+            Some((a, p, tb, r)) if tb == t.to_bits() && (a == address || (p && paper)) => r,
+            _ => {
+                let r = reference.sample(t);
+                self.last = Some((address, paper, t.to_bits(), r));
+                r
+            }
+        }
     }
 }
 
@@ -1373,4 +1403,36 @@ pub(crate) fn period_cuts(
     cuts.push(t1);
     cuts.sort_by(f64::total_cmp);
     switch
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reference::Setpoint;
+
+    /// A group's shared sample is the trajectory's own sample at that instant: shared
+    /// between [`Paper`]s (other `Arc`s) and within one trajectory, never across another
+    /// trajectory or another instant.
+    #[test]
+    fn shared_samples_are_each_trajectory_s_own() {
+        let papers: [Arc<dyn Trajectory>; 2] = [Arc::new(Paper), Arc::new(Paper)];
+        let hold: Arc<dyn Trajectory> = Arc::new(Setpoint(Vector8::from_element(0.5)));
+        let mut shared = SharedSample::default();
+        for k in [0u32, 1, 1, 3999, 4000, 4001, 5999] {
+            let t = f64::from(k) * 0.01;
+            for reference in [&papers[0], &papers[1], &hold, &hold, &papers[1]] {
+                let (got, own) = (shared.sample(reference, t), reference.sample(t));
+                for (a, b) in [
+                    (got.xi, own.xi),
+                    (got.xi_dot, own.xi_dot),
+                    (got.xi_ddot, own.xi_ddot),
+                ] {
+                    assert!(a
+                        .iter()
+                        .zip(b.iter())
+                        .all(|(x, y)| x.to_bits() == y.to_bits()));
+                }
+            }
+        }
+    }
 }
