@@ -242,6 +242,57 @@ where
     rk4_step_plain(stages, h, eval)
 }
 
+/// [`lanes_rk4_step`] of the forward dynamics of `model` with the inputs `inputs` held over
+/// the step, every lane a run of its own (no padding): each stage's accelerations are
+/// [`ModelX4::accelerations`], called directly on the chosen copy (not through a closure
+/// and the dispatch at each stage). Returns, per lane, whether the end is finite and
+/// whether some stage met a singular mass matrix at a finite state (its accelerations then
+/// NaN, as `accelerations` leaves them), the cases a caller tells apart.
+#[inline]
+pub fn lanes_rk4_step_of(
+    model: &ModelX4,
+    inputs: &LaneInputs,
+    stages: &mut Rk4Lanes,
+    h: f64,
+) -> ([bool; 4], [bool; 4]) {
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 and FMA.
+        return unsafe { fma::lanes_rk4_step_of(model, inputs, stages, h) };
+    }
+    rk4_step_of_plain(stages, h, |xi, xi_dot, acc| {
+        model.accelerations_each::<Plain>(xi, xi_dot, inputs, acc)
+    })
+}
+
+/// [`lanes_rk4_step_of`]'s operations, with `accelerations` the model's on the copy.
+#[inline(always)]
+fn rk4_step_of_plain<A>(
+    stages: &mut Rk4Lanes,
+    h: f64,
+    mut accelerations: A,
+) -> ([bool; 4], [bool; 4])
+where
+    A: FnMut(&Lanes8, &Lanes8, &mut Lanes8) -> [bool; 4],
+{
+    let mut singular = [false; 4];
+    let finite = rk4_step_plain(stages, h, |_, xi, xi_dot, acc| {
+        let ok = accelerations(xi, xi_dot, acc);
+        if ok != [true; 4] {
+            for j in 0..4 {
+                singular[j] |= !ok[j] && lane_is_finite(xi, xi_dot, j);
+            }
+        }
+    });
+    (finite, singular)
+}
+
+/// Whether every entry of lane `j` of the state `(xi, xi_dot)` is finite.
+#[inline]
+fn lane_is_finite(xi: &Lanes8, xi_dot: &Lanes8, j: usize) -> bool {
+    xi.iter().chain(xi_dot.iter()).all(|r| r[j].is_finite())
+}
+
 /// The stages of one RK4 step of four states in lanes ([`lanes_rk4_step`]): per stage `s`,
 /// the state `(xi[s], xi_dot[s])` and its accelerations `acc[s]`; stage 0 is the step's start.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -384,6 +435,22 @@ mod fma {
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn lanes_plus_scaled(x: &Lanes8, k: &Lanes8, c: f64, out: &mut Lanes8) {
         plus_scaled_plain(x, k, c, out);
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2 and FMA. (The stages' sums are written as products and sums,
+    /// which the compiler does not fuse; only the model's own `mul_add`s are fused.)
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn lanes_rk4_step_of(
+        model: &ModelX4,
+        inputs: &LaneInputs,
+        stages: &mut Rk4Lanes,
+        h: f64,
+    ) -> ([bool; 4], [bool; 4]) {
+        rk4_step_of_plain(stages, h, |xi, xi_dot, acc| {
+            // SAFETY: this function's own features.
+            unsafe { accelerations_x4(model, xi, xi_dot, inputs, acc) }
+        })
     }
 
     /// # Safety
@@ -916,6 +983,67 @@ mod tests {
                 assert_eq!(finite_portable[j], end_finite);
             }
         }
+    }
+
+    /// The step with the model evaluated directly ([`lanes_rk4_step_of`]) gives the bits of
+    /// [`lanes_rk4_step`] with [`ModelX4::accelerations`] as its evaluation, on random models
+    /// (singular ones among them) and states (a NaN now and then), and flags as singular
+    /// exactly the lanes where a stage met a singular mass matrix at a finite state.
+    #[test]
+    fn the_model_s_rk4_step_is_the_step_of_its_evaluations() {
+        let models = batch_models();
+        let mut rng = ChaCha8Rng::seed_from_u64(31);
+        let mut flagged = 0;
+        for round in 0..300 {
+            let pick: [usize; 4] = std::array::from_fn(|_| {
+                if rng.random_range(0..8) == 0 {
+                    rng.random_range(4..6)
+                } else {
+                    rng.random_range(0..4)
+                }
+            });
+            let x4 = ModelX4::new(pick.map(|k| &models[k]));
+            let mut cases: [_; 4] = std::array::from_fn(|_| random_case(&mut rng));
+            if round % 10 == 3 {
+                cases[round % 4].1[2] = f64::NAN;
+            }
+            let (xl, xdl) = (to_lanes(&cases.map(|c| c.0)), to_lanes(&cases.map(|c| c.1)));
+            let mut inputs = LaneInputs::default();
+            for (j, c) in cases.iter().enumerate() {
+                inputs.set(j, &c.2, c.3, &c.4);
+            }
+            let mut direct = Rk4Lanes::new(&xl, &xdl);
+            let (finite, singular) = lanes_rk4_step_of(&x4, &inputs, &mut direct, 1e-3);
+            let mut staged = Rk4Lanes::new(&xl, &xdl);
+            let mut expected = [false; 4];
+            let finite_staged = lanes_rk4_step(&mut staged, 1e-3, |_, xi, xi_dot, acc| {
+                let ok = x4.accelerations(xi, xi_dot, &inputs, acc);
+                for j in 0..4 {
+                    let lane_finite =
+                        (0..8).all(|i| xi[i][j].is_finite() && xi_dot[i][j].is_finite());
+                    expected[j] |= !ok[j] && lane_finite;
+                }
+            });
+            assert_eq!(finite, finite_staged, "round {round}");
+            assert_eq!(singular, expected, "round {round}");
+            flagged += singular.iter().filter(|s| **s).count();
+            for s in 0..4 {
+                for (a, b) in [
+                    (&direct.xi[s], &staged.xi[s]),
+                    (&direct.xi_dot[s], &staged.xi_dot[s]),
+                    (&direct.acc[s], &staged.acc[s]),
+                ] {
+                    for i in 0..8 {
+                        for j in 0..4 {
+                            let same = a[i][j].to_bits() == b[i][j].to_bits()
+                                || (a[i][j].is_nan() && b[i][j].is_nan());
+                            assert!(same, "round {round} stage {s} [{i}][{j}]");
+                        }
+                    }
+                }
+            }
+        }
+        assert!(flagged > 10, "singular lanes met: {flagged}");
     }
 
     /// The lanes' RK4 sums give the bits of the scalar operations on either copy: random

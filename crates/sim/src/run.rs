@@ -22,7 +22,8 @@ use std::sync::Arc;
 use uam_control::{Command, ControlOutput, Controller, ReferenceSample};
 use uam_field::{FieldError, FieldErrors};
 use uam_model::{
-    lanes_rk4_step, Inputs, LaneInputs, Lanes8, Mixer, Model, ModelX4, Rk4Lanes, Vector8,
+    lanes_rk4_step, lanes_rk4_step_of, Inputs, LaneInputs, Lanes8, Mixer, Model, ModelX4, Rk4Lanes,
+    Vector8,
 };
 
 /// When a run counts as diverged.
@@ -1081,10 +1082,7 @@ fn lockstep_rk4(
             step
         };
         // The stages of `rk4_step`, entry by entry the same operations.
-        let times = [t, t + 0.5 * h, t + 0.5 * h, t + h];
-        let finite = lanes_rk4_step(&mut st, h, |s, xi, xi_dot, acc| {
-            stage.eval(times[s], xi, xi_dot, acc);
-        });
+        let finite = stage.rk4_step(&mut st, t, h);
         let tn = if t1 - (t + h) <= 1e-9 * step {
             t1
         } else {
@@ -1139,6 +1137,30 @@ impl Stage<'_, '_> {
                 self.inputs.set(j, &wrench, tau, &external);
             }
         }
+    }
+
+    /// One RK4 step from `t` (s) of size `h` (s) ([`lanes_rk4_step`]); per lane, whether
+    /// its end is finite. Where every lane is active and the inputs are held over the
+    /// step, the model is evaluated directly ([`lanes_rk4_step_of`]); otherwise stage by
+    /// stage through [`Stage::eval`] (inputs taken at each stage, lanes padded). Either way
+    /// the same operations on every active lane.
+    #[inline(always)]
+    fn rk4_step(&mut self, st: &mut Rk4Lanes, t: f64, h: f64) -> [bool; 4] {
+        if !self.varies && self.active == [true; 4] {
+            let (finite, singular) = lanes_rk4_step_of(self.batch, &self.inputs, st, h);
+            if singular != [false; 4] {
+                for (j, plant) in self.plants.iter().enumerate() {
+                    if singular[j] {
+                        plant.set_singular();
+                    }
+                }
+            }
+            return finite;
+        }
+        let times = [t, t + 0.5 * h, t + 0.5 * h, t + h];
+        lanes_rk4_step(st, h, |s, xi, xi_dot, acc| {
+            self.eval(times[s], xi, xi_dot, acc);
+        })
     }
 
     /// The derivatives `k` of the active lanes at time `t` (s) and state `(xi, xi_dot)`: `xi_dot` and
