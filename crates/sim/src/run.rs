@@ -577,22 +577,23 @@ impl Simulation {
             },
         };
         let r = sim.observation.reference;
-        sim.observe(r);
+        sim.observe(&r);
         sim
     }
 
     /// Measures the state at the current instant against the reference `r` sampled there.
-    fn observe(&mut self, reference: ReferenceSample) {
+    fn observe(&mut self, reference: &ReferenceSample) {
         let (mut xi, mut xi_dot) = split(&self.x);
         if let Some(noise) = &self.effects.noise {
             corrupt(noise, &mut xi, &mut xi_dot, &mut self.rng);
         }
-        self.observation = Observation {
-            t: self.time(),
-            xi,
-            xi_dot,
-            reference,
-        };
+        // Field by field, in place (no whole `Observation` built and copied).
+        let t = self.time();
+        let o = &mut self.observation;
+        o.t = t;
+        o.xi = xi;
+        o.xi_dot = xi_dot;
+        o.reference = *reference;
     }
 
     /// The current control instant `t_k` (s).
@@ -692,7 +693,7 @@ impl Simulation {
             Ok(()) => {
                 self.k += 1;
                 let r = shared.sample(&self.reference, self.time());
-                if let Some(why) = self.check_state(&r) {
+                if let Some(why) = self.check_state(r) {
                     self.status = RunStatus::Diverged {
                         t: self.time(),
                         why,
@@ -1367,16 +1368,17 @@ struct SharedSample {
 impl SharedSample {
     /// `reference` at `t` (s): the last sample if it was of the same trajectory at `t`.
     #[inline]
-    fn sample(&mut self, reference: &Arc<dyn Trajectory>, t: f64) -> ReferenceSample {
+    fn sample(&mut self, reference: &Arc<dyn Trajectory>, t: f64) -> &ReferenceSample {
         let (address, paper) = (Arc::as_ptr(reference).cast::<()>(), reference.is_paper());
-        match self.last {
-            Some((a, p, tb, r)) if tb == t.to_bits() && (a == address || (p && paper)) => r,
-            _ => {
-                let r = reference.sample(t);
-                self.last = Some((address, paper, t.to_bits(), r));
-                r
-            }
+        let shared = matches!(self.last, Some((a, p, tb, _))
+            if tb == t.to_bits() && (a == address || (p && paper)));
+        if !shared {
+            self.last = None;
         }
+        &self
+            .last
+            .get_or_insert_with(|| (address, paper, t.to_bits(), reference.sample(t)))
+            .3
     }
 }
 
@@ -1443,7 +1445,7 @@ mod tests {
         for k in [0u32, 1, 1, 3999, 4000, 4001, 5999] {
             let t = f64::from(k) * 0.01;
             for reference in [&papers[0], &papers[1], &hold, &hold, &papers[1]] {
-                let (got, own) = (shared.sample(reference, t), reference.sample(t));
+                let (got, own) = (*shared.sample(reference, t), reference.sample(t));
                 for (a, b) in [
                     (got.xi, own.xi),
                     (got.xi_dot, own.xi_dot),
