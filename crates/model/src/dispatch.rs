@@ -187,33 +187,6 @@ pub(crate) fn robot_forward(
     model.forward_by_links::<Plain>(xi, xi_dot, applied)
 }
 
-/// `out = x + k * c` entry by entry, every lane (an RK4 stage's state in lanes, m or rad and
-/// their rates), on the copy [`hot_path`] chose. Both copies do the same IEEE operations (a
-/// product, then a sum: never fused), so they give the same bits; the AVX2 copy does four
-/// lanes per instruction.
-#[inline]
-pub fn lanes_plus_scaled(x: &Lanes8, k: &Lanes8, c: f64, out: &mut Lanes8) {
-    #[cfg(target_arch = "x86_64")]
-    if hot_path() == HotPath::Fma {
-        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 (and FMA).
-        return unsafe { fma::lanes_plus_scaled(x, k, c, out) };
-    }
-    plus_scaled_plain(x, k, c, out);
-}
-
-/// The RK4 update `x += (k1 + k2 * 2 + k3 * 2 + k4) * c` entry by entry, every lane, in that
-/// order (with `c = h / 6`, the operations of a scalar RK4 step), on the copy [`hot_path`]
-/// chose; the same bits in both, as in [`lanes_plus_scaled`].
-#[inline]
-pub fn lanes_rk4_update(x: &mut Lanes8, k: [&Lanes8; 4], c: f64) {
-    #[cfg(target_arch = "x86_64")]
-    if hot_path() == HotPath::Fma {
-        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 (and FMA).
-        return unsafe { fma::lanes_rk4_update(x, k, c) };
-    }
-    rk4_update_plain(x, k, c);
-}
-
 /// One RK4 step of four states in lanes: the stages of a scalar RK4 step, entry by entry
 /// the same IEEE operations in the same order (`x + k1 * (h / 2)`, `x + k2 * (h / 2)`,
 /// `x + k3 * h`, `x + (k1 + k2 * 2 + k3 * 2 + k4) * (h / 6)`: products and sums, never fused),
@@ -227,8 +200,7 @@ pub fn lanes_rk4_update(x: &mut Lanes8, k: [&Lanes8; 4], c: f64) {
 /// (stage `s`'s derivative is `(stages.xi_dot[s], stages.acc[s])`).
 ///
 /// One call per step: the stages' sums and the update are inlined into it (on the AVX2
-/// copy, four lanes per instruction) with `eval`, instead of eight calls of
-/// [`lanes_plus_scaled`] and [`lanes_rk4_update`] through the dispatch.
+/// copy, four lanes per instruction) with `eval`.
 #[inline]
 pub fn lanes_rk4_step<E>(stages: &mut Rk4Lanes, h: f64, eval: E) -> [bool; 4]
 where
@@ -364,7 +336,8 @@ fn finite_lanes(xi: &Lanes8, xi_dot: &Lanes8) -> [bool; 4] {
     sum.map(|s| s == 0.0)
 }
 
-/// [`lanes_plus_scaled`]'s operations, inlined into each copy.
+/// An RK4 stage's state `out = x + k * c` entry by entry, every lane (a product, then a sum:
+/// never fused), inlined into each copy.
 #[inline(always)]
 fn plus_scaled_plain(x: &Lanes8, k: &Lanes8, c: f64, out: &mut Lanes8) {
     for ((o, x), k) in out.iter_mut().zip(x).zip(k) {
@@ -374,7 +347,8 @@ fn plus_scaled_plain(x: &Lanes8, k: &Lanes8, c: f64, out: &mut Lanes8) {
     }
 }
 
-/// [`lanes_rk4_update`]'s operations, inlined into each copy.
+/// The RK4 update `x += (k1 + k2 * 2 + k3 * 2 + k4) * c` entry by entry, every lane, in that
+/// order (with `c = h / 6`, the operations of a scalar RK4 step), inlined into each copy.
 #[inline(always)]
 fn rk4_update_plain(x: &mut Lanes8, [k1, k2, k3, k4]: [&Lanes8; 4], c: f64) {
     for i in 0..8 {
@@ -431,13 +405,6 @@ mod fma {
     }
 
     /// # Safety
-    /// The CPU must have AVX2. (FMA is not enabled: nothing here may be fused.)
-    #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn lanes_plus_scaled(x: &Lanes8, k: &Lanes8, c: f64, out: &mut Lanes8) {
-        plus_scaled_plain(x, k, c, out);
-    }
-
-    /// # Safety
     /// The CPU must have AVX2 and FMA. (The stages' sums are written as products and sums,
     /// which the compiler does not fuse; only the model's own `mul_add`s are fused.)
     #[target_feature(enable = "avx2,fma")]
@@ -462,13 +429,6 @@ mod fma {
         E: FnMut(usize, &mut Lanes8, &mut Lanes8, &mut Lanes8),
     {
         rk4_step_plain(stages, h, eval)
-    }
-
-    /// # Safety
-    /// The CPU must have AVX2. (FMA is not enabled: nothing here may be fused.)
-    #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn lanes_rk4_update(x: &mut Lanes8, k: [&Lanes8; 4], c: f64) {
-        rk4_update_plain(x, k, c);
     }
 
     /// # Safety
@@ -1046,10 +1006,11 @@ mod tests {
         assert!(flagged > 10, "singular lanes met: {flagged}");
     }
 
-    /// The lanes' RK4 sums give the bits of the scalar operations on either copy: random
-    /// entries of mixed magnitudes (where a fused multiply-add would round differently).
+    /// The lanes' RK4 sums give the bits of the scalar operations: random entries of mixed
+    /// magnitudes (where a fused multiply-add would round differently). The AVX2 copy inlines
+    /// the same helpers (`lanes_rk4_step_is_the_scalar_step_on_either_copy`).
     #[test]
-    fn lanes_rk4_sums_are_the_scalar_operations_on_either_copy() {
+    fn lanes_rk4_sums_are_the_scalar_operations() {
         let mut rng = ChaCha8Rng::seed_from_u64(17);
         let mut lanes = || -> Lanes8 {
             std::array::from_fn(|_| {
@@ -1061,22 +1022,16 @@ mod tests {
         for _ in 0..200 {
             let (x, k1, k2, k3, k4) = (lanes(), lanes(), lanes(), lanes(), lanes());
             let c = 1e-3 / 6.0;
-            let mut stage = [[0.0; 4]; 8];
-            lanes_plus_scaled(&x, &k1, 0.5e-3, &mut stage);
             let mut portable = [[0.0; 4]; 8];
             plus_scaled_plain(&x, &k1, 0.5e-3, &mut portable);
-            let mut updated = x;
-            lanes_rk4_update(&mut updated, [&k1, &k2, &k3, &k4], c);
             let mut updated_portable = x;
             rk4_update_plain(&mut updated_portable, [&k1, &k2, &k3, &k4], c);
             for i in 0..8 {
                 for j in 0..4 {
                     let scalar_stage = x[i][j] + k1[i][j] * 0.5e-3;
-                    assert_eq!(stage[i][j].to_bits(), scalar_stage.to_bits());
                     assert_eq!(portable[i][j].to_bits(), scalar_stage.to_bits());
                     let scalar =
                         x[i][j] + (k1[i][j] + k2[i][j] * 2.0 + k3[i][j] * 2.0 + k4[i][j]) * c;
-                    assert_eq!(updated[i][j].to_bits(), scalar.to_bits());
                     assert_eq!(updated_portable[i][j].to_bits(), scalar.to_bits());
                 }
             }
