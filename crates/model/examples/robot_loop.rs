@@ -6,10 +6,13 @@
 //! ```
 //!
 //! The first argument picks the robot and the path: `hextilt` (the 11-coordinate hexarotor
-//! with a five-joint arm of `tests/common`), `paper` (\[P\]'s robot through the general
+//! with a five-joint arm of `tests/common`), `axes` (the same with the arm of the shipped
+//! `hextilt-arm5` robot file's shape: joint frames translated only, coordinate axes, diagonal
+//! inertias), `paper` (\[P\]'s robot through the general
 //! model), `fast` (\[P\]'s robot through `RobotModel::from_params`, whose forward dynamics
 //! is the closed form's) or `closed` (the closed form `Model` itself); the second the number
-//! of evaluations. Divide the instructions of the program by the evaluations after
+//! of evaluations; a third argument `general` runs the general robots on the forward
+//! dynamics' general path (`RobotModel::on_general_path`). Divide the instructions of the program by the evaluations after
 //! subtracting a run of 0 evaluations (the start-up).
 
 #[path = "../tests/common/mod.rs"]
@@ -29,9 +32,18 @@ fn main() {
     ];
     let xd = [0.4, -0.3, 0.2, 0.8, -0.6, 0.5, 1.2, -0.9, 0.7, -0.4, 1.1];
     let mut sum = 0.0;
+
     match which {
-        "hextilt" => {
-            let model = RobotModel::new(&common::hextilt_arm5()).expect("valid");
+        "hextilt" | "axes" => {
+            let d = if which == "axes" {
+                common::hextilt_arm5_axes()
+            } else {
+                common::hextilt_arm5()
+            };
+            let mut model = RobotModel::new(&d).expect("valid");
+            if args.get(3).map(String::as_str) == Some("general") {
+                model = model.on_general_path();
+            }
             let w = model.rotor_wrench(&[3.0, 3.2, 3.1, 2.9, 3.05, 3.15]);
             let tau = [0.01, -0.02, 0.005, 0.003, -0.004];
             let ext = [0.0; 11];
@@ -78,7 +90,7 @@ fn main() {
             }
         }
         other => {
-            eprintln!("unknown robot `{other}` (hextilt, paper, fast, closed)");
+            eprintln!("unknown robot `{other}` (hextilt, axes, paper, fast, closed)");
             std::process::exit(2);
         }
     }

@@ -53,6 +53,7 @@
 
 mod description;
 mod dof;
+mod joint;
 pub(crate) mod model;
 pub mod spatial;
 

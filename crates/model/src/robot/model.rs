@@ -42,7 +42,13 @@
 //!   fused multiply-adds where the CPU has them (5.6 k instructions on that hexarotor; 4.9 k
 //!   since the base's 6x6 solve is written out, `solve6`,
 //!   measured in a run of `scenarios/hextilt-arm5-reach.toml`), the portable copy otherwise
-//!   (8.2 k before that); the two agree to 1e-12.
+//!   (8.2 k before that); the two agree to 1e-12. A robot whose every joint is revolute
+//!   about a coordinate axis of a joint frame translated only (the usual URDF form, as the
+//!   shipped robot files) runs a copy of it (`aba_axes`, chosen once when the model is built)
+//!   with each link's pose in B by an elementary rotation of two columns of its parent's,
+//!   the joint axis a column, offsets along an axis by one column and diagonal rotational
+//!   inertias by three outer products: 4.6 k instructions per evaluation in that run (the
+//!   general path 5.0 k); the tests compare the two paths on random robots to 1e-12.
 //! - \[P\]'s robot built by [`RobotModel::from_params`] runs the closed form `Model`'s forward
 //!   dynamics instead (about 1.5 k instructions against 4.3 k).
 //! - Inputs: rotor `k`'s thrust `u_k` is the force `u_k a_k` at `p_k` and the torque
@@ -57,6 +63,7 @@ use super::description::{
     InvalidRobot, JointKind, RobotDescription, MAX_DOF, MAX_JOINTS, MAX_LINKS, MAX_ROTORS,
 };
 use super::dof::{DofMatrix, DofVector};
+use super::joint::{self, JointAxis, Offset};
 use super::spatial::{with, ArticulatedInertia, Force, Inertia, Motion, Transform};
 use crate::actuation::BodyWrench;
 use crate::arith::{Arith, Plain};
@@ -135,6 +142,15 @@ pub struct RobotModel {
     gravity: f64,
     payload_mass: f64,
     total_mass: f64,
+    /// How each joint turns its link and where its frame sits (the forward dynamics' paths).
+    joint_axis: [JointAxis; MAX_LINKS],
+    offset: [Offset; MAX_LINKS],
+    /// Whether link `i`'s rotational inertia about its frame's origin (payload included) is
+    /// diagonal.
+    ibar_diagonal: [bool; MAX_LINKS],
+    /// Whether every joint is revolute about a coordinate axis of a joint frame translated
+    /// only (the forward dynamics' `aba_axes`).
+    axes_only: bool,
     /// \[P\]'s closed form, the forward dynamics' fast path of a model built by
     /// [`RobotModel::from_params`].
     closed: Option<Model>,
@@ -183,8 +199,16 @@ impl RobotModel {
             gravity: d.gravity,
             payload_mass: 0.0,
             total_mass: 0.0,
+            joint_axis: [JointAxis::General; MAX_LINKS],
+            offset: [Offset::General; MAX_LINKS],
+            ibar_diagonal: [false; MAX_LINKS],
+            axes_only: false,
             closed: None,
         };
+        (m.joint_axis, m.offset) = joint::classify(d);
+        m.axes_only = m.joint_axis[1..=n]
+            .iter()
+            .all(|a| matches!(a, JointAxis::Coordinate { rotated: false, .. }));
         for (i, l) in d.links.iter().enumerate() {
             m.inertia_bare[i] = Inertia::from_body(l.mass, &l.com, &l.inertia);
         }
@@ -216,6 +240,7 @@ impl RobotModel {
         self.inertia[self.ee_link].add_point_mass(mass, &self.ee_pos);
         self.total_mass = self.inertia[..=self.n].iter().map(|i| i.mass).sum();
         self.articulated = self.inertia.map(|i| ArticulatedInertia::from_rigid(&i));
+        self.ibar_diagonal = self.inertia.map(|i| joint::diagonal(&i));
         if let Some(c) = &mut self.closed {
             *c = c.with_payload(mass);
         }
@@ -234,6 +259,27 @@ impl RobotModel {
         let mut m = RobotModel::new(&RobotDescription::paper(params))?;
         m.closed = Some(Model::new(params));
         Ok(m)
+    }
+
+    /// The same model with every joint and link on the forward dynamics' general path (no
+    /// elementary rotations, offsets along an axis or diagonal inertias taken as such): the
+    /// reference the tests compare the special paths with. The results agree to rounding.
+    #[doc(hidden)]
+    pub fn on_general_path(&self) -> RobotModel {
+        let mut m = self.clone();
+        m.joint_axis = [JointAxis::General; MAX_LINKS];
+        m.offset = [Offset::General; MAX_LINKS];
+        m.ibar_diagonal = [false; MAX_LINKS];
+        m.axes_only = false;
+        m.closed = None;
+        m
+    }
+
+    /// Whether the forward dynamics runs the path for joints about coordinate axes (every
+    /// joint revolute about `+-e_k` of a joint frame translated only).
+    #[doc(hidden)]
+    pub fn on_axes_path(&self) -> bool {
+        self.axes_only && self.closed.is_none()
     }
 
     /// Whether the forward dynamics runs \[P\]'s closed form ([`RobotModel::from_params`]).
@@ -332,31 +378,36 @@ impl RobotModel {
         let (sp, cp) = crate::trig::sin_cos_with::<A, f64>(xi[5]);
         let mut xf = [Transform::identity(); L];
         for i in 1..(self.n + 1).min(L) {
-            let qi = xi[5 + i];
-            xf[i] = match self.kind[i] {
-                JointKind::Revolute => {
-                    // E = (O Rot(a, q))^T = O^T - s [a]x O^T + (1 - c) [a]x^2 O^T.
-                    let (sq, cq) = crate::trig::sin_cos_with::<A, f64>(qi);
-                    let [p0, p1, p2] = &self.rot_terms[i];
-                    let omc = 1.0 - cq;
-                    Transform {
-                        rot: Matrix3::from_fn(|r, c| {
-                            A::mul_add(p2[(r, c)], omc, A::mul_add(p1[(r, c)], sq, p0[(r, c)]))
-                        }),
-                        pos: self.origin_pos[i],
-                    }
-                }
-                JointKind::Prismatic => Transform {
-                    rot: self.origin_rot_t[i],
-                    pos: self.origin_pos[i] + self.origin_rot[i] * (self.axis[i] * qi),
-                },
-            };
+            xf[i] = self.joint_transform::<A>(i, xi[5 + i]);
         }
         State {
             r: rotation_zyx_sc(sf, cf, st, ct, sp, cp),
             q: euler_rate_matrix_sc(sf, cf, st, ct),
             trig: [sf, cf, st, ct],
             xf,
+        }
+    }
+
+    /// `X_i` of link `i`'s joint at coordinate `qi` (rad or m), over the arithmetic `A`.
+    #[inline(always)]
+    fn joint_transform<A: Arith>(&self, i: usize, qi: f64) -> Transform {
+        match self.kind[i] {
+            JointKind::Revolute => {
+                // E = (O Rot(a, q))^T = O^T - s [a]x O^T + (1 - c) [a]x^2 O^T.
+                let (sq, cq) = crate::trig::sin_cos_with::<A, f64>(qi);
+                let [p0, p1, p2] = &self.rot_terms[i];
+                let omc = 1.0 - cq;
+                Transform {
+                    rot: Matrix3::from_fn(|r, c| {
+                        A::mul_add(p2[(r, c)], omc, A::mul_add(p1[(r, c)], sq, p0[(r, c)]))
+                    }),
+                    pos: self.origin_pos[i],
+                }
+            }
+            JointKind::Prismatic => Transform {
+                rot: self.origin_rot_t[i],
+                pos: self.origin_pos[i] + self.origin_rot[i] * (self.axis[i] * qi),
+            },
         }
     }
 
@@ -799,10 +850,29 @@ impl RobotModel {
         xi_dot: &[f64],
         applied: &Applied,
     ) -> Result<DofVector, SingularMassMatrix> {
-        let s = self.state_with::<A, L>(xi);
-        let mut rhs = [0.0; MAX_DOF];
+        if self.axes_only {
+            let s = self.state_with::<A, 1>(xi);
+            let mut rhs = [0.0; MAX_DOF];
+            self.applied_nu(&s, applied, &mut rhs);
+            self.aba_axes::<A, L>(&s, xi, xi_dot, &rhs)
+        } else {
+            let s = self.state_with::<A, L>(xi);
+            let mut rhs = [0.0; MAX_DOF];
+            self.applied_nu(&s, applied, &mut rhs);
+            self.aba::<A, L>(&s, xi_dot, &rhs)
+        }
+    }
+
+    /// The applied forces in `nu`'s order (base torque and force in B, joint forces).
+    #[inline(always)]
+    fn applied_nu<const L: usize>(
+        &self,
+        s: &State<L>,
+        applied: &Applied,
+        rhs: &mut [f64; MAX_DOF],
+    ) {
         match applied {
-            Applied::Generalized(forces) => self.add_nu_forces(&s, forces, &mut rhs),
+            Applied::Generalized(forces) => self.add_nu_forces(s, forces, rhs),
             Applied::Wrench(wrench, tau, external) => {
                 rhs[..3].copy_from_slice(wrench.torque.as_slice());
                 rhs[3..6].copy_from_slice(wrench.force.as_slice());
@@ -812,11 +882,44 @@ impl RobotModel {
                     any |= *e != 0.0;
                 }
                 if any {
-                    self.add_nu_forces(&s, external, &mut rhs);
+                    self.add_nu_forces(s, external, rhs);
                 }
             }
         }
-        self.aba::<A, L>(&s, xi_dot, &rhs)
+    }
+
+    /// Link `i`'s rotation `r` and origin `o` in B and its joint's axis `a` in B, from its
+    /// parent's rotation `rp` and origin `pp` in B and the joint's angle `q`, for a revolute
+    /// joint about `sign e_k` of a joint frame translated only: `r = rp Rot(sign e_k, q)`
+    /// (columns `k1`, `k2` of `rp` turned), `a = sign` times column `k` of `rp`, and an offset
+    /// along a coordinate axis by one column ([`Offset`]).
+    #[inline(always)]
+    fn link_in_b<A: Arith>(
+        &self,
+        i: usize,
+        q: f64,
+        rp: &Matrix3<f64>,
+        pp: &Vector3<f64>,
+    ) -> (Matrix3<f64>, Vector3<f64>, Vector3<f64>) {
+        let JointAxis::Coordinate { k, sign, .. } = self.joint_axis[i] else {
+            unreachable!("only on robots whose joints are all about coordinate axes")
+        };
+        let (sq, cq) = crate::trig::sin_cos_with::<A, f64>(q);
+        let sq = sq * sign;
+        let r = match k {
+            0 => turn::<A, 1, 2>(rp, sq, cq),
+            1 => turn::<A, 2, 0>(rp, sq, cq),
+            _ => turn::<A, 0, 1>(rp, sq, cq),
+        };
+        let a = Vector3::new(rp[(0, k)] * sign, rp[(1, k)] * sign, rp[(2, k)] * sign);
+        let o = match self.offset[i] {
+            Offset::Along(j, d) => {
+                let col = Vector3::new(rp[(0, j)], rp[(1, j)], rp[(2, j)]);
+                with::axpy::<A>(&col, d, pp)
+            }
+            Offset::General => pp + with::mv::<A>(rp, &self.origin_pos[i]),
+        };
+        (r, o, a)
     }
 
     /// The articulated-body algorithm (Featherstone 2008, sec. 7.3, with the floating base
@@ -914,6 +1017,100 @@ impl RobotModel {
         Ok(out)
     }
 
+    /// [`RobotModel::aba`] for a robot whose every joint is revolute about a coordinate axis
+    /// of a joint frame translated only ([`JointAxis::Coordinate`], not rotated): the same
+    /// algorithm, each link's pose in B by an elementary rotation of two columns of its
+    /// parent's, its axis a column of it, a joint offset along a coordinate axis by one
+    /// column, a diagonal `Ibar` by three outer products. The two agree to rounding (the
+    /// tests compare them on random robots). **Choice:** a copy of the outward pass rather
+    /// than a branch per joint in one: measured with callgrind, the branches cost the
+    /// general robots more than they saved.
+    #[inline(always)]
+    fn aba_axes<A: Arith, const L: usize>(
+        &self,
+        s: &State<1>,
+        xi: &[f64],
+        xi_dot: &[f64],
+        rhs: &[f64; MAX_DOF],
+    ) -> Result<DofVector, SingularMassMatrix> {
+        let (v0, jdot) = self.base_motion(s, xi_dot);
+        let base_rhs = Force {
+            ang: Vector3::new(rhs[0], rhs[1], rhs[2]),
+            lin: Vector3::new(rhs[3], rhs[4], rhs[5]),
+        };
+        let mut rb = [Matrix3::identity(); L];
+        let mut pb = [Vector3::zeros(); L];
+        let mut sb = [Motion::zero(); L];
+        let mut v = [Motion::zero(); L];
+        let mut c = [Motion::zero(); L];
+        let mut ia = [ArticulatedInertia::ZERO; L];
+        let mut pa = [Force::default(); L];
+        v[0] = v0;
+        ia[0] = self.articulated[0];
+        pa[0] =
+            with::cross_force::<A>(&v0, &with::inertia_mul::<A>(&self.inertia[0], &v0)) - base_rhs;
+        for i in 1..L {
+            let p = self.parent[i];
+            let (r, o, a) = self.link_in_b::<A>(i, xi[5 + i], &rb[p], &pb[p]);
+            let si = match self.kind[i] {
+                JointKind::Revolute => Motion {
+                    ang: a,
+                    lin: with::cross::<A>(&o, &a),
+                },
+                JointKind::Prismatic => Motion {
+                    ang: Vector3::zeros(),
+                    lin: a,
+                },
+            };
+            let qd = xi_dot[5 + i];
+            let vj = si.scaled(qd);
+            let vi = with::motion_axpy::<A>(&si, qd, &v[p]);
+            let ii = if self.ibar_diagonal[i] {
+                with::inertia_moved_diagonal::<A>(&self.inertia[i], &r, &o)
+            } else {
+                with::inertia_moved::<A>(&self.inertia[i], &r, &o)
+            };
+            c[i] = with::cross_motion::<A>(&vi, &vj);
+            pa[i] = with::cross_force::<A>(&vi, &with::inertia_mul::<A>(&ii, &vi));
+            ia[i] = ArticulatedInertia::from_rigid(&ii);
+            (rb[i], pb[i], sb[i], v[i]) = (r, o, si, vi);
+        }
+        let mut u = [0.0; L];
+        let mut uv = [Force::default(); L];
+        let mut inv_d = [0.0; L];
+        for i in (1..L).rev() {
+            let ui = with::articulated_mul_add::<A>(&ia[i], &sb[i], &Force::default());
+            let d = with::power::<A>(&sb[i], &ui);
+            if !(d > 0.0) {
+                return Err(SingularMassMatrix);
+            }
+            let k = 1.0 / d;
+            let qd = xi_dot[5 + i];
+            u[i] = A::mul_add(-self.damping[i], qd, rhs[5 + i]) - with::power::<A>(&sb[i], &pa[i]);
+            let mut ia_i = ia[i];
+            with::sub_rank_one::<A>(&mut ia_i, &ui, k);
+            let pa_i = with::articulated_mul_add::<A>(&ia_i, &c[i], &pa[i]);
+            let uk = u[i] * k;
+            let p = self.parent[i];
+            pa[p].ang += with::axpy::<A>(&ui.ang, uk, &pa_i.ang);
+            pa[p].lin += with::axpy::<A>(&ui.lin, uk, &pa_i.lin);
+            ia[p] += ia_i;
+            uv[i] = ui;
+            inv_d[i] = k;
+        }
+        let a0 = solve6::<A>(&ia[0], &pa[0]).ok_or(SingularMassMatrix)?;
+        let mut out = DofVector::zeros(self.dof());
+        let mut a = [a0; L];
+        for i in 1..L {
+            let ai = a[self.parent[i]] + c[i];
+            let qdd = (u[i] - with::power::<A>(&ai, &uv[i])) * inv_d[i];
+            out[5 + i] = qdd;
+            a[i] = with::motion_axpy::<A>(&sb[i], qdd, &ai);
+        }
+        self.base_xi_ddot(s, &a0, &jdot, &mut out);
+        Ok(out)
+    }
+
     /// The base's `xi_ddot = [R_WB y_v; Q^-1 y_w]` from the algorithm's `a0` (which solves
     /// for `a - a_g`, `a_g = -R^T (0, 0, g)` in B), `y = a0 + a_g - J_dot xi_dot`.
     #[inline(always)]
@@ -932,6 +1129,23 @@ impl RobotModel {
         out[..3].copy_from_slice(pdd.as_slice());
         out[3..6].copy_from_slice(edd.as_slice());
     }
+}
+
+/// `m Rot(e_k, q)` from `(sin q, cos q)`, `(k, K1, K2)` a cyclic order of `(0, 1, 2)`:
+/// column `k` of `m` as it is, columns `K1` and `K2` turned.
+#[inline(always)]
+fn turn<A: Arith, const K1: usize, const K2: usize>(
+    m: &Matrix3<f64>,
+    sq: f64,
+    cq: f64,
+) -> Matrix3<f64> {
+    let mut r = *m;
+    for row in 0..3 {
+        let (x1, x2) = (m[(row, K1)], m[(row, K2)]);
+        r[(row, K1)] = A::mul_add(x2, sq, x1 * cq);
+        r[(row, K2)] = A::mul_add(x2, cq, -(x1 * sq));
+    }
+    r
 }
 
 /// `a = -IA^-1 p` for the base's articulated inertia `IA = [[A, B], [B^T, C]]`, by its

@@ -553,6 +553,45 @@ pub(crate) mod with {
         }
     }
 
+    /// [`inertia_moved`] for an inertia whose `Ibar` is diagonal, `D`: `R D R^T` as the sum of
+    /// `d_l r_l r_l^T` over the columns `r_l` of `R` (the other terms as there).
+    #[inline(always)]
+    pub(crate) fn inertia_moved_diagonal<A: Arith>(
+        i: &Inertia,
+        r: &Matrix3<f64>,
+        o: &Vector3<f64>,
+    ) -> Inertia {
+        let h_rot = mv::<A>(r, &i.h);
+        let h = axpy::<A>(o, i.mass, &h_rot);
+        let d = A::mul_add(
+            h_rot.z,
+            o.z,
+            A::mul_add(h_rot.y, o.y, A::mul_add(h_rot.x, o.x, dot::<A>(o, &h))),
+        );
+        let dg = [i.ibar[(0, 0)], i.ibar[(1, 1)], i.ibar[(2, 2)]];
+        let mut rd = [[0.0; 3]; 3];
+        for (k, row) in rd.iter_mut().enumerate() {
+            for l in 0..3 {
+                row[l] = r[(k, l)] * dg[l];
+            }
+        }
+        let mut ibar = Matrix3::zeros();
+        for j in 0..3 {
+            for k in 0..=j {
+                let rt = A::dot3(rd[k], [r[(j, 0)], r[(j, 1)], r[(j, 2)]]);
+                let v = rt - A::mul_add(h[k], o[j], o[k] * h_rot[j]);
+                let v = if k == j { v + d } else { v };
+                ibar[(k, j)] = v;
+                ibar[(j, k)] = v;
+            }
+        }
+        Inertia {
+            mass: i.mass,
+            h,
+            ibar,
+        }
+    }
+
     /// `IA m + f`.
     #[inline(always)]
     pub(crate) fn articulated_mul_add<A: Arith>(

@@ -222,3 +222,103 @@ pub fn hextilt_arm5() -> RobotDescription {
         end_effector_frame: isometry(Matrix3::identity(), Vector3::new(0.0, 0.0, 0.09)),
     }
 }
+
+/// One joint of [`hextilt_arm5_axes`]: offset along z (m), axis, the link's mass (kg), centre
+/// of mass along z (m) and inertia diagonal (kg m^2).
+type AxesRow = (f64, Unit<Vector3<f64>>, f64, f64, [f64; 3]);
+
+/// [`hextilt_arm5`]'s rotors and base with the arm of the shipped `hextilt-arm5` robot file's
+/// shape: every joint frame translated only (no rotation), the axes `z, y, y, z, y` of the
+/// joint frames, each link's centre of mass on its z axis and its inertia diagonal (the form
+/// URDFs usually have), 11 coordinates.
+pub fn hextilt_arm5_axes() -> RobotDescription {
+    let mut d = hextilt_arm5();
+    // (joint offset along z, axis, mass, com along z, inertia diagonal), as the shipped URDF.
+    let arm: [AxesRow; 5] = [
+        (
+            -0.045,
+            Vector3::z_axis(),
+            0.08,
+            -0.02,
+            [1.87e-5, 1.87e-5, 1.6e-5],
+        ),
+        (
+            -0.04,
+            Vector3::y_axis(),
+            0.12,
+            -0.08,
+            [2.65e-4, 2.65e-4, 1.8e-5],
+        ),
+        (
+            -0.16,
+            Vector3::y_axis(),
+            0.07,
+            -0.06,
+            [8.76e-5, 8.76e-5, 7.29e-6],
+        ),
+        (
+            -0.12,
+            Vector3::z_axis(),
+            0.03,
+            -0.015,
+            [4.68e-6, 4.68e-6, 4.86e-6],
+        ),
+        (
+            -0.03,
+            Vector3::y_axis(),
+            0.065,
+            -0.035,
+            [1.9e-5, 2.4e-5, 1.6e-5],
+        ),
+    ];
+    for (j, (dz, axis, mass, cz, diag)) in arm.iter().enumerate() {
+        d.joints[j].origin = isometry(Matrix3::identity(), Vector3::new(0.0, 0.0, *dz));
+        d.joints[j].axis = *axis;
+        d.joints[j].damping = [0.01, 0.01, 0.005, 0.002, 0.002][j];
+        let l = &mut d.links[j + 1];
+        l.mass = *mass;
+        l.com = Vector3::new(0.0, 0.0, *cz);
+        l.inertia = Matrix3::from_diagonal(&Vector3::from(*diag));
+    }
+    d.name = "hextilt-arm5-axes".into();
+    d.end_effector_frame = isometry(Matrix3::identity(), Vector3::new(0.0, 0.0, -0.07));
+    d
+}
+
+/// A random robot of `n` revolute joints of the form URDFs mostly have, in a random
+/// depth-first tree: each joint frame translated only (by zero, along a coordinate axis, or
+/// anywhere), each axis `+-e_k`; about half of the links with their centre of mass on a
+/// coordinate axis (or at the origin) and a diagonal inertia, the others full; damping when
+/// `damped`; `m` rotors. Every joint takes the forward dynamics' coordinate-axis path.
+pub fn random_axes_robot(seed: u64, n: usize, m: usize, damped: bool) -> RobotDescription {
+    let mut d = random_robot(seed, n, m, damped);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xa7e5);
+    let e = |k: usize, v: f64| {
+        let mut x = Vector3::zeros();
+        x[k] = v;
+        x
+    };
+    for j in 0..n {
+        let pos = match rng.random_range(0..3) {
+            0 => Vector3::zeros(),
+            1 => e(rng.random_range(0..3), rng.random_range(-0.2..0.2)),
+            _ => vec3(&mut rng, 0.2),
+        };
+        let sign = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+        let jt = &mut d.joints[j];
+        jt.kind = JointKind::Revolute;
+        jt.origin = isometry(Matrix3::identity(), pos);
+        jt.axis = Unit::new_unchecked(e(rng.random_range(0..3), sign));
+        if rng.random_bool(0.5) {
+            let l = &mut d.links[j + 1];
+            l.com = match rng.random_range(0..2) {
+                0 => Vector3::zeros(),
+                _ => e(rng.random_range(0..3), rng.random_range(-0.1..0.1)),
+            };
+            let lo = 2e-4;
+            let diag = [0, 1, 2].map(|_| rng.random_range(lo..2.0 * lo));
+            l.inertia = Matrix3::from_diagonal(&Vector3::from(diag));
+        }
+    }
+    d
+}
