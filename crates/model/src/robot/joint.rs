@@ -83,6 +83,14 @@ fn coordinate(v: &Vector3<f64>) -> Option<(usize, f64)> {
     found
 }
 
+/// `Some(j)` if `v` is along coordinate axis `j` (one nonzero entry; `Some(0)` for zero).
+pub(crate) fn along_axis(v: &Vector3<f64>) -> Option<usize> {
+    if *v == Vector3::zeros() {
+        return Some(0);
+    }
+    coordinate(v).map(|(k, _)| k)
+}
+
 /// Whether a link's rotational inertia about its frame's origin is diagonal (exactly).
 pub(crate) fn diagonal(i: &Inertia) -> bool {
     let m = &i.ibar;

@@ -47,8 +47,9 @@
 //!   shipped robot files) runs a copy of it (`aba_axes`, chosen once when the model is built)
 //!   with each link's pose in B by an elementary rotation of two columns of its parent's,
 //!   the joint axis a column, offsets along an axis by one column and diagonal rotational
-//!   inertias by three outer products: 4.6 k instructions per evaluation in that run (the
-//!   general path 5.0 k); the tests compare the two paths on random robots to 1e-12.
+//!   inertias by three outer products (a first moment along an axis by one column): 4.5 k
+//!   instructions per evaluation in that run (the general path 5.0 k); the tests compare the
+//!   two paths on random robots to 1e-12.
 //! - \[P\]'s robot built by [`RobotModel::from_params`] runs the closed form `Model`'s forward
 //!   dynamics instead (about 1.5 k instructions against 4.3 k).
 //! - Inputs: rotor `k`'s thrust `u_k` is the force `u_k a_k` at `p_k` and the torque
@@ -148,6 +149,9 @@ pub struct RobotModel {
     /// Whether link `i`'s rotational inertia about its frame's origin (payload included) is
     /// diagonal.
     ibar_diagonal: [bool; MAX_LINKS],
+    /// `Some(j)` if link `i`'s first moment `h` (payload included) is along axis `j` of its
+    /// frame (or zero).
+    h_axis: [Option<usize>; MAX_LINKS],
     /// Whether every joint is revolute about a coordinate axis of a joint frame translated
     /// only (the forward dynamics' `aba_axes`).
     axes_only: bool,
@@ -202,6 +206,7 @@ impl RobotModel {
             joint_axis: [JointAxis::General; MAX_LINKS],
             offset: [Offset::General; MAX_LINKS],
             ibar_diagonal: [false; MAX_LINKS],
+            h_axis: [None; MAX_LINKS],
             axes_only: false,
             closed: None,
         };
@@ -241,6 +246,7 @@ impl RobotModel {
         self.total_mass = self.inertia[..=self.n].iter().map(|i| i.mass).sum();
         self.articulated = self.inertia.map(|i| ArticulatedInertia::from_rigid(&i));
         self.ibar_diagonal = self.inertia.map(|i| joint::diagonal(&i));
+        self.h_axis = self.inertia.map(|i| joint::along_axis(&i.h));
         if let Some(c) = &mut self.closed {
             *c = c.with_payload(mass);
         }
@@ -270,6 +276,7 @@ impl RobotModel {
         m.joint_axis = [JointAxis::General; MAX_LINKS];
         m.offset = [Offset::General; MAX_LINKS];
         m.ibar_diagonal = [false; MAX_LINKS];
+        m.h_axis = [None; MAX_LINKS];
         m.axes_only = false;
         m.closed = None;
         m
@@ -1066,7 +1073,7 @@ impl RobotModel {
             let vj = si.scaled(qd);
             let vi = with::motion_axpy::<A>(&si, qd, &v[p]);
             let ii = if self.ibar_diagonal[i] {
-                with::inertia_moved_diagonal::<A>(&self.inertia[i], &r, &o)
+                with::inertia_moved_diagonal::<A>(&self.inertia[i], self.h_axis[i], &r, &o)
             } else {
                 with::inertia_moved::<A>(&self.inertia[i], &r, &o)
             };

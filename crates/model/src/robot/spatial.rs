@@ -554,14 +554,19 @@ pub(crate) mod with {
     }
 
     /// [`inertia_moved`] for an inertia whose `Ibar` is diagonal, `D`: `R D R^T` as the sum of
-    /// `d_l r_l r_l^T` over the columns `r_l` of `R` (the other terms as there).
+    /// `d_l r_l r_l^T` over the columns `r_l` of `R` (the other terms as there); `R h` by one
+    /// column of `R` when `h_axis` is `Some(j)` (`h` along axis `j`, or zero).
     #[inline(always)]
     pub(crate) fn inertia_moved_diagonal<A: Arith>(
         i: &Inertia,
+        h_axis: Option<usize>,
         r: &Matrix3<f64>,
         o: &Vector3<f64>,
     ) -> Inertia {
-        let h_rot = mv::<A>(r, &i.h);
+        let h_rot = match h_axis {
+            Some(j) => Vector3::new(r[(0, j)] * i.h[j], r[(1, j)] * i.h[j], r[(2, j)] * i.h[j]),
+            None => mv::<A>(r, &i.h),
+        };
         let h = axpy::<A>(o, i.mass, &h_rot);
         let d = A::mul_add(
             h_rot.z,
