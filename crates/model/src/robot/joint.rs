@@ -8,8 +8,10 @@
 //! offset along one coordinate axis moves the origin by one column (three products instead
 //! of nine). A link whose rotational inertia about its frame's origin is diagonal (centre of
 //! mass on an axis of a principal frame) is rotated into the base's coordinates as a sum of
-//! three outer products. Everything else takes the general path, which gives the same
-//! results to rounding (the tests compare the two on random robots).
+//! three outer products. A robot takes that path only when every joint is of that form;
+//! any other robot (a rotated joint frame, an axis off the coordinate axes, a prismatic
+//! joint) runs the general path, which gives the same results to rounding (the tests compare
+//! the two on random robots).
 
 use super::description::{JointKind, RobotDescription, MAX_LINKS};
 use super::spatial::Inertia;
