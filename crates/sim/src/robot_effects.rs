@@ -16,7 +16,9 @@ use crate::effects::{
     WindConfig,
 };
 use crate::integrate::OdeSystem;
-use crate::robot_plant::{RobotPlant, RobotState, ROBOT_STATE_CAPACITY};
+use crate::robot_plant::{
+    padded_derivative, RobotOde, RobotPlant, RobotState, ROBOT_STATE_CAPACITY,
+};
 use rand_chacha::ChaCha8Rng;
 use std::cell::Cell;
 use uam_field::{FieldError, FieldErrors};
@@ -240,15 +242,17 @@ impl SegmentPlant<'_> {
     }
 }
 
-impl OdeSystem<ROBOT_STATE_CAPACITY> for SegmentPlant<'_> {
-    fn derivative(&self, t: f64, x: &RobotState) -> RobotState {
+impl<'a> SegmentPlant<'a> {
+    /// The [`RobotPlant`] of the input and the external force at `t` (s).
+    #[inline]
+    fn plant_at(&self, t: f64) -> RobotPlant<'a> {
         let (m, n, d) = (
             self.model.n_rotors(),
             self.model.n_joints(),
             self.model.dof(),
         );
         let mut ext = self.external_at(t);
-        let plant = match (&self.input, self.input.thrusts_at(t)) {
+        match (&self.input, self.input.thrusts_at(t)) {
             (RobotInput::Generalized(u), _) => {
                 (0..d).for_each(|i| ext[i] += u[i]);
                 RobotPlant::new(self.model, &[0.0; MAX_ROTORS][..m], &[0.0; MAX_JOINTS][..n])
@@ -259,18 +263,71 @@ impl OdeSystem<ROBOT_STATE_CAPACITY> for SegmentPlant<'_> {
             ) => RobotPlant::new(self.model, &thrusts[..m], &torques[..n]),
             (_, None) => unreachable!("actuators always have thrusts"),
         }
-        .with_external(&ext[..d]);
-        let out = plant.derivative(t, x);
+        .with_external(&ext[..d])
+    }
+}
+
+impl RobotOde for SegmentPlant<'_> {
+    #[inline]
+    fn dof(&self) -> usize {
+        self.model.dof()
+    }
+
+    fn derivative_into(&self, t: f64, x: &[f64], out: &mut [f64]) {
+        let plant = self.plant_at(t);
+        plant.derivative_into(t, x, out);
         if plant.met_singular_mass_matrix() {
             self.singular.set(true);
         }
-        out
+    }
+
+    fn derivative_packed<const S: usize>(&self, t: f64, x: &[f64; S], out: &mut [f64; S]) {
+        let plant = self.plant_at(t);
+        plant.derivative_packed(t, x, out);
+        if plant.met_singular_mass_matrix() {
+            self.singular.set(true);
+        }
+    }
+}
+
+impl OdeSystem<ROBOT_STATE_CAPACITY> for SegmentPlant<'_> {
+    fn derivative(&self, t: f64, x: &RobotState) -> RobotState {
+        padded_derivative(self, t, x)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_segment_plant_steps_in_place_as_the_generic_rk4_does() {
+        use crate::integrate::{Integrator, IntegratorKind};
+        use crate::robot_plant::{advance_robot, tests as plant};
+        let model = plant::chain(2);
+        let mut thrusts = [0.0; MAX_ROTORS];
+        thrusts[..4].copy_from_slice(&plant::thrusts(&model));
+        let held = RobotInput::Actuators {
+            thrusts,
+            torques: [0.02; MAX_JOINTS],
+        };
+        let mut start = thrusts;
+        start[1] *= 0.8;
+        let seg = SegmentPlant {
+            model: &model,
+            input: held.lagged(Some(start), 0.0, 0.05),
+            force: [0.3, -0.2, 0.1],
+            varying: None,
+            singular: Cell::new(false),
+        };
+        let x0 = plant::moving_state(model.dof());
+        let kind = IntegratorKind::Rk4 { step: 1e-3 };
+        let (mut fast, mut generic) = (Integrator::new(kind), Integrator::new(kind));
+        let a = advance_robot(&mut fast, &seg, 0.0, &x0, 0.0105).expect("finite");
+        let b = generic.advance(&seg, 0.0, &x0, 0.0105, |_, _| {});
+        assert_eq!(a, b.expect("finite"));
+        assert_ne!(a, x0);
+    }
 
     #[test]
     fn a_lag_goes_from_its_start_to_its_target_and_restarts_where_it_stands() {

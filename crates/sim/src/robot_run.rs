@@ -1,7 +1,8 @@
 //! The closed loop on any robot: a [`RobotController`] sampled every `T_s` with zero-order
 //! hold on the general model of a robot ([`RobotModel`]), integrated between control instants
-//! by the integrators of [`crate::integrate`] on [`RobotPlant`] (as the open-loop replay of
-//! any robot is), a payload fixed at the end effector at a time, and the checks that end a
+//! by the integrators of [`crate::integrate`] on [`RobotPlant`] (RK4 stepped in place on the
+//! robot's packed state, [`crate::robot_plant::advance_robot`], the same state to the bit as
+//! the generic RK4 of the open-loop replay of any robot), a payload fixed at the end effector at a time, and the checks that end a
 //! diverging run with a status and its trace so far ([`RunStatus`], as [`crate::Run`] has).
 //!
 //! One control step, at `t_k = k T_s`:
@@ -29,7 +30,7 @@ use crate::effects::Disturbances;
 use crate::integrate::{IntegrationError, Integrator, IntegratorKind};
 use crate::reference::ReferenceConfig;
 use crate::robot_effects::{RobotEffects, RobotInput, SegmentPlant};
-use crate::robot_plant::{RobotPlant, RobotState};
+use crate::robot_plant::{advance_robot, RobotPlant, RobotState};
 use crate::robot_reference::{JointReference, RobotReferenceConfig, RobotTrajectory};
 use crate::robot_trace::RobotTrace;
 use crate::run::TimingNames;
@@ -671,14 +672,14 @@ impl RobotSimulation {
                 if !d_.is_empty() {
                     plant = plant.with_external(&constant(&[0.0; MAX_DOF][..d])[..d]);
                 }
-                let a = integ.advance(&plant, ta, &self.x, tb, |_, _| {});
+                let a = advance_robot(&mut integ, &plant, ta, &self.x, tb);
                 (a, plant.met_singular_mass_matrix())
             }
             RobotInput::Generalized(f) if varying.is_none() => {
                 let plant =
                     RobotPlant::new(model, &[0.0; MAX_ROTORS][..m], &[0.0; MAX_JOINTS][..n])
                         .with_external(&constant(&f[..d])[..d]);
-                let a = integ.advance(&plant, ta, &self.x, tb, |_, _| {});
+                let a = advance_robot(&mut integ, &plant, ta, &self.x, tb);
                 (a, plant.met_singular_mass_matrix())
             }
             _ => {
@@ -689,7 +690,7 @@ impl RobotSimulation {
                     varying,
                     singular: Cell::new(false),
                 };
-                let a = integ.advance(&plant, ta, &self.x, tb, |_, _| {});
+                let a = advance_robot(&mut integ, &plant, ta, &self.x, tb);
                 (a, plant.singular.get())
             }
         };
