@@ -362,6 +362,12 @@ fn full_step(model: &RobotModel, rotors: &RotorActuation, xi: &[f64], u: &[f64])
 /// term the set-point is that of the translational demand alone; step 5 still realizes
 /// the roll and pitch accelerations consistently, and at rest nothing changes. On \[P\]'s
 /// robot the two cascades agree from reset and differ afterwards by that term.
+///
+/// **Choice:** the terms of steps 2 and 5 come from three passes of the nominal model's
+/// inverse dynamics ([`RobotModel::inverse_dynamics`], linear in the accelerations:
+/// `h + M a`): `F` at `v` with roll and pitch zero, `h_t + M_tr v_r` at `[0; v_r]`, and
+/// `U_r` at `[a_t; v_r]`; the same as forming `M`, `C xi_dot`, `G` and `D q_dot` apart, to
+/// rounding, at a fraction of the cost.
 #[allow(clippy::too_many_arguments)]
 fn cascade_step<L: Law<MAX_DOF>>(
     law: &mut L,
@@ -373,20 +379,12 @@ fn cascade_step<L: Law<MAX_DOF>>(
     out: &mut LawOutput,
     tracked: &mut DofVector,
 ) -> Step {
-    let d = model.dof();
-    let m = model.mass_matrix(xi);
-    let (bias, gravity) = (model.bias_forces(xi, xi_dot), model.gravity_vector(xi));
-    let damping = model.damping_forces(xi_dot);
-    let mut h = DofVector::zeros(d);
-    for i in 0..d {
-        h[i] = bias[i] + gravity[i] + damping[i];
-    }
-    // The set-point's force leaves out the roll and pitch accelerations (see above).
+    // The set-point's force leaves out the roll and pitch accelerations (see above):
+    // `F = h_t + M_t v` is the translational part of the inverse dynamics at that `v`.
     [out.v[3], out.v[4]] = [0.0, 0.0];
-    let row = |i: usize, v: &DofVector| -> f64 {
-        m.row(i).iter().zip(v.iter()).map(|(a, b)| a * b).sum()
-    };
-    let force = Vector3::from_fn(|i, _| h[i] + row(i, &out.v));
+    let id = |a: &DofVector| model.inverse_dynamics(xi, xi_dot, a);
+    let f = id(&out.v);
+    let force = Vector3::new(f[0], f[1], f[2]);
     let r = rotation_zyx(xi[3], xi[4], xi[5]);
     let e_z = r.column(2).into_owned();
     let thrust_raw = force.dot(&e_z);
@@ -402,14 +400,18 @@ fn cascade_step<L: Law<MAX_DOF>>(
         out.v[ch] = t.command.v;
         out.s[ch] = t.command.s;
     }
-    // a_t from the thrust the rotors give, then U_r of that acceleration.
-    let total = m[(0, 0)];
-    let coupling = |i: usize| -> f64 { (3..d).map(|j| m[(i, j)] * out.v[j]).sum() };
-    let a_t = Vector3::from_fn(|i, _| (e_z[i] * thrust - h[i] - coupling(i)) / total);
-    let mut u = DofVector::zeros(d);
-    for i in 3..d {
-        u[i] = h[i] + (0..3).map(|j| m[(i, j)] * a_t[j]).sum::<f64>() + coupling(i);
+    // a_t from the thrust the rotors give: `h_t + M_tr v_r` is the translational part of
+    // the inverse dynamics with no translational acceleration (`M_tt = m I`).
+    let mut a = out.v;
+    a[..3].fill(0.0);
+    let rest = id(&a);
+    let total = model.total_mass();
+    for i in 0..3 {
+        a[i] = (e_z[i] * thrust - rest[i]) / total;
     }
+    // U_r = h_r + M_rt a_t + M_rr v_r: the rest of the inverse dynamics at `[a_t; v_r]`.
+    let mut u = id(&a);
+    u[..3].fill(0.0);
     let tau = body_torque(xi[3], xi[4], &Vector3::new(u[3], u[4], u[5]));
     let mut step = realize(model, rotors, xi, &[thrust, tau.x, tau.y, tau.z], &u);
     step.saturated |= thrust != thrust_raw;
@@ -493,6 +495,99 @@ impl<L: Law<MAX_DOF>> RobotController for RobotModelController<L> {
         self.law.reset();
         if let RobotActuation::Rotors(r) = &mut self.actuation {
             r.cascade.reset();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::baseline::Pd;
+    use uam_model::robot::RobotDescription;
+    use uam_model::Params;
+
+    /// The cascade's steps 2 and 5 with `M`, `C xi_dot`, `G` and `D q_dot` formed apart: the
+    /// formulation [`cascade_step`] replaces, kept here as its independent check.
+    #[allow(clippy::too_many_arguments)]
+    fn cascade_by_terms<L: Law<MAX_DOF>>(
+        law: &mut L,
+        model: &RobotModel,
+        rotors: &mut RotorActuation,
+        xi: &DofVector,
+        xi_dot: &DofVector,
+        reference: &RobotReference,
+        out: &mut LawOutput,
+        tracked: &mut DofVector,
+    ) -> Step {
+        let d = model.dof();
+        let m = model.mass_matrix(xi);
+        let (bias, gravity) = (model.bias_forces(xi, xi_dot), model.gravity_vector(xi));
+        let damping = model.damping_forces(xi_dot);
+        let h: Vec<f64> = (0..d).map(|i| bias[i] + gravity[i] + damping[i]).collect();
+        [out.v[3], out.v[4]] = [0.0, 0.0];
+        let row = |i: usize, v: &DofVector| -> f64 { (0..d).map(|j| m[(i, j)] * v[j]).sum() };
+        let force = Vector3::from_fn(|i, _| h[i] + row(i, &out.v));
+        let e_z = rotation_zyx(xi[3], xi[4], xi[5]).column(2).into_owned();
+        let (t_min, t_max) = rotors.collective;
+        let thrust = force.dot(&e_z).clamp(t_min, t_max);
+        let (phi_sp, theta_sp) = rotors.cascade.setpoint(&force, reference.xi[5]);
+        rotors.cascade.start(xi[3], xi[4]);
+        for (k, (ch, sp)) in [(3, phi_sp), (4, theta_sp)].into_iter().enumerate() {
+            let t = rotors.cascade.track(law, k, ch, sp, (xi[ch], xi_dot[ch]));
+            tracked[ch] = t.reference;
+            out.v[ch] = t.command.v;
+        }
+        let coupling = |i: usize| -> f64 { (3..d).map(|j| m[(i, j)] * out.v[j]).sum() };
+        let a_t = Vector3::from_fn(|i, _| (e_z[i] * thrust - h[i] - coupling(i)) / m[(0, 0)]);
+        let mut u = DofVector::zeros(d);
+        for i in 3..d {
+            u[i] = h[i] + (0..3).map(|j| m[(i, j)] * a_t[j]).sum::<f64>() + coupling(i);
+        }
+        let tau = body_torque(xi[3], xi[4], &Vector3::new(u[3], u[4], u[5]));
+        realize(model, rotors, xi, &[thrust, tau.x, tau.y, tau.z], &u)
+    }
+
+    fn close(a: &[f64], b: &[f64], what: &str) {
+        for (i, (x, y)) in a.iter().zip(b).enumerate() {
+            let scale = x.abs().max(y.abs()).max(1.0);
+            assert!((x - y).abs() <= 1e-10 * scale, "{what}[{i}]: {x} vs {y}");
+        }
+    }
+
+    #[test]
+    fn the_cascade_by_inverse_dynamics_is_the_cascade_by_terms_to_rounding() {
+        // [P]'s robot on the general algorithms, with a heavier arm (its centre of mass
+        // farther below the base), parallel thrust axes: the cascade.
+        let mut desc = RobotDescription::paper(&Params::default());
+        for l in desc.links.iter_mut().skip(1) {
+            l.mass *= 4.0;
+        }
+        let model = RobotModel::new(&desc).expect("valid");
+        let d = model.dof();
+        let mk = || RotorActuation::new(&model, 20.0, 0.5, 0.01).expect("parallel +z axes");
+        let (mut ra, mut rb) = (mk(), mk());
+        let law = Pd::<MAX_DOF> {
+            kp: SVector::repeat(9.0),
+            kd: SVector::repeat(6.0),
+        };
+        let (mut la, mut lb) = (law, law);
+        for k in 0..40 {
+            let w = |i: usize, s: f64| s * (0.7 * (i + 3 * k) as f64 + 0.2).sin();
+            let xi = DofVector::from_slice(&(0..d).map(|i| w(i, 0.2)).collect::<Vec<_>>());
+            let xi_dot = DofVector::from_slice(&(0..d).map(|i| w(i + 5, 0.5)).collect::<Vec<_>>());
+            let mut r = RobotReference::constant(DofVector::zeros(d));
+            (r.xi[0], r.xi[2], r.xi[5], r.xi[6]) = (0.3, 1.0, 0.2, 0.4);
+            let mut oa = run_law(&mut la, d, &xi, &xi_dot, &r, true);
+            let mut ob = run_law(&mut lb, d, &xi, &xi_dot, &r, true);
+            let (mut ta, mut tb) = (r.xi, r.xi);
+            let a = cascade_step(&mut la, &model, &mut ra, &xi, &xi_dot, &r, &mut oa, &mut ta);
+            let b = cascade_by_terms(&mut lb, &model, &mut rb, &xi, &xi_dot, &r, &mut ob, &mut tb);
+            close(&a.generalized_force, &b.generalized_force, "U");
+            close(a.actuators.thrusts(), b.actuators.thrusts(), "thrusts");
+            close(a.actuators.torques(), b.actuators.torques(), "torques");
+            close(&oa.v, &ob.v, "v");
+            close(&ta, &tb, "tracked");
+            assert!(a.actuators.thrusts().iter().any(|t| *t != 0.0));
         }
     }
 }
