@@ -129,9 +129,8 @@ struct Episode {
     periods: usize,
 }
 
-/// What one step gives.
+/// What one step gives beside its observation (written into the batch's row).
 struct StepOut {
-    obs: Vec<f64>,
     reward: f64,
     terminated: bool,
     truncated: bool,
@@ -251,23 +250,37 @@ impl PyRobotEnvCore {
         }
     }
 
-    fn observe(&self, sim: &RobotSimulation) -> Vec<f64> {
+    /// The observation of `sim` now (see the module's doc), written into `out`
+    /// (`5 d + 1` entries).
+    fn observe_into(&self, sim: &RobotSimulation, out: &mut [f64]) {
         let o = sim.observation();
         let r = &o.reference;
         let d = self.dof();
-        let mut out = Vec::with_capacity(self.obs_dim());
-        out.extend_from_slice(&o.xi);
-        out.extend_from_slice(&o.xi_dot);
-        out.extend((0..d).map(|i| o.xi[i] - r.xi[i]));
-        out.extend((0..d).map(|i| o.xi_dot[i] - r.xi_dot[i]));
-        out.extend_from_slice(&r.xi_ddot);
-        out.push(o.t / self.run.run_duration());
+        let (xi, rest) = out.split_at_mut(d);
+        let (xi_dot, rest) = rest.split_at_mut(d);
+        let (e, rest) = rest.split_at_mut(d);
+        let (e_dot, rest) = rest.split_at_mut(d);
+        let (xi_ddot, time) = rest.split_at_mut(d);
+        xi.copy_from_slice(&o.xi);
+        xi_dot.copy_from_slice(&o.xi_dot);
+        for i in 0..d {
+            e[i] = o.xi[i] - r.xi[i];
+            e_dot[i] = o.xi_dot[i] - r.xi_dot[i];
+        }
+        xi_ddot.copy_from_slice(&r.xi_ddot);
+        time[0] = o.t / self.run.run_duration();
+    }
+
+    /// The observation of `sim` now.
+    fn observe(&self, sim: &RobotSimulation) -> Vec<f64> {
+        let mut out = vec![0.0; self.obs_dim()];
+        self.observe_into(sim, &mut out);
         out
     }
 
     /// What a step gives once the episode's simulation has applied the output (`goes_on`:
-    /// what `RobotSimulation::apply` returned).
-    fn outcome(&self, ep: &Episode, goes_on: bool) -> StepOut {
+    /// what `RobotSimulation::apply` returned), its observation written into `obs`.
+    fn outcome(&self, ep: &Episode, goes_on: bool, obs: &mut [f64]) -> StepOut {
         let terminated = !ep.sim.status().is_completed();
         let k = (ep.sim.time() / ep.sim.period()).round() as usize;
         let truncated = !terminated && (k >= ep.periods || !goes_on);
@@ -278,8 +291,8 @@ impl PyRobotEnvCore {
             let o = ep.sim.observation();
             robot_reward(&o.xi, &o.reference.xi, self.attitude_weight)
         };
+        self.observe_into(&ep.sim, obs);
         StepOut {
-            obs: self.observe(&ep.sim),
             reward,
             terminated,
             truncated,
@@ -607,35 +620,39 @@ impl PyRobotEnvCore {
         }
         let mut envs = std::mem::take(&mut self.envs);
         let this = &*self;
-        let one = |(i, e): (usize, &mut Option<Episode>)| -> StepOut {
+        let dim = this.obs_dim();
+        // Each environment writes its observation into its row of the batch's array.
+        let one = |((i, e), row): ((usize, &mut Option<Episode>), &mut [f64])| -> StepOut {
             match (stepped(i), e.as_mut()) {
                 (true, Some(ep)) => {
                     let out = this.output(&ep.sim, a.row(i));
                     let goes_on = ep.sim.apply(&out);
-                    this.outcome(ep, goes_on)
+                    this.outcome(ep, goes_on, row)
                 }
                 // Not stepped: the current observation (zeros before the first reset).
-                (_, e) => StepOut {
-                    obs: e.map_or_else(|| vec![0.0; this.obs_dim()], |ep| this.observe(&ep.sim)),
-                    reward: 0.0,
-                    terminated: false,
-                    truncated: false,
-                },
+                (_, e) => {
+                    if let Some(ep) = e {
+                        this.observe_into(&ep.sim, row);
+                    }
+                    StepOut {
+                        reward: 0.0,
+                        terminated: false,
+                        truncated: false,
+                    }
+                }
             }
         };
+        let mut obs = vec![0.0; n * dim];
         let results: Vec<StepOut> = py.detach(|| {
             if n >= 2 {
-                envs.par_iter_mut().enumerate().map(one).collect()
+                let rows = envs.par_iter_mut().enumerate();
+                rows.zip(obs.par_chunks_mut(dim)).map(one).collect()
             } else {
-                envs.iter_mut().enumerate().map(one).collect()
+                let rows = envs.iter_mut().enumerate();
+                rows.zip(obs.chunks_mut(dim)).map(one).collect()
             }
         });
         self.envs = envs;
-        let dim = self.obs_dim();
-        let mut obs = Vec::with_capacity(n * dim);
-        for r in &results {
-            obs.extend_from_slice(&r.obs);
-        }
         let obs = Array2::from_shape_vec((n, dim), obs).map_err(|e| value_error(e.to_string()))?;
         Ok((
             obs.into_pyarray(py).into_any(),
