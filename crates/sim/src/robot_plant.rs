@@ -210,14 +210,14 @@ fn advance_packed<P: RobotOde, const S: usize>(
         } else {
             step
         };
-        rk4_packed(sys, t, x, h, &mut stages);
+        let finite = rk4_packed(sys, t, x, h, &mut stages);
         integ.count_rk4_steps(1);
         t = if t1 - (t + h) <= 1e-9 * step {
             t1
         } else {
             t + h
         };
-        if !x.iter().all(|v| v.is_finite()) {
+        if !finite {
             return Err(IntegrationError::NonFinite { t });
         }
     }
@@ -245,7 +245,8 @@ impl<const S: usize> Stages<S> {
 /// One classic RK4 step of size `h` (s) from `(t, x)`, `x` replaced by the new state:
 /// entry by entry `x + k1 h/2`, `x + k2 h/2`, `x + k3 h`, then
 /// `x + (((k1 + 2 k2) + 2 k3) + k4) (h / 6)`, the operations of
-/// [`crate::integrate::rk4_step`] in its order.
+/// [`crate::integrate::rk4_step`] in its order. Returns whether the new state is finite
+/// (the sum of `0 x_i` is zero exactly then: NaN for an infinite or NaN entry).
 #[inline]
 fn rk4_packed<P: RobotOde, const S: usize>(
     sys: &P,
@@ -253,7 +254,7 @@ fn rk4_packed<P: RobotOde, const S: usize>(
     x: &mut [f64; S],
     h: f64,
     st: &mut Stages<S>,
-) {
+) -> bool {
     let half = 0.5 * h;
     sys.derivative_packed(t, x, &mut st.rate);
     for i in 0..S {
@@ -272,9 +273,12 @@ fn rk4_packed<P: RobotOde, const S: usize>(
     }
     sys.derivative_packed(t + h, &st.state, &mut st.rate);
     let sixth = h / 6.0;
+    let mut nan = 0.0;
     for i in 0..S {
         x[i] += (st.sum[i] + st.rate[i]) * sixth;
+        nan += x[i] * 0.0;
     }
+    nan == 0.0
 }
 
 #[cfg(test)]
