@@ -471,6 +471,20 @@ fn layout() -> impl Strategy<Value = (Vec<[f64; 6]>, Vec<(f64, f64)>)> {
     })
 }
 
+/// The condition number of the `6 x m` wrench map `map` (columns per rotor) on its `rank`
+/// largest singular values (6, or 4 for parallel axes).
+fn condition(map: &[[f64; 6]], rank: usize) -> f64 {
+    let rows = DMatrix::from_fn(6, map.len(), |i, k| map[k][i]);
+    let mut sv: Vec<f64> = rows
+        .svd(false, false)
+        .singular_values
+        .iter()
+        .copied()
+        .collect();
+    sv.sort_by(|a, b| b.total_cmp(a));
+    sv[0] / sv[rank - 1]
+}
+
 /// The wrenches a random-layout property asks of `a`: `w` (any, often infeasible) and the
 /// outputs of thrusts within `limits` at the fractions `mix` (feasible).
 fn wants(a: &RotorAllocator, limits: &[(f64, f64)], w: &[f64; 6], mix: &[f64]) -> [Vec<f64>; 2] {
@@ -500,7 +514,9 @@ proptest! {
     }
 
     /// The fast path gives the levels' solution on random layouts too, feasible wrenches
-    /// and any others.
+    /// and any others, to rounding: `1e-12` of the largest thrust, or on a nearly
+    /// degenerate layout `32 eps cond` of it (the two solve the same system by different
+    /// factorizations; their difference grows with its condition number).
     #[test]
     fn random_layouts_fast_path_equals_the_levels(
         (map, limits) in layout(),
@@ -508,11 +524,12 @@ proptest! {
         mix in prop::collection::vec(0.0f64..1.0, 12),
     ) {
         let Ok(a) = RotorAllocator::new(&map, &limits) else { return Ok(()) };
+        let rel = 1e-12f64.max(32.0 * f64::EPSILON * condition(&map, a.n_outputs()));
         for want in &wants(&a, &limits, &w, &mix) {
             let (got, reference) = (a.allocate(want), a.allocate_by_levels(want));
             let scale = 1.0 + reference.thrusts().iter().fold(0.0f64, |m, v| m.max(v.abs()));
             for (x, y) in got.thrusts().iter().zip(reference.thrusts()) {
-                prop_assert!((x - y).abs() <= 1e-12 * scale, "{want:?}: {x} != {y} (it {})", got.iterations);
+                prop_assert!((x - y).abs() <= rel * scale, "{want:?}: {x} != {y} (it {})", got.iterations);
             }
         }
     }
