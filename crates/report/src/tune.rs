@@ -455,9 +455,9 @@ fn write_comparison_runs(
     let Some((c, records)) = &cmp.campaign else {
         return Ok((written_sc, None));
     };
-    let n_env = records.iter().map(|r| r.envelope.len()).max().unwrap_or(0);
+    // The campaign's own manifest (a robot's metric columns for a campaign on a robot), its
+    // description saying whose gains and which cases.
     let manifest = Manifest {
-        name: c.file.name.clone(),
         description: format!(
             "{} with the base's and the tuned gains of {} ({} cases, seed {}{}).",
             c.file.name,
@@ -470,13 +470,7 @@ fn write_comparison_runs(
                 ": the tuning's own cases, not held out"
             }
         ),
-        fingerprint: c.fingerprint.clone(),
-        runs: c.file.runs,
-        controllers: c.controllers.clone(),
-        values: c.value_names(),
-        envelope_times: c.envelope_times(n_env),
-        cases: [0, c.file.runs],
-        metrics: Vec::new(),
+        ..Manifest::of(c, 0..c.file.runs, records)
     };
     let w = write_campaign(&manifest, records, &dir.join("validation"), true)?;
     Ok((written_sc, Some(w)))
@@ -758,7 +752,11 @@ pub fn write_comparison(
         free_rows: free_rows(t, tuned),
         score_rows: score_rows(t, &tuned.start_score, &tuned.best_score),
         tradeoff_rows: tradeoff_rows(tuned),
-        p95_line: campaign.as_ref().map(p95_line).unwrap_or_default(),
+        // [P]'s joint RMSE after the payload; a robot's campaign has its own columns.
+        p95_line: match (&cmp.campaign, &campaign) {
+            (Some((c, _)), Some(w)) if c.robot.is_none() => p95_line(w),
+            _ => String::new(),
+        },
         scenarios,
         campaign,
         comparison_seconds: run.comparison_seconds,

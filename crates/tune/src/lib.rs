@@ -11,6 +11,7 @@ pub use minimize::{minimize, Budget, Ended, GenerationStats};
 pub use space::{Bounded, Scale};
 pub mod file;
 pub mod metric;
+pub mod robot_cases;
 pub mod score;
 pub mod tuned;
 pub mod tuner;

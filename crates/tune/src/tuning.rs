@@ -7,6 +7,7 @@ use crate::file::{
 };
 use crate::metric;
 use crate::minimize::{Budget, GenerationStats};
+use crate::robot_cases;
 use crate::score::{aggregate, cap_penalty, combine, divergence_penalty, CaseOutcome, Measurement};
 use crate::space::Bounded;
 use crate::tuner::Tuner;
@@ -911,6 +912,23 @@ fn validation_campaign(
     let Some(mut c) = validation_source(v, dir, bases, errs)? else {
         return Ok(None);
     };
+    let first = bases.first().and_then(robot_cases::base_robot);
+    let theirs = robot_cases::campaign_robot(&c);
+    if let Some(why) = robot_cases::other_robot(first.as_ref(), theirs.as_ref(), "the campaign") {
+        let field = if v.campaign.is_some() {
+            "validation.campaign"
+        } else {
+            "validation"
+        };
+        let shown = v
+            .campaign
+            .as_ref()
+            .map_or("(the first campaign base)".to_string(), |p| {
+                format!("{p:?}")
+            });
+        errs.push(FieldError::new(field, shown, why));
+        return Ok(None);
+    }
     for b in bases {
         let Base::Campaign(b) = b else { continue };
         if b.fingerprint == c.fingerprint && v.seed == b.file.seed {
@@ -997,8 +1015,17 @@ impl Tuning {
             }]
         };
         let loaded = load_bases(path, text, &file, dir)?;
-        if loaded.bases.iter().any(|b| matches!(b, Base::Robot(_))) {
-            return Tuning::from_robot(path, text, file, loaded).map_err(located);
+        if loaded.bases.iter().any(robot_cases::is_robot) {
+            let mut loaded = loaded;
+            let mut errs = Vec::new();
+            let validation = validation_campaign(
+                &file,
+                dir,
+                &loaded.bases,
+                &mut loaded.fingerprint_text,
+                &mut errs,
+            )?;
+            return Tuning::from_robot(path, text, file, loaded, validation, errs).map_err(located);
         }
         let mut fingerprint_text = loaded.fingerprint_text;
         let bases = loaded.bases;
@@ -1055,59 +1082,36 @@ impl Tuning {
         Ok(t)
     }
 
-    /// A tune file whose base is a robot scenario (the only base): the free values by the
-    /// robot's channel names, the metrics of the robot's run (`compute_robot`'s names).
+    /// A tune file whose bases are of a robot file's robot (robot scenarios, campaigns on
+    /// that robot): the free values by the robot's channel names, the metrics of the robot's
+    /// runs (`compute_robot`'s names), the cases as [`crate::robot_cases`] draws them.
     fn from_robot(
         path: &Path,
         text: &str,
         file: TuneFile,
         loaded: LoadedBases,
+        validation: Option<CampaignPlan>,
+        mut errs: Vec<FieldError>,
     ) -> Result<Tuning, Vec<FieldError>> {
-        let mut errs = Vec::new();
-        let [Base::Robot(base)] = loaded.bases.as_slice() else {
-            return Err(vec![FieldError::new(
-                "base",
-                format!("{} files", loaded.bases.len()),
-                "a robot scenario must be the tuning's only base",
-            )]);
-        };
+        robot_cases::check_one_robot(&file, &loaded.bases, &mut errs);
+        if !errs.is_empty() {
+            return Err(errs);
+        }
         let Some(controllers) = find_controllers(&file, &loaded.bases, &mut errs) else {
             return Err(errs);
         };
-        if let Some(n) = file.cases {
-            errs.push(FieldError::new(
-                "cases",
-                n.to_string(),
-                "is for a campaign base; a scenario base has one case",
-            ));
+        let (mut cases, case_base) =
+            robot_cases::robot_tuning_cases(&file, &loaded.bases, &mut errs);
+        if cases.is_empty() {
+            return Err(errs);
         }
-        if file.validation.is_some() {
-            errs.push(FieldError::new(
-                "validation",
-                "(set)",
-                "held-out campaigns are of [P]'s robot; a robot scenario base is compared on itself",
-            ));
-        }
-        let mut case = (**base).clone();
-        let tuned = &case.controllers[controllers[0]];
+        let tuned = &cases[0].controllers[controllers[case_base[0]]];
         let start_config = tuned.config.clone();
         let channels = channel_names(&tuned.nominal);
         let free = free_values(&file, &start_config, &channels, &mut errs);
-        if let Some(kind) = file.integrator {
-            case.run = case.run.clone().integrator(kind);
-            if let Err(e) = case.run.check() {
-                errs.push(FieldError::new(
-                    "integrator",
-                    format!("{kind:?}"),
-                    format!(
-                        "does not fit the base: {} = {} {}",
-                        e.field, e.value, e.rule
-                    ),
-                ));
-            }
-        }
-        let rotor_paths = rotor_paths(case.run.plant().n_rotors());
-        let schema = robot_schema(&case, &channels);
+        robot_cases::set_robot_integrator(&file, &mut cases, &mut errs);
+        let rotor_paths = rotor_paths(cases[0].run.plant().n_rotors());
+        let schema = robot_schema(&cases[0], &channels);
         let metric_paths = metric_paths(&file, &schema, &rotor_paths, &mut errs);
         if !errs.is_empty() {
             return Err(errs);
@@ -1126,16 +1130,16 @@ impl Tuning {
             fingerprint,
             bases: loaded.bases,
             cases: Vec::new(),
-            robot_cases: vec![case],
+            robot_cases: cases,
             channels,
             rotor_paths,
-            case_base: vec![0],
+            case_base,
             controllers,
             start_config,
             start_nominal_params,
             free,
             metric_paths,
-            validation: None,
+            validation,
         };
         let bad = start_values_check(&t);
         if !bad.is_empty() {

@@ -1,0 +1,204 @@
+//! The cases of a tuning on a robot file's robot: a robot scenario's run and a robot
+//! campaign's first cases, every base of one robot.
+//!
+//! A campaign on a robot enters a tuning as \[P\]'s campaigns do: its first `cases` cases
+//! (all of them by default), each drawn from its own generator exactly as `uam campaign`
+//! draws it ([`CampaignPlan::robot_case`] from [`uam_sim::campaign::Campaign::case_rng`]), a
+//! case that is not a valid scenario left out; the tuned controller replaces the one of the
+//! same name in each case and is flown as the campaign flies it.
+
+use crate::file::TuneFile;
+use crate::tuning::Base;
+use uam_config::CampaignPlan;
+use uam_control::channel_names;
+use uam_field::FieldError;
+use uam_model::idx;
+use uam_model::robot::RobotModel;
+use uam_sim::RobotScenario;
+
+/// The robot a campaign flies as written (before its variations): `None` for \[P\]'s robot
+/// (or a base that cannot be read, refused when its cases are drawn).
+pub fn campaign_robot(c: &CampaignPlan) -> Option<RobotModel> {
+    let r = c.robot.as_ref()?;
+    let f = &c.file;
+    r.case_scenario(&c.base, &c.base_path, &[], f.payload_window, f.steady_from)
+        .ok()
+        .map(|sc| sc.run.plant().clone())
+}
+
+/// The robot a base flies as written: `None` for \[P\]'s robot.
+pub fn base_robot(b: &Base) -> Option<RobotModel> {
+    match b {
+        Base::Scenario(_) => None,
+        Base::Campaign(c) => campaign_robot(c),
+        Base::Robot(s) => Some(s.run.plant().clone()),
+    }
+}
+
+/// Whether a base is of a robot file's robot (a robot scenario, or a campaign on one).
+pub fn is_robot(b: &Base) -> bool {
+    match b {
+        Base::Scenario(_) => false,
+        Base::Campaign(c) => c.robot.is_some(),
+        Base::Robot(_) => true,
+    }
+}
+
+/// A robot named with its channels and rotors (\[P\]'s for `None`).
+fn shown(r: Option<&RobotModel>) -> String {
+    match r {
+        None => format!("[P]'s robot (channels {})", idx::NAMES.join(", ")),
+        Some(m) => format!(
+            "robot `{}` (channels {}; {} rotors)",
+            m.description().name,
+            channel_names(m).join(", "),
+            m.n_rotors()
+        ),
+    }
+}
+
+/// Why `other` (what `who` flies) is not the robot `first` of `base[0]`, if it is not.
+pub fn other_robot(
+    first: Option<&RobotModel>,
+    other: Option<&RobotModel>,
+    who: &str,
+) -> Option<String> {
+    let same = match (first, other) {
+        (None, None) => true,
+        (Some(a), Some(b)) => a.description() == b.description(),
+        _ => false,
+    };
+    if same {
+        return None;
+    }
+    let rule = "the bases (and the held-out cases) of a tuning must be of one robot, whose \
+                channels the tuned gains are named by";
+    let (a, b) = (shown(first), shown(other));
+    Some(if a == b {
+        format!(
+            "{who} flies a robot of the name and channels of base[0]'s, {b}, but with other \
+             links, joints or rotors (another robot file): {rule}"
+        )
+    } else {
+        format!("{who} flies {b}; base[0] flies {a}: {rule}")
+    })
+}
+
+/// Every base of a robot tuning must fly base 0's robot: the problem at each other one.
+pub fn check_one_robot(file: &TuneFile, bases: &[Base], errs: &mut Vec<FieldError>) {
+    let first = bases.first().and_then(base_robot);
+    for (bi, b) in bases.iter().enumerate().skip(1) {
+        let this = base_robot(b);
+        if let Some(why) = other_robot(first.as_ref(), this.as_ref(), "it") {
+            errs.push(FieldError::new(
+                file.base.path("base", bi),
+                format!("{:?}", file.base.list()[bi]),
+                why,
+            ));
+        }
+    }
+}
+
+/// The cases of a robot tuning and the base of each: a robot scenario's run, a robot
+/// campaign's first `cases` cases.
+pub fn robot_tuning_cases(
+    file: &TuneFile,
+    bases: &[Base],
+    errs: &mut Vec<FieldError>,
+) -> (Vec<RobotScenario>, Vec<usize>) {
+    let mut cases = Vec::new();
+    let mut case_base = Vec::new();
+    let mut any_campaign = false;
+    for (bi, base) in bases.iter().enumerate() {
+        match base {
+            Base::Robot(s) => {
+                cases.push((**s).clone());
+                case_base.push(bi);
+            }
+            Base::Campaign(c) => {
+                any_campaign = true;
+                campaign_cases(file, bi, c, &mut cases, &mut case_base, errs);
+            }
+            // Refused by `check_one_robot`.
+            Base::Scenario(_) => {}
+        }
+    }
+    if let (Some(n), false) = (file.cases, any_campaign) {
+        errs.push(FieldError::new(
+            "cases",
+            n.to_string(),
+            "is for a campaign base; a scenario base has one case",
+        ));
+    }
+    (cases, case_base)
+}
+
+/// The first cases of the robot campaign base `bi`, appended.
+fn campaign_cases(
+    file: &TuneFile,
+    bi: usize,
+    c: &CampaignPlan,
+    cases: &mut Vec<RobotScenario>,
+    case_base: &mut Vec<usize>,
+    errs: &mut Vec<FieldError>,
+) {
+    let n = file.cases.unwrap_or(c.file.runs);
+    if n > c.file.runs {
+        errs.push(FieldError::new(
+            "cases",
+            n.to_string(),
+            format!(
+                "{} has only {} cases",
+                file.base.list()[bi].display(),
+                c.file.runs
+            ),
+        ));
+        return;
+    }
+    let runner = c.runner();
+    let mut why = None;
+    let before = cases.len();
+    for i in 0..n {
+        match c.robot_case(i, &mut runner.case_rng(i)) {
+            Ok(case) => {
+                cases.push(case.scenario);
+                case_base.push(bi);
+            }
+            Err(e) => why = Some(e.reason),
+        }
+    }
+    if cases.len() == before {
+        errs.push(FieldError::new(
+            file.base.path("base", bi),
+            format!("{:?}", file.base.list()[bi]),
+            format!(
+                "no case of the campaign is a valid scenario ({})",
+                why.unwrap_or_default()
+            ),
+        ));
+    }
+}
+
+/// The integrator of the tuning's runs, set on every case (checked on the first).
+pub fn set_robot_integrator(
+    file: &TuneFile,
+    cases: &mut [RobotScenario],
+    errs: &mut Vec<FieldError>,
+) {
+    let Some(kind) = file.integrator else {
+        return;
+    };
+    for s in cases.iter_mut() {
+        s.run = s.run.clone().integrator(kind);
+    }
+    if let Err(e) = cases[0].run.check() {
+        errs.push(FieldError::new(
+            "integrator",
+            format!("{kind:?}"),
+            format!(
+                "does not fit the base: {} = {} {}",
+                e.field, e.value, e.rule
+            ),
+        ));
+    }
+}
