@@ -183,6 +183,28 @@ fn a_robot_campaigns_cases_tune_the_same_on_one_and_two_threads_and_compare_held
         assert!(summary.contains("## Held-out cases"), "{summary}");
     }
     assert_eq!(best[0], best[1], "1 and 2 threads differ");
+    // best.toml pasted into the campaign file: `uam campaign` flies the tuned gains by name.
+    std::fs::write(
+        d.path().join("pasted.toml"),
+        format!("{CAMPAIGN}\n{}", best[0].0),
+    )
+    .unwrap();
+    let args = [
+        "campaign",
+        "pasted.toml",
+        "--out",
+        "oc",
+        "--quiet",
+        "--no-figures",
+    ];
+    let o = uam_in(d.path(), &args);
+    assert!(o.status.success(), "{}", text(&o));
+    let runs = read(&d.path().join("oc/quad-arm3-short-campaign/runs.csv"));
+    assert_eq!(runs.lines().count(), 1 + 6, "{runs}");
+    for (k, l) in runs.lines().skip(1).enumerate() {
+        assert!(l.starts_with(&format!("{k},PD tuned,")), "{runs}");
+        assert!(l.contains(",completed,"), "{runs}");
+    }
     for name in ["shoulder_pitch", "elbow_pitch", "turret_yaw", "x = "] {
         assert!(best[0].0.contains(name), "{name} not in {}", best[0].0);
     }
@@ -234,7 +256,7 @@ fn a_candidates_score_is_the_one_recomputed_from_the_campaigns_and_the_scenarios
     let mut plan = uam_config::CampaignPlan::load(&d.path().join("camp.toml"))
         .unwrap_or_else(|e| panic!("{e:?}"));
     let v = toml::Value::try_from(vec![cfg.clone()]).unwrap();
-    plan.base.insert("controllers".into(), v);
+    plan.base.insert("controllers".into(), v.clone());
     plan.controllers = vec![cfg.name.clone()];
     let records = plan.run_cases(0..3, &|| ());
     assert_eq!(records.len(), 3);
@@ -246,6 +268,37 @@ fn a_candidates_score_is_the_one_recomputed_from_the_campaigns_and_the_scenarios
         .collect();
     let col =
         |name: &str| -> Vec<f64> { records.iter().map(|r| column(&names, r, name)).collect() };
+    // The same cases through `uam campaign`, the controller pasted into the campaign file
+    // as best.toml writes it: the same numbers in runs.csv.
+    let mut doc = toml::Table::new();
+    doc.insert("controllers".into(), v);
+    let pasted = format!("{CAMPAIGN}\n{}", toml::to_string(&doc).unwrap());
+    std::fs::write(d.path().join("pasted.toml"), pasted).unwrap();
+    let args = [
+        "campaign",
+        "pasted.toml",
+        "--out",
+        "oc",
+        "--quiet",
+        "--no-figures",
+    ];
+    let o = uam_in(d.path(), &args);
+    assert!(o.status.success(), "{}", text(&o));
+    let csv = read(&d.path().join("oc/quad-arm3-short-campaign/runs.csv"));
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    for (k, line) in csv.lines().skip(1).take(3).enumerate() {
+        let cells: Vec<&str> = line.split(',').collect();
+        for name in [
+            "pos_rmse_arm",
+            "pos_max_payload",
+            "rotor_tv",
+            "elbow_pitch_rmse",
+        ] {
+            let j = header.iter().position(|h| *h == name).expect(name);
+            let x: f64 = cells[j].parse().unwrap();
+            assert_eq!(x, column(&names, &records[k], name), "case {k} {name}");
+        }
+    }
     // The scenario with this controller, as `uam run` flies it.
     let mut sc = uam_config::RobotScenarioFile::load(&d.path().join("scen.toml"))
         .unwrap_or_else(|e| panic!("{e:?}"));
@@ -430,4 +483,49 @@ fn bases_of_two_robots_or_of_p_and_a_robot_are_exit_2_with_file_line_column() {
     // `cases` beyond the campaign's runs.
     let many = edit(TUNE, "cases = 3", "cases = 7");
     refused(d.path(), &many, "cases = 7", "cases", &["has only 6 cases"]);
+}
+
+#[test]
+fn a_campaigns_controllers_are_checked_on_its_robots_channels() {
+    let d = setup(TUNE);
+    // quad-arm3's joints by name: accepted; a joint it lacks: exit 2 at its line.
+    let good = format!(
+        "{CAMPAIGN}\n[[controllers]]\nname = \"PD\"\nlaw = \"pd\"\nactuation = \"rotors\"\n\
+         filter_omega_n = 10.0\nkp = {{ x = 4.0, shoulder_pitch = 30.0 }}\n"
+    );
+    let plan = uam_config::CampaignPlan::load(&{
+        let p = d.path().join("good.toml");
+        std::fs::write(&p, &good).unwrap();
+        p
+    })
+    .unwrap_or_else(|e| panic!("{e:?}"));
+    assert_eq!(plan.controllers, ["PD"]);
+    let bad = good.replacen("shoulder_pitch = 30.0", "shoulder = 30.0", 1);
+    std::fs::write(d.path().join("bad.toml"), &bad).unwrap();
+    let o = uam_in(d.path(), &["campaign", "bad.toml", "--out", "out"]);
+    let msg = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{msg}");
+    let line = line_of(&bad, "shoulder = 30.0");
+    assert!(msg.contains(&format!("bad.toml:{line}:")), "{msg}");
+    assert!(msg.contains("`controllers[0].kp.shoulder`"), "{msg}");
+    assert!(
+        msg.contains("turret_yaw, shoulder_pitch, elbow_pitch"),
+        "{msg}"
+    );
+    // On [P]'s robot, [P]'s channels: the joint names of a robot are refused.
+    let paper = format!(
+        "name = \"p\"\nbase = {:?}\nruns = 2\n\n[[controllers]]\nname = \"PD\"\nlaw = \"pd\"\n\
+         kp = {{ x = 4.0, shoulder_pitch = 30.0 }}\n",
+        repo::path("scenarios/paper-payload.toml")
+            .display()
+            .to_string()
+    );
+    std::fs::write(d.path().join("paper.toml"), &paper).unwrap();
+    let o = uam_in(d.path(), &["campaign", "paper.toml", "--out", "out"]);
+    let msg = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{msg}");
+    let line = line_of(&paper, "shoulder_pitch = 30.0");
+    assert!(msg.contains(&format!("paper.toml:{line}:")), "{msg}");
+    assert!(msg.contains("`controllers[0].kp.shoulder_pitch`"), "{msg}");
+    assert!(!d.path().join("out").exists());
 }

@@ -489,9 +489,8 @@ impl CampaignFile {
             if cs.is_empty() {
                 e.push("controllers", "[]", "needs at least one controller");
             }
-            for (i, c) in cs.iter().enumerate() {
-                e.nested(&format!("controllers[{i}]"), c.config.validate());
-            }
+            // Each controller's settings are checked when the base is read, on its robot's
+            // channels ([P]'s eight, or a robot file's by name): `controller_problems`.
         }
         for (i, v) in self.vary.iter().enumerate() {
             if parse_target(&v.target).is_none() {
@@ -567,6 +566,21 @@ fn case_scenario(
     Ok(sc)
 }
 
+/// The problems of the campaign's own `[[controllers]]` on the channels of the base's robot
+/// (`None`: \[P\]'s eight; else a robot file's, `x` ... `psi` and its joints by name), as
+/// errors at `controllers[i]` of the campaign file.
+fn controller_problems(file: &CampaignFile, channels: Option<&[String]>) -> Vec<FieldError> {
+    let mut e = FieldErrors::new();
+    for (i, c) in file.controllers.iter().flatten().enumerate() {
+        let errs = match channels {
+            None => c.config.validate(),
+            Some(names) => c.config.validate_for(names),
+        };
+        e.nested(&format!("controllers[{i}]"), errs);
+    }
+    e.into_vec()
+}
+
 impl CampaignPlan {
     /// Reads and checks a campaign file and its base scenario; also checks every variation
     /// once with a typical value, so that a bad target is reported before anything runs.
@@ -594,6 +608,10 @@ impl CampaignPlan {
         })?;
         if file.robot.is_some() || names_robot(&base_text) {
             return CampaignPlan::load_robot(path, &text, file, base_path, &base_text);
+        }
+        let bad = controller_problems(&file, None);
+        if !bad.is_empty() {
+            return Err(vec![campaign_error(path, &text, bad)]);
         }
         // The base must be a valid scenario on its own.
         let base_sc = ScenarioFile::from_text(&base_path, &base_text)?;
@@ -650,6 +668,11 @@ impl CampaignPlan {
         let map = SourceMap::new(text);
         let at = |field: &str, message: String| at_field(path, &map, field, message);
         let base_sc = robot_base(path, &file, &base_path, base_text, &mut base, &at)?;
+        let channels = uam_control::channel_names(base_sc.run.plant());
+        let bad = controller_problems(&file, Some(&channels));
+        if !bad.is_empty() {
+            return Err(vec![campaign_error(path, text, bad)]);
+        }
         let controllers = match insert_controllers(&mut base, &file, path)? {
             Some(names) => names,
             None => base_sc
