@@ -4,7 +4,8 @@
 //! name = "hover-pd"                      # output folder
 //! description = "..."
 //! base = "../scenarios/paper-payload.toml"   # a scenario (its run is the case), a campaign
-//!                                        # (its cases), or a list of them (all their cases)
+//!                                        # (its cases), or a list of them (all their cases),
+//!                                        # all of [P]'s robot or all of one robot file's
 //! controller = "ANTSTW"                  # by name, or index (0-based) in the (first) base
 //! cases = 8                              # campaign bases: their first 8 cases (default: all)
 //! integrator = { kind = "rk4", step = 0.001 }  # for the tuning's runs (default: the base's)

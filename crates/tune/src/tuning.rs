@@ -119,10 +119,11 @@ fn controllers_names(b: &Base) -> Vec<String> {
 pub enum Base {
     /// A scenario: its one run is the case.
     Scenario(Box<Scenario>),
-    /// A campaign: its first cases.
+    /// A campaign: its first cases (a robot's, when it is a campaign on a robot file).
     Campaign(Box<CampaignPlan>),
-    /// A scenario of a robot file (`robot = ...`): its one run is the case; it is the
-    /// tuning's only base.
+    /// A scenario of a robot file (`robot = ...`): its one run is the case. Beside it, a
+    /// tuning's other bases are scenarios and campaigns of the same robot
+    /// ([`crate::robot_cases`]).
     Robot(Box<RobotScenario>),
 }
 
@@ -139,9 +140,11 @@ pub struct Tuning {
     /// The bases, as written.
     pub bases: Vec<Base>,
     /// The cases the candidates are scored on (with the tuning's integrator); empty for a
-    /// robot base (its case is in [`Tuning::robot_cases`]).
+    /// tuning on a robot file's robot (its cases are in [`Tuning::robot_cases`]).
     pub cases: Vec<Scenario>,
-    /// The case of a robot scenario base (with the tuning's integrator).
+    /// The cases of a tuning on a robot file's robot, with the tuning's integrator: each
+    /// robot scenario base's run and each robot campaign base's first cases, in the bases'
+    /// order.
     pub robot_cases: Vec<RobotScenario>,
     /// The tuned controller's channels by name: \[P\]'s eight, or the robot's `6 + n`
     /// (`x` ... `psi`, then the joints).
