@@ -529,3 +529,43 @@ fn a_campaigns_controllers_are_checked_on_its_robots_channels() {
     assert!(msg.contains("`controllers[0].kp.shoulder_pitch`"), "{msg}");
     assert!(!d.path().join("out").exists());
 }
+
+#[test]
+fn the_shipped_robot_campaign_tuning_shortened_improves_and_compares_held_out() {
+    let shipped = read(&repo::path("tuning/quad-arm3-robustness-pd.toml"));
+    let campaign = repo::path("campaigns/quad-arm3-robustness.toml");
+    let tune = edit(
+        &shipped,
+        "base = \"../campaigns/quad-arm3-robustness.toml\"",
+        &format!("base = {:?}", campaign.display().to_string()),
+    );
+    let tune = edit(&tune, "cases = 8", "cases = 2");
+    let tune = edit(&tune, "generations = 10", "generations = 2");
+    let tune = edit(&tune, "runs = 100", "runs = 3");
+    let d = tempfile::tempdir().unwrap();
+    std::fs::write(d.path().join("tune.toml"), &tune).unwrap();
+    let o = uam_in(d.path(), &["tune", "tune.toml", "--out", "out", "--quiet"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let out = d.path().join("out/quad-arm3-robustness-pd");
+    let runs = read(&out.join("validation/quad-arm3-robustness/runs.csv"));
+    assert_eq!(runs.lines().count(), 1 + 3 * 2, "{runs}");
+    let t = uam_tune::Tuning::from_text(&d.path().join("tune.toml"), &tune)
+        .unwrap_or_else(|e| panic!("{e:?}"));
+    assert_eq!(t.n_cases(), 2);
+    assert_eq!(t.validation.as_ref().map(|c| c.file.seed), Some(11));
+    let outcome = t
+        .run(None, &|| (), |_, _| true)
+        .expect("runs")
+        .expect("ran");
+    let reference = t.measure_base();
+    let scoring = t.scoring(0);
+    let start_cfg = t.config(&t.start_values());
+    let start = t.score(&start_cfg, &reference, &reference, &scoring);
+    assert_eq!(start.diverged, 0, "{start:?}");
+    assert!(
+        outcome.stages[0].best_f < start.total,
+        "{} vs {}",
+        outcome.stages[0].best_f,
+        start.total
+    );
+}
