@@ -22,7 +22,8 @@ use std::sync::Arc;
 use uam_control::{Command, ControlOutput, Controller, ReferenceSample};
 use uam_field::{FieldError, FieldErrors};
 use uam_model::{
-    lanes_plus_scaled, lanes_rk4_update, Inputs, LaneInputs, Lanes8, Mixer, Model, ModelX4, Vector8,
+    lanes_rk4_step, lanes_rk4_step_of, Inputs, LaneInputs, Lanes8, Mixer, Model, ModelX4, Rk4Lanes,
+    Vector8,
 };
 
 /// When a run counts as diverged.
@@ -576,22 +577,23 @@ impl Simulation {
             },
         };
         let r = sim.observation.reference;
-        sim.observe(r);
+        sim.observe(&r);
         sim
     }
 
     /// Measures the state at the current instant against the reference `r` sampled there.
-    fn observe(&mut self, reference: ReferenceSample) {
+    fn observe(&mut self, reference: &ReferenceSample) {
         let (mut xi, mut xi_dot) = split(&self.x);
         if let Some(noise) = &self.effects.noise {
             corrupt(noise, &mut xi, &mut xi_dot, &mut self.rng);
         }
-        self.observation = Observation {
-            t: self.time(),
-            xi,
-            xi_dot,
-            reference,
-        };
+        // Field by field, in place (no whole `Observation` built and copied).
+        let t = self.time();
+        let o = &mut self.observation;
+        o.t = t;
+        o.xi = xi;
+        o.xi_dot = xi_dot;
+        o.reference = *reference;
     }
 
     /// The current control instant `t_k` (s).
@@ -656,7 +658,7 @@ impl Simulation {
         match self.apply_begin(out) {
             Some(command) => {
                 let advanced = self.advance(command);
-                self.apply_end(advanced)
+                self.apply_end(advanced, &mut SharedSample::default())
             }
             None => false,
         }
@@ -680,13 +682,18 @@ impl Simulation {
     }
 
     /// The last part of [`Simulation::apply`], after the period was integrated: the checks
-    /// at the new instant and its observation. Returns whether the run goes on.
-    fn apply_end(&mut self, advanced: Result<(), (f64, Divergence)>) -> bool {
+    /// at the new instant and its observation (the reference sampled there through
+    /// `shared`). Returns whether the run goes on.
+    fn apply_end(
+        &mut self,
+        advanced: Result<(), (f64, Divergence)>,
+        shared: &mut SharedSample,
+    ) -> bool {
         match advanced {
             Ok(()) => {
                 self.k += 1;
-                let r = self.reference.sample(self.time());
-                if let Some(why) = self.check_state(&r) {
+                let r = shared.sample(&self.reference, self.time());
+                if let Some(why) = self.check_state(r) {
                     self.status = RunStatus::Diverged {
                         t: self.time(),
                         why,
@@ -1014,75 +1021,20 @@ impl LaneStates {
             }
         })
     }
+}
 
-    /// Copies lane `from` into lane `to`.
-    #[inline]
-    fn copy_lane(&mut self, from: usize, to: usize) {
-        for r in self.xi.iter_mut().chain(self.xi_dot.iter_mut()) {
-            r[to] = r[from];
-        }
-    }
-
-    /// Per lane, whether every entry is finite: `x - x` is `0` for a finite `x` and NaN
-    /// otherwise, and a sum of such terms is `0` only if every term is (all lanes at once,
-    /// in SIMD registers, where testing each entry of each lane took four times as many
-    /// instructions).
-    #[inline]
-    #[allow(clippy::eq_op)] // `x - x` on purpose: `0` exactly when `x` is finite.
-    fn finite_lanes(&self) -> [bool; 4] {
-        let mut sum = [0.0_f64; 4];
-        for r in &self.xi {
-            for j in 0..4 {
-                sum[j] += r[j] - r[j];
-            }
-        }
-        for r in &self.xi_dot {
-            for j in 0..4 {
-                sum[j] += r[j] - r[j];
-            }
-        }
-        sum.map(|s| s == 0.0)
-    }
-
-    /// Whether every entry of lane `j` is finite.
-    #[inline]
-    fn lane_is_finite(&self, j: usize) -> bool {
-        self.xi
-            .iter()
-            .chain(self.xi_dot.iter())
-            .all(|r| r[j].is_finite())
-    }
-
-    /// `out = self + k * c` entry by entry, every lane (an RK4 stage's state), where the
-    /// derivative `k` is the rates `rates` (its `xi` part) and the accelerations `acc`.
-    #[inline(always)]
-    fn plus_scaled_into(&self, rates: &Lanes8, acc: &Lanes8, c: f64, out: &mut LaneStates) {
-        lanes_plus_scaled(&self.xi, rates, c, &mut out.xi);
-        lanes_plus_scaled(&self.xi_dot, acc, c, &mut out.xi_dot);
+/// Copies lane `from` of the state `(xi, xi_dot)` into lane `to`.
+#[inline]
+fn copy_lane(xi: &mut Lanes8, xi_dot: &mut Lanes8, from: usize, to: usize) {
+    for r in xi.iter_mut().chain(xi_dot.iter_mut()) {
+        r[to] = r[from];
     }
 }
 
-/// One RK4 step's stages: the states `x` at which the four derivatives were evaluated (the
-/// first is the step's start) and their accelerations `acc`; derivative `s` is
-/// `(x[s].xi_dot, acc[s])`, read in place instead of copied.
-struct Rk4Stages {
-    x: [LaneStates; 4],
-    acc: [Lanes8; 4],
-}
-
-impl Rk4Stages {
-    /// The RK4 update of the start `x[0]`: `x[0] += (k1 + k2 * 2 + k3 * 2 + k4) * (h / 6)`
-    /// entry by entry, every lane (the operations of `rk4_step`, in its order; `xi` first,
-    /// while `x[0].xi_dot` still is the first derivative's rates).
-    #[inline(always)]
-    fn rk4_update(&mut self, h: f64) {
-        let c = h / 6.0;
-        let [x0, x1, x2, x3] = &mut self.x;
-        let rates = [&x0.xi_dot, &x1.xi_dot, &x2.xi_dot, &x3.xi_dot];
-        lanes_rk4_update(&mut x0.xi, rates, c);
-        let [a0, a1, a2, a3] = &self.acc;
-        lanes_rk4_update(&mut x0.xi_dot, [a0, a1, a2, a3], c);
-    }
+/// Whether every entry of lane `j` of the state `(xi, xi_dot)` is finite.
+#[inline]
+fn lane_is_finite(xi: &Lanes8, xi_dot: &Lanes8, j: usize) -> bool {
+    xi.iter().chain(xi_dot.iter()).all(|r| r[j].is_finite())
 }
 
 /// RK4 from `t0` to `t1` (s) with steps of `step` (s), as [`Integrator::advance`] takes them,
@@ -1122,10 +1074,7 @@ fn lockstep_rk4(
     };
     // The inputs, once for the segment where they are constant.
     stage.set_inputs(t0);
-    let mut st = Rk4Stages {
-        x: [xs; 4],
-        acc: [[[0.0; 4]; 8]; 4],
-    };
+    let mut st = Rk4Lanes::new(&xs.xi, &xs.xi_dot);
     let mut t = t0;
     while t1 - t > 1e-9 * step && stage.active.iter().any(|&a| a) {
         let h = if t1 - t < step * (1.0 + 1e-9) {
@@ -1134,22 +1083,12 @@ fn lockstep_rk4(
             step
         };
         // The stages of `rk4_step`, entry by entry the same operations.
-        let [x0, x1, x2, x3] = &mut st.x;
-        let [a0, a1, a2, a3] = &mut st.acc;
-        stage.eval(t, x0, a0);
-        x0.plus_scaled_into(&x0.xi_dot, a0, 0.5 * h, x1);
-        stage.eval(t + 0.5 * h, x1, a1);
-        x0.plus_scaled_into(&x1.xi_dot, a1, 0.5 * h, x2);
-        stage.eval(t + 0.5 * h, x2, a2);
-        x0.plus_scaled_into(&x2.xi_dot, a2, h, x3);
-        stage.eval(t + h, x3, a3);
+        let finite = stage.rk4_step(&mut st, t, h);
         let tn = if t1 - (t + h) <= 1e-9 * step {
             t1
         } else {
             t + h
         };
-        st.rk4_update(h);
-        let finite = st.x[0].finite_lanes();
         for j in 0..n {
             if !stage.active[j] {
                 continue;
@@ -1167,7 +1106,10 @@ fn lockstep_rk4(
         t = tn;
     }
     // A run that ended keeps the state it had at the start of the segment.
-    let xs = &st.x[0];
+    let xs = LaneStates {
+        xi: st.xi[0],
+        xi_dot: st.xi_dot[0],
+    };
     let xs = std::array::from_fn(|j| match results[j] {
         Ok(()) if j < n => xs.lane(j),
         _ => starts[pad(j)],
@@ -1198,11 +1140,35 @@ impl Stage<'_, '_> {
         }
     }
 
-    /// The derivatives `k` of the active lanes at time `t` (s) and state `x`: `xi_dot` and
-    /// the accelerations.
-    /// Inactive lanes of `x` and of the inputs are first padded with the first active lane.
+    /// One RK4 step from `t` (s) of size `h` (s) ([`lanes_rk4_step`]); per lane, whether
+    /// its end is finite. Where every lane is active and the inputs are held over the
+    /// step, the model is evaluated directly ([`lanes_rk4_step_of`]); otherwise stage by
+    /// stage through [`Stage::eval`] (inputs taken at each stage, lanes padded). Either way
+    /// the same operations on every active lane.
     #[inline(always)]
-    fn eval(&mut self, t: f64, x: &mut LaneStates, acc: &mut Lanes8) {
+    fn rk4_step(&mut self, st: &mut Rk4Lanes, t: f64, h: f64) -> [bool; 4] {
+        if !self.varies && self.active == [true; 4] {
+            let (finite, singular) = lanes_rk4_step_of(self.batch, &self.inputs, st, h);
+            if singular != [false; 4] {
+                for (j, plant) in self.plants.iter().enumerate() {
+                    if singular[j] {
+                        plant.set_singular();
+                    }
+                }
+            }
+            return finite;
+        }
+        let times = [t, t + 0.5 * h, t + 0.5 * h, t + h];
+        lanes_rk4_step(st, h, |s, xi, xi_dot, acc| {
+            self.eval(times[s], xi, xi_dot, acc);
+        })
+    }
+
+    /// The derivatives `k` of the active lanes at time `t` (s) and state `(xi, xi_dot)`: `xi_dot` and
+    /// the accelerations.
+    /// Inactive lanes of the state and of the inputs are first padded with the first active lane.
+    #[inline(always)]
+    fn eval(&mut self, t: f64, xi: &mut Lanes8, xi_dot: &mut Lanes8, acc: &mut Lanes8) {
         if self.varies {
             self.set_inputs(t);
         }
@@ -1210,21 +1176,19 @@ impl Stage<'_, '_> {
             let first = self.active.iter().position(|&a| a).unwrap_or(0);
             for j in 0..4 {
                 if !self.active[j] {
-                    x.copy_lane(first, j);
+                    copy_lane(xi, xi_dot, first, j);
                     self.inputs.copy_lane(first, j);
                 }
             }
         }
-        let ok = self
-            .batch
-            .accelerations(&x.xi, &x.xi_dot, &self.inputs, acc);
+        let ok = self.batch.accelerations(xi, xi_dot, &self.inputs, acc);
         if ok == [true; 4] {
             return;
         }
         for j in 0..self.plants.len() {
             // NaN where the mass matrix was singular: singular unless the state was not
             // finite (reported as such), as `Plant::derivative_from` has it.
-            if self.active[j] && !ok[j] && x.lane_is_finite(j) {
+            if self.active[j] && !ok[j] && lane_is_finite(xi, xi_dot, j) {
                 self.plants[j].set_singular();
             }
         }
@@ -1387,8 +1351,34 @@ fn apply_group(
     }
     let mut advanced = [Ok(()); 4];
     advance_group(&mut live, &commands[..m], &mut advanced[..m], lanes_model);
+    let mut shared = SharedSample::default();
     for (l, sim) in live.into_iter().enumerate() {
-        goes_on[which[l]] = sim.apply_end(advanced[l]);
+        goes_on[which[l]] = sim.apply_end(advanced[l], &mut shared);
+    }
+}
+
+/// The reference sample of the last run of a group at its instant, for the next ones: runs
+/// of the same trajectory (the same one, or each [`Paper`]'s, [`Trajectory::is_paper`]) at
+/// the same instant get the same sample, bit for bit, without sampling again.
+#[derive(Default)]
+struct SharedSample {
+    last: Option<(*const (), bool, u64, ReferenceSample)>,
+}
+
+impl SharedSample {
+    /// `reference` at `t` (s): the last sample if it was of the same trajectory at `t`.
+    #[inline]
+    fn sample(&mut self, reference: &Arc<dyn Trajectory>, t: f64) -> &ReferenceSample {
+        let (address, paper) = (Arc::as_ptr(reference).cast::<()>(), reference.is_paper());
+        let shared = matches!(self.last, Some((a, p, tb, _))
+            if tb == t.to_bits() && (a == address || (p && paper)));
+        if !shared {
+            self.last = None;
+        }
+        &self
+            .last
+            .get_or_insert_with(|| (address, paper, t.to_bits(), reference.sample(t)))
+            .3
     }
 }
 
@@ -1437,4 +1427,36 @@ pub(crate) fn period_cuts(
     cuts.push(t1);
     cuts.sort_by(f64::total_cmp);
     switch
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reference::Setpoint;
+
+    /// A group's shared sample is the trajectory's own sample at that instant: shared
+    /// between [`Paper`]s (other `Arc`s) and within one trajectory, never across another
+    /// trajectory or another instant.
+    #[test]
+    fn shared_samples_are_each_trajectory_s_own() {
+        let papers: [Arc<dyn Trajectory>; 2] = [Arc::new(Paper), Arc::new(Paper)];
+        let hold: Arc<dyn Trajectory> = Arc::new(Setpoint(Vector8::from_element(0.5)));
+        let mut shared = SharedSample::default();
+        for k in [0u32, 1, 1, 3999, 4000, 4001, 5999] {
+            let t = f64::from(k) * 0.01;
+            for reference in [&papers[0], &papers[1], &hold, &hold, &papers[1]] {
+                let (got, own) = (*shared.sample(reference, t), reference.sample(t));
+                for (a, b) in [
+                    (got.xi, own.xi),
+                    (got.xi_dot, own.xi_dot),
+                    (got.xi_ddot, own.xi_ddot),
+                ] {
+                    assert!(a
+                        .iter()
+                        .zip(b.iter())
+                        .all(|(x, y)| x.to_bits() == y.to_bits()));
+                }
+            }
+        }
+    }
 }
