@@ -99,84 +99,23 @@ pub fn check_one_robot(file: &TuneFile, bases: &[Base], errs: &mut Vec<FieldErro
     }
 }
 
-/// The cases of a robot tuning and the base of each: a robot scenario's run, a robot
-/// campaign's first `cases` cases.
+/// The cases of a robot tuning and the base of each ([`crate::tuning::tuning_cases`]): a robot
+/// scenario's run, a robot campaign's first `cases` cases.
 pub fn robot_tuning_cases(
     file: &TuneFile,
     bases: &[Base],
     errs: &mut Vec<FieldError>,
 ) -> (Vec<RobotScenario>, Vec<usize>) {
-    let mut cases = Vec::new();
-    let mut case_base = Vec::new();
-    let mut any_campaign = false;
-    for (bi, base) in bases.iter().enumerate() {
-        match base {
-            Base::Robot(s) => {
-                cases.push((**s).clone());
-                case_base.push(bi);
-            }
-            Base::Campaign(c) => {
-                any_campaign = true;
-                campaign_cases(file, bi, c, &mut cases, &mut case_base, errs);
-            }
-            // Refused by `check_one_robot`.
-            Base::Scenario(_) => {}
+    fn own(b: &Base) -> Option<&RobotScenario> {
+        match b {
+            Base::Robot(s) => Some(s),
+            _ => None,
         }
     }
-    if let (Some(n), false) = (file.cases, any_campaign) {
-        errs.push(FieldError::new(
-            "cases",
-            n.to_string(),
-            "is for a campaign base; a scenario base has one case",
-        ));
-    }
-    (cases, case_base)
-}
-
-/// The first cases of the robot campaign base `bi`, appended.
-fn campaign_cases(
-    file: &TuneFile,
-    bi: usize,
-    c: &CampaignPlan,
-    cases: &mut Vec<RobotScenario>,
-    case_base: &mut Vec<usize>,
-    errs: &mut Vec<FieldError>,
-) {
-    let n = file.cases.unwrap_or(c.file.runs);
-    if n > c.file.runs {
-        errs.push(FieldError::new(
-            "cases",
-            n.to_string(),
-            format!(
-                "{} has only {} cases",
-                file.base.list()[bi].display(),
-                c.file.runs
-            ),
-        ));
-        return;
-    }
-    let runner = c.runner();
-    let mut why = None;
-    let before = cases.len();
-    for i in 0..n {
-        match c.robot_case(i, &mut runner.case_rng(i)) {
-            Ok(case) => {
-                cases.push(case.scenario);
-                case_base.push(bi);
-            }
-            Err(e) => why = Some(e.reason),
-        }
-    }
-    if cases.len() == before {
-        errs.push(FieldError::new(
-            file.base.path("base", bi),
-            format!("{:?}", file.base.list()[bi]),
-            format!(
-                "no case of the campaign is a valid scenario ({})",
-                why.unwrap_or_default()
-            ),
-        ));
-    }
+    crate::tuning::tuning_cases(file, bases, errs, own, |c, i| {
+        c.robot_case(i, &mut c.runner().case_rng(i))
+            .map(|k| k.scenario)
+    })
 }
 
 /// The integrator of the tuning's runs, set on every case (checked on the first).

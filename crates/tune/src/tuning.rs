@@ -26,7 +26,7 @@ use uam_control::{
 use uam_field::FieldError;
 use uam_model::robot::MAX_DOF;
 use uam_model::{idx, Vector8};
-use uam_sim::campaign::RunRecord;
+use uam_sim::campaign::{InvalidCase, RunRecord};
 use uam_sim::metrics::Metrics;
 use uam_sim::robot_trace::RobotTrace;
 use uam_sim::scenario::{ControllerRun, RunError, Scenario, ScenarioController};
@@ -625,46 +625,63 @@ fn find_controllers(
     Some(controllers)
 }
 
-/// The cases of the tuning and the base of each: a scenario base's scenario, a campaign
-/// base's first `cases` cases.
-fn tuning_cases(
+/// The cases of a tuning and the base of each: a scenario base's own scenario (`own`: [P]'s
+/// scenario or a robot's), a campaign base's first `cases` cases, case `i` drawn by `draw`
+/// exactly as `uam campaign` draws its run `i` (one mechanism for [P]'s bases and a robot's;
+/// cases the campaign finds invalid are left out, as it leaves them out).
+pub(crate) fn tuning_cases<S: Clone>(
     file: &TuneFile,
     bases: &[Base],
     errs: &mut Vec<FieldError>,
-) -> (Vec<Scenario>, Vec<usize>) {
+    own: impl Fn(&Base) -> Option<&S>,
+    draw: impl Fn(&CampaignPlan, usize) -> Result<S, InvalidCase>,
+) -> (Vec<S>, Vec<usize>) {
     let mut cases = Vec::new();
     let mut case_base = Vec::new();
     let mut any_campaign = false;
     for (bi, base) in bases.iter().enumerate() {
-        match base {
-            Base::Scenario(s) => {
-                cases.push((**s).clone());
-                case_base.push(bi);
-            }
-            Base::Campaign(c) => {
-                any_campaign = true;
-                campaign_cases(file, bi, c, &mut cases, &mut case_base, errs);
-            }
-            // Read by `Tuning::from_robot`.
-            Base::Robot(_) => {}
+        if let Base::Campaign(c) = base {
+            any_campaign = true;
+            campaign_cases(file, bi, c, &draw, &mut cases, &mut case_base, errs);
+        } else if let Some(s) = own(base) {
+            cases.push(s.clone());
+            case_base.push(bi);
         }
     }
-    if file.cases.is_some() && !any_campaign {
+    if let (Some(n), false) = (file.cases, any_campaign) {
         errs.push(FieldError::new(
             "cases",
-            file.cases.unwrap_or(0).to_string(),
+            n.to_string(),
             "is for a campaign base; a scenario base has one case",
         ));
     }
     (cases, case_base)
 }
 
-/// The cases of the campaign base `bi`, appended.
-fn campaign_cases(
+/// [P]'s tuning cases ([`tuning_cases`]): its scenario bases, its campaigns' cases.
+fn paper_tuning_cases(
+    file: &TuneFile,
+    bases: &[Base],
+    errs: &mut Vec<FieldError>,
+) -> (Vec<Scenario>, Vec<usize>) {
+    fn own(b: &Base) -> Option<&Scenario> {
+        match b {
+            Base::Scenario(s) => Some(s),
+            _ => None,
+        }
+    }
+    tuning_cases(file, bases, errs, own, |c, i| {
+        c.case(i, &mut c.runner().case_rng(i)).map(|k| k.scenario)
+    })
+}
+
+/// The first `cases` cases of the campaign base `bi`, appended.
+fn campaign_cases<S>(
     file: &TuneFile,
     bi: usize,
     c: &CampaignPlan,
-    cases: &mut Vec<Scenario>,
+    draw: &impl Fn(&CampaignPlan, usize) -> Result<S, InvalidCase>,
+    cases: &mut Vec<S>,
     case_base: &mut Vec<usize>,
     errs: &mut Vec<FieldError>,
 ) {
@@ -684,9 +701,9 @@ fn campaign_cases(
     let mut why = None;
     let before = cases.len();
     for i in 0..n {
-        match c.case(i, &mut c.runner().case_rng(i)) {
+        match draw(c, i) {
             Ok(case) => {
-                cases.push(case.scenario);
+                cases.push(case);
                 case_base.push(bi);
             }
             Err(e) => why = Some(e.reason),
@@ -1036,7 +1053,7 @@ impl Tuning {
         let Some(controllers) = find_controllers(&file, &bases, &mut errs) else {
             return Err(located(errs));
         };
-        let (mut cases, case_base) = tuning_cases(&file, &bases, &mut errs);
+        let (mut cases, case_base) = paper_tuning_cases(&file, &bases, &mut errs);
         if cases.is_empty() {
             return Err(located(errs));
         }
