@@ -184,22 +184,7 @@ fn a_robot_campaigns_cases_tune_the_same_on_one_and_two_threads_and_compare_held
     }
     assert_eq!(best[0], best[1], "1 and 2 threads differ");
     // best.toml pasted into the campaign file: `uam campaign` flies the tuned gains by name.
-    std::fs::write(
-        d.path().join("pasted.toml"),
-        format!("{CAMPAIGN}\n{}", best[0].0),
-    )
-    .unwrap();
-    let args = [
-        "campaign",
-        "pasted.toml",
-        "--out",
-        "oc",
-        "--quiet",
-        "--no-figures",
-    ];
-    let o = uam_in(d.path(), &args);
-    assert!(o.status.success(), "{}", text(&o));
-    let runs = read(&d.path().join("oc/quad-arm3-short-campaign/runs.csv"));
+    let runs = fly_pasted(d.path(), &best[0].0);
     assert_eq!(runs.lines().count(), 1 + 6, "{runs}");
     for (k, l) in runs.lines().skip(1).enumerate() {
         assert!(l.starts_with(&format!("{k},PD tuned,")), "{runs}");
@@ -211,6 +196,27 @@ fn a_robot_campaigns_cases_tune_the_same_on_one_and_two_threads_and_compare_held
 }
 
 /// The number of column `name` in a campaign record.
+/// The test campaign with `controllers` (a `[[controllers]]` block) pasted after it, flown by
+/// `uam campaign` in `dir`: its `runs.csv`.
+fn fly_pasted(dir: &Path, controllers: &str) -> String {
+    std::fs::write(
+        dir.join("pasted.toml"),
+        format!("{CAMPAIGN}\n{controllers}"),
+    )
+    .unwrap();
+    let args = [
+        "campaign",
+        "pasted.toml",
+        "--out",
+        "oc",
+        "--quiet",
+        "--no-figures",
+    ];
+    let o = uam_in(dir, &args);
+    assert!(o.status.success(), "{}", text(&o));
+    read(&dir.join("oc/quad-arm3-short-campaign/runs.csv"))
+}
+
 fn column(names: &[String], r: &uam_sim::campaign::RunRecord, name: &str) -> f64 {
     let k = names.iter().position(|n| n == name).expect(name);
     r.metrics[k]
@@ -272,19 +278,7 @@ fn a_candidates_score_is_the_one_recomputed_from_the_campaigns_and_the_scenarios
     // as best.toml writes it: the same numbers in runs.csv.
     let mut doc = toml::Table::new();
     doc.insert("controllers".into(), v);
-    let pasted = format!("{CAMPAIGN}\n{}", toml::to_string(&doc).unwrap());
-    std::fs::write(d.path().join("pasted.toml"), pasted).unwrap();
-    let args = [
-        "campaign",
-        "pasted.toml",
-        "--out",
-        "oc",
-        "--quiet",
-        "--no-figures",
-    ];
-    let o = uam_in(d.path(), &args);
-    assert!(o.status.success(), "{}", text(&o));
-    let csv = read(&d.path().join("oc/quad-arm3-short-campaign/runs.csv"));
+    let csv = fly_pasted(d.path(), &toml::to_string(&doc).unwrap());
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     for (k, line) in csv.lines().skip(1).take(3).enumerate() {
         let cells: Vec<&str> = line.split(',').collect();
