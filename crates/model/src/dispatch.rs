@@ -27,7 +27,7 @@ use crate::dynamics::{
     TermsLanes, Vector8,
 };
 use crate::robot::model::Applied;
-use crate::robot::{DofVector, RobotModel};
+use crate::robot::RobotModel;
 use std::sync::atomic::{AtomicU8, Ordering};
 
 /// Which copy of the hot path runs (see [`hot_path`]).
@@ -178,13 +178,14 @@ pub(crate) fn robot_forward(
     xi: &[f64],
     xi_dot: &[f64],
     applied: &Applied,
-) -> Result<DofVector, SingularMassMatrix> {
+    out: &mut [f64],
+) -> Result<(), SingularMassMatrix> {
     #[cfg(target_arch = "x86_64")]
     if hot_path() == HotPath::Fma {
         // SAFETY: as in `forward_dynamics`: the CPU has AVX2 and FMA.
-        return unsafe { fma::robot_forward(model, xi, xi_dot, applied) };
+        return unsafe { fma::robot_forward(model, xi, xi_dot, applied, out) };
     }
-    model.forward_by_links::<Plain>(xi, xi_dot, applied)
+    model.forward_by_links::<Plain>(xi, xi_dot, applied, out)
 }
 
 /// One RK4 step of four states in lanes: the stages of a scalar RK4 step, entry by entry
@@ -453,8 +454,9 @@ mod fma {
         xi: &[f64],
         xi_dot: &[f64],
         applied: &Applied,
-    ) -> Result<DofVector, SingularMassMatrix> {
-        model.forward_by_links::<Fused>(xi, xi_dot, applied)
+        out: &mut [f64],
+    ) -> Result<(), SingularMassMatrix> {
+        model.forward_by_links::<Fused>(xi, xi_dot, applied, out)
     }
 }
 
@@ -556,7 +558,7 @@ mod tests {
     /// the dispatched entry point gives exactly the copy [`hot_path`] names.
     #[test]
     fn robot_forward_copies_agree_to_rounding() {
-        use crate::robot::{JointKind, RobotDescription};
+        use crate::robot::{DofVector, JointKind, RobotDescription};
         let mut rng = ChaCha8Rng::seed_from_u64(23);
         let mut differ = 0;
         for p in param_sets() {
@@ -569,8 +571,11 @@ mod tests {
                     let (xi, xd, _, _, ext) = random_case(&mut rng);
                     let (xi, xd, u) = (xi.as_slice(), xd.as_slice(), ext * 5.0);
                     let applied = Applied::Generalized(u.as_slice());
-                    let plain = m.forward_by_links::<Plain>(xi, xd, &applied).unwrap();
-                    let fused = m.forward_by_links::<Fused>(xi, xd, &applied).unwrap();
+                    let (mut plain, mut fused) = (DofVector::zeros(8), DofVector::zeros(8));
+                    m.forward_by_links::<Plain>(xi, xd, &applied, &mut plain)
+                        .unwrap();
+                    m.forward_by_links::<Fused>(xi, xd, &applied, &mut fused)
+                        .unwrap();
                     let scale = plain.iter().fold(0.0f64, |a, v| a.max(v.abs()));
                     let err = plain
                         .iter()

@@ -105,17 +105,18 @@ impl RobotPlant<'_> {
         debug_assert_eq!(d, self.model.dof());
         let n = self.model.n_joints();
         let (xi, xi_dot) = x.split_at(d);
-        let acc = self.model.forward_dynamics_wrench(
+        let (out_rate, out_acc) = out.split_at_mut(d);
+        out_rate.copy_from_slice(xi_dot);
+        let acc = self.model.forward_dynamics_wrench_into(
             xi,
             xi_dot,
             &self.wrench,
             &self.tau[..n],
             &self.external[..d],
+            out_acc,
         );
-        let (out_rate, out_acc) = out.split_at_mut(d);
-        out_rate.copy_from_slice(xi_dot);
         match acc {
-            Ok(a) => out_acc.copy_from_slice(&a[..d]),
+            Ok(()) => {}
             Err(_) => {
                 // A state that is not finite is reported as such, not as a singular matrix.
                 if x.iter().all(|v| v.is_finite()) {

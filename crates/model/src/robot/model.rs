@@ -801,7 +801,9 @@ impl RobotModel {
             let a = c.forward_dynamics(&v8(xi), &v8(xi_dot), &v8(forces))?;
             return Ok(DofVector::from_slice(a.as_slice()));
         }
-        crate::dispatch::robot_forward(self, xi, xi_dot, &Applied::Generalized(forces))
+        let mut out = DofVector::zeros(self.dof());
+        crate::dispatch::robot_forward(self, xi, xi_dot, &Applied::Generalized(forces), &mut out)?;
+        Ok(out)
     }
 
     /// Forward dynamics for a body wrench on the base `wrench` (the rotors', in B), joint
@@ -819,14 +821,48 @@ impl RobotModel {
         tau: &[f64],
         external: &[f64],
     ) -> Result<DofVector, SingularMassMatrix> {
+        if let Some(c) = &self.closed {
+            self.check_wrench_inputs(xi, xi_dot, tau, external);
+            return closed_form_wrench(c, xi, xi_dot, wrench, tau, external);
+        }
+        let mut out = DofVector::zeros(self.dof());
+        self.forward_dynamics_wrench_into(xi, xi_dot, wrench, tau, external, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`RobotModel::forward_dynamics_wrench`] written into the caller's `out` (length
+    /// `6 + n`: m/s^2, rad/s^2), without a result to copy: the same accelerations, bit for
+    /// bit. On an error `out`'s entries are unspecified.
+    ///
+    /// # Panics
+    /// If a length is not the robot's (as [`RobotModel::forward_dynamics_wrench`], and
+    /// `out.len() != 6 + n`).
+    pub fn forward_dynamics_wrench_into(
+        &self,
+        xi: &[f64],
+        xi_dot: &[f64],
+        wrench: &Wrench,
+        tau: &[f64],
+        external: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), SingularMassMatrix> {
+        self.check_wrench_inputs(xi, xi_dot, tau, external);
+        self.check(out, "out");
+        if let Some(c) = &self.closed {
+            out.copy_from_slice(&closed_form_wrench(c, xi, xi_dot, wrench, tau, external)?);
+            return Ok(());
+        }
+        let applied = Applied::Wrench(wrench, tau, external);
+        crate::dispatch::robot_forward(self, xi, xi_dot, &applied, out)
+    }
+
+    /// The length checks of [`RobotModel::forward_dynamics_wrench`]'s inputs.
+    #[inline(always)]
+    fn check_wrench_inputs(&self, xi: &[f64], xi_dot: &[f64], tau: &[f64], external: &[f64]) {
         self.check(xi, "xi");
         self.check(xi_dot, "xi_dot");
         self.check(external, "external");
         assert_eq!(tau.len(), self.n, "tau: length != number of joints");
-        if let Some(c) = &self.closed {
-            return closed_form_wrench(c, xi, xi_dot, wrench, tau, external);
-        }
-        crate::dispatch::robot_forward(self, xi, xi_dot, &Applied::Wrench(wrench, tau, external))
     }
 
     /// The forward dynamics with storage for exactly `n + 1` links (one copy per `n`),
@@ -837,11 +873,12 @@ impl RobotModel {
         xi: &[f64],
         xi_dot: &[f64],
         applied: &Applied,
-    ) -> Result<DofVector, SingularMassMatrix> {
+        out: &mut [f64],
+    ) -> Result<(), SingularMassMatrix> {
         macro_rules! by_links {
             ($($l:literal)*) => {
                 match self.n + 1 {
-                    $($l => self.forward::<A, $l>(xi, xi_dot, applied),)*
+                    $($l => self.forward::<A, $l>(xi, xi_dot, applied, out),)*
                     _ => unreachable!("at most {MAX_JOINTS} joints (validated)"),
                 }
             };
@@ -856,17 +893,18 @@ impl RobotModel {
         xi: &[f64],
         xi_dot: &[f64],
         applied: &Applied,
-    ) -> Result<DofVector, SingularMassMatrix> {
+        out: &mut [f64],
+    ) -> Result<(), SingularMassMatrix> {
         if self.axes_only {
             let s = self.state_with::<A, 1>(xi);
             let mut rhs = [0.0; MAX_DOF];
             self.applied_nu(&s, applied, &mut rhs);
-            self.aba_axes::<A, L>(&s, xi, xi_dot, &rhs)
+            self.aba_axes::<A, L>(&s, xi, xi_dot, &rhs, out)
         } else {
             let s = self.state_with::<A, L>(xi);
             let mut rhs = [0.0; MAX_DOF];
             self.applied_nu(&s, applied, &mut rhs);
-            self.aba::<A, L>(&s, xi_dot, &rhs)
+            self.aba::<A, L>(&s, xi_dot, &rhs, out)
         }
     }
 
@@ -945,7 +983,8 @@ impl RobotModel {
         s: &State<L>,
         xi_dot: &[f64],
         rhs: &[f64; MAX_DOF],
-    ) -> Result<DofVector, SingularMassMatrix> {
+        out: &mut [f64],
+    ) -> Result<(), SingularMassMatrix> {
         let (v0, jdot) = self.base_motion(s, xi_dot);
         // Poses of the links in B, their motion subspaces, velocities, inertias.
         let mut rb = [Matrix3::identity(); L];
@@ -1012,16 +1051,17 @@ impl RobotModel {
             inv_d[i] = k;
         }
         let a0 = solve6::<A>(&ia[0], &pa[0]).ok_or(SingularMassMatrix)?;
-        let mut out = DofVector::zeros(self.dof());
         let mut a = [a0; L];
+        let (base, joints) = out.split_at_mut(6);
+        let joints = &mut joints[..L - 1];
         for i in 1..L {
             let ai = a[self.parent[i]] + c[i];
             let qdd = (u[i] - with::power::<A>(&ai, &uv[i])) * inv_d[i];
-            out[5 + i] = qdd;
+            joints[i - 1] = qdd;
             a[i] = with::motion_axpy::<A>(&sb[i], qdd, &ai);
         }
-        self.base_xi_ddot(s, &a0, &jdot, &mut out);
-        Ok(out)
+        self.base_xi_ddot(s, &a0, &jdot, base);
+        Ok(())
     }
 
     /// [`RobotModel::aba`] for a robot whose every joint is revolute about a coordinate axis
@@ -1039,7 +1079,8 @@ impl RobotModel {
         xi: &[f64],
         xi_dot: &[f64],
         rhs: &[f64; MAX_DOF],
-    ) -> Result<DofVector, SingularMassMatrix> {
+        out: &mut [f64],
+    ) -> Result<(), SingularMassMatrix> {
         let (v0, jdot) = self.base_motion(s, xi_dot);
         let base_rhs = Force {
             ang: Vector3::new(rhs[0], rhs[1], rhs[2]),
@@ -1106,16 +1147,17 @@ impl RobotModel {
             inv_d[i] = k;
         }
         let a0 = solve6::<A>(&ia[0], &pa[0]).ok_or(SingularMassMatrix)?;
-        let mut out = DofVector::zeros(self.dof());
         let mut a = [a0; L];
+        let (base, joints) = out.split_at_mut(6);
+        let joints = &mut joints[..L - 1];
         for i in 1..L {
             let ai = a[self.parent[i]] + c[i];
             let qdd = (u[i] - with::power::<A>(&ai, &uv[i])) * inv_d[i];
-            out[5 + i] = qdd;
+            joints[i - 1] = qdd;
             a[i] = with::motion_axpy::<A>(&sb[i], qdd, &ai);
         }
-        self.base_xi_ddot(s, &a0, &jdot, &mut out);
-        Ok(out)
+        self.base_xi_ddot(s, &a0, &jdot, base);
+        Ok(())
     }
 
     /// The base's `xi_ddot = [R_WB y_v; Q^-1 y_w]` from the algorithm's `a0` (which solves
@@ -1126,7 +1168,7 @@ impl RobotModel {
         s: &State<L>,
         a0: &Motion,
         jdot: &Motion,
-        out: &mut DofVector,
+        out: &mut [f64],
     ) {
         let g = self.gravity_motion(s);
         let y_w = a0.ang - jdot.ang;
