@@ -992,10 +992,10 @@ impl RobotModel {
         let mut sb = [Motion::zero(); L];
         let mut v = [Motion::zero(); L];
         let mut c = [Motion::zero(); L];
-        let mut ia = [ArticulatedInertia::ZERO; L];
+        // Entry 0 is the base's; the others are set by the outward pass before use.
+        let mut ia = [self.articulated[0]; L];
         let mut pa = [Force::default(); L];
         v[0] = v0;
-        ia[0] = self.articulated[0];
         let base_rhs = Force {
             ang: Vector3::new(rhs[0], rhs[1], rhs[2]),
             lin: Vector3::new(rhs[3], rhs[4], rhs[5]),
@@ -1091,10 +1091,10 @@ impl RobotModel {
         let mut sb = [Motion::zero(); L];
         let mut v = [Motion::zero(); L];
         let mut c = [Motion::zero(); L];
-        let mut ia = [ArticulatedInertia::ZERO; L];
+        // Entry 0 is the base's; the others are set by the outward pass before use.
+        let mut ia = [self.articulated[0]; L];
         let mut pa = [Force::default(); L];
         v[0] = v0;
-        ia[0] = self.articulated[0];
         pa[0] =
             with::cross_force::<A>(&v0, &with::inertia_mul::<A>(&self.inertia[0], &v0)) - base_rhs;
         for i in 1..L {
