@@ -1051,7 +1051,8 @@ impl RobotModel {
             inv_d[i] = k;
         }
         let a0 = solve6::<A>(&ia[0], &pa[0]).ok_or(SingularMassMatrix)?;
-        let mut a = [a0; L];
+        let mut a = [Motion::zero(); L];
+        a[0] = a0;
         let (base, joints) = out.split_at_mut(6);
         let joints = &mut joints[..L - 1];
         for i in 1..L {
@@ -1147,7 +1148,8 @@ impl RobotModel {
             inv_d[i] = k;
         }
         let a0 = solve6::<A>(&ia[0], &pa[0]).ok_or(SingularMassMatrix)?;
-        let mut a = [a0; L];
+        let mut a = [Motion::zero(); L];
+        a[0] = a0;
         let (base, joints) = out.split_at_mut(6);
         let joints = &mut joints[..L - 1];
         for i in 1..L {
