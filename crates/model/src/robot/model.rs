@@ -987,7 +987,8 @@ impl RobotModel {
     ) -> Result<(), SingularMassMatrix> {
         let (v0, jdot) = self.base_motion(s, xi_dot);
         // Poses of the links in B, their motion subspaces, velocities, inertias.
-        let mut rb = [Matrix3::identity(); L];
+        let mut rb = [Matrix3::zeros(); L];
+        rb[0] = Matrix3::identity();
         let mut pb = [Vector3::zeros(); L];
         let mut sb = [Motion::zero(); L];
         let mut v = [Motion::zero(); L];
@@ -1087,7 +1088,8 @@ impl RobotModel {
             ang: Vector3::new(rhs[0], rhs[1], rhs[2]),
             lin: Vector3::new(rhs[3], rhs[4], rhs[5]),
         };
-        let mut rb = [Matrix3::identity(); L];
+        let mut rb = [Matrix3::zeros(); L];
+        rb[0] = Matrix3::identity();
         let mut pb = [Vector3::zeros(); L];
         let mut sb = [Motion::zero(); L];
         let mut v = [Motion::zero(); L];
