@@ -1028,42 +1028,9 @@ impl RobotModel {
             ia[i] = ArticulatedInertia::from_rigid(&ii);
             (rb[i], pb[i], sb[i], v[i]) = (r, o, si, vi);
         }
-        let mut u = [0.0; L];
-        let mut uv = [Force::default(); L];
-        let mut inv_d = [0.0; L];
-        for i in (1..L).rev() {
-            let ui = with::articulated_mul_add::<A>(&ia[i], &sb[i], &Force::default());
-            let d = with::power::<A>(&sb[i], &ui);
-            if !(d > 0.0) {
-                return Err(SingularMassMatrix);
-            }
-            let k = 1.0 / d;
-            let qd = xi_dot[5 + i];
-            u[i] = A::mul_add(-self.damping[i], qd, rhs[5 + i]) - with::power::<A>(&sb[i], &pa[i]);
-            let mut ia_i = ia[i];
-            with::sub_rank_one::<A>(&mut ia_i, &ui, k);
-            let pa_i = with::articulated_mul_add::<A>(&ia_i, &c[i], &pa[i]);
-            let uk = u[i] * k;
-            let p = self.parent[i];
-            pa[p].ang += with::axpy::<A>(&ui.ang, uk, &pa_i.ang);
-            pa[p].lin += with::axpy::<A>(&ui.lin, uk, &pa_i.lin);
-            ia[p] += ia_i;
-            uv[i] = ui;
-            inv_d[i] = k;
-        }
-        let a0 = solve6::<A>(&ia[0], &pa[0]).ok_or(SingularMassMatrix)?;
-        let mut a = [Motion::zero(); L];
-        a[0] = a0;
-        let (base, joints) = out.split_at_mut(6);
-        let joints = &mut joints[..L - 1];
-        for i in 1..L {
-            let ai = a[self.parent[i]] + c[i];
-            let qdd = (u[i] - with::power::<A>(&ai, &uv[i])) * inv_d[i];
-            joints[i - 1] = qdd;
-            a[i] = with::motion_axpy::<A>(&sb[i], qdd, &ai);
-        }
-        self.base_xi_ddot(s, &a0, &jdot, base);
-        Ok(())
+        self.inward_and_accelerations::<A, L, _>(
+            s, xi_dot, rhs, &jdot, &sb, &c, &mut ia, &mut pa, out,
+        )
     }
 
     /// [`RobotModel::aba`] for a robot whose every joint is revolute about a coordinate axis
@@ -1126,6 +1093,30 @@ impl RobotModel {
             ia[i] = ArticulatedInertia::from_rigid(&ii);
             (rb[i], pb[i], sb[i], v[i]) = (r, o, si, vi);
         }
+        self.inward_and_accelerations::<A, L, _>(
+            s, xi_dot, rhs, &jdot, &sb, &c, &mut ia, &mut pa, out,
+        )
+    }
+
+    /// The articulated-body algorithm's inward pass (each joint's articulated inertia and bias
+    /// force folded into its parent's) and its outward pass of accelerations, after
+    /// [`RobotModel::aba`]'s or [`RobotModel::aba_axes`]'s outward pass of poses, motion
+    /// subspaces `sb`, velocity products `c`, rigid inertias `ia` and bias forces `pa`: one
+    /// copy of both passes for the two.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn inward_and_accelerations<A: Arith, const L: usize, const S: usize>(
+        &self,
+        s: &State<S>,
+        xi_dot: &[f64],
+        rhs: &[f64; MAX_DOF],
+        jdot: &Motion,
+        sb: &[Motion; L],
+        c: &[Motion; L],
+        ia: &mut [ArticulatedInertia; L],
+        pa: &mut [Force; L],
+        out: &mut [f64],
+    ) -> Result<(), SingularMassMatrix> {
         let mut u = [0.0; L];
         let mut uv = [Force::default(); L];
         let mut inv_d = [0.0; L];
@@ -1160,7 +1151,7 @@ impl RobotModel {
             joints[i - 1] = qdd;
             a[i] = with::motion_axpy::<A>(&sb[i], qdd, &ai);
         }
-        self.base_xi_ddot(s, &a0, &jdot, base);
+        self.base_xi_ddot(s, &a0, jdot, base);
         Ok(())
     }
 
