@@ -99,8 +99,8 @@ pub fn check_one_robot(file: &TuneFile, bases: &[Base], errs: &mut Vec<FieldErro
     }
 }
 
-/// The cases of a robot tuning and the base of each ([`crate::tuning::tuning_cases`]): a robot
-/// scenario's run, a robot campaign's first `cases` cases.
+/// The cases of a robot tuning and the base of each (the drawing \[P\]'s tunings use, generic
+/// over the scenario): a robot scenario's run, a robot campaign's first `cases` cases.
 pub fn robot_tuning_cases(
     file: &TuneFile,
     bases: &[Base],
@@ -118,26 +118,14 @@ pub fn robot_tuning_cases(
     })
 }
 
-/// The integrator of the tuning's runs, set on every case (checked on the first).
+/// The integrator of the tuning's runs, set on every robot case (checked on the first).
 pub fn set_robot_integrator(
     file: &TuneFile,
     cases: &mut [RobotScenario],
     errs: &mut Vec<FieldError>,
 ) {
-    let Some(kind) = file.integrator else {
-        return;
-    };
-    for s in cases.iter_mut() {
+    crate::tuning::set_integrator(file, cases, errs, |s, kind| {
         s.run = s.run.clone().integrator(kind);
-    }
-    if let Err(e) = cases[0].run.check() {
-        errs.push(FieldError::new(
-            "integrator",
-            format!("{kind:?}"),
-            format!(
-                "does not fit the base: {} = {} {}",
-                e.field, e.value, e.rule
-            ),
-        ));
-    }
+        s.run.check()
+    });
 }

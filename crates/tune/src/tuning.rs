@@ -29,8 +29,9 @@ use uam_model::{idx, Vector8};
 use uam_sim::campaign::{InvalidCase, RunRecord};
 use uam_sim::metrics::Metrics;
 use uam_sim::robot_trace::RobotTrace;
+use uam_sim::run::InvalidRun;
 use uam_sim::scenario::{ControllerRun, RunError, Scenario, ScenarioController};
-use uam_sim::{RobotControllerRun, RobotScenario, RobotScenarioController};
+use uam_sim::{IntegratorKind, RobotControllerRun, RobotScenario, RobotScenarioController};
 
 /// One free value, resolved against the base controller.
 #[derive(Debug, Clone, PartialEq)]
@@ -852,15 +853,24 @@ fn free_value(
     }
 }
 
-/// The integrator of the tuning's runs, set on every case.
-fn set_integrator(file: &TuneFile, cases: &mut [Scenario], errs: &mut Vec<FieldError>) {
+/// The integrator of the tuning's runs, set on every case by `set` (which gives the run's
+/// check of it), its misfit reported from the first case: one mechanism for [P]'s cases and a
+/// robot's.
+pub(crate) fn set_integrator<S>(
+    file: &TuneFile,
+    cases: &mut [S],
+    errs: &mut Vec<FieldError>,
+    set: impl Fn(&mut S, IntegratorKind) -> Result<(), InvalidRun>,
+) {
     let Some(kind) = file.integrator else {
         return;
     };
+    let mut first = None;
     for s in cases.iter_mut() {
-        s.run = s.run.clone().integrator(kind);
+        let check = set(s, kind);
+        first.get_or_insert(check);
     }
-    if let Err(e) = cases[0].run.check() {
+    if let Some(Err(e)) = first {
         errs.push(FieldError::new(
             "integrator",
             format!("{kind:?}"),
@@ -1066,7 +1076,10 @@ impl Tuning {
             .and_then(|doc| nominal_params_key(doc, controllers[0]));
         let channels: Vec<String> = idx::NAMES.iter().map(|n| n.to_string()).collect();
         let free = free_values(&file, &start_config, &channels, &mut errs);
-        set_integrator(&file, &mut cases, &mut errs);
+        set_integrator(&file, &mut cases, &mut errs, |s, kind| {
+            s.run = s.run.clone().integrator(kind);
+            s.run.check()
+        });
         let rotor_paths: Vec<String> = ROTOR_TV_PATHS.iter().map(|p| p.to_string()).collect();
         let schema = metric::schema(&cases[0]);
         let metric_paths = metric_paths(&file, &schema, &rotor_paths, &mut errs);

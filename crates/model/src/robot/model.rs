@@ -1009,16 +1009,7 @@ impl RobotModel {
             let r = with::mmt::<A>(&rb[p], &x.rot);
             let o = pb[p] + with::mv::<A>(&rb[p], &x.pos);
             let a = with::mv::<A>(&r, &self.axis[i]);
-            let si = match self.kind[i] {
-                JointKind::Revolute => Motion {
-                    ang: a,
-                    lin: with::cross::<A>(&o, &a),
-                },
-                JointKind::Prismatic => Motion {
-                    ang: Vector3::zeros(),
-                    lin: a,
-                },
-            };
+            let si = self.subspace_in_b::<A>(i, &a, &o);
             let qd = xi_dot[5 + i];
             let vj = si.scaled(qd);
             let vi = with::motion_axpy::<A>(&si, qd, &v[p]);
@@ -1070,16 +1061,7 @@ impl RobotModel {
         for i in 1..L {
             let p = self.parent[i];
             let (r, o, a) = self.link_in_b::<A>(i, xi[5 + i], &rb[p], &pb[p]);
-            let si = match self.kind[i] {
-                JointKind::Revolute => Motion {
-                    ang: a,
-                    lin: with::cross::<A>(&o, &a),
-                },
-                JointKind::Prismatic => Motion {
-                    ang: Vector3::zeros(),
-                    lin: a,
-                },
-            };
+            let si = self.subspace_in_b::<A>(i, &a, &o);
             let qd = xi_dot[5 + i];
             let vj = si.scaled(qd);
             let vi = with::motion_axpy::<A>(&si, qd, &v[p]);
@@ -1096,6 +1078,22 @@ impl RobotModel {
         self.inward_and_accelerations::<A, L, _>(
             s, xi_dot, rhs, &jdot, &sb, &c, &mut ia, &mut pa, out,
         )
+    }
+
+    /// Joint `i`'s motion subspace in B from its axis `a` and its origin `o` in B (m):
+    /// `[a; o x a]` for a revolute joint, `[0; a]` for a prismatic one.
+    #[inline(always)]
+    fn subspace_in_b<A: Arith>(&self, i: usize, a: &Vector3<f64>, o: &Vector3<f64>) -> Motion {
+        match self.kind[i] {
+            JointKind::Revolute => Motion {
+                ang: *a,
+                lin: with::cross::<A>(o, a),
+            },
+            JointKind::Prismatic => Motion {
+                ang: Vector3::zeros(),
+                lin: *a,
+            },
+        }
     }
 
     /// The articulated-body algorithm's inward pass (each joint's articulated inertia and bias
