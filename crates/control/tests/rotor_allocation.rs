@@ -25,6 +25,24 @@ fn paper_quad() -> (RotorAllocator, Params) {
     )
 }
 
+/// A layout: each rotor's wrench per unit thrust and its thrust limits (N).
+type Layout = (Vec<[f64; 6]>, Vec<(f64, f64)>);
+
+/// [P]'s quadrotor, the flat hexarotor and the hextilt.
+fn three_layouts() -> [Layout; 3] {
+    let p = Params::default();
+    let quad_map = RobotModel::from_params(&p)
+        .unwrap()
+        .rotor_wrench_map()
+        .to_vec();
+    let r = &p.rotors;
+    [
+        (quad_map, vec![(r.thrust_min, r.thrust_max); 4]),
+        flat_hex(),
+        hextilt(),
+    ]
+}
+
 fn within(u: &[f64], limits: &[(f64, f64)]) -> bool {
     u.iter()
         .zip(limits)
@@ -120,18 +138,7 @@ fn parallel_layouts_are_rank_4_and_others_are_refused_with_their_rank() {
 /// Feasible wrenches (those of random thrusts within the limits) are realized exactly.
 #[test]
 fn feasible_wrenches_are_realized_exactly() {
-    let (quad, p) = paper_quad();
-    let quad_map = RobotModel::from_params(&p)
-        .unwrap()
-        .rotor_wrench_map()
-        .to_vec();
-    let r = &p.rotors;
-    let layouts = [
-        (quad_map, vec![(r.thrust_min, r.thrust_max); 4]),
-        flat_hex(),
-        hextilt(),
-    ];
-    let _ = quad;
+    let layouts = three_layouts();
     let mut seed = 12345_u64;
     let mut rand = move || {
         seed = seed
@@ -561,17 +568,7 @@ proptest! {
 /// [P]'s quadrotor, the flat hexarotor and the hextilt; and the fast path is taken.
 #[test]
 fn fast_path_equals_the_levels() {
-    let p = Params::default();
-    let quad_map = RobotModel::from_params(&p)
-        .unwrap()
-        .rotor_wrench_map()
-        .to_vec();
-    let r = &p.rotors;
-    let layouts = [
-        (quad_map, vec![(r.thrust_min, r.thrust_max); 4]),
-        flat_hex(),
-        hextilt(),
-    ];
+    let layouts = three_layouts();
     let mut seed = 987_u64;
     let mut rand = move || {
         seed = seed
