@@ -8,6 +8,7 @@
 //! - [`RobotModel`]: built once from a valid description, constant afterwards; every
 //!   evaluation works on fixed-size storage on the stack (no heap). States are slices of
 //!   length `6 + n`, results [`DofVector`] / [`DofMatrix`] (inline, fixed capacity).
+//! - [`RobotModelX4`]: four robots of one structure evaluated together (lockstep loops).
 //! - [`spatial`]: the spatial vector algebra the algorithms are written in.
 //!
 //! # Coordinates and frames
@@ -54,6 +55,7 @@
 mod description;
 mod dof;
 mod joint;
+mod lanes;
 pub(crate) mod model;
 pub mod spatial;
 
@@ -62,4 +64,5 @@ pub use description::{
     MAX_DOF, MAX_JOINTS, MAX_LINKS, MAX_ROTORS,
 };
 pub use dof::{DofMatrix, DofVector};
+pub use lanes::{RobotModelX4, StructureMismatch};
 pub use model::{EndEffectorState, RobotModel, RobotTerms, Wrench};
