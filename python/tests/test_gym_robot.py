@@ -393,8 +393,12 @@ def test_scenario_load_gives_robot_runs_by_channel_name(tmp_path):
     bad = ROBOT_SCENARIO.replace("{ arm_shoulder = 0.4 }", "{ elbow = 0.4 }")
     with pytest.raises(uam.InputError, match="elbow"):
         uam.Scenario.from_toml(bad, path=path)
-    with pytest.raises(ValueError, match="names a robot file"):
-        AerialManipulatorEnv(sc, robot=HEXTILT)
+    # An environment's scenario too (its robot, reference and effects:
+    # test_gym_robot_effects.py); robot= may only repeat the file's robot.
+    env = AerialManipulatorEnv(sc, robot=HEXTILT)
+    assert env.channels == sc.channels and env.observation_space.shape == (56,)
+    with pytest.raises(ValueError, match="not the robot"):
+        AerialManipulatorEnv(sc, robot=QUAD)
 
 
 def test_env_with_a_controller_equals_the_rust_closed_loop():

@@ -185,6 +185,8 @@ class Scenario:
     @property
     def control_period(self) -> float: ...
     @property
+    def seed(self) -> int: ...
+    @property
     def controllers(self) -> List[str]: ...
     @property
     def plant_params(self) -> Params: ...
@@ -376,7 +378,16 @@ class RobotEnvCore:
         tilt: Optional[Tuple[float, float]] = None,
         initial_joints: Optional[Sequence[float]] = None,
     ) -> None: ...
+    @staticmethod
+    def from_scenario(
+        scenario: RobotScenario,
+        num_envs: int = 1,
+        actuation: str = "rotors",
+        robot: Optional[Robot] = None,
+    ) -> RobotEnvCore: ...
     num_envs: int
+    has_effects: bool
+    scenario_seed: int
     action_size: int
     observation_size: int
     period: float
@@ -398,6 +409,7 @@ class RobotEnvCore:
         xi: Sequence[float],
         xi_dot: Sequence[float],
         payload: Optional[Tuple[float, float]] = None,
+        seed: Optional[int] = None,
     ) -> _F: ...
     def step(
         self, actions: _Array, mask: Optional[Sequence[bool]] = None
@@ -465,6 +477,10 @@ class RobotScenario:
     def control_period(self) -> float: ...
     @property
     def robot_name(self) -> str: ...
+    @property
+    def robot(self) -> Robot: ...
+    @property
+    def seed(self) -> int: ...
     @property
     def channels(self) -> List[str]: ...
     @property

@@ -54,6 +54,16 @@ pub struct PyRobot {
 }
 
 impl PyRobot {
+    /// The robot of a checked description (a scenario's plant), without a file.
+    pub(crate) fn from_description(description: RobotDescription) -> PyRobot {
+        let end_effector_link = PyRobot::ee_name(&description);
+        PyRobot {
+            description,
+            path: None,
+            end_effector_link,
+        }
+    }
+
     /// The description's end-effector link name.
     fn ee_name(d: &RobotDescription) -> String {
         d.links
@@ -84,13 +94,7 @@ impl PyRobot {
     #[pyo3(signature = (params = None))]
     fn paper(params: Option<PyRef<'_, PyParams>>) -> PyRobot {
         let p = params.map_or_else(Params::default, |p| p.inner.clone());
-        let description = RobotDescription::paper(&p);
-        let end_effector_link = PyRobot::ee_name(&description);
-        PyRobot {
-            description,
-            path: None,
-            end_effector_link,
-        }
+        PyRobot::from_description(RobotDescription::paper(&p))
     }
 
     /// The robot's name.

@@ -5,26 +5,39 @@
 //!
 //! With `d = 6 + n` coordinates, `m` rotors and `n` joints:
 //!
-//! **Observation** (`5 d + 1` numbers, of the true state, in this order): `xi` (d; m, rad),
-//! `xi_dot` (d; m/s, rad/s), the tracking errors `xi - xi_d` (d) and `xi_dot - xi_d_dot` (d)
-//! against the reference, the reference's acceleration `xi_d_ddot` (d), and the time as a
-//! fraction of the duration (1).
+//! **Observation** (`5 d + 1` numbers, what a controller of the loop sees: the state
+//! measured through the scenario's noise and bias, the true state without them; in this
+//! order): `xi` (d; m, rad), `xi_dot` (d; m/s, rad/s), the tracking errors `xi - xi_d` (d)
+//! and `xi_dot - xi_d_dot` (d) against the reference, the reference's acceleration
+//! `xi_d_ddot` (d), and the time as a fraction of the duration (1).
 //!
 //! **Action**, in `[-1, 1]` (clipped): `rotors` (`m + n`) maps each entry linearly onto a
 //! rotor's thrust range `[thrust_min, thrust_max]` and a joint's effort `[-effort, effort]`;
 //! `generalized` (`d`) onto a generalized force `U` within [`generalized_scale`].
 //!
-//! **Reward** (default): see [`robot_reward`]. **Termination**: the run diverged (a
-//! non-finite state, roll or pitch beyond the limit, the base farther than the bound from its
-//! reference); **truncation**: the duration is reached.
+//! **Reward** (default): see [`robot_reward`], on the true state. **Termination**: the run
+//! diverged (a non-finite state, roll or pitch beyond the limit, the base farther than the
+//! bound from its reference: the true state); **truncation**: the duration is reached.
+//!
+//! **Effects**: an environment of a scenario file that names the robot
+//! (`RobotEnvCore.from_scenario`) flies its `[effects]` as `uam run` does, in
+//! [`RobotSimulation`] itself: the noise and bias on the observation, the wind and gusts on
+//! the base, the rotor lag on the thrusts an action asks for, the delay (an action acts one
+//! period late) and the jitter; an episode's random numbers come from its seed (`reset`'s
+//! `seed`, else the scenario's). So an action sequence, the scenario's seed and its initial
+//! state give the run of `uam run` whose controller output those actions. **Choice:** a
+//! scenario of \[P\]'s format with `[effects]` is refused on a robot file (its noise lists
+//! have \[P\]'s eight channels) rather than flown in part.
 //!
 //! **Reference**: the base's `x, y, z, psi` held at the initial pose, or a scenario's
 //! reference; roll and pitch held at `tilt`; the joints held at the initial pose, or a held
-//! pose or joint-space waypoints ([`JointReference`]).
+//! pose or joint-space waypoints ([`JointReference`]); on a scenario file that names the
+//! robot, that file's reference of the base and the joints.
 
 use crate::arrays::Rows;
 use crate::errors::value_error;
 use crate::robot::PyRobot;
+use crate::robot_scenario::PyRobotScenario;
 use crate::scenario::PyScenario;
 use numpy::ndarray::{Array1, Array2};
 use numpy::IntoPyArray;
@@ -160,6 +173,21 @@ pub struct PyRobotEnvCore {
     envs: Vec<Option<Episode>>,
 }
 
+/// Whether `actuation` is the generalized mode (`"rotors"` or `"generalized"`), after
+/// checking it and that there is at least one environment.
+fn parse_actuation(actuation: &str, num_envs: usize) -> PyResult<bool> {
+    if num_envs == 0 {
+        return Err(value_error("num_envs must be at least 1"));
+    }
+    match actuation {
+        "rotors" => Ok(false),
+        "generalized" => Ok(true),
+        other => Err(value_error(format!(
+            "actuation = {other:?}: must be \"rotors\" or \"generalized\""
+        ))),
+    }
+}
+
 /// Reads a joint reference: a pose (`n` numbers) or `{"times": [...], "poses": [[...]]}`.
 fn read_joint_reference(obj: &Bound<'_, PyAny>, n: usize) -> PyResult<JointReference> {
     let jr = if let Ok(d) = obj.cast::<PyDict>() {
@@ -197,6 +225,38 @@ fn read_joint_reference(obj: &Bound<'_, PyAny>, n: usize) -> PyResult<JointRefer
 }
 
 impl PyRobotEnvCore {
+    /// The environments of `run` (checked) on `model`, its plant: the action map, the
+    /// allocator of the hover action, the reward's attitude weight.
+    fn assemble(
+        model: RobotModel,
+        run: RobotRun,
+        generalized: bool,
+        num_envs: usize,
+    ) -> PyResult<PyRobotEnvCore> {
+        run.check()
+            .map_err(|e| value_error(format!("robot environment: {e}")))?;
+        let desc = model.description();
+        let ranges = action_ranges(&model, generalized)?;
+        let allocator = RotorAllocator::for_robot(&model, desc)
+            .map_err(|e| value_error(format!("robot {:?}: {e}", desc.name)))?;
+        let attitude_weight = match allocator.kind() {
+            LayoutKind::FullyActuated => 1.0,
+            LayoutKind::Parallel { .. } => 0.0,
+        };
+        let (xi0, xi_dot0) = run.initial_state();
+        let initial = (xi0.to_vec(), xi_dot0.to_vec());
+        Ok(PyRobotEnvCore {
+            model,
+            run,
+            generalized,
+            ranges,
+            attitude_weight,
+            allocator,
+            initial,
+            envs: (0..num_envs).map(|_| None).collect(),
+        })
+    }
+
     fn dof(&self) -> usize {
         self.model.dof()
     }
@@ -288,8 +348,11 @@ impl PyRobotEnvCore {
             let b = self.run.divergence_limits().max_position_error;
             -b * b
         } else {
-            let o = ep.sim.observation();
-            robot_reward(&o.xi, &o.reference.xi, self.attitude_weight)
+            // On the true state (the observation may be measured through noise); the
+            // observation holds the reference sampled at the new instant.
+            let x = ep.sim.state();
+            let xi = &x.as_slice()[..self.dof()];
+            robot_reward(xi, &ep.sim.observation().reference.xi, self.attitude_weight)
         };
         self.observe_into(&ep.sim, obs);
         StepOut {
@@ -358,36 +421,20 @@ impl PyRobotEnvCore {
         tilt: Option<[f64; 2]>,
         initial_joints: Option<Vec<f64>>,
     ) -> PyResult<PyRobotEnvCore> {
-        let generalized = match actuation {
-            "rotors" => false,
-            "generalized" => true,
-            other => {
-                return Err(value_error(format!(
-                    "actuation = {other:?}: must be \"rotors\" or \"generalized\""
-                )))
-            }
-        };
-        if num_envs == 0 {
-            return Err(value_error("num_envs must be at least 1"));
-        }
+        let generalized = parse_actuation(actuation, num_envs)?;
         let model = crate::robot::robot_model(robot, 0.0)?;
-        let desc = model.description();
         let n = model.n_joints();
         let sc = Arc::clone(&scenario.inner);
         if *sc.run.effects_config() != uam_sim::effects::EffectsConfig::default() {
             return Err(value_error(format!(
                 "scenario {:?}: its [effects] (noise, wind, rotor lag, delay, jitter, \
-                 mismatch) are not applied to robot files; give a scenario without them",
-                sc.name
+                 mismatch) are sized for [P]'s robot, not for robot {:?}; give a scenario \
+                 file that names the robot (robot = \"...\"), whose [effects] name its \
+                 channels, or a scenario without [effects]",
+                sc.name,
+                model.description().name
             )));
         }
-        let ranges = action_ranges(&model, generalized)?;
-        let allocator = RotorAllocator::for_robot(&model, desc)
-            .map_err(|e| value_error(format!("robot {:?}: {e}", desc.name)))?;
-        let attitude_weight = match allocator.kind() {
-            LayoutKind::FullyActuated => 1.0,
-            LayoutKind::Parallel { .. } => 0.0,
-        };
         let joints = match joint_reference {
             Some(obj) => read_joint_reference(obj, n)?,
             None => JointReference::Hold(match &initial_joints {
@@ -423,18 +470,38 @@ impl PyRobotEnvCore {
             .payload_event(base.payload_at())
             .limits(base.divergence_limits())
             .initial(&xi0, &xi_dot0);
-        run.check()
-            .map_err(|e| value_error(format!("robot environment: {e}")))?;
-        Ok(PyRobotEnvCore {
-            model,
-            run,
-            generalized,
-            ranges,
-            attitude_weight,
-            allocator,
-            initial: (xi0, xi_dot0),
-            envs: (0..num_envs).map(|_| None).collect(),
-        })
+        PyRobotEnvCore::assemble(model, run, generalized, num_envs)
+    }
+
+    /// `num_envs` environments of a scenario file that names a robot (`uam.RobotScenario`),
+    /// with `actuation` `"rotors"` or `"generalized"`: its plant (the file's `robot`), its
+    /// reference (base and joints), timing, duration, limits, payload event, initial state
+    /// and `[effects]` (noise and bias on what the agent observes, wind and gusts, rotor
+    /// lag, delay, jitter, and the seed of their random numbers), as `uam run` flies them.
+    /// `robot`, if given, must be the scenario's robot.
+    #[staticmethod]
+    #[pyo3(signature = (scenario, num_envs = 1, actuation = "rotors", robot = None))]
+    fn from_scenario(
+        scenario: &PyRobotScenario,
+        num_envs: usize,
+        actuation: &str,
+        robot: Option<&PyRobot>,
+    ) -> PyResult<PyRobotEnvCore> {
+        let generalized = parse_actuation(actuation, num_envs)?;
+        let sc = &scenario.inner;
+        let run = sc.run.clone();
+        if let Some(r) = robot {
+            if r.description != *run.plant().description() {
+                return Err(value_error(format!(
+                    "scenario {:?} flies robot {:?} (its robot = ...), not the robot {:?} \
+                     given as robot=; leave robot= out or give the scenario's robot",
+                    sc.name,
+                    run.plant().description().name,
+                    r.description.name
+                )));
+            }
+        }
+        PyRobotEnvCore::assemble(run.plant().clone(), run, generalized, num_envs)
     }
 
     /// Number of environments.
@@ -478,6 +545,18 @@ impl PyRobotEnvCore {
     #[getter]
     fn action_ranges(&self) -> Vec<(f64, f64)> {
         self.ranges.clone()
+    }
+
+    /// Whether the scenario has effects (noise, wind, rotor lag, delay or jitter).
+    #[getter]
+    fn has_effects(&self) -> bool {
+        !self.run.effects_config().is_empty()
+    }
+
+    /// The seed of the scenario's own `[effects]` (its `seed`, 0 by default).
+    #[getter]
+    fn scenario_seed(&self) -> u64 {
+        self.run.effects_config().seed
     }
 
     /// Whether the robot's rotors span every force and torque (rank 6).
@@ -557,8 +636,10 @@ impl PyRobotEnvCore {
     }
 
     /// Starts environment `i` anew from `xi`, `xi_dot` (`6 + n` each), with the payload
-    /// `(time, mass)` (s, kg) at the end effector or none. Returns the first observation.
-    #[pyo3(signature = (i, xi, xi_dot, payload = None))]
+    /// `(time, mass)` (s, kg) at the end effector or none, and `seed` for the effects'
+    /// random numbers (gusts, noise, jitter; default: the scenario's own `seed`). Returns
+    /// the first observation.
+    #[pyo3(signature = (i, xi, xi_dot, payload = None, seed = None))]
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
@@ -566,15 +647,21 @@ impl PyRobotEnvCore {
         xi: Vec<f64>,
         xi_dot: Vec<f64>,
         payload: Option<(f64, f64)>,
+        seed: Option<u64>,
     ) -> PyResult<Bound<'py, PyAny>> {
         if i >= self.envs.len() {
             return Err(value_error(format!("no environment {i}")));
         }
-        let run = self
+        let mut run = self
             .run
             .clone()
             .payload_event(payload.map(|(time, mass)| Payload { time, mass }))
             .initial(&xi, &xi_dot);
+        if let Some(seed) = seed {
+            let mut effects = run.effects_config().clone();
+            effects.seed = seed;
+            run = run.effects(effects);
+        }
         let sim = run
             .start()
             .map_err(|e| value_error(format!("reset: {e}")))?;

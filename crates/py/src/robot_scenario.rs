@@ -87,6 +87,18 @@ impl PyRobotScenario {
         self.inner.run.plant().description().name.clone()
     }
 
+    /// The robot the scenario flies (its plant, the file's `robot`) as a `uam.Robot`.
+    #[getter]
+    fn robot(&self) -> crate::robot::PyRobot {
+        crate::robot::PyRobot::from_description(self.inner.run.plant().description().clone())
+    }
+
+    /// The seed of the scenario's `[effects]` (gusts, noise, jitter; 0 by default).
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.inner.run.effects_config().seed
+    }
+
     /// The channels: `x, y, z, phi, theta, psi`, then the joints' names.
     #[getter]
     fn channels(&self) -> Vec<String> {

@@ -306,6 +306,12 @@ impl PyScenario {
         self.inner.control_period()
     }
 
+    /// The seed of the scenario's `[effects]` (gusts, noise, jitter; 0 by default).
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.inner.run.effects_config().seed
+    }
+
     /// The names of the scenario's own controllers.
     #[getter]
     fn controllers(&self) -> Vec<String> {

@@ -40,17 +40,26 @@ override it for that episode), drawn from the environment's seeded generator:
   normal perturbation of the scenario's initial state; ``initial_xi``, ``initial_xi_dot``:
   the initial state itself.
 
-Every episode also draws the seed of the scenario's random effects (noise, gusts, jitter).
+Every episode also draws the seed of the scenario's random effects (noise, gusts, jitter)
+from that generator, so that ``reset(seed=s)`` reproduces an episode's effects and two seeds
+give two draws; ``effects_seed``: an integer seeds every episode's effects with it instead,
+``"scenario"`` with the scenario's own ``seed`` (the episode then meets the draws of ``uam
+run`` on that scenario). ``reset``'s ``info["effects_seed"]`` is the seed used.
 
-**Any robot file** (``robot=``: a path to a robot TOML, or a :class:`uam.Robot`): the same
-environments fly that robot on its general model (``6 + n`` coordinates ``x, y, z, phi,
-theta, psi`` and one per joint, ``m`` rotors), stepped in Rust as above. The registered id
-keeps [P]'s robot; ``gymnasium.make("uam/AerialManipulator-v0", robot="robots/x.toml")``
-chooses another.
+**Any robot file** (``robot=``: a path to a robot TOML, or a :class:`uam.Robot`; or
+``scenario=`` a scenario file that names a robot, ``robot = "..."``): the same environments
+fly that robot on its general model (``6 + n`` coordinates ``x, y, z, phi, theta, psi`` and
+one per joint, ``m`` rotors), stepped in Rust as above. The registered id keeps [P]'s robot;
+``gymnasium.make("uam/AerialManipulator-v0", robot="robots/x.toml")`` chooses another, and
+``gymnasium.make("uam/AerialManipulator-v0", scenario="scenarios/hextilt-arm5-gusts.toml")``
+flies that scenario's robot with its reference and effects.
 
-- **Observation** (``5 (6 + n) + 1`` values, of the true state): ``xi``, ``xi_dot``,
-  ``xi - xi_d``, ``xi_dot - xi_d_dot``, ``xi_d_ddot`` and ``t / duration``; their names are
-  ``env.observation_names`` (the channels are ``env.channels``: the joints by their names).
+- **Observation** (``5 (6 + n) + 1`` values, what a controller of ``uam run`` sees: the state
+  measured through the scenario's noise and bias, the true state when it has none):
+  ``xi``, ``xi_dot``, ``xi - xi_d``, ``xi_dot - xi_d_dot``, ``xi_d_ddot`` and
+  ``t / duration``; their names are ``env.observation_names`` (the channels are
+  ``env.channels``: the joints by their names). ``info`` on termination and ``trace()`` hold
+  the true state.
 - **Action** in ``[-1, 1]`` (clipped): ``actuation="rotors"`` (``m + n``): each rotor's thrust
   mapped linearly onto its ``[thrust_min, thrust_max]`` and each joint's torque onto
   ``[-effort, effort]`` (a joint without an effort is an error); ``actuation="generalized"``
@@ -61,13 +70,23 @@ chooses another.
   (or ``u=``) and ``env.actuators_of_action(action)`` convert; ``env.hover_action()``
   holds the initial pose at rest (the allocator's thrusts and the joints' gravity torques).
 - **Reference**: with no ``scenario``, the initial pose held (hover) for 60 s, RK4 at 1 ms,
-  10 ms control period (the timing of [P]'s default); with a ``scenario`` (whose
-  ``[effects]`` must be empty: effects are not applied to robot files), its timing,
+  10 ms control period (the timing of [P]'s default); with a ``scenario`` of [P]'s format
+  (whose ``[effects]`` must be empty: they are sized for [P]'s robot), its timing,
   duration, limits, payload event, the base's initial pose and its reference's ``x, y, z,
   psi`` (``follow=False`` holds the initial pose instead); roll and pitch held at ``tilt``
   (default: the initial ones); the joints held at ``initial_joints`` (default: zeros), or
   ``joint_reference``: a pose, or ``{"times": [...], "poses": [[...], ...]}`` (rest-to-rest
-  quintic segments in joint space).
+  quintic segments in joint space). With a scenario file that names the robot: everything
+  from that file (its plant ``robot``, reference of the base and the joints, timing,
+  limits, payload, initial state), and ``follow``, ``joint_reference``, ``tilt``,
+  ``initial_joints`` are errors; ``robot=`` may be left out (it must be the file's robot).
+- **Effects** (a scenario file that names the robot): its ``[effects]`` are flown as ``uam
+  run`` flies them, by the same Rust loop: noise and bias per channel on the observation,
+  wind and gusts on the base, the rotor lag on the thrusts an action asks for (``rotors``
+  mode), ``delay`` (an action acts one step later; the first step's action over the first
+  two periods), ``jitter``; their random numbers from the episode's effects seed (above). A
+  ``nominal_robot`` is the file's controllers' model and plays no part here (the agent has no
+  model); the plant is the file's ``robot``.
 - **Reward** (default): ``-(|p - p_d|^2 + 0.1 (psi - psi_d)^2 + 0.1 w ((phi - phi_d)^2 +
   (theta - theta_d)^2) + 0.1 |q - q_d|^2)`` with ``w = 1`` for a fully actuated robot (its
   rotors span every force and torque: roll and pitch are targets) and ``w = 0`` for parallel
@@ -75,7 +94,8 @@ chooses another.
   termination.
 - **Randomization**: ``payload``, ``payload_mass``, ``payload_time`` (at the end effector),
   ``initial_xi``, ``initial_xi_dot``, ``initial_xi_std``, ``initial_xi_dot_std`` (one number
-  or ``6 + n``) as above; ``mismatch`` is not available on robot files (a ``ValueError``).
+  or ``6 + n``) and ``effects_seed`` as above; ``mismatch`` is not available on robot files
+  (a ``ValueError``).
 """
 
 from __future__ import annotations
@@ -124,15 +144,14 @@ law = "pd"
 _MISMATCH_FACTORS = ("base_mass", "link_mass", "inertia", "link_length", "arm_offset")
 
 
-def _scenario(scenario: Union[None, str, Path, Scenario]) -> Scenario:
+def _scenario(scenario: Union[None, str, Path, Scenario, RobotScenario]):
+    """A scenario (either kind: ``Scenario.load`` gives a :class:`uam.RobotScenario` for a
+    file that names a robot), or [P]'s default one."""
     if scenario is None:
         return Scenario.from_toml(DEFAULT_SCENARIO)
-    sc = scenario if isinstance(scenario, (Scenario, RobotScenario)) else Scenario.load(scenario)
-    if isinstance(sc, RobotScenario):
-        raise ValueError(
-            f"scenario {sc.name!r} names a robot file: uam.gym takes the robot as robot= and "
-            "the timing, reference and limits from a scenario of [P]'s format")
-    return sc
+    if isinstance(scenario, (Scenario, RobotScenario)):
+        return scenario
+    return Scenario.load(scenario)
 
 
 def _robot(robot: Union[str, Path, Robot]) -> Robot:
@@ -142,21 +161,31 @@ def _robot(robot: Union[str, Path, Robot]) -> Robot:
 
 
 def _core(scenario, robot, num_envs, actuation, follow, joint_reference, tilt, initial_joints):
-    """The Rust core of an environment: [P]'s robot on a scenario, or a robot file."""
+    """The Rust core of an environment: [P]'s robot on a scenario, a robot file on a scenario
+    of [P]'s format, or a scenario file that names a robot (its robot, reference and
+    effects). Returns the scenario, the robot (None for [P]'s) and the core."""
+    sc = _scenario(scenario)
+    extra = {"follow": follow, "joint_reference": joint_reference, "tilt": tilt,
+             "initial_joints": initial_joints}
+    given = [k for k, v in extra.items() if v is not None]
+    if isinstance(sc, RobotScenario):
+        if given:
+            raise ValueError(
+                f"{', '.join(given)}: scenario {sc.name!r} names its robot and gives its own "
+                "reference and initial state; change them in the file")
+        r = None if robot is None else _robot(robot)
+        core = RobotEnvCore.from_scenario(sc, num_envs, actuation, r)
+        return sc, (sc.robot if r is None else r), core
     if robot is None:
-        extra = {"follow": follow, "joint_reference": joint_reference, "tilt": tilt,
-                 "initial_joints": initial_joints}
-        given = [k for k, v in extra.items() if v is not None]
         if given:
             raise ValueError(f"{', '.join(given)}: only with robot=")
-        sc = _scenario(scenario)
-        return sc, EnvCore(sc, num_envs, actuation)
+        return sc, None, EnvCore(sc, num_envs, actuation)
     if follow is None:
         follow = scenario is not None
-    sc = _scenario(scenario)
-    core = RobotEnvCore(_robot(robot), sc, num_envs, actuation, bool(follow), joint_reference,
+    r = _robot(robot)
+    core = RobotEnvCore(r, sc, num_envs, actuation, bool(follow), joint_reference,
                         tilt, initial_joints)
-    return sc, core
+    return sc, r, core
 
 
 def _observation_names(core) -> list:
@@ -222,8 +251,9 @@ def _value(rng: np.random.Generator, v) -> float:
 class _Episodes:
     """Draws the values of an episode: the same code for the single and the vector env."""
 
-    def __init__(self, core, randomize: Optional[dict]):
+    def __init__(self, core, scenario, randomize: Optional[dict]):
         self.robot = isinstance(core, RobotEnvCore)
+        self.scenario_seed = int(scenario.seed)
         d = core.defaults()
         self.xi = np.asarray(d["xi"], dtype=np.float64)
         self.xi_dot = np.asarray(d["xi_dot"], dtype=np.float64)
@@ -233,6 +263,7 @@ class _Episodes:
 
     def check(self, r: dict) -> None:
         known = {
+            "effects_seed",
             "payload",
             "payload_mass",
             "payload_time",
@@ -247,12 +278,20 @@ class _Episodes:
             raise ValueError(f"unknown randomization {sorted(unknown)}; known: {sorted(known)}")
         if self.robot and r.get("mismatch") is not None:
             raise ValueError("randomize: mismatch is not available on robot files")
+        e = r.get("effects_seed")
+        if e is not None and e != "scenario" and (isinstance(e, bool) or not isinstance(
+                e, (int, np.integer)) or not 0 <= e < 2**64):
+            raise ValueError(f"effects_seed = {e!r}: must be an integer in [0, 2^64) or "
+                             "\"scenario\" (the scenario's own seed)")
 
     def draw(self, rng: np.random.Generator, options: Optional[dict]) -> dict:
         self.check(options or {})
         r = dict(self.randomize)
         r.update(options or {})
         seed = int(rng.integers(0, 2**63 - 1))
+        fixed = r.get("effects_seed")
+        if fixed is not None:
+            seed = self.scenario_seed if fixed == "scenario" else int(fixed)
         payload = self.payload
         if "payload" in r and r["payload"] is None:
             payload = None
@@ -279,7 +318,8 @@ class _Episodes:
         if "initial_xi_dot_std" in r:
             xi_dot = xi_dot + rng.normal(0.0, 1.0, d) * np.broadcast_to(r["initial_xi_dot_std"], (d,))
         if self.robot:
-            return {"xi": xi.tolist(), "xi_dot": xi_dot.tolist(), "payload": payload}
+            return {"xi": xi.tolist(), "xi_dot": xi_dot.tolist(), "payload": payload,
+                    "seed": seed}
         return {
             "xi": xi.tolist(),
             "xi_dot": xi_dot.tolist(),
@@ -301,7 +341,8 @@ class AerialManipulatorEnv(_RobotHelpers, gymnasium.Env):
 
     Args:
         scenario: a :class:`uam.Scenario`, a path to a scenario file, or None for [P]'s
-            trajectory (60 s, no payload, no effects).
+            trajectory (60 s, no payload, no effects); a :class:`uam.RobotScenario` (a file
+            that names a robot) flies its robot with its reference and effects.
         actuation: ``"rotors"`` (6 actions: rotor thrusts and joint torques) or
             ``"generalized"`` (8: a generalized force).
         reward_fn: ``reward_fn(obs, action, info) -> float`` instead of the default reward.
@@ -321,7 +362,7 @@ class AerialManipulatorEnv(_RobotHelpers, gymnasium.Env):
 
     def __init__(
         self,
-        scenario: Union[None, str, Path, Scenario] = None,
+        scenario: Union[None, str, Path, Scenario, RobotScenario] = None,
         actuation: str = "rotors",
         reward_fn: Optional[Callable[[np.ndarray, np.ndarray, dict], float]] = None,
         randomize: Optional[dict] = None,
@@ -331,10 +372,10 @@ class AerialManipulatorEnv(_RobotHelpers, gymnasium.Env):
         tilt=None,
         initial_joints=None,
     ):
-        self.robot = None if robot is None else _robot(robot)
-        self.scenario, self._core = _core(scenario, self.robot, 1, actuation, follow,
-                                          joint_reference, tilt, initial_joints)
-        self._episodes = _Episodes(self._core, randomize)
+        self.scenario, self.robot, self._core = _core(scenario, robot, 1, actuation,
+                                                      follow, joint_reference, tilt,
+                                                      initial_joints)
+        self._episodes = _Episodes(self._core, self.scenario, randomize)
         self.observation_space, self.action_space = _spaces(self._core)
         self.reward_fn = reward_fn
         self.actuation = actuation
@@ -346,7 +387,8 @@ class AerialManipulatorEnv(_RobotHelpers, gymnasium.Env):
         super().reset(seed=seed)
         ep = self._episodes.draw(self.np_random, options)
         obs = self._core.reset(0, **ep)
-        return obs, {"t": 0.0, "payload": ep["payload"], "mismatch": ep.get("mismatch")}
+        return obs, {"t": 0.0, "payload": ep["payload"], "mismatch": ep.get("mismatch"),
+                     "effects_seed": ep["seed"]}
 
     def step(self, action):
         """Holds the action over one control period; returns ``(observation, reward,
@@ -385,7 +427,7 @@ class AerialManipulatorVectorEnv(_RobotHelpers, VectorEnv):
     def __init__(
         self,
         num_envs: int,
-        scenario: Union[None, str, Path, Scenario] = None,
+        scenario: Union[None, str, Path, Scenario, RobotScenario] = None,
         actuation: str = "rotors",
         reward_fn: Optional[Callable[[np.ndarray, np.ndarray, dict], np.ndarray]] = None,
         randomize: Optional[dict] = None,
@@ -396,10 +438,10 @@ class AerialManipulatorVectorEnv(_RobotHelpers, VectorEnv):
         initial_joints=None,
     ):
         self.num_envs = int(num_envs)
-        self.robot = None if robot is None else _robot(robot)
-        self.scenario, self._core = _core(scenario, self.robot, self.num_envs, actuation, follow,
-                                          joint_reference, tilt, initial_joints)
-        self._episodes = _Episodes(self._core, randomize)
+        self.scenario, self.robot, self._core = _core(scenario, robot, self.num_envs, actuation,
+                                                      follow, joint_reference, tilt,
+                                                      initial_joints)
+        self._episodes = _Episodes(self._core, self.scenario, randomize)
         self.single_observation_space, self.single_action_space = _spaces(self._core)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
