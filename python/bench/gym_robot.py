@@ -16,7 +16,9 @@ initial pose for 10 s (1000 steps; no episode ends within a measurement).
     target/venv/bin/python python/bench/gym_robot.py --callgrind CASE ENVS STEPS   (one case, for
         valgrind --tool=callgrind: no timing, no uptime)
 
-CASE is `paper`, `hextilt-1ms`, `hextilt-2.5ms` or `hextilt-5ms`. Needs the package installed
+CASE is `paper`, `hextilt-1ms`, `hextilt-2.5ms`, `hextilt-5ms`, `hextilt-calm` (a scenario
+file that names the robot, RK4 1 ms, no effects) or `hextilt-effects` (the same with gusts, a
+blow, a rotor lag and noise on every channel). Needs the package installed
 with Gymnasium (`pip install "./python[gym]"`).
 """
 
@@ -56,11 +58,48 @@ law = "pd"
 windows = []
 """
 
+# A scenario file that names the robot: the same 10 s hover at RK4 1 ms, without effects
+# (`hextilt-calm`) or with those of scenarios/hextilt-arm5-gusts.toml (`hextilt-effects`:
+# gusts, a blow, a 20 ms rotor lag, noise on every channel).
+ROBOT_SCENARIO = """
+name = "bench-gym-robot"
+robot = "../robots/hextilt-arm5.toml"
+duration = 10.0
+[timing]
+control_period = 0.01
+integrator = {{ kind = "rk4", step = 0.001 }}
+[initial]
+xi = {{ z = 1.0 }}
+[reference]
+base = {{ kind = "setpoint", position = [0.0, 0.0, 1.0] }}
+{effects}
+[[controllers]]
+name = "unused"
+law = "pd"
+[metrics]
+windows = []
+"""
+
+EFFECTS = """
+[effects]
+seed = 11
+rotor_lag = 0.02
+wind = [
+  { kind = "gust", sigma = [0.3, 0.3, 0.15], correlation_time = 1.0 },
+  { kind = "impulse", time = 3.0, impulse = [0.0, 0.5, 0.0], duration = 0.1 },
+]
+[effects.noise]
+xi_std = 0.002
+xi_dot_std = 0.005
+"""
+
 CASES = {
     "paper": None,
     "hextilt-1ms": 0.001,
     "hextilt-2.5ms": 0.0025,
     "hextilt-5ms": 0.005,
+    "hextilt-calm": "",
+    "hextilt-effects": EFFECTS,
 }
 
 
@@ -69,6 +108,10 @@ def make(case: str, n: int) -> AerialManipulatorVectorEnv:
     if step is None:
         # [P]'s robot on the same 10 s hover, RK4 at 1 ms.
         return AerialManipulatorVectorEnv(n, uam.Scenario.from_toml(SCENARIO.format(step=0.001)))
+    if isinstance(step, str):
+        sc = uam.Scenario.from_toml(ROBOT_SCENARIO.format(effects=step),
+                                    path=REPO / "scenarios" / "bench-gym-robot.toml")
+        return AerialManipulatorVectorEnv(n, sc)
     sc = uam.Scenario.from_toml(SCENARIO.format(step=step))
     return AerialManipulatorVectorEnv(n, sc, robot=HEXTILT, follow=False)
 

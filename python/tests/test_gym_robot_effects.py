@@ -298,3 +298,29 @@ def test_bad_input_is_the_loaders_error():
         '[[controllers]]\nname = "u"\nlaw = "pd"\n')
     with pytest.raises(ValueError, match="names the robot"):
         AerialManipulatorEnv(paper, robot=QUAD)
+
+
+def test_effects_seed_on_the_paper_robots_env():
+    """[P]'s environment takes `effects_seed` too: its noise then follows that seed, not the
+    reset's."""
+    sc = uam.Scenario.from_toml(
+        'name = "p"\nduration = 1.0\n[reference]\nkind = "setpoint"\nposition = [0.0, 0.0, 1.0]\n'
+        '[initial]\nxi = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n'
+        '[effects]\nseed = 4\nnoise = { xi_std = [0.001, 0.001, 0.001, 0.0, 0.0, 0.0, 0.0, 0.0] }\n'
+        '[[controllers]]\nname = "u"\nlaw = "pd"\n[metrics]\nwindows = []\n')
+    assert sc.seed == 4
+    env = AerialManipulatorEnv(sc)
+    first = lambda seed, options=None: env.reset(seed=seed, options=options)  # noqa: E731
+    a, ia = first(1, {"effects_seed": 7})
+    b, ib = first(2, {"effects_seed": 7})
+    c, _ = first(1, {"effects_seed": 8})
+    d, id_ = first(2, {"effects_seed": "scenario"})
+    e, _ = first(3, {"effects_seed": 4})
+    np.testing.assert_array_equal(a, b)
+    assert ia["effects_seed"] == ib["effects_seed"] == 7 and id_["effects_seed"] == 4
+    assert np.abs(a[:3] - c[:3]).max() > 1e-5
+    np.testing.assert_array_equal(d, e)
+    # Drawn (the default): two reset seeds, two draws.
+    f, i1 = first(1)
+    g, i2 = first(2)
+    assert i1["effects_seed"] != i2["effects_seed"] and np.abs(f[:3] - g[:3]).max() > 1e-5
