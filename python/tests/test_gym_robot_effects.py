@@ -178,6 +178,15 @@ def test_the_observation_is_measured_and_the_reward_is_the_true_states():
     np.testing.assert_allclose(rewards, want, rtol=1e-9, atol=1e-15)
     t = env.trace()
     np.testing.assert_array_equal(t["x"][1:], true[:-1, 0])
+    # The trace's U: the actuators' generalized force at the true state, not the measured.
+    model = uam.Model(robot=env.robot)
+    thrusts, torques = env.actuators_of_action(a)
+    for k in (1, 60, 149):
+        u = model.generalized_force(true[k - 1], np.array(thrusts), np.array(torques))
+        got = [t["U_" + c][k] for c in env.channels]
+        np.testing.assert_allclose(got, u, rtol=1e-12, atol=1e-12)
+        off = model.generalized_force(meas[k - 1], np.array(thrusts), np.array(torques))
+        assert np.abs(np.array(got) - off).max() > 1e-6
 
 
 def test_seeds_reproduce_and_differ_and_effects_seed_fixes_the_draws():

@@ -288,9 +288,12 @@ impl PyRobotEnvCore {
         } else {
             act.thrusts_mut().copy_from_slice(&v[..m]);
             act.torques_mut().copy_from_slice(&v[m..]);
-            let u = sim
-                .model()
-                .generalized_forces(&o.xi, act.thrusts(), act.torques());
+            // The generalized force the actuators give at the true state (the trace's
+            // `U_*`); the errors below are the observed ones, as a controller's are.
+            let x = sim.state();
+            let u =
+                sim.model()
+                    .generalized_forces(&x.as_slice()[..d], act.thrusts(), act.torques());
             (RobotCommand::Actuators(act), u)
         };
         let mut error = DofVector::zeros(d);
