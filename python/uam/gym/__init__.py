@@ -87,7 +87,8 @@ flies that scenario's robot with its reference and effects.
   two periods), ``jitter``; their random numbers from the episode's effects seed (above). A
   ``nominal_robot`` is the file's controllers' model and plays no part here (the agent has no
   model); the plant is the file's ``robot``.
-- **Reward** (default): ``-(|p - p_d|^2 + 0.1 (psi - psi_d)^2 + 0.1 w ((phi - phi_d)^2 +
+- **Reward** (default; on the true state at the end of the step, as termination is):
+  ``-(|p - p_d|^2 + 0.1 (psi - psi_d)^2 + 0.1 w ((phi - phi_d)^2 +
   (theta - theta_d)^2) + 0.1 |q - q_d|^2)`` with ``w = 1`` for a fully actuated robot (its
   rotors span every force and torque: roll and pitch are targets) and ``w = 0`` for parallel
   rotor axes (they are the means of moving, as in [P]'s reward); ``-max_position_error^2`` on
