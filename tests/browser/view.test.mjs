@@ -251,6 +251,46 @@ test('campaign smoke: the worst case of each controller', async () => {
   await page.close();
 });
 
+test('robot campaign: the worst case of each controller on quad-arm3', async () => {
+  const o = await open('quad-arm3-robustness/index.html');
+  const { page } = o;
+  await page.locator('.uam-view').scrollIntoViewIfNeeded();
+  const s0 = await state(page);
+  assert.deepEqual(s0.controllers.map((c) => c.name.replace(/ \(case [0-9]+\)$/, '')), ['NTSTW', 'PD']);
+  const items = (await page.locator('ul li').allTextContents()).filter((t) => /case [0-9]+, /.test(t));
+  assert.equal(items.length, 2, items.join('\n'));
+  const head = await page.locator('.uam-readout thead').textContent();
+  assert.match(head, /thrusts u1\.\.u4 \(N\)/);
+  const first = await pixels(page);
+  assert.ok(first.drawn > 0.01 * first.total, `canvas nearly blank: ${first.drawn} of ${first.total} pixels drawn`);
+  for (const [i, c] of s0.controllers.entries()) {
+    assert.equal(c.status, 'completed', c.name);
+    assert.equal(c.tEnd, 20, c.name);
+    // At t = 0 the base is at its case's start (the varied initial.xi.x of its list item),
+    // 1.5 m up, the gripper below it.
+    const item = items.find((t) => t.startsWith(c.name.replace(/ \(case ([0-9]+)\)$/, ': case $1,')));
+    assert.ok(item, `no list item of ${c.name}: ${items.join('\n')}`);
+    const x0 = parseFloat(/initial\.xi\.x = (-?[0-9.e-]+)/.exec(item)[1]);
+    assert.ok(Math.abs(c.base[0] - x0) < 1e-3, `${c.name}: base ${c.base} vs x0 ${x0}`);
+    assert.ok(Math.abs(c.base[2] - 1.5) < 1e-3, `${c.name}: base ${c.base}`);
+    assert.ok(c.ee[2] < c.base[2], `${c.name}: end effector ${c.ee} vs base ${c.base}`);
+    // Its payload is drawn from its own case's time on, not before.
+    assert.ok(c.payload, `${c.name} has no payload`);
+    await setSlider(page, c.payload.time - 0.5);
+    assert.equal((await state(page)).controllers[i].payloadDrawn, false, c.name);
+    await setSlider(page, c.payload.time + 0.5);
+    assert.equal((await state(page)).controllers[i].payloadDrawn, true, c.name);
+  }
+  const later = await pixels(page);
+  assert.notEqual(later.hash, first.hash, 'the picture later equals the one at 0 s');
+  const readout = await page.locator('.uam-readout tbody').textContent();
+  assert.doesNotMatch(readout, /NaN/);
+  await page.locator('.uam-camera').selectOption('whole');
+  await page.locator('.uam-view').screenshot({ path: path.join(shots, 'quad-arm3-worst-cases.png') });
+  noNetwork(o);
+  await page.close();
+});
+
 test('any robot: the test hexarotor with its arm (uam animate --robot --html)', async () => {
   const o = await open('hexarm/index.html');
   const { page } = o;

@@ -334,9 +334,8 @@ fn write_results(
     ctx: &RunContext,
 ) -> anyhow::Result<WrittenCampaign> {
     let manifest = Manifest::of(campaign, range, records);
-    // The worst cases in 3-D are [P]'s robot's (the viewer of a campaign replays [P]'s
-    // cases); a campaign on a robot file's robot has its tables and figures without them.
-    let worst = if a.no_figures || campaign.robot.is_some() {
+    // The worst cases in 3-D, of [P]'s robot or of a robot file's.
+    let worst = if a.no_figures {
         None
     } else {
         Some(uam_report::viewer::campaign_view(campaign, records)?)
@@ -360,15 +359,15 @@ fn write_results(
 fn merge(m: &MergeArgs) -> CliResult {
     let (manifest, records) = merge_campaigns(&m.dirs)?;
     check_writable(&m.out.join(&manifest.name))?;
-    // A campaign on a robot file's robot has no worst cases in 3-D (see `write_results`).
-    let worst = if manifest.metrics.is_empty() {
+    // The worst cases in 3-D, copied from the shards that ran them.
+    let worst = if m.no_figures {
+        None
+    } else {
         Some(uam_report::viewer::merge_worst(
             &m.dirs,
             &records,
             &manifest.controllers,
         )?)
-    } else {
-        None
     };
     let w = write_campaign_with_view(&manifest, &records, &m.out, !m.no_figures, worst.as_ref())
         .map_err(|e| {

@@ -229,7 +229,7 @@ impl ViewGeometry {
 }
 
 /// How the view looks by default; shared by the page and the GIF renderer.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ViewStyle {
     /// Camera azimuth, from +x towards +y of W (deg).
     pub azimuth_deg: f64,
@@ -550,6 +550,26 @@ const OVERHEAD_BYTES: usize = 16_000;
 /// Room kept per controller for its offsets, scales and names (bytes).
 const SERIES_OVERHEAD_BYTES: usize = 4_000;
 
+/// The look of a robot's view: the default's, the camera's distance grown with the robot.
+///
+/// **Choice:** the camera's default distance is at least the default's, and 5 times the
+/// robot's reach at rest (the farthest of its rotors, joints and end effector from the base
+/// origin).
+pub fn robot_style(view: &RobotView, model: &uam_model::robot::RobotModel) -> ViewStyle {
+    let mut style = ViewStyle::default();
+    let rest = robot::robot_frame(model, &vec![0.0; model.dof()], &[]);
+    let pts = view.points(&rest);
+    let reach = pts
+        .links
+        .iter()
+        .chain(&pts.rotors)
+        .chain(std::iter::once(&pts.ee))
+        .map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt())
+        .fold(0.0, f64::max);
+    style.distance = style.distance.max(5.0 * reach);
+    style
+}
+
 impl ViewData {
     /// The view of `runs` with every row of their traces (for GIFs).
     pub fn full_rate(title: &str, geometry: ViewGeometry, runs: &[ViewRun<'_>]) -> Self {
@@ -603,11 +623,7 @@ impl ViewData {
 
     /// The view of a robot's flight (format `uam-view-2`): every state when `page` is
     /// false (for GIFs), else about [`TARGET_FPS`] frames per second of flight within
-    /// [`PAGE_BUDGET_BYTES`], as [`ViewData::for_page`].
-    ///
-    /// **Choice:** the camera's default distance grows with the robot: at least the
-    /// default's, and 5 times the robot's reach at rest (the farthest of its rotors, joints
-    /// and end effector from the base origin).
+    /// [`PAGE_BUDGET_BYTES`], as [`ViewData::for_page`]; the camera of [`robot_style`].
     pub fn for_robot(
         title: &str,
         view: RobotView,
@@ -624,21 +640,10 @@ impl ViewData {
             1
         };
         let series = vec![ViewSeries::from_robot(model, flight, every)];
-        let mut style = ViewStyle::default();
-        let rest = robot::robot_frame(model, &vec![0.0; model.dof()], &[]);
-        let pts = view.points(&rest);
-        let reach = pts
-            .links
-            .iter()
-            .chain(&pts.rotors)
-            .chain(std::iter::once(&pts.ee))
-            .map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt())
-            .fold(0.0, f64::max);
-        style.distance = style.distance.max(5.0 * reach);
         Self {
             title: title.to_string(),
             geometry: view.look(),
-            style,
+            style: robot_style(&view, model),
             series,
             robot: Some(view),
         }

@@ -27,13 +27,13 @@
 //! 2 and the end effector.
 
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use uam_model::robot::{JointKind, RobotDescription, RobotModel};
 
 use super::{ViewGeometry, ViewSeries};
 
 /// A link of the view: its name and its parent link (`None` for the base).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ViewLink {
     /// The link's name.
     pub name: String,
@@ -42,7 +42,7 @@ pub struct ViewLink {
 }
 
 /// A joint of the view: its name and whether it slides (its coordinate in m) or turns (rad).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ViewJoint {
     /// The joint's name.
     pub name: String,
@@ -51,7 +51,7 @@ pub struct ViewJoint {
 }
 
 /// A rotor of the view, in the base link's frame.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ViewRotor {
     /// Position (m).
     pub position: [f64; 3],
@@ -62,7 +62,7 @@ pub struct ViewRotor {
 }
 
 /// The shape of a visual.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "lowercase")]
 pub enum ViewShape {
     /// A box centred on its origin (edge lengths along x, y, z, m).
@@ -85,7 +85,7 @@ pub enum ViewShape {
 }
 
 /// A visual shape fixed in a link's frame.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ViewVisual {
     /// Index of the link.
     pub link: usize,
@@ -98,7 +98,7 @@ pub struct ViewVisual {
 }
 
 /// What the view draws of a robot besides its frames (see the module documentation).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RobotView {
     /// The robot's name.
     pub name: String,
@@ -137,6 +137,29 @@ pub fn rotor_radius(positions: &[Vector3<f64>]) -> f64 {
     } else {
         0.1
     }
+}
+
+/// The URDF's box, cylinder and sphere visuals of a loaded robot file, in its links' frames
+/// (body `i` of the URDF tree is link `i` of the description).
+pub fn visuals(robot: &uam_config::LoadedRobot) -> Vec<ViewVisual> {
+    use uam_config::urdf::UrdfShape;
+    let mut visuals = Vec::new();
+    for (link, body) in robot.tree.bodies.iter().enumerate() {
+        for v in &body.visuals {
+            let shape = match v.shape {
+                UrdfShape::Box { size } => ViewShape::Box { size },
+                UrdfShape::Cylinder { radius, length } => ViewShape::Cylinder { radius, length },
+                UrdfShape::Sphere { radius } => ViewShape::Sphere { radius },
+            };
+            visuals.push(ViewVisual {
+                link,
+                position: v.origin.translation.vector.into(),
+                rotation: rows3(v.origin.rotation.to_rotation_matrix().matrix()),
+                shape,
+            });
+        }
+    }
+    visuals
 }
 
 fn rows3(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
@@ -190,26 +213,7 @@ impl RobotView {
     /// The view of a loaded robot file: its description and its URDF's visuals (body `i` of
     /// the URDF tree is link `i` of the description).
     pub fn from_loaded(robot: &uam_config::LoadedRobot) -> Self {
-        use uam_config::urdf::UrdfShape;
-        let mut visuals = Vec::new();
-        for (link, body) in robot.tree.bodies.iter().enumerate() {
-            for v in &body.visuals {
-                let shape = match v.shape {
-                    UrdfShape::Box { size } => ViewShape::Box { size },
-                    UrdfShape::Cylinder { radius, length } => {
-                        ViewShape::Cylinder { radius, length }
-                    }
-                    UrdfShape::Sphere { radius } => ViewShape::Sphere { radius },
-                };
-                visuals.push(ViewVisual {
-                    link,
-                    position: v.origin.translation.vector.into(),
-                    rotation: rows3(v.origin.rotation.to_rotation_matrix().matrix()),
-                    shape,
-                });
-            }
-        }
-        Self::new(&robot.description, visuals)
+        Self::new(&robot.description, visuals(robot))
     }
 
     /// Number of channels of a frame: 7 per link, 3 for the end effector, 1 per joint and 1
