@@ -201,7 +201,8 @@ fn robot_campaign_shows_each_controllers_worst_case_on_the_robot_as_run_again() 
     let html = page.to_html();
     assert_eq!(html.matches("class=\"uam-view\"").count(), 1);
     assert!(html.contains("\"format\":\"uam-view-2\""));
-    assert!(html.contains("quad-arm3's links"));
+    assert!(html.contains("links between its joints"));
+    assert!(html.contains("its 4 rotors coloured by their thrusts"));
     assert!(html.len() <= PAGE_BUDGET_BYTES, "{} bytes", html.len());
 
     // Any metric of the record other than the run's (here its last) is refused, naming
