@@ -171,3 +171,30 @@ def test_convergence_statistics_of_a_robot_campaign_are_its_summary_at_the_refer
     assert compared == len(at_reference) - len(summary)
     assert any(r["statistic"] == "PD arm_wrist_pitch_max p95" for r in stats)
     assert {v["setting"] for v in study.verdicts} == {"RK4 2 ms", "RK4 2.5 ms", "RK4 5 ms", "DP45 tol 1e-6", "DP45 tol 1e-8"}
+
+
+def test_robot_campaign_pages_show_the_worst_cases_as_the_command_does(repo, tmp_path):
+    """`write()` with figures: each controller's worst case on the robot (`worst/*.json`,
+    format uam-view-2, in the page), the very files `uam campaign` writes."""
+    name = "quad-arm3-robustness"
+    path = _few_cases(repo, tmp_path, name, 2)
+    r = uam.Campaign.load(path).run(threads=2, progress=False)
+    folder = r.write(tmp_path / "py")
+    worst = {f.name: json.loads(f.read_text()) for f in sorted((folder / "worst").iterdir())}
+    assert sorted(worst) == ["ntstw.json", "pd.json"]
+    for w in worst.values():
+        assert w["format"] == "uam-view-2" and w["robot"]["name"] == "quad-arm3"
+        # The worst case of runs.csv: the largest pos_rmse of the controller's cases.
+        mine = [run for run in r.runs if run["controller"] == w["controller"]]
+        assert w["case"] == max(mine, key=lambda run: run["pos_rmse"])["run"]
+    page = (folder / "index.html").read_text()
+    assert "Worst cases in 3-D" in page and '"format":"uam-view-2"' in page
+    binary = repo / BINARY
+    if not binary.exists():
+        pytest.skip("no target/release/uam (scripts/test builds it first)")
+    done = subprocess.run(
+        [binary, "campaign", path, "--out", tmp_path / "cli", "--quiet"], capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
+    for f in ("worst/ntstw.json", "worst/pd.json", "index.html", "runs.csv"):
+        assert (folder / f).read_bytes() == (tmp_path / "cli" / name / f).read_bytes(), f
