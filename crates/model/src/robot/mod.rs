@@ -8,6 +8,8 @@
 //! - [`RobotModel`]: built once from a valid description, constant afterwards; every
 //!   evaluation works on fixed-size storage on the stack (no heap). States are slices of
 //!   length `6 + n`, results [`DofVector`] / [`DofMatrix`] (inline, fixed capacity).
+//! - [`RobotModel::solve_position_ik`]: position-only inverse kinematics of the arm (a point
+//!   in the base frame to joint angles; [`IkError`] when out of reach).
 //! - [`RobotModelX4`]: four robots of one structure evaluated together (lockstep loops).
 //! - [`spatial`]: the spatial vector algebra the algorithms are written in.
 //!
@@ -54,6 +56,7 @@
 
 mod description;
 mod dof;
+mod ik;
 mod joint;
 mod lanes;
 pub(crate) mod model;
@@ -64,5 +67,6 @@ pub use description::{
     MAX_DOF, MAX_JOINTS, MAX_LINKS, MAX_ROTORS,
 };
 pub use dof::{DofMatrix, DofVector};
+pub use ik::{IkError, IkOptions, IkSolution};
 pub use lanes::{RobotModelX4, StructureMismatch};
 pub use model::{EndEffectorState, RobotModel, RobotTerms, Wrench};
