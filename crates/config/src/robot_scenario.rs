@@ -49,6 +49,7 @@ use crate::scenario::{
     drop_unfitting_default_windows, payload_of, resolve, Event, ScenarioFile, Timing,
 };
 use crate::source::{parse_toml_prepared, read_text, ConfigError, Problem, SourceMap};
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -61,8 +62,8 @@ use uam_sim::metrics::MetricsConfig;
 use uam_sim::reference::ReferenceConfig;
 use uam_sim::scenario::{Outputs, Scenario};
 use uam_sim::{
-    DivergenceLimits, JointReference, RobotEffects, RobotNoise, RobotReferenceConfig, RobotRun,
-    RobotScenario, RobotScenarioController,
+    world_to_base, DivergenceLimits, JointReference, RobotEffects, RobotNoise,
+    RobotReferenceConfig, RobotRun, RobotScenario, RobotScenarioController,
 };
 
 /// `[reference]` of a robot scenario.
@@ -98,6 +99,41 @@ pub enum JointReferenceFile {
         /// The poses, times strictly increasing.
         points: Vec<JointWaypoint>,
     },
+    /// End-effector positions, solved when the file is loaded by the robot's inverse
+    /// kinematics ([`uam_model::robot::RobotModel::solve_position_ik`]: position only, each
+    /// waypoint from the previous one's solution, the first from the initial pose, within
+    /// the joints' limits) into joint waypoints, which the quintic segments of `waypoints`
+    /// then move through.
+    EndEffector {
+        /// The frame of the positions: `base` (B, default) or `world` (W, turned into B at
+        /// the pose the base's reference has at the waypoint's time).
+        #[serde(default)]
+        frame: TargetFrame,
+        /// The positions, times strictly increasing.
+        points: Vec<EndEffectorWaypoint>,
+    },
+}
+
+/// The frame of `[reference.joints]` end-effector positions.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TargetFrame {
+    /// The base frame B: the point moves with the base.
+    #[default]
+    Base,
+    /// The world frame W, taken into B at the base's reference pose at the waypoint's time
+    /// ([`uam_sim::world_to_base`]).
+    World,
+}
+
+/// One position of `[reference.joints]` end-effector waypoints.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EndEffectorWaypoint {
+    /// Time at which the end effector is there (s).
+    pub t: f64,
+    /// The end effector's origin (m), three numbers in the waypoints' frame.
+    pub position: Vec<f64>,
 }
 
 impl Default for JointReferenceFile {
@@ -399,23 +435,7 @@ impl RobotScenarioFile {
                 "roll and pitch must be finite, in (-pi/2, pi/2) rad",
             );
         }
-        if let JointReferenceFile::Waypoints { points } = &self.reference.joints {
-            if points.is_empty() {
-                e.push(
-                    "reference.joints.points",
-                    "[]",
-                    "needs at least one waypoint",
-                );
-            }
-            for (i, p) in points.iter().enumerate() {
-                let at = format!("reference.joints.points[{i}].t");
-                if !(p.t.is_finite() && p.t >= 0.0) {
-                    e.push(at, p.t, "must be a finite time >= 0 (s)");
-                } else if i > 0 && !(p.t > points[i - 1].t) {
-                    e.push(at, p.t, "waypoint times must increase strictly");
-                }
-            }
-        }
+        check_joint_waypoints(&mut e, &self.reference.joints);
         e.nested("metrics", self.metrics.validate(self.duration));
         e.nested(
             "effects",
@@ -473,9 +493,15 @@ impl RobotScenarioFile {
         let channels = channel_names(&plant);
         let xi0 = by_channel(&mut e, "initial.xi", &self.initial.xi, &channels);
         let xi_dot0 = by_channel(&mut e, "initial.xi_dot", &self.initial.xi_dot, &channels);
-        let joints = joint_reference(&mut e, &self.reference.joints, &channels, &xi0[6..]);
-        let effects = self.effects.on_robot(&mut e, &channels);
         let tilt = [self.reference.tilt[0], self.reference.tilt[1]];
+        let joints = match &self.reference.joints {
+            JointReferenceFile::EndEffector { frame, points } => {
+                let base = (&self.reference.base, tilt);
+                end_effector_reference(&mut e, &plant, *frame, points, base, &xi0[6..])
+            }
+            file => joint_reference(&mut e, file, &channels, &xi0[6..]),
+        };
+        let effects = self.effects.on_robot(&mut e, &channels);
         if tilt != [0.0, 0.0] && !fully_actuated(&plant) {
             e.push(
                 "reference.tilt",
@@ -532,6 +558,48 @@ impl RobotScenarioFile {
             expect_diverged: self.expect_diverged,
             notes: Vec::new(),
         })
+    }
+}
+
+/// The file's rules of `[reference.joints]` waypoints: at least one, times finite, `>= 0` and
+/// strictly increasing, end-effector positions of three finite numbers.
+fn check_joint_waypoints(e: &mut FieldErrors, joints: &JointReferenceFile) {
+    let times: Vec<f64> = match joints {
+        JointReferenceFile::Hold { .. } => return,
+        JointReferenceFile::Waypoints { points } => points.iter().map(|p| p.t).collect(),
+        JointReferenceFile::EndEffector { points, .. } => points.iter().map(|p| p.t).collect(),
+    };
+    if times.is_empty() {
+        e.push(
+            "reference.joints.points",
+            "[]",
+            "needs at least one waypoint",
+        );
+    }
+    for (i, t) in times.iter().enumerate() {
+        let at = format!("reference.joints.points[{i}].t");
+        if !(t.is_finite() && *t >= 0.0) {
+            e.push(at, t, "must be a finite time >= 0 (s)");
+        } else if i > 0 && !(*t > times[i - 1]) {
+            e.push(at, t, "waypoint times must increase strictly");
+        }
+    }
+    if let JointReferenceFile::EndEffector { points, .. } = joints {
+        for (i, p) in points.iter().enumerate() {
+            let at = format!("reference.joints.points[{i}].position");
+            if p.position.len() != 3 {
+                e.push(
+                    at,
+                    format!("{:?}", p.position),
+                    format!(
+                        "must have 3 entries (x, y, z in m), not {}",
+                        p.position.len()
+                    ),
+                );
+            } else {
+                e.finite(at, &p.position);
+            }
+        }
     }
 }
 
@@ -647,6 +715,62 @@ fn by_channel(
     v
 }
 
+/// The joints' reference that puts the end effector of `plant` at `points` (in `frame`; the
+/// base's reference and tilt `base` for the world frame), by the robot's inverse kinematics
+/// from the joint angles `start`; a target it cannot reach is an error at
+/// `reference.joints.points[i].position` that says why (beyond the arm's reach by how much,
+/// or the closest it comes), a robot without joints one at `reference.joints.kind`.
+fn end_effector_reference(
+    e: &mut FieldErrors,
+    plant: &RobotModel,
+    frame: TargetFrame,
+    points: &[EndEffectorWaypoint],
+    base: (&ReferenceConfig, [f64; 2]),
+    start: &[f64],
+) -> JointReference {
+    let fallback = JointReference::Hold(start.to_vec());
+    let name = &plant.description().name;
+    if plant.n_joints() == 0 {
+        e.push(
+            "reference.joints.kind",
+            "end-effector",
+            format!(
+                "needs an arm: robot `{name}` has no joints (give the base's reference \
+                 instead)"
+            ),
+        );
+        return fallback;
+    }
+    if points
+        .iter()
+        .any(|p| p.position.len() != 3 || p.position.iter().any(|x| !x.is_finite()))
+    {
+        return fallback; // reported by the file's rules
+    }
+    let times: Vec<f64> = points.iter().map(|p| p.t).collect();
+    let targets: Vec<Vector3<f64>> = points
+        .iter()
+        .map(|p| {
+            let v = Vector3::new(p.position[0], p.position[1], p.position[2]);
+            match frame {
+                TargetFrame::Base => v,
+                TargetFrame::World => world_to_base(base.0, base.1, p.t, &v),
+            }
+        })
+        .collect();
+    match JointReference::end_effector(plant, start, &times, &targets) {
+        Ok((joints, _)) => joints,
+        Err((i, why)) => {
+            e.push(
+                format!("reference.joints.points[{i}].position"),
+                format!("{:?}", points[i].position),
+                format!("cannot be reached by the arm of robot `{name}`: {why}"),
+            );
+            fallback
+        }
+    }
+}
+
 /// The joints' reference of `file` on a robot of channels `channels` (the joints are those
 /// after the base's six), starting from the joint angles `start`.
 fn joint_reference(
@@ -671,6 +795,7 @@ fn joint_reference(
         JointReferenceFile::Hold { pose } => {
             JointReference::Hold(pose_of("reference.joints.pose", pose, start))
         }
+        JointReferenceFile::EndEffector { .. } => unreachable!("solved by end_effector_reference"),
         JointReferenceFile::Waypoints { points } => {
             let mut times = Vec::new();
             let mut poses: Vec<Vec<f64>> = Vec::new();

@@ -66,7 +66,7 @@ pub use integrate::{rk4_step, IntegrationError, Integrator, IntegratorKind, OdeS
 pub use plant::{Plant, PlantInput, PlantState};
 pub use reference::{Paper, ReferenceConfig, Trajectory};
 pub use robot_effects::{RobotEffects, RobotNoise};
-pub use robot_reference::{JointReference, RobotReferenceConfig, RobotTrajectory};
+pub use robot_reference::{world_to_base, JointReference, RobotReferenceConfig, RobotTrajectory};
 pub use robot_run::{RobotObservation, RobotRun, RobotRunResult, RobotSimulation};
 pub use robot_scenario::{RobotControllerRun, RobotScenario, RobotScenarioController};
 pub use robot_trace::RobotTrace;

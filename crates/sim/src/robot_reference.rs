@@ -2,16 +2,18 @@
 //! q_n]`: the base from the kinds of \[P\]'s references ([`ReferenceConfig`]: the paper path,
 //! a set-point, waypoints, a circle) for `x, y, z, psi`, a held tilt `(phi, theta)`, and the
 //! joints by index: a held pose or waypoints in joint space, interpolated by the same
-//! rest-to-rest quintic segments as the base's waypoints.
+//! rest-to-rest quintic segments as the base's waypoints; end-effector positions become joint
+//! waypoints through the robot's inverse kinematics ([`JointReference::end_effector`]).
 //!
 //! Joints are given here by index in the order of the robot's coordinates; `uam-config`
 //! reads them by name.
 
 use crate::reference::{segment_blend, ReferenceConfig, Trajectory};
+use nalgebra::{Rotation3, Vector3};
 use std::sync::Arc;
 use uam_control::RobotReference;
 use uam_field::{FieldError, FieldErrors};
-use uam_model::robot::{DofVector, MAX_JOINTS};
+use uam_model::robot::{DofVector, IkError, IkSolution, RobotModel, MAX_JOINTS};
 
 /// A reference of a robot on its `6 + n` coordinates.
 pub trait RobotTrajectory: Send + Sync {
@@ -97,6 +99,46 @@ impl JointReference {
         e.into_vec()
     }
 
+    /// Joint waypoints that put the end effector's origin at `targets[i]` (m, in the base
+    /// frame B) at `times[i]` (s), solved by [`RobotModel::solve_position_ik`]: each waypoint
+    /// from the previous one's solution, the first from `start` (the initial joint angles);
+    /// if the first time is after 0, `start` is held from 0 (as the joints' waypoints of
+    /// files are). The quintic segments between them then move the joints (not the end
+    /// effector along a straight line). Also the solutions (iterations, residuals).
+    ///
+    /// # Errors
+    ///
+    /// The index of the first target not solved and why.
+    pub fn end_effector(
+        model: &RobotModel,
+        start: &[f64],
+        times: &[f64],
+        targets: &[Vector3<f64>],
+    ) -> Result<(JointReference, Vec<IkSolution>), (usize, IkError)> {
+        let mut out_times = Vec::with_capacity(times.len() + 1);
+        let mut poses: Vec<Vec<f64>> = Vec::with_capacity(times.len() + 1);
+        if times.first().is_some_and(|t| *t > 0.0) {
+            out_times.push(0.0);
+            poses.push(start.to_vec());
+        }
+        let mut solutions = Vec::with_capacity(targets.len());
+        let mut from = start.to_vec();
+        for (i, (t, p)) in times.iter().zip(targets).enumerate() {
+            let sol = model.solve_position_ik(p, &from).map_err(|e| (i, e))?;
+            from.clone_from(&sol.q);
+            out_times.push(*t);
+            poses.push(sol.q.clone());
+            solutions.push(sol);
+        }
+        Ok((
+            JointReference::Waypoints {
+                times: out_times,
+                poses,
+            },
+            solutions,
+        ))
+    }
+
     /// `(q, q_dot, q_ddot)` at time `t` (s) into the three slices (length `n`).
     fn sample_into(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
         qd.fill(0.0);
@@ -169,6 +211,24 @@ impl RobotReferenceConfig {
             joints: self.joints.clone(),
         }
     }
+}
+
+/// The point `p` (m, in W) in the base frame B of the pose the base's reference `base` and the
+/// held `tilt` (roll, pitch; rad) give at time `t` (s): `R_WB^T (p - x_B)` with
+/// `R_WB = Rz(psi) Ry(theta) Rx(phi)`.
+///
+/// **Choice:** a world-frame end-effector target is the point the end effector reaches when
+/// the base is on its reference at that time; the base's tracking error moves it with the
+/// base.
+pub fn world_to_base(
+    base: &ReferenceConfig,
+    tilt: [f64; 2],
+    t: f64,
+    p: &Vector3<f64>,
+) -> Vector3<f64> {
+    let b = base.build().sample(t);
+    let r = Rotation3::from_euler_angles(tilt[0], tilt[1], b.xi[5]);
+    r.inverse() * (p - Vector3::new(b.xi[0], b.xi[1], b.xi[2]))
 }
 
 /// The trajectory of a [`RobotReferenceConfig`].

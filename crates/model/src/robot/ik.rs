@@ -26,10 +26,19 @@
 //! **Choice (limits):** a joint with position limits is kept within them: the start is
 //! clamped into them, a joint at a limit whose step would leave it is held (its column of `J`
 //! removed, the step recomputed) and every step is clamped.
+//!
+//! **Choice (local minima):** limits and the arm's folds give the distance local minima away
+//! from the target; when the iteration from the start ends in one, it is restarted (at most
+//! 24 times) from poses spread over the joints' ranges (a Kronecker sequence), and the first
+//! solution found is taken: such a waypoint may then be far from the previous pose.
 
 use super::description::{JointKind, MAX_DOF, MAX_JOINTS};
 use super::model::RobotModel;
 use nalgebra::{Matrix3, Vector3};
+
+/// Restarts after the start pose fails (a local minimum of the distance, e.g. against a
+/// joint limit): poses spread over the joints' ranges ([`RobotModel::restart_pose`]).
+const RESTARTS: usize = 24;
 
 /// Settings of [`RobotModel::solve_position_ik_with`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,8 +64,10 @@ impl Default for IkOptions {
 pub struct IkSolution {
     /// The joint angles (rad, or m for prismatic joints), one per joint.
     pub q: Vec<f64>,
-    /// Iterations taken (accepted and rejected steps).
+    /// Iterations taken (accepted and rejected steps, over every restart).
     pub iterations: usize,
+    /// Restarts taken (0: solved from the start pose).
+    pub restarts: usize,
     /// Distance of the end effector's origin from the target at `q` (m).
     pub error: f64,
 }
@@ -185,7 +196,64 @@ impl RobotModel {
                 reach: arm.reach,
             });
         }
-        self.levenberg_marquardt(target, start, options, &arm)
+        let mut first = self.levenberg_marquardt(target, start, options, &arm);
+        let mut iterations = 0;
+        let mut closest = f64::INFINITY;
+        let mut q = [0.0; MAX_JOINTS];
+        for k in 0..=RESTARTS {
+            if k > 0 {
+                self.restart_pose(k, &mut q[..n]);
+                first = self.levenberg_marquardt(target, &q[..n], options, &arm);
+            }
+            match first {
+                Ok(mut sol) => {
+                    sol.iterations += iterations;
+                    sol.restarts = k;
+                    return Ok(sol);
+                }
+                Err(IkError::NotReached {
+                    closest: c,
+                    iterations: i,
+                    ..
+                }) => {
+                    iterations += i;
+                    closest = closest.min(c);
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        Err(IkError::NotReached {
+            closest,
+            iterations,
+            limited: arm.limited,
+        })
+    }
+
+    /// The `k`-th pose of the restarts: a Kronecker sequence (the fractional parts of
+    /// `k alpha_j`, `alpha_j` the square roots of the primes) over each joint's range (its
+    /// limits, else `[-pi, pi]` rad or `[-1, 1]` m).
+    fn restart_pose(&self, k: usize, q: &mut [f64]) {
+        const ALPHA: [f64; MAX_JOINTS] = [
+            1.414_213_562_373_095,
+            1.732_050_807_568_877,
+            2.236_067_977_499_79,
+            2.645_751_311_064_591,
+            3.316_624_790_355_4,
+            3.605_551_275_463_989,
+            4.123_105_625_617_661,
+            4.358_898_943_540_674,
+            4.795_831_523_312_719,
+            5.385_164_807_134_504,
+            5.567_764_362_830_022,
+            6.082_762_530_298_219,
+        ];
+        for ((x, joint), a) in q.iter_mut().zip(&self.description().joints).zip(ALPHA) {
+            let (lo, hi) = joint.limits.unwrap_or(match joint.kind {
+                JointKind::Revolute => (-std::f64::consts::PI, std::f64::consts::PI),
+                JointKind::Prismatic => (-1.0, 1.0),
+            });
+            *x = lo + (hi - lo) * (k as f64 * a).fract();
+        }
     }
 
     /// The iteration of [`RobotModel::solve_position_ik_with`] (inputs checked).
@@ -227,6 +295,7 @@ impl RobotModel {
             Ok(IkSolution {
                 q: q[..n].to_vec(),
                 iterations,
+                restarts: 0,
                 error: err,
             })
         } else {
@@ -348,7 +417,8 @@ mod tests {
     use crate::robot::RobotDescription;
 
     fn paper() -> RobotModel {
-        RobotModel::new(&RobotDescription::paper(&crate::Params::default())).expect("the paper's robot is valid")
+        RobotModel::new(&RobotDescription::paper(&crate::Params::default()))
+            .expect("the paper's robot is valid")
     }
 
     /// The end effector's origin in B at joint angles `q`.
