@@ -305,3 +305,98 @@ fn shipped_robot_scenarios_run_shortened_and_animate_from_their_trace() {
     );
     assert!(dir.path().join("view.html").is_file());
 }
+
+/// `[reference.joints]` end-effector waypoints (in the base frame) on `robot`, the points
+/// given as written.
+fn end_effector(robot: &str, points: &str) -> String {
+    scenario(
+        robot,
+        &format!("\n[reference.joints]\nkind = \"end-effector\"\npoints = [\n{points}]\n"),
+    )
+}
+
+#[test]
+fn end_effector_points_the_arm_cannot_reach_or_of_bad_values_are_refused_at_their_key() {
+    // Beyond the arm's reach: the waypoint named, the distance too far said.
+    let text = end_effector(
+        "quad-arm3.toml",
+        "  { t = 0.2, position = [0.3, 0.0, -0.3] },\n  { t = 0.6, position = [0.0, 0.0, -1.5] },\n",
+    );
+    let err = refused(&text);
+    at(
+        &err,
+        &text,
+        "position = [0.0, 0.0, -1.5]",
+        "reference.joints.points[1].position",
+        "beyond the arm's reach",
+    );
+    assert!(
+        err.contains("m too far") && err.contains("quad-arm3"),
+        "{err}"
+    );
+    // Within the reach but not reachable (behind the shoulder, at the turret).
+    let text = end_effector(
+        "hextilt-arm5.toml",
+        "  { t = 0.5, position = [0.0, 0.0, -0.02] },\n",
+    );
+    let err = refused(&text);
+    at(
+        &err,
+        &text,
+        "position = [0.0, 0.0, -0.02]",
+        "reference.joints.points[0].position",
+        "not reached: the end effector comes no closer than",
+    );
+    // Two numbers; a number that is not finite.
+    let text = end_effector("quad-arm3.toml", "  { t = 0.5, position = [0.3, 0.0] },\n");
+    at(
+        &refused(&text),
+        &text,
+        "position = [0.3, 0.0]",
+        "reference.joints.points[0].position",
+        "must have 3 entries (x, y, z in m), not 2",
+    );
+    let text = end_effector(
+        "quad-arm3.toml",
+        "  { t = 0.5, position = [0.3, nan, -0.3] },\n",
+    );
+    at(
+        &refused(&text),
+        &text,
+        "position = [0.3, nan, -0.3]",
+        "reference.joints.points[0].position",
+        "must be finite numbers",
+    );
+}
+
+#[test]
+fn end_effector_points_for_a_robot_without_joints_are_refused() {
+    // quad-arm3's rotors on a base alone (a URDF of one link).
+    let robots = tempfile::tempdir().unwrap();
+    let toml = support::read_text(&repo::path("robots/quad-arm3.toml"))
+        .replace("urdf = \"quad-arm3.urdf\"", "urdf = \"base.urdf\"")
+        .replace("end_effector = \"gripper\"", "end_effector = \"base_link\"");
+    std::fs::write(robots.path().join("base.toml"), toml).unwrap();
+    std::fs::write(
+        robots.path().join("base.urdf"),
+        r#"<robot name="base"><link name="base_link"><inertial><origin xyz="0 0 0" rpy="0 0 0"/>
+<mass value="2.0"/><inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.04"/>
+</inertial></link></robot>"#,
+    )
+    .unwrap();
+    let text = end_effector(
+        "quad-arm3.toml",
+        "  { t = 0.5, position = [0.3, 0.0, -0.3] },\n",
+    )
+    .replace(
+        &repo::path("robots/quad-arm3.toml").display().to_string(),
+        &robots.path().join("base.toml").display().to_string(),
+    );
+    at(
+        &refused(&text),
+        &text,
+        "kind = \"end-effector\"",
+        "reference.joints.kind",
+        "has no joints",
+    );
+}
