@@ -52,7 +52,7 @@ fn within_limits(m: &RobotModel, q: &[f64]) -> bool {
         .joints
         .iter()
         .zip(q)
-        .all(|(j, x)| j.limits.map_or(true, |(lo, hi)| lo <= *x && *x <= hi))
+        .all(|(j, x)| j.limits.is_none_or(|(lo, hi)| lo <= *x && *x <= hi))
 }
 
 const ROBOTS: [&str; 3] = [

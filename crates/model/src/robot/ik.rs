@@ -234,7 +234,7 @@ impl RobotModel {
     /// limits, else `[-pi, pi]` rad or `[-1, 1]` m).
     fn restart_pose(&self, k: usize, q: &mut [f64]) {
         const ALPHA: [f64; MAX_JOINTS] = [
-            1.414_213_562_373_095,
+            std::f64::consts::SQRT_2,
             1.732_050_807_568_877,
             2.236_067_977_499_79,
             2.645_751_311_064_591,
@@ -270,7 +270,7 @@ impl RobotModel {
         self.clamp_to_limits(&mut q[..n]);
         let (mut p, mut jac) = self.ik_point(&q[..n]);
         let mut err = (target - p).norm();
-        let w = 1e-12 * arm.reach.min(1e3).max(1e-3).powi(2);
+        let w = 1e-12 * arm.reach.clamp(1e-3, 1e3).powi(2);
         let mut mu = 1.0;
         let mut iterations = 0;
         while err > options.tolerance && iterations < options.max_iterations && mu < 1e16 {
