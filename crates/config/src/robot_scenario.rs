@@ -18,6 +18,10 @@
 //!   { t = 2.0, pose = { shoulder = 0.0 } },
 //!   { t = 6.0, pose = { shoulder = 0.8, elbow = -0.6 } },
 //! ]
+//! # or end-effector positions, solved by the robot's inverse kinematics at load:
+//! # kind = "end-effector"
+//! # frame = "base"                      # or "world"
+//! # points = [{ t = 2.0, position = [0.3, 0.0, -0.25] }]  # m
 //!
 //! [initial]
 //! xi = { z = 1.5 }                       # by channel name; the rest 0
@@ -40,8 +44,9 @@
 //!
 //! Every problem is reported with the file, line and column: those of the file's own rules
 //! together, then those that need the robot (a joint name it lacks, a tilt it cannot hold,
-//! a nominal robot of other joints, a controller the laws of any robot refuse on its
-//! channels: [`uam_control::build_robot_controller`], e.g. gains of the wrong length).
+//! an end-effector position its arm cannot reach, a nominal robot of other joints, a
+//! controller the laws of any robot refuse on its channels:
+//! [`uam_control::build_robot_controller`], e.g. gains of the wrong length).
 
 use crate::robot::load_robot;
 use crate::scenario::{

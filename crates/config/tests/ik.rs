@@ -197,6 +197,22 @@ fn the_shipped_end_effector_scenario_reaches_its_points_in_closed_loop() {
         let err = (forward(&m, q) - Vector3::from(p)).norm();
         assert!(err < 1e-9, "reference at {t} s: {err} m");
     }
+    // The solver's work on the file's eight points (from the hanging arm, each from the
+    // previous solution).
+    let times = [2.0, 6.0, 9.0, 13.0, 16.0, 20.0, 23.0, 27.0];
+    let points: Vec<Vector3<f64>> = [0, 1, 1, 2, 2, 3, 3, 4]
+        .iter()
+        .map(|&i| match i {
+            0 => Vector3::new(0.0, 0.0, -0.61),
+            i => Vector3::from(holds[i - 1].1),
+        })
+        .collect();
+    let (_, sols) = uam_sim::JointReference::end_effector(&m, &[0.0; 3], &times, &points)
+        .expect("the file's points are reachable");
+    let it: Vec<usize> = sols.iter().map(|s| s.iterations).collect();
+    let worst = sols.iter().map(|s| s.error).fold(0.0, f64::max);
+    println!("quad-arm3-ee: iterations per point {it:?}, worst residual {worst:.1e} m");
+    assert!(sols.iter().all(|s| s.restarts == 0));
     let runs = sc
         .run_all(uam_control::build_robot_controller)
         .expect("runs");
