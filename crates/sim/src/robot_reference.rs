@@ -326,6 +326,34 @@ mod tests {
     }
 
     #[test]
+    fn end_effector_points_become_joint_waypoints_that_reach_them() {
+        let params = uam_model::Params::default();
+        let m = RobotModel::new(&uam_model::robot::RobotDescription::paper(&params)).unwrap();
+        let at = |q: &[f64]| {
+            let mut xi = vec![0.0; 6];
+            xi.extend_from_slice(q);
+            m.end_effector_pose(&xi).translation.vector
+        };
+        let targets = [at(&[0.4, -0.3]), at(&[0.9, 0.2])];
+        let (r, sols) = JointReference::end_effector(&m, &[0.0, 0.0], &[1.0, 3.0], &targets)
+            .expect("reachable");
+        // The start held from 0, then one pose per point, each reaching it.
+        let JointReference::Waypoints { times, poses } = &r else {
+            panic!("{r:?}")
+        };
+        assert_eq!(times, &[0.0, 1.0, 3.0]);
+        assert_eq!(poses[0], [0.0, 0.0]);
+        for (k, p) in targets.iter().enumerate() {
+            assert!((at(&poses[k + 1]) - p).norm() < 1e-9, "point {k}");
+            assert_eq!(poses[k + 1], sols[k].q);
+        }
+        // The first point the arm cannot reach is named by its index.
+        let far = [targets[0], Vector3::new(5.0, 0.0, 0.0)];
+        let err = JointReference::end_effector(&m, &[0.0, 0.0], &[1.0, 3.0], &far).unwrap_err();
+        assert!(matches!(err, (1, IkError::BeyondReach { .. })), "{err:?}");
+    }
+
+    #[test]
     fn bad_joint_references_are_reported() {
         let bad = JointReference::Waypoints {
             times: vec![0.0, 0.0, -1.0],
