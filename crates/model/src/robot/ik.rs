@@ -19,9 +19,10 @@
 //!
 //! **Choice (redundancy):** resolved by the damping, not by a null-space term: every step is
 //! the smallest joint motion (in the Euclidean norm of the joint angles) that reduces the
-//! error, so a redundant arm started at the previous pose ends at a solution near it (for a
-//! small move, within a few percent of the nearest solution's distance). The caller starts
-//! each waypoint at the previous one's solution.
+//! error, so a redundant arm started at the previous pose ends at a solution near it (not
+//! exactly the nearest one; on the five-joint arm, a target moved by the motion `dq` of the
+//! joints is reached by a motion no larger than `dq`). The caller starts each waypoint at
+//! the previous one's solution.
 //!
 //! **Choice (limits):** a joint with position limits is kept within them: the start is
 //! clamped into them, a joint at a limit whose step would leave it is held (its column of `J`
