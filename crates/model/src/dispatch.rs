@@ -185,6 +185,20 @@ pub(crate) fn robot_forward(
         // SAFETY: as in `forward_dynamics`: the CPU has AVX2 and FMA.
         return unsafe { fma::robot_forward(model, xi, xi_dot, applied, out) };
     }
+    robot_forward_plain(model, xi, xi_dot, applied, out)
+}
+
+/// [`robot_forward`]'s portable copy, a function of its own: inlined into the dispatch, its
+/// stack frame (some kilobytes, probed page by page) was set up on every call of the fused
+/// copy too.
+#[inline(never)]
+fn robot_forward_plain(
+    model: &RobotModel,
+    xi: &[f64],
+    xi_dot: &[f64],
+    applied: &Applied,
+    out: &mut [f64],
+) -> Result<(), SingularMassMatrix> {
     model.forward_by_links::<Plain>(xi, xi_dot, applied, out)
 }
 

@@ -341,8 +341,11 @@ impl RobotModel {
     }
 
     #[inline(always)]
+    #[track_caller]
     fn check(&self, v: &[f64], what: &str) {
-        assert_eq!(v.len(), self.dof(), "{what}: length {} != 6 + n", v.len());
+        if v.len() != self.dof() {
+            wrong_length(what, v.len(), self.dof());
+        }
     }
 
     /// `S_i` of link `i`'s joint as a motion per unit rate.
@@ -772,15 +775,18 @@ impl RobotModel {
         self.generalized_forces_from_wrench(xi, &self.rotor_wrench(u), tau)
     }
 
-    /// A [`State`] without the links' transforms (for maps of the base only).
-    fn state_base_only(&self, xi: &[f64]) -> State {
+    /// A [`State`] without the links' transforms (for maps of the base only): the same
+    /// `R_WB` and `Q` as `rotation_zyx` and `euler_rate_matrix`, each sine and cosine
+    /// computed once.
+    fn state_base_only(&self, xi: &[f64]) -> State<1> {
         let (sf, cf) = xi[3].sin_cos();
         let (st, ct) = xi[4].sin_cos();
+        let (sp, cp) = xi[5].sin_cos();
         State {
-            r: rotation_zyx(xi[3], xi[4], xi[5]),
-            q: euler_rate_matrix(xi[3], xi[4]),
+            r: rotation_zyx_sc(sf, cf, st, ct, sp, cp),
+            q: euler_rate_matrix_sc(sf, cf, st, ct),
             trig: [sf, cf, st, ct],
-            xf: [Transform::identity(); MAX_LINKS],
+            xf: [Transform::identity(); 1],
         }
     }
 
@@ -862,7 +868,9 @@ impl RobotModel {
         self.check(xi, "xi");
         self.check(xi_dot, "xi_dot");
         self.check(external, "external");
-        assert_eq!(tau.len(), self.n, "tau: length != number of joints");
+        if tau.len() != self.n {
+            wrong_joint_count(tau.len(), self.n);
+        }
     }
 
     /// The forward dynamics with storage for exactly `n + 1` links (one copy per `n`),
@@ -895,38 +903,39 @@ impl RobotModel {
         applied: &Applied,
         out: &mut [f64],
     ) -> Result<(), SingularMassMatrix> {
+        // `L - 1` joints: the lengths of the applied forces known when compiled.
         if self.axes_only {
             let s = self.state_with::<A, 1>(xi);
             let mut rhs = [0.0; MAX_DOF];
-            self.applied_nu(&s, applied, &mut rhs);
+            self.applied_nu(&s, applied, L - 1, &mut rhs);
             self.aba_axes::<A, L>(&s, xi, xi_dot, &rhs, out)
         } else {
             let s = self.state_with::<A, L>(xi);
             let mut rhs = [0.0; MAX_DOF];
-            self.applied_nu(&s, applied, &mut rhs);
+            self.applied_nu(&s, applied, L - 1, &mut rhs);
             self.aba::<A, L>(&s, xi_dot, &rhs, out)
         }
     }
 
-    /// The applied forces in `nu`'s order (base torque and force in B, joint forces).
+    /// The applied forces in `nu`'s order (base torque and force in B, joint forces), for
+    /// `n = self.n` joints (a constant of the caller's copy, so that the copies and the test
+    /// of `external` are straight-line code).
     #[inline(always)]
     fn applied_nu<const L: usize>(
         &self,
         s: &State<L>,
         applied: &Applied,
+        n: usize,
         rhs: &mut [f64; MAX_DOF],
     ) {
+        debug_assert_eq!(n, self.n);
         match applied {
             Applied::Generalized(forces) => self.add_nu_forces(s, forces, rhs),
             Applied::Wrench(wrench, tau, external) => {
                 rhs[..3].copy_from_slice(wrench.torque.as_slice());
                 rhs[3..6].copy_from_slice(wrench.force.as_slice());
-                rhs[6..6 + self.n].copy_from_slice(tau);
-                let mut any = false;
-                for e in external.iter() {
-                    any |= *e != 0.0;
-                }
-                if any {
+                rhs[6..6 + n].copy_from_slice(&tau[..n]);
+                if any_nonzero(&external[..6 + n]) {
                     self.add_nu_forces(s, external, rhs);
                 }
             }
@@ -1171,6 +1180,30 @@ impl RobotModel {
         out[..3].copy_from_slice(pdd.as_slice());
         out[3..6].copy_from_slice(edd.as_slice());
     }
+}
+
+/// Whether any entry of `v` is not zero (`-0` is zero, NaN is not): the OR of the entries'
+/// bits but the sign, with no branch per entry.
+#[inline(always)]
+fn any_nonzero(v: &[f64]) -> bool {
+    v.iter().fold(0u64, |acc, e| acc | (e.to_bits() << 1)) != 0
+}
+
+/// The panic of a slice whose length is not `6 + n` (out of the callers' hot paths: their
+/// check is one compare and a jump).
+#[cold]
+#[inline(never)]
+#[track_caller]
+fn wrong_length(what: &str, len: usize, dof: usize) -> ! {
+    panic!("{what}: length {len} != 6 + n = {dof}")
+}
+
+/// The panic of joint torques whose length is not `n`.
+#[cold]
+#[inline(never)]
+#[track_caller]
+fn wrong_joint_count(len: usize, n: usize) -> ! {
+    panic!("tau: length {len} != number of joints {n}")
 }
 
 /// `m Rot(e_k, q)` from `(sin q, cos q)`, `(k, K1, K2)` a cyclic order of `(0, 1, 2)`:
