@@ -27,7 +27,7 @@ use crate::dynamics::{
     TermsLanes, Vector8,
 };
 use crate::robot::model::Applied;
-use crate::robot::RobotModel;
+use crate::robot::{DofVector, RobotModel};
 use std::sync::atomic::{AtomicU8, Ordering};
 
 /// Which copy of the hot path runs (see [`hot_path`]).
@@ -200,6 +200,36 @@ fn robot_forward_plain(
     out: &mut [f64],
 ) -> Result<(), SingularMassMatrix> {
     model.forward_by_links::<Plain>(xi, xi_dot, applied, out)
+}
+
+/// [`RobotModel::inverse_dynamics`]'s Newton-Euler pass on the copy [`hot_path`] chose:
+/// in both copies plain arithmetic, the same operations in the same order (the compiler
+/// fuses no product and sum), so the same bits; the copy for AVX2 has the wider registers
+/// and three-operand instructions (fewer moves) where the CPU has them.
+#[inline]
+pub(crate) fn robot_inverse(
+    model: &RobotModel,
+    xi: &[f64],
+    xi_dot: &[f64],
+    xi_ddot: &[f64],
+) -> DofVector {
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 (and FMA).
+        return unsafe { fma::robot_inverse(model, xi, xi_dot, xi_ddot) };
+    }
+    robot_inverse_plain(model, xi, xi_dot, xi_ddot)
+}
+
+/// [`robot_inverse`]'s portable copy.
+#[inline(never)]
+fn robot_inverse_plain(
+    model: &RobotModel,
+    xi: &[f64],
+    xi_dot: &[f64],
+    xi_ddot: &[f64],
+) -> DofVector {
+    model.inverse_by_links(xi, xi_dot, xi_ddot)
 }
 
 /// One RK4 step of four states in lanes: the stages of a scalar RK4 step, entry by entry
@@ -471,6 +501,19 @@ mod fma {
         out: &mut [f64],
     ) -> Result<(), SingularMassMatrix> {
         model.forward_by_links::<Fused>(xi, xi_dot, applied, out)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2. (FMA is not enabled: the pass's plain products and sums are
+    /// not fused, the bits are the portable copy's.)
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn robot_inverse(
+        model: &RobotModel,
+        xi: &[f64],
+        xi_dot: &[f64],
+        xi_ddot: &[f64],
+    ) -> DofVector {
+        model.inverse_by_links(xi, xi_dot, xi_ddot)
     }
 }
 

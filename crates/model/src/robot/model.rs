@@ -616,6 +616,19 @@ impl RobotModel {
         self.check(xi, "xi");
         self.check(xi_dot, "xi_dot");
         self.check(xi_ddot, "xi_ddot");
+        crate::dispatch::robot_inverse(self, xi, xi_dot, xi_ddot)
+    }
+
+    /// [`RobotModel::inverse_dynamics`] with storage for exactly `n + 1` links (one copy per
+    /// `n`), compiled into each copy of [`crate::dispatch`]'s (plain arithmetic in both:
+    /// the same bits).
+    #[inline(always)]
+    pub(crate) fn inverse_by_links(
+        &self,
+        xi: &[f64],
+        xi_dot: &[f64],
+        xi_ddot: &[f64],
+    ) -> DofVector {
         macro_rules! by_links {
             ($($l:literal)*) => {
                 match self.n + 1 {
@@ -843,6 +856,7 @@ impl RobotModel {
     /// # Panics
     /// If a length is not the robot's (as [`RobotModel::forward_dynamics_wrench`], and
     /// `out.len() != 6 + n`).
+    #[inline(always)]
     pub fn forward_dynamics_wrench_into(
         &self,
         xi: &[f64],
