@@ -347,12 +347,13 @@ impl RotorAllocator {
     pub fn allocate(&self, desired: &[f64]) -> Allocated {
         let (d, bad_input) = self.clean(desired);
         let mut u = self.pinv * d;
-        let iterations = if !bad_input && self.is_exact_within_limits(&d, &u) {
-            0
-        } else {
-            self.project(&mut u);
-            self.solve_levels(&d, &mut u)
-        };
+        if !bad_input {
+            if let Some(y) = self.exact_within_limits(&d, &u) {
+                return self.finish_with(&d, u, &y, false, 0);
+            }
+        }
+        self.project(&mut u);
+        let iterations = self.solve_levels(&d, &mut u);
         self.finish(&d, u, bad_input, iterations)
     }
 
@@ -386,15 +387,18 @@ impl RotorAllocator {
         (d, bad_input)
     }
 
-    /// Whether every thrust of `u` is within its limits and `u` realizes `d` to
-    /// [`FAST_PATH_TOLERANCE`] (relative to the scale of [`RotorAllocator::finish`]'s test).
-    fn is_exact_within_limits(&self, d: &Outputs, u: &Thrusts) -> bool {
+    /// The outputs `y` of `u` if every thrust of `u` is within its limits and `u` realizes
+    /// `d` to [`FAST_PATH_TOLERANCE`] (relative to the scale of [`RotorAllocator::finish`]'s
+    /// test); `None` otherwise.
+    fn exact_within_limits(&self, d: &Outputs, u: &Thrusts) -> Option<Outputs> {
         if !(0..self.m).all(|k| u[k] >= self.lo[k] && u[k] <= self.hi[k]) {
-            return false;
+            return None;
         }
         let y = self.rows * u;
         let s = self.singular_values[0] * u.amax();
-        (0..self.n_out).all(|i| (y[i] - d[i]).abs() <= FAST_PATH_TOLERANCE * (1.0 + d[i].abs() + s))
+        (0..self.n_out)
+            .all(|i| (y[i] - d[i]).abs() <= FAST_PATH_TOLERANCE * (1.0 + d[i].abs() + s))
+            .then_some(y)
     }
 
     /// The priority levels from the feasible `u`; returns the iterations made.
@@ -424,11 +428,24 @@ impl RotorAllocator {
     /// The result of the thrusts `u` (within their limits) for the desired outputs `d`.
     fn finish(&self, d: &Outputs, u: Thrusts, bad_input: bool, iterations: usize) -> Allocated {
         let y = self.rows * u;
+        self.finish_with(d, u, &y, bad_input, iterations)
+    }
+
+    /// [`RotorAllocator::finish`] with the outputs `y = rows u` already formed.
+    fn finish_with(
+        &self,
+        d: &Outputs,
+        u: Thrusts,
+        y: &Outputs,
+        bad_input: bool,
+        iterations: usize,
+    ) -> Allocated {
         let mut achieved = [0.0; 6];
         let mut saturated = bad_input;
+        let s = self.singular_values[0] * u.amax();
         for i in 0..self.n_out {
             achieved[i] = y[i];
-            let scale = 1.0 + d[i].abs() + self.singular_values[0] * u.amax();
+            let scale = 1.0 + d[i].abs() + s;
             saturated |= (y[i] - d[i]).abs() > 1e-9 * scale;
         }
         let mut thrusts = [0.0; MAX_ROTORS];

@@ -652,6 +652,45 @@ mod tests {
         assert!(differ > 100, "the copies differ at {differ} of 800 states");
     }
 
+    /// The robot inverse dynamics' two copies give the same bits (plain arithmetic in both:
+    /// a fused product and sum in the AVX2 copy would move the controllers' commands), and
+    /// the public entry point gives them, on \[P\]'s robot with a revolute and a prismatic
+    /// second joint at random states.
+    #[test]
+    fn robot_inverse_copies_give_the_same_bits() {
+        use crate::robot::{JointKind, RobotDescription};
+        let mut rng = ChaCha8Rng::seed_from_u64(29);
+        let bits = |v: &DofVector| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+        let mut compared = 0;
+        for p in param_sets() {
+            let revolute = RobotDescription::paper(&p);
+            let mut prismatic = revolute.clone();
+            prismatic.joints[1].kind = JointKind::Prismatic;
+            for d in [revolute, prismatic] {
+                let m = RobotModel::new(&d).unwrap().with_payload(0.025);
+                for _ in 0..200 {
+                    let (xi, xd, _, _, ext) = random_case(&mut rng);
+                    let xdd = ext * 3.0;
+                    let (xi, xd, xdd) = (xi.as_slice(), xd.as_slice(), xdd.as_slice());
+                    let plain = robot_inverse_plain(&m, xi, xd, xdd);
+                    assert!(plain.iter().all(|v| v.is_finite()));
+                    assert_eq!(bits(&m.inverse_dynamics(xi, xd, xdd)), bits(&plain));
+                    #[cfg(target_arch = "x86_64")]
+                    if hot_path() == HotPath::Fma {
+                        // SAFETY: `hot_path` found AVX2 and FMA.
+                        let wide = unsafe { fma::robot_inverse(&m, xi, xd, xdd) };
+                        assert_eq!(bits(&wide), bits(&plain));
+                        compared += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            compared == 0 || compared == 800,
+            "{compared} states compared"
+        );
+    }
+
     /// Whatever this CPU runs: the dispatched entry points (forward dynamics, `terms`) give
     /// exactly the copy
     /// [`hot_path`] names, and that copy solves `B xi_ddot = U - C xi_dot - G` of the
