@@ -27,7 +27,7 @@ use crate::dynamics::{
     TermsLanes, Vector8,
 };
 use crate::robot::model::Applied;
-use crate::robot::{DofVector, RobotModel};
+use crate::robot::{DofVector, RobotModel, Wrench};
 use std::sync::atomic::{AtomicU8, Ordering};
 
 /// Which copy of the hot path runs (see [`hot_path`]).
@@ -230,6 +230,34 @@ fn robot_inverse_plain(
     xi_ddot: &[f64],
 ) -> DofVector {
     model.inverse_by_links(xi, xi_dot, xi_ddot)
+}
+
+/// [`RobotModel::generalized_forces_from_wrench`] (after its checks) on the copy
+/// [`hot_path`] chose, plain arithmetic in both as [`robot_inverse`]: the same bits.
+#[inline]
+pub(crate) fn robot_generalized_forces(
+    model: &RobotModel,
+    xi: &[f64],
+    w: &Wrench,
+    tau: &[f64],
+) -> DofVector {
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 (and FMA).
+        return unsafe { fma::robot_generalized_forces(model, xi, w, tau) };
+    }
+    robot_generalized_forces_plain(model, xi, w, tau)
+}
+
+/// [`robot_generalized_forces`]'s portable copy.
+#[inline(never)]
+fn robot_generalized_forces_plain(
+    model: &RobotModel,
+    xi: &[f64],
+    w: &Wrench,
+    tau: &[f64],
+) -> DofVector {
+    model.generalized_forces_unchecked(xi, w, tau)
 }
 
 /// One RK4 step of four states in lanes: the stages of a scalar RK4 step, entry by entry
@@ -514,6 +542,18 @@ mod fma {
         xi_ddot: &[f64],
     ) -> DofVector {
         model.inverse_by_links(xi, xi_dot, xi_ddot)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2. (FMA is not enabled, as in [`robot_inverse`].)
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn robot_generalized_forces(
+        model: &RobotModel,
+        xi: &[f64],
+        w: &Wrench,
+        tau: &[f64],
+    ) -> DofVector {
+        model.generalized_forces_unchecked(xi, w, tau)
     }
 }
 

@@ -493,9 +493,14 @@ pub fn compute_robot(
         .collect();
     channels.push(("position", cfg.settling_band_position));
     let d = trace.dof();
+    // Row `k` of the state and of the reference by one pass over each (no slice per entry).
+    let width = trace.xi.len().checked_div(trace.len()).unwrap_or(0).max(1);
     let fill = |i: usize, col: &mut [f64]| {
-        for (k, c) in col.iter_mut().enumerate() {
-            let (x, r) = (trace.row(&trace.xi, k), trace.row(&trace.reference, k));
+        let rows = trace
+            .xi
+            .chunks_exact(width)
+            .zip(trace.reference.chunks_exact(width));
+        for (c, (x, r)) in col.iter_mut().zip(rows) {
             *c = if i < d {
                 x[i] - r[i]
             } else {

@@ -774,6 +774,18 @@ impl RobotModel {
     pub fn generalized_forces_from_wrench(&self, xi: &[f64], w: &Wrench, tau: &[f64]) -> DofVector {
         self.check(xi, "xi");
         assert_eq!(tau.len(), self.n, "tau: length != number of joints");
+        crate::dispatch::robot_generalized_forces(self, xi, w, tau)
+    }
+
+    /// [`RobotModel::generalized_forces_from_wrench`] after its checks, compiled into each
+    /// copy of [`crate::dispatch`]'s (plain arithmetic in both: the same bits).
+    #[inline(always)]
+    pub(crate) fn generalized_forces_unchecked(
+        &self,
+        xi: &[f64],
+        w: &Wrench,
+        tau: &[f64],
+    ) -> DofVector {
         let s = self.state_base_only(xi);
         let mut f = [0.0; MAX_DOF];
         f[..3].copy_from_slice(w.torque.as_slice());
@@ -791,6 +803,7 @@ impl RobotModel {
     /// A [`State`] without the links' transforms (for maps of the base only): the same
     /// `R_WB` and `Q` as `rotation_zyx` and `euler_rate_matrix`, each sine and cosine
     /// computed once.
+    #[inline(always)]
     fn state_base_only(&self, xi: &[f64]) -> State<1> {
         let (sf, cf) = xi[3].sin_cos();
         let (st, ct) = xi[4].sin_cos();
