@@ -27,7 +27,7 @@ use crate::dynamics::{
     TermsLanes, Vector8,
 };
 use crate::robot::model::Applied;
-use crate::robot::RobotModel;
+use crate::robot::{DofVector, RobotModel, Wrench};
 use std::sync::atomic::{AtomicU8, Ordering};
 
 /// Which copy of the hot path runs (see [`hot_path`]).
@@ -185,7 +185,79 @@ pub(crate) fn robot_forward(
         // SAFETY: as in `forward_dynamics`: the CPU has AVX2 and FMA.
         return unsafe { fma::robot_forward(model, xi, xi_dot, applied, out) };
     }
+    robot_forward_plain(model, xi, xi_dot, applied, out)
+}
+
+/// [`robot_forward`]'s portable copy, a function of its own: inlined into the dispatch, its
+/// stack frame (some kilobytes, probed page by page) was set up on every call of the fused
+/// copy too.
+#[inline(never)]
+fn robot_forward_plain(
+    model: &RobotModel,
+    xi: &[f64],
+    xi_dot: &[f64],
+    applied: &Applied,
+    out: &mut [f64],
+) -> Result<(), SingularMassMatrix> {
     model.forward_by_links::<Plain>(xi, xi_dot, applied, out)
+}
+
+/// [`RobotModel::inverse_dynamics`]'s Newton-Euler pass on the copy [`hot_path`] chose:
+/// in both copies plain arithmetic, the same operations in the same order (the compiler
+/// fuses no product and sum), so the same bits; the copy for AVX2 has the wider registers
+/// and three-operand instructions (fewer moves) where the CPU has them.
+#[inline]
+pub(crate) fn robot_inverse(
+    model: &RobotModel,
+    xi: &[f64],
+    xi_dot: &[f64],
+    xi_ddot: &[f64],
+) -> DofVector {
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 (and FMA).
+        return unsafe { fma::robot_inverse(model, xi, xi_dot, xi_ddot) };
+    }
+    robot_inverse_plain(model, xi, xi_dot, xi_ddot)
+}
+
+/// [`robot_inverse`]'s portable copy.
+#[inline(never)]
+fn robot_inverse_plain(
+    model: &RobotModel,
+    xi: &[f64],
+    xi_dot: &[f64],
+    xi_ddot: &[f64],
+) -> DofVector {
+    model.inverse_by_links(xi, xi_dot, xi_ddot)
+}
+
+/// [`RobotModel::generalized_forces_from_wrench`] (after its checks) on the copy
+/// [`hot_path`] chose, plain arithmetic in both as [`robot_inverse`]: the same bits.
+#[inline]
+pub(crate) fn robot_generalized_forces(
+    model: &RobotModel,
+    xi: &[f64],
+    w: &Wrench,
+    tau: &[f64],
+) -> DofVector {
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 (and FMA).
+        return unsafe { fma::robot_generalized_forces(model, xi, w, tau) };
+    }
+    robot_generalized_forces_plain(model, xi, w, tau)
+}
+
+/// [`robot_generalized_forces`]'s portable copy.
+#[inline(never)]
+fn robot_generalized_forces_plain(
+    model: &RobotModel,
+    xi: &[f64],
+    w: &Wrench,
+    tau: &[f64],
+) -> DofVector {
+    model.generalized_forces_unchecked(xi, w, tau)
 }
 
 /// One RK4 step of four states in lanes: the stages of a scalar RK4 step, entry by entry
@@ -458,6 +530,31 @@ mod fma {
     ) -> Result<(), SingularMassMatrix> {
         model.forward_by_links::<Fused>(xi, xi_dot, applied, out)
     }
+
+    /// # Safety
+    /// The CPU must have AVX2. (FMA is not enabled: the pass's plain products and sums are
+    /// not fused, the bits are the portable copy's.)
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn robot_inverse(
+        model: &RobotModel,
+        xi: &[f64],
+        xi_dot: &[f64],
+        xi_ddot: &[f64],
+    ) -> DofVector {
+        model.inverse_by_links(xi, xi_dot, xi_ddot)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2. (FMA is not enabled, as in [`robot_inverse`].)
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn robot_generalized_forces(
+        model: &RobotModel,
+        xi: &[f64],
+        w: &Wrench,
+        tau: &[f64],
+    ) -> DofVector {
+        model.generalized_forces_unchecked(xi, w, tau)
+    }
 }
 
 #[cfg(test)]
@@ -593,6 +690,45 @@ mod tests {
             }
         }
         assert!(differ > 100, "the copies differ at {differ} of 800 states");
+    }
+
+    /// The robot inverse dynamics' two copies give the same bits (plain arithmetic in both:
+    /// a fused product and sum in the AVX2 copy would move the controllers' commands), and
+    /// the public entry point gives them, on \[P\]'s robot with a revolute and a prismatic
+    /// second joint at random states.
+    #[test]
+    fn robot_inverse_copies_give_the_same_bits() {
+        use crate::robot::{JointKind, RobotDescription};
+        let mut rng = ChaCha8Rng::seed_from_u64(29);
+        let bits = |v: &DofVector| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+        let mut compared = 0;
+        for p in param_sets() {
+            let revolute = RobotDescription::paper(&p);
+            let mut prismatic = revolute.clone();
+            prismatic.joints[1].kind = JointKind::Prismatic;
+            for d in [revolute, prismatic] {
+                let m = RobotModel::new(&d).unwrap().with_payload(0.025);
+                for _ in 0..200 {
+                    let (xi, xd, _, _, ext) = random_case(&mut rng);
+                    let xdd = ext * 3.0;
+                    let (xi, xd, xdd) = (xi.as_slice(), xd.as_slice(), xdd.as_slice());
+                    let plain = robot_inverse_plain(&m, xi, xd, xdd);
+                    assert!(plain.iter().all(|v| v.is_finite()));
+                    assert_eq!(bits(&m.inverse_dynamics(xi, xd, xdd)), bits(&plain));
+                    #[cfg(target_arch = "x86_64")]
+                    if hot_path() == HotPath::Fma {
+                        // SAFETY: `hot_path` found AVX2 and FMA.
+                        let wide = unsafe { fma::robot_inverse(&m, xi, xd, xdd) };
+                        assert_eq!(bits(&wide), bits(&plain));
+                        compared += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            compared == 0 || compared == 800,
+            "{compared} states compared"
+        );
     }
 
     /// Whatever this CPU runs: the dispatched entry points (forward dynamics, `terms`) give
