@@ -26,8 +26,9 @@ use crate::dynamics::{
     terms_of_lanes, DynamicsTerms, LaneInputs, Lanes8, Model, ModelX4, SingularMassMatrix,
     TermsLanes, Vector8,
 };
+use crate::robot::lanes::LaneArgs;
 use crate::robot::model::Applied;
-use crate::robot::RobotModel;
+use crate::robot::{RobotModel, RobotModelX4};
 use std::sync::atomic::{AtomicU8, Ordering};
 
 /// Which copy of the hot path runs (see [`hot_path`]).
@@ -186,6 +187,24 @@ pub(crate) fn robot_forward(
         return unsafe { fma::robot_forward(model, xi, xi_dot, applied, out) };
     }
     model.forward_by_links::<Plain>(xi, xi_dot, applied, out)
+}
+
+/// [`RobotModelX4::forward_dynamics_wrench_into`] of four robots that run in lanes
+/// ([`RobotModelX4::in_lanes`]), inputs checked: on the copy built for AVX2 and FMA the four
+/// lanes together in `ymm` registers (`RobotModelX4::forward_lanes`), on the portable copy
+/// one after the other by each model's own forward dynamics (as [`ModelX4`]'s portable copy).
+#[inline]
+pub(crate) fn robot_forward_x4(
+    x4: &RobotModelX4,
+    args: &LaneArgs,
+    out: [&mut [f64]; 4],
+) -> [Result<(), SingularMassMatrix>; 4] {
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 and FMA.
+        return unsafe { fma::robot_forward_x4(x4, args, out) };
+    }
+    x4.each(args, out)
 }
 
 /// One RK4 step of four states in lanes: the stages of a scalar RK4 step, entry by entry
@@ -457,6 +476,17 @@ mod fma {
         out: &mut [f64],
     ) -> Result<(), SingularMassMatrix> {
         model.forward_by_links::<Fused>(xi, xi_dot, applied, out)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn robot_forward_x4(
+        x4: &RobotModelX4,
+        args: &LaneArgs,
+        out: [&mut [f64]; 4],
+    ) -> [Result<(), SingularMassMatrix>; 4] {
+        x4.forward_lanes::<Fused>(args, out)
     }
 }
 

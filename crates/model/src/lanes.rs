@@ -47,6 +47,8 @@ pub(crate) trait Lane:
     fn mul_add_plain(a: Self, b: Self, c: Self) -> Self;
     /// `a * b + c`, one rounding, per lane.
     fn mul_add_fused(a: Self, b: Self, c: Self) -> Self;
+    /// The square root, per lane.
+    fn sqrt(self) -> Self;
     /// `self > 0` per lane (false for NaN).
     fn gt_zero(self) -> Self::Mask;
     /// `self != 0` per lane (true for NaN).
@@ -85,6 +87,10 @@ impl Lane for f64 {
     #[inline(always)]
     fn mul_add_fused(a: f64, b: f64, c: f64) -> f64 {
         a.mul_add(b, c)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> f64 {
+        f64::sqrt(self)
     }
     #[inline(always)]
     fn gt_zero(self) -> bool {
@@ -254,6 +260,10 @@ impl Lane for F64x4 {
         ])
     }
     #[inline(always)]
+    fn sqrt(self) -> F64x4 {
+        self.map(f64::sqrt)
+    }
+    #[inline(always)]
     fn gt_zero(self) -> [u64; 4] {
         self.test(|a| a > 0.0)
     }
@@ -309,5 +319,21 @@ impl Lane for F64x4 {
             }
         });
         (F64x4(sc.map(|v| v.0)), F64x4(sc.map(|v| v.1)))
+    }
+}
+
+/// The kinematics' number type for lanes (`crate::kinematics`' rotations of sines and
+/// cosines): the operations per lane; `sin` and `cos` by the C library, per lane (not on a
+/// hot path: the model's own are `crate::trig`'s).
+impl crate::Real for F64x4 {
+    #[inline(always)]
+    fn c(v: f64) -> F64x4 {
+        F64x4([v; 4])
+    }
+    fn sin(self) -> F64x4 {
+        self.map(f64::sin)
+    }
+    fn cos(self) -> F64x4 {
+        self.map(f64::cos)
     }
 }

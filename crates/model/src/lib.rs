@@ -65,6 +65,11 @@
 
 #![deny(missing_docs)]
 
+/// The crate by its name, for the unit tests that share the integration tests' robots
+/// (`tests/common`).
+#[cfg(test)]
+extern crate self as uam_model;
+
 pub mod actuation;
 mod arith;
 mod lanes;

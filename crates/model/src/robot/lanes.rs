@@ -1,19 +1,35 @@
 //! Four robots of one structure evaluated together ([`RobotModelX4`]), for the loops that
 //! fly several runs in lockstep (campaign groups, vector environments).
 
-use super::model::{RobotModel, Wrench};
+use super::description::{MAX_DOF, MAX_JOINTS, MAX_LINKS};
+use super::model::{base_state, AxesStructure, Constants, RobotModel, Wrench};
+use super::spatial::{with, ArticulatedInertia, Inertia};
+use crate::arith::Arith;
+use crate::lanes::F64x4;
+use crate::robot::model::Applied;
 use crate::SingularMassMatrix;
+use nalgebra::{Matrix3, Vector3};
 
 /// Four robot models of one structure (the same tree, joints, joint axes and rotors; their
 /// masses, inertias and lengths may differ), whose forward dynamics evaluates four states
 /// together: lane `l` is, bit for bit, what `models[l]` gives alone.
 ///
-/// **Choice:** an evaluation per lane of the robot's own forward dynamics. The lanes type
-/// fixes the interface that lockstep loops are written against; a copy in SIMD lanes
-/// replaces the body without changing a result.
+/// **Choice:** robots on the forward dynamics' path for coordinate axes
+/// ([`RobotModel::on_axes_path`]: every shipped robot file) whose four models branch alike
+/// there (the same joint axes, offsets along the same axes, the same links' inertias
+/// diagonal) evaluate the four lanes together in SIMD registers on the copy built for AVX2
+/// and FMA (`crate::dispatch`): the same source as the one robot's evaluation (generic over
+/// `crate::lanes::Lane`), each lane its model's operations in their order. Other robots,
+/// models that branch differently, and the portable copy (no AVX2 and FMA, or
+/// [`NO_SIMD_VAR`](crate::NO_SIMD_VAR) set) evaluate the lanes one after the other with each
+/// model's own forward dynamics; the results are the same either way. Decided once, in
+/// [`RobotModelX4::new`].
 #[derive(Debug, Clone, Copy)]
 pub struct RobotModelX4<'a> {
     models: [&'a RobotModel; 4],
+    /// The four models' numbers in lanes, when they run the path for coordinate axes with
+    /// one structure.
+    lanes: Option<LaneConstants>,
 }
 
 /// Four models that do not share one structure ([`RobotModelX4::new`]).
@@ -21,9 +37,87 @@ pub struct RobotModelX4<'a> {
 #[error("the four robot models do not share one structure (joints, axes, rotors)")]
 pub struct StructureMismatch;
 
+/// The per-model numbers of the path for coordinate axes, lane `l` model `l`'s, packed once
+/// ([`RobotModelX4::new`]).
+#[derive(Debug, Clone, Copy)]
+struct LaneConstants {
+    inertia: [Inertia<F64x4>; MAX_LINKS],
+    articulated_base: ArticulatedInertia<F64x4>,
+    damping: [F64x4; MAX_LINKS],
+    origin_pos: [Vector3<F64x4>; MAX_LINKS],
+    along: [F64x4; MAX_LINKS],
+    gravity: F64x4,
+}
+
+impl Constants<F64x4> for LaneConstants {
+    #[inline(always)]
+    fn inertia(&self, i: usize) -> &Inertia<F64x4> {
+        &self.inertia[i]
+    }
+    #[inline(always)]
+    fn articulated_base(&self) -> &ArticulatedInertia<F64x4> {
+        &self.articulated_base
+    }
+    #[inline(always)]
+    fn damping(&self, i: usize) -> F64x4 {
+        self.damping[i]
+    }
+    #[inline(always)]
+    fn origin_pos(&self, i: usize) -> &Vector3<F64x4> {
+        &self.origin_pos[i]
+    }
+    #[inline(always)]
+    fn along(&self, i: usize, _d: f64) -> F64x4 {
+        self.along[i]
+    }
+    #[inline(always)]
+    fn gravity(&self) -> F64x4 {
+        self.gravity
+    }
+}
+
+/// Four numbers in lanes, lane `l` `f(l)`.
+fn pack(f: impl Fn(usize) -> f64) -> F64x4 {
+    F64x4([f(0), f(1), f(2), f(3)])
+}
+
+/// Four vectors in lanes.
+fn pack3(v: [&Vector3<f64>; 4]) -> Vector3<F64x4> {
+    Vector3::from_fn(|r, _| pack(|l| v[l][r]))
+}
+
+/// Four matrices in lanes.
+fn pack33(m: [&Matrix3<f64>; 4]) -> Matrix3<F64x4> {
+    Matrix3::from_fn(|r, c| pack(|l| m[l][(r, c)]))
+}
+
+impl LaneConstants {
+    /// The numbers of four models of one structure on the path for coordinate axes.
+    fn new(models: [&RobotModel; 4]) -> LaneConstants {
+        let link = |i: usize| models.map(|m| m.axes_link(i));
+        let inertia = std::array::from_fn(|i| {
+            let k = link(i);
+            Inertia {
+                mass: pack(|l| k[l].0.mass),
+                h: pack3(k.map(|k| &k.0.h)),
+                ibar: pack33(k.map(|k| &k.0.ibar)),
+            }
+        });
+        LaneConstants {
+            inertia,
+            articulated_base: with::articulated(&inertia[0]),
+            damping: std::array::from_fn(|i| pack(|l| link(i)[l].1)),
+            origin_pos: std::array::from_fn(|i| pack3(link(i).map(|k| k.2))),
+            along: std::array::from_fn(|i| pack(|l| link(i)[l].3)),
+            gravity: pack(|l| models[l].gravity()),
+        }
+    }
+}
+
 impl<'a> RobotModelX4<'a> {
     /// The four models side by side; [`StructureMismatch`] unless they have the same
-    /// numbers of joints and rotors.
+    /// numbers of joints and rotors. Whether the lanes are evaluated together is decided
+    /// here ([`RobotModelX4::in_lanes`]).
     pub fn new(models: [&'a RobotModel; 4]) -> Result<RobotModelX4<'a>, StructureMismatch> {
         let n = models[0].n_joints();
         let m = models[0].n_rotors();
@@ -33,12 +127,23 @@ impl<'a> RobotModelX4<'a> {
         {
             return Err(StructureMismatch);
         }
-        Ok(RobotModelX4 { models })
+        let structure: AxesStructure = models[0].axes_structure();
+        let together = models
+            .iter()
+            .all(|r| r.on_axes_path() && r.axes_structure() == structure);
+        let lanes = together.then(|| LaneConstants::new(models));
+        Ok(RobotModelX4 { models, lanes })
     }
 
     /// The model of lane `l`.
     pub fn model(&self, l: usize) -> &'a RobotModel {
         self.models[l]
+    }
+
+    /// Whether the four lanes are evaluated together, in SIMD lanes on the copy built for
+    /// AVX2 and FMA (else one after the other; the results are the same).
+    pub fn in_lanes(&self) -> bool {
+        self.lanes.is_some()
     }
 
     /// [`RobotModel::forward_dynamics_wrench_into`] of each lane: `out[l]` is what
@@ -57,25 +162,366 @@ impl<'a> RobotModelX4<'a> {
         external: [&[f64]; 4],
         out: [&mut [f64]; 4],
     ) -> [Result<(), SingularMassMatrix>; 4] {
+        let inputs = LaneArgs {
+            xi,
+            xi_dot,
+            wrench,
+            tau,
+            external,
+        };
+        if self.lanes.is_some() {
+            for (l, o) in out.iter().enumerate() {
+                let m = self.models[l];
+                m.check_wrench_into(xi[l], xi_dot[l], tau[l], external[l], o);
+            }
+            return crate::dispatch::robot_forward_x4(self, &inputs, out);
+        }
+        self.each(&inputs, out)
+    }
+
+    /// The lanes one after the other, each by its model's own forward dynamics.
+    pub(crate) fn each(
+        &self,
+        a: &LaneArgs,
+        out: [&mut [f64]; 4],
+    ) -> [Result<(), SingularMassMatrix>; 4] {
         let mut res = [Ok(()); 4];
         for (l, o) in out.into_iter().enumerate() {
             res[l] = self.models[l].forward_dynamics_wrench_into(
-                xi[l],
-                xi_dot[l],
-                wrench[l],
-                tau[l],
-                external[l],
+                a.xi[l],
+                a.xi_dot[l],
+                a.wrench[l],
+                a.tau[l],
+                a.external[l],
                 o,
             );
         }
         res
     }
+
+    /// The four lanes together over the arithmetic `A` (inputs checked), or one after the
+    /// other ([`RobotModelX4::each`]) unless the models run in lanes
+    /// ([`RobotModelX4::in_lanes`]).
+    #[inline(always)]
+    pub(crate) fn forward_lanes<A: Arith>(
+        &self,
+        a: &LaneArgs,
+        out: [&mut [f64]; 4],
+    ) -> [Result<(), SingularMassMatrix>; 4] {
+        let Some(k) = self.lanes.as_ref() else {
+            return self.each(a, out);
+        };
+        macro_rules! by_links {
+            ($($l:literal)*) => {
+                match self.models[0].n_joints() + 1 {
+                    $($l => self.lanes_of::<A, $l>(k, a, out),)*
+                    _ => unreachable!("at most {MAX_JOINTS} joints (validated)"),
+                }
+            };
+        }
+        by_links!(1 2 3 4 5 6 7 8 9 10 11 12 13)
+    }
+
+    /// [`RobotModelX4::forward_lanes`] for `L = n + 1` links: the states in lanes, each
+    /// lane's applied forces by its model (as its own evaluation computes them), the
+    /// articulated-body passes in lanes (`RobotModel::aba_axes_with`), the lanes written out.
+    #[inline(always)]
+    fn lanes_of<A: Arith, const L: usize>(
+        &self,
+        k: &LaneConstants,
+        a: &LaneArgs,
+        out: [&mut [f64]; 4],
+    ) -> [Result<(), SingularMassMatrix>; 4] {
+        let d = 5 + L;
+        let z = F64x4([0.0; 4]);
+        let (mut x, mut xd) = ([z; MAX_DOF], [z; MAX_DOF]);
+        for i in 0..d {
+            x[i] = F64x4([a.xi[0][i], a.xi[1][i], a.xi[2][i], a.xi[3][i]]);
+            xd[i] = F64x4(std::array::from_fn(|l| a.xi_dot[l][i]));
+        }
+        let s = base_state::<A, F64x4, 1>(&x);
+        let mut rhs = [z; MAX_DOF];
+        for l in 0..4 {
+            let mut r = [0.0; MAX_DOF];
+            let applied = Applied::Wrench(a.wrench[l], a.tau[l], a.external[l]);
+            self.models[l].applied_in_nu(&s.lane(l), &applied, &mut r);
+            for i in 0..d {
+                rhs[i].0[l] = r[i];
+            }
+        }
+        let mut acc = [z; MAX_DOF];
+        let ok = self.models[0].aba_axes_with::<A, F64x4, LaneConstants, L>(
+            k,
+            &s,
+            &x,
+            &xd,
+            &rhs,
+            &mut acc[..d],
+        );
+        let mut res = [Ok(()); 4];
+        for (l, o) in out.into_iter().enumerate() {
+            for i in 0..d {
+                o[i] = acc[i].0[l];
+            }
+            if ok[l] == 0 {
+                res[l] = Err(SingularMassMatrix);
+            }
+        }
+        res
+    }
 }
+
+/// The inputs of [`RobotModelX4::forward_dynamics_wrench_into`], lane by lane.
+pub(crate) struct LaneArgs<'s> {
+    pub(crate) xi: [&'s [f64]; 4],
+    pub(crate) xi_dot: [&'s [f64]; 4],
+    pub(crate) wrench: [&'s Wrench; 4],
+    pub(crate) tau: [&'s [f64]; 4],
+    pub(crate) external: [&'s [f64]; 4],
+}
+
+/// The integration tests' robots (random trees, the hexarotor with a five-joint arm).
+#[cfg(test)]
+#[path = "../../tests/common/mod.rs"]
+mod test_robots;
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::robot::RobotDescription;
+    use crate::arith::{Fused, Plain};
+    use crate::robot::{RobotDescription, MAX_DOF};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    use super::test_robots as common;
+
+    /// One lane's inputs: state, rates, wrench, joint torques, external forces.
+    struct Case {
+        xi: Vec<f64>,
+        xd: Vec<f64>,
+        w: Wrench,
+        tau: Vec<f64>,
+        ext: Vec<f64>,
+    }
+
+    /// A random case of `model` (external forces zero when `ext_zero`: the other branch of
+    /// the applied forces).
+    fn case(model: &RobotModel, rng: &mut ChaCha8Rng, ext_zero: bool) -> Case {
+        let (d, n, m) = (model.dof(), model.n_joints(), model.n_rotors());
+        let mut xi: Vec<f64> = (0..d).map(|_| rng.random_range(-2.0..2.0)).collect();
+        xi[4] = rng.random_range(-1.2..1.2);
+        let xd = (0..d).map(|_| rng.random_range(-3.0..3.0)).collect();
+        let u: Vec<f64> = (0..m).map(|_| rng.random_range(0.0..10.0)).collect();
+        let tau = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let ext = (0..d)
+            .map(|_| {
+                if ext_zero {
+                    0.0
+                } else {
+                    rng.random_range(-1.0..1.0)
+                }
+            })
+            .collect();
+        Case {
+            xi,
+            xd,
+            w: model.rotor_wrench(&u),
+            tau,
+            ext,
+        }
+    }
+
+    fn args(c: &[Case; 4]) -> LaneArgs<'_> {
+        LaneArgs {
+            xi: std::array::from_fn(|l| &c[l].xi[..]),
+            xi_dot: std::array::from_fn(|l| &c[l].xd[..]),
+            wrench: std::array::from_fn(|l| &c[l].w),
+            tau: std::array::from_fn(|l| &c[l].tau[..]),
+            external: std::array::from_fn(|l| &c[l].ext[..]),
+        }
+    }
+
+    type Outcome = (Result<(), SingularMassMatrix>, Vec<u64>);
+
+    /// The four lanes by `run`, each lane's result and the bits of its accelerations (only
+    /// the result on an error, as `out` is then unspecified).
+    fn lanes_by(
+        d: usize,
+        run: impl FnOnce([&mut [f64]; 4]) -> [Result<(), SingularMassMatrix>; 4],
+    ) -> [Outcome; 4] {
+        let mut outs = [[0.0; MAX_DOF]; 4];
+        let [o0, o1, o2, o3] = &mut outs;
+        let res = run([&mut o0[..d], &mut o1[..d], &mut o2[..d], &mut o3[..d]]);
+        std::array::from_fn(|l| {
+            let bits = match res[l] {
+                Ok(()) => outs[l][..d].iter().map(|v| v.to_bits()).collect(),
+                Err(_) => Vec::new(),
+            };
+            (res[l], bits)
+        })
+    }
+
+    /// Lane `l` alone, by its model's own forward dynamics over the arithmetic `A` (as the
+    /// copy of that arithmetic runs it).
+    fn alone<A: Arith>(model: &RobotModel, c: &Case) -> Outcome {
+        let d = model.dof();
+        let mut out = vec![0.0; d];
+        let applied = Applied::Wrench(&c.w, &c.tau, &c.ext);
+        let r = model.forward_by_links::<A>(&c.xi, &c.xd, &applied, &mut out);
+        let bits = match r {
+            Ok(()) => out.iter().map(|v| v.to_bits()).collect(),
+            Err(_) => Vec::new(),
+        };
+        (r, bits)
+    }
+
+    /// The lanes' body in both arithmetics (in lanes), the dispatched call and the lanes one
+    /// by one against each model alone, bit for bit.
+    fn check(x4: &RobotModelX4, cases: &[Case; 4], what: &str) {
+        let d = x4.model(0).dof();
+        let a = args(cases);
+        let plain = lanes_by(d, |o| x4.forward_lanes::<Plain>(&a, o));
+        let fused = lanes_by(d, |o| x4.forward_lanes::<Fused>(&a, o));
+        let each = lanes_by(d, |o| x4.each(&a, o));
+        let api = lanes_by(d, |o| {
+            x4.forward_dynamics_wrench_into(a.xi, a.xi_dot, a.wrench, a.tau, a.external, o)
+        });
+        for l in 0..4 {
+            let m = x4.model(l);
+            if x4.in_lanes() {
+                assert_eq!(
+                    plain[l],
+                    alone::<Plain>(m, &cases[l]),
+                    "{what}: plain, lane {l}"
+                );
+                assert_eq!(
+                    fused[l],
+                    alone::<Fused>(m, &cases[l]),
+                    "{what}: fused, lane {l}"
+                );
+            }
+            let mut out = vec![0.0; d];
+            let c = &cases[l];
+            let r = m.forward_dynamics_wrench_into(&c.xi, &c.xd, &c.w, &c.tau, &c.ext, &mut out);
+            let bits: Vec<u64> = match r {
+                Ok(()) => out.iter().map(|v| v.to_bits()).collect(),
+                Err(_) => Vec::new(),
+            };
+            assert_eq!(api[l], (r, bits.clone()), "{what}: dispatched, lane {l}");
+            assert_eq!(each[l], (r, bits), "{what}: one by one, lane {l}");
+        }
+    }
+
+    /// Four models of a random tree: link masses scaled per lane and a payload per lane.
+    fn four_models(d: &RobotDescription) -> [RobotModel; 4] {
+        std::array::from_fn(|l| {
+            let mut dl = d.clone();
+            for (i, link) in dl.links.iter_mut().enumerate() {
+                link.mass *= 1.0 + 0.1 * l as f64 + 0.01 * i as f64;
+            }
+            let m = RobotModel::new(&dl).expect("valid");
+            m.with_payload(0.05 + 0.1 * l as f64)
+        })
+    }
+
+    fn refs(m: &[RobotModel; 4]) -> [&RobotModel; 4] {
+        [&m[0], &m[1], &m[2], &m[3]]
+    }
+
+    #[test]
+    fn lanes_equal_their_models_bit_for_bit_on_random_trees() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for seed in 0..40u64 {
+            let n = (seed % 13) as usize;
+            let d = common::random_axes_robot(seed, n, 1 + (seed % 12) as usize, seed % 2 == 0);
+            let models = four_models(&d);
+            let x4 = RobotModelX4::new(refs(&models)).expect("one structure");
+            assert!(x4.in_lanes(), "seed {seed}: in lanes");
+            for k in 0..3 {
+                let cases = std::array::from_fn(|l| case(&models[l], &mut rng, (l + k) % 3 == 0));
+                check(&x4, &cases, &format!("seed {seed}, {n} joints, case {k}"));
+            }
+        }
+        let d = common::hextilt_arm5_axes();
+        let models = four_models(&d);
+        let x4 = RobotModelX4::new(refs(&models)).expect("one structure");
+        assert!(x4.in_lanes());
+        for k in 0..8 {
+            let cases = std::array::from_fn(|l| case(&models[l], &mut rng, k % 2 == 0));
+            check(&x4, &cases, &format!("hextilt-arm5, case {k}"));
+        }
+    }
+
+    #[test]
+    fn a_lane_that_fails_leaves_the_others() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let models = four_models(&common::hextilt_arm5_axes());
+        let x4 = RobotModelX4::new(refs(&models)).expect("one structure");
+        let fresh = |rng: &mut ChaCha8Rng| -> [Case; 4] {
+            std::array::from_fn(|l| case(&models[l], rng, false))
+        };
+        // A NaN rate: that lane's result is an error, alone and in lanes.
+        let mut cases = fresh(&mut rng);
+        cases[2].xd[8] = f64::NAN;
+        let c = &cases[2];
+        let alone = models[2].forward_dynamics_wrench(&c.xi, &c.xd, &c.w, &c.tau, &c.ext);
+        assert_eq!(alone.err(), Some(SingularMassMatrix));
+        check(&x4, &cases, "NaN rate in lane 2");
+        // A NaN angle, an infinite joint angle, an angle past the inline sine's range.
+        let mut cases = fresh(&mut rng);
+        cases[0].xi[4] = f64::NAN;
+        cases[1].xi[7] = f64::INFINITY;
+        cases[3].xi[3] = 1.0e5;
+        check(&x4, &cases, "NaN, infinite and large angles");
+        let d = x4.model(0).dof();
+        let res = lanes_by(d, |o| x4.forward_lanes::<Plain>(&args(&cases), o));
+        assert!(res[0].0.is_err() && res[1].0.is_err(), "{res:?}");
+        assert!(res[2].0.is_ok() && res[3].0.is_ok(), "{res:?}");
+        // A NaN in the base's position (which the forward dynamics does not read).
+        let mut cases = fresh(&mut rng);
+        cases[1].xi[0] = f64::NAN;
+        check(&x4, &cases, "NaN position");
+    }
+
+    #[test]
+    fn models_that_branch_differently_run_one_by_one() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut d = common::random_axes_robot(3, 6, 4, true);
+        // A link (not the end effector's) with its centre of mass on an axis and a diagonal
+        // inertia, in all four models.
+        let j = if d.end_effector == 4 { 3 } else { 4 };
+        d.links[j].com = nalgebra::Vector3::new(0.0, 0.0, 0.03);
+        d.links[j].inertia =
+            nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(2e-4, 3e-4, 2.5e-4));
+        let models = four_models(&d);
+        // A joint's axis flipped in one model.
+        let mut flipped = d.clone();
+        let a = flipped.joints[2].axis.into_inner();
+        flipped.joints[2].axis = nalgebra::Unit::new_unchecked(-a);
+        // A link whose centre of mass moves off its axis (its first moment's axis differs).
+        let mut off = d.clone();
+        off.links[j].com = nalgebra::Vector3::new(0.01, 0.02, -0.03);
+        // A robot of the general path (rotated joint frames, prismatic joints).
+        let general = RobotModel::new(&common::random_robot(3, 6, 4, true)).expect("valid");
+        for (other, what) in [
+            (RobotModel::new(&flipped).expect("valid"), "an axis flipped"),
+            (RobotModel::new(&off).expect("valid"), "a centre of mass"),
+            (models[0].on_general_path(), "the general path"),
+            (general, "a general robot"),
+        ] {
+            let lanes = [&models[0], &models[1], &other, &models[3]];
+            let x4 = RobotModelX4::new(lanes).expect("same numbers of joints and rotors");
+            assert!(!x4.in_lanes(), "{what}");
+            let lane_models = [&models[0], &models[1], &other, &models[3]];
+            let cases = std::array::from_fn(|l| case(lane_models[l], &mut rng, false));
+            check(&x4, &cases, what);
+        }
+        assert!(RobotModelX4::new(refs(&models)).expect("one").in_lanes());
+        // [P]'s robot by the closed form.
+        let p = crate::Params::default();
+        let fast = RobotModel::from_params(&p).expect("valid");
+        assert!(!RobotModelX4::new([&fast; 4]).expect("one").in_lanes());
+    }
 
     #[test]
     fn each_lane_is_its_model_bit_for_bit() {

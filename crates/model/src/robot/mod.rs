@@ -55,7 +55,7 @@
 mod description;
 mod dof;
 mod joint;
-mod lanes;
+pub(crate) mod lanes;
 pub(crate) mod model;
 pub mod spatial;
 

@@ -72,6 +72,7 @@ use crate::dynamics::{Model, SingularMassMatrix, Vector8};
 use crate::kinematics::{
     euler_rate_matrix, euler_rate_matrix_sc, rotation_zyx, rotation_zyx_sc, skew,
 };
+use crate::lanes::Lane;
 use crate::params::Params;
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
@@ -160,16 +161,76 @@ pub struct RobotModel {
     closed: Option<Model>,
 }
 
-/// The kinematics of one state: base quantities and the links' transforms.
-struct State<const L: usize = MAX_LINKS> {
+/// What the forward dynamics' path for coordinate axes branches on
+/// ([`RobotModel::axes_structure`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct AxesStructure {
+    n: usize,
+    parent: [usize; MAX_LINKS],
+    kind: [JointKind; MAX_LINKS],
+    joint_axis: [JointAxis; MAX_LINKS],
+    offset_axis: [Option<usize>; MAX_LINKS],
+    ibar_diagonal: [bool; MAX_LINKS],
+    h_axis: [Option<usize>; MAX_LINKS],
+}
+
+/// The kinematics of one state: base quantities and the links' transforms, in one robot's
+/// numbers (`T = f64`) or four robots' in lanes ([`crate::lanes::F64x4`]: the base only).
+pub(super) struct State<const L: usize = MAX_LINKS, T = f64> {
     /// `R_WB`.
-    r: Matrix3<f64>,
+    pub(super) r: Matrix3<T>,
     /// `Q` (`w_B = Q phi_b_dot`).
-    q: Matrix3<f64>,
+    pub(super) q: Matrix3<T>,
     /// `[sin phi, cos phi, sin theta, cos theta]`.
-    trig: [f64; 4],
+    pub(super) trig: [T; 4],
     /// `X_i`: parent link of `i` to link `i` (`L` links; `L = n + 1` on the hot path).
-    xf: [Transform; L],
+    xf: [Transform<T>; L],
+}
+
+/// The per-model numbers the forward dynamics' path for coordinate axes reads (`aba_axes`
+/// and its passes), in one robot's numbers (the [`RobotModel`] itself) or four robots' in
+/// lanes (`super::lanes`, packed once); the structure (tree, joints, axes, which inertias
+/// are diagonal) is the [`RobotModel`]'s the passes run on.
+pub(super) trait Constants<T: Lane> {
+    /// Link `i`'s spatial inertia about its frame's origin, payload included.
+    fn inertia(&self, i: usize) -> &Inertia<T>;
+    /// The base's as an articulated inertia.
+    fn articulated_base(&self) -> &ArticulatedInertia<T>;
+    /// Joint `i`'s viscous damping (N m s/rad).
+    fn damping(&self, i: usize) -> T;
+    /// Joint `i`'s frame origin in its parent (m).
+    fn origin_pos(&self, i: usize) -> &Vector3<T>;
+    /// Joint `i`'s offset along an axis, `d` of [`Offset::Along`] for this structure (m).
+    fn along(&self, i: usize, d: f64) -> T;
+    /// Gravitational acceleration (m/s^2).
+    fn gravity(&self) -> T;
+}
+
+impl Constants<f64> for RobotModel {
+    #[inline(always)]
+    fn inertia(&self, i: usize) -> &Inertia {
+        &self.inertia[i]
+    }
+    #[inline(always)]
+    fn articulated_base(&self) -> &ArticulatedInertia {
+        &self.articulated[0]
+    }
+    #[inline(always)]
+    fn damping(&self, i: usize) -> f64 {
+        self.damping[i]
+    }
+    #[inline(always)]
+    fn origin_pos(&self, i: usize) -> &Vector3<f64> {
+        &self.origin_pos[i]
+    }
+    #[inline(always)]
+    fn along(&self, _i: usize, d: f64) -> f64 {
+        d
+    }
+    #[inline(always)]
+    fn gravity(&self) -> f64 {
+        self.gravity
+    }
 }
 
 impl RobotModel {
@@ -289,6 +350,62 @@ impl RobotModel {
         self.axes_only && self.closed.is_none()
     }
 
+    /// What the forward dynamics' path for coordinate axes branches on: the tree, the joints'
+    /// kinds and axes, the offsets' axes, which inertias are diagonal and along which axis
+    /// their first moments lie. Models with equal structures run that path in lanes
+    /// (`super::lanes`).
+    pub(super) fn axes_structure(&self) -> AxesStructure {
+        AxesStructure {
+            n: self.n,
+            parent: self.parent,
+            kind: self.kind,
+            joint_axis: self.joint_axis,
+            offset_axis: self.offset.map(|o| match o {
+                Offset::Along(j, _) => Some(j),
+                Offset::General => None,
+            }),
+            ibar_diagonal: self.ibar_diagonal,
+            h_axis: self.h_axis,
+        }
+    }
+
+    /// Link `i`'s numbers on the path for coordinate axes: its spatial inertia (payload
+    /// included), its joint's damping, frame origin and offset along an axis (`d` of
+    /// [`Offset::Along`], zero for [`Offset::General`]).
+    pub(super) fn axes_link(&self, i: usize) -> (&Inertia, f64, &Vector3<f64>, f64) {
+        let along = match self.offset[i] {
+            Offset::Along(_, d) => d,
+            Offset::General => 0.0,
+        };
+        (
+            &self.inertia[i],
+            self.damping[i],
+            &self.origin_pos[i],
+            along,
+        )
+    }
+
+    /// The applied forces in `nu`'s order at the base state `s` (the forward dynamics' own
+    /// `applied_nu`), for the lanes (`super::lanes`).
+    #[inline(always)]
+    pub(super) fn applied_in_nu(&self, s: &State<1>, applied: &Applied, rhs: &mut [f64; MAX_DOF]) {
+        self.applied_nu(s, applied, rhs);
+    }
+
+    /// The length checks of [`RobotModel::forward_dynamics_wrench_into`] (panics as there).
+    #[inline(always)]
+    pub(super) fn check_wrench_into(
+        &self,
+        xi: &[f64],
+        xi_dot: &[f64],
+        tau: &[f64],
+        external: &[f64],
+        out: &[f64],
+    ) {
+        self.check_wrench_inputs(xi, xi_dot, tau, external);
+        self.check(out, "out");
+    }
+
     /// Whether the forward dynamics runs \[P\]'s closed form ([`RobotModel::from_params`]).
     pub fn is_closed_form(&self) -> bool {
         self.closed.is_some()
@@ -378,21 +495,11 @@ impl RobotModel {
     /// [`RobotModel::state`] over the arithmetic `A`.
     #[inline(always)]
     fn state_with<A: Arith, const L: usize>(&self, xi: &[f64]) -> State<L> {
-        // The crate's inline table-driven `(sin x, cos x)` (within 2 ulp of the C library's; it
-        // defers to the C library for `|x| > 8192`).
-        let (sf, cf) = crate::trig::sin_cos_with::<A, f64>(xi[3]);
-        let (st, ct) = crate::trig::sin_cos_with::<A, f64>(xi[4]);
-        let (sp, cp) = crate::trig::sin_cos_with::<A, f64>(xi[5]);
-        let mut xf = [Transform::identity(); L];
+        let mut s = base_state::<A, f64, L>(xi);
         for i in 1..(self.n + 1).min(L) {
-            xf[i] = self.joint_transform::<A>(i, xi[5 + i]);
+            s.xf[i] = self.joint_transform::<A>(i, xi[5 + i]);
         }
-        State {
-            r: rotation_zyx_sc(sf, cf, st, ct, sp, cp),
-            q: euler_rate_matrix_sc(sf, cf, st, ct),
-            trig: [sf, cf, st, ct],
-            xf,
-        }
+        s
     }
 
     /// `X_i` of link `i`'s joint at coordinate `qi` (rad or m), over the arithmetic `A`.
@@ -420,22 +527,27 @@ impl RobotModel {
 
     /// The base's body velocity `(w_B, v_B)` and `J_dot xi_dot`.
     #[inline(always)]
-    fn base_motion<const L: usize>(&self, s: &State<L>, xi_dot: &[f64]) -> (Motion, Motion) {
+    fn base_motion<T: Lane, const L: usize>(
+        &self,
+        s: &State<L, T>,
+        xi_dot: &[T],
+    ) -> (Motion<T>, Motion<T>) {
         let pd = Vector3::new(xi_dot[0], xi_dot[1], xi_dot[2]);
         let (fd, td, sd) = (xi_dot[3], xi_dot[4], xi_dot[5]);
-        let w = s.q * Vector3::new(fd, td, sd);
-        let v = s.r.tr_mul(&pd);
+        let w = with::mul_plain(&s.q, &Vector3::new(fd, td, sd));
+        let v = with::tr_mul_plain(&s.r, &pd);
         let [sf, cf, st, ct] = s.trig;
         let qdot_ed = Vector3::new(
             -ct * td * sd,
             -sf * fd * td + (cf * ct * fd - sf * st * td) * sd,
             -cf * fd * td - (sf * ct * fd + cf * st * td) * sd,
         );
+        let wv = with::cross_plain(&w, &v);
         (
             Motion { ang: w, lin: v },
             Motion {
                 ang: qdot_ed,
-                lin: -w.cross(&v),
+                lin: Vector3::new(-wv.x, -wv.y, -wv.z),
             },
         )
     }
@@ -937,32 +1049,34 @@ impl RobotModel {
     /// parent's rotation `rp` and origin `pp` in B and the joint's angle `q`, for a revolute
     /// joint about `sign e_k` of a joint frame translated only: `r = rp Rot(sign e_k, q)`
     /// (columns `k1`, `k2` of `rp` turned), `a = sign` times column `k` of `rp`, and an offset
-    /// along a coordinate axis by one column ([`Offset`]).
+    /// along a coordinate axis by one column ([`Offset`]); the offsets' lengths from `k`.
     #[inline(always)]
-    fn link_in_b<A: Arith>(
+    fn link_in_b<A: Arith, T: Lane, K: Constants<T>>(
         &self,
+        k: &K,
         i: usize,
-        q: f64,
-        rp: &Matrix3<f64>,
-        pp: &Vector3<f64>,
-    ) -> (Matrix3<f64>, Vector3<f64>, Vector3<f64>) {
-        let JointAxis::Coordinate { k, sign, .. } = self.joint_axis[i] else {
+        q: T,
+        rp: &Matrix3<T>,
+        pp: &Vector3<T>,
+    ) -> (Matrix3<T>, Vector3<T>, Vector3<T>) {
+        let JointAxis::Coordinate { k: ax, sign, .. } = self.joint_axis[i] else {
             unreachable!("only on robots whose joints are all about coordinate axes")
         };
-        let (sq, cq) = crate::trig::sin_cos_with::<A, f64>(q);
+        let (sq, cq) = crate::trig::sin_cos_with::<A, T>(q);
+        let sign = T::splat(sign);
         let sq = sq * sign;
-        let r = match k {
-            0 => turn::<A, 1, 2>(rp, sq, cq),
-            1 => turn::<A, 2, 0>(rp, sq, cq),
-            _ => turn::<A, 0, 1>(rp, sq, cq),
+        let r = match ax {
+            0 => turn::<A, T, 1, 2>(rp, sq, cq),
+            1 => turn::<A, T, 2, 0>(rp, sq, cq),
+            _ => turn::<A, T, 0, 1>(rp, sq, cq),
         };
-        let a = Vector3::new(rp[(0, k)] * sign, rp[(1, k)] * sign, rp[(2, k)] * sign);
+        let a = Vector3::new(rp[(0, ax)] * sign, rp[(1, ax)] * sign, rp[(2, ax)] * sign);
         let o = match self.offset[i] {
             Offset::Along(j, d) => {
                 let col = Vector3::new(rp[(0, j)], rp[(1, j)], rp[(2, j)]);
-                with::axpy::<A>(&col, d, pp)
+                with::axpy::<A, T>(&col, k.along(i, d), pp)
             }
-            Offset::General => pp + with::mv::<A>(rp, &self.origin_pos[i]),
+            Offset::General => with::add3(pp, &with::mv::<A, T>(rp, k.origin_pos(i))),
         };
         (r, o, a)
     }
@@ -1002,26 +1116,32 @@ impl RobotModel {
             lin: Vector3::new(rhs[3], rhs[4], rhs[5]),
         };
         pa[0] =
-            with::cross_force::<A>(&v0, &with::inertia_mul::<A>(&self.inertia[0], &v0)) - base_rhs;
+            with::cross_force::<A, f64>(&v0, &with::inertia_mul::<A, f64>(&self.inertia[0], &v0))
+                - base_rhs;
         for i in 1..L {
             let p = self.parent[i];
             let x = &s.xf[i];
-            let r = with::mmt::<A>(&rb[p], &x.rot);
-            let o = pb[p] + with::mv::<A>(&rb[p], &x.pos);
-            let a = with::mv::<A>(&r, &self.axis[i]);
-            let si = self.subspace_in_b::<A>(i, &a, &o);
+            let r = with::mmt::<A, f64>(&rb[p], &x.rot);
+            let o = pb[p] + with::mv::<A, f64>(&rb[p], &x.pos);
+            let a = with::mv::<A, f64>(&r, &self.axis[i]);
+            let si = self.subspace_in_b::<A, f64>(i, &a, &o);
             let qd = xi_dot[5 + i];
             let vj = si.scaled(qd);
-            let vi = with::motion_axpy::<A>(&si, qd, &v[p]);
-            let ii = with::inertia_moved::<A>(&self.inertia[i], &r, &o);
-            c[i] = with::cross_motion::<A>(&vi, &vj);
-            pa[i] = with::cross_force::<A>(&vi, &with::inertia_mul::<A>(&ii, &vi));
+            let vi = with::motion_axpy::<A, f64>(&si, qd, &v[p]);
+            let ii = with::inertia_moved::<A, f64>(&self.inertia[i], &r, &o);
+            c[i] = with::cross_motion::<A, f64>(&vi, &vj);
+            pa[i] = with::cross_force::<A, f64>(&vi, &with::inertia_mul::<A, f64>(&ii, &vi));
             ia[i] = ArticulatedInertia::from_rigid(&ii);
             (rb[i], pb[i], sb[i], v[i]) = (r, o, si, vi);
         }
-        self.inward_and_accelerations::<A, L, _>(
-            s, xi_dot, rhs, &jdot, &sb, &c, &mut ia, &mut pa, out,
-        )
+        let ok = self.inward_and_accelerations::<A, f64, Self, L, _>(
+            self, s, xi_dot, rhs, &jdot, &sb, &c, &mut ia, &mut pa, out,
+        );
+        if ok {
+            Ok(())
+        } else {
+            Err(SingularMassMatrix)
+        }
     }
 
     /// [`RobotModel::aba`] for a robot whose every joint is revolute about a coordinate axis
@@ -1041,56 +1161,85 @@ impl RobotModel {
         rhs: &[f64; MAX_DOF],
         out: &mut [f64],
     ) -> Result<(), SingularMassMatrix> {
+        if self.aba_axes_with::<A, f64, Self, L>(self, s, xi, xi_dot, rhs, out) {
+            Ok(())
+        } else {
+            Err(SingularMassMatrix)
+        }
+    }
+
+    /// [`RobotModel::aba_axes`] in the numbers `T` with the constants `k` (one robot's, or
+    /// four robots' of this structure in lanes: each lane the operations of its robot's
+    /// evaluation in their order): whether each lane's articulated inertias were positive
+    /// definite and its result finite (where not, `out`'s lane is unspecified). Branches are
+    /// on the structure only; the positive-definite tests are lane masks.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(super) fn aba_axes_with<A: Arith, T: Lane, K: Constants<T>, const L: usize>(
+        &self,
+        k: &K,
+        s: &State<1, T>,
+        xi: &[T],
+        xi_dot: &[T],
+        rhs: &[T; MAX_DOF],
+        out: &mut [T],
+    ) -> T::Mask {
         let (v0, jdot) = self.base_motion(s, xi_dot);
         let base_rhs = Force {
             ang: Vector3::new(rhs[0], rhs[1], rhs[2]),
             lin: Vector3::new(rhs[3], rhs[4], rhs[5]),
         };
-        let mut rb = [Matrix3::zeros(); L];
-        rb[0] = Matrix3::identity();
-        let mut pb = [Vector3::zeros(); L];
-        let mut sb = [Motion::zero(); L];
-        let mut v = [Motion::zero(); L];
-        let mut c = [Motion::zero(); L];
+        let mut rb = [with::zeros3::<T>(); L];
+        rb[0] = with::identity3();
+        let mut pb = [with::zero3::<T>(); L];
+        let mut sb = [with::zero_motion::<T>(); L];
+        let mut v = [with::zero_motion::<T>(); L];
+        let mut c = [with::zero_motion::<T>(); L];
         // Entry 0 is the base's; the others are set by the outward pass before use.
-        let mut ia = [self.articulated[0]; L];
-        let mut pa = [Force::default(); L];
+        let mut ia = [*k.articulated_base(); L];
+        let mut pa = [with::zero_force::<T>(); L];
         v[0] = v0;
-        pa[0] =
-            with::cross_force::<A>(&v0, &with::inertia_mul::<A>(&self.inertia[0], &v0)) - base_rhs;
+        let i0 = with::inertia_mul::<A, T>(k.inertia(0), &v0);
+        pa[0] = with::force_sub(&with::cross_force::<A, T>(&v0, &i0), &base_rhs);
         for i in 1..L {
             let p = self.parent[i];
-            let (r, o, a) = self.link_in_b::<A>(i, xi[5 + i], &rb[p], &pb[p]);
-            let si = self.subspace_in_b::<A>(i, &a, &o);
+            let (r, o, a) = self.link_in_b::<A, T, K>(k, i, xi[5 + i], &rb[p], &pb[p]);
+            let si = self.subspace_in_b::<A, T>(i, &a, &o);
             let qd = xi_dot[5 + i];
-            let vj = si.scaled(qd);
-            let vi = with::motion_axpy::<A>(&si, qd, &v[p]);
+            let vj = with::scaled(&si, qd);
+            let vi = with::motion_axpy::<A, T>(&si, qd, &v[p]);
             let ii = if self.ibar_diagonal[i] {
-                with::inertia_moved_diagonal::<A>(&self.inertia[i], self.h_axis[i], &r, &o)
+                with::inertia_moved_diagonal::<A, T>(k.inertia(i), self.h_axis[i], &r, &o)
             } else {
-                with::inertia_moved::<A>(&self.inertia[i], &r, &o)
+                with::inertia_moved::<A, T>(k.inertia(i), &r, &o)
             };
-            c[i] = with::cross_motion::<A>(&vi, &vj);
-            pa[i] = with::cross_force::<A>(&vi, &with::inertia_mul::<A>(&ii, &vi));
-            ia[i] = ArticulatedInertia::from_rigid(&ii);
+            c[i] = with::cross_motion::<A, T>(&vi, &vj);
+            let hi = with::inertia_mul::<A, T>(&ii, &vi);
+            pa[i] = with::cross_force::<A, T>(&vi, &hi);
+            ia[i] = with::articulated(&ii);
             (rb[i], pb[i], sb[i], v[i]) = (r, o, si, vi);
         }
-        self.inward_and_accelerations::<A, L, _>(
-            s, xi_dot, rhs, &jdot, &sb, &c, &mut ia, &mut pa, out,
+        self.inward_and_accelerations::<A, T, K, L, 1>(
+            k, s, xi_dot, rhs, &jdot, &sb, &c, &mut ia, &mut pa, out,
         )
     }
 
     /// Joint `i`'s motion subspace in B from its axis `a` and its origin `o` in B (m):
     /// `[a; o x a]` for a revolute joint, `[0; a]` for a prismatic one.
     #[inline(always)]
-    fn subspace_in_b<A: Arith>(&self, i: usize, a: &Vector3<f64>, o: &Vector3<f64>) -> Motion {
+    fn subspace_in_b<A: Arith, T: Lane>(
+        &self,
+        i: usize,
+        a: &Vector3<T>,
+        o: &Vector3<T>,
+    ) -> Motion<T> {
         match self.kind[i] {
             JointKind::Revolute => Motion {
                 ang: *a,
-                lin: with::cross::<A>(o, a),
+                lin: with::cross::<A, T>(o, a),
             },
             JointKind::Prismatic => Motion {
-                ang: Vector3::zeros(),
+                ang: with::zero3(),
                 lin: *a,
             },
         }
@@ -1100,87 +1249,136 @@ impl RobotModel {
     /// force folded into its parent's) and its outward pass of accelerations, after
     /// [`RobotModel::aba`]'s or [`RobotModel::aba_axes`]'s outward pass of poses, motion
     /// subspaces `sb`, velocity products `c`, rigid inertias `ia` and bias forces `pa`: one
-    /// copy of both passes for the two.
+    /// copy of both passes for the two. Whether each lane's joint and base inertias were
+    /// positive definite and its base acceleration finite (one `f64` returns at the first
+    /// failure; lanes go on, the failed lanes' numbers unused).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn inward_and_accelerations<A: Arith, const L: usize, const S: usize>(
+    fn inward_and_accelerations<
+        A: Arith,
+        T: Lane,
+        K: Constants<T>,
+        const L: usize,
+        const S: usize,
+    >(
         &self,
-        s: &State<S>,
-        xi_dot: &[f64],
-        rhs: &[f64; MAX_DOF],
-        jdot: &Motion,
-        sb: &[Motion; L],
-        c: &[Motion; L],
-        ia: &mut [ArticulatedInertia; L],
-        pa: &mut [Force; L],
-        out: &mut [f64],
-    ) -> Result<(), SingularMassMatrix> {
-        let mut u = [0.0; L];
-        let mut uv = [Force::default(); L];
-        let mut inv_d = [0.0; L];
+        k: &K,
+        s: &State<S, T>,
+        xi_dot: &[T],
+        rhs: &[T; MAX_DOF],
+        jdot: &Motion<T>,
+        sb: &[Motion<T>; L],
+        c: &[Motion<T>; L],
+        ia: &mut [ArticulatedInertia<T>; L],
+        pa: &mut [Force<T>; L],
+        out: &mut [T],
+    ) -> T::Mask {
+        let mut u = [T::zero(); L];
+        let mut uv = [with::zero_force::<T>(); L];
+        let mut inv_d = [T::zero(); L];
+        let mut ok = T::gt_zero(T::one());
         for i in (1..L).rev() {
-            let ui = with::articulated_mul_add::<A>(&ia[i], &sb[i], &Force::default());
-            let d = with::power::<A>(&sb[i], &ui);
-            if !(d > 0.0) {
-                return Err(SingularMassMatrix);
+            let ui = with::articulated_mul_add::<A, T>(&ia[i], &sb[i], &with::zero_force());
+            let d = with::power::<A, T>(&sb[i], &ui);
+            ok = T::and(ok, d.gt_zero());
+            if T::SCALAR && !T::all(ok) {
+                return ok;
             }
-            let k = 1.0 / d;
+            let kd = T::one() / d;
             let qd = xi_dot[5 + i];
-            u[i] = A::mul_add(-self.damping[i], qd, rhs[5 + i]) - with::power::<A>(&sb[i], &pa[i]);
+            u[i] = A::mul_add(-k.damping(i), qd, rhs[5 + i]) - with::power::<A, T>(&sb[i], &pa[i]);
             let mut ia_i = ia[i];
-            with::sub_rank_one::<A>(&mut ia_i, &ui, k);
-            let pa_i = with::articulated_mul_add::<A>(&ia_i, &c[i], &pa[i]);
-            let uk = u[i] * k;
+            with::sub_rank_one::<A, T>(&mut ia_i, &ui, kd);
+            let pa_i = with::articulated_mul_add::<A, T>(&ia_i, &c[i], &pa[i]);
+            let uk = u[i] * kd;
             let p = self.parent[i];
-            pa[p].ang += with::axpy::<A>(&ui.ang, uk, &pa_i.ang);
-            pa[p].lin += with::axpy::<A>(&ui.lin, uk, &pa_i.lin);
-            ia[p] += ia_i;
+            pa[p].ang = with::add3(&pa[p].ang, &with::axpy::<A, T>(&ui.ang, uk, &pa_i.ang));
+            pa[p].lin = with::add3(&pa[p].lin, &with::axpy::<A, T>(&ui.lin, uk, &pa_i.lin));
+            with::articulated_add_assign(&mut ia[p], &ia_i);
             uv[i] = ui;
-            inv_d[i] = k;
+            inv_d[i] = kd;
         }
-        let a0 = solve6::<A>(&ia[0], &pa[0]).ok_or(SingularMassMatrix)?;
-        let mut a = [Motion::zero(); L];
+        let (a0, ok0) = solve6::<A, T>(&ia[0], &pa[0]);
+        let ok = T::and(ok, ok0);
+        if T::SCALAR && !T::all(ok) {
+            return ok;
+        }
+        let mut a = [with::zero_motion::<T>(); L];
         a[0] = a0;
         let (base, joints) = out.split_at_mut(6);
         let joints = &mut joints[..L - 1];
         for i in 1..L {
-            let ai = a[self.parent[i]] + c[i];
-            let qdd = (u[i] - with::power::<A>(&ai, &uv[i])) * inv_d[i];
+            let ai = with::motion_add(&a[self.parent[i]], &c[i]);
+            let qdd = (u[i] - with::power::<A, T>(&ai, &uv[i])) * inv_d[i];
             joints[i - 1] = qdd;
-            a[i] = with::motion_axpy::<A>(&sb[i], qdd, &ai);
+            a[i] = with::motion_axpy::<A, T>(&sb[i], qdd, &ai);
         }
-        self.base_xi_ddot(s, &a0, jdot, base);
-        Ok(())
+        base_xi_ddot(k, s, &a0, jdot, base);
+        ok
     }
+}
 
-    /// The base's `xi_ddot = [R_WB y_v; Q^-1 y_w]` from the algorithm's `a0` (which solves
-    /// for `a - a_g`, `a_g = -R^T (0, 0, g)` in B), `y = a0 + a_g - J_dot xi_dot`.
-    #[inline(always)]
-    fn base_xi_ddot<const L: usize>(
-        &self,
-        s: &State<L>,
-        a0: &Motion,
-        jdot: &Motion,
-        out: &mut [f64],
-    ) {
-        let g = self.gravity_motion(s);
-        let y_w = a0.ang - jdot.ang;
-        let y_v = a0.lin - g.lin - jdot.lin;
-        let pdd = s.r * y_v;
-        let edd = q_inverse(s.trig) * y_w;
-        out[..3].copy_from_slice(pdd.as_slice());
-        out[3..6].copy_from_slice(edd.as_slice());
+/// The base's `xi_ddot = [R_WB y_v; Q^-1 y_w]` from the algorithm's `a0` (which solves
+/// for `a - a_g`, `a_g = -R^T (0, 0, g)` in B), `y = a0 + a_g - J_dot xi_dot`.
+#[inline(always)]
+fn base_xi_ddot<T: Lane, K: Constants<T>, const L: usize>(
+    k: &K,
+    s: &State<L, T>,
+    a0: &Motion<T>,
+    jdot: &Motion<T>,
+    out: &mut [T],
+) {
+    let z = T::zero();
+    let g = with::tr_mul_plain(&s.r, &Vector3::new(z, z, k.gravity()));
+    let y_w = with::sub3(&a0.ang, &jdot.ang);
+    let y_v = with::sub3(&with::sub3(&a0.lin, &g), &jdot.lin);
+    let pdd = with::mul_plain(&s.r, &y_v);
+    let edd = with::mul_plain(&q_inverse(s.trig), &y_w);
+    out[..3].copy_from_slice(&[pdd.x, pdd.y, pdd.z]);
+    out[3..6].copy_from_slice(&[edd.x, edd.y, edd.z]);
+}
+
+impl State<1, crate::lanes::F64x4> {
+    /// Lane `l`'s state, as one robot's.
+    pub(super) fn lane(&self, l: usize) -> State<1> {
+        let m = |m: &Matrix3<crate::lanes::F64x4>| m.map(|v| v.0[l]);
+        State {
+            r: m(&self.r),
+            q: m(&self.q),
+            trig: self.trig.map(|v| v.0[l]),
+            xf: [Transform::identity()],
+        }
+    }
+}
+
+/// The base's rotation `R_WB`, `Q` and the sines and cosines of its angles at `xi` (in the
+/// numbers `T`, over the arithmetic `A`), the links' transforms the identity.
+#[inline(always)]
+pub(super) fn base_state<A: Arith, T: Lane + crate::Real, const L: usize>(xi: &[T]) -> State<L, T> {
+    // The crate's inline table-driven `(sin x, cos x)` (within 2 ulp of the C library's; it
+    // defers to the C library for `|x| > 8192`).
+    let (sf, cf) = crate::trig::sin_cos_with::<A, T>(xi[3]);
+    let (st, ct) = crate::trig::sin_cos_with::<A, T>(xi[4]);
+    let (sp, cp) = crate::trig::sin_cos_with::<A, T>(xi[5]);
+    State {
+        r: rotation_zyx_sc(sf, cf, st, ct, sp, cp),
+        q: euler_rate_matrix_sc(sf, cf, st, ct),
+        trig: [sf, cf, st, ct],
+        xf: [Transform {
+            rot: with::identity3(),
+            pos: with::zero3(),
+        }; L],
     }
 }
 
 /// `m Rot(e_k, q)` from `(sin q, cos q)`, `(k, K1, K2)` a cyclic order of `(0, 1, 2)`:
 /// column `k` of `m` as it is, columns `K1` and `K2` turned.
 #[inline(always)]
-fn turn<A: Arith, const K1: usize, const K2: usize>(
-    m: &Matrix3<f64>,
-    sq: f64,
-    cq: f64,
-) -> Matrix3<f64> {
+fn turn<A: Arith, T: Lane, const K1: usize, const K2: usize>(
+    m: &Matrix3<T>,
+    sq: T,
+    cq: T,
+) -> Matrix3<T> {
     let mut r = *m;
     for row in 0..3 {
         let (x1, x2) = (m[(row, K1)], m[(row, K2)]);
@@ -1193,20 +1391,24 @@ fn turn<A: Arith, const K1: usize, const K2: usize>(
 /// `a = -IA^-1 p` for the base's articulated inertia `IA = [[A, B], [B^T, C]]`, by its
 /// Cholesky factor in 3x3 blocks, `L = [[L_A, 0], [W, L_S]]` with `L_A L_A^T = A`,
 /// `W = B^T L_A^-T` and `L_S L_S^T = C - W W^T`, and two block triangular solves, written
-/// out over the arithmetic `A`; `None` if `IA` is not positive definite or the result not
-/// finite. **Choice:** not `nalgebra`'s `Cholesky` (the same factorization, to rounding):
-/// written out, without its generic loops and storage moves, it costs a fraction.
+/// out over the arithmetic `A`; with whether (per lane) `IA` is positive definite and the
+/// result finite (where not, the result is unspecified). **Choice:** not `nalgebra`'s
+/// `Cholesky` (the same factorization, to rounding): written out, without its generic loops
+/// and storage moves, it costs a fraction.
 #[inline(always)]
-fn solve6<A: Arith>(ia: &ArticulatedInertia, p: &Force) -> Option<Motion> {
+fn solve6<A: Arith, T: Lane>(ia: &ArticulatedInertia<T>, p: &Force<T>) -> (Motion<T>, T::Mask) {
     // Plain loops over arrays (no closures handed to generic constructors, which are not
     // inlined into the copy built for FMA and would call a software `fma`).
-    let la = Chol3::new::<A>(&ia.a)?;
+    let (la, ok) = Chol3::new::<A>(&ia.a);
+    if T::SCALAR && !T::all(ok) {
+        return (with::zero_motion(), ok);
+    }
     // W^T = L_A^-1 B, column by column: w[r] is row r of W (column r of W^T).
-    let mut w = [[0.0; 3]; 3];
+    let mut w = [[T::zero(); 3]; 3];
     for (r, wr) in w.iter_mut().enumerate() {
         *wr = la.forward::<A>([ia.b[(0, r)], ia.b[(1, r)], ia.b[(2, r)]]);
     }
-    let mut s = Matrix3::zeros();
+    let mut s = with::zeros3::<T>();
     for i in 0..3 {
         for j in 0..3 {
             s[(i, j)] = A::mul_add(
@@ -1220,10 +1422,14 @@ fn solve6<A: Arith>(ia: &ArticulatedInertia, p: &Force) -> Option<Motion> {
             );
         }
     }
-    let ls = Chol3::new::<A>(&s)?;
+    let (ls, ok_s) = Chol3::new::<A>(&s);
+    let ok = T::and(ok, ok_s);
+    if T::SCALAR && !T::all(ok) {
+        return (with::zero_motion(), ok);
+    }
     let y1 = la.forward::<A>([-p.ang.x, -p.ang.y, -p.ang.z]);
     let b = [-p.lin.x, -p.lin.y, -p.lin.z];
-    let mut b2 = [0.0; 3];
+    let mut b2 = [T::zero(); 3];
     for i in 0..3 {
         b2[i] = A::mul_add(
             -w[i][2],
@@ -1232,7 +1438,7 @@ fn solve6<A: Arith>(ia: &ArticulatedInertia, p: &Force) -> Option<Motion> {
         );
     }
     let x2 = ls.backward::<A>(ls.forward::<A>(b2));
-    let mut r1 = [0.0; 3];
+    let mut r1 = [T::zero(); 3];
     for i in 0..3 {
         r1[i] = A::mul_add(
             -w[2][i],
@@ -1241,52 +1447,72 @@ fn solve6<A: Arith>(ia: &ArticulatedInertia, p: &Force) -> Option<Motion> {
         );
     }
     let x1 = la.backward::<A>(r1);
-    if !(x1.iter().all(|v| v.is_finite()) && x2.iter().all(|v| v.is_finite())) {
-        return None;
-    }
-    Some(Motion {
+    let fin = |v: [T; 3]| {
+        let m = |k: usize| v[k].abs_le(f64::MAX);
+        T::and(T::and(m(0), m(1)), m(2))
+    };
+    let finite = T::and(ok, T::and(fin(x1), fin(x2)));
+    let a = Motion {
         ang: Vector3::new(x1[0], x1[1], x1[2]),
         lin: Vector3::new(x2[0], x2[1], x2[2]),
-    })
+    };
+    (a, finite)
 }
 
-/// `sqrt(x)` for `x > 0`.
+/// `sqrt(x)`, and whether `x > 0` (per lane).
 #[inline(always)]
-fn root(x: f64) -> Option<f64> {
-    if x > 0.0 {
-        Some(x.sqrt())
-    } else {
-        None
-    }
+fn root<T: Lane>(x: T) -> (T, T::Mask) {
+    (x.sqrt(), x.gt_zero())
 }
 
 /// The Cholesky factor `L` (lower) of a symmetric positive definite 3x3 matrix, with the
 /// reciprocals of its diagonal.
-struct Chol3 {
-    l: [[f64; 3]; 3],
-    inv: [f64; 3],
+struct Chol3<T: Lane> {
+    l: [[T; 3]; 3],
+    inv: [T; 3],
 }
 
-impl Chol3 {
-    /// The factor of `m` (its lower triangle read); `None` unless positive definite.
+impl<T: Lane> Chol3<T> {
+    /// The factor of `m` (its lower triangle read), and whether (per lane) `m` is positive
+    /// definite (where not, the factor is unspecified).
     #[inline(always)]
-    fn new<A: Arith>(m: &Matrix3<f64>) -> Option<Chol3> {
-        let l00 = root(m[(0, 0)])?;
-        let i0 = 1.0 / l00;
+    fn new<A: Arith>(m: &Matrix3<T>) -> (Chol3<T>, T::Mask) {
+        let z = T::zero();
+        let fail = |ok| {
+            let c = Chol3 {
+                l: [[z; 3]; 3],
+                inv: [z; 3],
+            };
+            (c, ok)
+        };
+        let (l00, ok) = root(m[(0, 0)]);
+        if T::SCALAR && !T::all(ok) {
+            return fail(ok);
+        }
+        let i0 = T::one() / l00;
         let (l10, l20) = (m[(1, 0)] * i0, m[(2, 0)] * i0);
-        let l11 = root(A::mul_add(-l10, l10, m[(1, 1)]))?;
-        let i1 = 1.0 / l11;
+        let (l11, ok1) = root(A::mul_add(-l10, l10, m[(1, 1)]));
+        let ok = T::and(ok, ok1);
+        if T::SCALAR && !T::all(ok) {
+            return fail(ok);
+        }
+        let i1 = T::one() / l11;
         let l21 = A::mul_add(-l20, l10, m[(2, 1)]) * i1;
-        let l22 = root(A::mul_add(-l21, l21, A::mul_add(-l20, l20, m[(2, 2)])))?;
-        Some(Chol3 {
-            l: [[l00, 0.0, 0.0], [l10, l11, 0.0], [l20, l21, l22]],
-            inv: [i0, i1, 1.0 / l22],
-        })
+        let (l22, ok2) = root(A::mul_add(-l21, l21, A::mul_add(-l20, l20, m[(2, 2)])));
+        let ok = T::and(ok, ok2);
+        if T::SCALAR && !T::all(ok) {
+            return fail(ok);
+        }
+        let c = Chol3 {
+            l: [[l00, z, z], [l10, l11, z], [l20, l21, l22]],
+            inv: [i0, i1, T::one() / l22],
+        };
+        (c, ok)
     }
 
     /// `L^-1 b`.
     #[inline(always)]
-    fn forward<A: Arith>(&self, b: [f64; 3]) -> [f64; 3] {
+    fn forward<A: Arith>(&self, b: [T; 3]) -> [T; 3] {
         let (l, k) = (&self.l, &self.inv);
         let y0 = b[0] * k[0];
         let y1 = A::mul_add(-l[1][0], y0, b[1]) * k[1];
@@ -1296,7 +1522,7 @@ impl Chol3 {
 
     /// `L^-T y`.
     #[inline(always)]
-    fn backward<A: Arith>(&self, y: [f64; 3]) -> [f64; 3] {
+    fn backward<A: Arith>(&self, y: [T; 3]) -> [T; 3] {
         let (l, k) = (&self.l, &self.inv);
         let x2 = y[2] * k[2];
         let x1 = A::mul_add(-l[2][1], x2, y[1]) * k[1];
@@ -1343,10 +1569,11 @@ pub(crate) enum Applied<'a> {
 
 /// `Q^-1` from `[sin phi, cos phi, sin theta, cos theta]` (singular at `cos theta = 0`).
 #[inline(always)]
-fn q_inverse(t: [f64; 4]) -> Matrix3<f64> {
+fn q_inverse<T: Lane>(t: [T; 4]) -> Matrix3<T> {
     let [sf, cf, st, ct] = t;
-    let (tt, sec) = (st / ct, 1.0 / ct);
-    Matrix3::new(1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf * sec, cf * sec)
+    let (o, z) = (T::one(), T::zero());
+    let (tt, sec) = (st / ct, o / ct);
+    with::mat3([[o, z, z], [sf * tt, cf, sf * sec], [cf * tt, -sf, cf * sec]])
 }
 
 /// Poses, velocities and the quantities built from them.

@@ -15,40 +15,40 @@ use nalgebra::{Matrix3, Vector3};
 
 /// A spatial motion vector `(w, v)` (rad/s, m/s, or their rates).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Motion {
+pub struct Motion<T: nalgebra::Scalar = f64> {
     /// Angular part `w`.
-    pub ang: Vector3<f64>,
+    pub ang: Vector3<T>,
     /// Linear part `v`: of the point at the frame's origin.
-    pub lin: Vector3<f64>,
+    pub lin: Vector3<T>,
 }
 
 /// A spatial force vector `(n, f)` (N m, N, or momenta kg m^2/s, kg m/s).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Force {
+pub struct Force<T: nalgebra::Scalar = f64> {
     /// Moment about the frame's origin `n`.
-    pub ang: Vector3<f64>,
+    pub ang: Vector3<T>,
     /// Force `f`.
-    pub lin: Vector3<f64>,
+    pub lin: Vector3<T>,
 }
 
 /// A Plücker transform from frame A (the parent) to frame B (the child).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Transform {
+pub struct Transform<T = f64> {
     /// `E`: takes A's coordinates to B's (`E = R_AB^T`, `R_AB` the rotation of B in A).
-    pub rot: Matrix3<f64>,
+    pub rot: Matrix3<T>,
     /// `r`: the origin of B in A's coordinates (m).
-    pub pos: Vector3<f64>,
+    pub pos: Vector3<T>,
 }
 
 /// A rigid body's spatial inertia about the origin of a frame, in its coordinates.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Inertia {
+pub struct Inertia<T = f64> {
     /// Mass `m` (kg).
-    pub mass: f64,
+    pub mass: T,
     /// First moment `h = m c` (kg m), `c` the centre of mass.
-    pub h: Vector3<f64>,
+    pub h: Vector3<T>,
     /// Rotational inertia about the origin, `Ibar = I_c - m [c]x [c]x` (kg m^2).
-    pub ibar: Matrix3<f64>,
+    pub ibar: Matrix3<T>,
 }
 
 impl Motion {
@@ -270,13 +270,13 @@ impl std::ops::AddAssign for Inertia {
 /// `[[A, B], [B^T, C]]` in 3x3 blocks, taking a motion `(w, v)` to the force
 /// `(A w + B v, B^T w + C v)`. A rigid body's is `A = Ibar`, `B = [h]x`, `C = m 1`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ArticulatedInertia {
+pub struct ArticulatedInertia<T = f64> {
     /// Angular-angular block `A` (kg m^2).
-    pub a: Matrix3<f64>,
+    pub a: Matrix3<T>,
     /// Angular-linear block `B` (kg m).
-    pub b: Matrix3<f64>,
+    pub b: Matrix3<T>,
     /// Linear-linear block `C` (kg).
-    pub c: Matrix3<f64>,
+    pub c: Matrix3<T>,
 }
 
 impl ArticulatedInertia {
@@ -399,27 +399,209 @@ impl std::ops::AddAssign for ArticulatedInertia {
 
 /// The articulated-body algorithm's operations over an arithmetic `A` ([`crate::arith::Plain`]: each
 /// product and sum rounded, in the order written; [`crate::arith::Fused`]: each product fused
-/// into the sum that consumes it). Sums of three products are summed left to right.
+/// into the sum that consumes it) and a number type `T` ([`crate::lanes::Lane`]: one `f64`, or
+/// four robots' numbers in SIMD lanes, each lane the operations of the `f64` evaluation in
+/// their order). Sums of three products are summed left to right. Everything is written out
+/// entry by entry for lanes (no `nalgebra` operator or constructor taking a closure: over
+/// lanes those were called out of line, outside the copy built for AVX2), the same operations
+/// as `nalgebra`'s (`m v` is `(m_i0 v_0 + m_i1 v_1) + m_i2 v_2`, `m^T v` alike by columns);
+/// one `f64` keeps `nalgebra`'s operators (`if T::SCALAR`, decided at compile time: LLVM
+/// vectorizes them better there, the written-out sums took 10 % more instructions).
 pub(crate) mod with {
     use super::{ArticulatedInertia, Force, Inertia, Motion};
     use crate::arith::Arith;
-    use nalgebra::{Matrix3, Vector3};
+    use crate::lanes::Lane;
+    use nalgebra::{ArrayStorage, Matrix3, Vector3};
+
+    /// The 3x3 matrix of the columns `c`.
+    #[inline(always)]
+    pub(crate) fn mat3<T: Lane>(c: [[T; 3]; 3]) -> Matrix3<T> {
+        Matrix3::from_array_storage(ArrayStorage(c))
+    }
+
+    /// The zero 3x3 matrix.
+    #[inline(always)]
+    pub(crate) fn zeros3<T: Lane>() -> Matrix3<T> {
+        mat3([[T::zero(); 3]; 3])
+    }
+
+    /// The 3x3 identity.
+    #[inline(always)]
+    pub(crate) fn identity3<T: Lane>() -> Matrix3<T> {
+        let (z, o) = (T::zero(), T::one());
+        mat3([[o, z, z], [z, o, z], [z, z, o]])
+    }
+
+    /// The zero 3-vector.
+    #[inline(always)]
+    pub(crate) fn zero3<T: Lane>() -> Vector3<T> {
+        Vector3::new(T::zero(), T::zero(), T::zero())
+    }
+
+    /// The zero force (or motion, [`zero_motion`]).
+    #[inline(always)]
+    pub(crate) fn zero_force<T: Lane>() -> Force<T> {
+        Force {
+            ang: zero3(),
+            lin: zero3(),
+        }
+    }
+
+    /// The zero motion.
+    #[inline(always)]
+    pub(crate) fn zero_motion<T: Lane>() -> Motion<T> {
+        Motion {
+            ang: zero3(),
+            lin: zero3(),
+        }
+    }
+
+    /// `a + b`.
+    #[inline(always)]
+    pub(crate) fn add3<T: Lane>(a: &Vector3<T>, b: &Vector3<T>) -> Vector3<T> {
+        if T::SCALAR {
+            return a + b;
+        }
+        Vector3::new(a.x + b.x, a.y + b.y, a.z + b.z)
+    }
+
+    /// `a - b`.
+    #[inline(always)]
+    pub(crate) fn sub3<T: Lane>(a: &Vector3<T>, b: &Vector3<T>) -> Vector3<T> {
+        if T::SCALAR {
+            return a - b;
+        }
+        Vector3::new(a.x - b.x, a.y - b.y, a.z - b.z)
+    }
+
+    /// `a s`.
+    #[inline(always)]
+    pub(crate) fn scale3<T: Lane>(a: &Vector3<T>, s: T) -> Vector3<T> {
+        if T::SCALAR {
+            return a * s;
+        }
+        Vector3::new(a.x * s, a.y * s, a.z * s)
+    }
+
+    /// `a + b` for motions.
+    #[inline(always)]
+    pub(crate) fn motion_add<T: Lane>(a: &Motion<T>, b: &Motion<T>) -> Motion<T> {
+        Motion {
+            ang: add3(&a.ang, &b.ang),
+            lin: add3(&a.lin, &b.lin),
+        }
+    }
+
+    /// `m s`.
+    #[inline(always)]
+    pub(crate) fn scaled<T: Lane>(m: &Motion<T>, s: T) -> Motion<T> {
+        Motion {
+            ang: scale3(&m.ang, s),
+            lin: scale3(&m.lin, s),
+        }
+    }
+
+    /// `a - b` for forces.
+    #[inline(always)]
+    pub(crate) fn force_sub<T: Lane>(a: &Force<T>, b: &Force<T>) -> Force<T> {
+        Force {
+            ang: sub3(&a.ang, &b.ang),
+            lin: sub3(&a.lin, &b.lin),
+        }
+    }
+
+    /// `a + b` for 3x3 matrices, into `a`.
+    #[inline(always)]
+    fn mat_add_assign<T: Lane>(a: &mut Matrix3<T>, b: &Matrix3<T>) {
+        if T::SCALAR {
+            *a += b;
+            return;
+        }
+        for j in 0..3 {
+            for i in 0..3 {
+                a[(i, j)] += b[(i, j)];
+            }
+        }
+    }
+
+    /// `a + b` for articulated inertias, into `a`.
+    #[inline(always)]
+    pub(crate) fn articulated_add_assign<T: Lane>(
+        a: &mut ArticulatedInertia<T>,
+        b: &ArticulatedInertia<T>,
+    ) {
+        mat_add_assign(&mut a.a, &b.a);
+        mat_add_assign(&mut a.b, &b.b);
+        mat_add_assign(&mut a.c, &b.c);
+    }
+
+    /// The rigid body's inertia as an articulated one (`A = Ibar`, `B = [h]x`, `C = m 1`).
+    #[inline(always)]
+    pub(crate) fn articulated<T: Lane>(i: &Inertia<T>) -> ArticulatedInertia<T> {
+        let (z, h, m) = (T::zero(), &i.h, i.mass);
+        if T::SCALAR {
+            return ArticulatedInertia {
+                a: i.ibar,
+                b: Matrix3::new(z, -h.z, h.y, h.z, z, -h.x, -h.y, h.x, z),
+                c: Matrix3::from_diagonal_element(m),
+            };
+        }
+        ArticulatedInertia {
+            a: i.ibar,
+            b: mat3([[z, h.z, -h.y], [-h.z, z, h.x], [h.y, -h.x, z]]),
+            c: mat3([[m, z, z], [z, m, z], [z, z, m]]),
+        }
+    }
+
+    /// `a x b`, as `nalgebra`'s `cross` (`a_y b_z - a_z b_y`, ...).
+    #[inline(always)]
+    pub(crate) fn cross_plain<T: Lane>(a: &Vector3<T>, b: &Vector3<T>) -> Vector3<T> {
+        if T::SCALAR {
+            return a.cross(b);
+        }
+        Vector3::new(
+            a.y * b.z - a.z * b.y,
+            a.z * b.x - a.x * b.z,
+            a.x * b.y - a.y * b.x,
+        )
+    }
+
+    /// `m v` as `nalgebra`'s product: `(m_i0 v_0 + m_i1 v_1) + m_i2 v_2`, never fused.
+    #[inline(always)]
+    pub(crate) fn mul_plain<T: Lane>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
+        if T::SCALAR {
+            return m * v;
+        }
+        let row = |i: usize| m[(i, 0)] * v.x + m[(i, 1)] * v.y + m[(i, 2)] * v.z;
+        Vector3::new(row(0), row(1), row(2))
+    }
+
+    /// `m^T v` as `nalgebra`'s `tr_mul`: `(m_0j v_0 + m_1j v_1) + m_2j v_2`, never fused.
+    #[inline(always)]
+    pub(crate) fn tr_mul_plain<T: Lane>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
+        if T::SCALAR {
+            return m.tr_mul(v);
+        }
+        let col = |j: usize| m[(0, j)] * v.x + m[(1, j)] * v.y + m[(2, j)] * v.z;
+        Vector3::new(col(0), col(1), col(2))
+    }
 
     /// `a . b`.
     #[inline(always)]
-    pub(crate) fn dot<A: Arith>(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    pub(crate) fn dot<A: Arith, T: Lane>(a: &Vector3<T>, b: &Vector3<T>) -> T {
         A::dot3([a.x, a.y, a.z], [b.x, b.y, b.z])
     }
 
     /// `a x b`.
     #[inline(always)]
-    pub(crate) fn cross<A: Arith>(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector3<f64> {
-        Vector3::from(A::cross([a.x, a.y, a.z], [b.x, b.y, b.z]))
+    pub(crate) fn cross<A: Arith, T: Lane>(a: &Vector3<T>, b: &Vector3<T>) -> Vector3<T> {
+        let [x, y, z] = A::cross([a.x, a.y, a.z], [b.x, b.y, b.z]);
+        Vector3::new(x, y, z)
     }
 
     /// `a s + c`.
     #[inline(always)]
-    pub(crate) fn axpy<A: Arith>(a: &Vector3<f64>, s: f64, c: &Vector3<f64>) -> Vector3<f64> {
+    pub(crate) fn axpy<A: Arith, T: Lane>(a: &Vector3<T>, s: T, c: &Vector3<T>) -> Vector3<T> {
         Vector3::new(
             A::mul_add(a.x, s, c.x),
             A::mul_add(a.y, s, c.y),
@@ -429,35 +611,52 @@ pub(crate) mod with {
 
     /// `m s + c` for motions.
     #[inline(always)]
-    pub(crate) fn motion_axpy<A: Arith>(m: &Motion, s: f64, c: &Motion) -> Motion {
+    pub(crate) fn motion_axpy<A: Arith, T: Lane>(m: &Motion<T>, s: T, c: &Motion<T>) -> Motion<T> {
         Motion {
-            ang: axpy::<A>(&m.ang, s, &c.ang),
-            lin: axpy::<A>(&m.lin, s, &c.lin),
+            ang: axpy::<A, T>(&m.ang, s, &c.ang),
+            lin: axpy::<A, T>(&m.lin, s, &c.lin),
         }
+    }
+
+    /// Row `i` of `m`.
+    #[inline(always)]
+    fn row<T: Lane>(m: &Matrix3<T>, i: usize) -> [T; 3] {
+        [m[(i, 0)], m[(i, 1)], m[(i, 2)]]
     }
 
     /// `m v`.
     #[inline(always)]
-    pub(crate) fn mv<A: Arith>(m: &Matrix3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
+    pub(crate) fn mv<A: Arith, T: Lane>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
         let v = [v.x, v.y, v.z];
-        Vector3::from_fn(|i, _| A::dot3([m[(i, 0)], m[(i, 1)], m[(i, 2)]], v))
+        if T::SCALAR {
+            return Vector3::from_fn(|i, _| A::dot3(row(m, i), v));
+        }
+        Vector3::new(
+            A::dot3(row(m, 0), v),
+            A::dot3(row(m, 1), v),
+            A::dot3(row(m, 2), v),
+        )
     }
 
     /// `a b^T`.
     #[inline(always)]
-    pub(crate) fn mmt<A: Arith>(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Matrix3<f64> {
-        Matrix3::from_fn(|i, j| {
-            A::dot3(
-                [a[(i, 0)], a[(i, 1)], a[(i, 2)]],
-                [b[(j, 0)], b[(j, 1)], b[(j, 2)]],
-            )
-        })
+    pub(crate) fn mmt<A: Arith, T: Lane>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
+        if T::SCALAR {
+            return Matrix3::from_fn(|i, j| A::dot3(row(a, i), row(b, j)));
+        }
+        let mut c = [[T::zero(); 3]; 3];
+        for (j, col) in c.iter_mut().enumerate() {
+            for (i, v) in col.iter_mut().enumerate() {
+                *v = A::dot3(row(a, i), row(b, j));
+            }
+        }
+        mat3(c)
     }
 
     /// `m + u w^T`; only the upper triangle computed and then mirrored when `sym` (`m` and
     /// `u w^T` symmetric).
     #[inline(always)]
-    fn add_outer<A: Arith>(m: &mut Matrix3<f64>, u: &Vector3<f64>, w: &Vector3<f64>, sym: bool) {
+    fn add_outer<A: Arith, T: Lane>(m: &mut Matrix3<T>, u: &Vector3<T>, w: &Vector3<T>, sym: bool) {
         for j in 0..3 {
             for i in 0..3 {
                 if !sym || i <= j {
@@ -472,84 +671,93 @@ pub(crate) mod with {
 
     /// `self x m`.
     #[inline(always)]
-    pub(crate) fn cross_motion<A: Arith>(s: &Motion, m: &Motion) -> Motion {
-        let l1 = cross::<A>(&s.ang, &m.lin);
-        let l2 = cross::<A>(&s.lin, &m.ang);
+    pub(crate) fn cross_motion<A: Arith, T: Lane>(s: &Motion<T>, m: &Motion<T>) -> Motion<T> {
+        let l1 = cross::<A, T>(&s.ang, &m.lin);
+        let l2 = cross::<A, T>(&s.lin, &m.ang);
         Motion {
-            ang: cross::<A>(&s.ang, &m.ang),
-            lin: l1 + l2,
+            ang: cross::<A, T>(&s.ang, &m.ang),
+            lin: add3(&l1, &l2),
         }
     }
 
     /// `s x* f`.
     #[inline(always)]
-    pub(crate) fn cross_force<A: Arith>(s: &Motion, f: &Force) -> Force {
-        let a1 = cross::<A>(&s.ang, &f.ang);
-        let a2 = cross::<A>(&s.lin, &f.lin);
+    pub(crate) fn cross_force<A: Arith, T: Lane>(s: &Motion<T>, f: &Force<T>) -> Force<T> {
+        let a1 = cross::<A, T>(&s.ang, &f.ang);
+        let a2 = cross::<A, T>(&s.lin, &f.lin);
         Force {
-            ang: a1 + a2,
-            lin: cross::<A>(&s.ang, &f.lin),
+            ang: add3(&a1, &a2),
+            lin: cross::<A, T>(&s.ang, &f.lin),
         }
     }
 
     /// `m . f`.
     #[inline(always)]
-    pub(crate) fn power<A: Arith>(m: &Motion, f: &Force) -> f64 {
+    pub(crate) fn power<A: Arith, T: Lane>(m: &Motion<T>, f: &Force<T>) -> T {
         A::mul_add(
             m.lin.z,
             f.lin.z,
             A::mul_add(
                 m.lin.y,
                 f.lin.y,
-                A::mul_add(m.lin.x, f.lin.x, dot::<A>(&m.ang, &f.ang)),
+                A::mul_add(m.lin.x, f.lin.x, dot::<A, T>(&m.ang, &f.ang)),
             ),
         )
     }
 
     /// `I m` of a rigid inertia.
     #[inline(always)]
-    pub(crate) fn inertia_mul<A: Arith>(i: &Inertia, m: &Motion) -> Force {
+    pub(crate) fn inertia_mul<A: Arith, T: Lane>(i: &Inertia<T>, m: &Motion<T>) -> Force<T> {
         Force {
-            ang: mv::<A>(&i.ibar, &m.ang) + cross::<A>(&i.h, &m.lin),
-            lin: m.lin * i.mass - cross::<A>(&i.h, &m.ang),
+            ang: add3(&mv::<A, T>(&i.ibar, &m.ang), &cross::<A, T>(&i.h, &m.lin)),
+            lin: sub3(&scale3(&m.lin, i.mass), &cross::<A, T>(&i.h, &m.ang)),
         }
+    }
+
+    /// `[a]x [b]x` terms of [`inertia_moved`]: `d = h_rot . o + o . h` and entry `(k, j)` of
+    /// `R Ibar R^T` (`rt`) less `h o^T + o h_rot^T`, plus `d` on the diagonal; both
+    /// triangles.
+    #[inline(always)]
+    fn moved_ibar<A: Arith, T: Lane>(
+        rt: impl Fn(usize, usize) -> T,
+        h: &Vector3<T>,
+        h_rot: &Vector3<T>,
+        o: &Vector3<T>,
+    ) -> Matrix3<T> {
+        // [a]x [b]x = b a^T - (a . b) I, for (a, b) = (o, h) and (h_rot, o).
+        let d = A::mul_add(
+            h_rot.z,
+            o.z,
+            A::mul_add(h_rot.y, o.y, A::mul_add(h_rot.x, o.x, dot::<A, T>(o, h))),
+        );
+        let mut ibar = zeros3();
+        // The upper triangle, column by column (a list, not `0..=j`: unrolled).
+        for (k, j) in [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)] {
+            let v = rt(k, j) - A::mul_add(h[k], o[j], o[k] * h_rot[j]);
+            let v = if k == j { v + d } else { v };
+            ibar[(k, j)] = v;
+            ibar[(j, k)] = v;
+        }
+        ibar
     }
 
     /// The rigid inertia `i` of a frame at rotation `r` (its axes in the target's
     /// coordinates) and origin `o`, in the target's coordinates about its origin:
     /// `Ibar = R Ibar R^T - [o]x [h]x - [R h]x [o]x` with `h = R h + m o`.
     #[inline(always)]
-    pub(crate) fn inertia_moved<A: Arith>(
-        i: &Inertia,
-        r: &Matrix3<f64>,
-        o: &Vector3<f64>,
-    ) -> Inertia {
-        let h_rot = mv::<A>(r, &i.h);
-        let t = mmt::<A>(&i.ibar, r);
-        let h = axpy::<A>(o, i.mass, &h_rot);
-        // [a]x [b]x = b a^T - (a . b) I, for (a, b) = (o, h) and (h_rot, o).
-        let d = A::mul_add(
-            h_rot.z,
-            o.z,
-            A::mul_add(h_rot.y, o.y, A::mul_add(h_rot.x, o.x, dot::<A>(o, &h))),
-        );
-        let mut ibar = Matrix3::zeros();
-        for j in 0..3 {
-            for k in 0..=j {
-                let rt = A::dot3(
-                    [r[(k, 0)], r[(k, 1)], r[(k, 2)]],
-                    [t[(0, j)], t[(1, j)], t[(2, j)]],
-                );
-                let v = rt - A::mul_add(h[k], o[j], o[k] * h_rot[j]);
-                let v = if k == j { v + d } else { v };
-                ibar[(k, j)] = v;
-                ibar[(j, k)] = v;
-            }
-        }
+    pub(crate) fn inertia_moved<A: Arith, T: Lane>(
+        i: &Inertia<T>,
+        r: &Matrix3<T>,
+        o: &Vector3<T>,
+    ) -> Inertia<T> {
+        let h_rot = mv::<A, T>(r, &i.h);
+        let t = mmt::<A, T>(&i.ibar, r);
+        let h = axpy::<A, T>(o, i.mass, &h_rot);
+        let rt = |k: usize, j: usize| A::dot3(row(r, k), [t[(0, j)], t[(1, j)], t[(2, j)]]);
         Inertia {
             mass: i.mass,
             h,
-            ibar,
+            ibar: moved_ibar::<A, T>(rt, &h, &h_rot, o),
         }
     }
 
@@ -557,55 +765,41 @@ pub(crate) mod with {
     /// `d_l r_l r_l^T` over the columns `r_l` of `R` (the other terms as there); `R h` by one
     /// column of `R` when `h_axis` is `Some(j)` (`h` along axis `j`, or zero).
     #[inline(always)]
-    pub(crate) fn inertia_moved_diagonal<A: Arith>(
-        i: &Inertia,
+    pub(crate) fn inertia_moved_diagonal<A: Arith, T: Lane>(
+        i: &Inertia<T>,
         h_axis: Option<usize>,
-        r: &Matrix3<f64>,
-        o: &Vector3<f64>,
-    ) -> Inertia {
+        r: &Matrix3<T>,
+        o: &Vector3<T>,
+    ) -> Inertia<T> {
         let h_rot = match h_axis {
             Some(j) => Vector3::new(r[(0, j)] * i.h[j], r[(1, j)] * i.h[j], r[(2, j)] * i.h[j]),
-            None => mv::<A>(r, &i.h),
+            None => mv::<A, T>(r, &i.h),
         };
-        let h = axpy::<A>(o, i.mass, &h_rot);
-        let d = A::mul_add(
-            h_rot.z,
-            o.z,
-            A::mul_add(h_rot.y, o.y, A::mul_add(h_rot.x, o.x, dot::<A>(o, &h))),
-        );
+        let h = axpy::<A, T>(o, i.mass, &h_rot);
         let dg = [i.ibar[(0, 0)], i.ibar[(1, 1)], i.ibar[(2, 2)]];
-        let mut rd = [[0.0; 3]; 3];
-        for (k, row) in rd.iter_mut().enumerate() {
+        let mut rd = [[T::zero(); 3]; 3];
+        for (k, rdk) in rd.iter_mut().enumerate() {
             for l in 0..3 {
-                row[l] = r[(k, l)] * dg[l];
+                rdk[l] = r[(k, l)] * dg[l];
             }
         }
-        let mut ibar = Matrix3::zeros();
-        for j in 0..3 {
-            for k in 0..=j {
-                let rt = A::dot3(rd[k], [r[(j, 0)], r[(j, 1)], r[(j, 2)]]);
-                let v = rt - A::mul_add(h[k], o[j], o[k] * h_rot[j]);
-                let v = if k == j { v + d } else { v };
-                ibar[(k, j)] = v;
-                ibar[(j, k)] = v;
-            }
-        }
+        let rt = |k: usize, j: usize| A::dot3(rd[k], row(r, j));
         Inertia {
             mass: i.mass,
             h,
-            ibar,
+            ibar: moved_ibar::<A, T>(rt, &h, &h_rot, o),
         }
     }
 
     /// `IA m + f`.
     #[inline(always)]
-    pub(crate) fn articulated_mul_add<A: Arith>(
-        ia: &ArticulatedInertia,
-        m: &Motion,
-        f: &Force,
-    ) -> Force {
+    pub(crate) fn articulated_mul_add<A: Arith, T: Lane>(
+        ia: &ArticulatedInertia<T>,
+        m: &Motion<T>,
+        f: &Force<T>,
+    ) -> Force<T> {
         let (w, v) = ([m.ang.x, m.ang.y, m.ang.z], [m.lin.x, m.lin.y, m.lin.z]);
-        let row = |a: [f64; 3], b: [f64; 3], c: f64| {
+        let sum = |a: [T; 3], b: [T; 3], c: T| {
             let x = A::mul_add(a[0], w[0], c);
             let x = A::mul_add(a[1], w[1], x);
             let x = A::mul_add(a[2], w[2], x);
@@ -613,23 +807,38 @@ pub(crate) mod with {
             let x = A::mul_add(b[1], v[1], x);
             A::mul_add(b[2], v[2], x)
         };
-        let r = |m: &Matrix3<f64>, k: usize| [m[(k, 0)], m[(k, 1)], m[(k, 2)]];
-        let col = |m: &Matrix3<f64>, k: usize| [m[(0, k)], m[(1, k)], m[(2, k)]];
+        let col = |m: &Matrix3<T>, k: usize| [m[(0, k)], m[(1, k)], m[(2, k)]];
         // Angular rows: A w + B v; linear rows: B^T w + C v.
+        let ang = |k: usize| sum(row(&ia.a, k), row(&ia.b, k), f.ang[k]);
+        let lin = |k: usize| sum(col(&ia.b, k), row(&ia.c, k), f.lin[k]);
+        if T::SCALAR {
+            return Force {
+                ang: Vector3::from_fn(|k, _| ang(k)),
+                lin: Vector3::from_fn(|k, _| lin(k)),
+            };
+        }
         Force {
-            ang: Vector3::from_fn(|k, _| row(r(&ia.a, k), r(&ia.b, k), f.ang[k])),
-            lin: Vector3::from_fn(|k, _| row(col(&ia.b, k), r(&ia.c, k), f.lin[k])),
+            ang: Vector3::new(ang(0), ang(1), ang(2)),
+            lin: Vector3::new(lin(0), lin(1), lin(2)),
         }
     }
 
     /// `IA - U U^T / d`, `k = 1 / d`.
     #[inline(always)]
-    pub(crate) fn sub_rank_one<A: Arith>(ia: &mut ArticulatedInertia, u: &Force, k: f64) {
-        let un = -(u.ang * k);
-        let uf = -(u.lin * k);
-        add_outer::<A>(&mut ia.a, &un, &u.ang, true);
-        add_outer::<A>(&mut ia.b, &un, &u.lin, false);
-        add_outer::<A>(&mut ia.c, &uf, &u.lin, true);
+    pub(crate) fn sub_rank_one<A: Arith, T: Lane>(
+        ia: &mut ArticulatedInertia<T>,
+        u: &Force<T>,
+        k: T,
+    ) {
+        let neg = |a: &Vector3<T>| Vector3::new(-(a.x * k), -(a.y * k), -(a.z * k));
+        let (un, uf) = if T::SCALAR {
+            (-(u.ang * k), -(u.lin * k))
+        } else {
+            (neg(&u.ang), neg(&u.lin))
+        };
+        add_outer::<A, T>(&mut ia.a, &un, &u.ang, true);
+        add_outer::<A, T>(&mut ia.b, &un, &u.lin, false);
+        add_outer::<A, T>(&mut ia.c, &uf, &u.lin, true);
     }
 }
 
