@@ -1339,14 +1339,25 @@ fn base_xi_ddot<T: Lane, K: Constants<T>, const L: usize>(
 }
 
 impl State<1, crate::lanes::F64x4> {
-    /// Lane `l`'s state, as one robot's.
+    /// Lane `l`'s state, as one robot's (written out: `nalgebra`'s `map` ran out of line).
+    #[inline(always)]
     pub(super) fn lane(&self, l: usize) -> State<1> {
-        let m = |m: &Matrix3<crate::lanes::F64x4>| m.map(|v| v.0[l]);
+        let (mut r, mut q) = ([[0.0; 3]; 3], [[0.0; 3]; 3]);
+        for j in 0..3 {
+            for i in 0..3 {
+                r[j][i] = self.r[(i, j)].0[l];
+                q[j][i] = self.q[(i, j)].0[l];
+            }
+        }
+        let t = &self.trig;
         State {
-            r: m(&self.r),
-            q: m(&self.q),
-            trig: self.trig.map(|v| v.0[l]),
-            xf: [Transform::identity()],
+            r: with::mat3(r),
+            q: with::mat3(q),
+            trig: [t[0].0[l], t[1].0[l], t[2].0[l], t[3].0[l]],
+            xf: [Transform {
+                rot: with::identity3(),
+                pos: with::zero3(),
+            }],
         }
     }
 }
