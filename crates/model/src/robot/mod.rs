@@ -58,7 +58,7 @@ mod description;
 mod dof;
 mod ik;
 mod joint;
-mod lanes;
+pub(crate) mod lanes;
 pub(crate) mod model;
 pub mod spatial;
 
