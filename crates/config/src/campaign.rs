@@ -848,7 +848,19 @@ impl CampaignPlan {
         on_record: &(dyn Fn(&RunRecord) + Sync),
         should_stop: &(dyn Fn() -> bool + Sync),
     ) -> Vec<RunRecord> {
-        let runner = self.runner();
+        self.run_jobs_on(&self.runner(), jobs, on_record, should_stop)
+    }
+
+    /// [`CampaignPlan::run_jobs`] by `runner`, this campaign's [`CampaignPlan::runner`]
+    /// with settings that do not change a record (a robot's cases flown one by one,
+    /// [`Campaign::robot_lockstep`]).
+    pub fn run_jobs_on(
+        &self,
+        runner: &Campaign,
+        jobs: &[(usize, usize)],
+        on_record: &(dyn Fn(&RunRecord) + Sync),
+        should_stop: &(dyn Fn() -> bool + Sync),
+    ) -> Vec<RunRecord> {
         if self.robot.is_some() {
             return runner.run_robot_jobs_with(
                 jobs,

@@ -27,6 +27,7 @@
 //! assert!(records.iter().all(|r| r.status == CaseStatus::Completed));
 //! ```
 
+use crate::robot_run::RobotRun;
 use crate::robot_scenario::{RobotControllerFactory, RobotControllerRun, RobotScenario};
 use crate::run::RunStatus;
 use crate::scenario::{ControllerRun, RunError, Scenario};
@@ -53,7 +54,7 @@ pub fn lockstep_group(jobs: usize) -> usize {
         .clamp(1, LOCKSTEP)
 }
 use std::ops::Range;
-use uam_control::Controller;
+use uam_control::{Controller, RobotController};
 
 /// SplitMix64 finalizer: decorrelates the seeds of neighbouring runs.
 pub fn splitmix64(mut z: u64) -> u64 {
@@ -208,6 +209,8 @@ pub struct Campaign {
     /// which name its metrics ([`robot_metric_columns`]); `None` for \[P\]'s
     /// ([`RUN_METRICS`]).
     robot: Option<(Vec<String>, Vec<String>)>,
+    /// Whether a robot's cases fly in lockstep groups ([`Campaign::robot_lockstep`]).
+    robot_lockstep: bool,
 }
 
 impl Campaign {
@@ -221,6 +224,7 @@ impl Campaign {
             controllers,
             envelope_period: 0.25,
             robot: None,
+            robot_lockstep: true,
         }
     }
 
@@ -659,8 +663,10 @@ impl Campaign {
     /// As [`Campaign::run_jobs_with`], for cases of a robot: `build(i, rng)` makes case `i`
     /// from its own generator, `factory` builds each controller of the case's scenario with
     /// its nominal model. The same seeding, order, parallelism, stopping and journaling; the
-    /// jobs run one by one (the robot loop has no lockstep copy). The records' metrics are
-    /// [`Campaign::metric_columns`] (call [`Campaign::robot_metrics`] first).
+    /// jobs run in groups of up to [`LOCKSTEP`] consecutive jobs ([`lockstep_group`]) flown
+    /// together by [`RobotRun::simulate_lockstep`], or one by one after
+    /// [`Campaign::robot_lockstep`]`(false)`: the same records either way. The records'
+    /// metrics are [`Campaign::metric_columns`] (call [`Campaign::robot_metrics`] first).
     pub fn run_robot_jobs_with<B>(
         &self,
         jobs: &[(usize, usize)],
@@ -685,13 +691,87 @@ impl Campaign {
                 Err(e) => self.invalid(i, c, case.values, e.to_string()),
             }
         };
+        if !self.robot_lockstep {
+            return run_groups(
+                jobs,
+                1,
+                &|group| group.iter().map(one).collect(),
+                on_record,
+                should_stop,
+            );
+        }
         run_groups(
             jobs,
-            1,
-            &|group| group.iter().map(one).collect(),
+            lockstep_group(jobs.len()),
+            &|group| self.run_robot_group(group, &build, factory),
             on_record,
             should_stop,
         )
+    }
+
+    /// The records of the robot jobs `group` (at most [`LOCKSTEP`]), flown together by
+    /// [`RobotRun::simulate_lockstep`]: the same records as the jobs run one by one
+    /// ([`RobotScenario::run_controller`], then [`Campaign::robot_record`]).
+    fn run_robot_group<B>(
+        &self,
+        group: &[(usize, usize)],
+        build: &B,
+        factory: RobotControllerFactory,
+    ) -> Vec<RunRecord>
+    where
+        B: Fn(usize, &mut ChaCha8Rng) -> Result<RobotCase, InvalidCase> + Sync,
+    {
+        // Each job's case and controller, or its record if it cannot run.
+        type Job = Result<(RobotCase, Box<dyn RobotController>), RunRecord>;
+        let mut cases: Vec<Job> = Vec::with_capacity(group.len());
+        for &(i, c) in group {
+            cases.push(match build(i, &mut self.case_rng(i)) {
+                Err(e) => Err(self.invalid(i, c, e.values, e.reason)),
+                Ok(case) => match case.scenario.controller(c, factory) {
+                    Ok(ctl) => Ok((case, ctl)),
+                    Err(e) => Err(self.invalid(i, c, case.values, e.to_string())),
+                },
+            });
+        }
+        let mut jobs: Vec<(&RobotRun, &mut dyn RobotController)> = cases
+            .iter_mut()
+            .filter_map(|job| job.as_mut().ok())
+            .map(|(case, ctl)| {
+                ctl.reset();
+                let ctl: &mut dyn RobotController = ctl.as_mut();
+                (&case.scenario.run, ctl)
+            })
+            .collect();
+        let mut results = RobotRun::simulate_lockstep(&mut jobs).into_iter();
+        drop(jobs);
+        let mut records = Vec::with_capacity(group.len());
+        for (job, &(i, c)) in cases.into_iter().zip(group) {
+            let (case, ctl) = match job {
+                Ok(job) => job,
+                Err(record) => {
+                    records.push(record);
+                    continue;
+                }
+            };
+            let sc = &case.scenario;
+            records.push(match results.next() {
+                Some(Ok(result)) => {
+                    let mut r = sc.controller_run(ctl.name(), result);
+                    r.config = Some(sc.controllers[c].config.clone());
+                    self.robot_record(i, &self.controllers[c], sc, &r, case.values)
+                }
+                Some(Err(e)) => self.invalid(i, c, case.values, RunError::from(e).to_string()),
+                None => self.invalid(i, c, case.values, "not run".into()),
+            });
+        }
+        records
+    }
+
+    /// Whether the cases of a robot fly in lockstep groups (`true`, the default) or one by
+    /// one ([`Campaign::run_robot_jobs_with`]); the records are the same.
+    pub fn robot_lockstep(mut self, on: bool) -> Campaign {
+        self.robot_lockstep = on;
+        self
     }
 
     /// The record of one finished run `r` of case `i` of a robot scenario `sc`: the metrics

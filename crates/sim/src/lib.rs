@@ -53,6 +53,7 @@ pub mod plant;
 pub mod reference;
 pub mod replay;
 pub mod robot_effects;
+mod robot_lockstep;
 pub mod robot_plant;
 pub mod robot_reference;
 pub mod robot_run;

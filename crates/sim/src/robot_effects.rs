@@ -15,9 +15,9 @@ use crate::effects::{
     corrupt_channels, jitter_errors, rotor_lag_errors, wind_errors, ChannelNoise, Disturbances,
     WindConfig,
 };
-use crate::integrate::OdeSystem;
+use crate::integrate::{IntegrationError, Integrator, OdeSystem};
 use crate::robot_plant::{
-    padded_derivative, RobotOde, RobotPlant, RobotState, ROBOT_STATE_CAPACITY,
+    advance_robot, padded_derivative, RobotOde, RobotPlant, RobotState, ROBOT_STATE_CAPACITY,
 };
 use rand_chacha::ChaCha8Rng;
 use std::cell::Cell;
@@ -293,6 +293,81 @@ impl RobotOde for SegmentPlant<'_> {
 impl OdeSystem<ROBOT_STATE_CAPACITY> for SegmentPlant<'_> {
     fn derivative(&self, t: f64, x: &RobotState) -> RobotState {
         padded_derivative(self, t, x)
+    }
+}
+
+/// The plant of one segment of a robot's run: one [`RobotPlant`] held over the segment, or
+/// a [`SegmentPlant`] taken again at each evaluation.
+pub(crate) enum SegmentOde<'a> {
+    /// Inputs held over the segment.
+    Held(RobotPlant<'a>),
+    /// Inputs that change within it (lagged thrusts, a varying wind).
+    Varying(SegmentPlant<'a>),
+}
+
+impl<'a> SegmentOde<'a> {
+    /// The model of the segment.
+    #[inline]
+    pub(crate) fn model(&self) -> &'a RobotModel {
+        match self {
+            SegmentOde::Held(p) => p.held().0,
+            SegmentOde::Varying(p) => p.model,
+        }
+    }
+
+    /// Whether an evaluation met a singular mass matrix.
+    #[inline]
+    pub(crate) fn met_singular(&self) -> bool {
+        match self {
+            SegmentOde::Held(p) => p.met_singular_mass_matrix(),
+            SegmentOde::Varying(p) => p.singular.get(),
+        }
+    }
+
+    /// The plant of the instant `t` (s) of a segment whose inputs vary; `None` for held
+    /// inputs (then [`SegmentOde::plant`] is the held plant).
+    #[inline]
+    pub(crate) fn varying_at(&self, t: f64) -> Option<RobotPlant<'a>> {
+        match self {
+            SegmentOde::Held(_) => None,
+            SegmentOde::Varying(p) => Some(p.plant_at(t)),
+        }
+    }
+
+    /// The plant evaluated: `at` (from [`SegmentOde::varying_at`]) or the held one.
+    #[inline]
+    pub(crate) fn plant<'s>(&'s self, at: &'s Option<RobotPlant<'a>>) -> &'s RobotPlant<'a> {
+        match (self, at) {
+            (_, Some(p)) | (SegmentOde::Held(p), None) => p,
+            (SegmentOde::Varying(p), None) => unreachable!("{:?}: a varying plant", p.input),
+        }
+    }
+
+    /// What an evaluation of `plant` (this segment's, [`SegmentOde::plant`]) at `x` whose
+    /// forward dynamics failed leaves ([`RobotPlant::failed_at`]), recorded on the segment
+    /// as its own evaluation records it.
+    #[inline]
+    pub(crate) fn failed_at(&self, plant: &RobotPlant<'_>, x: &[f64], acc: &mut [f64]) {
+        plant.failed_at(x, acc);
+        if let SegmentOde::Varying(p) = self {
+            if plant.met_singular_mass_matrix() {
+                p.singular.set(true);
+            }
+        }
+    }
+
+    /// [`advance_robot`] of the segment from `(t0, x0)` to `t1` (s).
+    pub(crate) fn advance(
+        &self,
+        integ: &mut Integrator,
+        t0: f64,
+        x0: &RobotState,
+        t1: f64,
+    ) -> Result<RobotState, IntegrationError> {
+        match self {
+            SegmentOde::Held(p) => advance_robot(integ, p, t0, x0, t1),
+            SegmentOde::Varying(p) => advance_robot(integ, p, t0, x0, t1),
+        }
     }
 }
 

@@ -64,6 +64,20 @@ impl<'a> RobotPlant<'a> {
     pub fn met_singular_mass_matrix(&self) -> bool {
         self.singular.get()
     }
+
+    /// The model, the rotor wrench, the joint torques (`n`) and the external forces
+    /// (`6 + n`) held: the arguments of the forward dynamics of
+    /// [`RobotOde::derivative_into`], for loops that evaluate several plants together.
+    #[inline]
+    pub(crate) fn held(&self) -> (&'a RobotModel, &Wrench, &[f64], &[f64]) {
+        let (n, d) = (self.model.n_joints(), self.model.dof());
+        (
+            self.model,
+            &self.wrench,
+            &self.tau[..n],
+            &self.external[..d],
+        )
+    }
 }
 
 /// A robot's first-order system on the packed entries of its state: `[xi; xi_dot]` of
@@ -115,16 +129,20 @@ impl RobotPlant<'_> {
             &self.external[..d],
             out_acc,
         );
-        match acc {
-            Ok(()) => {}
-            Err(_) => {
-                // A state that is not finite is reported as such, not as a singular matrix.
-                if x.iter().all(|v| v.is_finite()) {
-                    self.singular.set(true);
-                }
-                out_acc.fill(f64::NAN);
-            }
+        if acc.is_err() {
+            self.failed_at(x, out_acc);
         }
+    }
+
+    /// What an evaluation at `x` whose forward dynamics failed leaves: NaN accelerations
+    /// `acc`, and a singular mass matrix recorded if `x` is finite (a state that is not
+    /// finite is reported as such, not as a singular matrix).
+    #[inline]
+    pub(crate) fn failed_at(&self, x: &[f64], acc: &mut [f64]) {
+        if x.iter().all(|v| v.is_finite()) {
+            self.singular.set(true);
+        }
+        acc.fill(f64::NAN);
     }
 }
 

@@ -29,8 +29,8 @@
 use crate::effects::Disturbances;
 use crate::integrate::{IntegrationError, Integrator, IntegratorKind};
 use crate::reference::ReferenceConfig;
-use crate::robot_effects::{RobotEffects, RobotInput, SegmentPlant};
-use crate::robot_plant::{advance_robot, RobotPlant, RobotState};
+use crate::robot_effects::{RobotEffects, RobotInput, SegmentOde, SegmentPlant};
+use crate::robot_plant::{RobotPlant, RobotState};
 use crate::robot_reference::{JointReference, RobotReferenceConfig, RobotTrajectory};
 use crate::robot_trace::RobotTrace;
 use crate::run::TimingNames;
@@ -339,12 +339,12 @@ pub struct RobotSimulation {
     n: usize,
     k: usize,
     limits: DivergenceLimits,
-    integ: Integrator,
+    pub(crate) integ: Integrator,
     trace: RobotTrace,
-    x: RobotState,
+    pub(crate) x: RobotState,
     status: RunStatus,
-    finished: bool,
-    observation: RobotObservation,
+    pub(crate) finished: bool,
+    pub(crate) observation: RobotObservation,
     /// Thrust limits `(min, max)` per rotor (N).
     thrust_limits: [(f64, f64); MAX_ROTORS],
     /// Effort per joint (N m or N; infinite where unlimited).
@@ -360,6 +360,8 @@ pub struct RobotSimulation {
     rotors: Option<[f64; MAX_ROTORS]>,
     /// The ends of the period's segments.
     cuts: Vec<f64>,
+    /// The period's segments `(ta, tb, input)` (s, s), planned before they are integrated.
+    pub(crate) segments: Vec<(f64, f64, RobotInput)>,
 }
 
 impl RobotSimulation {
@@ -384,6 +386,7 @@ impl RobotSimulation {
         let mut rng = ChaCha8Rng::seed_from_u64(run.effects.seed);
         let disturbances = Disturbances::new(&run.effects.wind, run.period, n, &mut rng);
         let cuts = Vec::with_capacity(3 + disturbances.breakpoints().count());
+        let segments = Vec::with_capacity(cuts.capacity());
         let mut sim = RobotSimulation {
             with_payload: run
                 .payload
@@ -414,6 +417,7 @@ impl RobotSimulation {
             delayed: None,
             rotors: None,
             cuts,
+            segments,
         };
         let r = sim.observation.reference;
         sim.observe(r);
@@ -554,6 +558,18 @@ impl RobotSimulation {
     /// # Panics
     /// If `out` is not of this robot's sizes.
     pub fn apply(&mut self, out: &RobotControlOutput) -> bool {
+        if !self.record(out) {
+            return false;
+        }
+        let advanced = self.advance_planned();
+        self.conclude(advanced)
+    }
+
+    /// The first half of [`RobotSimulation::apply`]: records `out` at the current instant
+    /// and, unless the run has ended (or ends at this last instant), plans the period under
+    /// its command ([`RobotSimulation::plan`]). Returns whether the period is to be
+    /// integrated (its segments in `self.segments`, then [`RobotSimulation::conclude`]).
+    pub(crate) fn record(&mut self, out: &RobotControlOutput) -> bool {
         if self.finished {
             return false;
         }
@@ -573,7 +589,15 @@ impl RobotSimulation {
             self.finished = true;
             return false;
         }
-        match self.advance(held) {
+        self.plan(held);
+        true
+    }
+
+    /// The second half of [`RobotSimulation::apply`], once the period's segments are
+    /// integrated (`advanced`): the next instant, its checks and observation, or the
+    /// divergence met on the way. Returns whether the run goes on.
+    pub(crate) fn conclude(&mut self, advanced: Result<(), (f64, Divergence)>) -> bool {
+        match advanced {
             Ok(()) => {
                 self.k += 1;
                 let r = self.reference.sample(self.time());
@@ -596,10 +620,14 @@ impl RobotSimulation {
         }
     }
 
-    /// Holds `command` over `[t_k, t_k+1]` (with the effects: from the period after, or
-    /// from its jittered switch), integrating segment by segment.
-    fn advance(&mut self, command: RobotInput) -> Result<(), (f64, Divergence)> {
+    /// Plans holding `command` over `[t_k, t_k+1]` (with the effects: from the period after,
+    /// or from its jittered switch): the period's segments `(ta, tb, input)` in
+    /// `self.segments`, in order. The inputs do not depend on the state, so the plan is
+    /// made before any segment is integrated (a lag's thrusts and the input in force carried
+    /// from one segment to the next as the integration would).
+    fn plan(&mut self, command: RobotInput) {
         let (command, switch) = self.plan_period(command);
+        self.segments.clear();
         let mut ta = self.time();
         for i in 0..self.cuts.len() {
             let tb = self.cuts[i];
@@ -613,12 +641,20 @@ impl RobotSimulation {
                     None => command,
                 },
             };
-            self.segment(&input, ta, tb)?;
+            self.segments.push((ta, tb, input));
             if let RobotInput::Lagged { .. } = input {
                 self.rotors = input.thrusts_at(tb);
             }
             self.held = Some(input.continued(tb));
             ta = tb;
+        }
+    }
+
+    /// Integrates the planned segments one by one; the first divergence ends the period.
+    pub(crate) fn advance_planned(&mut self) -> Result<(), (f64, Divergence)> {
+        for i in 0..self.segments.len() {
+            let (ta, tb, input) = self.segments[i];
+            self.segment(&input, ta, tb)?;
         }
         Ok(())
     }
@@ -646,9 +682,9 @@ impl RobotSimulation {
         (command, switch)
     }
 
-    /// Integrates the segment `[ta, tb]` (s) under `input`: one [`RobotPlant`] for the
+    /// The plant of the segment `[ta, tb]` (s) under `input`: one [`RobotPlant`] for the
     /// segment, or, where the thrusts lag or the wind varies within it, a [`SegmentPlant`].
-    fn segment(&mut self, input: &RobotInput, ta: f64, tb: f64) -> Result<(), (f64, Divergence)> {
+    pub(crate) fn segment_ode(&self, input: &RobotInput, ta: f64, tb: f64) -> SegmentOde<'_> {
         let model = match &self.with_payload {
             Some((tp, m)) if ta >= *tp => m,
             _ => &self.plant,
@@ -665,36 +701,50 @@ impl RobotSimulation {
             }
             ext
         };
-        let mut integ = self.integ;
-        let (advanced, singular) = match input {
+        match input {
             RobotInput::Actuators { thrusts, torques } if varying.is_none() => {
                 let mut plant = RobotPlant::new(model, &thrusts[..m], &torques[..n]);
                 if !d_.is_empty() {
                     plant = plant.with_external(&constant(&[0.0; MAX_DOF][..d])[..d]);
                 }
-                let a = advance_robot(&mut integ, &plant, ta, &self.x, tb);
-                (a, plant.met_singular_mass_matrix())
+                SegmentOde::Held(plant)
             }
-            RobotInput::Generalized(f) if varying.is_none() => {
-                let plant =
-                    RobotPlant::new(model, &[0.0; MAX_ROTORS][..m], &[0.0; MAX_JOINTS][..n])
-                        .with_external(&constant(&f[..d])[..d]);
-                let a = advance_robot(&mut integ, &plant, ta, &self.x, tb);
-                (a, plant.met_singular_mass_matrix())
-            }
-            _ => {
-                let plant = SegmentPlant {
-                    model,
-                    input: *input,
-                    force,
-                    varying,
-                    singular: Cell::new(false),
-                };
-                let a = advance_robot(&mut integ, &plant, ta, &self.x, tb);
-                (a, plant.singular.get())
-            }
-        };
+            RobotInput::Generalized(f) if varying.is_none() => SegmentOde::Held(
+                RobotPlant::new(model, &[0.0; MAX_ROTORS][..m], &[0.0; MAX_JOINTS][..n])
+                    .with_external(&constant(&f[..d])[..d]),
+            ),
+            _ => SegmentOde::Varying(SegmentPlant {
+                model,
+                input: *input,
+                force,
+                varying,
+                singular: Cell::new(false),
+            }),
+        }
+    }
+
+    /// Integrates the segment `[ta, tb]` (s) under `input` ([`RobotSimulation::segment_ode`]).
+    pub(crate) fn segment(
+        &mut self,
+        input: &RobotInput,
+        ta: f64,
+        tb: f64,
+    ) -> Result<(), (f64, Divergence)> {
+        let mut integ = self.integ;
+        let ode = self.segment_ode(input, ta, tb);
+        let advanced = ode.advance(&mut integ, ta, &self.x, tb);
+        let singular = ode.met_singular();
         self.integ = integ;
+        self.end_segment(advanced, singular)
+    }
+
+    /// The state after a segment integrated to `advanced` (`singular`: whether an evaluation
+    /// met a singular mass matrix), or the divergence that ended it.
+    pub(crate) fn end_segment(
+        &mut self,
+        advanced: Result<RobotState, IntegrationError>,
+        singular: bool,
+    ) -> Result<(), (f64, Divergence)> {
         match advanced {
             Ok(x) => {
                 self.x = x;

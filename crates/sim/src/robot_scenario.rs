@@ -152,18 +152,24 @@ impl RobotScenario {
     ) -> Result<RobotControllerRun, RunError> {
         controller.reset();
         let result = self.run.simulate(controller)?;
+        Ok(self.controller_run(controller.name(), result))
+    }
+
+    /// The run `result` of the controller named `name` in this scenario, with its metrics
+    /// ([`metrics::compute_robot`]).
+    pub fn controller_run(&self, name: &str, result: RobotRunResult) -> RobotControllerRun {
         let metrics = metrics::compute_robot(
             &result.trace,
             result.status,
             self.control_period(),
             &self.metrics,
         );
-        Ok(RobotControllerRun {
-            name: controller.name().to_string(),
+        RobotControllerRun {
+            name: name.to_string(),
             config: None,
             result,
             metrics,
-        })
+        }
     }
 
     /// Runs every controller (in parallel on the current rayon pool), in the order of the

@@ -1,0 +1,531 @@
+//! Runs of robots flown four at a time in lockstep ([`RobotRun::simulate_lockstep`]): the
+//! robot counterpart of \[P\]'s [`crate::Run::simulate_lockstep`].
+//!
+//! Each run keeps its own controller, effects, events, generator and trace, and is advanced
+//! period by period as [`RobotSimulation::apply`] advances it. Within a period, the runs
+//! whose segments are the same instants and whose integrator is the same RK4 step fly
+//! together: each RK4 stage evaluates their forward dynamics once, four states at a time,
+//! through [`RobotModelX4`] (each lane bit for bit its model's), and every other operation
+//! is [`advance_robot`](crate::robot_plant::advance_robot)'s, entry by entry, in its order. A run whose period differs (a
+//! jittered switch, an impulse edge or a payload only it has, another step, Dormand-Prince,
+//! another structure) or that is alone is advanced by itself, as today. Either way, each
+//! run's trace, status and counts are those of [`RobotRun::simulate`], bit for bit.
+
+use crate::campaign::LOCKSTEP;
+use crate::integrate::{IntegrationError, IntegratorKind};
+use crate::robot_effects::SegmentOde;
+use crate::robot_plant::{RobotPlant, RobotState};
+use crate::robot_run::{RobotRun, RobotRunResult, RobotSimulation};
+use crate::run::{Divergence, InvalidRun};
+use uam_control::RobotController;
+use uam_model::robot::{RobotModelX4, MAX_JOINTS};
+
+/// How a period of a run ended: the next instant reached, or the divergence met.
+type Advanced = Result<(), (f64, Divergence)>;
+
+impl RobotRun {
+    /// Runs each `(run, controller)` of `jobs` as [`RobotRun::simulate`] does and gives the
+    /// same results, bit for bit; the jobs go in groups of four consecutive ones whose
+    /// plants advance together where they can (see the module's doc). A run that ends
+    /// (completes or diverges) leaves its group. (Unlike `simulate`'s loop, this one
+    /// allocates: one small vector per control period, of the group's runs.)
+    pub fn simulate_lockstep(
+        jobs: &mut [(&RobotRun, &mut dyn RobotController)],
+    ) -> Vec<Result<RobotRunResult, InvalidRun>> {
+        let mut results = Vec::with_capacity(jobs.len());
+        for group in jobs.chunks_mut(LOCKSTEP) {
+            let mut sims: Vec<Result<RobotSimulation, InvalidRun>> =
+                group.iter().map(|(run, _)| run.start()).collect();
+            loop {
+                let mut live: Vec<&mut RobotSimulation> = Vec::with_capacity(LOCKSTEP);
+                for (sim, (_, controller)) in sims.iter_mut().zip(group.iter_mut()) {
+                    let Ok(sim) = sim else { continue };
+                    if sim.finished {
+                        continue;
+                    }
+                    let o = sim.observation;
+                    let out = controller.update(o.t, &o.xi, &o.xi_dot, &o.reference);
+                    if sim.record(&out) {
+                        live.push(sim);
+                    }
+                }
+                if live.is_empty() {
+                    break;
+                }
+                let advanced = advance_group(&mut live);
+                for (sim, a) in live.into_iter().zip(advanced) {
+                    sim.conclude(a);
+                }
+            }
+            results.extend(sims.into_iter().map(|s| s.map(RobotSimulation::finish)));
+        }
+        results
+    }
+}
+
+/// The RK4 step of a run's integrator (s), if that is its integrator.
+fn rk4_step(sim: &RobotSimulation) -> Option<f64> {
+    match sim.integ.kind() {
+        IntegratorKind::Rk4 { step } => Some(step),
+        _ => None,
+    }
+}
+
+/// Whether the planned periods of `a` and `b` can fly together: the same RK4 step, the same
+/// number of coordinates and the same segments' instants.
+fn shares(a: &RobotSimulation, b: &RobotSimulation) -> bool {
+    let (Some(sa), Some(sb)) = (rk4_step(a), rk4_step(b)) else {
+        return false;
+    };
+    sa == sb
+        && a.model().dof() == b.model().dof()
+        && a.segments.len() == b.segments.len()
+        && a.segments
+            .iter()
+            .zip(&b.segments)
+            .all(|(x, y)| x.0 == y.0 && x.1 == y.1)
+}
+
+/// Integrates the planned periods of the runs `sims` (at most four, see
+/// [`RobotSimulation::record`]): each set of runs that [`shares`] its period flies together
+/// ([`fly_together`]), a run alone by itself. Per run, what
+/// [`RobotSimulation::apply`]'s integration gives.
+fn advance_group(sims: &mut [&mut RobotSimulation]) -> [Advanced; 4] {
+    let n = sims.len().min(LOCKSTEP);
+    let mut out = [Ok(()); 4];
+    let mut placed = [false; 4];
+    for j in 0..n {
+        if placed[j] {
+            continue;
+        }
+        let mut lanes = [0usize; 4];
+        let mut m = 0;
+        for k in j..n {
+            if !placed[k] && (k == j || shares(sims[j], sims[k])) {
+                lanes[m] = k;
+                m += 1;
+                placed[k] = true;
+            }
+        }
+        if m >= 2 {
+            fly_together(sims, &lanes[..m], &mut out);
+        } else {
+            out[j] = sims[j].advance_planned();
+        }
+    }
+    out
+}
+
+/// The planned periods of the runs `sims[lanes]` (two to four, which [`shares`] a period),
+/// segment by segment together ([`lockstep_segment`]); a run that diverges leaves the
+/// others; a segment's lanes of models that do not share a structure go one by one.
+fn fly_together(sims: &mut [&mut RobotSimulation], lanes: &[usize], out: &mut [Advanced; 4]) {
+    let Some(step) = rk4_step(sims[lanes[0]]) else {
+        return;
+    };
+    for s in 0..sims[lanes[0]].segments.len() {
+        let mut idx = [0usize; 4];
+        let mut m = 0;
+        for &j in lanes {
+            if out[j].is_ok() {
+                idx[m] = j;
+                m += 1;
+            }
+        }
+        let outcome = match m {
+            0 => return,
+            1 => None,
+            _ => {
+                let pick = |l: usize| &*sims[idx[l.min(m - 1)]];
+                let odes: [SegmentOde<'_>; 4] = std::array::from_fn(|l| {
+                    let (ta, tb, input) = pick(l).segments[s];
+                    pick(l).segment_ode(&input, ta, tb)
+                });
+                let starts: [RobotState; 4] = std::array::from_fn(|l| pick(l).x);
+                let (ta, tb, _) = pick(0).segments[s];
+                lockstep_segment(&odes, m, &starts, (ta, tb), step)
+                    .map(|(res, steps)| (res, steps, odes.each_ref().map(SegmentOde::met_singular)))
+            }
+        };
+        match outcome {
+            Some((res, steps, singular)) => {
+                for l in 0..m {
+                    let sim = &mut *sims[idx[l]];
+                    sim.integ.count_rk4_steps(steps[l]);
+                    out[idx[l]] = sim.end_segment(res[l], singular[l]);
+                }
+            }
+            None => {
+                for &j in &idx[..m] {
+                    let (ta, tb, input) = sims[j].segments[s];
+                    out[j] = sims[j].segment(&input, ta, tb);
+                }
+            }
+        }
+    }
+}
+
+/// Per lane of [`lockstep_segment`]: what [`advance_robot`](crate::robot_plant::advance_robot) returns, and the RK4 steps
+/// taken.
+pub(crate) type LaneOutcome = ([Result<RobotState, IntegrationError>; 4], [u64; 4]);
+
+/// RK4 of step `step` (s) over `[t0, t1]` (s) of the segments' plants `odes` from the
+/// states `starts`, the first `m` lanes (two to four) live and the others padding (their
+/// results dropped): per live lane what [`advance_robot`](crate::robot_plant::advance_robot) gives for it alone, bit for bit
+/// (the same steps, a shortened last one, a non-finite state an error at the instant it is
+/// reached and that lane stopped there while the others go on), and its steps; the
+/// evaluations' singular mass matrices recorded on `odes` as their own evaluations record
+/// them. `None` if the models do not share a structure ([`RobotModelX4::new`]).
+pub(crate) fn lockstep_segment(
+    odes: &[SegmentOde<'_>; 4],
+    m: usize,
+    starts: &[RobotState; 4],
+    (t0, t1): (f64, f64),
+    step: f64,
+) -> Option<LaneOutcome> {
+    let x4 = RobotModelX4::new(odes.each_ref().map(SegmentOde::model)).ok()?;
+    let mut active = [false; 4];
+    active[..m.min(4)].fill(true);
+    let lanes = Lanes {
+        x4,
+        odes,
+        active,
+        src: [0, 1, 2, 3],
+    };
+    macro_rules! by_dof {
+        ($($d:literal)*) => {
+            match odes[0].model().dof() {
+                $($d => lanes.advance::<{ 2 * $d }>(starts, (t0, t1), step),)*
+                d => unreachable!("{d} coordinates: 6 + at most {MAX_JOINTS} joints"),
+            }
+        };
+    }
+    Some(by_dof!(6 7 8 9 10 11 12 13 14 15 16 17 18))
+}
+
+/// The lanes of a lockstep segment: the plants' models side by side, the plants, which
+/// lanes are live, and the lane each one reads its state and inputs from (its own while it
+/// is live, the first live one's once it has stopped or for padding).
+struct Lanes<'o, 'a> {
+    x4: RobotModelX4<'a>,
+    odes: &'o [SegmentOde<'a>; 4],
+    active: [bool; 4],
+    src: [usize; 4],
+}
+
+/// The storage of one RK4 step of four lanes of `S` entries: as
+/// `crate::robot_plant::Stages`, a stage's states, their derivatives and the running sums.
+struct StagesX4<const S: usize> {
+    state: [[f64; S]; 4],
+    rate: [[f64; S]; 4],
+    sum: [[f64; S]; 4],
+}
+
+impl Lanes<'_, '_> {
+    /// Points the lanes that are not live at the first live one.
+    fn repoint(&mut self) {
+        let first = self.active.iter().position(|&a| a).unwrap_or(0);
+        self.src = std::array::from_fn(|l| if self.active[l] { l } else { first });
+    }
+
+    /// The loop of `advance_packed` (in `crate::robot_plant`) over the lanes of `S` packed
+    /// entries, each lane's steps counted while it is live.
+    fn advance<const S: usize>(
+        mut self,
+        starts: &[RobotState; 4],
+        (t0, t1): (f64, f64),
+        step: f64,
+    ) -> LaneOutcome {
+        self.repoint();
+        let mut x: [[f64; S]; 4] =
+            std::array::from_fn(|l| starts[l].as_slice()[..S].try_into().expect("2 d entries"));
+        let mut st = StagesX4::<S> {
+            state: [[0.0; S]; 4],
+            rate: [[0.0; S]; 4],
+            sum: [[0.0; S]; 4],
+        };
+        let mut results: [Result<(), IntegrationError>; 4] = [Ok(()); 4];
+        let mut steps = [0u64; 4];
+        let mut t = t0;
+        while t1 - t > 1e-9 * step && self.active.contains(&true) {
+            let h = if t1 - t < step * (1.0 + 1e-9) {
+                t1 - t
+            } else {
+                step
+            };
+            let before = self.active;
+            let finite = self.rk4::<S>(t, &mut x, h, &mut st);
+            t = if t1 - (t + h) <= 1e-9 * step {
+                t1
+            } else {
+                t + h
+            };
+            for l in 0..4 {
+                if self.active[l] {
+                    steps[l] += 1;
+                    if !finite[l] {
+                        self.active[l] = false;
+                        results[l] = Err(IntegrationError::NonFinite { t });
+                    }
+                }
+            }
+            if self.active != before {
+                self.repoint();
+            }
+        }
+        let res = std::array::from_fn(|l| {
+            results[l].map(|()| {
+                let mut out = RobotState::zeros();
+                out.as_mut_slice()[..S].copy_from_slice(&x[l]);
+                out
+            })
+        });
+        (res, steps)
+    }
+
+    /// One classic RK4 step of size `h` (s) from `(t, x)` on every live lane, `x` replaced
+    /// by the new states: entry by entry the operations of `rk4_packed` (in
+    /// `crate::robot_plant`) in its order. Per lane, whether its new state is finite.
+    #[inline]
+    fn rk4<const S: usize>(
+        &self,
+        t: f64,
+        x: &mut [[f64; S]; 4],
+        h: f64,
+        st: &mut StagesX4<S>,
+    ) -> [bool; 4] {
+        let half = 0.5 * h;
+        self.eval(t, x, &mut st.rate);
+        for l in (0..4).filter(|&l| self.active[l]) {
+            for i in 0..S {
+                st.state[l][i] = x[l][i] + st.rate[l][i] * half;
+                st.sum[l][i] = st.rate[l][i];
+            }
+        }
+        self.eval(t + 0.5 * h, &st.state, &mut st.rate);
+        for l in (0..4).filter(|&l| self.active[l]) {
+            for i in 0..S {
+                st.state[l][i] = x[l][i] + st.rate[l][i] * half;
+                st.sum[l][i] += st.rate[l][i] * 2.0;
+            }
+        }
+        self.eval(t + 0.5 * h, &st.state, &mut st.rate);
+        for l in (0..4).filter(|&l| self.active[l]) {
+            for i in 0..S {
+                st.state[l][i] = x[l][i] + st.rate[l][i] * h;
+                st.sum[l][i] += st.rate[l][i] * 2.0;
+            }
+        }
+        self.eval(t + h, &st.state, &mut st.rate);
+        let sixth = h / 6.0;
+        let mut finite = [false; 4];
+        for l in (0..4).filter(|&l| self.active[l]) {
+            let mut nan = 0.0;
+            for i in 0..S {
+                x[l][i] += (st.sum[l][i] + st.rate[l][i]) * sixth;
+                nan += x[l][i] * 0.0;
+            }
+            finite[l] = nan == 0.0;
+        }
+        finite
+    }
+
+    /// `f(t, x)` of every lane into `out` (`S = 2 d` entries each), as
+    /// [`RobotPlant`]'s `derivative_of` writes it: the rates `xi_dot`, then the forward
+    /// dynamics of the four lanes evaluated together ([`RobotModelX4`]), NaN (and a
+    /// singular mass matrix recorded) in a live lane where it failed. A lane that is not
+    /// live reads the state and inputs of its [`Lanes::src`].
+    #[inline(always)]
+    fn eval<const S: usize>(&self, t: f64, x: &[[f64; S]; 4], out: &mut [[f64; S]; 4]) {
+        let d = S / 2;
+        let at: [Option<RobotPlant<'_>>; 4] = std::array::from_fn(|l| {
+            if self.active[l] {
+                self.odes[l].varying_at(t)
+            } else {
+                None
+            }
+        });
+        let plants: [&RobotPlant<'_>; 4] =
+            std::array::from_fn(|l| self.odes[self.src[l]].plant(&at[self.src[l]]));
+        let held = plants.map(RobotPlant::held);
+        let xs: [&[f64; S]; 4] = std::array::from_fn(|l| &x[self.src[l]]);
+        for l in 0..4 {
+            out[l][..d].copy_from_slice(&xs[l][d..]);
+        }
+        let res = self.x4.forward_dynamics_wrench_into(
+            xs.map(|x| &x[..d]),
+            xs.map(|x| &x[d..]),
+            held.map(|h| h.1),
+            held.map(|h| h.2),
+            held.map(|h| h.3),
+            out.each_mut().map(|o| &mut o[d..]),
+        );
+        for l in 0..4 {
+            if res[l].is_err() && self.active[l] {
+                self.odes[l].failed_at(plants[l], &x[l][..], &mut out[l][d..]);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::integrate::Integrator;
+    use crate::robot_effects::{RobotInput, SegmentPlant};
+    use crate::robot_plant::tests as plant;
+    use std::cell::Cell;
+    use uam_model::robot::{RobotModel, MAX_DOF, MAX_ROTORS};
+
+    /// The input of a plant of `model`: its hover-like thrusts, behind a lag of time
+    /// constant `tau` (s) from 0.8 of them where given. A negative `tau` makes the thrusts
+    /// grow as `e^(t / |tau|)`: the state overflows (a non-finite state) near
+    /// `t = 709.8 |tau|`.
+    fn input(model: &RobotModel, tau: Option<f64>) -> RobotInput {
+        let mut thrusts = [0.0; MAX_ROTORS];
+        let m = model.n_rotors();
+        thrusts[..m].copy_from_slice(&plant::thrusts(model));
+        let held = RobotInput::Actuators {
+            thrusts,
+            torques: [0.01; MAX_JOINTS],
+        };
+        match tau {
+            Some(tau) => held.lagged(Some(thrusts.map(|u| 0.8 * u)), 0.0, tau),
+            None => held,
+        }
+    }
+
+    /// The segment's plant of `model` under `input` (held, or lagged: taken per evaluation),
+    /// a constant force on the base where `force`.
+    fn ode(model: &RobotModel, input: RobotInput, force: [f64; 3]) -> SegmentOde<'_> {
+        match input {
+            RobotInput::Actuators { thrusts, torques } => {
+                let (m, n, d) = (model.n_rotors(), model.n_joints(), model.dof());
+                let mut ext = [0.0; MAX_DOF];
+                ext[..3].copy_from_slice(&force);
+                SegmentOde::Held(
+                    RobotPlant::new(model, &thrusts[..m], &torques[..n]).with_external(&ext[..d]),
+                )
+            }
+            _ => SegmentOde::Varying(SegmentPlant {
+                model,
+                input,
+                force,
+                varying: None,
+                singular: Cell::new(false),
+            }),
+        }
+    }
+
+    /// Lane by lane, [`lockstep_segment`] of the first `m` of four lanes (models of one
+    /// structure, their masses unlike; held and lagged inputs; the `nan` lanes started on a
+    /// NaN entry) against [`advance_robot`] of each lane alone: the same states to the bit,
+    /// the same errors at the same instants, the same steps and singular flags.
+    fn check(extra: usize, lanes: [(Option<f64>, bool); 4], m: usize, span: (f64, f64)) {
+        let base = plant::chain(extra);
+        let models: Vec<RobotModel> = (0..4).map(|l| base.with_payload(0.05 * l as f64)).collect();
+        let d = base.dof();
+        let inputs: Vec<RobotInput> = (0..4).map(|l| input(&models[l], lanes[l].0)).collect();
+        let force = |l: usize| [0.1 * l as f64, -0.05, 0.02];
+        let starts: [RobotState; 4] = std::array::from_fn(|l| {
+            let mut x = plant::moving_state(d);
+            x[l] += 0.01 * l as f64;
+            if lanes[l].1 {
+                x[d + 1] = f64::NAN;
+            }
+            x
+        });
+        let odes: [SegmentOde<'_>; 4] =
+            std::array::from_fn(|l| ode(&models[l], inputs[l], force(l)));
+        let (res, steps) = lockstep_segment(&odes, m, &starts, span, 1e-3).expect("one structure");
+        let kind = IntegratorKind::Rk4 { step: 1e-3 };
+        let mut ended = Vec::new();
+        for l in 0..m {
+            let alone = ode(&models[l], inputs[l], force(l));
+            let mut integ = Integrator::new(kind);
+            let a = alone.advance(&mut integ, span.0, &starts[l], span.1);
+            assert_eq!(res[l], a, "extra {extra}, lane {l}");
+            assert_eq!(steps[l], integ.steps(), "lane {l}");
+            assert_eq!(odes[l].met_singular(), alone.met_singular(), "lane {l}");
+            if let Ok(x) = a {
+                assert_ne!(x, starts[l], "lane {l} moved");
+            }
+            ended.push(a.err());
+        }
+        // The lanes end where they should: those built to fail do, at different instants.
+        for l in 0..m {
+            let fails = lanes[l].1 || lanes[l].0.is_some_and(|tau| tau < 0.0);
+            assert_eq!(ended[l].is_some(), fails, "lane {l}: {:?}", ended[l]);
+        }
+    }
+
+    #[test]
+    fn the_lockstep_segment_is_each_lane_alone_to_the_bit() {
+        let held = (None, false);
+        let lag = (Some(0.02), false);
+        for extra in [0, 3] {
+            // Four held lanes over whole steps and over a segment ending in a shortened step.
+            check(extra, [held; 4], 4, (0.0, 0.01));
+            check(extra, [held, lag, held, lag], 4, (0.25, 0.2603));
+            // Two and three live lanes (the others padding).
+            check(extra, [lag, held, held, held], 2, (0.0, 0.0105));
+            check(extra, [held, lag, lag, held], 3, (0.1, 0.11));
+        }
+    }
+
+    #[test]
+    fn lanes_that_end_at_different_instants_leave_the_others_as_they_were() {
+        let held = (None, false);
+        // A lane with a NaN entry (ends at the first step), two whose thrusts overflow near
+        // 0.142 s and 0.355 s, and one that goes to the end.
+        let lanes = [
+            (None, true),
+            (Some(-2e-4), false),
+            held,
+            (Some(-5e-4), false),
+        ];
+        check(0, lanes, 4, (0.0, 0.5));
+        check(
+            2,
+            [held, (Some(-2e-4), false), (None, true), held],
+            3,
+            (0.0, 0.2),
+        );
+        // The instants differ: the NaN lane at the first step, the others later, one after
+        // the other, while the fourth goes on to the end.
+        let base = plant::chain(0);
+        let taus = [None, Some(-2e-4), None, Some(-5e-4)];
+        let inputs = taus.map(|tau| input(&base, tau));
+        let odes: [SegmentOde<'_>; 4] = std::array::from_fn(|l| ode(&base, inputs[l], [0.0; 3]));
+        let mut starts = [plant::moving_state(base.dof()); 4];
+        starts[0][3] = f64::NAN;
+        let (res, steps) = lockstep_segment(&odes, 4, &starts, (0.0, 0.5), 1e-3).expect("one");
+        let at = |l: usize| match res[l] {
+            Err(IntegrationError::NonFinite { t }) => t,
+            other => panic!("lane {l}: {other:?}"),
+        };
+        assert_eq!(at(0), 1e-3);
+        assert!(at(0) < at(1) && at(1) < at(3) && at(3) < 0.5, "{res:?}");
+        assert!(res[2].is_ok());
+        assert_eq!(
+            steps,
+            [
+                1,
+                (at(1) * 1e3).round() as u64,
+                500,
+                (at(3) * 1e3).round() as u64
+            ]
+        );
+    }
+
+    #[test]
+    fn models_of_two_structures_do_not_fly_together() {
+        let (a, b) = (plant::chain(0), plant::chain(1));
+        let odes: [SegmentOde<'_>; 4] = std::array::from_fn(|l| {
+            let m = if l == 1 { &b } else { &a };
+            ode(m, input(m, None), [0.0; 3])
+        });
+        let starts = [plant::moving_state(b.dof()); 4];
+        assert!(lockstep_segment(&odes, 2, &starts, (0.0, 0.01), 1e-3).is_none());
+    }
+}
