@@ -336,7 +336,7 @@ impl<'a> SegmentOde<'a> {
 
     /// The plant evaluated: `at` (from [`SegmentOde::varying_at`]) or the held one.
     #[inline]
-    pub(crate) fn plant<'s>(&'s self, at: &'s Option<RobotPlant<'a>>) -> &'s RobotPlant<'a> {
+    pub(crate) fn plant<'s>(&'s self, at: Option<&'s RobotPlant<'a>>) -> &'s RobotPlant<'a> {
         match (self, at) {
             (_, Some(p)) | (SegmentOde::Held(p), None) => p,
             (SegmentOde::Varying(p), None) => unreachable!("{:?}: a varying plant", p.input),

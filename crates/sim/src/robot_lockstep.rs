@@ -191,6 +191,7 @@ pub(crate) fn lockstep_segment(
         odes,
         active,
         src: [0, 1, 2, 3],
+        varies: odes.iter().any(|o| matches!(o, SegmentOde::Varying(_))),
     };
     macro_rules! by_dof {
         ($($d:literal)*) => {
@@ -211,6 +212,8 @@ struct Lanes<'o, 'a> {
     odes: &'o [SegmentOde<'a>; 4],
     active: [bool; 4],
     src: [usize; 4],
+    /// Whether some lane's inputs change within the segment (its plant taken per instant).
+    varies: bool,
 }
 
 /// The storage of one RK4 step of four lanes of `S` entries: as
@@ -337,16 +340,34 @@ impl Lanes<'_, '_> {
     /// live reads the state and inputs of its [`Lanes::src`].
     #[inline(always)]
     fn eval<const S: usize>(&self, t: f64, x: &[[f64; S]; 4], out: &mut [[f64; S]; 4]) {
-        let d = S / 2;
-        let at: [Option<RobotPlant<'_>>; 4] = std::array::from_fn(|l| {
+        if !self.varies {
+            let plants = std::array::from_fn(|l| self.odes[self.src[l]].plant(None));
+            return self.eval_plants(plants, x, out);
+        }
+        // The plants of the instant, one local each (an array of them built by
+        // `array::from_fn` is copied whole, a kilobyte per evaluation).
+        let varying = |l: usize| {
             if self.active[l] {
                 self.odes[l].varying_at(t)
             } else {
                 None
             }
-        });
-        let plants: [&RobotPlant<'_>; 4] =
-            std::array::from_fn(|l| self.odes[self.src[l]].plant(&at[self.src[l]]));
+        };
+        let (a0, a1, a2, a3) = (varying(0), varying(1), varying(2), varying(3));
+        let at = [a0.as_ref(), a1.as_ref(), a2.as_ref(), a3.as_ref()];
+        let plants = std::array::from_fn(|l| self.odes[self.src[l]].plant(at[self.src[l]]));
+        self.eval_plants(plants, x, out);
+    }
+
+    /// [`Lanes::eval`] with the lanes' plants of the instant, `plants[l]` lane `src[l]`'s.
+    #[inline(always)]
+    fn eval_plants<const S: usize>(
+        &self,
+        plants: [&RobotPlant<'_>; 4],
+        x: &[[f64; S]; 4],
+        out: &mut [[f64; S]; 4],
+    ) {
+        let d = S / 2;
         let held = plants.map(RobotPlant::held);
         let xs: [&[f64; S]; 4] = std::array::from_fn(|l| &x[self.src[l]]);
         for l in 0..4 {
