@@ -1,7 +1,7 @@
 //! The campaign page's 3-D view of the worst cases: written by `uam campaign`, the same
 //! after `uam campaign merge` of shards (the worst case of the merge is copied from the
 //! shard that ran it).
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn uam(args: &[&str], out: &Path) {
@@ -19,21 +19,20 @@ fn uam(args: &[&str], out: &Path) {
     );
 }
 
-#[test]
-fn worst_cases_survive_a_merge_of_shards() {
-    let camp = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../campaigns/smoke.toml");
-    let c = camp.to_str().unwrap();
-    let tmp = tempfile::tempdir().unwrap();
+/// Campaign `c` (result folder `name`) run whole, as shards 1/2 and 2/2, and the shards merged
+/// (the second first), under `tmp`: the folders `(whole, shard 1, shard 2, merged)`, each the
+/// one that holds the campaign's files.
+fn whole_shards_merged(c: &str, name: &str, tmp: &Path) -> [PathBuf; 4] {
     let (whole, s1, s2, merged) = (
-        tmp.path().join("whole"),
-        tmp.path().join("s1"),
-        tmp.path().join("s2"),
-        tmp.path().join("merged"),
+        tmp.join("whole"),
+        tmp.join("s1"),
+        tmp.join("s2"),
+        tmp.join("merged"),
     );
     uam(&["campaign", c, "--quiet"], &whole);
     uam(&["campaign", c, "--quiet", "--shard", "1/2"], &s1);
     uam(&["campaign", c, "--quiet", "--shard", "2/2"], &s2);
-    let (d1, d2) = (s1.join("smoke"), s2.join("smoke"));
+    let (d1, d2) = (s1.join(name), s2.join(name));
     uam(
         &[
             "campaign",
@@ -43,18 +42,27 @@ fn worst_cases_survive_a_merge_of_shards() {
         ],
         &merged,
     );
+    [whole.join(name), d1, d2, merged.join(name)]
+}
+
+#[test]
+fn worst_cases_survive_a_merge_of_shards() {
+    let camp = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../campaigns/smoke.toml");
+    let c = camp.to_str().unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let [whole, d1, _, merged] = whole_shards_merged(c, "smoke", tmp.path());
     let files = ["ntstw.json", "antstw.json", "pd.json", "tsm.json"];
     for f in files {
-        let a = std::fs::read(whole.join("smoke/worst").join(f)).expect("whole has it");
-        let b = std::fs::read(merged.join("smoke/worst").join(f)).expect("merged has it");
+        let a = std::fs::read(whole.join("worst").join(f)).expect("whole has it");
+        let b = std::fs::read(merged.join("worst").join(f)).expect("merged has it");
         assert!(a == b, "worst/{f} differs after the merge");
     }
-    let page = std::fs::read_to_string(merged.join("smoke/index.html")).unwrap();
+    let page = std::fs::read_to_string(merged.join("index.html")).unwrap();
     assert!(page.contains("Worst cases in 3-D"));
     assert_eq!(page.matches("class=\"uam-view-data\"").count(), 1);
     assert_eq!(
         page,
-        std::fs::read_to_string(whole.join("smoke/index.html")).unwrap()
+        std::fs::read_to_string(whole.join("index.html")).unwrap()
     );
     // Each shard shows its own worst cases.
     let p1 = std::fs::read_to_string(d1.join("index.html")).unwrap();
@@ -95,32 +103,14 @@ fn robot_worst_cases_are_drawn_on_the_robot_and_survive_a_merge_of_shards() {
     std::fs::write(&camp, text).unwrap();
     let c = camp.to_str().unwrap();
     let name = "quad-arm3-robustness";
-    let (whole, s1, s2, merged) = (
-        tmp.path().join("whole"),
-        tmp.path().join("s1"),
-        tmp.path().join("s2"),
-        tmp.path().join("merged"),
-    );
-    uam(&["campaign", c, "--quiet"], &whole);
-    uam(&["campaign", c, "--quiet", "--shard", "1/2"], &s1);
-    uam(&["campaign", c, "--quiet", "--shard", "2/2"], &s2);
-    let (d1, d2) = (s1.join(name), s2.join(name));
-    uam(
-        &[
-            "campaign",
-            "merge",
-            d2.to_str().unwrap(),
-            d1.to_str().unwrap(),
-        ],
-        &merged,
-    );
-    let rows = runs_csv(&whole.join(name).join("runs.csv"));
-    let page = std::fs::read_to_string(whole.join(name).join("index.html")).unwrap();
+    let [whole, _, _, merged] = whole_shards_merged(c, name, tmp.path());
+    let rows = runs_csv(&whole.join("runs.csv"));
+    let page = std::fs::read_to_string(whole.join("index.html")).unwrap();
     assert!(page.contains("Worst cases in 3-D"));
     assert!(page.contains("\"format\":\"uam-view-2\""));
     for (ctrl, file) in [("NTSTW", "ntstw.json"), ("PD", "pd.json")] {
-        let a = std::fs::read(whole.join(name).join("worst").join(file)).expect("whole has it");
-        let b = std::fs::read(merged.join(name).join("worst").join(file)).expect("merged has it");
+        let a = std::fs::read(whole.join("worst").join(file)).expect("whole has it");
+        let b = std::fs::read(merged.join("worst").join(file)).expect("merged has it");
         assert!(a == b, "worst/{file} differs after the merge");
         let w: serde_json::Value = serde_json::from_slice(&a).unwrap();
         assert_eq!(w["format"], "uam-view-2");
@@ -147,7 +137,7 @@ fn robot_worst_cases_are_drawn_on_the_robot_and_survive_a_merge_of_shards() {
     }
     assert_eq!(
         page,
-        std::fs::read_to_string(merged.join(name).join("index.html")).unwrap()
+        std::fs::read_to_string(merged.join("index.html")).unwrap()
     );
     // Without figures, no worst cases.
     let nf = tmp.path().join("nofig");
