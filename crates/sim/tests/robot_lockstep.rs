@@ -11,11 +11,13 @@ use uam_control::{
 };
 use uam_model::robot::RobotModel;
 use uam_model::Params;
-use uam_sim::effects::WindConfig;
+#[path = "common/winds.rs"]
+mod winds;
 use uam_sim::reference::ReferenceConfig;
 use uam_sim::{
     DivergenceLimits, JointReference, RobotEffects, RobotNoise, RobotReferenceConfig, RobotRun,
 };
+use winds::four_winds;
 
 /// Hold a point while the joints move through waypoints.
 fn reach() -> RobotReferenceConfig {
@@ -38,25 +40,7 @@ fn reach() -> RobotReferenceConfig {
 fn effects(seed: u64) -> RobotEffects {
     RobotEffects {
         rotor_lag: Some(0.02),
-        wind: vec![
-            WindConfig::Gust {
-                sigma: [0.3, 0.4, 0.15],
-                correlation_time: 1.0,
-            },
-            WindConfig::Sinusoid {
-                amplitude: [0.2, -0.1, 0.05],
-                frequency: 0.3,
-                phase: 0.4,
-            },
-            WindConfig::Impulse {
-                time: 1.2345,
-                impulse: [0.5, -0.3, 0.2],
-                duration: 0.0234,
-            },
-            WindConfig::Constant {
-                force: [0.1, 0.05, -0.02],
-            },
-        ],
+        wind: four_winds(1.2345),
         noise: Some(RobotNoise {
             xi_std: vec![0.004, 0.005, 0.003, 0.0017, 0.0018, 0.0019, 0.002, 0.0021],
             xi_dot_std: vec![0.02, 0.021, 0.019, 0.0087, 0.0088, 0.0089, 0.01, 0.011],

@@ -395,29 +395,8 @@ fn both_effects(
 
 #[test]
 fn paper_robot_with_effects_through_the_robot_loop_flies_as_in_the_paper_loop() {
-    use uam_sim::effects::WindConfig;
     let p = Params::default();
-    let gusts = || {
-        vec![
-            WindConfig::Gust {
-                sigma: [0.3, 0.4, 0.15],
-                correlation_time: 1.0,
-            },
-            WindConfig::Sinusoid {
-                amplitude: [0.2, -0.1, 0.05],
-                frequency: 0.3,
-                phase: 0.4,
-            },
-            WindConfig::Impulse {
-                time: 12.345,
-                impulse: [0.5, -0.3, 0.2],
-                duration: 0.0234,
-            },
-            WindConfig::Constant {
-                force: [0.1, 0.05, -0.02],
-            },
-        ]
-    };
+    let gusts = || common::winds::four_winds(12.345);
     let cases = [
         (
             LawKind::Ntstw,

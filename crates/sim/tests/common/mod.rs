@@ -1,4 +1,5 @@
 //! Helpers of the tests.
 
 pub mod computed_torque;
+pub mod winds;
 pub mod wrapped;
