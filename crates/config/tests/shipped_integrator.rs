@@ -14,6 +14,11 @@
 //! moves beyond its allowance, and [`tuning_counterexamples`] one of the tunings' cases
 //! (the next cheaper setting, RK4 at 2 ms, first in both).
 //!
+//! The robot campaigns take the same setting by the same rule, judged on a 1000-case robot
+//! campaign (`bench/campaign/robot-hextilt.toml`): no cheaper candidate passes there either
+//! ([`robot_counterexamples`]), though RK4 at 2 ms passes on the 100 cases of each shipped
+//! robot campaign ([`robot_campaigns_pass_at_2_ms_on_their_own_100_cases_only`]).
+//!
 //! The study's output is committed (`bench/convergence/results/*/statistics.csv`, written by
 //! `bench/convergence/run`); the tests read it and judge every statistic again from its
 //! values, not from the file's verdicts.
@@ -114,6 +119,39 @@ fn tuning_counterexamples() -> Vec<(IntegratorKind, &'static str, &'static str, 
             0.03087,
             0.03012,
         ),
+    ]
+}
+
+/// Each candidate with a statistic of the 1000-case robot campaign
+/// (`bench/convergence/results/robot-hextilt/`: `scenarios/hextilt-arm5-reach.toml` flown by
+/// NTSTW on hextilt-arm5's rotors, the links' masses +-20 %, a payload at the gripper) it
+/// moves beyond its allowance: the name, the reference's value and the candidate's (4
+/// significant digits). Every run of this campaign is chaotic at 0.1 % (both checks move
+/// all 1000), so the checks' allowances are wide; the medians of the base's small errors
+/// still move more at every cheaper setting (RK4 at 2 ms: the median x RMSE by 2.1 %, 3.7
+/// times its allowance).
+fn robot_counterexamples() -> Vec<(IntegratorKind, &'static str, f64, f64)> {
+    vec![
+        (
+            IntegratorKind::Rk4 { step: 2e-3 },
+            "NTSTW x_rmse median",
+            1.400e-5,
+            1.371e-5,
+        ),
+        (
+            IntegratorKind::Rk4 { step: 2.5e-3 },
+            "NTSTW pos_rmse_payload median",
+            0.001688,
+            0.001770,
+        ),
+        (dp45(1e-8), "NTSTW arm_shoulder_rmse median", 0.02182, 0.02149),
+        (
+            IntegratorKind::Rk4 { step: 5e-3 },
+            "NTSTW x_rmse median",
+            1.400e-5,
+            1.447e-5,
+        ),
+        (dp45(1e-6), "NTSTW x_rmse median", 1.400e-5, 1.416e-5),
     ]
 }
 
@@ -343,4 +381,46 @@ fn every_cheaper_candidate_moves_a_statistic_beyond_its_allowance() {
     assert_eq!(all[0].0, IntegratorKind::Rk4 { step: 2e-3 });
     assert_eq!(tuning[0].0, IntegratorKind::Rk4 { step: 2e-3 });
     assert_eq!(label(&CHOSEN), label(&REFERENCE));
+}
+
+#[test]
+fn the_robot_campaign_has_no_cheaper_setting_either() {
+    let close = |a: f64, b: f64| (a - b).abs() <= 5e-4 * b.abs();
+    let robot = results("robot-hextilt");
+    assert_eq!(robot.len(), 75, "1 controller: a success rate, 37 medians and 37 p95");
+    let all = robot_counterexamples();
+    for (kind, name, reference, value) in &all {
+        let setting = label(kind);
+        let bad = outside(&robot, &setting);
+        assert!(
+            bad.iter()
+                .any(|(_, n, r, v)| n == name && close(*r, *reference) && close(*v, *value)),
+            "{setting}: expected {name} {reference} -> {value} among {bad:?}"
+        );
+    }
+    let candidates: std::collections::BTreeSet<String> = robot
+        .values()
+        .flat_map(|s| s.candidates.keys().cloned())
+        .collect();
+    let listed: std::collections::BTreeSet<String> = all.iter().map(|(k, ..)| label(k)).collect();
+    assert_eq!(candidates, listed);
+    assert_eq!(all[0].0, IntegratorKind::Rk4 { step: 2e-3 });
+}
+
+/// The shipped robot campaigns' own cases (`bench/convergence/results/robot-shipped/`: the
+/// 100 cases of quad-arm3-robustness and of both hextilt-vs-parallel files) do not move a
+/// statistic beyond its allowance at RK4 2 ms: what keeps them at RK4 1 ms is the 1000-case
+/// robot campaign above, as [P]'s campaigns are kept by the 1000-case robustness campaign.
+/// (The runs-beyond-0.1 % count is not re-judged here; `convergence.md` gives it: 0, 74
+/// and 23 runs against limits of 0, 200 and 200.)
+#[test]
+fn robot_campaigns_pass_at_2_ms_on_their_own_100_cases_only() {
+    let shipped = results("robot-shipped");
+    let sources: std::collections::BTreeSet<&str> =
+        shipped.keys().map(|(s, _)| s.as_str()).collect();
+    assert_eq!(sources.len(), 3, "{sources:?}");
+    let at_2 = outside(&shipped, &label(&IntegratorKind::Rk4 { step: 2e-3 }));
+    assert!(at_2.is_empty(), "{at_2:?}");
+    let at_5 = outside(&shipped, &label(&IntegratorKind::Rk4 { step: 5e-3 }));
+    assert!(!at_5.is_empty(), "RK4 at 5 ms moves statistics of the shipped campaigns");
 }
