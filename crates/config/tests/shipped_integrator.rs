@@ -144,7 +144,12 @@ fn robot_counterexamples() -> Vec<(IntegratorKind, &'static str, f64, f64)> {
             0.001688,
             0.001770,
         ),
-        (dp45(1e-8), "NTSTW arm_shoulder_rmse median", 0.02182, 0.02149),
+        (
+            dp45(1e-8),
+            "NTSTW arm_shoulder_rmse median",
+            0.02182,
+            0.02149,
+        ),
         (
             IntegratorKind::Rk4 { step: 5e-3 },
             "NTSTW x_rmse median",
@@ -387,7 +392,11 @@ fn every_cheaper_candidate_moves_a_statistic_beyond_its_allowance() {
 fn the_robot_campaign_has_no_cheaper_setting_either() {
     let close = |a: f64, b: f64| (a - b).abs() <= 5e-4 * b.abs();
     let robot = results("robot-hextilt");
-    assert_eq!(robot.len(), 75, "1 controller: a success rate, 37 medians and 37 p95");
+    assert_eq!(
+        robot.len(),
+        75,
+        "1 controller: a success rate, 37 medians and 37 p95"
+    );
     let all = robot_counterexamples();
     for (kind, name, reference, value) in &all {
         let setting = label(kind);
@@ -422,5 +431,8 @@ fn robot_campaigns_pass_at_2_ms_on_their_own_100_cases_only() {
     let at_2 = outside(&shipped, &label(&IntegratorKind::Rk4 { step: 2e-3 }));
     assert!(at_2.is_empty(), "{at_2:?}");
     let at_5 = outside(&shipped, &label(&IntegratorKind::Rk4 { step: 5e-3 }));
-    assert!(!at_5.is_empty(), "RK4 at 5 ms moves statistics of the shipped campaigns");
+    assert!(
+        !at_5.is_empty(),
+        "RK4 at 5 ms moves statistics of the shipped campaigns"
+    );
 }
