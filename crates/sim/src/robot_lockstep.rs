@@ -14,7 +14,7 @@
 use crate::campaign::LOCKSTEP;
 use crate::integrate::{IntegrationError, IntegratorKind};
 use crate::robot_effects::SegmentOde;
-use crate::robot_plant::{RobotPlant, RobotState};
+use crate::robot_plant::{RobotState, ROBOT_STATE_CAPACITY};
 use crate::robot_run::{RobotRun, RobotRunResult, RobotSimulation};
 use crate::run::{Divergence, InvalidRun};
 use std::sync::Arc;
@@ -160,6 +160,10 @@ fn fly_together(sims: &mut [&mut RobotSimulation], lanes: &[usize], out: &mut [A
         return;
     };
     let mut ends = [RobotState::zeros(); 4];
+    let mut room = sims[lanes[0]]
+        .stages
+        .take()
+        .unwrap_or_else(|| Box::new([0.0; STAGE_ROOM]));
     for s in 0..sims[lanes[0]].segments.len() {
         let mut idx = [0usize; 4];
         let mut m = 0;
@@ -170,7 +174,7 @@ fn fly_together(sims: &mut [&mut RobotSimulation], lanes: &[usize], out: &mut [A
             }
         }
         let outcome = match m {
-            0 => return,
+            0 => break,
             1 => None,
             _ => {
                 refresh_lanes(sims, &idx[..m], s);
@@ -183,8 +187,15 @@ fn fly_together(sims: &mut [&mut RobotSimulation], lanes: &[usize], out: &mut [A
                     let starts: [&RobotState; 4] = std::array::from_fn(|l| &pick(l).x);
                     let (ta, tb, _) = pick(0).segments[s];
                     let x4 = shared.view();
-                    let (res, steps) =
-                        lockstep_segment_with(&x4, &odes, m, starts, (ta, tb), step, &mut ends);
+                    let (res, steps) = lockstep_segment_with(
+                        &x4,
+                        &odes,
+                        m,
+                        starts,
+                        (ta, tb),
+                        step,
+                        (&mut ends, &mut room),
+                    );
                     (res, steps, odes.each_ref().map(SegmentOde::met_singular))
                 })
             }
@@ -205,6 +216,7 @@ fn fly_together(sims: &mut [&mut RobotSimulation], lanes: &[usize], out: &mut [A
             }
         }
     }
+    sims[lanes[0]].stages = Some(room);
 }
 
 /// Leaves in `sims[idx[0]].lanes` the lanes' numbers of the models of segment `s` of the
@@ -260,8 +272,16 @@ pub(crate) fn lockstep_segment(
 ) -> Option<LaneOutcome> {
     let x4 = RobotModelX4::new(odes.each_ref().map(SegmentOde::model)).ok()?;
     let mut ends = [RobotState::zeros(); 4];
-    let (res, steps) =
-        lockstep_segment_with(&x4, odes, m, starts.each_ref(), span, step, &mut ends);
+    let mut room = [0.0; STAGE_ROOM];
+    let (res, steps) = lockstep_segment_with(
+        &x4,
+        odes,
+        m,
+        starts.each_ref(),
+        span,
+        step,
+        (&mut ends, &mut room),
+    );
     Some((std::array::from_fn(|l| res[l].map(|()| ends[l])), steps))
 }
 
@@ -279,7 +299,7 @@ pub(crate) fn lockstep_segment_with(
     starts: [&RobotState; 4],
     (t0, t1): (f64, f64),
     step: f64,
-    ends: &mut [RobotState; 4],
+    (ends, room): (&mut [RobotState; 4], &mut StageRoom),
 ) -> LaneEnds {
     for (l, ode) in odes.iter().enumerate() {
         assert!(
@@ -289,17 +309,19 @@ pub(crate) fn lockstep_segment_with(
     }
     let mut active = [false; 4];
     active[..m.min(4)].fill(true);
+    let varies = odes.iter().any(|o| matches!(o, SegmentOde::Varying(_)));
     let lanes = Lanes {
         x4,
         odes,
         active,
         src: [0, 1, 2, 3],
-        varies: odes.iter().any(|o| matches!(o, SegmentOde::Varying(_))),
+        varies,
+        held: None,
     };
     macro_rules! by_dof {
         ($($d:literal)*) => {
             match odes[0].model().dof() {
-                $($d => lanes.advance::<{ 2 * $d }>(starts, (t0, t1), step, ends),)*
+                $($d => lanes.advance::<{ 2 * $d }>(starts, (t0, t1), step, (ends, room)),)*
                 d => unreachable!("{d} coordinates: 6 + at most {MAX_JOINTS} joints"),
             }
         };
@@ -317,14 +339,121 @@ struct Lanes<'o, 'a> {
     src: [usize; 4],
     /// Whether some lane's inputs change within the segment (its plant taken per instant).
     varies: bool,
+    /// Unless some lane [`varies`](Lanes::varies), lane `l`'s inputs held over the segment
+    /// (its [`Lanes::src`]'s plant's), taken once rather than per evaluation.
+    held: Option<[Held<'o>; 4]>,
 }
 
-/// The storage of one RK4 step of four lanes of `S` entries: as
-/// `crate::robot_plant::Stages`, a stage's states, their derivatives and the running sums.
-struct StagesX4<const S: usize> {
-    state: [[f64; S]; 4],
-    rate: [[f64; S]; 4],
-    sum: [[f64; S]; 4],
+/// What a [`RobotPlant`] holds ([`RobotPlant::held`]).
+type Held<'p> = (
+    &'p uam_model::robot::RobotModel,
+    &'p uam_model::robot::Wrench,
+    &'p [f64],
+    &'p [f64],
+);
+
+/// The storage of one RK4 step of four lanes of `S` entries: the states of the second,
+/// third and fourth stages, and each stage's forward dynamics (in the second halves of
+/// `rate`; the first halves of a stage's derivative, the rates `xi_dot`, are the second
+/// halves of the state it was evaluated at); borrowed from a [`StageRoom`].
+struct StagesX4<'r, const S: usize> {
+    state: [&'r mut [[f64; S]; 4]; 3],
+    rate: [&'r mut [[f64; S]; 4]; 4],
+}
+
+/// The number of entries of a [`StageRoom`]: seven arrays of four lanes of up to
+/// [`ROBOT_STATE_CAPACITY`] entries.
+const STAGE_ROOM: usize = 7 * 4 * ROBOT_STATE_CAPACITY;
+
+/// The entries of the [`StagesX4`] of any robot. **Choice:** kept on the run that leads a
+/// lockstep set (as its lanes' numbers are), so that a period's integration does not zero
+/// its stages first: every entry of a stage is written before it is read.
+pub(crate) type StageRoom = [f64; STAGE_ROOM];
+
+impl<'r, const S: usize> StagesX4<'r, S> {
+    /// The stages of `S` entries per lane in `room`.
+    fn of(room: &'r mut StageRoom) -> StagesX4<'r, S> {
+        let (used, _) = room.as_chunks_mut::<S>();
+        let (lanes, _) = used.as_chunks_mut::<4>();
+        let [s2, s3, s4, k1, k2, k3, k4, ..] = lanes else {
+            unreachable!("room for 7 arrays of 4 lanes of at most 2 MAX_DOF entries")
+        };
+        StagesX4 {
+            state: [s2, s3, s4],
+            rate: [k1, k2, k3, k4],
+        }
+    }
+}
+
+/// A stage's state, entry by entry over the four lanes (`rk4_packed`'s): `next = x + k a`,
+/// `k` the derivative at the state `at` (the first halves of `k` the second halves of
+/// `at`, its second halves those of `rate`). (Each array its own argument: the compiler
+/// then knows they do not overlap and runs the loops in vector registers without checks.)
+#[inline(never)]
+fn stage<const S: usize>(
+    next: &mut [[f64; S]; 4],
+    x: &[[f64; S]; 4],
+    at: &[[f64; S]; 4],
+    rate: &[[f64; S]; 4],
+    a: f64,
+) {
+    let d = S / 2;
+    for l in 0..4 {
+        let (next, x, at, rate) = (&mut next[l], &x[l], &at[l], &rate[l]);
+        for i in 0..d {
+            next[i] = x[i] + at[d + i] * a;
+        }
+        for i in d..S {
+            next[i] = x[i] + rate[i] * a;
+        }
+    }
+}
+
+/// The step's end, entry by entry over the four lanes (`rk4_packed`'s):
+/// `x += (((k1 + k2 2) + k3 2) + k4) sixth`, its running sum of the stages taken in
+/// `rk4_packed`'s order at the end (the same operations), `k1` the derivative at `x`
+/// and `k2, k3, k4` at `states` (see [`stage`]: `rate` their forward dynamics).
+#[inline(never)]
+fn finish_step<const S: usize>(
+    x: &mut [[f64; S]; 4],
+    states: [&[[f64; S]; 4]; 3],
+    rate: [&[[f64; S]; 4]; 4],
+    sixth: f64,
+) {
+    let [s2, s3, s4] = states;
+    let [k1, k2, k3, k4] = rate;
+    for l in 0..4 {
+        finish_lane(
+            &mut x[l],
+            [&s2[l], &s3[l], &s4[l]],
+            [&k1[l], &k2[l], &k3[l], &k4[l]],
+            sixth,
+        );
+    }
+}
+
+/// [`finish_step`] of one lane. (A function of its own, so that the compiler runs its loops
+/// over the lane's contiguous entries in vector registers, rather than across lanes.)
+#[inline(never)]
+fn finish_lane<const S: usize>(
+    x: &mut [f64; S],
+    [s2, s3, s4]: [&[f64; S]; 3],
+    k: [&[f64; S]; 4],
+    sixth: f64,
+) {
+    let d = S / 2;
+    let (x_lo, x_hi) = x.split_at_mut(d);
+    sum_into(x_lo, [&*x_hi, &s2[d..], &s3[d..], &s4[d..]], sixth);
+    sum_into(x_hi, k.map(|k| &k[d..]), sixth);
+}
+
+/// `x += (((k1 + k2 2) + k3 2) + k4) sixth`, entry by entry.
+#[inline(always)]
+fn sum_into(x: &mut [f64], [k1, k2, k3, k4]: [&[f64]; 4], sixth: f64) {
+    let entries = x.iter_mut().zip(k1).zip(k2).zip(k3).zip(k4);
+    for ((((x, k1), k2), k3), k4) in entries {
+        *x += (((k1 + k2 * 2.0) + k3 * 2.0) + k4) * sixth;
+    }
 }
 
 impl Lanes<'_, '_> {
@@ -332,6 +461,10 @@ impl Lanes<'_, '_> {
     fn repoint(&mut self) {
         let first = self.active.iter().position(|&a| a).unwrap_or(0);
         self.src = std::array::from_fn(|l| if self.active[l] { l } else { first });
+        if !self.varies {
+            let odes = self.odes;
+            self.held = Some(self.src.map(|j| odes[j].plant(None).held()));
+        }
     }
 
     /// The loop of `advance_packed` (in `crate::robot_plant`) over the lanes of `S` packed
@@ -341,16 +474,13 @@ impl Lanes<'_, '_> {
         starts: [&RobotState; 4],
         (t0, t1): (f64, f64),
         step: f64,
-        ends: &mut [RobotState; 4],
+        (ends, room): (&mut [RobotState; 4], &mut StageRoom),
     ) -> LaneEnds {
         self.repoint();
         let mut x: [[f64; S]; 4] =
             std::array::from_fn(|l| starts[l].as_slice()[..S].try_into().expect("2 d entries"));
-        let mut st = StagesX4::<S> {
-            state: [[0.0; S]; 4],
-            rate: [[0.0; S]; 4],
-            sum: [[0.0; S]; 4],
-        };
+        let mut st = StagesX4::<S>::of(room);
+        let started = self.active;
         let mut results: [Result<(), IntegrationError>; 4] = [Ok(()); 4];
         let mut steps = [0u64; 4];
         let mut t = t0;
@@ -381,7 +511,7 @@ impl Lanes<'_, '_> {
             }
         }
         for l in 0..4 {
-            if results[l].is_ok() {
+            if started[l] && results[l].is_ok() {
                 ends[l].as_mut_slice()[..S].copy_from_slice(&x[l]);
                 ends[l].as_mut_slice()[S..].fill(0.0);
             }
@@ -389,63 +519,57 @@ impl Lanes<'_, '_> {
         (results, steps)
     }
 
-    /// One classic RK4 step of size `h` (s) from `(t, x)` on every live lane, `x` replaced
-    /// by the new states: entry by entry the operations of `rk4_packed` (in
+    /// One classic RK4 step of size `h` (s) from `(t, x)` on every lane, `x` replaced by
+    /// the new states: entry by entry the operations of `rk4_packed` (in
     /// `crate::robot_plant`) in its order. Per lane, whether its new state is finite.
+    ///
+    /// **Choice:** the stages' combinations run over the four lanes, the lanes that are not
+    /// live too (their entries are never read again: such a lane evaluates its
+    /// [`Lanes::src`]'s state, and its end is not written out), as straight-line vector
+    /// code without a branch per lane; each stage's derivative is kept, and the running sum
+    /// `((k1 + 2 k2) + 2 k3) + k4` taken once at the end, in its order.
     #[inline]
     fn rk4<const S: usize>(
         &self,
         t: f64,
         x: &mut [[f64; S]; 4],
         h: f64,
-        st: &mut StagesX4<S>,
+        st: &mut StagesX4<'_, S>,
     ) -> [bool; 4] {
         let half = 0.5 * h;
-        self.eval(t, x, &mut st.rate);
-        for l in (0..4).filter(|&l| self.active[l]) {
-            for i in 0..S {
-                st.state[l][i] = x[l][i] + st.rate[l][i] * half;
-                st.sum[l][i] = st.rate[l][i];
-            }
-        }
-        self.eval(t + 0.5 * h, &st.state, &mut st.rate);
-        for l in (0..4).filter(|&l| self.active[l]) {
-            for i in 0..S {
-                st.state[l][i] = x[l][i] + st.rate[l][i] * half;
-                st.sum[l][i] += st.rate[l][i] * 2.0;
-            }
-        }
-        self.eval(t + 0.5 * h, &st.state, &mut st.rate);
-        for l in (0..4).filter(|&l| self.active[l]) {
-            for i in 0..S {
-                st.state[l][i] = x[l][i] + st.rate[l][i] * h;
-                st.sum[l][i] += st.rate[l][i] * 2.0;
-            }
-        }
-        self.eval(t + h, &st.state, &mut st.rate);
-        let sixth = h / 6.0;
-        let mut finite = [false; 4];
-        for l in (0..4).filter(|&l| self.active[l]) {
-            let mut nan = 0.0;
-            for i in 0..S {
-                x[l][i] += (st.sum[l][i] + st.rate[l][i]) * sixth;
-                nan += x[l][i] * 0.0;
-            }
-            finite[l] = nan == 0.0;
-        }
-        finite
+        let [s2, s3, s4] = &mut st.state;
+        let [k1, k2, k3, k4] = &mut st.rate;
+        self.eval(t, x, k1);
+        stage(s2, x, x, k1, half);
+        self.eval(t + 0.5 * h, s2, k2);
+        stage(s3, x, s2, k2, half);
+        self.eval(t + 0.5 * h, s3, k3);
+        stage(s4, x, s3, k3, h);
+        self.eval(t + h, s4, k4);
+        finish_step(x, [s2, s3, s4], [k1, k2, k3, k4], h / 6.0);
+        // The sum of `0 x_i` of `rk4_packed` is zero exactly when every entry is finite.
+        let finite = |l: usize| !x[l].iter().fold(false, |bad, v| bad | !v.is_finite());
+        [finite(0), finite(1), finite(2), finite(3)]
     }
 
-    /// `f(t, x)` of every lane into `out` (`S = 2 d` entries each), as
-    /// [`RobotPlant`]'s `derivative_of` writes it: the rates `xi_dot`, then the forward
-    /// dynamics of the four lanes evaluated together ([`RobotModelX4`]), NaN (and a
-    /// singular mass matrix recorded) in a live lane where it failed. A lane that is not
-    /// live reads the state and inputs of its [`Lanes::src`].
+    /// The forward dynamics `f(t, x)` of every lane into the second halves of `out`
+    /// (`S = 2 d` entries each; the first halves, the rates `xi_dot` that
+    /// [`RobotPlant`]'s `derivative_of` copies there, are left alone: the stages'
+    /// combinations read them from `x` itself), the four lanes evaluated together
+    /// ([`RobotModelX4`]), NaN (and a singular mass matrix recorded) in a live lane where
+    /// it failed. A lane that is not live reads the state and inputs of its
+    /// [`Lanes::src`].
     #[inline(always)]
     fn eval<const S: usize>(&self, t: f64, x: &[[f64; S]; 4], out: &mut [[f64; S]; 4]) {
-        if !self.varies {
-            let plants = std::array::from_fn(|l| self.odes[self.src[l]].plant(None));
-            return self.eval_plants(plants, x, out);
+        if let Some(held) = self.held {
+            let res = self.eval_with(held, x, out);
+            for l in 0..4 {
+                if res[l].is_err() && self.active[l] {
+                    let plant = self.odes[l].plant(None);
+                    self.odes[l].failed_at(plant, &x[l][..], &mut out[l][S / 2..]);
+                }
+            }
+            return;
         }
         // The plants of the instant, one local each (an array of them built by
         // `array::from_fn` is copied whole, a kilobyte per evaluation).
@@ -458,37 +582,43 @@ impl Lanes<'_, '_> {
         };
         let (a0, a1, a2, a3) = (varying(0), varying(1), varying(2), varying(3));
         let at = [a0.as_ref(), a1.as_ref(), a2.as_ref(), a3.as_ref()];
-        let plants = std::array::from_fn(|l| self.odes[self.src[l]].plant(at[self.src[l]]));
-        self.eval_plants(plants, x, out);
-    }
-
-    /// [`Lanes::eval`] with the lanes' plants of the instant, `plants[l]` lane `src[l]`'s.
-    #[inline(always)]
-    fn eval_plants<const S: usize>(
-        &self,
-        plants: [&RobotPlant<'_>; 4],
-        x: &[[f64; S]; 4],
-        out: &mut [[f64; S]; 4],
-    ) {
-        let d = S / 2;
-        let held = plants.map(RobotPlant::held);
-        let xs: [&[f64; S]; 4] = std::array::from_fn(|l| &x[self.src[l]]);
-        for l in 0..4 {
-            out[l][..d].copy_from_slice(&xs[l][d..]);
-        }
-        let res = self.x4.forward_dynamics_wrench_into(
-            xs.map(|x| &x[..d]),
-            xs.map(|x| &x[d..]),
-            held.map(|h| h.1),
-            held.map(|h| h.2),
-            held.map(|h| h.3),
-            out.each_mut().map(|o| &mut o[d..]),
+        let plant = |l: usize| self.odes[l].plant(at[l]);
+        let (p0, p1, p2, p3) = (
+            plant(self.src[0]),
+            plant(self.src[1]),
+            plant(self.src[2]),
+            plant(self.src[3]),
         );
+        let res = self.eval_with([p0.held(), p1.held(), p2.held(), p3.held()], x, out);
         for l in 0..4 {
             if res[l].is_err() && self.active[l] {
-                self.odes[l].failed_at(plants[l], &x[l][..], &mut out[l][d..]);
+                self.odes[l].failed_at(plant(l), &x[l][..], &mut out[l][S / 2..]);
             }
         }
+    }
+
+    /// The forward dynamics of [`Lanes::eval`] under the inputs `held` (lane `l` its
+    /// [`Lanes::src`]'s), the result per lane.
+    #[inline(always)]
+    fn eval_with<const S: usize>(
+        &self,
+        held: [Held<'_>; 4],
+        x: &[[f64; S]; 4],
+        out: &mut [[f64; S]; 4],
+    ) -> [Result<(), uam_model::SingularMassMatrix>; 4] {
+        let d = S / 2;
+        let src = self.src;
+        let (x0, x1, x2, x3) = (&x[src[0]], &x[src[1]], &x[src[2]], &x[src[3]]);
+        let [o0, o1, o2, o3] = out;
+        let [h0, h1, h2, h3] = held;
+        self.x4.forward_dynamics_wrench_into(
+            [&x0[..d], &x1[..d], &x2[..d], &x3[..d]],
+            [&x0[d..], &x1[d..], &x2[d..], &x3[d..]],
+            [h0.1, h1.1, h2.1, h3.1],
+            [h0.2, h1.2, h2.2, h3.2],
+            [h0.3, h1.3, h2.3, h3.3],
+            [&mut o0[d..], &mut o1[d..], &mut o2[d..], &mut o3[d..]],
+        )
     }
 }
 
@@ -498,6 +628,7 @@ mod tests {
     use crate::integrate::Integrator;
     use crate::robot_effects::{RobotInput, SegmentPlant};
     use crate::robot_plant::tests as plant;
+    use crate::robot_plant::RobotPlant;
     use std::cell::Cell;
     use uam_model::robot::{RobotModel, MAX_DOF, MAX_ROTORS};
 

@@ -370,6 +370,9 @@ pub struct RobotSimulation {
     /// The lanes' numbers of the last lockstep group this run led (see
     /// `crate::robot_lockstep`), kept while its lanes' models stay the same.
     pub(crate) lanes: Option<Box<SharedRobotModelX4>>,
+    /// The stages of the lockstep sets this run leads (`crate::robot_lockstep`), kept from
+    /// one period to the next.
+    pub(crate) stages: Option<Box<crate::robot_lockstep::StageRoom>>,
 }
 
 impl RobotSimulation {
@@ -427,6 +430,7 @@ impl RobotSimulation {
             cuts,
             segments,
             lanes: None,
+            stages: None,
         };
         let r = sim.observation.reference;
         sim.observe(r);
