@@ -290,15 +290,15 @@ impl PyRobotEnvCore {
             act.torques_mut().copy_from_slice(&v[m..]);
             // The generalized force the actuators give at the true state (the trace's
             // `U_*`); the errors below are the observed ones, as a controller's are.
-            let x = sim.state();
-            let u =
-                sim.model()
-                    .generalized_forces(&x.as_slice()[..d], act.thrusts(), act.torques());
+            let (xi, _) = sim.coordinates();
+            let u = sim
+                .model()
+                .generalized_forces(xi, act.thrusts(), act.torques());
             (RobotCommand::Actuators(act), u)
         };
         let mut error = DofVector::zeros(d);
-        for i in 0..d {
-            error[i] = o.xi[i] - o.reference.xi[i];
+        for ((e, x), r) in error.iter_mut().zip(&o.xi[..]).zip(&o.reference.xi[..]) {
+            *e = x - r;
         }
         RobotControlOutput {
             command,
@@ -326,9 +326,11 @@ impl PyRobotEnvCore {
         let (xi_ddot, time) = rest.split_at_mut(d);
         xi.copy_from_slice(&o.xi);
         xi_dot.copy_from_slice(&o.xi_dot);
-        for i in 0..d {
-            e[i] = o.xi[i] - r.xi[i];
-            e_dot[i] = o.xi_dot[i] - r.xi_dot[i];
+        for ((e, x), r) in e.iter_mut().zip(&o.xi[..]).zip(&r.xi[..]) {
+            *e = x - r;
+        }
+        for ((e, v), r) in e_dot.iter_mut().zip(&o.xi_dot[..]).zip(&r.xi_dot[..]) {
+            *e = v - r;
         }
         xi_ddot.copy_from_slice(&r.xi_ddot);
         time[0] = o.t / self.run.run_duration();
@@ -353,8 +355,7 @@ impl PyRobotEnvCore {
         } else {
             // On the true state (the observation may be measured through noise); the
             // observation holds the reference sampled at the new instant.
-            let x = ep.sim.state();
-            let xi = &x.as_slice()[..self.dof()];
+            let (xi, _) = ep.sim.coordinates();
             robot_reward(xi, &ep.sim.observation().reference.xi, self.attitude_weight)
         };
         self.observe_into(&ep.sim, obs);

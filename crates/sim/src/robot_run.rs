@@ -484,6 +484,12 @@ impl RobotSimulation {
         self.x
     }
 
+    /// The true plant state now as `(xi, xi_dot)` (m, rad; m/s, rad/s), borrowed: what
+    /// [`RobotSimulation::state`] holds, without a copy.
+    pub fn coordinates(&self) -> (&[f64], &[f64]) {
+        self.split()
+    }
+
     /// The plant's model in force now (with the payload once attached).
     pub fn model(&self) -> &RobotModel {
         match &self.with_payload {
