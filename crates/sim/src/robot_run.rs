@@ -370,6 +370,9 @@ pub struct RobotSimulation {
     /// The lanes' numbers of the last lockstep group this run led (see
     /// `crate::robot_lockstep`), kept while its lanes' models stay the same.
     pub(crate) lanes: Option<Box<SharedRobotModelX4>>,
+    /// The stages of the lockstep sets this run leads (`crate::robot_lockstep`), kept from
+    /// one period to the next.
+    pub(crate) stages: Option<Box<crate::robot_lockstep::StageRoom>>,
 }
 
 impl RobotSimulation {
@@ -427,6 +430,7 @@ impl RobotSimulation {
             cuts,
             segments,
             lanes: None,
+            stages: None,
         };
         let r = sim.observation.reference;
         sim.observe(r);
@@ -478,6 +482,12 @@ impl RobotSimulation {
     /// The true plant state `[xi; xi_dot]` now (packed, see [`RobotState`]).
     pub fn state(&self) -> RobotState {
         self.x
+    }
+
+    /// The true plant state now as `(xi, xi_dot)` (m, rad; m/s, rad/s), borrowed: what
+    /// [`RobotSimulation::state`] holds, without a copy.
+    pub fn coordinates(&self) -> (&[f64], &[f64]) {
+        self.split()
     }
 
     /// The plant's model in force now (with the payload once attached).
