@@ -1321,6 +1321,9 @@ impl RobotModel {
         let mut u = [T::zero(); L];
         let mut uv = [with::zero_force::<T>(); L];
         let mut inv_d = [T::zero(); L];
+        // Four lanes test their pivots after the pass (`dv`), not in it: a lane mask carried
+        // through the loop had the pass computed in halves of the lanes.
+        let mut dv = [T::one(); L];
         let mut ok = T::gt_zero(T::one());
         for i in (1..L).rev() {
             let p = self.parent[i];
@@ -1330,21 +1333,33 @@ impl RobotModel {
             let (parent, li) = (slot_mut(&mut head[p]), slot_mut(&mut tail[0]));
             let ui = with::articulated_mul_add::<A, T>(&li.ia, &li.s, &with::zero_force());
             let d = with::power::<A, T>(&li.s, &ui);
-            ok = T::and(ok, d.gt_zero());
-            if T::SCALAR && !T::all(ok) {
-                return ok;
+            if T::SCALAR {
+                ok = T::and(ok, d.gt_zero());
+                if !T::all(ok) {
+                    return ok;
+                }
+            } else {
+                dv[i] = d;
             }
             let kd = T::one() / d;
             let qd = xi_dot[5 + i];
             u[i] = A::mul_add(-k.damping(i), qd, rhs[5 + i]) - with::power::<A, T>(&li.s, &li.pa);
-            with::sub_rank_one::<A, T>(&mut li.ia, &ui, kd);
-            let pa_i = with::articulated_mul_add::<A, T>(&li.ia, &li.c, &li.pa);
+            // The folded inertia as a value (not written back into the link's slot: it is
+            // read twice here and never again).
+            let mut ia = li.ia;
+            with::sub_rank_one::<A, T>(&mut ia, &ui, kd);
+            let pa_i = with::articulated_mul_add::<A, T>(&ia, &li.c, &li.pa);
             let uk = u[i] * kd;
             parent.pa.ang = with::add3(&parent.pa.ang, &with::axpy::<A, T>(&ui.ang, uk, &pa_i.ang));
             parent.pa.lin = with::add3(&parent.pa.lin, &with::axpy::<A, T>(&ui.lin, uk, &pa_i.lin));
-            with::articulated_add_assign(&mut parent.ia, &li.ia);
+            with::articulated_add_assign(&mut parent.ia, &ia);
             uv[i] = ui;
             inv_d[i] = kd;
+        }
+        if !T::SCALAR {
+            for d in &dv[1..] {
+                ok = T::and(ok, d.gt_zero());
+            }
         }
         let l0 = slot(&links[0]);
         let (a0, ok0) = solve6::<A, T>(&l0.ia, &l0.pa);
