@@ -624,6 +624,30 @@ pub(crate) mod with {
         [m[(i, 0)], m[(i, 1)], m[(i, 2)]]
     }
 
+    /// Column `j` of `m` (`j` below 3), each arm by constant indices: a matrix whose
+    /// column is chosen at run time is then not kept in memory to be indexed.
+    #[inline(always)]
+    pub(crate) fn column<T: Lane>(m: &Matrix3<T>, j: usize) -> [T; 3] {
+        let c = |j: usize| [m[(0, j)], m[(1, j)], m[(2, j)]];
+        match j {
+            0 => c(0),
+            1 => c(1),
+            2 => c(2),
+            _ => unreachable!("a column of a 3x3 matrix"),
+        }
+    }
+
+    /// Entry `j` of `v` (`j` below 3), as [`column`].
+    #[inline(always)]
+    pub(crate) fn entry<T: Lane>(v: &Vector3<T>, j: usize) -> T {
+        match j {
+            0 => v.x,
+            1 => v.y,
+            2 => v.z,
+            _ => unreachable!("an entry of a 3-vector"),
+        }
+    }
+
     /// `m v`.
     #[inline(always)]
     pub(crate) fn mv<A: Arith, T: Lane>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
@@ -730,15 +754,19 @@ pub(crate) mod with {
             o.z,
             A::mul_add(h_rot.y, o.y, A::mul_add(h_rot.x, o.x, dot::<A, T>(o, h))),
         );
-        let mut ibar = zeros3();
-        // The upper triangle, column by column (a list, not `0..=j`: unrolled).
-        for (k, j) in [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)] {
+        let e = |k: usize, j: usize| {
             let v = rt(k, j) - A::mul_add(h[k], o[j], o[k] * h_rot[j]);
-            let v = if k == j { v + d } else { v };
-            ibar[(k, j)] = v;
-            ibar[(j, k)] = v;
-        }
-        ibar
+            if k == j {
+                v + d
+            } else {
+                v
+            }
+        };
+        // The upper triangle as values by constant indices, mirrored (not a matrix in memory
+        // written entry by entry).
+        let (m00, m01, m11) = (e(0, 0), e(0, 1), e(1, 1));
+        let (m02, m12, m22) = (e(0, 2), e(1, 2), e(2, 2));
+        mat3([[m00, m01, m02], [m01, m11, m12], [m02, m12, m22]])
     }
 
     /// The rigid inertia `i` of a frame at rotation `r` (its axes in the target's
@@ -772,17 +800,20 @@ pub(crate) mod with {
         o: &Vector3<T>,
     ) -> Inertia<T> {
         let h_rot = match h_axis {
-            Some(j) => Vector3::new(r[(0, j)] * i.h[j], r[(1, j)] * i.h[j], r[(2, j)] * i.h[j]),
+            Some(j) if T::SCALAR => {
+                Vector3::new(r[(0, j)] * i.h[j], r[(1, j)] * i.h[j], r[(2, j)] * i.h[j])
+            }
+            Some(j) => {
+                // Lanes: by constant indices (`r` is then not kept in memory to be indexed).
+                let (c, hj) = (column(r, j), entry(&i.h, j));
+                Vector3::new(c[0] * hj, c[1] * hj, c[2] * hj)
+            }
             None => mv::<A, T>(r, &i.h),
         };
         let h = axpy::<A, T>(o, i.mass, &h_rot);
         let dg = [i.ibar[(0, 0)], i.ibar[(1, 1)], i.ibar[(2, 2)]];
-        let mut rd = [[T::zero(); 3]; 3];
-        for (k, rdk) in rd.iter_mut().enumerate() {
-            for l in 0..3 {
-                rdk[l] = r[(k, l)] * dg[l];
-            }
-        }
+        let rd_row = |k: usize| [r[(k, 0)] * dg[0], r[(k, 1)] * dg[1], r[(k, 2)] * dg[2]];
+        let rd = [rd_row(0), rd_row(1), rd_row(2)];
         let rt = |k: usize, j: usize| A::dot3(rd[k], row(r, j));
         Inertia {
             mass: i.mass,
