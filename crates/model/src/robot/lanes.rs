@@ -259,7 +259,7 @@ impl<'a> RobotModelX4<'a> {
         macro_rules! by_links {
             ($($l:literal)*) => {
                 match self.models[0].n_joints() + 1 {
-                    $($l => self.lanes_of::<A, $l>(k, a, out),)*
+                    $($l => self.lanes_of::<A, $l, { $l + 5 }>(k, a, out),)*
                     _ => unreachable!("at most {MAX_JOINTS} joints (validated)"),
                 }
             };
@@ -267,21 +267,24 @@ impl<'a> RobotModelX4<'a> {
         by_links!(1 2 3 4 5 6 7 8 9 10 11 12 13)
     }
 
-    /// [`RobotModelX4::forward_lanes`] for `L = n + 1` links: the states in lanes, each
-    /// lane's applied forces by its model (as its own evaluation computes them), the
-    /// articulated-body passes in lanes (`RobotModel::aba_axes_with`), the lanes written out.
+    /// [`RobotModelX4::forward_lanes`] for `L = n + 1` links and `D = L + 5` coordinates: the
+    /// states in lanes, each lane's applied forces by its model (as its own evaluation
+    /// computes them), the articulated-body passes in lanes (`RobotModel::aba_axes_with`),
+    /// the lanes written out. **Choice:** the arrays of coordinates are `D` long (not
+    /// `MAX_DOF`): zeroed by a few stores rather than a call to `memset`.
     #[inline(always)]
-    fn lanes_of<A: Arith, const L: usize>(
+    fn lanes_of<A: Arith, const L: usize, const D: usize>(
         &self,
         k: &LaneConstants,
         a: &LaneArgs,
         out: [&mut [f64]; 4],
     ) -> [Result<(), SingularMassMatrix>; 4] {
-        let d = 5 + L;
+        let d = D;
+        debug_assert_eq!(D, L + 5);
         // The lanes' inputs cut to their lengths once (checked by the caller): no bounds
         // check per entry.
         let (xi, xi_dot) = (a.xi.map(|v| &v[..d]), a.xi_dot.map(|v| &v[..d]));
-        let (mut x, mut xd) = (ZEROS, ZEROS);
+        let (mut x, mut xd) = ([F64x4([0.0; 4]); D], [F64x4([0.0; 4]); D]);
         for i in 0..d {
             x[i] = F64x4([xi[0][i], xi[1][i], xi[2][i], xi[3][i]]);
             xd[i] = F64x4([xi_dot[0][i], xi_dot[1][i], xi_dot[2][i], xi_dot[3][i]]);
@@ -309,7 +312,7 @@ impl<'a> RobotModelX4<'a> {
                 }
             }
         }
-        let mut acc = ZEROS;
+        let mut acc = [F64x4([0.0; 4]); D];
         let ok = self.models[0].aba_axes_with::<A, F64x4, LaneConstants, L>(
             k,
             &s,
@@ -318,16 +321,27 @@ impl<'a> RobotModelX4<'a> {
             &rhs,
             &mut acc[..d],
         );
-        let mut res = [Ok(()); 4];
-        for (l, o) in out.into_iter().enumerate() {
-            for (o, v) in o[..d].iter_mut().zip(&acc[..d]) {
-                *o = v.0[l];
-            }
-            if ok[l] == 0 {
-                res[l] = Err(SingularMassMatrix);
+        let mut out = out.map(|o| &mut o[..d]);
+        // Four entries of the four lanes at a time (a 4x4 transpose), then the rest.
+        let blocks = d / 4 * 4;
+        for i in (0..blocks).step_by(4) {
+            let b = [acc[i].0, acc[i + 1].0, acc[i + 2].0, acc[i + 3].0];
+            for (l, o) in out.iter_mut().enumerate() {
+                o[i..i + 4].copy_from_slice(&[b[0][l], b[1][l], b[2][l], b[3][l]]);
             }
         }
-        res
+        for (l, o) in out.iter_mut().enumerate() {
+            for (o, v) in o[blocks..].iter_mut().zip(&acc[blocks..]) {
+                *o = v.0[l];
+            }
+        }
+        ok.map(|m| {
+            if m == 0 {
+                Err(SingularMassMatrix)
+            } else {
+                Ok(())
+            }
+        })
     }
 }
 
