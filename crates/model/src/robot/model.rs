@@ -1319,8 +1319,11 @@ impl RobotModel {
         out: &mut [T],
     ) -> T::Mask {
         let mut u = [T::zero(); L];
-        let mut uv = [with::zero_force::<T>(); L];
         let mut inv_d = [T::zero(); L];
+        // One `f64` keeps `U_i` and the links' accelerations in arrays of their own; four
+        // lanes in the places of terms not read after them (`LinkTerms`): measured with
+        // callgrind, each way is the fewer instructions for its numbers.
+        let mut uv = [with::zero_force::<T>(); L];
         // Four lanes test their pivots after the pass (`dv`), not in it: a lane mask carried
         // through the loop had the pass computed in halves of the lanes.
         let mut dv = [T::one(); L];
@@ -1353,7 +1356,12 @@ impl RobotModel {
             parent.pa.ang = with::add3(&parent.pa.ang, &with::axpy::<A, T>(&ui.ang, uk, &pa_i.ang));
             parent.pa.lin = with::add3(&parent.pa.lin, &with::axpy::<A, T>(&ui.lin, uk, &pa_i.lin));
             with::articulated_add_assign(&mut parent.ia, &ia);
-            uv[i] = ui;
+            if T::SCALAR {
+                uv[i] = ui;
+            } else {
+                // The link's bias force is not read again: its place keeps `U_i`.
+                li.pa = ui;
+            }
             inv_d[i] = kd;
         }
         if !T::SCALAR {
@@ -1368,15 +1376,28 @@ impl RobotModel {
             return ok;
         }
         let mut a = [with::zero_motion::<T>(); L];
-        a[0] = a0;
+        if T::SCALAR {
+            a[0] = a0;
+        } else {
+            slot_mut(&mut links[0]).c = a0;
+        }
         let (base, joints) = out.split_at_mut(6);
         let joints = &mut joints[..L - 1];
         for i in 1..L {
-            let li = slot(&links[i]);
-            let ai = with::motion_add(&a[self.parent[i]], &li.c);
-            let qdd = (u[i] - with::power::<A, T>(&ai, &uv[i])) * inv_d[i];
+            let p = self.parent[i];
+            let ap = if T::SCALAR { a[p] } else { slot(&links[p]).c };
+            let li = slot_mut(&mut links[i]);
+            let ai = with::motion_add(&ap, &li.c);
+            let ui = if T::SCALAR { &uv[i] } else { &li.pa };
+            let qdd = (u[i] - with::power::<A, T>(&ai, ui)) * inv_d[i];
             joints[i - 1] = qdd;
-            a[i] = with::motion_axpy::<A, T>(&li.s, qdd, &ai);
+            let a_i = with::motion_axpy::<A, T>(&li.s, qdd, &ai);
+            if T::SCALAR {
+                a[i] = a_i;
+            } else {
+                // The velocity product is not read again: its place keeps the acceleration.
+                li.c = a_i;
+            }
         }
         base_xi_ddot(k, s, &a0, jdot, base);
         ok
@@ -1385,7 +1406,10 @@ impl RobotModel {
 
 /// One link's terms of the articulated-body algorithm, from its outward pass: its motion
 /// subspace `S_i` and velocity product `c_i = v_i x v_J` in B, its articulated inertia
-/// (the rigid one, then folded) and its bias force (the same).
+/// (the rigid one, then folded) and its bias force (the same). **Choice:** the inward pass
+/// leaves `U_i = IA_i S_i` in `pa` and the accelerations' pass the link's acceleration in
+/// `c` (each in the place of a term not read after it), rather than in arrays of their own
+/// zeroed first.
 #[derive(Clone, Copy)]
 pub(super) struct LinkTerms<T: nalgebra::Scalar> {
     s: Motion<T>,
