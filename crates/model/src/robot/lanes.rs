@@ -270,8 +270,10 @@ impl<'a> RobotModelX4<'a> {
     /// [`RobotModelX4::forward_lanes`] for `L = n + 1` links and `D = L + 5` coordinates: the
     /// states in lanes, each lane's applied forces by its model (as its own evaluation
     /// computes them), the articulated-body passes in lanes (`RobotModel::aba_axes_with`),
-    /// the lanes written out. **Choice:** the arrays of coordinates are `D` long (not
-    /// `MAX_DOF`): zeroed by a few stores rather than a call to `memset`.
+    /// the lanes written out. **Choice:** the arrays of the coordinates, their rates and the
+    /// accelerations are `D` long (not `MAX_DOF`): zeroed by a few stores rather than a call
+    /// to `memset` (the applied forces' stays `MAX_DOF` long: `D` long, it was copied by a
+    /// call to `memcpy`).
     #[inline(always)]
     fn lanes_of<A: Arith, const L: usize, const D: usize>(
         &self,
