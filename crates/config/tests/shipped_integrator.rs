@@ -334,32 +334,17 @@ fn shipped_campaigns_and_the_vector_env_use_the_chosen_setting() {
     );
 }
 
-#[test]
-fn every_cheaper_candidate_moves_a_statistic_beyond_its_allowance() {
+/// Each `(setting, source, statistic, reference, value)` of `list` is among the statistics
+/// of `stats` (from a source whose name starts with `source`) that the setting moves beyond
+/// their allowance, and `list` names every candidate of the study: nothing cheaper passes.
+fn assert_counterexamples(
+    stats: &BTreeMap<(String, String), Statistic>,
+    list: &[(IntegratorKind, &str, &str, f64, f64)],
+) {
     let close = |a: f64, b: f64| (a - b).abs() <= 5e-4 * b.abs();
-    let robustness = results("robustness");
-    assert_eq!(
-        robustness.len(),
-        4 * 21,
-        "4 controllers: a success rate, 10 medians and 10 p95 each"
-    );
-    let tuned = results("tuned");
-    assert_eq!(tuned.len(), 2 * 2 * 21, "2 sources of 2 tuned controllers");
-    let all = counterexamples();
-    for (kind, name, reference, value) in &all {
+    for (kind, source, name, reference, value) in list {
         let setting = label(kind);
-        let bad = outside(&robustness, &setting);
-        assert!(
-            bad.iter()
-                .any(|(_, n, r, v)| n == name && close(*r, *reference) && close(*v, *value)),
-            "{setting}: expected {name} {reference} -> {value} among {bad:?}"
-        );
-    }
-    // And on the tunings' cases, which the tune files' search (at CHOSEN) reads.
-    let tuning = tuning_counterexamples();
-    for (kind, source, name, reference, value) in &tuning {
-        let setting = label(kind);
-        let bad = outside(&tuned, &setting);
+        let bad = outside(stats, &setting);
         assert!(
             bad.iter().any(|(s, n, r, v)| s.starts_with(source)
                 && n == name
@@ -368,52 +353,51 @@ fn every_cheaper_candidate_moves_a_statistic_beyond_its_allowance() {
             "{setting}: expected {source} {name} {reference} -> {value} among {bad:?}"
         );
     }
-    // Every candidate of the study is there: nothing cheaper passes.
-    let candidates: std::collections::BTreeSet<String> = robustness
+    let candidates: std::collections::BTreeSet<String> = stats
         .values()
         .flat_map(|s| s.candidates.keys().cloned())
         .collect();
-    let listed: std::collections::BTreeSet<String> = all.iter().map(|(k, ..)| label(k)).collect();
+    let listed: std::collections::BTreeSet<String> = list.iter().map(|(k, ..)| label(k)).collect();
     assert_eq!(candidates, listed);
-    let tuned_candidates: std::collections::BTreeSet<String> = tuned
-        .values()
-        .flat_map(|s| s.candidates.keys().cloned())
-        .collect();
-    let listed: std::collections::BTreeSet<String> =
-        tuning.iter().map(|(k, ..)| label(k)).collect();
-    assert_eq!(tuned_candidates, listed);
-    // The next cheaper setting after the chosen one comes first in both lists.
-    assert_eq!(all[0].0, IntegratorKind::Rk4 { step: 2e-3 });
-    assert_eq!(tuning[0].0, IntegratorKind::Rk4 { step: 2e-3 });
+    // The next cheaper setting after the chosen one comes first.
+    assert_eq!(list[0].0, IntegratorKind::Rk4 { step: 2e-3 });
+}
+
+/// A list of `(setting, statistic, reference, value)` of one source, for
+/// [`assert_counterexamples`].
+fn of_any_source(
+    list: Vec<(IntegratorKind, &'static str, f64, f64)>,
+) -> Vec<(IntegratorKind, &'static str, &'static str, f64, f64)> {
+    list.into_iter()
+        .map(|(k, n, r, v)| (k, "", n, r, v))
+        .collect()
+}
+
+#[test]
+fn every_cheaper_candidate_moves_a_statistic_beyond_its_allowance() {
+    let robustness = results("robustness");
+    assert_eq!(
+        robustness.len(),
+        4 * 21,
+        "4 controllers: a success rate, 10 medians and 10 p95 each"
+    );
+    assert_counterexamples(&robustness, &of_any_source(counterexamples()));
+    // And on the tunings' cases, which the tune files' search (at CHOSEN) reads.
+    let tuned = results("tuned");
+    assert_eq!(tuned.len(), 2 * 2 * 21, "2 sources of 2 tuned controllers");
+    assert_counterexamples(&tuned, &tuning_counterexamples());
     assert_eq!(label(&CHOSEN), label(&REFERENCE));
 }
 
 #[test]
 fn the_robot_campaign_has_no_cheaper_setting_either() {
-    let close = |a: f64, b: f64| (a - b).abs() <= 5e-4 * b.abs();
     let robot = results("robot-hextilt");
     assert_eq!(
         robot.len(),
         75,
         "1 controller: a success rate, 37 medians and 37 p95"
     );
-    let all = robot_counterexamples();
-    for (kind, name, reference, value) in &all {
-        let setting = label(kind);
-        let bad = outside(&robot, &setting);
-        assert!(
-            bad.iter()
-                .any(|(_, n, r, v)| n == name && close(*r, *reference) && close(*v, *value)),
-            "{setting}: expected {name} {reference} -> {value} among {bad:?}"
-        );
-    }
-    let candidates: std::collections::BTreeSet<String> = robot
-        .values()
-        .flat_map(|s| s.candidates.keys().cloned())
-        .collect();
-    let listed: std::collections::BTreeSet<String> = all.iter().map(|(k, ..)| label(k)).collect();
-    assert_eq!(candidates, listed);
-    assert_eq!(all[0].0, IntegratorKind::Rk4 { step: 2e-3 });
+    assert_counterexamples(&robot, &of_any_source(robot_counterexamples()));
 }
 
 /// The shipped robot campaigns' own cases (`bench/convergence/results/robot-shipped/`: the
