@@ -187,6 +187,25 @@ pub fn body_torque(phi: f64, theta: f64, u: &Vector3<f64>) -> Vector3<f64> {
     Attitude::new(phi, theta, 0.0).body_torque(u)
 }
 
+/// [`body_torque`] from `(sin phi, cos phi)` and `(sin theta, cos theta)` (`f64::sin_cos` of
+/// the angles: the same bits), for a step that has them.
+#[inline]
+pub(crate) fn body_torque_sc(
+    (sf, cf): (f64, f64),
+    (st, ct): (f64, f64),
+    u: &Vector3<f64>,
+) -> Vector3<f64> {
+    let att = Attitude {
+        sf,
+        cf,
+        st,
+        ct,
+        sp: 0.0,
+        cp: 1.0,
+    };
+    att.body_torque(u)
+}
+
 /// Sines and cosines of the measured Euler angles, computed once per step.
 #[derive(Debug, Clone, Copy)]
 struct Attitude {

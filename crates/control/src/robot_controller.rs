@@ -15,7 +15,7 @@
 //!   filters of [`TiltCascade`]. Thrusts come from the prioritized bounded allocation
 //!   ([`RotorAllocator::allocate`]), joint torques from `U` within their efforts.
 
-use crate::allocation::{body_torque, TiltCascade};
+use crate::allocation::{body_torque, body_torque_sc, TiltCascade};
 use crate::gains::SuperTwistingGains;
 use crate::law::Law;
 use crate::robot::{
@@ -24,7 +24,7 @@ use crate::robot::{
 use crate::rotor_allocation::{LayoutError, LayoutKind, RotorAllocator};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use uam_model::kinematics::rotation_zyx;
-use uam_model::robot::{DofVector, RobotModel, MAX_DOF, MAX_JOINTS, MAX_ROTORS};
+use uam_model::robot::{BaseTrig, DofVector, RobotModel, MAX_DOF, MAX_JOINTS, MAX_ROTORS};
 
 /// The least-squares map from a body wrench to thrusts and the actuator limits of a robot:
 /// what the `generalized` actuation reports as the actuators `U` would need.
@@ -254,46 +254,32 @@ impl<L: Law<MAX_DOF>> RobotModelController<L> {
     }
 }
 
-/// The commanded accelerations, sliding variables and errors of one step (length `6 + n`).
-struct LawOutput {
-    v: DofVector,
-    s: DofVector,
-    e: DofVector,
-}
-
 /// `law` on every channel `0..d` against `r` but roll and pitch when `skip_tilt` (their
-/// references come from the tilt cascade).
+/// references come from the tilt cascade): the commanded accelerations into `v`, the errors
+/// and sliding variables into `out`'s (whose entries of the skipped channels stay as they
+/// were: zero).
 fn run_law<L: Law<MAX_DOF>>(
     law: &mut L,
     d: usize,
-    xi: &DofVector,
-    xi_dot: &DofVector,
+    (xi, xi_dot): (&DofVector, &DofVector),
     r: &RobotReference,
     skip_tilt: bool,
-) -> LawOutput {
-    let mut out = LawOutput {
-        v: DofVector::zeros(d),
-        s: DofVector::zeros(d),
-        e: DofVector::zeros(d),
-    };
+    v: &mut DofVector,
+    out: &mut RobotControlOutput,
+) {
+    let (xi, xi_dot) = (&xi[..d], &xi_dot[..d]);
+    let (r_xi, r_xi_dot, r_xi_ddot) = (&r.xi[..d], &r.xi_dot[..d], &r.xi_ddot[..d]);
+    let (v, s, e) = (&mut v[..d], &mut out.sliding[..d], &mut out.error[..d]);
     for i in 0..d {
-        out.e[i] = xi[i] - r.xi[i];
+        let ei = xi[i] - r_xi[i];
+        e[i] = ei;
         if skip_tilt && (i == 3 || i == 4) {
             continue;
         }
-        let c = law.channel(i, out.e[i], xi_dot[i] - r.xi_dot[i], r.xi_ddot[i]);
-        out.v[i] = c.v;
-        out.s[i] = c.s;
+        let c = law.channel(i, ei, xi_dot[i] - r_xi_dot[i], r_xi_ddot[i]);
+        v[i] = c.v;
+        s[i] = c.s;
     }
-    out
-}
-
-/// What an actuation makes of one step's `U`.
-struct Step {
-    command: RobotCommand,
-    generalized_force: DofVector,
-    actuators: Actuators,
-    saturated: bool,
 }
 
 /// `U = M v + C xi_dot + G + D q_dot` of the nominal `model` at the measured state, by its
@@ -304,40 +290,46 @@ pub fn computed_torque(model: &RobotModel, xi: &[f64], xi_dot: &[f64], v: &[f64]
 }
 
 /// The body wrench `[R^T U_t; Q^-T U_r]` (N, N m; in B) whose generalized force is the base
-/// part of `u`, at the attitude of `xi` with rotation `r = R_WB`.
-fn body_wrench(r: &Matrix3<f64>, xi: &[f64], u: &[f64]) -> [f64; 6] {
+/// part of `u`, at the attitude of sines and cosines `trig` with rotation `r = R_WB`.
+fn body_wrench(r: &Matrix3<f64>, trig: &BaseTrig, u: &[f64]) -> [f64; 6] {
     let f = r.tr_mul(&Vector3::new(u[0], u[1], u[2]));
-    let t = body_torque(xi[3], xi[4], &Vector3::new(u[3], u[4], u[5]));
+    let t = body_torque_sc(trig.phi, trig.theta, &Vector3::new(u[3], u[4], u[5]));
     [f.x, f.y, f.z, t.x, t.y, t.z]
 }
 
-/// The thrusts of `desired` (the layout's outputs) and the joint torques of `u`, the
-/// generalized force they apply at `xi`, and whether any limit was hit.
+/// The thrusts of `desired` (the layout's outputs) and the joint torques of `u` into `out`'s
+/// actuators and command, the generalized force they apply at the attitude of `trig` into
+/// `out`'s; whether any limit was hit. `out.actuators` has the robot's counts.
 fn realize(
     model: &RobotModel,
     rotors: &RotorActuation,
-    xi: &[f64],
-    desired: &[f64],
-    u: &[f64],
-) -> Step {
+    trig: &BaseTrig,
+    (desired, u): (&[f64], &[f64]),
+    out: &mut RobotControlOutput,
+) -> bool {
     let alloc = rotors.allocator.allocate(desired);
-    let mut actuators = Actuators::zeros(model.n_rotors(), model.n_joints());
+    let actuators = &mut out.actuators;
     actuators.thrusts_mut().copy_from_slice(alloc.thrusts());
-    let held = rotors.joint_torques(u, &mut actuators);
-    let generalized_force = model.generalized_forces(xi, actuators.thrusts(), actuators.torques());
-    Step {
-        command: RobotCommand::Actuators(actuators),
-        generalized_force,
-        actuators,
-        saturated: alloc.saturated || held,
-    }
+    let held = rotors.joint_torques(u, actuators);
+    out.generalized_force =
+        model.generalized_forces_at(trig, actuators.thrusts(), actuators.torques());
+    out.command = RobotCommand::Actuators(*actuators);
+    alloc.saturated || held
 }
 
-/// The fully actuated `rotors` step: the body wrench of `U` through the allocator.
-fn full_step(model: &RobotModel, rotors: &RotorActuation, xi: &[f64], u: &[f64]) -> Step {
-    let r = rotation_zyx(xi[3], xi[4], xi[5]);
-    let w = body_wrench(&r, xi, u);
-    realize(model, rotors, xi, &w, u)
+/// The fully actuated `rotors` step: the body wrench of `U` through the allocator, into
+/// `out`; whether any limit was hit. The sines and cosines of the attitude are computed
+/// once for the body wrench and the generalized force.
+fn full_step(
+    model: &RobotModel,
+    rotors: &RotorActuation,
+    xi: &[f64],
+    u: &[f64],
+    out: &mut RobotControlOutput,
+) -> bool {
+    let trig = BaseTrig::of(xi);
+    let w = body_wrench(&trig.rotation(), &trig, u);
+    realize(model, rotors, &trig, (&w, u), out)
 }
 
 /// The parallel-axes `rotors` step, \[P\]'s cascade generalized to any robot (`control.md`):
@@ -376,16 +368,17 @@ fn cascade_step<L: Law<MAX_DOF>>(
     xi: &DofVector,
     xi_dot: &DofVector,
     reference: &RobotReference,
-    out: &mut LawOutput,
-    tracked: &mut DofVector,
-) -> Step {
+    v: &mut DofVector,
+    out: &mut RobotControlOutput,
+) -> bool {
     // The set-point's force leaves out the roll and pitch accelerations (see above):
     // `F = h_t + M_t v` is the translational part of the inverse dynamics at that `v`.
-    [out.v[3], out.v[4]] = [0.0, 0.0];
+    [v[3], v[4]] = [0.0, 0.0];
     let id = |a: &DofVector| model.inverse_dynamics(xi, xi_dot, a);
-    let f = id(&out.v);
+    let f = id(v);
     let force = Vector3::new(f[0], f[1], f[2]);
-    let r = rotation_zyx(xi[3], xi[4], xi[5]);
+    let trig = BaseTrig::of(xi);
+    let r = trig.rotation();
     let e_z = r.column(2).into_owned();
     let thrust_raw = force.dot(&e_z);
     let (t_min, t_max) = rotors.collective;
@@ -395,14 +388,14 @@ fn cascade_step<L: Law<MAX_DOF>>(
     rotors.cascade.start(xi[3], xi[4]);
     for (k, (ch, sp)) in [(3, phi_sp), (4, theta_sp)].into_iter().enumerate() {
         let t = rotors.cascade.track(law, k, ch, sp, (xi[ch], xi_dot[ch]));
-        tracked[ch] = t.reference;
-        out.e[ch] = t.error;
-        out.v[ch] = t.command.v;
-        out.s[ch] = t.command.s;
+        out.reference[ch] = t.reference;
+        out.error[ch] = t.error;
+        v[ch] = t.command.v;
+        out.sliding[ch] = t.command.s;
     }
     // a_t from the thrust the rotors give: `h_t + M_tr v_r` is the translational part of
     // the inverse dynamics with no translational acceleration (`M_tt = m I`).
-    let mut a = out.v;
+    let mut a = *v;
     a[..3].fill(0.0);
     let rest = id(&a);
     let total = model.total_mass();
@@ -412,10 +405,15 @@ fn cascade_step<L: Law<MAX_DOF>>(
     // U_r = h_r + M_rt a_t + M_rr v_r: the rest of the inverse dynamics at `[a_t; v_r]`.
     let mut u = id(&a);
     u[..3].fill(0.0);
-    let tau = body_torque(xi[3], xi[4], &Vector3::new(u[3], u[4], u[5]));
-    let mut step = realize(model, rotors, xi, &[thrust, tau.x, tau.y, tau.z], &u);
-    step.saturated |= thrust != thrust_raw;
-    step
+    let tau = body_torque_sc(trig.phi, trig.theta, &Vector3::new(u[3], u[4], u[5]));
+    let held = realize(
+        model,
+        rotors,
+        &trig,
+        (&[thrust, tau.x, tau.y, tau.z], &u),
+        out,
+    );
+    held | (thrust != thrust_raw)
 }
 
 /// Panics unless every vector has `d` entries (a programming error of the loop).
@@ -449,18 +447,39 @@ impl<L: Law<MAX_DOF>> RobotController for RobotModelController<L> {
             &self.actuation,
             RobotActuation::Rotors(r) if matches!(r.kind(), LayoutKind::Parallel { .. })
         );
-        let mut out = run_law(&mut self.law, d, xi, xi_dot, reference, parallel);
-        let mut tracked = reference.xi;
-        let step = match &mut self.actuation {
+        // The output is filled in place: every field once (the commanded accelerations
+        // `v` are the step's own).
+        let zeros = DofVector::zeros(d);
+        let mut out = RobotControlOutput {
+            command: RobotCommand::Generalized(zeros),
+            sliding: zeros,
+            error: zeros,
+            reference: reference.xi,
+            generalized_force: zeros,
+            actuators: Actuators::zeros(self.model.n_rotors(), self.model.n_joints()),
+            beta: zeros,
+            alpha: zeros,
+            saturated: false,
+        };
+        let mut v = zeros;
+        let states = (xi, xi_dot);
+        run_law(
+            &mut self.law,
+            d,
+            states,
+            reference,
+            parallel,
+            &mut v,
+            &mut out,
+        );
+        out.saturated = match &mut self.actuation {
             RobotActuation::Generalized(map) => {
-                let u = computed_torque(&self.model, xi, xi_dot, &out.v);
+                let u = computed_torque(&self.model, xi, xi_dot, &v);
                 let (actuators, saturated) = map.needed(xi, &u);
-                Step {
-                    command: RobotCommand::Generalized(u),
-                    generalized_force: u,
-                    actuators,
-                    saturated,
-                }
+                out.command = RobotCommand::Generalized(u);
+                out.generalized_force = u;
+                out.actuators = actuators;
+                saturated
             }
             RobotActuation::Rotors(rotors) if parallel => cascade_step(
                 &mut self.law,
@@ -469,26 +488,18 @@ impl<L: Law<MAX_DOF>> RobotController for RobotModelController<L> {
                 xi,
                 xi_dot,
                 reference,
+                &mut v,
                 &mut out,
-                &mut tracked,
             ),
             RobotActuation::Rotors(rotors) => {
-                let u = computed_torque(&self.model, xi, xi_dot, &out.v);
-                full_step(&self.model, rotors, xi, &u)
+                let u = computed_torque(&self.model, xi, xi_dot, &v);
+                full_step(&self.model, rotors, xi, &u, &mut out)
             }
         };
         let SuperTwistingGains { beta, alpha } = self.law.gains();
-        RobotControlOutput {
-            command: step.command,
-            sliding: out.s,
-            error: out.e,
-            reference: tracked,
-            generalized_force: step.generalized_force,
-            actuators: step.actuators,
-            beta: DofVector::from_slice(&beta.as_slice()[..d]),
-            alpha: DofVector::from_slice(&alpha.as_slice()[..d]),
-            saturated: step.saturated,
-        }
+        out.beta.copy_from_slice(&beta.as_slice()[..d]);
+        out.alpha.copy_from_slice(&alpha.as_slice()[..d]);
+        out
     }
 
     fn reset(&mut self) {
@@ -516,17 +527,17 @@ mod tests {
         xi: &DofVector,
         xi_dot: &DofVector,
         reference: &RobotReference,
-        out: &mut LawOutput,
-        tracked: &mut DofVector,
-    ) -> Step {
+        v: &mut DofVector,
+        out: &mut RobotControlOutput,
+    ) -> bool {
         let d = model.dof();
         let m = model.mass_matrix(xi);
         let (bias, gravity) = (model.bias_forces(xi, xi_dot), model.gravity_vector(xi));
         let damping = model.damping_forces(xi_dot);
         let h: Vec<f64> = (0..d).map(|i| bias[i] + gravity[i] + damping[i]).collect();
-        [out.v[3], out.v[4]] = [0.0, 0.0];
+        [v[3], v[4]] = [0.0, 0.0];
         let row = |i: usize, v: &DofVector| -> f64 { (0..d).map(|j| m[(i, j)] * v[j]).sum() };
-        let force = Vector3::from_fn(|i, _| h[i] + row(i, &out.v));
+        let force = Vector3::from_fn(|i, _| h[i] + row(i, v));
         let e_z = rotation_zyx(xi[3], xi[4], xi[5]).column(2).into_owned();
         let (t_min, t_max) = rotors.collective;
         let thrust = force.dot(&e_z).clamp(t_min, t_max);
@@ -534,17 +545,23 @@ mod tests {
         rotors.cascade.start(xi[3], xi[4]);
         for (k, (ch, sp)) in [(3, phi_sp), (4, theta_sp)].into_iter().enumerate() {
             let t = rotors.cascade.track(law, k, ch, sp, (xi[ch], xi_dot[ch]));
-            tracked[ch] = t.reference;
-            out.v[ch] = t.command.v;
+            out.reference[ch] = t.reference;
+            v[ch] = t.command.v;
         }
-        let coupling = |i: usize| -> f64 { (3..d).map(|j| m[(i, j)] * out.v[j]).sum() };
+        let coupling = |i: usize| -> f64 { (3..d).map(|j| m[(i, j)] * v[j]).sum() };
         let a_t = Vector3::from_fn(|i, _| (e_z[i] * thrust - h[i] - coupling(i)) / m[(0, 0)]);
         let mut u = DofVector::zeros(d);
         for i in 3..d {
             u[i] = h[i] + (0..3).map(|j| m[(i, j)] * a_t[j]).sum::<f64>() + coupling(i);
         }
         let tau = body_torque(xi[3], xi[4], &Vector3::new(u[3], u[4], u[5]));
-        realize(model, rotors, xi, &[thrust, tau.x, tau.y, tau.z], &u)
+        realize(
+            model,
+            rotors,
+            &BaseTrig::of(xi),
+            (&[thrust, tau.x, tau.y, tau.z], &u),
+            out,
+        )
     }
 
     fn close(a: &[f64], b: &[f64], what: &str) {
@@ -577,16 +594,28 @@ mod tests {
             let xi_dot = DofVector::from_slice(&(0..d).map(|i| w(i + 5, 0.5)).collect::<Vec<_>>());
             let mut r = RobotReference::constant(DofVector::zeros(d));
             (r.xi[0], r.xi[2], r.xi[5], r.xi[6]) = (0.3, 1.0, 0.2, 0.4);
-            let mut oa = run_law(&mut la, d, &xi, &xi_dot, &r, true);
-            let mut ob = run_law(&mut lb, d, &xi, &xi_dot, &r, true);
-            let (mut ta, mut tb) = (r.xi, r.xi);
-            let a = cascade_step(&mut la, &model, &mut ra, &xi, &xi_dot, &r, &mut oa, &mut ta);
-            let b = cascade_by_terms(&mut lb, &model, &mut rb, &xi, &xi_dot, &r, &mut ob, &mut tb);
+            let zeros = DofVector::zeros(d);
+            let blank = RobotControlOutput {
+                command: RobotCommand::Generalized(zeros),
+                sliding: zeros,
+                error: zeros,
+                reference: r.xi,
+                generalized_force: zeros,
+                actuators: Actuators::zeros(model.n_rotors(), model.n_joints()),
+                beta: zeros,
+                alpha: zeros,
+                saturated: false,
+            };
+            let (mut a, mut b, mut va, mut vb) = (blank, blank, zeros, zeros);
+            run_law(&mut la, d, (&xi, &xi_dot), &r, true, &mut va, &mut a);
+            run_law(&mut lb, d, (&xi, &xi_dot), &r, true, &mut vb, &mut b);
+            cascade_step(&mut la, &model, &mut ra, &xi, &xi_dot, &r, &mut va, &mut a);
+            cascade_by_terms(&mut lb, &model, &mut rb, &xi, &xi_dot, &r, &mut vb, &mut b);
             close(&a.generalized_force, &b.generalized_force, "U");
             close(a.actuators.thrusts(), b.actuators.thrusts(), "thrusts");
             close(a.actuators.torques(), b.actuators.torques(), "torques");
-            close(&oa.v, &ob.v, "v");
-            close(&ta, &tb, "tracked");
+            close(&va, &vb, "v");
+            close(&a.reference, &b.reference, "tracked");
             assert!(a.actuators.thrusts().iter().any(|t| *t != 0.0));
         }
     }

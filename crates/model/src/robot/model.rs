@@ -912,20 +912,28 @@ impl RobotModel {
         self.generalized_forces_from_wrench(xi, &self.rotor_wrench(u), tau)
     }
 
+    /// [`RobotModel::generalized_forces`] at the attitude whose sines and cosines `trig`
+    /// holds ([`BaseTrig::of`] the same `xi`: the same bits), for a caller that has them.
+    ///
+    /// # Panics
+    /// If `u.len() != m` or `tau.len() != n`.
+    pub fn generalized_forces_at(&self, trig: &BaseTrig, u: &[f64], tau: &[f64]) -> DofVector {
+        assert_eq!(tau.len(), self.n, "tau: length != number of joints");
+        let w = self.rotor_wrench(u);
+        let s = trig.state();
+        let mut f = [0.0; MAX_DOF];
+        f[..3].copy_from_slice(w.torque.as_slice());
+        f[3..6].copy_from_slice(w.force.as_slice());
+        f[6..6 + self.n].copy_from_slice(tau);
+        self.to_xi_forces(&s, &f)
+    }
+
     /// A [`State`] without the links' transforms (for maps of the base only): the same
     /// `R_WB` and `Q` as `rotation_zyx` and `euler_rate_matrix`, each sine and cosine
     /// computed once.
     #[inline(always)]
     fn state_base_only(&self, xi: &[f64]) -> State<1> {
-        let (sf, cf) = xi[3].sin_cos();
-        let (st, ct) = xi[4].sin_cos();
-        let (sp, cp) = xi[5].sin_cos();
-        State {
-            r: rotation_zyx_sc(sf, cf, st, ct, sp, cp),
-            q: euler_rate_matrix_sc(sf, cf, st, ct),
-            trig: [sf, cf, st, ct],
-            xf: [Transform::identity(); 1],
-        }
+        BaseTrig::of(xi).state()
     }
 
     /// Forward dynamics: `xi_ddot = M^-1 (U + U_ext - C xi_dot - G - D q_dot)`, with
@@ -1506,6 +1514,53 @@ pub(super) fn base_state<A: Arith, T: Lane + crate::Real, const L: usize>(xi: &[
             rot: with::identity3(),
             pos: with::zero3(),
         }; L],
+    }
+}
+
+/// The sines and cosines of a base attitude's Euler angles `phi`, `theta`, `psi` (each by
+/// `f64::sin_cos`, as `rotation_zyx`): computed once for the maps of one step that need them
+/// ([`BaseTrig::rotation`], [`RobotModel::generalized_forces_at`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BaseTrig {
+    /// `(sin phi, cos phi)`.
+    pub phi: (f64, f64),
+    /// `(sin theta, cos theta)`.
+    pub theta: (f64, f64),
+    /// `(sin psi, cos psi)`.
+    pub psi: (f64, f64),
+}
+
+impl BaseTrig {
+    /// The sines and cosines of `xi[3..6]`.
+    ///
+    /// # Panics
+    /// If `xi.len() < 6`.
+    #[inline]
+    pub fn of(xi: &[f64]) -> BaseTrig {
+        BaseTrig {
+            phi: xi[3].sin_cos(),
+            theta: xi[4].sin_cos(),
+            psi: xi[5].sin_cos(),
+        }
+    }
+
+    /// `R_WB`: the same bits as `rotation_zyx(phi, theta, psi)`.
+    #[inline]
+    pub fn rotation(&self) -> Matrix3<f64> {
+        let ((sf, cf), (st, ct), (sp, cp)) = (self.phi, self.theta, self.psi);
+        rotation_zyx_sc(sf, cf, st, ct, sp, cp)
+    }
+
+    /// The base's [`State`] without the links' transforms.
+    #[inline(always)]
+    fn state(&self) -> State<1> {
+        let ((sf, cf), (st, ct)) = (self.phi, self.theta);
+        State {
+            r: self.rotation(),
+            q: euler_rate_matrix_sc(sf, cf, st, ct),
+            trig: [sf, cf, st, ct],
+            xf: [Transform::identity(); 1],
+        }
     }
 }
 
