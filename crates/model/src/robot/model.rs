@@ -1150,11 +1150,12 @@ impl RobotModel {
             o: Vector3::zeros(),
             v: v0,
         });
+        let base_pa = with::cross_force::<A, f64>(&v0, &i0) - base_rhs;
         links[0] = Some(LinkTerms {
             s: Motion::zero(),
             c: Motion::zero(),
             ia: self.articulated[0],
-            pa: with::cross_force::<A, f64>(&v0, &i0) - base_rhs,
+            pa: base_pa,
         });
         for i in 1..L {
             let x = &s.xf[i];
@@ -1176,7 +1177,7 @@ impl RobotModel {
             frames[i] = Some(Frame { r, o, v: vi });
         }
         let ok = self.inward_and_accelerations::<A, f64, Self, L, _>(
-            self, s, xi_dot, rhs, &jdot, &mut links, out,
+            self, s, xi_dot, rhs, &jdot, base_pa, &mut links, out,
         );
         if ok {
             Ok(())
@@ -1241,12 +1242,15 @@ impl RobotModel {
             o: with::zero3(),
             v: v0,
         });
-        links[0] = Some(LinkTerms {
-            s: with::zero_motion(),
-            c: with::zero_motion(),
-            ia: *k.articulated_base(),
-            pa: with::force_sub(&with::cross_force::<A, T>(&v0, &i0), &base_rhs),
-        });
+        let base_pa = with::force_sub(&with::cross_force::<A, T>(&v0, &i0), &base_rhs);
+        if T::SCALAR {
+            links[0] = Some(LinkTerms {
+                s: with::zero_motion(),
+                c: with::zero_motion(),
+                ia: *k.articulated_base(),
+                pa: base_pa,
+            });
+        }
         for i in 1..L {
             let fp = slot(&frames[self.parent[i]]);
             let (r, o, a) = self.link_in_b::<A, T, K>(k, i, xi[5 + i], &fp.r, &fp.o);
@@ -1269,7 +1273,9 @@ impl RobotModel {
             });
             frames[i] = Some(Frame { r, o, v: vi });
         }
-        self.inward_and_accelerations::<A, T, K, L, 1>(k, s, xi_dot, rhs, &jdot, &mut links, out)
+        self.inward_and_accelerations::<A, T, K, L, 1>(
+            k, s, xi_dot, rhs, &jdot, base_pa, &mut links, out,
+        )
     }
 
     /// Joint `i`'s motion subspace in B from its axis `a` and its origin `o` in B (m):
@@ -1296,7 +1302,8 @@ impl RobotModel {
     /// The articulated-body algorithm's inward pass (each joint's articulated inertia and bias
     /// force folded into its parent's) and its outward pass of accelerations, after
     /// [`RobotModel::aba`]'s or [`RobotModel::aba_axes`]'s outward pass of poses, motion
-    /// subspaces, velocity products, rigid inertias and bias forces (`links`): one copy of both
+    /// subspaces, velocity products, rigid inertias and bias forces (`links`, and the base's
+    /// bias force `base_pa`): one copy of both
     /// passes for the two. Whether each lane's joint and base inertias were positive definite
     /// and its base acceleration finite (one `f64` returns at the first failure; lanes go on,
     /// the failed lanes' numbers unused).
@@ -1315,9 +1322,13 @@ impl RobotModel {
         xi_dot: &[T],
         rhs: &[T; MAX_DOF],
         jdot: &Motion<T>,
+        mut base_pa: Force<T>,
         links: &mut [Option<LinkTerms<T>>; L],
         out: &mut [T],
     ) -> T::Mask {
+        // Four lanes' base terms apart ([`fold_into`]); one `f64`'s in its slot (measured
+        // with callgrind: the base apart cost the scalar code some 100 instructions).
+        let mut base_ia: Option<ArticulatedInertia<T>> = None;
         let mut u = [T::zero(); L];
         let mut inv_d = [T::zero(); L];
         // One `f64` keeps `U_i` and the links' accelerations in arrays of their own; four
@@ -1332,8 +1343,7 @@ impl RobotModel {
             let p = self.parent[i];
             // The parent (`p < i`) and the link, borrowed apart: the link's articulated
             // inertia updated in place (it is not read again).
-            let (head, tail) = links.split_at_mut(i);
-            let (parent, li) = (slot_mut(&mut head[p]), slot_mut(&mut tail[0]));
+            let (parent, li) = parent_and_link(links, i, p);
             let ui = with::articulated_mul_add::<A, T>(&li.ia, &li.s, &with::zero_force());
             let d = with::power::<A, T>(&li.s, &ui);
             if T::SCALAR {
@@ -1353,9 +1363,11 @@ impl RobotModel {
             with::sub_rank_one::<A, T>(&mut ia, &ui, kd);
             let pa_i = with::articulated_mul_add::<A, T>(&ia, &li.c, &li.pa);
             let uk = u[i] * kd;
-            parent.pa.ang = with::add3(&parent.pa.ang, &with::axpy::<A, T>(&ui.ang, uk, &pa_i.ang));
-            parent.pa.lin = with::add3(&parent.pa.lin, &with::axpy::<A, T>(&ui.lin, uk, &pa_i.lin));
-            with::articulated_add_assign(&mut parent.ia, &ia);
+            let f = Force {
+                ang: with::axpy::<A, T>(&ui.ang, uk, &pa_i.ang),
+                lin: with::axpy::<A, T>(&ui.lin, uk, &pa_i.lin),
+            };
+            fold_into(k, parent, (&mut base_ia, &mut base_pa), &ia, &f);
             if T::SCALAR {
                 uv[i] = ui;
             } else {
@@ -1369,8 +1381,12 @@ impl RobotModel {
                 ok = T::and(ok, d.gt_zero());
             }
         }
-        let l0 = slot(&links[0]);
-        let (a0, ok0) = solve6::<A, T>(&l0.ia, &l0.pa);
+        let (a0, ok0) = if T::SCALAR {
+            let l0 = slot(&links[0]);
+            solve6::<A, T>(&l0.ia, &l0.pa)
+        } else {
+            solve6::<A, T>(base_ia.as_ref().unwrap_or(k.articulated_base()), &base_pa)
+        };
         let ok = T::and(ok, ok0);
         if T::SCALAR && !T::all(ok) {
             return ok;
@@ -1378,14 +1394,16 @@ impl RobotModel {
         let mut a = [with::zero_motion::<T>(); L];
         if T::SCALAR {
             a[0] = a0;
-        } else {
-            slot_mut(&mut links[0]).c = a0;
         }
         let (base, joints) = out.split_at_mut(6);
         let joints = &mut joints[..L - 1];
         for i in 1..L {
             let p = self.parent[i];
-            let ap = if T::SCALAR { a[p] } else { slot(&links[p]).c };
+            let ap = match p {
+                _ if T::SCALAR => a[p],
+                0 => a0,
+                _ => slot(&links[p]).c,
+            };
             let li = slot_mut(&mut links[i]);
             let ai = with::motion_add(&ap, &li.c);
             let ui = if T::SCALAR { &uv[i] } else { &li.pa };
@@ -1409,7 +1427,8 @@ impl RobotModel {
 /// (the rigid one, then folded) and its bias force (the same). **Choice:** the inward pass
 /// leaves `U_i = IA_i S_i` in `pa` and the accelerations' pass the link's acceleration in
 /// `c` (each in the place of a term not read after it), rather than in arrays of their own
-/// zeroed first.
+/// zeroed first. Four lanes leave the base's slot empty (its terms apart: no copy of its
+/// constant inertia, no zeros written for its unread subspace and velocity product).
 #[derive(Clone, Copy)]
 pub(super) struct LinkTerms<T: nalgebra::Scalar> {
     s: Motion<T>,
@@ -1425,6 +1444,47 @@ struct Frame<T: nalgebra::Scalar> {
     r: Matrix3<T>,
     o: Vector3<T>,
     v: Motion<T>,
+}
+
+/// Link `i`'s parent `p < i` (`None` for four lanes' base, which has no slot: its terms
+/// are apart) and link `i`, borrowed apart.
+#[inline(always)]
+fn parent_and_link<T: Lane, const L: usize>(
+    links: &mut [Option<LinkTerms<T>>; L],
+    i: usize,
+    p: usize,
+) -> (Option<&mut LinkTerms<T>>, &mut LinkTerms<T>) {
+    let (head, tail) = links.split_at_mut(i);
+    if T::SCALAR {
+        (Some(slot_mut(&mut head[p])), slot_mut(&mut tail[0]))
+    } else {
+        (head[p].as_mut(), slot_mut(&mut tail[0]))
+    }
+}
+
+/// A link's folded articulated inertia `ia` and bias force `f` added into its parent's
+/// terms (`parent`), or into the base's terms apart (`None`: four lanes' base), whose
+/// inertia is the constants' until a first child is folded into it.
+#[inline(always)]
+fn fold_into<T: Lane, K: Constants<T>>(
+    k: &K,
+    parent: Option<&mut LinkTerms<T>>,
+    base: (&mut Option<ArticulatedInertia<T>>, &mut Force<T>),
+    ia: &ArticulatedInertia<T>,
+    f: &Force<T>,
+) {
+    let (base_ia, base_pa) = base;
+    let (ppa, pia) = match parent {
+        Some(q) => (&mut q.pa, Some(&mut q.ia)),
+        None => (base_pa, None),
+    };
+    ppa.ang = with::add3(&ppa.ang, &f.ang);
+    ppa.lin = with::add3(&ppa.lin, &f.lin);
+    match (pia, base_ia) {
+        (Some(q), _) => with::articulated_add_assign(q, ia),
+        (None, Some(b)) => with::articulated_add_assign(b, ia),
+        (None, b) => *b = Some(with::articulated_sum(k.articulated_base(), ia)),
+    }
 }
 
 /// The value of a slot the passes have written (links in order, parents first).

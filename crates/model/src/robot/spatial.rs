@@ -535,6 +535,34 @@ pub(crate) mod with {
         mat_add_assign(&mut a.c, &b.c);
     }
 
+    /// `a + b` for 3x3 matrices, as a value.
+    #[inline(always)]
+    fn mat_sum<T: Lane>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
+        if T::SCALAR {
+            return a + b;
+        }
+        let e = |i: usize, j: usize| a[(i, j)] + b[(i, j)];
+        mat3([
+            [e(0, 0), e(1, 0), e(2, 0)],
+            [e(0, 1), e(1, 1), e(2, 1)],
+            [e(0, 2), e(1, 2), e(2, 2)],
+        ])
+    }
+
+    /// `a + b` for articulated inertias, as a value (the entries' sums of
+    /// [`articulated_add_assign`]).
+    #[inline(always)]
+    pub(crate) fn articulated_sum<T: Lane>(
+        a: &ArticulatedInertia<T>,
+        b: &ArticulatedInertia<T>,
+    ) -> ArticulatedInertia<T> {
+        ArticulatedInertia {
+            a: mat_sum(&a.a, &b.a),
+            b: mat_sum(&a.b, &b.b),
+            c: mat_sum(&a.c, &b.c),
+        }
+    }
+
     /// The rigid body's inertia as an articulated one (`A = Ibar`, `B = [h]x`, `C = m 1`).
     #[inline(always)]
     pub(crate) fn articulated<T: Lane>(i: &Inertia<T>) -> ArticulatedInertia<T> {
