@@ -184,11 +184,11 @@ fn tilt_setpoint_sc(f_w: &Vector3<f64>, (sp, cp): (f64, f64), (s, c): (f64, f64)
 /// at the singularity `|theta| = pi/2` of the Euler angles.
 #[inline]
 pub fn body_torque(phi: f64, theta: f64, u: &Vector3<f64>) -> Vector3<f64> {
-    Attitude::new(phi, theta, 0.0).body_torque(u)
+    body_torque_sc(phi.sin_cos(), theta.sin_cos(), u)
 }
 
 /// [`body_torque`] from `(sin phi, cos phi)` and `(sin theta, cos theta)` (`f64::sin_cos` of
-/// the angles: the same bits), for a step that has them.
+/// the angles), for a step that has them; `psi`'s sine and cosine are exactly those of 0.
 #[inline]
 pub(crate) fn body_torque_sc(
     (sf, cf): (f64, f64),
