@@ -665,17 +665,6 @@ pub(crate) mod with {
         }
     }
 
-    /// Entry `j` of `v` (`j` below 3), as [`column`].
-    #[inline(always)]
-    pub(crate) fn entry<T: Lane>(v: &Vector3<T>, j: usize) -> T {
-        match j {
-            0 => v.x,
-            1 => v.y,
-            2 => v.z,
-            _ => unreachable!("an entry of a 3-vector"),
-        }
-    }
-
     /// `m v`.
     #[inline(always)]
     pub(crate) fn mv<A: Arith, T: Lane>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
@@ -832,9 +821,15 @@ pub(crate) mod with {
                 Vector3::new(r[(0, j)] * i.h[j], r[(1, j)] * i.h[j], r[(2, j)] * i.h[j])
             }
             Some(j) => {
-                // Lanes: by constant indices (`r` is then not kept in memory to be indexed).
-                let (c, hj) = (column(r, j), entry(&i.h, j));
-                Vector3::new(c[0] * hj, c[1] * hj, c[2] * hj)
+                // Lanes: by constant indices, each axis its own arm (`r` is then not kept in
+                // memory to be indexed, and `h`'s entry is one load, not a load per lane
+                // from an offset chosen at run time).
+                let by = |c: [T; 3], hj: T| Vector3::new(c[0] * hj, c[1] * hj, c[2] * hj);
+                match j {
+                    0 => by(column(r, 0), i.h.x),
+                    1 => by(column(r, 1), i.h.y),
+                    _ => by(column(r, 2), i.h.z),
+                }
             }
             None => mv::<A, T>(r, &i.h),
         };
