@@ -117,10 +117,6 @@ impl Constants<F64x4> for LaneConstants {
     }
 }
 
-/// `MAX_DOF` zeros in lanes (a constant: the arrays of the evaluation start from it rather
-/// than from copies of a zero built at run time).
-const ZEROS: [F64x4; MAX_DOF] = [F64x4([0.0; 4]); MAX_DOF];
-
 /// Four numbers in lanes, lane `l` `f(l)`.
 fn pack(f: impl Fn(usize) -> f64) -> F64x4 {
     F64x4([f(0), f(1), f(2), f(3)])
@@ -270,10 +266,10 @@ impl<'a> RobotModelX4<'a> {
     /// [`RobotModelX4::forward_lanes`] for `L = n + 1` links and `D = L + 5` coordinates: the
     /// states in lanes, each lane's applied forces by its model (as its own evaluation
     /// computes them), the articulated-body passes in lanes (`RobotModel::aba_axes_with`),
-    /// the lanes written out. **Choice:** the arrays of the coordinates, their rates and the
-    /// accelerations are `D` long (not `MAX_DOF`): zeroed by a few stores rather than a call
-    /// to `memset` (the applied forces' stays `MAX_DOF` long: `D` long, it was copied by a
-    /// call to `memcpy`).
+    /// the lanes written out. **Choice:** the arrays of the coordinates, their rates, the
+    /// applied forces and the accelerations are `D` long (not `MAX_DOF`): zeroed by a few
+    /// stores rather than a call to `memset` (the passes take the applied forces as a slice:
+    /// no copy into a `MAX_DOF` array either).
     #[inline(always)]
     fn lanes_of<A: Arith, const L: usize, const D: usize>(
         &self,
@@ -292,7 +288,7 @@ impl<'a> RobotModelX4<'a> {
             xd[i] = F64x4([xi_dot[0][i], xi_dot[1][i], xi_dot[2][i], xi_dot[3][i]]);
         }
         let s = base_state::<A, F64x4, 1>(&x);
-        let mut rhs = ZEROS;
+        let mut rhs = [F64x4([0.0; 4]); D];
         for l in 0..4 {
             let (w, tau, external) = (a.wrench[l], &a.tau[l][..L - 1], &a.external[l][..d]);
             if any_nonzero(external) {

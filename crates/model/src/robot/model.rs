@@ -1231,9 +1231,11 @@ impl RobotModel {
         s: &State<1, T>,
         xi: &[T],
         xi_dot: &[T],
-        rhs: &[T; MAX_DOF],
+        rhs: &[T],
         out: &mut [T],
     ) -> T::Mask {
+        // The applied forces cut to `nu`'s length once (no bounds check per entry).
+        let rhs = &rhs[..L + 5];
         let (v0, jdot) = self.base_motion(s, xi_dot);
         let base_rhs = Force {
             ang: Vector3::new(rhs[0], rhs[1], rhs[2]),
@@ -1328,7 +1330,7 @@ impl RobotModel {
         k: &K,
         s: &State<S, T>,
         xi_dot: &[T],
-        rhs: &[T; MAX_DOF],
+        rhs: &[T],
         jdot: &Motion<T>,
         mut base_pa: Force<T>,
         links: &mut [Option<LinkTerms<T>>; L],
