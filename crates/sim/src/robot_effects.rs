@@ -19,10 +19,11 @@ use crate::integrate::{IntegrationError, Integrator, OdeSystem};
 use crate::robot_plant::{
     advance_robot, padded_derivative, RobotOde, RobotPlant, RobotState, ROBOT_STATE_CAPACITY,
 };
+use nalgebra::Vector3;
 use rand_chacha::ChaCha8Rng;
 use std::cell::Cell;
 use uam_field::{FieldError, FieldErrors};
-use uam_model::robot::{RobotModel, MAX_DOF, MAX_JOINTS, MAX_ROTORS};
+use uam_model::robot::{RobotModel, Wrench, MAX_DOF, MAX_JOINTS, MAX_ROTORS};
 
 /// Noise and bias added to the state a robot's controllers see (not to the plant): one entry
 /// per channel `x, y, z, phi, theta, psi`, then the joints in the robot's order.
@@ -243,27 +244,73 @@ impl SegmentPlant<'_> {
 }
 
 impl<'a> SegmentPlant<'a> {
-    /// The [`RobotPlant`] of the input and the external force at `t` (s).
+    /// The [`RobotPlant`] of the input and the external force at `t` (s): the one of
+    /// [`SegmentPlant::inputs_into`]'s inputs.
     #[inline]
     fn plant_at(&self, t: f64) -> RobotPlant<'a> {
-        let (m, n, d) = (
-            self.model.n_rotors(),
-            self.model.n_joints(),
-            self.model.dof(),
-        );
-        let mut ext = self.external_at(t);
+        let mut inputs = InstantInputs::ZERO;
+        self.inputs_into(t, &mut inputs);
+        RobotPlant::from_parts(self.model, inputs.wrench, &inputs.tau, &inputs.external)
+    }
+
+    /// The inputs of the plant at `t` (s) written into `out`, without building the plant:
+    /// the rotor wrench of the thrusts in force then (none for a generalized force), the
+    /// joint torques, and the external generalized force (the base's force, plus `U` for a
+    /// generalized force). The very numbers [`SegmentPlant::plant_at`]'s plant holds, for
+    /// loops that evaluate several plants together and keep their inputs in place
+    /// (`crate::robot_lockstep`).
+    #[inline]
+    pub(crate) fn inputs_into(&self, t: f64, out: &mut InstantInputs) {
+        let (m, d) = (self.model.n_rotors(), self.model.dof());
+        out.external = self.external_at(t);
         match (&self.input, self.input.thrusts_at(t)) {
             (RobotInput::Generalized(u), _) => {
-                (0..d).for_each(|i| ext[i] += u[i]);
-                RobotPlant::new(self.model, &[0.0; MAX_ROTORS][..m], &[0.0; MAX_JOINTS][..n])
+                (0..d).for_each(|i| out.external[i] += u[i]);
+                out.wrench = self.model.rotor_wrench(&[0.0; MAX_ROTORS][..m]);
+                out.tau = [0.0; MAX_JOINTS];
             }
             (
                 RobotInput::Actuators { torques, .. } | RobotInput::Lagged { torques, .. },
                 Some(thrusts),
-            ) => RobotPlant::new(self.model, &thrusts[..m], &torques[..n]),
+            ) => {
+                out.wrench = self.model.rotor_wrench(&thrusts[..m]);
+                out.tau = *torques;
+            }
             (_, None) => unreachable!("actuators always have thrusts"),
         }
-        .with_external(&ext[..d])
+    }
+}
+
+/// The inputs of a [`SegmentPlant`] at one instant ([`SegmentPlant::inputs_into`]): the
+/// rotor wrench (N, N m, in B), the joint torques (N m or N; the first `n` entries read)
+/// and the external generalized force (the first `6 + n` entries read).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct InstantInputs {
+    wrench: Wrench,
+    tau: [f64; MAX_JOINTS],
+    external: [f64; MAX_DOF],
+}
+
+impl InstantInputs {
+    /// No wrench, no torque, no external force.
+    pub(crate) const ZERO: InstantInputs = InstantInputs {
+        wrench: Wrench {
+            force: Vector3::new(0.0, 0.0, 0.0),
+            torque: Vector3::new(0.0, 0.0, 0.0),
+        },
+        tau: [0.0; MAX_JOINTS],
+        external: [0.0; MAX_DOF],
+    };
+
+    /// The arguments of the forward dynamics of these inputs on `model` (theirs), as
+    /// [`RobotPlant::held`] gives a plant's.
+    #[inline]
+    pub(crate) fn held<'p>(
+        &'p self,
+        model: &'p RobotModel,
+    ) -> (&'p RobotModel, &'p Wrench, &'p [f64], &'p [f64]) {
+        let (n, d) = (model.n_joints(), model.dof());
+        (model, &self.wrench, &self.tau[..n], &self.external[..d])
     }
 }
 

@@ -13,7 +13,7 @@
 
 use crate::campaign::LOCKSTEP;
 use crate::integrate::{IntegrationError, IntegratorKind};
-use crate::robot_effects::SegmentOde;
+use crate::robot_effects::{InstantInputs, SegmentOde};
 use crate::robot_plant::{RobotState, ROBOT_STATE_CAPACITY};
 use crate::robot_run::{RobotRun, RobotRunResult, RobotSimulation};
 use crate::run::{Divergence, InvalidRun};
@@ -359,6 +359,9 @@ type Held<'p> = (
 struct StagesX4<'r, const S: usize> {
     state: [&'r mut [[f64; S]; 4]; 3],
     rate: [&'r mut [[f64; S]; 4]; 4],
+    /// Per lane, the inputs of the instant of a plant that varies (written at each
+    /// evaluation, [`Lanes::eval`]).
+    inputs: [InstantInputs; 4],
 }
 
 /// The number of entries of a [`StageRoom`]: seven arrays of four lanes of up to
@@ -381,6 +384,7 @@ impl<'r, const S: usize> StagesX4<'r, S> {
         StagesX4 {
             state: [s2, s3, s4],
             rate: [k1, k2, k3, k4],
+            inputs: [InstantInputs::ZERO; 4],
         }
     }
 }
@@ -539,13 +543,14 @@ impl Lanes<'_, '_> {
         let half = 0.5 * h;
         let [s2, s3, s4] = &mut st.state;
         let [k1, k2, k3, k4] = &mut st.rate;
-        self.eval(t, x, k1);
+        let inputs = &mut st.inputs;
+        self.eval(t, x, k1, inputs);
         stage(s2, x, x, k1, half);
-        self.eval(t + 0.5 * h, s2, k2);
+        self.eval(t + 0.5 * h, s2, k2, inputs);
         stage(s3, x, s2, k2, half);
-        self.eval(t + 0.5 * h, s3, k3);
+        self.eval(t + 0.5 * h, s3, k3, inputs);
         stage(s4, x, s3, k3, h);
-        self.eval(t + h, s4, k4);
+        self.eval(t + h, s4, k4, inputs);
         finish_step(x, [s2, s3, s4], [k1, k2, k3, k4], h / 6.0);
         // The sum of `0 x_i` of `rk4_packed` is zero exactly when every entry is finite.
         let finite = |l: usize| !x[l].iter().fold(false, |bad, v| bad | !v.is_finite());
@@ -560,7 +565,13 @@ impl Lanes<'_, '_> {
     /// it failed. A lane that is not live reads the state and inputs of its
     /// [`Lanes::src`].
     #[inline(always)]
-    fn eval<const S: usize>(&self, t: f64, x: &[[f64; S]; 4], out: &mut [[f64; S]; 4]) {
+    fn eval<const S: usize>(
+        &self,
+        t: f64,
+        x: &[[f64; S]; 4],
+        out: &mut [[f64; S]; 4],
+        inputs: &mut [InstantInputs; 4],
+    ) {
         if let Some(held) = self.held {
             let res = self.eval_with(held, x, out);
             for l in 0..4 {
@@ -571,28 +582,28 @@ impl Lanes<'_, '_> {
             }
             return;
         }
-        // The plants of the instant, one local each (an array of them built by
-        // `array::from_fn` is copied whole, a kilobyte per evaluation).
-        let varying = |l: usize| {
-            if self.active[l] {
-                self.odes[l].varying_at(t)
-            } else {
-                None
+        // The inputs of the instant of each live lane whose plant varies, written in place
+        // (no plant built and moved per lane and evaluation).
+        for l in 0..4 {
+            if let (true, SegmentOde::Varying(p)) = (self.active[l], &self.odes[l]) {
+                p.inputs_into(t, &mut inputs[l]);
+            }
+        }
+        let held = |l: usize| {
+            let j = self.src[l];
+            match &self.odes[j] {
+                SegmentOde::Held(p) => p.held(),
+                SegmentOde::Varying(p) => inputs[j].held(p.model),
             }
         };
-        let (a0, a1, a2, a3) = (varying(0), varying(1), varying(2), varying(3));
-        let at = [a0.as_ref(), a1.as_ref(), a2.as_ref(), a3.as_ref()];
-        let plant = |l: usize| self.odes[l].plant(at[l]);
-        let (p0, p1, p2, p3) = (
-            plant(self.src[0]),
-            plant(self.src[1]),
-            plant(self.src[2]),
-            plant(self.src[3]),
-        );
-        let res = self.eval_with([p0.held(), p1.held(), p2.held(), p3.held()], x, out);
+        let res = self.eval_with([held(0), held(1), held(2), held(3)], x, out);
         for l in 0..4 {
             if res[l].is_err() && self.active[l] {
-                self.odes[l].failed_at(plant(l), &x[l][..], &mut out[l][S / 2..]);
+                // The lane's plant of the instant (the same inputs), to record the failure
+                // as its own evaluation does.
+                let at = self.odes[l].varying_at(t);
+                let plant = self.odes[l].plant(at.as_ref());
+                self.odes[l].failed_at(plant, &x[l][..], &mut out[l][S / 2..]);
             }
         }
     }

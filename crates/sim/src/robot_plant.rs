@@ -48,6 +48,25 @@ impl<'a> RobotPlant<'a> {
         }
     }
 
+    /// The plant of `model` under the rotor wrench `wrench` (N, N m, in B), the joint
+    /// torques `tau` (the first `n` entries) and the external generalized forces `external`
+    /// (the first `6 + n` entries): what [`RobotPlant::new`] and
+    /// [`RobotPlant::with_external`] hold, from those numbers themselves.
+    pub(crate) fn from_parts(
+        model: &'a RobotModel,
+        wrench: Wrench,
+        tau: &[f64; MAX_JOINTS],
+        external: &[f64; MAX_DOF],
+    ) -> RobotPlant<'a> {
+        RobotPlant {
+            model,
+            wrench,
+            tau: *tau,
+            external: *external,
+            singular: Cell::new(false),
+        }
+    }
+
     /// The same plant with external generalized forces `external` (N, N m, one per
     /// coordinate) held too. A generalized force `U` applied directly is this with no thrust
     /// and no torque.
