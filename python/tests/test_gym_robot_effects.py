@@ -187,6 +187,12 @@ def test_the_observation_is_measured_and_the_reward_is_the_true_states():
         np.testing.assert_allclose(got, u, rtol=1e-12, atol=1e-12)
         off = model.generalized_force(meas[k - 1], np.array(thrusts), np.array(torques))
         assert np.abs(np.array(got) - off).max() > 1e-6
+    # Every row's U (computed when the trace is read) to the bit: the model's generalized
+    # force of the row's actuators at the row's true state.
+    rows = np.array([t["U_" + c] for c in env.channels]).T
+    states = np.vstack([env._core.defaults()["xi"], true[:-1]])
+    want_u = model.generalized_force(states, np.array(thrusts), np.array(torques))
+    np.testing.assert_array_equal(rows, want_u)
 
 
 def test_seeds_reproduce_and_differ_and_effects_seed_fixes_the_draws():

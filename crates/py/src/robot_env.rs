@@ -149,6 +149,13 @@ struct StepOut {
     truncated: bool,
 }
 
+/// A group's entries of a step's batch: its observations' rows, rewards, terminations and
+/// truncations.
+type GroupOut<'r> = (
+    &'r mut [f64],
+    (&'r mut [f64], (&'r mut [bool], &'r mut [bool])),
+);
+
 /// What `RobotEnvCore.step` returns: observations, rewards, terminations, truncations.
 type Step<'py> = (
     Bound<'py, PyAny>,
@@ -289,12 +296,10 @@ impl PyRobotEnvCore {
             act.thrusts_mut().copy_from_slice(&v[..m]);
             act.torques_mut().copy_from_slice(&v[m..]);
             // The generalized force the actuators give at the true state (the trace's
-            // `U_*`); the errors below are the observed ones, as a controller's are.
-            let (xi, _) = sim.coordinates();
-            let u = sim
-                .model()
-                .generalized_forces(xi, act.thrusts(), act.torques());
-            (RobotCommand::Actuators(act), u)
+            // `U_*`) is a function of the row's state and actuators: computed when the trace
+            // is read ([`with_generalized_forces`]), not at every step. The errors below are
+            // the observed ones, as a controller's are.
+            (RobotCommand::Actuators(act), DofVector::zeros(d))
         };
         let mut error = DofVector::zeros(d);
         for ((e, x), r) in error.iter_mut().zip(&o.xi[..]).zip(&o.reference.xi[..]) {
@@ -363,6 +368,44 @@ impl PyRobotEnvCore {
             reward,
             terminated,
             truncated,
+        }
+    }
+
+    /// Steps the group of environments `envs` (the batch's from `first` on) whose `stepped`
+    /// is true with their rows of `a`, together ([`RobotSimulation::apply_lockstep`]), and
+    /// writes each one's observation, reward, termination and truncation into its entries
+    /// of `out`; one not stepped gets its current observation (zeros before its first
+    /// reset), reward 0, neither ended.
+    fn step_group(
+        &self,
+        first: usize,
+        envs: &mut [Option<Episode>],
+        (rows, (reward, (terminated, truncated))): GroupOut<'_>,
+        a: &Rows,
+        stepped: &(impl Fn(usize) -> bool + Sync),
+    ) {
+        let mut jobs: Vec<(&mut RobotSimulation, RobotControlOutput)> =
+            Vec::with_capacity(envs.len());
+        // (Every stepped environment has an episode: checked by `step`.)
+        for (o, e) in envs.iter_mut().enumerate() {
+            if let (true, Some(ep)) = (stepped(first + o), e.as_mut()) {
+                let out = self.output(&ep.sim, a.row(first + o));
+                jobs.push((&mut ep.sim, out));
+            }
+        }
+        let mut goes_on = RobotSimulation::apply_lockstep(&mut jobs).into_iter();
+        drop(jobs);
+        let dim = self.obs_dim();
+        for (o, (e, row)) in envs.iter().zip(rows.chunks_mut(dim)).enumerate() {
+            match (stepped(first + o), e) {
+                (true, Some(ep)) => {
+                    let r = self.outcome(ep, goes_on.next().unwrap_or(false), row);
+                    (reward[o], terminated[o], truncated[o]) =
+                        (r.reward, r.terminated, r.truncated);
+                }
+                (_, Some(ep)) => self.observe_into(&ep.sim, row),
+                (_, None) => {}
+            }
         }
     }
 
@@ -729,63 +772,45 @@ impl PyRobotEnvCore {
         // groups that keep every thread busy; each writes its observation into its row of
         // the batch's array.
         let group = uam_sim::campaign::lockstep_group(n);
-        let chunk = |((c, envs), rows): ((usize, &mut [Option<Episode>]), &mut [f64])| {
-            let first = c * group;
-            let mut jobs: Vec<(&mut RobotSimulation, RobotControlOutput)> =
-                Vec::with_capacity(envs.len());
-            // (Every stepped environment has an episode: checked above.)
-            for (o, e) in envs.iter_mut().enumerate() {
-                if let (true, Some(ep)) = (stepped(first + o), e.as_mut()) {
-                    let out = this.output(&ep.sim, a.row(first + o));
-                    jobs.push((&mut ep.sim, out));
-                }
-            }
-            let mut goes_on = RobotSimulation::apply_lockstep(&mut jobs).into_iter();
-            drop(jobs);
-            let rows = envs.iter().zip(rows.chunks_mut(dim)).enumerate();
-            rows.map(|(o, (e, row))| match (stepped(first + o), e) {
-                (true, Some(ep)) => this.outcome(ep, goes_on.next().unwrap_or(false), row),
-                // Not stepped: the current observation (zeros before the first reset).
-                (_, e) => {
-                    if let Some(ep) = e {
-                        this.observe_into(&ep.sim, row);
-                    }
-                    StepOut {
-                        reward: 0.0,
-                        terminated: false,
-                        truncated: false,
-                    }
-                }
-            })
-            .collect::<Vec<StepOut>>()
-        };
+        // The batch's arrays, each environment's entries written by its group in place.
         let mut obs = vec![0.0; n * dim];
-        let results: Vec<StepOut> = py.detach(|| {
+        let mut reward = vec![0.0; n];
+        let mut terminated = vec![false; n];
+        let mut truncated = vec![false; n];
+        let chunk = |((c, envs), out): ((usize, &mut [Option<Episode>]), GroupOut<'_>)| {
+            this.step_group(c * group, envs, out, &a, &stepped);
+        };
+        py.detach(|| {
             if n >= 2 {
-                let groups = envs.par_chunks_mut(group).enumerate();
-                let groups = groups.zip(obs.par_chunks_mut(group * dim));
-                groups.flat_map_iter(chunk).collect()
+                let outs = reward.par_chunks_mut(group).zip(
+                    terminated
+                        .par_chunks_mut(group)
+                        .zip(truncated.par_chunks_mut(group)),
+                );
+                let rows = obs.par_chunks_mut(group * dim).zip(outs);
+                envs.par_chunks_mut(group)
+                    .enumerate()
+                    .zip(rows)
+                    .for_each(chunk);
             } else {
-                let groups = envs.chunks_mut(group).enumerate();
-                groups
-                    .zip(obs.chunks_mut(group * dim))
-                    .flat_map(chunk)
-                    .collect()
+                let outs = reward.chunks_mut(group).zip(
+                    terminated
+                        .chunks_mut(group)
+                        .zip(truncated.chunks_mut(group)),
+                );
+                envs.chunks_mut(group)
+                    .enumerate()
+                    .zip(obs.chunks_mut(group * dim).zip(outs))
+                    .for_each(chunk);
             }
         });
         self.envs = envs;
         let obs = Array2::from_shape_vec((n, dim), obs).map_err(|e| value_error(e.to_string()))?;
         Ok((
             obs.into_pyarray(py).into_any(),
-            Array1::from_iter(results.iter().map(|r| r.reward))
-                .into_pyarray(py)
-                .into_any(),
-            Array1::from_iter(results.iter().map(|r| r.terminated))
-                .into_pyarray(py)
-                .into_any(),
-            Array1::from_iter(results.iter().map(|r| r.truncated))
-                .into_pyarray(py)
-                .into_any(),
+            reward.into_pyarray(py).into_any(),
+            terminated.into_pyarray(py).into_any(),
+            truncated.into_pyarray(py).into_any(),
         ))
     }
 
@@ -817,7 +842,11 @@ impl PyRobotEnvCore {
 
     /// Environment `i`'s trace so far (see [`robot_trace_dict`]).
     fn trace<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
-        robot_trace_dict(py, self.episode(i)?.sim.trace())
+        let sim = &self.episode(i)?.sim;
+        if self.generalized {
+            return robot_trace_dict(py, sim.trace());
+        }
+        robot_trace_dict(py, &with_generalized_forces(sim))
     }
 
     /// The plant's links: `(name, mass)` (kg) in the robot's order, the base first.
@@ -836,6 +865,27 @@ impl PyRobotEnvCore {
         d.set_item("payload", self.run.payload_at().map(|p| (p.time, p.mass)))?;
         Ok(d)
     }
+}
+
+/// The trace of `sim` (stepped by actuator actions, see [`PyRobotEnvCore::step`]) with its
+/// generalized forces `U_*`: per row, those the row's rotor thrusts and joint torques give
+/// at the row's true state `xi`, on the plant's model in force at the row's instant
+/// (`RobotModel::generalized_forces`, the very computation a controller's output makes).
+/// **Choice:** computed here, when the trace is read, rather than at every step (about a
+/// tenth of a step's work outside the forward dynamics); the same numbers.
+fn with_generalized_forces(sim: &RobotSimulation) -> uam_sim::robot_trace::RobotTrace {
+    let mut t = sim.trace().clone();
+    let (d, m, n) = (t.dof(), t.rotors, t.joints());
+    for k in 0..t.len() {
+        let xi = &t.xi[k * d..(k + 1) * d];
+        let thrusts = &t.thrusts[k * m..(k + 1) * m];
+        let torques = &t.torques[k * n..(k + 1) * n];
+        let u = sim
+            .model_at(t.t[k])
+            .generalized_forces(xi, thrusts, torques);
+        t.generalized_force[k * d..(k + 1) * d].copy_from_slice(&u);
+    }
+    t
 }
 
 /// The joints' pose of a joint reference at `t = 0`.

@@ -492,8 +492,14 @@ impl RobotSimulation {
 
     /// The plant's model in force now (with the payload once attached).
     pub fn model(&self) -> &RobotModel {
+        self.model_at(self.time())
+    }
+
+    /// The plant's model in force at the control instant `t` (s): with the payload from its
+    /// instant on (a trace's row of time `t` was recorded under it).
+    pub fn model_at(&self, t: f64) -> &RobotModel {
         match &self.with_payload {
-            Some((tp, m)) if self.time() >= *tp => m,
+            Some((tp, m)) if t >= *tp => m,
             _ => &self.plant,
         }
     }
