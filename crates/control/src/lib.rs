@@ -91,8 +91,8 @@ pub use gains::{
 pub use law::{ChannelCommand, Law};
 pub use ntstw::{Adaptation, AdaptationRates, Ntstw};
 pub use robot::{
-    channel_names, Actuators, RobotCommand, RobotControlOutput, RobotController, RobotReference,
-    BASE_CHANNELS,
+    channel_names, Actuators, PendingStep, RobotCommand, RobotControlOutput, RobotController,
+    RobotReference, BASE_CHANNELS,
 };
 pub use robot_controller::{
     computed_torque, layout_kind, requires_level_attitude, ActuatorMap, RobotActuation,

@@ -11,6 +11,7 @@
 //! [`uam_model::Vector8`]): its results are pinned byte for byte and its loop is the
 //! benchmark of the project. A robot file, \[P\]'s own included, flies through this one.
 
+use std::sync::Arc;
 use uam_model::robot::{DofVector, RobotModel, MAX_JOINTS, MAX_ROTORS};
 
 /// The names of the base's six channels, in the order of the coordinates.
@@ -145,4 +146,85 @@ pub trait RobotController: Send {
     ) -> RobotControlOutput;
     /// Back to the initial internal state (integrals, adapted gains, filters).
     fn reset(&mut self);
+
+    /// The nominal model whose inverse dynamics [`RobotController::begin_step`]'s steps
+    /// need, if this controller's steps can be split there (`None` by default: they cannot).
+    /// It must stay the same model while the controller lives (it is held in an [`Arc`]:
+    /// a loop keeps it packed with others and checks it by address).
+    fn split_model(&self) -> Option<&Arc<RobotModel>> {
+        None
+    }
+
+    /// The first part of [`RobotController::update`] (same arguments), for loops that run
+    /// several controllers' inverse dynamics together (a lockstep group's, in SIMD lanes):
+    /// `true` when this step is the law's accelerations `v`, then the computed torque
+    /// `U = ` [`RobotModel::inverse_dynamics`]`(xi, xi_dot, v)` of
+    /// [`RobotController::split_model`], then the rest, the step begun in `step`; the
+    /// caller then computes `U` at [`PendingStep::accelerations`] and calls
+    /// [`RobotController::finish_step`]. `false` (nothing done: call `update`) for a step
+    /// that is not of that form (the default). `update` is `begin_step`, that `U`,
+    /// `finish_step`, bit for bit. (The step is filled in place: no copy of the output.)
+    fn begin_step(
+        &mut self,
+        _t: f64,
+        _xi: &DofVector,
+        _xi_dot: &DofVector,
+        _reference: &RobotReference,
+        _step: &mut PendingStep,
+    ) -> bool {
+        false
+    }
+
+    /// The rest of a step that [`RobotController::begin_step`] began in `step`, from the
+    /// same `xi` and the computed torque `u` at its accelerations: `step`'s output is then
+    /// what `update` returns ([`PendingStep::output`]).
+    ///
+    /// # Panics
+    /// Unless the step was begun by this controller's `begin_step`.
+    fn finish_step(&mut self, _xi: &DofVector, _step: &mut PendingStep, _u: &DofVector) {
+        panic!("finish_step of a controller whose steps are not split")
+    }
+}
+
+/// A control step begun by [`RobotController::begin_step`]: the law's commanded
+/// accelerations and the output filled so far (complete once finished).
+#[derive(Debug, Clone, Copy)]
+pub struct PendingStep {
+    /// The commanded accelerations `v` (m/s^2, rad/s^2), length `6 + n`.
+    pub(crate) v: DofVector,
+    /// The output so far (errors, sliding variables, references).
+    pub(crate) out: RobotControlOutput,
+}
+
+impl Default for PendingStep {
+    /// An empty step (no coordinates), to be begun.
+    fn default() -> PendingStep {
+        let zeros = DofVector::zeros(0);
+        PendingStep {
+            v: zeros,
+            out: RobotControlOutput {
+                command: RobotCommand::Generalized(zeros),
+                sliding: zeros,
+                error: zeros,
+                reference: zeros,
+                generalized_force: zeros,
+                actuators: Actuators::zeros(0, 0),
+                beta: zeros,
+                alpha: zeros,
+                saturated: false,
+            },
+        }
+    }
+}
+
+impl PendingStep {
+    /// The accelerations at which the computed torque is wanted.
+    pub fn accelerations(&self) -> &DofVector {
+        &self.v
+    }
+
+    /// The step's output (complete once [`RobotController::finish_step`] has run).
+    pub fn output(&self) -> &RobotControlOutput {
+        &self.out
+    }
 }

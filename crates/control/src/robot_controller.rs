@@ -19,10 +19,12 @@ use crate::allocation::{body_torque, body_torque_sc, TiltCascade};
 use crate::gains::SuperTwistingGains;
 use crate::law::Law;
 use crate::robot::{
-    channel_names, Actuators, RobotCommand, RobotControlOutput, RobotController, RobotReference,
+    channel_names, Actuators, PendingStep, RobotCommand, RobotControlOutput, RobotController,
+    RobotReference,
 };
 use crate::rotor_allocation::{LayoutError, LayoutKind, RotorAllocator};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use std::sync::Arc;
 use uam_model::kinematics::rotation_zyx;
 use uam_model::robot::{BaseTrig, DofVector, RobotModel, MAX_DOF, MAX_JOINTS, MAX_ROTORS};
 
@@ -209,7 +211,9 @@ impl RotorActuation {
 #[derive(Debug, Clone)]
 pub struct RobotModelController<L: Law<MAX_DOF>> {
     name: String,
-    model: RobotModel,
+    /// Shared, so that a lockstep loop can hold it packed with others
+    /// ([`RobotController::split_model`]); never changed.
+    model: Arc<RobotModel>,
     names: Vec<String>,
     law: L,
     actuation: RobotActuation,
@@ -227,7 +231,7 @@ impl<L: Law<MAX_DOF>> RobotModelController<L> {
         RobotModelController {
             name: name.to_string(),
             names: channel_names(&model),
-            model,
+            model: Arc::new(model),
             law,
             actuation,
         }
@@ -429,6 +433,78 @@ fn check_lengths(d: usize, xi: &DofVector, xi_dot: &DofVector, r: &RobotReferenc
     }
 }
 
+impl<L: Law<MAX_DOF>> RobotModelController<L> {
+    /// Whether the actuation runs the tilt cascade (rotors with parallel thrust axes).
+    fn parallel(&self) -> bool {
+        matches!(
+            &self.actuation,
+            RobotActuation::Rotors(r) if matches!(r.kind(), LayoutKind::Parallel { .. })
+        )
+    }
+
+    /// The step's output before the law: every field zero but the reference (filled in
+    /// place afterwards, every field once).
+    #[inline(always)]
+    fn blank(&self, d: usize, reference: &RobotReference) -> RobotControlOutput {
+        let zeros = DofVector::zeros(d);
+        RobotControlOutput {
+            command: RobotCommand::Generalized(zeros),
+            sliding: zeros,
+            error: zeros,
+            reference: reference.xi,
+            generalized_force: zeros,
+            actuators: Actuators::zeros(self.model.n_rotors(), self.model.n_joints()),
+            beta: zeros,
+            alpha: zeros,
+            saturated: false,
+        }
+    }
+
+    /// The law on every channel (no tilt cascade): the commanded accelerations `v` and the
+    /// output so far, into `step`.
+    #[inline(always)]
+    fn begin(
+        &mut self,
+        d: usize,
+        states: (&DofVector, &DofVector),
+        reference: &RobotReference,
+        step: &mut PendingStep,
+    ) {
+        step.out = self.blank(d, reference);
+        step.v = DofVector::zeros(d);
+        let (v, out) = (&mut step.v, &mut step.out);
+        run_law(&mut self.law, d, states, reference, false, v, out);
+    }
+
+    /// The actuation of the computed torque `u` of a step begun by
+    /// [`RobotModelController::begin`], and the law's gains, into its output.
+    #[inline(always)]
+    fn finish(&mut self, xi: &DofVector, step: &mut PendingStep, u: &DofVector) {
+        let out = &mut step.out;
+        let u = *u;
+        out.saturated = match &mut self.actuation {
+            RobotActuation::Generalized(map) => {
+                let (actuators, saturated) = map.needed(xi, &u);
+                out.command = RobotCommand::Generalized(u);
+                out.generalized_force = u;
+                out.actuators = actuators;
+                saturated
+            }
+            RobotActuation::Rotors(rotors) => full_step(&self.model, rotors, xi, &u, out),
+        };
+        self.gains_into(out);
+    }
+
+    /// The law's current gains into `out`.
+    #[inline(always)]
+    fn gains_into(&self, out: &mut RobotControlOutput) {
+        let d = self.model.dof();
+        let SuperTwistingGains { beta, alpha } = self.law.gains();
+        out.beta.copy_from_slice(&beta.as_slice()[..d]);
+        out.alpha.copy_from_slice(&alpha.as_slice()[..d]);
+    }
+}
+
 impl<L: Law<MAX_DOF>> RobotController for RobotModelController<L> {
     fn name(&self) -> &str {
         &self.name
@@ -443,62 +519,31 @@ impl<L: Law<MAX_DOF>> RobotController for RobotModelController<L> {
     ) -> RobotControlOutput {
         let d = self.model.dof();
         check_lengths(d, xi, xi_dot, reference);
-        let parallel = matches!(
-            &self.actuation,
-            RobotActuation::Rotors(r) if matches!(r.kind(), LayoutKind::Parallel { .. })
-        );
-        // The output is filled in place: every field once (the commanded accelerations
-        // `v` are the step's own).
-        let zeros = DofVector::zeros(d);
-        let mut out = RobotControlOutput {
-            command: RobotCommand::Generalized(zeros),
-            sliding: zeros,
-            error: zeros,
-            reference: reference.xi,
-            generalized_force: zeros,
-            actuators: Actuators::zeros(self.model.n_rotors(), self.model.n_joints()),
-            beta: zeros,
-            alpha: zeros,
-            saturated: false,
-        };
-        let mut v = zeros;
         let states = (xi, xi_dot);
-        run_law(
+        if !self.parallel() {
+            let mut step = PendingStep::default();
+            self.begin(d, states, reference, &mut step);
+            let u = computed_torque(&self.model, xi, xi_dot, &step.v);
+            self.finish(xi, &mut step, &u);
+            return step.out;
+        }
+        let mut out = self.blank(d, reference);
+        let mut v = DofVector::zeros(d);
+        run_law(&mut self.law, d, states, reference, true, &mut v, &mut out);
+        let RobotActuation::Rotors(rotors) = &mut self.actuation else {
+            unreachable!("the cascade is of the rotors' actuation")
+        };
+        out.saturated = cascade_step(
             &mut self.law,
-            d,
-            states,
+            &self.model,
+            rotors,
+            xi,
+            xi_dot,
             reference,
-            parallel,
             &mut v,
             &mut out,
         );
-        out.saturated = match &mut self.actuation {
-            RobotActuation::Generalized(map) => {
-                let u = computed_torque(&self.model, xi, xi_dot, &v);
-                let (actuators, saturated) = map.needed(xi, &u);
-                out.command = RobotCommand::Generalized(u);
-                out.generalized_force = u;
-                out.actuators = actuators;
-                saturated
-            }
-            RobotActuation::Rotors(rotors) if parallel => cascade_step(
-                &mut self.law,
-                &self.model,
-                rotors,
-                xi,
-                xi_dot,
-                reference,
-                &mut v,
-                &mut out,
-            ),
-            RobotActuation::Rotors(rotors) => {
-                let u = computed_torque(&self.model, xi, xi_dot, &v);
-                full_step(&self.model, rotors, xi, &u, &mut out)
-            }
-        };
-        let SuperTwistingGains { beta, alpha } = self.law.gains();
-        out.beta.copy_from_slice(&beta.as_slice()[..d]);
-        out.alpha.copy_from_slice(&alpha.as_slice()[..d]);
+        self.gains_into(&mut out);
         out
     }
 
@@ -507,6 +552,31 @@ impl<L: Law<MAX_DOF>> RobotController for RobotModelController<L> {
         if let RobotActuation::Rotors(r) = &mut self.actuation {
             r.cascade.reset();
         }
+    }
+
+    fn split_model(&self) -> Option<&Arc<RobotModel>> {
+        Some(&self.model)
+    }
+
+    fn begin_step(
+        &mut self,
+        _t: f64,
+        xi: &DofVector,
+        xi_dot: &DofVector,
+        reference: &RobotReference,
+        step: &mut PendingStep,
+    ) -> bool {
+        let d = self.model.dof();
+        check_lengths(d, xi, xi_dot, reference);
+        if self.parallel() {
+            return false;
+        }
+        self.begin(d, (xi, xi_dot), reference, step);
+        true
+    }
+
+    fn finish_step(&mut self, xi: &DofVector, step: &mut PendingStep, u: &DofVector) {
+        self.finish(xi, step, u);
     }
 }
 

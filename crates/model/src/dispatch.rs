@@ -28,7 +28,7 @@ use crate::dynamics::{
 };
 use crate::robot::lanes::LaneArgs;
 use crate::robot::model::Applied;
-use crate::robot::{DofVector, RobotModel, RobotModelX4, Wrench};
+use crate::robot::{DofVector, RobotInverseX4, RobotModel, RobotModelX4, Wrench};
 use std::sync::atomic::{AtomicU8, Ordering};
 
 /// Which copy of the hot path runs (see [`hot_path`]).
@@ -231,6 +231,26 @@ fn robot_inverse_plain(
     xi_ddot: &[f64],
 ) -> DofVector {
     model.inverse_by_links(xi, xi_dot, xi_ddot)
+}
+
+/// [`RobotInverseX4::inverse_dynamics`] (inputs checked) on the copy [`hot_path`] chose:
+/// on the copy built for AVX2 the four lanes together in `ymm` registers
+/// (`RobotInverseX4::lanes`, plain arithmetic as [`robot_inverse`]), on the portable copy
+/// one after the other by each model's own pass: the same bits.
+#[inline]
+pub(crate) fn robot_inverse_x4(x4: &RobotInverseX4, args: [[&[f64]; 4]; 3]) -> [DofVector; 4] {
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 (and FMA).
+        return unsafe { fma::robot_inverse_x4(x4, args) };
+    }
+    robot_inverse_x4_plain(x4, args)
+}
+
+/// [`robot_inverse_x4`]'s portable copy.
+#[inline(never)]
+fn robot_inverse_x4_plain(x4: &RobotInverseX4, args: [[&[f64]; 4]; 3]) -> [DofVector; 4] {
+    x4.each(args)
 }
 
 /// [`RobotModel::generalized_forces_from_wrench`] (after its checks) on the copy
@@ -635,6 +655,16 @@ mod fma {
         xi_ddot: &[f64],
     ) -> DofVector {
         model.inverse_by_links(xi, xi_dot, xi_ddot)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2. (FMA is not enabled, as in [`robot_inverse`].)
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn robot_inverse_x4(
+        x4: &RobotInverseX4,
+        args: [[&[f64]; 4]; 3],
+    ) -> [DofVector; 4] {
+        x4.lanes(args)
     }
 
     /// # Safety

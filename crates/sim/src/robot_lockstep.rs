@@ -18,8 +18,10 @@ use crate::robot_plant::{RobotState, ROBOT_STATE_CAPACITY};
 use crate::robot_run::{RobotRun, RobotRunResult, RobotSimulation};
 use crate::run::{Divergence, InvalidRun};
 use std::sync::Arc;
-use uam_control::RobotController;
-use uam_model::robot::{RobotModel, RobotModelX4, SharedRobotModelX4, MAX_JOINTS};
+use uam_control::{computed_torque, PendingStep, RobotControlOutput, RobotController};
+use uam_model::robot::{
+    DofVector, RobotInverseX4, RobotModel, RobotModelX4, SharedRobotModelX4, MAX_JOINTS,
+};
 
 /// How a period of a run ended: the next instant reached, or the divergence met.
 type Advanced = Result<(), (f64, Divergence)>;
@@ -38,16 +40,33 @@ impl RobotRun {
         for group in jobs.chunks_mut(LOCKSTEP) {
             let mut sims: Vec<Result<RobotSimulation, InvalidRun>> =
                 group.iter().map(|(run, _)| run.start()).collect();
+            let mut inverse = None;
+            // Each run's step, reused from period to period (filled in place).
+            let mut steps = [PendingStep::default(); LOCKSTEP];
             loop {
-                let mut period = Vec::with_capacity(LOCKSTEP);
-                for (sim, (_, controller)) in sims.iter_mut().zip(group.iter_mut()) {
+                let mut kinds = [Step::Idle; LOCKSTEP];
+                for (k, (sim, (_, controller))) in sims.iter().zip(group.iter_mut()).enumerate() {
                     let Ok(sim) = sim else { continue };
                     if sim.finished {
                         continue;
                     }
                     let o = &sim.observation;
-                    let out = controller.update(o.t, &o.xi, &o.xi_dot, &o.reference);
-                    period.push((sim, out));
+                    let (xi, xi_dot, r) = (&o.xi, &o.xi_dot, &o.reference);
+                    kinds[k] = if controller.begin_step(o.t, xi, xi_dot, r, &mut steps[k]) {
+                        Step::Begun
+                    } else {
+                        Step::Done(controller.update(o.t, xi, xi_dot, r))
+                    };
+                }
+                computed_torques(&sims, group, &kinds, &mut steps, &mut inverse);
+                let mut period = Vec::with_capacity(LOCKSTEP);
+                for ((sim, kind), step) in sims.iter_mut().zip(kinds).zip(&steps) {
+                    let Ok(sim) = sim else { continue };
+                    match kind {
+                        Step::Idle => {}
+                        Step::Begun => period.push((sim, *step.output())),
+                        Step::Done(out) => period.push((sim, out)),
+                    }
                 }
                 if period.is_empty() {
                     break;
@@ -57,6 +76,81 @@ impl RobotRun {
             results.extend(sims.into_iter().map(|s| s.map(RobotSimulation::finish)));
         }
         results
+    }
+}
+
+/// A control step of a lockstep group's run: none (the run is over), begun
+/// ([`RobotController::begin_step`]: its computed torque wanted) or done.
+/// (The output held inline: four of them on the stack per period, no allocation.)
+#[allow(clippy::large_enum_variant)]
+#[derive(Clone, Copy)]
+enum Step {
+    Idle,
+    Begun,
+    Done(RobotControlOutput),
+}
+
+/// Finishes the begun steps of the group's runs (`kinds[k]`, `steps[k]` run `k`'s): their
+/// computed torques, two to four of them together in lanes ([`RobotInverseX4`], packed in
+/// `held` once for the group's controllers' models and again only when one changes; lane
+/// `l` bit for bit `l`'s own inverse dynamics, the lanes past the begun ones padding with
+/// the last one), a step alone (or models of different trees) by its model's own; then
+/// each controller's [`RobotController::finish_step`]. Each run's output is what its
+/// controller's `update` gives, bit for bit.
+fn computed_torques(
+    sims: &[Result<RobotSimulation, InvalidRun>],
+    group: &mut [(&RobotRun, &mut dyn RobotController)],
+    kinds: &[Step; LOCKSTEP],
+    steps: &mut [PendingStep; LOCKSTEP],
+    held: &mut Option<RobotInverseX4>,
+) {
+    let mut idx = [0usize; LOCKSTEP];
+    let mut m = 0;
+    for (k, kind) in kinds.iter().enumerate() {
+        if matches!(kind, Step::Begun) {
+            idx[m] = k;
+            m += 1;
+        }
+    }
+    if m == 0 {
+        return;
+    }
+    let observation = |k: usize| match &sims[k] {
+        Ok(sim) => &sim.observation,
+        Err(_) => unreachable!("a begun step is of a started run"),
+    };
+    const SPLIT: &str = "a controller that begins its steps has a model";
+    let mut u: [Option<DofVector>; LOCKSTEP] = [None; LOCKSTEP];
+    if m >= 2 {
+        let lane = |l: usize| idx[l.min(m - 1)];
+        let models: [&Arc<RobotModel>; 4] =
+            std::array::from_fn(|l| group[lane(l)].1.split_model().expect(SPLIT));
+        if !held.as_ref().is_some_and(|h| h.is_of(models.map(|m| &**m))) {
+            *held = RobotInverseX4::new(models.map(Arc::clone)).ok();
+        }
+        if let Some(x4) = held.as_ref() {
+            let res = x4.inverse_dynamics(
+                std::array::from_fn(|l| &observation(lane(l)).xi[..]),
+                std::array::from_fn(|l| &observation(lane(l)).xi_dot[..]),
+                std::array::from_fn(|l| &steps[lane(l)].accelerations()[..]),
+            );
+            for l in 0..m {
+                u[idx[l]] = Some(res[l]);
+            }
+        }
+    }
+    for &k in &idx[..m] {
+        let o = observation(k);
+        let controller = &mut *group[k].1;
+        let step = &mut steps[k];
+        let u = match u[k] {
+            Some(u) => u,
+            None => {
+                let model = controller.split_model().expect(SPLIT);
+                computed_torque(model, &o.xi, &o.xi_dot, step.accelerations())
+            }
+        };
+        controller.finish_step(&o.xi, step, &u);
     }
 }
 

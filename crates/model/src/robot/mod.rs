@@ -69,4 +69,4 @@ pub use description::{
 pub use dof::{DofMatrix, DofVector};
 pub use ik::{IkError, IkOptions, IkSolution};
 pub use lanes::{RobotModelX4, SharedRobotModelX4, StructureMismatch};
-pub use model::{BaseTrig, EndEffectorState, RobotModel, RobotTerms, Wrench};
+pub use model::{BaseTrig, EndEffectorState, RobotInverseX4, RobotModel, RobotTerms, Wrench};

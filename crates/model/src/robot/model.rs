@@ -76,6 +76,12 @@ use crate::lanes::Lane;
 use crate::params::Params;
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
+/// Four robots' inverse dynamics in lanes (the controllers' computed torque of a lockstep
+/// group): a child of this module, for the model's numbers.
+#[path = "inverse_lanes.rs"]
+mod inverse_lanes;
+pub use inverse_lanes::RobotInverseX4;
+
 /// A wrench on the base: a force and a torque about the base frame's origin, both in B.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Wrench {
