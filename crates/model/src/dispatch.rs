@@ -299,6 +299,119 @@ pub(crate) fn robot_forward_x4(
     x4.each(args, out)
 }
 
+/// A stage's state of an RK4 step of four robot states in lanes of `S = 2 d` entries
+/// (the robot lockstep loop's): `next = x + k a` entry by entry, `k` the derivative at the
+/// state `at` (its first half the second half of `at`, its second half that of `rate`), on
+/// the copy [`hot_path`] chose: plain products and sums in both (never fused), the same
+/// bits; the copy for AVX2 four entries per instruction.
+#[inline]
+pub fn robot_rk4_stage_x4<const S: usize>(
+    next: &mut [[f64; S]; 4],
+    x: &[[f64; S]; 4],
+    at: &[[f64; S]; 4],
+    rate: &[[f64; S]; 4],
+    a: f64,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 (and FMA).
+        return unsafe { fma::robot_rk4_stage_x4(next, x, at, rate, a) };
+    }
+    robot_rk4_stage_x4_plain(next, x, at, rate, a)
+}
+
+/// [`robot_rk4_stage_x4`]'s portable copy.
+#[inline(never)]
+fn robot_rk4_stage_x4_plain<const S: usize>(
+    next: &mut [[f64; S]; 4],
+    x: &[[f64; S]; 4],
+    at: &[[f64; S]; 4],
+    rate: &[[f64; S]; 4],
+    a: f64,
+) {
+    robot_rk4_stage_x4_with(next, x, at, rate, a)
+}
+
+/// [`robot_rk4_stage_x4`]'s operations. (Each array its own argument: the compiler then
+/// knows they do not overlap and runs the loops in vector registers without checks.)
+#[inline(always)]
+fn robot_rk4_stage_x4_with<const S: usize>(
+    next: &mut [[f64; S]; 4],
+    x: &[[f64; S]; 4],
+    at: &[[f64; S]; 4],
+    rate: &[[f64; S]; 4],
+    a: f64,
+) {
+    let d = S / 2;
+    for l in 0..4 {
+        let (next, x, at, rate) = (&mut next[l], &x[l], &at[l], &rate[l]);
+        for i in 0..d {
+            next[i] = x[i] + at[d + i] * a;
+        }
+        for i in d..S {
+            next[i] = x[i] + rate[i] * a;
+        }
+    }
+}
+
+/// An RK4 step's end of four robot states in lanes of `S = 2 d` entries (the robot
+/// lockstep loop's): `x += (((k1 + k2 2) + k3 2) + k4) sixth` entry by entry, `k1` the
+/// derivative at `x` and `k2, k3, k4` at `states` (as in [`robot_rk4_stage_x4`]: their
+/// second halves those of `rate`), on the copy [`hot_path`] chose (plain arithmetic in
+/// both: the same bits).
+#[inline]
+pub fn robot_rk4_finish_x4<const S: usize>(
+    x: &mut [[f64; S]; 4],
+    states: [&[[f64; S]; 4]; 3],
+    rate: [&[[f64; S]; 4]; 4],
+    sixth: f64,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if hot_path() == HotPath::Fma {
+        // SAFETY: as in `forward_dynamics`: the CPU has AVX2 (and FMA).
+        return unsafe { fma::robot_rk4_finish_x4(x, states, rate, sixth) };
+    }
+    robot_rk4_finish_x4_plain(x, states, rate, sixth)
+}
+
+/// [`robot_rk4_finish_x4`]'s portable copy.
+#[inline(never)]
+fn robot_rk4_finish_x4_plain<const S: usize>(
+    x: &mut [[f64; S]; 4],
+    states: [&[[f64; S]; 4]; 3],
+    rate: [&[[f64; S]; 4]; 4],
+    sixth: f64,
+) {
+    robot_rk4_finish_x4_with(x, states, rate, sixth)
+}
+
+/// [`robot_rk4_finish_x4`]'s operations, lane by lane (each lane's loops over its
+/// contiguous entries in vector registers, rather than across lanes).
+#[inline(always)]
+fn robot_rk4_finish_x4_with<const S: usize>(
+    x: &mut [[f64; S]; 4],
+    [s2, s3, s4]: [&[[f64; S]; 4]; 3],
+    [k1, k2, k3, k4]: [&[[f64; S]; 4]; 4],
+    sixth: f64,
+) {
+    let d = S / 2;
+    for l in 0..4 {
+        let (x_lo, x_hi) = x[l].split_at_mut(d);
+        rk4_sum_into(x_lo, [&*x_hi, &s2[l][d..], &s3[l][d..], &s4[l][d..]], sixth);
+        let k = [&k1[l][d..], &k2[l][d..], &k3[l][d..], &k4[l][d..]];
+        rk4_sum_into(x_hi, k, sixth);
+    }
+}
+
+/// `x += (((k1 + k2 2) + k3 2) + k4) sixth`, entry by entry.
+#[inline(always)]
+fn rk4_sum_into(x: &mut [f64], [k1, k2, k3, k4]: [&[f64]; 4], sixth: f64) {
+    let entries = x.iter_mut().zip(k1).zip(k2).zip(k3).zip(k4);
+    for ((((x, k1), k2), k3), k4) in entries {
+        *x += (((k1 + k2 * 2.0) + k3 * 2.0) + k4) * sixth;
+    }
+}
+
 /// One RK4 step of four states in lanes: the stages of a scalar RK4 step, entry by entry
 /// the same IEEE operations in the same order (`x + k1 * (h / 2)`, `x + k2 * (h / 2)`,
 /// `x + k3 * h`, `x + (k1 + k2 * 2 + k3 * 2 + k4) * (h / 6)`: products and sums, never fused),
@@ -655,6 +768,31 @@ mod fma {
         xi_ddot: &[f64],
     ) -> DofVector {
         model.inverse_by_links(xi, xi_dot, xi_ddot)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2. (FMA is not enabled: plain products and sums.)
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn robot_rk4_stage_x4<const S: usize>(
+        next: &mut [[f64; S]; 4],
+        x: &[[f64; S]; 4],
+        at: &[[f64; S]; 4],
+        rate: &[[f64; S]; 4],
+        a: f64,
+    ) {
+        robot_rk4_stage_x4_with(next, x, at, rate, a)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2. (FMA is not enabled: plain products and sums.)
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn robot_rk4_finish_x4<const S: usize>(
+        x: &mut [[f64; S]; 4],
+        states: [&[[f64; S]; 4]; 3],
+        rate: [&[[f64; S]; 4]; 4],
+        sixth: f64,
+    ) {
+        robot_rk4_finish_x4_with(x, states, rate, sixth)
     }
 
     /// # Safety

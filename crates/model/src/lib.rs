@@ -88,7 +88,8 @@ pub use actuation::{
     generalized_forces, generalized_forces_from_wrench, BodyWrench, Inputs, Mixer,
 };
 pub use dispatch::{
-    fft_butterflies, hot_path, lanes_rk4_step, lanes_rk4_step_of, HotPath, Rk4Lanes, NO_SIMD_VAR,
+    fft_butterflies, hot_path, lanes_rk4_step, lanes_rk4_step_of, robot_rk4_finish_x4,
+    robot_rk4_stage_x4, HotPath, Rk4Lanes, NO_SIMD_VAR,
 };
 pub use dynamics::{
     idx, solve_mass_matrix, BodyStates, DynamicsTerms, LaneInputs, Lanes8, Matrix8, Model, ModelX4,

@@ -481,9 +481,9 @@ impl<'r, const S: usize> StagesX4<'r, S> {
 
 /// A stage's state, entry by entry over the four lanes (`rk4_packed`'s): `next = x + k a`,
 /// `k` the derivative at the state `at` (the first halves of `k` the second halves of
-/// `at`, its second halves those of `rate`). (Each array its own argument: the compiler
-/// then knows they do not overlap and runs the loops in vector registers without checks.)
-#[inline(never)]
+/// `at`, its second halves those of `rate`), on the model's copy for AVX2 where the CPU has
+/// it ([`uam_model::robot_rk4_stage_x4`]: the same operations, the same bits).
+#[inline(always)]
 fn stage<const S: usize>(
     next: &mut [[f64; S]; 4],
     x: &[[f64; S]; 4],
@@ -491,63 +491,23 @@ fn stage<const S: usize>(
     rate: &[[f64; S]; 4],
     a: f64,
 ) {
-    let d = S / 2;
-    for l in 0..4 {
-        let (next, x, at, rate) = (&mut next[l], &x[l], &at[l], &rate[l]);
-        for i in 0..d {
-            next[i] = x[i] + at[d + i] * a;
-        }
-        for i in d..S {
-            next[i] = x[i] + rate[i] * a;
-        }
-    }
+    uam_model::robot_rk4_stage_x4(next, x, at, rate, a);
 }
 
 /// The step's end, entry by entry over the four lanes (`rk4_packed`'s):
 /// `x += (((k1 + k2 2) + k3 2) + k4) sixth`, its running sum of the stages taken in
 /// `rk4_packed`'s order at the end (the same operations), `k1` the derivative at `x`
-/// and `k2, k3, k4` at `states` (see [`stage`]: `rate` their forward dynamics).
-#[inline(never)]
+/// and `k2, k3, k4` at `states` (see [`stage`]: `rate` their forward dynamics); on the
+/// model's copy for AVX2 where the CPU has it
+/// ([`uam_model::robot_rk4_finish_x4`]).
+#[inline(always)]
 fn finish_step<const S: usize>(
     x: &mut [[f64; S]; 4],
     states: [&[[f64; S]; 4]; 3],
     rate: [&[[f64; S]; 4]; 4],
     sixth: f64,
 ) {
-    let [s2, s3, s4] = states;
-    let [k1, k2, k3, k4] = rate;
-    for l in 0..4 {
-        finish_lane(
-            &mut x[l],
-            [&s2[l], &s3[l], &s4[l]],
-            [&k1[l], &k2[l], &k3[l], &k4[l]],
-            sixth,
-        );
-    }
-}
-
-/// [`finish_step`] of one lane. (A function of its own, so that the compiler runs its loops
-/// over the lane's contiguous entries in vector registers, rather than across lanes.)
-#[inline(never)]
-fn finish_lane<const S: usize>(
-    x: &mut [f64; S],
-    [s2, s3, s4]: [&[f64; S]; 3],
-    k: [&[f64; S]; 4],
-    sixth: f64,
-) {
-    let d = S / 2;
-    let (x_lo, x_hi) = x.split_at_mut(d);
-    sum_into(x_lo, [&*x_hi, &s2[d..], &s3[d..], &s4[d..]], sixth);
-    sum_into(x_hi, k.map(|k| &k[d..]), sixth);
-}
-
-/// `x += (((k1 + k2 2) + k3 2) + k4) sixth`, entry by entry.
-#[inline(always)]
-fn sum_into(x: &mut [f64], [k1, k2, k3, k4]: [&[f64]; 4], sixth: f64) {
-    let entries = x.iter_mut().zip(k1).zip(k2).zip(k3).zip(k4);
-    for ((((x, k1), k2), k3), k4) in entries {
-        *x += (((k1 + k2 * 2.0) + k3 * 2.0) + k4) * sixth;
-    }
+    uam_model::robot_rk4_finish_x4(x, states, rate, sixth);
 }
 
 impl Lanes<'_, '_> {
