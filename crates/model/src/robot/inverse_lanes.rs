@@ -15,7 +15,7 @@ use crate::arith::Plain;
 use crate::lanes::{F64x4, Lane};
 use crate::robot::description::{JointKind, MAX_DOF, MAX_LINKS};
 use crate::robot::dof::DofVector;
-use crate::robot::lanes::StructureMismatch;
+use crate::robot::lanes::{pack, pack3, pack33, StructureMismatch};
 use crate::robot::spatial::{with, Force, Inertia, Motion, Transform};
 use nalgebra::{Matrix3, Vector3};
 use std::sync::Arc;
@@ -36,21 +36,6 @@ struct InverseConstants {
     /// Each joint's viscous damping.
     damping: [F64x4; MAX_LINKS],
     gravity: F64x4,
-}
-
-/// Four numbers in lanes, lane `l` `f(l)`.
-fn pack(f: impl Fn(usize) -> f64) -> F64x4 {
-    F64x4([f(0), f(1), f(2), f(3)])
-}
-
-/// Four vectors in lanes.
-fn pack3(v: [&Vector3<f64>; 4]) -> Vector3<F64x4> {
-    Vector3::from_fn(|r, _| pack(|l| v[l][r]))
-}
-
-/// Four matrices in lanes.
-fn pack33(m: [&Matrix3<f64>; 4]) -> Matrix3<F64x4> {
-    Matrix3::from_fn(|r, c| pack(|l| m[l][(r, c)]))
 }
 
 impl InverseConstants {

@@ -118,17 +118,17 @@ impl Constants<F64x4> for LaneConstants {
 }
 
 /// Four numbers in lanes, lane `l` `f(l)`.
-fn pack(f: impl Fn(usize) -> f64) -> F64x4 {
+pub(super) fn pack(f: impl Fn(usize) -> f64) -> F64x4 {
     F64x4([f(0), f(1), f(2), f(3)])
 }
 
 /// Four vectors in lanes.
-fn pack3(v: [&Vector3<f64>; 4]) -> Vector3<F64x4> {
+pub(super) fn pack3(v: [&Vector3<f64>; 4]) -> Vector3<F64x4> {
     Vector3::from_fn(|r, _| pack(|l| v[l][r]))
 }
 
 /// Four matrices in lanes.
-fn pack33(m: [&Matrix3<f64>; 4]) -> Matrix3<F64x4> {
+pub(super) fn pack33(m: [&Matrix3<f64>; 4]) -> Matrix3<F64x4> {
     Matrix3::from_fn(|r, c| pack(|l| m[l][(r, c)]))
 }
 
