@@ -333,6 +333,13 @@ impl<'a> RobotModelX4<'a> {
                 *o = v.0[l];
             }
         }
+        // **Choice:** the lanes' mask through memory (`black_box`, no change of value): with
+        // its four lanes stored together LLVM computes them together, one vector `and` per
+        // pivot and finiteness test; read lane by lane straight away, it vectorized each
+        // lane's chain of tests (17 for the hextilt-arm5) on its own, across the tests, with
+        // shuffles. Measured with callgrind (`examples/robot_lanes.rs`): 1,676 -> 1,631
+        // instructions per robot.
+        let ok = std::hint::black_box(ok);
         ok.map(|m| {
             if m == 0 {
                 Err(SingularMassMatrix)
