@@ -684,10 +684,17 @@ impl Campaign {
                 Ok(case) => case,
                 Err(e) => return self.invalid(i, c, e.values, e.reason),
             };
-            match case.scenario.run_controller(c, factory) {
-                Ok(r) => {
-                    self.robot_record(i, &self.controllers[c], &case.scenario, &r, case.values)
-                }
+            let sc = &case.scenario;
+            // As `RobotScenario::run_controller`, with the metrics the record takes.
+            let run = sc.controller(c, factory).and_then(|mut ctl| {
+                ctl.reset();
+                let result = sc.run.simulate(ctl.as_mut())?;
+                let mut r = sc.controller_run_for_record(ctl.name(), result);
+                r.config = Some(sc.controllers[c].config.clone());
+                Ok(r)
+            });
+            match run {
+                Ok(r) => self.robot_record(i, &self.controllers[c], sc, &r, case.values),
                 Err(e) => self.invalid(i, c, case.values, e.to_string()),
             }
         };
@@ -756,7 +763,7 @@ impl Campaign {
             let sc = &case.scenario;
             records.push(match results.next() {
                 Some(Ok(result)) => {
-                    let mut r = sc.controller_run(ctl.name(), result);
+                    let mut r = sc.controller_run_for_record(ctl.name(), result);
                     r.config = Some(sc.controllers[c].config.clone());
                     self.robot_record(i, &self.controllers[c], sc, &r, case.values)
                 }

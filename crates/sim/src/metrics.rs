@@ -336,9 +336,7 @@ pub fn high_frequency_shares(x: &[f64], y: &[f64], dt: f64, cutoff: f64) -> (f64
     if x.len() < 4 {
         return (0.0, 0.0);
     }
-    Spectra::with(x.len().next_power_of_two(), |s| {
-        s.shares(x.len(), |i| x[i], |i| y[i], dt, cutoff)
-    })
+    Spectra::with(x.len().next_power_of_two(), |s| s.shares(x, y, dt, cutoff))
 }
 
 /// The buffers of [`high_frequency_shares`] with their plan, reused for several pairs of
@@ -375,37 +373,34 @@ impl Spectra {
         })
     }
 
-    /// [`high_frequency_shares`] of the signals `x(i)`, `y(i)`, `i < len` (`4 <= len <= n`).
-    fn shares(
-        &mut self,
-        len: usize,
-        x: impl Fn(usize) -> f64,
-        y: impl Fn(usize) -> f64,
-        dt: f64,
-        cutoff: f64,
-    ) -> (f64, f64) {
+    /// [`high_frequency_shares`] of the signals `x`, `y` of the same length `len`
+    /// (`4 <= len <= n`).
+    fn shares(&mut self, x: &[f64], y: &[f64], dt: f64, cutoff: f64) -> (f64, f64) {
         let n = self.plan.n;
-        let mx = (0..len).map(&x).sum::<f64>() / len as f64;
-        let my = (0..len).map(&y).sum::<f64>() / len as f64;
+        let len = x.len();
+        let mx = x.iter().sum::<f64>() / len as f64;
+        let my = y.iter().sum::<f64>() / len as f64;
         let (re, im) = (&mut self.re, &mut self.im);
-        for i in 0..len {
-            re[i] = x(i) - mx;
-            im[i] = y(i) - my;
+        for ((r, i), (a, b)) in re.iter_mut().zip(im.iter_mut()).zip(x.iter().zip(y)) {
+            *r = a - mx;
+            *i = b - my;
         }
         re[len..].fill(0.0);
         im[len..].fill(0.0);
         self.plan.run(re, im);
         let (mut total, mut high) = ([0.0; 2], [0.0; 2]);
+        let span = n as f64 * dt;
         for k in 1..=n / 2 {
             let (ar, ai, br, bi) = (re[k], im[k], re[n - k], im[n - k]);
             let px = 0.25 * ((ar + br).powi(2) + (ai - bi).powi(2));
             let py = 0.25 * ((ai + bi).powi(2) + (ar - br).powi(2));
-            let f = k as f64 / (n as f64 * dt);
-            for (i, p) in [px, py].into_iter().enumerate() {
-                total[i] += p;
-                if f > cutoff {
-                    high[i] += p;
-                }
+            // The frequency of bin `k` (Hz).
+            let f = k as f64 / span;
+            total[0] += px;
+            total[1] += py;
+            if f > cutoff {
+                high[0] += px;
+                high[1] += py;
             }
         }
         let share = |i: usize| {
@@ -453,6 +448,41 @@ pub fn compute_robot(
     period: f64,
     cfg: &MetricsConfig,
 ) -> Metrics {
+    robot_metrics(trace, status, period, cfg, Spectral::Compute)
+}
+
+/// Whether the inputs' power shares above the cutoff ([`Chattering::hf_power_share`]) are
+/// computed (an FFT per pair of inputs) or skipped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Spectral {
+    /// Computed.
+    Compute,
+    /// Not computed: every share is NaN.
+    Skip,
+}
+
+/// [`compute_robot`] without the inputs' power spectra: every
+/// [`Chattering::hf_power_share`] is NaN (not computed), every other metric the same, bit
+/// for bit. What a campaign's record of a run takes
+/// ([`crate::campaign::Campaign::robot_record`] reads no power share), without the FFTs
+/// of a run (one per pair of inputs).
+pub fn compute_robot_without_spectra(
+    trace: &RobotTrace,
+    status: RunStatus,
+    period: f64,
+    cfg: &MetricsConfig,
+) -> Metrics {
+    robot_metrics(trace, status, period, cfg, Spectral::Skip)
+}
+
+/// [`compute_robot`], the power shares computed or not (`spectra`).
+fn robot_metrics(
+    trace: &RobotTrace,
+    status: RunStatus,
+    period: f64,
+    cfg: &MetricsConfig,
+    spectra: Spectral,
+) -> Metrics {
     let dt = period;
     let angle_band = cfg.settling_band_angle_deg.to_radians();
     let mut channels: Vec<(&str, f64)> = trace
@@ -489,8 +519,8 @@ pub fn compute_robot(
     let (windows, settling_time) = tracking_metrics_of(&trace.t, &channels, fill, dt, cfg);
     let names = trace.input_names();
     let names: Vec<&str> = names.iter().map(String::as_str).collect();
-    let (effort, chattering) =
-        input_metrics_of(&trace.t, &names, |k, j| trace.input(k, j), dt, cfg);
+    let column = |j: usize, col: &mut [f64]| trace.input_column(j, col);
+    let (effort, chattering) = input_metrics_of(&trace.t, &names, column, dt, cfg, spectra);
     let n_applied = trace.saturated.len().saturating_sub(1);
     let time_at_limit = trace.saturated[..n_applied].iter().filter(|s| **s).count() as f64 * dt;
     let last = |field: &[f64]| {
@@ -625,59 +655,71 @@ fn input_metrics(
     dt: f64,
     cfg: &MetricsConfig,
 ) -> (BTreeMap<String, f64>, BTreeMap<String, Chattering>) {
-    let act = &trace.actuators;
-    input_metrics_of(&trace.t, &INPUT_NAMES, |k, j| act[k][j], dt, cfg)
+    let column = |j: usize, col: &mut [f64]| {
+        for (c, a) in col.iter_mut().zip(&trace.actuators) {
+            *c = a[j];
+        }
+    };
+    input_metrics_of(&trace.t, &INPUT_NAMES, column, dt, cfg, Spectral::Compute)
 }
 
-/// [`input_metrics`] of the inputs named `names`, input `j` at row `k` being `value(k, j)`
-/// (one row per time of `t`). One computation for \[P\]'s trace and any robot's.
+/// [`input_metrics`] of the inputs named `names`, whose column `j` (input `j` at every row,
+/// one row per time of `t`) `column(j, col)` writes into `col`. One computation for \[P\]'s
+/// trace and any robot's.
 pub(crate) fn input_metrics_of(
     t: &[f64],
     names: &[&str],
-    value: impl Fn(usize, usize) -> f64,
+    column: impl Fn(usize, &mut [f64]),
     dt: f64,
     cfg: &MetricsConfig,
+    spectra: Spectral,
 ) -> (BTreeMap<String, f64>, BTreeMap<String, Chattering>) {
     let mut effort = BTreeMap::new();
     let mut chattering = BTreeMap::new();
     let span = (t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0)).max(dt);
     let rows = t.len();
-    // The power spectra two by two (one complex FFT for a pair of real signals; an odd
-    // last input with itself).
-    let mut hf = vec![0.0; names.len()];
-    if rows >= 4 {
-        Spectra::with(rows.next_power_of_two(), |spectra| {
-            for j in (0..names.len()).step_by(2) {
-                let j2 = (j + 1).min(names.len() - 1);
-                let (a, b) = spectra.shares(
-                    rows,
-                    |i| value(i, j),
-                    |i| value(i, j2),
-                    dt,
-                    cfg.chatter_cutoff_hz,
-                );
-                hf[j] = a;
-                hf[j2] = if j2 == j { a } else { b };
-            }
-        });
-    }
     // The last row is recorded but never applied.
     let applied = rows.saturating_sub(1);
-    for (j, name) in names.iter().enumerate() {
-        effort.insert(
-            name.to_string(),
-            (0..applied).map(|k| value(k, j) * value(k, j) * dt).sum(),
-        );
-        let tv: f64 = (1..rows)
-            .map(|k| (value(k, j) - value(k - 1, j)).abs())
-            .sum();
-        chattering.insert(
-            name.to_string(),
-            Chattering {
-                total_variation_per_s: tv / span,
-                hf_power_share: hf[j],
-            },
-        );
+    // The inputs two by two: their power spectra from one complex FFT for the pair (an odd
+    // last input with itself), their columns written once for every metric.
+    let (mut a, mut b) = (vec![0.0; rows], vec![0.0; rows]);
+    let skip = spectra == Spectral::Skip;
+    let mut each_pair = |mut spectra: Option<&mut Spectra>| {
+        for j in (0..names.len()).step_by(2) {
+            let j2 = (j + 1).min(names.len() - 1);
+            column(j, &mut a);
+            if j2 != j {
+                column(j2, &mut b);
+            }
+            let other = if j2 == j { &a } else { &b };
+            let (ha, hb) = match spectra.as_deref_mut() {
+                Some(s) => s.shares(&a, other, dt, cfg.chatter_cutoff_hz),
+                None if skip => (f64::NAN, f64::NAN),
+                None => (0.0, 0.0),
+            };
+            for (name, col, hf) in [(names[j], &a, ha), (names[j2], other, hb)] {
+                effort.insert(
+                    name.to_string(),
+                    col[..applied].iter().map(|v| v * v * dt).sum(),
+                );
+                let tv: f64 = col.windows(2).map(|w| (w[1] - w[0]).abs()).sum();
+                chattering.insert(
+                    name.to_string(),
+                    Chattering {
+                        total_variation_per_s: tv / span,
+                        hf_power_share: hf,
+                    },
+                );
+                if j2 == j {
+                    break;
+                }
+            }
+        }
+    };
+    if rows >= 4 && !skip {
+        Spectra::with(rows.next_power_of_two(), |s| each_pair(Some(s)));
+    } else {
+        each_pair(None);
     }
     (effort, chattering)
 }
@@ -783,5 +825,148 @@ mod tests {
         assert!(a < 0.01 && b > 0.99, "{a} {b}");
         let (c, d) = high_frequency_shares(&mix, &low, dt, 5.0);
         assert!((c - s).abs() < 1e-12 && d < 0.01, "{c} {d}");
+    }
+
+    /// The power shares as they were first written (signals read through closures, the
+    /// bin's frequency tested for each signal): the reference [`Spectra::shares`] must
+    /// match bit for bit.
+    fn shares_reference(x: &[f64], y: &[f64], dt: f64, cutoff: f64) -> (f64, f64) {
+        let len = x.len();
+        let n = len.next_power_of_two();
+        let mx = (0..len).map(|i| x[i]).sum::<f64>() / len as f64;
+        let my = (0..len).map(|i| y[i]).sum::<f64>() / len as f64;
+        let (mut re, mut im) = (vec![0.0; n], vec![0.0; n]);
+        for i in 0..len {
+            re[i] = x[i] - mx;
+            im[i] = y[i] - my;
+        }
+        fft_reference(&mut re, &mut im);
+        let (mut total, mut high) = ([0.0; 2], [0.0; 2]);
+        for k in 1..=n / 2 {
+            let (ar, ai, br, bi) = (re[k], im[k], re[n - k], im[n - k]);
+            let px = 0.25 * ((ar + br).powi(2) + (ai - bi).powi(2));
+            let py = 0.25 * ((ai + bi).powi(2) + (ar - br).powi(2));
+            let f = k as f64 / (n as f64 * dt);
+            for (i, p) in [px, py].into_iter().enumerate() {
+                total[i] += p;
+                if f > cutoff {
+                    high[i] += p;
+                }
+            }
+        }
+        let share = |i: usize| {
+            if total[i] > 0.0 {
+                high[i] / total[i]
+            } else {
+                0.0
+            }
+        };
+        (share(0), share(1))
+    }
+
+    /// A trace of a robot of one joint and `m` rotors over `rows` periods of `dt`, of
+    /// irregular but deterministic values.
+    fn robot_trace(rows: usize, m: usize, dt: f64) -> RobotTrace {
+        let channels: Vec<String> = ["x", "y", "z", "phi", "theta", "psi", "q"]
+            .map(String::from)
+            .to_vec();
+        let d = channels.len();
+        let mut tr = RobotTrace::with_capacity(channels, m, rows);
+        let v = |k: usize, i: usize| ((k * 7919 + i * 104_729) % 1013) as f64 / 997.0 - 0.5;
+        for k in 0..rows {
+            tr.t.push(k as f64 * dt);
+            for i in 0..d {
+                tr.xi.push(v(k, i) * 0.1);
+                tr.reference.push(v(k + 3, i) * 0.05);
+                for f in [
+                    &mut tr.xi_dot,
+                    &mut tr.error,
+                    &mut tr.sliding,
+                    &mut tr.generalized_force,
+                    &mut tr.beta,
+                    &mut tr.alpha,
+                ] {
+                    f.push(v(k + 5, i));
+                }
+            }
+            tr.thrusts
+                .extend((0..m).map(|j| 2.0 + (k as f64 * (0.3 + j as f64)).sin()));
+            tr.torques.push(0.01 * v(k, 9));
+            tr.saturated.push(k % 7 == 0);
+            tr.payload.push(0.0);
+        }
+        tr
+    }
+
+    #[test]
+    fn robot_input_metrics_are_the_reference_bit_for_bit() {
+        let dt = 0.01;
+        for (rows, m) in [(600, 4), (601, 3), (3, 2), (0, 4)] {
+            let tr = robot_trace(rows, m, dt);
+            let cfg = MetricsConfig {
+                windows: Vec::new(),
+                ..MetricsConfig::default()
+            };
+            let got = compute_robot(&tr, RunStatus::Completed, dt, &cfg);
+            let names = tr.input_names();
+            let column = |j: usize| (0..rows).map(|k| tr.input(k, j)).collect::<Vec<f64>>();
+            let span = (tr.t.last().copied().unwrap_or(0.0) - tr.t.first().copied().unwrap_or(0.0))
+                .max(dt);
+            for (j, name) in names.iter().enumerate() {
+                let x = column(j);
+                let effort: f64 = (0..rows.saturating_sub(1)).map(|k| x[k] * x[k] * dt).sum();
+                let tv: f64 = (1..rows).map(|k| (x[k] - x[k - 1]).abs()).sum();
+                // The inputs in pairs, an odd last one with itself.
+                let other = column(if j % 2 == 0 {
+                    (j + 1).min(names.len() - 1)
+                } else {
+                    j - 1
+                });
+                let hf = match (rows >= 4, j % 2 == 0) {
+                    (false, _) => 0.0,
+                    (true, true) => shares_reference(&x, &other, dt, cfg.chatter_cutoff_hz).0,
+                    (true, false) => shares_reference(&other, &x, dt, cfg.chatter_cutoff_hz).1,
+                };
+                let c = got.chattering[name];
+                assert_eq!(
+                    got.effort[name].to_bits(),
+                    effort.to_bits(),
+                    "{name}, {rows} rows"
+                );
+                assert_eq!(
+                    c.total_variation_per_s.to_bits(),
+                    (tv / span).to_bits(),
+                    "{name}, {rows} rows"
+                );
+                assert_eq!(
+                    c.hf_power_share.to_bits(),
+                    hf.to_bits(),
+                    "{name}, {rows} rows"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn robot_metrics_without_spectra_are_the_others_bit_for_bit() {
+        let dt = 0.01;
+        let tr = robot_trace(3001, 6, dt);
+        let cfg = MetricsConfig {
+            windows: vec![Window {
+                name: "late".into(),
+                start: 10.0,
+                end: 20.0,
+            }],
+            ..MetricsConfig::default()
+        };
+        let full = compute_robot(&tr, RunStatus::Completed, dt, &cfg);
+        let mut lite = compute_robot_without_spectra(&tr, RunStatus::Completed, dt, &cfg);
+        assert_eq!(lite.chattering.len(), 7);
+        for (name, c) in lite.chattering.iter_mut() {
+            assert!(c.hf_power_share.is_nan(), "{name}");
+            assert!(full.chattering[name].hf_power_share > 0.0, "{name}");
+            c.hf_power_share = full.chattering[name].hf_power_share;
+        }
+        assert_eq!(full, lite);
     }
 }

@@ -172,6 +172,28 @@ impl RobotScenario {
         }
     }
 
+    /// [`RobotScenario::controller_run`] with the metrics a campaign's record of the run
+    /// takes ([`metrics::compute_robot_without_spectra`]: the inputs' power shares are
+    /// NaN, not computed; every other metric the same).
+    pub fn controller_run_for_record(
+        &self,
+        name: &str,
+        result: RobotRunResult,
+    ) -> RobotControllerRun {
+        let metrics = metrics::compute_robot_without_spectra(
+            &result.trace,
+            result.status,
+            self.control_period(),
+            &self.metrics,
+        );
+        RobotControllerRun {
+            name: name.to_string(),
+            config: None,
+            result,
+            metrics,
+        }
+    }
+
     /// Runs every controller (in parallel on the current rayon pool), in the order of the
     /// scenario.
     pub fn run_all(

@@ -125,6 +125,20 @@ impl RobotTrace {
         }
     }
 
+    /// Input `j` ([`RobotTrace::input`]) at every row into `col` (of length at most the
+    /// number of rows).
+    pub fn input_column(&self, j: usize, col: &mut [f64]) {
+        let (m, n) = (self.rotors, self.joints());
+        let (field, w, i) = if j < m {
+            (&self.thrusts, m, j)
+        } else {
+            (&self.torques, n, j - m)
+        };
+        for (c, row) in col.iter_mut().zip(field.chunks_exact(w)) {
+            *c = row[i];
+        }
+    }
+
     /// Appends one control instant: the state, what the controller output, the actuators
     /// it commanded, whether an actuator was at a limit and the payload in force.
     pub fn push(
