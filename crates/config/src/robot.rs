@@ -23,7 +23,7 @@
 //! file, line and column: of the robot file for its keys (including a URDF that is missing
 //! or does not parse, at the `urdf` key), of the URDF for its elements.
 
-use crate::source::{parse_toml, read_text, ConfigError, Problem, SourceMap};
+use crate::source::{parse_toml_mapped, read_text, ConfigError, Problem, SourceMap};
 use crate::urdf::{parse_urdf, UrdfTree};
 use nalgebra::{Isometry3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -246,8 +246,11 @@ pub fn load_robot_text(
     text: &str,
     read_urdf: &dyn Fn(&Path) -> Result<String, ConfigError>,
 ) -> Result<LoadedRobot, ConfigError> {
-    let file: RobotFile = parse_toml(path, text, RobotFile::validate)?;
+    if let Some(robot) = loaded_before(path, text, read_urdf) {
+        return Ok(robot);
+    }
     let map = SourceMap::new(text);
+    let file: RobotFile = parse_toml_mapped(path, text, &map, |_, _| {}, RobotFile::validate)?;
     let urdf_path = path.parent().unwrap_or(Path::new("")).join(&file.urdf);
     let urdf_text = read_urdf(&urdf_path).map_err(|e| {
         let why = e
@@ -299,7 +302,7 @@ pub fn load_robot_text(
     if let Err(broken) = description.validate() {
         return Err(invalid_robot(path, &map, &urdf_path, &urdf_text, &broken));
     }
-    Ok(LoadedRobot {
+    let robot = LoadedRobot {
         description,
         path: path.to_path_buf(),
         file,
@@ -307,7 +310,61 @@ pub fn load_robot_text(
         tree,
         end_effector,
         end_effector_link: ee_link,
-    })
+    };
+    remember_loaded(path, text, &urdf_text, &robot);
+    Ok(robot)
+}
+
+/// The robots loaded last, `(file, text, URDF text, robot)`: [`loaded_before`]'s memory.
+type KeptRobot = (PathBuf, String, String, LoadedRobot);
+static LOADED_ROBOTS: std::sync::Mutex<Vec<KeptRobot>> = std::sync::Mutex::new(Vec::new());
+
+/// How many loaded robots [`load_robot_text`] keeps.
+const KEPT_ROBOTS: usize = 8;
+
+/// The robot [`load_robot_text`] loaded before from the same file, the same text and a URDF
+/// that `read_urdf` reads again with the same text, if any (a campaign reads its robot once
+/// per case).
+///
+/// **Choice:** a load depends on nothing but the file's name, its text and the URDF's text
+/// (read at a path that the first two give), so the robot of an equal triple is the very
+/// robot the load would give again; only robots are kept (an error is loaded, and
+/// reported, each time), the last [`KEPT_ROBOTS`] of them.
+fn loaded_before(
+    path: &Path,
+    text: &str,
+    read_urdf: &dyn Fn(&Path) -> Result<String, ConfigError>,
+) -> Option<LoadedRobot> {
+    let (urdf_path, urdf_text) = {
+        let kept = LOADED_ROBOTS.lock().ok()?;
+        let (_, _, u, r) = kept.iter().find(|(f, t, _, _)| f == path && t == text)?;
+        (r.urdf_path.clone(), u.clone())
+    };
+    let now = read_urdf(&urdf_path).ok()?;
+    if now != urdf_text {
+        return None;
+    }
+    let kept = LOADED_ROBOTS.lock().ok()?;
+    kept.iter()
+        .find(|(f, t, u, _)| f == path && t == text && *u == now)
+        .map(|(_, _, _, r)| r.clone())
+}
+
+/// Keeps `robot`, loaded from `path`'s `text` with the URDF's `urdf_text`, for
+/// [`loaded_before`].
+fn remember_loaded(path: &Path, text: &str, urdf_text: &str, robot: &LoadedRobot) {
+    if let Ok(mut kept) = LOADED_ROBOTS.lock() {
+        kept.retain(|(f, t, _, _)| !(f == path && t == text));
+        if kept.len() >= KEPT_ROBOTS {
+            kept.remove(0);
+        }
+        kept.push((
+            path.to_path_buf(),
+            text.to_string(),
+            urdf_text.to_string(),
+            robot.clone(),
+        ));
+    }
 }
 
 /// Reads and checks a robot file and the URDF it names.
@@ -514,5 +571,32 @@ mod tests {
         let e = parsed_urdf(file, broken).expect_err("broken");
         assert_eq!(e, parse_urdf(file, broken).expect_err("broken"));
         assert_eq!(parsed_urdf(file, broken).expect_err("broken"), e);
+    }
+
+    #[test]
+    fn a_remembered_robot_is_the_load_of_its_very_file_and_texts() {
+        let toml = "name = \"r\"\nurdf = \"remembered.urdf\"\n[[rotors]]\n\
+                    position = [0.0, 0.0, 0.1]\naxis = [0.0, 0.0, 1.0]\nspin = 1\n\
+                    torque_ratio = 0.01\nthrust = [0.0, 30.0]\n";
+        let path = Path::new("/nowhere/remembered-robot.toml");
+        let urdf_path = Path::new("/nowhere/remembered.urdf");
+        let urdf_text = std::cell::RefCell::new(urdf(0.25));
+        let read = |p: &Path| -> Result<String, ConfigError> {
+            assert_eq!(p, urdf_path);
+            Ok(urdf_text.borrow().clone())
+        };
+        let first = load_robot_text(path, toml, &read).expect("valid");
+        assert_eq!(first.description.links[1].mass, 0.25);
+        assert_eq!(load_robot_text(path, toml, &read).expect("valid"), first);
+        // The URDF's text changed: its own robot.
+        *urdf_text.borrow_mut() = urdf(0.5);
+        let heavier = load_robot_text(path, toml, &read).expect("valid");
+        assert_eq!(heavier.description.links[1].mass, 0.5);
+        assert_eq!(load_robot_text(path, toml, &read).expect("valid"), heavier);
+        // A URDF that cannot be read any more: the load's own error, at the `urdf` key.
+        let gone = |p: &Path| Err(ConfigError::whole_file(p, "file does not exist"));
+        let e = load_robot_text(path, toml, &gone).expect_err("unreadable");
+        assert_eq!(e.problems[0].field, "urdf");
+        assert!(e.to_string().contains("does not exist"), "{e}");
     }
 }

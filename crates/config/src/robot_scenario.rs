@@ -53,7 +53,7 @@ use crate::scenario::{
     check_controllers, check_events, check_file_timing, check_limits, check_name,
     drop_unfitting_default_windows, payload_of, resolve, Event, ScenarioFile, Timing,
 };
-use crate::source::{parse_toml_prepared, read_text, ConfigError, Problem, SourceMap};
+use crate::source::{parse_toml_mapped, read_text, ConfigError, Problem, SourceMap};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -460,16 +460,17 @@ impl RobotScenarioFile {
     /// paths).
     pub fn from_text(path: &Path, text: &str) -> Result<RobotScenario, Vec<ConfigError>> {
         let mut notes = Vec::new();
-        let file: RobotScenarioFile = parse_toml_prepared(
+        let map = SourceMap::new(text);
+        let file: RobotScenarioFile = parse_toml_mapped(
             path,
             text,
+            &map,
             |f: &mut RobotScenarioFile, map: &SourceMap| {
                 notes = drop_unfitting_default_windows(&mut f.metrics, f.duration, map);
             },
             RobotScenarioFile::validate,
         )
         .map_err(|e| vec![e])?;
-        let map = SourceMap::new(text);
         let plant = load_model(path, &map, &file.robot, "robot")?;
         let nominal = match &file.nominal_robot {
             Some(p) => {

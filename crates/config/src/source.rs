@@ -349,12 +349,28 @@ where
     P: FnOnce(&mut T, &SourceMap),
     V: FnOnce(&T) -> Vec<FieldError>,
 {
-    let map = SourceMap::new(text);
+    parse_toml_mapped(file, text, &SourceMap::new(text), prepare, validate)
+}
+
+/// As [`parse_toml_prepared`], with the map of `text` made by the caller
+/// ([`SourceMap::new`] of this very text), who locates its own problems in it after.
+pub fn parse_toml_mapped<T, P, V>(
+    file: &Path,
+    text: &str,
+    map: &SourceMap,
+    prepare: P,
+    validate: V,
+) -> Result<T, ConfigError>
+where
+    T: DeserializeOwned,
+    P: FnOnce(&mut T, &SourceMap),
+    V: FnOnce(&T) -> Vec<FieldError>,
+{
     let mut value: T = toml::from_str(text).map_err(|e| ConfigError {
         file: file.to_path_buf(),
-        problems: vec![serde_problem(&map, &e)],
+        problems: vec![serde_problem(map, &e)],
     })?;
-    prepare(&mut value, &map);
+    prepare(&mut value, map);
     let errors = validate(&value);
     if errors.is_empty() {
         Ok(value)
