@@ -358,20 +358,51 @@ fn robot_rk4_stage_x4_with<const S: usize>(
 /// lockstep loop's): `x += (((k1 + k2 2) + k3 2) + k4) sixth` entry by entry, `k1` the
 /// derivative at `x` and `k2, k3, k4` at `states` (as in [`robot_rk4_stage_x4`]: their
 /// second halves those of `rate`), on the copy [`hot_path`] chose (plain arithmetic in
-/// both: the same bits).
+/// both: the same bits). Per lane, whether every entry of its new state is finite.
+///
+/// **Choice:** the test of the new states is a pass of its own after the sums (a function
+/// of its own on each copy): within the sums' loop, the compiler gathers them across the
+/// lanes, at about three times their instructions.
 #[inline]
 pub fn robot_rk4_finish_x4<const S: usize>(
     x: &mut [[f64; S]; 4],
     states: [&[[f64; S]; 4]; 3],
     rate: [&[[f64; S]; 4]; 4],
     sixth: f64,
-) {
+) -> [bool; 4] {
     #[cfg(target_arch = "x86_64")]
     if hot_path() == HotPath::Fma {
         // SAFETY: as in `forward_dynamics`: the CPU has AVX2 (and FMA).
-        return unsafe { fma::robot_rk4_finish_x4(x, states, rate, sixth) };
+        return unsafe {
+            fma::robot_rk4_finish_x4(x, states, rate, sixth);
+            fma::robot_rk4_finish_x4_finite(x)
+        };
     }
-    robot_rk4_finish_x4_plain(x, states, rate, sixth)
+    robot_rk4_finish_x4_plain(x, states, rate, sixth);
+    robot_rk4_finish_x4_finite_plain(x)
+}
+
+/// [`robot_rk4_finish_x4`]'s test of the new states, portable copy.
+#[inline(never)]
+fn robot_rk4_finish_x4_finite_plain<const S: usize>(x: &[[f64; S]; 4]) -> [bool; 4] {
+    robot_rk4_finish_x4_finite_with(x)
+}
+
+/// The exponent bits of an `f64`: all set exactly for the infinities and NaNs.
+const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+
+/// Per lane, whether every entry is finite ([`f64::is_finite`]): none has its exponent
+/// bits all set (an integer `or` over the entries, which vectorizes, where a fold of
+/// `is_finite` does not).
+#[inline(always)]
+fn robot_rk4_finish_x4_finite_with<const S: usize>(x: &[[f64; S]; 4]) -> [bool; 4] {
+    let finite = |lane: &[f64; S]| {
+        let bad = lane.iter().fold(0, |bad, v| {
+            bad | u64::from(v.to_bits() & EXPONENT == EXPONENT)
+        });
+        bad == 0
+    };
+    [finite(&x[0]), finite(&x[1]), finite(&x[2]), finite(&x[3])]
 }
 
 /// [`robot_rk4_finish_x4`]'s portable copy.
@@ -781,6 +812,15 @@ mod fma {
         a: f64,
     ) {
         robot_rk4_stage_x4_with(next, x, at, rate, a)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn robot_rk4_finish_x4_finite<const S: usize>(
+        x: &[[f64; S]; 4],
+    ) -> [bool; 4] {
+        robot_rk4_finish_x4_finite_with(x)
     }
 
     /// # Safety
@@ -1497,5 +1537,95 @@ mod tests {
                 assert_eq!(bits(d), bits(&eib), "{name}, length {len}");
             }
         }
+    }
+
+    /// The robot lockstep loop's step end on either copy: the states of the sums, and per
+    /// lane whether every entry is finite, as `f64::is_finite` over the lane says (an
+    /// infinity, a NaN or an overflow of the sum in one lane only; the largest and the
+    /// subnormal numbers finite).
+    #[test]
+    fn robot_step_ends_flag_the_lanes_that_are_not_finite_on_either_copy() {
+        fn check<const S: usize>(rng: &mut ChaCha8Rng) {
+            let mut arr = || -> [[f64; S]; 4] {
+                std::array::from_fn(|_| std::array::from_fn(|_| rng.random_range(-2.0..2.0)))
+            };
+            let (x0, s2, s3, s4) = (arr(), arr(), arr(), arr());
+            let (k1, k2, k3, k4) = (arr(), arr(), arr(), arr());
+            let specials = [
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NAN,
+                -f64::NAN,
+                f64::MAX,
+                f64::MIN_POSITIVE / 8.0,
+                -0.0,
+            ];
+            for (c, &v) in specials.iter().enumerate() {
+                for at in [0, S / 2 - 1, S / 2, S - 1] {
+                    let l = c % 4;
+                    // The special value in the state, or as a rate (the sum then overflows
+                    // for the largest number: an infinity the sums make).
+                    for in_rate in [false, true] {
+                        let mut x = x0;
+                        let mut k2 = k2;
+                        if in_rate {
+                            k2[l][at.max(S / 2)] = v;
+                            x[l][at.min(S / 2 - 1)] = f64::MAX;
+                        } else {
+                            x[l][at] = v;
+                        }
+                        let mut want = x;
+                        robot_rk4_finish_x4_with(
+                            &mut want,
+                            [&s2, &s3, &s4],
+                            [&k1, &k2, &k3, &k4],
+                            0.1,
+                        );
+                        let flags = want.map(|lane| lane.iter().all(|e| e.is_finite()));
+                        let mut copies = Vec::new();
+                        let mut p = x;
+                        let got =
+                            robot_rk4_finish_x4(&mut p, [&s2, &s3, &s4], [&k1, &k2, &k3, &k4], 0.1);
+                        copies.push(("dispatched", p, got));
+                        let mut p = x;
+                        robot_rk4_finish_x4_plain(
+                            &mut p,
+                            [&s2, &s3, &s4],
+                            [&k1, &k2, &k3, &k4],
+                            0.1,
+                        );
+                        copies.push(("portable", p, robot_rk4_finish_x4_finite_plain(&p)));
+                        #[cfg(target_arch = "x86_64")]
+                        if std::arch::is_x86_feature_detected!("avx2") {
+                            let mut p = x;
+                            // SAFETY: the CPU has AVX2.
+                            let got = unsafe {
+                                fma::robot_rk4_finish_x4(
+                                    &mut p,
+                                    [&s2, &s3, &s4],
+                                    [&k1, &k2, &k3, &k4],
+                                    0.1,
+                                );
+                                fma::robot_rk4_finish_x4_finite(&p)
+                            };
+                            copies.push(("avx2", p, got));
+                        }
+                        let bits = |a: &[[f64; S]; 4]| a.map(|lane| lane.map(f64::to_bits));
+                        for (name, p, got) in &copies {
+                            assert_eq!(bits(p), bits(&want), "{name}, S {S}, {v} at {at}");
+                            assert_eq!(*got, flags, "{name}, S {S}, {v} at {at} of lane {l}");
+                        }
+                        assert!(flags.iter().filter(|f| !**f).count() <= 1);
+                        if !v.is_finite() && !in_rate {
+                            assert!(!flags[l], "{v} at {at} of lane {l}");
+                        }
+                    }
+                }
+            }
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(29);
+        check::<12>(&mut rng);
+        check::<22>(&mut rng);
+        check::<36>(&mut rng);
     }
 }

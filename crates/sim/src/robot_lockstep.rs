@@ -17,6 +17,7 @@ use crate::robot_effects::{InstantInputs, SegmentOde};
 use crate::robot_plant::{RobotState, ROBOT_STATE_CAPACITY};
 use crate::robot_run::{RobotRun, RobotRunResult, RobotSimulation};
 use crate::run::{Divergence, InvalidRun};
+use std::borrow::Borrow;
 use std::sync::Arc;
 use uam_control::{computed_torque, PendingStep, RobotControlOutput, RobotController};
 use uam_model::robot::{
@@ -52,19 +53,22 @@ impl RobotRun {
                     }
                     let o = &sim.observation;
                     let (xi, xi_dot, r) = (&o.xi, &o.xi_dot, &o.reference);
-                    kinds[k] = if controller.begin_step(o.t, xi, xi_dot, r, &mut steps[k]) {
-                        Step::Begun
+                    // Each variant written in place (no output moved through a temporary).
+                    if controller.begin_step(o.t, xi, xi_dot, r, &mut steps[k]) {
+                        kinds[k] = Step::Begun;
                     } else {
-                        Step::Done(controller.update(o.t, xi, xi_dot, r))
-                    };
+                        kinds[k] = Step::Done(controller.update(o.t, xi, xi_dot, r));
+                    }
                 }
                 computed_torques(&sims, group, &kinds, &mut steps, &mut inverse);
-                let mut period = Vec::with_capacity(LOCKSTEP);
-                for ((sim, kind), step) in sims.iter_mut().zip(kinds).zip(&steps) {
+                // The outputs lent, not copied, to the period's application.
+                let mut period: Vec<(&mut RobotSimulation, &RobotControlOutput)> =
+                    Vec::with_capacity(LOCKSTEP);
+                for ((sim, kind), step) in sims.iter_mut().zip(&kinds).zip(&steps) {
                     let Ok(sim) = sim else { continue };
                     match kind {
                         Step::Idle => {}
-                        Step::Begun => period.push((sim, *step.output())),
+                        Step::Begun => period.push((sim, step.output())),
                         Step::Done(out) => period.push((sim, out)),
                     }
                 }
@@ -165,10 +169,12 @@ impl RobotSimulation {
     /// (a vector environment's actions) at a campaign's speed; \[P\]'s counterpart is
     /// [`crate::Simulation::apply_lockstep`]. (It allocates: one small vector per call.)
     ///
+    /// The outputs may be owned or lent (`O` a [`RobotControlOutput`] or a reference to one).
+    ///
     /// # Panics
     /// As [`RobotSimulation::apply`], if an output is not of its simulation's robot.
-    pub fn apply_lockstep(
-        jobs: &mut [(&mut RobotSimulation, uam_control::RobotControlOutput)],
+    pub fn apply_lockstep<O: Borrow<RobotControlOutput>>(
+        jobs: &mut [(&mut RobotSimulation, O)],
     ) -> Vec<bool> {
         let mut goes_on = vec![false; jobs.len()];
         let mut live: Vec<&mut RobotSimulation> = Vec::with_capacity(LOCKSTEP);
@@ -176,7 +182,7 @@ impl RobotSimulation {
             // Which job of the group each live simulation is.
             let mut which = [0usize; LOCKSTEP];
             for (j, (sim, out)) in group.iter_mut().enumerate() {
-                if sim.record(out) {
+                if sim.record((*out).borrow()) {
                     which[live.len()] = j;
                     live.push(&mut **sim);
                 }
@@ -274,10 +280,13 @@ fn fly_together(sims: &mut [&mut RobotSimulation], lanes: &[usize], out: &mut [A
                 refresh_lanes(sims, &idx[..m], s);
                 let pick = |l: usize| &*sims[idx[l.min(m - 1)]];
                 pick(0).lanes.as_deref().map(|shared| {
-                    let odes: [SegmentOde<'_>; 4] = std::array::from_fn(|l| {
-                        let (ta, tb, input) = pick(l).segments[s];
-                        pick(l).segment_ode(&input, ta, tb)
-                    });
+                    // Each lane's plant built in place (an array of four calls rather than
+                    // `std::array::from_fn`, which moves each plant through temporaries).
+                    let ode = |l: usize| {
+                        let (ta, tb, input) = &pick(l).segments[s];
+                        pick(l).segment_ode(input, *ta, *tb)
+                    };
+                    let odes: [SegmentOde<'_>; 4] = [ode(0), ode(1), ode(2), ode(3)];
                     let starts: [&RobotState; 4] = std::array::from_fn(|l| &pick(l).x);
                     let (ta, tb, _) = pick(0).segments[s];
                     let x4 = shared.view();
@@ -503,15 +512,16 @@ fn stage<const S: usize>(
 /// `rk4_packed`'s order at the end (the same operations), `k1` the derivative at `x`
 /// and `k2, k3, k4` at `states` (see [`stage`]: `rate` their forward dynamics); on the
 /// model's copy for AVX2 where the CPU has it
-/// ([`uam_model::robot_rk4_finish_x4`]).
+/// ([`uam_model::robot_rk4_finish_x4`]). Per lane, whether its new state is finite
+/// (`rk4_packed`'s test: the sum of `0 x_i` is zero exactly when every entry is finite).
 #[inline(always)]
 fn finish_step<const S: usize>(
     x: &mut [[f64; S]; 4],
     states: [&[[f64; S]; 4]; 3],
     rate: [&[[f64; S]; 4]; 4],
     sixth: f64,
-) {
-    uam_model::robot_rk4_finish_x4(x, states, rate, sixth);
+) -> [bool; 4] {
+    uam_model::robot_rk4_finish_x4(x, states, rate, sixth)
 }
 
 impl Lanes<'_, '_> {
@@ -605,10 +615,7 @@ impl Lanes<'_, '_> {
         self.eval(t + 0.5 * h, s3, k3, inputs);
         stage(s4, x, s3, k3, h);
         self.eval(t + h, s4, k4, inputs);
-        finish_step(x, [s2, s3, s4], [k1, k2, k3, k4], h / 6.0);
-        // The sum of `0 x_i` of `rk4_packed` is zero exactly when every entry is finite.
-        let finite = |l: usize| !x[l].iter().fold(false, |bad, v| bad | !v.is_finite());
-        [finite(0), finite(1), finite(2), finite(3)]
+        finish_step(x, [s2, s3, s4], [k1, k2, k3, k4], h / 6.0)
     }
 
     /// The forward dynamics `f(t, x)` of every lane into the second halves of `out`
