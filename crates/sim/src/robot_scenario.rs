@@ -5,7 +5,8 @@
 
 use crate::metrics::{self, Metrics, MetricsConfig};
 use crate::robot_run::{RobotRun, RobotRunResult};
-use crate::run::InvalidRun;
+use crate::robot_trace::RobotTrace;
+use crate::run::{InvalidRun, RunStatus};
 use crate::scenario::{Outputs, RunError};
 use rayon::prelude::*;
 use uam_control::{ControllerConfig, InvalidController, RobotController};
@@ -158,18 +159,7 @@ impl RobotScenario {
     /// The run `result` of the controller named `name` in this scenario, with its metrics
     /// ([`metrics::compute_robot`]).
     pub fn controller_run(&self, name: &str, result: RobotRunResult) -> RobotControllerRun {
-        let metrics = metrics::compute_robot(
-            &result.trace,
-            result.status,
-            self.control_period(),
-            &self.metrics,
-        );
-        RobotControllerRun {
-            name: name.to_string(),
-            config: None,
-            result,
-            metrics,
-        }
+        self.controller_run_with(name, result, metrics::compute_robot)
     }
 
     /// [`RobotScenario::controller_run`] with the metrics a campaign's record of the run
@@ -180,7 +170,17 @@ impl RobotScenario {
         name: &str,
         result: RobotRunResult,
     ) -> RobotControllerRun {
-        let metrics = metrics::compute_robot_without_spectra(
+        self.controller_run_with(name, result, metrics::compute_robot_without_spectra)
+    }
+
+    /// The run `result` of `name` with the metrics that `compute` gives of its trace.
+    fn controller_run_with(
+        &self,
+        name: &str,
+        result: RobotRunResult,
+        compute: fn(&RobotTrace, RunStatus, f64, &MetricsConfig) -> Metrics,
+    ) -> RobotControllerRun {
+        let metrics = compute(
             &result.trace,
             result.status,
             self.control_period(),
