@@ -1,11 +1,18 @@
 """Shared fixtures of the tests of the Python package `uam`."""
 
+import signal
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
+
+# The tests of Ctrl-C send SIGINT to this process and expect KeyboardInterrupt. A shell
+# that starts a command in the background without job control (`command &` in a script)
+# starts it with SIGINT ignored, and Python then leaves it ignored: those tests would see
+# nothing. Python's own handler is installed whatever the start.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture
