@@ -11,7 +11,8 @@
 //! `hextilt-arm5` robot file's shape (`tests/common`: joint frames translated only,
 //! coordinate axes, diagonal inertias), four models with different link masses and
 //! payloads. The first argument is `lanes` (four states per call of
-//! `RobotModelX4::forward_dynamics_wrench_into`) or `scalar` (the four states by each
+//! `RobotModelX4::forward_dynamics_packed_into`, the lockstep loops' call: the states entry
+//! by entry across the lanes, the applied forces packed once) or `scalar` (the four states by each
 //! model's `RobotModel::forward_dynamics_wrench_into`); the second the number of rounds
 //! (four evaluations each). Instructions per evaluation: the program's instructions less a
 //! run of 0 rounds (the start-up), divided by four times the rounds.
@@ -52,30 +53,28 @@ fn main() {
     let tau = [0.01, -0.02, 0.005, 0.003, -0.004];
     let ext = [0.0; 11];
     let mut out = [[0.0; 11]; 4];
+    let mut x: [[f64; 4]; 11] = std::array::from_fn(|i| xi.map(|x| x[i]));
+    let xd4: [[f64; 4]; 11] = xd.map(|v| [v; 4]);
+    let mut acc = [[0.0; 4]; 11];
+    let applied = x4.applied([&w; 4], [&tau; 4], [&ext; 4]);
     let mut sum = 0.0;
     for k in 0..rounds {
-        for x in &mut xi {
-            x[0] = k as f64 * 1e-6;
-        }
-        let [o0, o1, o2, o3] = &mut out;
         if lanes {
-            let res = x4.forward_dynamics_wrench_into(
-                black_box([&xi[0], &xi[1], &xi[2], &xi[3]]),
-                [&xd; 4],
-                [&w; 4],
-                [&tau; 4],
-                [&ext; 4],
-                [o0, o1, o2, o3],
-            );
+            // The lockstep loops' layout: entry by entry across the lanes (kept so from one
+            // evaluation to the next), the applied forces packed once (per segment there).
+            x[0] = [k as f64 * 1e-6; 4];
+            let res = x4.forward_dynamics_packed_into(black_box(&x), &xd4, &applied, &mut acc);
             assert!(res.iter().all(Result::is_ok));
+            sum += acc[7].iter().sum::<f64>();
         } else {
-            for (l, o) in [o0, o1, o2, o3].into_iter().enumerate() {
+            for (l, o) in out.iter_mut().enumerate() {
+                xi[l][0] = k as f64 * 1e-6;
                 models[l]
                     .forward_dynamics_wrench_into(black_box(&xi[l]), &xd, &w, &tau, &ext, o)
                     .expect("solve");
             }
+            sum += out.iter().map(|o| o[7]).sum::<f64>();
         }
-        sum += out.iter().map(|o| o[7]).sum::<f64>();
     }
     println!("{sum}");
 }

@@ -26,9 +26,8 @@ use crate::dynamics::{
     terms_of_lanes, DynamicsTerms, LaneInputs, Lanes8, Model, ModelX4, SingularMassMatrix,
     TermsLanes, Vector8,
 };
-use crate::robot::lanes::LaneArgs;
 use crate::robot::model::Applied;
-use crate::robot::{DofVector, RobotInverseX4, RobotModel, RobotModelX4, Wrench};
+use crate::robot::{AppliedX4, DofVector, RobotInverseX4, RobotModel, RobotModelX4, Wrench};
 use std::sync::atomic::{AtomicU8, Ordering};
 
 /// Which copy of the hot path runs (see [`hot_path`]).
@@ -288,28 +287,31 @@ fn robot_generalized_forces_plain(
 #[inline]
 pub(crate) fn robot_forward_x4(
     x4: &RobotModelX4,
-    args: &LaneArgs,
-    out: [&mut [f64]; 4],
+    xi: &[[f64; 4]],
+    xi_dot: &[[f64; 4]],
+    applied: &AppliedX4,
+    out: &mut [[f64; 4]],
 ) -> [Result<(), SingularMassMatrix>; 4] {
     #[cfg(target_arch = "x86_64")]
     if hot_path() == HotPath::Fma {
         // SAFETY: as in `forward_dynamics`: the CPU has AVX2 and FMA.
-        return unsafe { fma::robot_forward_x4(x4, args, out) };
+        return unsafe { fma::robot_forward_x4(x4, xi, xi_dot, applied, out) };
     }
-    x4.each(args, out)
+    x4.each(xi, xi_dot, applied, out)
 }
 
-/// A stage's state of an RK4 step of four robot states in lanes of `S = 2 d` entries
-/// (the robot lockstep loop's): `next = x + k a` entry by entry, `k` the derivative at the
-/// state `at` (its first half the second half of `at`, its second half that of `rate`), on
-/// the copy [`hot_path`] chose: plain products and sums in both (never fused), the same
-/// bits; the copy for AVX2 four entries per instruction.
+/// A stage's state of an RK4 step of four robot states of `S = 2 d` entries, entry by entry
+/// across the lanes (`x[i][l]` entry `i` of lane `l`: the robot lockstep loop's layout):
+/// `next = x + k a` entry by entry, `k` the derivative at the state `at` (its first half the
+/// second half of `at`, its second half that of `rate`), on the copy [`hot_path`] chose:
+/// plain products and sums in both (never fused), the same bits; the copy for AVX2 an entry
+/// of the four lanes per instruction.
 #[inline]
 pub fn robot_rk4_stage_x4<const S: usize>(
-    next: &mut [[f64; S]; 4],
-    x: &[[f64; S]; 4],
-    at: &[[f64; S]; 4],
-    rate: &[[f64; S]; 4],
+    next: &mut [[f64; 4]; S],
+    x: &[[f64; 4]; S],
+    at: &[[f64; 4]; S],
+    rate: &[[f64; 4]; S],
     a: f64,
 ) {
     #[cfg(target_arch = "x86_64")]
@@ -323,10 +325,10 @@ pub fn robot_rk4_stage_x4<const S: usize>(
 /// [`robot_rk4_stage_x4`]'s portable copy.
 #[inline(never)]
 fn robot_rk4_stage_x4_plain<const S: usize>(
-    next: &mut [[f64; S]; 4],
-    x: &[[f64; S]; 4],
-    at: &[[f64; S]; 4],
-    rate: &[[f64; S]; 4],
+    next: &mut [[f64; 4]; S],
+    x: &[[f64; 4]; S],
+    at: &[[f64; 4]; S],
+    rate: &[[f64; 4]; S],
     a: f64,
 ) {
     robot_rk4_stage_x4_with(next, x, at, rate, a)
@@ -336,26 +338,25 @@ fn robot_rk4_stage_x4_plain<const S: usize>(
 /// knows they do not overlap and runs the loops in vector registers without checks.)
 #[inline(always)]
 fn robot_rk4_stage_x4_with<const S: usize>(
-    next: &mut [[f64; S]; 4],
-    x: &[[f64; S]; 4],
-    at: &[[f64; S]; 4],
-    rate: &[[f64; S]; 4],
+    next: &mut [[f64; 4]; S],
+    x: &[[f64; 4]; S],
+    at: &[[f64; 4]; S],
+    rate: &[[f64; 4]; S],
     a: f64,
 ) {
     let d = S / 2;
-    for l in 0..4 {
-        let (next, x, at, rate) = (&mut next[l], &x[l], &at[l], &rate[l]);
-        for i in 0..d {
-            next[i] = x[i] + at[d + i] * a;
-        }
-        for i in d..S {
-            next[i] = x[i] + rate[i] * a;
-        }
+    let comb = |x: &[f64; 4], k: &[f64; 4]| std::array::from_fn(|l| x[l] + k[l] * a);
+    for i in 0..d {
+        next[i] = comb(&x[i], &at[d + i]);
+    }
+    for i in d..S {
+        next[i] = comb(&x[i], &rate[i]);
     }
 }
 
-/// An RK4 step's end of four robot states in lanes of `S = 2 d` entries (the robot
-/// lockstep loop's): `x += (((k1 + k2 2) + k3 2) + k4) sixth` entry by entry, `k1` the
+/// An RK4 step's end of four robot states of `S = 2 d` entries, entry by entry across the
+/// lanes (the robot lockstep loop's layout, as in [`robot_rk4_stage_x4`]):
+/// `x += (((k1 + k2 2) + k3 2) + k4) sixth` entry by entry, `k1` the
 /// derivative at `x` and `k2, k3, k4` at `states` (as in [`robot_rk4_stage_x4`]: their
 /// second halves those of `rate`), on the copy [`hot_path`] chose (plain arithmetic in
 /// both: the same bits). Per lane, whether every entry of its new state is finite.
@@ -365,9 +366,9 @@ fn robot_rk4_stage_x4_with<const S: usize>(
 /// lanes, at about three times their instructions.
 #[inline]
 pub fn robot_rk4_finish_x4<const S: usize>(
-    x: &mut [[f64; S]; 4],
-    states: [&[[f64; S]; 4]; 3],
-    rate: [&[[f64; S]; 4]; 4],
+    x: &mut [[f64; 4]; S],
+    states: [&[[f64; 4]; S]; 3],
+    rate: [&[[f64; 4]; S]; 4],
     sixth: f64,
 ) -> [bool; 4] {
     #[cfg(target_arch = "x86_64")]
@@ -384,7 +385,7 @@ pub fn robot_rk4_finish_x4<const S: usize>(
 
 /// [`robot_rk4_finish_x4`]'s test of the new states, portable copy.
 #[inline(never)]
-fn robot_rk4_finish_x4_finite_plain<const S: usize>(x: &[[f64; S]; 4]) -> [bool; 4] {
+fn robot_rk4_finish_x4_finite_plain<const S: usize>(x: &[[f64; 4]; S]) -> [bool; 4] {
     robot_rk4_finish_x4_finite_with(x)
 }
 
@@ -395,51 +396,44 @@ const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
 /// bits all set (an integer `or` over the entries, which vectorizes, where a fold of
 /// `is_finite` does not).
 #[inline(always)]
-fn robot_rk4_finish_x4_finite_with<const S: usize>(x: &[[f64; S]; 4]) -> [bool; 4] {
-    let finite = |lane: &[f64; S]| {
-        let bad = lane.iter().fold(0, |bad, v| {
-            bad | u64::from(v.to_bits() & EXPONENT == EXPONENT)
-        });
-        bad == 0
-    };
-    [finite(&x[0]), finite(&x[1]), finite(&x[2]), finite(&x[3])]
+fn robot_rk4_finish_x4_finite_with<const S: usize>(x: &[[f64; 4]; S]) -> [bool; 4] {
+    let bad = x.iter().fold([0u64; 4], |bad, v| {
+        std::array::from_fn(|l| bad[l] | u64::from(v[l].to_bits() & EXPONENT == EXPONENT))
+    });
+    bad.map(|b| b == 0)
 }
 
 /// [`robot_rk4_finish_x4`]'s portable copy.
 #[inline(never)]
 fn robot_rk4_finish_x4_plain<const S: usize>(
-    x: &mut [[f64; S]; 4],
-    states: [&[[f64; S]; 4]; 3],
-    rate: [&[[f64; S]; 4]; 4],
+    x: &mut [[f64; 4]; S],
+    states: [&[[f64; 4]; S]; 3],
+    rate: [&[[f64; 4]; S]; 4],
     sixth: f64,
 ) {
     robot_rk4_finish_x4_with(x, states, rate, sixth)
 }
 
-/// [`robot_rk4_finish_x4`]'s operations, lane by lane (each lane's loops over its
-/// contiguous entries in vector registers, rather than across lanes).
+/// [`robot_rk4_finish_x4`]'s operations, entry by entry (each over the four lanes): the
+/// coordinates first, from the rates at the step's start, then the rates.
 #[inline(always)]
 fn robot_rk4_finish_x4_with<const S: usize>(
-    x: &mut [[f64; S]; 4],
-    [s2, s3, s4]: [&[[f64; S]; 4]; 3],
-    [k1, k2, k3, k4]: [&[[f64; S]; 4]; 4],
+    x: &mut [[f64; 4]; S],
+    [s2, s3, s4]: [&[[f64; 4]; S]; 3],
+    [k1, k2, k3, k4]: [&[[f64; 4]; S]; 4],
     sixth: f64,
 ) {
     let d = S / 2;
-    for l in 0..4 {
-        let (x_lo, x_hi) = x[l].split_at_mut(d);
-        rk4_sum_into(x_lo, [&*x_hi, &s2[l][d..], &s3[l][d..], &s4[l][d..]], sixth);
-        let k = [&k1[l][d..], &k2[l][d..], &k3[l][d..], &k4[l][d..]];
-        rk4_sum_into(x_hi, k, sixth);
+    let sum = |x: &[f64; 4], k: [&[f64; 4]; 4]| -> [f64; 4] {
+        std::array::from_fn(|l| {
+            x[l] + (((k[0][l] + k[1][l] * 2.0) + k[2][l] * 2.0) + k[3][l]) * sixth
+        })
+    };
+    for i in 0..d {
+        x[i] = sum(&x[i], [&x[d + i], &s2[d + i], &s3[d + i], &s4[d + i]]);
     }
-}
-
-/// `x += (((k1 + k2 2) + k3 2) + k4) sixth`, entry by entry.
-#[inline(always)]
-fn rk4_sum_into(x: &mut [f64], [k1, k2, k3, k4]: [&[f64]; 4], sixth: f64) {
-    let entries = x.iter_mut().zip(k1).zip(k2).zip(k3).zip(k4);
-    for ((((x, k1), k2), k3), k4) in entries {
-        *x += (((k1 + k2 * 2.0) + k3 * 2.0) + k4) * sixth;
+    for i in d..S {
+        x[i] = sum(&x[i], [&k1[i], &k2[i], &k3[i], &k4[i]]);
     }
 }
 
@@ -805,10 +799,10 @@ mod fma {
     /// The CPU must have AVX2. (FMA is not enabled: plain products and sums.)
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn robot_rk4_stage_x4<const S: usize>(
-        next: &mut [[f64; S]; 4],
-        x: &[[f64; S]; 4],
-        at: &[[f64; S]; 4],
-        rate: &[[f64; S]; 4],
+        next: &mut [[f64; 4]; S],
+        x: &[[f64; 4]; S],
+        at: &[[f64; 4]; S],
+        rate: &[[f64; 4]; S],
         a: f64,
     ) {
         robot_rk4_stage_x4_with(next, x, at, rate, a)
@@ -818,7 +812,7 @@ mod fma {
     /// The CPU must have AVX2.
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn robot_rk4_finish_x4_finite<const S: usize>(
-        x: &[[f64; S]; 4],
+        x: &[[f64; 4]; S],
     ) -> [bool; 4] {
         robot_rk4_finish_x4_finite_with(x)
     }
@@ -827,9 +821,9 @@ mod fma {
     /// The CPU must have AVX2. (FMA is not enabled: plain products and sums.)
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn robot_rk4_finish_x4<const S: usize>(
-        x: &mut [[f64; S]; 4],
-        states: [&[[f64; S]; 4]; 3],
-        rate: [&[[f64; S]; 4]; 4],
+        x: &mut [[f64; 4]; S],
+        states: [&[[f64; 4]; S]; 3],
+        rate: [&[[f64; 4]; S]; 4],
         sixth: f64,
     ) {
         robot_rk4_finish_x4_with(x, states, rate, sixth)
@@ -862,10 +856,12 @@ mod fma {
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn robot_forward_x4(
         x4: &RobotModelX4,
-        args: &LaneArgs,
-        out: [&mut [f64]; 4],
+        xi: &[[f64; 4]],
+        xi_dot: &[[f64; 4]],
+        applied: &AppliedX4,
+        out: &mut [[f64; 4]],
     ) -> [Result<(), SingularMassMatrix>; 4] {
-        x4.forward_lanes::<Fused>(args, out)
+        x4.forward_lanes::<Fused>(xi, xi_dot, applied, out)
     }
 }
 
@@ -1546,7 +1542,7 @@ mod tests {
     #[test]
     fn robot_step_ends_flag_the_lanes_that_are_not_finite_on_either_copy() {
         fn check<const S: usize>(rng: &mut ChaCha8Rng) {
-            let mut arr = || -> [[f64; S]; 4] {
+            let mut arr = || -> [[f64; 4]; S] {
                 std::array::from_fn(|_| std::array::from_fn(|_| rng.random_range(-2.0..2.0)))
             };
             let (x0, s2, s3, s4) = (arr(), arr(), arr(), arr());
@@ -1569,10 +1565,10 @@ mod tests {
                         let mut x = x0;
                         let mut k2 = k2;
                         if in_rate {
-                            k2[l][at.max(S / 2)] = v;
-                            x[l][at.min(S / 2 - 1)] = f64::MAX;
+                            k2[at.max(S / 2)][l] = v;
+                            x[at.min(S / 2 - 1)][l] = f64::MAX;
                         } else {
-                            x[l][at] = v;
+                            x[at][l] = v;
                         }
                         let mut want = x;
                         robot_rk4_finish_x4_with(
@@ -1581,7 +1577,8 @@ mod tests {
                             [&k1, &k2, &k3, &k4],
                             0.1,
                         );
-                        let flags = want.map(|lane| lane.iter().all(|e| e.is_finite()));
+                        let flags: [bool; 4] =
+                            std::array::from_fn(|l| want.iter().all(|e| e[l].is_finite()));
                         let mut copies = Vec::new();
                         let mut p = x;
                         let got =
@@ -1610,7 +1607,7 @@ mod tests {
                             };
                             copies.push(("avx2", p, got));
                         }
-                        let bits = |a: &[[f64; S]; 4]| a.map(|lane| lane.map(f64::to_bits));
+                        let bits = |a: &[[f64; 4]; S]| a.map(|lane| lane.map(f64::to_bits));
                         for (name, p, got) in &copies {
                             assert_eq!(bits(p), bits(&want), "{name}, S {S}, {v} at {at}");
                             assert_eq!(*got, flags, "{name}, S {S}, {v} at {at} of lane {l}");

@@ -14,14 +14,14 @@
 use crate::campaign::LOCKSTEP;
 use crate::integrate::{IntegrationError, IntegratorKind};
 use crate::robot_effects::{InstantInputs, SegmentOde};
-use crate::robot_plant::{RobotState, ROBOT_STATE_CAPACITY};
+use crate::robot_plant::{RobotPlant, RobotState, ROBOT_STATE_CAPACITY};
 use crate::robot_run::{RobotRun, RobotRunResult, RobotSimulation};
 use crate::run::{Divergence, InvalidRun};
 use std::borrow::Borrow;
 use std::sync::Arc;
 use uam_control::{computed_torque, PendingStep, RobotControlOutput, RobotController};
 use uam_model::robot::{
-    DofVector, RobotInverseX4, RobotModel, RobotModelX4, SharedRobotModelX4, MAX_JOINTS,
+    AppliedX4, DofVector, RobotInverseX4, RobotModel, RobotModelX4, SharedRobotModelX4, MAX_JOINTS,
 };
 
 /// How a period of a run ended: the next instant reached, or the divergence met.
@@ -442,26 +442,27 @@ struct Lanes<'o, 'a> {
     src: [usize; 4],
     /// Whether some lane's inputs change within the segment (its plant taken per instant).
     varies: bool,
-    /// Unless some lane [`varies`](Lanes::varies), lane `l`'s inputs held over the segment
-    /// (its [`Lanes::src`]'s plant's), taken once rather than per evaluation.
-    held: Option<[Held<'o>; 4]>,
+    /// Unless some lane [`varies`](Lanes::varies), the lanes' inputs held over the segment
+    /// (lane `l` its [`Lanes::src`]'s plant's), packed once rather than per evaluation.
+    held: Option<AppliedX4<'o>>,
 }
 
-/// What a [`RobotPlant`] holds ([`RobotPlant::held`]).
-type Held<'p> = (
-    &'p uam_model::robot::RobotModel,
-    &'p uam_model::robot::Wrench,
-    &'p [f64],
-    &'p [f64],
-);
+/// Four lanes' states of `S` entries, entry by entry across the lanes (`x[i][l]` entry `i`
+/// of lane `l`): the layout of [`RobotModelX4::forward_dynamics_packed_into`].
+///
+/// **Choice:** the lockstep loop keeps its states so from a segment's start to its end (the
+/// states moved in and out once per segment), so that the forward dynamics in lanes reads
+/// and writes them as they are and the stages' combinations are an entry of the four lanes
+/// per operation.
+type Packed<const S: usize> = [[f64; 4]; S];
 
 /// The storage of one RK4 step of four lanes of `S` entries: the states of the second,
 /// third and fourth stages, and each stage's forward dynamics (in the second halves of
 /// `rate`; the first halves of a stage's derivative, the rates `xi_dot`, are the second
 /// halves of the state it was evaluated at); borrowed from a [`StageRoom`].
 struct StagesX4<'r, const S: usize> {
-    state: [&'r mut [[f64; S]; 4]; 3],
-    rate: [&'r mut [[f64; S]; 4]; 4],
+    state: [&'r mut Packed<S>; 3],
+    rate: [&'r mut Packed<S>; 4],
     /// Per lane, the inputs of the instant of a plant that varies (written at each
     /// evaluation, [`Lanes::eval`]).
     inputs: [InstantInputs; 4],
@@ -479,9 +480,9 @@ pub(crate) type StageRoom = [f64; STAGE_ROOM];
 impl<'r, const S: usize> StagesX4<'r, S> {
     /// The stages of `S` entries per lane in `room`.
     fn of(room: &'r mut StageRoom) -> StagesX4<'r, S> {
-        let (used, _) = room.as_chunks_mut::<S>();
-        let (lanes, _) = used.as_chunks_mut::<4>();
-        let [s2, s3, s4, k1, k2, k3, k4, ..] = lanes else {
+        let (entries, _) = room.as_chunks_mut::<4>();
+        let (arrays, _) = entries.as_chunks_mut::<S>();
+        let [s2, s3, s4, k1, k2, k3, k4, ..] = arrays else {
             unreachable!("room for 7 arrays of 4 lanes of at most 2 MAX_DOF entries")
         };
         StagesX4 {
@@ -498,10 +499,10 @@ impl<'r, const S: usize> StagesX4<'r, S> {
 /// it ([`uam_model::robot_rk4_stage_x4`]: the same operations, the same bits).
 #[inline(always)]
 fn stage<const S: usize>(
-    next: &mut [[f64; S]; 4],
-    x: &[[f64; S]; 4],
-    at: &[[f64; S]; 4],
-    rate: &[[f64; S]; 4],
+    next: &mut Packed<S>,
+    x: &Packed<S>,
+    at: &Packed<S>,
+    rate: &Packed<S>,
     a: f64,
 ) {
     uam_model::robot_rk4_stage_x4(next, x, at, rate, a);
@@ -516,22 +517,32 @@ fn stage<const S: usize>(
 /// (`rk4_packed`'s test: the sum of `0 x_i` is zero exactly when every entry is finite).
 #[inline(always)]
 fn finish_step<const S: usize>(
-    x: &mut [[f64; S]; 4],
-    states: [&[[f64; S]; 4]; 3],
-    rate: [&[[f64; S]; 4]; 4],
+    x: &mut Packed<S>,
+    states: [&Packed<S>; 3],
+    rate: [&Packed<S>; 4],
     sixth: f64,
 ) -> [bool; 4] {
     uam_model::robot_rk4_finish_x4(x, states, rate, sixth)
 }
 
 impl Lanes<'_, '_> {
-    /// Points the lanes that are not live at the first live one.
-    fn repoint(&mut self) {
+    /// Points the lanes that are not live at the first live one: their entries of `x` are
+    /// that lane's from now on (so that they evolve as it does, on the same inputs, and
+    /// never meet numbers of their own that a live lane would not), and the held inputs are
+    /// packed again.
+    fn repoint<const S: usize>(&mut self, x: &mut Packed<S>) {
         let first = self.active.iter().position(|&a| a).unwrap_or(0);
         self.src = std::array::from_fn(|l| if self.active[l] { l } else { first });
+        for e in x.iter_mut() {
+            *e = self.src.map(|j| e[j]);
+        }
         if !self.varies {
-            let odes = self.odes;
-            self.held = Some(self.src.map(|j| odes[j].plant(None).held()));
+            let held = self.src.map(|j| self.odes[j].plant(None).held());
+            self.held = Some(self.x4.applied(
+                held.map(|h| h.1),
+                held.map(|h| h.2),
+                held.map(|h| h.3),
+            ));
         }
     }
 
@@ -544,9 +555,9 @@ impl Lanes<'_, '_> {
         step: f64,
         (ends, room): (&mut [RobotState; 4], &mut StageRoom),
     ) -> LaneEnds {
-        self.repoint();
-        let mut x: [[f64; S]; 4] =
-            std::array::from_fn(|l| starts[l].as_slice()[..S].try_into().expect("2 d entries"));
+        let starts = starts.map(|s| &s.as_slice()[..S]);
+        let mut x: Packed<S> = std::array::from_fn(|i| starts.map(|s| s[i]));
+        self.repoint(&mut x);
         let mut st = StagesX4::<S>::of(room);
         let started = self.active;
         let mut results: [Result<(), IntegrationError>; 4] = [Ok(()); 4];
@@ -575,13 +586,16 @@ impl Lanes<'_, '_> {
                 }
             }
             if self.active != before {
-                self.repoint();
+                self.repoint(&mut x);
             }
         }
         for l in 0..4 {
             if started[l] && results[l].is_ok() {
-                ends[l].as_mut_slice()[..S].copy_from_slice(&x[l]);
-                ends[l].as_mut_slice()[S..].fill(0.0);
+                let end = ends[l].as_mut_slice();
+                for (e, v) in end[..S].iter_mut().zip(&x) {
+                    *e = v[l];
+                }
+                end[S..].fill(0.0);
             }
         }
         (results, steps)
@@ -600,7 +614,7 @@ impl Lanes<'_, '_> {
     fn rk4<const S: usize>(
         &self,
         t: f64,
-        x: &mut [[f64; S]; 4],
+        x: &mut Packed<S>,
         h: f64,
         st: &mut StagesX4<'_, S>,
     ) -> [bool; 4] {
@@ -619,26 +633,26 @@ impl Lanes<'_, '_> {
     }
 
     /// The forward dynamics `f(t, x)` of every lane into the second halves of `out`
-    /// (`S = 2 d` entries each; the first halves, the rates `xi_dot` that
-    /// [`RobotPlant`]'s `derivative_of` copies there, are left alone: the stages'
+    /// (`S = 2 d` entries each; the first halves, the rates `xi_dot`
+    /// that [`RobotPlant`]'s `derivative_of` copies there, are left alone: the stages'
     /// combinations read them from `x` itself), the four lanes evaluated together
     /// ([`RobotModelX4`]), NaN (and a singular mass matrix recorded) in a live lane where
-    /// it failed. A lane that is not live reads the state and inputs of its
-    /// [`Lanes::src`].
+    /// it failed. A lane that is not live evaluates the inputs of its [`Lanes::src`] (its
+    /// entries of `x` are that lane's, [`Lanes::repoint`]).
     #[inline(always)]
     fn eval<const S: usize>(
         &self,
         t: f64,
-        x: &[[f64; S]; 4],
-        out: &mut [[f64; S]; 4],
+        x: &Packed<S>,
+        out: &mut Packed<S>,
         inputs: &mut [InstantInputs; 4],
     ) {
-        if let Some(held) = self.held {
+        if let Some(held) = &self.held {
             let res = self.eval_with(held, x, out);
             for l in 0..4 {
                 if res[l].is_err() && self.active[l] {
                     let plant = self.odes[l].plant(None);
-                    self.odes[l].failed_at(plant, &x[l][..], &mut out[l][S / 2..]);
+                    self.failed(l, plant, x, out);
                 }
             }
             return;
@@ -657,40 +671,54 @@ impl Lanes<'_, '_> {
                 SegmentOde::Varying(p) => inputs[j].held(p.model),
             }
         };
-        let res = self.eval_with([held(0), held(1), held(2), held(3)], x, out);
+        let held = [held(0), held(1), held(2), held(3)];
+        let applied = self
+            .x4
+            .applied(held.map(|h| h.1), held.map(|h| h.2), held.map(|h| h.3));
+        let res = self.eval_with(&applied, x, out);
         for l in 0..4 {
             if res[l].is_err() && self.active[l] {
                 // The lane's plant of the instant (the same inputs), to record the failure
                 // as its own evaluation does.
                 let at = self.odes[l].varying_at(t);
                 let plant = self.odes[l].plant(at.as_ref());
-                self.odes[l].failed_at(plant, &x[l][..], &mut out[l][S / 2..]);
+                self.failed(l, plant, x, out);
             }
         }
     }
 
-    /// The forward dynamics of [`Lanes::eval`] under the inputs `held` (lane `l` its
-    /// [`Lanes::src`]'s), the result per lane.
+    /// What lane `l`'s plant records of an evaluation at its entries of `x` that failed,
+    /// and its NaN accelerations in its entries of the second half of `out`.
+    #[cold]
+    fn failed<const S: usize>(
+        &self,
+        l: usize,
+        plant: &RobotPlant<'_>,
+        x: &Packed<S>,
+        out: &mut Packed<S>,
+    ) {
+        let d = S / 2;
+        let lane: [f64; S] = std::array::from_fn(|i| x[i][l]);
+        let mut acc = [0.0; S];
+        self.odes[l].failed_at(plant, &lane, &mut acc[..d]);
+        for (o, a) in out[d..].iter_mut().zip(&acc[..d]) {
+            o[l] = *a;
+        }
+    }
+
+    /// The forward dynamics of [`Lanes::eval`] under the inputs `applied`, the result per
+    /// lane.
     #[inline(always)]
     fn eval_with<const S: usize>(
         &self,
-        held: [Held<'_>; 4],
-        x: &[[f64; S]; 4],
-        out: &mut [[f64; S]; 4],
+        applied: &AppliedX4<'_>,
+        x: &Packed<S>,
+        out: &mut Packed<S>,
     ) -> [Result<(), uam_model::SingularMassMatrix>; 4] {
         let d = S / 2;
-        let src = self.src;
-        let (x0, x1, x2, x3) = (&x[src[0]], &x[src[1]], &x[src[2]], &x[src[3]]);
-        let [o0, o1, o2, o3] = out;
-        let [h0, h1, h2, h3] = held;
-        self.x4.forward_dynamics_wrench_into(
-            [&x0[..d], &x1[..d], &x2[..d], &x3[..d]],
-            [&x0[d..], &x1[d..], &x2[d..], &x3[d..]],
-            [h0.1, h1.1, h2.1, h3.1],
-            [h0.2, h1.2, h2.2, h3.2],
-            [h0.3, h1.3, h2.3, h3.3],
-            [&mut o0[d..], &mut o1[d..], &mut o2[d..], &mut o3[d..]],
-        )
+        let (xi, xi_dot) = x.split_at(d);
+        self.x4
+            .forward_dynamics_packed_into(xi, xi_dot, applied, &mut out[d..])
     }
 }
 
@@ -700,7 +728,6 @@ mod tests {
     use crate::integrate::Integrator;
     use crate::robot_effects::{RobotInput, SegmentPlant};
     use crate::robot_plant::tests as plant;
-    use crate::robot_plant::RobotPlant;
     use std::cell::Cell;
     use uam_model::robot::{RobotModel, MAX_DOF, MAX_ROTORS};
 

@@ -187,9 +187,92 @@ impl<'a> RobotModelX4<'a> {
         self.lanes.is_some()
     }
 
+    /// The applied forces of four lanes (lane `l` a body wrench `wrench[l]`, joint torques
+    /// `tau[l]` and external generalized forces `external[l]`, as for
+    /// [`RobotModel::forward_dynamics_wrench_into`]) packed for
+    /// [`RobotModelX4::forward_dynamics_packed_into`]: built once for as long as they hold
+    /// (a segment of held inputs), not at each evaluation.
+    ///
+    /// # Panics
+    /// If a length is not the robot's (as the scalar call).
+    pub fn applied<'s>(
+        &self,
+        wrench: [&'s Wrench; 4],
+        tau: [&'s [f64]; 4],
+        external: [&'s [f64]; 4],
+    ) -> AppliedX4<'s> {
+        let (n, d) = (self.models[0].n_joints(), self.models[0].dof());
+        let mut rhs = [[0.0; 4]; MAX_DOF];
+        let mut on = [false; 4];
+        for l in 0..4 {
+            let (w, tau, ext) = (wrench[l], tau[l], external[l]);
+            assert!(tau.len() == n, "tau: length {} != n = {n}", tau.len());
+            assert!(
+                ext.len() == d,
+                "external: length {} != 6 + n = {d}",
+                ext.len()
+            );
+            // With external forces, the lane's applied forces are taken through its state at
+            // each evaluation; else they are the wrench and the joint torques as they are
+            // (what `applied_in_nu` copies).
+            on[l] = any_nonzero(ext);
+            for k in 0..3 {
+                rhs[k][l] = w.torque[k];
+                rhs[3 + k][l] = w.force[k];
+            }
+            for (j, t) in tau.iter().enumerate() {
+                rhs[6 + j][l] = *t;
+            }
+        }
+        AppliedX4 {
+            wrench,
+            tau,
+            external,
+            rhs,
+            external_on: on,
+        }
+    }
+
+    /// The forward dynamics of the four lanes, their numbers entry by entry (`xi[i][l]`
+    /// entry `i` of lane `l`, `d = 6 + n` entries each; the layout of the lockstep loops'
+    /// states): `out[i][l]` is what `models[l]` writes in entry `i` for
+    /// `(xi[..][l], xi_dot[..][l])` under `applied`'s lane `l`
+    /// ([`RobotModel::forward_dynamics_wrench_into`]), bit for bit; the result per lane. On
+    /// an error a lane's entries of `out` are unspecified.
+    ///
+    /// **Choice:** the states stay entry by entry across the lanes in the loops that fly
+    /// four runs together, so that an evaluation in lanes reads and writes them as they are
+    /// (no transposition of four states and accelerations per evaluation), and the applied
+    /// forces are packed once per segment ([`RobotModelX4::applied`]).
+    ///
+    /// # Panics
+    /// If a length is not `d`.
+    pub fn forward_dynamics_packed_into(
+        &self,
+        xi: &[[f64; 4]],
+        xi_dot: &[[f64; 4]],
+        applied: &AppliedX4,
+        out: &mut [[f64; 4]],
+    ) -> [Result<(), SingularMassMatrix>; 4] {
+        let d = self.models[0].dof();
+        for (v, what) in [
+            (xi.len(), "xi"),
+            (xi_dot.len(), "xi_dot"),
+            (out.len(), "out"),
+        ] {
+            assert!(v == d, "{what}: length {v} != 6 + n = {d}");
+        }
+        if self.lanes.is_some() {
+            return crate::dispatch::robot_forward_x4(self, xi, xi_dot, applied, out);
+        }
+        self.each(xi, xi_dot, applied, out)
+    }
+
     /// [`RobotModel::forward_dynamics_wrench_into`] of each lane: `out[l]` is what
     /// `models[l]` writes for `(xi[l], xi_dot[l], wrench[l], tau[l], external[l])`, bit for
-    /// bit; the result per lane. On an error a lane's `out` is unspecified.
+    /// bit; the result per lane. On an error a lane's `out` is unspecified. (The lanes'
+    /// numbers entry by entry, [`RobotModelX4::forward_dynamics_packed_into`], then the
+    /// accelerations lane by lane.)
     ///
     /// # Panics
     /// If a length is not the robot's (as the scalar call).
@@ -201,41 +284,57 @@ impl<'a> RobotModelX4<'a> {
         wrench: [&Wrench; 4],
         tau: [&[f64]; 4],
         external: [&[f64]; 4],
-        out: [&mut [f64]; 4],
+        mut out: [&mut [f64]; 4],
     ) -> [Result<(), SingularMassMatrix>; 4] {
-        let inputs = LaneArgs {
-            xi,
-            xi_dot,
-            wrench,
-            tau,
-            external,
-        };
-        if self.lanes.is_some() {
-            for (l, o) in out.iter().enumerate() {
-                let m = self.models[l];
-                m.check_wrench_into(xi[l], xi_dot[l], tau[l], external[l], o);
-            }
-            return crate::dispatch::robot_forward_x4(self, &inputs, out);
+        for (l, o) in out.iter().enumerate() {
+            self.models[l].check_wrench_into(xi[l], xi_dot[l], tau[l], external[l], o);
         }
-        self.each(&inputs, out)
+        let d = self.models[0].dof();
+        let mut x = [[0.0; 4]; MAX_DOF];
+        let mut xd = [[0.0; 4]; MAX_DOF];
+        let mut acc = [[0.0; 4]; MAX_DOF];
+        for i in 0..d {
+            for l in 0..4 {
+                (x[i][l], xd[i][l]) = (xi[l][i], xi_dot[l][i]);
+            }
+        }
+        let applied = self.applied(wrench, tau, external);
+        let res = self.forward_dynamics_packed_into(&x[..d], &xd[..d], &applied, &mut acc[..d]);
+        for (l, o) in out.iter_mut().enumerate() {
+            for (o, a) in o.iter_mut().zip(&acc[..d]) {
+                *o = a[l];
+            }
+        }
+        res
     }
 
-    /// The lanes one after the other, each by its model's own forward dynamics.
+    /// The lanes one after the other, each by its model's own forward dynamics (the
+    /// numbers of [`RobotModelX4::forward_dynamics_packed_into`], lengths checked).
     pub(crate) fn each(
         &self,
-        a: &LaneArgs,
-        out: [&mut [f64]; 4],
+        xi: &[[f64; 4]],
+        xi_dot: &[[f64; 4]],
+        a: &AppliedX4,
+        out: &mut [[f64; 4]],
     ) -> [Result<(), SingularMassMatrix>; 4] {
+        let d = self.models[0].dof();
         let mut res = [Ok(()); 4];
-        for (l, o) in out.into_iter().enumerate() {
-            res[l] = self.models[l].forward_dynamics_wrench_into(
-                a.xi[l],
-                a.xi_dot[l],
+        for (l, r) in res.iter_mut().enumerate() {
+            let (mut x, mut xd, mut o) = ([0.0; MAX_DOF], [0.0; MAX_DOF], [0.0; MAX_DOF]);
+            for i in 0..d {
+                (x[i], xd[i]) = (xi[i][l], xi_dot[i][l]);
+            }
+            *r = self.models[l].forward_dynamics_wrench_into(
+                &x[..d],
+                &xd[..d],
                 a.wrench[l],
                 a.tau[l],
                 a.external[l],
-                o,
+                &mut o[..d],
             );
+            for (out, o) in out[..d].iter_mut().zip(&o[..d]) {
+                out[l] = *o;
+            }
         }
         res
     }
@@ -246,16 +345,18 @@ impl<'a> RobotModelX4<'a> {
     #[inline(always)]
     pub(crate) fn forward_lanes<A: Arith>(
         &self,
-        a: &LaneArgs,
-        out: [&mut [f64]; 4],
+        xi: &[[f64; 4]],
+        xi_dot: &[[f64; 4]],
+        applied: &AppliedX4,
+        out: &mut [[f64; 4]],
     ) -> [Result<(), SingularMassMatrix>; 4] {
         let Some(k) = self.lanes.as_ref() else {
-            return self.each(a, out);
+            return self.each(xi, xi_dot, applied, out);
         };
         macro_rules! by_links {
             ($($l:literal)*) => {
                 match self.models[0].n_joints() + 1 {
-                    $($l => self.lanes_of::<A, $l, { $l + 5 }>(k, a, out),)*
+                    $($l => self.lanes_of::<A, $l, { $l + 5 }>(k, xi, xi_dot, applied, out),)*
                     _ => unreachable!("at most {MAX_JOINTS} joints (validated)"),
                 }
             };
@@ -264,74 +365,43 @@ impl<'a> RobotModelX4<'a> {
     }
 
     /// [`RobotModelX4::forward_lanes`] for `L = n + 1` links and `D = L + 5` coordinates: the
-    /// states in lanes, each lane's applied forces by its model (as its own evaluation
-    /// computes them), the articulated-body passes in lanes (`RobotModel::aba_axes_with`),
-    /// the lanes written out. **Choice:** the arrays of the coordinates, their rates, the
-    /// applied forces and the accelerations are `D` long (not `MAX_DOF`): zeroed by a few
-    /// stores rather than a call to `memset` (the passes take the applied forces as a slice:
-    /// no copy into a `MAX_DOF` array either).
+    /// states in lanes as they are, the applied forces as packed (a lane with external
+    /// forces by its model, through its state, as its own evaluation computes them), the
+    /// articulated-body passes in lanes (`RobotModel::aba_axes_with`), the accelerations
+    /// written out as they are. **Choice:** the arrays are `D` long (not `MAX_DOF`): zeroed
+    /// by a few stores rather than a call to `memset`.
     #[inline(always)]
     fn lanes_of<A: Arith, const L: usize, const D: usize>(
         &self,
         k: &LaneConstants,
-        a: &LaneArgs,
-        out: [&mut [f64]; 4],
+        xi: &[[f64; 4]],
+        xi_dot: &[[f64; 4]],
+        applied: &AppliedX4,
+        out: &mut [[f64; 4]],
     ) -> [Result<(), SingularMassMatrix>; 4] {
-        let d = D;
         debug_assert_eq!(D, L + 5);
-        // The lanes' inputs cut to their lengths once (checked by the caller): no bounds
-        // check per entry.
-        let (xi, xi_dot) = (a.xi.map(|v| &v[..d]), a.xi_dot.map(|v| &v[..d]));
-        let (mut x, mut xd) = ([F64x4([0.0; 4]); D], [F64x4([0.0; 4]); D]);
-        for i in 0..d {
-            x[i] = F64x4([xi[0][i], xi[1][i], xi[2][i], xi[3][i]]);
-            xd[i] = F64x4([xi_dot[0][i], xi_dot[1][i], xi_dot[2][i], xi_dot[3][i]]);
-        }
+        // Cut to their lengths once (checked by the caller): no bounds check per entry.
+        let (xi, xi_dot, out) = (&xi[..D], &xi_dot[..D], &mut out[..D]);
+        let x: [F64x4; D] = std::array::from_fn(|i| F64x4(xi[i]));
+        let xd: [F64x4; D] = std::array::from_fn(|i| F64x4(xi_dot[i]));
         let s = base_state::<A, F64x4, 1>(&x);
-        let mut rhs = [F64x4([0.0; 4]); D];
+        let mut rhs: [F64x4; D] = std::array::from_fn(|i| F64x4(applied.rhs[i]));
         for l in 0..4 {
-            let (w, tau, external) = (a.wrench[l], &a.tau[l][..L - 1], &a.external[l][..d]);
-            if any_nonzero(external) {
+            if applied.external_on[l] {
                 // External forces: through the lane's state, as its own evaluation.
                 let mut r = [0.0; MAX_DOF];
-                let applied = Applied::Wrench(w, tau, external);
-                self.models[l].applied_in_nu(&s.lane(l), &applied, &mut r);
-                for i in 0..d {
+                let a = Applied::Wrench(applied.wrench[l], applied.tau[l], applied.external[l]);
+                self.models[l].applied_in_nu(&s.lane(l), &a, &mut r);
+                for i in 0..D {
                     rhs[i].0[l] = r[i];
-                }
-            } else {
-                // The wrench and the joint torques as they are (what `applied_in_nu` copies).
-                for k in 0..3 {
-                    rhs[k].0[l] = w.torque[k];
-                    rhs[3 + k].0[l] = w.force[k];
-                }
-                for (j, t) in tau.iter().enumerate() {
-                    rhs[6 + j].0[l] = *t;
                 }
             }
         }
         let mut acc = [F64x4([0.0; 4]); D];
-        let ok = self.models[0].aba_axes_with::<A, F64x4, LaneConstants, L>(
-            k,
-            &s,
-            &x,
-            &xd,
-            &rhs,
-            &mut acc[..d],
-        );
-        let mut out = out.map(|o| &mut o[..d]);
-        // Four entries of the four lanes at a time (a 4x4 transpose), then the rest.
-        let blocks = d / 4 * 4;
-        for i in (0..blocks).step_by(4) {
-            let b = [acc[i].0, acc[i + 1].0, acc[i + 2].0, acc[i + 3].0];
-            for (l, o) in out.iter_mut().enumerate() {
-                o[i..i + 4].copy_from_slice(&[b[0][l], b[1][l], b[2][l], b[3][l]]);
-            }
-        }
-        for (l, o) in out.iter_mut().enumerate() {
-            for (o, v) in o[blocks..].iter_mut().zip(&acc[blocks..]) {
-                *o = v.0[l];
-            }
+        let ok = self.models[0]
+            .aba_axes_with::<A, F64x4, LaneConstants, L>(k, &s, &x, &xd, &rhs, &mut acc);
+        for (o, a) in out.iter_mut().zip(&acc) {
+            *o = a.0;
         }
         // **Choice:** the lanes' mask through memory (`black_box`, no change of value): with
         // its four lanes stored together LLVM computes them together, one vector `and` per
@@ -350,13 +420,20 @@ impl<'a> RobotModelX4<'a> {
     }
 }
 
-/// The inputs of [`RobotModelX4::forward_dynamics_wrench_into`], lane by lane.
-pub(crate) struct LaneArgs<'s> {
-    pub(crate) xi: [&'s [f64]; 4],
-    pub(crate) xi_dot: [&'s [f64]; 4],
-    pub(crate) wrench: [&'s Wrench; 4],
-    pub(crate) tau: [&'s [f64]; 4],
-    pub(crate) external: [&'s [f64]; 4],
+/// The applied forces of four lanes, packed once for the evaluations they hold for
+/// ([`RobotModelX4::applied`]).
+#[derive(Debug, Clone)]
+pub struct AppliedX4<'s> {
+    wrench: [&'s Wrench; 4],
+    tau: [&'s [f64]; 4],
+    external: [&'s [f64]; 4],
+    /// Entry by entry across the lanes, the generalized forces (in the body-rate
+    /// coordinates) of the lanes without external forces: the wrench's torque and force,
+    /// then the joint torques, then zeros.
+    rhs: [[f64; 4]; MAX_DOF],
+    /// Per lane, whether it has external forces (its applied forces then depend on the
+    /// state: taken at each evaluation).
+    external_on: [bool; 4],
 }
 
 /// The integration tests' robots (random trees, the hexarotor with a five-joint arm).
@@ -410,27 +487,68 @@ mod tests {
         }
     }
 
-    fn args(c: &[Case; 4]) -> LaneArgs<'_> {
-        LaneArgs {
-            xi: std::array::from_fn(|l| &c[l].xi[..]),
-            xi_dot: std::array::from_fn(|l| &c[l].xd[..]),
-            wrench: std::array::from_fn(|l| &c[l].w),
-            tau: std::array::from_fn(|l| &c[l].tau[..]),
-            external: std::array::from_fn(|l| &c[l].ext[..]),
+    /// The four cases' states entry by entry, and their applied forces packed.
+    fn packed<'c>(x4: &RobotModelX4, c: &'c [Case; 4]) -> (Packed, Packed, AppliedX4<'c>) {
+        let d = x4.model(0).dof();
+        let (mut xi, mut xd) = ([[0.0; 4]; MAX_DOF], [[0.0; 4]; MAX_DOF]);
+        for i in 0..d {
+            for l in 0..4 {
+                (xi[i][l], xd[i][l]) = (c[l].xi[i], c[l].xd[i]);
+            }
         }
+        let applied = x4.applied(
+            std::array::from_fn(|l| &c[l].w),
+            std::array::from_fn(|l| &c[l].tau[..]),
+            std::array::from_fn(|l| &c[l].ext[..]),
+        );
+        (xi, xd, applied)
     }
+
+    /// Entries of four lanes, entry by entry.
+    type Packed = [[f64; 4]; MAX_DOF];
 
     type Outcome = (Result<(), SingularMassMatrix>, Vec<u64>);
 
-    /// The four lanes by `run`, each lane's result and the bits of its accelerations (only
-    /// the result on an error, as `out` is then unspecified).
+    /// The four lanes of `cases` by `run` (their numbers entry by entry), each lane's result
+    /// and the bits of its accelerations (only the result on an error, as `out` is then
+    /// unspecified).
     fn lanes_by(
-        d: usize,
-        run: impl FnOnce([&mut [f64]; 4]) -> [Result<(), SingularMassMatrix>; 4],
+        x4: &RobotModelX4,
+        cases: &[Case; 4],
+        run: impl FnOnce(
+            &[[f64; 4]],
+            &[[f64; 4]],
+            &AppliedX4,
+            &mut [[f64; 4]],
+        ) -> [Result<(), SingularMassMatrix>; 4],
     ) -> [Outcome; 4] {
+        let d = x4.model(0).dof();
+        let (xi, xd, applied) = packed(x4, cases);
+        let mut out = [[0.0; 4]; MAX_DOF];
+        let res = run(&xi[..d], &xd[..d], &applied, &mut out[..d]);
+        std::array::from_fn(|l| {
+            let bits = match res[l] {
+                Ok(()) => out[..d].iter().map(|v| v[l].to_bits()).collect(),
+                Err(_) => Vec::new(),
+            };
+            (res[l], bits)
+        })
+    }
+
+    /// [`RobotModelX4::forward_dynamics_wrench_into`] of `cases` (lane by lane), as
+    /// [`lanes_by`] gives it.
+    fn api(x4: &RobotModelX4, c: &[Case; 4]) -> [Outcome; 4] {
+        let d = x4.model(0).dof();
         let mut outs = [[0.0; MAX_DOF]; 4];
         let [o0, o1, o2, o3] = &mut outs;
-        let res = run([&mut o0[..d], &mut o1[..d], &mut o2[..d], &mut o3[..d]]);
+        let res = x4.forward_dynamics_wrench_into(
+            std::array::from_fn(|l| &c[l].xi[..]),
+            std::array::from_fn(|l| &c[l].xd[..]),
+            std::array::from_fn(|l| &c[l].w),
+            std::array::from_fn(|l| &c[l].tau[..]),
+            std::array::from_fn(|l| &c[l].ext[..]),
+            [&mut o0[..d], &mut o1[..d], &mut o2[..d], &mut o3[..d]],
+        );
         std::array::from_fn(|l| {
             let bits = match res[l] {
                 Ok(()) => outs[l][..d].iter().map(|v| v.to_bits()).collect(),
@@ -458,13 +576,17 @@ mod tests {
     /// by one against each model alone, bit for bit.
     fn check(x4: &RobotModelX4, cases: &[Case; 4], what: &str) {
         let d = x4.model(0).dof();
-        let a = args(cases);
-        let plain = lanes_by(d, |o| x4.forward_lanes::<Plain>(&a, o));
-        let fused = lanes_by(d, |o| x4.forward_lanes::<Fused>(&a, o));
-        let each = lanes_by(d, |o| x4.each(&a, o));
-        let api = lanes_by(d, |o| {
-            x4.forward_dynamics_wrench_into(a.xi, a.xi_dot, a.wrench, a.tau, a.external, o)
+        let plain = lanes_by(x4, cases, |x, v, a, o| {
+            x4.forward_lanes::<Plain>(x, v, a, o)
         });
+        let fused = lanes_by(x4, cases, |x, v, a, o| {
+            x4.forward_lanes::<Fused>(x, v, a, o)
+        });
+        let each = lanes_by(x4, cases, |x, v, a, o| x4.each(x, v, a, o));
+        let packed = lanes_by(x4, cases, |x, v, a, o| {
+            x4.forward_dynamics_packed_into(x, v, a, o)
+        });
+        let api = api(x4, cases);
         for l in 0..4 {
             let m = x4.model(l);
             if x4.in_lanes() {
@@ -487,6 +609,7 @@ mod tests {
                 Err(_) => Vec::new(),
             };
             assert_eq!(api[l], (r, bits.clone()), "{what}: dispatched, lane {l}");
+            assert_eq!(packed[l], (r, bits.clone()), "{what}: packed, lane {l}");
             assert_eq!(each[l], (r, bits), "{what}: one by one, lane {l}");
         }
     }
@@ -585,8 +708,9 @@ mod tests {
         cases[1].xi[7] = f64::INFINITY;
         cases[3].xi[3] = 1.0e5;
         check(&x4, &cases, "NaN, infinite and large angles");
-        let d = x4.model(0).dof();
-        let res = lanes_by(d, |o| x4.forward_lanes::<Plain>(&args(&cases), o));
+        let res = lanes_by(&x4, &cases, |x, v, a, o| {
+            x4.forward_lanes::<Plain>(x, v, a, o)
+        });
         assert!(res[0].0.is_err() && res[1].0.is_err(), "{res:?}");
         assert!(res[2].0.is_ok() && res[3].0.is_ok(), "{res:?}");
         // A NaN in the base's position (which the forward dynamics does not read).

@@ -68,5 +68,5 @@ pub use description::{
 };
 pub use dof::{DofMatrix, DofVector};
 pub use ik::{IkError, IkOptions, IkSolution};
-pub use lanes::{RobotModelX4, SharedRobotModelX4, StructureMismatch};
+pub use lanes::{AppliedX4, RobotModelX4, SharedRobotModelX4, StructureMismatch};
 pub use model::{BaseTrig, EndEffectorState, RobotInverseX4, RobotModel, RobotTerms, Wrench};
