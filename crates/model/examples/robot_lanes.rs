@@ -22,6 +22,7 @@ mod common;
 
 use std::hint::black_box;
 use uam_model::robot::{RobotModel, RobotModelX4};
+use uam_model::F64x4;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -53,19 +54,19 @@ fn main() {
     let tau = [0.01, -0.02, 0.005, 0.003, -0.004];
     let ext = [0.0; 11];
     let mut out = [[0.0; 11]; 4];
-    let mut x: [[f64; 4]; 11] = std::array::from_fn(|i| xi.map(|x| x[i]));
-    let xd4: [[f64; 4]; 11] = xd.map(|v| [v; 4]);
-    let mut acc = [[0.0; 4]; 11];
+    let mut x: [F64x4; 11] = std::array::from_fn(|i| F64x4(xi.map(|x| x[i])));
+    let xd4: [F64x4; 11] = xd.map(|v| F64x4([v; 4]));
+    let mut acc = [F64x4::default(); 11];
     let applied = x4.applied([&w; 4], [&tau; 4], [&ext; 4]);
     let mut sum = 0.0;
     for k in 0..rounds {
         if lanes {
             // The lockstep loops' layout: entry by entry across the lanes (kept so from one
             // evaluation to the next), the applied forces packed once (per segment there).
-            x[0] = [k as f64 * 1e-6; 4];
+            x[0] = F64x4([k as f64 * 1e-6; 4]);
             let res = x4.forward_dynamics_packed_into(black_box(&x), &xd4, &applied, &mut acc);
             assert!(res.iter().all(Result::is_ok));
-            sum += acc[7].iter().sum::<f64>();
+            sum += acc[7].0.iter().sum::<f64>();
         } else {
             for (l, o) in out.iter_mut().enumerate() {
                 xi[l][0] = k as f64 * 1e-6;

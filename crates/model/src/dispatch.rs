@@ -26,6 +26,7 @@ use crate::dynamics::{
     terms_of_lanes, DynamicsTerms, LaneInputs, Lanes8, Model, ModelX4, SingularMassMatrix,
     TermsLanes, Vector8,
 };
+use crate::lanes::F64x4;
 use crate::robot::model::Applied;
 use crate::robot::{AppliedX4, DofVector, RobotInverseX4, RobotModel, RobotModelX4, Wrench};
 use std::sync::atomic::{AtomicU8, Ordering};
@@ -287,10 +288,10 @@ fn robot_generalized_forces_plain(
 #[inline]
 pub(crate) fn robot_forward_x4(
     x4: &RobotModelX4,
-    xi: &[[f64; 4]],
-    xi_dot: &[[f64; 4]],
+    xi: &[F64x4],
+    xi_dot: &[F64x4],
     applied: &AppliedX4,
-    out: &mut [[f64; 4]],
+    out: &mut [F64x4],
 ) -> [Result<(), SingularMassMatrix>; 4] {
     #[cfg(target_arch = "x86_64")]
     if hot_path() == HotPath::Fma {
@@ -308,10 +309,10 @@ pub(crate) fn robot_forward_x4(
 /// of the four lanes per instruction.
 #[inline]
 pub fn robot_rk4_stage_x4<const S: usize>(
-    next: &mut [[f64; 4]; S],
-    x: &[[f64; 4]; S],
-    at: &[[f64; 4]; S],
-    rate: &[[f64; 4]; S],
+    next: &mut [F64x4; S],
+    x: &[F64x4; S],
+    at: &[F64x4; S],
+    rate: &[F64x4; S],
     a: f64,
 ) {
     #[cfg(target_arch = "x86_64")]
@@ -325,10 +326,10 @@ pub fn robot_rk4_stage_x4<const S: usize>(
 /// [`robot_rk4_stage_x4`]'s portable copy.
 #[inline(never)]
 fn robot_rk4_stage_x4_plain<const S: usize>(
-    next: &mut [[f64; 4]; S],
-    x: &[[f64; 4]; S],
-    at: &[[f64; 4]; S],
-    rate: &[[f64; 4]; S],
+    next: &mut [F64x4; S],
+    x: &[F64x4; S],
+    at: &[F64x4; S],
+    rate: &[F64x4; S],
     a: f64,
 ) {
     robot_rk4_stage_x4_with(next, x, at, rate, a)
@@ -338,14 +339,14 @@ fn robot_rk4_stage_x4_plain<const S: usize>(
 /// knows they do not overlap and runs the loops in vector registers without checks.)
 #[inline(always)]
 fn robot_rk4_stage_x4_with<const S: usize>(
-    next: &mut [[f64; 4]; S],
-    x: &[[f64; 4]; S],
-    at: &[[f64; 4]; S],
-    rate: &[[f64; 4]; S],
+    next: &mut [F64x4; S],
+    x: &[F64x4; S],
+    at: &[F64x4; S],
+    rate: &[F64x4; S],
     a: f64,
 ) {
     let d = S / 2;
-    let comb = |x: &[f64; 4], k: &[f64; 4]| std::array::from_fn(|l| x[l] + k[l] * a);
+    let comb = |x: &F64x4, k: &F64x4| F64x4(std::array::from_fn(|l| x.0[l] + k.0[l] * a));
     for i in 0..d {
         next[i] = comb(&x[i], &at[d + i]);
     }
@@ -366,9 +367,9 @@ fn robot_rk4_stage_x4_with<const S: usize>(
 /// lanes, at about three times their instructions.
 #[inline]
 pub fn robot_rk4_finish_x4<const S: usize>(
-    x: &mut [[f64; 4]; S],
-    states: [&[[f64; 4]; S]; 3],
-    rate: [&[[f64; 4]; S]; 4],
+    x: &mut [F64x4; S],
+    states: [&[F64x4; S]; 3],
+    rate: [&[F64x4; S]; 4],
     sixth: f64,
 ) -> [bool; 4] {
     #[cfg(target_arch = "x86_64")]
@@ -385,7 +386,7 @@ pub fn robot_rk4_finish_x4<const S: usize>(
 
 /// [`robot_rk4_finish_x4`]'s test of the new states, portable copy.
 #[inline(never)]
-fn robot_rk4_finish_x4_finite_plain<const S: usize>(x: &[[f64; 4]; S]) -> [bool; 4] {
+fn robot_rk4_finish_x4_finite_plain<const S: usize>(x: &[F64x4; S]) -> [bool; 4] {
     robot_rk4_finish_x4_finite_with(x)
 }
 
@@ -396,9 +397,9 @@ const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
 /// bits all set (an integer `or` over the entries, which vectorizes, where a fold of
 /// `is_finite` does not).
 #[inline(always)]
-fn robot_rk4_finish_x4_finite_with<const S: usize>(x: &[[f64; 4]; S]) -> [bool; 4] {
+fn robot_rk4_finish_x4_finite_with<const S: usize>(x: &[F64x4; S]) -> [bool; 4] {
     let bad = x.iter().fold([0u64; 4], |bad, v| {
-        std::array::from_fn(|l| bad[l] | u64::from(v[l].to_bits() & EXPONENT == EXPONENT))
+        std::array::from_fn(|l| bad[l] | u64::from(v.0[l].to_bits() & EXPONENT == EXPONENT))
     });
     bad.map(|b| b == 0)
 }
@@ -406,9 +407,9 @@ fn robot_rk4_finish_x4_finite_with<const S: usize>(x: &[[f64; 4]; S]) -> [bool; 
 /// [`robot_rk4_finish_x4`]'s portable copy.
 #[inline(never)]
 fn robot_rk4_finish_x4_plain<const S: usize>(
-    x: &mut [[f64; 4]; S],
-    states: [&[[f64; 4]; S]; 3],
-    rate: [&[[f64; 4]; S]; 4],
+    x: &mut [F64x4; S],
+    states: [&[F64x4; S]; 3],
+    rate: [&[F64x4; S]; 4],
     sixth: f64,
 ) {
     robot_rk4_finish_x4_with(x, states, rate, sixth)
@@ -418,16 +419,16 @@ fn robot_rk4_finish_x4_plain<const S: usize>(
 /// coordinates first, from the rates at the step's start, then the rates.
 #[inline(always)]
 fn robot_rk4_finish_x4_with<const S: usize>(
-    x: &mut [[f64; 4]; S],
-    [s2, s3, s4]: [&[[f64; 4]; S]; 3],
-    [k1, k2, k3, k4]: [&[[f64; 4]; S]; 4],
+    x: &mut [F64x4; S],
+    [s2, s3, s4]: [&[F64x4; S]; 3],
+    [k1, k2, k3, k4]: [&[F64x4; S]; 4],
     sixth: f64,
 ) {
     let d = S / 2;
-    let sum = |x: &[f64; 4], k: [&[f64; 4]; 4]| -> [f64; 4] {
-        std::array::from_fn(|l| {
-            x[l] + (((k[0][l] + k[1][l] * 2.0) + k[2][l] * 2.0) + k[3][l]) * sixth
-        })
+    let sum = |x: &F64x4, [k1, k2, k3, k4]: [&F64x4; 4]| {
+        F64x4(std::array::from_fn(|l| {
+            x.0[l] + (((k1.0[l] + k2.0[l] * 2.0) + k3.0[l] * 2.0) + k4.0[l]) * sixth
+        }))
     };
     for i in 0..d {
         x[i] = sum(&x[i], [&x[d + i], &s2[d + i], &s3[d + i], &s4[d + i]]);
@@ -799,10 +800,10 @@ mod fma {
     /// The CPU must have AVX2. (FMA is not enabled: plain products and sums.)
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn robot_rk4_stage_x4<const S: usize>(
-        next: &mut [[f64; 4]; S],
-        x: &[[f64; 4]; S],
-        at: &[[f64; 4]; S],
-        rate: &[[f64; 4]; S],
+        next: &mut [F64x4; S],
+        x: &[F64x4; S],
+        at: &[F64x4; S],
+        rate: &[F64x4; S],
         a: f64,
     ) {
         robot_rk4_stage_x4_with(next, x, at, rate, a)
@@ -811,9 +812,7 @@ mod fma {
     /// # Safety
     /// The CPU must have AVX2.
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn robot_rk4_finish_x4_finite<const S: usize>(
-        x: &[[f64; 4]; S],
-    ) -> [bool; 4] {
+    pub(super) unsafe fn robot_rk4_finish_x4_finite<const S: usize>(x: &[F64x4; S]) -> [bool; 4] {
         robot_rk4_finish_x4_finite_with(x)
     }
 
@@ -821,9 +820,9 @@ mod fma {
     /// The CPU must have AVX2. (FMA is not enabled: plain products and sums.)
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn robot_rk4_finish_x4<const S: usize>(
-        x: &mut [[f64; 4]; S],
-        states: [&[[f64; 4]; S]; 3],
-        rate: [&[[f64; 4]; S]; 4],
+        x: &mut [F64x4; S],
+        states: [&[F64x4; S]; 3],
+        rate: [&[F64x4; S]; 4],
         sixth: f64,
     ) {
         robot_rk4_finish_x4_with(x, states, rate, sixth)
@@ -856,10 +855,10 @@ mod fma {
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn robot_forward_x4(
         x4: &RobotModelX4,
-        xi: &[[f64; 4]],
-        xi_dot: &[[f64; 4]],
+        xi: &[F64x4],
+        xi_dot: &[F64x4],
         applied: &AppliedX4,
-        out: &mut [[f64; 4]],
+        out: &mut [F64x4],
     ) -> [Result<(), SingularMassMatrix>; 4] {
         x4.forward_lanes::<Fused>(xi, xi_dot, applied, out)
     }
@@ -1542,8 +1541,8 @@ mod tests {
     #[test]
     fn robot_step_ends_flag_the_lanes_that_are_not_finite_on_either_copy() {
         fn check<const S: usize>(rng: &mut ChaCha8Rng) {
-            let mut arr = || -> [[f64; 4]; S] {
-                std::array::from_fn(|_| std::array::from_fn(|_| rng.random_range(-2.0..2.0)))
+            let mut arr = || -> [F64x4; S] {
+                std::array::from_fn(|_| F64x4(std::array::from_fn(|_| rng.random_range(-2.0..2.0))))
             };
             let (x0, s2, s3, s4) = (arr(), arr(), arr(), arr());
             let (k1, k2, k3, k4) = (arr(), arr(), arr(), arr());
@@ -1565,10 +1564,10 @@ mod tests {
                         let mut x = x0;
                         let mut k2 = k2;
                         if in_rate {
-                            k2[at.max(S / 2)][l] = v;
-                            x[at.min(S / 2 - 1)][l] = f64::MAX;
+                            k2[at.max(S / 2)].0[l] = v;
+                            x[at.min(S / 2 - 1)].0[l] = f64::MAX;
                         } else {
-                            x[at][l] = v;
+                            x[at].0[l] = v;
                         }
                         let mut want = x;
                         robot_rk4_finish_x4_with(
@@ -1578,7 +1577,7 @@ mod tests {
                             0.1,
                         );
                         let flags: [bool; 4] =
-                            std::array::from_fn(|l| want.iter().all(|e| e[l].is_finite()));
+                            std::array::from_fn(|l| want.iter().all(|e| e.0[l].is_finite()));
                         let mut copies = Vec::new();
                         let mut p = x;
                         let got =
@@ -1607,7 +1606,7 @@ mod tests {
                             };
                             copies.push(("avx2", p, got));
                         }
-                        let bits = |a: &[[f64; 4]; S]| a.map(|lane| lane.map(f64::to_bits));
+                        let bits = |a: &[F64x4; S]| a.map(|e| e.0.map(f64::to_bits));
                         for (name, p, got) in &copies {
                             assert_eq!(bits(p), bits(&want), "{name}, S {S}, {v} at {at}");
                             assert_eq!(*got, flags, "{name}, S {S}, {v} at {at} of lane {l}");

@@ -155,10 +155,13 @@ static SIN_TABLE: [f64; 512] = table_column(0);
 /// The cosines of the table.
 static COS_TABLE: [f64; 512] = table_column(1);
 
-/// Four `f64` in lanes, operated on element-wise (see the module documentation).
+/// Four `f64` in lanes, operated on element-wise (see the module documentation); lane `l`
+/// is `.0[l]`. Public as the entry of the states that the robot lockstep loops keep entry by
+/// entry across four runs ([`crate::robot::RobotModelX4::forward_dynamics_packed_into`]):
+/// aligned to 32 bytes, so that an entry of the four lanes is one aligned vector load.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[repr(C, align(32))]
-pub(crate) struct F64x4(pub(crate) [f64; 4]);
+pub struct F64x4(pub [f64; 4]);
 
 impl F64x4 {
     /// `f` of each lane.

@@ -95,5 +95,6 @@ pub use dynamics::{
     idx, solve_mass_matrix, BodyStates, DynamicsTerms, LaneInputs, Lanes8, Matrix8, Model, ModelX4,
     SingularMassMatrix, Vector8,
 };
+pub use lanes::F64x4;
 pub use params::{slender_rod_inertia, InvalidParam, Param, ParamRule, ParamValue, Params};
 pub use real::{Dual, Real};

@@ -23,6 +23,7 @@ use uam_control::{computed_torque, PendingStep, RobotControlOutput, RobotControl
 use uam_model::robot::{
     AppliedX4, DofVector, RobotInverseX4, RobotModel, RobotModelX4, SharedRobotModelX4, MAX_JOINTS,
 };
+use uam_model::F64x4;
 
 /// How a period of a run ended: the next instant reached, or the divergence met.
 type Advanced = Result<(), (f64, Divergence)>;
@@ -263,7 +264,7 @@ fn fly_together(sims: &mut [&mut RobotSimulation], lanes: &[usize], out: &mut [A
     let mut room = sims[lanes[0]]
         .stages
         .take()
-        .unwrap_or_else(|| Box::new([0.0; STAGE_ROOM]));
+        .unwrap_or_else(|| Box::new([F64x4::default(); STAGE_ROOM]));
     for s in 0..sims[lanes[0]].segments.len() {
         let mut idx = [0usize; 4];
         let mut m = 0;
@@ -375,7 +376,7 @@ pub(crate) fn lockstep_segment(
 ) -> Option<LaneOutcome> {
     let x4 = RobotModelX4::new(odes.each_ref().map(SegmentOde::model)).ok()?;
     let mut ends = [RobotState::zeros(); 4];
-    let mut room = [0.0; STAGE_ROOM];
+    let mut room = [F64x4::default(); STAGE_ROOM];
     let (res, steps) = lockstep_segment_with(
         &x4,
         odes,
@@ -447,14 +448,14 @@ struct Lanes<'o, 'a> {
     held: Option<AppliedX4<'o>>,
 }
 
-/// Four lanes' states of `S` entries, entry by entry across the lanes (`x[i][l]` entry `i`
-/// of lane `l`): the layout of [`RobotModelX4::forward_dynamics_packed_into`].
+/// Four lanes' states of `S` entries, entry by entry across the lanes (`x[i].0[l]` entry
+/// `i` of lane `l`): the layout of [`RobotModelX4::forward_dynamics_packed_into`].
 ///
 /// **Choice:** the lockstep loop keeps its states so from a segment's start to its end (the
 /// states moved in and out once per segment), so that the forward dynamics in lanes reads
 /// and writes them as they are and the stages' combinations are an entry of the four lanes
 /// per operation.
-type Packed<const S: usize> = [[f64; 4]; S];
+type Packed<const S: usize> = [F64x4; S];
 
 /// The storage of one RK4 step of four lanes of `S` entries: the states of the second,
 /// third and fourth stages, and each stage's forward dynamics (in the second halves of
@@ -468,20 +469,19 @@ struct StagesX4<'r, const S: usize> {
     inputs: [InstantInputs; 4],
 }
 
-/// The number of entries of a [`StageRoom`]: seven arrays of four lanes of up to
-/// [`ROBOT_STATE_CAPACITY`] entries.
-const STAGE_ROOM: usize = 7 * 4 * ROBOT_STATE_CAPACITY;
+/// The number of entries of a [`StageRoom`]: seven arrays of up to
+/// [`ROBOT_STATE_CAPACITY`] entries of four lanes.
+const STAGE_ROOM: usize = 7 * ROBOT_STATE_CAPACITY;
 
 /// The entries of the [`StagesX4`] of any robot. **Choice:** kept on the run that leads a
 /// lockstep set (as its lanes' numbers are), so that a period's integration does not zero
 /// its stages first: every entry of a stage is written before it is read.
-pub(crate) type StageRoom = [f64; STAGE_ROOM];
+pub(crate) type StageRoom = [F64x4; STAGE_ROOM];
 
 impl<'r, const S: usize> StagesX4<'r, S> {
     /// The stages of `S` entries per lane in `room`.
     fn of(room: &'r mut StageRoom) -> StagesX4<'r, S> {
-        let (entries, _) = room.as_chunks_mut::<4>();
-        let (arrays, _) = entries.as_chunks_mut::<S>();
+        let (arrays, _) = room.as_chunks_mut::<S>();
         let [s2, s3, s4, k1, k2, k3, k4, ..] = arrays else {
             unreachable!("room for 7 arrays of 4 lanes of at most 2 MAX_DOF entries")
         };
@@ -534,7 +534,7 @@ impl Lanes<'_, '_> {
         let first = self.active.iter().position(|&a| a).unwrap_or(0);
         self.src = std::array::from_fn(|l| if self.active[l] { l } else { first });
         for e in x.iter_mut() {
-            *e = self.src.map(|j| e[j]);
+            *e = F64x4(self.src.map(|j| e.0[j]));
         }
         if !self.varies {
             let held = self.src.map(|j| self.odes[j].plant(None).held());
@@ -556,7 +556,7 @@ impl Lanes<'_, '_> {
         (ends, room): (&mut [RobotState; 4], &mut StageRoom),
     ) -> LaneEnds {
         let starts = starts.map(|s| &s.as_slice()[..S]);
-        let mut x: Packed<S> = std::array::from_fn(|i| starts.map(|s| s[i]));
+        let mut x: Packed<S> = std::array::from_fn(|i| F64x4(starts.map(|s| s[i])));
         self.repoint(&mut x);
         let mut st = StagesX4::<S>::of(room);
         let started = self.active;
@@ -593,7 +593,7 @@ impl Lanes<'_, '_> {
             if started[l] && results[l].is_ok() {
                 let end = ends[l].as_mut_slice();
                 for (e, v) in end[..S].iter_mut().zip(&x) {
-                    *e = v[l];
+                    *e = v.0[l];
                 }
                 end[S..].fill(0.0);
             }
@@ -698,11 +698,11 @@ impl Lanes<'_, '_> {
         out: &mut Packed<S>,
     ) {
         let d = S / 2;
-        let lane: [f64; S] = std::array::from_fn(|i| x[i][l]);
+        let lane: [f64; S] = std::array::from_fn(|i| x[i].0[l]);
         let mut acc = [0.0; S];
         self.odes[l].failed_at(plant, &lane, &mut acc[..d]);
         for (o, a) in out[d..].iter_mut().zip(&acc[..d]) {
-            o[l] = *a;
+            o.0[l] = *a;
         }
     }
 

@@ -202,7 +202,7 @@ impl<'a> RobotModelX4<'a> {
         external: [&'s [f64]; 4],
     ) -> AppliedX4<'s> {
         let (n, d) = (self.models[0].n_joints(), self.models[0].dof());
-        let mut rhs = [[0.0; 4]; MAX_DOF];
+        let mut rhs = [F64x4([0.0; 4]); MAX_DOF];
         let mut on = [false; 4];
         for l in 0..4 {
             let (w, tau, ext) = (wrench[l], tau[l], external[l]);
@@ -217,11 +217,11 @@ impl<'a> RobotModelX4<'a> {
             // (what `applied_in_nu` copies).
             on[l] = any_nonzero(ext);
             for k in 0..3 {
-                rhs[k][l] = w.torque[k];
-                rhs[3 + k][l] = w.force[k];
+                rhs[k].0[l] = w.torque[k];
+                rhs[3 + k].0[l] = w.force[k];
             }
             for (j, t) in tau.iter().enumerate() {
-                rhs[6 + j][l] = *t;
+                rhs[6 + j].0[l] = *t;
             }
         }
         AppliedX4 {
@@ -233,10 +233,10 @@ impl<'a> RobotModelX4<'a> {
         }
     }
 
-    /// The forward dynamics of the four lanes, their numbers entry by entry (`xi[i][l]`
+    /// The forward dynamics of the four lanes, their numbers entry by entry (`xi[i].0[l]`
     /// entry `i` of lane `l`, `d = 6 + n` entries each; the layout of the lockstep loops'
-    /// states): `out[i][l]` is what `models[l]` writes in entry `i` for
-    /// `(xi[..][l], xi_dot[..][l])` under `applied`'s lane `l`
+    /// states): `out[i].0[l]` is what `models[l]` writes in entry `i` for
+    /// `(xi[..].0[l], xi_dot[..].0[l])` under `applied`'s lane `l`
     /// ([`RobotModel::forward_dynamics_wrench_into`]), bit for bit; the result per lane. On
     /// an error a lane's entries of `out` are unspecified.
     ///
@@ -249,10 +249,10 @@ impl<'a> RobotModelX4<'a> {
     /// If a length is not `d`.
     pub fn forward_dynamics_packed_into(
         &self,
-        xi: &[[f64; 4]],
-        xi_dot: &[[f64; 4]],
+        xi: &[F64x4],
+        xi_dot: &[F64x4],
         applied: &AppliedX4,
-        out: &mut [[f64; 4]],
+        out: &mut [F64x4],
     ) -> [Result<(), SingularMassMatrix>; 4] {
         let d = self.models[0].dof();
         for (v, what) in [
@@ -290,19 +290,18 @@ impl<'a> RobotModelX4<'a> {
             self.models[l].check_wrench_into(xi[l], xi_dot[l], tau[l], external[l], o);
         }
         let d = self.models[0].dof();
-        let mut x = [[0.0; 4]; MAX_DOF];
-        let mut xd = [[0.0; 4]; MAX_DOF];
-        let mut acc = [[0.0; 4]; MAX_DOF];
+        let zero = F64x4([0.0; 4]);
+        let (mut x, mut xd, mut acc) = ([zero; MAX_DOF], [zero; MAX_DOF], [zero; MAX_DOF]);
         for i in 0..d {
             for l in 0..4 {
-                (x[i][l], xd[i][l]) = (xi[l][i], xi_dot[l][i]);
+                (x[i].0[l], xd[i].0[l]) = (xi[l][i], xi_dot[l][i]);
             }
         }
         let applied = self.applied(wrench, tau, external);
         let res = self.forward_dynamics_packed_into(&x[..d], &xd[..d], &applied, &mut acc[..d]);
         for (l, o) in out.iter_mut().enumerate() {
             for (o, a) in o.iter_mut().zip(&acc[..d]) {
-                *o = a[l];
+                *o = a.0[l];
             }
         }
         res
@@ -312,17 +311,17 @@ impl<'a> RobotModelX4<'a> {
     /// numbers of [`RobotModelX4::forward_dynamics_packed_into`], lengths checked).
     pub(crate) fn each(
         &self,
-        xi: &[[f64; 4]],
-        xi_dot: &[[f64; 4]],
+        xi: &[F64x4],
+        xi_dot: &[F64x4],
         a: &AppliedX4,
-        out: &mut [[f64; 4]],
+        out: &mut [F64x4],
     ) -> [Result<(), SingularMassMatrix>; 4] {
         let d = self.models[0].dof();
         let mut res = [Ok(()); 4];
         for (l, r) in res.iter_mut().enumerate() {
             let (mut x, mut xd, mut o) = ([0.0; MAX_DOF], [0.0; MAX_DOF], [0.0; MAX_DOF]);
             for i in 0..d {
-                (x[i], xd[i]) = (xi[i][l], xi_dot[i][l]);
+                (x[i], xd[i]) = (xi[i].0[l], xi_dot[i].0[l]);
             }
             *r = self.models[l].forward_dynamics_wrench_into(
                 &x[..d],
@@ -333,7 +332,7 @@ impl<'a> RobotModelX4<'a> {
                 &mut o[..d],
             );
             for (out, o) in out[..d].iter_mut().zip(&o[..d]) {
-                out[l] = *o;
+                out.0[l] = *o;
             }
         }
         res
@@ -345,10 +344,10 @@ impl<'a> RobotModelX4<'a> {
     #[inline(always)]
     pub(crate) fn forward_lanes<A: Arith>(
         &self,
-        xi: &[[f64; 4]],
-        xi_dot: &[[f64; 4]],
+        xi: &[F64x4],
+        xi_dot: &[F64x4],
         applied: &AppliedX4,
-        out: &mut [[f64; 4]],
+        out: &mut [F64x4],
     ) -> [Result<(), SingularMassMatrix>; 4] {
         let Some(k) = self.lanes.as_ref() else {
             return self.each(xi, xi_dot, applied, out);
@@ -364,45 +363,48 @@ impl<'a> RobotModelX4<'a> {
         by_links!(1 2 3 4 5 6 7 8 9 10 11 12 13)
     }
 
-    /// [`RobotModelX4::forward_lanes`] for `L = n + 1` links and `D = L + 5` coordinates: the
-    /// states in lanes as they are, the applied forces as packed (a lane with external
-    /// forces by its model, through its state, as its own evaluation computes them), the
-    /// articulated-body passes in lanes (`RobotModel::aba_axes_with`), the accelerations
-    /// written out as they are. **Choice:** the arrays are `D` long (not `MAX_DOF`): zeroed
-    /// by a few stores rather than a call to `memset`.
+    /// [`RobotModelX4::forward_lanes`] for `L = n + 1` links and `D = L + 5` coordinates:
+    /// the articulated-body passes in lanes (`RobotModel::aba_axes_with`) on the states as
+    /// they are, the applied forces as packed (lanes with external forces by their models,
+    /// through their states, as their own evaluations compute them, in an array of `D`
+    /// entries, not `MAX_DOF`: no `memset`), the accelerations written straight into `out`.
+    /// **Choice:** nothing copied in or out: copies of the states into arrays of their own
+    /// were three calls to `memcpy` per evaluation (about 11 M instructions per robot
+    /// campaign case).
     #[inline(always)]
     fn lanes_of<A: Arith, const L: usize, const D: usize>(
         &self,
         k: &LaneConstants,
-        xi: &[[f64; 4]],
-        xi_dot: &[[f64; 4]],
+        xi: &[F64x4],
+        xi_dot: &[F64x4],
         applied: &AppliedX4,
-        out: &mut [[f64; 4]],
+        out: &mut [F64x4],
     ) -> [Result<(), SingularMassMatrix>; 4] {
         debug_assert_eq!(D, L + 5);
         // Cut to their lengths once (checked by the caller): no bounds check per entry.
         let (xi, xi_dot, out) = (&xi[..D], &xi_dot[..D], &mut out[..D]);
-        let x: [F64x4; D] = std::array::from_fn(|i| F64x4(xi[i]));
-        let xd: [F64x4; D] = std::array::from_fn(|i| F64x4(xi_dot[i]));
-        let s = base_state::<A, F64x4, 1>(&x);
-        let mut rhs: [F64x4; D] = std::array::from_fn(|i| F64x4(applied.rhs[i]));
-        for l in 0..4 {
-            if applied.external_on[l] {
-                // External forces: through the lane's state, as its own evaluation.
-                let mut r = [0.0; MAX_DOF];
-                let a = Applied::Wrench(applied.wrench[l], applied.tau[l], applied.external[l]);
-                self.models[l].applied_in_nu(&s.lane(l), &a, &mut r);
-                for i in 0..D {
-                    rhs[i].0[l] = r[i];
+        let s = base_state::<A, F64x4, 1>(xi);
+        let mut own = [F64x4([0.0; 4]); D];
+        let rhs: &[F64x4] = if applied.external_on.contains(&true) {
+            own.copy_from_slice(&applied.rhs[..D]);
+            for l in 0..4 {
+                if applied.external_on[l] {
+                    // External forces: through the lane's state, as its own evaluation.
+                    let mut r = [0.0; MAX_DOF];
+                    let (w, tau, ext) = (applied.wrench[l], applied.tau[l], applied.external[l]);
+                    let a = Applied::Wrench(w, tau, ext);
+                    self.models[l].applied_in_nu(&s.lane(l), &a, &mut r);
+                    for i in 0..D {
+                        own[i].0[l] = r[i];
+                    }
                 }
             }
-        }
-        let mut acc = [F64x4([0.0; 4]); D];
-        let ok = self.models[0]
-            .aba_axes_with::<A, F64x4, LaneConstants, L>(k, &s, &x, &xd, &rhs, &mut acc);
-        for (o, a) in out.iter_mut().zip(&acc) {
-            *o = a.0;
-        }
+            &own
+        } else {
+            &applied.rhs[..D]
+        };
+        let ok =
+            self.models[0].aba_axes_with::<A, F64x4, LaneConstants, L>(k, &s, xi, xi_dot, rhs, out);
         // **Choice:** the lanes' mask through memory (`black_box`, no change of value): with
         // its four lanes stored together LLVM computes them together, one vector `and` per
         // pivot and finiteness test; read lane by lane straight away, it vectorized each
@@ -430,7 +432,7 @@ pub struct AppliedX4<'s> {
     /// Entry by entry across the lanes, the generalized forces (in the body-rate
     /// coordinates) of the lanes without external forces: the wrench's torque and force,
     /// then the joint torques, then zeros.
-    rhs: [[f64; 4]; MAX_DOF],
+    rhs: [F64x4; MAX_DOF],
     /// Per lane, whether it has external forces (its applied forces then depend on the
     /// state: taken at each evaluation).
     external_on: [bool; 4],
@@ -490,10 +492,10 @@ mod tests {
     /// The four cases' states entry by entry, and their applied forces packed.
     fn packed<'c>(x4: &RobotModelX4, c: &'c [Case; 4]) -> (Packed, Packed, AppliedX4<'c>) {
         let d = x4.model(0).dof();
-        let (mut xi, mut xd) = ([[0.0; 4]; MAX_DOF], [[0.0; 4]; MAX_DOF]);
+        let (mut xi, mut xd) = ([F64x4([0.0; 4]); MAX_DOF], [F64x4([0.0; 4]); MAX_DOF]);
         for i in 0..d {
             for l in 0..4 {
-                (xi[i][l], xd[i][l]) = (c[l].xi[i], c[l].xd[i]);
+                (xi[i].0[l], xd[i].0[l]) = (c[l].xi[i], c[l].xd[i]);
             }
         }
         let applied = x4.applied(
@@ -505,7 +507,7 @@ mod tests {
     }
 
     /// Entries of four lanes, entry by entry.
-    type Packed = [[f64; 4]; MAX_DOF];
+    type Packed = [F64x4; MAX_DOF];
 
     type Outcome = (Result<(), SingularMassMatrix>, Vec<u64>);
 
@@ -516,19 +518,19 @@ mod tests {
         x4: &RobotModelX4,
         cases: &[Case; 4],
         run: impl FnOnce(
-            &[[f64; 4]],
-            &[[f64; 4]],
+            &[F64x4],
+            &[F64x4],
             &AppliedX4,
-            &mut [[f64; 4]],
+            &mut [F64x4],
         ) -> [Result<(), SingularMassMatrix>; 4],
     ) -> [Outcome; 4] {
         let d = x4.model(0).dof();
         let (xi, xd, applied) = packed(x4, cases);
-        let mut out = [[0.0; 4]; MAX_DOF];
+        let mut out = [F64x4([0.0; 4]); MAX_DOF];
         let res = run(&xi[..d], &xd[..d], &applied, &mut out[..d]);
         std::array::from_fn(|l| {
             let bits = match res[l] {
-                Ok(()) => out[..d].iter().map(|v| v[l].to_bits()).collect(),
+                Ok(()) => out[..d].iter().map(|v| v.0[l].to_bits()).collect(),
                 Err(_) => Vec::new(),
             };
             (res[l], bits)
