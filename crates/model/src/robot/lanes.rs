@@ -230,6 +230,7 @@ impl<'a> RobotModelX4<'a> {
             external,
             rhs,
             external_on: on,
+            dof: d,
         }
     }
 
@@ -246,7 +247,7 @@ impl<'a> RobotModelX4<'a> {
     /// forces are packed once per segment ([`RobotModelX4::applied`]).
     ///
     /// # Panics
-    /// If a length is not `d`.
+    /// If a length is not `d`, or `applied` was packed for robots of another `d`.
     pub fn forward_dynamics_packed_into(
         &self,
         xi: &[F64x4],
@@ -262,6 +263,11 @@ impl<'a> RobotModelX4<'a> {
         ] {
             assert!(v == d, "{what}: length {v} != 6 + n = {d}");
         }
+        assert!(
+            applied.dof == d,
+            "applied: packed for 6 + n = {} coordinates, not {d}",
+            applied.dof
+        );
         if self.lanes.is_some() {
             return crate::dispatch::robot_forward_x4(self, xi, xi_dot, applied, out);
         }
@@ -384,9 +390,11 @@ impl<'a> RobotModelX4<'a> {
         // Cut to their lengths once (checked by the caller): no bounds check per entry.
         let (xi, xi_dot, out) = (&xi[..D], &xi_dot[..D], &mut out[..D]);
         let s = base_state::<A, F64x4, 1>(xi);
-        let mut own = [F64x4([0.0; 4]); D];
+        // The packed forces as they are, or a copy with the lanes' external forces taken in.
+        let own: [F64x4; D];
         let rhs: &[F64x4] = if applied.external_on.contains(&true) {
-            own.copy_from_slice(&applied.rhs[..D]);
+            let mut with = [F64x4([0.0; 4]); D];
+            with.copy_from_slice(&applied.rhs[..D]);
             for l in 0..4 {
                 if applied.external_on[l] {
                     // External forces: through the lane's state, as its own evaluation.
@@ -395,10 +403,11 @@ impl<'a> RobotModelX4<'a> {
                     let a = Applied::Wrench(w, tau, ext);
                     self.models[l].applied_in_nu(&s.lane(l), &a, &mut r);
                     for i in 0..D {
-                        own[i].0[l] = r[i];
+                        with[i].0[l] = r[i];
                     }
                 }
             }
+            own = with;
             &own
         } else {
             &applied.rhs[..D]
@@ -436,6 +445,8 @@ pub struct AppliedX4<'s> {
     /// Per lane, whether it has external forces (its applied forces then depend on the
     /// state: taken at each evaluation).
     external_on: [bool; 4],
+    /// The number of coordinates `6 + n` of the robots it was packed for.
+    dof: usize,
 }
 
 /// The integration tests' robots (random trees, the hexarotor with a five-joint arm).
@@ -802,6 +813,25 @@ mod tests {
             assert_eq!(outs[l][..], alone[..], "lane {l}");
             assert!(l == 0 || outs[l] != outs[0], "the lanes' models differ");
         }
+    }
+
+    /// Forces packed for robots of another size are refused, not read past their joints.
+    #[test]
+    #[should_panic(expected = "applied: packed for 6 + n = 8 coordinates, not 11")]
+    fn forces_packed_for_another_robot_are_refused() {
+        let paper =
+            RobotModel::new(&RobotDescription::paper(&crate::Params::default())).expect("valid");
+        let small = RobotModelX4::new([&paper; 4]).expect("one structure");
+        let w = Wrench {
+            force: nalgebra::Vector3::new(0.0, 0.0, 20.0),
+            torque: nalgebra::Vector3::zeros(),
+        };
+        let (tau, ext) = ([0.0; 2], [0.0; 8]);
+        let applied = small.applied([&w; 4], [&tau[..]; 4], [&ext[..]; 4]);
+        let models = four_models(&common::hextilt_arm5_axes());
+        let x4 = RobotModelX4::new(refs(&models)).expect("one structure");
+        let (x, mut out) = ([F64x4([0.1; 4]); 11], [F64x4([0.0; 4]); 11]);
+        let _ = x4.forward_dynamics_packed_into(&x, &x, &applied, &mut out);
     }
 
     #[test]
