@@ -230,7 +230,6 @@ impl<'a> RobotModelX4<'a> {
             external,
             rhs,
             external_on: on,
-            dof: d,
         }
     }
 
@@ -263,10 +262,11 @@ impl<'a> RobotModelX4<'a> {
         ] {
             assert!(v == d, "{what}: length {v} != 6 + n = {d}");
         }
+        // Its external forces' length is the `6 + n` of the robots it was packed for.
+        let packed = applied.external[0].len();
         assert!(
-            applied.dof == d,
-            "applied: packed for 6 + n = {} coordinates, not {d}",
-            applied.dof
+            packed == d,
+            "applied: packed for 6 + n = {packed} coordinates, not {d}"
         );
         if self.lanes.is_some() {
             return crate::dispatch::robot_forward_x4(self, xi, xi_dot, applied, out);
@@ -445,8 +445,6 @@ pub struct AppliedX4<'s> {
     /// Per lane, whether it has external forces (its applied forces then depend on the
     /// state: taken at each evaluation).
     external_on: [bool; 4],
-    /// The number of coordinates `6 + n` of the robots it was packed for.
-    dof: usize,
 }
 
 /// The integration tests' robots (random trees, the hexarotor with a five-joint arm).
