@@ -363,8 +363,9 @@ fn robot_rk4_stage_x4_with<const S: usize>(
 /// both: the same bits). Per lane, whether every entry of its new state is finite.
 ///
 /// **Choice:** the test of the new states is a pass of its own after the sums (a function
-/// of its own on each copy): within the sums' loop, the compiler gathers them across the
-/// lanes, at about three times their instructions.
+/// of its own on each copy): within the sums' loop, the compiler gathered them across the
+/// lanes, at about three times their instructions (measured when the states were stored
+/// lane by lane; not measured again on the entry-by-entry layout).
 #[inline]
 pub fn robot_rk4_finish_x4<const S: usize>(
     x: &mut [F64x4; S],
